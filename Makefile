@@ -1,0 +1,55 @@
+# headbooth — the two commands a newcomer needs are `make demo` and `make test` (README.md).
+# Both install missing Debian packages (as root) and build first.
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+FUZZ_SECONDS ?= 60
+
+.PHONY: all deps build test test-fast asan fuzz bench format clean
+
+all: build
+
+deps:
+	@scripts/install-deps
+
+# Configure only once; later builds let CMake decide whether it needs to re-run itself.
+$(BUILD)/CMakeCache.txt:
+	cmake -S . -B $(BUILD) -G Ninja $(CMAKE_FLAGS)
+
+build: deps $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS)
+
+# Everything CI proves: the full suite, the sanitizer pass and the bounded fuzz run.
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+	$(MAKE) --no-print-directory asan
+	$(MAKE) --no-print-directory fuzz
+
+# Just the main suite (no sanitizer or fuzz pass), for quick local iterations.
+test-fast: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# AddressSanitizer + UndefinedBehaviorSanitizer build running the unit tests.
+asan: deps
+	@[ -f build-asan/CMakeCache.txt ] || cmake -S . -B build-asan -G Ninja \
+	    -DCMAKE_BUILD_TYPE=Debug -DHEADBOOTH_SANITIZE=ON -DHEADBOOTH_BUILD_BENCH=OFF
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	    ctest --output-on-failure -j $(JOBS) -L unit
+
+# libFuzzer targets (clang), each for FUZZ_SECONDS, corpora in tests/fuzz/corpus/<target>/.
+fuzz: deps
+	@[ -f build-fuzz/CMakeCache.txt ] || CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja \
+	    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHEADBOOTH_FUZZ=ON -DHEADBOOTH_BUILD_TESTS=OFF \
+	    -DHEADBOOTH_BUILD_BENCH=OFF
+	cmake --build build-fuzz -j $(JOBS) --target fuzz_all
+	scripts/run-fuzzers build-fuzz $(FUZZ_SECONDS)
+
+bench: build
+	scripts/run-benchmarks $(BUILD)
+
+format:
+	git ls-files '*.cpp' '*.h' | xargs clang-format -i
+
+clean:
+	rm -rf $(BUILD) build-asan build-fuzz

@@ -1,0 +1,12 @@
+# headbooth::capture — see DESIGN.md §1. Sources: capture/src/**/*.cpp, headers capture/include/headbooth/capture/.
+file(GLOB_RECURSE HEADBOOTH_CAPTURE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(HEADBOOTH_CAPTURE_SOURCES)
+    add_library(headbooth_capture ${HEADBOOTH_CAPTURE_SOURCES})
+    target_include_directories(headbooth_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+else()
+    add_library(headbooth_capture INTERFACE)
+endif()
+add_library(headbooth::capture ALIAS headbooth_capture)
+if(HEADBOOTH_CAPTURE_SOURCES)
+    target_link_libraries(headbooth_capture PUBLIC headbooth::config Threads::Threads)
+endif()

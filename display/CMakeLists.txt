@@ -1,0 +1,12 @@
+# headbooth::display — see DESIGN.md §1. Sources: display/src/**/*.cpp, headers display/include/headbooth/display/.
+file(GLOB_RECURSE HEADBOOTH_DISPLAY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(HEADBOOTH_DISPLAY_SOURCES)
+    add_library(headbooth_display ${HEADBOOTH_DISPLAY_SOURCES})
+    target_include_directories(headbooth_display PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+else()
+    add_library(headbooth_display INTERFACE)
+endif()
+add_library(headbooth::display ALIAS headbooth_display)
+if(HEADBOOTH_DISPLAY_SOURCES)
+    target_link_libraries(headbooth_display PUBLIC headbooth::config headbooth::pipeline Threads::Threads)
+endif()

@@ -1,0 +1,43 @@
+#pragma once
+// Owning, interleaved, row-major images. Pixel (x, y): origin top-left, x right, y down.
+// Colour images are RGB (not OpenCV's BGR); conversions live in image_cv.h only.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "headbooth/result.h"
+
+namespace headbooth::pipeline::core {
+
+template <typename T>
+struct Image {
+    int width = 0;
+    int height = 0;
+    int channels = 0;
+    std::vector<T> data;
+
+    Image() = default;
+    Image(int w, int h, int c, T fill = T{})
+        : width(w), height(h), channels(c), data(static_cast<std::size_t>(w) * h * c, fill) {}
+
+    bool empty() const { return data.empty(); }
+    T* row(int y) { return data.data() + static_cast<std::size_t>(y) * width * channels; }
+    const T* row(int y) const { return data.data() + static_cast<std::size_t>(y) * width * channels; }
+    T& at(int x, int y, int c = 0) { return row(y)[static_cast<std::size_t>(x) * channels + c]; }
+    const T& at(int x, int y, int c = 0) const {
+        return row(y)[static_cast<std::size_t>(x) * channels + c];
+    }
+};
+
+using Image8 = Image<std::uint8_t>;  ///< 0..255, 1 (grey/mask) or 3 (RGB) channels
+using ImageF = Image<float>;         ///< linear values, usually 0..1
+
+/// Reads a PNG or JPEG as RGB (or grey when `grey`). Errors: "NotFound", "CorruptImage",
+/// "TooLarge" (more than maxPixels, checked from the header before decoding).
+Result<Image8> readImage(const std::string& path, bool grey = false,
+                         std::int64_t maxPixels = 100'000'000);
+/// Writes PNG (or JPEG by extension, quality 1..100) atomically: temp file + rename.
+Result<void> writeImage(const std::string& path, const Image8& image, int jpegQuality = 92);
+
+}  // namespace headbooth::pipeline::core

@@ -1,0 +1,18 @@
+# headbooth_add_gtest(NAME name SOURCES ... LIBS ... LABELS ... [TIMEOUT s])
+# Builds one GoogleTest binary and registers its tests with CTest (gtest_discover_tests).
+# Tests get HEADBOOTH_SOURCE_DIR / HEADBOOTH_BINARY_DIR / HEADBOOTH_CLI in their environment.
+function(headbooth_add_gtest)
+    cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+    if(NOT T_TIMEOUT)
+        set(T_TIMEOUT 300)
+    endif()
+    add_executable(${T_NAME} ${T_SOURCES})
+    target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+    target_compile_definitions(${T_NAME} PRIVATE
+        HEADBOOTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HEADBOOTH_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    set_target_properties(${T_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    gtest_discover_tests(${T_NAME}
+        PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                   ENVIRONMENT "HEADBOOTH_SOURCE_DIR=${CMAKE_SOURCE_DIR};HEADBOOTH_BINARY_DIR=${CMAKE_BINARY_DIR};HEADBOOTH_CLI=${CMAKE_BINARY_DIR}/bin/headbooth"
+        DISCOVERY_TIMEOUT 60)
+endfunction()

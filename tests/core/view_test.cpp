@@ -35,3 +35,17 @@ TEST(View, ProjectionMatrixAgreesWithProject) {
         EXPECT_TRUE(p.isApprox(v.project(X), 1e-9)) << v.name;
     }
 }
+
+#include "headbooth/pipeline/core/view_json.h"
+
+TEST(View, JsonRoundTrip) {
+    View v = View::pinhole("profile", 1600, 1200, View::profileRotation(ProfileSide::Right), 2000,
+                           {1, 2, 3}, 800);
+    auto back = viewFromJson(toJson(v));
+    ASSERT_TRUE(back.ok()) << back.error().message;
+    EXPECT_EQ(back->name, "profile");
+    EXPECT_EQ(back->projection, Projection::Pinhole);
+    EXPECT_TRUE(back->projectionMatrix().isApprox(v.projectionMatrix()));
+    auto bad = viewFromJson({{"width", 10}});
+    EXPECT_FALSE(bad.ok());
+}

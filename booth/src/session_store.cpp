@@ -1,0 +1,395 @@
+#include "headbooth/booth/session_store.h"
+
+#include <fcntl.h>
+#include <stdio.h>  // renameat2, RENAME_EXCHANGE (glibc >= 2.28)
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+namespace headbooth::booth {
+
+namespace {
+
+constexpr const char* kIncoming = ".incoming";
+constexpr const char* kOutput = "output";
+constexpr const char* kOutputStagingPrefix = ".output-";
+constexpr const char* kOutputOldPrefix = ".old-output-";
+
+Error ioError(const fs::path& path, int err, const std::string& what) {
+    const bool full = err == ENOSPC || err == EDQUOT;
+    return makeError(full ? "DiskFull" : "WriteFailed",
+                     path.string() + ": " + what + ": " + std::strerror(err) +
+                         (full ? " (the disk is full; stored sessions are kept intact)" : ""));
+}
+
+// Unique-enough session suffix: 6 hex digits from a random device, retried on collision.
+std::string randomHex(std::size_t digits) {
+    static thread_local std::mt19937_64 rng{std::random_device{}()};
+    static const char* hex = "0123456789abcdef";
+    std::string s;
+    for (std::size_t i = 0; i < digits; ++i) s += hex[rng() & 15];
+    return s;
+}
+
+std::string formatTime(std::chrono::system_clock::time_point when, const char* fmt) {
+    const std::time_t t = std::chrono::system_clock::to_time_t(when);
+    std::tm tm{};
+    localtime_r(&t, &tm);
+    char buf[64];
+    std::strftime(buf, sizeof buf, fmt, &tm);
+    return buf;
+}
+
+bool validName(const std::string& name) {
+    return !name.empty() && name.find('/') == std::string::npos && name[0] != '.' &&
+           name != kOutput && name != "capture.json";
+}
+
+nlohmann::json readJson(const fs::path& path, std::string& problem) {
+    std::ifstream in(path);
+    if (!in) {
+        problem = path.filename().string() + " is missing";
+        return nullptr;
+    }
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+        problem = path.filename().string() + " is not valid JSON: " + e.what();
+        return nullptr;
+    }
+}
+
+std::uintmax_t directoryBytes(const fs::path& dir) {
+    std::uintmax_t total = 0;
+    std::error_code ec;
+    for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+         it.increment(ec))
+        if (it->is_regular_file(ec)) total += it->file_size(ec);
+    return total;
+}
+
+}  // namespace
+
+const char* toString(SessionState s) {
+    switch (s) {
+        case SessionState::Incomplete:
+            return "incomplete";
+        case SessionState::Captured:
+            return "captured";
+        case SessionState::Processed:
+            return "processed";
+        case SessionState::Failed:
+            return "failed";
+    }
+    return "?";
+}
+
+Result<void> syncDirectory(const fs::path& dir) {
+    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) return ioError(dir, errno, "cannot open directory");
+    const int rc = ::fsync(fd);
+    const int err = errno;
+    ::close(fd);
+    if (rc != 0) return ioError(dir, err, "fsync of directory failed");
+    return {};
+}
+
+Result<void> writeFileDurably(const fs::path& path, const void* data, std::size_t size) {
+    const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) return ioError(tmp, errno, "cannot create");
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    std::size_t left = size;
+    while (left > 0) {
+        const ssize_t n = ::write(fd, p, left);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            const int err = errno;
+            ::close(fd);
+            ::unlink(tmp.c_str());
+            return ioError(path, err, "write failed");
+        }
+        p += n;
+        left -= static_cast<std::size_t>(n);
+    }
+    if (::fsync(fd) != 0) {
+        const int err = errno;
+        ::close(fd);
+        ::unlink(tmp.c_str());
+        return ioError(path, err, "fsync failed");
+    }
+    ::close(fd);
+    if (::rename(tmp.c_str(), path.c_str()) != 0) {
+        const int err = errno;
+        ::unlink(tmp.c_str());
+        return ioError(path, err, "rename into place failed");
+    }
+    return syncDirectory(path.parent_path());
+}
+
+Result<void> writeFileDurably(const fs::path& path, const std::string& text) {
+    return writeFileDurably(path, text.data(), text.size());
+}
+
+SessionStore::SessionStore(fs::path root) : root_(fs::absolute(std::move(root))) {}
+
+Result<SessionInfo> SessionStore::create(const std::vector<RawFile>& files, nlohmann::json capture,
+                                         std::chrono::system_clock::time_point when) {
+    if (files.empty()) return makeError("BadCapture", "a capture needs at least one image");
+    for (const RawFile& f : files)
+        if (!validName(f.name))
+            return makeError("BadCapture", "invalid raw file name '" + f.name + "'");
+    std::error_code ec;
+    const fs::path incoming = root_ / kIncoming;
+    fs::create_directories(incoming, ec);
+    if (ec) return ioError(incoming, ec.value(), "cannot create");
+
+    const std::string date = formatTime(when, "%Y-%m-%d");
+    const fs::path dateDir = root_ / date;
+    fs::create_directories(dateDir, ec);
+    if (ec) return ioError(dateDir, ec.value(), "cannot create");
+
+    std::string name;
+    for (int attempt = 0; attempt < 16; ++attempt) {
+        name = formatTime(when, "%H%M%S") + "-" + randomHex(6);
+        if (!fs::exists(dateDir / name) && !fs::exists(incoming / name)) break;
+        name.clear();
+    }
+    if (name.empty()) return makeError("WriteFailed", "could not find a free session name");
+    const fs::path staging = incoming / name;
+    fs::create_directory(staging, ec);
+    if (ec) return ioError(staging, ec.value(), "cannot create");
+    auto fail = [&](Error e) {
+        std::error_code ignore;
+        fs::remove_all(staging, ignore);
+        return e;
+    };
+
+    nlohmann::json fileList = nlohmann::json::array();
+    for (const RawFile& f : files) {
+        if (auto r = writeFileDurably(staging / f.name, f.bytes.data(), f.bytes.size()); !r)
+            return fail(r.error());
+        fileList.push_back({{"name", f.name}, {"bytes", f.bytes.size()}});
+    }
+    const std::string id = date + "/" + name;
+    capture["session_id"] = id;
+    capture["created"] = formatTime(when, "%Y-%m-%dT%H:%M:%S%z");
+    capture["files"] = fileList;
+    if (auto r = writeFileDurably(staging / "capture.json", capture.dump(2) + "\n"); !r)
+        return fail(r.error());
+    if (::rename(staging.c_str(), (dateDir / name).c_str()) != 0)
+        return fail(ioError(dateDir / name, errno, "cannot move the session into place"));
+    if (auto r = syncDirectory(dateDir); !r) return r.error();
+    if (auto r = syncDirectory(incoming); !r) return r.error();
+    return inspect(dateDir / name, id);
+}
+
+SessionInfo SessionStore::inspect(const fs::path& dir, const std::string& id) const {
+    SessionInfo s;
+    s.id = id;
+    s.path = dir;
+    s.bytes = directoryBytes(dir);
+    std::error_code ec;
+    const auto mtime = fs::last_write_time(dir, ec);
+    if (!ec)
+        s.created = std::chrono::time_point_cast<std::chrono::system_clock::duration>(
+            mtime - fs::file_time_type::clock::now() + std::chrono::system_clock::now());
+    std::string problem;
+    s.capture = readJson(dir / "capture.json", problem);
+    if (s.capture.is_null()) {
+        s.state = SessionState::Incomplete;
+        s.problem = problem;
+        return s;
+    }
+    if (s.capture.contains("files") && s.capture["files"].is_array()) {
+        for (const auto& f : s.capture["files"]) {
+            const std::string name = f.value("name", "");
+            const auto expected = f.value("bytes", std::uintmax_t{0});
+            const fs::path p = dir / name;
+            if (name.empty() || !fs::is_regular_file(p, ec)) {
+                s.state = SessionState::Incomplete;
+                s.problem = "raw file " + name + " is missing";
+                return s;
+            }
+            if (fs::file_size(p, ec) != expected) {
+                s.state = SessionState::Incomplete;
+                s.problem = "raw file " + name + " has the wrong size (truncated?)";
+                return s;
+            }
+        }
+    }
+    const fs::path report = dir / kOutput / "report.json";
+    if (!fs::exists(report, ec)) {
+        s.state = SessionState::Captured;
+        return s;
+    }
+    s.report = readJson(report, problem);
+    if (s.report.is_null()) {
+        s.state = SessionState::Failed;
+        s.problem = problem;
+    } else if (s.report.contains("error") && !s.report["error"].is_null()) {
+        s.state = SessionState::Failed;
+        s.problem = s.report["error"].value("message", s.report["error"].dump());
+    } else {
+        s.state = SessionState::Processed;
+    }
+    return s;
+}
+
+Result<SessionInfo> SessionStore::open(const std::string& idOrPath) const {
+    fs::path dir = idOrPath;
+    if (!fs::is_directory(dir)) dir = root_ / idOrPath;
+    if (!fs::is_directory(dir)) return makeError("NotFound", "no session '" + idOrPath + "'");
+    dir = fs::absolute(dir).lexically_normal();
+    const std::string id = dir.parent_path().filename().string() + "/" + dir.filename().string();
+    return inspect(dir, id);
+}
+
+void SessionStore::recoverIncoming() const {
+    // A crash between the last fsync and the final rename leaves a complete capture in
+    // .incoming: move it into place. Anything else there older than an hour is a capture that
+    // never became durable (no capture.json) and is removed.
+    std::error_code ec;
+    const fs::path incoming = root_ / kIncoming;
+    if (!fs::is_directory(incoming, ec)) return;
+    for (const auto& e : fs::directory_iterator(incoming, ec)) {
+        if (!e.is_directory()) continue;
+        const SessionInfo s = inspect(e.path(), e.path().filename().string());
+        const std::string id = s.capture.is_object() ? s.capture.value("session_id", "") : "";
+        const auto slash = id.find('/');
+        if (s.state != SessionState::Incomplete && slash != std::string::npos &&
+            id.substr(slash + 1) == e.path().filename().string()) {
+            const fs::path dateDir = root_ / id.substr(0, slash);
+            fs::create_directories(dateDir, ec);
+            if (::rename(e.path().c_str(), (dateDir / e.path().filename()).c_str()) == 0)
+                syncDirectory(dateDir);
+            continue;
+        }
+        const auto age = fs::file_time_type::clock::now() - fs::last_write_time(e.path(), ec);
+        if (!ec && age > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
+    }
+}
+
+std::vector<SessionInfo> SessionStore::scan() const {
+    std::vector<SessionInfo> out;
+    std::error_code ec;
+    if (!fs::is_directory(root_, ec)) return out;
+    recoverIncoming();
+    std::vector<fs::path> dates;
+    for (const auto& e : fs::directory_iterator(root_, ec))
+        if (e.is_directory() && e.path().filename().string()[0] != '.') dates.push_back(e.path());
+    std::sort(dates.begin(), dates.end());
+    for (const fs::path& date : dates) {
+        std::vector<fs::path> sessions;
+        for (const auto& e : fs::directory_iterator(date, ec))
+            if (e.is_directory() && e.path().filename().string()[0] != '.')
+                sessions.push_back(e.path());
+        std::sort(sessions.begin(), sessions.end());
+        for (const fs::path& dir : sessions) {
+            // Hidden output directories belong to a writer that died (or is still running and
+            // holds the lock): only remove them when nobody holds the session lock.
+            if (auto lock = SessionLock::tryAcquire(dir)) {
+                for (const auto& e : fs::directory_iterator(dir, ec)) {
+                    const std::string n = e.path().filename().string();
+                    if (e.is_directory() && (n.rfind(kOutputStagingPrefix, 0) == 0 ||
+                                             n.rfind(kOutputOldPrefix, 0) == 0))
+                        fs::remove_all(e.path(), ec);
+                }
+            }
+            out.push_back(inspect(dir, date.filename().string() + "/" + dir.filename().string()));
+        }
+    }
+    return out;
+}
+
+Result<fs::path> SessionStore::beginOutput(const SessionInfo& session) const {
+    const fs::path staging = session.path / (std::string(kOutputStagingPrefix) + randomHex(8));
+    std::error_code ec;
+    fs::create_directory(staging, ec);
+    if (ec) return ioError(staging, ec.value(), "cannot create output directory");
+    return staging;
+}
+
+Result<void> SessionStore::publishOutput(const SessionInfo& session,
+                                         const fs::path& staging) const {
+    std::error_code ec;
+    if (!fs::exists(staging / "report.json", ec))
+        return makeError("BadOutput", staging.string() + ": report.json missing; not publishing");
+    if (auto r = syncDirectory(staging); !r) return r;
+    const fs::path target = session.path / kOutput;
+    if (!fs::exists(target, ec)) {
+        if (::rename(staging.c_str(), target.c_str()) != 0)
+            return ioError(target, errno, "cannot publish outputs");
+        return syncDirectory(session.path);
+    }
+    if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0)
+        return ioError(target, errno, "cannot swap outputs");
+    if (auto r = syncDirectory(session.path); !r) return r;
+    // `staging` now holds the previous outputs: rename to an "old" name first so a crash during
+    // removal is recognisable, then delete.
+    const fs::path old = session.path / (std::string(kOutputOldPrefix) + randomHex(8));
+    if (::rename(staging.c_str(), old.c_str()) == 0) fs::remove_all(old, ec);
+    return {};
+}
+
+void SessionStore::abandonOutput(const fs::path& staging) const {
+    std::error_code ec;
+    fs::remove_all(staging, ec);
+}
+
+std::vector<std::string> SessionStore::applyRetention(
+    const Retention& retention, std::chrono::system_clock::time_point now) const {
+    std::vector<std::string> removed;
+    auto sessions = scan();
+    std::uintmax_t total = 0;
+    for (const auto& s : sessions) total += s.bytes;
+    for (const SessionInfo& s : sessions) {  // oldest first
+        if (s.state != SessionState::Processed) continue;
+        const bool tooOld = retention.maxAge && now - s.created > *retention.maxAge;
+        const bool tooBig = retention.maxBytes && total > *retention.maxBytes;
+        if (!tooOld && !tooBig) continue;
+        auto lock = SessionLock::tryAcquire(s.path);
+        if (!lock) continue;  // being processed right now
+        std::error_code ec;
+        fs::remove_all(s.path, ec);
+        if (ec) continue;
+        total -= std::min(total, s.bytes);
+        removed.push_back(s.id);
+    }
+    return removed;
+}
+
+std::optional<SessionLock> SessionLock::tryAcquire(const fs::path& sessionDir) {
+    const fs::path path = sessionDir / ".lock";
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) return std::nullopt;
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        ::close(fd);
+        return std::nullopt;
+    }
+    return SessionLock(fd);
+}
+
+SessionLock::SessionLock(SessionLock&& other) noexcept : fd_(other.fd_) {
+    other.fd_ = -1;
+}
+SessionLock& SessionLock::operator=(SessionLock&& other) noexcept {
+    if (this != &other) {
+        if (fd_ >= 0) ::close(fd_);
+        fd_ = other.fd_;
+        other.fd_ = -1;
+    }
+    return *this;
+}
+SessionLock::~SessionLock() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+}  // namespace headbooth::booth

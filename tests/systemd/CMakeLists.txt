@@ -1,0 +1,4 @@
+add_test(NAME systemd.verify_batch_units
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/verify-units.sh ${CMAKE_BINARY_DIR}
+                 headbooth-batch.service headbooth-batch.timer)
+set_tests_properties(systemd.verify_batch_units PROPERTIES LABELS "integration;batch" SKIP_RETURN_CODE 77)

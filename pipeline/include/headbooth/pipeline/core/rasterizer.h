@@ -7,6 +7,13 @@
 // coordinates, i.e. integer coordinates of View::project) lies inside the triangle, with the
 // top-left fill rule for centres exactly on an edge, so triangles sharing an edge never leave a
 // crack and never both cover a sample. Multi-threaded over rows.
+//
+// Exactness: vertices are snapped to 1/256 px and edge functions evaluated in int64, so shared
+// edges are decided identically by both triangles. Vertices more than 2^21 px from the origin
+// (and, for pinhole views, vertices less than 1 mm in front of the camera) are not drawable:
+// their triangles are skipped rather than clipped. Results do not depend on the thread count:
+// each band of rows is written by one thread, triangles in index order, and on equal depth the
+// lower triangle index wins.
 
 #include <cstdint>
 #include <vector>

@@ -10,3 +10,7 @@ target_link_libraries(headbooth_pipeline
     PRIVATE PkgConfig::DLIB)
 target_compile_definitions(headbooth_pipeline PRIVATE
     HEADBOOTH_DLIB_MODEL="${HEADBOOTH_DLIB_MODEL}" HEADBOOTH_HAAR_DIR="${HEADBOOTH_HAAR_DIR}")
+# export (pipeline/src/export): glTF via Debian's shared tinygltf, Collada/OBJ via Assimp.
+find_package(TinyGLTF REQUIRED)
+find_package(assimp REQUIRED)
+target_link_libraries(headbooth_pipeline PRIVATE TinyGLTF::TinyGLTF assimp::assimp)

@@ -1,0 +1,147 @@
+#pragma once
+// The booth's visitor flow as a pure state machine (DESIGN.md §8): events in, actions out, no
+// I/O — the daemon executes the actions (screens, LED, capture, processing) and feeds results
+// back as events. Every error path leads to an error screen and back to idle.
+//
+//   idle ──press──▶ countdown ──(N ticks)──▶ capturing ──ok──▶ processing ──ok──▶ result ──▶ idle
+//     ▲                                          │fail              │fail            │timeout/press
+//     └──────────────── error (timeout) ◀────────┴──────────────────┘                │
+//   any ──camera lost──▶ unavailable ──camera back──▶ idle;  any ──disk full──▶ out of order
+
+#include <chrono>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace headbooth::booth {
+
+enum class BoothState {
+    Starting,
+    Idle,
+    Countdown,
+    Capturing,
+    Processing,
+    Result,
+    Error,
+    Unavailable,
+    OutOfOrder
+};
+const char* toString(BoothState s);
+
+enum class PressPolicy { Queue, Refuse };  ///< a press while processing
+
+struct FlowSettings {
+    int countdownSeconds = 3;
+    std::chrono::seconds resultDuration{20};
+    std::chrono::seconds errorDuration{8};
+    PressPolicy pressDuringProcessing = PressPolicy::Queue;
+};
+
+namespace event {
+struct Ready {};  ///< cameras and display are up
+struct Press {};  ///< button or control-socket trigger
+struct Tick {};   ///< one countdown second elapsed
+struct CaptureDone {
+    std::string sessionId;
+};
+struct CaptureFailed {
+    std::string code, message;
+};
+struct Progress {
+    std::string stage;
+    double fraction = 0;
+};
+struct ProcessingDone {
+    std::string sessionId;
+};
+struct ProcessingFailed {
+    std::string code, message;
+};
+struct Timeout {};  ///< the result / error screen timer expired
+struct CameraLost {
+    std::string message;
+};
+struct CameraBack {};
+struct DiskFull {
+    std::string message;
+};
+struct DiskOk {};
+}  // namespace event
+using Event =
+    std::variant<event::Ready, event::Press, event::Tick, event::CaptureDone, event::CaptureFailed,
+                 event::Progress, event::ProcessingDone, event::ProcessingFailed, event::Timeout,
+                 event::CameraLost, event::CameraBack, event::DiskFull, event::DiskOk>;
+
+enum class Screen {
+    Idle,
+    Countdown,
+    Capturing,
+    Processing,
+    Result,
+    Error,
+    Unavailable,
+    OutOfOrder
+};
+enum class Led { Off, On, Blink, FastBlink };
+
+namespace action {
+struct ShowScreen {
+    Screen screen;
+    int countdown = 0;
+    double progress = 0;
+    std::string text;
+    std::string sessionId;
+};
+struct SetLed {
+    Led led;
+};
+struct StartCountdownTimer {};  ///< deliver Tick every second until told otherwise
+struct StopCountdownTimer {};
+struct StartCapture {};
+struct StartProcessing {
+    std::string sessionId;
+};
+struct StartTimer {
+    std::chrono::seconds after;
+};  ///< deliver Timeout once
+struct CancelTimer {};
+struct Status {
+    std::string text;
+};  ///< systemd STATUS= and `headbooth status`
+}  // namespace action
+using Action =
+    std::variant<action::ShowScreen, action::SetLed, action::StartCountdownTimer,
+                 action::StopCountdownTimer, action::StartCapture, action::StartProcessing,
+                 action::StartTimer, action::CancelTimer, action::Status>;
+
+/// Operator sentence for a pipeline or capture error code, for the visitor's error screen.
+std::string visitorMessage(const std::string& code, const std::string& fallback);
+
+class BoothFlow {
+  public:
+    explicit BoothFlow(FlowSettings settings) : settings_(settings) {}
+    std::vector<Action> handle(const Event& e);
+    BoothState state() const { return state_; }
+    const std::string& lastSession() const { return lastSession_; }
+    const std::string& lastError() const { return lastError_; }
+    bool pressQueued() const { return queued_; }
+    void setSettings(const FlowSettings& s) { settings_ = s; }
+
+  private:
+    std::vector<Action> enter(BoothState s, std::string text = {});
+    std::vector<Action> startCountdown();
+    std::vector<Action> enterIdle();  ///< idle, or unavailable / out of order while blocked
+
+    FlowSettings settings_;
+    BoothState state_ = BoothState::Starting;
+    int remaining_ = 0;
+    bool queued_ = false;
+    bool cameraLost_ = false;
+    bool diskFull_ = false;
+    std::string lastSession_;
+    std::string lastError_;
+    std::string unavailableReason_;
+};
+
+}  // namespace headbooth::booth

@@ -1,0 +1,124 @@
+#include <gtest/gtest.h>
+
+#include "headbooth/booth/state_machine.h"
+
+using namespace headbooth::booth;
+
+namespace {
+
+template <class T>
+bool has(const std::vector<Action>& actions) {
+    for (const auto& a : actions)
+        if (std::holds_alternative<T>(a)) return true;
+    return false;
+}
+
+const action::ShowScreen* screenOf(const std::vector<Action>& actions) {
+    const action::ShowScreen* last = nullptr;
+    for (const auto& a : actions)
+        if (auto* s = std::get_if<action::ShowScreen>(&a)) last = s;
+    return last;
+}
+
+BoothFlow readyFlow(FlowSettings s = {}) {
+    BoothFlow f(s);
+    f.handle(event::Ready{});
+    return f;
+}
+
+}  // namespace
+
+TEST(BoothFlow, HappyPathVisitsEveryScreen) {
+    BoothFlow f = readyFlow();
+    EXPECT_EQ(f.state(), BoothState::Idle);
+    auto a = f.handle(event::Press{});
+    EXPECT_EQ(f.state(), BoothState::Countdown);
+    EXPECT_EQ(screenOf(a)->countdown, 3);
+    EXPECT_TRUE(has<action::StartCountdownTimer>(a));
+    EXPECT_EQ(screenOf(f.handle(event::Tick{}))->countdown, 2);
+    EXPECT_EQ(screenOf(f.handle(event::Tick{}))->countdown, 1);
+    a = f.handle(event::Tick{});
+    EXPECT_EQ(f.state(), BoothState::Capturing);
+    EXPECT_TRUE(has<action::StartCapture>(a));
+    EXPECT_TRUE(has<action::StopCountdownTimer>(a));
+    a = f.handle(event::CaptureDone{"2026-12-12/101500-abcdef"});
+    EXPECT_EQ(f.state(), BoothState::Processing);
+    ASSERT_TRUE(has<action::StartProcessing>(a));
+    EXPECT_EQ(screenOf(f.handle(event::Progress{"texture", 0.6}))->progress, 0.6);
+    a = f.handle(event::ProcessingDone{"2026-12-12/101500-abcdef"});
+    EXPECT_EQ(f.state(), BoothState::Result);
+    EXPECT_EQ(screenOf(a)->sessionId, "2026-12-12/101500-abcdef");
+    EXPECT_TRUE(has<action::StartTimer>(a));
+    f.handle(event::Timeout{});
+    EXPECT_EQ(f.state(), BoothState::Idle);
+}
+
+TEST(BoothFlow, ErrorsShowAnActionableScreenAndReturnToIdle) {
+    BoothFlow f = readyFlow(FlowSettings{0});
+    f.handle(event::Press{});
+    EXPECT_EQ(f.state(), BoothState::Capturing);  // countdown 0 goes straight to capture
+    f.handle(event::CaptureDone{"s"});
+    auto a = f.handle(event::ProcessingFailed{"NoFace", "no face in front.jpg"});
+    EXPECT_EQ(f.state(), BoothState::Error);
+    EXPECT_NE(screenOf(a)->text.find("couldn't see your face"), std::string::npos);
+    f.handle(event::Timeout{});
+    EXPECT_EQ(f.state(), BoothState::Idle);
+    // A press on the error screen retries at once.
+    f.handle(event::Press{});
+    f.handle(event::CaptureFailed{"NoFlash", "front camera missed the flash"});
+    EXPECT_EQ(f.state(), BoothState::Error);
+    f.handle(event::Press{});
+    EXPECT_EQ(f.state(), BoothState::Capturing);
+}
+
+TEST(BoothFlow, PressDuringProcessingIsQueuedOrRefused) {
+    BoothFlow q = readyFlow(FlowSettings{0});
+    q.handle(event::Press{});
+    q.handle(event::CaptureDone{"a"});
+    q.handle(event::Press{});
+    EXPECT_TRUE(q.pressQueued());
+    q.handle(event::ProcessingDone{"a"});
+    EXPECT_EQ(q.state(), BoothState::Result);
+    q.handle(event::Timeout{});
+    EXPECT_EQ(q.state(), BoothState::Capturing) << "the queued visitor gets their turn";
+
+    FlowSettings refuse{0};
+    refuse.pressDuringProcessing = PressPolicy::Refuse;
+    BoothFlow r = readyFlow(refuse);
+    r.handle(event::Press{});
+    r.handle(event::CaptureDone{"a"});
+    r.handle(event::Press{});
+    EXPECT_FALSE(r.pressQueued());
+    r.handle(event::ProcessingDone{"a"});
+    r.handle(event::Timeout{});
+    EXPECT_EQ(r.state(), BoothState::Idle);
+}
+
+TEST(BoothFlow, CameraLossAndDiskFullBlockCapturesUntilRecovered) {
+    BoothFlow f = readyFlow();
+    auto a = f.handle(event::CameraLost{"front camera disconnected"});
+    EXPECT_EQ(f.state(), BoothState::Unavailable);
+    EXPECT_TRUE(has<action::Status>(a));
+    f.handle(event::Press{});
+    EXPECT_EQ(f.state(), BoothState::Unavailable);
+    f.handle(event::CameraBack{});
+    EXPECT_EQ(f.state(), BoothState::Idle);
+    f.handle(event::DiskFull{"only 10 MiB free"});
+    EXPECT_EQ(f.state(), BoothState::OutOfOrder);
+    f.handle(event::Press{});
+    EXPECT_EQ(f.state(), BoothState::OutOfOrder);
+    f.handle(event::DiskOk{});
+    EXPECT_EQ(f.state(), BoothState::Idle);
+}
+
+TEST(BoothFlow, CameraLossDuringProcessingFinishesTheVisitorFirst) {
+    BoothFlow f = readyFlow(FlowSettings{0});
+    f.handle(event::Press{});
+    f.handle(event::CaptureDone{"a"});
+    f.handle(event::CameraLost{"profile camera stalled"});
+    EXPECT_EQ(f.state(), BoothState::Processing);
+    f.handle(event::ProcessingDone{"a"});
+    EXPECT_EQ(f.state(), BoothState::Result);
+    f.handle(event::Timeout{});
+    EXPECT_EQ(f.state(), BoothState::Unavailable);
+}

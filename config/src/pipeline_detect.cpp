@@ -1,0 +1,16 @@
+// Field table of [pipeline.detect] (headbooth/config/pipeline_detect.h).
+#include "schema.h"
+
+namespace headbooth::config::detail {
+
+void describe(Schema<PipelineDetectConfig>& s) {
+    s.field("detector", &PipelineDetectConfig::detector,
+            "Front landmark detector; auto = dlib, falling back to classic (Haar + skin tone).")
+        .names(kDetectors);
+    s.field("shape_predictor", &PipelineDetectConfig::shapePredictor,
+            "dlib 68-landmark model (Debian libdlib-data).");
+    s.field("haar_dir", &PipelineDetectConfig::haarDir,
+            "Directory of the OpenCV Haar cascades (Debian opencv-data).");
+}
+
+}  // namespace headbooth::config::detail

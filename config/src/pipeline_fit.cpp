@@ -1,0 +1,29 @@
+// Field table of [pipeline.fit] (headbooth/config/pipeline_fit.h).
+#include "schema.h"
+
+namespace headbooth::config::detail {
+
+void describe(Schema<PipelineFitConfig>& s) {
+    s.field("global_scale", &PipelineFitConfig::globalScale,
+            "Global scale step (seed 2 eqs. 1-2).");
+    s.field("local_transforms", &PipelineFitConfig::localTransforms,
+            "Per-feature transforms (seed 2 eq. 3).");
+    s.field("rbf", &PipelineFitConfig::rbf, "Multi-stage RBF deformation (seed 1 §2.2).");
+    s.field("contour", &PipelineFitConfig::contour, "Contour adjustment (seed 1 §2.2).");
+    s.field("rbf_stages", &PipelineFitConfig::rbfStages, "Number of RBF stages.").range(1, 8);
+    s.field("min_scale", &PipelineFitConfig::minScale,
+            "Smallest global scale relative to the template.")
+        .range(0.1, 10.0);
+    s.field("max_scale", &PipelineFitConfig::maxScale,
+            "Largest global scale relative to the template.")
+        .range(0.1, 10.0);
+    s.field("max_displacement", &PipelineFitConfig::maxDisplacement,
+            "Largest displacement of one vertex by the RBF and contour steps.")
+        .range(0.0, 500.0)
+        .unit("mm");
+    s.validate([](const PipelineFitConfig& c, Checker& check) {
+        if (c.minScale >= c.maxScale) check.fail("min_scale", "must be less than max_scale");
+    });
+}
+
+}  // namespace headbooth::config::detail

@@ -1,0 +1,26 @@
+// Field table of [rig] (headbooth/config/rig.h).
+#include "schema.h"
+
+namespace headbooth::config::detail {
+using namespace std::chrono_literals;
+
+void describe(Schema<RigConfig>& s) {
+    s.field("settle_time", &RigConfig::settleTime,
+            "Wait after locking exposure before the flash fires.")
+        .range(0s, 10s);
+    s.field("flash_pulse", &RigConfig::flashPulse, "Width of the flash trigger pulse.")
+        .range(100us, 1s);
+    s.field("flash_window", &RigConfig::flashWindow,
+            "A frame counts as the flash frame if its exposure starts within this window.")
+        .range(1ms, 1s);
+    s.field("brightness_jump", &RigConfig::brightnessJump,
+            "Minimum relative gain in mean brightness that proves the flash fired (0.2 = 20%).")
+        .range(0.0, 10.0);
+    s.field("retries", &RigConfig::retries, "Capture attempts after the first one fails.")
+        .range(0, 10);
+    s.field("retry_delay", &RigConfig::retryDelay, "Pause between attempts.").range(0s, 60s);
+    s.field("capture_timeout", &RigConfig::captureTimeout, "Longest time for one capture attempt.")
+        .range(100ms, 120s);
+}
+
+}  // namespace headbooth::config::detail

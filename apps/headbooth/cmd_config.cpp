@@ -25,6 +25,7 @@ std::optional<cfg::Loaded> loadOrReport(const std::string& location, const char*
 void setup(CLI::App& parent, Context& ctx) {
     CLI::App* group = parent.add_subcommand("config", "Check and show the configuration");
     group->require_subcommand(1);
+    group->fallthrough();  // so that --config may follow the subcommand
 
     auto file = std::make_shared<std::string>();
     CLI::App* check = group->add_subcommand(

@@ -47,7 +47,7 @@ std::string source(const std::string& rel) {
 }
 
 class TempFile {
-public:
+  public:
     explicit TempFile(const std::string& text) {
         char tmpl[] = "/tmp/headbooth-cli-test-XXXXXX.toml";
         const int fd = mkstemps(tmpl, 5);
@@ -58,7 +58,7 @@ public:
     ~TempFile() { fs::remove(path_); }
     const std::string& path() const { return path_; }
 
-private:
+  private:
     std::string path_;
 };
 
@@ -72,7 +72,8 @@ TEST(Cli, HelpListsTheSubcommandsThatExist) {
 TEST(Cli, VersionPrintsVersionAndGitRevision) {
     const CliRun r = headbooth("--version");
     EXPECT_EQ(r.status, 0);
-    EXPECT_THAT(r.out, HasSubstr(std::string("headbooth ") + headbooth::versionString() + " (git "));
+    EXPECT_THAT(r.out,
+                HasSubstr(std::string("headbooth ") + headbooth::versionString() + " (git "));
     EXPECT_THAT(r.out, Not(HasSubstr("(git unknown")));
 }
 
@@ -103,7 +104,8 @@ TEST(Cli, ConfigCheckListsEveryErrorWithLinesAndSuggestion) {
     EXPECT_THAT(r.out, HasSubstr(f.path() + ":3: rig.flash_pluse: unknown key (did you mean "
                                             "\"flash_pulse\"?)"));
     EXPECT_THAT(r.out, HasSubstr(f.path() + ":4: rig.settle_time: \"abc\" is not a duration"));
-    EXPECT_THAT(r.out, HasSubstr(f.path() + ":7: cameras.front.fps: 1000 is out of range (1 to 240"));
+    EXPECT_THAT(r.out,
+                HasSubstr(f.path() + ":7: cameras.front.fps: 1000 is out of range (1 to 240"));
     EXPECT_THAT(r.out, HasSubstr("3 errors"));
 }
 
@@ -143,7 +145,8 @@ TEST(Cli, ConfigExampleIsTheCommittedExample) {
     const CliRun r = headbooth("config example");
     EXPECT_EQ(r.status, 0);
     std::ifstream in(source("config/examples/headbooth.toml"), std::ios::binary);
-    const std::string committed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string committed((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
     EXPECT_EQ(r.out, committed);
 }
 

@@ -32,7 +32,8 @@ TEST(ConfigDocs, ExampleFileMatchesTheFieldTables) {
     const std::string path = kSource + "/config/examples/headbooth.toml";
     if (updating()) std::ofstream(path, std::ios::binary) << exampleFile();
     EXPECT_EQ(readFile(path), exampleFile())
-        << path << " is out of date; regenerate with HEADBOOTH_UPDATE_DOCS=1 build/tests/test_config";
+        << path
+        << " is out of date; regenerate with HEADBOOTH_UPDATE_DOCS=1 build/tests/test_config";
 }
 
 TEST(ConfigDocs, ExampleFileLoadsToTheDefaults) {
@@ -55,7 +56,8 @@ TEST(ConfigDocs, ReferenceMatchesTheFieldTables) {
         return;
     }
     EXPECT_EQ(current, expected)
-        << path << " is out of date; regenerate with HEADBOOTH_UPDATE_DOCS=1 build/tests/test_config";
+        << path
+        << " is out of date; regenerate with HEADBOOTH_UPDATE_DOCS=1 build/tests/test_config";
 }
 
 }  // namespace

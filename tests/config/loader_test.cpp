@@ -35,7 +35,7 @@ std::string oneError(std::string_view toml) {
 }
 
 class TempDir {
-public:
+  public:
     TempDir() {
         char tmpl[] = "/tmp/headbooth-config-test-XXXXXX";
         path_ = mkdtemp(tmpl);
@@ -49,7 +49,7 @@ public:
         return p;
     }
 
-private:
+  private:
     fs::path path_;
 };
 
@@ -163,16 +163,20 @@ TEST(ConfigErrors, WrongTypes) {
 }
 
 TEST(ConfigErrors, SectionsAndKeysMustNotBeSwapped) {
-    EXPECT_THAT(oneError("rig = 5\n"), HasSubstr("rig: expected a section [rig], got an integer 5"));
-    EXPECT_THAT(oneError("[rig.retries]\n"), HasSubstr("rig.retries: expected integer, got a table"));
+    EXPECT_THAT(oneError("rig = 5\n"),
+                HasSubstr("rig: expected a section [rig], got an integer 5"));
+    EXPECT_THAT(oneError("[rig.retries]\n"),
+                HasSubstr("rig.retries: expected integer, got a table"));
     EXPECT_THAT(oneError("[[rig]]\n"), HasSubstr("expected a section [rig], got an array"));
 }
 
 TEST(ConfigErrors, RangesAndChoices) {
-    EXPECT_EQ(oneError("[rig]\nretries = 50\n"), "t.toml:2: rig.retries: 50 is out of range (0 to 10)");
+    EXPECT_EQ(oneError("[rig]\nretries = 50\n"),
+              "t.toml:2: rig.retries: 50 is out of range (0 to 10)");
     EXPECT_THAT(oneError("[cameras.front]\nwidth = 8\n"),
                 HasSubstr("8 is out of range (16 to 16384 px)"));
-    EXPECT_THAT(oneError("[rig]\nflash_pulse = \"5s\"\n"), HasSubstr("5s is out of range (100us to 1s)"));
+    EXPECT_THAT(oneError("[rig]\nflash_pulse = \"5s\"\n"),
+                HasSubstr("5s is out of range (100us to 1s)"));
     EXPECT_THAT(oneError("[pipeline.texture]\nsize = 1000\n"),
                 HasSubstr("1000 is not one of 256, 512, 1024, 2048, 4096, 8192"));
     EXPECT_THAT(oneError("[cameras.front]\nbackend = \"v4l3\"\n"),
@@ -204,7 +208,8 @@ TEST(ConfigErrors, SyntaxErrorsCarryTheLine) {
     ASSERT_EQ(issues.size(), 1U);
     EXPECT_EQ(issues[0].line, 3);
     EXPECT_THAT(issues[0].format(), HasSubstr("t.toml:3: TOML syntax error"));
-    EXPECT_THAT(oneError("[rig]\nretries = 1\nretries = 2\n"), HasSubstr("t.toml:3: TOML syntax error"));
+    EXPECT_THAT(oneError("[rig]\nretries = 1\nretries = 2\n"),
+                HasSubstr("t.toml:3: TOML syntax error"));
 }
 
 TEST(ConfigErrors, NonUtf8IsRejectedWithItsLine) {
@@ -212,7 +217,8 @@ TEST(ConfigErrors, NonUtf8IsRejectedWithItsLine) {
               "t.toml:2: not valid UTF-8 (byte 0xe9); config files must be UTF-8");
     EXPECT_THAT(oneError("# \xc0\xaf overlong\n"), HasSubstr("t.toml:1: not valid UTF-8"));
     // Valid UTF-8 passes through unchanged.
-    EXPECT_EQ(loadString("[display.texts]\nidle = \"Caf\xc3\xa9 \xe2\x9c\x93\"\n").config.display.texts.idle,
+    EXPECT_EQ(loadString("[display.texts]\nidle = \"Caf\xc3\xa9 \xe2\x9c\x93\"\n")
+                  .config.display.texts.idle,
               "Caf\xc3\xa9 \xe2\x9c\x93");
 }
 

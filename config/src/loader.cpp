@@ -150,6 +150,16 @@ std::string unknownKeyMessage(const detail::SectionDesc& section, const std::str
     return msg;
 }
 
+/// A key as written in a dotted path: bare if it may be bare in TOML, else quoted (so that a
+/// key with control characters cannot break the one-line-per-error output).
+std::string displayKey(const std::string& key) {
+    const bool bare = !key.empty() && std::all_of(key.begin(), key.end(), [](char c) {
+        return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+               c == '_' || c == '-';
+    });
+    return bare ? key : detail::quote(key);
+}
+
 int keyLine(const toml::key& k, const toml::node& node) {
     if (k.source().begin.line > 0) return static_cast<int>(k.source().begin.line);
     return static_cast<int>(node.source().begin.line);
@@ -159,7 +169,7 @@ void applyTable(const detail::SectionDesc& section, void* obj, const toml::table
                 const std::string& prefix, int fileIndex, const std::string& file, LoadState& st) {
     for (auto&& [k, node] : table) {
         const std::string key(k.str());
-        const std::string full = prefix.empty() ? key : prefix + "." + key;
+        const std::string full = prefix.empty() ? displayKey(key) : prefix + "." + displayKey(key);
         const int line = keyLine(k, node);
         if (const detail::FieldDesc* f = section.field(key)) {
             if (node.is_table()) {

@@ -350,7 +350,7 @@ class Schema {
                 }
                 U inner{};
                 if (!parseInner(*spec, v, inner, error)) {
-                    if (v.kind != Value::Kind::String || error.rfind("expected", 0) == 0)
+                    if (error.find("out of range") == std::string::npos)
                         error += " (or \"" + spec->autoWord + "\")";
                     return false;
                 }

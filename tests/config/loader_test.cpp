@@ -137,6 +137,10 @@ TEST(ConfigErrors, UnknownKeySuggestsTheClosestKey) {
     EXPECT_EQ(oneError("[rig]\nzzzzzz = 1\n"), "t.toml:2: rig.zzzzzz: unknown key");
 }
 
+TEST(ConfigErrors, OddKeysAreQuotedSoEachErrorStaysOneLine) {
+    EXPECT_EQ(oneError("[rig]\n\"a\\nb\" = 1\n"), "t.toml:2: rig.\"a\\nb\": unknown key");
+}
+
 TEST(ConfigErrors, KeyInTheWrongSectionPointsToWhereItBelongs) {
     EXPECT_EQ(oneError("[gpio]\nflash_pulse = \"20ms\"\n"),
               "t.toml:2: gpio.flash_pulse: unknown key here (did you mean rig.flash_pulse?)");
@@ -159,7 +163,12 @@ TEST(ConfigErrors, WrongTypes) {
     EXPECT_THAT(oneError("[pipeline.export]\nformats = \"glb\"\n"),
                 HasSubstr("expected an array of one of glb, dae, obj"));
     EXPECT_THAT(oneError("[cameras.front.controls]\ngain = \"high\"\n"),
-                HasSubstr("(or \"auto\")"));
+                HasSubstr("expected a number, got a string \"high\" (or \"auto\")"));
+    EXPECT_THAT(
+        oneError("[cameras.front.controls]\nexposure = \"long\"\n"),
+        HasSubstr(
+            "\"long\" is not a duration (use e.g. \"300ms\", \"2s\", \"5min\") (or \"auto\")"));
+    EXPECT_THAT(oneError("[gpio.led]\nline = \"\"\n"), HasSubstr("(or \"none\")"));
 }
 
 TEST(ConfigErrors, SectionsAndKeysMustNotBeSwapped) {
@@ -256,6 +265,17 @@ TEST(ConfigFiles, UnreadableFileIsAnError) {
     const fs::path p = dir.write("x.toml", "[rig]\n");
     fs::permissions(p, fs::perms::none);
     EXPECT_THROW(load(p), ConfigError);
+}
+
+TEST(ConfigFiles, ReadErrorIsAnError) {
+    // Reading /proc/self/mem at offset 0 fails with EIO, for root too.
+    try {
+        load("/proc/self/mem");
+        FAIL() << "no error";
+    } catch (const ConfigError& e) {
+        ASSERT_EQ(e.issues().size(), 1U);
+        EXPECT_EQ(e.issues()[0].format(), "/proc/self/mem: cannot read: Input/output error");
+    }
 }
 
 TEST(ConfigFiles, DirectoryInPlaceOfAFileIsAnError) {

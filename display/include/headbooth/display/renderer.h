@@ -1,0 +1,122 @@
+#pragma once
+// OpenGL ES 3.0 head renderer (DESIGN.md §7, seed 2 §3.4): the turntable head with four shading
+// modes, and the booth screens drawn with the same GL context.
+//
+// Frames: the head is seen through a pinhole core::View (OpenCV camera frame: x right, y down,
+// z forward; head frame of DESIGN.md §3), so a rendered frame and a CPU rasterisation
+// (core/rasterizer.h) of headView() agree pixel for pixel. Lighting is computed in that camera
+// frame: the lights stand still around the camera while the head turns.
+// UVs: headbooth's convention (mesh.h, v up, image row 0 = v 1). Images are uploaded with their
+// rows flipped so GL's t equals v, and the UV-space targets of `tsd` share that layout.
+//
+// Shading:
+//   unlit     albedo only
+//   phong     Phong model (ambient + diffuse + specular, key/fill/rim lights) with mesh normals
+//   normalmap Phong with the tangent-space normal map (HeadModel::normalMap; when empty, derived
+//             from the albedo as in seed 2 §3.3: grey as height, x/y differences × 0.01)
+//   tsd       texture-space diffusion (seed 2 §3.4, GPU Gems 3 ch. 14): diffuse irradiance is
+//             rendered into a UV-space target, blurred by separable Gaussians whose widths (mm on
+//             the skin) differ per colour channel — red widest — then multiplied by the albedo;
+//             specular is added unblurred.
+//
+// Threading: create and use on the thread whose EGL context is current (the surface's).
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "headbooth/display/screens.h"
+#include "headbooth/pipeline/core/head_model.h"
+#include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/core/view.h"
+#include "headbooth/result.h"
+
+namespace headbooth::display {
+
+enum class Shading { Unlit, Phong, Normalmap, Tsd };
+const char* toString(Shading s);
+/// "unlit" | "phong" | "normalmap" | "tsd"; error "BadShading" names the value.
+Result<Shading> parseShading(std::string_view name);
+
+struct TurntableOptions {
+    double degreesPerSecond = 30.0;  ///< positive: the face turns towards the subject's left (+X)
+    double startDegrees = 0.0;       ///< 0: facing the camera
+    double tiltDegrees = 8.0;        ///< camera elevation above the head centre, looking down
+    double distanceMm = 0.0;         ///< camera to head centre; 0: fit the head to `fill`
+    double fovYDegrees = 20.0;       ///< vertical field of view
+    double fill = 0.8;               ///< auto distance: fraction of the frame height the head fills
+};
+
+struct TsdOptions {
+    int atlasSize = 512;  ///< UV-space irradiance target, texels per side
+    /// Gaussian standard deviation on the skin per channel (R, G, B), mm. Red scatters furthest
+    /// (GPU Gems 3 ch. 14's skin profile: red ~ several mm, blue well under one).
+    Eigen::Vector3f sigmaMm{2.5f, 1.0f, 0.5f};
+    int taps = 8;  ///< taps each side of the centre per blur pass
+};
+
+struct RendererOptions {
+    Shading shading = Shading::Tsd;
+    int msaaSamples = 4;  ///< clamped to GL_MAX_SAMPLES; <= 1 disables multisampling
+    TurntableOptions turntable;
+    TsdOptions tsd;
+    Eigen::Vector3f background{0.08f, 0.09f, 0.11f};  ///< clear colour, sRGB 0..1
+    std::string fontPath;      ///< empty: DejaVuSans (fonts-dejavu-core)
+    std::string boldFontPath;  ///< empty: DejaVuSans-Bold
+    bool mirrorPreview = true;  ///< idle/countdown preview shown like a mirror
+    ScreenTexts texts;
+};
+
+/// Where a frame goes: a GL framebuffer (0 = window system) and its size.
+struct RenderTarget {
+    std::uint32_t framebuffer = 0;
+    int width = 0;
+    int height = 0;
+};
+
+class Renderer {
+public:
+    /// Compiles every shader (the error carries the GL info log), loads the fonts.
+    static Result<std::unique_ptr<Renderer>> create(const RendererOptions& options);
+    ~Renderer();
+    Renderer(const Renderer&) = delete;
+    Renderer& operator=(const Renderer&) = delete;
+
+    /// Uploads a model (mesh with UVs, texture; normal map and eyes optional). Errors name the
+    /// missing or malformed part ("BadModel").
+    Result<void> setModel(const pipeline::core::HeadModel& model);
+    void clearModel();
+    bool hasModel() const;
+
+    void setShading(Shading s);
+    Shading shading() const;
+    void setTexts(const ScreenTexts& texts);
+    /// Latest front-camera frame for idle/countdown (RGB, row 0 top); empty clears it.
+    void setPreview(const pipeline::core::Image8& frame);
+
+    /// Turntable angle (degrees) at `seconds` after the model was shown.
+    double angleAt(double seconds) const;
+    /// The camera through which the head is drawn at `angleDegrees` in a width×height frame.
+    /// Requires a model.
+    pipeline::core::View headView(int width, int height, double angleDegrees) const;
+
+    /// Draws the head alone at the turntable angle. Error "NoModel" without one.
+    Result<void> renderHead(const RenderTarget& target, double angleDegrees);
+    /// Draws a booth screen; `seconds` drives animations (the result screen's turntable).
+    Result<void> renderScreen(const RenderTarget& target, const Screen& screen, double seconds);
+
+    /// Renderer description for logs and render.json ("llvmpipe ..., MSAA 4x, fp16 targets").
+    std::string describe() const;
+    int msaaSamples() const;
+
+    struct Impl;
+
+private:
+    explicit Renderer(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace headbooth::display

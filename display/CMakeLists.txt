@@ -7,8 +7,8 @@ add_library(headbooth::display ALIAS headbooth_display)
 target_include_directories(headbooth_display PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
-pkg_check_modules(HB_EGL REQUIRED IMPORTED_TARGET egl)
-pkg_check_modules(HB_GLES REQUIRED IMPORTED_TARGET glesv2)
+pkg_check_modules(HB_EGL REQUIRED IMPORTED_TARGET GLOBAL egl)
+pkg_check_modules(HB_GLES REQUIRED IMPORTED_TARGET GLOBAL glesv2)
 pkg_check_modules(HB_FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 target_link_libraries(headbooth_display
     PUBLIC headbooth::config headbooth::pipeline Threads::Threads

@@ -1,27 +1,44 @@
 #include "egl_util.h"
 
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 namespace headbooth::display::detail {
 
 std::string eglErrorString(EGLint error) {
     switch (error) {
-        case EGL_SUCCESS: return "EGL_SUCCESS";
-        case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-        case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-        case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-        case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-        case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-        case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-        case EGL_BAD_CURRENT_SURFACE: return "EGL_BAD_CURRENT_SURFACE";
-        case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-        case EGL_BAD_SURFACE: return "EGL_BAD_SURFACE";
-        case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-        case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-        case EGL_BAD_NATIVE_PIXMAP: return "EGL_BAD_NATIVE_PIXMAP";
-        case EGL_BAD_NATIVE_WINDOW: return "EGL_BAD_NATIVE_WINDOW";
-        case EGL_CONTEXT_LOST: return "EGL_CONTEXT_LOST";
+        case EGL_SUCCESS:
+            return "EGL_SUCCESS";
+        case EGL_NOT_INITIALIZED:
+            return "EGL_NOT_INITIALIZED";
+        case EGL_BAD_ACCESS:
+            return "EGL_BAD_ACCESS";
+        case EGL_BAD_ALLOC:
+            return "EGL_BAD_ALLOC";
+        case EGL_BAD_ATTRIBUTE:
+            return "EGL_BAD_ATTRIBUTE";
+        case EGL_BAD_CONTEXT:
+            return "EGL_BAD_CONTEXT";
+        case EGL_BAD_CONFIG:
+            return "EGL_BAD_CONFIG";
+        case EGL_BAD_CURRENT_SURFACE:
+            return "EGL_BAD_CURRENT_SURFACE";
+        case EGL_BAD_DISPLAY:
+            return "EGL_BAD_DISPLAY";
+        case EGL_BAD_SURFACE:
+            return "EGL_BAD_SURFACE";
+        case EGL_BAD_MATCH:
+            return "EGL_BAD_MATCH";
+        case EGL_BAD_PARAMETER:
+            return "EGL_BAD_PARAMETER";
+        case EGL_BAD_NATIVE_PIXMAP:
+            return "EGL_BAD_NATIVE_PIXMAP";
+        case EGL_BAD_NATIVE_WINDOW:
+            return "EGL_BAD_NATIVE_WINDOW";
+        case EGL_CONTEXT_LOST:
+            return "EGL_CONTEXT_LOST";
         default: {
             std::ostringstream s;
             s << "EGL error 0x" << std::hex << error;
@@ -34,12 +51,32 @@ Error eglFailure(const std::string& what) {
     return makeError("EglError", what + ": " + eglErrorString(eglGetError()));
 }
 
+namespace {
+// EGL hands out one EGLDisplay per platform + native display, and eglTerminate invalidates it
+// for everyone. Two surfaces on the same display (two tests, a preview next to the booth screen)
+// must not tear each other down, so owners count references and the last one terminates.
+std::mutex gDisplayMutex;
+std::map<EGLDisplay, int> gDisplayRefs;
+}  // namespace
+
+EglDisplay::EglDisplay(EGLDisplay d) : display_(d) {
+    std::lock_guard lock(gDisplayMutex);
+    ++gDisplayRefs[d];
+}
+
 void EglDisplay::reset() {
-    if (display_ != EGL_NO_DISPLAY) {
+    if (display_ == EGL_NO_DISPLAY) return;
+    bool last = false;
+    {
+        std::lock_guard lock(gDisplayMutex);
+        last = --gDisplayRefs[display_] == 0;
+        if (last) gDisplayRefs.erase(display_);
+    }
+    if (last) {
         eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglTerminate(display_);
-        display_ = EGL_NO_DISPLAY;
     }
+    display_ = EGL_NO_DISPLAY;
 }
 
 void EglContext::reset() {
@@ -80,7 +117,8 @@ Result<EglDisplay> openPlatformDisplay(EGLenum platform, void* nativeDisplay, co
         eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!getPlatformDisplay) return makeError("EglError", "eglGetPlatformDisplayEXT not found");
     EGLDisplay d = getPlatformDisplay(platform, nativeDisplay, nullptr);
-    if (d == EGL_NO_DISPLAY) return eglFailure(std::string("eglGetPlatformDisplayEXT(") + what + ")");
+    if (d == EGL_NO_DISPLAY)
+        return eglFailure(std::string("eglGetPlatformDisplayEXT(") + what + ")");
     EGLint major = 0, minor = 0;
     if (!eglInitialize(d, &major, &minor))
         return eglFailure(std::string("eglInitialize(") + what + ")");

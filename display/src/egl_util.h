@@ -15,11 +15,12 @@ std::string eglErrorString(EGLint error);
 /// "what failed: EGL_BAD_xxx" for the current eglGetError().
 Error eglFailure(const std::string& what);
 
-/// Owns an initialised EGLDisplay (eglTerminate on destruction).
+/// Shares an initialised EGLDisplay: reference-counted per process, the last owner calls
+/// eglTerminate.
 class EglDisplay {
-public:
+  public:
     EglDisplay() = default;
-    explicit EglDisplay(EGLDisplay d) : display_(d) {}
+    explicit EglDisplay(EGLDisplay d);
     ~EglDisplay() { reset(); }
     EglDisplay(EglDisplay&& o) noexcept : display_(std::exchange(o.display_, EGL_NO_DISPLAY)) {}
     EglDisplay& operator=(EglDisplay&& o) noexcept {
@@ -32,13 +33,13 @@ public:
     EGLDisplay get() const { return display_; }
     void reset();
 
-private:
+  private:
     EGLDisplay display_ = EGL_NO_DISPLAY;
 };
 
 /// Owns an EGLContext of a display (unbinds it if current, then destroys it).
 class EglContext {
-public:
+  public:
     EglContext() = default;
     EglContext(EGLDisplay d, EGLContext c) : display_(d), context_(c) {}
     ~EglContext() { reset(); }
@@ -55,14 +56,14 @@ public:
     EGLContext get() const { return context_; }
     void reset();
 
-private:
+  private:
     EGLDisplay display_ = EGL_NO_DISPLAY;
     EGLContext context_ = EGL_NO_CONTEXT;
 };
 
 /// Owns an EGLSurface (window or pbuffer).
 class EglSurface {
-public:
+  public:
     EglSurface() = default;
     EglSurface(EGLDisplay d, EGLSurface s) : display_(d), surface_(s) {}
     ~EglSurface() { reset(); }
@@ -79,7 +80,7 @@ public:
     EGLSurface get() const { return surface_; }
     void reset();
 
-private:
+  private:
     EGLDisplay display_ = EGL_NO_DISPLAY;
     EGLSurface surface_ = EGL_NO_SURFACE;
 };

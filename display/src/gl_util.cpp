@@ -89,12 +89,23 @@ std::string glErrors() {
     for (GLenum e; (e = glGetError()) != GL_NO_ERROR;) {
         if (!out.empty()) out += ", ";
         switch (e) {
-            case GL_INVALID_ENUM: out += "GL_INVALID_ENUM"; break;
-            case GL_INVALID_VALUE: out += "GL_INVALID_VALUE"; break;
-            case GL_INVALID_OPERATION: out += "GL_INVALID_OPERATION"; break;
-            case GL_OUT_OF_MEMORY: out += "GL_OUT_OF_MEMORY"; break;
-            case GL_INVALID_FRAMEBUFFER_OPERATION: out += "GL_INVALID_FRAMEBUFFER_OPERATION"; break;
-            default: out += "GL error " + std::to_string(e);
+            case GL_INVALID_ENUM:
+                out += "GL_INVALID_ENUM";
+                break;
+            case GL_INVALID_VALUE:
+                out += "GL_INVALID_VALUE";
+                break;
+            case GL_INVALID_OPERATION:
+                out += "GL_INVALID_OPERATION";
+                break;
+            case GL_OUT_OF_MEMORY:
+                out += "GL_OUT_OF_MEMORY";
+                break;
+            case GL_INVALID_FRAMEBUFFER_OPERATION:
+                out += "GL_INVALID_FRAMEBUFFER_OPERATION";
+                break;
+            default:
+                out += "GL error " + std::to_string(e);
         }
     }
     return out;
@@ -137,7 +148,8 @@ pipeline::core::Image8 readPixelsRgb(int width, int height) {
     pipeline::core::Image8 out(width, height, 3);
     for (int y = 0; y < height; ++y) {
         // GL rows start at the bottom; images at the top.
-        const std::uint8_t* src = rgba.data() + static_cast<std::size_t>(height - 1 - y) * width * 4;
+        const std::uint8_t* src =
+            rgba.data() + static_cast<std::size_t>(height - 1 - y) * width * 4;
         std::uint8_t* dst = out.row(y);
         for (int x = 0; x < width; ++x)
             for (int k = 0; k < 3; ++k) dst[x * 3 + k] = src[x * 4 + k];

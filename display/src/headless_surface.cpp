@@ -13,7 +13,7 @@ namespace headbooth::display::detail {
 namespace {
 
 class HeadlessSurface final : public Surface {
-public:
+  public:
     HeadlessSurface(EglDisplay display, EglSurface pbuffer, EglContext context, int w, int h)
         : display_(std::move(display)),
           pbuffer_(std::move(pbuffer)),
@@ -52,7 +52,7 @@ public:
         return {};
     }
 
-private:
+  private:
     EglDisplay display_;
     EglSurface pbuffer_;
     EglContext context_;
@@ -75,8 +75,8 @@ Result<std::unique_ptr<Surface>> createHeadlessSurface(const SurfaceOptions& opt
     EGLConfig config = nullptr;
     const bool surfaceless = hasExtension(clientExt, "EGL_MESA_platform_surfaceless");
     if (surfaceless) {
-        auto d = openPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY,
-                                     "surfaceless");
+        auto d =
+            openPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, "surfaceless");
         if (!d) return d.error();
         display = std::move(*d);
         const EGLint attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_SURFACE_TYPE, 0,
@@ -91,10 +91,17 @@ Result<std::unique_ptr<Surface>> createHeadlessSurface(const SurfaceOptions& opt
             return eglFailure("no EGL surfaceless platform and eglInitialize(default display)");
         display = EglDisplay(d);
         if (!eglBindAPI(EGL_OPENGL_ES_API)) return eglFailure("eglBindAPI");
-        const EGLint attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_SURFACE_TYPE,
-                                  EGL_PBUFFER_BIT,     EGL_RED_SIZE,       8,
-                                  EGL_GREEN_SIZE,      8,                  EGL_BLUE_SIZE,
-                                  8,                   EGL_NONE};
+        const EGLint attribs[] = {EGL_RENDERABLE_TYPE,
+                                  EGL_OPENGL_ES3_BIT,
+                                  EGL_SURFACE_TYPE,
+                                  EGL_PBUFFER_BIT,
+                                  EGL_RED_SIZE,
+                                  8,
+                                  EGL_GREEN_SIZE,
+                                  8,
+                                  EGL_BLUE_SIZE,
+                                  8,
+                                  EGL_NONE};
         EGLint n = 0;
         if (!eglChooseConfig(display.get(), attribs, &config, 1, &n) || n == 0)
             return makeError("EglError", "no EGL config for an OpenGL ES 3 pbuffer");
@@ -107,9 +114,8 @@ Result<std::unique_ptr<Surface>> createHeadlessSurface(const SurfaceOptions& opt
     if (!context) return context.error();
     if (!eglMakeCurrent(display.get(), pbuffer.get(), pbuffer.get(), context->get()))
         return eglFailure("eglMakeCurrent(headless)");
-    auto surface = std::make_unique<HeadlessSurface>(std::move(display), std::move(pbuffer),
-                                                     std::move(*context), options.width,
-                                                     options.height);
+    auto surface = std::make_unique<HeadlessSurface>(
+        std::move(display), std::move(pbuffer), std::move(*context), options.width, options.height);
     if (auto r = surface->init(); !r) return r.error();
     return std::unique_ptr<Surface>(std::move(surface));
 }

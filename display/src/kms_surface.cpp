@@ -34,7 +34,7 @@ namespace headbooth::display::detail {
 namespace {
 
 class UniqueFd {
-public:
+  public:
     UniqueFd() = default;
     explicit UniqueFd(int fd) : fd_(fd) {}
     ~UniqueFd() { reset(); }
@@ -52,7 +52,7 @@ public:
         fd_ = -1;
     }
 
-private:
+  private:
     int fd_ = -1;
 };
 
@@ -217,8 +217,7 @@ Result<Output> findOutput(const SurfaceOptions& options) {
             return out;
         }
     }
-    if (!anyOpened)
-        return makeError("NoDrmDevice", "no usable DRM device" + tried);
+    if (!anyOpened) return makeError("NoDrmDevice", "no usable DRM device" + tried);
     return makeError("NoDisplay",
                      std::string("no connected display") +
                          (options.connector.empty() ? "" : " on connector " + options.connector) +
@@ -226,14 +225,14 @@ Result<Output> findOutput(const SurfaceOptions& options) {
 }
 
 class KmsSurface final : public Surface {
-public:
+  public:
     explicit KmsSurface(Output out) : out_(std::move(out)) {}
 
     ~KmsSurface() override {
         if (saved_) {
             std::uint32_t conn = out_.connectorId;
-            drmModeSetCrtc(out_.fd.get(), saved_->crtc_id, saved_->buffer_id, saved_->x,
-                           saved_->y, &conn, 1, &saved_->mode);
+            drmModeSetCrtc(out_.fd.get(), saved_->crtc_id, saved_->buffer_id, saved_->x, saved_->y,
+                           &conn, 1, &saved_->mode);
         }
         if (gbmSurface_) {
             if (current_) gbm_surface_release_buffer(gbmSurface_.get(), current_);
@@ -247,7 +246,8 @@ public:
         const int fd = out_.fd.get();
         saved_.reset(drmModeGetCrtc(fd, out_.crtcId));
         gbmDevice_.reset(gbm_create_device(fd));
-        if (!gbmDevice_) return makeError("DrmError", "gbm_create_device(" + out_.device + ") failed");
+        if (!gbmDevice_)
+            return makeError("DrmError", "gbm_create_device(" + out_.device + ") failed");
         const auto w = out_.mode.hdisplay, h = out_.mode.vdisplay;
         gbmSurface_.reset(gbm_surface_create(gbmDevice_.get(), w, h, GBM_FORMAT_XRGB8888,
                                              GBM_BO_USE_SCANOUT | GBM_BO_USE_RENDERING));
@@ -258,9 +258,17 @@ public:
         eglDisplay_ = std::move(*d);
         // The config's native visual must match the GBM surface format.
         EGLint count = 0;
-        const EGLint attribs[] = {EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_RENDERABLE_TYPE,
-                                  EGL_OPENGL_ES3_BIT, EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8,
-                                  EGL_BLUE_SIZE, 8, EGL_NONE};
+        const EGLint attribs[] = {EGL_SURFACE_TYPE,
+                                  EGL_WINDOW_BIT,
+                                  EGL_RENDERABLE_TYPE,
+                                  EGL_OPENGL_ES3_BIT,
+                                  EGL_RED_SIZE,
+                                  8,
+                                  EGL_GREEN_SIZE,
+                                  8,
+                                  EGL_BLUE_SIZE,
+                                  8,
+                                  EGL_NONE};
         eglChooseConfig(eglDisplay_.get(), attribs, nullptr, 0, &count);
         std::vector<EGLConfig> configs(static_cast<std::size_t>(std::max(count, 0)));
         eglChooseConfig(eglDisplay_.get(), attribs, configs.data(), count, &count);
@@ -275,8 +283,8 @@ public:
         }
         if (!config) return makeError("EglError", "no EGL config matches GBM_FORMAT_XRGB8888");
         EGLSurface s = eglCreateWindowSurface(
-            eglDisplay_.get(), config,
-            reinterpret_cast<EGLNativeWindowType>(gbmSurface_.get()), nullptr);
+            eglDisplay_.get(), config, reinterpret_cast<EGLNativeWindowType>(gbmSurface_.get()),
+            nullptr);
         if (s == EGL_NO_SURFACE) return eglFailure("eglCreateWindowSurface(gbm)");
         eglSurface_ = EglSurface(eglDisplay_.get(), s);
         auto ctx = createGles3Context(eglDisplay_.get(), config);
@@ -328,7 +336,8 @@ public:
             const int err = errno;
             gbm_surface_release_buffer(gbmSurface_.get(), pending_);
             pending_ = nullptr;
-            return makeError("DrmError", std::string("drmModePageFlip failed: ") + std::strerror(err));
+            return makeError("DrmError",
+                             std::string("drmModePageFlip failed: ") + std::strerror(err));
         }
         drmEventContext ev{};
         ev.version = 2;
@@ -338,8 +347,9 @@ public:
         while (!flipDone_) {
             pollfd p{fd, POLLIN, 0};
             const int r = ::poll(&p, 1, 1000);  // a flip takes one refresh; 1 s means trouble
-            if (r == 0) return makeError("Timeout", "page flip on " + out_.connector +
-                                                        " did not complete within 1 s");
+            if (r == 0)
+                return makeError("Timeout",
+                                 "page flip on " + out_.connector + " did not complete within 1 s");
             if (r < 0) {
                 if (errno == EINTR) continue;
                 return makeError("DrmError", std::string("poll(drm): ") + std::strerror(errno));
@@ -352,7 +362,7 @@ public:
         return {};
     }
 
-private:
+  private:
     Output out_;  // owns the DRM fd: declared first, destroyed last
     CrtcPtr saved_;
     GbmDevicePtr gbmDevice_;

@@ -22,10 +22,14 @@ using namespace detail;
 
 const char* toString(Shading s) {
     switch (s) {
-        case Shading::Unlit: return "unlit";
-        case Shading::Phong: return "phong";
-        case Shading::Normalmap: return "normalmap";
-        case Shading::Tsd: return "tsd";
+        case Shading::Unlit:
+            return "unlit";
+        case Shading::Phong:
+            return "phong";
+        case Shading::Normalmap:
+            return "normalmap";
+        case Shading::Tsd:
+            return "tsd";
     }
     return "?";
 }
@@ -39,12 +43,18 @@ Result<Shading> parseShading(std::string_view name) {
 
 const char* toString(ScreenKind k) {
     switch (k) {
-        case ScreenKind::Idle: return "idle";
-        case ScreenKind::Countdown: return "countdown";
-        case ScreenKind::Capturing: return "capturing";
-        case ScreenKind::Processing: return "processing";
-        case ScreenKind::Result: return "result";
-        case ScreenKind::Error: return "error";
+        case ScreenKind::Idle:
+            return "idle";
+        case ScreenKind::Countdown:
+            return "countdown";
+        case ScreenKind::Capturing:
+            return "capturing";
+        case ScreenKind::Processing:
+            return "processing";
+        case ScreenKind::Result:
+            return "result";
+        case ScreenKind::Error:
+            return "error";
     }
     return "?";
 }
@@ -74,7 +84,8 @@ Image8 normalMapFromAlbedo(const Image8& albedo) {
             Eigen::Vector3f n(-du, -dv, 1.0f);
             n.normalize();
             for (int k = 0; k < 3; ++k)
-                out.at(x, y, k) = static_cast<std::uint8_t>(std::lround((n[k] * 0.5f + 0.5f) * 255));
+                out.at(x, y, k) =
+                    static_cast<std::uint8_t>(std::lround((n[k] * 0.5f + 0.5f) * 255));
         }
     return out;
 }
@@ -88,7 +99,8 @@ struct GpuMesh {
 /// Interleaved position, normal, uv, tangent (xyz + handedness); tangents from the UV layout
 /// (dP/du accumulated per vertex, Gram–Schmidt against the normal).
 Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
-    if (auto r = input.validate(); !r) return makeError("BadModel", what + ": " + r.error().message);
+    if (auto r = input.validate(); !r)
+        return makeError("BadModel", what + ": " + r.error().message);
     if (input.uvs.size() != input.vertexCount())
         return makeError("BadModel", what + " has no UVs (the renderer needs a texture layout)");
     Mesh mesh = input;
@@ -117,9 +129,18 @@ Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
         if (t.squaredNorm() < 1e-20f) t = nn.unitOrthogonal();
         t.normalize();
         const float w = nn.cross(t).dot(bit[i]) < 0 ? -1.0f : 1.0f;
-        const float a[12] = {mesh.positions[i].x(), mesh.positions[i].y(), mesh.positions[i].z(),
-                             nn.x(), nn.y(), nn.z(), mesh.uvs[i].x(), mesh.uvs[i].y(),
-                             t.x(), t.y(), t.z(), w};
+        const float a[12] = {mesh.positions[i].x(),
+                             mesh.positions[i].y(),
+                             mesh.positions[i].z(),
+                             nn.x(),
+                             nn.y(),
+                             nn.z(),
+                             mesh.uvs[i].x(),
+                             mesh.uvs[i].y(),
+                             t.x(),
+                             t.y(),
+                             t.z(),
+                             w};
         v.insert(v.end(), a, a + 12);
     }
     std::vector<std::uint32_t> idx;
@@ -292,7 +313,8 @@ Result<void> Renderer::Impl::init() {
         {&unlit, "unlit", "#define UNLIT\n"},
         {&phong, "phong", ""},
         {&normalmap, "normalmap", "#define NORMAL_MAP\n"},
-        {&tsdIrradiance, "tsd-irradiance", "#define UV_SPACE\n#define IRRADIANCE\n#define NORMAL_MAP\n"},
+        {&tsdIrradiance, "tsd-irradiance",
+         "#define UV_SPACE\n#define IRRADIANCE\n#define NORMAL_MAP\n"},
         {&tsdComposite, "tsd-composite", "#define TSD_COMPOSITE\n#define NORMAL_MAP\n"},
     };
     for (const auto& v : variants) {
@@ -301,7 +323,8 @@ Result<void> Renderer::Impl::init() {
         *v.out = std::move(*p);
     }
     const std::string fsVs = std::string(shaders::kVersion) + shaders::kFullscreenVs;
-    const std::string b1 = std::string(shaders::kVersion) + "#define BLUR_FIRST\n" + shaders::kBlurFs;
+    const std::string b1 =
+        std::string(shaders::kVersion) + "#define BLUR_FIRST\n" + shaders::kBlurFs;
     const std::string b2 = std::string(shaders::kVersion) + shaders::kBlurFs;
     auto p1 = buildProgram("tsd-blur-1", fsVs.c_str(), b1.c_str());
     if (!p1) return p1.error();
@@ -380,7 +403,8 @@ void Renderer::Impl::ensureFrameTarget(int w, int h) {
     glBindRenderbuffer(GL_RENDERBUFFER, msDepth.get());
     glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
     glBindFramebuffer(GL_FRAMEBUFFER, msFbo.get());
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msColour.get());
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                              msColour.get());
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msDepth.get());
     msWidth = w;
     msHeight = h;
@@ -397,9 +421,11 @@ Result<void> Renderer::Impl::ensureTsdTargets() {
             t.tex[i] = genTexture();
             glBindTexture(GL_TEXTURE_2D, t.tex[i].get());
             if (floatTargets)
-                glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, s, s, 0, GL_RGBA, GL_HALF_FLOAT, nullptr);
+                glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, s, s, 0, GL_RGBA, GL_HALF_FLOAT,
+                             nullptr);
             else
-                glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s, s, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+                glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s, s, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                             nullptr);
             glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
             glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
             glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
@@ -585,7 +611,8 @@ Result<void> Renderer::Impl::drawHead(int w, int h, double angle) {
     const Eigen::Matrix4f model = rigid(v);
     const double dist = (v.t + v.R * bounds.centre().cast<double>()).z();
     const double r = 0.5 * bounds.size().norm();
-    const Eigen::Matrix4f proj = projection(v, float(std::max(1.0, dist - 1.5 * r)), float(dist + 1.5 * r));
+    const Eigen::Matrix4f proj =
+        projection(v, float(std::max(1.0, dist - 1.5 * r)), float(dist + 1.5 * r));
     const Shading s = options.shading;
     if (s == Shading::Tsd) {
         if (auto res = ensureTsdTargets(); !res) return res;
@@ -652,8 +679,9 @@ void Renderer::Impl::text(int w, int h, Font& f, const std::string& s, int px, f
     std::vector<float> d;
     d.reserve(quads.size() * 24);
     for (const auto& q : quads) {
-        const float a[24] = {q.x0, q.y0, q.u0, q.v0, q.x1, q.y0, q.u1, q.v0, q.x1, q.y1, q.u1, q.v1,
-                             q.x0, q.y0, q.u0, q.v0, q.x1, q.y1, q.u1, q.v1, q.x0, q.y1, q.u0, q.v1};
+        const float a[24] = {q.x0, q.y0, q.u0, q.v0, q.x1, q.y0, q.u1, q.v0,
+                             q.x1, q.y1, q.u1, q.v1, q.x0, q.y0, q.u0, q.v0,
+                             q.x1, q.y1, q.u1, q.v1, q.x0, q.y1, q.u0, q.v1};
         d.insert(d.end(), a, a + 24);
     }
     glEnable(GL_BLEND);
@@ -689,8 +717,9 @@ Renderer::~Renderer() = default;
 
 Result<std::unique_ptr<Renderer>> Renderer::create(const RendererOptions& options) {
     if (eglGetCurrentContext() == EGL_NO_CONTEXT)
-        return makeError("NoContext", "Renderer::create needs a current EGL context (create a "
-                                      "display surface first)");
+        return makeError("NoContext",
+                         "Renderer::create needs a current EGL context (create a "
+                         "display surface first)");
     auto impl = std::make_unique<Impl>();
     impl->options = options;
     if (auto r = impl->init(); !r) return r.error();
@@ -713,18 +742,17 @@ Result<void> Renderer::setModel(const HeadModel& model) {
                              ? uploadImage(model.eyeTextures[i], true)
                              : GlTexture());
     }
-    if (!model.normalMap.empty() && (model.normalMap.width != model.texture.width ||
-                                     model.normalMap.height != model.texture.height ||
-                                     model.normalMap.channels < 3))
-        return makeError("BadModel", "model '" + model.name +
-                                         "' normal map must be RGB and the texture's size");
+    if (!model.normalMap.empty() &&
+        (model.normalMap.width != model.texture.width ||
+         model.normalMap.height != model.texture.height || model.normalMap.channels < 3))
+        return makeError(
+            "BadModel", "model '" + model.name + "' normal map must be RGB and the texture's size");
     m.head = std::move(*head);
     m.eyes = std::move(eyes);
     m.eyeTextures = std::move(eyeTex);
     m.albedo = uploadImage(model.texture, true);
-    m.normalMap = uploadImage(model.normalMap.empty() ? normalMapFromAlbedo(model.texture)
-                                                      : model.normalMap,
-                              true);
+    m.normalMap = uploadImage(
+        model.normalMap.empty() ? normalMapFromAlbedo(model.texture) : model.normalMap, true);
     m.bounds = pipeline::core::bounds(model.mesh);
     const Eigen::Vector3f c = m.bounds.centre();
     m.radiusXZ = 0;
@@ -743,11 +771,21 @@ void Renderer::clearModel() {
     impl_->eyeTextures.clear();
 }
 
-bool Renderer::hasModel() const { return impl_->hasModel; }
-void Renderer::setShading(Shading s) { impl_->options.shading = s; }
-Shading Renderer::shading() const { return impl_->options.shading; }
-void Renderer::setTexts(const ScreenTexts& t) { impl_->options.texts = t; }
-int Renderer::msaaSamples() const { return impl_->samples; }
+bool Renderer::hasModel() const {
+    return impl_->hasModel;
+}
+void Renderer::setShading(Shading s) {
+    impl_->options.shading = s;
+}
+Shading Renderer::shading() const {
+    return impl_->options.shading;
+}
+void Renderer::setTexts(const ScreenTexts& t) {
+    impl_->options.texts = t;
+}
+int Renderer::msaaSamples() const {
+    return impl_->samples;
+}
 
 void Renderer::setPreview(const Image8& frame) {
     Impl& m = *impl_;
@@ -793,7 +831,8 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
     const int w = target.width, h = target.height;
     const float s = float(h) / 720.0f;  // layouts are designed for 1280×720 and scale with height
     const ScreenTexts& t = m.options.texts;
-    const Eigen::Vector4f white(1, 1, 1, 1), soft(0.78f, 0.8f, 0.84f, 1), accent(1.0f, 0.72f, 0.3f, 1);
+    const Eigen::Vector4f white(1, 1, 1, 1), soft(0.78f, 0.8f, 0.84f, 1),
+        accent(1.0f, 0.72f, 0.3f, 1);
     const float maxW = 0.86f * w;
     auto px = [&](float size) { return std::max(8, int(std::lround(size * s))); };
 

@@ -19,7 +19,8 @@ std::vector<char32_t> decodeUtf8(std::string_view s) {
             continue;
         }
         char32_t cp = len == 1 ? c : c & (0x7F >> len);
-        for (int k = 1; k < len; ++k) cp = (cp << 6) | (static_cast<unsigned char>(s[i + k]) & 0x3F);
+        for (int k = 1; k < len; ++k)
+            cp = (cp << 6) | (static_cast<unsigned char>(s[i + k]) & 0x3F);
         out.push_back(cp);
         i += len;
     }
@@ -182,7 +183,8 @@ std::vector<std::string> Font::wrap(std::string_view text, int px, float maxWidt
         while (i <= para.size()) {
             std::size_t sp = para.find(' ', i);
             std::string_view word = para.substr(i, sp == std::string_view::npos ? sp : sp - i);
-            std::string candidate = line.empty() ? std::string(word) : line + " " + std::string(word);
+            std::string candidate =
+                line.empty() ? std::string(word) : line + " " + std::string(word);
             if (!line.empty() && measure(candidate, px) > maxWidth) {
                 lines.push_back(line);
                 line = std::string(word);

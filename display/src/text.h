@@ -24,7 +24,7 @@ struct GlyphQuad {
 std::vector<char32_t> decodeUtf8(std::string_view s);
 
 class Font {
-public:
+  public:
     static Result<std::unique_ptr<Font>> load(const std::string& path);
     ~Font();
     Font(const Font&) = delete;
@@ -38,12 +38,12 @@ public:
                   std::vector<GlyphQuad>& out);
     /// Splits into lines no wider than maxWidth (breaking at spaces; explicit '\n' kept).
     std::vector<std::string> wrap(std::string_view text, int pixelSize, float maxWidth);
-    float ascender(int pixelSize);   ///< pixels above the baseline
+    float ascender(int pixelSize);  ///< pixels above the baseline
     float lineHeight(int pixelSize);
 
     struct Impl;
 
-private:
+  private:
     explicit Font(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };

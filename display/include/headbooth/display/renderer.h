@@ -64,8 +64,8 @@ struct RendererOptions {
     TurntableOptions turntable;
     TsdOptions tsd;
     Eigen::Vector3f background{0.08f, 0.09f, 0.11f};  ///< clear colour, sRGB 0..1
-    std::string fontPath;      ///< empty: DejaVuSans (fonts-dejavu-core)
-    std::string boldFontPath;  ///< empty: DejaVuSans-Bold
+    std::string fontPath;                             ///< empty: DejaVuSans (fonts-dejavu-core)
+    std::string boldFontPath;                         ///< empty: DejaVuSans-Bold
     bool mirrorPreview = true;  ///< idle/countdown preview shown like a mirror
     ScreenTexts texts;
 };
@@ -78,7 +78,7 @@ struct RenderTarget {
 };
 
 class Renderer {
-public:
+  public:
     /// Compiles every shader (the error carries the GL info log), loads the fonts.
     static Result<std::unique_ptr<Renderer>> create(const RendererOptions& options);
     ~Renderer();
@@ -114,7 +114,7 @@ public:
 
     struct Impl;
 
-private:
+  private:
     explicit Renderer(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };

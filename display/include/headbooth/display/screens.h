@@ -14,12 +14,12 @@ const char* toString(ScreenKind kind);
 /// The screen to show and its live data.
 struct Screen {
     ScreenKind kind = ScreenKind::Idle;
-    int countdown = 3;           ///< Countdown: the number shown (3, 2, 1)
-    std::string stage;           ///< Processing: pipeline stage ("detect", "fit", "texture", ...)
-    double progress = 0.0;       ///< Processing: overall fraction done, 0..1
-    std::string sessionId;       ///< Result: the session's short id shown to the visitor
-    std::string errorCode;       ///< Error: Error::code, selects ScreenTexts::errors
-    std::string errorDetail;     ///< Error: operator detail, shown small at the bottom
+    int countdown = 3;        ///< Countdown: the number shown (3, 2, 1)
+    std::string stage;        ///< Processing: pipeline stage ("detect", "fit", "texture", ...)
+    double progress = 0.0;    ///< Processing: overall fraction done, 0..1
+    std::string sessionId;    ///< Result: the session's short id shown to the visitor
+    std::string errorCode;    ///< Error: Error::code, selects ScreenTexts::errors
+    std::string errorDetail;  ///< Error: operator detail, shown small at the bottom
 };
 
 /// A visitor-facing error: what happened, what to do.
@@ -53,13 +53,14 @@ struct ScreenTexts {
         {"NoFlash",
          {"The flash didn't fire.", "Please press again. If it happens again, call staff."}},
         {"Timeout",
-         {"A camera didn't answer in time.", "Please press again. If it happens again, call staff."}},
+         {"A camera didn't answer in time.",
+          "Please press again. If it happens again, call staff."}},
     };
     /// Processing: visitor-facing label per pipeline stage; unknown stages show their name.
     std::map<std::string, std::string> stages = {
-        {"detect", "Finding your face"},    {"register", "Lining up the photos"},
-        {"fit", "Shaping your head"},       {"texture", "Painting your skin"},
-        {"export", "Saving your head"},     {"render", "Almost there"},
+        {"detect", "Finding your face"}, {"register", "Lining up the photos"},
+        {"fit", "Shaping your head"},    {"texture", "Painting your skin"},
+        {"export", "Saving your head"},  {"render", "Almost there"},
     };
 };
 

@@ -34,7 +34,7 @@ struct SurfaceOptions {
 };
 
 class Surface {
-public:
+  public:
     virtual ~Surface() = default;
     Surface(const Surface&) = delete;
     Surface& operator=(const Surface&) = delete;
@@ -54,7 +54,7 @@ public:
     /// GL_RENDERER string of the context, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
     std::string glRenderer() const;
 
-protected:
+  protected:
     Surface() = default;
 };
 

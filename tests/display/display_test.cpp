@@ -1,0 +1,358 @@
+// Render tests on Mesa llvmpipe (headless EGL): coverage against an analytic sphere and the CPU
+// rasterizer, texture binding and UV orientation, tsd vs phong, turntable rotation, goldens,
+// kms behaviour without a DRM device.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include <gtest/gtest.h>
+
+#include "gl_util.h"
+#include "headbooth/pipeline/core/rasterizer.h"
+#include "render_fixture.h"
+#include "test_scene.h"
+
+using namespace headbooth;
+using namespace headbooth::display;
+using headbooth::pipeline::core::Image8;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kW = 320, kH = 240;
+
+RendererOptions testOptions(Shading s) {
+    RendererOptions o;
+    o.shading = s;
+    o.turntable.tiltDegrees = 0;
+    o.turntable.fill = 0.7;
+    o.background = {0, 0, 0};
+    return o;
+}
+
+bool isBackground(const Image8& img, int x, int y) {
+    return img.at(x, y, 0) == 0 && img.at(x, y, 1) == 0 && img.at(x, y, 2) == 0;
+}
+
+std::size_t coverage(const Image8& img) {
+    std::size_t n = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) n += !isBackground(img, x, y);
+    return n;
+}
+
+Image8 render(test::Gl& gl, Shading s, double angle) {
+    gl.renderer->setShading(s);
+    auto r = gl.renderer->renderHead(test::targetOf(*gl.surface), angle);
+    EXPECT_TRUE(r.ok()) << r.error().message;
+    auto img = gl.surface->readFrame();
+    EXPECT_TRUE(img.ok());
+    // HEADBOOTH_DUMP_DIR=DIR keeps every rendered frame for looking at (docs/display.md).
+    if (const char* dump = std::getenv("HEADBOOTH_DUMP_DIR"); dump && img.ok()) {
+        static int counter = 0;
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        const std::string name = std::string(dump) + "/" + info->name() + "_" +
+                                 std::to_string(counter++) + "_" + toString(s) + ".png";
+        (void)pipeline::core::writeImage(name, *img);
+    }
+    return img.ok() ? std::move(*img) : Image8();
+}
+
+/// Mean colour over a small window.
+Eigen::Vector3f meanAt(const Image8& img, int cx, int cy, int r = 3) {
+    Eigen::Vector3f m = Eigen::Vector3f::Zero();
+    int n = 0;
+    for (int y = cy - r; y <= cy + r; ++y)
+        for (int x = cx - r; x <= cx + r; ++x, ++n)
+            for (int k = 0; k < 3; ++k) m[k] += img.at(x, y, k);
+    return m / float(n);
+}
+
+class Render : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() {
+        gl_ = new test::Gl(test::makeGl(kW, kH, testOptions(Shading::Phong)));
+    }
+    static void TearDownTestSuite() {
+        delete gl_;
+        gl_ = nullptr;
+    }
+    void SetUp() override { ASSERT_TRUE(gl_ && gl_->renderer) << "no headless GL"; }
+    static test::Gl* gl_;
+};
+test::Gl* Render::gl_ = nullptr;
+
+}  // namespace
+
+TEST(Surface, HeadlessRunsOnMesa) {
+    auto gl = test::makeGl(64, 48);
+    ASSERT_TRUE(gl.surface);
+    EXPECT_EQ(gl.surface->width(), 64);
+    EXPECT_EQ(gl.surface->height(), 48);
+    EXPECT_FALSE(gl.surface->glRenderer().empty());
+    auto frame = gl.surface->readFrame();
+    ASSERT_TRUE(frame.ok());
+    EXPECT_EQ(frame->width, 64);
+    EXPECT_EQ(frame->channels, 3);
+}
+
+TEST(Surface, UnknownNameAndBadSizeAreClearErrors) {
+    auto s = createSurface("x11-please", {});
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.error().code, "UnknownSurface");
+    EXPECT_NE(s.error().message.find("headless"), std::string::npos);
+    SurfaceOptions o;
+    o.width = 0;
+    auto b = createSurface("headless", o);
+    ASSERT_FALSE(b.ok());
+    EXPECT_EQ(b.error().code, "BadSize");
+}
+
+// Exercises the kms surface against whatever DRM device exists; skipped when there is none
+// (this container), after checking that the failure is the clear "no DRM device" one.
+TEST(Surface, KmsOnRealDeviceOrClearError) {
+    bool anyCard = false;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator("/dev/dri", ec))
+        anyCard |= e.path().filename().string().rfind("card", 0) == 0;
+    auto s = createSurface("kms", {});
+#ifndef HEADBOOTH_WITH_KMS
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.error().code, "NotBuilt");
+    GTEST_SKIP() << "built without HEADBOOTH_WITH_KMS";
+#endif
+    if (!anyCard) {
+        ASSERT_FALSE(s.ok());
+        EXPECT_EQ(s.error().code, "NoDrmDevice");
+        EXPECT_NE(s.error().message.find("no DRM device"), std::string::npos) << s.error().message;
+        GTEST_SKIP() << "no DRM device: " << s.error().message;
+    }
+    if (!s.ok() && (s.error().code == "NoDisplay" || s.error().code == "DrmError"))
+        GTEST_SKIP() << s.error().code << ": " << s.error().message;
+    ASSERT_TRUE(s.ok()) << s.error().code << ": " << s.error().message;
+    auto r = Renderer::create({});
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    for (int i = 0; i < 3; ++i) {
+        Screen sc;
+        sc.kind = ScreenKind::Countdown;
+        sc.countdown = 3 - i;
+        ASSERT_TRUE((*r)->renderScreen(test::targetOf(**s), sc, 0).ok());
+        auto p = (*s)->present();
+        ASSERT_TRUE(p.ok()) << p.error().message;
+    }
+}
+
+TEST(Shading, NamesRoundTripAndBadNameIsAnError) {
+    for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd})
+        EXPECT_EQ(*parseShading(toString(s)), s);
+    auto bad = parseShading("raytraced");
+    ASSERT_FALSE(bad.ok());
+    EXPECT_NE(bad.error().message.find("raytraced"), std::string::npos);
+}
+
+TEST(ShaderBuild, CompileErrorCarriesTheInfoLog) {
+    auto gl = test::makeGl(8, 8);
+    ASSERT_TRUE(gl.surface);
+    auto p =
+        detail::buildProgram("broken", "#version 300 es\nvoid main() { gl_Position = vec4(0.0); }",
+                             "#version 300 es\nprecision highp float;\nout vec4 o;\n"
+                             "void main() { o = undefinedThing; }");
+    ASSERT_FALSE(p.ok());
+    EXPECT_EQ(p.error().code, "ShaderError");
+    EXPECT_NE(p.error().message.find("broken"), std::string::npos);
+    EXPECT_NE(p.error().message.find("undefinedThing"), std::string::npos) << p.error().message;
+}
+
+TEST_F(Render, NoModelIsAnError) {
+    gl_->renderer->clearModel();
+    auto r = gl_->renderer->renderHead(test::targetOf(*gl_->surface), 0);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, "NoModel");
+}
+
+TEST_F(Render, ModelWithoutUvsIsRejected) {
+    auto m = test::sphereModel(test::quadrantTexture(64));
+    m.mesh.uvs.clear();
+    auto r = gl_->renderer->setModel(m);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, "BadModel");
+    EXPECT_NE(r.error().message.find("UV"), std::string::npos);
+}
+
+// Every shading mode covers the sphere's analytic silhouette: a sphere of radius r at distance d
+// is seen under the half-angle asin(r/d), a circle of radius f·r/sqrt(d² − r²) pixels.
+TEST_F(Render, EveryModeCoversTheAnalyticSphereArea) {
+    ASSERT_TRUE(gl_->renderer->setModel(test::sphereModel(test::skinTexture(256))).ok());
+    const auto v = gl_->renderer->headView(kW, kH, 0);
+    const double d = v.t.z(), r = 100.0;
+    const double rho = v.fy * r / std::sqrt(d * d - r * r);
+    const double expected = 3.14159265358979 * rho * rho;
+    for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd}) {
+        const Image8 img = render(*gl_, s, 0);
+        const double got = double(coverage(img));
+        EXPECT_NEAR(got / expected, 1.0, 0.05) << toString(s) << ": " << got << " vs " << expected;
+    }
+}
+
+// Same camera on the CPU rasterizer (core/rasterizer.h): the GL silhouette matches it.
+TEST_F(Render, SilhouetteMatchesTheCpuRasterizer) {
+    const auto model = test::sphereModel(test::skinTexture(256));
+    ASSERT_TRUE(gl_->renderer->setModel(model).ok());
+    for (double angle : {0.0, 40.0}) {
+        const auto view = gl_->renderer->headView(kW, kH, angle);
+        const auto buffer = pipeline::core::rasterizeView(model.mesh, view);
+        const Image8 cpu = pipeline::core::silhouette(buffer);
+        const Image8 img = render(*gl_, Shading::Phong, angle);
+        std::size_t both = 0, either = 0;
+        for (int y = 0; y < kH; ++y)
+            for (int x = 0; x < kW; ++x) {
+                const bool a = cpu.at(x, y) > 0, b = !isBackground(img, x, y);
+                both += a && b;
+                either += a || b;
+            }
+        ASSERT_GT(either, 0u);
+        EXPECT_GT(double(both) / double(either), 0.98) << "angle " << angle;
+    }
+}
+
+// Colours come from the texture, in the right place: top of the atlas (v > 0.5) at the top of
+// the head, u > 0.5 (+X, the subject's left) on the right of the image. Fails if the texture is
+// not bound or the rows are uploaded the wrong way up.
+TEST_F(Render, UnlitColoursMatchTheTextureAndItsOrientation) {
+    ASSERT_TRUE(gl_->renderer->setModel(test::sphereModel(test::quadrantTexture(256))).ok());
+    const Image8 img = render(*gl_, Shading::Unlit, 0);
+    const int cx = kW / 2, cy = kH / 2, o = 30;
+    const Eigen::Vector3f tl = meanAt(img, cx - o, cy - o), tr = meanAt(img, cx + o, cy - o);
+    const Eigen::Vector3f bl = meanAt(img, cx - o, cy + o), br = meanAt(img, cx + o, cy + o);
+    EXPECT_LT((tl - Eigen::Vector3f(200, 40, 40)).norm(), 12) << tl.transpose();
+    EXPECT_LT((tr - Eigen::Vector3f(40, 190, 60)).norm(), 12) << tr.transpose();
+    EXPECT_LT((bl - Eigen::Vector3f(50, 70, 210)).norm(), 12) << bl.transpose();
+    EXPECT_LT((br - Eigen::Vector3f(220, 200, 40)).norm(), 12) << br.transpose();
+}
+
+TEST_F(Render, LitModesKeepTheTextureHue) {
+    ASSERT_TRUE(
+        gl_->renderer
+            ->setModel(test::sphereModel(test::quadrantTexture(256), test::flatNormalMap(256)))
+            .ok());
+    for (Shading s : {Shading::Phong, Shading::Normalmap, Shading::Tsd}) {
+        const Image8 img = render(*gl_, s, 0);
+        const Eigen::Vector3f tl = meanAt(img, kW / 2 - 30, kH / 2 - 30);
+        const Eigen::Vector3f br = meanAt(img, kW / 2 + 30, kH / 2 + 30);
+        EXPECT_GT(tl[0], 1.8f * tl[1]) << toString(s) << " red quadrant " << tl.transpose();
+        EXPECT_GT(br[1], 1.8f * br[2]) << toString(s) << " yellow quadrant " << br.transpose();
+        EXPECT_GT(tl[0], 60) << toString(s) << " lit, not black";
+    }
+}
+
+// tsd blurs the irradiance with red widest: against phong (same lights, flat normal map) the
+// difference is largest in red and smooth (no edges of its own).
+TEST_F(Render, TsdDiffersFromPhongMostlyInRedAndSmoothly) {
+    ASSERT_TRUE(
+        gl_->renderer->setModel(test::sphereModel(test::skinTexture(256), test::flatNormalMap(256)))
+            .ok());
+    const Image8 p = render(*gl_, Shading::Phong, 0);
+    const Image8 t = render(*gl_, Shading::Tsd, 0);
+    Eigen::Vector3d diff = Eigen::Vector3d::Zero();
+    double maxLaplacian = 0;
+    std::size_t n = 0;
+    for (int y = 2; y < kH - 2; ++y)
+        for (int x = 2; x < kW - 2; ++x) {
+            bool inside = true;
+            for (int dy = -2; dy <= 2; ++dy)
+                for (int dx = -2; dx <= 2; ++dx) inside &= !isBackground(p, x + dx, y + dy);
+            if (!inside) continue;
+            ++n;
+            for (int k = 0; k < 3; ++k)
+                diff[k] += std::abs(int(t.at(x, y, k)) - int(p.at(x, y, k)));
+            auto dr = [&](int xx, int yy) { return double(t.at(xx, yy, 0)) - p.at(xx, yy, 0); };
+            const double lap =
+                std::abs(dr(x - 2, y) + dr(x + 2, y) + dr(x, y - 2) + dr(x, y + 2) - 4 * dr(x, y));
+            maxLaplacian = std::max(maxLaplacian, lap);
+        }
+    ASSERT_GT(n, 1000u);
+    diff /= double(n);
+    EXPECT_GT(diff[0], 0.1) << "tsd should change red visibly";
+    std::cout << "mean |tsd - phong| per channel " << diff.transpose() << ", max laplacian "
+              << maxLaplacian << "\n";
+    EXPECT_GT(diff[0], 1.3 * diff[1]) << diff.transpose();
+    EXPECT_GT(diff[1], diff[2]) << diff.transpose();
+    EXPECT_LT(maxLaplacian, 12.0) << "difference must be smooth";
+}
+
+// With a bumpy normal map, tsd softens the bumps' shading — red the most.
+TEST_F(Render, TsdSoftensNormalMapDetailRedMost) {
+    ASSERT_TRUE(gl_->renderer
+                    ->setModel(test::sphereModel(test::skinTexture(256), test::bumpyNormalMap(256)))
+                    .ok());
+    const Image8 nm = render(*gl_, Shading::Normalmap, 0);
+    const Image8 t = render(*gl_, Shading::Tsd, 0);
+    auto detail = [&](const Image8& img, int k) {
+        double e = 0;
+        for (int y = kH / 2 - 40; y < kH / 2 + 40; ++y)
+            for (int x = kW / 2 - 40; x < kW / 2 + 40; ++x)
+                e += std::abs(double(img.at(x + 1, y, k)) - img.at(x, y, k));
+        return e;
+    };
+    const double redRatio = detail(t, 0) / detail(nm, 0);
+    const double blueRatio = detail(t, 2) / detail(nm, 2);
+    EXPECT_LT(redRatio, 0.7) << "red bumps not softened";
+    EXPECT_LT(redRatio, blueRatio) << redRatio << " vs " << blueRatio;
+}
+
+// Successive turntable frames rotate: the red quadrant (u < 0.5, the subject's right) moves
+// right (towards +X on screen) as the face turns towards +X, and shrinks as it turns away.
+TEST_F(Render, SuccessiveFramesRotate) {
+    ASSERT_TRUE(gl_->renderer->setModel(test::sphereModel(test::quadrantTexture(256))).ok());
+    double lastX = -1;
+    for (double angle : {-30.0, 0.0, 30.0}) {
+        const Image8 img = render(*gl_, Shading::Unlit, angle);
+        double sx = 0, n = 0;
+        for (int y = 0; y < kH; ++y)
+            for (int x = 0; x < kW; ++x)
+                if (img.at(x, y, 0) > 150 && img.at(x, y, 1) < 80) {
+                    sx += x;
+                    n += 1;
+                }
+        ASSERT_GT(n, 50) << "angle " << angle;
+        const double mx = sx / n;
+        if (lastX >= 0) {
+            EXPECT_GT(mx, lastX + 5) << "angle " << angle;
+        }
+        lastX = mx;
+    }
+    EXPECT_NEAR(gl_->renderer->angleAt(2.0), 60.0, 1e-9);  // 30°/s default
+}
+
+// Golden images, one per mode; regenerate deliberately with HEADBOOTH_UPDATE_GOLDENS=1.
+TEST_F(Render, MatchesGoldens) {
+    ASSERT_TRUE(
+        gl_->renderer
+            ->setModel(test::sphereModel(test::quadrantTexture(128), test::bumpyNormalMap(128)))
+            .ok());
+    const fs::path dir = fs::path(HEADBOOTH_SOURCE_DIR) / "tests/display/golden";
+    const bool update = std::getenv("HEADBOOTH_UPDATE_GOLDENS") != nullptr;
+    for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd}) {
+        const Image8 img = render(*gl_, s, 30);
+        const std::string path = (dir / (std::string("sphere_") + toString(s) + ".png")).string();
+        if (update) {
+            ASSERT_TRUE(pipeline::core::writeImage(path, img).ok());
+            continue;
+        }
+        auto golden = pipeline::core::readImage(path);
+        ASSERT_TRUE(golden.ok()) << path << ": " << golden.error().message
+                                 << " (HEADBOOTH_UPDATE_GOLDENS=1 to create)";
+        ASSERT_EQ(golden->width, img.width);
+        ASSERT_EQ(golden->height, img.height);
+        double sum = 0;
+        std::size_t bad = 0;
+        for (std::size_t i = 0; i < img.data.size(); ++i) {
+            const int d = std::abs(int(img.data[i]) - int(golden->data[i]));
+            sum += d;
+            bad += d > 24;
+        }
+        EXPECT_LT(sum / double(img.data.size()), 1.5) << toString(s);
+        EXPECT_LT(double(bad) / double(img.data.size()), 0.005) << toString(s);
+    }
+}

@@ -134,6 +134,12 @@ void DisplayThread::Impl::run() {
         const double t = std::chrono::duration<double>(Clock::now() - screenSince).count();
         const RenderTarget target{s.framebuffer(), s.width(), s.height()};
         if (auto res = r.renderScreen(target, screen, t); !res) fail(res.error());
+        {
+            // Before fulfilling captures, so a caller who got the frame sees matching stats.
+            std::lock_guard lock(mutex);
+            stats.screen = screen.kind;
+            stats.hasModel = static_cast<bool>(model);
+        }
         if (!wanted.empty()) {
             auto frame = s.readFrame();
             for (auto& p : wanted) p.set_value(frame);
@@ -145,8 +151,6 @@ void DisplayThread::Impl::run() {
         const double window = std::chrono::duration<double>(lastFrame - fpsWindow).count();
         std::lock_guard lock(mutex);
         ++stats.framesDrawn;
-        stats.screen = screen.kind;
-        stats.hasModel = static_cast<bool>(model);
         if (window >= 1.0) {
             stats.fps = double(fpsFrames) / window;
             fpsFrames = 0;

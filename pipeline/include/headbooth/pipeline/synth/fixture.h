@@ -1,0 +1,64 @@
+#pragma once
+// `headbooth fixtures synth`: writes a synthetic ground-truth fixture directory in the format of
+// docs/fixtures.md (the shared fixture contract): front/profile photographs with flash + ambient
+// light, ambient-only frames, a recorded capture sequence per camera, the ground-truth mesh,
+// texture, silhouettes, landmarks and cameras in fixture.json.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/core/mesh.h"
+#include "headbooth/pipeline/core/view.h"
+#include "headbooth/pipeline/synth/person.h"
+#include "headbooth/result.h"
+
+namespace headbooth::pipeline::synth {
+
+struct FixtureOptions {
+    std::uint64_t seed = 1;
+    int width = 1600;  ///< both at least kMinImageSize
+    int height = 1200;
+    core::Projection camera = core::Projection::Orthographic;
+    core::ProfileSide profileSide = core::ProfileSide::Left;
+    bool bothProfiles = false;  ///< also render the other side (profile_alt)
+    int jpegQuality = 0;        ///< 0: PNG images; 1..100: JPEG at that quality
+    bool force = false;         ///< allow a non-empty output directory (files are overwritten)
+    int textureSize = 2048;
+    int supersample = 2;
+    int threads = 0;
+};
+
+inline constexpr int kMinImageSize = 256;
+
+/// Checks sizes and quality; errors "BadSize", "BadQuality".
+Result<void> validate(const FixtureOptions& options);
+
+/// The cameras of a fixture for a person mesh: front, profile and (with bothProfiles)
+/// profile_alt. Orthographic: px/mm so that vertex–menton fills ~62 % of the image height;
+/// pinhole: 1 m from the head with the focal length giving the same scale at the head centre.
+/// Each camera gets a small seeded roll, offset and scale change, as a real rig would.
+std::vector<core::View> fixtureViews(const TemplateSource& source, const core::Mesh& person,
+                                     const FixtureOptions& options);
+
+/// Ground-truth 2D landmarks of the 68 front points in `view` (the jaw line 0–16 resampled
+/// along the projected jaw contour), pixel coordinates.
+std::vector<Eigen::Vector2d> frontLandmarks(const TemplateSource& source, const core::Mesh& person,
+                                            const core::View& view);
+
+/// What writeFixture produced (also written to fixture.json).
+struct FixtureSummary {
+    std::string dir;
+    std::vector<std::string> files;  ///< relative paths, in writing order
+    nlohmann::json fixture;          ///< the content of fixture.json
+};
+
+/// Generates and writes the fixture into `dir` (created if missing). Errors: "BadSize",
+/// "BadQuality", "OutputNotEmpty" (unless options.force), "WriteFailed", or an export error.
+Result<FixtureSummary> writeFixture(const TemplateSource& source, const FixtureOptions& options,
+                                    const std::string& dir);
+
+}  // namespace headbooth::pipeline::synth

@@ -2,7 +2,7 @@
 # shapes, the CPU rasterizer and goldens in golden/ (regenerate: HEADBOOTH_UPDATE_GOLDENS=1, see
 # docs/display.md). The kms test skips when no DRM device exists.
 headbooth_add_gtest(NAME test_display
-    SOURCES display_test.cpp screens_test.cpp
+    SOURCES display_test.cpp screens_test.cpp head_test.cpp
     LIBS headbooth::display headbooth::pipeline
     LABELS render)
 target_include_directories(test_display PRIVATE ${CMAKE_SOURCE_DIR}/display/src)

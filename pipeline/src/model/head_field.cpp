@@ -69,9 +69,9 @@ double headField(const V3& p) {
     const V3 q(std::abs(p.x()), p.y(), p.z());  // bilateral features use |x|
 
     // Cranium, forehead and occiput.
-    double d = ellipsoid(q - V3(0, 28, -4), V3(74, 88, 92));
+    double d = ellipsoid(q - V3(0, 28, -1), V3(74, 88, 92));
     d = smin(d, ellipsoid(q - V3(0, 44, 30), V3(64, 60, 61)), 20);
-    d = smin(d, ellipsoid(q - V3(0, 14, -38), V3(64, 62, 60)), 20);
+    d = smin(d, ellipsoid(q - V3(0, 14, -33), V3(64, 62, 60)), 20);
     // Temples are slightly flatter than the ellipsoid: a gentle cut-in above the cheekbones.
     d = smax(d, -ellipsoid(q - V3(86, 26, 40), V3(20, 28, 30)), 14);
 
@@ -84,7 +84,9 @@ double headField(const V3& p) {
     d = smin(d, taperedCapsule(q, V3(50, -82, -6), V3(16, -103, 64), 11, 11), 22);
     d = smin(d, capsule(q, V3(51, -82, -6), V3(56, -30, -10), 12), 18);
     // Symphysis: fills the lower face between the lower lip and the chin.
-    d = smin(d, ellipsoid(q - V3(0, -86, 60), V3(30, 22, 21)), 16);
+    d = smin(d, ellipsoid(q - V3(0, -86, 60), V3(34, 22, 21)), 16);
+    // Lower cheeks (buccal soft tissue) between cheek, jaw and chin.
+    d = smin(d, ellipsoid(q - V3(38, -70, 42), V3(20, 24, 30)), 18);
     d = smin(d, ellipsoid(q - V3(0, -99, 72), V3(21, 15, 18)), 14);
 
     // Neck: elliptic cylinder capped softly inside the head; a short blend keeps the jaw line.
@@ -104,13 +106,15 @@ double headField(const V3& p) {
 
     // Nose: dorsum from nasion to tip, tip, alae, nostrils.
     {
-        double nose = taperedCapsule(q, V3(0, 12, 82), V3(0, -25, 101), 7.5, 9.0);
-        nose = smin(nose, sphere(q - V3(0, -30, 103), 10.5), 5);
+        double nose = taperedCapsule(q, V3(0, 12, 82), V3(0, -25, 99), 7.5, 9.0);
+        nose = smin(nose, sphere(q - V3(0, -30, 100.5), 10.5), 5);
         nose = smin(nose, ellipsoid(q - V3(11, -37, 91), V3(7, 6.5, 8)), 4);
         d = smin(d, nose, 5);
         d = smax(d, -ellipsoid(q - V3(6.5, -41.5, 99), V3(3.5, 2.2, 5.5)), 1.5);
     }
 
+    // Perioral mass (orbicularis oris) under the lips: fills the mouth corners.
+    d = smin(d, ellipsoid(q - V3(0, -63, 68), V3(36, 22, 22)), 12);
     // Upper-lip skin and vermilion, lower lip, mouth slit.
     d = smin(d, ellipsoid(q - V3(0, -51, 82), V3(27, 12, 13.5)), 8);
     d = smin(d, ellipsoid(q - V3(0, -59, 87), V3(23, 5, 9)), 4);

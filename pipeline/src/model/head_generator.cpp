@@ -43,7 +43,9 @@ double outermostHit(const V3& o, const V3& d, double rMax) {
     double f = headField(o + r * d);
     while (f >= 0 && r > 0) {
         prev = r;
-        r = std::max(0.0, r - std::clamp(0.6 * f, 0.05, 8.0));
+        // F is only a rough distance bound near thin subtractions (mouth slit, nostrils):
+        // take short steps once near the head.
+        r = std::max(0.0, r - std::clamp(0.5 * f, 0.05, r > 150 ? 8.0 : 1.0));
         f = headField(o + r * d);
     }
     double lo = r, hi = prev;  // F(lo) < 0 ≤ F(hi)
@@ -266,12 +268,13 @@ core::Mesh gridToMesh(const GridMesh& g) {
 
 Eigen::Vector3d castFront(double x, double y) {
     // First crossing along −Z from z = +250 (the surface a front camera sees at (x, y)).
-    const V3 o(x, y, 250.0), d(0, 0, -1);
+    // Fixed 0.2 mm steps: robust against the field's poor distance bound in thin gaps.
+    const V3 o(x, y, 140.0), d(0, 0, -1);
     double r = 0, prev = 0;
     double f = headField(o);
-    while (f >= 0 && r < 500) {
+    while (f >= 0 && r < 400) {
         prev = r;
-        r += std::clamp(0.6 * f, 0.05, 8.0);
+        r += 0.2;
         f = headField(o + r * d);
     }
     double lo = prev, hi = r;  // F(lo) ≥ 0 > F(hi)

@@ -1,15 +1,493 @@
 #include "headbooth/pipeline/model/head_template.h"
 
-#include <mutex>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
 
+#include "head_field.h"
 #include "head_generator.h"
 
 namespace headbooth::pipeline::model {
+
+namespace {
+
+using detail::GridMesh;
+using V3 = Eigen::Vector3d;
+using V2 = Eigen::Vector2d;
+
+// ---------------------------------------------------------------------------------------------
+// Landmark targets of the built-in head, in front-view coordinates (x, y) of the head frame, mm.
+// They follow the iBUG-68 annotation habits (dlib's shape predictor): eye points on the lid
+// margins, brow points along the brow's upper-middle line, 27–30 evenly from nasion to the nose
+// tip, 31–35 along the nostril base, mouth points on the vermilion border and the lip contact
+// line. Subject's right is −X (image left in the front view), so 0, 17, 36, 48 have x < 0.
+
+V2 eyeTarget(double t, bool upper, bool subjectLeft) {
+    V2 p = detail::eyeMargin(t, upper);
+    if (!subjectLeft) p.x() = -p.x();
+    return p;
+}
+
+std::array<V2, kFrontLandmarkCount> frontTargets() {
+    std::array<V2, kFrontLandmarkCount> p{};
+    // 17–21 right brow outer→inner; 22–26 left brow inner→outer.
+    const V2 brow[5] = {{50, 14}, {43, 19}, {34, 21.5}, {25, 21}, {15, 18.5}};
+    for (int i = 0; i < 5; ++i) {
+        p[17 + i] = V2(-brow[i].x(), brow[i].y());
+        p[26 - i] = brow[i];
+    }
+    // 27–30 nose bridge (nasion → tip), 31–35 nostril base.
+    p[27] = {0, 9};
+    p[28] = {0, -3.5};
+    p[29] = {0, -16};
+    p[30] = {0, -29};
+    p[31] = {-13, -40};
+    p[32] = {-6.5, -42.5};
+    p[33] = {0, -43.5};
+    p[34] = {6.5, -42.5};
+    p[35] = {13, -40};
+    // Eyes: t = −1 inner corner, +1 outer corner of the fissure (detail::eyeMargin).
+    const double c = 0.96, m = 0.35;
+    p[36] = eyeTarget(c, true, false);
+    p[37] = eyeTarget(m, true, false);
+    p[38] = eyeTarget(-m, true, false);
+    p[39] = eyeTarget(-c, true, false);
+    p[40] = eyeTarget(-m, false, false);
+    p[41] = eyeTarget(m, false, false);
+    p[42] = eyeTarget(-c, true, true);
+    p[43] = eyeTarget(-m, true, true);
+    p[44] = eyeTarget(m, true, true);
+    p[45] = eyeTarget(c, true, true);
+    p[46] = eyeTarget(m, false, true);
+    p[47] = eyeTarget(-m, false, true);
+    // Outer lips 48–59 (from the right corner, over the upper lip, back along the lower lip).
+    const double my = detail::kMouthY, mw = detail::kMouthHalfWidth - 0.5;
+    p[48] = {-mw, my};
+    p[49] = {-16, -60.5};
+    p[50] = {-7, -57.5};
+    p[51] = {0, -58.5};
+    p[52] = {7, -57.5};
+    p[53] = {16, -60.5};
+    p[54] = {mw, my};
+    p[55] = {16, -72};
+    p[56] = {7.5, -75};
+    p[57] = {0, -76};
+    p[58] = {-7.5, -75};
+    p[59] = {-16, -72};
+    // Inner lips 60–67 on the contact line (closed mouth).
+    p[60] = {-(mw - 2), my};
+    p[61] = {-11, my + 0.5};
+    p[62] = {0, my + 0.5};
+    p[63] = {11, my + 0.5};
+    p[64] = {mw - 2, my};
+    p[65] = {11, my - 0.5};
+    p[66] = {0, my - 0.5};
+    p[67] = {-11, my - 0.5};
+    return p;
+}
+
+// Jaw-line heights for 0–7 (mirrored to 16–9); 8 is the menton.
+constexpr double kJawLevels[8] = {0, -17, -34, -50, -65, -79, -92, -104};
+
+struct FeatureDef {
+    const char* name;
+    const char* parent;
+    V3 centre;
+    V3 extent;
+    std::vector<std::string> landmarks;
+};
+
+std::vector<std::string> range(int a, int b) {
+    std::vector<std::string> out;
+    for (int i = a; i <= b; ++i) out.push_back(std::to_string(i));
+    return out;
+}
+
+// Seed 2's hierarchical tree (Fig. 4): the head centre as root, main features as children and
+// their parts below them. Regions: full weight inside the `extent` ellipsoid, smooth falloff to
+// zero at twice the extent.
+std::vector<FeatureDef> featureDefs() {
+    const double ex = detail::kEyeX;
+    std::vector<FeatureDef> f = {
+        {"head", "", {0, 0, 0}, {0, 0, 0}, {}},
+        {"forehead", "head", {0, 55, 72}, {50, 22, 30}, {}},
+        {"right_brow", "head", {-33, 19, 86}, {21, 6, 12}, range(17, 21)},
+        {"left_brow", "head", {33, 19, 86}, {21, 6, 12}, range(22, 26)},
+        {"right_eye", "head", {-ex, 0, 70}, {16, 8, 14}, range(36, 41)},
+        {"right_eye.upper_lid", "right_eye", {-ex, 4, 74}, {15, 3, 7}, {"37", "38"}},
+        {"right_eye.lower_lid", "right_eye", {-ex, -4, 74}, {15, 3, 7}, {"40", "41"}},
+        {"right_eye.inner_corner", "right_eye", {-16.5, 0, 72}, {4, 4, 7}, {"39"}},
+        {"right_eye.outer_corner", "right_eye", {-46.5, 1, 66}, {4, 4, 8}, {"36"}},
+        {"left_eye", "head", {ex, 0, 70}, {16, 8, 14}, range(42, 47)},
+        {"left_eye.upper_lid", "left_eye", {ex, 4, 74}, {15, 3, 7}, {"43", "44"}},
+        {"left_eye.lower_lid", "left_eye", {ex, -4, 74}, {15, 3, 7}, {"46", "47"}},
+        {"left_eye.inner_corner", "left_eye", {16.5, 0, 72}, {4, 4, 7}, {"42"}},
+        {"left_eye.outer_corner", "left_eye", {46.5, 1, 66}, {4, 4, 8}, {"45"}},
+        {"nose", "head", {0, -18, 98}, {15, 27, 18}, range(27, 35)},
+        {"nose.bridge", "nose", {0, -3, 95}, {8, 14, 10}, {"27", "28", "29", "nasion"}},
+        {"nose.tip", "nose", {0, -30, 108}, {10, 8, 10}, {"30", "pronasale"}},
+        {"nose.right_ala", "nose", {-12, -38, 90}, {7, 6, 8}, {"31", "32"}},
+        {"nose.left_ala", "nose", {12, -38, 90}, {7, 6, 8}, {"34", "35"}},
+        {"mouth", "head", {0, -66, 90}, {27, 12, 12}, range(48, 67)},
+        {"mouth.upper_lip", "mouth", {0, -59, 92}, {25, 6, 8}, {"labrale_superius"}},
+        {"mouth.lower_lip", "mouth", {0, -72, 91}, {23, 6, 8}, {"labrale_inferius"}},
+        {"mouth.right_corner", "mouth", {-25, -66, 86}, {4, 4, 6}, {"48", "60"}},
+        {"mouth.left_corner", "mouth", {25, -66, 86}, {4, 4, 6}, {"54", "64"}},
+        {"chin", "head", {0, -102, 78}, {22, 14, 18}, {"8", "pogonion", "menton"}},
+        {"jaw", "head", {0, -88, 25}, {60, 22, 60}, range(0, 16)},
+        {"jaw.right", "jaw", {-48, -85, 15}, {14, 22, 35}, range(0, 7)},
+        {"jaw.left", "jaw", {48, -85, 15}, {14, 22, 35}, range(9, 16)},
+        {"right_ear", "head", {-74, -14, -18}, {12, 32, 20}, {"tragus_right"}},
+        {"right_ear.helix", "right_ear", {-74, 10, -24}, {10, 10, 14}, {}},
+        {"right_ear.lobe", "right_ear", {-72, -40, -14}, {8, 8, 9}, {}},
+        {"right_ear.tragus", "right_ear", {-74, -14, -2}, {5, 5, 5}, {"tragus_right"}},
+        {"left_ear", "head", {74, -14, -18}, {12, 32, 20}, {"tragus_left"}},
+        {"left_ear.helix", "left_ear", {74, 10, -24}, {10, 10, 14}, {}},
+        {"left_ear.lobe", "left_ear", {72, -40, -14}, {8, 8, 9}, {}},
+        {"left_ear.tragus", "left_ear", {74, -14, -2}, {5, 5, 5}, {"tragus_left"}},
+        {"right_cheek", "head", {-44, -28, 58}, {18, 22, 22}, {}},
+        {"left_cheek", "head", {44, -28, 58}, {18, 22, 22}, {}},
+    };
+    return f;
+}
+
+float falloff(const V3& p, const V3& c, const V3& extent) {
+    const double e = ((p - c).array() / extent.array()).matrix().norm();
+    if (e <= 1) return 1.0f;
+    if (e >= 2) return 0.0f;
+    const double t = e - 1;
+    return float(1 - t * t * (3 - 2 * t));
+}
+
+// Nearest canonical (welded) vertex to a point.
+std::int32_t nearestVertex(const core::Mesh& m, const std::vector<std::int32_t>& welded,
+                           const V3& p) {
+    std::int32_t best = -1;
+    double bestD = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+        if (welded[i] != std::int32_t(i)) continue;
+        const double d = (m.positions[i].cast<double>() - p).squaredNorm();
+        if (d < bestD) {
+            bestD = d;
+            best = std::int32_t(i);
+        }
+    }
+    return best;
+}
+
+std::int32_t frontVertex(const core::Mesh& m, const std::vector<std::int32_t>& welded,
+                         const V2& xy) {
+    return nearestVertex(m, welded, detail::castFront(xy.x(), xy.y()));
+}
+
+// Ordered vertex chain through 2D front-view targets (sampled every ~0.7 mm), deduplicated.
+std::vector<std::int32_t> frontChain(const core::Mesh& m, const std::vector<std::int32_t>& welded,
+                                     const std::vector<V2>& pts, bool closed) {
+    std::vector<std::int32_t> out;
+    const std::size_t n = pts.size();
+    const std::size_t segs = closed ? n : n - 1;
+    for (std::size_t s = 0; s < segs; ++s) {
+        const V2& a = pts[s];
+        const V2& b = pts[(s + 1) % n];
+        const int steps = std::max(1, int(std::ceil((b - a).norm() / 0.7)));
+        for (int k = 0; k < steps; ++k) {
+            const std::int32_t v = frontVertex(m, welded, a + (b - a) * (double(k) / steps));
+            if (out.empty() || out.back() != v) out.push_back(v);
+        }
+    }
+    if (!closed) {
+        const std::int32_t v = frontVertex(m, welded, pts.back());
+        if (out.empty() || out.back() != v) out.push_back(v);
+    }
+    if (closed && out.size() > 1 && out.front() == out.back()) out.pop_back();
+    return out;
+}
+
+// Outline point of the face (front view) at height y on one side: the non-ear vertex of the
+// front half with the largest |x| in a 3 mm band.
+std::int32_t outlineVertex(const core::Mesh& m, const std::vector<std::int32_t>& welded,
+                           const std::vector<float>& earWeight, double y, bool left) {
+    std::int32_t best = -1;
+    double bestX = -1;
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+        if (welded[i] != std::int32_t(i) || earWeight[i] > 0.02f) continue;
+        const core::Vec3f& p = m.positions[i];
+        if (std::abs(p.y() - y) > 1.5 || p.z() < -10 || (p.x() > 0) != left) continue;
+        if (std::abs(p.x()) > bestX) {
+            bestX = std::abs(p.x());
+            best = std::int32_t(i);
+        }
+    }
+    return best;
+}
+
+// Builds all annotations of the built-in head on its grid.
+void annotate(HeadTemplate& t, const GridMesh& g) {
+    core::Mesh& m = t.mesh;
+    const std::vector<std::int32_t> welded = m.weldedIds();
+    const int n = g.columns, rings = g.rings;
+
+    // Features and weights first: the jaw outline excludes the ears by weight.
+    for (const FeatureDef& d : featureDefs()) {
+        Feature f;
+        f.name = d.name;
+        f.parent = d.parent;
+        f.centre = d.centre.cast<float>();
+        f.extent = d.extent.cast<float>();
+        f.landmarks = d.landmarks;
+        std::vector<float> w(m.vertexCount(), 1.0f);
+        if (!f.parent.empty())
+            for (std::size_t i = 0; i < w.size(); ++i)
+                w[i] = falloff(m.positions[i].cast<double>(), d.centre, d.extent);
+        m.vertexAttributes[f.weightAttribute()] = std::move(w);
+        t.features.push_back(std::move(f));
+    }
+    std::vector<float> earWeight(m.vertexCount());
+    {
+        const auto& l = m.vertexAttributes.at("weight.left_ear");
+        const auto& r = m.vertexAttributes.at("weight.right_ear");
+        for (std::size_t i = 0; i < earWeight.size(); ++i) earWeight[i] = std::max(l[i], r[i]);
+    }
+
+    // Mid-sagittal columns: n/2 (front, X = 0, Z > 0) and 0 (back).
+    const int front = n / 2;
+    auto frontRing = [&](int k) { return g.vertex(k, front); };
+    auto pickFront = [&](double y0, double y1, auto better) {
+        std::int32_t best = -1;
+        for (int k = 0; k < rings; ++k) {
+            const std::int32_t v = frontRing(k);
+            const core::Vec3f& p = m.positions[v];
+            if (p.y() < y0 || p.y() > y1) continue;
+            if (best < 0 || better(p, m.positions[best])) best = v;
+        }
+        return best;
+    };
+    auto maxZ = [](const core::Vec3f& a, const core::Vec3f& b) { return a.z() > b.z(); };
+    auto minZ = [](const core::Vec3f& a, const core::Vec3f& b) { return a.z() < b.z(); };
+    const std::int32_t glabella = pickFront(12, 40, maxZ);
+    const std::int32_t nasion = pickFront(0, m.positions[glabella].y(), minZ);
+    const std::int32_t pronasale = pickFront(-45, 0, maxZ);
+    const std::int32_t subnasale = pickFront(-50, m.positions[pronasale].y() - 5, minZ);
+    const std::int32_t stomion = pickFront(detail::kMouthY - 3, detail::kMouthY + 3, minZ);
+    const std::int32_t labSup =
+        pickFront(m.positions[stomion].y(), m.positions[subnasale].y() - 4, maxZ);
+    const std::int32_t labInf = pickFront(-84, m.positions[stomion].y(), maxZ);
+    const std::int32_t pogonion = pickFront(-112, -88, maxZ);
+    std::int32_t menton = -1;
+    for (int k = 0; k < rings; ++k) {
+        const std::int32_t v = frontRing(k);
+        const core::Vec3f& p = m.positions[v];
+        // Lowest point of the chin: within 25 mm behind the pogonion (the submental line may
+        // keep descending towards the neck further back).
+        if (p.z() > m.positions[pogonion].z() - 25 && p.y() < -80 &&
+            (menton < 0 || p.y() < m.positions[menton].y()))
+            menton = v;
+    }
+    std::int32_t opisthocranion = -1;
+    for (int k = 0; k < rings; ++k) {
+        const std::int32_t v = g.vertex(k, 0);
+        const core::Vec3f& p = m.positions[v];
+        if (p.y() > -40 && (opisthocranion < 0 || p.z() < m.positions[opisthocranion].z()))
+            opisthocranion = v;
+    }
+    const std::int32_t tragusLeft = nearestVertex(m, welded, V3(77, -14, -3));
+    const std::int32_t tragusRight = nearestVertex(m, welded, V3(-77, -14, -3));
+    t.profile = {{"vertex", g.poleVertex(front)},
+                 {"glabella", glabella},
+                 {"nasion", nasion},
+                 {"pronasale", pronasale},
+                 {"subnasale", subnasale},
+                 {"labrale_superius", labSup},
+                 {"stomion", stomion},
+                 {"labrale_inferius", labInf},
+                 {"pogonion", pogonion},
+                 {"menton", menton},
+                 {"opisthocranion", opisthocranion},
+                 {"tragus_left", tragusLeft},
+                 {"tragus_right", tragusRight}};
+    for (auto& [name, v] : t.profile) v = welded[v];
+
+    // Front landmarks: inner points by ray casting the targets; jaw 0–16 on the outline.
+    const auto targets = frontTargets();
+    for (int i = 17; i < kFrontLandmarkCount; ++i)
+        t.front[i].vertex = frontVertex(m, welded, targets[i]);
+    for (int i = 0; i < 8; ++i) {
+        t.front[i] = {outlineVertex(m, welded, earWeight, kJawLevels[i], false), true};
+        t.front[16 - i] = {outlineVertex(m, welded, earWeight, kJawLevels[i], true), true};
+    }
+    t.front[8] = {menton, true};
+
+    // Contours.
+    {
+        Contour c{"profile_line", {}, false};  // front column up, over the crown, back column down
+        for (int k = 0; k < rings; ++k) c.vertices.push_back(g.vertex(k, front));
+        c.vertices.push_back(g.poleVertex(front));
+        for (int k = rings - 1; k >= 0; --k) c.vertices.push_back(g.vertex(k, 0));
+        t.contours.push_back(std::move(c));
+    }
+    auto ringExtreme = [&](int k, auto key) {
+        std::int32_t best = g.vertex(k, 0);
+        for (int j = 0; j < n; ++j)
+            if (key(m.positions[g.vertex(k, j)]) > key(m.positions[best])) best = g.vertex(k, j);
+        return best;
+    };
+    {
+        // Silhouettes seen by the front (extreme ±X per ring) and profile (extreme ±Z) cameras,
+        // from the neck on one side over the crown to the neck on the other.
+        Contour fs{"front_silhouette", {}, false}, ps{"profile_silhouette", {}, false};
+        for (int k = 0; k < rings; ++k) {
+            fs.vertices.push_back(ringExtreme(k, [](const core::Vec3f& p) { return -p.x(); }));
+            ps.vertices.push_back(ringExtreme(k, [](const core::Vec3f& p) { return p.z(); }));
+        }
+        fs.vertices.push_back(g.poleVertex(front));
+        ps.vertices.push_back(g.poleVertex(front));
+        for (int k = rings - 1; k >= 0; --k) {
+            fs.vertices.push_back(ringExtreme(k, [](const core::Vec3f& p) { return p.x(); }));
+            ps.vertices.push_back(ringExtreme(k, [](const core::Vec3f& p) { return -p.z(); }));
+        }
+        for (auto& v : fs.vertices) v = welded[v];
+        for (auto& v : ps.vertices) v = welded[v];
+        t.contours.push_back(std::move(fs));
+        t.contours.push_back(std::move(ps));
+    }
+    {
+        // Jaw line: the face outline from the right ear level through the menton to the left.
+        Contour jaw{"jaw", {}, false};
+        auto add = [&](std::int32_t v) {
+            if (v >= 0 && (jaw.vertices.empty() || jaw.vertices.back() != v))
+                jaw.vertices.push_back(v);
+        };
+        for (double y = 0; y > -108; y -= 2) add(outlineVertex(m, welded, earWeight, y, false));
+        add(menton);
+        for (double y = -106; y <= 0; y += 2) add(outlineVertex(m, welded, earWeight, y, true));
+        t.contours.push_back(std::move(jaw));
+    }
+    auto eyeLoop = [&](bool left) {
+        std::vector<V2> pts;
+        for (int i = 0; i <= 16; ++i) pts.push_back(eyeTarget(-0.97 + 1.94 * i / 16, true, left));
+        for (int i = 15; i >= 1; --i) pts.push_back(eyeTarget(-0.97 + 1.94 * i / 16, false, left));
+        return frontChain(m, welded, pts, true);
+    };
+    t.contours.push_back({"right_eye", eyeLoop(false), true});
+    t.contours.push_back({"left_eye", eyeLoop(true), true});
+    auto chain = [&](int a, int b, bool closed) {
+        std::vector<V2> pts;
+        for (int i = a; i <= b; ++i) pts.push_back(targets[i]);
+        return frontChain(m, welded, pts, closed);
+    };
+    t.contours.push_back({"outer_lips", chain(48, 59, true), true});
+    t.contours.push_back({"inner_lips", chain(60, 67, true), true});
+    t.contours.push_back({"right_brow", chain(17, 21, false), false});
+    t.contours.push_back({"left_brow", chain(22, 26, false), false});
+    t.contours.push_back({"nose_bridge", chain(27, 30, false), false});
+    t.contours.push_back({"nostrils", chain(31, 35, false), false});
+}
+
+}  // namespace
+
+const std::vector<std::string>& profileLandmarkNames() {
+    static const std::vector<std::string> names = {
+        "vertex",           "glabella",    "nasion",           "pronasale", "subnasale",
+        "labrale_superius", "stomion",     "labrale_inferius", "pogonion",  "menton",
+        "opisthocranion",   "tragus_left", "tragus_right"};
+    return names;
+}
+
+std::string frontLandmarkMeaning(int i) {
+    if (i < 0 || i >= kFrontLandmarkCount) return {};
+    if (i < 8) return "jaw line, right side (" + std::to_string(i) + " of 0-7 from ear level down)";
+    if (i == 8) return "jaw line, menton (bottom of the chin)";
+    if (i <= 16)
+        return "jaw line, left side (" + std::to_string(16 - i) + " of 0-7 from ear level down)";
+    static const char* const names[] = {"right brow, outer end",
+                                        "right brow",
+                                        "right brow, middle",
+                                        "right brow",
+                                        "right brow, inner end",
+                                        "left brow, inner end",
+                                        "left brow",
+                                        "left brow, middle",
+                                        "left brow",
+                                        "left brow, outer end",
+                                        "nose bridge, top (nasion)",
+                                        "nose bridge",
+                                        "nose bridge",
+                                        "nose tip (pronasale)",
+                                        "right alar base",
+                                        "right nostril",
+                                        "subnasale (columella base)",
+                                        "left nostril",
+                                        "left alar base",
+                                        "right eye, outer corner",
+                                        "right eye, upper lid outer",
+                                        "right eye, upper lid inner",
+                                        "right eye, inner corner",
+                                        "right eye, lower lid inner",
+                                        "right eye, lower lid outer",
+                                        "left eye, inner corner",
+                                        "left eye, upper lid inner",
+                                        "left eye, upper lid outer",
+                                        "left eye, outer corner",
+                                        "left eye, lower lid outer",
+                                        "left eye, lower lid inner",
+                                        "mouth, right corner",
+                                        "upper lip, right",
+                                        "upper lip, right peak of the bow",
+                                        "upper lip, centre",
+                                        "upper lip, left peak of the bow",
+                                        "upper lip, left",
+                                        "mouth, left corner",
+                                        "lower lip, left",
+                                        "lower lip, left of centre",
+                                        "lower lip, centre",
+                                        "lower lip, right of centre",
+                                        "lower lip, right",
+                                        "inner lips, right corner",
+                                        "upper inner lip, right",
+                                        "upper inner lip, centre",
+                                        "upper inner lip, left",
+                                        "inner lips, left corner",
+                                        "lower inner lip, left",
+                                        "lower inner lip, centre",
+                                        "lower inner lip, right"};
+    return names[i - 17];
+}
+
+std::int32_t HeadTemplate::landmarkVertex(std::string_view name) const {
+    if (!name.empty() &&
+        std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+        const int i = std::stoi(std::string(name));
+        return i < kFrontLandmarkCount ? front[i].vertex : -1;
+    }
+    for (const auto& [n, v] : profile)
+        if (n == name) return v;
+    return -1;
+}
+
+const Contour* HeadTemplate::contour(std::string_view name) const {
+    for (const Contour& c : contours)
+        if (c.name == name) return &c;
+    return nullptr;
+}
+
+const Feature* HeadTemplate::feature(std::string_view name) const {
+    for (const Feature& f : features)
+        if (f.name == name) return &f;
+    return nullptr;
+}
+
+const std::vector<float>* HeadTemplate::weights(std::string_view name) const {
+    auto it = mesh.vertexAttributes.find("weight." + std::string(name));
+    return it == mesh.vertexAttributes.end() ? nullptr : &it->second;
+}
 
 HeadTemplate generateTemplate(const TemplateParams& params) {
     HeadTemplate t;
     const detail::GridMesh grid = detail::generateGrid(params);
     t.mesh = detail::gridToMesh(grid);
+    annotate(t, grid);
     return t;
 }
 

@@ -121,8 +121,13 @@ TEST(Glb, FileFollowsGltfConventions) {
     }
     // Tangents point along +u: at the face centre (u 0.5, front) +u is +X of the head frame.
     const int tan = attrs["TANGENT"];
-    const std::size_t face = (128 / 2) * 129 + 64;  // ring 64, segment 64 of the synthetic grid
+    std::size_t face = 0;  // the vertex at UV (0.5, 0.5): the front of the synthetic head
+    for (std::size_t i = 0; i < mesh.vertexCount(); ++i)
+        if ((mesh.uvs[i] - core::Vec2f(0.5f, 0.5f)).norm() <
+            (mesh.uvs[face] - core::Vec2f(0.5f, 0.5f)).norm())
+            face = i;
     ASSERT_NEAR(mesh.uvs[face].x(), 0.5f, 1e-6);
+    ASSERT_GT(mesh.positions[face].z(), 90.0f);
     EXPECT_GT(g.floatAt(tan, face, 0), 0.99f);
     EXPECT_EQ(g.floatAt(tan, face, 3), 1.0f);
 }
@@ -211,9 +216,10 @@ TEST(Glb, BadMeshesGetTypedErrorsAndNoFile) {
     h.texture.channels = 4;  // data size no longer matches
     expectError(h, "BadTexture");
     h = testHead();
-    h.texture.data.clear();  // width/height set, no pixels: "no texture" is spelt empty()
-    h.texture.width = 0;
-    h.normalMap.width = 7;  // inconsistent
+    h.texture.data.clear();  // claims 512x512 but has no pixels: an empty texture
+    expectError(h, "EmptyTexture");
+    h = testHead();
+    h.normalMap.width = 7;  // buffer no longer matches the size
     expectError(h, "BadTexture");
     h = core::HeadModel{};
     expectError(h, "EmptyMesh");

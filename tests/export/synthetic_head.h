@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "headbooth/pipeline/core/head_model.h"
 
@@ -38,8 +39,21 @@ inline pipeline::core::Mesh syntheticHeadMesh(int segments = 128, int rings = 12
             if (r != 0) m.triangles.emplace_back(a, b, d);          // skip the bottom pole
             if (r != rings - 1) m.triangles.emplace_back(a, d, c);  // skip the top pole
         }
-    m.recomputeNormals();
-    return m;
+    // Drop the two pole vertices no triangle uses (importers drop them too).
+    std::vector<std::int32_t> remap(m.positions.size(), -1);
+    for (const auto& t : m.triangles)
+        for (int k = 0; k < 3; ++k) remap[t[k]] = 0;
+    pipeline::core::Mesh out;
+    for (std::size_t i = 0; i < remap.size(); ++i)
+        if (remap[i] == 0) {
+            remap[i] = static_cast<std::int32_t>(out.positions.size());
+            out.positions.push_back(m.positions[i]);
+            out.uvs.push_back(m.uvs[i]);
+        }
+    for (const auto& t : m.triangles)
+        out.triangles.emplace_back(remap[t[0]], remap[t[1]], remap[t[2]]);
+    out.recomputeNormals();
+    return out;
 }
 
 /// RGB atlas with detail at several scales (so that UV mistakes show up in renders).

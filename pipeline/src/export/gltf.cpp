@@ -40,10 +40,6 @@ struct MeshInput {
     const Image8* normalMap = nullptr;
 };
 
-bool hasPixels(const Image8* img) {
-    return img != nullptr && !img->empty();
-}
-
 // Per-vertex tangents in our UV space (v up): T = ∂P/∂u, B = ∂P/∂v, accumulated per triangle
 // (Lengyel's method), orthogonalised against N; w = sign((N × T)·B). Degenerate UV triangles
 // contribute nothing; vertices left without a tangent get any unit vector perpendicular to N.
@@ -555,15 +551,19 @@ Result<Image8> readTexture(const ReadContext& ctx, int textureIndex, const std::
 
 // ---------------------------------------------------------------------------------------------
 
-Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
-                                            const GlbOptions& options) {
+namespace {
+
+Result<void> checkOptions(const GlbOptions& options) {
     if (!(options.metresPerUnit > 0) || !std::isfinite(options.metresPerUnit))
         return makeError("BadOption", "glb: metresPerUnit must be a positive number");
     if (!(options.roughness >= 0 && options.roughness <= 1) ||
         !(options.metallic >= 0 && options.metallic <= 1))
         return makeError("BadOption", "glb: metallic and roughness must be within 0..1");
-    const std::string name = head.name.empty() ? "head" : head.name;
+    return {};
+}
 
+std::vector<MeshInput> meshInputs(const core::HeadModel& head) {
+    const std::string name = head.name.empty() ? "head" : head.name;
     std::vector<MeshInput> inputs;
     inputs.push_back({name, "head", &head.mesh, &head.texture, &head.normalMap});
     for (std::size_t i = 0; i < head.eyes.size(); ++i) {
@@ -571,19 +571,25 @@ Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
         inputs.push_back(
             {eyeName(name, head.eyes[i], i, head.eyes.size()), "eye", &head.eyes[i], tex, nullptr});
     }
-    for (const auto& in : inputs)
-        if (auto r = checkMesh(in, hasPixels(in.baseColor) || hasPixels(in.normalMap)); !r)
-            return r.error();
+    return inputs;
+}
 
-    // Encode every texture first (the expensive part), base colour and normal map in parallel.
-    struct Encoded {
-        std::optional<std::vector<std::uint8_t>> base, normal;
-    };
-    std::vector<Encoded> encoded(inputs.size());
+// A texture counts as present when it has pixel data or claims a size; encodeTexture then rejects
+// the inconsistent ones ("no texture" is a default-constructed Image8).
+bool present(const Image8* img) {
+    return img != nullptr && (!img->data.empty() || img->width != 0 || img->height != 0);
+}
+
+}  // namespace
+
+Result<EncodedTextures> encodeTextures(const core::HeadModel& head, const GlbOptions& options) {
+    const auto inputs = meshInputs(head);
+    EncodedTextures out;
+    out.eyes.resize(head.eyes.size());
     for (std::size_t i = 0; i < inputs.size(); ++i) {
         const auto& in = inputs[i];
         std::future<Result<std::vector<std::uint8_t>>> normalJob;
-        const bool wantNormal = hasPixels(in.normalMap);
+        const bool wantNormal = present(in.normalMap);
         if (wantNormal) {
             auto job = [&in, &options]() {
                 return encodeTexture(*in.normalMap, options.normalMap, in.name + " normal map");
@@ -591,28 +597,58 @@ Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
             normalJob = std::async(
                 options.parallelEncode ? std::launch::async : std::launch::deferred, job);
         }
-        if (in.baseColor != nullptr && in.baseColor->data.size() > 0) {
+        std::vector<std::uint8_t>& base = i == 0 ? out.baseColor : out.eyes[i - 1];
+        if (present(in.baseColor)) {
             auto r = encodeTexture(*in.baseColor, options.baseColor, in.name + " base colour");
             if (!r) {
                 if (normalJob.valid()) normalJob.wait();
                 return r.error();
             }
-            encoded[i].base = std::move(r.value());
+            base = std::move(r.value());
         }
         if (wantNormal) {
             auto r = normalJob.get();
             if (!r) return r.error();
-            encoded[i].normal = std::move(r.value());
+            out.normalMap = std::move(r.value());
         }
     }
+    return out;
+}
 
+Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
+                                            const EncodedTextures& textures,
+                                            const GlbOptions& options) {
+    if (auto r = checkOptions(options); !r) return r.error();
+    const auto inputs = meshInputs(head);
+    if (!textures.eyes.empty() && textures.eyes.size() != head.eyes.size())
+        return makeError("BadTexture", "glb: " + std::to_string(textures.eyes.size()) +
+                                           " encoded eye textures for " +
+                                           std::to_string(head.eyes.size()) + " eyes");
     GlbBuilder builder(options);
     for (std::size_t i = 0; i < inputs.size(); ++i) {
-        auto r = builder.addMesh(inputs[i], encoded[i].base ? &*encoded[i].base : nullptr,
-                                 encoded[i].normal ? &*encoded[i].normal : nullptr);
-        if (!r) return r.error();
+        const std::vector<std::uint8_t>* base =
+            i == 0 ? &textures.baseColor
+                   : (i - 1 < textures.eyes.size() ? &textures.eyes[i - 1] : nullptr);
+        const std::vector<std::uint8_t>* normal = i == 0 ? &textures.normalMap : nullptr;
+        if (base != nullptr && base->empty()) base = nullptr;
+        if (normal != nullptr && normal->empty()) normal = nullptr;
+        if (auto r = checkMesh(inputs[i], base != nullptr || normal != nullptr); !r)
+            return r.error();
+        if (auto r = builder.addMesh(inputs[i], base, normal); !r) return r.error();
     }
-    return builder.finish(name);
+    return builder.finish(inputs[0].name);
+}
+
+Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
+                                            const GlbOptions& options) {
+    if (auto r = checkOptions(options); !r) return r.error();
+    // Check the meshes before spending time on the textures.
+    for (const auto& in : meshInputs(head))
+        if (auto r = checkMesh(in, present(in.baseColor) || present(in.normalMap)); !r)
+            return r.error();
+    auto textures = encodeTextures(head, options);
+    if (!textures) return textures.error();
+    return encodeGlb(head, textures.value(), options);
 }
 
 Result<void> writeGlb(const std::string& path, const core::HeadModel& head,

@@ -53,6 +53,23 @@ struct GlbOptions {
 Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
                                             const GlbOptions& options = {});
 
+/// Encoded textures of a HeadModel (empty vector: none), in the formats GlbOptions name.
+struct EncodedTextures {
+    std::vector<std::uint8_t> baseColor;
+    std::vector<std::uint8_t> normalMap;
+    std::vector<std::vector<std::uint8_t>> eyes;  ///< one per head.eyes entry
+};
+
+/// The expensive half of encodeGlb: base colour and normal map on two threads when
+/// options.parallelEncode. Same texture errors as encodeGlb.
+Result<EncodedTextures> encodeTextures(const core::HeadModel& head, const GlbOptions& options);
+
+/// The cheap half: builds the .glb around already encoded textures (so that exportHead encodes
+/// each atlas once for .glb, .dae and .obj). Checks the meshes like encodeGlb.
+Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
+                                            const EncodedTextures& textures,
+                                            const GlbOptions& options);
+
 /// encodeGlb, then writes `path` atomically (atomic_file.h). Additional errors: "NotWritable",
 /// "DiskFull", "WriteFailed".
 Result<void> writeGlb(const std::string& path, const core::HeadModel& head,

@@ -1,0 +1,111 @@
+#include "headbooth/pipeline/export/export.h"
+
+#include <algorithm>
+#include <filesystem>
+
+namespace headbooth::pipeline::exporter {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool has(const std::vector<Format>& formats, Format f) {
+    return std::find(formats.begin(), formats.end(), f) != formats.end();
+}
+
+Result<void> checkInput(const core::HeadModel& head) {
+    if (auto r = head.mesh.validate(); !r)
+        return makeError(r.error().code, "head mesh: " + r.error().message);
+    if (head.mesh.uvs.empty())
+        return makeError("MissingUvs", "head mesh: no UVs, so the texture cannot be mapped");
+    if (head.texture.empty() || head.texture.width <= 0 || head.texture.height <= 0)
+        return makeError("EmptyTexture", "head texture: the texture atlas has no pixels");
+    for (std::size_t i = 0; i < head.eyes.size(); ++i)
+        if (auto r = head.eyes[i].validate(); !r)
+            return makeError(r.error().code,
+                             "eye mesh " + std::to_string(i) + ": " + r.error().message);
+    return {};
+}
+
+}  // namespace
+
+Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& directory,
+                                const ExportOptions& options, const FileOps& ops) {
+    if (options.formats.empty()) return makeError("BadOption", "export: no format requested");
+    if (options.baseName.empty() || options.textureBaseName.empty() ||
+        options.baseName.find('/') != std::string::npos ||
+        options.textureBaseName.find('/') != std::string::npos)
+        return makeError("BadOption", "export: base names must be plain, non-empty file names");
+    std::error_code ec;
+    if (!fs::is_directory(directory, ec))
+        return makeError("NotWritable", directory + ": output directory does not exist");
+    if (auto r = checkInput(head); !r) return r.error();
+
+    GlbOptions glb;
+    glb.baseColor = options.texture;
+    glb.normalMap = options.normalMap;
+    glb.metresPerUnit = options.metresPerUnit;
+    glb.roughness = options.roughness;
+    glb.sessionId = options.sessionId;
+    glb.parallelEncode = options.parallelEncode;
+    // Each atlas is encoded once; the .glb embeds the same bytes as texture.jpg.
+    auto textures = encodeTextures(head, glb);
+    if (!textures) return textures.error();
+
+    const fs::path dir(directory);
+    const std::string ext = fileExtension(options.texture.format);
+    const std::string textureFile = options.textureBaseName + ext;
+    std::vector<std::string> eyeFiles;
+    for (std::size_t i = 0; i < head.eyes.size(); ++i)
+        eyeFiles.push_back(!textures->eyes[i].empty()
+                               ? options.textureBaseName + "_eye_" + std::to_string(i) + ext
+                               : std::string());
+
+    AtomicFileSet staged(ops);
+    ExportResult result;
+    auto stage = [&](const std::string& name, const std::uint8_t* data,
+                     std::size_t size) -> Result<void> {
+        const std::string path = (dir / name).string();
+        if (auto r = staged.add(path, data, size); !r) return r;
+        result.files.push_back(path);
+        return {};
+    };
+    const bool interchange = has(options.formats, Format::Dae) || has(options.formats, Format::Obj);
+    if (interchange) {  // textures first: a reader that sees head.dae finds its texture
+        if (auto r = stage(textureFile, textures->baseColor.data(), textures->baseColor.size()); !r)
+            return r.error();
+        for (std::size_t i = 0; i < eyeFiles.size(); ++i)
+            if (!eyeFiles[i].empty())
+                if (auto r = stage(eyeFiles[i], textures->eyes[i].data(), textures->eyes[i].size());
+                    !r)
+                    return r.error();
+    }
+    for (Format f : {Format::Obj, Format::Dae}) {
+        if (!has(options.formats, f)) continue;
+        auto files = encodeInterchange(head, f, options.baseName, textureFile, eyeFiles, options);
+        if (!files) return files.error();
+        // OBJ: head.mtl sorts before head.obj — the material is in place before the model.
+        std::sort(files->begin(), files->end(), [](const auto& a, const auto& b) {
+            const bool am =
+                a.first.size() > 4 && a.first.compare(a.first.size() - 4, 4, ".mtl") == 0;
+            const bool bm =
+                b.first.size() > 4 && b.first.compare(b.first.size() - 4, 4, ".mtl") == 0;
+            return am != bm ? am : a.first < b.first;
+        });
+        for (const auto& [name, bytes] : *files)
+            if (auto r =
+                    stage(name, reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+                !r)
+                return r.error();
+    }
+    if (has(options.formats, Format::Glb)) {
+        auto bytes = encodeGlb(head, textures.value(), glb);
+        if (!bytes) return bytes.error();
+        if (auto r = stage(options.baseName + ".glb", bytes->data(), bytes->size()); !r)
+            return r.error();
+    }
+    if (auto r = staged.commit(); !r) return r.error();
+    return result;
+}
+
+}  // namespace headbooth::pipeline::exporter

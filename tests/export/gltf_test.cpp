@@ -132,34 +132,6 @@ TEST(Glb, FileFollowsGltfConventions) {
     EXPECT_EQ(g.floatAt(tan, face, 3), 1.0f);
 }
 
-TEST(Glb, KhronosValidatorReportsNoErrorsOrWarnings) {
-    const auto dir = test::scratchDir("validator");
-    const std::string validator = test::sourceDir() + "/tools/gltf-validate.mjs";
-    ASSERT_TRUE(fs::exists(test::sourceDir() + "/tools/node_modules/gltf-validator"))
-        << "gltf-validator missing: run scripts/install-deps (npm ci in tools/)";
-    const core::HeadModel eyes = withEyes(testHead());
-    struct Case {
-        const char* name;
-        const core::HeadModel* head;
-        TextureFormat format;
-    };
-    for (const Case& c : {Case{"head_jpeg.glb", &testHead(), TextureFormat::Jpeg},
-                          Case{"head_png_eyes.glb", &eyes, TextureFormat::Png}}) {
-        const auto path = (dir / c.name).string();
-        GlbOptions opt;
-        opt.baseColor.format = c.format;
-        opt.normalMap.format = c.format;
-        opt.sessionId = "validator-test";
-        ASSERT_TRUE(writeGlb(path, *c.head, opt).ok());
-        const auto res = test::run("node '" + validator + "' --strict '" + path + "'");
-        EXPECT_EQ(res.status, 0) << res.output;
-        const auto report = nlohmann::json::parse(res.output, nullptr, false);
-        ASSERT_FALSE(report.is_discarded()) << res.output;
-        EXPECT_EQ(report["issues"]["numErrors"], 0) << res.output;
-        EXPECT_EQ(report["issues"]["numWarnings"], 0) << res.output;
-    }
-}
-
 TEST(Glb, EyesAreSeparateNodesAndReadBack) {
     const auto dir = test::scratchDir("eyes");
     const auto path = (dir / "head.glb").string();

@@ -2,11 +2,14 @@
 // behind Blender's and many engines' importers) for re-import.
 #include <gtest/gtest.h>
 
+#include <cerrno>
+
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
 
 #include "headbooth/pipeline/export/export.h"
+#include "headbooth/pipeline/model/head_template.h"
 #include "synthetic_head.h"
 #include "test_util.h"
 
@@ -17,8 +20,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The template head (pipeline/model) with a synthetic atlas.
 const core::HeadModel& testHead() {
-    static const core::HeadModel head = test::syntheticHead(256);
+    static const core::HeadModel head = [] {
+        core::HeadModel h;
+        h.name = "interchange_test";
+        h.mesh = model::builtinTemplate().mesh;
+        h.mesh.vertexAttributes.clear();
+        h.texture = test::syntheticTexture(256);
+        h.normalMap = test::syntheticNormalMap(256);
+        return h;
+    }();
     return head;
 }
 

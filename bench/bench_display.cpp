@@ -1,17 +1,15 @@
 // Frames per second of the turntable at 1280×720 per shading mode, headless on whatever EGL
 // driver is present (Mesa llvmpipe on the CI machine; DESIGN.md §11 target: tsd ≥ 30 fps on
-// 2 cores). The model is the synthetic fixture head (built-in template deformed into person 1,
-// 1024² painted albedo, normal map derived from it). A frame is timed to glFinish (present).
+// 2 cores). The model is the built-in template head (pipeline/model) with a 1024² procedurally
+// painted albedo and the normal map derived from it. A frame is timed to glFinish (present).
 #include <map>
 #include <memory>
 
 #include <benchmark/benchmark.h>
 
+#include "../tests/display/test_scene.h"  // template head + procedural albedo, shared with tests
 #include "headbooth/display/renderer.h"
 #include "headbooth/display/surface.h"
-#include "headbooth/pipeline/synth/painter.h"
-#include "headbooth/pipeline/synth/person.h"
-#include "headbooth/pipeline/synth/template_source.h"
 
 namespace {
 
@@ -46,17 +44,7 @@ Scene& scene(int msaa) {
         s.error = renderer.error().message;
         return s;
     }
-    auto source = pipeline::synth::builtinTemplateSource();
-    if (!source) {
-        s.error = source.error().message;
-        return s;
-    }
-    const auto person = pipeline::synth::samplePerson(1);
-    pipeline::core::HeadModel model;
-    model.mesh = pipeline::synth::deformTemplate(*source, person);
-    pipeline::synth::PainterOptions po;
-    po.size = 1024;
-    model.texture = pipeline::synth::paintTexture(*source, person, po);
+    const pipeline::core::HeadModel model = test::templateHead(1024);
     if (auto r = (*renderer)->setModel(model); !r) {
         s.error = r.error().message;
         return s;
@@ -88,8 +76,8 @@ void BM_Turntable(benchmark::State& state) {
         }
         (void)s.surface->present();
     }
-    state.counters["fps"] = benchmark::Counter(double(state.iterations()),
-                                               benchmark::Counter::kIsRate);
+    state.counters["fps"] =
+        benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
     state.counters["triangles"] = double(s.triangles);
     state.SetLabel(std::string(toString(shading)) + ", " + s.renderer->describe());
 }

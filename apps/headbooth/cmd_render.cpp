@@ -69,7 +69,8 @@ int runRender(const RenderArgs& a) {
     std::error_code ec;
     fs::create_directories(a.out, ec);
     if (ec) {
-        std::cerr << "headbooth render: cannot create --out " << a.out << ": " << ec.message() << "\n";
+        std::cerr << "headbooth render: cannot create --out " << a.out << ": " << ec.message()
+                  << "\n";
         return kExitUsage;
     }
 
@@ -154,14 +155,14 @@ int runRender(const RenderArgs& a) {
                 std::copy_n(tile.row(y), std::size_t(tw) * 3,
                             grid.row((v / cols) * th + y) + std::size_t(v % cols) * tw * 3);
         }
-        if (auto wr = pipeline::core::writeImage((fs::path(a.out) / "contact_sheet.png").string(),
-                                                 grid);
+        if (auto wr =
+                pipeline::core::writeImage((fs::path(a.out) / "contact_sheet.png").string(), grid);
             !wr) {
             std::cerr << "headbooth render: " << wr.error().message << "\n";
             return kExitFailed;
         }
-        sheet = {{"file", "contact_sheet.png"}, {"views", views}, {"columns", cols},
-                 {"tile", {tw, th}}};
+        sheet = {
+            {"file", "contact_sheet.png"}, {"views", views}, {"columns", cols}, {"tile", {tw, th}}};
     }
 
     const double fps = a.frames > 0 && renderSeconds > 0 ? a.frames / renderSeconds : 0.0;
@@ -196,16 +197,17 @@ int runRender(const RenderArgs& a) {
         return kExitFailed;
     }
     std::cout << "rendered " << a.frames << " frames " << w << "x" << h << " "
-              << display::toString(*shading) << " at " << fps << " fps (" << r.describe()
-              << ") to " << a.out << "\n";
+              << display::toString(*shading) << " at " << fps << " fps (" << r.describe() << ") to "
+              << a.out << "\n";
     return kExitOk;
 }
 
 const RegisterCommand kRender("render", order::kRender, [](CLI::App& parent, Context& ctx) {
     auto args = std::make_shared<RenderArgs>();
     CLI::App* cmd = parent.add_subcommand(
-        "render", "Render a head model as a headless turntable: PNG frames, render.json (fps), "
-                  "optional contact sheet");
+        "render",
+        "Render a head model as a headless turntable: PNG frames, render.json (fps), "
+        "optional contact sheet");
     cmd->add_option("--model", args->model, "Head model (.glb)")->required();
     cmd->add_option("--out", args->out, "Output directory")->required();
     cmd->add_option("--frames", args->frames, "Frames over one full turn")

@@ -1,6 +1,6 @@
-// The template head (painted procedurally) on every shading mode (issue 8 acceptance 1): it covers the area the
-// CPU rasterizer predicts (± 5 %), its colours come from its texture, and `headbooth render`
-// writes frames, a contact sheet and render.json for it.
+// The template head (painted procedurally) on every shading mode (issue 8 acceptance 1): it covers
+// the area the CPU rasterizer predicts (± 5 %), its colours come from its texture, and `headbooth
+// render` writes frames, a contact sheet and render.json for it.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -23,7 +23,7 @@ namespace {
 constexpr int kW = 320, kH = 240;
 
 class Head : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         RendererOptions o;
         o.background = {0, 0, 0};
@@ -66,7 +66,8 @@ TEST_F(Head, EveryModeCoversTheRasterizedArea) {
     ASSERT_TRUE(gl_->renderer->setModel(*head_).ok());
     for (double angle : {0.0, 90.0}) {
         const auto view = gl_->renderer->headView(kW, kH, angle);
-        const Image8 cpu = pipeline::core::silhouette(pipeline::core::rasterizeView(head_->mesh, view));
+        const Image8 cpu =
+            pipeline::core::silhouette(pipeline::core::rasterizeView(head_->mesh, view));
         std::size_t expected = 0;
         for (auto v : cpu.data) expected += v > 0;
         ASSERT_GT(expected, std::size_t(kW * kH / 10));
@@ -100,10 +101,12 @@ TEST_F(Head, UnlitPixelsAreTheTexture) {
             const auto& t = head_->mesh.triangles[buf.triangleAt(x, y)];
             const auto b = buf.baryAt(x, y);
             const Eigen::Vector2f uv = (1 - b.x() - b.y()) * head_->mesh.uvs[t[0]] +
-                                       b.x() * head_->mesh.uvs[t[1]] + b.y() * head_->mesh.uvs[t[2]];
+                                       b.x() * head_->mesh.uvs[t[1]] +
+                                       b.y() * head_->mesh.uvs[t[2]];
             const int tx = std::clamp(int(uv.x() * tex.width), 0, tex.width - 1);
             const int ty = std::clamp(int((1 - uv.y()) * tex.height), 0, tex.height - 1);
-            for (int k = 0; k < 3; ++k) err += std::abs(int(img.at(x, y, k)) - int(tex.at(tx, ty, k)));
+            for (int k = 0; k < 3; ++k)
+                err += std::abs(int(img.at(x, y, k)) - int(tex.at(tx, ty, k)));
             n += 3;
         }
     ASSERT_GT(n, 3000);
@@ -113,7 +116,8 @@ TEST_F(Head, UnlitPixelsAreTheTexture) {
 TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
     const char* cli = std::getenv("HEADBOOTH_CLI");
     if (!cli || !fs::exists(cli)) GTEST_SKIP() << "HEADBOOTH_CLI not built";
-    const fs::path dir = fs::temp_directory_path() / ("headbooth-render-" + std::to_string(::getpid()));
+    const fs::path dir =
+        fs::temp_directory_path() / ("headbooth-render-" + std::to_string(::getpid()));
     fs::create_directories(dir);
     ASSERT_TRUE(pipeline::exporter::writeGlb((dir / "head.glb").string(), *head_).ok());
     const std::string cmd = std::string(cli) + " render --model " + (dir / "head.glb").string() +

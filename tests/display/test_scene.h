@@ -118,9 +118,9 @@ inline bool insidePolygon(const std::vector<Eigen::Vector2f>& poly, const Eigen:
     bool in = false;
     for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++)
         if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-            p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) /
-                            (poly[j].y() - poly[i].y()) +
-                        poly[i].x())
+            p.x() <
+                (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) +
+                    poly[i].x())
             in = !in;
     return in;
 }
@@ -162,15 +162,18 @@ inline pipeline::core::HeadModel templateHead(int size) {
             if (t >= 0) {
                 const auto& tri = mesh.triangles[std::size_t(t)];
                 const auto b = uv.baryAt(x, y);
-                p = (1 - b.x() - b.y()) * mesh.positions[tri[0]] +
-                    b.x() * mesh.positions[tri[1]] + b.y() * mesh.positions[tri[2]];
+                p = (1 - b.x() - b.y()) * mesh.positions[tri[0]] + b.x() * mesh.positions[tri[1]] +
+                    b.y() * mesh.positions[tri[2]];
             }
             const Eigen::Vector2f q = p.head<2>();
-            const float n = 0.5f + 0.5f * float(std::sin(p.x() * 0.21) * std::sin(p.y() * 0.17));
-            Eigen::Vector3f c(214 - 14 * n, 168 - 12 * n, 142 - 10 * n);  // skin
+            // Soft blotches: incommensurate sines, small amplitude.
+            const float n = 0.5f + 0.25f * float(std::sin(p.x() * 0.13 + p.y() * 0.07) +
+                                                 std::sin(p.y() * 0.11 - p.z() * 0.09));
+            Eigen::Vector3f c(212 - 10 * n, 166 - 9 * n, 140 - 8 * n);
             // Cheeks a little rosier.
-            const float cheek = std::exp(-((std::abs(p.x()) - 38) * (std::abs(p.x()) - 38) +
-                                           (p.y() + 28) * (p.y() + 28)) / 300.0f);
+            const float cheek = std::exp(
+                -((std::abs(p.x()) - 38) * (std::abs(p.x()) - 38) + (p.y() + 28) * (p.y() + 28)) /
+                300.0f);
             c += cheek * Eigen::Vector3f(8, -12, -10) * float(p.z() > 0);
             const bool front = p.z() > eyeFrontZ;
             const float hairline = browY + 38 - 0.004f * p.x() * p.x();
@@ -190,12 +193,13 @@ inline pipeline::core::HeadModel templateHead(int size) {
                     if (!detail::insidePolygon(*eye, q)) continue;
                     const Eigen::Vector3f& pupil = eye == &rightEye ? rightPupil : leftPupil;
                     const float r = (q - pupil.head<2>()).norm();
-                    c = r < 2.2f ? Eigen::Vector3f(20, 15, 12)
+                    c = r < 2.2f   ? Eigen::Vector3f(20, 15, 12)
                         : r < 5.5f ? Eigen::Vector3f(90, 70, 45)
                                    : Eigen::Vector3f(235, 232, 228);
                 }
             }
-            for (int k = 0; k < 3; ++k) img.at(x, y, k) = std::uint8_t(std::clamp(c[k], 0.0f, 255.0f));
+            for (int k = 0; k < 3; ++k)
+                img.at(x, y, k) = std::uint8_t(std::clamp(c[k], 0.0f, 255.0f));
         }
     pipeline::core::HeadModel h;
     h.name = "template";

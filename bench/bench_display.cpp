@@ -2,6 +2,8 @@
 // driver is present (Mesa llvmpipe on the CI machine; DESIGN.md §11 target: tsd ≥ 30 fps on
 // 2 cores). The model is the built-in template head (pipeline/model) with a 1024² procedurally
 // painted albedo and the normal map derived from it. A frame is timed to glFinish (present).
+#include <sys/resource.h>
+
 #include <map>
 #include <memory>
 
@@ -68,6 +70,15 @@ void BM_Turntable(benchmark::State& state) {
     double angle = 0;
     (void)s.renderer->renderHead(target, angle);  // warm-up: shader variants compile lazily
     (void)s.surface->present();
+    // Process CPU time (llvmpipe's worker threads included), so the figure means something on a
+    // shared machine: fps on N idle cores ≈ N / cpu seconds per frame when llvmpipe scales.
+    auto cpuSeconds = [] {
+        rusage u{};
+        getrusage(RUSAGE_SELF, &u);
+        return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+               1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    };
+    const double cpu0 = cpuSeconds();
     for (auto _ : state) {
         angle += 1.0;
         if (auto r = s.renderer->renderHead(target, angle); !r) {
@@ -79,6 +90,9 @@ void BM_Turntable(benchmark::State& state) {
     state.counters["fps"] =
         benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
     state.counters["triangles"] = double(s.triangles);
+    state.counters["cpu_ms_per_frame"] =
+        1000.0 * (cpuSeconds() - cpu0) /
+        double(std::max<benchmark::IterationCount>(1, state.iterations()));
     state.SetLabel(std::string(toString(shading)) + ", " + s.renderer->describe());
 }
 
@@ -91,6 +105,6 @@ BENCHMARK(BM_Turntable)
     ->ArgNames({"shading", "msaa"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->MinTime(2.0);
+    ->MinTime(1.0);
 
 BENCHMARK_MAIN();

@@ -191,6 +191,7 @@ Eigen::Vector2f mmPerUv(const Mesh& mesh) {
 
 struct Uniforms {
     GLint model = -1, proj = -1, albedo = -1, normalMap = -1, irradiance = -1, irrScale = -1;
+    GLint scatter = -1;
     GLint lightDir = -1, lightColor = -1, ambient = -1, specular = -1, shininess = -1;
 };
 
@@ -215,6 +216,7 @@ Result<Program> meshProgram(const std::string& name, const std::string& defines)
     u.normalMap = glGetUniformLocation(id, "uNormalMap");
     u.irradiance = glGetUniformLocation(id, "uIrradiance");
     u.irrScale = glGetUniformLocation(id, "uIrradianceScale");
+    u.scatter = glGetUniformLocation(id, "uScatter");
     u.lightDir = glGetUniformLocation(id, "uLightDir");
     u.lightColor = glGetUniformLocation(id, "uLightColor");
     u.ambient = glGetUniformLocation(id, "uAmbient");
@@ -451,6 +453,8 @@ void Renderer::Impl::drawModel(const Program& p, const Eigen::Matrix4f& model,
     glUniformMatrix4fv(p.u.proj, 1, GL_FALSE, proj.data());
     setLights(p.u);
     glUniform1f(p.u.irrScale, floatTargets ? 1.0f : 0.5f);
+    const Eigen::Vector3f scatter = options.tsd.scatter.cwiseMax(0.0f).cwiseMin(1.0f);
+    glUniform3f(p.u.scatter, scatter.x(), scatter.y(), scatter.z());
     glUniform1i(p.u.albedo, 0);
     glUniform1i(p.u.normalMap, 1);
     glUniform1i(p.u.irradiance, 2);

@@ -81,6 +81,7 @@ in vec4 vTangent;
 uniform sampler2D uAlbedo;
 uniform sampler2D uIrradiance;
 uniform float uIrradianceScale;
+uniform vec3 uScatter;       // tsd: per-channel share of the blurred irradiance
 out vec4 oColor;
 )";
 
@@ -98,7 +99,7 @@ void main() {
   #else
     vec3 albedo = toLinear(texture(uAlbedo, vUv).rgb);
     #if defined(TSD_COMPOSITE)
-    vec3 e = texture(uIrradiance, vUv).rgb / uIrradianceScale;
+    vec3 e = mix(diffuseLight(n), texture(uIrradiance, vUv).rgb / uIrradianceScale, uScatter);
     #else
     vec3 e = diffuseLight(n);
     #endif

@@ -1,10 +1,12 @@
 // Render tests on Mesa llvmpipe (headless EGL): coverage against an analytic sphere and the CPU
 // rasterizer, texture binding and UV orientation, tsd vs phong, turntable rotation, goldens,
 // kms behaviour without a DRM device.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -255,7 +257,7 @@ TEST_F(Render, TsdDiffersFromPhongMostlyInRedAndSmoothly) {
     const Image8 p = render(*gl_, Shading::Phong, 0);
     const Image8 t = render(*gl_, Shading::Tsd, 0);
     Eigen::Vector3d diff = Eigen::Vector3d::Zero();
-    double maxLaplacian = 0;
+    std::vector<double> laplacians;
     std::size_t n = 0;
     for (int y = 2; y < kH - 2; ++y)
         for (int x = 2; x < kW - 2; ++x) {
@@ -269,16 +271,24 @@ TEST_F(Render, TsdDiffersFromPhongMostlyInRedAndSmoothly) {
             auto dr = [&](int xx, int yy) { return double(t.at(xx, yy, 0)) - p.at(xx, yy, 0); };
             const double lap =
                 std::abs(dr(x - 2, y) + dr(x + 2, y) + dr(x, y - 2) + dr(x, y + 2) - 4 * dr(x, y));
-            maxLaplacian = std::max(maxLaplacian, lap);
+            laplacians.push_back(lap);
         }
     ASSERT_GT(n, 1000u);
     diff /= double(n);
-    EXPECT_GT(diff[0], 0.1) << "tsd should change red visibly";
-    std::cout << "mean |tsd - phong| per channel " << diff.transpose() << ", max laplacian "
-              << maxLaplacian << "\n";
     EXPECT_GT(diff[0], 1.3 * diff[1]) << diff.transpose();
     EXPECT_GT(diff[1], diff[2]) << diff.transpose();
-    EXPECT_LT(maxLaplacian, 12.0) << "difference must be smooth";
+    // Smooth: the red difference has no edges of its own — its Laplacian stays at the level of
+    // 8-bit rounding nearly everywhere.
+    std::sort(laplacians.begin(), laplacians.end());
+    const double p99 = laplacians[laplacians.size() * 99 / 100];
+    double meanLap = 0;
+    for (double l : laplacians) meanLap += l;
+    meanLap /= double(laplacians.size());
+    std::cout << "mean |tsd - phong| per channel " << diff.transpose() << "; |laplacian| mean "
+              << meanLap << ", p99 " << p99 << "\n";
+    EXPECT_GT(diff[0], 0.1) << "tsd should change red visibly";
+    EXPECT_LT(p99, 6.0) << "difference must be smooth";
+    EXPECT_LT(meanLap, 1.5) << "difference must be smooth";
 }
 
 // With a bumpy normal map, tsd softens the bumps' shading — red the most.

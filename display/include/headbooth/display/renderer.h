@@ -16,8 +16,9 @@
 //             from the albedo as in seed 2 §3.3: grey as height, x/y differences × 0.01)
 //   tsd       texture-space diffusion (seed 2 §3.4, GPU Gems 3 ch. 14): diffuse irradiance is
 //             rendered into a UV-space target, blurred by separable Gaussians whose widths (mm on
-//             the skin) differ per colour channel — red widest — then multiplied by the albedo;
-//             specular is added unblurred.
+//             the skin) differ per colour channel — red widest — blended per channel with the
+//             sharp irradiance (TsdOptions::scatter), then multiplied by the albedo; specular is
+//             added unblurred.
 //
 // Threading: create and use on the thread whose EGL context is current (the surface's).
 
@@ -51,11 +52,15 @@ struct TurntableOptions {
 };
 
 struct TsdOptions {
-    int atlasSize = 512;  ///< UV-space irradiance target, texels per side
+    int atlasSize = 256;  ///< UV-space irradiance target, texels per side
     /// Gaussian standard deviation on the skin per channel (R, G, B), mm. Red scatters furthest
     /// (GPU Gems 3 ch. 14's skin profile: red ~ several mm, blue well under one).
-    Eigen::Vector3f sigmaMm{2.5f, 1.0f, 0.5f};
-    int taps = 8;  ///< taps each side of the centre per blur pass
+    Eigen::Vector3f sigmaMm{4.0f, 2.0f, 1.2f};
+    /// Per channel, the share of light that scatters (the Gaussian); the rest is the sharp,
+    /// per-pixel irradiance. The diffusion profile is thus (1 − w)·δ + w·G(σ), a two-term
+    /// version of GPU Gems 3's sum of Gaussians; red scatters most.
+    Eigen::Vector3f scatter{0.85f, 0.55f, 0.4f};
+    int taps = 6;  ///< taps each side of the centre per blur pass
 };
 
 struct RendererOptions {

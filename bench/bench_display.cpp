@@ -25,12 +25,13 @@ struct Scene {
     std::size_t triangles = 0;
 };
 
-Scene& scene(int msaa) {
+Scene& scene(int msaa, int atlas) {
     static std::map<int, Scene> scenes;
-    auto it = scenes.find(msaa);
+    const int key = msaa * 100000 + atlas;
+    auto it = scenes.find(key);
     if (it != scenes.end()) return it->second;
     scenes.clear();  // one surface at a time
-    Scene& s = scenes[msaa];
+    Scene& s = scenes[key];
     SurfaceOptions so;
     so.width = 1280;
     so.height = 720;
@@ -41,6 +42,7 @@ Scene& scene(int msaa) {
     }
     RendererOptions ro;
     ro.msaaSamples = msaa;
+    ro.tsd.atlasSize = atlas;
     auto renderer = Renderer::create(ro);
     if (!renderer) {
         s.error = renderer.error().message;
@@ -60,7 +62,7 @@ Scene& scene(int msaa) {
 void BM_Turntable(benchmark::State& state) {
     const auto shading = static_cast<Shading>(state.range(0));
     const int msaa = int(state.range(1));
-    Scene& s = scene(msaa);
+    Scene& s = scene(msaa, int(state.range(2)));
     if (!s.renderer) {
         state.SkipWithError(s.error.c_str());
         return;
@@ -101,8 +103,11 @@ void BM_Turntable(benchmark::State& state) {
 BENCHMARK(BM_Turntable)
     ->ArgsProduct({{int(Shading::Unlit), int(Shading::Phong), int(Shading::Normalmap),
                     int(Shading::Tsd)},
-                   {4, 0}})
-    ->ArgNames({"shading", "msaa"})
+                   {4, 0},
+                   {256}})
+    ->Args({int(Shading::Tsd), 0, 128})
+    ->Args({int(Shading::Tsd), 0, 512})
+    ->ArgNames({"shading", "msaa", "tsd_atlas"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);

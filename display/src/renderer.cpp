@@ -240,8 +240,8 @@ struct Renderer::Impl {
 
     Program unlit, phong, normalmap, tsdIrradiance, tsdComposite;
     GlProgram blurFirst, blurSecond, sprite;
-    GLint blurFirstStep = -1, blurFirstWeights = -1, blurFirstTaps = -1;
-    GLint blurSecondStep = -1, blurSecondWeights = -1, blurSecondTaps = -1;
+    GLint blurFirstStep = -1, blurFirstWeights = -1;
+    GLint blurSecondStep = -1, blurSecondWeights = -1;
     GLint spriteViewport = -1, spriteColor = -1, spriteMode = -1;
     GlVertexArray emptyVao, spriteVao;
     GlBuffer spriteVbo;
@@ -325,9 +325,11 @@ Result<void> Renderer::Impl::init() {
         *v.out = std::move(*p);
     }
     const std::string fsVs = std::string(shaders::kVersion) + shaders::kFullscreenVs;
+    const std::string taps =
+        "#define TAPS " + std::to_string(std::clamp(options.tsd.taps, 1, 16)) + "\n";
     const std::string b1 =
-        std::string(shaders::kVersion) + "#define BLUR_FIRST\n" + shaders::kBlurFs;
-    const std::string b2 = std::string(shaders::kVersion) + shaders::kBlurFs;
+        std::string(shaders::kVersion) + taps + "#define BLUR_FIRST\n" + shaders::kBlurFs;
+    const std::string b2 = std::string(shaders::kVersion) + taps + shaders::kBlurFs;
     auto p1 = buildProgram("tsd-blur-1", fsVs.c_str(), b1.c_str());
     if (!p1) return p1.error();
     auto p2 = buildProgram("tsd-blur-2", fsVs.c_str(), b2.c_str());
@@ -336,10 +338,8 @@ Result<void> Renderer::Impl::init() {
     blurSecond = std::move(*p2);
     blurFirstStep = glGetUniformLocation(blurFirst.get(), "uStep");
     blurFirstWeights = glGetUniformLocation(blurFirst.get(), "uWeights");
-    blurFirstTaps = glGetUniformLocation(blurFirst.get(), "uTaps");
     blurSecondStep = glGetUniformLocation(blurSecond.get(), "uStep");
     blurSecondWeights = glGetUniformLocation(blurSecond.get(), "uWeights");
-    blurSecondTaps = glGetUniformLocation(blurSecond.get(), "uTaps");
     const std::string sv = std::string(shaders::kVersion) + shaders::kSpriteVs;
     const std::string sf = std::string(shaders::kVersion) + shaders::kSpriteFs;
     auto ps = buildProgram("sprite", sv.c_str(), sf.c_str());
@@ -525,8 +525,7 @@ void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
     glBindFramebuffer(GL_FRAMEBUFFER, blurA.fbo.get());
     glUseProgram(blurFirst.get());
     glUniform2f(blurFirstStep, stepMm / mmPerUnit.x(), 0.0f);
-    glUniform3fv(blurFirstWeights, 17, weights);
-    glUniform1i(blurFirstTaps, taps);
+    glUniform3fv(blurFirstWeights, taps + 1, weights);
     glUniform1i(glGetUniformLocation(blurFirst.get(), "uSrc"), 0);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, irr.tex[0].get());
@@ -535,8 +534,7 @@ void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
     glBindFramebuffer(GL_FRAMEBUFFER, blurred.fbo.get());
     glUseProgram(blurSecond.get());
     glUniform2f(blurSecondStep, 0.0f, stepMm / mmPerUnit.y());
-    glUniform3fv(blurSecondWeights, 17, weights);
-    glUniform1i(blurSecondTaps, taps);
+    glUniform3fv(blurSecondWeights, taps + 1, weights);
     glUniform1i(glGetUniformLocation(blurSecond.get(), "uNum"), 0);
     glUniform1i(glGetUniformLocation(blurSecond.get(), "uDen"), 1);
     glActiveTexture(GL_TEXTURE0);

@@ -126,15 +126,15 @@ void main() {
 inline constexpr const char* kBlurFs = R"(
 in vec2 vUv;
 uniform vec2 uStep;           // UV offset between taps
-uniform vec3 uWeights[17];    // per channel, index |i|
-uniform int uTaps;
+uniform vec3 uWeights[TAPS + 1];  // per channel, index |i|; TAPS is a compile-time constant
+                                  // so the loops unroll (llvmpipe runs them much faster)
 #ifdef BLUR_FIRST
 uniform sampler2D uSrc;
 layout(location = 0) out vec4 oNum;
 layout(location = 1) out vec4 oDen;
 void main() {
     vec3 num = vec3(0.0), den = vec3(0.0);
-    for (int i = -uTaps; i <= uTaps; ++i) {
+    for (int i = -TAPS; i <= TAPS; ++i) {
         vec4 s = texture(uSrc, vUv + float(i) * uStep);
         vec3 w = uWeights[i < 0 ? -i : i] * s.a;
         num += w * s.rgb;
@@ -149,7 +149,7 @@ uniform sampler2D uDen;
 out vec4 oColor;
 void main() {
     vec3 num = vec3(0.0), den = vec3(0.0);
-    for (int i = -uTaps; i <= uTaps; ++i) {
+    for (int i = -TAPS; i <= TAPS; ++i) {
         vec2 uv = vUv + float(i) * uStep;
         vec3 w = uWeights[i < 0 ? -i : i];
         num += w * texture(uNum, uv).rgb;

@@ -114,8 +114,11 @@ TEST_F(Head, UnlitPixelsAreTheTexture) {
 }
 
 TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
-    const char* cli = std::getenv("HEADBOOTH_CLI");
-    if (!cli || !fs::exists(cli)) GTEST_SKIP() << "HEADBOOTH_CLI not built";
+    // HEADBOOTH_CLI from CTest's environment, else the build tree's binary.
+    const char* env = std::getenv("HEADBOOTH_CLI");
+    const std::string cliPath = env ? env : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    if (!fs::exists(cliPath)) GTEST_SKIP() << cliPath << " not built";
+    const char* cli = cliPath.c_str();
     const fs::path dir =
         fs::temp_directory_path() / ("headbooth-render-" + std::to_string(::getpid()));
     fs::create_directories(dir);

@@ -2,6 +2,7 @@
 // configurable, the preview shows, progress fills the bar; the display thread takes messages
 // without blocking and shows what it was told.
 #include <chrono>
+#include <cstdlib>
 
 #include <gtest/gtest.h>
 
@@ -37,7 +38,15 @@ class Screens : public ::testing::Test {
     Image8 draw(const Screen& s, double t = 0) {
         auto r = gl_->renderer->renderScreen(test::targetOf(*gl_->surface), s, t);
         EXPECT_TRUE(r.ok()) << r.error().message;
-        return *gl_->surface->readFrame();
+        auto img = *gl_->surface->readFrame();
+        if (const char* dump = std::getenv("HEADBOOTH_DUMP_DIR")) {
+            static int counter = 0;
+            (void)pipeline::core::writeImage(std::string(dump) + "/screen_" +
+                                                 std::to_string(counter++) + "_" +
+                                                 toString(s.kind) + ".png",
+                                             img);
+        }
+        return img;
     }
     static test::Gl* gl_;
 };

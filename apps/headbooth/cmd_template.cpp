@@ -1,4 +1,6 @@
-// `headbooth template preview --out DIR`: Lambert renders of the template.
+// `headbooth template export --out DIR`: template.glb + template.json of the built-in head
+// (or of --from-glb/--from-json after validation); `headbooth template preview --out DIR`:
+// Lambert renders of a template.
 #include <filesystem>
 #include <iostream>
 
@@ -12,8 +14,25 @@ namespace {
 
 namespace model = headbooth::pipeline::model;
 
+struct ExportArgs {
+    std::string out;
+};
+
+int runExport(const ExportArgs& a) {
+    const model::HeadTemplate& t = model::builtinTemplate();
+    if (auto r = model::exportTemplate(t, a.out); !r) {
+        std::cerr << "headbooth template export: " << r.error().message << "\n";
+        return r.error().code == "NotWritable" ? kExitUsage : kExitFailed;
+    }
+    std::cout << (std::filesystem::path(a.out) / "template.glb").string() << "\n"
+              << (std::filesystem::path(a.out) / "template.json").string() << "\n"
+              << t.mesh.vertexCount() << " vertices, " << t.mesh.triangleCount() << " triangles\n";
+    return kExitOk;
+}
+
 struct PreviewArgs {
     std::string out;
+    std::string glb, json;
     int width = 800, height = 1000;
     bool landmarks = false;
 };
@@ -26,7 +45,21 @@ int runPreview(const PreviewArgs& a) {
                   << "\n";
         return kExitUsage;
     }
-    const model::HeadTemplate& t = model::builtinTemplate();
+    if (a.glb.empty() != a.json.empty()) {
+        std::cerr << "headbooth template preview: --glb and --json go together\n";
+        return kExitUsage;
+    }
+    model::HeadTemplate user;
+    if (!a.glb.empty()) {
+        auto r = model::loadTemplate(a.glb, a.json);
+        if (!r) {
+            std::cerr << "headbooth template preview: " << r.error().code << ": "
+                      << r.error().message << "\n";
+            return kExitUsage;
+        }
+        user = std::move(*r);
+    }
+    const model::HeadTemplate& t = a.glb.empty() ? model::builtinTemplate() : user;
     model::PreviewOptions opt;
     opt.width = a.width;
     opt.height = a.height;
@@ -48,6 +81,12 @@ int runPreview(const PreviewArgs& a) {
 const RegisterCommand reg("template", order::kTemplate, [](CLI::App& app, Context& ctx) {
     auto* group = app.add_subcommand("template", "The generic head template");
     group->require_subcommand(1);
+    auto ex = std::make_shared<ExportArgs>();
+    auto* exp = group->add_subcommand(
+        "export", "Write the built-in template as template.glb + template.json");
+    exp->add_option("--out", ex->out, "Output directory (created if missing)")->required();
+    exp->callback([ex, &ctx] { ctx.exitCode = runExport(*ex); });
+
     auto args = std::make_shared<PreviewArgs>();
     auto* prev = group->add_subcommand("preview",
                                        "Render the template front, profile, 3/4 and back to PNGs");
@@ -55,6 +94,8 @@ const RegisterCommand reg("template", order::kTemplate, [](CLI::App& app, Contex
     prev->add_option("--width", args->width, "Image width (px)")->check(CLI::Range(64, 8192));
     prev->add_option("--height", args->height, "Image height (px)")->check(CLI::Range(64, 8192));
     prev->add_flag("--landmarks", args->landmarks, "Mark the landmark vertices in red");
+    prev->add_option("--glb", args->glb, "Preview (and validate) a user template: its .glb");
+    prev->add_option("--json", args->json, "... and its template.json");
     prev->callback([args, &ctx] { ctx.exitCode = runPreview(*args); });
 });
 

@@ -109,4 +109,14 @@ nlohmann::json annotationsToJson(const HeadTemplate& tmpl);
 /// Binds annotations to a mesh (which must already carry UVs). Validates the result.
 Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& annotations);
 
+/// Loads a user-supplied template: the mesh (with UVs) from a glTF binary read by
+/// pipeline/export's readGlb, the annotations from a template.json. Errors: readGlb's codes
+/// (NotFound, CorruptGlb, ...), "NotFound"/"BadAnnotations" for the JSON file, then
+/// templateFromJson's and validateTemplate's codes.
+Result<HeadTemplate> loadTemplate(const std::string& glbPath, const std::string& jsonPath);
+
+/// Writes `dir`/template.glb (mesh + UVs, via pipeline/export's writeGlb) and `dir`/template.json
+/// (annotationsToJson). Creates `dir` if needed.
+Result<void> exportTemplate(const HeadTemplate& tmpl, const std::string& dir);
+
 }  // namespace headbooth::pipeline::model

@@ -115,12 +115,12 @@ std::vector<FeatureDef> featureDefs() {
         {"forehead", "head", {0, 55, 72}, {50, 22, 30}, {}},
         {"right_brow", "head", {-33, 19, 86}, {21, 6, 12}, range(17, 21)},
         {"left_brow", "head", {33, 19, 86}, {21, 6, 12}, range(22, 26)},
-        {"right_eye", "head", {-ex, 0, 70}, {16, 8, 14}, range(36, 41)},
+        {"right_eye", "head", {-ex, 0, 70}, {17, 8, 14}, range(36, 41)},
         {"right_eye.upper_lid", "right_eye", {-ex, 4, 74}, {15, 3, 7}, {"37", "38"}},
         {"right_eye.lower_lid", "right_eye", {-ex, -4, 74}, {15, 3, 7}, {"40", "41"}},
         {"right_eye.inner_corner", "right_eye", {-16.5, 0, 72}, {4, 4, 7}, {"39"}},
         {"right_eye.outer_corner", "right_eye", {-46.5, 1, 66}, {4, 4, 8}, {"36"}},
-        {"left_eye", "head", {ex, 0, 70}, {16, 8, 14}, range(42, 47)},
+        {"left_eye", "head", {ex, 0, 70}, {17, 8, 14}, range(42, 47)},
         {"left_eye.upper_lid", "left_eye", {ex, 4, 74}, {15, 3, 7}, {"43", "44"}},
         {"left_eye.lower_lid", "left_eye", {ex, -4, 74}, {15, 3, 7}, {"46", "47"}},
         {"left_eye.inner_corner", "left_eye", {16.5, 0, 72}, {4, 4, 7}, {"42"}},
@@ -166,8 +166,9 @@ std::int32_t nearestVertex(const core::Mesh& m, const std::vector<std::int32_t>&
                            const V3& p) {
     std::int32_t best = -1;
     double bestD = std::numeric_limits<double>::infinity();
+    const bool midline = p.x() == 0;  // keep midline targets on the mid-sagittal column
     for (std::size_t i = 0; i < m.positions.size(); ++i) {
-        if (welded[i] != std::int32_t(i)) continue;
+        if (welded[i] != std::int32_t(i) || (midline && m.positions[i].x() != 0)) continue;
         const double d = (m.positions[i].cast<double>() - p).squaredNorm();
         if (d < bestD) {
             bestD = d;

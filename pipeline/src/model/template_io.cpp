@@ -1,4 +1,5 @@
 // Template validation and the template.json annotation format (docs/template.md).
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <unordered_map>
@@ -50,6 +51,7 @@ Result<void> checkManifold(const core::Mesh& mesh) {
 Result<void> validateTemplate(const HeadTemplate& t, int uvCheckSize) {
     const core::Mesh& m = t.mesh;
     if (auto r = m.validate(); !r) return r;
+    if (auto r = checkManifold(m); !r) return r;
     if (m.uvs.empty()) return makeError("NoUvs", "the template mesh has no UV coordinates");
     for (std::size_t i = 0; i < m.uvs.size(); ++i) {
         const auto& uv = m.uvs[i];
@@ -61,7 +63,6 @@ Result<void> validateTemplate(const HeadTemplate& t, int uvCheckSize) {
     {
         const core::UvBuffer uv = core::rasterizeUv(m, uvCheckSize, uvCheckSize);
         if (uv.overlaps > 0) {
-            // Name one triangle pair that overlaps, to make the problem findable.
             return makeError(
                 "OverlappingUvs",
                 std::to_string(uv.overlaps) + " texels of a " + std::to_string(uvCheckSize) +
@@ -69,7 +70,6 @@ Result<void> validateTemplate(const HeadTemplate& t, int uvCheckSize) {
                     "biunique)");
         }
     }
-    if (auto r = checkManifold(m); !r) return r;
     const auto inRange = [&](std::int32_t v) { return v >= 0 && std::size_t(v) < m.vertexCount(); };
     for (int i = 0; i < kFrontLandmarkCount; ++i)
         if (!inRange(t.front[i].vertex))
@@ -187,8 +187,15 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
                 return makeError("MissingLandmark", "template.json: front landmark " +
                                                         std::to_string(i) + " (" +
                                                         frontLandmarkMeaning(i) + ") is missing");
-        for (const auto& [name, v] : lm.at("profile").items())
-            t.profile.emplace_back(name, v.get<std::int32_t>());
+        // Known names in CONTRACTS.md order, then any extra named points.
+        const auto& prof = lm.at("profile");
+        for (const std::string& name : profileLandmarkNames())
+            if (prof.contains(name))
+                t.profile.emplace_back(name, prof.at(name).get<std::int32_t>());
+        for (const auto& [name, v] : prof.items())
+            if (std::find(profileLandmarkNames().begin(), profileLandmarkNames().end(), name) ==
+                profileLandmarkNames().end())
+                t.profile.emplace_back(name, v.get<std::int32_t>());
         for (const std::string& name : profileLandmarkNames())
             if (t.landmarkVertex(name) < 0 && !lm.at("profile").contains(name))
                 return makeError("MissingLandmark",

@@ -8,6 +8,8 @@
 
 #include "head_field.h"
 #include "head_generator.h"
+#include "headbooth/pipeline/core/rasterizer.h"
+#include "headbooth/pipeline/core/view.h"
 
 namespace headbooth::pipeline::model {
 
@@ -33,15 +35,15 @@ V2 eyeTarget(double t, bool upper, bool subjectLeft) {
 std::array<V2, kFrontLandmarkCount> frontTargets() {
     std::array<V2, kFrontLandmarkCount> p{};
     // 17–21 right brow outer→inner; 22–26 left brow inner→outer.
-    const V2 brow[5] = {{50, 14}, {43, 19}, {34, 21.5}, {25, 21}, {15, 18.5}};
+    const V2 brow[5] = {{55, 13.5}, {47, 19.5}, {36, 21.5}, {25, 20}, {15, 16}};
     for (int i = 0; i < 5; ++i) {
         p[17 + i] = V2(-brow[i].x(), brow[i].y());
         p[26 - i] = brow[i];
     }
     // 27–30 nose bridge (nasion → tip), 31–35 nostril base.
-    p[27] = {0, 9};
-    p[28] = {0, -3.5};
-    p[29] = {0, -16};
+    p[27] = {0, 6};
+    p[28] = {0, -6};
+    p[29] = {0, -17.5};
     p[30] = {0, -29};
     p[31] = {-13, -40};
     p[32] = {-6.5, -42.5};
@@ -87,9 +89,6 @@ std::array<V2, kFrontLandmarkCount> frontTargets() {
     p[67] = {-11, my - 0.5};
     return p;
 }
-
-// Jaw-line heights for 0–7 (mirrored to 16–9); 8 is the menton.
-constexpr double kJawLevels[8] = {0, -17, -34, -50, -65, -79, -92, -104};
 
 struct FeatureDef {
     const char* name;
@@ -206,22 +205,69 @@ std::vector<std::int32_t> frontChain(const core::Mesh& m, const std::vector<std:
     return out;
 }
 
-// Outline point of the face (front view) at height y on one side: the non-ear vertex of the
-// front half with the largest |x| in a 3 mm band.
-std::int32_t outlineVertex(const core::Mesh& m, const std::vector<std::int32_t>& welded,
-                           const std::vector<float>& earWeight, double y, bool left) {
-    std::int32_t best = -1;
-    double bestX = -1;
-    for (std::size_t i = 0; i < m.positions.size(); ++i) {
-        if (welded[i] != std::int32_t(i) || earWeight[i] > 0.02f) continue;
-        const core::Vec3f& p = m.positions[i];
-        if (std::abs(p.y() - y) > 1.5 || p.z() < -10 || (p.x() > 0) != left) continue;
-        if (std::abs(p.x()) > bestX) {
-            bestX = std::abs(p.x());
-            best = std::int32_t(i);
+// The jaw line as dlib's annotators draw it: the occluding outline of the face in a front view —
+// against the background at the temples and cheeks, against the neck below the mandible (a depth
+// step), never on the ears (they lie far behind the cheek: another depth step). Traced on a
+// front rasterisation along image rays from the upper lip, sweeping from the subject's right at
+// eye level through the chin to the left; returns 3D outline points in that order.
+std::vector<V3> traceJawOutline(const core::Mesh& m) {
+    const double s = 4.0;  // px per mm
+    const core::View v = core::View::orthographic("front", 800, 1000, core::View::frontRotation(),
+                                                  s, V3(0, -40, 0), 400, 500);
+    const core::ViewBuffer buf = core::rasterizeView(m, v);
+    const V3 centre3(0, -60, 0);
+    const V2 c = v.project(centre3);
+    // Start towards (−68, 6) in (x, y-up) head coordinates: dlib's point 0 is at about the height
+    // of the outer eye corner.
+    const double a0 = std::atan2(66.0, -68.0);
+    const int samples = 240;
+    const double jump = 8.0;  // mm of depth between neighbouring samples = an occluding edge
+    const float kOutlineFacing = 0.3f;  // n·(towards camera) below which the outline starts
+    std::vector<V3> out;
+    for (int i = 0; i <= samples; ++i) {
+        const double alpha = a0 + (3 * M_PI - 2 * a0) * double(i) / samples;
+        const V2 dir(std::cos(alpha), -std::sin(alpha));  // image y points down
+        V2 last = c;
+        float lastDepth = std::numeric_limits<float>::quiet_NaN();
+        for (double r = 0; r < 600; r += 0.5) {
+            const V2 p = c + r * dir;
+            const int x = int(std::lround(p.x())), y = int(std::lround(p.y()));
+            if (x < 0 || y < 0 || x >= v.width || y >= v.height) break;
+            const float d = buf.depthAt(x, y);
+            if (!std::isfinite(d)) break;
+            if (std::isfinite(lastDepth) && d > lastDepth + jump) break;
+            // Where the surface turns away from the camera (jaw underside, side of the cheek)
+            // shading darkens into the outline annotators follow.
+            const core::Triangle& tri = m.triangles[buf.triangleAt(x, y)];
+            const Eigen::Vector2f& w = buf.baryAt(x, y);
+            const core::Vec3f n = ((1 - w.x() - w.y()) * m.normals[tri[0]] +
+                                   w.x() * m.normals[tri[1]] + w.y() * m.normals[tri[2]])
+                                      .normalized();
+            if (r > 20 && n.z() < kOutlineFacing) break;
+            last = V2(x, y);
+            lastDepth = d;
         }
+        if (!std::isfinite(lastDepth)) continue;
+        const V3 cam((last.x() - v.cx) / s, (last.y() - v.cy) / s, lastDepth);
+        out.push_back(v.R.transpose() * (cam - v.t));
     }
-    return best;
+    return out;
+}
+
+// `count` points at equal arc length along a polyline.
+std::vector<V3> resample(const std::vector<V3>& pts, int count) {
+    std::vector<double> cum(pts.size(), 0.0);
+    for (std::size_t i = 1; i < pts.size(); ++i) cum[i] = cum[i - 1] + (pts[i] - pts[i - 1]).norm();
+    std::vector<V3> out;
+    std::size_t k = 0;
+    for (int i = 0; i < count; ++i) {
+        const double target = cum.back() * i / (count - 1);
+        while (k + 2 < pts.size() && cum[k + 1] < target) ++k;
+        const double t =
+            std::clamp((target - cum[k]) / std::max(1e-9, cum[k + 1] - cum[k]), 0.0, 1.0);
+        out.push_back(pts[k] + t * (pts[k + 1] - pts[k]));
+    }
+    return out;
 }
 
 // Builds all annotations of the built-in head on its grid.
@@ -230,7 +276,7 @@ void annotate(HeadTemplate& t, const GridMesh& g) {
     const std::vector<std::int32_t> welded = m.weldedIds();
     const int n = g.columns, rings = g.rings;
 
-    // Features and weights first: the jaw outline excludes the ears by weight.
+    // Features and per-vertex weights.
     for (const FeatureDef& d : featureDefs()) {
         Feature f;
         f.name = d.name;
@@ -244,12 +290,6 @@ void annotate(HeadTemplate& t, const GridMesh& g) {
                 w[i] = falloff(m.positions[i].cast<double>(), d.centre, d.extent);
         m.vertexAttributes[f.weightAttribute()] = std::move(w);
         t.features.push_back(std::move(f));
-    }
-    std::vector<float> earWeight(m.vertexCount());
-    {
-        const auto& l = m.vertexAttributes.at("weight.left_ear");
-        const auto& r = m.vertexAttributes.at("weight.right_ear");
-        for (std::size_t i = 0; i < earWeight.size(); ++i) earWeight[i] = std::max(l[i], r[i]);
     }
 
     // Mid-sagittal columns: n/2 (front, X = 0, Z > 0) and 0 (back).
@@ -314,11 +354,19 @@ void annotate(HeadTemplate& t, const GridMesh& g) {
     const auto targets = frontTargets();
     for (int i = 17; i < kFrontLandmarkCount; ++i)
         t.front[i].vertex = frontVertex(m, welded, targets[i]);
-    for (int i = 0; i < 8; ++i) {
-        t.front[i] = {outlineVertex(m, welded, earWeight, kJawLevels[i], false), true};
-        t.front[16 - i] = {outlineVertex(m, welded, earWeight, kJawLevels[i], true), true};
+    const std::vector<V3> outline = traceJawOutline(m);
+    {
+        const std::vector<V3> jawPts = resample(outline, 17);
+        for (int i = 0; i <= 8; ++i) {
+            // Trace the right half and mirror it, so the pairs are exact mirror vertices.
+            const std::int32_t v = nearestVertex(m, welded, jawPts[i]);
+            t.front[i] = {v, true};
+            const core::Vec3f& p = m.positions[v];
+            t.front[16 - i] = {nearestVertex(m, welded, V3(-p.x(), p.y(), p.z())), true};
+        }
+        if (m.positions[t.front[8].vertex].x() != 0)  // the chin point belongs on the midline
+            t.front[8].vertex = nearestVertex(m, welded, V3(0, jawPts[8].y(), jawPts[8].z()));
     }
-    t.front[8] = {menton, true};
 
     // Contours.
     {
@@ -360,9 +408,7 @@ void annotate(HeadTemplate& t, const GridMesh& g) {
             if (v >= 0 && (jaw.vertices.empty() || jaw.vertices.back() != v))
                 jaw.vertices.push_back(v);
         };
-        for (double y = 0; y > -108; y -= 2) add(outlineVertex(m, welded, earWeight, y, false));
-        add(menton);
-        for (double y = -106; y <= 0; y += 2) add(outlineVertex(m, welded, earWeight, y, true));
+        for (const V3& p : outline) add(nearestVertex(m, welded, p));
         t.contours.push_back(std::move(jaw));
     }
     auto eyeLoop = [&](bool left) {

@@ -3,8 +3,10 @@
 // Lambert renders of a template.
 #include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "command.h"
+#include "headbooth/config/config.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/model/template_preview.h"
@@ -35,9 +37,10 @@ struct PreviewArgs {
     std::string glb, json;
     int width = 800, height = 1000;
     bool landmarks = false;
+    bool configured = false;
 };
 
-int runPreview(const PreviewArgs& a) {
+int runPreview(const PreviewArgs& a, const Context& ctx) {
     std::error_code ec;
     std::filesystem::create_directories(a.out, ec);
     if (ec) {
@@ -50,6 +53,27 @@ int runPreview(const PreviewArgs& a) {
         return kExitUsage;
     }
     model::HeadTemplate user;
+    std::shared_ptr<const model::HeadTemplate> configured;
+    if (a.configured) {
+        if (!a.glb.empty()) {
+            std::cerr << "headbooth template preview: --configured and --glb exclude each other\n";
+            return kExitUsage;
+        }
+        std::string path;
+        try {
+            path = headbooth::config::load(ctx.configPath).config.pipeline.templatePath;
+        } catch (const headbooth::config::ConfigError& e) {
+            std::cerr << e.what() << "\n";
+            return kExitUsage;
+        }
+        auto r = model::selectTemplate(path);
+        if (!r) {
+            std::cerr << "headbooth template preview: " << r.error().code << ": "
+                      << r.error().message << "\n";
+            return kExitUsage;
+        }
+        configured = *r;
+    }
     if (!a.glb.empty()) {
         auto r = model::loadTemplate(a.glb, a.json);
         if (!r) {
@@ -59,7 +83,8 @@ int runPreview(const PreviewArgs& a) {
         }
         user = std::move(*r);
     }
-    const model::HeadTemplate& t = a.glb.empty() ? model::builtinTemplate() : user;
+    const model::HeadTemplate& t =
+        configured ? *configured : (a.glb.empty() ? model::builtinTemplate() : user);
     model::PreviewOptions opt;
     opt.width = a.width;
     opt.height = a.height;
@@ -96,7 +121,9 @@ const RegisterCommand reg("template", order::kTemplate, [](CLI::App& app, Contex
     prev->add_flag("--landmarks", args->landmarks, "Mark the landmark vertices in red");
     prev->add_option("--glb", args->glb, "Preview (and validate) a user template: its .glb");
     prev->add_option("--json", args->json, "... and its template.json");
-    prev->callback([args, &ctx] { ctx.exitCode = runPreview(*args); });
+    prev->add_flag("--configured", args->configured,
+                   "Preview the template the config selects (pipeline.template; see --config)");
+    prev->callback([args, &ctx] { ctx.exitCode = runPreview(*args, ctx); });
 });
 
 }  // namespace

@@ -322,6 +322,20 @@ TEST(HeadTemplate, ExportAndLoadFiles) {
     EXPECT_EQ(r->landmarkVertex("pronasale"), tmpl().landmarkVertex("pronasale"));
     EXPECT_NEAR((r->mesh.positions[100] - tmpl().mesh.positions[100]).norm(), 0, 1e-3);
 
+    // pipeline.template: empty = built-in, a directory, or the .glb next to its .json.
+    auto builtin = model::selectTemplate("");
+    ASSERT_TRUE(builtin.ok());
+    EXPECT_EQ(builtin->get(), &model::builtinTemplate());
+    auto byDir = model::selectTemplate(dir.string());
+    ASSERT_TRUE(byDir.ok()) << byDir.error().message;
+    EXPECT_EQ((*byDir)->mesh.vertexCount(), tmpl().mesh.vertexCount());
+    auto byFile = model::selectTemplate((dir / "template.glb").string());
+    ASSERT_TRUE(byFile.ok()) << byFile.error().message;
+    auto obj = model::selectTemplate((dir / "head.obj").string());
+    ASSERT_FALSE(obj.ok());
+    EXPECT_EQ(obj.error().code, "Unsupported");
+    EXPECT_NE(obj.error().message.find("pipeline.template"), std::string::npos);
+
     auto missing =
         model::loadTemplate((dir / "nope.glb").string(), (dir / "template.json").string());
     ASSERT_FALSE(missing.ok());

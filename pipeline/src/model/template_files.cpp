@@ -1,4 +1,5 @@
 // template.glb + template.json on disk (docs/template.md).
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -29,6 +30,31 @@ Result<HeadTemplate> loadTemplate(const std::string& glbPath, const std::string&
     auto t = templateFromJson(std::move(mesh), j);
     if (!t) return makeError(t.error().code, jsonPath + " + " + glbPath + ": " + t.error().message);
     return t;
+}
+
+Result<std::shared_ptr<const HeadTemplate>> selectTemplate(const std::string& path) {
+    if (path.empty())  // the built-in head lives for the whole process: a non-owning pointer
+        return std::shared_ptr<const HeadTemplate>(&builtinTemplate(), [](const HeadTemplate*) {});
+    namespace fs = std::filesystem;
+    fs::path glb, json;
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) {
+        glb = fs::path(path) / "template.glb";
+        json = fs::path(path) / "template.json";
+    } else {
+        std::string ext = fs::path(path).extension().string();
+        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if (ext != ".glb" && ext != ".gltf")
+            return makeError("Unsupported",
+                             "pipeline.template = '" + path +
+                                 "': give a directory with template.glb + "
+                                 "template.json, or a .glb/.gltf file next to its .json");
+        glb = path;
+        json = fs::path(path).replace_extension(".json");
+    }
+    auto t = loadTemplate(glb.string(), json.string());
+    if (!t) return makeError(t.error().code, "pipeline.template: " + t.error().message);
+    return std::shared_ptr<const HeadTemplate>(std::make_shared<HeadTemplate>(std::move(*t)));
 }
 
 Result<void> exportTemplate(const HeadTemplate& tmpl, const std::string& dir) {

@@ -23,6 +23,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -114,6 +115,12 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& ann
 /// (NotFound, CorruptGlb, ...), "NotFound"/"BadAnnotations" for the JSON file, then
 /// templateFromJson's and validateTemplate's codes.
 Result<HeadTemplate> loadTemplate(const std::string& glbPath, const std::string& jsonPath);
+
+/// The template named by the config key `pipeline.template` (config::PipelineConfig::
+/// templatePath): empty → builtinTemplate(); a directory → DIR/template.glb + DIR/template.json;
+/// a .glb/.gltf file → that file + the .json of the same stem. The error (loadTemplate's, or
+/// "Unsupported" for other mesh formats) is prefixed with "pipeline.template".
+Result<std::shared_ptr<const HeadTemplate>> selectTemplate(const std::string& configuredPath);
 
 /// Writes `dir`/template.glb (mesh + UVs, via pipeline/export's writeGlb) and `dir`/template.json
 /// (annotationsToJson). Creates `dir` if needed.

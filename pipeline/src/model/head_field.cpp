@@ -127,7 +127,7 @@ double headField(const V3& p) {
         ear = smin(ear, ellipsoid(q - V3(72, -40, -14), V3(6, 8, 8)), 4);
         ear = smax(ear, -ellipsoid(rotX(q - V3(81, -16, -15), 0.26), V3(6, 12, 8.5)), 2);
         ear = smin(ear, ellipsoid(q - V3(73, -14, -3), V3(4, 5, 4)), 2);
-        d = smin(d, ear, 6);
+        d = smin(d, ear, 9);
     }
 
     // Eyes: eyeball with cornea, and an eyelid shell with the fissure cut out.

@@ -13,4 +13,5 @@ target_compile_definitions(headbooth_pipeline PRIVATE
 # export (pipeline/src/export): glTF via Debian's shared tinygltf, Collada/OBJ via Assimp.
 find_package(TinyGLTF REQUIRED)
 find_package(assimp REQUIRED)
-target_link_libraries(headbooth_pipeline PRIVATE TinyGLTF::TinyGLTF assimp::assimp)
+find_package(JPEG REQUIRED)  # libjpeg-turbo, for 4:4:4 normal maps
+target_link_libraries(headbooth_pipeline PRIVATE TinyGLTF::TinyGLTF assimp::assimp JPEG::JPEG)

@@ -46,7 +46,9 @@ TEST(Glb, RoundTripRestoresMeshAndTextures) {
     const auto path = (dir / "head.glb").string();
     const core::HeadModel& head = testHead();
     ASSERT_GE(head.mesh.triangleCount(), 32000u);
-    auto w = writeGlb(path, head);
+    GlbOptions opt;
+    opt.normalMap.format = TextureFormat::Png;
+    auto w = writeGlb(path, head, opt);
     ASSERT_TRUE(w.ok()) << w.error().message;
 
     auto r = readGlb(path);
@@ -99,7 +101,7 @@ TEST(Glb, FileFollowsGltfConventions) {
     EXPECT_TRUE(mat.contains("normalTexture"));
     ASSERT_EQ(j["images"].size(), 2u);
     EXPECT_EQ(j["images"][0]["mimeType"], "image/jpeg");
-    EXPECT_EQ(j["images"][1]["mimeType"], "image/png");
+    EXPECT_EQ(j["images"][1]["mimeType"], "image/jpeg");
     for (const auto& img : j["images"])
         EXPECT_FALSE(img.contains("uri")) << "textures are embedded";
 
@@ -227,4 +229,38 @@ TEST(Glb, ReaderRejectsCorruptFiles) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, "CorruptGlb");
     EXPECT_NE(r.error().message.find("out of range"), std::string::npos) << r.error().message;
+}
+
+TEST(Glb, DefaultNormalMapIsFullChromaJpeg) {
+    const core::HeadModel& head = testHead();
+    auto bytes = encodeGlb(head);
+    ASSERT_TRUE(bytes.ok()) << bytes.error().message;
+    const test::Glb g = test::parseGlb(*bytes);
+    const int tex = g.json["materials"][0]["normalTexture"]["index"];
+    const int img = g.json["textures"][tex]["source"];
+    ASSERT_EQ(g.json["images"][img]["mimeType"], "image/jpeg");
+    const auto& view = g.json["bufferViews"][g.json["images"][img]["bufferView"].get<int>()];
+    const std::uint8_t* jpg = g.bin.data() + view.value("byteOffset", 0);
+    const std::size_t len = view["byteLength"];
+    // Find the SOF0 header and check every component is sampled 1×1 (4:4:4).
+    std::size_t at = 2;
+    bool found = false;
+    while (at + 4 < len && jpg[at] == 0xFF) {
+        const int marker = jpg[at + 1];
+        const std::size_t seg = (jpg[at + 2] << 8) | jpg[at + 3];
+        if (marker == 0xC0) {
+            const int comps = jpg[at + 9];
+            ASSERT_EQ(comps, 3);
+            for (int c = 0; c < comps; ++c)
+                EXPECT_EQ(jpg[at + 11 + 3 * c], 0x11) << "component " << c;
+            found = true;
+            break;
+        }
+        at += 2 + seg;
+    }
+    EXPECT_TRUE(found) << "no baseline SOF0 marker";
+    auto back = decodeGlb(bytes->data(), bytes->size(), "mem.glb");
+    ASSERT_TRUE(back.ok());
+    EXPECT_LT(meanAbsDiff(back->normalMap, head.normalMap), 1.5);
+    EXPECT_LT(meanAbsDiff(back->texture, head.texture), 3.0);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <future>
 
 namespace headbooth::pipeline::exporter {
 
@@ -48,18 +49,33 @@ Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& 
     glb.roughness = options.roughness;
     glb.sessionId = options.sessionId;
     glb.parallelEncode = options.parallelEncode;
-    // Each atlas is encoded once; the .glb embeds the same bytes as texture.jpg.
-    auto textures = encodeTextures(head, glb);
-    if (!textures) return textures.error();
-
     const fs::path dir(directory);
     const std::string ext = fileExtension(options.texture.format);
     const std::string textureFile = options.textureBaseName + ext;
     std::vector<std::string> eyeFiles;
-    for (std::size_t i = 0; i < head.eyes.size(); ++i)
-        eyeFiles.push_back(!textures->eyes[i].empty()
-                               ? options.textureBaseName + "_eye_" + std::to_string(i) + ext
-                               : std::string());
+    for (std::size_t i = 0; i < head.eyes.size(); ++i) {
+        const bool textured = i < head.eyeTextures.size() && !head.eyeTextures[i].empty();
+        eyeFiles.push_back(textured ? options.textureBaseName + "_eye_" + std::to_string(i) + ext
+                                    : std::string());
+    }
+
+    // Collada and OBJ text do not depend on the encoded textures (only on their file names), so
+    // Assimp runs on its own threads while the atlases are encoded.
+    using Encoded = Result<std::vector<std::pair<std::string, std::string>>>;
+    std::vector<std::pair<Format, std::future<Encoded>>> interchangeJobs;
+    for (Format f : {Format::Obj, Format::Dae})
+        if (has(options.formats, f))
+            interchangeJobs.emplace_back(
+                f, std::async(options.parallelEncode ? std::launch::async : std::launch::deferred,
+                              [&, f] {
+                                  return encodeInterchange(head, f, options.baseName, textureFile,
+                                                           eyeFiles, options);
+                              }));
+    // Each atlas is encoded once; the .glb embeds the same bytes as texture.jpg.
+    auto textures = encodeTextures(head, glb);
+    std::vector<std::pair<Format, Encoded>> interchangeFiles;
+    for (auto& [f, job] : interchangeJobs) interchangeFiles.emplace_back(f, job.get());
+    if (!textures) return textures.error();
 
     AtomicFileSet staged(ops);
     ExportResult result;
@@ -80,9 +96,7 @@ Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& 
                     !r)
                     return r.error();
     }
-    for (Format f : {Format::Obj, Format::Dae}) {
-        if (!has(options.formats, f)) continue;
-        auto files = encodeInterchange(head, f, options.baseName, textureFile, eyeFiles, options);
+    for (auto& [f, files] : interchangeFiles) {
         if (!files) return files.error();
         // OBJ: head.mtl sorts before head.obj — the material is in place before the model.
         std::sort(files->begin(), files->end(), [](const auto& a, const auto& b) {

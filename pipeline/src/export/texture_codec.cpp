@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <csetjmp>
+#include <cstdio>
+
+#include <jpeglib.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -9,6 +13,62 @@
 #include "headbooth/pipeline/core/image_cv.h"
 
 namespace headbooth::pipeline::exporter {
+
+namespace {
+
+struct JpegErrorManager {
+    jpeg_error_mgr base;
+    std::jmp_buf jump;
+    char message[JMSG_LENGTH_MAX];
+};
+
+void jpegErrorExit(j_common_ptr cinfo) {
+    auto* err = reinterpret_cast<JpegErrorManager*>(cinfo->err);
+    (*cinfo->err->format_message)(cinfo, err->message);
+    std::longjmp(err->jump, 1);
+}
+
+// libjpeg(-turbo) compression into memory. No C++ objects with destructors live between setjmp
+// and a possible longjmp.
+Result<std::vector<std::uint8_t>> encodeJpeg(const core::Image8& image, int quality, bool subsample,
+                                             const std::string& what) {
+    jpeg_compress_struct cinfo{};
+    JpegErrorManager err{};
+    unsigned char* buffer = nullptr;
+    unsigned long size = 0;
+    cinfo.err = jpeg_std_error(&err.base);
+    err.base.error_exit = jpegErrorExit;
+    if (setjmp(err.jump)) {
+        jpeg_destroy_compress(&cinfo);
+        std::free(buffer);
+        return makeError("EncodeFailed", what + ": JPEG encoding failed: " + err.message);
+    }
+    jpeg_create_compress(&cinfo);
+    jpeg_mem_dest(&cinfo, &buffer, &size);
+    cinfo.image_width = static_cast<JDIMENSION>(image.width);
+    cinfo.image_height = static_cast<JDIMENSION>(image.height);
+    cinfo.input_components = image.channels;
+    cinfo.in_color_space = image.channels == 3 ? JCS_RGB : JCS_GRAYSCALE;
+    jpeg_set_defaults(&cinfo);
+    jpeg_set_quality(&cinfo, quality, TRUE);
+    if (image.channels == 3 && !subsample)
+        for (int c = 0; c < 3; ++c)
+            cinfo.comp_info[c].h_samp_factor = cinfo.comp_info[c].v_samp_factor = 1;
+    cinfo.dct_method = JDCT_ISLOW;
+    jpeg_start_compress(&cinfo, TRUE);
+    const std::size_t stride = static_cast<std::size_t>(image.width) * image.channels;
+    while (cinfo.next_scanline < cinfo.image_height) {
+        JSAMPROW row = const_cast<JSAMPROW>(image.data.data() + cinfo.next_scanline * stride);
+        jpeg_write_scanlines(&cinfo, &row, 1);
+    }
+    jpeg_finish_compress(&cinfo);
+    jpeg_destroy_compress(&cinfo);
+    std::vector<std::uint8_t> out(buffer, buffer + size);
+    std::free(buffer);
+    return out;
+}
+
+}  // namespace
 
 const char* mimeType(TextureFormat format) {
     return format == TextureFormat::Png ? "image/png" : "image/jpeg";
@@ -46,7 +106,7 @@ Result<std::vector<std::uint8_t>> encodeTexture(const core::Image8& image,
             return makeError("BadOption", what + ": JPEG quality " +
                                               std::to_string(encoding.jpegQuality) +
                                               " is outside 1..100");
-        params = {cv::IMWRITE_JPEG_QUALITY, encoding.jpegQuality};
+        return encodeJpeg(image, encoding.jpegQuality, encoding.chromaSubsampling, what);
     } else {
         if (encoding.pngCompression < 0 || encoding.pngCompression > 9)
             return makeError("BadOption", what + ": PNG compression " +

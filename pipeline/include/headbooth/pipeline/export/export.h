@@ -35,7 +35,7 @@ struct ExportOptions {
     /// (texture.jpg or texture.png).
     TextureEncoding texture{TextureFormat::Jpeg, 90, 1};
     /// Normal map encoding inside the .glb.
-    TextureEncoding normalMap{TextureFormat::Png, 90, 1};
+    TextureEncoding normalMap{TextureFormat::Jpeg, 95, 1, false};
     std::string baseName = "head";  ///< head.glb, head.dae, head.obj, head.mtl
     std::string textureBaseName = "texture";
     std::string sessionId;         ///< .glb extras (asset and head node)

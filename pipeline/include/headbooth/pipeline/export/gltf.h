@@ -35,8 +35,9 @@ namespace headbooth::pipeline::exporter {
 struct GlbOptions {
     /// Encoding of base colour (and eye) textures; JPEG q90 by default: 2048² in ~25 ms, ~1 MB.
     TextureEncoding baseColor{TextureFormat::Jpeg, 90, 1};
-    /// Encoding of the normal map. PNG: JPEG's chroma blocking shows up as shading artefacts.
-    TextureEncoding normalMap{TextureFormat::Png, 90, 1};
+    /// Encoding of the normal map: JPEG q95 without chroma subsampling (2048² in ~20 ms; PNG
+    /// takes 150–300 ms for the same atlas, see docs/export.md). Choose PNG for lossless.
+    TextureEncoding normalMap{TextureFormat::Jpeg, 95, 1, false};
     double metresPerUnit = 0.001;  ///< head frame mm → glTF metres
     float metallic = 0.0f;
     float roughness = 0.6f;

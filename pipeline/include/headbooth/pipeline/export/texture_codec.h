@@ -1,6 +1,8 @@
 #pragma once
-// PNG / JPEG encoding of texture atlases for the exporters (OpenCV's imgcodecs: libpng and
-// libjpeg-turbo on Debian). Images are RGB (or grey) Image8, row 0 = top of the image.
+// PNG / JPEG encoding of texture atlases for the exporters. JPEG goes straight to libjpeg-turbo
+// (RGB input without a BGR copy, and 4:4:4 chroma for normal maps, which OpenCV 4.6 cannot
+// select); PNG goes through OpenCV's imgcodecs (libpng). Images are RGB (or grey) Image8,
+// row 0 = top of the image.
 
 #include <cstdint>
 #include <string>
@@ -17,6 +19,9 @@ struct TextureEncoding {
     TextureFormat format = TextureFormat::Jpeg;
     int jpegQuality = 90;    ///< 1..100
     int pngCompression = 1;  ///< zlib level 0..9; 1 is ~3x faster than 6 at ~10 % larger files
+    /// JPEG 4:2:0 chroma subsampling (true) or full-resolution 4:4:4 (false). Albedo hides
+    /// subsampling; a normal map stores X/Y/Z in R/G/B, so subsampling would blur directions.
+    bool chromaSubsampling = true;
 };
 
 /// "image/png" or "image/jpeg".

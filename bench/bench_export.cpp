@@ -59,12 +59,11 @@ void reportCounters(benchmark::State& state, std::size_t bytes) {
     state.counters["MB"] = static_cast<double>(bytes) / 1e6;
 }
 
-// .glb in memory: base colour (JPEG q) + normal map (PNG level) in parallel.
+// .glb in memory with the default encoders: base colour JPEG q90 4:2:0 and normal map JPEG q95
+// 4:4:4 (libjpeg-turbo), on two threads (range 0 = 1) or one.
 void BM_EncodeGlb(benchmark::State& state) {
     GlbOptions opt;
-    opt.baseColor = {TextureFormat::Jpeg, static_cast<int>(state.range(0)), 1};
-    opt.normalMap = {TextureFormat::Png, 90, static_cast<int>(state.range(1))};
-    opt.parallelEncode = state.range(2) != 0;
+    opt.parallelEncode = state.range(0) != 0;
     std::size_t size = 0;
     for (auto _ : state) {
         auto r = encodeGlb(head32k(), opt);
@@ -75,19 +74,19 @@ void BM_EncodeGlb(benchmark::State& state) {
     reportCounters(state, size);
 }
 BENCHMARK(BM_EncodeGlb)
-    ->ArgNames({"jpeg_q", "png_level", "parallel"})
-    ->Args({90, 1, 1})  // the defaults
-    ->Args({90, 1, 0})
-    ->Args({90, 3, 1})
-    ->Args({90, 6, 1})
-    ->Args({95, 1, 1})
+    ->ArgName("parallel")
+    ->Arg(1)
+    ->Arg(0)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 
-// Both atlases as JPEG (the smallest files; normal map blocking visible up close).
-void BM_EncodeGlbAllJpeg(benchmark::State& state) {
+// Variants: base colour JPEG quality (range 0), normal map as PNG at zlib level (range 1; -1 =
+// JPEG q95 4:4:4).
+void BM_EncodeGlbVariant(benchmark::State& state) {
     GlbOptions opt;
-    opt.normalMap = {TextureFormat::Jpeg, 95, 1};
+    opt.baseColor.jpegQuality = static_cast<int>(state.range(0));
+    if (state.range(1) >= 0) opt.normalMap = {TextureFormat::Png, 90, static_cast<int>(state.range(1))};
     std::size_t size = 0;
     for (auto _ : state) {
         auto r = encodeGlb(head32k(), opt);
@@ -96,7 +95,15 @@ void BM_EncodeGlbAllJpeg(benchmark::State& state) {
     }
     reportCounters(state, size);
 }
-BENCHMARK(BM_EncodeGlbAllJpeg)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_EncodeGlbVariant)
+    ->ArgNames({"jpeg_q", "normal_png_level"})
+    ->Args({95, -1})
+    ->Args({80, -1})
+    ->Args({90, 1})
+    ->Args({90, 6})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 // Mesh only (no textures): what tinygltf serialisation costs.
 void BM_EncodeGlbMeshOnly(benchmark::State& state) {
@@ -128,7 +135,8 @@ BENCHMARK(BM_ExportToDisk)
     ->Arg(0)
     ->Arg(1)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 // Collada / OBJ text encoding through Assimp (no textures, no disk).
 void BM_EncodeInterchange(benchmark::State& state) {

@@ -2,7 +2,10 @@
 // behind Blender's and many engines' importers) for re-import.
 #include <gtest/gtest.h>
 
+#include <sys/mount.h>
+
 #include <cerrno>
+#include <cstring>
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -164,4 +167,18 @@ TEST(Interchange, DiskFullMidExportLeavesNoFinalFiles) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
     EXPECT_TRUE(fs::is_empty(dir)) << "neither final files nor temporaries may remain";
+}
+
+// The real thing when the test may mount a file system (root in a container/VM): a 2 MiB tmpfs
+// fills up during the export. Skips elsewhere; the injected-ENOSPC test above always runs.
+TEST(Interchange, FullTmpfsGivesDiskFullAndNoFiles) {
+    const auto dir = test::scratchDir("tmpfs");
+    if (::mount("tmpfs", dir.c_str(), "tmpfs", MS_NOSUID | MS_NODEV, "size=2m") != 0)
+        GTEST_SKIP() << "cannot mount a tmpfs here (" << std::strerror(errno) << ")";
+    auto r = exportHead(testHead(), dir.string());
+    const bool empty = fs::is_empty(dir);
+    ::umount2(dir.c_str(), MNT_DETACH);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
+    EXPECT_TRUE(empty) << "neither final files nor temporaries may remain";
 }

@@ -216,6 +216,30 @@ TEST(Glb, ReaderRejectsCorruptFiles) {
     // Garbage.
     std::vector<std::uint8_t> junk(1000, 0x5a);
     EXPECT_EQ(decodeGlb(junk.data(), junk.size(), "junk.glb").error().code, "CorruptGlb");
+    // Re-encode the JSON with a huge accessor count (overflow bait); the reader must refuse it.
+    {
+        test::Glb g0 = test::parseGlb(*bytes);
+        g0.json["accessors"][0]["count"] = 4611686018427387904ULL;  // 2^62
+        std::string js = g0.json.dump();
+        while (js.size() % 4) js += ' ';
+        std::vector<std::uint8_t> glb(12);
+        auto put32 = [&](std::vector<std::uint8_t>& v, std::uint32_t x) {
+            for (int k = 0; k < 4; ++k) v.push_back(static_cast<std::uint8_t>(x >> (8 * k)));
+        };
+        std::memcpy(glb.data(), "glTF", 4);
+        glb[4] = 2;
+        put32(glb, static_cast<std::uint32_t>(js.size()));
+        put32(glb, 0x4E4F534A);
+        glb.insert(glb.end(), js.begin(), js.end());
+        put32(glb, static_cast<std::uint32_t>(g0.bin.size()));
+        put32(glb, 0x004E4942);
+        glb.insert(glb.end(), g0.bin.begin(), g0.bin.end());
+        const auto total = static_cast<std::uint32_t>(glb.size());
+        std::memcpy(glb.data() + 8, &total, 4);
+        auto huge = decodeGlb(glb.data(), glb.size(), "huge.glb");
+        ASSERT_FALSE(huge.ok());
+        EXPECT_EQ(huge.error().code, "CorruptGlb") << huge.error().message;
+    }
     // An index pointing past the vertices: patch the first index in the BIN chunk.
     test::Glb g = test::parseGlb(*bytes);
     const int idxAcc = g.json["meshes"][0]["primitives"][0]["indices"];

@@ -353,8 +353,11 @@ class AccessorReader {
         const auto& buf = model.buffers[view.buffer].data;
         const std::size_t elem = r.componentSize_ * r.components_;
         r.stride_ = view.byteStride != 0 ? view.byteStride : elem;
-        const std::size_t need = acc.byteOffset + r.stride_ * (acc.count - 1) + elem;
-        if (view.byteOffset + view.byteLength > buf.size() || need > view.byteLength)
+        // Overflow-safe bounds: counts and offsets come from an untrusted file.
+        if (r.stride_ < elem || view.byteOffset > buf.size() ||
+            view.byteLength > buf.size() - view.byteOffset || acc.byteOffset > view.byteLength ||
+            view.byteLength - acc.byteOffset < elem ||
+            (view.byteLength - acc.byteOffset - elem) / r.stride_ < acc.count - 1)
             return makeError("CorruptGlb",
                              what + ": accessor data runs past the end of its buffer");
         r.data_ = buf.data() + view.byteOffset + acc.byteOffset;
@@ -528,7 +531,8 @@ Result<Image8> readTexture(const ReadContext& ctx, int textureIndex, const std::
     } else if (img.bufferView >= 0 && img.bufferView < static_cast<int>(m.bufferViews.size())) {
         const auto& view = m.bufferViews[img.bufferView];
         if (view.buffer < 0 || view.buffer >= static_cast<int>(m.buffers.size()) ||
-            view.byteOffset + view.byteLength > m.buffers[view.buffer].data.size())
+            view.byteOffset > m.buffers[view.buffer].data.size() ||
+            view.byteLength > m.buffers[view.buffer].data.size() - view.byteOffset)
             return makeError("CorruptGlb", what + ": image bufferView runs past its buffer");
         bytes = m.buffers[view.buffer].data.data() + view.byteOffset;
         size = view.byteLength;

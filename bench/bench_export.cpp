@@ -86,7 +86,8 @@ BENCHMARK(BM_EncodeGlb)
 void BM_EncodeGlbVariant(benchmark::State& state) {
     GlbOptions opt;
     opt.baseColor.jpegQuality = static_cast<int>(state.range(0));
-    if (state.range(1) >= 0) opt.normalMap = {TextureFormat::Png, 90, static_cast<int>(state.range(1))};
+    if (state.range(1) >= 0)
+        opt.normalMap = {TextureFormat::Png, 90, static_cast<int>(state.range(1))};
     std::size_t size = 0;
     for (auto _ : state) {
         auto r = encodeGlb(head32k(), opt);
@@ -151,7 +152,8 @@ BENCHMARK(BM_EncodeInterchange)
     ->Arg(0)
     ->Arg(1)
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 }  // namespace
 

@@ -182,3 +182,27 @@ TEST(Interchange, FullTmpfsGivesDiskFullAndNoFiles) {
     EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
     EXPECT_TRUE(empty) << "neither final files nor temporaries may remain";
 }
+
+TEST(Interchange, ConfigSectionMapsOntoOptions) {
+    config::PipelineExportConfig cfg;  // defaults: ["glb"], png side files, quality 90
+    cfg.formats = {config::ExportFormat::Glb, config::ExportFormat::Obj};
+    cfg.jpegQuality = 85;
+    const ExportOptions opt = exportOptionsFromConfig(cfg);
+    ASSERT_EQ(opt.formats.size(), 2u);
+    EXPECT_EQ(opt.formats[1], Format::Obj);
+    EXPECT_EQ(opt.texture.format, TextureFormat::Jpeg);
+    EXPECT_EQ(opt.texture.jpegQuality, 85);
+    ASSERT_TRUE(opt.sideTexture.has_value());
+    EXPECT_EQ(opt.sideTexture->format, TextureFormat::Png);
+
+    const auto dir = test::scratchDir("config_map");
+    ASSERT_TRUE(exportHead(testHead(), dir.string(), opt).ok());
+    // The side file is a lossless PNG while the .glb embeds JPEG.
+    auto img = core::readImage((dir / "texture.png").string());
+    ASSERT_TRUE(img.ok());
+    EXPECT_EQ(img->data, testHead().texture.data);
+    const test::Glb g = test::parseGlb(test::readBytes(dir / "head.glb"));
+    EXPECT_EQ(g.json["images"][0]["mimeType"], "image/jpeg");
+    EXPECT_FALSE(fs::exists(dir / "head.dae"));
+    expectReimportMatches(dir / "head.obj", testHead().mesh);
+}

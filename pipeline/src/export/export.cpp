@@ -28,7 +28,28 @@ Result<void> checkInput(const core::HeadModel& head) {
     return {};
 }
 
+bool sameEncoding(const TextureEncoding& a, const TextureEncoding& b) {
+    if (a.format != b.format) return false;
+    if (a.format == TextureFormat::Png) return a.pngCompression == b.pngCompression;
+    return a.jpegQuality == b.jpegQuality && a.chromaSubsampling == b.chromaSubsampling;
+}
+
 }  // namespace
+
+ExportOptions exportOptionsFromConfig(const config::PipelineExportConfig& config) {
+    ExportOptions o;
+    o.formats.clear();
+    for (auto f : config.formats)
+        o.formats.push_back(f == config::ExportFormat::Glb   ? Format::Glb
+                            : f == config::ExportFormat::Dae ? Format::Dae
+                                                             : Format::Obj);
+    o.texture.jpegQuality = config.jpegQuality;
+    TextureEncoding side = o.texture;
+    side.format = config.textureFormat == config::TextureFormat::Png ? TextureFormat::Png
+                                                                     : TextureFormat::Jpeg;
+    o.sideTexture = side;
+    return o;
+}
 
 Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& directory,
                                 const ExportOptions& options, const FileOps& ops) {
@@ -50,7 +71,8 @@ Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& 
     glb.sessionId = options.sessionId;
     glb.parallelEncode = options.parallelEncode;
     const fs::path dir(directory);
-    const std::string ext = fileExtension(options.texture.format);
+    const TextureEncoding sideEncoding = options.sideTexture.value_or(options.texture);
+    const std::string ext = fileExtension(sideEncoding.format);
     const std::string textureFile = options.textureBaseName + ext;
     std::vector<std::string> eyeFiles;
     for (std::size_t i = 0; i < head.eyes.size(); ++i) {
@@ -88,12 +110,26 @@ Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& 
     };
     const bool interchange = has(options.formats, Format::Dae) || has(options.formats, Format::Obj);
     if (interchange) {  // textures first: a reader that sees head.dae finds its texture
-        if (auto r = stage(textureFile, textures->baseColor.data(), textures->baseColor.size()); !r)
+        EncodedTextures side;
+        const EncodedTextures* files = &textures.value();
+        if (!sameEncoding(sideEncoding, options.texture)) {  // encode the side files separately
+            core::HeadModel colourOnly;
+            colourOnly.name = head.name;
+            colourOnly.texture = head.texture;
+            colourOnly.eyeTextures = head.eyeTextures;
+            colourOnly.eyes.resize(head.eyes.size());
+            GlbOptions sideOptions = glb;
+            sideOptions.baseColor = sideEncoding;
+            auto encoded = encodeTextures(colourOnly, sideOptions);
+            if (!encoded) return encoded.error();
+            side = std::move(encoded.value());
+            files = &side;
+        }
+        if (auto r = stage(textureFile, files->baseColor.data(), files->baseColor.size()); !r)
             return r.error();
         for (std::size_t i = 0; i < eyeFiles.size(); ++i)
             if (!eyeFiles[i].empty())
-                if (auto r = stage(eyeFiles[i], textures->eyes[i].data(), textures->eyes[i].size());
-                    !r)
+                if (auto r = stage(eyeFiles[i], files->eyes[i].data(), files->eyes[i].size()); !r)
                     return r.error();
     }
     for (auto& [f, files] : interchangeFiles) {

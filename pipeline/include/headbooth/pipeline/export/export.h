@@ -11,8 +11,11 @@
 // All files of one call are staged to temporaries and renamed into place only when every file
 // was written (atomic_file.h): a failed export leaves no new file under a final name.
 
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "headbooth/config/pipeline_export.h"
 
 #include "headbooth/pipeline/core/head_model.h"
 #include "headbooth/pipeline/export/atomic_file.h"
@@ -34,6 +37,9 @@ struct ExportOptions {
     /// Base colour encoding: the .glb's embedded texture and the dae/obj side file
     /// (texture.jpg or texture.png).
     TextureEncoding texture{TextureFormat::Jpeg, 90, 1};
+    /// Encoding of the dae/obj side file when it should differ from `texture` (config
+    /// `texture_format` / `jpeg_quality`); unset: the side file holds the .glb's bytes.
+    std::optional<TextureEncoding> sideTexture;
     /// Normal map encoding inside the .glb.
     TextureEncoding normalMap{TextureFormat::Jpeg, 95, 1, false};
     std::string baseName = "head";  ///< head.glb, head.dae, head.obj, head.mtl
@@ -43,6 +49,11 @@ struct ExportOptions {
     float roughness = 0.6f;
     bool parallelEncode = true;
 };
+
+/// ExportOptions from the `[pipeline.export]` config section: `formats`; `texture_format` and
+/// `jpeg_quality` set the dae/obj side file (`sideTexture`) and the JPEG quality of the .glb base
+/// colour, which stays JPEG (PNG atlases cost 150–300 ms each, docs/export.md).
+ExportOptions exportOptionsFromConfig(const config::PipelineExportConfig& config);
 
 /// The files one export wrote (absolute or as given, in commit order).
 struct ExportResult {

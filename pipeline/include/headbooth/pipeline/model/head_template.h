@@ -23,6 +23,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -108,5 +109,21 @@ Result<void> validateTemplate(const HeadTemplate& tmpl, int uvCheckSize = 1024);
 nlohmann::json annotationsToJson(const HeadTemplate& tmpl);
 /// Binds annotations to a mesh (which must already carry UVs). Validates the result.
 Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& annotations);
+
+/// Loads a user-supplied template: the mesh (with UVs) from a glTF binary read by
+/// pipeline/export's readGlb, the annotations from a template.json. Errors: readGlb's codes
+/// (NotFound, CorruptGlb, ...), "NotFound"/"BadAnnotations" for the JSON file, then
+/// templateFromJson's and validateTemplate's codes.
+Result<HeadTemplate> loadTemplate(const std::string& glbPath, const std::string& jsonPath);
+
+/// The template named by the config key `pipeline.template` (config::PipelineConfig::
+/// templatePath): empty → builtinTemplate(); a directory → DIR/template.glb + DIR/template.json;
+/// a .glb/.gltf file → that file + the .json of the same stem. The error (loadTemplate's, or
+/// "Unsupported" for other mesh formats) is prefixed with "pipeline.template".
+Result<std::shared_ptr<const HeadTemplate>> selectTemplate(const std::string& configuredPath);
+
+/// Writes `dir`/template.glb (mesh + UVs, via pipeline/export's writeGlb) and `dir`/template.json
+/// (annotationsToJson). Creates `dir` if needed.
+Result<void> exportTemplate(const HeadTemplate& tmpl, const std::string& dir);
 
 }  // namespace headbooth::pipeline::model

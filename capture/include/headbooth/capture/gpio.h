@@ -1,0 +1,186 @@
+#pragma once
+// GPIO of the booth (DESIGN.md §6): the capture button, the flash trigger and a status LED.
+// Backends: "libgpiod" (libgpiod 1.6, the character device /dev/gpiochipN) and "sim" (tests and
+// rehearsals: press/release the button, read the flash pulses back).
+//
+// Event-loop use: poll Button::eventFd() for POLLIN and wake at Button::nextDeadlineUs()
+// (debounce and long-press timers), then call Button::poll(monotonicUs()).
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "headbooth/capture/flash_timeline.h"
+#include "headbooth/result.h"
+
+namespace headbooth::capture {
+
+/// One GPIO line: by chip + offset, or by line name (gpio-line-names in the device tree), which
+/// survives board changes. `chip` takes what gpiod_chip_open_lookup() takes: "gpiochip0",
+/// "/dev/gpiochip0", a chip label ("pinctrl-bcm2711") or a number.
+struct LineSpec {
+    std::string chip = "gpiochip0";
+    int offset = -1;    ///< used when name is empty
+    std::string name;   ///< line name; searched on `chip`, or on every chip when chip is empty
+    bool activeLow = false;
+    std::string describe() const;
+};
+
+enum class ButtonEventKind {
+    Down,       ///< debounced press
+    Up,         ///< debounced release (heldUs says how long)
+    Click,      ///< a press released before the long-press time: the visitor's trigger
+    LongPress,  ///< held for the long-press time (reported while still held): operator gesture
+};
+const char* buttonEventName(ButtonEventKind k);
+
+struct ButtonEvent {
+    ButtonEventKind kind;
+    std::int64_t timestampUs = 0;  ///< CLOCK_MONOTONIC
+    std::int64_t heldUs = 0;       ///< Up / Click / LongPress
+};
+
+struct DebounceOptions {
+    std::chrono::microseconds debounce{std::chrono::milliseconds(20)};  ///< level must hold this long
+    std::chrono::microseconds longPress{std::chrono::seconds(2)};
+};
+
+/// Software debounce over raw edges: a level counts once it has held for `debounce` with no
+/// further edge. Pure logic (no I/O), fed by both backends.
+class Debouncer {
+public:
+    explicit Debouncer(DebounceOptions options = {}, bool pressed = false);
+    /// A raw edge: the line's logical level became `pressed` at tUs.
+    void edge(bool pressed, std::int64_t tUs);
+    /// Events that became due up to nowUs.
+    std::vector<ButtonEvent> advance(std::int64_t nowUs);
+    std::optional<std::int64_t> nextDeadlineUs() const;
+    bool pressed() const { return stable_; }
+
+private:
+    void settle(std::int64_t nowUs);
+    DebounceOptions options_;
+    bool raw_, stable_;
+    std::int64_t rawSinceUs_ = 0, pressStartUs_ = 0;
+    bool longReported_ = false;
+    std::vector<ButtonEvent> pending_;
+};
+
+class Button {
+public:
+    virtual ~Button() = default;
+    /// Readable (POLLIN) when raw edges wait; for the daemon's event loop.
+    virtual int eventFd() const = 0;
+    /// Reads waiting edges and returns the debounced events due by nowUs.
+    virtual Result<std::vector<ButtonEvent>> poll(std::int64_t nowUs) = 0;
+    virtual std::optional<std::int64_t> nextDeadlineUs() const = 0;
+    /// Convenience for simple callers (CLI): waits up to `timeout` for at least one event.
+    Result<std::vector<ButtonEvent>> wait(std::chrono::milliseconds timeout);
+};
+
+/// Flash trigger: one pulse of the configured width; the pulse is recorded on the timeline the
+/// rig (and the fixture cameras) read.
+class FlashOutput {
+public:
+    FlashOutput(std::chrono::microseconds width, std::shared_ptr<FlashTimeline> timeline);
+    virtual ~FlashOutput() = default;
+    /// Drives the line active for `width` (blocking) and returns the pulse, CLOCK_MONOTONIC.
+    Result<FlashPulse> fire();
+    std::chrono::microseconds width() const { return width_; }
+    const std::shared_ptr<FlashTimeline>& timeline() const { return timeline_; }
+
+protected:
+    virtual Result<void> write(bool active) = 0;
+
+private:
+    std::chrono::microseconds width_;
+    std::shared_ptr<FlashTimeline> timeline_;
+};
+
+enum class LedMode { Off, On, Blink };
+
+/// Status LED: off, on, or blinking with an on/off period. Blinking is driven by tick() at
+/// nextDeadlineUs() from the event loop (no thread).
+class StatusLed {
+public:
+    virtual ~StatusLed() = default;
+    Result<void> set(LedMode mode, std::chrono::milliseconds on = std::chrono::milliseconds(500),
+                     std::chrono::milliseconds off = std::chrono::milliseconds(500));
+    Result<void> tick(std::int64_t nowUs);
+    std::optional<std::int64_t> nextDeadlineUs() const;
+    LedMode mode() const { return mode_; }
+
+protected:
+    virtual Result<void> write(bool on) = 0;
+
+private:
+    LedMode mode_ = LedMode::Off;
+    std::int64_t onUs_ = 500000, offUs_ = 500000, phaseStartUs_ = 0;
+    bool lit_ = false;
+};
+
+/// The sim backend's shared state. Tests drive the button and observe the outputs.
+class SimGpio {
+public:
+    SimGpio();
+    ~SimGpio();
+    SimGpio(const SimGpio&) = delete;
+    SimGpio& operator=(const SimGpio&) = delete;
+
+    /// Raw edge on the button line (logical level: true = pressed), at tUs (default: now).
+    void setButton(bool pressed, std::optional<std::int64_t> tUs = std::nullopt);
+    void press(std::optional<std::int64_t> tUs = std::nullopt) { setButton(true, tUs); }
+    void release(std::optional<std::int64_t> tUs = std::nullopt) { setButton(false, tUs); }
+
+    struct Level {
+        std::int64_t tUs;
+        bool physical;  ///< electrical level (active-low already applied)
+    };
+    std::vector<FlashPulse> flashPulses() const;
+    std::vector<Level> flashLevels() const;
+    std::vector<Level> ledLevels() const;
+
+    // Used by the sim backend objects.
+    int eventFd() const { return eventFd_; }
+    std::vector<std::pair<bool, std::int64_t>> takeEdges();
+    void recordFlash(bool physical, bool active);
+    void recordLed(bool physical);
+
+private:
+    mutable std::mutex mutex_;
+    int eventFd_ = -1;
+    std::deque<std::pair<bool, std::int64_t>> edges_;
+    std::vector<FlashPulse> pulses_;
+    std::vector<Level> flash_, led_;
+};
+
+struct GpioOptions {
+    std::string backend = "libgpiod";  ///< "libgpiod" or "sim"
+    std::string consumer = "headbooth";
+    std::optional<LineSpec> button;    ///< absent: no button
+    bool buttonPullUp = true;          ///< bias pull-up (buttons wired to ground, active-low)
+    DebounceOptions debounce;
+    std::optional<LineSpec> flash;     ///< absent: no flash output
+    std::chrono::microseconds flashWidth{std::chrono::milliseconds(100)};
+    std::optional<LineSpec> led;       ///< absent: no status LED
+};
+
+struct Gpio {
+    std::unique_ptr<Button> button;
+    std::unique_ptr<FlashOutput> flash;
+    std::unique_ptr<StatusLed> led;
+    std::shared_ptr<SimGpio> sim;  ///< set by the sim backend
+};
+
+/// Opens the configured lines. Errors: NoDevice (chip or line absent, with what was searched),
+/// Busy (line held by another consumer), InvalidArgument (unknown backend, bad line spec).
+/// Pulses are recorded on `timeline` (a new one when null).
+Result<Gpio> openGpio(const GpioOptions& options,
+                      std::shared_ptr<FlashTimeline> timeline = nullptr);
+
+}  // namespace headbooth::capture

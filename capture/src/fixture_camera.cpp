@@ -97,7 +97,7 @@ Result<SequenceManifest> readSequence(const std::string& dir, std::int64_t defau
 FixtureCamera::FixtureCamera(FixtureOptions options, std::shared_ptr<FlashTimeline> timeline)
     : options_(std::move(options)), timeline_(std::move(timeline)) {
     info_.backend = "fixture";
-    info_.device = options_.name.empty() ? options_.path : options_.name;
+    info_.device = options_.path;
 }
 
 Result<void> FixtureCamera::open() {

@@ -45,7 +45,6 @@ Result<SequenceManifest> readSequence(const std::string& dir,
 
 struct FixtureOptions {
     std::string path;          ///< DIR/sequence/<camera> or a directory of images
-    std::string name;          ///< shown in info().device; default: path
     double fps = 0;            ///< 0: manifest frame_interval_us (image directories: 30 fps)
     bool followFlash = true;   ///< only with a timeline
     int buffers = 4;           ///< frames kept for GrabMode::Next before older ones drop

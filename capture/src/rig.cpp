@@ -1,0 +1,398 @@
+#include "headbooth/capture/rig.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <thread>
+
+#include "headbooth/capture/clock.h"
+
+namespace headbooth::capture {
+
+using pipeline::core::Image8;
+
+namespace {
+
+std::string utcNow() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+struct Collected {
+    Image8 image;
+    std::int64_t timestampUs = 0, exposureUs = 0;
+    std::uint64_t sequence = 0;
+    std::string source;
+};
+
+/// Collects every frame of one camera (GrabMode::Next: none skipped) until a frame starts after
+/// `stopAfterUs`, the deadline passes or the camera fails.
+struct Collector {
+    Camera* camera = nullptr;
+    std::string role;
+    std::int64_t deadlineUs = 0;
+    std::chrono::milliseconds frameTimeout{1000};
+    const std::atomic<std::int64_t>* stopAfterUs = nullptr;
+    std::vector<Collected> frames;
+    std::optional<Error> error;
+
+    void run() {
+        for (int guard = 0; guard < 256; ++guard) {
+            const std::int64_t now = monotonicUs();
+            const std::int64_t left = deadlineUs - now;
+            if (left <= 0) {
+                error = captureError(Errc::Timeout, "camera '" + role +
+                                                        "' delivered no frame after the flash "
+                                                        "before the capture timeout");
+                return;
+            }
+            const auto wait = std::min<std::int64_t>(frameTimeout.count(), (left + 999) / 1000);
+            auto f = camera->grab(std::chrono::milliseconds(wait), GrabMode::Next);
+            if (!f) {
+                error = Error{f.error().code, "camera '" + role + "': " + f.error().message};
+                return;
+            }
+            auto rgb = frameToRgb(*f);
+            if (!rgb) continue;
+            Collected c{std::move(*rgb), f->timestampUs, f->exposureUs, f->sequence, f->source};
+            const bool past = c.timestampUs > stopAfterUs->load();
+            frames.push_back(std::move(c));
+            if (past) return;
+        }
+    }
+};
+
+}  // namespace
+
+CaptureRig::CaptureRig(std::vector<RigCamera> cameras, std::unique_ptr<FlashOutput> flash,
+                       RigOptions o)
+    : cameras_(std::move(cameras)), flash_(std::move(flash)), options_(o) {}
+
+CaptureRig::~CaptureRig() { stop(); }
+
+Result<std::unique_ptr<CaptureRig>> CaptureRig::create(std::vector<RigCamera> cameras,
+                                                       std::unique_ptr<FlashOutput> flash,
+                                                       RigOptions options) {
+    auto count = [&](const char* role) {
+        return std::count_if(cameras.begin(), cameras.end(),
+                             [&](const RigCamera& c) { return c.role == role; });
+    };
+    for (const RigCamera& c : cameras) {
+        if (!c.camera)
+            return captureError(Errc::InvalidArgument, "rig camera '" + c.role + "' is null");
+        if (c.role != "front" && c.role != "profile" && c.role != "profile_alt")
+            return captureError(Errc::InvalidArgument, "rig camera role '" + c.role +
+                                                           "' unknown (front, profile, "
+                                                           "profile_alt)");
+    }
+    if (count("front") != 1 || count("profile") != 1 || count("profile_alt") > 1)
+        return captureError(Errc::InvalidArgument,
+                            "the rig needs exactly one 'front' and one 'profile' camera (and at "
+                            "most one 'profile_alt')");
+    if (!flash) return captureError(Errc::InvalidArgument, "the rig needs a flash output");
+    if (options.minBrightnessJump <= 0 || options.retries < 0 || options.frameTimeout.count() <= 0 ||
+        options.captureTimeout.count() <= 0)
+        return captureError(Errc::InvalidArgument,
+                            "rig options: brightness jump and timeouts must be > 0, retries >= 0");
+    return std::unique_ptr<CaptureRig>(
+        new CaptureRig(std::move(cameras), std::move(flash), options));
+}
+
+Camera* CaptureRig::camera(const std::string& role) {
+    for (auto& c : cameras_)
+        if (c.role == role) return c.camera.get();
+    return nullptr;
+}
+
+Result<void> CaptureRig::start() {
+    if (started_) return {};
+    for (auto& c : cameras_) {
+        if (auto r = c.camera->start(); !r) {
+            for (auto& o : cameras_) o.camera->stop();
+            return Error{r.error().code, "camera '" + c.role + "': " + r.error().message};
+        }
+    }
+    started_ = true;
+    startedAtUs_ = monotonicUs();
+    return {};
+}
+
+void CaptureRig::stop() {
+    if (!started_) return;
+    for (auto& c : cameras_) c.camera->stop();
+    started_ = false;
+}
+
+Result<CapturePair> CaptureRig::capture() {
+    const std::int64_t t0 = monotonicUs();
+    const std::int64_t deadline = t0 + options_.captureTimeout.count() * 1000;
+    if (auto r = start(); !r) return r.error();
+
+    auto grabNewest = [&](RigCamera& c) -> Result<Frame> {
+        const std::int64_t left = deadline - monotonicUs();
+        if (left <= 0)
+            return captureError(Errc::Timeout, "camera '" + c.role + "': capture timeout of " +
+                                                   std::to_string(options_.captureTimeout.count()) +
+                                                   " ms reached");
+        const auto wait = std::min<std::int64_t>(options_.frameTimeout.count(), (left + 999) / 1000);
+        auto f = c.camera->grab(std::chrono::milliseconds(wait), GrabMode::Newest);
+        if (!f) return Error{f.error().code, "camera '" + c.role + "': " + f.error().message};
+        return f;
+    };
+
+    // 1. Settle: let auto exposure / white balance converge while frames flow.
+    std::vector<std::string> warnings;
+    // Auto modes have been running since start() or the end of the previous capture.
+    const std::int64_t settleUntil = startedAtUs_ + options_.settle.count() * 1000;
+    do {
+        for (auto& c : cameras_)
+            if (auto f = grabNewest(c); !f) return f.error();
+    } while (monotonicUs() < settleUntil);
+
+    // 2. Lock, so the ambient and the flash frame are exposed alike.
+    Controls lock;
+    if (options_.lockExposure) lock.autoExposure = false;
+    if (options_.lockWhiteBalance) lock.autoWhiteBalance = false;
+    const bool locking = options_.lockExposure || options_.lockWhiteBalance;
+    if (locking)
+        for (auto& c : cameras_) {
+            auto r = c.camera->setControls(lock);
+            if (!r && is(r.error(), Errc::Unsupported)) {
+                warnings.push_back(c.role + ": " + r.error().message);
+                spdlog::warn("capture: {}", warnings.back());
+            } else if (!r) {
+                return Error{r.error().code, "camera '" + c.role + "': " + r.error().message};
+            }
+        }
+    struct Unlock {
+        std::vector<RigCamera>& cams;
+        std::int64_t& autoSince;
+        bool active;
+        ~Unlock() {
+            autoSince = monotonicUs();
+            if (!active) return;
+            Controls c;
+            c.autoExposure = true;
+            c.autoWhiteBalance = true;
+            for (auto& cam : cams) cam.camera->setControls(c);
+        }
+    } unlock{cameras_, startedAtUs_, locking};
+
+    std::string lastMiss;
+    for (int attempt = 1; attempt <= 1 + options_.retries; ++attempt) {
+        if (attempt > 1) {
+            spdlog::warn("capture: {}; retrying the flash", lastMiss);
+            std::this_thread::sleep_for(options_.retryDelay);
+        }
+        // 3. Ambient frame per camera (after the lock: what the scene looks like without flash).
+        std::vector<Collected> ambient;
+        for (auto& c : cameras_) {
+            auto f = grabNewest(c);
+            if (!f) return f.error();
+            auto rgb = frameToRgb(*f);
+            if (!rgb) return Error{rgb.error().code, "camera '" + c.role + "': " + rgb.error().message};
+            ambient.push_back({std::move(*rgb), f->timestampUs, f->exposureUs, f->sequence, f->source});
+        }
+
+        // 4. Collect every following frame while the flash fires.
+        std::atomic<std::int64_t> stopAfter{std::numeric_limits<std::int64_t>::max()};
+        std::vector<Collector> collectors(cameras_.size());
+        std::vector<std::thread> threads;
+        for (std::size_t i = 0; i < cameras_.size(); ++i) {
+            collectors[i].camera = cameras_[i].camera.get();
+            collectors[i].role = cameras_[i].role;
+            collectors[i].deadlineUs = deadline;
+            collectors[i].frameTimeout = options_.frameTimeout;
+            collectors[i].stopAfterUs = &stopAfter;
+            threads.emplace_back([&c = collectors[i]] { c.run(); });
+        }
+        auto pulse = flash_->fire();
+        if (pulse) stopAfter = pulse->endUs + options_.flashLatency.count();
+        else stopAfter = std::numeric_limits<std::int64_t>::min();  // stop the collectors
+        for (auto& t : threads) t.join();
+        if (!pulse) return Error{pulse.error().code, "flash: " + pulse.error().message};
+        for (const auto& c : collectors)
+            if (c.error) return *c.error;
+
+        // 5. Per camera: the first frame whose exposure lies inside the light window.
+        const std::int64_t winStart = pulse->startUs + options_.flashLatency.count();
+        const std::int64_t winEnd = pulse->endUs + options_.flashLatency.count();
+        std::vector<std::optional<std::size_t>> chosen(cameras_.size());
+        std::vector<double> jumps(cameras_.size(), 0.0), lumas(cameras_.size(), 0.0);
+        std::vector<double> ambLumas(cameras_.size(), 0.0);
+        std::string missed;
+        for (std::size_t i = 0; i < cameras_.size(); ++i) {
+            ambLumas[i] = meanLuma(ambient[i].image, options_.lumaStep);
+            const auto& frames = collectors[i].frames;
+            for (std::size_t k = 0; k < frames.size(); ++k) {
+                const auto& f = frames[k];
+                if (f.timestampUs >= winStart && f.timestampUs + f.exposureUs <= winEnd) {
+                    chosen[i] = k;
+                    break;
+                }
+            }
+            std::string why;
+            if (!chosen[i]) {
+                why = "no frame exposed inside the flash window (" +
+                      std::to_string(frames.size()) + " frames looked at)";
+            } else {
+                lumas[i] = meanLuma(frames[*chosen[i]].image, options_.lumaStep);
+                jumps[i] = lumas[i] - ambLumas[i];
+                if (jumps[i] < options_.minBrightnessJump) {
+                    char buf[128];
+                    std::snprintf(buf, sizeof buf, "brightness jump %.1f < %.1f over ambient",
+                                  jumps[i], options_.minBrightnessJump);
+                    why = buf;
+                }
+            }
+            if (!why.empty())
+                missed += std::string(missed.empty() ? "" : "; ") + "camera '" + cameras_[i].role +
+                          "' missed the flash: " + why;
+        }
+        if (!missed.empty()) {
+            lastMiss = missed;
+            continue;
+        }
+
+        // 6. The pair.
+        CapturePair pair;
+        pair.flash = *pulse;
+        pair.attempts = attempt;
+        pair.startedUs = t0;
+        pair.capturedAt = utcNow();
+        for (std::size_t i = 0; i < cameras_.size(); ++i) {
+            auto& f = collectors[i].frames[*chosen[i]];
+            CapturedView v;
+            const CameraInfo info = cameras_[i].camera->info();
+            v.meta.role = cameras_[i].role;
+            v.meta.backend = info.backend;
+            v.meta.device = info.device;
+            v.meta.model = info.model;
+            v.meta.format = info.format;
+            v.meta.width = f.image.width;
+            v.meta.height = f.image.height;
+            v.meta.controls = cameras_[i].camera->controls();
+            v.meta.ambientTimestampUs = ambient[i].timestampUs;
+            v.meta.ambientSequence = ambient[i].sequence;
+            v.meta.ambientSource = ambient[i].source;
+            v.meta.timestampUs = f.timestampUs;
+            v.meta.exposureUs = f.exposureUs;
+            v.meta.sequence = f.sequence;
+            v.meta.source = f.source;
+            v.meta.ambientLuma = ambLumas[i];
+            v.meta.flashLuma = lumas[i];
+            v.meta.brightnessJump = jumps[i];
+            v.meta.warnings = info.warnings;
+            for (const auto& w : warnings)
+                if (w.rfind(cameras_[i].role + ":", 0) == 0) v.meta.warnings.push_back(w);
+            v.image = std::move(f.image);
+            v.ambient = std::move(ambient[i].image);
+            if (cameras_[i].role == "front") pair.front = std::move(v);
+            else if (cameras_[i].role == "profile") pair.profile = std::move(v);
+            else pair.profileAlt = std::move(v);
+        }
+        pair.finishedUs = monotonicUs();
+        return pair;
+    }
+    return captureError(Errc::NoFlash, lastMiss + " (after " + std::to_string(1 + options_.retries) +
+                                           " flash attempt" + (options_.retries ? "s" : "") + ")");
+}
+
+// ---- capture.json ------------------------------------------------------------------------
+
+namespace {
+
+nlohmann::json controlsJson(const Controls& c) {
+    nlohmann::json j = nlohmann::json::object();
+    if (c.autoExposure) j["auto_exposure"] = *c.autoExposure;
+    if (c.exposureUs) j["exposure_us"] = *c.exposureUs;
+    if (c.analogueGain) j["analogue_gain"] = *c.analogueGain;
+    if (c.autoWhiteBalance) j["auto_white_balance"] = *c.autoWhiteBalance;
+    if (c.colourTemperatureK) j["colour_temperature_k"] = *c.colourTemperatureK;
+    if (c.redGain) j["red_gain"] = *c.redGain;
+    if (c.blueGain) j["blue_gain"] = *c.blueGain;
+    return j;
+}
+
+nlohmann::json viewJson(const CapturedView& v, const std::string& image, const std::string& ambient) {
+    const ViewMetadata& m = v.meta;
+    nlohmann::json j{{"image", image},
+                     {"ambient", ambient},
+                     {"backend", m.backend},
+                     {"device", m.device},
+                     {"model", m.model},
+                     {"format", m.format},
+                     {"width", m.width},
+                     {"height", m.height},
+                     {"controls", controlsJson(m.controls)},
+                     {"timestamp_us", m.timestampUs},
+                     {"exposure_us", m.exposureUs},
+                     {"sequence", m.sequence},
+                     {"ambient_timestamp_us", m.ambientTimestampUs},
+                     {"ambient_sequence", m.ambientSequence},
+                     {"ambient_luma", m.ambientLuma},
+                     {"flash_luma", m.flashLuma},
+                     {"brightness_jump", m.brightnessJump},
+                     {"warnings", m.warnings}};
+    if (!m.source.empty()) j["source"] = m.source;
+    if (!m.ambientSource.empty()) j["ambient_source"] = m.ambientSource;
+    return j;
+}
+
+}  // namespace
+
+Result<void> writeCapture(const std::string& dir, const CapturePair& pair) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) return captureError(Errc::IoError, "cannot create " + dir + ": " + ec.message());
+    nlohmann::json views = nlohmann::json::object();
+    auto write = [&](const CapturedView& v, const std::string& role) -> Result<void> {
+        const std::string image = role + ".png", ambient = role + "_ambient.png";
+        if (auto r = pipeline::core::writeImage((fs::path(dir) / image).string(), v.image); !r)
+            return r;
+        if (auto r = pipeline::core::writeImage((fs::path(dir) / ambient).string(), v.ambient); !r)
+            return r;
+        views[role] = viewJson(v, image, ambient);
+        return {};
+    };
+    if (auto r = write(pair.front, "front"); !r) return r;
+    if (auto r = write(pair.profile, "profile"); !r) return r;
+    if (pair.profileAlt)
+        if (auto r = write(*pair.profileAlt, "profile_alt"); !r) return r;
+    nlohmann::json j{{"format", "headbooth-capture/1"},
+                     {"captured_at", pair.capturedAt},
+                     {"attempts", pair.attempts},
+                     {"flash", {{"start_us", pair.flash.startUs}, {"end_us", pair.flash.endUs}}},
+                     {"duration_ms", (pair.finishedUs - pair.startedUs) / 1000.0},
+                     {"views", views}};
+    // Written last and atomically (temp, fsync, rename): its presence means the images are there.
+    const fs::path final = fs::path(dir) / "capture.json";
+    const fs::path tmp = fs::path(dir) / ".capture.json.tmp";
+    {
+        std::ofstream out(tmp);
+        out << j.dump(2) << "\n";
+        if (!out) return captureError(Errc::IoError, "cannot write " + tmp.string());
+    }
+    if (const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC); fd >= 0) {
+        ::fsync(fd);
+        ::close(fd);
+    }
+    fs::rename(tmp, final, ec);
+    if (ec) return captureError(Errc::IoError, "cannot rename " + tmp.string() + ": " + ec.message());
+    return {};
+}
+
+}  // namespace headbooth::capture

@@ -29,7 +29,12 @@ std::shared_ptr<lc::CameraManager> sharedManager(std::string* error) {
     std::lock_guard lock(mutex);
     if (auto m = weak.lock()) return m;
     // libcamera logs every pipeline handler probe at INFO; keep operators' terminals readable.
-    if (!std::getenv("LIBCAMERA_LOG_LEVELS")) lc::logSetLevel("*", "ERROR");
+    // libcamera reads LIBCAMERA_LOG_LEVELS when its logger starts; categories made later (the
+    // IPA manager's) are not reached by logSetLevel(), so set the default through the variable.
+    if (!std::getenv("LIBCAMERA_LOG_LEVELS")) {
+        ::setenv("LIBCAMERA_LOG_LEVELS", "*:ERROR", 0);
+        lc::logSetLevel("*", "ERROR");
+    }
     std::shared_ptr<lc::CameraManager> m(new lc::CameraManager, [](lc::CameraManager* cm) {
         cm->stop();
         delete cm;

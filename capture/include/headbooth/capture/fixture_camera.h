@@ -62,8 +62,8 @@ public:
 
     Result<void> open() override;
     Result<void> start() override;
-    Result<Frame> grab(std::chrono::milliseconds timeout, GrabMode mode) override;
-    using Camera::grab;
+    Result<Frame> grab(std::chrono::milliseconds timeout,
+                       GrabMode mode = GrabMode::Newest) override;
     Result<void> setControls(const Controls& controls) override;
     Controls controls() const override { return controls_; }
     void stop() override;

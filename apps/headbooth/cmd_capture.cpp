@@ -1,0 +1,171 @@
+// `headbooth capture --out DIR`: one flash-synchronised rig capture, written as a session-style
+// directory (front.png, profile.png, *_ambient.png, capture.json). For setting a booth up.
+#include <filesystem>
+#include <iostream>
+
+#include "command.h"
+#include "headbooth/capture/camera_factory.h"
+#include "headbooth/capture/rig.h"
+
+namespace headbooth::cli {
+namespace {
+
+namespace cap = headbooth::capture;
+
+struct CaptureArgs {
+    std::string out;
+    std::string fixture;
+    std::vector<std::string> cameras;  // ROLE=BACKEND:DEVICE
+    int width = 1600, height = 1200;
+    std::string format = "auto";
+    std::string gpio;  // empty: sim with fixture cameras only, else libgpiod
+    std::string flashLine = "gpiochip0:27";
+    bool flashActiveLow = false;
+    int flashWidthMs = 100;
+    int settleMs = 500;
+    int timeoutMs = 5000;
+    double minJump = 12.0;
+};
+
+cap::LineSpec parseLine(const std::string& s, bool activeLow) {
+    cap::LineSpec l;
+    l.activeLow = activeLow;
+    const auto colon = s.rfind(':');
+    const std::string chip = colon == std::string::npos ? "" : s.substr(0, colon);
+    const std::string rest = colon == std::string::npos ? s : s.substr(colon + 1);
+    const bool numeric = !rest.empty() && rest.find_first_not_of("0123456789") == std::string::npos;
+    l.chip = chip;
+    if (numeric) {
+        l.offset = std::stoi(rest);
+        if (chip.empty()) l.chip = "gpiochip0";
+    } else {
+        l.name = rest;
+    }
+    return l;
+}
+
+int runCapture(const CaptureArgs& a) {
+    std::vector<cap::CameraOptions> opts;
+    auto addFixture = [&](const std::string& role, const std::string& dir) {
+        cap::CameraOptions o;
+        o.role = role;
+        o.backend = "fixture";
+        o.fixture.path = dir;
+        opts.push_back(o);
+    };
+    if (!a.fixture.empty()) {
+        namespace fs = std::filesystem;
+        for (const char* role : {"front", "profile", "profile_alt"}) {
+            const fs::path dir = fs::path(a.fixture) / "sequence" / role;
+            if (fs::exists(dir)) addFixture(role, dir.string());
+        }
+        if (opts.empty()) {
+            std::cerr << "headbooth capture: " << a.fixture
+                      << " has no sequence/<camera>/ directories (CONTRACTS.md recorded sequence)\n";
+            return kExitUsage;
+        }
+    }
+    for (const std::string& spec : a.cameras) {
+        const auto eq = spec.find('='), colon = spec.find(':', eq == std::string::npos ? 0 : eq);
+        if (eq == std::string::npos || colon == std::string::npos) {
+            std::cerr << "headbooth capture: --camera '" << spec
+                      << "' must be ROLE=BACKEND:DEVICE, e.g. front=v4l2:/dev/video0\n";
+            return kExitUsage;
+        }
+        cap::CameraOptions o;
+        o.role = spec.substr(0, eq);
+        o.backend = spec.substr(eq + 1, colon - eq - 1);
+        const std::string dev = spec.substr(colon + 1);
+        o.v4l2.device = dev;
+        o.v4l2.width = o.libcamera.width = a.width;
+        o.v4l2.height = o.libcamera.height = a.height;
+        o.v4l2.format = a.format;
+        o.libcamera.camera = dev;
+        o.fixture.path = dev;
+        std::erase_if(opts, [&](const cap::CameraOptions& x) { return x.role == o.role; });
+        opts.push_back(o);
+    }
+    if (opts.empty()) {
+        std::cerr << "headbooth capture: no cameras: give --fixture DIR or --camera ROLE=BACKEND:DEVICE\n";
+        return kExitUsage;
+    }
+    const bool allFixture = std::all_of(opts.begin(), opts.end(),
+                                        [](const cap::CameraOptions& o) { return o.backend == "fixture"; });
+    auto timeline = std::make_shared<cap::FlashTimeline>();
+    cap::GpioOptions g;
+    g.backend = a.gpio.empty() ? (allFixture ? "sim" : "libgpiod") : a.gpio;
+    g.flash = parseLine(a.flashLine, a.flashActiveLow);
+    g.flashWidth = std::chrono::milliseconds(a.flashWidthMs);
+    auto gpio = cap::openGpio(g, timeline);
+    if (!gpio) {
+        std::cerr << "headbooth capture: flash: " << gpio.error().code << ": " << gpio.error().message << "\n";
+        return kExitFailed;
+    }
+    std::vector<cap::RigCamera> cams;
+    for (const auto& o : opts) {
+        auto c = cap::makeCamera(o, timeline);
+        if (!c) {
+            std::cerr << "headbooth capture: " << c.error().message << "\n";
+            return kExitUsage;
+        }
+        cams.push_back({o.role, std::move(*c)});
+    }
+    cap::RigOptions ro;
+    ro.settle = std::chrono::milliseconds(a.settleMs);
+    ro.captureTimeout = std::chrono::milliseconds(a.timeoutMs);
+    ro.minBrightnessJump = a.minJump;
+    auto rig = cap::CaptureRig::create(std::move(cams), std::move(gpio->flash), ro);
+    if (!rig) {
+        std::cerr << "headbooth capture: " << rig.error().message << "\n";
+        return kExitUsage;
+    }
+    auto pair = (*rig)->capture();
+    if (!pair) {
+        std::cerr << "headbooth capture: " << pair.error().code << ": " << pair.error().message << "\n";
+        return kExitFailed;
+    }
+    if (auto w = cap::writeCapture(a.out, *pair); !w) {
+        std::cerr << "headbooth capture: " << w.error().message << "\n";
+        return kExitFailed;
+    }
+    for (const cap::CapturedView* v : {&pair->front, &pair->profile}) {
+        std::printf("%-8s %s %s, brightness jump %.1f\n", v->meta.role.c_str(),
+                    v->meta.backend.c_str(), v->meta.device.c_str(), v->meta.brightnessJump);
+    }
+    if (pair->profileAlt)
+        std::printf("%-8s %s %s, brightness jump %.1f\n", "profile_alt",
+                    pair->profileAlt->meta.backend.c_str(), pair->profileAlt->meta.device.c_str(),
+                    pair->profileAlt->meta.brightnessJump);
+    std::cout << "wrote " << a.out << "/capture.json (" << pair->attempts << " flash attempt"
+              << (pair->attempts > 1 ? "s" : "") << ")\n";
+    return kExitOk;
+}
+
+const RegisterCommand kCapture("capture", order::kCapture, [](CLI::App& app, Context& ctx) {
+    static CaptureArgs a;
+    auto* cmd = app.add_subcommand("capture", "One flash-synchronised capture with the rig cameras");
+    cmd->add_option("--out", a.out, "Output directory (front.png, profile.png, *_ambient.png, capture.json)")
+        ->required();
+    cmd->add_option("--fixture", a.fixture,
+                    "Fixture directory: replay DIR/sequence/{front,profile,profile_alt}");
+    cmd->add_option("--camera", a.cameras,
+                    "ROLE=BACKEND:DEVICE, e.g. front=v4l2:/dev/video0, profile=libcamera:0, "
+                    "profile=fixture:DIR (repeatable; overrides --fixture per role)");
+    cmd->add_option("--width", a.width, "Capture width")->capture_default_str();
+    cmd->add_option("--height", a.height, "Capture height")->capture_default_str();
+    cmd->add_option("--format", a.format, "V4L2 format: auto, mjpeg, yuyv")->capture_default_str();
+    cmd->add_option("--gpio", a.gpio, "GPIO backend: libgpiod or sim (default: sim for fixture cameras)");
+    cmd->add_option("--flash-line", a.flashLine, "Flash line: CHIP:OFFSET, CHIP:NAME or NAME")
+        ->capture_default_str();
+    cmd->add_flag("--flash-active-low", a.flashActiveLow, "Flash trigger is active-low");
+    cmd->add_option("--flash-width", a.flashWidthMs, "Flash pulse width, ms")->capture_default_str();
+    cmd->add_option("--settle", a.settleMs, "Auto exposure settle time before locking, ms")
+        ->capture_default_str();
+    cmd->add_option("--timeout", a.timeoutMs, "Capture timeout, ms")->capture_default_str();
+    cmd->add_option("--min-jump", a.minJump, "Minimum flash brightness jump over ambient (0..255)")
+        ->capture_default_str();
+    cmd->callback([&ctx] { ctx.exitCode = runCapture(a); });
+});
+
+}  // namespace
+}  // namespace headbooth::cli

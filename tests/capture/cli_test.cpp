@@ -1,0 +1,73 @@
+// The operator commands: `headbooth cameras list` and `headbooth capture --fixture`.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "sequence_fixture.h"
+
+namespace headbooth::capture {
+namespace {
+
+struct CliRun {
+    int status;
+    std::string out;
+};
+
+CliRun run(const std::string& args) {
+    const char* cli = std::getenv("HEADBOOTH_CLI");
+    const std::string bin = cli ? cli : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    CliRun r{-1, {}};
+    FILE* p = ::popen((bin + " " + args + " 2>&1").c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf{};
+    while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+    const int st = ::pclose(p);
+    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return r;
+}
+
+TEST(CamerasList, RunsAndSaysWhatIsPresent) {
+    const CliRun r = run("cameras list");
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("V4L2 video capture devices:"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("libcamera cameras:"), std::string::npos) << r.out;
+    if (!std::filesystem::exists("/dev/video0")) {
+        EXPECT_NE(r.out.find("No cameras are present"), std::string::npos) << r.out;
+    }
+    const CliRun j = run("cameras list --json");
+    ASSERT_EQ(j.status, 0) << j.out;
+    auto parsed = nlohmann::json::parse(j.out);
+    EXPECT_TRUE(parsed.contains("v4l2"));
+}
+
+TEST(CaptureCommand, FixtureCaptureWritesASession) {
+    const auto root = test::tempDir("cli");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    const auto out = root / "out";
+    const CliRun r = run("capture --fixture " + root.string() + " --out " + out.string() +
+                      " --settle 100 --flash-width 60");
+    ASSERT_EQ(r.status, 0) << r.out;
+    for (const char* f : {"front.png", "profile.png", "front_ambient.png", "profile_ambient.png"})
+        EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+    std::ifstream in(out / "capture.json");
+    auto j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["format"], "headbooth-capture/1");
+    EXPECT_NE(j["views"]["front"]["source"].get<std::string>().find("004.png"), std::string::npos);
+
+    const CliRun bad = run("capture --out " + out.string());
+    EXPECT_EQ(bad.status, 2) << bad.out;
+    const CliRun miss = run("capture --fixture " + root.string() + " --out " + out.string() +
+                         " --settle 50 --flash-width 60 --camera profile=fixture:" +
+                         (root / "nowhere").string());
+    EXPECT_EQ(miss.status, 1) << miss.out;
+    EXPECT_NE(miss.out.find("NoDevice"), std::string::npos) << miss.out;
+    std::filesystem::remove_all(root);
+}
+
+}  // namespace
+}  // namespace headbooth::capture

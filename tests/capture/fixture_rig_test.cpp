@@ -1,0 +1,318 @@
+// Fixture camera replay and the CaptureRig with fixture cameras + sim GPIO.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "headbooth/capture/camera_factory.h"
+#include "headbooth/capture/clock.h"
+#include "headbooth/capture/rig.h"
+#include "sequence_fixture.h"
+
+namespace headbooth::capture {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+TEST(Sequence, ReadsTheManifest) {
+    const auto root = test::tempDir("seq");
+    const std::string dir = test::writeSequence(root, "front");
+    auto m = readSequence(dir);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    EXPECT_EQ(m->camera, "front");
+    EXPECT_EQ(m->frames.size(), 6u);
+    EXPECT_EQ(m->flashIndex, 4);
+    EXPECT_EQ(m->frames[2].timestampUs, 66666);
+    EXPECT_EQ(m->frames[2].exposureUs, 8000);
+    fs::remove_all(root);
+}
+
+TEST(Sequence, BadManifestsNameTheFileAndKey) {
+    const auto root = test::tempDir("seqbad");
+    const std::string dir = test::writeSequence(root, "front");
+    std::ofstream(fs::path(dir) / "manifest.json") << R"({"format": "headbooth-sequence/2", "frames": []})";
+    auto a = readSequence(dir);
+    ASSERT_FALSE(a.ok());
+    EXPECT_NE(a.error().message.find("manifest.json"), std::string::npos);
+    EXPECT_NE(a.error().message.find("'format'"), std::string::npos) << a.error().message;
+    std::ofstream(fs::path(dir) / "manifest.json")
+        << R"({"format": "headbooth-sequence/1", "frames": [{"file": "frames/999.png"}]})";
+    auto b = readSequence(dir);
+    ASSERT_FALSE(b.ok());
+    EXPECT_NE(b.error().message.find("frames[0].file"), std::string::npos) << b.error().message;
+    std::ofstream(fs::path(dir) / "manifest.json") << "{not json";
+    EXPECT_FALSE(readSequence(dir).ok());
+    auto c = readSequence((root / "absent").string());
+    ASSERT_FALSE(c.ok());
+    EXPECT_TRUE(is(c.error(), Errc::NoDevice));
+    fs::remove_all(root);
+}
+
+TEST(FixtureCamera, ReplaysAtTheRecordedTimestamps) {
+    const auto root = test::tempDir("replay");
+    FixtureOptions o;
+    o.path = test::writeSequence(root, "front");
+    FixtureCamera cam(o);  // no timeline: plain replay, in manifest order
+    ASSERT_TRUE(cam.start().ok());
+    std::vector<Frame> got;
+    for (int i = 0; i < 7; ++i) {
+        auto f = cam.grab(500ms, GrabMode::Next);
+        ASSERT_TRUE(f.ok()) << f.error().message;
+        got.push_back(std::move(*f));
+    }
+    for (int i = 0; i < 7; ++i) {
+        char want[16];
+        std::snprintf(want, sizeof want, "%03d.png", i % 6);
+        EXPECT_EQ(fs::path(got[i].source).filename(), want);
+        if (i > 0) {
+            // Looping after the last frame adds one interval.
+            EXPECT_EQ(got[i].timestampUs - got[i - 1].timestampUs, 33333);
+        }
+    }
+    auto rgb = frameToRgb(got[4]);
+    ASSERT_TRUE(rgb.ok());
+    EXPECT_NEAR(meanLuma(*rgb), 200, 0.5);
+    EXPECT_NE(got[6].source.find("000.png"), std::string::npos);
+    fs::remove_all(root);
+}
+
+TEST(FixtureCamera, DirectoryOfImagesAtAConfiguredRate) {
+    const auto root = test::tempDir("imgdir");
+    for (int i = 0; i < 3; ++i)
+        ASSERT_TRUE(pipeline::core::writeImage((root / ("img" + std::to_string(i) + ".png")).string(),
+                                               pipeline::core::Image8(32, 24, 3, 10 * i))
+                        .ok());
+    FixtureOptions o;
+    o.path = root.string();
+    o.fps = 50;
+    FixtureCamera cam(o);
+    ASSERT_TRUE(cam.start().ok());
+    auto a = cam.grab(500ms, GrabMode::Next);
+    auto b = cam.grab(500ms, GrabMode::Next);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(b->timestampUs - a->timestampUs, 20000);
+    EXPECT_NE(b->source.find("img1.png"), std::string::npos);
+    EXPECT_EQ(cam.info().width, 32);
+    fs::remove_all(root);
+}
+
+TEST(FixtureCamera, InjectedFaults) {
+    const auto root = test::tempDir("faults");
+    FixtureOptions o;
+    o.path = test::writeSequence(root, "front");
+    o.corruptFrames = {1};
+    o.disconnectAfterFrames = 3;
+    FixtureCamera cam(o);
+    ASSERT_TRUE(cam.start().ok());
+    std::vector<std::string> sources;
+    for (int i = 0; i < 3; ++i) {
+        auto f = cam.grab(500ms, GrabMode::Next);
+        ASSERT_TRUE(f.ok()) << f.error().message;
+        sources.push_back(fs::path(f->source).filename().string());
+    }
+    EXPECT_EQ(sources, (std::vector<std::string>{"000.png", "002.png", "003.png"}));  // 001 corrupt
+    EXPECT_EQ(cam.corruptFrames(), 1u);
+    auto d = cam.grab(500ms);
+    ASSERT_FALSE(d.ok());
+    EXPECT_TRUE(is(d.error(), Errc::Disconnected));
+    cam.close();  // the device "comes back" on reopen
+    ASSERT_TRUE(cam.start().ok());
+    EXPECT_TRUE(cam.grab(500ms).ok());
+
+    FixtureOptions s = o;
+    s.corruptFrames.clear();
+    s.disconnectAfterFrames = -1;
+    s.stallAfterFrames = 1;
+    FixtureCamera stall(s);
+    ASSERT_TRUE(stall.start().ok());
+    ASSERT_TRUE(stall.grab(500ms).ok());
+    const auto t0 = monotonicUs();
+    auto t = stall.grab(120ms);
+    ASSERT_FALSE(t.ok());
+    EXPECT_TRUE(is(t.error(), Errc::Timeout));
+    EXPECT_GE(monotonicUs() - t0, 110'000);
+    fs::remove_all(root);
+}
+
+// ---- rig ---------------------------------------------------------------------------------
+
+struct Booth {
+    std::shared_ptr<FlashTimeline> timeline = std::make_shared<FlashTimeline>();
+    std::shared_ptr<SimGpio> sim;
+    std::unique_ptr<CaptureRig> rig;
+};
+
+Booth makeBooth(const fs::path& root, std::function<void(const std::string&, FixtureOptions&)> tweak = {},
+                RigOptions ro = {}) {
+    Booth b;
+    GpioOptions g;
+    g.backend = "sim";
+    g.flash = LineSpec{"gpiochip0", 27, "", false};
+    g.flashWidth = 60ms;  // longer than interval + exposure: one exposure always fits inside
+    auto gpio = openGpio(g, b.timeline);
+    EXPECT_TRUE(gpio.ok());
+    b.sim = gpio->sim;
+    std::vector<RigCamera> cams;
+    for (const std::string role : {"front", "profile"}) {
+        CameraOptions co;
+        co.role = role;
+        co.backend = "fixture";
+        co.fixture.path = (root / "sequence" / role).string();
+        if (tweak) tweak(role, co.fixture);
+        auto cam = makeCamera(co, b.timeline);
+        EXPECT_TRUE(cam.ok());
+        cams.push_back({role, std::move(*cam)});
+    }
+    ro.settle = 100ms;
+    auto rig = CaptureRig::create(std::move(cams), std::move(gpio->flash), ro);
+    EXPECT_TRUE(rig.ok()) << rig.error().message;
+    b.rig = std::move(*rig);
+    return b;
+}
+
+TEST(CaptureRig, SelectsExactlyTheFlashFramesOfBothCameras) {
+    const auto root = test::tempDir("rig");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    Booth b = makeBooth(root);
+    auto pair = b.rig->capture();
+    ASSERT_TRUE(pair.ok()) << pair.error().message;
+    const auto pulses = b.sim->flashPulses();
+    ASSERT_EQ(pulses.size(), 1u);
+    EXPECT_EQ(pair->attempts, 1);
+    for (const CapturedView* v : {&pair->front, &pair->profile}) {
+        SCOPED_TRACE(v->meta.role);
+        EXPECT_EQ(fs::path(v->meta.source).filename(), "004.png");  // the manifest's flash frame
+        EXPECT_EQ(fs::path(v->meta.source).parent_path().parent_path().filename(), v->meta.role);
+        EXPECT_NEAR(v->meta.flashLuma, 200, 0.5);
+        EXPECT_LT(v->meta.ambientLuma, 60);
+        EXPECT_GT(v->meta.brightnessJump, 140);
+        // Exposure inside the flash pulse, ambient before it.
+        EXPECT_GE(v->meta.timestampUs, pair->flash.startUs);
+        EXPECT_LE(v->meta.timestampUs + v->meta.exposureUs, pair->flash.endUs);
+        EXPECT_LT(v->meta.ambientTimestampUs, pair->flash.startUs);
+        EXPECT_EQ(v->meta.backend, "fixture");
+        EXPECT_EQ(v->meta.width, 64);
+        EXPECT_EQ(v->image.width, 64);
+        EXPECT_NEAR(pipeline::core::Image8(v->ambient).data[0], 40, 10);
+        ASSERT_TRUE(v->meta.controls.autoExposure.has_value());
+        EXPECT_FALSE(*v->meta.controls.autoExposure);  // locked for the flash
+    }
+    EXPECT_FALSE(pair->profileAlt.has_value());
+    // The sim saw one pulse of the configured width.
+    EXPECT_EQ(pulses[0].endUs - pulses[0].startUs >= 60000, true);
+
+    // Written as a session-style directory.
+    const fs::path out = root / "session";
+    ASSERT_TRUE(writeCapture(out.string(), *pair).ok());
+    for (const char* f : {"front.png", "profile.png", "front_ambient.png", "profile_ambient.png",
+                          "capture.json"})
+        EXPECT_TRUE(fs::exists(out / f)) << f;
+    std::ifstream in(out / "capture.json");
+    auto j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["format"], "headbooth-capture/1");
+    EXPECT_EQ(j["views"]["profile"]["image"], "profile.png");
+    EXPECT_GT(j["views"]["front"]["brightness_jump"].get<double>(), 140);
+    auto img = pipeline::core::readImage((out / "front.png").string());
+    ASSERT_TRUE(img.ok());
+    EXPECT_EQ(img->at(10, 10, 0), 200);
+
+    // A second capture works too (auto modes unlocked in between).
+    auto again = b.rig->capture();
+    ASSERT_TRUE(again.ok()) << again.error().message;
+    EXPECT_EQ(fs::path(again->profile.meta.source).filename(), "004.png");
+    fs::remove_all(root);
+}
+
+TEST(CaptureRig, MissingFlashFrameRetriesThenNamesTheCamera) {
+    const auto root = test::tempDir("noflash");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    Booth b = makeBooth(root, [](const std::string& role, FixtureOptions& o) {
+        if (role == "profile") o.dropFlashFrame = true;
+    });
+    auto pair = b.rig->capture();
+    ASSERT_FALSE(pair.ok());
+    EXPECT_TRUE(is(pair.error(), Errc::NoFlash)) << pair.error().code;
+    EXPECT_NE(pair.error().message.find("camera 'profile'"), std::string::npos) << pair.error().message;
+    EXPECT_EQ(pair.error().message.find("camera 'front'"), std::string::npos) << pair.error().message;
+    EXPECT_NE(pair.error().message.find("brightness jump"), std::string::npos);
+    EXPECT_EQ(b.sim->flashPulses().size(), 2u);  // first try + one retry
+    fs::remove_all(root);
+}
+
+TEST(CaptureRig, StalledCameraTimesOutWithinTheConfiguredTime) {
+    const auto root = test::tempDir("stall");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    RigOptions ro;
+    ro.frameTimeout = 300ms;
+    ro.captureTimeout = 800ms;
+    Booth b = makeBooth(
+        root, [](const std::string& role, FixtureOptions& o) {
+            if (role == "front") o.stallAfterFrames = 2;
+        },
+        ro);
+    const auto t0 = monotonicUs();
+    auto pair = b.rig->capture();
+    const auto elapsedMs = (monotonicUs() - t0) / 1000;
+    ASSERT_FALSE(pair.ok());
+    EXPECT_TRUE(is(pair.error(), Errc::Timeout)) << pair.error().code << " " << pair.error().message;
+    EXPECT_NE(pair.error().message.find("camera 'front'"), std::string::npos) << pair.error().message;
+    EXPECT_LE(elapsedMs, 800 + 150);
+    fs::remove_all(root);
+}
+
+TEST(CaptureRig, ThirdCameraAndValidation) {
+    const auto root = test::tempDir("alt");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    test::writeSequence(root, "profile_alt");
+    auto timeline = std::make_shared<FlashTimeline>();
+    GpioOptions g;
+    g.backend = "sim";
+    g.flash = LineSpec{};
+    g.flashWidth = 60ms;
+    auto gpio = openGpio(g, timeline);
+    ASSERT_TRUE(gpio.ok());
+    std::vector<RigCamera> cams;
+    for (const std::string role : {"front", "profile", "profile_alt"}) {
+        FixtureOptions fo;
+        fo.path = (root / "sequence" / role).string();
+        cams.push_back({role, std::make_unique<FixtureCamera>(fo, timeline)});
+    }
+    RigOptions ro;
+    ro.settle = 50ms;
+    auto rig = CaptureRig::create(std::move(cams), std::move(gpio->flash), ro);
+    ASSERT_TRUE(rig.ok());
+    auto pair = (*rig)->capture();
+    ASSERT_TRUE(pair.ok()) << pair.error().message;
+    ASSERT_TRUE(pair->profileAlt.has_value());
+    EXPECT_EQ(fs::path(pair->profileAlt->meta.source).filename(), "004.png");
+
+    std::vector<RigCamera> one;
+    FixtureOptions fo;
+    fo.path = (root / "sequence" / "front").string();
+    one.push_back({"front", std::make_unique<FixtureCamera>(fo)});
+    auto bad = CaptureRig::create(std::move(one), nullptr);
+    ASSERT_FALSE(bad.ok());
+    EXPECT_TRUE(is(bad.error(), Errc::InvalidArgument));
+    fs::remove_all(root);
+}
+
+TEST(CameraFactory, PicksBackendsByName) {
+    CameraOptions o;
+    o.role = "front";
+    o.backend = "v4l2";
+    EXPECT_TRUE(makeCamera(o).ok());
+    o.backend = "fixture";
+    EXPECT_TRUE(makeCamera(o).ok());
+    o.backend = "gphoto";
+    auto r = makeCamera(o);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("gphoto"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace headbooth::capture

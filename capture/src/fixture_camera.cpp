@@ -203,10 +203,13 @@ int FixtureCamera::slotFrameIndex(std::int64_t k, const std::vector<FlashPulse>&
         const std::int64_t s = slotStartUs(k);
         const std::int64_t e = manifest_.frames[manifest_.flashIndex].exposureUs;
         for (const FlashPulse& p : pulses) {
-            // The first exposure that starts after the light came on, if it ends before the
-            // light goes off, is the lit frame.
-            const std::int64_t first = (p.startUs - t0_ + intervalUs_ - 1) / intervalUs_;
-            if (k == first && s >= p.startUs && s + e <= p.endUs) return manifest_.flashIndex;
+            // The first slot lit by the pulse shows the flash frame: the slot the pulse starts
+            // in (short pulse inside its exposure) or the next one (long pulse around it).
+            const std::int64_t k1 = (p.startUs - t0_) >= 0 ? (p.startUs - t0_) / intervalUs_ : -1;
+            std::int64_t first = -1;
+            if (k1 >= 0 && litByPulse(slotStartUs(k1), e, p)) first = k1;
+            else if (litByPulse(slotStartUs(k1 + 1), e, p)) first = k1 + 1;
+            if (k == first && litByPulse(s, e, p)) return manifest_.flashIndex;
         }
     }
     if (ambient_.empty()) return manifest_.flashIndex >= 0 ? manifest_.flashIndex : 0;

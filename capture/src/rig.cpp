@@ -226,7 +226,7 @@ Result<CapturePair> CaptureRig::capture() {
         for (const auto& c : collectors)
             if (c.error) return *c.error;
 
-        // 5. Per camera: the first frame whose exposure lies inside the light window.
+        // 5. Per camera: the first frame lit through its whole exposure (litByPulse).
         const std::int64_t winStart = pulse->startUs + options_.flashLatency.count();
         const std::int64_t winEnd = pulse->endUs + options_.flashLatency.count();
         std::vector<std::optional<std::size_t>> chosen(cameras_.size());
@@ -238,7 +238,7 @@ Result<CapturePair> CaptureRig::capture() {
             const auto& frames = collectors[i].frames;
             for (std::size_t k = 0; k < frames.size(); ++k) {
                 const auto& f = frames[k];
-                if (f.timestampUs >= winStart && f.timestampUs + f.exposureUs <= winEnd) {
+                if (litByPulse(f.timestampUs, f.exposureUs, FlashPulse{winStart, winEnd})) {
                     chosen[i] = k;
                     break;
                 }

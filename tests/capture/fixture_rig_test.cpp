@@ -316,3 +316,17 @@ TEST(CameraFactory, PicksBackendsByName) {
 
 }  // namespace
 }  // namespace headbooth::capture
+
+namespace headbooth::capture {
+namespace {
+TEST(FlashWindow, LitMeansOneIntervalContainsTheOther) {
+    const FlashPulse led{1000, 101000};  // 100 ms LED pulse
+    EXPECT_TRUE(litByPulse(5000, 8000, led));
+    EXPECT_FALSE(litByPulse(500, 8000, led));     // started before the light
+    EXPECT_FALSE(litByPulse(95000, 8000, led));   // still exposing when it went off
+    const FlashPulse xenon{10000, 11000};         // 1 ms pulse
+    EXPECT_TRUE(litByPulse(5000, 8000, xenon));   // whole pulse inside the exposure
+    EXPECT_FALSE(litByPulse(10500, 8000, xenon)); // half the pulse
+}
+}  // namespace
+}  // namespace headbooth::capture

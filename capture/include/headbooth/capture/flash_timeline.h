@@ -15,6 +15,17 @@ struct FlashPulse {
     std::int64_t endUs = 0;
 };
 
+/// Whether an exposure [startUs, startUs + exposureUs) was lit by the whole pulse, or the pulse
+/// lasted through the whole exposure: one interval contains the other. Covers a short xenon
+/// pulse inside the exposure and a long LED pulse around it; a partial overlap (half-lit frame
+/// of a rolling shutter) does not count.
+inline bool litByPulse(std::int64_t startUs, std::int64_t exposureUs, const FlashPulse& p) {
+    const std::int64_t endUs = startUs + exposureUs;
+    const bool pulseInside = p.startUs >= startUs && p.endUs <= endUs;
+    const bool exposureInside = startUs >= p.startUs && endUs <= p.endUs;
+    return pulseInside || exposureInside;
+}
+
 class FlashTimeline {
 public:
     void record(FlashPulse pulse) {

@@ -11,6 +11,7 @@
 #include "headbooth/pipeline/synth/painter.h"
 #include "headbooth/pipeline/synth/random.h"
 #include "headbooth/pipeline/synth/render.h"
+#include "parallel.h"
 
 namespace headbooth::pipeline::synth {
 
@@ -20,11 +21,7 @@ namespace {
 
 constexpr double kHeadFill = 0.62;  // vertex–menton share of the image height
 constexpr double kPinholeDistanceMm = 1000.0;
-constexpr int kFrameIntervalUs = 33333;  // 30 fps
-constexpr int kExposureUs = 8000;
-constexpr int kAmbientFramesBefore = 4;  // frames 0..3 ambient, 4 flash, 5 ambient
-constexpr int kFramesPerCamera = 6;
-constexpr int kFlashOffsetInFrameUs = 5000;  // flash fires 5 ms after the front frame 4 opens
+constexpr int kFlashOffsetInFrameUs = 5000;  // flash fires 5 ms after the front flash frame opens
 // Camera clocks are not started together: each camera's frames are offset on the shared clock.
 constexpr int kCameraOffsetUs[3] = {0, 2100, 4700};
 
@@ -41,11 +38,6 @@ nlohmann::json xyJson(const Eigen::Vector2d& p) {
 nlohmann::json rgbJson(const Rgb& c) {
     return {c.x(), c.y(), c.z()};
 }
-
-struct ViewLight {
-    LightSetup light;
-    Backdrop backdrop;
-};
 
 Result<void> writeText(const fs::path& path, const std::string& text) {
     const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
@@ -164,9 +156,67 @@ std::vector<Eigen::Vector2d> frontLandmarks(const TemplateSource& src, const cor
     return lm;
 }
 
+Scene makeScene(const TemplateSource& src, const FixtureOptions& o) {
+    Scene sc;
+    sc.options = o;
+    sc.person = samplePerson(o.seed);
+    sc.mesh = deformTemplate(src, sc.person);
+    PainterOptions po;
+    po.size = o.textureSize;
+    po.threads = o.threads;
+    sc.texture = paintTexture(src, sc.person, po);
+
+    // Lighting: the flash/ambient balance differs per view, so lighting correction and boundary
+    // compensation have real work; the ambient light is warmer than the flash.
+    Rng lrng(hash64(o.seed, 0x11647));
+    const Rgb ambientTint(1.0f, static_cast<float>(lrng.uniform(0.93, 0.98)),
+                          static_cast<float>(lrng.uniform(0.84, 0.92)));
+    sc.backdrop.seed = hash64(o.seed, 0xBAC6);
+    const float grey = static_cast<float>(lrng.uniform(0.5, 0.7));
+    sc.backdrop.colour = Rgb(grey * static_cast<float>(lrng.uniform(0.92, 1.0)), grey,
+                             grey * static_cast<float>(lrng.uniform(1.0, 1.1)));
+    sc.backdrop.gradient = static_cast<float>(lrng.uniform(0.08, 0.18));
+    sc.flashTimeUs = kFlashFrame * kFrameIntervalUs + kFlashOffsetInFrameUs;
+
+    const std::vector<core::View> views = fixtureViews(src, sc.mesh, o);
+    for (std::size_t vi = 0; vi < views.size(); ++vi) {
+        SceneView v;
+        v.view = views[vi];
+        const double flash = vi == 0 ? lrng.uniform(0.55, 0.75) : lrng.uniform(0.42, 0.68);
+        const double ambient = vi == 0 ? lrng.uniform(0.22, 0.34) : lrng.uniform(0.26, 0.42);
+        v.ambient.ambient = ambientTint * static_cast<float>(ambient);
+        v.ambient.flash = Rgb::Zero();
+        v.flash.ambient = v.ambient.ambient;
+        v.flash.flash = Rgb::Constant(static_cast<float>(flash));
+        v.clockOffsetUs = kCameraOffsetUs[std::min<std::size_t>(vi, 2)];
+        sc.views.push_back(v);
+    }
+    return sc;
+}
+
+RenderedView renderView(const Scene& sc, std::size_t vi) {
+    RenderOptions ro;
+    ro.supersample = sc.options.supersample;
+    ro.threads = sc.options.threads;
+    const core::View& view = sc.views[vi].view;
+    return {renderLayers(sc.mesh, sc.texture, view, kPinholeDistanceMm, ro),
+            backdropAlbedo(view.width, view.height, sc.backdrop)};
+}
+
+core::Image8 exposeFrame(const Scene& sc, std::size_t vi, const RenderedView& rv, int frame) {
+    const SceneView& v = sc.views[vi];
+    const LightSetup& light = frame == kFlashFrame ? v.flash : v.ambient;
+    return expose(compose(rv.layers, rv.wall, sc.backdrop, light), sc.noise,
+                  hash64(sc.options.seed, vi * 64 + static_cast<std::size_t>(frame), 0xF0));
+}
+
 Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOptions& o,
                                     const std::string& dirName) {
     if (auto ok = validate(o); !ok) return ok.error();
+    for (const char* need : {"vertex", "menton", "pronasale", "opisthocranion"})
+        if (!src.named.count(need))
+            return makeError("BadTemplate", std::string("template: the profile landmark '") + need +
+                                                "' is missing");
     const fs::path dir(dirName);
     std::error_code ec;
     if (fs::exists(dir, ec)) {
@@ -187,90 +237,80 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
 
     FixtureSummary summary;
     summary.dir = dirName;
-    const Person person = samplePerson(o.seed);
-    const core::Mesh mesh = deformTemplate(src, person);
-    PainterOptions po;
-    po.size = o.textureSize;
-    po.threads = o.threads;
-    const core::Image8 texture = paintTexture(src, person, po);
-    const std::vector<core::View> views = fixtureViews(src, mesh, o);
+    const Scene sc = makeScene(src, o);
     const std::string ext = o.jpegQuality > 0 ? ".jpg" : ".png";
     const int quality = o.jpegQuality > 0 ? o.jpegQuality : 92;
 
-    auto save = [&](const std::string& rel, const core::Image8& img, int q) -> Result<void> {
-        if (auto r = core::writeImage((dir / rel).string(), img, q); !r) return r.error();
-        summary.files.push_back(rel);
+    // Image encoding dominates the run time; encode the images of a view on parallel threads.
+    struct Job {
+        std::string rel;
+        const core::Image8* image;
+        int quality;
+    };
+    auto writeAll = [&](const std::vector<Job>& jobs) -> Result<void> {
+        std::vector<Result<void>> results(jobs.size());
+        detail::parallelRows(static_cast<int>(jobs.size()), o.threads, [&](int i) {
+            const Job& j = jobs[static_cast<std::size_t>(i)];
+            results[static_cast<std::size_t>(i)] =
+                core::writeImage((dir / j.rel).string(), *j.image, j.quality);
+        });
+        for (std::size_t i = 0; i < jobs.size(); ++i) {
+            if (!results[i]) return results[i].error();
+            summary.files.push_back(jobs[i].rel);
+        }
         return {};
     };
-
-    // Lighting: the flash/ambient balance differs per view, so lighting correction and boundary
-    // compensation have real work; the ambient light is warmer than the flash.
-    Rng lrng(hash64(o.seed, 0x11647));
-    const Rgb ambientTint(1.0f, static_cast<float>(lrng.uniform(0.93, 0.98)),
-                          static_cast<float>(lrng.uniform(0.84, 0.92)));
-    Backdrop backdrop;
-    backdrop.seed = hash64(o.seed, 0xBAC6);
-    {
-        const float grey = static_cast<float>(lrng.uniform(0.5, 0.7));
-        backdrop.colour = Rgb(grey * static_cast<float>(lrng.uniform(0.92, 1.0)), grey,
-                              grey * static_cast<float>(lrng.uniform(1.0, 1.1)));
-        backdrop.gradient = static_cast<float>(lrng.uniform(0.08, 0.18));
-    }
-    const SensorNoise noise;
-    const int flashFrame = kAmbientFramesBefore;
-    const int flashTimeUs = flashFrame * kFrameIntervalUs + kFlashOffsetInFrameUs;
 
     nlohmann::json images, viewsJson, lighting, groundTruth, landmarks;
     lighting["model"] =
         "pixel_c = 255 * albedo_c * (ambient_c + flash_c * max(0, n.l) * falloff), linear values "
         "(no gamma), then sensor noise; l towards the camera (flash at the lens); falloff 1 "
         "(orthographic) or (flash_distance_mm / distance)^2 (pinhole)";
-    lighting["flash_time_us"] = flashTimeUs;
-    lighting["noise"] = {{"read_sigma", noise.readSigma}, {"shot_gain", noise.shotGain}};
+    lighting["flash_time_us"] = sc.flashTimeUs;
+    lighting["noise"] = {{"read_sigma", sc.noise.readSigma}, {"shot_gain", sc.noise.shotGain}};
     groundTruth["mesh"] = "gt/mesh.glb";
     groundTruth["texture"] = "gt/texture.png";
 
-    for (std::size_t vi = 0; vi < views.size(); ++vi) {
-        const core::View& view = views[vi];
+    for (std::size_t vi = 0; vi < sc.views.size(); ++vi) {
+        const SceneView& sv = sc.views[vi];
+        const core::View& view = sv.view;
         const std::string& name = view.name;
-        LightSetup flashLight, ambientLight;
-        const double flash = vi == 0 ? lrng.uniform(0.55, 0.75) : lrng.uniform(0.42, 0.68);
-        const double ambient = vi == 0 ? lrng.uniform(0.22, 0.34) : lrng.uniform(0.26, 0.42);
-        ambientLight.ambient = ambientTint * static_cast<float>(ambient);
-        ambientLight.flash = Rgb::Zero();
-        flashLight.ambient = ambientLight.ambient;
-        flashLight.flash = Rgb::Constant(static_cast<float>(flash));
-
-        RenderOptions ro;
-        ro.supersample = o.supersample;
-        ro.threads = o.threads;
-        const RenderLayers layers = renderLayers(mesh, texture, view, kPinholeDistanceMm, ro);
-        const core::ImageF flashImage = compose(layers, backdrop, flashLight);
-        const core::ImageF ambientImage = compose(layers, backdrop, ambientLight);
+        const RenderedView rv = renderView(sc, vi);
 
         // The recorded sequence: ambient frames, the flash frame, one more ambient frame; each
-        // exposure gets its own sensor noise. The stills are the flash frame and the last
-        // ambient frame before it (what the capture rig keeps).
+        // exposure has its own sensor noise. The stills are the flash frame and the last ambient
+        // frame before it (what the capture rig keeps).
         const fs::path seqDir = dir / "sequence" / name;
         fs::create_directories(seqDir / "frames", ec);
         if (ec) return makeError("WriteFailed", (seqDir / "frames").string() + ": cannot create");
+        std::vector<core::Image8> frameImages;
         nlohmann::json frames = nlohmann::json::array();
-        core::Image8 still, stillAmbient;
+        std::vector<Job> jobs;
+        frameImages.reserve(kFramesPerCamera);
+        for (int f = 0; f < kFramesPerCamera; ++f)
+            frameImages.push_back(exposeFrame(sc, vi, rv, f));
         for (int f = 0; f < kFramesPerCamera; ++f) {
-            const bool isFlash = f == flashFrame;
-            const core::Image8 frame = expose(isFlash ? flashImage : ambientImage, noise,
-                                              hash64(o.seed, vi * 64 + f, 0xF0));
             char file[32];
             std::snprintf(file, sizeof file, "frames/%03d.png", f);
-            const std::string rel = "sequence/" + name + "/" + file;
-            if (auto r = save(rel, frame, 92); !r) return r.error();
+            jobs.push_back(
+                {"sequence/" + name + "/" + file, &frameImages[static_cast<std::size_t>(f)], 92});
             frames.push_back({{"file", file},
-                              {"timestamp_us", f * kFrameIntervalUs + kCameraOffsetUs[vi]},
+                              {"timestamp_us", f * kFrameIntervalUs + sv.clockOffsetUs},
                               {"exposure_us", kExposureUs},
-                              {"flash", isFlash}});
-            if (isFlash) still = frame;
-            if (f == flashFrame - 1) stillAmbient = frame;
+                              {"flash", f == kFlashFrame}});
         }
+        jobs.push_back({name + ext, &frameImages[kFlashFrame], quality});
+        images[name] = name + ext;
+        if (name != "profile_alt") {
+            jobs.push_back({name + "_ambient" + ext, &frameImages[kFlashFrame - 1], quality});
+            images[name + "_ambient"] = name + "_ambient" + ext;
+        }
+        const core::Image8 sil = core::silhouette(core::rasterizeView(sc.mesh, view));
+        const std::string silRel = "gt/silhouette_" + name + ".png";
+        jobs.push_back({silRel, &sil, 92});
+        groundTruth["silhouette_" + name] = silRel;
+        if (auto r = writeAll(jobs); !r) return r.error();
+
         const nlohmann::json manifest = {{"format", "headbooth-sequence/1"},
                                          {"camera", name},
                                          {"width", view.width},
@@ -281,29 +321,18 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
             return r.error();
         summary.files.push_back("sequence/" + name + "/manifest.json");
 
-        if (auto r = save(name + ext, still, quality); !r) return r.error();
-        images[name] = name + ext;
-        if (name != "profile_alt") {
-            if (auto r = save(name + "_ambient" + ext, stillAmbient, quality); !r) return r.error();
-            images[name + "_ambient"] = name + "_ambient" + ext;
-        }
-
-        const core::ViewBuffer exact = core::rasterizeView(mesh, view);
-        const std::string silRel = "gt/silhouette_" + name + ".png";
-        if (auto r = save(silRel, core::silhouette(exact), 92); !r) return r.error();
-        groundTruth["silhouette_" + name] = silRel;
         viewsJson[name] = core::toJson(view);
-        lighting[name] = {{"flash", rgbJson(flashLight.flash)},
-                          {"ambient", rgbJson(ambientLight.ambient)},
-                          {"flash_ambient_ratio", flash / ambient},
+        lighting[name] = {{"flash", rgbJson(sv.flash.flash)},
+                          {"ambient", rgbJson(sv.ambient.ambient)},
+                          {"flash_ambient_ratio", sv.flash.flash.x() / sv.ambient.ambient.x()},
                           {"flash_distance_mm", view.projection == core::Projection::Pinhole
                                                     ? nlohmann::json(kPinholeDistanceMm)
                                                     : nlohmann::json(nullptr)},
-                          {"backdrop_albedo", rgbJson(backdrop.colour)},
-                          {"backdrop_flash_share", backdrop.flashShare}};
+                          {"backdrop_albedo", rgbJson(sc.backdrop.colour)},
+                          {"backdrop_flash_share", sc.backdrop.flashShare}};
 
         if (name == "front") {
-            const auto lm = frontLandmarks(src, mesh, view);
+            const auto lm = frontLandmarks(src, sc.mesh, view);
             nlohmann::json arr = nlohmann::json::array();
             for (const auto& p : lm) arr.push_back(xyJson(p));
             landmarks["front"] = arr;
@@ -313,21 +342,21 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
             for (const char* n :
                  {"vertex", "glabella", "nasion", "pronasale", "subnasale", "labrale_superius",
                   "stomion", "labrale_inferius", "pogonion", "menton", "opisthocranion"})
-                if (src.named.count(n)) pts[n] = xyJson(view.project(named(src, mesh, n)));
+                if (src.named.count(n)) pts[n] = xyJson(view.project(named(src, sc.mesh, n)));
             const char* tragus = seesLeft ? "tragus_left" : "tragus_right";
             if (src.named.count(tragus))
-                pts[tragus] = xyJson(view.project(named(src, mesh, tragus)));
+                pts[tragus] = xyJson(view.project(named(src, sc.mesh, tragus)));
             landmarks[name] = pts;
         }
     }
 
-    if (auto r = save("gt/texture.png", texture, 92); !r) return r.error();
-    if (auto r = exporter::writeGlb((dir / "gt/mesh.glb").string(), mesh, texture, {}, {},
+    if (auto r = writeAll({{"gt/texture.png", &sc.texture, 92}}); !r) return r.error();
+    if (auto r = exporter::writeGlb((dir / "gt/mesh.glb").string(), sc.mesh, sc.texture, {}, {},
                                     "ground_truth");
         !r)
         return r.error();
     summary.files.push_back("gt/mesh.glb");
-
+    const Person& person = sc.person;
     const auto& lmFront = landmarks["front"];
     const Eigen::Vector2d l27(lmFront[27][0].get<double>(), lmFront[27][1].get<double>());
     const Eigen::Vector2d l8(lmFront[8][0].get<double>(), lmFront[8][1].get<double>());

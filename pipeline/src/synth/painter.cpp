@@ -271,14 +271,14 @@ struct Painter {
         // Low- and mid-frequency blotches in texel space, then texel-scale pores: the fine detail
         // whose retention the texture stage measures.
         const double x = i, y = j;
-        const float low = static_cast<float>(fbm(seed + 11, x / 90.0, y / 90.0, 3) - 0.5);
-        const float mid = static_cast<float>(fbm(seed + 12, x / 9.0, y / 9.0, 2) - 0.5);
+        const float low = static_cast<float>(fbm(seed + 11, x / 90.0, y / 90.0, 2) - 0.5);
+        const float mid = static_cast<float>(fbm(seed + 12, x / 9.0, y / 9.0, 1) - 0.5);
         const float fine = static_cast<float>(hashUnit(seed + 13, i, j) - 0.5);
         float m = 1.0f + look.blotchiness * 2.0f * low + look.poreContrast * (mid + 1.4f * fine);
         if (hashUnit(seed + 14, i, j) < 0.015) m -= 0.08f;  // pores
         Rgb c = look.skin * m;
         // A redder, slightly darker tint over low-frequency patches (capillaries, sun).
-        const float red = static_cast<float>(fbm(seed + 15, x / 40.0, y / 40.0, 2));
+        const float red = static_cast<float>(fbm(seed + 15, x / 40.0, y / 40.0, 1));
         c = c.cwiseProduct(Rgb(1.0f, 1.0f - 0.06f * red, 1.0f - 0.06f * red));
         if (look.freckles > 0 && p.z() > L.tragusZ + 40 && p.y() > L.lm[33].y() - 10 &&
             p.y() < L.browTopY + 20) {
@@ -426,6 +426,7 @@ struct Painter {
                                   {130.0f, L.tragusY - 0.8f * look.napeMm},
                                   {180.0f, L.tragusY - look.napeMm}},
                                  theta);
+        if (p.y() < line - 4.0f) return c;  // below the hairline even with the jitter
         const float jitter =
             3.0f * static_cast<float>(fbm(seed + 51, theta / 2.5, p.y() / 3.0, 3) - 0.5);
         const float m = smoothstep(line - 2.5f, line + 2.5f, p.y() + jitter);

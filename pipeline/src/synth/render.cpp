@@ -116,24 +116,35 @@ RenderLayers renderLayers(const core::Mesh& mesh, const core::Image8& texture,
     return L;
 }
 
-core::ImageF compose(const RenderLayers& layers, const Backdrop& bd, const LightSetup& light) {
+core::ImageF backdropAlbedo(int width, int height, const Backdrop& bd) {
+    core::ImageF img(width, height, 3);
+    const float h = static_cast<float>(height);
+    const double sc = 6.0 / std::max(width, height);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            // Vertical gradient and soft blotches at a few scales: a painted studio wall.
+            const float fy = static_cast<float>(y) / h;
+            const float blot = static_cast<float>(fbm(bd.seed, x * sc, y * sc, 3) - 0.5);
+            const Rgb wall =
+                bd.colour * ((1.0f - bd.gradient * fy) * (1.0f + 2.0f * bd.blotches * blot));
+            for (int k = 0; k < 3; ++k) img.at(x, y, k) = wall[k];
+        }
+    return img;
+}
+
+core::ImageF compose(const RenderLayers& layers, const core::ImageF& wall, const Backdrop& bd,
+                     const LightSetup& light) {
     core::ImageF img(layers.width, layers.height, 3);
     const float w = static_cast<float>(layers.width), h = static_cast<float>(layers.height);
     const float diag2 = 0.25f * (w * w + h * h);
     for (int y = 0; y < layers.height; ++y)
         for (int x = 0; x < layers.width; ++x) {
             const std::size_t i = static_cast<std::size_t>(y) * layers.width + x;
-            // Backdrop albedo: vertical gradient, soft blotches at a few scales.
-            const float fy = static_cast<float>(y) / h;
-            const double sc = 1.0 / std::max(w, h);
-            const float blot =
-                static_cast<float>(fbm(bd.seed, x * sc * 6.0, y * sc * 6.0, 4) - 0.5);
-            const Rgb wall =
-                bd.colour * ((1.0f - bd.gradient * fy) * (1.0f + 2.0f * bd.blotches * blot));
             const float dx = static_cast<float>(x) - 0.5f * w,
                         dy = static_cast<float>(y) - 0.5f * h;
             const float spot = bd.flashShare * std::exp(-(dx * dx + dy * dy) / (1.2f * diag2));
-            const Rgb back = wall.cwiseProduct(light.ambient + light.flash * spot);
+            const Rgb albedoWall(wall.at(x, y, 0), wall.at(x, y, 1), wall.at(x, y, 2));
+            const Rgb back = albedoWall.cwiseProduct(light.ambient + light.flash * spot);
             const Rgb subject = layers.albedo[i].cwiseProduct(light.ambient) +
                                 layers.lit[i].cwiseProduct(light.flash);
             const Rgb v = 255.0f * (subject + (1.0f - layers.coverage[i]) * back);
@@ -142,20 +153,30 @@ core::ImageF compose(const RenderLayers& layers, const Backdrop& bd, const Light
     return img;
 }
 
+core::ImageF compose(const RenderLayers& layers, const Backdrop& bd, const LightSetup& light) {
+    return compose(layers, backdropAlbedo(layers.width, layers.height, bd), bd, light);
+}
+
 core::Image8 expose(const core::ImageF& image, const SensorNoise& noise, std::uint64_t seed) {
     core::Image8 out(image.width, image.height, image.channels);
+    const float read2 = noise.readSigma * noise.readSigma;
     for (int y = 0; y < image.height; ++y)
         for (int x = 0; x < image.width; ++x)
             for (int k = 0; k < image.channels; ++k) {
                 const float v = image.at(x, y, k);
-                const std::int64_t key = (static_cast<std::int64_t>(y) * image.width + x) * 4 + k;
-                // Box–Muller from two hashed uniforms: order-independent and portable.
-                double u1 = hashUnit(seed, key, 1);
-                const double u2 = hashUnit(seed, key, 2);
-                if (u1 < 1e-300) u1 = 1e-300;
-                const double g = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-                const float sigma = std::sqrt(noise.readSigma * noise.readSigma +
-                                              noise.shotGain * std::max(0.0f, v));
+                const std::uint64_t key =
+                    (static_cast<std::uint64_t>(y) * static_cast<std::uint64_t>(image.width) +
+                     static_cast<std::uint64_t>(x)) *
+                        4u +
+                    static_cast<std::uint64_t>(k);
+                // Irwin–Hall: the sum of four 16-bit uniforms of one hash, scaled to unit
+                // variance, is Gaussian to within 1 % over ±2.5σ — cheap and portable.
+                const std::uint64_t h = hash64(seed ^ hash64(key));
+                const double sum = static_cast<double>((h & 0xFFFF) + ((h >> 16) & 0xFFFF) +
+                                                       ((h >> 32) & 0xFFFF) + (h >> 48)) /
+                                   65536.0;
+                const double g = (sum - 2.0) * 1.7320508075688772;
+                const float sigma = std::sqrt(read2 + noise.shotGain * std::max(0.0f, v));
                 const float noisy = v + sigma * static_cast<float>(g);
                 out.at(x, y, k) =
                     static_cast<std::uint8_t>(std::clamp(std::lround(noisy), 0L, 255L));

@@ -14,6 +14,7 @@
 #include "headbooth/pipeline/core/mesh.h"
 #include "headbooth/pipeline/core/view.h"
 #include "headbooth/pipeline/synth/person.h"
+#include "headbooth/pipeline/synth/render.h"
 #include "headbooth/result.h"
 
 namespace headbooth::pipeline::synth {
@@ -48,6 +49,44 @@ std::vector<core::View> fixtureViews(const TemplateSource& source, const core::M
 /// along the projected jaw contour), pixel coordinates.
 std::vector<Eigen::Vector2d> frontLandmarks(const TemplateSource& source, const core::Mesh& person,
                                             const core::View& view);
+
+/// Recorded sequence per camera: frames 0..kFlashFrame−1 ambient, kFlashFrame with the flash,
+/// then ambient again, every kFrameIntervalUs; exposures of kExposureUs.
+inline constexpr int kFramesPerCamera = 5;
+inline constexpr int kFlashFrame = 3;
+inline constexpr int kFrameIntervalUs = 33333;  // 30 fps
+inline constexpr int kExposureUs = 8000;
+
+/// Everything a fixture is made of, before rendering: the person, its mesh and texture, the
+/// cameras and the light of each exposure.
+struct SceneView {
+    core::View view;
+    LightSetup flash;       ///< flash + ambient (the flash frame and still)
+    LightSetup ambient;     ///< ambient only
+    int clockOffsetUs = 0;  ///< start of this camera's frame 0 on the shared clock
+};
+struct Scene {
+    FixtureOptions options;
+    Person person;
+    core::Mesh mesh;               ///< the person, head frame mm, with normals
+    core::Image8 texture;          ///< albedo atlas
+    std::vector<SceneView> views;  ///< front, profile[, profile_alt]
+    Backdrop backdrop;
+    SensorNoise noise;
+    int flashTimeUs = 0;  ///< flash instant on the shared clock
+};
+Scene makeScene(const TemplateSource& source, const FixtureOptions& options);
+
+/// The shading layers of one view plus the backdrop albedo, from which its frames are exposed.
+struct RenderedView {
+    RenderLayers layers;
+    core::ImageF wall;
+};
+RenderedView renderView(const Scene& scene, std::size_t viewIndex);
+/// Frame `frame` of the view's recorded sequence (the flash frame is also the still
+/// `<view>.png`; frame kFlashFrame − 1 is `<view>_ambient.png`).
+core::Image8 exposeFrame(const Scene& scene, std::size_t viewIndex, const RenderedView& rendered,
+                         int frame);
 
 /// What writeFixture produced (also written to fixture.json).
 struct FixtureSummary {

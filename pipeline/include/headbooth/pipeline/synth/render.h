@@ -60,8 +60,14 @@ struct Backdrop {
 /// Composes an exposure (float, 0..255 scale, not clipped yet).
 core::ImageF compose(const RenderLayers& layers, const Backdrop& backdrop, const LightSetup& light);
 
-/// Sensor noise: Gaussian with variance readSigma² + shotGain · value (8-bit units), drawn from
-/// a hash of (seed, pixel, channel); then rounding and clipping to 8 bits.
+/// The backdrop's albedo per pixel (RGB float), computed once per image size.
+core::ImageF backdropAlbedo(int width, int height, const Backdrop& backdrop);
+/// compose() over a precomputed wall albedo (backdropAlbedo of the same size).
+core::ImageF compose(const RenderLayers& layers, const core::ImageF& wallAlbedo,
+                     const Backdrop& backdrop, const LightSetup& light);
+
+/// Sensor noise: near-Gaussian with variance readSigma² + shotGain · value (8-bit units), drawn
+/// from a hash of (seed, pixel, channel); then rounding and clipping to 8 bits.
 struct SensorNoise {
     float readSigma = 1.2f;
     float shotGain = 0.02f;

@@ -12,7 +12,8 @@ namespace {
 std::string sizesText(const std::vector<std::pair<int, int>>& sizes, std::size_t max = 12) {
     std::string s;
     for (std::size_t i = 0; i < sizes.size() && i < max; ++i)
-        s += (i ? " " : "") + std::to_string(sizes[i].first) + "x" + std::to_string(sizes[i].second);
+        s +=
+            (i ? " " : "") + std::to_string(sizes[i].first) + "x" + std::to_string(sizes[i].second);
     if (sizes.size() > max) s += " … (" + std::to_string(sizes.size()) + " sizes)";
     return s;
 }
@@ -26,15 +27,23 @@ int listCameras(bool json) {
         for (const auto& d : v4l2) {
             nlohmann::json formats = nlohmann::json::array();
             for (const auto& f : d.formats)
-                formats.push_back({{"fourcc", f.fourcc}, {"description", f.description}, {"sizes", f.sizes}});
-            j["v4l2"].push_back({{"path", d.path}, {"card", d.card}, {"driver", d.driver},
-                                 {"bus", d.bus}, {"by_id", d.links}, {"formats", formats}});
+                formats.push_back(
+                    {{"fourcc", f.fourcc}, {"description", f.description}, {"sizes", f.sizes}});
+            j["v4l2"].push_back({{"path", d.path},
+                                 {"card", d.card},
+                                 {"driver", d.driver},
+                                 {"bus", d.bus},
+                                 {"by_id", d.links},
+                                 {"formats", formats}});
         }
         if (lc) {
             for (const auto& c : *lc) {
                 nlohmann::json formats = nlohmann::json::array();
-                for (const auto& [pf, sizes] : c.formats) formats.push_back({{"format", pf}, {"sizes", sizes}});
-                j["libcamera"].push_back({{"id", c.id}, {"model", c.model}, {"location", c.location},
+                for (const auto& [pf, sizes] : c.formats)
+                    formats.push_back({{"format", pf}, {"sizes", sizes}});
+                j["libcamera"].push_back({{"id", c.id},
+                                          {"model", c.model},
+                                          {"location", c.location},
                                           {"formats", formats}});
             }
         } else {
@@ -46,10 +55,12 @@ int listCameras(bool json) {
     std::cout << "V4L2 video capture devices:\n";
     if (v4l2.empty()) std::cout << "  none (no /dev/video* capture node on this machine)\n";
     for (const auto& d : v4l2) {
-        std::cout << "  " << d.path << "  \"" << d.card << "\" (" << d.driver << ", " << d.bus << ")\n";
+        std::cout << "  " << d.path << "  \"" << d.card << "\" (" << d.driver << ", " << d.bus
+                  << ")\n";
         for (const auto& l : d.links) std::cout << "      by-id: " << l << "\n";
         for (const auto& f : d.formats)
-            std::cout << "      " << f.fourcc << " (" << f.description << "): " << sizesText(f.sizes) << "\n";
+            std::cout << "      " << f.fourcc << " (" << f.description
+                      << "): " << sizesText(f.sizes) << "\n";
     }
     std::cout << "libcamera cameras:\n";
     if (!lc) {
@@ -73,7 +84,8 @@ int listCameras(bool json) {
 const RegisterCommand kCameras("cameras", order::kCameras, [](CLI::App& app, Context& ctx) {
     auto* cmd = app.add_subcommand("cameras", "List the cameras this machine has");
     cmd->require_subcommand(1);
-    auto* list = cmd->add_subcommand("list", "V4L2 devices and libcamera cameras with their formats");
+    auto* list =
+        cmd->add_subcommand("list", "V4L2 devices and libcamera cameras with their formats");
     static bool json = false;
     list->add_flag("--json", json, "Machine-readable output");
     list->callback([&ctx] { ctx.exitCode = listCameras(json); });

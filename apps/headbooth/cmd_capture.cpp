@@ -60,8 +60,9 @@ int runCapture(const CaptureArgs& a) {
             if (fs::exists(dir)) addFixture(role, dir.string());
         }
         if (opts.empty()) {
-            std::cerr << "headbooth capture: " << a.fixture
-                      << " has no sequence/<camera>/ directories (CONTRACTS.md recorded sequence)\n";
+            std::cerr
+                << "headbooth capture: " << a.fixture
+                << " has no sequence/<camera>/ directories (CONTRACTS.md recorded sequence)\n";
             return kExitUsage;
         }
     }
@@ -86,11 +87,13 @@ int runCapture(const CaptureArgs& a) {
         opts.push_back(o);
     }
     if (opts.empty()) {
-        std::cerr << "headbooth capture: no cameras: give --fixture DIR or --camera ROLE=BACKEND:DEVICE\n";
+        std::cerr << "headbooth capture: no cameras: give --fixture DIR or --camera "
+                     "ROLE=BACKEND:DEVICE\n";
         return kExitUsage;
     }
-    const bool allFixture = std::all_of(opts.begin(), opts.end(),
-                                        [](const cap::CameraOptions& o) { return o.backend == "fixture"; });
+    const bool allFixture = std::all_of(opts.begin(), opts.end(), [](const cap::CameraOptions& o) {
+        return o.backend == "fixture";
+    });
     auto timeline = std::make_shared<cap::FlashTimeline>();
     cap::GpioOptions g;
     g.backend = a.gpio.empty() ? (allFixture ? "sim" : "libgpiod") : a.gpio;
@@ -98,7 +101,8 @@ int runCapture(const CaptureArgs& a) {
     g.flashWidth = std::chrono::milliseconds(a.flashWidthMs);
     auto gpio = cap::openGpio(g, timeline);
     if (!gpio) {
-        std::cerr << "headbooth capture: flash: " << gpio.error().code << ": " << gpio.error().message << "\n";
+        std::cerr << "headbooth capture: flash: " << gpio.error().code << ": "
+                  << gpio.error().message << "\n";
         return kExitFailed;
     }
     std::vector<cap::RigCamera> cams;
@@ -121,7 +125,8 @@ int runCapture(const CaptureArgs& a) {
     }
     auto pair = (*rig)->capture();
     if (!pair) {
-        std::cerr << "headbooth capture: " << pair.error().code << ": " << pair.error().message << "\n";
+        std::cerr << "headbooth capture: " << pair.error().code << ": " << pair.error().message
+                  << "\n";
         return kExitFailed;
     }
     if (auto w = cap::writeCapture(a.out, *pair); !w) {
@@ -143,8 +148,10 @@ int runCapture(const CaptureArgs& a) {
 
 const RegisterCommand kCapture("capture", order::kCapture, [](CLI::App& app, Context& ctx) {
     static CaptureArgs a;
-    auto* cmd = app.add_subcommand("capture", "One flash-synchronised capture with the rig cameras");
-    cmd->add_option("--out", a.out, "Output directory (front.png, profile.png, *_ambient.png, capture.json)")
+    auto* cmd =
+        app.add_subcommand("capture", "One flash-synchronised capture with the rig cameras");
+    cmd->add_option("--out", a.out,
+                    "Output directory (front.png, profile.png, *_ambient.png, capture.json)")
         ->required();
     cmd->add_option("--fixture", a.fixture,
                     "Fixture directory: replay DIR/sequence/{front,profile,profile_alt}");
@@ -154,11 +161,13 @@ const RegisterCommand kCapture("capture", order::kCapture, [](CLI::App& app, Con
     cmd->add_option("--width", a.width, "Capture width")->capture_default_str();
     cmd->add_option("--height", a.height, "Capture height")->capture_default_str();
     cmd->add_option("--format", a.format, "V4L2 format: auto, mjpeg, yuyv")->capture_default_str();
-    cmd->add_option("--gpio", a.gpio, "GPIO backend: libgpiod or sim (default: sim for fixture cameras)");
+    cmd->add_option("--gpio", a.gpio,
+                    "GPIO backend: libgpiod or sim (default: sim for fixture cameras)");
     cmd->add_option("--flash-line", a.flashLine, "Flash line: CHIP:OFFSET, CHIP:NAME or NAME")
         ->capture_default_str();
     cmd->add_flag("--flash-active-low", a.flashActiveLow, "Flash trigger is active-low");
-    cmd->add_option("--flash-width", a.flashWidthMs, "Flash pulse width, ms")->capture_default_str();
+    cmd->add_option("--flash-width", a.flashWidthMs, "Flash pulse width, ms")
+        ->capture_default_str();
     cmd->add_option("--settle", a.settleMs, "Auto exposure settle time before locking, ms")
         ->capture_default_str();
     cmd->add_option("--timeout", a.timeoutMs, "Capture timeout, ms")->capture_default_str();

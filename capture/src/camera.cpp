@@ -13,14 +13,20 @@ namespace headbooth::capture {
 Errc errcFromErrno(int err) {
     switch (err) {
         case ENOENT:
-        case ENXIO: return Errc::NoDevice;
-        case ENODEV: return Errc::Disconnected;
-        case EBUSY: return Errc::Busy;
+        case ENXIO:
+            return Errc::NoDevice;
+        case ENODEV:
+            return Errc::Disconnected;
+        case EBUSY:
+            return Errc::Busy;
         case ETIMEDOUT:
-        case EAGAIN: return Errc::Timeout;
+        case EAGAIN:
+            return Errc::Timeout;
         case EINVAL:
-        case ENOTTY: return Errc::Unsupported;
-        default: return Errc::IoError;
+        case ENOTTY:
+            return Errc::Unsupported;
+        default:
+            return Errc::IoError;
     }
 }
 
@@ -31,10 +37,14 @@ void sleepUntilUs(std::int64_t us) {
 
 const char* pixelFormatName(PixelFormat f) {
     switch (f) {
-        case PixelFormat::BGR24: return "BGR24";
-        case PixelFormat::RGB24: return "RGB24";
-        case PixelFormat::GREY: return "GREY";
-        case PixelFormat::YUYV: return "YUYV";
+        case PixelFormat::BGR24:
+            return "BGR24";
+        case PixelFormat::RGB24:
+            return "RGB24";
+        case PixelFormat::GREY:
+            return "GREY";
+        case PixelFormat::YUYV:
+            return "YUYV";
     }
     return "?";
 }
@@ -47,8 +57,7 @@ Frame::Frame(int width, int height, PixelFormat format, std::vector<std::uint8_t
 }
 
 Frame::Frame(int width, int height, PixelFormat format, int stride, const std::uint8_t* data,
-             std::size_t size, std::shared_ptr<const void> keepAlive,
-             std::function<void()> release)
+             std::size_t size, std::shared_ptr<const void> keepAlive, std::function<void()> release)
     : width_(width),
       height_(height),
       stride_(stride),
@@ -58,7 +67,9 @@ Frame::Frame(int width, int height, PixelFormat format, int stride, const std::u
       keepAlive_(std::move(keepAlive)),
       release_(std::move(release)) {}
 
-Frame::Frame(Frame&& o) noexcept { *this = std::move(o); }
+Frame::Frame(Frame&& o) noexcept {
+    *this = std::move(o);
+}
 
 Frame& Frame::operator=(Frame&& o) noexcept {
     if (this == &o) return *this;
@@ -83,7 +94,9 @@ Frame& Frame::operator=(Frame&& o) noexcept {
     return *this;
 }
 
-Frame::~Frame() { reset(); }
+Frame::~Frame() {
+    reset();
+}
 
 void Frame::reset() {
     if (release_) {
@@ -101,7 +114,9 @@ Result<pipeline::core::Image8> frameToRgb(const Frame& frame) {
     if (frame.empty() || frame.width() <= 0 || frame.height() <= 0)
         return captureError(Errc::BadFrame, "empty frame");
     const int w = frame.width(), h = frame.height();
-    const int bpp = frame.format() == PixelFormat::GREY ? 1 : frame.format() == PixelFormat::YUYV ? 2 : 3;
+    const int bpp = frame.format() == PixelFormat::GREY   ? 1
+                    : frame.format() == PixelFormat::YUYV ? 2
+                                                          : 3;
     if (frame.stride() < w * bpp ||
         frame.size() < static_cast<std::size_t>(frame.stride()) * (h - 1) + w * bpp)
         return captureError(Errc::BadFrame, "frame buffer of " + std::to_string(frame.size()) +

@@ -11,7 +11,9 @@
 namespace headbooth::capture::detail {
 
 namespace {
-inline std::uint8_t clamp8(int v) { return static_cast<std::uint8_t>(std::clamp(v, 0, 255)); }
+inline std::uint8_t clamp8(int v) {
+    return static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+}
 }  // namespace
 
 void yuyvToPacked(const std::uint8_t* src, int width, int height, int srcStride, bool bgr,
@@ -37,9 +39,8 @@ void yuyvToPacked(const std::uint8_t* src, int width, int height, int srcStride,
     }
 }
 
-Result<std::vector<std::uint8_t>> decodeMjpeg(const std::uint8_t* data, std::size_t size,
-                                              int width, int height, int* outWidth,
-                                              int* outHeight) {
+Result<std::vector<std::uint8_t>> decodeMjpeg(const std::uint8_t* data, std::size_t size, int width,
+                                              int height, int* outWidth, int* outHeight) {
     // A JPEG starts with SOI (FF D8) and ends with EOI (FF D9); UVC cameras deliver truncated or
     // zero-filled frames on USB hiccups, which the decoder may only warn about.
     if (size < 4 || data[0] != 0xFF || data[1] != 0xD8)
@@ -50,8 +51,8 @@ Result<std::vector<std::uint8_t>> decodeMjpeg(const std::uint8_t* data, std::siz
     int w = 0, h = 0, subsamp = 0, colorspace = 0;
     if (tjDecompressHeader3(tj.get(), data, static_cast<unsigned long>(size), &w, &h, &subsamp,
                             &colorspace) != 0)
-        return captureError(Errc::BadFrame, std::string("MJPEG header unreadable: ") +
-                                                tjGetErrorStr2(tj.get()));
+        return captureError(Errc::BadFrame,
+                            std::string("MJPEG header unreadable: ") + tjGetErrorStr2(tj.get()));
     if ((width > 0 && w != width) || (height > 0 && h != height))
         return captureError(Errc::BadFrame, "MJPEG frame is " + std::to_string(w) + "x" +
                                                 std::to_string(h) + ", stream is " +

@@ -16,8 +16,7 @@ void yuyvToPacked(const std::uint8_t* src, int width, int height, int srcStride,
 /// Decodes one MJPEG buffer into packed BGR with libjpeg-turbo. Any decoder warning (truncated
 /// data, bad Huffman code) counts as corrupt: error BadFrame. Size must match width×height
 /// when those are > 0.
-Result<std::vector<std::uint8_t>> decodeMjpeg(const std::uint8_t* data, std::size_t size,
-                                              int width, int height, int* outWidth,
-                                              int* outHeight);
+Result<std::vector<std::uint8_t>> decodeMjpeg(const std::uint8_t* data, std::size_t size, int width,
+                                              int height, int* outWidth, int* outHeight);
 
 }  // namespace headbooth::capture::detail

@@ -43,7 +43,8 @@ Result<SequenceManifest> readSequence(const std::string& dir, std::int64_t defau
         m.camera = fs::path(dir).filename().string();
         m.frameIntervalUs = defaultIntervalUs;
         for (std::size_t i = 0; i < files.size(); ++i)
-            m.frames.push_back({files[i], static_cast<std::int64_t>(i) * defaultIntervalUs, 0, false});
+            m.frames.push_back(
+                {files[i], static_cast<std::int64_t>(i) * defaultIntervalUs, 0, false});
         return m;
     }
     const std::string file = manifestPath.string();
@@ -62,8 +63,7 @@ Result<SequenceManifest> readSequence(const std::string& dir, std::int64_t defau
         m.width = j.value("width", 0);
         m.height = j.value("height", 0);
         m.frameIntervalUs = j.value("frame_interval_us", std::int64_t{33333});
-        if (m.frameIntervalUs <= 0)
-            return badManifest(file, "key 'frame_interval_us' must be > 0");
+        if (m.frameIntervalUs <= 0) return badManifest(file, "key 'frame_interval_us' must be > 0");
         if (!j.contains("frames") || !j["frames"].is_array() || j["frames"].empty())
             return badManifest(file, "key 'frames' must be a non-empty array");
         const auto& frames = j["frames"];
@@ -74,8 +74,10 @@ Result<SequenceManifest> readSequence(const std::string& dir, std::int64_t defau
                 return badManifest(file, where + ".file missing");
             SequenceFrame sf;
             sf.file = (fs::path(dir) / f["file"].get<std::string>()).string();
-            if (!fs::exists(sf.file, ec)) return badManifest(file, where + ".file: " + sf.file + " not found");
-            sf.timestampUs = f.value("timestamp_us", static_cast<std::int64_t>(i) * m.frameIntervalUs);
+            if (!fs::exists(sf.file, ec))
+                return badManifest(file, where + ".file: " + sf.file + " not found");
+            sf.timestampUs =
+                f.value("timestamp_us", static_cast<std::int64_t>(i) * m.frameIntervalUs);
             sf.exposureUs = f.value("exposure_us", std::int64_t{0});
             sf.flash = f.value("flash", false);
             if (sf.exposureUs < 0) return badManifest(file, where + ".exposure_us is negative");
@@ -104,7 +106,13 @@ Result<void> FixtureCamera::open() {
     if (open_) return {};
     const std::int64_t defaultInterval =
         options_.fps > 0 ? static_cast<std::int64_t>(1e6 / options_.fps) : 33333;
-    auto m = readSequence(options_.path, defaultInterval);
+    std::string dir = options_.path;
+    std::error_code ec;
+    if (!options_.camera.empty() && !fs::exists(fs::path(dir) / "manifest.json", ec) &&
+        fs::is_directory(fs::path(dir) / "sequence" / options_.camera, ec))
+        dir = (fs::path(dir) / "sequence" / options_.camera).string();
+    info_.device = dir;
+    auto m = readSequence(dir, defaultInterval);
     if (!m) return m.error();
     manifest_ = std::move(*m);
     intervalUs_ = options_.fps > 0 ? defaultInterval : manifest_.frameIntervalUs;
@@ -123,7 +131,8 @@ Result<void> FixtureCamera::open() {
         manifest_.width = (*first)->width;
         manifest_.height = (*first)->height;
     }
-    info_.model = "recorded sequence" + (manifest_.camera.empty() ? "" : " '" + manifest_.camera + "'");
+    info_.model =
+        "recorded sequence" + (manifest_.camera.empty() ? "" : " '" + manifest_.camera + "'");
     info_.width = manifest_.width;
     info_.height = manifest_.height;
     info_.format = "RGB24 " + std::to_string(info_.width) + "x" + std::to_string(info_.height);
@@ -139,7 +148,8 @@ Result<std::shared_ptr<const Image8>> FixtureCamera::load(int index) {
     if (auto it = cache_.find(index); it != cache_.end()) return it->second;
     const std::string& file = manifest_.frames.at(index).file;
     auto img = pipeline::core::readImage(file);
-    if (!img) return captureError(Errc::BadFrame, "fixture frame " + file + ": " + img.error().message);
+    if (!img)
+        return captureError(Errc::BadFrame, "fixture frame " + file + ": " + img.error().message);
     if (manifest_.width > 0 && (img->width != manifest_.width || img->height != manifest_.height))
         return captureError(Errc::BadFrame, "fixture frame " + file + " is " +
                                                 std::to_string(img->width) + "x" +
@@ -160,7 +170,9 @@ Result<void> FixtureCamera::start() {
     return {};
 }
 
-void FixtureCamera::stop() { started_ = false; }
+void FixtureCamera::stop() {
+    started_ = false;
+}
 
 void FixtureCamera::close() {
     started_ = false;
@@ -207,8 +219,10 @@ int FixtureCamera::slotFrameIndex(std::int64_t k, const std::vector<FlashPulse>&
             // in (short pulse inside its exposure) or the next one (long pulse around it).
             const std::int64_t k1 = (p.startUs - t0_) >= 0 ? (p.startUs - t0_) / intervalUs_ : -1;
             std::int64_t first = -1;
-            if (k1 >= 0 && litByPulse(slotStartUs(k1), e, p)) first = k1;
-            else if (litByPulse(slotStartUs(k1 + 1), e, p)) first = k1 + 1;
+            if (k1 >= 0 && litByPulse(slotStartUs(k1), e, p))
+                first = k1;
+            else if (litByPulse(slotStartUs(k1 + 1), e, p))
+                first = k1 + 1;
             if (k == first && litByPulse(s, e, p)) return manifest_.flashIndex;
         }
     }
@@ -222,9 +236,14 @@ Result<Frame> FixtureCamera::grab(std::chrono::milliseconds timeout, GrabMode mo
     auto exposureOf = [&](std::int64_t k) {
         // The content is not known before the slot is evaluated; exposures within one sequence
         // are equal in practice, so the ambient frame's exposure times delivery.
-        const int idx = ambient_.empty() ? 0 : ambient_[static_cast<std::size_t>(k % static_cast<std::int64_t>(ambient_.size()))];
+        const int idx = ambient_.empty() ? 0
+                                         : ambient_[static_cast<std::size_t>(
+                                               k % static_cast<std::int64_t>(ambient_.size()))];
         return replayMode(options_, timeline_)
-                   ? manifest_.frames[static_cast<std::size_t>(k % static_cast<std::int64_t>(manifest_.frames.size()))].exposureUs
+                   ? manifest_
+                         .frames[static_cast<std::size_t>(
+                             k % static_cast<std::int64_t>(manifest_.frames.size()))]
+                         .exposureUs
                    : manifest_.frames[idx].exposureUs;
     };
     auto available = [&](std::int64_t k) { return slotStartUs(k) + exposureOf(k) + kReadoutUs; };
@@ -252,12 +271,15 @@ Result<Frame> FixtureCamera::grab(std::chrono::milliseconds timeout, GrabMode mo
             continue;
         }
         const std::int64_t k =
-            mode == GrabMode::Newest ? latest
-                                     : std::max(last_ + 1, latest - std::max(1, options_.buffers) + 1);
+            mode == GrabMode::Newest
+                ? latest
+                : std::max(last_ + 1, latest - std::max(1, options_.buffers) + 1);
         last_ = k;
-        const int idx = slotFrameIndex(k, timeline_ ? timeline_->pulses() : std::vector<FlashPulse>{});
-        if (std::find(options_.corruptFrames.begin(), options_.corruptFrames.end(), idx) !=
-            options_.corruptFrames.end()) {
+        const int idx =
+            slotFrameIndex(k, timeline_ ? timeline_->pulses() : std::vector<FlashPulse>{});
+        const bool corruptSlot = options_.corruptEvery > 0 && (k + 1) % options_.corruptEvery == 0;
+        if (corruptSlot || std::find(options_.corruptFrames.begin(), options_.corruptFrames.end(),
+                                     idx) != options_.corruptFrames.end()) {
             ++corrupt_;  // a corrupt frame is skipped, as the V4L2 backend skips broken MJPEG
             continue;
         }

@@ -23,10 +23,14 @@ std::string LineSpec::describe() const {
 
 const char* buttonEventName(ButtonEventKind k) {
     switch (k) {
-        case ButtonEventKind::Down: return "down";
-        case ButtonEventKind::Up: return "up";
-        case ButtonEventKind::Click: return "click";
-        case ButtonEventKind::LongPress: return "long-press";
+        case ButtonEventKind::Down:
+            return "down";
+        case ButtonEventKind::Up:
+            return "up";
+        case ButtonEventKind::Click:
+            return "click";
+        case ButtonEventKind::LongPress:
+            return "long-press";
     }
     return "?";
 }
@@ -63,7 +67,7 @@ void Debouncer::settle(std::int64_t nowUs) {
 }
 
 void Debouncer::edge(bool pressed, std::int64_t tUs) {
-    settle(tUs);  // what became stable before this edge counts first
+    settle(tUs);                  // what became stable before this edge counts first
     if (pressed == raw_) return;  // repeated level (missed edge): nothing new
     raw_ = pressed;
     rawSinceUs_ = tUs;
@@ -100,7 +104,8 @@ Result<std::vector<ButtonEvent>> Button::wait(std::chrono::milliseconds timeout)
 // ---- Flash and LED -----------------------------------------------------------------------
 
 FlashOutput::FlashOutput(std::chrono::microseconds width, std::shared_ptr<FlashTimeline> timeline)
-    : width_(width), timeline_(timeline ? std::move(timeline) : std::make_shared<FlashTimeline>()) {}
+    : width_(width),
+      timeline_(timeline ? std::move(timeline) : std::make_shared<FlashTimeline>()) {}
 
 Result<FlashPulse> FlashOutput::fire() {
     FlashPulse pulse;
@@ -198,7 +203,7 @@ std::vector<SimGpio::Level> SimGpio::ledLevels() const {
 namespace {
 
 class SimButton final : public Button {
-public:
+  public:
     SimButton(std::shared_ptr<SimGpio> sim, DebounceOptions d) : sim_(std::move(sim)), deb_(d) {}
     int eventFd() const override { return sim_->eventFd(); }
     Result<std::vector<ButtonEvent>> poll(std::int64_t nowUs) override {
@@ -207,39 +212,40 @@ public:
     }
     std::optional<std::int64_t> nextDeadlineUs() const override { return deb_.nextDeadlineUs(); }
 
-private:
+  private:
     std::shared_ptr<SimGpio> sim_;
     Debouncer deb_;
 };
 
 class SimFlash final : public FlashOutput {
-public:
+  public:
     SimFlash(std::shared_ptr<SimGpio> sim, bool activeLow, std::chrono::microseconds w,
              std::shared_ptr<FlashTimeline> t)
         : FlashOutput(w, std::move(t)), sim_(std::move(sim)), activeLow_(activeLow) {}
 
-protected:
+  protected:
     Result<void> write(bool active) override {
         sim_->recordFlash(active != activeLow_, active);
         return {};
     }
 
-private:
+  private:
     std::shared_ptr<SimGpio> sim_;
     bool activeLow_;
 };
 
 class SimLed final : public StatusLed {
-public:
-    SimLed(std::shared_ptr<SimGpio> sim, bool activeLow) : sim_(std::move(sim)), activeLow_(activeLow) {}
+  public:
+    SimLed(std::shared_ptr<SimGpio> sim, bool activeLow)
+        : sim_(std::move(sim)), activeLow_(activeLow) {}
 
-protected:
+  protected:
     Result<void> write(bool on) override {
         sim_->recordLed(on != activeLow_);
         return {};
     }
 
-private:
+  private:
     std::shared_ptr<SimGpio> sim_;
     bool activeLow_;
 };
@@ -248,7 +254,7 @@ private:
 
 /// One requested line with its chip (RAII: release, then close the chip).
 class GpiodLine {
-public:
+  public:
     GpiodLine(gpiod_chip* chip, gpiod_line* line) : chip_(chip), line_(line) {}
     GpiodLine(const GpiodLine&) = delete;
     GpiodLine& operator=(const GpiodLine&) = delete;
@@ -259,7 +265,7 @@ public:
     gpiod_line* get() const { return line_; }
     void markRequested() { requested_ = true; }
 
-private:
+  private:
     gpiod_chip* chip_;
     gpiod_line* line_;
     bool requested_ = false;
@@ -270,8 +276,9 @@ std::string chipHint() {
     bool any = false;
     for (const auto& e : std::filesystem::directory_iterator("/dev", ec))
         if (e.path().filename().string().rfind("gpiochip", 0) == 0) any = true;
-    return any ? "" : " (this machine has no /dev/gpiochip*: no GPIO controller, or its driver is "
-                      "not loaded; use the 'sim' GPIO backend for tests)";
+    return any ? ""
+               : " (this machine has no /dev/gpiochip*: no GPIO controller, or its driver is "
+                 "not loaded; use the 'sim' GPIO backend for tests)";
 }
 
 Result<std::unique_ptr<GpiodLine>> findLine(const LineSpec& spec) {
@@ -309,14 +316,15 @@ Result<std::unique_ptr<GpiodLine>> findLine(const LineSpec& spec) {
 
 Error requestError(const LineSpec& spec, const char* what) {
     const int err = errno;
-    return captureError(err == EBUSY ? Errc::Busy : Errc::IoError,
-                        std::string("cannot request GPIO ") + spec.describe() + " as " + what +
-                            ": " + std::strerror(err) +
-                            (err == EBUSY ? " (held by another program: gpioinfo shows which)" : ""));
+    return captureError(
+        err == EBUSY ? Errc::Busy : Errc::IoError,
+        std::string("cannot request GPIO ") + spec.describe() + " as " + what + ": " +
+            std::strerror(err) +
+            (err == EBUSY ? " (held by another program: gpioinfo shows which)" : ""));
 }
 
 class GpiodButton final : public Button {
-public:
+  public:
     GpiodButton(std::unique_ptr<GpiodLine> line, DebounceOptions d, bool pressed)
         : line_(std::move(line)), deb_(d, pressed) {}
     int eventFd() const override { return gpiod_line_event_get_fd(line_->get()); }
@@ -341,42 +349,42 @@ public:
     }
     std::optional<std::int64_t> nextDeadlineUs() const override { return deb_.nextDeadlineUs(); }
 
-private:
+  private:
     std::unique_ptr<GpiodLine> line_;
     Debouncer deb_;
 };
 
 class GpiodFlash final : public FlashOutput {
-public:
+  public:
     GpiodFlash(std::unique_ptr<GpiodLine> line, std::chrono::microseconds w,
                std::shared_ptr<FlashTimeline> t)
         : FlashOutput(w, std::move(t)), line_(std::move(line)) {}
 
-protected:
+  protected:
     Result<void> write(bool active) override {
         if (gpiod_line_set_value(line_->get(), active ? 1 : 0) < 0)
-            return captureError(Errc::IoError, std::string("setting the flash line: ") +
-                                                   std::strerror(errno));
+            return captureError(Errc::IoError,
+                                std::string("setting the flash line: ") + std::strerror(errno));
         return {};
     }
 
-private:
+  private:
     std::unique_ptr<GpiodLine> line_;
 };
 
 class GpiodLed final : public StatusLed {
-public:
+  public:
     explicit GpiodLed(std::unique_ptr<GpiodLine> line) : line_(std::move(line)) {}
 
-protected:
+  protected:
     Result<void> write(bool on) override {
         if (gpiod_line_set_value(line_->get(), on ? 1 : 0) < 0)
-            return captureError(Errc::IoError, std::string("setting the status LED line: ") +
-                                                   std::strerror(errno));
+            return captureError(
+                Errc::IoError, std::string("setting the status LED line: ") + std::strerror(errno));
         return {};
     }
 
-private:
+  private:
     std::unique_ptr<GpiodLine> line_;
 };
 
@@ -413,7 +421,19 @@ Result<Gpio> openGpio(const GpioOptions& options, std::shared_ptr<FlashTimeline>
         auto line = findLine(spec);
         if (!line) return line.error();
         int flags = spec.activeLow ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0;
-        if (options.buttonPullUp) flags |= GPIOD_LINE_REQUEST_FLAG_BIAS_PULL_UP;
+        switch (options.buttonBias) {
+            case LineBias::AsIs:
+                break;
+            case LineBias::Disabled:
+                flags |= GPIOD_LINE_REQUEST_FLAG_BIAS_DISABLE;
+                break;
+            case LineBias::PullUp:
+                flags |= GPIOD_LINE_REQUEST_FLAG_BIAS_PULL_UP;
+                break;
+            case LineBias::PullDown:
+                flags |= GPIOD_LINE_REQUEST_FLAG_BIAS_PULL_DOWN;
+                break;
+        }
         if (gpiod_line_request_both_edges_events_flags((*line)->get(), options.consumer.c_str(),
                                                        flags) < 0)
             return requestError(spec, "button input");

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
 #include <algorithm>
 #include <atomic>
 #include <ctime>
@@ -10,7 +11,6 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 #include <thread>
 
 #include "headbooth/capture/clock.h"
@@ -80,7 +80,9 @@ CaptureRig::CaptureRig(std::vector<RigCamera> cameras, std::unique_ptr<FlashOutp
                        RigOptions o)
     : cameras_(std::move(cameras)), flash_(std::move(flash)), options_(o) {}
 
-CaptureRig::~CaptureRig() { stop(); }
+CaptureRig::~CaptureRig() {
+    stop();
+}
 
 Result<std::unique_ptr<CaptureRig>> CaptureRig::create(std::vector<RigCamera> cameras,
                                                        std::unique_ptr<FlashOutput> flash,
@@ -102,8 +104,8 @@ Result<std::unique_ptr<CaptureRig>> CaptureRig::create(std::vector<RigCamera> ca
                             "the rig needs exactly one 'front' and one 'profile' camera (and at "
                             "most one 'profile_alt')");
     if (!flash) return captureError(Errc::InvalidArgument, "the rig needs a flash output");
-    if (options.minBrightnessJump <= 0 || options.retries < 0 || options.frameTimeout.count() <= 0 ||
-        options.captureTimeout.count() <= 0)
+    if (options.minBrightnessJump <= 0 || options.minRelativeJump < 0 || options.retries < 0 ||
+        options.frameTimeout.count() <= 0 || options.captureTimeout.count() <= 0)
         return captureError(Errc::InvalidArgument,
                             "rig options: brightness jump and timeouts must be > 0, retries >= 0");
     return std::unique_ptr<CaptureRig>(
@@ -146,7 +148,8 @@ Result<CapturePair> CaptureRig::capture() {
             return captureError(Errc::Timeout, "camera '" + c.role + "': capture timeout of " +
                                                    std::to_string(options_.captureTimeout.count()) +
                                                    " ms reached");
-        const auto wait = std::min<std::int64_t>(options_.frameTimeout.count(), (left + 999) / 1000);
+        const auto wait =
+            std::min<std::int64_t>(options_.frameTimeout.count(), (left + 999) / 1000);
         auto f = c.camera->grab(std::chrono::milliseconds(wait), GrabMode::Newest);
         if (!f) return Error{f.error().code, "camera '" + c.role + "': " + f.error().message};
         return f;
@@ -202,8 +205,10 @@ Result<CapturePair> CaptureRig::capture() {
             auto f = grabNewest(c);
             if (!f) return f.error();
             auto rgb = frameToRgb(*f);
-            if (!rgb) return Error{rgb.error().code, "camera '" + c.role + "': " + rgb.error().message};
-            ambient.push_back({std::move(*rgb), f->timestampUs, f->exposureUs, f->sequence, f->source});
+            if (!rgb)
+                return Error{rgb.error().code, "camera '" + c.role + "': " + rgb.error().message};
+            ambient.push_back(
+                {std::move(*rgb), f->timestampUs, f->exposureUs, f->sequence, f->source});
         }
 
         // 4. Collect every following frame while the flash fires.
@@ -219,8 +224,10 @@ Result<CapturePair> CaptureRig::capture() {
             threads.emplace_back([&c = collectors[i]] { c.run(); });
         }
         auto pulse = flash_->fire();
-        if (pulse) stopAfter = pulse->endUs + options_.flashLatency.count();
-        else stopAfter = std::numeric_limits<std::int64_t>::min();  // stop the collectors
+        if (pulse)
+            stopAfter = pulse->endUs + options_.flashLatency.count();
+        else
+            stopAfter = std::numeric_limits<std::int64_t>::min();  // stop the collectors
         for (auto& t : threads) t.join();
         if (!pulse) return Error{pulse.error().code, "flash: " + pulse.error().message};
         for (const auto& c : collectors)
@@ -245,15 +252,21 @@ Result<CapturePair> CaptureRig::capture() {
             }
             std::string why;
             if (!chosen[i]) {
-                why = "no frame exposed inside the flash window (" +
-                      std::to_string(frames.size()) + " frames looked at)";
+                why = "no frame exposed inside the flash window (" + std::to_string(frames.size()) +
+                      " frames looked at)";
             } else {
                 lumas[i] = meanLuma(frames[*chosen[i]].image, options_.lumaStep);
                 jumps[i] = lumas[i] - ambLumas[i];
+                const double relative = jumps[i] / std::max(1.0, ambLumas[i]);
+                char buf[160];
                 if (jumps[i] < options_.minBrightnessJump) {
-                    char buf[128];
                     std::snprintf(buf, sizeof buf, "brightness jump %.1f < %.1f over ambient",
                                   jumps[i], options_.minBrightnessJump);
+                    why = buf;
+                } else if (relative < options_.minRelativeJump) {
+                    std::snprintf(buf, sizeof buf,
+                                  "brightness jump %.0f %% < %.0f %% over ambient (luma %.1f)",
+                                  100 * relative, 100 * options_.minRelativeJump, ambLumas[i]);
                     why = buf;
                 }
             }
@@ -299,15 +312,19 @@ Result<CapturePair> CaptureRig::capture() {
                 if (w.rfind(cameras_[i].role + ":", 0) == 0) v.meta.warnings.push_back(w);
             v.image = std::move(f.image);
             v.ambient = std::move(ambient[i].image);
-            if (cameras_[i].role == "front") pair.front = std::move(v);
-            else if (cameras_[i].role == "profile") pair.profile = std::move(v);
-            else pair.profileAlt = std::move(v);
+            if (cameras_[i].role == "front")
+                pair.front = std::move(v);
+            else if (cameras_[i].role == "profile")
+                pair.profile = std::move(v);
+            else
+                pair.profileAlt = std::move(v);
         }
         pair.finishedUs = monotonicUs();
         return pair;
     }
-    return captureError(Errc::NoFlash, lastMiss + " (after " + std::to_string(1 + options_.retries) +
-                                           " flash attempt" + (options_.retries ? "s" : "") + ")");
+    return captureError(Errc::NoFlash, lastMiss + " (after " +
+                                           std::to_string(1 + options_.retries) + " flash attempt" +
+                                           (options_.retries ? "s" : "") + ")");
 }
 
 // ---- capture.json ------------------------------------------------------------------------
@@ -326,7 +343,8 @@ nlohmann::json controlsJson(const Controls& c) {
     return j;
 }
 
-nlohmann::json viewJson(const CapturedView& v, const std::string& image, const std::string& ambient) {
+nlohmann::json viewJson(const CapturedView& v, const std::string& image,
+                        const std::string& ambient) {
     const ViewMetadata& m = v.meta;
     nlohmann::json j{{"image", image},
                      {"ambient", ambient},
@@ -391,7 +409,8 @@ Result<void> writeCapture(const std::string& dir, const CapturePair& pair) {
         ::close(fd);
     }
     fs::rename(tmp, final, ec);
-    if (ec) return captureError(Errc::IoError, "cannot rename " + tmp.string() + ": " + ec.message());
+    if (ec)
+        return captureError(Errc::IoError, "cannot rename " + tmp.string() + ": " + ec.message());
     return {};
 }
 

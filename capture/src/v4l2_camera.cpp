@@ -4,14 +4,14 @@
 #include <linux/videodev2.h>
 #include <sys/mman.h>
 
+#include <spdlog/spdlog.h>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <optional>
 #include <cstring>
 #include <filesystem>
 #include <limits>
-#include <spdlog/spdlog.h>
+#include <optional>
 
 #include "convert.h"
 #include "headbooth/capture/clock.h"
@@ -28,7 +28,9 @@ std::string fourccString(std::uint32_t f) {
     return s;
 }
 
-std::string errnoText(int err) { return std::string(std::strerror(err)); }
+std::string errnoText(int err) {
+    return std::string(std::strerror(err));
+}
 
 struct CtrlName {
     std::uint32_t id;
@@ -101,10 +103,9 @@ Result<std::string> resolveV4l2Device(const V4l2Options& options) {
                 matches.push_back(e.path().string());
     if (matches.size() == 1) return matches.front();
     if (matches.size() > 1)
-        return captureError(Errc::InvalidArgument, "camera device '" + d + "' matches " +
-                                                       std::to_string(matches.size()) +
-                                                       " devices in " + options.byIdDir +
-                                                       "; give the full name");
+        return captureError(Errc::InvalidArgument,
+                            "camera device '" + d + "' matches " + std::to_string(matches.size()) +
+                                " devices in " + options.byIdDir + "; give the full name");
     return captureError(Errc::NoDevice, "camera device '" + d + "' not found in " +
                                             options.byIdDir + " or " + options.byPathDir);
 }
@@ -115,7 +116,9 @@ V4l2Camera::V4l2Camera(V4l2Options options, std::shared_ptr<V4l2Device> device)
     info_.device = options_.device;
 }
 
-V4l2Camera::~V4l2Camera() { closeLocked(); }
+V4l2Camera::~V4l2Camera() {
+    closeLocked();
+}
 
 Result<void> V4l2Camera::open() {
     if (fd_.valid()) return {};
@@ -142,8 +145,8 @@ Result<void> V4l2Camera::openLocked() {
 
     v4l2_capability cap{};
     if (dev_->ioctl(fd, VIDIOC_QUERYCAP, &cap) < 0)
-        return captureError(Errc::Unsupported, *path + " is not a V4L2 device: " +
-                                                   errnoText(errno));
+        return captureError(Errc::Unsupported,
+                            *path + " is not a V4L2 device: " + errnoText(errno));
     const std::uint32_t caps =
         (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
@@ -183,10 +186,9 @@ Result<void> V4l2Camera::openLocked() {
     if (fourcc == 0) {
         std::string list;
         for (auto f : offered) list += (list.empty() ? "" : ", ") + fourccString(f);
-        return captureError(Errc::Unsupported, *path + " offers no " +
-                                                   (want == "auto" ? "MJPEG or YUYV" : want) +
-                                                   " format (it offers: " +
-                                                   (list.empty() ? "none" : list) + ")");
+        return captureError(Errc::Unsupported,
+                            *path + " offers no " + (want == "auto" ? "MJPEG or YUYV" : want) +
+                                " format (it offers: " + (list.empty() ? "none" : list) + ")");
     }
 
     // Nearest frame size on offer (sum of |dw| + |dh|).
@@ -214,7 +216,8 @@ Result<void> V4l2Camera::openLocked() {
                 cw = clampStep(w, s.min_width, s.max_width, s.step_width);
                 ch = clampStep(h, s.min_height, s.max_height, s.step_height);
             }
-            const long d = std::labs(static_cast<long>(cw) - w) + std::labs(static_cast<long>(ch) - h);
+            const long d =
+                std::labs(static_cast<long>(cw) - w) + std::labs(static_cast<long>(ch) - h);
             if (d < best) {
                 best = d;
                 bw = cw;
@@ -252,9 +255,8 @@ Result<void> V4l2Camera::openLocked() {
                                                    fourccString(fmt.fmt.pix.pixelformat) + ")");
     if (static_cast<int>(fmt.fmt.pix.width) != w || static_cast<int>(fmt.fmt.pix.height) != h) {
         info_.warnings.push_back(*path + ": driver adjusted " + std::to_string(w) + "x" +
-                                 std::to_string(h) + " to " +
-                                 std::to_string(fmt.fmt.pix.width) + "x" +
-                                 std::to_string(fmt.fmt.pix.height));
+                                 std::to_string(h) + " to " + std::to_string(fmt.fmt.pix.width) +
+                                 "x" + std::to_string(fmt.fmt.pix.height));
         spdlog::warn("capture: {}", info_.warnings.back());
     }
     fourcc_ = fourcc;
@@ -263,8 +265,8 @@ Result<void> V4l2Camera::openLocked() {
     stride_ = fmt.fmt.pix.bytesperline ? static_cast<int>(fmt.fmt.pix.bytesperline) : width_ * 2;
     info_.width = width_;
     info_.height = height_;
-    info_.format = fourccString(fourcc) + " " + std::to_string(width_) + "x" +
-                   std::to_string(height_);
+    info_.format =
+        fourccString(fourcc) + " " + std::to_string(width_) + "x" + std::to_string(height_);
 
     if (options_.fps > 0) {
         v4l2_streamparm parm{};
@@ -315,26 +317,25 @@ Result<void> V4l2Camera::startLocked() {
         buf.memory = V4L2_MEMORY_MMAP;
         buf.index = i;
         if (dev_->ioctl(fd_.get(), VIDIOC_QUERYBUF, &buf) < 0)
-            return captureError(errcFromErrno(errno), "VIDIOC_QUERYBUF failed on " +
-                                                          info_.device + ": " + errnoText(errno));
+            return captureError(errcFromErrno(errno), "VIDIOC_QUERYBUF failed on " + info_.device +
+                                                          ": " + errnoText(errno));
         void* addr = dev_->mmap(buf.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_.get(),
                                 static_cast<off_t>(buf.m.offset));
         if (addr == MAP_FAILED)
-            return captureError(Errc::IoError, "cannot mmap buffer " + std::to_string(i) +
-                                                   " of " + info_.device + ": " +
-                                                   errnoText(errno));
+            return captureError(Errc::IoError, "cannot mmap buffer " + std::to_string(i) + " of " +
+                                                   info_.device + ": " + errnoText(errno));
         stream->buffers.push_back(std::make_shared<V4l2Mapping>(dev_, addr, buf.length));
         if (stream->queue(i) < 0)
-            return captureError(errcFromErrno(errno), "VIDIOC_QBUF failed on " + info_.device +
-                                                          ": " + errnoText(errno));
+            return captureError(errcFromErrno(errno),
+                                "VIDIOC_QBUF failed on " + info_.device + ": " + errnoText(errno));
     }
     int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     if (dev_->ioctl(fd_.get(), VIDIOC_STREAMON, &type) < 0) {
         const int err = errno;
-        return captureError(err == ENOSPC ? Errc::Busy : errcFromErrno(err),
-                            "cannot start streaming on " + info_.device + ": " + errnoText(err) +
-                                (err == ENOSPC ? " (USB bandwidth: use MJPEG or a smaller size)"
-                                               : ""));
+        return captureError(
+            err == ENOSPC ? Errc::Busy : errcFromErrno(err),
+            "cannot start streaming on " + info_.device + ": " + errnoText(err) +
+                (err == ENOSPC ? " (USB bandwidth: use MJPEG or a smaller size)" : ""));
     }
     stream->streaming = true;
     stream_ = std::move(stream);
@@ -360,7 +361,8 @@ void V4l2Camera::scheduleReopen(const char* why) {
     closeLocked();
     needsReopen_ = true;
     if (backoff_.count() == 0) backoff_ = options_.backoffInitial;
-    nextReopenUs_ = monotonicUs() + std::chrono::duration_cast<std::chrono::microseconds>(backoff_).count();
+    nextReopenUs_ =
+        monotonicUs() + std::chrono::duration_cast<std::chrono::microseconds>(backoff_).count();
     const std::string msg = info_.device + ": " + why + "; reopening";
     if (msg != lastLogged_) spdlog::warn("capture: {}", msg);  // a repeated failure is logged once
     lastLogged_ = msg;
@@ -383,8 +385,8 @@ Result<void> V4l2Camera::recover(std::int64_t deadlineUs) {
     if (!r) {
         closeLocked();
         backoff_ = std::min(backoff_ * 2, options_.backoffMax);
-        nextReopenUs_ = monotonicUs() +
-                        std::chrono::duration_cast<std::chrono::microseconds>(backoff_).count();
+        nextReopenUs_ =
+            monotonicUs() + std::chrono::duration_cast<std::chrono::microseconds>(backoff_).count();
         const std::string msg = "reopen failed: " + r.error().message;
         if (msg != lastLogged_) spdlog::warn("capture: {}", msg);
         lastLogged_ = msg;
@@ -411,7 +413,8 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
         }
         const std::int64_t now = monotonicUs();
         pollfd pfd{fd_.get(), POLLIN | POLLPRI, 0};
-        const int waitMs = static_cast<int>(std::max<std::int64_t>(0, (deadline - now + 999) / 1000));
+        const int waitMs =
+            static_cast<int>(std::max<std::int64_t>(0, (deadline - now + 999) / 1000));
         const int rc = dev_->poll(&pfd, 1, waitMs);
         if (rc < 0) {
             if (errno == EINTR) continue;
@@ -441,7 +444,8 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
         }
         if ((pfd.revents & (POLLERR | POLLHUP | POLLNVAL)) && !(pfd.revents & POLLIN)) {
             scheduleReopen("device error");
-            return captureError(Errc::Disconnected, info_.device + " reported an error (unplugged?)");
+            return captureError(Errc::Disconnected,
+                                info_.device + " reported an error (unplugged?)");
         }
         if (!(pfd.revents & POLLIN)) continue;
 
@@ -464,8 +468,8 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
                                         info_.device + " disconnected: " + errnoText(err));
                 }
                 scheduleReopen("VIDIOC_DQBUF failed");
-                return captureError(Errc::IoError, "VIDIOC_DQBUF on " + info_.device + ": " +
-                                                       errnoText(err));
+                return captureError(Errc::IoError,
+                                    "VIDIOC_DQBUF on " + info_.device + ": " + errnoText(err));
             }
             ready.push_back({buf});
             if (mode == GrabMode::Next) break;
@@ -483,8 +487,8 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
             }
             const auto& map = stream_->buffers.at(b.index);
             const std::size_t used = std::min<std::size_t>(b.bytesused, map->length());
-            std::int64_t ts = static_cast<std::int64_t>(b.timestamp.tv_sec) * 1'000'000 +
-                              b.timestamp.tv_usec;
+            std::int64_t ts =
+                static_cast<std::int64_t>(b.timestamp.tv_sec) * 1'000'000 + b.timestamp.tv_usec;
             const bool eofStamp =
                 (b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_EOF;
             if (eofStamp && exposureUs_ > 0) ts -= exposureUs_;
@@ -552,13 +556,20 @@ Result<void> V4l2Camera::applyControls(const Controls& c) {
     if (c.autoExposure)
         sets.push_back({V4L2_CID_EXPOSURE_AUTO,
                         *c.autoExposure ? V4L2_EXPOSURE_APERTURE_PRIORITY : V4L2_EXPOSURE_MANUAL});
-    if (c.exposureUs) sets.push_back({V4L2_CID_EXPOSURE_ABSOLUTE,
-                                      static_cast<std::int32_t>(std::max<std::int64_t>(1, *c.exposureUs / 100))});
-    if (c.analogueGain) sets.push_back({V4L2_CID_GAIN, static_cast<std::int32_t>(std::lround(*c.analogueGain))});
-    if (c.autoWhiteBalance) sets.push_back({V4L2_CID_AUTO_WHITE_BALANCE, *c.autoWhiteBalance ? 1 : 0});
-    if (c.colourTemperatureK) sets.push_back({V4L2_CID_WHITE_BALANCE_TEMPERATURE, *c.colourTemperatureK});
-    if (c.redGain) sets.push_back({V4L2_CID_RED_BALANCE, static_cast<std::int32_t>(std::lround(*c.redGain))});
-    if (c.blueGain) sets.push_back({V4L2_CID_BLUE_BALANCE, static_cast<std::int32_t>(std::lround(*c.blueGain))});
+    if (c.exposureUs)
+        sets.push_back({V4L2_CID_EXPOSURE_ABSOLUTE,
+                        static_cast<std::int32_t>(std::max<std::int64_t>(1, *c.exposureUs / 100))});
+    if (c.analogueGain)
+        sets.push_back({V4L2_CID_GAIN, static_cast<std::int32_t>(std::lround(*c.analogueGain))});
+    if (c.autoWhiteBalance)
+        sets.push_back({V4L2_CID_AUTO_WHITE_BALANCE, *c.autoWhiteBalance ? 1 : 0});
+    if (c.colourTemperatureK)
+        sets.push_back({V4L2_CID_WHITE_BALANCE_TEMPERATURE, *c.colourTemperatureK});
+    if (c.redGain)
+        sets.push_back({V4L2_CID_RED_BALANCE, static_cast<std::int32_t>(std::lround(*c.redGain))});
+    if (c.blueGain)
+        sets.push_back(
+            {V4L2_CID_BLUE_BALANCE, static_cast<std::int32_t>(std::lround(*c.blueGain))});
     if (sets.empty()) return {};
 
     std::vector<v4l2_ext_control> ext(sets.size());
@@ -619,9 +630,13 @@ Result<void> V4l2Camera::setControls(const Controls& c) {
     return r;
 }
 
-Controls V4l2Camera::controls() const { return controls_; }
+Controls V4l2Camera::controls() const {
+    return controls_;
+}
 
-CameraInfo V4l2Camera::info() const { return info_; }
+CameraInfo V4l2Camera::info() const {
+    return info_;
+}
 
 // ---- enumeration -------------------------------------------------------------------------
 
@@ -672,7 +687,7 @@ Result<V4l2DeviceInfo> queryV4l2Device(const std::shared_ptr<V4l2Device>& dev,
 }
 
 std::vector<V4l2DeviceInfo> listV4l2Devices(const std::shared_ptr<V4l2Device>& dev,
-                                             const std::string& devDir) {
+                                            const std::string& devDir) {
     std::vector<V4l2DeviceInfo> out;
     std::error_code ec;
     std::vector<std::string> nodes;

@@ -11,7 +11,7 @@ namespace headbooth::capture {
 
 namespace {
 class SystemV4l2Device final : public V4l2Device {
-public:
+  public:
     int open(const std::string& path, int flags) override { return ::open(path.c_str(), flags); }
     int close(int fd) override { return ::close(fd); }
     int ioctl(int fd, unsigned long request, void* arg) override {

@@ -50,7 +50,7 @@ TEST(CaptureCommand, FixtureCaptureWritesASession) {
     test::writeSequence(root, "profile");
     const auto out = root / "out";
     const CliRun r = run("capture --fixture " + root.string() + " --out " + out.string() +
-                      " --settle 100 --flash-width 60");
+                         " --settle 100 --flash-width 60");
     ASSERT_EQ(r.status, 0) << r.out;
     for (const char* f : {"front.png", "profile.png", "front_ambient.png", "profile_ambient.png"})
         EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
@@ -61,9 +61,9 @@ TEST(CaptureCommand, FixtureCaptureWritesASession) {
 
     const CliRun bad = run("capture --out " + out.string());
     EXPECT_EQ(bad.status, 2) << bad.out;
-    const CliRun miss = run("capture --fixture " + root.string() + " --out " + out.string() +
-                         " --settle 50 --flash-width 60 --camera profile=fixture:" +
-                         (root / "nowhere").string());
+    const CliRun miss = run(
+        "capture --fixture " + root.string() + " --out " + out.string() +
+        " --settle 50 --flash-width 60 --camera profile=fixture:" + (root / "nowhere").string());
     EXPECT_EQ(miss.status, 1) << miss.out;
     EXPECT_NE(miss.out.find("NoDevice"), std::string::npos) << miss.out;
     std::filesystem::remove_all(root);

@@ -25,7 +25,7 @@
 namespace headbooth::capture::test {
 
 class FakeV4l2Driver final : public V4l2Device {
-public:
+  public:
     struct Format {
         std::uint32_t fourcc;
         std::vector<std::pair<int, int>> sizes;
@@ -37,17 +37,18 @@ public:
 
     // ---- what the test controls ----
     std::vector<Format> formats;
-    bool present = true;   ///< false: open() → ENOENT; while open: ioctl → ENODEV, poll → POLLERR
+    bool present = true;  ///< false: open() → ENOENT; while open: ioctl → ENODEV, poll → POLLERR
     bool stalled = false;  ///< poll() times out, no frame is produced
     /// Produces frame `sequence` when the stream needs one (null: only queued payloads).
     std::function<Payload(std::uint32_t sequence, int width, int height)> generator;
     std::deque<Payload> queued;  ///< explicit next payloads (served before the generator)
     int sourceChangeEvents = 0;  ///< pending V4L2_EVENT_SOURCE_CHANGE events
-    std::map<std::uint32_t, std::int32_t> ctrls{{V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_APERTURE_PRIORITY},
-                                                {V4L2_CID_EXPOSURE_ABSOLUTE, 156},
-                                                {V4L2_CID_GAIN, 64},
-                                                {V4L2_CID_AUTO_WHITE_BALANCE, 1},
-                                                {V4L2_CID_WHITE_BALANCE_TEMPERATURE, 4600}};
+    std::map<std::uint32_t, std::int32_t> ctrls{
+        {V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_APERTURE_PRIORITY},
+        {V4L2_CID_EXPOSURE_ABSOLUTE, 156},
+        {V4L2_CID_GAIN, 64},
+        {V4L2_CID_AUTO_WHITE_BALANCE, 1},
+        {V4L2_CID_WHITE_BALANCE_TEMPERATURE, 4600}};
 
     // ---- what the test observes ----
     int opens = 0;
@@ -170,7 +171,8 @@ public:
                 return 0;
             }
             case VIDIOC_S_PARM:
-            case VIDIOC_SUBSCRIBE_EVENT: return 0;
+            case VIDIOC_SUBSCRIBE_EVENT:
+                return 0;
             case VIDIOC_DQEVENT: {
                 if (sourceChangeEvents <= 0) return fail(ENOENT);
                 --sourceChangeEvents;
@@ -236,7 +238,8 @@ public:
                         c->error_idx = i;
                         return fail(EINVAL);
                     }
-                for (std::uint32_t i = 0; i < c->count; ++i) ctrls[c->controls[i].id] = c->controls[i].value;
+                for (std::uint32_t i = 0; i < c->count; ++i)
+                    ctrls[c->controls[i].id] = c->controls[i].value;
                 return 0;
             }
             case VIDIOC_S_CTRL: {
@@ -251,11 +254,12 @@ public:
                 c->value = ctrls[c->id];
                 return 0;
             }
-            default: return fail(ENOTTY);
+            default:
+                return fail(ENOTTY);
         }
     }
 
-private:
+  private:
     struct Done {
         std::uint32_t index, bytesused, sequence;
         bool error;
@@ -286,8 +290,8 @@ private:
             auto& mem = *buffers_[index];
             const std::size_t n = std::min(mem.size(), p.bytes.size());
             std::memcpy(mem.data(), p.bytes.data(), n);
-            done_.push_back({index, static_cast<std::uint32_t>(n), sequence_++, p.errorFlag,
-                             monotonicUs()});
+            done_.push_back(
+                {index, static_cast<std::uint32_t>(n), sequence_++, p.errorFlag, monotonicUs()});
         }
     }
 

@@ -31,7 +31,8 @@ TEST(Sequence, ReadsTheManifest) {
 TEST(Sequence, BadManifestsNameTheFileAndKey) {
     const auto root = test::tempDir("seqbad");
     const std::string dir = test::writeSequence(root, "front");
-    std::ofstream(fs::path(dir) / "manifest.json") << R"({"format": "headbooth-sequence/2", "frames": []})";
+    std::ofstream(fs::path(dir) / "manifest.json")
+        << R"({"format": "headbooth-sequence/2", "frames": []})";
     auto a = readSequence(dir);
     ASSERT_FALSE(a.ok());
     EXPECT_NE(a.error().message.find("manifest.json"), std::string::npos);
@@ -80,9 +81,10 @@ TEST(FixtureCamera, ReplaysAtTheRecordedTimestamps) {
 TEST(FixtureCamera, DirectoryOfImagesAtAConfiguredRate) {
     const auto root = test::tempDir("imgdir");
     for (int i = 0; i < 3; ++i)
-        ASSERT_TRUE(pipeline::core::writeImage((root / ("img" + std::to_string(i) + ".png")).string(),
-                                               pipeline::core::Image8(32, 24, 3, 10 * i))
-                        .ok());
+        ASSERT_TRUE(
+            pipeline::core::writeImage((root / ("img" + std::to_string(i) + ".png")).string(),
+                                       pipeline::core::Image8(32, 24, 3, 10 * i))
+                .ok());
     FixtureOptions o;
     o.path = root.string();
     o.fps = 50;
@@ -143,7 +145,8 @@ struct Booth {
     std::unique_ptr<CaptureRig> rig;
 };
 
-Booth makeBooth(const fs::path& root, std::function<void(const std::string&, FixtureOptions&)> tweak = {},
+Booth makeBooth(const fs::path& root,
+                std::function<void(const std::string&, FixtureOptions&)> tweak = {},
                 RigOptions ro = {}) {
     Booth b;
     GpioOptions g;
@@ -206,8 +209,8 @@ TEST(CaptureRig, SelectsExactlyTheFlashFramesOfBothCameras) {
     // Written as a session-style directory.
     const fs::path out = root / "session";
     ASSERT_TRUE(writeCapture(out.string(), *pair).ok());
-    for (const char* f : {"front.png", "profile.png", "front_ambient.png", "profile_ambient.png",
-                          "capture.json"})
+    for (const char* f :
+         {"front.png", "profile.png", "front_ambient.png", "profile_ambient.png", "capture.json"})
         EXPECT_TRUE(fs::exists(out / f)) << f;
     std::ifstream in(out / "capture.json");
     auto j = nlohmann::json::parse(in);
@@ -235,8 +238,10 @@ TEST(CaptureRig, MissingFlashFrameRetriesThenNamesTheCamera) {
     auto pair = b.rig->capture();
     ASSERT_FALSE(pair.ok());
     EXPECT_TRUE(is(pair.error(), Errc::NoFlash)) << pair.error().code;
-    EXPECT_NE(pair.error().message.find("camera 'profile'"), std::string::npos) << pair.error().message;
-    EXPECT_EQ(pair.error().message.find("camera 'front'"), std::string::npos) << pair.error().message;
+    EXPECT_NE(pair.error().message.find("camera 'profile'"), std::string::npos)
+        << pair.error().message;
+    EXPECT_EQ(pair.error().message.find("camera 'front'"), std::string::npos)
+        << pair.error().message;
     EXPECT_NE(pair.error().message.find("brightness jump"), std::string::npos);
     EXPECT_EQ(b.sim->flashPulses().size(), 2u);  // first try + one retry
     fs::remove_all(root);
@@ -250,7 +255,8 @@ TEST(CaptureRig, StalledCameraTimesOutWithinTheConfiguredTime) {
     ro.frameTimeout = 300ms;
     ro.captureTimeout = 800ms;
     Booth b = makeBooth(
-        root, [](const std::string& role, FixtureOptions& o) {
+        root,
+        [](const std::string& role, FixtureOptions& o) {
             if (role == "front") o.stallAfterFrames = 2;
         },
         ro);
@@ -258,8 +264,10 @@ TEST(CaptureRig, StalledCameraTimesOutWithinTheConfiguredTime) {
     auto pair = b.rig->capture();
     const auto elapsedMs = (monotonicUs() - t0) / 1000;
     ASSERT_FALSE(pair.ok());
-    EXPECT_TRUE(is(pair.error(), Errc::Timeout)) << pair.error().code << " " << pair.error().message;
-    EXPECT_NE(pair.error().message.find("camera 'front'"), std::string::npos) << pair.error().message;
+    EXPECT_TRUE(is(pair.error(), Errc::Timeout))
+        << pair.error().code << " " << pair.error().message;
+    EXPECT_NE(pair.error().message.find("camera 'front'"), std::string::npos)
+        << pair.error().message;
     EXPECT_LE(elapsedMs, 800 + 150);
     fs::remove_all(root);
 }
@@ -322,11 +330,56 @@ namespace {
 TEST(FlashWindow, LitMeansOneIntervalContainsTheOther) {
     const FlashPulse led{1000, 101000};  // 100 ms LED pulse
     EXPECT_TRUE(litByPulse(5000, 8000, led));
-    EXPECT_FALSE(litByPulse(500, 8000, led));     // started before the light
-    EXPECT_FALSE(litByPulse(95000, 8000, led));   // still exposing when it went off
-    const FlashPulse xenon{10000, 11000};         // 1 ms pulse
-    EXPECT_TRUE(litByPulse(5000, 8000, xenon));   // whole pulse inside the exposure
-    EXPECT_FALSE(litByPulse(10500, 8000, xenon)); // half the pulse
+    EXPECT_FALSE(litByPulse(500, 8000, led));      // started before the light
+    EXPECT_FALSE(litByPulse(95000, 8000, led));    // still exposing when it went off
+    const FlashPulse xenon{10000, 11000};          // 1 ms pulse
+    EXPECT_TRUE(litByPulse(5000, 8000, xenon));    // whole pulse inside the exposure
+    EXPECT_FALSE(litByPulse(10500, 8000, xenon));  // half the pulse
+}
+}  // namespace
+}  // namespace headbooth::capture
+
+namespace headbooth::capture {
+namespace {
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+TEST(FixtureCamera, FixtureRootAndCorruptEvery) {
+    const auto root = test::tempDir("root");
+    test::writeSequence(root, "profile");
+    FixtureOptions o;
+    o.path = root.string();  // the fixture root, as config gives it
+    o.camera = "profile";
+    o.corruptEvery = 2;
+    FixtureCamera cam(o);
+    ASSERT_TRUE(cam.start().ok());
+    EXPECT_EQ(fs::path(cam.info().device), root / "sequence" / "profile");
+    std::vector<std::string> got;
+    for (int i = 0; i < 3; ++i) {
+        auto f = cam.grab(500ms, GrabMode::Next);
+        ASSERT_TRUE(f.ok()) << f.error().message;
+        got.push_back(fs::path(f->source).filename().string());
+    }
+    EXPECT_EQ(got, (std::vector<std::string>{"000.png", "002.png", "004.png"}));
+    EXPECT_EQ(cam.corruptFrames(), 2u);
+    fs::remove_all(root);
+}
+
+TEST(CaptureRig, RelativeBrightnessThreshold) {
+    const auto root = test::tempDir("relative");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    RigOptions ro;
+    ro.minRelativeJump = 10.0;  // +1000 %: the fixture's flash (≈ 200 over ≈ 45) is not enough
+    ro.retries = 0;
+    Booth b = makeBooth(root, {}, ro);
+    auto pair = b.rig->capture();
+    ASSERT_FALSE(pair.ok());
+    EXPECT_TRUE(is(pair.error(), Errc::NoFlash));
+    EXPECT_NE(pair.error().message.find("% over ambient"), std::string::npos)
+        << pair.error().message;
+    EXPECT_EQ(b.sim->flashPulses().size(), 1u);  // no retry asked
+    fs::remove_all(root);
 }
 }  // namespace
 }  // namespace headbooth::capture

@@ -40,7 +40,7 @@ TEST(Debouncer, BouncingPressGivesOnePress) {
     d.edge(false, t + 303'000);
     for (auto& e : d.advance(t + 400'000)) all.push_back(e);
     EXPECT_EQ(kinds(all), (std::vector<ButtonEventKind>{ButtonEventKind::Down, ButtonEventKind::Up,
-                                                         ButtonEventKind::Click}));
+                                                        ButtonEventKind::Click}));
     EXPECT_EQ(all[0].timestampUs, t + 10'000);
     EXPECT_EQ(all[2].heldUs, 293'000);
 }
@@ -73,8 +73,9 @@ TEST(Debouncer, LongPressFoundEvenWhenPolledOnlyAfterRelease) {
     d.edge(true, 0);
     d.edge(false, 1'500'000);
     auto e = d.advance(2'000'000);
-    EXPECT_EQ(kinds(e), (std::vector<ButtonEventKind>{ButtonEventKind::Down, ButtonEventKind::LongPress,
-                                                       ButtonEventKind::Up}));
+    EXPECT_EQ(kinds(e),
+              (std::vector<ButtonEventKind>{ButtonEventKind::Down, ButtonEventKind::LongPress,
+                                            ButtonEventKind::Up}));
 }
 
 TEST(SimGpio, ButtonThroughTheEventFd) {
@@ -98,7 +99,8 @@ TEST(SimGpio, ButtonThroughTheEventFd) {
     EXPECT_EQ(kinds(*down), (std::vector<ButtonEventKind>{ButtonEventKind::Down}));
     g->sim->release(t + 100'000);
     auto up = g->button->poll(t + 200'000);
-    EXPECT_EQ(kinds(*up), (std::vector<ButtonEventKind>{ButtonEventKind::Up, ButtonEventKind::Click}));
+    EXPECT_EQ(kinds(*up),
+              (std::vector<ButtonEventKind>{ButtonEventKind::Up, ButtonEventKind::Click}));
 
     // wait(): a real-time press is reported once the debounce time has passed.
     g->sim->press();

@@ -41,9 +41,12 @@ inline std::string writeSequence(const std::filesystem::path& root, const std::s
                           {"exposure_us", s.exposureUs},
                           {"flash", flash}});
     }
-    nlohmann::json m{{"format", "headbooth-sequence/1"}, {"camera", camera},
-                     {"width", s.width},                {"height", s.height},
-                     {"frame_interval_us", s.intervalUs}, {"frames", frames}};
+    nlohmann::json m{{"format", "headbooth-sequence/1"},
+                     {"camera", camera},
+                     {"width", s.width},
+                     {"height", s.height},
+                     {"frame_interval_us", s.intervalUs},
+                     {"frames", frames}};
     std::ofstream(dir / "manifest.json") << m.dump(2);
     return dir.string();
 }

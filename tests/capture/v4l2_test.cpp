@@ -33,10 +33,12 @@ std::vector<std::uint8_t> yuyvOf(int w, int h, std::uint8_t y) {
 
 std::shared_ptr<FakeV4l2Driver> mjpegDriver() {
     auto d = std::make_shared<FakeV4l2Driver>();
-    d->formats = {{V4L2_PIX_FMT_MJPEG, {{320, 240}, {640, 480}}}, {V4L2_PIX_FMT_YUYV, {{320, 240}}}};
+    d->formats = {{V4L2_PIX_FMT_MJPEG, {{320, 240}, {640, 480}}},
+                  {V4L2_PIX_FMT_YUYV, {{320, 240}}}};
     d->generator = [](std::uint32_t seq, int w, int h) {
         // Colour encodes the sequence number so tests can tell frames apart.
-        return FakeV4l2Driver::Payload{jpegOf(w, h, 20, static_cast<std::uint8_t>(40 + seq % 100), 200)};
+        return FakeV4l2Driver::Payload{
+            jpegOf(w, h, 20, static_cast<std::uint8_t>(40 + seq % 100), 200)};
     };
     return d;
 }
@@ -98,7 +100,9 @@ TEST(V4l2Camera, RejectsAFormatTheDeviceLacks) {
 TEST(V4l2Camera, YuyvConvertedToBgr) {
     auto drv = std::make_shared<FakeV4l2Driver>();
     drv->formats = {{V4L2_PIX_FMT_YUYV, {{320, 240}}}};
-    drv->generator = [](std::uint32_t, int w, int h) { return FakeV4l2Driver::Payload{yuyvOf(w, h, 180)}; };
+    drv->generator = [](std::uint32_t, int w, int h) {
+        return FakeV4l2Driver::Payload{yuyvOf(w, h, 180)};
+    };
     V4l2Camera cam(opts(320, 240, "yuyv"), drv);
     ASSERT_TRUE(cam.start().ok());
     auto f = cam.grab(1000ms);
@@ -282,7 +286,9 @@ TEST(V4l2Camera, NoFdOrMappingLeaks) {
     {
         auto y = std::make_shared<FakeV4l2Driver>();
         y->formats = {{V4L2_PIX_FMT_YUYV, {{320, 240}}}};
-        y->generator = [](std::uint32_t, int w, int h) { return FakeV4l2Driver::Payload{yuyvOf(w, h, 90)}; };
+        y->generator = [](std::uint32_t, int w, int h) {
+            return FakeV4l2Driver::Payload{yuyvOf(w, h, 90)};
+        };
         auto o = opts(320, 240, "yuyv");
         o.convertToBgr = false;
         Frame keep;

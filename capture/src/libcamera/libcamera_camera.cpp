@@ -4,13 +4,13 @@
 #include <libcamera/libcamera.h>
 #include <sys/mman.h>
 
+#include <spdlog/spdlog.h>
 #include <algorithm>
 #include <condition_variable>
 #include <cstdlib>
 #include <deque>
 #include <map>
 #include <mutex>
-#include <spdlog/spdlog.h>
 
 #include "headbooth/capture/clock.h"
 
@@ -18,7 +18,9 @@ namespace headbooth::capture {
 
 namespace lc = libcamera;
 
-bool libcameraAvailable() { return true; }
+bool libcameraAvailable() {
+    return true;
+}
 
 namespace {
 
@@ -40,7 +42,8 @@ std::shared_ptr<lc::CameraManager> sharedManager(std::string* error) {
         delete cm;
     });
     if (const int rc = m->start(); rc < 0) {
-        if (error) *error = "libcamera camera manager failed to start (error " + std::to_string(rc) + ")";
+        if (error)
+            *error = "libcamera camera manager failed to start (error " + std::to_string(rc) + ")";
         return nullptr;
     }
     weak = m;
@@ -55,17 +58,21 @@ std::string propertyModel(const lc::Camera& cam) {
 std::string propertyLocation(const lc::Camera& cam) {
     if (auto loc = cam.properties().get(lc::properties::Location)) {
         switch (*loc) {
-            case lc::properties::CameraLocationFront: return "front";
-            case lc::properties::CameraLocationBack: return "back";
-            case lc::properties::CameraLocationExternal: return "external";
-            default: break;
+            case lc::properties::CameraLocationFront:
+                return "front";
+            case lc::properties::CameraLocationBack:
+                return "back";
+            case lc::properties::CameraLocationExternal:
+                return "external";
+            default:
+                break;
         }
     }
     return "";
 }
 
 class LibcameraCamera final : public Camera {
-public:
+  public:
     explicit LibcameraCamera(LibcameraOptions options) : options_(std::move(options)) {
         info_.backend = "libcamera";
         info_.device = options_.camera;
@@ -88,8 +95,8 @@ public:
                                                     std::to_string(cams.size()) +
                                                     " camera(s) present)");
         if (cam->acquire() < 0)
-            return captureError(Errc::Busy, "libcamera camera " + cam->id() +
-                                                " is in use by another process");
+            return captureError(Errc::Busy,
+                                "libcamera camera " + cam->id() + " is in use by another process");
         camera_ = cam;
         info_.device = cam->id();
         info_.model = propertyModel(*cam);
@@ -101,7 +108,8 @@ public:
             return captureError(Errc::Unsupported, cam->id() + " has no still-capture stream");
         }
         lc::StreamConfiguration& sc = config_->at(0);
-        sc.size = lc::Size(static_cast<unsigned>(options_.width), static_cast<unsigned>(options_.height));
+        sc.size =
+            lc::Size(static_cast<unsigned>(options_.width), static_cast<unsigned>(options_.height));
         const bool yuyv = options_.format == "yuyv";
         if (!yuyv && options_.format != "bgr") {
             close();
@@ -123,9 +131,9 @@ public:
         }
         if (sc.pixelFormat != lc::formats::RGB888 && sc.pixelFormat != lc::formats::YUYV) {
             close();
-            return captureError(Errc::Unsupported, cam->id() + " offers " +
-                                                       sc.pixelFormat.toString() +
-                                                       " only; need RGB888 or YUYV");
+            return captureError(
+                Errc::Unsupported,
+                cam->id() + " offers " + sc.pixelFormat.toString() + " only; need RGB888 or YUYV");
         }
         if (cam->configure(config_.get()) < 0) {
             close();
@@ -153,7 +161,8 @@ public:
                 close();
                 return captureError(Errc::IoError, "cannot map a libcamera buffer of " + cam->id());
             }
-            maps_[buffer.get()] = {static_cast<const std::uint8_t*>(addr) + plane.offset, len, addr};
+            maps_[buffer.get()] = {static_cast<const std::uint8_t*>(addr) + plane.offset, len,
+                                   addr};
             std::unique_ptr<lc::Request> req = cam->createRequest(requests_.size());
             if (!req || req->addBuffer(stream_, buffer.get()) < 0) {
                 close();
@@ -192,8 +201,7 @@ public:
                 close();
                 disconnected_ = false;
                 if (auto r = start(); !r)
-                    return captureError(Errc::Disconnected, "libcamera camera " +
-                                                                options_.camera +
+                    return captureError(Errc::Disconnected, "libcamera camera " + options_.camera +
                                                                 " is gone: " + r.error().message);
             } else {
                 return captureError(Errc::InvalidArgument, "grab() before start()");
@@ -205,18 +213,20 @@ public:
             lock.unlock();
             if (monotonicUs() - lastFrameUs_ >= options_.requestTimeout.count() * 1000) {
                 // The pipeline stopped completing requests: restart it (rpicam-apps does this too).
-                spdlog::warn("capture: {} completed no request in {} ms; restarting",
-                             camera_->id(), wait.count());
+                spdlog::warn("capture: {} completed no request in {} ms; restarting", camera_->id(),
+                             wait.count());
                 stop();
                 if (auto r = start(); !r) return r.error();
             }
             return captureError(Errc::Timeout, "no frame from libcamera camera " + camera_->id() +
-                                                   " within " + std::to_string(wait.count()) + " ms");
+                                                   " within " + std::to_string(wait.count()) +
+                                                   " ms");
         }
         if (disconnected_) {
             lock.unlock();
             running_ = false;
-            return captureError(Errc::Disconnected, "libcamera camera " + info_.device + " disconnected");
+            return captureError(Errc::Disconnected,
+                                "libcamera camera " + info_.device + " disconnected");
         }
         std::vector<lc::Request*> take(completed_.begin(), completed_.end());
         completed_.clear();
@@ -313,7 +323,7 @@ public:
 
     CameraInfo info() const override { return info_; }
 
-private:
+  private:
     struct Mapping {
         const std::uint8_t* data;
         std::size_t length;
@@ -416,7 +426,8 @@ Result<std::vector<LibcameraCameraInfo>> listLibcameraCameras() {
         info.id = cam->id();
         info.model = propertyModel(*cam);
         info.location = propertyLocation(*cam);
-        if (auto cfg = cam->generateConfiguration({lc::StreamRole::StillCapture}); cfg && !cfg->empty()) {
+        if (auto cfg = cam->generateConfiguration({lc::StreamRole::StillCapture});
+            cfg && !cfg->empty()) {
             const lc::StreamFormats& formats = cfg->at(0).formats();
             for (const lc::PixelFormat& pf : formats.pixelformats()) {
                 std::vector<std::pair<int, int>> sizes;

@@ -3,15 +3,18 @@
 
 namespace headbooth::capture {
 
-bool libcameraAvailable() { return false; }
+bool libcameraAvailable() {
+    return false;
+}
 
 Result<std::vector<LibcameraCameraInfo>> listLibcameraCameras() {
     return captureError(Errc::Unsupported, "this headbooth was built without libcamera");
 }
 
 Result<std::unique_ptr<Camera>> makeLibcameraCamera(LibcameraOptions) {
-    return captureError(Errc::Unsupported, "this headbooth was built without libcamera "
-                                           "(install libcamera-dev and rebuild)");
+    return captureError(Errc::Unsupported,
+                        "this headbooth was built without libcamera "
+                        "(install libcamera-dev and rebuild)");
 }
 
 }  // namespace headbooth::capture

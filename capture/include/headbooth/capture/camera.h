@@ -27,7 +27,7 @@ const char* pixelFormatName(PixelFormat f);
 /// An owning handle on one captured frame. Move-only. When the frame is destroyed its buffer goes
 /// back to the backend (V4L2 QBUF, libcamera queueRequest), like rpicam-apps' CompletedRequest.
 class Frame {
-public:
+  public:
     Frame() = default;
     /// A frame whose pixels the frame owns.
     Frame(int width, int height, PixelFormat format, std::vector<std::uint8_t> pixels);
@@ -60,7 +60,7 @@ public:
     /// Returns the buffer to the backend now (also done by the destructor).
     void reset();
 
-private:
+  private:
     int width_ = 0, height_ = 0, stride_ = 0;
     PixelFormat format_ = PixelFormat::BGR24;
     const std::uint8_t* data_ = nullptr;
@@ -83,9 +83,9 @@ struct Controls {
     std::optional<std::int64_t> exposureUs;  ///< V4L2: exposure_absolute (100 µs units) ×100
     std::optional<double> analogueGain;      ///< libcamera: multiplier; V4L2: device units
     std::optional<bool> autoWhiteBalance;
-    std::optional<int> colourTemperatureK;   ///< V4L2 white_balance_temperature
-    std::optional<double> redGain;           ///< libcamera ColourGains[0]; V4L2 red_balance
-    std::optional<double> blueGain;          ///< libcamera ColourGains[1]; V4L2 blue_balance
+    std::optional<int> colourTemperatureK;  ///< V4L2 white_balance_temperature
+    std::optional<double> redGain;          ///< libcamera ColourGains[0]; V4L2 red_balance
+    std::optional<double> blueGain;         ///< libcamera ColourGains[1]; V4L2 blue_balance
 };
 
 /// How grab() picks among frames that are already waiting.
@@ -105,7 +105,7 @@ struct CameraInfo {
 };
 
 class Camera {
-public:
+  public:
     virtual ~Camera() = default;
     /// Opens the device and negotiates the format (idempotent).
     virtual Result<void> open() = 0;

@@ -13,8 +13,8 @@
 namespace headbooth::capture {
 
 struct CameraOptions {
-    std::string role;             ///< "front", "profile" or "profile_alt"
-    std::string backend = "v4l2"; ///< "v4l2", "libcamera" or "fixture"
+    std::string role;              ///< "front", "profile" or "profile_alt"
+    std::string backend = "v4l2";  ///< "v4l2", "libcamera" or "fixture"
     V4l2Options v4l2;
     LibcameraOptions libcamera;
     FixtureOptions fixture;

@@ -10,28 +10,37 @@
 namespace headbooth::capture {
 
 enum class Errc {
-    NoDevice,      ///< device node / camera / GPIO chip absent
-    Busy,          ///< device exists but another process holds it
-    Timeout,       ///< no frame (or no event) within the wait
-    Disconnected,  ///< device vanished while in use (ENODEV); the backend keeps reopening
-    BadFrame,      ///< frame arrived but is unusable (corrupt MJPEG, short buffer)
-    Unsupported,   ///< format, size or control the device does not offer
-    NoFlash,       ///< rig: a camera's frames show no flash after the retry
+    NoDevice,         ///< device node / camera / GPIO chip absent
+    Busy,             ///< device exists but another process holds it
+    Timeout,          ///< no frame (or no event) within the wait
+    Disconnected,     ///< device vanished while in use (ENODEV); the backend keeps reopening
+    BadFrame,         ///< frame arrived but is unusable (corrupt MJPEG, short buffer)
+    Unsupported,      ///< format, size or control the device does not offer
+    NoFlash,          ///< rig: a camera's frames show no flash after the retry
     InvalidArgument,  ///< bad option or input (names the option)
     IoError,          ///< anything else the kernel or a library reported
 };
 
 constexpr std::string_view errcName(Errc e) {
     switch (e) {
-        case Errc::NoDevice: return "NoDevice";
-        case Errc::Busy: return "Busy";
-        case Errc::Timeout: return "Timeout";
-        case Errc::Disconnected: return "Disconnected";
-        case Errc::BadFrame: return "BadFrame";
-        case Errc::Unsupported: return "Unsupported";
-        case Errc::NoFlash: return "NoFlash";
-        case Errc::InvalidArgument: return "InvalidArgument";
-        case Errc::IoError: return "IoError";
+        case Errc::NoDevice:
+            return "NoDevice";
+        case Errc::Busy:
+            return "Busy";
+        case Errc::Timeout:
+            return "Timeout";
+        case Errc::Disconnected:
+            return "Disconnected";
+        case Errc::BadFrame:
+            return "BadFrame";
+        case Errc::Unsupported:
+            return "Unsupported";
+        case Errc::NoFlash:
+            return "NoFlash";
+        case Errc::InvalidArgument:
+            return "InvalidArgument";
+        case Errc::IoError:
+            return "IoError";
     }
     return "IoError";
 }
@@ -41,7 +50,9 @@ inline Error captureError(Errc e, std::string message) {
 }
 
 /// True when `error` carries the typed code `e`.
-inline bool is(const Error& error, Errc e) { return error.code == errcName(e); }
+inline bool is(const Error& error, Errc e) {
+    return error.code == errcName(e);
+}
 
 /// Maps an errno from open()/ioctl() onto the typed code an operator understands.
 Errc errcFromErrno(int err);

@@ -44,19 +44,23 @@ Result<SequenceManifest> readSequence(const std::string& dir,
                                       std::int64_t defaultIntervalUs = 33333);
 
 struct FixtureOptions {
-    std::string path;          ///< DIR/sequence/<camera> or a directory of images
-    double fps = 0;            ///< 0: manifest frame_interval_us (image directories: 30 fps)
-    bool followFlash = true;   ///< only with a timeline
-    int buffers = 4;           ///< frames kept for GrabMode::Next before older ones drop
+    /// DIR/sequence/<camera>, a fixture root DIR (then DIR/sequence/<camera> is used, see
+    /// `camera`), or a directory of images.
+    std::string path;
+    std::string camera;       ///< role ("front", "profile", "profile_alt") for a fixture root
+    double fps = 0;           ///< 0: manifest frame_interval_us (image directories: 30 fps)
+    bool followFlash = true;  ///< only with a timeline
+    int buffers = 8;          ///< frames kept for GrabMode::Next before older ones drop
     // Fault injection (tests, booth rehearsals). Counters restart at open().
     int stallAfterFrames = -1;       ///< after N delivered frames deliver nothing (Timeout)
     int disconnectAfterFrames = -1;  ///< after N frames grab() says Disconnected until reopen
     std::vector<int> corruptFrames;  ///< manifest indices that arrive corrupt (skipped)
+    int corruptEvery = 0;            ///< every N-th delivered slot arrives corrupt (0: never)
     bool dropFlashFrame = false;     ///< replay as if this camera never saw the flash
 };
 
 class FixtureCamera final : public Camera {
-public:
+  public:
     explicit FixtureCamera(FixtureOptions options,
                            std::shared_ptr<FlashTimeline> timeline = nullptr);
 
@@ -73,7 +77,7 @@ public:
     const SequenceManifest& manifest() const { return manifest_; }
     std::uint64_t corruptFrames() const { return corrupt_; }
 
-private:
+  private:
     std::int64_t slotStartUs(std::int64_t k) const;
     int slotFrameIndex(std::int64_t k, const std::vector<FlashPulse>& pulses) const;
     Result<std::shared_ptr<const pipeline::core::Image8>> load(int index);

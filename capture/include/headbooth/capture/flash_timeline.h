@@ -27,7 +27,7 @@ inline bool litByPulse(std::int64_t startUs, std::int64_t exposureUs, const Flas
 }
 
 class FlashTimeline {
-public:
+  public:
     void record(FlashPulse pulse) {
         std::lock_guard lock(mutex_);
         pulses_.push_back(pulse);
@@ -37,7 +37,7 @@ public:
         return pulses_;
     }
 
-private:
+  private:
     mutable std::mutex mutex_;
     std::vector<FlashPulse> pulses_;
 };

@@ -25,8 +25,8 @@ namespace headbooth::capture {
 /// "/dev/gpiochip0", a chip label ("pinctrl-bcm2711") or a number.
 struct LineSpec {
     std::string chip = "gpiochip0";
-    int offset = -1;    ///< used when name is empty
-    std::string name;   ///< line name; searched on `chip`, or on every chip when chip is empty
+    int offset = -1;   ///< used when name is empty
+    std::string name;  ///< line name; searched on `chip`, or on every chip when chip is empty
     bool activeLow = false;
     std::string describe() const;
 };
@@ -46,14 +46,15 @@ struct ButtonEvent {
 };
 
 struct DebounceOptions {
-    std::chrono::microseconds debounce{std::chrono::milliseconds(20)};  ///< level must hold this long
-    std::chrono::microseconds longPress{std::chrono::seconds(2)};
+    std::chrono::microseconds debounce{
+        std::chrono::milliseconds(30)};  ///< level must hold this long
+    std::chrono::microseconds longPress{std::chrono::seconds(3)};
 };
 
 /// Software debounce over raw edges: a level counts once it has held for `debounce` with no
 /// further edge. Pure logic (no I/O), fed by both backends.
 class Debouncer {
-public:
+  public:
     explicit Debouncer(DebounceOptions options = {}, bool pressed = false);
     /// A raw edge: the line's logical level became `pressed` at tUs.
     void edge(bool pressed, std::int64_t tUs);
@@ -62,7 +63,7 @@ public:
     std::optional<std::int64_t> nextDeadlineUs() const;
     bool pressed() const { return stable_; }
 
-private:
+  private:
     void settle(std::int64_t nowUs);
     DebounceOptions options_;
     bool raw_, stable_;
@@ -72,7 +73,7 @@ private:
 };
 
 class Button {
-public:
+  public:
     virtual ~Button() = default;
     /// Readable (POLLIN) when raw edges wait; for the daemon's event loop.
     virtual int eventFd() const = 0;
@@ -86,7 +87,7 @@ public:
 /// Flash trigger: one pulse of the configured width; the pulse is recorded on the timeline the
 /// rig (and the fixture cameras) read.
 class FlashOutput {
-public:
+  public:
     FlashOutput(std::chrono::microseconds width, std::shared_ptr<FlashTimeline> timeline);
     virtual ~FlashOutput() = default;
     /// Drives the line active for `width` (blocking) and returns the pulse, CLOCK_MONOTONIC.
@@ -94,10 +95,10 @@ public:
     std::chrono::microseconds width() const { return width_; }
     const std::shared_ptr<FlashTimeline>& timeline() const { return timeline_; }
 
-protected:
+  protected:
     virtual Result<void> write(bool active) = 0;
 
-private:
+  private:
     std::chrono::microseconds width_;
     std::shared_ptr<FlashTimeline> timeline_;
 };
@@ -107,7 +108,7 @@ enum class LedMode { Off, On, Blink };
 /// Status LED: off, on, or blinking with an on/off period. Blinking is driven by tick() at
 /// nextDeadlineUs() from the event loop (no thread).
 class StatusLed {
-public:
+  public:
     virtual ~StatusLed() = default;
     Result<void> set(LedMode mode, std::chrono::milliseconds on = std::chrono::milliseconds(500),
                      std::chrono::milliseconds off = std::chrono::milliseconds(500));
@@ -115,10 +116,10 @@ public:
     std::optional<std::int64_t> nextDeadlineUs() const;
     LedMode mode() const { return mode_; }
 
-protected:
+  protected:
     virtual Result<void> write(bool on) = 0;
 
-private:
+  private:
     LedMode mode_ = LedMode::Off;
     std::int64_t onUs_ = 500000, offUs_ = 500000, phaseStartUs_ = 0;
     bool lit_ = false;
@@ -126,7 +127,7 @@ private:
 
 /// The sim backend's shared state. Tests drive the button and observe the outputs.
 class SimGpio {
-public:
+  public:
     SimGpio();
     ~SimGpio();
     SimGpio(const SimGpio&) = delete;
@@ -151,7 +152,7 @@ public:
     void recordFlash(bool physical, bool active);
     void recordLed(bool physical);
 
-private:
+  private:
     mutable std::mutex mutex_;
     int eventFd_ = -1;
     std::deque<std::pair<bool, std::int64_t>> edges_;
@@ -159,15 +160,18 @@ private:
     std::vector<Level> flash_, led_;
 };
 
+/// Bias of the button input (libgpiod 1.6 request flags; needs Linux ≥ 5.5).
+enum class LineBias { AsIs, Disabled, PullUp, PullDown };
+
 struct GpioOptions {
     std::string backend = "libgpiod";  ///< "libgpiod" or "sim"
     std::string consumer = "headbooth";
-    std::optional<LineSpec> button;    ///< absent: no button
-    bool buttonPullUp = true;          ///< bias pull-up (buttons wired to ground, active-low)
+    std::optional<LineSpec> button;          ///< absent: no button
+    LineBias buttonBias = LineBias::PullUp;  ///< pull-up: button wired to ground (active-low)
     DebounceOptions debounce;
-    std::optional<LineSpec> flash;     ///< absent: no flash output
+    std::optional<LineSpec> flash;  ///< absent: no flash output
     std::chrono::microseconds flashWidth{std::chrono::milliseconds(100)};
-    std::optional<LineSpec> led;       ///< absent: no status LED
+    std::optional<LineSpec> led;  ///< absent: no status LED
 };
 
 struct Gpio {

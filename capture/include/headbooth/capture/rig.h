@@ -25,6 +25,9 @@ struct RigOptions {
     std::chrono::milliseconds captureTimeout{5000};  ///< the whole capture(), retry included
     /// Mean luma (0..255) the flash frame must exceed the ambient frame by.
     double minBrightnessJump = 12.0;
+    /// And the flash frame's mean luma must exceed the ambient's by this fraction (0.2 = +20 %);
+    /// 0 turns the relative test off.
+    double minRelativeJump = 0.0;
     int retries = 1;  ///< extra flash attempts when a camera missed the flash
     std::chrono::milliseconds retryDelay{200};  ///< flash recharge before a retry
     /// From the GPIO edge to light output (xenon trigger ~0, some LED drivers ~1 ms).
@@ -59,14 +62,14 @@ struct CapturedView {
 struct CapturePair {
     CapturedView front, profile;
     std::optional<CapturedView> profileAlt;
-    FlashPulse flash;          ///< the pulse that lit the chosen frames
-    int attempts = 1;          ///< flash pulses fired
+    FlashPulse flash;  ///< the pulse that lit the chosen frames
+    int attempts = 1;  ///< flash pulses fired
     std::int64_t startedUs = 0, finishedUs = 0;
-    std::string capturedAt;    ///< UTC ISO 8601, for capture.json
+    std::string capturedAt;  ///< UTC ISO 8601, for capture.json
 };
 
 class CaptureRig {
-public:
+  public:
     /// Needs a "front" and a "profile" camera (and at most one "profile_alt") and a flash.
     static Result<std::unique_ptr<CaptureRig>> create(std::vector<RigCamera> cameras,
                                                       std::unique_ptr<FlashOutput> flash,
@@ -83,7 +86,7 @@ public:
     FlashOutput& flash() { return *flash_; }
     const RigOptions& options() const { return options_; }
 
-private:
+  private:
     CaptureRig(std::vector<RigCamera> cameras, std::unique_ptr<FlashOutput> flash, RigOptions o);
     std::vector<RigCamera> cameras_;
     std::unique_ptr<FlashOutput> flash_;

@@ -22,8 +22,8 @@ struct V4l2Options {
     int height = 1200;
     /// "mjpeg", "yuyv" or "auto" (MJPEG when offered, else YUYV).
     std::string format = "auto";
-    int fps = 30;          ///< asked with VIDIOC_S_PARM; 0 leaves the driver default
-    int buffers = 4;       ///< mmap buffers requested (the driver may grant more)
+    int fps = 30;     ///< asked with VIDIOC_S_PARM; 0 leaves the driver default
+    int buffers = 4;  ///< mmap buffers requested (the driver may grant more)
     /// true: frames come as BGR24 (MJPEG decoded, YUYV converted) and the buffer is re-queued at
     /// once; false: YUYV frames borrow the mmap buffer until the Frame is released.
     bool convertToBgr = true;
@@ -55,13 +55,13 @@ struct V4l2DeviceInfo {
 
 /// Video capture devices among /dev/video* (metadata-only nodes are left out).
 std::vector<V4l2DeviceInfo> listV4l2Devices(const std::shared_ptr<V4l2Device>& dev,
-                                             const std::string& devDir = "/dev");
+                                            const std::string& devDir = "/dev");
 /// Query one opened device path.
 Result<V4l2DeviceInfo> queryV4l2Device(const std::shared_ptr<V4l2Device>& dev,
                                        const std::string& path);
 
 class V4l2Camera final : public Camera {
-public:
+  public:
     explicit V4l2Camera(V4l2Options options,
                         std::shared_ptr<V4l2Device> device = systemV4l2Device());
     ~V4l2Camera() override;
@@ -78,12 +78,11 @@ public:
 
     /// Counters for tests and the status page.
     struct Stats {
-        std::uint64_t frames = 0, corruptFrames = 0, droppedFrames = 0, reopens = 0,
-                      timeouts = 0;
+        std::uint64_t frames = 0, corruptFrames = 0, droppedFrames = 0, reopens = 0, timeouts = 0;
     };
     Stats stats() const { return stats_; }
 
-private:
+  private:
     struct Stream;
     Result<void> openLocked();
     Result<void> startLocked();

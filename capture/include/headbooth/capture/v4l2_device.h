@@ -13,7 +13,7 @@
 namespace headbooth::capture {
 
 class V4l2Device {
-public:
+  public:
     virtual ~V4l2Device() = default;
     virtual int open(const std::string& path, int flags) = 0;
     virtual int close(int fd) = 0;
@@ -28,7 +28,7 @@ std::shared_ptr<V4l2Device> systemV4l2Device();
 
 /// Owns one fd opened through a V4l2Device (libcamera's UniqueFD, with the seam).
 class V4l2Fd {
-public:
+  public:
     V4l2Fd() = default;
     V4l2Fd(std::shared_ptr<V4l2Device> dev, int fd) : dev_(std::move(dev)), fd_(fd) {}
     V4l2Fd(V4l2Fd&& o) noexcept : dev_(std::move(o.dev_)), fd_(o.fd_) { o.fd_ = -1; }
@@ -51,14 +51,14 @@ public:
     int get() const { return fd_; }
     bool valid() const { return fd_ >= 0; }
 
-private:
+  private:
     std::shared_ptr<V4l2Device> dev_;
     int fd_ = -1;
 };
 
 /// Owns one mmap()ed region obtained through a V4l2Device.
 class V4l2Mapping {
-public:
+  public:
     V4l2Mapping(std::shared_ptr<V4l2Device> dev, void* addr, std::size_t length)
         : dev_(std::move(dev)), addr_(addr), length_(length) {}
     V4l2Mapping(const V4l2Mapping&) = delete;
@@ -69,7 +69,7 @@ public:
     const unsigned char* data() const { return static_cast<const unsigned char*>(addr_); }
     std::size_t length() const { return length_; }
 
-private:
+  private:
     std::shared_ptr<V4l2Device> dev_;
     void* addr_;
     std::size_t length_;

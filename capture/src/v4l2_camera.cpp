@@ -404,7 +404,12 @@ Result<void> V4l2Camera::recover(std::int64_t deadlineUs) {
 Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode) {
     const std::int64_t deadline = monotonicUs() + timeout.count() * 1000;
     if (!wantStreaming_) return captureError(Errc::InvalidArgument, "grab() before start()");
-    for (;;) {
+    for (bool first = true;; first = false) {
+        // A driver that keeps signalling POLLIN without a buffer (or only corrupt ones) must not
+        // spin past the deadline.
+        if (!first && monotonicUs() >= deadline)
+            return captureError(Errc::Timeout, "no valid frame from " + info_.device + " within " +
+                                                   std::to_string(timeout.count()) + " ms");
         if (needsReopen_) {
             if (auto r = recover(deadline); !r) return r.error();
         }

@@ -407,9 +407,15 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
     for (bool first = true;; first = false) {
         // A driver that keeps signalling POLLIN without a buffer (or only corrupt ones) must not
         // spin past the deadline.
-        if (!first && monotonicUs() >= deadline)
+        if (!first && monotonicUs() >= deadline) {
+            ++stats_.timeouts;
+            if (++consecutiveTimeouts_ >= std::max(1, options_.timeoutsBeforeReopen)) {
+                consecutiveTimeouts_ = 0;
+                scheduleReopen("no valid frame");
+            }
             return captureError(Errc::Timeout, "no valid frame from " + info_.device + " within " +
                                                    std::to_string(timeout.count()) + " ms");
+        }
         if (needsReopen_) {
             if (auto r = recover(deadline); !r) return r.error();
         }

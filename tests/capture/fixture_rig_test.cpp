@@ -383,3 +383,51 @@ TEST(CaptureRig, RelativeBrightnessThreshold) {
 }
 }  // namespace
 }  // namespace headbooth::capture
+
+#include "headbooth/capture/from_config.h"
+
+namespace headbooth::capture {
+namespace {
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+TEST(FromConfig, BuildsAFixtureBoothFromToml) {
+    const auto root = test::tempDir("config");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    const std::string toml = R"(
+[cameras.front]
+backend = "fixture"
+[cameras.front.fixture]
+directory = ")" + root.string() +
+                             R"("
+[cameras.profile]
+backend = "fixture"
+[cameras.profile.fixture]
+directory = ")" + root.string() +
+                             R"("
+[gpio]
+backend = "sim"
+[rig]
+settle_time = "100ms"
+flash_pulse = "60ms"
+)";
+    auto loaded = config::loadString(toml, "test.toml");
+    auto setup = buildCapture(loaded.config);
+    ASSERT_TRUE(setup.ok()) << setup.error().message;
+    ASSERT_TRUE(setup->button);
+    ASSERT_TRUE(setup->led);
+    EXPECT_EQ(setup->rig->flash().width(), 60ms);
+    EXPECT_EQ(setup->rig->options().settle, 100ms);
+    EXPECT_DOUBLE_EQ(setup->rig->options().minRelativeJump, 0.2);
+    auto pair = setup->rig->capture();
+    ASSERT_TRUE(pair.ok()) << pair.error().message;
+    EXPECT_EQ(fs::path(pair->front.meta.source).filename(), "004.png");
+    EXPECT_EQ(fs::path(pair->profile.meta.device), root / "sequence" / "profile");
+
+    const auto opts = cameraOptionsFromConfig(loaded.config.cameras.front, "front");
+    EXPECT_EQ(opts.fixture.stallAfterFrames, -1);  // config 0 = never
+    fs::remove_all(root);
+}
+}  // namespace
+}  // namespace headbooth::capture

@@ -18,6 +18,7 @@ struct CameraOptions {
     V4l2Options v4l2;
     LibcameraOptions libcamera;
     FixtureOptions fixture;
+    Controls controls;  ///< applied once the camera is built (manual exposure, gain, WB)
 };
 
 /// Builds (does not open) the camera. `timeline` is where flash pulses are recorded; the fixture

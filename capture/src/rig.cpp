@@ -76,6 +76,49 @@ struct Collector {
 
 }  // namespace
 
+bool lightsAll(const std::vector<FrameClock>& clocks, std::int64_t widthUs, std::int64_t latencyUs,
+               std::int64_t startUs) {
+    const FlashPulse light{startUs + latencyUs, startUs + latencyUs + widthUs};
+    for (const auto& c : clocks) {
+        if (c.intervalUs <= 0) return false;
+        // The exposures around the light's start are the only ones that can be lit.
+        const std::int64_t rel = light.startUs - c.anchorUs;
+        const std::int64_t m =
+            rel >= 0 ? rel / c.intervalUs : -((-rel + c.intervalUs - 1) / c.intervalUs);
+        bool lit = false;
+        for (std::int64_t k = m - 1; k <= m + 1 && !lit; ++k)
+            lit = litByPulse(c.anchorUs + k * c.intervalUs, c.exposureUs, light);
+        if (!lit) return false;
+    }
+    return true;
+}
+
+std::optional<std::int64_t> planFlash(const std::vector<FrameClock>& clocks, std::int64_t widthUs,
+                                      std::int64_t latencyUs, std::int64_t notBeforeUs,
+                                      std::int64_t notAfterUs) {
+    if (clocks.empty()) return std::nullopt;
+    for (const auto& c : clocks)
+        if (c.intervalUs <= 0) return std::nullopt;
+    auto litAll = [&](std::int64_t start) { return lightsAll(clocks, widthUs, latencyUs, start); };
+    std::optional<std::int64_t> best;
+    for (const auto& c : clocks) {
+        const std::int64_t offset = c.exposureUs / 2 - widthUs / 2 - latencyUs;
+        // First exposure whose centred pulse starts at or after notBeforeUs.
+        const std::int64_t rel = notBeforeUs - offset - c.anchorUs;
+        std::int64_t n =
+            rel >= 0 ? (rel + c.intervalUs - 1) / c.intervalUs : -((-rel) / c.intervalUs);
+        for (;; ++n) {
+            const std::int64_t start = c.anchorUs + n * c.intervalUs + offset;
+            if (start > notAfterUs || (best && start >= *best)) break;
+            if (start >= notBeforeUs && litAll(start)) {
+                best = start;
+                break;
+            }
+        }
+    }
+    return best;
+}
+
 CaptureRig::CaptureRig(std::vector<RigCamera> cameras, std::unique_ptr<FlashOutput> flash,
                        RigOptions o)
     : cameras_(std::move(cameras)), flash_(std::move(flash)), options_(o) {}
@@ -159,10 +202,25 @@ Result<CapturePair> CaptureRig::capture() {
     std::vector<std::string> warnings;
     // Auto modes have been running since start() or the end of the previous capture.
     const std::int64_t settleUntil = startedAtUs_ + options_.settle.count() * 1000;
-    do {
-        for (auto& c : cameras_)
-            if (auto f = grabNewest(c); !f) return f.error();
-    } while (monotonicUs() < settleUntil);
+    // Two frames per camera at least: their timestamps and sequence numbers give the frame clock.
+    struct Seen {
+        std::int64_t ts = 0;
+        std::uint64_t seq = 0;
+        bool any = false;
+    };
+    std::vector<Seen> firstSeen(cameras_.size()), lastSeen(cameras_.size());
+    for (int round = 0; round < 2 || monotonicUs() < settleUntil; ++round)
+        for (std::size_t i = 0; i < cameras_.size(); ++i) {
+            auto f = grabNewest(cameras_[i]);
+            if (!f) return f.error();
+            if (!firstSeen[i].any) firstSeen[i] = {f->timestampUs, f->sequence, true};
+            lastSeen[i] = {f->timestampUs, f->sequence, true};
+        }
+    std::vector<std::int64_t> intervals(cameras_.size(), 0);
+    for (std::size_t i = 0; i < cameras_.size(); ++i)
+        if (lastSeen[i].seq > firstSeen[i].seq && lastSeen[i].ts > firstSeen[i].ts)
+            intervals[i] = (lastSeen[i].ts - firstSeen[i].ts) /
+                           static_cast<std::int64_t>(lastSeen[i].seq - firstSeen[i].seq);
 
     // 2. Lock, so the ambient and the flash frame are exposed alike.
     Controls lock;
@@ -222,6 +280,34 @@ Result<CapturePair> CaptureRig::capture() {
             collectors[i].frameTimeout = options_.frameTimeout;
             collectors[i].stopAfterUs = &stopAfter;
             threads.emplace_back([&c = collectors[i]] { c.run(); });
+        }
+        if (options_.syncFlash) {
+            std::vector<FrameClock> clocks;
+            for (std::size_t i = 0; i < cameras_.size(); ++i)
+                clocks.push_back({ambient[i].timestampUs, intervals[i], ambient[i].exposureUs});
+            std::int64_t horizon = 0;
+            for (auto t : intervals) horizon = std::max(horizon, 4 * t);
+            const std::int64_t now = monotonicUs();
+            // 2 ms margin for the wake-up; never wait past the capture deadline.
+            const std::int64_t width = flash_->width().count();
+            const std::int64_t latency = options_.flashLatency.count();
+            std::int64_t from = now;
+            for (int tries = 0; tries < 4; ++tries) {
+                auto at = planFlash(clocks, width, latency, from + 2000,
+                                    std::min(deadline, from + horizon));
+                if (!at) {
+                    spdlog::debug(
+                        "capture: no common flash time for the cameras' frame clocks; "
+                        "firing at once");
+                    break;
+                }
+                sleepUntilUs(*at);
+                const std::int64_t woke = monotonicUs();
+                // Woken late (a busy machine) beyond the slack: take the next opportunity
+                // rather than light half a frame.
+                if (lightsAll(clocks, width, latency, woke)) break;
+                from = woke;
+            }
         }
         auto pulse = flash_->fire();
         if (pulse)

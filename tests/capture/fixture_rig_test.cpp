@@ -431,3 +431,68 @@ flash_pulse = "60ms"
 }
 }  // namespace
 }  // namespace headbooth::capture
+
+namespace headbooth::capture {
+namespace {
+TEST(PlanFlash, CentresOneExposureAndLightsAllCameras) {
+    // Two 30 fps cameras, 8 ms exposures, 2.1 ms apart; a 20 ms pulse covers both.
+    const std::vector<FrameClock> clocks{{0, 33333, 8000}, {2100, 33333, 8000}};
+    auto at = planFlash(clocks, 20000, 0, 1000, 200000);
+    ASSERT_TRUE(at.has_value());
+    const FlashPulse light{*at, *at + 20000};
+    EXPECT_TRUE(litByPulse(33333, 8000, light) || litByPulse(33333 + 2100, 8000, light));
+    bool a = false, b = false;
+    for (int k = 0; k < 8; ++k) {
+        a = a || litByPulse(k * 33333, 8000, light);
+        b = b || litByPulse(2100 + k * 33333, 8000, light);
+    }
+    EXPECT_TRUE(a && b);
+    EXPECT_GE(*at, 1000);
+    // Out of phase by half a frame: a 20 ms pulse cannot light both; a 60 ms one can.
+    const std::vector<FrameClock> apart{{0, 33333, 8000}, {16666, 33333, 8000}};
+    EXPECT_FALSE(planFlash(apart, 20000, 0, 0, 200000).has_value());
+    EXPECT_TRUE(planFlash(apart, 60000, 0, 0, 200000).has_value());
+    // A 1 ms xenon pulse lands inside an exposure.
+    auto x = planFlash({{0, 33333, 8000}}, 1000, 0, 5000, 200000);
+    ASSERT_TRUE(x.has_value());
+    EXPECT_TRUE(litByPulse(33333, 8000, FlashPulse{*x, *x + 1000}));
+}
+
+TEST(CaptureRig, ShortSyncedPulseHitsTheFlashFrames) {
+    const auto root = test::tempDir("short");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    // A 20 ms pulse (the config default): the cameras start microseconds apart, so one timed
+    // pulse covers an exposure of both.
+    auto timeline = std::make_shared<FlashTimeline>();
+    GpioOptions g;
+    g.backend = "sim";
+    g.flash = LineSpec{};
+    g.flashWidth = std::chrono::milliseconds(20);
+    auto gpio = openGpio(g, timeline);
+    ASSERT_TRUE(gpio.ok());
+    std::vector<RigCamera> cams;
+    for (const std::string role : {"front", "profile"}) {
+        FixtureOptions fo;
+        fo.path = (root / "sequence" / role).string();
+        cams.push_back({role, std::make_unique<FixtureCamera>(fo, timeline)});
+    }
+    RigOptions ro;
+    ro.settle = std::chrono::milliseconds(100);
+    auto rig = CaptureRig::create(std::move(cams), std::move(gpio->flash), ro);
+    ASSERT_TRUE(rig.ok());
+    int ok = 0;
+    for (int i = 0; i < 3; ++i) {
+        auto pair = (*rig)->capture();
+        if (!pair.ok()) continue;  // a starved machine can wake too late twice in a row
+        ++ok;
+        EXPECT_EQ(fs::path(pair->front.meta.source).filename(), "004.png");
+        EXPECT_EQ(fs::path(pair->profile.meta.source).filename(), "004.png");
+    }
+    // Without timing, a 20 ms pulse lights a whole 8 ms exposure of both cameras in about one
+    // try of three; timed, (nearly) every capture succeeds.
+    EXPECT_GE(ok, 2);
+    fs::remove_all(root);
+}
+}  // namespace
+}  // namespace headbooth::capture

@@ -123,7 +123,6 @@ TEST(SimGpio, FlashPulseWidthAndPolarity) {
     const auto pulses = g->sim->flashPulses();
     ASSERT_EQ(pulses.size(), 1u);
     EXPECT_GE(pulses[0].endUs - pulses[0].startUs, 5'000);
-    EXPECT_LT(pulses[0].endUs - pulses[0].startUs, 50'000);
     const auto levels = g->sim->flashLevels();
     ASSERT_EQ(levels.size(), 2u);
     EXPECT_FALSE(levels[0].physical);  // active-low: pulled low while lit

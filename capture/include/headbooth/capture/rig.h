@@ -32,6 +32,9 @@ struct RigOptions {
     std::chrono::milliseconds retryDelay{200};  ///< flash recharge before a retry
     /// From the GPIO edge to light output (xenon trigger ~0, some LED drivers ~1 ms).
     std::chrono::microseconds flashLatency{0};
+    /// Time the flash to the cameras' frame clocks (measured while settling) so that one whole
+    /// exposure of every camera is lit; false fires at once.
+    bool syncFlash = true;
     bool lockExposure = true;
     bool lockWhiteBalance = true;
     int lumaStep = 4;  ///< brightness is measured on every lumaStep-th pixel in x and y
@@ -67,6 +70,26 @@ struct CapturePair {
     std::int64_t startedUs = 0, finishedUs = 0;
     std::string capturedAt;  ///< UTC ISO 8601, for capture.json
 };
+
+/// A camera's frame clock: exposures start at anchorUs + n·intervalUs and last exposureUs.
+struct FrameClock {
+    std::int64_t anchorUs = 0;
+    std::int64_t intervalUs = 0;
+    std::int64_t exposureUs = 0;
+};
+
+/// The earliest pulse start in [notBeforeUs, notAfterUs] at which a pulse of widthUs (light
+/// delayed by latencyUs) lights a whole exposure of every camera (litByPulse). Candidates centre
+/// one camera's exposure in the light window, which leaves the most slack for wake-up jitter
+/// whether the pulse is longer (LED) or shorter (xenon) than the exposure. nullopt when none
+/// fits (cameras too far out of phase for the pulse width).
+std::optional<std::int64_t> planFlash(const std::vector<FrameClock>& clocks, std::int64_t widthUs,
+                                      std::int64_t latencyUs, std::int64_t notBeforeUs,
+                                      std::int64_t notAfterUs);
+
+/// Whether a pulse starting at startUs lights a whole exposure of every camera.
+bool lightsAll(const std::vector<FrameClock>& clocks, std::int64_t widthUs, std::int64_t latencyUs,
+               std::int64_t startUs);
 
 class CaptureRig {
   public:

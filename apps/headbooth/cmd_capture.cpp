@@ -5,6 +5,7 @@
 
 #include "command.h"
 #include "headbooth/capture/camera_factory.h"
+#include "headbooth/capture/from_config.h"
 #include "headbooth/capture/rig.h"
 
 namespace headbooth::cli {
@@ -44,7 +45,27 @@ cap::LineSpec parseLine(const std::string& s, bool activeLow) {
     return l;
 }
 
-int runCapture(const CaptureArgs& a) {
+int finish(const CaptureArgs& a, cap::CaptureRig& rig);
+
+/// No camera options given: the cameras, GPIO and rig of the configuration (--config).
+int runFromConfig(const CaptureArgs& a, const std::string& configPath) {
+    headbooth::config::Loaded loaded;
+    try {
+        loaded = headbooth::config::load(configPath);
+    } catch (const headbooth::config::ConfigError& e) {
+        std::cerr << "headbooth capture: " << e.what() << "\n";
+        return kExitUsage;
+    }
+    auto setup = cap::buildCapture(loaded.config);
+    if (!setup) {
+        std::cerr << "headbooth capture: " << setup.error().code << ": " << setup.error().message
+                  << "\n";
+        return kExitFailed;
+    }
+    return finish(a, *setup->rig);
+}
+
+int runCapture(const CaptureArgs& a, const std::string& configPath) {
     std::vector<cap::CameraOptions> opts;
     auto addFixture = [&](const std::string& role, const std::string& dir) {
         cap::CameraOptions o;
@@ -86,11 +107,7 @@ int runCapture(const CaptureArgs& a) {
         std::erase_if(opts, [&](const cap::CameraOptions& x) { return x.role == o.role; });
         opts.push_back(o);
     }
-    if (opts.empty()) {
-        std::cerr << "headbooth capture: no cameras: give --fixture DIR or --camera "
-                     "ROLE=BACKEND:DEVICE\n";
-        return kExitUsage;
-    }
+    if (opts.empty()) return runFromConfig(a, configPath);
     const bool allFixture = std::all_of(opts.begin(), opts.end(), [](const cap::CameraOptions& o) {
         return o.backend == "fixture";
     });
@@ -123,7 +140,11 @@ int runCapture(const CaptureArgs& a) {
         std::cerr << "headbooth capture: " << rig.error().message << "\n";
         return kExitUsage;
     }
-    auto pair = (*rig)->capture();
+    return finish(a, **rig);
+}
+
+int finish(const CaptureArgs& a, cap::CaptureRig& rig) {
+    auto pair = rig.capture();
     if (!pair) {
         std::cerr << "headbooth capture: " << pair.error().code << ": " << pair.error().message
                   << "\n";
@@ -154,7 +175,8 @@ const RegisterCommand kCapture("capture", order::kCapture, [](CLI::App& app, Con
                     "Output directory (front.png, profile.png, *_ambient.png, capture.json)")
         ->required();
     cmd->add_option("--fixture", a.fixture,
-                    "Fixture directory: replay DIR/sequence/{front,profile,profile_alt}");
+                    "Fixture directory: replay DIR/sequence/{front,profile,profile_alt} "
+                    "(without --fixture/--camera: the cameras, GPIO and rig of --config)");
     cmd->add_option("--camera", a.cameras,
                     "ROLE=BACKEND:DEVICE, e.g. front=v4l2:/dev/video0, profile=libcamera:0, "
                     "profile=fixture:DIR (repeatable; overrides --fixture per role)");
@@ -173,7 +195,7 @@ const RegisterCommand kCapture("capture", order::kCapture, [](CLI::App& app, Con
     cmd->add_option("--timeout", a.timeoutMs, "Capture timeout, ms")->capture_default_str();
     cmd->add_option("--min-jump", a.minJump, "Minimum flash brightness jump over ambient (0..255)")
         ->capture_default_str();
-    cmd->callback([&ctx] { ctx.exitCode = runCapture(a); });
+    cmd->callback([&ctx] { ctx.exitCode = runCapture(a, ctx.configPath); });
 });
 
 }  // namespace

@@ -59,7 +59,13 @@ TEST(CaptureCommand, FixtureCaptureWritesASession) {
     EXPECT_EQ(j["format"], "headbooth-capture/1");
     EXPECT_NE(j["views"]["front"]["source"].get<std::string>().find("004.png"), std::string::npos);
 
-    const CliRun bad = run("capture --out " + out.string());
+    // Without camera options the configured booth is used: here the default config's V4L2
+    // cameras and GPIO chip do not exist, which must be said plainly.
+    const CliRun cfg =
+        run("capture --config " + (root / "none.toml").string() + " --out " + out.string());
+    EXPECT_EQ(cfg.status, 2) << cfg.out;  // a missing config file is a usage error
+    EXPECT_NE(cfg.out.find("none.toml"), std::string::npos) << cfg.out;
+    const CliRun bad = run("capture --out " + out.string() + " --camera front");
     EXPECT_EQ(bad.status, 2) << bad.out;
     const CliRun miss = run(
         "capture --fixture " + root.string() + " --out " + out.string() +

@@ -50,7 +50,7 @@ struct FixtureOptions {
     std::string camera;       ///< role ("front", "profile", "profile_alt") for a fixture root
     double fps = 0;           ///< 0: manifest frame_interval_us (image directories: 30 fps)
     bool followFlash = true;  ///< only with a timeline
-    int buffers = 16;  ///< frames kept for GrabMode::Next before older ones drop
+    int buffers = 16;         ///< frames kept for GrabMode::Next before older ones drop
     // Fault injection (tests, booth rehearsals). Counters restart at open().
     int stallAfterFrames = -1;       ///< after N delivered frames deliver nothing (Timeout)
     int disconnectAfterFrames = -1;  ///< after N frames grab() says Disconnected until reopen

@@ -469,7 +469,7 @@ core::Image8 paintTexture(const TemplateSource& source, const Person& person,
               {},
               hash64(person.seed, 0x7E47)};
     for (const auto& f : source.features)
-        if (f.name.rfind("ear", 0) == 0 && f.name.find("ear") == 0 && f.name != "ears_parent" &&
+        if ((f.name == "left_ear" || f.name == "right_ear") &&
             f.weights.size() == source.mesh.vertexCount())
             P.ears.push_back(&f);
 

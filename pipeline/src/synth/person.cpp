@@ -50,7 +50,9 @@ Person samplePerson(std::uint64_t seed) {
     auto t = [&](double sigma) { return shape.clampedNormal(0.0, sigma); };
     p.deforms.push_back({"head", v3(s(0.045), s(0.04), s(0.04)), v3(0, 0, 0)});
     p.deforms.push_back({"forehead", v3(s(0.03), s(0.05), s(0.04)), v3(0, 0, 0)});
-    p.deforms.push_back({"cheeks", v3(s(0.06), s(0.03), s(0.05)), v3(0, 0, 0)});
+    const Eigen::Vector3f cheeks = v3(s(0.06), s(0.03), s(0.05));
+    p.deforms.push_back({"left_cheek", cheeks, v3(0, 0, 0)});
+    p.deforms.push_back({"right_cheek", cheeks, v3(0, 0, 0)});
     p.deforms.push_back({"jaw", v3(s(0.07), s(0.04), s(0.04)), v3(0, 0, 0)});
     p.deforms.push_back({"chin", v3(s(0.08), s(0.08), s(0.08)), v3(0, t(1.5), t(2.0))});
     p.deforms.push_back({"nose", v3(s(0.09), s(0.07), s(0.12)), v3(0, t(1.2), 0)});
@@ -58,14 +60,16 @@ Person samplePerson(std::uint64_t seed) {
     const double eyeShift = t(1.6);
     const Eigen::Vector3f eyeScale = v3(s(0.06), s(0.06), 1.0);
     const double eyeLift = t(1.0);
-    p.deforms.push_back({"eye_left", eyeScale, v3(eyeShift, eyeLift, 0)});
-    p.deforms.push_back({"eye_right", eyeScale, v3(-eyeShift, eyeLift, 0)});
+    p.deforms.push_back({"left_eye", eyeScale, v3(eyeShift, eyeLift, 0)});
+    p.deforms.push_back({"right_eye", eyeScale, v3(-eyeShift, eyeLift, 0)});
     const double browLift = t(1.5);
-    p.deforms.push_back({"brows", v3(s(0.04), 1.0, 1.0), v3(0, browLift, 0)});
+    const Eigen::Vector3f browScale = v3(s(0.04), 1.0, 1.0);
+    p.deforms.push_back({"left_brow", browScale, v3(0, browLift, 0)});
+    p.deforms.push_back({"right_brow", browScale, v3(0, browLift, 0)});
     p.deforms.push_back({"mouth", v3(s(0.07), s(0.08), s(0.05)), v3(0, t(1.5), 0)});
     const Eigen::Vector3f earScale = v3(s(0.05), s(0.09), s(0.06));
-    p.deforms.push_back({"ear_left", earScale, v3(0, 0, 0)});
-    p.deforms.push_back({"ear_right", earScale, v3(0, 0, 0)});
+    p.deforms.push_back({"left_ear", earScale, v3(0, 0, 0)});
+    p.deforms.push_back({"right_ear", earScale, v3(0, 0, 0)});
 
     Appearance& a = p.look;
     // Skin: a continuous range from light to dark, then a small per-channel jitter.

@@ -1,0 +1,103 @@
+// `headbooth fixtures synth`: synthetic ground-truth fixtures (docs/fixtures.md).
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <regex>
+
+#include "command.h"
+#include "headbooth/pipeline/synth/fixture.h"
+#include "headbooth/pipeline/synth/template_source.h"
+
+namespace headbooth::cli {
+namespace {
+
+struct SynthArgs {
+    std::uint64_t seed = 1;
+    std::string out;
+    std::string size = "1600x1200";
+    std::string camera = "ortho";
+    std::string profileSide = "left";
+    bool bothProfiles = false;
+    int jpegQuality = 0;
+    bool force = false;
+};
+
+int runSynth(const SynthArgs& a) {
+    namespace synth = headbooth::pipeline::synth;
+    synth::FixtureOptions o;
+    o.seed = a.seed;
+    const std::regex sizeRe(R"(^\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*$)");
+    std::smatch m;
+    if (!std::regex_match(a.size, m, sizeRe)) {
+        std::cerr << "headbooth fixtures synth: --size '" << a.size
+                  << "' is not WIDTHxHEIGHT (for example 1600x1200)\n";
+        return kExitUsage;
+    }
+    o.width = std::stoi(m[1]);
+    o.height = std::stoi(m[2]);
+    o.camera = a.camera == "pinhole" ? pipeline::core::Projection::Pinhole
+                                     : pipeline::core::Projection::Orthographic;
+    o.profileSide = a.profileSide == "right" ? pipeline::core::ProfileSide::Right
+                                             : pipeline::core::ProfileSide::Left;
+    o.bothProfiles = a.bothProfiles;
+    o.jpegQuality = a.jpegQuality;
+    o.force = a.force;
+    if (auto v = synth::validate(o); !v) {
+        std::cerr << "headbooth fixtures synth: " << v.error().message << "\n";
+        return kExitUsage;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    auto tpl = synth::builtinTemplateSource();
+    if (!tpl) {
+        std::cerr << "headbooth fixtures synth: template: " << tpl.error().message << "\n";
+        return kExitFailed;
+    }
+    auto r = synth::writeFixture(*tpl, o, a.out);
+    if (!r) {
+        std::cerr << "headbooth fixtures synth: " << r.error().message << "\n";
+        const auto& c = r.error().code;
+        return (c == "OutputNotEmpty" || c == "OutputNotDirectory" || c == "BadSize" ||
+                c == "BadQuality")
+                   ? kExitUsage
+                   : kExitFailed;
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("wrote %zu files to %s (seed %llu, %dx%d, %s) in %.1f s\n", r->files.size(),
+                a.out.c_str(), static_cast<unsigned long long>(a.seed), o.width, o.height,
+                a.camera.c_str(), s);
+    return kExitOk;
+}
+
+const RegisterCommand reg("fixtures", order::kFixtures, [](CLI::App& parent, Context& ctx) {
+    CLI::App* group = parent.add_subcommand("fixtures", "Synthetic test data with ground truth");
+    group->require_subcommand(1);
+    auto args = std::make_shared<SynthArgs>();
+    CLI::App* synth = group->add_subcommand(
+        "synth",
+        "Render a synthetic person (front + profile photographs, ambient frames, capture "
+        "sequences) with ground-truth mesh, texture, landmarks, silhouettes and cameras");
+    synth->add_option("--seed", args->seed, "Person and camera seed (same seed: identical files)")
+        ->capture_default_str();
+    synth->add_option("--out", args->out, "Output directory (created; must be empty)")->required();
+    synth->add_option("--size", args->size, "Image size WIDTHxHEIGHT, each at least 256")
+        ->capture_default_str();
+    synth->add_option("--camera", args->camera, "Camera model")
+        ->check(CLI::IsMember({"ortho", "pinhole"}))
+        ->capture_default_str();
+    synth
+        ->add_option("--profile-side", args->profileSide,
+                     "Side of the subject the profile camera sees")
+        ->check(CLI::IsMember({"left", "right"}))
+        ->capture_default_str();
+    synth->add_flag("--both-profiles", args->bothProfiles,
+                    "Also render the other side (profile_alt)");
+    synth
+        ->add_option("--jpeg-quality", args->jpegQuality,
+                     "Write the photographs as JPEG at this quality (1..100) instead of PNG")
+        ->check(CLI::Range(1, 100));
+    synth->add_flag("--force", args->force, "Write into a non-empty output directory");
+    synth->callback([args, &ctx] { ctx.exitCode = runSynth(*args); });
+});
+
+}  // namespace
+}  // namespace headbooth::cli

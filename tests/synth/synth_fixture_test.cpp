@@ -43,18 +43,18 @@ json readJson(const fs::path& p) {
     return json::parse(slurp(p));
 }
 
-struct Run {
+struct CliRun {
     int status = -1;
     std::string output;
 };
 
 // Runs the CLI with arguments (no shell quoting needed for our simple arguments).
-Run cli(const std::string& args) {
+CliRun cli(const std::string& args) {
     const char* exe = std::getenv("HEADBOOTH_CLI");
     const std::string bin = exe ? exe : HEADBOOTH_BINARY_DIR "/bin/headbooth";
     const fs::path log = scratch() / "cli.log";
     const std::string cmd = bin + " " + args + " > " + log.string() + " 2>&1";
-    Run r;
+    CliRun r;
     const int raw = std::system(cmd.c_str());
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
     r.output = slurp(log);
@@ -109,7 +109,7 @@ class SynthCli : public ::testing::Test {
 
 TEST_F(SynthCli, Seed1WritesEverythingTheContractLists) {
     const fs::path dir = scratch() / "cli-seed1";
-    const Run r = cli("fixtures synth --seed 1 --out " + dir.string());
+    const CliRun r = cli("fixtures synth --seed 1 --out " + dir.string());
     ASSERT_EQ(r.status, 0) << r.output;
     for (const char* f :
          {"front.png", "profile.png", "front_ambient.png", "profile_ambient.png", "fixture.json",
@@ -180,7 +180,7 @@ TEST_F(SynthCli, Seed1WritesEverythingTheContractLists) {
 
 TEST_F(SynthCli, BadArgumentsAreRefusedWithExit2) {
     const fs::path dir = scratch() / "bad";
-    Run r = cli("fixtures synth --seed 1 --size 200x1200 --out " + dir.string());
+    CliRun r = cli("fixtures synth --seed 1 --size 200x1200 --out " + dir.string());
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.output.find("at least 256"), std::string::npos) << r.output;
     EXPECT_FALSE(fs::exists(dir / "fixture.json"));
@@ -259,7 +259,9 @@ TEST(SynthFixture, GroundTruthLandmarksProjectConsistently) {
                     mesh.positions[static_cast<std::size_t>(src.front[static_cast<std::size_t>(k)])]
                         .cast<double>());
                 EXPECT_LT((p - q).norm(), 0.05) << "front " << k;
-                if (k >= 17) EXPECT_TRUE(inside(p)) << "front " << k << " outside the silhouette";
+                if (k >= 17) {
+                    EXPECT_TRUE(inside(p)) << "front " << k << " outside the silhouette";
+                }
             }
             const double fh = (xy(lm[27]) - xy(lm[8])).norm();
             EXPECT_NEAR(fx["face_height_px"].get<double>(), fh, 1e-9);

@@ -131,6 +131,7 @@ struct Eye {
     Vec2 centre;
     float irisRadius = 6;
     float width = 30;
+    bool outerAtStart = true;  ///< the first corner (36) is the outer one; false for 42
 };
 
 struct Layout {
@@ -162,6 +163,7 @@ Eye makeEye(const std::array<Vec2, 68>& lm, int first) {
     ring.insert(ring.end(), lo.begin() + 1, lo.end() - 1);
     e.opening = Curve(ring, true);
     e.width = (c1 - c0).norm();
+    e.outerAtStart = first == 36;
     // The iris sits a little high in the opening (the upper lid covers its top).
     e.centre = 0.5f * (c0 + c1) * 0.5f + 0.25f * (u1 + u2) * 0.5f + 0.25f * (l1 + l2) * 0.5f;
     e.centre.y() += 0.03f * e.width;
@@ -358,16 +360,16 @@ struct Painter {
         }
         // Brows: a band hanging below the landmark line (iBUG brow points follow the upper
         // half of the brow), thick at the inner end, tapering outwards, with hair strokes.
+        // The band is a union of discs along a centre line below the landmark line.
         for (const Curve& b : L.brows) {
             if (!b.box.contains(q, 14.0f)) continue;
-            const Curve::Hit h = b.closest(q);
-            const float thick = look.browThicknessMm * (1.0f - 0.55f * h.s);
-            const float centreOffset = 0.35f * thick;  // band centre below the landmark line
-            const Vec2 centre = h.point - Vec2(0, centreOffset);
-            const float dy = q.y() - centre.y();
-            const float along = (h.s <= 0.0f || h.s >= 1.0f) ? h.dist : 0.0f;
-            const float e = std::sqrt(sq(dy / (0.5f * thick)) + sq(along / 2.5f));
-            float m = 1.0f - smoothstep(0.7f, 1.15f, e);
+            float field = std::numeric_limits<float>::max();
+            for (std::size_t k = 0; k < b.p.size(); ++k) {
+                const float thick = look.browThicknessMm * (1.0f - 0.55f * b.arc[k]);
+                const Vec2 centre = b.p[k] - Vec2(0, 0.35f * thick);
+                field = std::min(field, (q - centre).norm() - 0.5f * thick);
+            }
+            float m = 1.0f - smoothstep(-0.7f, 0.5f, field);
             const float strokes =
                 static_cast<float>(fbm(seed + 31, i / 1.2, j / 5.0, 2));  // strands run sideways
             m *= 0.72f + 0.45f * strokes;
@@ -379,9 +381,13 @@ struct Painter {
             const float d = e.opening.sdf(q);
             if (d < 0.8f) {
                 const float r = (q - e.centre).norm();
-                Rgb eye = Rgb(0.80f, 0.76f, 0.72f);
-                const float corner = std::abs(q.x() - e.centre.x()) / (0.5f * e.width);
-                eye = eye.cwiseProduct(Rgb(1.0f, 1.0f - 0.12f * corner, 1.0f - 0.14f * corner));
+                // Sclera: white up to both corners (dlib places the corners where the white
+                // ends), a pink caruncle at the inner corner only.
+                Rgb eye = Rgb(0.82f, 0.79f, 0.75f);
+                const float towardInner =
+                    (q.x() - e.centre.x()) * (e.outerAtStart ? 1.0f : -1.0f) / (0.5f * e.width);
+                const float caruncle = smoothstep(0.7f, 0.95f, towardInner);
+                eye = mix(eye, Rgb(0.72f, 0.45f, 0.42f), 0.8f * caruncle);
                 if (r < e.irisRadius) {
                     const float ang = std::atan2(q.y() - e.centre.y(), q.x() - e.centre.x());
                     const float streak =
@@ -395,12 +401,15 @@ struct Painter {
                 }
                 // The upper lid shades the top of the eyeball.
                 const float lidGap = e.upper.closest(q).dist;
-                eye *= 0.55f + 0.45f * smoothstep(0.0f, 3.0f, lidGap);
+                eye *= 0.7f + 0.3f * smoothstep(0.0f, 2.0f, lidGap);
                 c = mix(c, eye, inside(d, 0.35f));
             }
             const Curve::Hit up = e.upper.closest(q);
-            const float lash = 0.7f + 1.1f * std::sin(3.1416f * std::clamp(up.s, 0.0f, 1.0f)) +
-                               (up.s > 0.5f ? 0.6f * up.s : 0.0f);
+            // Lash line: thin at the inner corner, thickest past the middle, carried to the
+            // outer corner.
+            const float sOut = e.outerAtStart ? 1.0f - up.s : up.s;  // 0 inner, 1 outer
+            const float lash = 0.5f + 1.0f * std::sin(3.1416f * std::clamp(sOut, 0.0f, 1.0f)) +
+                               0.5f * std::clamp(sOut, 0.0f, 1.0f);
             if (up.dist < lash + 0.6f && (q.y() >= up.point.y() - 0.4f))
                 c = mix(c, Rgb(0.03f, 0.025f, 0.02f),
                         0.95f * (1.0f - smoothstep(lash - 0.4f, lash + 0.4f, up.dist)));

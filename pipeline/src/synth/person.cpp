@@ -57,8 +57,8 @@ Person samplePerson(std::uint64_t seed) {
     p.deforms.push_back({"chin", v3(s(0.08), s(0.08), s(0.08)), v3(0, t(1.5), t(2.0))});
     p.deforms.push_back({"nose", v3(s(0.09), s(0.07), s(0.12)), v3(0, t(1.2), 0)});
     // Eye spacing: both eyes move apart or together by the same amount (mirror symmetric).
-    const double eyeShift = t(1.6);
-    const Eigen::Vector3f eyeScale = v3(s(0.06), s(0.06), 1.0);
+    const double eyeShift = t(1.1);
+    const Eigen::Vector3f eyeScale = v3(s(0.04), s(0.05), 1.0);
     const double eyeLift = t(1.0);
     p.deforms.push_back({"left_eye", eyeScale, v3(eyeShift, eyeLift, 0)});
     p.deforms.push_back({"right_eye", eyeScale, v3(-eyeShift, eyeLift, 0)});

@@ -1,0 +1,102 @@
+#pragma once
+// Boundary compensation of seed 1 §3.4 ("Compensating visual difference") and its alternatives.
+//
+// For a connected set T of texels taken from one source with boundary ∂T = {(s_k, t_k)} and
+// visual differences d_k (§3.2) at the boundary, every interior texel i gets
+//     c_i += (Σ_k 1/r_ik)⁻¹ · Σ_k d_k / r_ik,     r_ik = (s_i − s_k)² + (t_i − t_k)²   (texels²)
+// and every boundary texel c_k += d_k. Texels outside T are never changed.
+//
+// The naive sum costs O(N·K). inverseSquareFast() computes the same two sums (numerator and
+// denominator) with a hierarchical scheme: texels are grouped in square tiles (16, 32, 64, ...
+// texels); the field of the boundary texels that are well separated from a tile (at least one
+// tile of the same size between them) is smooth there, so it is summed directly at 8×8 Chebyshev
+// nodes of the tile and carried down to child tiles by Chebyshev interpolation; only boundary
+// texels in the 3×3 neighbour tiles at the finest level are summed per texel. The interpolation
+// error of 1/r² over a separation of one tile width is ~1e-6 relative, so the results equal the
+// naive formula to well below 1e-4 (tests/texture/compensation_test.cpp checks it).
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "headbooth/pipeline/texture/texture_maps.h"
+#include "headbooth/result.h"
+
+namespace headbooth::pipeline::texture {
+
+struct TexelPoint {
+    int x = 0;
+    int y = 0;
+};
+
+/// A boundary texel with its colour difference d_k (RGB, 0..1 units).
+struct BoundarySample {
+    int x = 0;
+    int y = 0;
+    std::array<float, 3> d{0.f, 0.f, 0.f};
+};
+
+using Rgb = std::array<float, 3>;
+
+/// Reference: the paper's formula summed naively in double precision. Targets must not coincide
+/// with a source; with no sources every correction is 0.
+std::vector<Rgb> inverseSquareBruteForce(const std::vector<TexelPoint>& targets,
+                                         const std::vector<BoundarySample>& sources);
+
+struct FastInterpolationOptions {
+    int leafTile = 16;  ///< finest tile size in texels (power of two)
+    int threads = 0;    ///< 0: hardware concurrency
+};
+
+/// Same values as inverseSquareBruteForce (to ~1e-6 of the range of d), O((N + K)·log) time.
+std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
+                                   const std::vector<BoundarySample>& sources,
+                                   const FastInterpolationOptions& options = {});
+
+/// How the visual difference along region boundaries is removed.
+enum class CompensationMethod {
+    Compensate,  ///< seed 1 §3.4 inverse-square propagation into the profile regions (default)
+    BruteForce,  ///< the same formula summed naively (reference; slow)
+    Poisson,     ///< membrane (Laplace) interpolation of the boundary differences
+    None,        ///< no compensation
+};
+
+const char* toString(CompensationMethod method);
+Result<CompensationMethod> compensationMethodFromString(const std::string& name);
+
+/// What a compensation pass did.
+struct CompensationStats {
+    int regions = 0;                 ///< connected regions processed
+    std::size_t regionTexels = 0;    ///< texels changed
+    std::size_t boundaryTexels = 0;  ///< boundary samples used
+    double meanAbsBoundaryDiff = 0;  ///< mean |d_k| before compensation (0..1 units)
+};
+
+/// Input of one compensation pass over a label map.
+struct CompensationPass {
+    Label region = Label::Profile;  ///< texels to change (each 4-connected component is one T)
+    /// Reference colours after the 3×3 visual filter (ĉ of the texels the region must match) and
+    /// their validity (> 0 where the filtered reference is defined).
+    const ImageF* referenceFiltered = nullptr;
+    const Plane* referenceValid = nullptr;
+    /// A region texel is a boundary texel when a 4-neighbour carries one of these labels.
+    std::vector<Label> adjacent = {Label::Front};
+    std::array<float, 9> visualFilter{};  ///< v_ij of §3.2, row-major 3×3
+    CompensationMethod method = CompensationMethod::Compensate;
+    int threads = 0;
+};
+
+/// Applies one pass in place: `texture` holds the merged colours, the region's own colours are
+/// filtered with the visual filter (over region texels only) to get ĉ_src, d_k = ĉ_ref − ĉ_src at
+/// the boundary texels, and the region is corrected by the selected method.
+CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
+                                    const CompensationPass& pass);
+
+/// Membrane interpolation: the harmonic function over `targets` ∪ sources that equals d_k at the
+/// sources (Neumann elsewhere), per channel. Solved on the texel grid by coarse-to-fine
+/// Gauss–Seidel; used by CompensationMethod::Poisson.
+std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,
+                                     const std::vector<BoundarySample>& sources, int sweeps = 60);
+
+}  // namespace headbooth::pipeline::texture

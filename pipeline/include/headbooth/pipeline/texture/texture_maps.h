@@ -1,0 +1,69 @@
+#pragma once
+// Texel-space buffers shared by the texture steps (seed 1 §3). All maps have the atlas layout of
+// core/mesh.h: texel (i, j) is column i, row j, row 0 is v = 1. Colours are RGB floats in 0..1
+// (the photographs' 8-bit values / 255, no gamma change), weights are n·v in 0..1.
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "headbooth/pipeline/core/image.h"
+
+namespace headbooth::pipeline::texture {
+
+using core::Image8;
+using core::ImageF;
+
+/// A scalar map (weights, masks, distances), row-major width·height.
+struct Plane {
+    int width = 0;
+    int height = 0;
+    std::vector<float> data;
+
+    Plane() = default;
+    Plane(int w, int h, float fill = 0.f)
+        : width(w), height(h), data(static_cast<std::size_t>(w) * h, fill) {}
+    float& at(int x, int y) { return data[static_cast<std::size_t>(y) * width + x]; }
+    float at(int x, int y) const { return data[static_cast<std::size_t>(y) * width + x]; }
+    std::size_t size() const { return data.size(); }
+};
+
+/// Texture extracted from one view (or the combination of the profile views) by inverse texture
+/// mapping (seed 1 §3.1): colour per texel and its level-of-detail weight w = n·v (0 where the
+/// view has no data: occluded, back-facing, outside the image, or outside the layout).
+struct ViewTexture {
+    ImageF colour;  ///< 3 channels, 0..1
+    Plane weight;   ///< 0..1
+};
+
+/// Source of each texel of a merged texture.
+enum class Label : std::uint8_t {
+    Outside = 0,  ///< not covered by the UV layout
+    Front = 1,
+    Profile = 2,
+    Blank = 3,  ///< covered, but seen by no camera (filled by §3.6)
+};
+
+/// Per-texel labels, row-major.
+struct LabelMap {
+    int width = 0;
+    int height = 0;
+    std::vector<Label> data;
+
+    LabelMap() = default;
+    LabelMap(int w, int h, Label fill = Label::Outside)
+        : width(w), height(h), data(static_cast<std::size_t>(w) * h, fill) {}
+    Label& at(int x, int y) { return data[static_cast<std::size_t>(y) * width + x]; }
+    Label at(int x, int y) const { return data[static_cast<std::size_t>(y) * width + x]; }
+};
+
+/// Runs body(begin, end) over [0, count) split into contiguous chunks on `threads` threads
+/// (0: hardware concurrency). Used for row-parallel loops.
+void parallelRows(int count, int threads, const std::function<void(int, int)>& body);
+
+/// 8-bit RGB from a 0..1 float image (rounded, clamped).
+Image8 toImage8(const ImageF& image);
+/// 0..1 float image from 8-bit.
+ImageF toImageF(const Image8& image);
+
+}  // namespace headbooth::pipeline::texture

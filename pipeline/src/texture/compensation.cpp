@@ -1,0 +1,504 @@
+#include "headbooth/pipeline/texture/compensation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "headbooth/pipeline/texture/filters.h"
+
+namespace headbooth::pipeline::texture {
+
+std::vector<Rgb> inverseSquareBruteForce(const std::vector<TexelPoint>& targets,
+                                         const std::vector<BoundarySample>& sources) {
+    std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
+    if (sources.empty()) return out;
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+        double num[3] = {0, 0, 0}, den = 0;
+        for (const auto& s : sources) {
+            const double dx = targets[i].x - s.x, dy = targets[i].y - s.y;
+            const double r = dx * dx + dy * dy;
+            if (r == 0) continue;
+            const double g = 1.0 / r;
+            den += g;
+            for (int c = 0; c < 3; ++c) num[c] += g * s.d[c];
+        }
+        if (den > 0)
+            for (int c = 0; c < 3; ++c) out[i][c] = static_cast<float>(num[c] / den);
+    }
+    return out;
+}
+
+namespace {
+
+constexpr int kNodes = 8;  // Chebyshev nodes per axis and tile
+constexpr int kNodeCount = kNodes * kNodes;
+constexpr int kAcc = 4;  // numerator R, G, B and denominator
+
+// Chebyshev points of the first kind on [-1, 1] and their barycentric weights.
+struct Chebyshev {
+    std::array<double, kNodes> xi{};
+    std::array<double, kNodes> w{};
+    Chebyshev() {
+        for (int m = 0; m < kNodes; ++m) {
+            const double a = (2 * m + 1) * std::numbers::pi / (2 * kNodes);
+            xi[m] = std::cos(a);
+            w[m] = ((m % 2) ? -1.0 : 1.0) * std::sin(a);
+        }
+    }
+    // Lagrange basis values at t in [-1, 1] (barycentric formula).
+    std::array<float, kNodes> basis(double t) const {
+        std::array<float, kNodes> l{};
+        for (int m = 0; m < kNodes; ++m)
+            if (std::abs(t - xi[m]) < 1e-12) {
+                l[m] = 1.f;
+                return l;
+            }
+        double sum = 0;
+        std::array<double, kNodes> q{};
+        for (int m = 0; m < kNodes; ++m) {
+            q[m] = w[m] / (t - xi[m]);
+            sum += q[m];
+        }
+        for (int m = 0; m < kNodes; ++m) l[m] = static_cast<float>(q[m] / sum);
+        return l;
+    }
+};
+
+// Compressed lists of point indices per tile.
+struct Buckets {
+    std::vector<int> offset;  // size tiles + 1
+    std::vector<int> index;
+};
+
+template <typename P>
+Buckets bucket(const std::vector<P>& points, int x0, int y0, int tile, int nx, int ny) {
+    Buckets b;
+    b.offset.assign(static_cast<std::size_t>(nx) * ny + 1, 0);
+    std::vector<int> cell(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const int tx = (points[i].x - x0) / tile, ty = (points[i].y - y0) / tile;
+        cell[i] = ty * nx + tx;
+        ++b.offset[cell[i] + 1];
+    }
+    for (std::size_t t = 1; t < b.offset.size(); ++t) b.offset[t] += b.offset[t - 1];
+    b.index.resize(points.size());
+    std::vector<int> fill(b.offset.begin(), b.offset.end() - 1);
+    for (std::size_t i = 0; i < points.size(); ++i) b.index[fill[cell[i]]++] = static_cast<int>(i);
+    return b;
+}
+
+struct Level {
+    int tile = 0;
+    int nx = 0, ny = 0;
+    Buckets sources;
+    std::vector<std::uint8_t> active;  // tile contains a target
+    std::vector<float> nodes;          // per tile kNodeCount × kAcc
+};
+
+}  // namespace
+
+std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
+                                   const std::vector<BoundarySample>& sources,
+                                   const FastInterpolationOptions& options) {
+    std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
+    if (targets.empty() || sources.empty()) return out;
+
+    int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(),
+        y1 = x1;
+    auto grow = [&](int x, int y) {
+        x0 = std::min(x0, x);
+        y0 = std::min(y0, y);
+        x1 = std::max(x1, x);
+        y1 = std::max(y1, y);
+    };
+    for (const auto& t : targets) grow(t.x, t.y);
+    for (const auto& s : sources) grow(s.x, s.y);
+    const int extent = std::max(x1 - x0 + 1, y1 - y0 + 1);
+    const int leaf = std::max(4, options.leafTile);
+
+    std::vector<Level> levels;
+    for (int tile = leaf;; tile *= 2) {
+        Level l;
+        l.tile = tile;
+        l.nx = (x1 - x0 + tile) / tile;
+        l.ny = (y1 - y0 + tile) / tile;
+        l.sources = bucket(sources, x0, y0, tile, l.nx, l.ny);
+        l.active.assign(static_cast<std::size_t>(l.nx) * l.ny, 0);
+        levels.push_back(std::move(l));
+        if (tile >= extent) break;
+    }
+    const int L = static_cast<int>(levels.size());
+    const Buckets targetBuckets = bucket(targets, x0, y0, leaf, levels[0].nx, levels[0].ny);
+    for (int t = 0; t < levels[0].nx * levels[0].ny; ++t)
+        levels[0].active[t] = targetBuckets.offset[t + 1] > targetBuckets.offset[t];
+    for (int l = 1; l < L; ++l)
+        for (int ty = 0; ty < levels[l - 1].ny; ++ty)
+            for (int tx = 0; tx < levels[l - 1].nx; ++tx)
+                if (levels[l - 1].active[ty * levels[l - 1].nx + tx])
+                    levels[l].active[(ty / 2) * levels[l].nx + tx / 2] = 1;
+
+    const Chebyshev cheb;
+    // Parent -> child node interpolation: child half c (0 low, 1 high) of the parent interval.
+    std::array<std::array<std::array<float, kNodes>, kNodes>, 2> childFromParent{};
+    for (int c = 0; c < 2; ++c)
+        for (int n = 0; n < kNodes; ++n)
+            childFromParent[c][n] = cheb.basis((cheb.xi[n] + (c ? 1.0 : -1.0)) * 0.5);
+    // Leaf texel interpolation: texel offset o in 0..leaf-1, interval [-0.5, leaf-0.5].
+    std::vector<std::array<float, kNodes>> texelBasis(leaf);
+    for (int o = 0; o < leaf; ++o) texelBasis[o] = cheb.basis((o + 0.5) / (leaf * 0.5) - 1.0);
+
+    for (int l = L - 1; l >= 0; --l) {
+        Level& lv = levels[l];
+        lv.nodes.assign(static_cast<std::size_t>(lv.nx) * lv.ny * kNodeCount * kAcc, 0.f);
+        const Level* parent = (l + 1 < L) ? &levels[l + 1] : nullptr;
+        parallelRows(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
+            std::array<double, kNodes> nxs{}, nys{};
+            for (int ty = rowBegin; ty < rowEnd; ++ty)
+                for (int tx = 0; tx < lv.nx; ++tx) {
+                    const int t = ty * lv.nx + tx;
+                    if (!lv.active[t]) continue;
+                    float* V = &lv.nodes[static_cast<std::size_t>(t) * kNodeCount * kAcc];
+                    // Inherit the parent's far field (L2L by tensor Chebyshev interpolation).
+                    if (parent) {
+                        const int px = tx / 2, py = ty / 2;
+                        const float* P =
+                            &parent->nodes[static_cast<std::size_t>(py * parent->nx + px) *
+                                           kNodeCount * kAcc];
+                        const auto& Sx = childFromParent[tx & 1];
+                        const auto& Sy = childFromParent[ty & 1];
+                        float tmp[kNodes][kNodes][kAcc] = {};  // [parent row][child col]
+                        for (int my = 0; my < kNodes; ++my)
+                            for (int n = 0; n < kNodes; ++n)
+                                for (int mx = 0; mx < kNodes; ++mx) {
+                                    const float s = Sx[n][mx];
+                                    const float* p = P + (my * kNodes + mx) * kAcc;
+                                    for (int a = 0; a < kAcc; ++a) tmp[my][n][a] += s * p[a];
+                                }
+                        for (int n = 0; n < kNodes; ++n)
+                            for (int my = 0; my < kNodes; ++my) {
+                                const float s = Sy[n][my];
+                                for (int nxi = 0; nxi < kNodes; ++nxi)
+                                    for (int a = 0; a < kAcc; ++a)
+                                        V[(n * kNodes + nxi) * kAcc + a] += s * tmp[my][nxi][a];
+                            }
+                    }
+                    // Interaction list: children of the parent's neighbours that are not our
+                    // neighbours (at least one tile of separation).
+                    const double half = lv.tile * 0.5;
+                    const double cxT = x0 + tx * lv.tile - 0.5 + half;
+                    const double cyT = y0 + ty * lv.tile - 0.5 + half;
+                    for (int n = 0; n < kNodes; ++n) {
+                        nxs[n] = cxT + half * cheb.xi[n];
+                        nys[n] = cyT + half * cheb.xi[n];
+                    }
+                    const int sx0 = std::max(0, (tx / 2 - 1) * 2),
+                              sx1 = std::min(lv.nx - 1, (tx / 2 + 1) * 2 + 1);
+                    const int sy0 = std::max(0, (ty / 2 - 1) * 2),
+                              sy1 = std::min(lv.ny - 1, (ty / 2 + 1) * 2 + 1);
+                    double acc[kNodeCount][kAcc];
+                    bool any = false;
+                    for (int sy = sy0; sy <= sy1; ++sy)
+                        for (int sx = sx0; sx <= sx1; ++sx) {
+                            if (std::abs(sx - tx) <= 1 && std::abs(sy - ty) <= 1) continue;
+                            const int s = sy * lv.nx + sx;
+                            const int b = lv.sources.offset[s], e = lv.sources.offset[s + 1];
+                            if (b == e) continue;
+                            if (!any) {
+                                std::fill(&acc[0][0], &acc[0][0] + kNodeCount * kAcc, 0.0);
+                                any = true;
+                            }
+                            for (int k = b; k < e; ++k) {
+                                const BoundarySample& src = sources[lv.sources.index[k]];
+                                double dy2[kNodes];
+                                for (int n = 0; n < kNodes; ++n) {
+                                    const double dy = nys[n] - src.y;
+                                    dy2[n] = dy * dy;
+                                }
+                                for (int n = 0; n < kNodes; ++n) {
+                                    const double dx = nxs[n] - src.x;
+                                    const double dx2 = dx * dx;
+                                    for (int m = 0; m < kNodes; ++m) {
+                                        const double g = 1.0 / (dx2 + dy2[m]);
+                                        double* a = acc[m * kNodes + n];
+                                        a[0] += g * src.d[0];
+                                        a[1] += g * src.d[1];
+                                        a[2] += g * src.d[2];
+                                        a[3] += g;
+                                    }
+                                }
+                            }
+                        }
+                    if (any)
+                        for (int q = 0; q < kNodeCount; ++q)
+                            for (int a = 0; a < kAcc; ++a)
+                                V[q * kAcc + a] += static_cast<float>(acc[q][a]);
+                }
+        });
+    }
+
+    // Leaves: interpolate the far field at each texel, add the near field directly.
+    const Level& lv = levels[0];
+    parallelRows(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
+        for (int ty = rowBegin; ty < rowEnd; ++ty)
+            for (int tx = 0; tx < lv.nx; ++tx) {
+                const int t = ty * lv.nx + tx;
+                const int tb = targetBuckets.offset[t], te = targetBuckets.offset[t + 1];
+                if (tb == te) continue;
+                const float* V = &lv.nodes[static_cast<std::size_t>(t) * kNodeCount * kAcc];
+                const int sx0 = std::max(0, tx - 1), sx1 = std::min(lv.nx - 1, tx + 1);
+                const int sy0 = std::max(0, ty - 1), sy1 = std::min(lv.ny - 1, ty + 1);
+                for (int q = tb; q < te; ++q) {
+                    const int idx = targetBuckets.index[q];
+                    const TexelPoint p = targets[idx];
+                    const auto& bx = texelBasis[p.x - x0 - tx * leaf];
+                    const auto& by = texelBasis[p.y - y0 - ty * leaf];
+                    double acc[kAcc] = {0, 0, 0, 0};
+                    for (int m = 0; m < kNodes; ++m) {
+                        double row[kAcc] = {0, 0, 0, 0};
+                        for (int n = 0; n < kNodes; ++n) {
+                            const float* v = V + (m * kNodes + n) * kAcc;
+                            for (int a = 0; a < kAcc; ++a) row[a] += bx[n] * v[a];
+                        }
+                        for (int a = 0; a < kAcc; ++a) acc[a] += by[m] * row[a];
+                    }
+                    for (int sy = sy0; sy <= sy1; ++sy)
+                        for (int sx = sx0; sx <= sx1; ++sx) {
+                            const int s = sy * lv.nx + sx;
+                            for (int k = lv.sources.offset[s]; k < lv.sources.offset[s + 1]; ++k) {
+                                const BoundarySample& src = sources[lv.sources.index[k]];
+                                const double dx = p.x - src.x, dy = p.y - src.y;
+                                const double r = dx * dx + dy * dy;
+                                if (r == 0) continue;
+                                const double g = 1.0 / r;
+                                acc[0] += g * src.d[0];
+                                acc[1] += g * src.d[1];
+                                acc[2] += g * src.d[2];
+                                acc[3] += g;
+                            }
+                        }
+                    if (acc[3] > 0)
+                        for (int c = 0; c < 3; ++c)
+                            out[idx][c] = static_cast<float>(acc[c] / acc[3]);
+                }
+            }
+    });
+    return out;
+}
+
+const char* toString(CompensationMethod method) {
+    switch (method) {
+        case CompensationMethod::Compensate:
+            return "compensate";
+        case CompensationMethod::BruteForce:
+            return "bruteforce";
+        case CompensationMethod::Poisson:
+            return "poisson";
+        case CompensationMethod::None:
+            return "none";
+    }
+    return "?";
+}
+
+Result<CompensationMethod> compensationMethodFromString(const std::string& name) {
+    if (name == "compensate") return CompensationMethod::Compensate;
+    if (name == "bruteforce") return CompensationMethod::BruteForce;
+    if (name == "poisson") return CompensationMethod::Poisson;
+    if (name == "none") return CompensationMethod::None;
+    return makeError("InvalidArgument", "compensation method '" + name +
+                                            "' is unknown (compensate, bruteforce, poisson, none)");
+}
+
+std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,
+                                     const std::vector<BoundarySample>& sources, int sweeps) {
+    std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
+    if (targets.empty() || sources.empty()) return out;
+    int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(),
+        y1 = x1;
+    auto grow = [&](int x, int y) {
+        x0 = std::min(x0, x);
+        y0 = std::min(y0, y);
+        x1 = std::max(x1, x);
+        y1 = std::max(y1, y);
+    };
+    for (const auto& t : targets) grow(t.x, t.y);
+    for (const auto& s : sources) grow(s.x, s.y);
+    const int W = x1 - x0 + 1, H = y1 - y0 + 1;
+
+    // Grid state: 0 outside, 1 unknown, 2 fixed. Values per channel.
+    struct Grid {
+        int w = 0, h = 0;
+        std::vector<std::uint8_t> state;
+        std::vector<float> value;  // 3 per cell
+    };
+    std::vector<Grid> pyr(1);
+    pyr[0].w = W;
+    pyr[0].h = H;
+    pyr[0].state.assign(static_cast<std::size_t>(W) * H, 0);
+    pyr[0].value.assign(static_cast<std::size_t>(W) * H * 3, 0.f);
+    for (const auto& t : targets) pyr[0].state[(t.y - y0) * W + (t.x - x0)] = 1;
+    for (const auto& s : sources) {
+        const std::size_t i = static_cast<std::size_t>(s.y - y0) * W + (s.x - x0);
+        pyr[0].state[i] = 2;
+        for (int c = 0; c < 3; ++c) pyr[0].value[i * 3 + c] = s.d[c];
+    }
+    while (pyr.back().w > 8 && pyr.back().h > 8) {
+        const Grid& f = pyr.back();
+        Grid g;
+        g.w = (f.w + 1) / 2;
+        g.h = (f.h + 1) / 2;
+        g.state.assign(static_cast<std::size_t>(g.w) * g.h, 0);
+        g.value.assign(static_cast<std::size_t>(g.w) * g.h * 3, 0.f);
+        for (int y = 0; y < g.h; ++y)
+            for (int x = 0; x < g.w; ++x) {
+                int fixedCount = 0, inside = 0;
+                float sum[3] = {0, 0, 0};
+                for (int dy = 0; dy < 2; ++dy)
+                    for (int dx = 0; dx < 2; ++dx) {
+                        const int fx = 2 * x + dx, fy = 2 * y + dy;
+                        if (fx >= f.w || fy >= f.h) continue;
+                        const std::size_t i = static_cast<std::size_t>(fy) * f.w + fx;
+                        if (f.state[i] == 2) {
+                            ++fixedCount;
+                            for (int c = 0; c < 3; ++c) sum[c] += f.value[i * 3 + c];
+                        }
+                        if (f.state[i]) ++inside;
+                    }
+                const std::size_t j = static_cast<std::size_t>(y) * g.w + x;
+                if (fixedCount) {
+                    g.state[j] = 2;
+                    for (int c = 0; c < 3; ++c) g.value[j * 3 + c] = sum[c] / fixedCount;
+                } else if (inside) {
+                    g.state[j] = 1;
+                }
+            }
+        pyr.push_back(std::move(g));
+    }
+    // Coarse to fine: relax, then prolong the unknowns as the next level's initial guess.
+    for (int l = static_cast<int>(pyr.size()) - 1; l >= 0; --l) {
+        Grid& g = pyr[l];
+        const int iters = (l == static_cast<int>(pyr.size()) - 1) ? sweeps * 4 : sweeps;
+        const float omega = 1.7f;
+        for (int it = 0; it < iters; ++it)
+            for (int colour = 0; colour < 2; ++colour)
+                for (int y = 0; y < g.h; ++y)
+                    for (int x = (y + colour) & 1; x < g.w; x += 2) {
+                        const std::size_t i = static_cast<std::size_t>(y) * g.w + x;
+                        if (g.state[i] != 1) continue;
+                        float sum[3] = {0, 0, 0};
+                        int n = 0;
+                        const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
+                        for (const auto& q : nb) {
+                            if (q[0] < 0 || q[1] < 0 || q[0] >= g.w || q[1] >= g.h) continue;
+                            const std::size_t j = static_cast<std::size_t>(q[1]) * g.w + q[0];
+                            if (!g.state[j]) continue;
+                            ++n;
+                            for (int c = 0; c < 3; ++c) sum[c] += g.value[j * 3 + c];
+                        }
+                        if (!n) continue;
+                        for (int c = 0; c < 3; ++c)
+                            g.value[i * 3 + c] += omega * (sum[c] / n - g.value[i * 3 + c]);
+                    }
+        if (l > 0) {
+            Grid& f = pyr[l - 1];
+            for (int y = 0; y < f.h; ++y)
+                for (int x = 0; x < f.w; ++x) {
+                    const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
+                    if (f.state[i] != 1) continue;
+                    const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                    for (int c = 0; c < 3; ++c) f.value[i * 3 + c] = g.value[j * 3 + c];
+                }
+        }
+    }
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+        const std::size_t j = static_cast<std::size_t>(targets[i].y - y0) * W + (targets[i].x - x0);
+        for (int c = 0; c < 3; ++c) out[i][c] = pyr[0].value[j * 3 + c];
+    }
+    return out;
+}
+
+CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
+                                    const CompensationPass& pass) {
+    CompensationStats stats;
+    if (pass.method == CompensationMethod::None || !pass.referenceFiltered || !pass.referenceValid)
+        return stats;
+    const int W = labels.width, H = labels.height;
+    // ĉ of the region's own colours, filtered over region texels only.
+    Plane regionMask(W, H, 0.f);
+    for (std::size_t i = 0; i < labels.data.size(); ++i)
+        regionMask.data[i] = labels.data[i] == pass.region ? 1.f : 0.f;
+    ImageF srcFiltered;
+    Plane srcValid;
+    visualFilter(texture, regionMask, pass.visualFilter, srcFiltered, srcValid, pass.threads);
+
+    std::vector<std::int32_t> component(static_cast<std::size_t>(W) * H, -1);
+    std::vector<int> stack;
+    double sumAbs = 0;
+    for (int y0 = 0; y0 < H; ++y0)
+        for (int x0 = 0; x0 < W; ++x0) {
+            const std::size_t seed = static_cast<std::size_t>(y0) * W + x0;
+            if (labels.data[seed] != pass.region || component[seed] >= 0) continue;
+            const int id = stats.regions++;
+            std::vector<TexelPoint> interior;
+            std::vector<BoundarySample> boundary;
+            stack.assign(1, static_cast<int>(seed));
+            component[seed] = id;
+            while (!stack.empty()) {
+                const int i = stack.back();
+                stack.pop_back();
+                const int x = i % W, y = i / W;
+                bool isBoundary = false;
+                const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
+                for (const auto& q : nb) {
+                    if (q[0] < 0 || q[1] < 0 || q[0] >= W || q[1] >= H) continue;
+                    const std::size_t j = static_cast<std::size_t>(q[1]) * W + q[0];
+                    const Label lj = labels.data[j];
+                    if (lj == pass.region) {
+                        if (component[j] < 0) {
+                            component[j] = id;
+                            stack.push_back(static_cast<int>(j));
+                        }
+                    } else if (std::find(pass.adjacent.begin(), pass.adjacent.end(), lj) !=
+                               pass.adjacent.end()) {
+                        isBoundary = true;
+                    }
+                }
+                if (isBoundary && pass.referenceValid->data[i] > 0 && srcValid.data[i] > 0) {
+                    BoundarySample b{x, y, {}};
+                    for (int c = 0; c < 3; ++c) {
+                        b.d[c] = pass.referenceFiltered->at(x, y, c) - srcFiltered.at(x, y, c);
+                        sumAbs += std::abs(b.d[c]) / 3.0;
+                    }
+                    boundary.push_back(b);
+                } else {
+                    interior.push_back({x, y});
+                }
+            }
+            stats.regionTexels += interior.size() + boundary.size();
+            stats.boundaryTexels += boundary.size();
+            if (boundary.empty()) continue;
+            std::vector<Rgb> corr;
+            switch (pass.method) {
+                case CompensationMethod::Compensate:
+                    corr = inverseSquareFast(interior, boundary, {16, pass.threads});
+                    break;
+                case CompensationMethod::BruteForce:
+                    corr = inverseSquareBruteForce(interior, boundary);
+                    break;
+                case CompensationMethod::Poisson:
+                    corr = membraneInterpolate(interior, boundary);
+                    break;
+                case CompensationMethod::None:
+                    break;
+            }
+            for (std::size_t i = 0; i < interior.size(); ++i)
+                for (int c = 0; c < 3; ++c)
+                    texture.at(interior[i].x, interior[i].y, c) += corr[i][c];
+            for (const auto& b : boundary)
+                for (int c = 0; c < 3; ++c) texture.at(b.x, b.y, c) += b.d[c];
+        }
+    if (stats.boundaryTexels) stats.meanAbsBoundaryDiff = sumAbs / stats.boundaryTexels;
+    return stats;
+}
+
+}  // namespace headbooth::pipeline::texture

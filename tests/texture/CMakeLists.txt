@@ -1,0 +1,3 @@
+headbooth_add_gtest(NAME test_texture
+    SOURCES compensation_test.cpp
+    LIBS headbooth::pipeline LABELS unit)

@@ -56,6 +56,7 @@ TEST(InverseSquare, FastEqualsBruteForceOnSmallRegions) {
         for (std::size_t i = 0; i < ref.size(); ++i)
             for (int c = 0; c < 3; ++c)
                 maxErr = std::max(maxErr, double(std::abs(ref[i][c] - fast[i][c])));
+        std::printf("max error %.3g\n", maxErr);
         EXPECT_LT(maxErr, 1e-4) << "seed " << seed << ", " << targets.size() << " targets, "
                                 << sources.size() << " sources";
     }

@@ -31,7 +31,7 @@ std::vector<Rgb> inverseSquareBruteForce(const std::vector<TexelPoint>& targets,
 
 namespace {
 
-constexpr int kNodes = 8;  // Chebyshev nodes per axis and tile
+constexpr int kNodes = 6;  // Chebyshev nodes per axis and tile
 constexpr int kNodeCount = kNodes * kNodes;
 constexpr int kAcc = 4;  // numerator R, G, B and denominator
 
@@ -240,6 +240,9 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
     // Leaves: interpolate the far field at each texel, add the near field directly.
     const Level& lv = levels[0];
     parallelRows(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
+        std::vector<float> rowsX(static_cast<std::size_t>(kNodes) * leaf * kAcc);
+        std::vector<float> far(static_cast<std::size_t>(leaf) * leaf * kAcc);
+        std::vector<float> nearX, nearY, nearD0, nearD1, nearD2;
         for (int ty = rowBegin; ty < rowEnd; ++ty)
             for (int tx = 0; tx < lv.nx; ++tx) {
                 const int t = ty * lv.nx + tx;
@@ -248,35 +251,64 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                 const float* V = &lv.nodes[static_cast<std::size_t>(t) * kNodeCount * kAcc];
                 const int sx0 = std::max(0, tx - 1), sx1 = std::min(lv.nx - 1, tx + 1);
                 const int sy0 = std::max(0, ty - 1), sy1 = std::min(lv.ny - 1, ty + 1);
+                // Far field at every texel of the tile, separably: along x for each node row,
+                // then along y (leaf·p·(p + leaf) multiply-adds per channel instead of p² per
+                // texel).
+                for (int m = 0; m < kNodes; ++m)
+                    for (int o = 0; o < leaf; ++o) {
+                        float a[kAcc] = {0, 0, 0, 0};
+                        for (int n = 0; n < kNodes; ++n) {
+                            const float b = texelBasis[o][n];
+                            const float* v = V + (m * kNodes + n) * kAcc;
+                            for (int c = 0; c < kAcc; ++c) a[c] += b * v[c];
+                        }
+                        for (int c = 0; c < kAcc; ++c) rowsX[(m * leaf + o) * kAcc + c] = a[c];
+                    }
+                for (int oy = 0; oy < leaf; ++oy)
+                    for (int ox = 0; ox < leaf; ++ox) {
+                        float a[kAcc] = {0, 0, 0, 0};
+                        for (int m = 0; m < kNodes; ++m) {
+                            const float b = texelBasis[oy][m];
+                            const float* v = &rowsX[(m * leaf + ox) * kAcc];
+                            for (int c = 0; c < kAcc; ++c) a[c] += b * v[c];
+                        }
+                        for (int c = 0; c < kAcc; ++c) far[(oy * leaf + ox) * kAcc + c] = a[c];
+                    }
+                nearX.clear(), nearY.clear(), nearD0.clear(), nearD1.clear(), nearD2.clear();
+                for (int sy = sy0; sy <= sy1; ++sy)
+                    for (int sx = sx0; sx <= sx1; ++sx) {
+                        const int s = sy * lv.nx + sx;
+                        for (int k = lv.sources.offset[s]; k < lv.sources.offset[s + 1]; ++k) {
+                            const BoundarySample& src = sources[lv.sources.index[k]];
+                            nearX.push_back(static_cast<float>(src.x));
+                            nearY.push_back(static_cast<float>(src.y));
+                            nearD0.push_back(src.d[0]);
+                            nearD1.push_back(src.d[1]);
+                            nearD2.push_back(src.d[2]);
+                        }
+                    }
                 for (int q = tb; q < te; ++q) {
                     const int idx = targetBuckets.index[q];
                     const TexelPoint p = targets[idx];
-                    const auto& bx = texelBasis[p.x - x0 - tx * leaf];
-                    const auto& by = texelBasis[p.y - y0 - ty * leaf];
-                    double acc[kAcc] = {0, 0, 0, 0};
-                    for (int m = 0; m < kNodes; ++m) {
-                        double row[kAcc] = {0, 0, 0, 0};
-                        for (int n = 0; n < kNodes; ++n) {
-                            const float* v = V + (m * kNodes + n) * kAcc;
-                            for (int a = 0; a < kAcc; ++a) row[a] += bx[n] * v[a];
-                        }
-                        for (int a = 0; a < kAcc; ++a) acc[a] += by[m] * row[a];
+                    const int ox = p.x - x0 - tx * leaf, oy = p.y - y0 - ty * leaf;
+                    const float* f = &far[(oy * leaf + ox) * kAcc];
+                    double acc[kAcc] = {f[0], f[1], f[2], f[3]};
+                    // Near field: the 3×3 neighbour tiles' boundary texels, summed directly.
+                    float n0 = 0, n1 = 0, n2 = 0, n3 = 0;
+                    const float px = static_cast<float>(p.x), py = static_cast<float>(p.y);
+                    for (std::size_t k = 0; k < nearX.size(); ++k) {
+                        const float dx = px - nearX[k], dy = py - nearY[k];
+                        const float r = dx * dx + dy * dy;
+                        const float g = r > 0 ? 1.f / r : 0.f;
+                        n0 += g * nearD0[k];
+                        n1 += g * nearD1[k];
+                        n2 += g * nearD2[k];
+                        n3 += g;
                     }
-                    for (int sy = sy0; sy <= sy1; ++sy)
-                        for (int sx = sx0; sx <= sx1; ++sx) {
-                            const int s = sy * lv.nx + sx;
-                            for (int k = lv.sources.offset[s]; k < lv.sources.offset[s + 1]; ++k) {
-                                const BoundarySample& src = sources[lv.sources.index[k]];
-                                const double dx = p.x - src.x, dy = p.y - src.y;
-                                const double r = dx * dx + dy * dy;
-                                if (r == 0) continue;
-                                const double g = 1.0 / r;
-                                acc[0] += g * src.d[0];
-                                acc[1] += g * src.d[1];
-                                acc[2] += g * src.d[2];
-                                acc[3] += g;
-                            }
-                        }
+                    acc[0] += n0;
+                    acc[1] += n1;
+                    acc[2] += n2;
+                    acc[3] += n3;
                     if (acc[3] > 0)
                         for (int c = 0; c < 3; ++c)
                             out[idx][c] = static_cast<float>(acc[c] / acc[3]);

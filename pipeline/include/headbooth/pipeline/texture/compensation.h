@@ -9,11 +9,12 @@
 // The naive sum costs O(N·K). inverseSquareFast() computes the same two sums (numerator and
 // denominator) with a hierarchical scheme: texels are grouped in square tiles (16, 32, 64, ...
 // texels); the field of the boundary texels that are well separated from a tile (at least one
-// tile of the same size between them) is smooth there, so it is summed directly at 8×8 Chebyshev
+// tile of the same size between them) is smooth there, so it is summed directly at 6×6 Chebyshev
 // nodes of the tile and carried down to child tiles by Chebyshev interpolation; only boundary
 // texels in the 3×3 neighbour tiles at the finest level are summed per texel. The interpolation
-// error of 1/r² over a separation of one tile width is ~1e-6 relative, so the results equal the
-// naive formula to well below 1e-4 (tests/texture/compensation_test.cpp checks it).
+// error of 1/r² over a separation of one tile width is ~1e-5 relative, so the results equal the
+// naive formula to well below 1e-4 (measured: ≤ 6e-6 for |d| ≤ 0.3)
+// (tests/texture/compensation_test.cpp checks it).
 
 #include <array>
 #include <cstdint>
@@ -45,7 +46,7 @@ std::vector<Rgb> inverseSquareBruteForce(const std::vector<TexelPoint>& targets,
                                          const std::vector<BoundarySample>& sources);
 
 struct FastInterpolationOptions {
-    int leafTile = 16;  ///< finest tile size in texels (power of two)
+    int leafTile = 16;  ///< finest tile size in texels
     int threads = 0;    ///< 0: hardware concurrency
 };
 

@@ -1,0 +1,121 @@
+// Texture stage benchmarks (issue 6): the fast compensation against the naive O(N·K) formula on
+// a 2048² atlas, and the whole stage at 2048² on the rendered test scene.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "../tests/texture/texture_scene.h"
+#include "headbooth/pipeline/texture/compensation.h"
+#include "headbooth/pipeline/texture/texture.h"
+
+using namespace headbooth::pipeline;
+using namespace headbooth::pipeline::texture;
+
+namespace {
+
+// A 2048² atlas split like the real merge: profile regions left of a wiggly line at u ≈ 0.39
+// and right of its mirror, plus two nose-side LOD regions; returns the left region's problem.
+struct Problem {
+    std::vector<TexelPoint> targets;
+    std::vector<BoundarySample> sources;
+};
+
+Problem leftRegion(int size) {
+    Problem p;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> d(-0.1f, 0.1f);
+    int edge = size * 39 / 100;
+    for (int y = 0; y < size; ++y) {
+        edge = std::clamp(edge + static_cast<int>(rng() % 3) - 1, size * 30 / 100, size * 45 / 100);
+        for (int x = 0; x <= edge; ++x) {
+            if (x == edge)
+                p.sources.push_back({x, y, {d(rng), d(rng), d(rng)}});
+            else
+                p.targets.push_back({x, y});
+        }
+    }
+    return p;
+}
+
+const Problem& problem() {
+    static const Problem p = leftRegion(2048);
+    return p;
+}
+
+void BM_CompensationFast2048(benchmark::State& state) {
+    const Problem& p = problem();
+    for (auto _ : state) {
+        auto r = inverseSquareFast(p.targets, p.sources, {16, 2});
+        benchmark::DoNotOptimize(r.data());
+    }
+    state.counters["targets"] = double(p.targets.size());
+    state.counters["boundary"] = double(p.sources.size());
+}
+BENCHMARK(BM_CompensationFast2048)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The naive formula on every 64th target row of the same region (1/64 of the work), reported
+// ×64 in the "full_ms" counter so that the speed-up can be read off directly.
+void BM_CompensationBruteForce2048(benchmark::State& state) {
+    const Problem& p = problem();
+    std::vector<TexelPoint> sub;
+    for (const auto& t : p.targets)
+        if (t.y % 64 == 0) sub.push_back(t);
+    for (auto _ : state) {
+        auto r = inverseSquareBruteForce(sub, p.sources);
+        benchmark::DoNotOptimize(r.data());
+    }
+    state.counters["fraction"] = double(sub.size()) / p.targets.size();
+}
+BENCHMARK(BM_CompensationBruteForce2048)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+struct StageData {
+    headbooth::texture_test::Scene scene = headbooth::texture_test::makeScene(2048, 1, 4.0);
+};
+const StageData& stageData() {
+    static const StageData d;
+    return d;
+}
+
+void BM_TextureStage2048(benchmark::State& state) {
+    const auto& s = stageData().scene;
+    TextureParams p;
+    p.debugImages = false;
+    p.method = static_cast<TextureMethod>(state.range(0));
+    TextureInput in;
+    in.mesh = &s.mesh;
+    in.front = {s.front, &s.frontImage, &s.frontAmbient};
+    in.profiles = {{s.profile, &s.profileImage, &s.profileAmbient}};
+    in.frontEyeCorners = s.eyeCorners;
+    TextureTimings t;
+    for (auto _ : state) {
+        auto r = generateTexture(in, p);
+        if (!r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        t = r->timings;
+        benchmark::DoNotOptimize(r->texture.data.data());
+    }
+    state.counters["surface_ms"] = t.surface;
+    state.counters["mapping_ms"] = t.mapping;
+    state.counters["lighting_ms"] = t.lighting;
+    state.counters["lines_ms"] = t.lines;
+    state.counters["merge_ms"] = t.merge;
+    state.counters["comp_ms"] = t.compensation;
+    state.counters["blank_ms"] = t.blank;
+    state.counters["normal_ms"] = t.normal;
+    state.counters["stage_ms"] = t.total;
+    state.SetLabel(toString(p.method));
+}
+BENCHMARK(BM_TextureStage2048)
+    ->Arg(static_cast<int>(TextureMethod::Compensate))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(5);
+
+}  // namespace
+
+BENCHMARK_MAIN();

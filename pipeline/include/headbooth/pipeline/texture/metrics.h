@@ -1,0 +1,49 @@
+#pragma once
+// Texture quality metrics (issue 6 item 9). All over the texels of the atlas' layout.
+
+#include <array>
+#include <optional>
+
+#include "headbooth/pipeline/texture/texture_maps.h"
+
+namespace headbooth::pipeline::texture {
+
+/// Seam colour step, in 1/255: for every pair of 4-adjacent seen texels with different labels
+/// (Front | Profile), the signed difference of the one-sided 7×7 means (each side over its own
+/// label, Front minus Profile). The signed differences are averaged per 32×32 tile so that the
+/// photographs' fine detail (zero-mean) cancels and a systematic step remains; the result is
+/// the pair-weighted mean over tiles of |tile mean| (mean of the three channels).
+struct SeamStep {
+    double step255 = 0;
+    std::size_t pairs = 0;
+};
+SeamStep seamStep(const ImageF& colour, const LabelMap& labels);
+
+/// Detail retention: Σ|h(result)|² / Σ|h(best view)|² with h = c − mean3×3(c) (high pass), where
+/// the best view is the one with the larger weight per texel; over texels whose 3×3 window is
+/// seen (labels Front/Profile) and lies where the best view has data.
+double detailRetention(const ImageF& result, const LabelMap& labels, const ViewTexture& front,
+                       const ViewTexture& profile);
+
+/// Comparison with a ground-truth texture (same layout, resized beforehand) over the texels
+/// labelled Front/Profile (the stage passes only texels a camera saw, not mirrored ones), after a
+/// least-squares gain per colour channel (lighting is recovered only up to scale).
+struct GroundTruthScores {
+    double psnr = 0;  ///< dB, peak 1
+    double ssim = 0;  ///< mean of the per-channel SSIM maps (Gaussian σ 1.5) over the seen texels
+    std::array<double, 3> gain{1, 1, 1};
+    std::size_t texels = 0;
+};
+GroundTruthScores compareToGroundTruth(const ImageF& result, const ImageF& truth,
+                                       const LabelMap& labels);
+
+struct TextureMetrics {
+    SeamStep seam;
+    double detailRetention = 0;
+    std::size_t coveredTexels = 0;
+    std::size_t blankTexels = 0;  ///< covered texels seen by no camera
+    double blankFraction = 0;     ///< blankTexels / coveredTexels
+    std::optional<GroundTruthScores> groundTruth;
+};
+
+}  // namespace headbooth::pipeline::texture

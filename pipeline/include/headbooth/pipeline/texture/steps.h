@@ -1,0 +1,210 @@
+#pragma once
+// The individual steps of texture generation (seed 1 §3, seed 2 §3.3), each a function with
+// typed inputs and outputs. texture.h chains them into the stage.
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "headbooth/pipeline/core/mesh.h"
+#include "headbooth/pipeline/core/rasterizer.h"
+#include "headbooth/pipeline/core/view.h"
+#include "headbooth/pipeline/texture/texture_maps.h"
+#include "headbooth/result.h"
+
+namespace headbooth::pipeline::texture {
+
+// ---------------------------------------------------------------- 1. inverse texture mapping
+// (§3.1)
+
+/// The atlas' surface samples: for every covered texel its head-frame point (mm) and unit
+/// normal interpolated from the triangle (vertex normals, or the face normal if the mesh has
+/// none). `covered` is 1 where a triangle of the UV layout covers the texel.
+struct TexelSurface {
+    int width = 0;
+    int height = 0;
+    std::vector<std::uint8_t> covered;
+    std::vector<core::Vec3f> point;
+    std::vector<core::Vec3f> normal;
+    std::size_t coveredCount = 0;
+};
+
+/// Rasterises the mesh in UV space (core::rasterizeUv). Errors: mesh without UVs, bad size.
+Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads = 0);
+
+struct InverseMappingOptions {
+    /// A texel is visible when its depth is at most the depth buffer (nearest surface, min over
+    /// the 2×2 pixels around its projection) plus this tolerance plus `slopeTolerance` pixel
+    /// footprints divided by n·v (grazing surfaces change depth quickly within a pixel).
+    double depthToleranceMm = 0.5;
+    double slopeTolerance = 1.5;
+    int threads = 0;
+};
+
+/// Samples `images` (the flash photograph first, then e.g. its ambient frame, all of the view's
+/// size) at every covered texel's projection (bilinear) and computes w = n·v (seed 1 §3.1),
+/// 0 where back-facing, occluded (per-view depth buffer from core::rasterizeView), outside
+/// the image or outside the layout. One ViewTexture per image, sharing the weights.
+Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelSurface& surface,
+                                            const core::View& view,
+                                            const std::vector<const Image8*>& images,
+                                            const InverseMappingOptions& options = {});
+
+/// Fills the texels a single profile camera cannot see from the mirrored texel (the layout is
+/// mirror-symmetric: (−X, Y, Z) ↔ column W−1−i, DESIGN.md §3): each texel keeps whichever of
+/// its own sample and its mirror's has the larger weight. Applies the same choice to `extra`
+/// (e.g. the ambient texture).
+void mirrorFill(ViewTexture& profile, std::vector<ViewTexture*> extra = {});
+
+/// Combines two profile cameras (left and right) per texel by the larger weight.
+ViewTexture combineByWeight(const ViewTexture& a, const ViewTexture& b);
+
+// ---------------------------------------------------------------- 2. lighting correction (§3.5)
+
+struct LightingOptions {
+    bool enabled = true;
+    bool keepFront = false;      ///< leave the front unchanged, relight the profile like it
+    float minWeight = 0.35f;     ///< texels "well represented" in both views: w_f, w_p ≥ this
+    float minIntensity = 0.04f;  ///< ignore near-black texels (noise, shadows)
+};
+
+struct LightingEstimate {
+    bool applied = false;
+    bool fromAmbient = false;  ///< Id/Ia from flash/ambient frames (per view) or from the overlap
+    double ratioFront = 0;     ///< Id/Ia used for the front view
+    double ratioProfile = 0;   ///< Id/Ia used for the profile view
+    double profileGain = 1;    ///< relative scale applied to the profile after relighting
+    double scale = 1;          ///< common scale keeping the intensity range
+    std::size_t samples = 0;   ///< texels used for the estimate
+};
+
+/// Seed 1 §3.5: Lambertian flash-at-camera + ambient, c = c_v / ((n·v) I_d + I_a). Without
+/// ambient frames, I_d/I_a is the least-squares solution over texels well seen in both views
+/// (shared by both images, as in the paper). With ambient textures (same sampling), each view's
+/// I_d/I_a is fitted from flash/ambient = (I_d/I_a)(n·v) + 1, and the profile's remaining scale
+/// is matched to the front over the overlap. Colours are changed in place.
+LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
+                                 const ViewTexture* frontAmbient, const ViewTexture* profileAmbient,
+                                 const LightingOptions& options);
+
+// ---------------------------------------------------------------- 3. optimal merging lines (§3.2)
+
+struct MergingLineOptions {
+    std::array<float, 9> visualFilter{};  ///< v_ij; filled with kDefaultVisualFilter by default
+    float lambda = 0.05f;                 ///< λ of the penalty
+    float blankPenalty = 10.f;            ///< K of the penalty
+    /// Stripe derivation: a column belongs to the overlap when, over the rows where it is covered,
+    /// at least `stripeRowFraction` of texels have both w_f and w_p ≥ `stripeMinWeight`.
+    float stripeMinWeight = 0.05f;
+    float stripeRowFraction = 0.25f;
+    int threads = 0;
+    MergingLineOptions();
+};
+
+/// A column range [sl, sr] of the texture in which one merging line runs.
+struct Stripe {
+    int sl = 0;
+    int sr = 0;
+};
+
+/// The two stripes (left: u < 0.5, right: u ≥ 0.5) from the weights, or an error naming the
+/// side where front and profile do not overlap.
+Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
+                                          const MergingLineOptions& options);
+
+/// Penalty p_st of §3.2 for one stripe. `profileOnLeft`: the profile lies left of the line (left
+/// stripe) or right of it (right stripe). |d| is the mean absolute RGB difference of the filtered
+/// colours in 1/255 units. Result: (sr − sl + 1) × height, row-major.
+Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered, const Plane& wf,
+                     const Plane& wp, const Stripe& stripe, bool profileOnLeft,
+                     const MergingLineOptions& options);
+
+/// Minimum-penalty 8-connected path from the top to the bottom row (dynamic programming):
+/// column of the path per row, in stripe coordinates (0 .. width-1).
+std::vector<int> minimumPath(const Plane& penalty);
+
+struct MergingLines {
+    std::array<Stripe, 2> stripes{};
+    std::vector<int> left;   ///< per row, texture column of the left line (profile at ≤ it)
+    std::vector<int> right;  ///< per row, texture column of the right line (profile at ≥ it)
+    double leftPenalty = 0;
+    double rightPenalty = 0;
+};
+
+Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTexture& profile,
+                                      const TexelSurface& surface,
+                                      const MergingLineOptions& options);
+
+// ---------------------------------------------------------------- 4. merge + level of detail
+// (§3.3)
+
+struct MergeOptions {
+    bool levelOfDetail = true;  ///< take T_p = {w_f < w_p} inside the front part from the profile
+    /// Drop T_p components smaller than this many texels (speckle where w_f ≈ w_p).
+    int minLodRegion = 64;
+};
+
+struct MergeResult {
+    ImageF colour;    ///< merged colours (blank texels 0)
+    LabelMap labels;  ///< Front / Profile / Blank / Outside
+    std::size_t lodTexels = 0;
+    int lodRegions = 0;
+};
+
+/// Front between the merging lines, profile outside; then the T_p regions inside the front part;
+/// texels whose chosen source has no data take the other one; texels neither view sees are Blank.
+MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
+                          const TexelSurface& surface, const MergingLines& lines,
+                          const MergeOptions& options);
+
+// ---------------------------------------------------------------- 5b. multiband alternative (§3.4)
+
+/// Burt–Adelson multiresolution spline (Laplacian pyramids blended by the Gaussian pyramid of the
+/// merge's front mask), seed 1 §3.4 last paragraph. Texels a source does not see take the other
+/// source's data before decomposition so that missing data does not bleed in.
+ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
+                      const MergeResult& merge, int levels = 6);
+
+// ---------------------------------------------------------------- 6. blank filling (§3.6)
+
+struct BlankFillOptions {
+    std::array<float, 3> defaultColour{0.5f, 0.42f, 0.36f};  ///< 0..1 RGB initial guess
+    bool compensate = true;  ///< then propagate the boundary difference (§3.4 formula)
+    /// Fill the texels outside the UV layout too (push–pull), so that mip-maps and bilinear
+    /// lookups at island edges do not pull in black. 0: leave them black.
+    int bleed = 1;
+    int threads = 0;
+};
+
+struct BlankFillStats {
+    std::size_t blankTexels = 0;  ///< covered texels seen by no camera
+    int regions = 0;
+};
+
+BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptions& options,
+                          const std::array<float, 9>& visualFilter);
+
+/// Push–pull hole filling: texels with valid ≤ 0 get a smooth fill from the valid ones
+/// (mask-weighted pyramid down, then coarse-to-fine fill). Valid texels are unchanged.
+void pushPullFill(ImageF& colour, const Plane& valid);
+
+// ---------------------------------------------------------------- 7. normal map (seed 2 §3.3)
+
+/// Grey copy (Rec. 601 luma, 0..255) as height; x/y differences with the next texel times
+/// `heightScale`; normal = normalise((1,0,dx) × (0,1,dy)) = normalise(−dx, −dy, 1), with the
+/// tangent frame u right, v up (OpenGL convention, y difference taken towards +v); stored as
+/// RGB (n + 1) / 2 · 255.
+Image8 normalMap(const ImageF& colour, float heightScale = 0.01f, int threads = 0);
+
+// ---------------------------------------------------------------- 8. baselines
+
+/// Seed 2 §3.3: front "rectangle" between two fixed joint columns (the eyes' outer corners),
+/// profile (and its mirror) outside, linear blend over `blendTexels` centred on each joint.
+ImageF seed2Baseline(const ViewTexture& front, const ViewTexture& profile, int jointLeft,
+                     int jointRight, int blendTexels, LabelMap* labels = nullptr);
+
+/// Seed 1 §1.1: weighted sum of all views, weights n·v.
+ImageF weightedBaseline(const std::vector<const ViewTexture*>& views, LabelMap* labels = nullptr);
+
+}  // namespace headbooth::pipeline::texture

@@ -1,0 +1,139 @@
+#pragma once
+// The texture stage (DESIGN.md §5.4, issue 6): from a mesh with UVs, the calibrated views and their
+// photographs to a seamless, full-detail RGB atlas and a normal map (seed 1 §3, seed 2 §3.3).
+//
+//   1 inverse texture mapping (§3.1) → 2 lighting correction (§3.5) → 3 optimal merging lines
+//   (§3.2) → 4 merge + level-of-detail regions (§3.3) → 5 compensation (§3.4) or an alternative →
+//   6 blank filling (§3.6) → 7 normal map (seed 2 §3.3); metrics on the way.
+//
+// Usage:
+//   TextureInput in{&mesh, {frontView, &frontImage, &frontAmbient}, {{profileView,
+//   &profileImage}}}; auto prepared = prepareTexture(in, params);            // steps 1–4, shared
+//   by all methods auto result = finishTexture(*prepared, TextureMethod::Compensate, params);  //
+//   steps 5–7
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/core/mesh.h"
+#include "headbooth/pipeline/core/view.h"
+#include "headbooth/pipeline/texture/compensation.h"
+#include "headbooth/pipeline/texture/metrics.h"
+#include "headbooth/pipeline/texture/steps.h"
+#include "headbooth/result.h"
+
+namespace headbooth::pipeline::texture {
+
+/// How the front and profile textures become one atlas.
+enum class TextureMethod {
+    Compensate,  ///< merging lines + LOD regions + seed 1 §3.4 compensation (default)
+    Multiband,   ///< merging lines + LOD regions + Burt–Adelson multiband blending
+    Poisson,     ///< merging lines + LOD regions + membrane interpolation of the differences
+    None,        ///< merging lines + LOD regions, no compensation
+    Seed2,       ///< baseline: seed 2's fixed-joint rectangles with linear blend
+    Weighted,    ///< baseline: seed 1 §1.1's weighted sum of the views (weights n·v)
+};
+const char* toString(TextureMethod m);
+Result<TextureMethod> textureMethodFromString(const std::string& name);
+
+/// Parameters of the stage, with the defaults used when the config says nothing.
+struct TextureParams {
+    int width = 2048;  ///< atlas size in texels (DESIGN.md §3)
+    int height = 2048;
+    TextureMethod method = TextureMethod::Compensate;
+    InverseMappingOptions mapping;
+    LightingOptions lighting;
+    MergingLineOptions lines;  ///< λ = 0.05, K = 10, v_ij binomial 3×3
+    MergeOptions merge;
+    BlankFillOptions blank;
+    int multibandLevels = 6;
+    int poissonSweeps = 60;
+    float normalHeightScale = 0.01f;  ///< seed 2's height scale constant
+    int seed2BlendTexels = 32;        ///< width of the seed 2 baseline's linear blend
+    bool debugImages = true;          ///< produce the debug images (weights, lines, regions)
+    int threads = 0;                  ///< 0: hardware concurrency
+};
+
+/// One camera's input. `ambient` is its no-flash frame, if the capture kept one.
+struct TextureViewInput {
+    core::View view;
+    const core::Image8* image = nullptr;
+    const core::Image8* ambient = nullptr;
+};
+
+struct TextureInput {
+    const core::Mesh* mesh = nullptr;  ///< head frame, UVs in the headbooth layout, normals
+    TextureViewInput front;
+    /// One profile camera (the other side is filled from the mirror), or two (left and right,
+    /// used directly).
+    std::vector<TextureViewInput> profiles;
+    /// Front-image pixels of the eyes' outer corners (landmarks 36 and 45); needed only by the
+    /// seed 2 baseline, whose fixed joints sit there.
+    std::optional<std::array<Eigen::Vector2d, 2>> frontEyeCorners;
+};
+
+/// Milliseconds per step.
+struct TextureTimings {
+    double surface = 0, mapping = 0, lighting = 0, lines = 0, merge = 0, compensation = 0,
+           blank = 0, normal = 0, metrics = 0, total = 0;
+};
+
+/// Steps 1–4, shared by every method of one run.
+struct PreparedTexture {
+    TexelSurface surface;
+    ViewTexture front;    ///< after lighting correction
+    ViewTexture profile;  ///< all profile data (mirrored or two cameras), after lighting
+    /// 1 where the profile texture's value was seen by a profile camera directly (0 where it
+    /// came from the mirror or nothing saw it). The ground-truth comparison counts a texel when
+    /// its chosen source saw it: front texels, and profile texels with profileDirect.
+    std::vector<std::uint8_t> profileDirect;
+    LightingEstimate lighting;
+    MergingLines lines;
+    MergeResult merge;
+    std::optional<std::array<int, 2>> seed2Joints;  ///< texture columns of the eye corners
+    TextureTimings timings;
+};
+
+struct TextureDebug {
+    std::vector<std::pair<std::string, Image8>> images;  ///< (file stem, image)
+};
+
+struct TextureResult {
+    TextureMethod method = TextureMethod::Compensate;
+    Image8 texture;    ///< RGB atlas, row 0 = v 1
+    Image8 normalMap;  ///< RGB tangent-space normal map
+    ImageF colour;     ///< float atlas (for metrics / further processing)
+    LabelMap labels;   ///< source of each texel in this result
+    TextureMetrics metrics;
+    CompensationStats compensation;
+    TextureTimings timings;
+    TextureDebug debug;
+};
+
+Result<PreparedTexture> prepareTexture(const TextureInput& input, const TextureParams& params);
+
+/// Steps 5–7 plus metrics. `groundTruth` (same layout, any size) adds PSNR/SSIM.
+Result<TextureResult> finishTexture(const PreparedTexture& prepared, TextureMethod method,
+                                    const TextureParams& params,
+                                    const core::Image8* groundTruth = nullptr);
+
+/// The labels of `result` restricted to texels whose chosen source saw them (front texels and
+/// profile texels seen directly, not through the mirror); others become Blank. This is the mask
+/// of the ground-truth comparison.
+LabelMap groundTruthLabels(const PreparedTexture& prepared, const LabelMap& labels);
+
+/// prepareTexture + finishTexture(params.method).
+Result<TextureResult> generateTexture(const TextureInput& input, const TextureParams& params,
+                                      const core::Image8* groundTruth = nullptr);
+
+/// Debug images of the prepared steps (seed 1 Figs. 6–8): per-view weight maps (black = max
+/// weight, white = 0), the merging lines and their stripes over the uncompensated merge, and the
+/// front/profile regions (profile tinted, boundaries black).
+TextureDebug preparedDebugImages(const PreparedTexture& prepared);
+
+}  // namespace headbooth::pipeline::texture

@@ -1,0 +1,274 @@
+// Blank filling (seed 1 §3.6), multiband alternative (§3.4), normal map (seed 2 §3.3), baselines.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image_cv.h"
+#include "headbooth/pipeline/texture/compensation.h"
+#include "headbooth/pipeline/texture/filters.h"
+#include "headbooth/pipeline/texture/steps.h"
+
+namespace headbooth::pipeline::texture {
+
+void pushPullFill(ImageF& colour, const Plane& valid) {
+    // Mask-weighted pyramid down ("push"), then fill the holes of each level from the coarser
+    // level ("pull"). Smooth, fast hole filling used where the values only must not be black.
+    const int C = colour.channels;
+    struct Lvl {
+        int w, h;
+        std::vector<float> c, m;
+    };
+    std::vector<Lvl> pyr(1);
+    pyr[0].w = colour.width;
+    pyr[0].h = colour.height;
+    pyr[0].c = colour.data;
+    pyr[0].m.resize(valid.size());
+    for (std::size_t i = 0; i < valid.size(); ++i) {
+        pyr[0].m[i] = valid.data[i] > 0 ? 1.f : 0.f;
+        for (int c = 0; c < C; ++c) pyr[0].c[i * C + c] *= pyr[0].m[i];
+    }
+    while (pyr.back().w > 1 || pyr.back().h > 1) {
+        const Lvl& f = pyr.back();
+        Lvl g;
+        g.w = (f.w + 1) / 2;
+        g.h = (f.h + 1) / 2;
+        g.c.assign(static_cast<std::size_t>(g.w) * g.h * C, 0.f);
+        g.m.assign(static_cast<std::size_t>(g.w) * g.h, 0.f);
+        for (int y = 0; y < f.h; ++y)
+            for (int x = 0; x < f.w; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
+                const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                g.m[j] += f.m[i];
+                for (int c = 0; c < C; ++c) g.c[j * C + c] += f.c[i * C + c];
+            }
+        for (std::size_t j = 0; j < g.m.size(); ++j)
+            if (g.m[j] > 0) {
+                for (int c = 0; c < C; ++c) g.c[j * C + c] /= g.m[j];
+                g.m[j] = 1.f;
+            }
+        pyr.push_back(std::move(g));
+    }
+    for (int l = static_cast<int>(pyr.size()) - 2; l >= 0; --l) {
+        Lvl& f = pyr[l];
+        const Lvl& g = pyr[l + 1];
+        for (int y = 0; y < f.h; ++y)
+            for (int x = 0; x < f.w; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
+                if (f.m[i] > 0) continue;
+                const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                for (int c = 0; c < C; ++c) f.c[i * C + c] = g.c[j * C + c];
+                f.m[i] = 1.f;
+            }
+    }
+    for (std::size_t i = 0; i < valid.size(); ++i)
+        if (valid.data[i] <= 0)
+            for (int c = 0; c < C; ++c) colour.data[i * C + c] = pyr[0].c[i * C + c];
+}
+
+BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptions& o,
+                          const std::array<float, 9>& v) {
+    BlankFillStats st;
+    const int W = labels.width, H = labels.height;
+    Plane known(W, H, 0.f);
+    for (std::size_t i = 0; i < labels.data.size(); ++i) {
+        const Label l = labels.data[i];
+        if (l == Label::Blank) {
+            ++st.blankTexels;
+            for (int c = 0; c < 3; ++c) colour.data[i * 3 + c] = o.defaultColour[c];
+        }
+        known.data[i] = (l == Label::Front || l == Label::Profile) ? 1.f : 0.f;
+    }
+    if (st.blankTexels && o.compensate) {
+        // Boundary texels are blank, so the reference is evaluated at them from the known
+        // colours of their 3×3 neighbourhood (normalised by the valid kernel weights).
+        ImageF refAround;
+        Plane validAround;
+        {
+            ImageF masked = colour;
+            for (std::size_t i = 0; i < known.size(); ++i)
+                if (known.data[i] <= 0)
+                    for (int c = 0; c < 3; ++c) masked.data[i * 3 + c] = 0;
+            // Normalised convolution: Σ v c m / Σ v m over the 3×3 window, at every texel.
+            refAround = ImageF(W, H, 3);
+            validAround = Plane(W, H, 0.f);
+            parallelRows(H, o.threads, [&](int y0, int y1) {
+                for (int y = y0; y < y1; ++y)
+                    for (int x = 0; x < W; ++x) {
+                        if (labels.at(x, y) != Label::Blank) continue;
+                        float acc[3] = {0, 0, 0}, ws = 0;
+                        for (int j = -1; j <= 1; ++j)
+                            for (int i = -1; i <= 1; ++i) {
+                                const int xx = x + i, yy = y + j;
+                                if (xx < 0 || yy < 0 || xx >= W || yy >= H) continue;
+                                if (known.at(xx, yy) <= 0) continue;
+                                const float k = v[(j + 1) * 3 + (i + 1)];
+                                ws += k;
+                                for (int c = 0; c < 3; ++c) acc[c] += k * masked.at(xx, yy, c);
+                            }
+                        if (ws <= 0) continue;
+                        for (int c = 0; c < 3; ++c) refAround.at(x, y, c) = acc[c] / ws;
+                        validAround.at(x, y) = 1.f;
+                    }
+            });
+        }
+        CompensationPass pass;
+        pass.region = Label::Blank;
+        pass.adjacent = {Label::Front, Label::Profile};
+        pass.referenceFiltered = &refAround;
+        pass.referenceValid = &validAround;
+        pass.visualFilter = v;
+        pass.threads = o.threads;
+        st.regions = compensateRegions(colour, labels, pass).regions;
+    }
+    if (o.bleed > 0) {
+        Plane filled(W, H, 0.f);
+        for (std::size_t i = 0; i < labels.data.size(); ++i)
+            filled.data[i] = labels.data[i] != Label::Outside ? 1.f : 0.f;
+        pushPullFill(colour, filled);
+    }
+    return st;
+}
+
+ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
+                      const MergeResult& merge, int levels) {
+    const int W = front.colour.width, H = front.colour.height;
+    ImageF f = front.colour, p = profile.colour;
+    Plane fv(W, H), pv(W, H);
+    for (std::size_t i = 0; i < fv.size(); ++i) {
+        fv.data[i] = front.weight.data[i] > 0 ? 1.f : 0.f;
+        pv.data[i] = profile.weight.data[i] > 0 ? 1.f : 0.f;
+    }
+    pushPullFill(f, fv);
+    pushPullFill(p, pv);
+    cv::Mat F = core::wrap(f), P = core::wrap(p);
+    cv::Mat M(H, W, CV_32FC1);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const Label l = merge.labels.at(x, y);
+            M.at<float>(y, x) = l == Label::Front ? 1.f : (l == Label::Profile ? 0.f : 0.5f);
+        }
+    std::vector<cv::Mat> gf{F}, gp{P}, gm{M};
+    for (int l = 1; l < levels; ++l) {
+        cv::Mat a, b, c;
+        cv::pyrDown(gf.back(), a);
+        cv::pyrDown(gp.back(), b);
+        cv::pyrDown(gm.back(), c);
+        gf.push_back(a);
+        gp.push_back(b);
+        gm.push_back(c);
+    }
+    cv::Mat out;
+    for (int l = levels - 1; l >= 0; --l) {
+        // Fresh matrices: assigning an expression to a header of gf[l] would overwrite it.
+        cv::Mat lf, lp;
+        if (l < levels - 1) {
+            cv::Mat uf, up;
+            cv::pyrUp(gf[l + 1], uf, gf[l].size());
+            cv::pyrUp(gp[l + 1], up, gp[l].size());
+            cv::subtract(gf[l], uf, lf);
+            cv::subtract(gp[l], up, lp);
+        } else {
+            lf = gf[l].clone();
+            lp = gp[l].clone();
+        }
+        cv::Mat m3;
+        cv::cvtColor(gm[l], m3, cv::COLOR_GRAY2BGR);
+        cv::Mat one = cv::Mat(m3.size(), m3.type(), cv::Scalar::all(1.0));
+        cv::Mat band = lf.mul(m3) + lp.mul(one - m3);
+        if (out.empty()) {
+            out = band;
+        } else {
+            cv::Mat up;
+            cv::pyrUp(out, up, band.size());
+            out = up + band;
+        }
+    }
+    ImageF res(W, H, 3);
+    std::memcpy(res.data.data(), out.ptr<float>(), res.data.size() * sizeof(float));
+    // Keep merged colours where only one source exists, zero outside the layout.
+    for (std::size_t i = 0; i < fv.size(); ++i) {
+        const Label l = merge.labels.data[i];
+        if (l == Label::Outside || l == Label::Blank)
+            for (int c = 0; c < 3; ++c) res.data[i * 3 + c] = merge.colour.data[i * 3 + c];
+    }
+    return res;
+}
+
+Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
+    const int W = colour.width, H = colour.height;
+    std::vector<float> g(static_cast<std::size_t>(W) * H);
+    for (std::size_t i = 0; i < g.size(); ++i)
+        g[i] = 255.f * (0.299f * colour.data[i * 3] + 0.587f * colour.data[i * 3 + 1] +
+                        0.114f * colour.data[i * 3 + 2]);
+    Image8 out(W, H, 3);
+    parallelRows(H, threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y)
+            for (int x = 0; x < W; ++x) {
+                const float h = g[static_cast<std::size_t>(y) * W + x];
+                const float hx = x + 1 < W ? g[static_cast<std::size_t>(y) * W + x + 1] : h;
+                const float hv = y > 0 ? g[static_cast<std::size_t>(y - 1) * W + x] : h;  // +v
+                const float dx = (hx - h) * heightScale, dy = (hv - h) * heightScale;
+                const float inv = 1.f / std::sqrt(dx * dx + dy * dy + 1.f);
+                const float n[3] = {-dx * inv, -dy * inv, inv};
+                std::uint8_t* o = &out.at(x, y, 0);
+                for (int c = 0; c < 3; ++c)
+                    o[c] = static_cast<std::uint8_t>(std::lround((n[c] + 1.f) * 0.5f * 255.f));
+            }
+    });
+    return out;
+}
+
+ImageF seed2Baseline(const ViewTexture& front, const ViewTexture& profile, int jointLeft,
+                     int jointRight, int blendTexels, LabelMap* labels) {
+    const int W = front.colour.width, H = front.colour.height;
+    ImageF out(W, H, 3);
+    if (labels) *labels = LabelMap(W, H, Label::Outside);
+    const float b = static_cast<float>(std::max(1, blendTexels));
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const std::size_t i = static_cast<std::size_t>(y) * W + x;
+            const float wf = front.weight.data[i], wp = profile.weight.data[i];
+            float a = std::min(std::clamp((x - (jointLeft - b / 2)) / b, 0.f, 1.f),
+                               std::clamp(((jointRight + b / 2) - x) / b, 0.f, 1.f));
+            if (wf <= 0 && wp <= 0) {
+                continue;
+            }
+            if (wf <= 0) a = 0;
+            if (wp <= 0) a = 1;
+            for (int c = 0; c < 3; ++c)
+                out.data[i * 3 + c] =
+                    a * front.colour.data[i * 3 + c] + (1 - a) * profile.colour.data[i * 3 + c];
+            if (labels) labels->data[i] = a >= 0.5f ? Label::Front : Label::Profile;
+        }
+    if (labels)
+        for (std::size_t i = 0; i < labels->data.size(); ++i)
+            if (labels->data[i] == Label::Outside &&
+                (front.weight.data[i] > 0 || profile.weight.data[i] > 0))
+                labels->data[i] = Label::Front;
+    return out;
+}
+
+ImageF weightedBaseline(const std::vector<const ViewTexture*>& views, LabelMap* labels) {
+    const int W = views.front()->colour.width, H = views.front()->colour.height;
+    ImageF out(W, H, 3);
+    if (labels) *labels = LabelMap(W, H, Label::Outside);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(W) * H; ++i) {
+        float acc[3] = {0, 0, 0}, ws = 0, best = 0;
+        std::size_t arg = 0;
+        for (std::size_t v = 0; v < views.size(); ++v) {
+            const float w = views[v]->weight.data[i];
+            if (w <= 0) continue;
+            ws += w;
+            for (int c = 0; c < 3; ++c) acc[c] += w * views[v]->colour.data[i * 3 + c];
+            if (w > best) best = w, arg = v;
+        }
+        if (ws <= 0) continue;
+        for (int c = 0; c < 3; ++c) out.data[i * 3 + c] = acc[c] / ws;
+        if (labels) labels->data[i] = arg == 0 ? Label::Front : Label::Profile;
+    }
+    return out;
+}
+
+}  // namespace headbooth::pipeline::texture

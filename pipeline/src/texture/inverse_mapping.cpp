@@ -1,0 +1,161 @@
+// Seed 1 §3.1: inverse texture mapping with per-texel level-of-detail weights w = n·v.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "headbooth/pipeline/texture/steps.h"
+
+namespace headbooth::pipeline::texture {
+
+Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads) {
+    if (width < 16 || height < 16 || width > 16384 || height > 16384)
+        return makeError("InvalidArgument", "texture size " + std::to_string(width) + "x" +
+                                                std::to_string(height) +
+                                                " is outside 16..16384 texels");
+    if (mesh.uvs.size() != mesh.positions.size() || mesh.positions.empty())
+        return makeError("InvalidMesh", "mesh has no texture coordinates (uvs) for its " +
+                                            std::to_string(mesh.positions.size()) + " vertices");
+    core::RasterOptions ro;
+    ro.threads = threads;
+    const core::UvBuffer uv = core::rasterizeUv(mesh, width, height, ro);
+    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
+    TexelSurface s;
+    s.width = width;
+    s.height = height;
+    const std::size_t n = static_cast<std::size_t>(width) * height;
+    s.covered.assign(n, 0);
+    s.point.assign(n, core::Vec3f::Zero());
+    s.normal.assign(n, core::Vec3f::Zero());
+    parallelRows(height, threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y)
+            for (int x = 0; x < width; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y) * width + x;
+                const std::int32_t t = uv.triangle[i];
+                if (t == core::kNoTriangle) continue;
+                const core::Triangle& tri = mesh.triangles[t];
+                const Eigen::Vector2f b = uv.bary[i];
+                const float b0 = 1.f - b.x() - b.y();
+                const core::Vec3f& pa = mesh.positions[tri[0]];
+                const core::Vec3f& pb = mesh.positions[tri[1]];
+                const core::Vec3f& pc = mesh.positions[tri[2]];
+                s.point[i] = b0 * pa + b.x() * pb + b.y() * pc;
+                core::Vec3f nn = haveNormals ? core::Vec3f(b0 * mesh.normals[tri[0]] +
+                                                           b.x() * mesh.normals[tri[1]] +
+                                                           b.y() * mesh.normals[tri[2]])
+                                             : core::Vec3f((pb - pa).cross(pc - pa));
+                const float len = nn.norm();
+                if (len > 0) nn /= len;
+                s.normal[i] = nn;
+                s.covered[i] = 1;
+            }
+    });
+    for (auto c : s.covered) s.coveredCount += c;
+    return s;
+}
+
+Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelSurface& surface,
+                                            const core::View& view,
+                                            const std::vector<const Image8*>& images,
+                                            const InverseMappingOptions& options) {
+    if (images.empty()) return makeError("InvalidArgument", "inverseMap: no image given");
+    for (const Image8* im : images) {
+        if (!im || im->empty() || im->channels != 3)
+            return makeError("InvalidArgument",
+                             "inverseMap: image for view '" + view.name + "' is empty or not RGB");
+        if (im->width != view.width || im->height != view.height)
+            return makeError("InvalidArgument",
+                             "image for view '" + view.name + "' is " + std::to_string(im->width) +
+                                 "x" + std::to_string(im->height) + " but the view is " +
+                                 std::to_string(view.width) + "x" + std::to_string(view.height));
+    }
+    core::RasterOptions ro;
+    ro.threads = options.threads;
+    ro.cullBackFaces = true;
+    const core::ViewBuffer vb = core::rasterizeView(mesh, view, ro);
+    const int W = surface.width, H = surface.height;
+    std::vector<ViewTexture> out(images.size());
+    for (auto& t : out) {
+        t.colour = ImageF(W, H, 3);
+        t.weight = Plane(W, H, 0.f);
+    }
+    const int iw = view.width, ih = view.height;
+    auto depthAt = [&](int x, int y) {
+        if (x < 0 || y < 0 || x >= iw || y >= ih) return std::numeric_limits<float>::infinity();
+        return vb.depth[static_cast<std::size_t>(y) * iw + x];
+    };
+    parallelRows(H, options.threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y)
+            for (int x = 0; x < W; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y) * W + x;
+                if (!surface.covered[i]) continue;
+                const Eigen::Vector3d P = surface.point[i].cast<double>();
+                const Eigen::Vector3d nrm = surface.normal[i].cast<double>();
+                const double w = nrm.dot(view.directionToCamera(P));
+                if (w <= 0) continue;
+                const double depth = view.depth(P);
+                if (view.projection == core::Projection::Pinhole && depth <= 0) continue;
+                const Eigen::Vector2d px = view.project(P);
+                if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1)) continue;
+                // Pixel footprint in mm at this depth.
+                const double pixelMm = view.projection == core::Projection::Orthographic
+                                           ? 1.0 / view.scale
+                                           : depth / view.fx;
+                const int fx = static_cast<int>(std::floor(px.x())),
+                          fy = static_cast<int>(std::floor(px.y()));
+                float zmin = std::numeric_limits<float>::infinity();
+                for (int dy = 0; dy <= 1; ++dy)
+                    for (int dx = 0; dx <= 1; ++dx)
+                        zmin = std::min(zmin, depthAt(fx + dx, fy + dy));
+                const double tol =
+                    options.depthToleranceMm + options.slopeTolerance * pixelMm / std::max(w, 0.05);
+                if (!(depth <= zmin + tol)) continue;
+                // Bilinear sample.
+                const int x0 = std::min(fx, iw - 2), y0i = std::min(fy, ih - 2);
+                const float ax = static_cast<float>(px.x() - x0),
+                            ay = static_cast<float>(px.y() - y0i);
+                for (std::size_t k = 0; k < images.size(); ++k) {
+                    const Image8& im = *images[k];
+                    const std::uint8_t* r0 = im.row(y0i) + x0 * 3;
+                    const std::uint8_t* r1 = im.row(y0i + 1) + x0 * 3;
+                    float* dst = &out[k].colour.at(x, y, 0);
+                    for (int c = 0; c < 3; ++c) {
+                        const float top = r0[c] + ax * (r0[3 + c] - r0[c]);
+                        const float bot = r1[c] + ax * (r1[3 + c] - r1[c]);
+                        dst[c] = (top + ay * (bot - top)) * (1.f / 255.f);
+                    }
+                    out[k].weight.at(x, y) = static_cast<float>(w);
+                }
+            }
+    });
+    return out;
+}
+
+void mirrorFill(ViewTexture& profile, std::vector<ViewTexture*> extra) {
+    const int W = profile.weight.width, H = profile.weight.height;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W / 2; ++x) {
+            const int m = W - 1 - x;
+            const float wa = profile.weight.at(x, y), wb = profile.weight.at(m, y);
+            if (wa == wb) continue;
+            // Copy the better-seen side onto the other one.
+            const int from = wa > wb ? x : m, to = wa > wb ? m : x;
+            profile.weight.at(to, y) = profile.weight.at(from, y);
+            for (int c = 0; c < 3; ++c) profile.colour.at(to, y, c) = profile.colour.at(from, y, c);
+            for (ViewTexture* e : extra) {
+                e->weight.at(to, y) = e->weight.at(from, y);
+                for (int c = 0; c < 3; ++c) e->colour.at(to, y, c) = e->colour.at(from, y, c);
+            }
+        }
+}
+
+ViewTexture combineByWeight(const ViewTexture& a, const ViewTexture& b) {
+    ViewTexture out = a;
+    for (std::size_t i = 0; i < out.weight.size(); ++i)
+        if (b.weight.data[i] > a.weight.data[i]) {
+            out.weight.data[i] = b.weight.data[i];
+            for (int c = 0; c < 3; ++c) out.colour.data[i * 3 + c] = b.colour.data[i * 3 + c];
+        }
+    return out;
+}
+
+}  // namespace headbooth::pipeline::texture

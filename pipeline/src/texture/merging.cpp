@@ -1,0 +1,198 @@
+// Seed 1 §3.2 (optimal merging lines) and §3.3 (merge with level-of-detail regions).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "headbooth/pipeline/texture/filters.h"
+#include "headbooth/pipeline/texture/steps.h"
+
+namespace headbooth::pipeline::texture {
+
+MergingLineOptions::MergingLineOptions() : visualFilter(kDefaultVisualFilter) {}
+
+Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
+                                          const MergingLineOptions& o) {
+    const int W = wf.width, H = wf.height;
+    std::vector<int> both(W, 0), any(W, 0);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const float a = wf.at(x, y), b = wp.at(x, y);
+            if (a > 0 || b > 0) ++any[x];
+            if (a >= o.stripeMinWeight && b >= o.stripeMinWeight) ++both[x];
+        }
+    std::array<Stripe, 2> s{};
+    const char* names[2] = {"left (subject's right side)", "right (subject's left side)"};
+    for (int side = 0; side < 2; ++side) {
+        const int b = side ? W / 2 : 0, e = side ? W : W / 2;
+        int lo = -1, hi = -1;
+        for (int x = b; x < e; ++x)
+            if (any[x] > 0 && both[x] >= o.stripeRowFraction * any[x]) {
+                if (lo < 0) lo = x;
+                hi = x;
+            }
+        if (lo < 0 || hi - lo < 2)
+            return makeError("NoOverlap",
+                             std::string("front and profile textures do not overlap on the ") +
+                                 names[side] + " half of the atlas; check the cameras and mesh");
+        s[side] = {lo, hi};
+    }
+    return s;
+}
+
+Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered, const Plane& wf,
+                     const Plane& wp, const Stripe& stripe, bool profileOnLeft,
+                     const MergingLineOptions& o) {
+    const int SW = stripe.sr - stripe.sl + 1, H = wf.height;
+    Plane p(SW, H, 0.f);
+    const float diffScale = o.lambda * static_cast<float>(stripe.sr - stripe.sl) * 255.f / 3.f;
+    parallelRows(H, o.threads, [&](int y0, int y1) {
+        std::vector<double> pre(SW + 1), fre(SW + 1);
+        for (int y = y0; y < y1; ++y) {
+            // Prefix sums of the "badness" of taking each texel from the profile / the front.
+            pre[0] = fre[0] = 0;
+            for (int i = 0; i < SW; ++i) {
+                const float a = wp.at(stripe.sl + i, y), b = wf.at(stripe.sl + i, y);
+                pre[i + 1] = pre[i] + (a <= 0 ? o.blankPenalty : 1.f - a);
+                fre[i + 1] = fre[i] + (b <= 0 ? o.blankPenalty : 1.f - b);
+            }
+            for (int i = 0; i < SW; ++i) {
+                const int x = stripe.sl + i;
+                float d = 0;
+                if (wf.at(x, y) > 0 && wp.at(x, y) > 0)
+                    for (int c = 0; c < 3; ++c)
+                        d += std::abs(frontFiltered.at(x, y, c) - profileFiltered.at(x, y, c));
+                double sum;
+                if (profileOnLeft)  // profile on sl..s, front on s+1..sr
+                    sum = pre[i + 1] + (fre[SW] - fre[i + 1]);
+                else  // front on sl..s-1, profile on s..sr
+                    sum = fre[i] + (pre[SW] - pre[i]);
+                p.at(i, y) = static_cast<float>(diffScale * d + sum);
+            }
+        }
+    });
+    return p;
+}
+
+std::vector<int> minimumPath(const Plane& penalty) {
+    const int W = penalty.width, H = penalty.height;
+    std::vector<int> path(H, 0);
+    if (W == 0 || H == 0) return path;
+    std::vector<double> cost(penalty.data.begin(), penalty.data.begin() + W), next(W);
+    std::vector<std::int8_t> from(static_cast<std::size_t>(W) * H, 0);
+    for (int y = 1; y < H; ++y) {
+        for (int x = 0; x < W; ++x) {
+            double best = cost[x];
+            std::int8_t arg = 0;
+            if (x > 0 && cost[x - 1] < best) best = cost[x - 1], arg = -1;
+            if (x + 1 < W && cost[x + 1] < best) best = cost[x + 1], arg = 1;
+            next[x] = best + penalty.at(x, y);
+            from[static_cast<std::size_t>(y) * W + x] = arg;
+        }
+        std::swap(cost, next);
+    }
+    int x = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
+    for (int y = H - 1; y >= 0; --y) {
+        path[y] = x;
+        x += from[static_cast<std::size_t>(y) * W + x];
+    }
+    return path;
+}
+
+Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTexture& profile,
+                                      const TexelSurface& surface, const MergingLineOptions& o) {
+    (void)surface;
+    auto stripes = findStripes(front.weight, profile.weight, o);
+    if (!stripes) return stripes.error();
+    Plane fm(front.weight.width, front.weight.height), pm = fm;
+    for (std::size_t i = 0; i < fm.size(); ++i) {
+        fm.data[i] = front.weight.data[i] > 0 ? 1.f : 0.f;
+        pm.data[i] = profile.weight.data[i] > 0 ? 1.f : 0.f;
+    }
+    ImageF ff, pf;
+    Plane fv, pv;
+    visualFilter(front.colour, fm, o.visualFilter, ff, fv, o.threads);
+    visualFilter(profile.colour, pm, o.visualFilter, pf, pv, o.threads);
+    MergingLines lines;
+    lines.stripes = *stripes;
+    for (int side = 0; side < 2; ++side) {
+        const Stripe& s = lines.stripes[side];
+        const Plane pen = mergingPenalty(ff, pf, front.weight, profile.weight, s, side == 0, o);
+        std::vector<int> path = minimumPath(pen);
+        double total = 0;
+        for (int y = 0; y < pen.height; ++y) {
+            total += pen.at(path[y], y);
+            path[y] += s.sl;
+        }
+        (side == 0 ? lines.left : lines.right) = std::move(path);
+        (side == 0 ? lines.leftPenalty : lines.rightPenalty) = total;
+    }
+    return lines;
+}
+
+MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
+                          const TexelSurface& surface, const MergingLines& lines,
+                          const MergeOptions& options) {
+    const int W = surface.width, H = surface.height;
+    MergeResult m;
+    m.colour = ImageF(W, H, 3);
+    m.labels = LabelMap(W, H, Label::Outside);
+    const auto& wf = front.weight;
+    const auto& wp = profile.weight;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const std::size_t i = static_cast<std::size_t>(y) * W + x;
+            if (!surface.covered[i]) continue;
+            const bool central = x > lines.left[y] && x < lines.right[y];
+            m.labels.data[i] = central ? Label::Front : Label::Profile;
+        }
+    if (options.levelOfDetail) {
+        // T_p = {w_f < w_p} inside the front part, as 4-connected components.
+        std::vector<std::uint8_t> cand(static_cast<std::size_t>(W) * H, 0);
+        for (std::size_t i = 0; i < cand.size(); ++i)
+            cand[i] = m.labels.data[i] == Label::Front && wf.data[i] < wp.data[i];
+        std::vector<int> stack, comp;
+        for (std::size_t s = 0; s < cand.size(); ++s) {
+            if (cand[s] != 1) continue;
+            comp.clear();
+            stack.assign(1, static_cast<int>(s));
+            cand[s] = 2;
+            bool frontBlank = false;
+            while (!stack.empty()) {
+                const int i = stack.back();
+                stack.pop_back();
+                comp.push_back(i);
+                if (wf.data[i] <= 0) frontBlank = true;
+                const int x = i % W, y = i / W;
+                const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
+                for (const auto& q : nb) {
+                    if (q[0] < 0 || q[1] < 0 || q[0] >= W || q[1] >= H) continue;
+                    const int j = q[1] * W + q[0];
+                    if (cand[j] == 1) {
+                        cand[j] = 2;
+                        stack.push_back(j);
+                    }
+                }
+            }
+            if (static_cast<int>(comp.size()) < options.minLodRegion && !frontBlank) continue;
+            ++m.lodRegions;
+            m.lodTexels += comp.size();
+            for (int i : comp) m.labels.data[i] = Label::Profile;
+        }
+    }
+    // Data availability: a chosen source without data gives way to the other one.
+    for (std::size_t i = 0; i < m.labels.data.size(); ++i) {
+        Label& l = m.labels.data[i];
+        if (l == Label::Outside) continue;
+        if (l == Label::Front && wf.data[i] <= 0)
+            l = wp.data[i] > 0 ? Label::Profile : Label::Blank;
+        if (l == Label::Profile && wp.data[i] <= 0)
+            l = wf.data[i] > 0 ? Label::Front : Label::Blank;
+        const ImageF* src =
+            l == Label::Front ? &front.colour : (l == Label::Profile ? &profile.colour : nullptr);
+        if (src)
+            for (int c = 0; c < 3; ++c) m.colour.data[i * 3 + c] = src->data[i * 3 + c];
+    }
+    return m;
+}
+
+}  // namespace headbooth::pipeline::texture

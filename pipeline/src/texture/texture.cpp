@@ -1,0 +1,354 @@
+#include "headbooth/pipeline/texture/texture.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image_cv.h"
+#include "headbooth/pipeline/texture/filters.h"
+
+namespace headbooth::pipeline::texture {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Texture column whose front projection is nearest to `pixel` (searched on every 2nd texel,
+// then refined around the best one).
+int columnOfFrontPixel(const TexelSurface& s, const ViewTexture& front, const core::View& view,
+                       const Eigen::Vector2d& pixel) {
+    double best = std::numeric_limits<double>::infinity();
+    int bx = -1, by = -1;
+    auto visit = [&](int x, int y) {
+        const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
+        if (!s.covered[i] || front.weight.data[i] <= 0) return;
+        const double d = (view.project(s.point[i].cast<double>()) - pixel).squaredNorm();
+        if (d < best) best = d, bx = x, by = y;
+    };
+    for (int y = 0; y < s.height; y += 2)
+        for (int x = 0; x < s.width; x += 2) visit(x, y);
+    if (bx < 0) return -1;
+    const int cx = bx, cy = by;
+    for (int y = std::max(0, cy - 2); y <= std::min(s.height - 1, cy + 2); ++y)
+        for (int x = std::max(0, cx - 2); x <= std::min(s.width - 1, cx + 2); ++x) visit(x, y);
+    return bx;
+}
+
+}  // namespace
+
+const char* toString(TextureMethod m) {
+    switch (m) {
+        case TextureMethod::Compensate:
+            return "compensate";
+        case TextureMethod::Multiband:
+            return "multiband";
+        case TextureMethod::Poisson:
+            return "poisson";
+        case TextureMethod::None:
+            return "none";
+        case TextureMethod::Seed2:
+            return "seed2";
+        case TextureMethod::Weighted:
+            return "weighted";
+    }
+    return "?";
+}
+
+Result<TextureMethod> textureMethodFromString(const std::string& name) {
+    for (TextureMethod m :
+         {TextureMethod::Compensate, TextureMethod::Multiband, TextureMethod::Poisson,
+          TextureMethod::None, TextureMethod::Seed2, TextureMethod::Weighted})
+        if (name == toString(m)) return m;
+    return makeError("InvalidArgument",
+                     "texture method '" + name +
+                         "' is unknown (compensate, multiband, poisson, none, seed2, weighted)");
+}
+
+Result<PreparedTexture> prepareTexture(const TextureInput& in, const TextureParams& p) {
+    const auto t0 = Clock::now();
+    if (!in.mesh) return makeError("InvalidArgument", "texture: no mesh given");
+    if (!in.front.image) return makeError("InvalidArgument", "texture: no front image given");
+    if (in.profiles.empty() || in.profiles.size() > 2)
+        return makeError("InvalidArgument", "texture: need one or two profile views, got " +
+                                                std::to_string(in.profiles.size()));
+    for (const auto& v : in.profiles)
+        if (!v.image)
+            return makeError("InvalidArgument",
+                             "texture: profile view '" + v.view.name + "' has no image");
+    const bool ambient =
+        in.front.ambient && std::all_of(in.profiles.begin(), in.profiles.end(),
+                                        [](const TextureViewInput& v) { return v.ambient; });
+    // Normals are needed for w = n·v; compute them if the mesh has none.
+    core::Mesh withNormals;
+    const core::Mesh* mesh = in.mesh;
+    if (mesh->normals.size() != mesh->positions.size()) {
+        withNormals = *mesh;
+        withNormals.recomputeNormals();
+        mesh = &withNormals;
+    }
+    PreparedTexture out;
+    auto t = Clock::now();
+    auto surface = texelSurface(*mesh, p.width, p.height, p.threads);
+    if (!surface) return surface.error();
+    out.surface = std::move(*surface);
+    out.timings.surface = msSince(t);
+
+    t = Clock::now();
+    InverseMappingOptions mo = p.mapping;
+    mo.threads = p.threads;
+    auto mapView = [&](const TextureViewInput& v) -> Result<std::vector<ViewTexture>> {
+        std::vector<const core::Image8*> ims{v.image};
+        if (ambient) ims.push_back(v.ambient);
+        return inverseMap(*mesh, out.surface, v.view, ims, mo);
+    };
+    auto front = mapView(in.front);
+    if (!front) return front.error();
+    std::vector<std::vector<ViewTexture>> profiles;
+    for (const auto& v : in.profiles) {
+        auto pr = mapView(v);
+        if (!pr) return pr.error();
+        profiles.push_back(std::move(*pr));
+    }
+    out.front = std::move((*front)[0]);
+    const Plane directWeight = profiles[0][0].weight;
+    ViewTexture frontAmb, profAmb;
+    if (ambient) frontAmb = std::move((*front)[1]);
+    if (profiles.size() == 1) {
+        out.profile = std::move(profiles[0][0]);
+        if (ambient) {
+            profAmb = std::move(profiles[0][1]);
+            mirrorFill(out.profile, {&profAmb});
+        } else {
+            mirrorFill(out.profile);
+        }
+        out.profileDirect.assign(directWeight.size(), 0);
+        for (std::size_t i = 0; i < directWeight.size(); ++i)
+            out.profileDirect[i] =
+                directWeight.data[i] > 0 && out.profile.weight.data[i] == directWeight.data[i];
+    } else {
+        out.profile = combineByWeight(profiles[0][0], profiles[1][0]);
+        if (ambient) profAmb = combineByWeight(profiles[0][1], profiles[1][1]);
+        out.profileDirect.assign(directWeight.size(), 0);
+        for (std::size_t i = 0; i < directWeight.size(); ++i)
+            out.profileDirect[i] = out.profile.weight.data[i] > 0;
+    }
+    out.timings.mapping = msSince(t);
+
+    t = Clock::now();
+    out.lighting = correctLighting(out.front, out.profile, ambient ? &frontAmb : nullptr,
+                                   ambient ? &profAmb : nullptr, p.lighting);
+    out.timings.lighting = msSince(t);
+
+    t = Clock::now();
+    MergingLineOptions lo = p.lines;
+    lo.threads = p.threads;
+    auto lines = findMergingLines(out.front, out.profile, out.surface, lo);
+    if (!lines) return lines.error();
+    out.lines = std::move(*lines);
+    out.timings.lines = msSince(t);
+
+    t = Clock::now();
+    out.merge = mergeTextures(out.front, out.profile, out.surface, out.lines, p.merge);
+    out.timings.merge = msSince(t);
+
+    if (in.frontEyeCorners) {
+        const int a =
+            columnOfFrontPixel(out.surface, out.front, in.front.view, (*in.frontEyeCorners)[0]);
+        const int b =
+            columnOfFrontPixel(out.surface, out.front, in.front.view, (*in.frontEyeCorners)[1]);
+        if (a >= 0 && b >= 0) out.seed2Joints = std::array<int, 2>{std::min(a, b), std::max(a, b)};
+    }
+    out.timings.total = msSince(t0);
+    return out;
+}
+
+Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod method,
+                                    const TextureParams& p, const core::Image8* groundTruth) {
+    const auto t0 = Clock::now();
+    TextureResult r;
+    r.method = method;
+    r.timings = pr.timings;
+    const int W = pr.surface.width, H = pr.surface.height;
+
+    auto t = Clock::now();
+    switch (method) {
+        case TextureMethod::Compensate:
+        case TextureMethod::Poisson:
+        case TextureMethod::None: {
+            r.colour = pr.merge.colour;
+            r.labels = pr.merge.labels;
+            if (method == TextureMethod::None) break;
+            Plane fm(W, H);
+            for (std::size_t i = 0; i < fm.size(); ++i)
+                fm.data[i] = pr.front.weight.data[i] > 0 ? 1.f : 0.f;
+            ImageF ff;
+            Plane fv;
+            visualFilter(pr.front.colour, fm, p.lines.visualFilter, ff, fv, p.threads);
+            CompensationPass pass;
+            pass.region = Label::Profile;
+            pass.adjacent = {Label::Front};
+            pass.referenceFiltered = &ff;
+            pass.referenceValid = &fv;
+            pass.visualFilter = p.lines.visualFilter;
+            pass.method = method == TextureMethod::Compensate ? CompensationMethod::Compensate
+                                                              : CompensationMethod::Poisson;
+            pass.threads = p.threads;
+            r.compensation = compensateRegions(r.colour, r.labels, pass);
+            break;
+        }
+        case TextureMethod::Multiband:
+            r.colour = multibandBlend(pr.front, pr.profile, pr.merge, p.multibandLevels);
+            r.labels = pr.merge.labels;
+            break;
+        case TextureMethod::Seed2: {
+            if (!pr.seed2Joints)
+                return makeError("InvalidArgument",
+                                 "the seed2 baseline needs the front eye corners (landmarks 36 "
+                                 "and 45) to place its joints");
+            r.colour = seed2Baseline(pr.front, pr.profile, (*pr.seed2Joints)[0],
+                                     (*pr.seed2Joints)[1], p.seed2BlendTexels, &r.labels);
+            break;
+        }
+        case TextureMethod::Weighted:
+            r.colour = weightedBaseline({&pr.front, &pr.profile}, &r.labels);
+            break;
+    }
+    // Baselines label unseen covered texels as Outside; mark them Blank like the merge does.
+    for (std::size_t i = 0; i < r.labels.data.size(); ++i)
+        if (r.labels.data[i] == Label::Outside && pr.surface.covered[i])
+            r.labels.data[i] = Label::Blank;
+    r.timings.compensation = msSince(t);
+
+    // Metrics that need the colours before blank filling changes nothing seen: compute after.
+    t = Clock::now();
+    BlankFillOptions bo = p.blank;
+    bo.threads = p.threads;
+    const BlankFillStats bs = fillBlanks(r.colour, r.labels, bo, p.lines.visualFilter);
+    r.timings.blank = msSince(t);
+
+    t = Clock::now();
+    for (auto& v : r.colour.data) v = std::clamp(v, 0.f, 1.f);
+    r.texture = toImage8(r.colour);
+    r.normalMap = normalMap(r.colour, p.normalHeightScale, p.threads);
+    r.timings.normal = msSince(t);
+    r.timings.total = pr.timings.total + msSince(t0);
+
+    t = Clock::now();
+    r.metrics.coveredTexels = pr.surface.coveredCount;
+    r.metrics.blankTexels = bs.blankTexels;
+    r.metrics.blankFraction =
+        pr.surface.coveredCount ? double(bs.blankTexels) / pr.surface.coveredCount : 0.0;
+    r.metrics.seam = seamStep(r.colour, r.labels);
+    r.metrics.detailRetention = detailRetention(r.colour, r.labels, pr.front, pr.profile);
+    if (groundTruth && !groundTruth->empty()) {
+        core::Image8 gt = *groundTruth;
+        if (gt.channels != 3)
+            return makeError("InvalidArgument", "ground-truth texture is not RGB");
+        if (gt.width != W || gt.height != H) {
+            cv::Mat m = core::wrap(gt), rs;
+            cv::resize(m, rs, cv::Size(W, H), 0, 0, cv::INTER_AREA);
+            core::Image8 tmp(W, H, 3);
+            std::memcpy(tmp.data.data(), rs.ptr<std::uint8_t>(), tmp.data.size());
+            gt = std::move(tmp);
+        }
+        r.metrics.groundTruth =
+            compareToGroundTruth(r.colour, toImageF(gt), groundTruthLabels(pr, r.labels));
+    }
+    r.timings.metrics = msSince(t);
+    return r;
+}
+
+LabelMap groundTruthLabels(const PreparedTexture& pr, const LabelMap& labels) {
+    LabelMap out = labels;
+    for (std::size_t i = 0; i < out.data.size(); ++i) {
+        Label& l = out.data[i];
+        const bool seen = (l == Label::Front && pr.front.weight.data[i] > 0) ||
+                          (l == Label::Profile && pr.profileDirect[i]);
+        if (!seen) l = Label::Blank;
+    }
+    return out;
+}
+
+Result<TextureResult> generateTexture(const TextureInput& input, const TextureParams& params,
+                                      const core::Image8* groundTruth) {
+    auto pr = prepareTexture(input, params);
+    if (!pr) return pr.error();
+    auto r = finishTexture(*pr, params.method, params, groundTruth);
+    if (!r) return r.error();
+    if (params.debugImages) r->debug = preparedDebugImages(*pr);
+    return r;
+}
+
+TextureDebug preparedDebugImages(const PreparedTexture& pr) {
+    TextureDebug d;
+    const int W = pr.surface.width, H = pr.surface.height;
+    auto weightImage = [&](const Plane& w) {
+        core::Image8 im(W, H, 1, 255);
+        for (std::size_t i = 0; i < w.size(); ++i)
+            im.data[i] = static_cast<std::uint8_t>(
+                std::lround(255.f * (1.f - std::clamp(w.data[i], 0.f, 1.f))));
+        return im;
+    };
+    d.images.emplace_back("weights_front", weightImage(pr.front.weight));
+    d.images.emplace_back("weights_profile", weightImage(pr.profile.weight));
+
+    // Merging lines (Fig. 7) over the uncompensated merge, stripes dashed blue.
+    core::Image8 lines = toImage8(pr.merge.colour);
+    auto put = [&](core::Image8& im, int x, int y, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+        if (x < 0 || y < 0 || x >= W || y >= H) return;
+        std::uint8_t* q = &im.at(x, y, 0);
+        q[0] = r, q[1] = g, q[2] = b;
+    };
+    const int thick = std::max(1, W / 512);
+    for (int y = 0; y < H; ++y) {
+        if ((y / 8) % 2 == 0)
+            for (const Stripe& s : pr.lines.stripes)
+                for (int k = 0; k < thick; ++k) {
+                    put(lines, s.sl + k, y, 40, 80, 255);
+                    put(lines, s.sr - k, y, 40, 80, 255);
+                }
+        for (int k = -thick; k <= thick; ++k) {
+            put(lines, pr.lines.left[y] + k, y, 255, 0, 0);
+            put(lines, pr.lines.right[y] + k, y, 255, 0, 0);
+        }
+    }
+    d.images.emplace_back("merging_lines", std::move(lines));
+
+    // Regions (Fig. 8): profile regions tinted blue, LOD regions (profile inside the lines)
+    // tinted green, blank magenta, region boundaries black.
+    core::Image8 reg = toImage8(pr.merge.colour);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const Label l = pr.merge.labels.at(x, y);
+            std::uint8_t* q = &reg.at(x, y, 0);
+            const bool central = x > pr.lines.left[y] && x < pr.lines.right[y];
+            auto tint = [&](int r, int g, int b) {
+                q[0] = static_cast<std::uint8_t>((q[0] * 3 + r) / 4);
+                q[1] = static_cast<std::uint8_t>((q[1] * 3 + g) / 4);
+                q[2] = static_cast<std::uint8_t>((q[2] * 3 + b) / 4);
+            };
+            if (l == Label::Profile) central ? tint(0, 255, 0) : tint(0, 0, 255);
+            if (l == Label::Blank) q[0] = 255, q[1] = 0, q[2] = 255;
+            bool edge = false;
+            if (l == Label::Front || l == Label::Profile)
+                for (int k = 0; k < 2 && !edge; ++k) {
+                    const int xx = x + (k == 0), yy = y + (k == 1);
+                    if (xx < W && yy < H) {
+                        const Label m = pr.merge.labels.at(xx, yy);
+                        edge = (m == Label::Front || m == Label::Profile) && m != l;
+                    }
+                }
+            if (edge) q[0] = q[1] = q[2] = 0;
+        }
+    d.images.emplace_back("regions", std::move(reg));
+    return d;
+}
+
+}  // namespace headbooth::pipeline::texture

@@ -108,6 +108,7 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.counters["blank_ms"] = t.blank;
     state.counters["normal_ms"] = t.normal;
     state.counters["stage_ms"] = t.total;
+    state.counters["stage_cpu_ms"] = t.cpu;
     state.SetLabel(toString(p.method));
 }
 BENCHMARK(BM_TextureStage2048)

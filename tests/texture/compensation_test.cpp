@@ -122,12 +122,9 @@ TEST(CompensateRegions, RemovesStepAndKeepsFrontAndDetail) {
             if (x >= W / 2) labels.at(x, y) = Label::Profile;
         }
     const ImageF before = tex;
-    ImageF frontFiltered;
-    Plane valid;
-    visualFilter(front, frontValid, kDefaultVisualFilter, frontFiltered, valid);
     CompensationPass pass;
-    pass.referenceFiltered = &frontFiltered;
-    pass.referenceValid = &valid;
+    pass.reference = &front;
+    pass.referenceMask = &frontValid;
     pass.visualFilter = kDefaultVisualFilter;
     const auto stats = compensateRegions(tex, labels, pass);
     EXPECT_EQ(stats.regions, 1);

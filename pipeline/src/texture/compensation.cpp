@@ -452,16 +452,13 @@ std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,
 CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                                     const CompensationPass& pass) {
     CompensationStats stats;
-    if (pass.method == CompensationMethod::None || !pass.referenceFiltered || !pass.referenceValid)
+    if (pass.method == CompensationMethod::None || !pass.reference || !pass.referenceMask)
         return stats;
     const int W = labels.width, H = labels.height;
-    // ĉ of the region's own colours, filtered over region texels only.
-    Plane regionMask(W, H, 0.f);
-    for (std::size_t i = 0; i < labels.data.size(); ++i)
-        regionMask.data[i] = labels.data[i] == pass.region ? 1.f : 0.f;
-    ImageF srcFiltered;
-    Plane srcValid;
-    visualFilter(texture, regionMask, pass.visualFilter, srcFiltered, srcValid, pass.threads);
+    const auto inRegion = [&](int x, int y) { return labels.at(x, y) == pass.region; };
+    const auto inReference = [&](int x, int y) { return pass.referenceMask->at(x, y) > 0; };
+    bool isAdjacent[256] = {};
+    for (Label l : pass.adjacent) isAdjacent[static_cast<int>(l)] = true;
 
     std::vector<std::int32_t> component(static_cast<std::size_t>(W) * H, -1);
     std::vector<int> stack;
@@ -490,15 +487,17 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                             component[j] = id;
                             stack.push_back(static_cast<int>(j));
                         }
-                    } else if (std::find(pass.adjacent.begin(), pass.adjacent.end(), lj) !=
-                               pass.adjacent.end()) {
+                    } else if (isAdjacent[static_cast<int>(lj)]) {
                         isBoundary = true;
                     }
                 }
-                if (isBoundary && pass.referenceValid->data[i] > 0 && srcValid.data[i] > 0) {
+                float ref[3], src[3];
+                if (isBoundary &&
+                    visualFilterAt(*pass.reference, inReference, pass.visualFilter, x, y, ref) &&
+                    visualFilterAt(texture, inRegion, pass.visualFilter, x, y, src)) {
                     BoundarySample b{x, y, {}};
                     for (int c = 0; c < 3; ++c) {
-                        b.d[c] = pass.referenceFiltered->at(x, y, c) - srcFiltered.at(x, y, c);
+                        b.d[c] = ref[c] - src[c];
                         sumAbs += std::abs(b.d[c]) / 3.0;
                     }
                     boundary.push_back(b);

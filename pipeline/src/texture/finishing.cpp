@@ -81,43 +81,13 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
         known.data[i] = (l == Label::Front || l == Label::Profile) ? 1.f : 0.f;
     }
     if (st.blankTexels && o.compensate) {
-        // Boundary texels are blank, so the reference is evaluated at them from the known
-        // colours of their 3×3 neighbourhood (normalised by the valid kernel weights).
-        ImageF refAround;
-        Plane validAround;
-        {
-            ImageF masked = colour;
-            for (std::size_t i = 0; i < known.size(); ++i)
-                if (known.data[i] <= 0)
-                    for (int c = 0; c < 3; ++c) masked.data[i * 3 + c] = 0;
-            // Normalised convolution: Σ v c m / Σ v m over the 3×3 window, at every texel.
-            refAround = ImageF(W, H, 3);
-            validAround = Plane(W, H, 0.f);
-            parallelRows(H, o.threads, [&](int y0, int y1) {
-                for (int y = y0; y < y1; ++y)
-                    for (int x = 0; x < W; ++x) {
-                        if (labels.at(x, y) != Label::Blank) continue;
-                        float acc[3] = {0, 0, 0}, ws = 0;
-                        for (int j = -1; j <= 1; ++j)
-                            for (int i = -1; i <= 1; ++i) {
-                                const int xx = x + i, yy = y + j;
-                                if (xx < 0 || yy < 0 || xx >= W || yy >= H) continue;
-                                if (known.at(xx, yy) <= 0) continue;
-                                const float k = v[(j + 1) * 3 + (i + 1)];
-                                ws += k;
-                                for (int c = 0; c < 3; ++c) acc[c] += k * masked.at(xx, yy, c);
-                            }
-                        if (ws <= 0) continue;
-                        for (int c = 0; c < 3; ++c) refAround.at(x, y, c) = acc[c] / ws;
-                        validAround.at(x, y) = 1.f;
-                    }
-            });
-        }
         CompensationPass pass;
         pass.region = Label::Blank;
         pass.adjacent = {Label::Front, Label::Profile};
-        pass.referenceFiltered = &refAround;
-        pass.referenceValid = &validAround;
+        // The reference is the known texels' colours (unchanged by this pass, which only
+        // writes blank texels); ĉ_ref at a blank boundary texel uses its known neighbours.
+        pass.reference = &colour;
+        pass.referenceMask = &known;
         pass.visualFilter = v;
         pass.threads = o.threads;
         st.regions = compensateRegions(colour, labels, pass).regions;
@@ -146,8 +116,10 @@ ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
     cv::Mat M(H, W, CV_32FC1);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
-            const Label l = merge.labels.at(x, y);
-            M.at<float>(y, x) = l == Label::Front ? 1.f : (l == Label::Profile ? 0.f : 0.5f);
+            // Seed 1 §3.4: the Gaussian layers are blended with the texel weights (front share
+            // w_f / (w_f + w_p)) instead of a binary region mask.
+            const float a = front.weight.at(x, y), b = profile.weight.at(x, y);
+            M.at<float>(y, x) = (a + b) > 0 ? a / (a + b) : 0.5f;
         }
     std::vector<cv::Mat> gf{F}, gp{P}, gm{M};
     for (int l = 1; l < levels; ++l) {
@@ -214,7 +186,7 @@ Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
                 const float n[3] = {-dx * inv, -dy * inv, inv};
                 std::uint8_t* o = &out.at(x, y, 0);
                 for (int c = 0; c < 3; ++c)
-                    o[c] = static_cast<std::uint8_t>(std::lround((n[c] + 1.f) * 0.5f * 255.f));
+                    o[c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
             }
     });
     return out;

@@ -79,6 +79,14 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
         t.weight = Plane(W, H, 0.f);
     }
     const int iw = view.width, ih = view.height;
+    const bool ortho = view.projection == core::Projection::Orthographic;
+    const Eigen::Matrix3f Rf = view.R.cast<float>();
+    const core::Vec3f tf = view.t.cast<float>();
+    const core::Vec3f dirOrtho = (-view.R.transpose().col(2)).cast<float>();
+    const core::Vec3f centre = view.centre().cast<float>();
+    const float sx = static_cast<float>(ortho ? view.scale : view.fx);
+    const float sy = static_cast<float>(ortho ? view.scale : view.fy);
+    const float ccx = static_cast<float>(view.cx), ccy = static_cast<float>(view.cy);
     auto depthAt = [&](int x, int y) {
         if (x < 0 || y < 0 || x >= iw || y >= ih) return std::numeric_limits<float>::infinity();
         return vb.depth[static_cast<std::size_t>(y) * iw + x];
@@ -88,18 +96,22 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
                 if (!surface.covered[i]) continue;
-                const Eigen::Vector3d P = surface.point[i].cast<double>();
-                const Eigen::Vector3d nrm = surface.normal[i].cast<double>();
-                const double w = nrm.dot(view.directionToCamera(P));
+                // Camera coordinates in float (the view's R, t; same maths as View::project).
+                const core::Vec3f& P = surface.point[i];
+                const core::Vec3f c = Rf * P + tf;
+                core::Vec3f toCam = ortho ? dirOrtho : core::Vec3f(centre - P);
+                if (!ortho) toCam.normalize();
+                const float w = surface.normal[i].dot(toCam);
                 if (w <= 0) continue;
-                const double depth = view.depth(P);
-                if (view.projection == core::Projection::Pinhole && depth <= 0) continue;
-                const Eigen::Vector2d px = view.project(P);
-                if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1)) continue;
+                const float depth = c.z();
+                if (!ortho && depth <= 0) continue;
+                const Eigen::Vector2f px = ortho ? Eigen::Vector2f(sx * c.x() + ccx, sy * c.y() + ccy)
+                                                 : Eigen::Vector2f(sx * c.x() / depth + ccx,
+                                                                   sy * c.y() / depth + ccy);
+                if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1))
+                    continue;
                 // Pixel footprint in mm at this depth.
-                const double pixelMm = view.projection == core::Projection::Orthographic
-                                           ? 1.0 / view.scale
-                                           : depth / view.fx;
+                const double pixelMm = ortho ? 1.0 / view.scale : depth / view.fx;
                 const int fx = static_cast<int>(std::floor(px.x())),
                           fy = static_cast<int>(std::floor(px.y()));
                 float zmin = std::numeric_limits<float>::infinity();
@@ -107,7 +119,7 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                     for (int dx = 0; dx <= 1; ++dx)
                         zmin = std::min(zmin, depthAt(fx + dx, fy + dy));
                 const double tol =
-                    options.depthToleranceMm + options.slopeTolerance * pixelMm / std::max(w, 0.05);
+                    options.depthToleranceMm + options.slopeTolerance * pixelMm / std::max(double(w), 0.05);
                 if (!(depth <= zmin + tol)) continue;
                 // Bilinear sample.
                 const int x0 = std::min(fx, iw - 2), y0i = std::min(fy, ih - 2);
@@ -123,7 +135,7 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                         const float bot = r1[c] + ax * (r1[3 + c] - r1[c]);
                         dst[c] = (top + ay * (bot - top)) * (1.f / 255.f);
                     }
-                    out[k].weight.at(x, y) = static_cast<float>(w);
+                    out[k].weight.at(x, y) = w;
                 }
             }
     });

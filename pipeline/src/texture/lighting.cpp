@@ -16,7 +16,8 @@ float grey(const ImageF& im, std::size_t i) {
 double ratioFromAmbient(const ViewTexture& flash, const ViewTexture& ambient,
                         const LightingOptions& o, std::size_t& samples) {
     double sw = 0, sr = 0, sww = 0, swr = 0, n = 0;
-    for (std::size_t i = 0; i < flash.weight.size(); ++i) {
+    // Every 3rd texel is plenty for two numbers.
+    for (std::size_t i = 0; i < flash.weight.size(); i += 3) {
         const float w = flash.weight.data[i];
         if (w < 0.1f) continue;
         const float a = grey(ambient.colour, i), f = grey(flash.colour, i);
@@ -65,11 +66,12 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     // Original front intensities (for the range-keeping scale).
     std::vector<float> before;
     before.reserve(N / 4);
-    for (std::size_t i = 0; i < N; ++i)
+    constexpr std::size_t kStride = 5;  // percentiles from a regular subsample
+    for (std::size_t i = 0; i < N; i += kStride)
         if (front.weight.data[i] > 0) before.push_back(grey(front.colour, i));
 
     // Remember n·v of the front for the keep-front relighting of the profile.
-    const Plane wf = front.weight;
+    const Plane& wf = front.weight;  // relighting changes colours only
     if (frontAmbient && profileAmbient) {
         est.fromAmbient = true;
         est.ratioFront = ratioFromAmbient(front, *frontAmbient, o, est.samples);
@@ -77,7 +79,7 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     } else {
         // c_f (w_p k + 1) = c_p (w_f k + 1)  =>  k (c_f w_p − c_p w_f) = c_p − c_f.
         double saa = 0, sab = 0;
-        for (std::size_t i = 0; i < N; ++i) {
+        for (std::size_t i = 0; i < N; i += 2) {
             const float a1 = front.weight.data[i], a2 = profile.weight.data[i];
             if (a1 < o.minWeight || a2 < o.minWeight) continue;
             const float cf = grey(front.colour, i), cp = grey(profile.colour, i);
@@ -97,7 +99,7 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     // least squares over the texels both see well.
     double num[3] = {0, 0, 0}, den[3] = {0, 0, 0};
     std::size_t overlap = 0;
-    for (std::size_t i = 0; i < N; ++i) {
+    for (std::size_t i = 0; i < N; i += 2) {
         if (front.weight.data[i] < o.minWeight || profile.weight.data[i] < o.minWeight) continue;
         ++overlap;
         for (int c = 0; c < 3; ++c) {
@@ -128,7 +130,7 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         // One common scale that keeps the front's intensity range (99th percentile).
         std::vector<float> after;
         after.reserve(before.size());
-        for (std::size_t i = 0; i < N; ++i)
+        for (std::size_t i = 0; i < N; i += kStride)
             if (front.weight.data[i] > 0) after.push_back(grey(front.colour, i));
         const float p0 = percentile(before, 0.99), p1 = percentile(after, 0.99);
         est.scale = (p1 > 1e-4f) ? p0 / p1 : 1.0;

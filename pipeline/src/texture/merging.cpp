@@ -103,15 +103,13 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     (void)surface;
     auto stripes = findStripes(front.weight, profile.weight, o);
     if (!stripes) return stripes.error();
-    Plane fm(front.weight.width, front.weight.height), pm = fm;
-    for (std::size_t i = 0; i < fm.size(); ++i) {
-        fm.data[i] = front.weight.data[i] > 0 ? 1.f : 0.f;
-        pm.data[i] = profile.weight.data[i] > 0 ? 1.f : 0.f;
-    }
     ImageF ff, pf;
     Plane fv, pv;
-    visualFilter(front.colour, fm, o.visualFilter, ff, fv, o.threads);
-    visualFilter(profile.colour, pm, o.visualFilter, pf, pv, o.threads);
+    for (const Stripe& s : *stripes) {  // ĉ is needed inside the stripes only
+        visualFilter(front.colour, front.weight, o.visualFilter, ff, fv, o.threads, s.sl, s.sr + 1);
+        visualFilter(profile.colour, profile.weight, o.visualFilter, pf, pv, o.threads, s.sl,
+                     s.sr + 1);
+    }
     MergingLines lines;
     lines.stripes = *stripes;
     for (int side = 0; side < 2; ++side) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -18,6 +19,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+double processCpuMs() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 // Texture column whose front projection is nearest to `pixel` (searched on every 2nd texel,
@@ -73,6 +79,7 @@ Result<TextureMethod> textureMethodFromString(const std::string& name) {
 
 Result<PreparedTexture> prepareTexture(const TextureInput& in, const TextureParams& p) {
     const auto t0 = Clock::now();
+    const double cpu0 = processCpuMs();
     if (!in.mesh) return makeError("InvalidArgument", "texture: no mesh given");
     if (!in.front.image) return makeError("InvalidArgument", "texture: no front image given");
     if (in.profiles.empty() || in.profiles.size() > 2)
@@ -166,12 +173,14 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
         if (a >= 0 && b >= 0) out.seed2Joints = std::array<int, 2>{std::min(a, b), std::max(a, b)};
     }
     out.timings.total = msSince(t0);
+    out.timings.cpu = processCpuMs() - cpu0;
     return out;
 }
 
 Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod method,
                                     const TextureParams& p, const core::Image8* groundTruth) {
     const auto t0 = Clock::now();
+    const double cpu0 = processCpuMs();
     TextureResult r;
     r.method = method;
     r.timings = pr.timings;
@@ -185,17 +194,11 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
             r.colour = pr.merge.colour;
             r.labels = pr.merge.labels;
             if (method == TextureMethod::None) break;
-            Plane fm(W, H);
-            for (std::size_t i = 0; i < fm.size(); ++i)
-                fm.data[i] = pr.front.weight.data[i] > 0 ? 1.f : 0.f;
-            ImageF ff;
-            Plane fv;
-            visualFilter(pr.front.colour, fm, p.lines.visualFilter, ff, fv, p.threads);
             CompensationPass pass;
             pass.region = Label::Profile;
             pass.adjacent = {Label::Front};
-            pass.referenceFiltered = &ff;
-            pass.referenceValid = &fv;
+            pass.reference = &pr.front.colour;
+            pass.referenceMask = &pr.front.weight;
             pass.visualFilter = p.lines.visualFilter;
             pass.method = method == TextureMethod::Compensate ? CompensationMethod::Compensate
                                                               : CompensationMethod::Poisson;
@@ -239,6 +242,7 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     r.normalMap = normalMap(r.colour, p.normalHeightScale, p.threads);
     r.timings.normal = msSince(t);
     r.timings.total = pr.timings.total + msSince(t0);
+    r.timings.cpu = pr.timings.cpu + processCpuMs() - cpu0;
 
     t = Clock::now();
     r.metrics.coveredTexels = pr.surface.coveredCount;

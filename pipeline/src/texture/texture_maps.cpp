@@ -4,6 +4,8 @@
 #include <cmath>
 #include <thread>
 
+#include <opencv2/imgproc.hpp>
+
 #include "headbooth/pipeline/texture/filters.h"
 
 namespace headbooth::pipeline::texture {
@@ -42,33 +44,52 @@ ImageF toImageF(const Image8& image) {
 }
 
 void visualFilter(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
-                  ImageF& filtered, Plane& valid, int threads) {
+                  ImageF& filtered, Plane& valid, int threads, int x0, int x1) {
+    (void)threads;
     const int W = colour.width, H = colour.height, C = colour.channels;
-    filtered = ImageF(W, H, C);
-    valid = Plane(W, H, 0.f);
-    parallelRows(H, threads, [&](int y0, int y1) {
-        for (int y = y0; y < y1; ++y)
-            for (int x = 0; x < W; ++x) {
-                if (mask.at(x, y) <= 0) continue;
-                float acc[4] = {0, 0, 0, 0};
-                float wsum = 0;
-                for (int j = -1; j <= 1; ++j) {
-                    const int yy = y + j;
-                    if (yy < 0 || yy >= H) continue;
-                    for (int i = -1; i <= 1; ++i) {
-                        const int xx = x + i;
-                        if (xx < 0 || xx >= W || mask.at(xx, yy) <= 0) continue;
-                        const float k = v[(j + 1) * 3 + (i + 1)];
-                        wsum += k;
-                        const float* p = &colour.at(xx, yy, 0);
-                        for (int c = 0; c < C && c < 4; ++c) acc[c] += k * p[c];
-                    }
-                }
-                if (wsum <= 0) continue;
-                for (int c = 0; c < C && c < 4; ++c) filtered.at(x, y, c) = acc[c] / wsum;
-                valid.at(x, y) = 1.f;
-            }
-    });
+    const int xb = std::max(0, x0), xe = x1 < 0 ? W : std::min(W, x1);
+    // Reuse the outputs when they already have the right size (several column ranges).
+    if (filtered.width != W || filtered.height != H || filtered.channels != C)
+        filtered = ImageF(W, H, C);
+    if (valid.width != W || valid.height != H) valid = Plane(W, H, 0.f);
+    if (xe <= xb || C != 3) return;
+    // Normalised convolution with OpenCV's vectorised filter2D on the column range plus a
+    // one-texel apron: ĉ = Σ v·c·m / Σ v·m.
+    const int ab = std::max(0, xb - 1), ae = std::min(W, xe + 1), aw = ae - ab;
+    cv::Mat cm(H, aw, CV_32FC3), m(H, aw, CV_32FC1);
+    for (int y = 0; y < H; ++y) {
+        float* pc = cm.ptr<float>(y);
+        float* pm = m.ptr<float>(y);
+        for (int x = 0; x < aw; ++x) {
+            const float k = mask.at(ab + x, y) > 0 ? 1.f : 0.f;
+            pm[x] = k;
+            const float* src = &colour.at(ab + x, y, 0);
+            pc[3 * x] = src[0] * k;
+            pc[3 * x + 1] = src[1] * k;
+            pc[3 * x + 2] = src[2] * k;
+        }
+    }
+    cv::Mat kernel(3, 3, CV_32FC1);
+    for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i) kernel.at<float>(j, i) = v[j * 3 + i];
+    cv::Mat fc, fm;
+    cv::filter2D(cm, fc, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
+    cv::filter2D(m, fm, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
+    for (int y = 0; y < H; ++y) {
+        const float* pc = fc.ptr<float>(y);
+        const float* pm = fm.ptr<float>(y);
+        const float* pk = m.ptr<float>(y);
+        for (int x = xb; x < xe; ++x) {
+            const int ax = x - ab;
+            if (pk[ax] <= 0 || pm[ax] <= 1e-6f) continue;
+            const float inv = 1.f / pm[ax];
+            float* dst = &filtered.at(x, y, 0);
+            dst[0] = pc[3 * ax] * inv;
+            dst[1] = pc[3 * ax + 1] * inv;
+            dst[2] = pc[3 * ax + 2] * inv;
+            valid.at(x, y) = 1.f;
+        }
+    }
 }
 
 }  // namespace headbooth::pipeline::texture

@@ -77,10 +77,11 @@ struct CompensationStats {
 /// Input of one compensation pass over a label map.
 struct CompensationPass {
     Label region = Label::Profile;  ///< texels to change (each 4-connected component is one T)
-    /// Reference colours after the 3×3 visual filter (ĉ of the texels the region must match) and
-    /// their validity (> 0 where the filtered reference is defined).
-    const ImageF* referenceFiltered = nullptr;
-    const Plane* referenceValid = nullptr;
+    /// Colours the region must match at its boundary (the front texture for the merge, the known
+    /// texels for blank filling) and where they are valid (> 0). ĉ_ref at a boundary texel is
+    /// their visual filter over the valid 3×3 neighbours.
+    const ImageF* reference = nullptr;
+    const Plane* referenceMask = nullptr;
     /// A region texel is a boundary texel when a 4-neighbour carries one of these labels.
     std::vector<Label> adjacent = {Label::Front};
     std::array<float, 9> visualFilter{};  ///< v_ij of §3.2, row-major 3×3
@@ -88,9 +89,9 @@ struct CompensationPass {
     int threads = 0;
 };
 
-/// Applies one pass in place: `texture` holds the merged colours, the region's own colours are
-/// filtered with the visual filter (over region texels only) to get ĉ_src, d_k = ĉ_ref − ĉ_src at
-/// the boundary texels, and the region is corrected by the selected method.
+/// Applies one pass in place: `texture` holds the merged colours; at each boundary texel
+/// d_k = ĉ_ref − ĉ_src, with ĉ_src the visual filter of the region's own colours (over region
+/// texels only); the region is then corrected by the selected method.
 CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                                     const CompensationPass& pass);
 

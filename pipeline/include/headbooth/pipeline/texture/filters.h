@@ -15,7 +15,32 @@ inline constexpr std::array<float, 9> kDefaultVisualFilter = {
 /// ĉ_st = Σ v_ij c_(s+i)(t+j) of seed 1 §3.2, over the texels where `mask` > 0 only: the sum is
 /// normalised by the kernel weight of the valid neighbours, so texels next to missing data are
 /// not darkened. `valid` is 1 where at least one neighbour was valid (and the centre is valid).
+/// Only columns [x0, x1) are computed (x1 < 0: to the right edge); others stay 0 / invalid, or
+/// keep what `filtered`/`valid` held if they already had the right size.
 void visualFilter(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
-                  ImageF& filtered, Plane& valid, int threads = 0);
+                  ImageF& filtered, Plane& valid, int threads = 0, int x0 = 0, int x1 = -1);
+
+/// ĉ at one texel over the neighbours for which valid(x, y) holds (the centre need not be
+/// valid); false when no neighbour is. Used where ĉ is needed at a few texels only (boundaries).
+template <typename Valid>
+bool visualFilterAt(const ImageF& colour, Valid&& valid, const std::array<float, 9>& v, int x,
+                    int y, float out[3]) {
+    float acc[3] = {0, 0, 0}, ws = 0;
+    for (int j = -1; j <= 1; ++j) {
+        const int yy = y + j;
+        if (yy < 0 || yy >= colour.height) continue;
+        for (int i = -1; i <= 1; ++i) {
+            const int xx = x + i;
+            if (xx < 0 || xx >= colour.width || !valid(xx, yy)) continue;
+            const float k = v[(j + 1) * 3 + (i + 1)];
+            ws += k;
+            const float* p = &colour.at(xx, yy, 0);
+            for (int c = 0; c < 3; ++c) acc[c] += k * p[c];
+        }
+    }
+    if (ws <= 0) return false;
+    for (int c = 0; c < 3; ++c) out[c] = acc[c] / ws;
+    return true;
+}
 
 }  // namespace headbooth::pipeline::texture

@@ -160,8 +160,10 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
 
 // ---------------------------------------------------------------- 5b. multiband alternative (§3.4)
 
-/// Burt–Adelson multiresolution spline (Laplacian pyramids blended by the Gaussian pyramid of the
-/// merge's front mask), seed 1 §3.4 last paragraph. Texels a source does not see take the other
+/// Burt–Adelson multiresolution spline, seed 1 §3.4 last paragraph: Laplacian pyramids of the
+/// two textures blended level by level with the Gaussian pyramid of the texel weights' front
+/// share w_f / (w_f + w_p) ("using our weights rather than" a region mask). `merge` supplies the
+/// blank and outside texels, which keep the merged values. Texels a source does not see take the other
 /// source's data before decomposition so that missing data does not bleed in.
 ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
                       const MergeResult& merge, int levels = 6);

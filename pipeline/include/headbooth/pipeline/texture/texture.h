@@ -77,10 +77,11 @@ struct TextureInput {
     std::optional<std::array<Eigen::Vector2d, 2>> frontEyeCorners;
 };
 
-/// Milliseconds per step.
+/// Wall-clock milliseconds per step; `cpu` is the process CPU time (all threads) of the stage
+/// (steps 1–7, metrics excluded), which stays meaningful on a shared, loaded machine.
 struct TextureTimings {
     double surface = 0, mapping = 0, lighting = 0, lines = 0, merge = 0, compensation = 0,
-           blank = 0, normal = 0, metrics = 0, total = 0;
+           blank = 0, normal = 0, metrics = 0, total = 0, cpu = 0;
 };
 
 /// Steps 1–4, shared by every method of one run.

@@ -44,17 +44,20 @@ const Problem& problem() {
 
 void BM_CompensationFast2048(benchmark::State& state) {
     const Problem& p = problem();
+    const int threads = static_cast<int>(state.range(0));
     for (auto _ : state) {
-        auto r = inverseSquareFast(p.targets, p.sources, {16, 2});
+        auto r = inverseSquareFast(p.targets, p.sources, {16, threads});
         benchmark::DoNotOptimize(r.data());
     }
     state.counters["targets"] = double(p.targets.size());
     state.counters["boundary"] = double(p.sources.size());
 }
-BENCHMARK(BM_CompensationFast2048)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Arg = threads. With 1 thread the CPU column is the whole cost, comparable with the brute force
+// (also single-threaded) even on a loaded machine.
+BENCHMARK(BM_CompensationFast2048)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The naive formula on every 64th target row of the same region (1/64 of the work), reported
-// ×64 in the "full_ms" counter so that the speed-up can be read off directly.
+// The naive formula (single thread) on every 64th target row of the same region: 1/64 of the
+// work; multiply its time by 1/fraction for the full region.
 void BM_CompensationBruteForce2048(benchmark::State& state) {
     const Problem& p = problem();
     std::vector<TexelPoint> sub;

@@ -80,6 +80,7 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
     }
     const int iw = view.width, ih = view.height;
     const bool ortho = view.projection == core::Projection::Orthographic;
+    const int stride = std::max(1, options.stride);
     const Eigen::Matrix3f Rf = view.R.cast<float>();
     const core::Vec3f tf = view.t.cast<float>();
     const core::Vec3f dirOrtho = (-view.R.transpose().col(2)).cast<float>();
@@ -96,6 +97,7 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
                 if (!surface.covered[i]) continue;
+                if (stride > 1 && (x + y) % stride != 0) continue;
                 // Camera coordinates in float (the view's R, t; same maths as View::project).
                 const core::Vec3f& P = surface.point[i];
                 const core::Vec3f c = Rf * P + tf;
@@ -105,11 +107,10 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                 if (w <= 0) continue;
                 const float depth = c.z();
                 if (!ortho && depth <= 0) continue;
-                const Eigen::Vector2f px = ortho ? Eigen::Vector2f(sx * c.x() + ccx, sy * c.y() + ccy)
-                                                 : Eigen::Vector2f(sx * c.x() / depth + ccx,
-                                                                   sy * c.y() / depth + ccy);
-                if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1))
-                    continue;
+                const Eigen::Vector2f px =
+                    ortho ? Eigen::Vector2f(sx * c.x() + ccx, sy * c.y() + ccy)
+                          : Eigen::Vector2f(sx * c.x() / depth + ccx, sy * c.y() / depth + ccy);
+                if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1)) continue;
                 // Pixel footprint in mm at this depth.
                 const double pixelMm = ortho ? 1.0 / view.scale : depth / view.fx;
                 const int fx = static_cast<int>(std::floor(px.x())),
@@ -118,8 +119,8 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                 for (int dy = 0; dy <= 1; ++dy)
                     for (int dx = 0; dx <= 1; ++dx)
                         zmin = std::min(zmin, depthAt(fx + dx, fy + dy));
-                const double tol =
-                    options.depthToleranceMm + options.slopeTolerance * pixelMm / std::max(double(w), 0.05);
+                const double tol = options.depthToleranceMm +
+                                   options.slopeTolerance * pixelMm / std::max(double(w), 0.05);
                 if (!(depth <= zmin + tol)) continue;
                 // Bilinear sample.
                 const int x0 = std::min(fx, iw - 2), y0i = std::min(fy, ih - 2);

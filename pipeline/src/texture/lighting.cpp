@@ -19,7 +19,7 @@ double ratioFromAmbient(const ViewTexture& flash, const ViewTexture& ambient,
     // Every 3rd texel is plenty for two numbers.
     for (std::size_t i = 0; i < flash.weight.size(); i += 3) {
         const float w = flash.weight.data[i];
-        if (w < 0.1f) continue;
+        if (w < 0.1f || ambient.weight.data[i] <= 0) continue;
         const float a = grey(ambient.colour, i), f = grey(flash.colour, i);
         if (a < o.minIntensity * 0.5f || f < o.minIntensity || f > 0.98f) continue;
         const double r = f / a;

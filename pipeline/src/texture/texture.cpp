@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <limits>
 
 #include <opencv2/imgproc.hpp>
@@ -77,6 +77,33 @@ Result<TextureMethod> textureMethodFromString(const std::string& name) {
                          "' is unknown (compensate, multiband, poisson, none, seed2, weighted)");
 }
 
+TextureParams paramsFromConfig(const config::PipelineTextureConfig& c) {
+    TextureParams p;
+    p.width = p.height = c.size;
+    switch (c.method) {
+        case config::TextureMethod::Compensate:
+            p.method = TextureMethod::Compensate;
+            break;
+        case config::TextureMethod::Multiband:
+            p.method = TextureMethod::Multiband;
+            break;
+        case config::TextureMethod::Poisson:
+            p.method = TextureMethod::Poisson;
+            break;
+        case config::TextureMethod::None:
+            p.method = TextureMethod::None;
+            break;
+    }
+    p.lines.lambda = static_cast<float>(c.lambda);
+    p.lines.blankPenalty = static_cast<float>(c.k);
+    p.lighting.enabled = c.lightingCorrection;
+    p.merge.levelOfDetail = c.lodRegions;
+    p.blank.defaultColour = {c.blankColor.r / 255.f, c.blankColor.g / 255.f,
+                             c.blankColor.b / 255.f};
+    p.normalHeightScale = static_cast<float>(c.normalMapStrength);
+    return p;
+}
+
 Result<PreparedTexture> prepareTexture(const TextureInput& in, const TextureParams& p) {
     const auto t0 = Clock::now();
     const double cpu0 = processCpuMs();
@@ -111,9 +138,15 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     InverseMappingOptions mo = p.mapping;
     mo.threads = p.threads;
     auto mapView = [&](const TextureViewInput& v) -> Result<std::vector<ViewTexture>> {
-        std::vector<const core::Image8*> ims{v.image};
-        if (ambient) ims.push_back(v.ambient);
-        return inverseMap(*mesh, out.surface, v.view, ims, mo);
+        auto flash = inverseMap(*mesh, out.surface, v.view, {v.image}, mo);
+        if (!flash || !ambient) return flash;
+        // Ambient frames only feed the lighting estimate: every 3rd texel, no mirroring.
+        InverseMappingOptions sparse = mo;
+        sparse.stride = 3;
+        auto amb = inverseMap(*mesh, out.surface, v.view, {v.ambient}, sparse);
+        if (!amb) return amb.error();
+        flash->push_back(std::move((*amb)[0]));
+        return flash;
     };
     auto front = mapView(in.front);
     if (!front) return front.error();
@@ -129,12 +162,8 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     if (ambient) frontAmb = std::move((*front)[1]);
     if (profiles.size() == 1) {
         out.profile = std::move(profiles[0][0]);
-        if (ambient) {
-            profAmb = std::move(profiles[0][1]);
-            mirrorFill(out.profile, {&profAmb});
-        } else {
-            mirrorFill(out.profile);
-        }
+        if (ambient) profAmb = std::move(profiles[0][1]);
+        mirrorFill(out.profile);
         out.profileDirect.assign(directWeight.size(), 0);
         for (std::size_t i = 0; i < directWeight.size(); ++i)
             out.profileDirect[i] =

@@ -39,6 +39,9 @@ struct InverseMappingOptions {
     /// footprints divided by n·v (grazing surfaces change depth quickly within a pixel).
     double depthToleranceMm = 0.5;
     double slopeTolerance = 1.5;
+    /// Sample only texels with (x + y) % stride == 0 (others get weight 0). Used for the
+    /// ambient frames, which only feed the two-number lighting estimate.
+    int stride = 1;
     int threads = 0;
 };
 
@@ -83,7 +86,9 @@ struct LightingEstimate {
 /// ambient frames, I_d/I_a is the least-squares solution over texels well seen in both views
 /// (shared by both images, as in the paper). With ambient textures (same sampling), each view's
 /// I_d/I_a is fitted from flash/ambient = (I_d/I_a)(n·v) + 1, and the profile's remaining scale
-/// is matched to the front over the overlap. Colours are changed in place.
+/// is matched to the front over the overlap. The ambient textures are read where their weight is
+/// > 0 (they may be sparse, see InverseMappingOptions::stride, and need not be mirrored); colours
+/// of `front` and `profile` are changed in place.
 LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
                                  const ViewTexture* frontAmbient, const ViewTexture* profileAmbient,
                                  const LightingOptions& options);
@@ -163,8 +168,8 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
 /// Burt–Adelson multiresolution spline, seed 1 §3.4 last paragraph: Laplacian pyramids of the
 /// two textures blended level by level with the Gaussian pyramid of the texel weights' front
 /// share w_f / (w_f + w_p) ("using our weights rather than" a region mask). `merge` supplies the
-/// blank and outside texels, which keep the merged values. Texels a source does not see take the other
-/// source's data before decomposition so that missing data does not bleed in.
+/// blank and outside texels, which keep the merged values. Texels a source does not see take the
+/// other source's data before decomposition so that missing data does not bleed in.
 ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
                       const MergeResult& merge, int levels = 6);
 

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "headbooth/config/pipeline_texture.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/mesh.h"
 #include "headbooth/pipeline/core/view.h"
@@ -58,6 +59,11 @@ struct TextureParams {
     bool debugImages = true;          ///< produce the debug images (weights, lines, regions)
     int threads = 0;                  ///< 0: hardware concurrency
 };
+
+/// The stage parameters from the `[pipeline.texture]` config section (size, method, λ, K,
+/// lighting and LOD switches, blank colour, normal-map strength); everything else keeps the
+/// TextureParams defaults.
+TextureParams paramsFromConfig(const config::PipelineTextureConfig& c);
 
 /// One camera's input. `ambient` is its no-flash frame, if the capture kept one.
 struct TextureViewInput {

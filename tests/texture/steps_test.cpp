@@ -1,0 +1,252 @@
+// Unit tests of the individual texture steps on small synthetic arrays.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "headbooth/pipeline/texture/filters.h"
+#include "headbooth/pipeline/texture/metrics.h"
+#include "headbooth/pipeline/texture/steps.h"
+
+using namespace headbooth::pipeline::texture;
+
+TEST(VisualFilter, NormalisesOverValidNeighbours) {
+    ImageF c(5, 5, 3, 0.f);
+    Plane m(5, 5, 1.f);
+    for (int y = 0; y < 5; ++y)
+        for (int x = 0; x < 5; ++x)
+            for (int k = 0; k < 3; ++k) c.at(x, y, k) = x < 2 ? 1.f : 0.5f;
+    for (int y = 0; y < 5; ++y) m.at(2, y) = 0.f;  // column 2 missing
+    ImageF f;
+    Plane v;
+    visualFilter(c, m, kDefaultVisualFilter, f, v);
+    EXPECT_EQ(v.at(2, 2), 0.f);              // invalid centre stays invalid
+    EXPECT_NEAR(f.at(1, 2, 0), 1.f, 1e-6);   // only valid (=1) neighbours on its left side
+    EXPECT_NEAR(f.at(3, 2, 0), 0.5f, 1e-6);  // not darkened by the gap
+    EXPECT_NEAR(f.at(0, 0, 0), 1.f, 1e-6);   // borders normalised too
+    float at[3];
+    EXPECT_TRUE(visualFilterAt(
+        c, [&](int x, int y) { return m.at(x, y) > 0; }, kDefaultVisualFilter, 2, 2, at));
+    EXPECT_NEAR(at[0], 0.75f, 1e-6);  // centre excluded, left (1) and right (0.5) equally
+}
+
+TEST(MergingLines, MinimumPathIsEightConnectedAndOptimal) {
+    // Cheap diagonal valley from (0, 0) to (5, 5), then straight down.
+    Plane p(8, 10, 5.f);
+    for (int y = 0; y < 10; ++y) p.at(std::min(y, 5), y) = 0.f;
+    const auto path = minimumPath(p);
+    for (int y = 0; y < 10; ++y) EXPECT_EQ(path[y], std::min(y, 5)) << y;
+    for (int y = 1; y < 10; ++y) EXPECT_LE(std::abs(path[y] - path[y - 1]), 1);
+}
+
+TEST(MergingLines, PenaltyMatchesFormula) {
+    // One row, stripe of 4 texels; w_p = [0.9, 0.6, 0, 0.2], w_f = [0.1, 0.5, 0.8, 1].
+    Plane wf(4, 1), wp(4, 1);
+    const float a[4] = {0.9f, 0.6f, 0.f, 0.2f}, b[4] = {0.1f, 0.5f, 0.8f, 1.f};
+    ImageF cf(4, 1, 3, 0.5f), cp(4, 1, 3, 0.5f);
+    for (int i = 0; i < 4; ++i) wp.at(i, 0) = a[i], wf.at(i, 0) = b[i];
+    cp.at(1, 0, 0) = cp.at(1, 0, 1) = cp.at(1, 0, 2) = 0.5f + 6.f / 255.f;  // |d| = 6 at s = 1
+    MergingLineOptions o;
+    const Plane pen = mergingPenalty(cf, cp, wf, wp, {0, 3}, true, o);
+    // s = 1: λ(sr−sl)|d| = 0.05·3·6 = 0.9; profile on 0..1: (1−0.9)+(1−0.6); front on 2..3:
+    // (1−0.8)+(1−1).
+    EXPECT_NEAR(pen.at(1, 0), 0.9 + 0.1 + 0.4 + 0.2 + 0.0, 1e-4);
+    // s = 2: profile blank at 2 costs K = 10.
+    EXPECT_NEAR(pen.at(2, 0), 0.1 + 0.4 + 10 + 0.0, 1e-4);
+    // Right stripe: front on sl..s−1, profile on s..sr.
+    const Plane penR = mergingPenalty(cf, cp, wf, wp, {0, 3}, false, o);
+    EXPECT_NEAR(penR.at(3, 0), (1 - 0.1) + (1 - 0.5) + (1 - 0.8) + (1 - 0.2), 1e-4);
+}
+
+TEST(MergingLines, StripesComeFromTheWeights) {
+    const int W = 64, H = 20;
+    Plane wf(W, H), wp(W, H);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const float u = (x + 0.5f) / W;
+            wf.at(x, y) = std::max(0.f, std::cos((u - 0.5f) * 6.2832f));
+            wp.at(x, y) = std::abs(std::sin((u - 0.5f) * 6.2832f));
+        }
+    auto s = findStripes(wf, wp, MergingLineOptions{});
+    ASSERT_TRUE(s.ok());
+    // Overlap where both ≥ 0.05: |u − 0.5| in (0.008, 0.242).
+    EXPECT_NEAR((*s)[0].sl, 16, 1);
+    EXPECT_NEAR((*s)[0].sr, 31, 1);
+    EXPECT_NEAR((*s)[1].sl, 32, 1);
+    EXPECT_NEAR((*s)[1].sr, 47, 1);
+    Plane none(W, H, 0.f);
+    EXPECT_EQ(findStripes(wf, none, MergingLineOptions{}).error().code, "NoOverlap");
+}
+
+TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
+    const int W = 40, H = 30;
+    TexelSurface s;
+    s.width = W, s.height = H;
+    s.covered.assign(W * H, 1);
+    ViewTexture f{ImageF(W, H, 3, 0.2f), Plane(W, H, 0.8f)},
+        p{ImageF(W, H, 3, 0.7f), Plane(W, H, 0.5f)};
+    for (int y = 10; y < 20; ++y)
+        for (int x = 18; x < 24; ++x) p.weight.at(x, y) = 0.9f;  // "side of the nose"
+    p.weight.at(30, 5) = 0.95f;  // a speck smaller than minLodRegion
+    MergingLines lines;
+    lines.left.assign(H, 8);
+    lines.right.assign(H, 32);
+    const MergeResult m = mergeTextures(f, p, s, lines, MergeOptions{});
+    EXPECT_EQ(m.lodRegions, 0);  // 60 texels < 64
+    MergeOptions small;
+    small.minLodRegion = 10;
+    const MergeResult m2 = mergeTextures(f, p, s, lines, small);
+    EXPECT_EQ(m2.lodRegions, 1);
+    EXPECT_EQ(m2.lodTexels, 60u);
+    EXPECT_EQ(m2.labels.at(20, 15), Label::Profile);
+    EXPECT_EQ(m2.labels.at(30, 5), Label::Front);
+    EXPECT_EQ(m2.labels.at(8, 0), Label::Profile);  // on the left line: profile
+    EXPECT_EQ(m2.labels.at(9, 0), Label::Front);
+    EXPECT_EQ(m2.labels.at(32, 0), Label::Profile);  // on the right line: profile
+    EXPECT_FLOAT_EQ(m2.colour.at(20, 15, 0), 0.7f);
+    EXPECT_FLOAT_EQ(m2.colour.at(12, 15, 0), 0.2f);
+}
+
+TEST(Mirror, FillsTheUnseenSideFromTheMirroredTexel) {
+    ViewTexture p{ImageF(8, 2, 3, 0.f), Plane(8, 2, 0.f)};
+    p.weight.at(6, 0) = 0.7f;  // mirror of column 1
+    p.colour.at(6, 0, 0) = 0.4f;
+    p.weight.at(2, 1) = 0.3f;  // seen on both sides: the better one wins on both
+    p.weight.at(5, 1) = 0.6f;
+    p.colour.at(5, 1, 1) = 0.9f;
+    mirrorFill(p);
+    EXPECT_FLOAT_EQ(p.weight.at(1, 0), 0.7f);
+    EXPECT_FLOAT_EQ(p.colour.at(1, 0, 0), 0.4f);
+    EXPECT_FLOAT_EQ(p.weight.at(2, 1), 0.6f);
+    EXPECT_FLOAT_EQ(p.colour.at(2, 1, 1), 0.9f);
+    EXPECT_FLOAT_EQ(p.weight.at(0, 0), 0.f);
+}
+
+TEST(Lighting, RecoversConsistentIntensityWithoutAmbient) {
+    // Albedo a; front c_f = a(w_f k + 1), profile c_p = a(w_p k + 1), with k = I_d/I_a = 2.
+    const int W = 50, H = 40;
+    ViewTexture f{ImageF(W, H, 3), Plane(W, H)}, p{ImageF(W, H, 3), Plane(W, H)};
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const float a = 0.2f + 0.3f * ((x * 7 + y * 3) % 11) / 10.f;
+            const float wf = 0.4f + 0.5f * x / W, wp = 0.9f - 0.5f * x / W;
+            f.weight.at(x, y) = wf;
+            p.weight.at(x, y) = wp;
+            for (int c = 0; c < 3; ++c) {
+                f.colour.at(x, y, c) = a * (wf * 2 + 1) / 3.f;
+                p.colour.at(x, y, c) = a * (wp * 2 + 1) / 3.f;
+            }
+        }
+    LightingOptions o;
+    const LightingEstimate e = correctLighting(f, p, nullptr, nullptr, o);
+    EXPECT_TRUE(e.applied);
+    EXPECT_NEAR(e.ratioFront, 2.0, 0.02);
+    for (int y = 0; y < H; y += 7)
+        for (int x = 0; x < W; x += 7)
+            EXPECT_NEAR(f.colour.at(x, y, 0), p.colour.at(x, y, 0), 2e-3);
+}
+
+TEST(Lighting, UsesAmbientFramesPerView) {
+    // Different flash/ambient ratios per view (front 1.5, profile 3); ambient frames = a·I_a.
+    const int W = 60, H = 40;
+    ViewTexture f{ImageF(W, H, 3), Plane(W, H)}, p = f, fa = f, pa = f;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const float a = 0.3f + 0.4f * ((x * 5 + y * 11) % 13) / 12.f;
+            const float wf = 0.3f + 0.6f * x / W, wp = 0.95f - 0.6f * x / W;
+            f.weight.at(x, y) = fa.weight.at(x, y) = wf;
+            p.weight.at(x, y) = pa.weight.at(x, y) = wp;
+            for (int c = 0; c < 3; ++c) {
+                fa.colour.at(x, y, c) = a * 0.25f;
+                f.colour.at(x, y, c) = a * 0.25f * (1.5f * wf + 1);
+                pa.colour.at(x, y, c) = a * 0.2f;
+                p.colour.at(x, y, c) = a * 0.2f * (3.f * wp + 1);
+            }
+        }
+    const LightingEstimate e = correctLighting(f, p, &fa, &pa, LightingOptions{});
+    EXPECT_TRUE(e.fromAmbient);
+    EXPECT_NEAR(e.ratioFront, 1.5, 0.02);
+    EXPECT_NEAR(e.ratioProfile, 3.0, 0.03);
+    for (int y = 0; y < H; y += 5)
+        for (int x = 0; x < W; x += 5)
+            EXPECT_NEAR(f.colour.at(x, y, 1), p.colour.at(x, y, 1), 3e-3);
+}
+
+TEST(BlankFill, TakesTheSurroundingColours) {
+    const int W = 30, H = 20;
+    ImageF c(W, H, 3);
+    LabelMap l(W, H, Label::Front);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            for (int k = 0; k < 3; ++k) c.at(x, y, k) = 0.2f + 0.02f * x;
+            if (x >= 10 && x < 20 && y >= 5 && y < 15) l.at(x, y) = Label::Blank;
+        }
+    l.at(0, 0) = Label::Outside;
+    BlankFillOptions o;
+    const BlankFillStats st = fillBlanks(c, l, o, kDefaultVisualFilter);
+    EXPECT_EQ(st.blankTexels, 100u);
+    EXPECT_EQ(st.regions, 1);
+    // Inside the hole the fill lies between the left (0.4) and right (0.6) edge colours and
+    // grows left to right.
+    for (int x = 11; x < 19; ++x) {
+        EXPECT_GT(c.at(x, 10, 0), 0.38f);
+        EXPECT_LT(c.at(x, 10, 0), 0.62f);
+        EXPECT_GE(c.at(x + 1, 10, 0), c.at(x, 10, 0) - 1e-5f);
+    }
+    EXPECT_NEAR(c.at(0, 0, 0), 0.2f, 0.03f);  // outside texel got a neighbour-like fill
+}
+
+TEST(NormalMap, FlatIsUpAndRampTilts) {
+    ImageF flat(8, 8, 3, 0.5f);
+    const auto n = normalMap(flat);
+    EXPECT_EQ(n.at(3, 3, 0), 128);
+    EXPECT_EQ(n.at(3, 3, 1), 128);
+    EXPECT_EQ(n.at(3, 3, 2), 255);
+    // Grey rises by 10/255 per texel in x: dx = 10·0.01 = 0.1, n = (−0.1, 0, 1)/|.|.
+    ImageF ramp(8, 8, 3);
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x)
+            for (int c = 0; c < 3; ++c) ramp.at(x, y, c) = x * 10.f / 255.f;
+    const auto r = normalMap(ramp);
+    const double nx = -0.1 / std::sqrt(1.01);
+    EXPECT_NEAR(r.at(3, 3, 0), (nx + 1) * 127.5, 1.0);
+    EXPECT_EQ(r.at(3, 3, 1), 128);
+}
+
+TEST(Metrics, SeamStepMeasuresSystematicSteps) {
+    const int W = 64, H = 64;
+    ImageF c(W, H, 3);
+    LabelMap l(W, H, Label::Front);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const float detail = ((x * 37 + y * 91) % 17 - 8) / 255.f;  // zero-mean-ish detail
+            for (int k = 0; k < 3; ++k) c.at(x, y, k) = 0.5f + detail + (x >= 32 ? 6 / 255.f : 0);
+            if (x >= 32) l.at(x, y) = Label::Profile;
+        }
+    const SeamStep s = seamStep(c, l);
+    EXPECT_EQ(s.pairs, std::size_t(H));
+    EXPECT_NEAR(s.step255, 6.0, 1.0);
+    for (int y = 0; y < H; ++y)
+        for (int x = 32; x < W; ++x)
+            for (int k = 0; k < 3; ++k) c.at(x, y, k) -= 6 / 255.f;
+    EXPECT_LT(seamStep(c, l).step255, 1.0);
+}
+
+TEST(Metrics, DetailRetentionAndGroundTruth) {
+    const int W = 32, H = 32;
+    ViewTexture f{ImageF(W, H, 3), Plane(W, H, 0.9f)}, p{ImageF(W, H, 3), Plane(W, H, 0.1f)};
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            for (int k = 0; k < 3; ++k) f.colour.at(x, y, k) = ((x + y) % 2) ? 0.6f : 0.4f;
+    LabelMap l(W, H, Label::Front);
+    EXPECT_NEAR(detailRetention(f.colour, l, f, p), 1.0, 1e-9);
+    ImageF half = f.colour;
+    for (auto& v : half.data) v = 0.5f + (v - 0.5f) * 0.5f;  // half the contrast
+    EXPECT_NEAR(detailRetention(half, l, f, p), 0.25, 1e-6);
+    // Ground truth at another exposure: the per-channel gain removes the scale.
+    ImageF truth = f.colour;
+    for (auto& v : truth.data) v *= 0.8f;
+    const auto g = compareToGroundTruth(f.colour, truth, l);
+    EXPECT_GT(g.psnr, 60.0);
+    EXPECT_NEAR(g.gain[0], 1.25, 1e-4);
+    EXPECT_NEAR(g.ssim, 1.0, 1e-4);
+}

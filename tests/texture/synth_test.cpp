@@ -1,0 +1,77 @@
+// The texture stage on synthetic people (pipeline/synth, the same scenes `headbooth fixtures
+// synth` writes) with their ground-truth mesh and cameras, at 1024² and 800×600 photographs to
+// stay quick. The full 10-seed table at 2048² is made with the CLI (docs/texture.md).
+#include <gtest/gtest.h>
+
+#include "headbooth/pipeline/synth/fixture.h"
+#include "headbooth/pipeline/synth/template_source.h"
+#include "headbooth/pipeline/texture/texture.h"
+
+using namespace headbooth::pipeline;
+using namespace headbooth::pipeline::texture;
+
+namespace {
+
+struct SynthResults {
+    TextureResult compensate, multiband, seed2, weighted;
+};
+
+SynthResults runSeed(std::uint64_t seed) {
+    static auto source = synth::builtinTemplateSource();
+    EXPECT_TRUE(source.ok());
+    synth::FixtureOptions o;
+    o.seed = seed;
+    o.width = 800;
+    o.height = 600;
+    o.textureSize = 1024;
+    const synth::Scene scene = synth::makeScene(*source, o);
+    std::vector<core::Image8> flash, ambient;
+    for (std::size_t v = 0; v < 2; ++v) {
+        const auto rendered = synth::renderView(scene, v);
+        flash.push_back(synth::exposeFrame(scene, v, rendered, synth::kFlashFrame));
+        ambient.push_back(synth::exposeFrame(scene, v, rendered, synth::kFlashFrame - 1));
+    }
+    TextureInput in;
+    in.mesh = &scene.mesh;
+    in.front = {scene.views[0].view, &flash[0], &ambient[0]};
+    in.profiles = {{scene.views[1].view, &flash[1], &ambient[1]}};
+    const auto lm = synth::frontLandmarks(*source, scene.mesh, scene.views[0].view);
+    in.frontEyeCorners = std::array<Eigen::Vector2d, 2>{lm[36], lm[45]};
+    TextureParams p;
+    p.width = p.height = 1024;
+    auto pr = prepareTexture(in, p);
+    EXPECT_TRUE(pr.ok()) << (pr.ok() ? "" : pr.error().message);
+    SynthResults r;
+    auto run = [&](TextureMethod m) {
+        auto res = finishTexture(*pr, m, p, &scene.texture);
+        EXPECT_TRUE(res.ok()) << (res.ok() ? "" : res.error().message);
+        const auto& mm = res->metrics;
+        std::printf("seed %llu %-10s seam %.2f  detail %.3f  blank %.4f  PSNR %.2f  SSIM %.3f\n",
+                    static_cast<unsigned long long>(seed), toString(m), mm.seam.step255,
+                    mm.detailRetention, mm.blankFraction, mm.groundTruth->psnr,
+                    mm.groundTruth->ssim);
+        return std::move(*res);
+    };
+    r.compensate = run(TextureMethod::Compensate);
+    r.multiband = run(TextureMethod::Multiband);
+    r.seed2 = run(TextureMethod::Seed2);
+    r.weighted = run(TextureMethod::Weighted);
+    return r;
+}
+
+}  // namespace
+
+TEST(TextureOnSynth, CompensateBeatsBaselinesOnTwoSeeds) {
+    for (std::uint64_t seed : {1u, 2u}) {
+        const SynthResults r = runSeed(seed);
+        const auto& c = r.compensate.metrics;
+        EXPECT_LE(c.seam.step255, 2.0) << seed;
+        EXPECT_GE(c.detailRetention, 0.95) << seed;
+        EXPECT_GE(c.groundTruth->psnr, 30.0) << seed;
+        EXPECT_LT(c.seam.step255, r.seed2.metrics.seam.step255) << seed;
+        EXPECT_LT(c.seam.step255, r.weighted.metrics.seam.step255) << seed;
+        EXPECT_GT(c.detailRetention, r.seed2.metrics.detailRetention) << seed;
+        EXPECT_GT(c.detailRetention, r.weighted.metrics.detailRetention) << seed;
+        EXPECT_GT(c.detailRetention, r.multiband.metrics.detailRetention) << seed;
+    }
+}

@@ -241,7 +241,7 @@ TEST(Metrics, DetailRetentionAndGroundTruth) {
     EXPECT_NEAR(detailRetention(f.colour, l, f, p), 1.0, 1e-9);
     ImageF half = f.colour;
     for (auto& v : half.data) v = 0.5f + (v - 0.5f) * 0.5f;  // half the contrast
-    EXPECT_NEAR(detailRetention(half, l, f, p), 0.25, 1e-6);
+    EXPECT_NEAR(detailRetention(half, l, f, p), 0.5, 1e-6);
     // Ground truth at another exposure: the per-channel gain removes the scale.
     ImageF truth = f.colour;
     for (auto& v : truth.data) v *= 0.8f;

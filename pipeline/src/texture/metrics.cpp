@@ -87,7 +87,7 @@ double detailRetention(const ImageF& result, const LabelMap& labels, const ViewT
                     }
                 const double hr = result.at(x, y, c) - mr / 9.0;
                 const double hb = best.colour.at(x, y, c) - mb / 9.0;
-                eRes += hr * hr;
+                eRes += hr * hb;  // the part of the result's detail that is the best view's
                 eBest += hb * hb;
             }
         }

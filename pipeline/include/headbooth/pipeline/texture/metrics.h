@@ -19,9 +19,11 @@ struct SeamStep {
 };
 SeamStep seamStep(const ImageF& colour, const LabelMap& labels);
 
-/// Detail retention: Σ|h(result)|² / Σ|h(best view)|² with h = c − mean3×3(c) (high pass), where
+/// Detail retention: Σ h(result)·h(best) / Σ h(best)² with h = c − mean3×3(c) (high pass), where
 /// the best view is the one with the larger weight per texel; over texels whose 3×3 window is
-/// seen (labels Front/Profile) and lies where the best view has data.
+/// seen (labels Front/Profile) and lies where the best view has data. The projection onto the
+/// best view's detail (rather than an energy ratio) counts only detail that belongs there: blur
+/// lowers it, while seams or another view's noise do not raise it. 1 = all detail kept.
 double detailRetention(const ImageF& result, const LabelMap& labels, const ViewTexture& front,
                        const ViewTexture& profile);
 

@@ -1,5 +1,6 @@
 // Seed 1 §3.5: lighting correction with a Lambertian flash-at-camera + ambient model.
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "headbooth/pipeline/texture/steps.h"
@@ -12,39 +13,43 @@ float grey(const ImageF& im, std::size_t i) {
     return 0.299f * im.data[i * 3] + 0.587f * im.data[i * 3 + 1] + 0.114f * im.data[i * 3 + 2];
 }
 
-// Fits flash/ambient = α·w + β over texels seen in the view; returns I_d/I_a = α/β (≥ 0).
-double ratioFromAmbient(const ViewTexture& flash, const ViewTexture& ambient,
-                        const LightingOptions& o, std::size_t& samples) {
-    double sw = 0, sr = 0, sww = 0, swr = 0, n = 0;
-    // Every 3rd texel is plenty for two numbers.
-    for (std::size_t i = 0; i < flash.weight.size(); i += 3) {
-        const float w = flash.weight.data[i];
-        if (w < 0.1f || ambient.weight.data[i] <= 0) continue;
-        const float a = grey(ambient.colour, i), f = grey(flash.colour, i);
-        if (a < o.minIntensity * 0.5f || f < o.minIntensity || f > 0.98f) continue;
-        const double r = f / a;
-        sw += w;
-        sr += r;
-        sww += double(w) * w;
-        swr += w * r;
-        n += 1;
+// Fits flash/ambient = α·w + β per colour channel over texels seen in the view (flash and
+// ambient light may differ in colour); returns I_d/I_a = α/β (≥ 0) per channel.
+std::array<double, 3> ratioFromAmbient(const ViewTexture& flash, const ViewTexture& ambient,
+                                       const LightingOptions& o, std::size_t& samples) {
+    std::array<double, 3> k{0, 0, 0};
+    for (int c = 0; c < 3; ++c) {
+        double sw = 0, sr = 0, sww = 0, swr = 0, n = 0;
+        // Every 3rd texel is plenty for two numbers.
+        for (std::size_t i = 0; i < flash.weight.size(); i += 3) {
+            const float w = flash.weight.data[i];
+            if (w < 0.1f || ambient.weight.data[i] <= 0) continue;
+            const float a = ambient.colour.data[i * 3 + c], f = flash.colour.data[i * 3 + c];
+            if (a < o.minIntensity * 0.5f || f < o.minIntensity || f > 0.98f) continue;
+            const double r = f / a;
+            sw += w;
+            sr += r;
+            sww += double(w) * w;
+            swr += w * r;
+            n += 1;
+        }
+        if (c == 0) samples += static_cast<std::size_t>(n);
+        if (n < 100) continue;
+        const double det = n * sww - sw * sw;
+        if (std::abs(det) < 1e-12) continue;
+        const double alpha = (n * swr - sw * sr) / det;
+        const double beta = (sr - alpha * sw) / n;
+        if (beta > 0) k[c] = std::max(0.0, alpha / beta);
     }
-    samples += static_cast<std::size_t>(n);
-    if (n < 100) return 0;
-    const double det = n * sww - sw * sw;
-    if (std::abs(det) < 1e-12) return 0;
-    const double alpha = (n * swr - sw * sr) / det;
-    const double beta = (sr - alpha * sw) / n;
-    if (beta <= 0) return 0;
-    return std::max(0.0, alpha / beta);
+    return k;
 }
 
-void relight(ViewTexture& t, double k) {
+void relight(ViewTexture& t, const std::array<double, 3>& k) {
     for (std::size_t i = 0; i < t.weight.size(); ++i) {
         const float w = t.weight.data[i];
         if (w <= 0) continue;
-        const float s = static_cast<float>(1.0 / (k * w + 1.0));
-        for (int c = 0; c < 3; ++c) t.colour.data[i * 3 + c] *= s;
+        for (int c = 0; c < 3; ++c)
+            t.colour.data[i * 3 + c] *= static_cast<float>(1.0 / (k[c] * w + 1.0));
     }
 }
 
@@ -72,10 +77,13 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
 
     // Remember n·v of the front for the keep-front relighting of the profile.
     const Plane& wf = front.weight;  // relighting changes colours only
+    std::array<double, 3> kf{0, 0, 0}, kp{0, 0, 0};
     if (frontAmbient && profileAmbient) {
         est.fromAmbient = true;
-        est.ratioFront = ratioFromAmbient(front, *frontAmbient, o, est.samples);
-        est.ratioProfile = ratioFromAmbient(profile, *profileAmbient, o, est.samples);
+        kf = ratioFromAmbient(front, *frontAmbient, o, est.samples);
+        kp = ratioFromAmbient(profile, *profileAmbient, o, est.samples);
+        est.ratioFront = (kf[0] + kf[1] + kf[2]) / 3.0;
+        est.ratioProfile = (kp[0] + kp[1] + kp[2]) / 3.0;
     } else {
         // c_f (w_p k + 1) = c_p (w_f k + 1)  =>  k (c_f w_p − c_p w_f) = c_p − c_f.
         double saa = 0, sab = 0;
@@ -91,9 +99,10 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         }
         const double k = (est.samples >= 50 && saa > 1e-12) ? std::max(0.0, sab / saa) : 0.0;
         est.ratioFront = est.ratioProfile = k;
+        kf = kp = {k, k, k};
     }
-    relight(front, est.ratioFront);
-    relight(profile, est.ratioProfile);
+    relight(front, kf);
+    relight(profile, kp);
 
     // Remaining per-channel scale between the views (ambient and exposure differ per camera),
     // least squares over the texels both see well.
@@ -117,14 +126,12 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
 
     if (o.keepFront) {
         // Back to the front's own lighting: multiply both by the front's flash factor.
-        const double k = est.ratioFront;
-        for (std::size_t i = 0; i < N; ++i) {
-            const float s = static_cast<float>(k * wf.data[i] + 1.0);
+        for (std::size_t i = 0; i < N; ++i)
             for (int c = 0; c < 3; ++c) {
+                const float s = static_cast<float>(kf[c] * wf.data[i] + 1.0);
                 front.colour.data[i * 3 + c] *= s;
                 profile.colour.data[i * 3 + c] *= s;
             }
-        }
         est.scale = 1;
     } else {
         // One common scale that keeps the front's intensity range (99th percentile).

@@ -75,8 +75,8 @@ struct LightingOptions {
 struct LightingEstimate {
     bool applied = false;
     bool fromAmbient = false;  ///< Id/Ia from flash/ambient frames (per view) or from the overlap
-    double ratioFront = 0;     ///< Id/Ia used for the front view
-    double ratioProfile = 0;   ///< Id/Ia used for the profile view
+    double ratioFront = 0;     ///< Id/Ia used for the front view (mean of the channels)
+    double ratioProfile = 0;   ///< Id/Ia used for the profile view (mean of the channels)
     double profileGain = 1;    ///< relative scale applied to the profile after relighting
     double scale = 1;          ///< common scale keeping the intensity range
     std::size_t samples = 0;   ///< texels used for the estimate
@@ -85,7 +85,8 @@ struct LightingEstimate {
 /// Seed 1 §3.5: Lambertian flash-at-camera + ambient, c = c_v / ((n·v) I_d + I_a). Without
 /// ambient frames, I_d/I_a is the least-squares solution over texels well seen in both views
 /// (shared by both images, as in the paper). With ambient textures (same sampling), each view's
-/// I_d/I_a is fitted from flash/ambient = (I_d/I_a)(n·v) + 1, and the profile's remaining scale
+/// I_d/I_a is fitted per colour channel (flash and ambient light differ in colour) from
+/// flash/ambient = (I_d/I_a)(n·v) + 1, and the profile's remaining scale
 /// is matched to the front over the overlap. The ambient textures are read where their weight is
 /// > 0 (they may be sparse, see InverseMappingOptions::stride, and need not be mirrored); colours
 /// of `front` and `profile` are changed in place.

@@ -7,6 +7,9 @@ add_library(headbooth::pipeline ALIAS headbooth_pipeline)
 target_include_directories(headbooth_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(headbooth_pipeline
     PUBLIC headbooth::config Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads
-    PRIVATE PkgConfig::DLIB)
+    PRIVATE PkgConfig::DLIB
+    # dlib's .pc names BLAS/LAPACK by full path, which CMake turns into link options placed
+    # before the objects; list them as libraries so they follow the static archive.
+    lapack blas)
 target_compile_definitions(headbooth_pipeline PRIVATE
     HEADBOOTH_DLIB_MODEL="${HEADBOOTH_DLIB_MODEL}" HEADBOOTH_HAAR_DIR="${HEADBOOTH_HAAR_DIR}")

@@ -1,0 +1,94 @@
+// Overlay images for a person to check a detection: silhouette tinted and outlined, boxes,
+// landmarks with their index or name.
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image_cv.h"
+#include "internal.h"
+
+namespace headbooth::pipeline::detect {
+
+namespace {
+
+// Colours in BGR.
+const cv::Scalar kSil(255, 200, 0), kBox(0, 255, 255), kPoint(0, 0, 255), kText(255, 255, 255),
+    kContour(0, 255, 0), kProbe(255, 0, 255);
+
+cv::Mat base(const Image8& rgb, const Silhouette& sil, double& s) {
+    cv::Mat bgr = core::toMat(rgb);
+    if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+    s = std::max(1.0, bgr.cols / 800.0);  // line width / font scale for big images
+    if (!sil.mask.empty()) {
+        const cv::Mat m = core::toMat(sil.mask);
+        cv::Mat tint(bgr.size(), CV_8UC3, kSil);
+        cv::Mat blended;
+        cv::addWeighted(bgr, 0.75, tint, 0.25, 0, blended);
+        blended.copyTo(bgr, m);
+        std::vector<std::vector<cv::Point>> c(1);
+        for (const auto& p : sil.contour) c[0].emplace_back(p.x(), p.y());
+        cv::polylines(bgr, c, true, kSil, cvRound(2 * s));
+        if (sil.neckLineY >= 0)
+            cv::line(bgr, {0, sil.neckLineY}, {bgr.cols - 1, sil.neckLineY}, kSil, cvRound(s),
+                     cv::LINE_AA);
+    }
+    return bgr;
+}
+
+void dot(cv::Mat& img, const Eigen::Vector2d& p, double s, const cv::Scalar& col) {
+    cv::circle(img, cv::Point(cvRound(p.x()), cvRound(p.y())), cvRound(3 * s), col, cv::FILLED,
+               cv::LINE_AA);
+}
+
+}  // namespace
+
+Image8 drawFrontOverlay(const Image8& rgb, const FrontDetection& f, const Silhouette& sil) {
+    double s = 1;
+    cv::Mat img = base(rgb, sil, s);
+    cv::rectangle(img, internal::toRect(f.faceBox), kBox, cvRound(2 * s));
+    // The jaw line is a contour; draw it as one.
+    std::vector<cv::Point> jaw;
+    for (int i = 0; i <= 16; ++i)
+        if (f.landmarks[i].found())
+            jaw.emplace_back(cvRound(f.landmarks[i].position.x()),
+                             cvRound(f.landmarks[i].position.y()));
+    if (jaw.size() > 1) cv::polylines(img, jaw, false, kContour, cvRound(s), cv::LINE_AA);
+    for (int i = 0; i < 68; ++i) {
+        if (!f.landmarks[i].found()) continue;
+        dot(img, f.landmarks[i].position, s, kPoint);
+    }
+    const std::string label =
+        f.detector + "  face " + std::to_string(f.faceBox.width) + "x" +
+        std::to_string(f.faceBox.height) +
+        (f.detector == "dlib" ? "  yaw " + std::to_string(cvRound(f.yawDeg)) + " deg" : "");
+    cv::putText(img, label, cv::Point(f.faceBox.x, std::max(20, f.faceBox.y - cvRound(8 * s))),
+                cv::FONT_HERSHEY_SIMPLEX, 0.6 * s, kBox, cvRound(s * 1.5), cv::LINE_AA);
+    return core::fromMat8(img);
+}
+
+Image8 drawProfileOverlay(const Image8& rgb, const ProfileDetection& p, const Silhouette& sil) {
+    double s = 1;
+    cv::Mat img = base(rgb, sil, s);
+    const cv::Point c(cvRound(p.headCentre.x()), cvRound(p.headCentre.y()));
+    for (const auto& e : p.probeEnds)
+        cv::line(img, c, cv::Point(cvRound(e.x()), cvRound(e.y())), kProbe, 1, cv::LINE_AA);
+    cv::rectangle(img, internal::toRect(p.headBox), kBox, cvRound(2 * s));
+    auto poly = [&](const std::vector<Eigen::Vector2d>& v, const cv::Scalar& col) {
+        std::vector<cv::Point> q;
+        for (const auto& x : v) q.emplace_back(cvRound(x.x()), cvRound(x.y()));
+        if (q.size() > 1) cv::polylines(img, q, false, col, cvRound(s), cv::LINE_AA);
+    };
+    poly(p.facialContour, kContour);
+    poly(p.backContour, cv::Scalar(0, 128, 255));
+    const bool left = p.side == ProfileSide::Left;
+    for (const auto& [name, l] : p.landmarks) {
+        dot(img, l.position, s, kPoint);
+        // Labels on the side away from the face so they do not hide the outline.
+        const int w = cvRound(name.size() * 9 * s);
+        const cv::Point at(cvRound(l.position.x()) + (left ? cvRound(8 * s) : -w - cvRound(8 * s)),
+                           cvRound(l.position.y() + 4 * s));
+        cv::putText(img, name, at, cv::FONT_HERSHEY_SIMPLEX, 0.45 * s, kText, cvRound(s),
+                    cv::LINE_AA);
+    }
+    return core::fromMat8(img);
+}
+
+}  // namespace headbooth::pipeline::detect

@@ -1,0 +1,335 @@
+// Head + neck silhouette of one view (DESIGN.md §5.1): background-plate difference, else
+// GrabCut (Rother et al. 2004) seeded from the face box / skin region and the image border, run
+// on a downscaled region of interest and refined at full resolution, else seed 2's skin tone +
+// median filter. Shoulders and clothing are cut below a neck line.
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image_cv.h"
+#include "internal.h"
+
+namespace headbooth::pipeline::detect {
+
+using namespace internal;
+
+namespace {
+
+int oddAperture(int base, int imageWidth) {
+    int a = std::max(3, cvRound(base * imageWidth / 1600.0));
+    return a | 1;
+}
+
+// Where the head should be, in full-resolution pixels: `sure` certainly head (inner face),
+// `likely` probably head (head ellipse incl. hair), `roi` the region GrabCut looks at.
+struct HeadPrior {
+    cv::RotatedRect likely;
+    cv::Rect sure;
+    cv::Rect roi;
+    cv::Point seed;     // a pixel that must be inside the head
+    double chinY = -1;  // for the neck line; -1 unknown
+    double faceH = 0;   // front face height (27–8), or its profile equivalent
+};
+
+Result<HeadPrior> frontPrior(const FrontDetection& f, cv::Size size) {
+    HeadPrior p;
+    const Eigen::Vector2d chin =
+        f.landmarks[8].found()
+            ? f.landmarks[8].position
+            : Eigen::Vector2d(f.faceBox.centre().x(), f.faceBox.y + f.faceBox.height * 1.05);
+    const double fh = f.faceHeightPx > 0 ? f.faceHeightPx : f.faceBox.height * 0.9;
+    const double cx = f.faceBox.centre().x();
+    // Head (incl. hair) spans about 1.9 face heights from vertex to chin and 1.35 in width.
+    const double top = chin.y() - 2.0 * fh, bottom = chin.y() + 0.35 * fh;
+    p.likely = cv::RotatedRect(cv::Point2f(cx, 0.5 * (top + bottom)),
+                               cv::Size2f(1.45 * fh, bottom - top), 0.f);
+    const cv::Rect fb = toRect(f.faceBox);
+    p.sure =
+        cv::Rect(fb.x + fb.width / 5, fb.y + fb.height / 6, fb.width * 3 / 5, fb.height * 2 / 3);
+    const double w = 2.4 * fh, h = 3.6 * fh;
+    p.roi = cv::Rect(cvRound(cx - w / 2), cvRound(chin.y() - 2.5 * fh), cvRound(w), cvRound(h)) &
+            cv::Rect(0, 0, size.width, size.height);
+    p.seed = cv::Point(cvRound(cx), cvRound(f.faceBox.centre().y()));
+    p.chinY = chin.y();
+    p.faceH = fh;
+    return p;
+}
+
+// Profile: the skin region (face side, ear, neck) locates the head; hair extends it up and back.
+Result<HeadPrior> profilePrior(const cv::Mat& bgr, const DetectParams& params) {
+    const double s = std::min(1.0, 400.0 / bgr.cols);
+    cv::Mat small;
+    cv::resize(bgr, small, cv::Size(), s, s, cv::INTER_AREA);
+    cv::Mat skin = skinMask(small);
+    cv::medianBlur(skin, skin, oddAperture(params.medianAperture, small.cols));
+    skin = largestComponent(skin);
+    const cv::Rect sb = cv::boundingRect(skin);
+    if (sb.area() < 0.005 * small.total() || cv::countNonZero(skin) < 0.003 * small.total())
+        return makeError("NoHead",
+                         "profile camera: no head found (no skin-coloured region); check that "
+                         "the subject is in front of the profile camera and lit by the flash");
+    HeadPrior p;
+    const double x0 = sb.x / s, y0 = sb.y / s, w = sb.width / s, h = sb.height / s;
+    // Skin height ≈ hairline to the neck; head length (front–back) ≈ the skin's height.
+    const double L = std::max(w, 0.8 * h);
+    const double cx = x0 + w / 2, top = y0 - 0.35 * L, bottom = y0 + h;
+    p.likely = cv::RotatedRect(cv::Point2f(cx, 0.5 * (top + bottom)),
+                               cv::Size2f(1.3 * L, bottom - top), 0.f);
+    cv::Moments mo = cv::moments(skin, true);
+    p.seed = cv::Point(cvRound(mo.m10 / mo.m00 / s), cvRound(mo.m01 / mo.m00 / s));
+    p.sure = cv::Rect(p.seed.x - cvRound(0.08 * L), p.seed.y - cvRound(0.08 * L), cvRound(0.16 * L),
+                      cvRound(0.16 * L));
+    p.roi = cv::Rect(cvRound(cx - 1.1 * L), cvRound(top - 0.3 * L), cvRound(2.2 * L),
+                     cvRound(bottom - top + 0.8 * L)) &
+            cv::Rect(0, 0, bgr.cols, bgr.rows);
+    return p;
+}
+
+// Full-resolution boundary refinement: inside a band around the upsampled GrabCut boundary
+// each pixel goes to whichever of the local head / background mean colours it is closer to
+// (means from box-filtered sums over the sure parts, so the cost is O(pixels)).
+cv::Mat refineBoundary(const cv::Mat& bgr, const cv::Mat& coarse, int band) {
+    const cv::Mat k =
+        cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * band + 1, 2 * band + 1));
+    cv::Mat inner, outer;
+    cv::erode(coarse, inner, k);
+    cv::dilate(coarse, outer, k);
+    cv::Mat bandMask = outer & ~inner;
+    cv::Mat bgMask = ~outer;
+    cv::Mat img;
+    bgr.convertTo(img, CV_32FC3);
+    const cv::Size win(6 * band + 1, 6 * band + 1);
+    auto localMean = [&](const cv::Mat& m, cv::Mat& mean, cv::Mat& weight) {
+        cv::Mat mf;
+        m.convertTo(mf, CV_32F, 1.0 / 255);
+        cv::Mat weighted;
+        cv::Mat mf3;
+        cv::merge(std::vector<cv::Mat>{mf, mf, mf}, mf3);
+        cv::multiply(img, mf3, weighted);
+        cv::boxFilter(weighted, mean, -1, win, cv::Point(-1, -1), false);
+        cv::boxFilter(mf, weight, -1, win, cv::Point(-1, -1), false);
+    };
+    cv::Mat fgSum, fgW, bgSum, bgW;
+    localMean(inner, fgSum, fgW);
+    localMean(bgMask, bgSum, bgW);
+    cv::Mat out = inner.clone();
+    for (int y = 0; y < bgr.rows; ++y) {
+        const std::uint8_t* b = bandMask.ptr<std::uint8_t>(y);
+        const std::uint8_t* c = coarse.ptr<std::uint8_t>(y);
+        std::uint8_t* o = out.ptr<std::uint8_t>(y);
+        const cv::Vec3f* px = img.ptr<cv::Vec3f>(y);
+        const cv::Vec3f* fs = fgSum.ptr<cv::Vec3f>(y);
+        const cv::Vec3f* bs = bgSum.ptr<cv::Vec3f>(y);
+        const float* fw = fgW.ptr<float>(y);
+        const float* bw = bgW.ptr<float>(y);
+        for (int x = 0; x < bgr.cols; ++x) {
+            if (!b[x]) continue;
+            if (fw[x] < 1 || bw[x] < 1) {
+                o[x] = c[x];
+                continue;
+            }
+            const cv::Vec3f mf = fs[x] / fw[x], mb = bs[x] / bw[x];
+            const double df = cv::norm(px[x] - mf), db = cv::norm(px[x] - mb);
+            o[x] = df <= db ? 255 : 0;
+        }
+    }
+    // Keep the refined result connected and free of speckle.
+    cv::morphologyEx(out, out, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+    return out;
+}
+
+cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const cv::Mat& skinFull,
+                    const DetectParams& params) {
+    const cv::Rect roi = p.roi;
+    const double s =
+        std::min(1.0, static_cast<double>(params.grabCutSide) / std::max(roi.width, roi.height));
+    cv::Mat small;
+    cv::resize(bgr(roi), small, cv::Size(), s, s, cv::INTER_AREA);
+    auto toSmall = [&](cv::Point2f q) {
+        return cv::Point2f(static_cast<float>((q.x - roi.x) * s),
+                           static_cast<float>((q.y - roi.y) * s));
+    };
+    cv::Mat gc(small.size(), CV_8UC1, cv::Scalar(cv::GC_PR_BGD));
+    cv::RotatedRect likely(toSmall(p.likely.center),
+                           cv::Size2f(p.likely.size.width * s, p.likely.size.height * s), 0.f);
+    cv::ellipse(gc, likely, cv::Scalar(cv::GC_PR_FGD), cv::FILLED);
+    // Skin inside the head ellipse is certainly head (face, ears, neck).
+    cv::Mat skinSmall;
+    cv::resize(skinFull(roi), skinSmall, small.size(), 0, 0, cv::INTER_NEAREST);
+    cv::Mat ell = cv::Mat::zeros(small.size(), CV_8UC1);
+    cv::RotatedRect shrunk = likely;
+    shrunk.size.width *= 0.8f;
+    shrunk.size.height *= 0.85f;
+    cv::ellipse(ell, shrunk, cv::Scalar(255), cv::FILLED);
+    cv::erode(skinSmall, skinSmall, cv::Mat(), cv::Point(-1, -1), 1);
+    gc.setTo(cv::GC_FGD, skinSmall & ell);
+    const cv::Rect sure((p.sure.x - roi.x) * s, (p.sure.y - roi.y) * s, p.sure.width * s,
+                        p.sure.height * s);
+    gc(sure & cv::Rect(0, 0, gc.cols, gc.rows)).setTo(cv::GC_FGD);
+    // The image border is background, except the bottom edge (the neck leaves the frame there).
+    const int b = std::max(2, small.cols / 60);
+    auto setBorder = [&](cv::Rect r, int v) { gc(r & cv::Rect(0, 0, gc.cols, gc.rows)).setTo(v); };
+    const bool touchesTop = roi.y == 0, touchesLeft = roi.x == 0,
+               touchesRight = roi.br().x == bgr.cols;
+    (void)touchesTop;
+    (void)touchesLeft;
+    (void)touchesRight;
+    setBorder(cv::Rect(0, 0, gc.cols, b), cv::GC_BGD);
+    setBorder(cv::Rect(0, 0, b, gc.rows), cv::GC_BGD);
+    setBorder(cv::Rect(gc.cols - b, 0, b, gc.rows), cv::GC_BGD);
+    cv::Mat bgModel, fgModel;
+    cv::grabCut(small, gc, cv::Rect(), bgModel, fgModel, params.grabCutIterations,
+                cv::GC_INIT_WITH_MASK);
+    cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+    // Upsample smoothly: blur the 0/255 mask, resize bilinearly, threshold at half.
+    cv::Mat up;
+    cv::GaussianBlur(fgSmall, fgSmall, cv::Size(3, 3), 0);
+    cv::resize(fgSmall, up, roi.size(), 0, 0, cv::INTER_LINEAR);
+    cv::threshold(up, up, 127, 255, cv::THRESH_BINARY);
+    const int band = std::max(params.refineBandPx, cvRound(1.5 / s));
+    cv::Mat refined = refineBoundary(bgr(roi), up, band);
+    cv::Mat full = cv::Mat::zeros(bgr.size(), CV_8UC1);
+    refined.copyTo(full(roi));
+    return full;
+}
+
+cv::Mat plateHead(const cv::Mat& bgr, const cv::Mat& plate, const DetectParams& params) {
+    cv::Mat a, b, diff;
+    cv::GaussianBlur(bgr, a, cv::Size(5, 5), 0);
+    cv::GaussianBlur(plate, b, cv::Size(5, 5), 0);
+    cv::absdiff(a, b, diff);
+    std::vector<cv::Mat> ch;
+    cv::split(diff, ch);
+    cv::Mat m = cv::max(cv::max(ch[0], ch[1]), ch[2]);
+    cv::threshold(m, m, params.plateThreshold, 255, cv::THRESH_BINARY);
+    cv::morphologyEx(m, m, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
+    cv::morphologyEx(m, m, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+    return m;
+}
+
+cv::Mat skinHead(const cv::Mat& skinFull, const DetectParams& params) {
+    cv::Mat m;
+    cv::medianBlur(skinFull, m, oddAperture(params.medianAperture * 2 + 1, skinFull.cols));
+    return m;
+}
+
+// Neck line: rows more than maxNeckBelowChin face heights below the chin, or from where the
+// silhouette widens into shoulders, are cut. Returns the first removed row or -1.
+int cutNeck(cv::Mat& mask, double chinY, double faceH, const DetectParams& params) {
+    if (chinY < 0 || faceH <= 0) return -1;
+    int cut = std::min(mask.rows, cvRound(chinY + params.maxNeckBelowChin * faceH));
+    int narrowest = std::numeric_limits<int>::max();
+    const int start = std::max(0, cvRound(chinY + 0.15 * faceH));
+    for (int y = start; y < cut; ++y) {
+        const int w = cv::countNonZero(mask.row(y));
+        if (w == 0) {
+            cut = y;
+            break;
+        }
+        narrowest = std::min(narrowest, w);
+        if (y > chinY + 0.3 * faceH && w > params.shoulderWidthRatio * narrowest) {
+            cut = y;
+            break;
+        }
+    }
+    if (cut >= mask.rows) return -1;
+    mask(cv::Rect(0, cut, mask.cols, mask.rows - cut)).setTo(0);
+    return cut;
+}
+
+}  // namespace
+
+Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
+                               const DetectParams& params, std::vector<Warning>& warnings) {
+    const std::string& cam = hints.viewName;
+    if (auto ok = checkImage(rgb, cam, params); !ok) return ok.error();
+    cv::Mat bgr = core::toMat(rgb);
+    if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+
+    Result<HeadPrior> prior =
+        hints.face ? frontPrior(*hints.face, bgr.size()) : profilePrior(bgr, params);
+    if (!prior && !hints.plate) return prior.error();
+
+    Silhouette sil;
+    cv::Mat mask;
+    cv::Mat skinFull = skinMask(bgr);
+    if (hints.plate) {
+        if (hints.plate->width != rgb.width || hints.plate->height != rgb.height)
+            return makeError("PlateMismatch", cam + " camera: the background plate is " +
+                                                  std::to_string(hints.plate->width) + "x" +
+                                                  std::to_string(hints.plate->height) +
+                                                  " but the photo is " + std::to_string(rgb.width) +
+                                                  "x" + std::to_string(rgb.height) +
+                                                  "; capture a new plate with this camera");
+        cv::Mat plate = core::toMat(*hints.plate);
+        if (plate.channels() == 1) cv::cvtColor(plate, plate, cv::COLOR_GRAY2BGR);
+        mask = plateHead(bgr, plate, params);
+        sil.method = SilhouetteMethod::Plate;
+        sil.confidence = 0.95;
+    } else {
+        mask = grabCutHead(bgr, *prior, skinFull, params);
+        sil.method = SilhouetteMethod::GrabCut;
+        sil.confidence = 0.85;
+    }
+    const cv::Point seed = prior ? prior->seed : cv::Point(-1, -1);
+    mask = fillHoles(componentAt(mask, seed));
+
+    // A silhouette that misses the head prior's centre or is implausibly small/large is not
+    // trusted; fall back to skin tone (seed 2) with a warning.
+    auto plausible = [&](const cv::Mat& m) {
+        const double frac = cv::countNonZero(m) / static_cast<double>(m.total());
+        const bool hasSeed = seed.x < 0 || m.at<std::uint8_t>(seed) != 0;
+        return frac > 0.01 && frac < 0.85 && hasSeed;
+    };
+    if (!plausible(mask)) {
+        mask = fillHoles(componentAt(skinHead(skinFull, params), seed));
+        sil.method = SilhouetteMethod::Skin;
+        sil.confidence = 0.4;
+        warnings.push_back(
+            {"SkinSilhouette", cam +
+                                   " camera: the head could not be separated from the background "
+                                   "by " +
+                                   (hints.plate ? "the background plate" : "GrabCut") +
+                                   "; using skin tone (hair is missing from the outline). A plain "
+                                   "backdrop or a background plate helps"});
+        if (!plausible(mask))
+            return makeError("NoHead", cam +
+                                           " camera: no head outline found; check the backdrop "
+                                           "and that the subject is in the picture");
+    }
+
+    // Neck line. Profile: chin height and face height estimated from the head's length.
+    double chinY = prior ? prior->chinY : -1, faceH = prior ? prior->faceH : 0;
+    if (!hints.face) {
+        const cv::Rect bb = cv::boundingRect(mask);
+        int L = 0;
+        for (int y = bb.y; y < bb.y + bb.height / 2; ++y)
+            L = std::max(L, cv::countNonZero(mask.row(y)));
+        chinY = bb.y + 1.2 * L;
+        faceH = 0.62 * L;
+    }
+    sil.neckLineY = cutNeck(mask, chinY, faceH, params);
+    mask = largestComponent(mask);
+    cv::medianBlur(mask, mask, 3);
+    if (cv::countNonZero(mask) == 0)
+        return makeError("NoHead", cam +
+                                       " camera: no head outline found; check the backdrop "
+                                       "and that the subject is in the picture");
+
+    const auto contour = outerContour(mask);
+    sil.contour.reserve(contour.size());
+    for (const auto& q : contour) sil.contour.emplace_back(q.x, q.y);
+    const cv::Rect bb = cv::boundingRect(mask);
+    sil.box = toBox(bb);
+    const int m = params.borderMarginPx;
+    if (bb.x < m || bb.y < m || bb.br().x > mask.cols - m)
+        return makeError("FaceCut", cam + " camera: the head is cut by the image border (" +
+                                        std::string(bb.y < m ? "top" : "side") +
+                                        "); the subject should move to the centre of the frame");
+    sil.mask = core::fromMat8(mask);
+    return sil;
+}
+
+}  // namespace headbooth::pipeline::detect

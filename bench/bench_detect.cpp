@@ -34,9 +34,11 @@ const Pair& pair() {
             dir = e;
         } else {
             const fs::path cli = fs::read_symlink("/proc/self/exe").parent_path() / "headbooth";
-            dir = fs::temp_directory_path() / ("headbooth_bench_detect_" + std::to_string(::getpid()));
+            dir = fs::temp_directory_path() /
+                  ("headbooth_bench_detect_" + std::to_string(::getpid()));
             fs::remove_all(dir);
-            const std::string cmd = cli.string() + " fixtures synth --seed 1 --size 1600x1200 --out " +
+            const std::string cmd = cli.string() +
+                                    " fixtures synth --seed 1 --size 1600x1200 --out " +
                                     dir.string() + " > /dev/null";
             if (std::system(cmd.c_str()) != 0) {
                 std::cerr << "bench_detect: cannot generate a fixture with: " << cmd << "\n";
@@ -60,7 +62,8 @@ const Pair& pair() {
 
 void prepare(benchmark::State& state, const Pair& p) {
     if (!p.ok) state.SkipWithError("no fixture pair (see stderr)");
-    if (auto r = detect::preloadModels(p.params.detector); !r) state.SkipWithError(r.error().message.c_str());
+    if (auto r = detect::preloadModels(p.params.detector); !r)
+        state.SkipWithError(r.error().message.c_str());
     // One untimed run so that models and lazily built tables are in memory.
     detect::DetectInput in{&p.front, &p.profile, nullptr, nullptr};
     (void)detect::detect(in, p.params);

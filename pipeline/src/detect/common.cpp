@@ -105,17 +105,23 @@ Result<void> checkImage(const Image8& rgb, const std::string& camera, const Dete
                              std::to_string(rgb.height) + " pixels; at least " +
                              std::to_string(params.minImageSide) +
                              " pixels on each side are needed (check the camera resolution)");
-    cv::Mat grey;
-    const cv::Mat m = core::toMat(rgb);
-    if (m.channels() == 3)
-        cv::cvtColor(m, grey, cv::COLOR_BGR2GRAY);
-    else
-        grey = m;
-    cv::Scalar mean, stddev;
-    cv::meanStdDev(grey, mean, stddev);
-    if (stddev[0] < params.minContrast) {
+    // Spread of the grey level on a sparse grid (every 4th pixel and row): cheap, and enough
+    // to tell a blank frame from a photograph.
+    double sum = 0, sum2 = 0;
+    std::size_t n = 0;
+    for (int y = 0; y < rgb.height; y += 4) {
+        const std::uint8_t* row = rgb.row(y);
+        for (int x = 0; x < rgb.width; x += 4) {
+            const std::uint8_t* p = row + static_cast<std::size_t>(x) * rgb.channels;
+            const double g = rgb.channels == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0];
+            sum += g, sum2 += g * g, ++n;
+        }
+    }
+    const double mean = sum / n;
+    const double stddev = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+    if (stddev < params.minContrast) {
         char buf[64];
-        std::snprintf(buf, sizeof buf, "%.1f", stddev[0]);
+        std::snprintf(buf, sizeof buf, "%.1f", stddev);
         return makeError("UniformImage",
                          camera + " camera: the image is uniform (grey level spread " + buf +
                              "); check that the lens cap is off, the flash fired and the camera "

@@ -1,6 +1,8 @@
 // The detect stage for a front + profile pair.
 #include "headbooth/pipeline/detect/detect.h"
 
+#include <future>
+
 #include "internal.h"
 
 namespace headbooth::pipeline::detect {
@@ -15,23 +17,39 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
     if (auto ok = internal::checkImage(*input.front, "front", params); !ok) return ok.error();
     if (auto ok = internal::checkImage(*input.profile, "profile", params); !ok) return ok.error();
 
-    auto front = detectFront(*input.front, params, r.warnings);
-    if (!front) return front.error();
-    r.front = std::move(*front);
+    // The two views are independent until the result is assembled: the profile runs on a
+    // second thread (the booth has two cores), the front on this one.
+    struct ProfileOut {
+        Result<Silhouette> silhouette = makeError("NoHead", "");
+        Result<ProfileDetection> analysis = makeError("NoHead", "");
+        std::vector<Warning> warnings;
+    };
+    auto profileJob = std::async(std::launch::async, [&input, &params] {
+        ProfileOut out;
+        SegmentHints ph{"profile", input.profilePlate, nullptr};
+        out.silhouette = segmentHead(*input.profile, ph, params, out.warnings);
+        if (out.silhouette)
+            out.analysis = analyseProfile(*input.profile, *out.silhouette, params, out.warnings);
+        return out;
+    });
 
-    SegmentHints fh{"front", input.frontPlate, &r.front};
-    auto fs = segmentHead(*input.front, fh, params, r.warnings);
+    auto front = detectFront(*input.front, params, r.warnings);
+    Result<Silhouette> fs = makeError("NoFace", "");
+    if (front) {
+        r.front = std::move(*front);
+        SegmentHints fh{"front", input.frontPlate, &r.front};
+        fs = segmentHead(*input.front, fh, params, r.warnings);
+    }
+    ProfileOut prof = profileJob.get();
+    // Front errors first: the operator fixes the front camera's problem first.
+    if (!front) return front.error();
     if (!fs) return fs.error();
     r.frontSilhouette = std::move(*fs);
-
-    SegmentHints ph{"profile", input.profilePlate, nullptr};
-    auto ps = segmentHead(*input.profile, ph, params, r.warnings);
-    if (!ps) return ps.error();
-    r.profileSilhouette = std::move(*ps);
-
-    auto prof = analyseProfile(*input.profile, r.profileSilhouette, params, r.warnings);
-    if (!prof) return prof.error();
-    r.profile = std::move(*prof);
+    if (!prof.silhouette) return prof.silhouette.error();
+    if (!prof.analysis) return prof.analysis.error();
+    r.profileSilhouette = std::move(*prof.silhouette);
+    r.profile = std::move(*prof.analysis);
+    r.warnings.insert(r.warnings.end(), prof.warnings.begin(), prof.warnings.end());
     return r;
 }
 

@@ -244,18 +244,29 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     }
     double mentonY = -1;
     if (pog >= 0) {
-        // Menton: the lowest point of the chin — the extreme of the chin's underside in the
-        // direction 30° from "down" towards anterior, before the contour runs back to the neck.
+        // Menton: the lowest point of the chin. Follow the contour from the pogonion round the
+        // chin to the throat (where it turns from running back under the chin to running down
+        // the neck); on that stretch the menton is the extreme in the direction 30° from "down"
+        // towards anterior, which stays on the chin when the underside slopes either way.
+        const int k = std::max(2, cvRound(0.01 * H0));
+        int throat = nf - 1;
+        for (int i = pog + k; i + k < nf; ++i) {
+            const Vec t = fc[i + k] - fc[i - k];
+            const double down = t.y(), back = left ? t.x() : -t.x();
+            if (a(fc[pog]) - a(fc[i]) > 0.03 * H0 && down > back && down > 0) {
+                throat = i;
+                break;
+            }
+        }
         const double cs = std::cos(M_PI / 6), sn30 = std::sin(M_PI / 6);
         const Vec pp = fc[pog];
         int me = -1;
         double best = -1e9;
-        for (int i = pog; i < nf; ++i) {
-            if (a(pp) - a(fc[i]) > 0.25 * H0) break;
+        for (int i = pog; i <= throat; ++i) {
             const double v = (fc[i].y() - pp.y()) * cs + (a(fc[i]) - a(pp)) * sn30;
             if (v > best) best = v, me = i;
         }
-        if (me >= 0 && me < nf - 2) {
+        if (me >= 0 && throat < nf - 1) {
             put("menton", fc, me, 0.8);
             mentonY = fc[me].y();
             det.headHeightPx = (fc[me] - Vec(vtxX, topY)).norm();

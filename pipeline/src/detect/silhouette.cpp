@@ -86,62 +86,69 @@ Result<HeadPrior> profilePrior(const cv::Mat& bgr, const DetectParams& params) {
     return p;
 }
 
-// Full-resolution boundary refinement: inside a band around the upsampled GrabCut boundary
-// each pixel goes to whichever of the local head / background mean colours it is closer to
-// (means from box-filtered sums over the sure parts, so the cost is O(pixels)).
-cv::Mat refineBoundary(const cv::Mat& bgr, const cv::Mat& coarse, int band) {
-    const cv::Mat k =
-        cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * band + 1, 2 * band + 1));
-    cv::Mat inner, outer;
-    cv::erode(coarse, inner, k);
-    cv::dilate(coarse, outer, k);
-    cv::Mat bandMask = outer & ~inner;
-    cv::Mat bgMask = ~outer;
-    cv::Mat img;
-    bgr.convertTo(img, CV_32FC3);
-    const cv::Size win(6 * band + 1, 6 * band + 1);
-    auto localMean = [&](const cv::Mat& m, cv::Mat& mean, cv::Mat& weight) {
-        cv::Mat mf;
-        m.convertTo(mf, CV_32F, 1.0 / 255);
-        cv::Mat weighted;
-        cv::Mat mf3;
-        cv::merge(std::vector<cv::Mat>{mf, mf, mf}, mf3);
-        cv::multiply(img, mf3, weighted);
-        cv::boxFilter(weighted, mean, -1, win, cv::Point(-1, -1), false);
-        cv::boxFilter(mf, weight, -1, win, cv::Point(-1, -1), false);
-    };
-    cv::Mat fgSum, fgW, bgSum, bgW;
-    localMean(inner, fgSum, fgW);
-    localMean(bgMask, bgSum, bgW);
-    cv::Mat out = inner.clone();
-    for (int y = 0; y < bgr.rows; ++y) {
-        const std::uint8_t* b = bandMask.ptr<std::uint8_t>(y);
-        const std::uint8_t* c = coarse.ptr<std::uint8_t>(y);
-        std::uint8_t* o = out.ptr<std::uint8_t>(y);
-        const cv::Vec3f* px = img.ptr<cv::Vec3f>(y);
-        const cv::Vec3f* fs = fgSum.ptr<cv::Vec3f>(y);
-        const cv::Vec3f* bs = bgSum.ptr<cv::Vec3f>(y);
-        const float* fw = fgW.ptr<float>(y);
-        const float* bw = bgW.ptr<float>(y);
-        for (int x = 0; x < bgr.cols; ++x) {
-            if (!b[x]) continue;
-            if (fw[x] < 1 || bw[x] < 1) {
-                o[x] = c[x];
-                continue;
-            }
-            const cv::Vec3f mf = fs[x] / fw[x], mb = bs[x] / bw[x];
-            const double df = cv::norm(px[x] - mf), db = cv::norm(px[x] - mb);
-            o[x] = df <= db ? 255 : 0;
+// Full-resolution boundary refinement: GrabCut ran on a copy downscaled by `s`; its mask,
+// upsampled, is right to about 1/s pixels. In the band where the coarse mask is uncertain
+// (between its eroded and dilated versions) each full-resolution pixel is tested against the
+// local background: a backdrop is smooth, so a pixel more than 2.5 local standard deviations
+// (plus the sensor noise) from the local background mean is head. The head itself is not
+// modelled: its rim is dark under a flash at the camera (n·l → 0) and hair is any colour, so
+// a "closer to the head mean" test would shave the outline. The local statistics come from
+// box-filtered sums over the sure background of the *downscaled* image (they vary slowly), so
+// the full-resolution cost is one pass over the region of interest.
+cv::Mat refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small, const cv::Mat& fgSmall,
+                       double s) {
+    cv::Mat sureFg, notBg;
+    cv::erode(fgSmall, sureFg, cv::Mat(), cv::Point(-1, -1), 2);
+    cv::dilate(fgSmall, notBg, cv::Mat(), cv::Point(-1, -1), 2);
+    const cv::Mat sureBg = ~notBg;
+    // Per pixel of the small image: sure-background weight, Σc and Σ|c|².
+    cv::Mat stats(small.size(), CV_32FC(5), cv::Scalar::all(0));
+    for (int y = 0; y < small.rows; ++y) {
+        const cv::Vec3b* src = small.ptr<cv::Vec3b>(y);
+        const std::uint8_t* bg = sureBg.ptr<std::uint8_t>(y);
+        cv::Vec<float, 5>* dst = stats.ptr<cv::Vec<float, 5>>(y);
+        for (int x = 0; x < small.cols; ++x) {
+            if (!bg[x]) continue;
+            const float b = src[x][0], g = src[x][1], r = src[x][2];
+            dst[x] = cv::Vec<float, 5>(1.f, b, g, r, b * b + g * g + r * r);
         }
     }
-    // Keep the refined result connected and free of speckle.
-    cv::morphologyEx(out, out, cv::MORPH_OPEN,
-                     cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+    cv::boxFilter(stats, stats, -1, cv::Size(15, 15), cv::Point(-1, -1), false);
+
+    // Coarse full-resolution mask: blurred, bilinearly upsampled, thresholded at half.
+    cv::Mat blurred, coarse;
+    cv::GaussianBlur(fgSmall, blurred, cv::Size(3, 3), 0);
+    cv::resize(blurred, coarse, roiBgr.size(), 0, 0, cv::INTER_LINEAR);
+    cv::threshold(coarse, coarse, 127, 255, cv::THRESH_BINARY);
+    const cv::Mat bandSmall = notBg & ~sureFg;
+    cv::Mat out = coarse;
+    const int sw = small.cols, sh = small.rows;
+    constexpr float kNoise = 8.f, kSigmas = 2.5f;
+    for (int y = 0; y < roiBgr.rows; ++y) {
+        const int ys = std::min(sh - 1, static_cast<int>(y * s));
+        const std::uint8_t* band = bandSmall.ptr<std::uint8_t>(ys);
+        const cv::Vec<float, 5>* st = stats.ptr<cv::Vec<float, 5>>(ys);
+        const cv::Vec3b* px = roiBgr.ptr<cv::Vec3b>(y);
+        std::uint8_t* o = out.ptr<std::uint8_t>(y);
+        for (int x = 0; x < roiBgr.cols; ++x) {
+            const int xs = std::min(sw - 1, static_cast<int>(x * s));
+            if (!band[xs] || st[xs][0] < 4.f) continue;
+            const cv::Vec<float, 5>& q = st[xs];
+            const float n = q[0];
+            const cv::Vec3f mean(q[1] / n, q[2] / n, q[3] / n);
+            const float var = std::max(0.f, q[4] / n - mean.dot(mean));
+            const cv::Vec3f d = cv::Vec3f(px[x][0], px[x][1], px[x][2]) - mean;
+            const float limit = kSigmas * std::sqrt(var) + kNoise;
+            o[x] = d.dot(d) > limit * limit ? 255 : 0;
+        }
+    }
+    cv::medianBlur(out, out, 5);
     return out;
 }
 
-cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const cv::Mat& skinFull,
-                    const DetectParams& params) {
+// GrabCut on the region of interest, downscaled so its longer side is params.grabCutSide.
+// Returns the full-resolution mask of the ROI (roi-sized).
+cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const DetectParams& params) {
     const cv::Rect roi = p.roi;
     const double s =
         std::min(1.0, static_cast<double>(params.grabCutSide) / std::max(roi.width, roi.height));
@@ -155,9 +162,8 @@ cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const cv::Mat& skinF
     cv::RotatedRect likely(toSmall(p.likely.center),
                            cv::Size2f(p.likely.size.width * s, p.likely.size.height * s), 0.f);
     cv::ellipse(gc, likely, cv::Scalar(cv::GC_PR_FGD), cv::FILLED);
-    // Skin inside the head ellipse is certainly head (face, ears, neck).
-    cv::Mat skinSmall;
-    cv::resize(skinFull(roi), skinSmall, small.size(), 0, 0, cv::INTER_NEAREST);
+    // Skin inside the (shrunk) head ellipse is certainly head: face, ears, neck.
+    cv::Mat skinSmall = skinMask(small);
     cv::Mat ell = cv::Mat::zeros(small.size(), CV_8UC1);
     cv::RotatedRect shrunk = likely;
     shrunk.size.width *= 0.8f;
@@ -165,34 +171,23 @@ cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const cv::Mat& skinF
     cv::ellipse(ell, shrunk, cv::Scalar(255), cv::FILLED);
     cv::erode(skinSmall, skinSmall, cv::Mat(), cv::Point(-1, -1), 1);
     gc.setTo(cv::GC_FGD, skinSmall & ell);
-    const cv::Rect sure((p.sure.x - roi.x) * s, (p.sure.y - roi.y) * s, p.sure.width * s,
-                        p.sure.height * s);
+    const cv::Rect sure(cvRound((p.sure.x - roi.x) * s), cvRound((p.sure.y - roi.y) * s),
+                        cvRound(p.sure.width * s), cvRound(p.sure.height * s));
     gc(sure & cv::Rect(0, 0, gc.cols, gc.rows)).setTo(cv::GC_FGD);
-    // The image border is background, except the bottom edge (the neck leaves the frame there).
+    // The border of the region is background, except the bottom edge: the neck leaves the
+    // region (and in real photos the frame) there.
     const int b = std::max(2, small.cols / 60);
-    auto setBorder = [&](cv::Rect r, int v) { gc(r & cv::Rect(0, 0, gc.cols, gc.rows)).setTo(v); };
-    const bool touchesTop = roi.y == 0, touchesLeft = roi.x == 0,
-               touchesRight = roi.br().x == bgr.cols;
-    (void)touchesTop;
-    (void)touchesLeft;
-    (void)touchesRight;
-    setBorder(cv::Rect(0, 0, gc.cols, b), cv::GC_BGD);
-    setBorder(cv::Rect(0, 0, b, gc.rows), cv::GC_BGD);
-    setBorder(cv::Rect(gc.cols - b, 0, b, gc.rows), cv::GC_BGD);
+    auto setBorder = [&](cv::Rect r) {
+        gc(r & cv::Rect(0, 0, gc.cols, gc.rows)).setTo(cv::GC_BGD);
+    };
+    setBorder(cv::Rect(0, 0, gc.cols, b));
+    setBorder(cv::Rect(0, 0, b, gc.rows));
+    setBorder(cv::Rect(gc.cols - b, 0, b, gc.rows));
     cv::Mat bgModel, fgModel;
     cv::grabCut(small, gc, cv::Rect(), bgModel, fgModel, params.grabCutIterations,
                 cv::GC_INIT_WITH_MASK);
-    cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
-    // Upsample smoothly: blur the 0/255 mask, resize bilinearly, threshold at half.
-    cv::Mat up;
-    cv::GaussianBlur(fgSmall, fgSmall, cv::Size(3, 3), 0);
-    cv::resize(fgSmall, up, roi.size(), 0, 0, cv::INTER_LINEAR);
-    cv::threshold(up, up, 127, 255, cv::THRESH_BINARY);
-    const int band = std::max(params.refineBandPx, cvRound(1.5 / s));
-    cv::Mat refined = refineBoundary(bgr(roi), up, band);
-    cv::Mat full = cv::Mat::zeros(bgr.size(), CV_8UC1);
-    refined.copyTo(full(roi));
-    return full;
+    const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+    return refineBoundary(bgr(roi), small, fgSmall, s);
 }
 
 cv::Mat plateHead(const cv::Mat& bgr, const cv::Mat& plate, const DetectParams& params) {
@@ -224,10 +219,7 @@ int cutNeck(cv::Mat& mask, double chinY, double faceH, const DetectParams& param
     const int start = std::max(0, cvRound(chinY + 0.15 * faceH));
     for (int y = start; y < cut; ++y) {
         const int w = cv::countNonZero(mask.row(y));
-        if (w == 0) {
-            cut = y;
-            break;
-        }
+        if (w == 0) return -1;  // the silhouette ends above the line by itself
         narrowest = std::min(narrowest, w);
         if (y > chinY + 0.3 * faceH && w > params.shoulderWidthRatio * narrowest) {
             cut = y;
@@ -247,14 +239,17 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     if (auto ok = checkImage(rgb, cam, params); !ok) return ok.error();
     cv::Mat bgr = core::toMat(rgb);
     if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+    const cv::Rect whole(0, 0, bgr.cols, bgr.rows);
 
     Result<HeadPrior> prior =
         hints.face ? frontPrior(*hints.face, bgr.size()) : profilePrior(bgr, params);
     if (!prior && !hints.plate) return prior.error();
 
+    // All mask work happens in `work` (the GrabCut region, or the whole image); the mask is
+    // zero outside it.
     Silhouette sil;
+    cv::Rect work = whole;
     cv::Mat mask;
-    cv::Mat skinFull = skinMask(bgr);
     if (hints.plate) {
         if (hints.plate->width != rgb.width || hints.plate->height != rgb.height)
             return makeError("PlateMismatch", cam + " camera: the background plate is " +
@@ -269,22 +264,29 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
         sil.method = SilhouetteMethod::Plate;
         sil.confidence = 0.95;
     } else {
-        mask = grabCutHead(bgr, *prior, skinFull, params);
+        work = prior->roi;
+        mask = grabCutHead(bgr, *prior, params);
         sil.method = SilhouetteMethod::GrabCut;
         sil.confidence = 0.85;
     }
-    const cv::Point seed = prior ? prior->seed : cv::Point(-1, -1);
-    mask = fillHoles(componentAt(mask, seed));
+    const cv::Point seedFull = prior ? prior->seed : cv::Point(-1, -1);
+    auto seedIn = [&](const cv::Rect& r) {
+        return seedFull.x < 0 ? seedFull : cv::Point(seedFull.x - r.x, seedFull.y - r.y);
+    };
+    mask = fillHoles(componentAt(mask, seedIn(work)));
 
     // A silhouette that misses the head prior's centre or is implausibly small/large is not
     // trusted; fall back to skin tone (seed 2) with a warning.
-    auto plausible = [&](const cv::Mat& m) {
-        const double frac = cv::countNonZero(m) / static_cast<double>(m.total());
-        const bool hasSeed = seed.x < 0 || m.at<std::uint8_t>(seed) != 0;
+    auto plausible = [&](const cv::Mat& m, const cv::Rect& r) {
+        const double frac = cv::countNonZero(m) / static_cast<double>(bgr.total());
+        const cv::Point sd = seedIn(r);
+        const bool hasSeed =
+            sd.x < 0 || (sd.inside(cv::Rect(0, 0, m.cols, m.rows)) && m.at<std::uint8_t>(sd) != 0);
         return frac > 0.01 && frac < 0.85 && hasSeed;
     };
-    if (!plausible(mask)) {
-        mask = fillHoles(componentAt(skinHead(skinFull, params), seed));
+    if (!plausible(mask, work)) {
+        work = whole;
+        mask = fillHoles(componentAt(skinHead(skinMask(bgr), params), seedIn(work)));
         sil.method = SilhouetteMethod::Skin;
         sil.confidence = 0.4;
         warnings.push_back(
@@ -294,14 +296,15 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
                                    (hints.plate ? "the background plate" : "GrabCut") +
                                    "; using skin tone (hair is missing from the outline). A plain "
                                    "backdrop or a background plate helps"});
-        if (!plausible(mask))
+        if (!plausible(mask, work))
             return makeError("NoHead", cam +
                                            " camera: no head outline found; check the backdrop "
                                            "and that the subject is in the picture");
     }
 
-    // Neck line. Profile: chin height and face height estimated from the head's length.
-    double chinY = prior ? prior->chinY : -1, faceH = prior ? prior->faceH : 0;
+    // Neck line (work coordinates). Profile: chin height and face height estimated from the
+    // head's length (widest row of the upper half).
+    double chinY = prior ? prior->chinY - work.y : -1, faceH = prior ? prior->faceH : 0;
     if (!hints.face) {
         const cv::Rect bb = cv::boundingRect(mask);
         int L = 0;
@@ -310,9 +313,9 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
         chinY = bb.y + 1.2 * L;
         faceH = 0.62 * L;
     }
-    sil.neckLineY = cutNeck(mask, chinY, faceH, params);
+    const int cut = cutNeck(mask, chinY, faceH, params);
+    sil.neckLineY = cut >= 0 ? cut + work.y : -1;
     mask = largestComponent(mask);
-    cv::medianBlur(mask, mask, 3);
     if (cv::countNonZero(mask) == 0)
         return makeError("NoHead", cam +
                                        " camera: no head outline found; check the backdrop "
@@ -320,15 +323,17 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
 
     const auto contour = outerContour(mask);
     sil.contour.reserve(contour.size());
-    for (const auto& q : contour) sil.contour.emplace_back(q.x, q.y);
-    const cv::Rect bb = cv::boundingRect(mask);
+    for (const auto& q : contour) sil.contour.emplace_back(q.x + work.x, q.y + work.y);
+    const cv::Rect bb = cv::boundingRect(mask) + work.tl();
     sil.box = toBox(bb);
     const int m = params.borderMarginPx;
-    if (bb.x < m || bb.y < m || bb.br().x > mask.cols - m)
+    if (bb.x < m || bb.y < m || bb.br().x > bgr.cols - m)
         return makeError("FaceCut", cam + " camera: the head is cut by the image border (" +
                                         std::string(bb.y < m ? "top" : "side") +
                                         "); the subject should move to the centre of the frame");
-    sil.mask = core::fromMat8(mask);
+    cv::Mat full = cv::Mat::zeros(bgr.size(), CV_8UC1);
+    mask.copyTo(full(work));
+    sil.mask = core::fromMat8(full);
     return sil;
 }
 

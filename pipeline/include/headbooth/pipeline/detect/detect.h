@@ -105,11 +105,11 @@ struct DetectParams {
     /// Background-plate difference threshold on the max channel difference (0..255), after a
     /// 5×5 blur of both images.
     int plateThreshold = 28;
-    /// GrabCut runs on a copy whose longer side of the head region is at most this many pixels;
-    /// the boundary is then refined at full resolution in a band of ±refineBandPx.
-    int grabCutSide = 320;
-    int grabCutIterations = 4;
-    int refineBandPx = 6;
+    /// GrabCut runs on a copy of the head region whose longer side is this many pixels, for
+    /// this many iterations; the boundary is then refined at full resolution in the band of
+    /// about ±3 downscaled pixels where the coarse mask is uncertain.
+    int grabCutSide = 200;
+    int grabCutIterations = 2;
     /// Neck line: at most this many face heights (front: landmark 27 to 8) below the chin, and
     /// higher where the silhouette widens into shoulders (width above shoulderWidthRatio × the
     /// narrowest neck width below the jaw).

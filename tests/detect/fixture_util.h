@@ -3,6 +3,7 @@
 // metrics against their ground truth.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -98,12 +99,32 @@ inline Eigen::Vector2d pt(const nlohmann::json& j) {
     return {j[0].get<double>(), j[1].get<double>()};
 }
 
-// Mean front landmark error over all 68 points, in face heights.
-inline double frontError(const detect::FrontDetection& d, const Fixture& f) {
-    double sum = 0;
-    for (int i = 0; i < 68; ++i)
-        sum += (d.landmarks[i].position - pt(f.meta["landmarks"]["front"][i])).norm();
-    return sum / 68 / f.meta["face_height_px"].get<double>();
+// Mean front landmark error over all 68 points, in face heights. The jaw line 0–16 is a
+// contour (CONTRACTS.md): its points count by their distance to the ground-truth jaw polyline;
+// the inner points 17–67 by their distance to the ground-truth point.
+inline double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                              const Eigen::Vector2d& b) {
+    const Eigen::Vector2d d = b - a;
+    const double t =
+        d.squaredNorm() > 0 ? std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    return (p - a - t * d).norm();
+}
+
+inline double frontError(const detect::FrontDetection& d, const Fixture& f,
+                         double* inner = nullptr) {
+    const auto& gt = f.meta["landmarks"]["front"];
+    double jaw = 0, in = 0;
+    for (int i = 0; i <= 16; ++i) {
+        double best = 1e18;
+        for (int j = 0; j < 16; ++j)
+            best =
+                std::min(best, segmentDistance(d.landmarks[i].position, pt(gt[j]), pt(gt[j + 1])));
+        jaw += best;
+    }
+    for (int i = 17; i < 68; ++i) in += (d.landmarks[i].position - pt(gt[i])).norm();
+    const double fh = f.meta["face_height_px"].get<double>();
+    if (inner) *inner = in / 51 / fh;
+    return (jaw + in) / 68 / fh;
 }
 
 // Classic detector error on the points it is asked for: eye centres, nose tip, mouth corners.

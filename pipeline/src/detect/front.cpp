@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "dlib_backend.h"
@@ -54,36 +53,19 @@ double eyeAspect(const std::array<Landmark, 68>& l, int first) {
     return ((p(1) - p(5)).norm() + (p(2) - p(4)).norm()) / (2.0 * w);
 }
 
-// Head yaw from six landmarks and a generic 3D face (nose tip, chin, outer eye corners, mouth
-// corners; mm, x towards the subject's left, y up, z towards the camera) with solvePnP under a
-// pinhole of focal length = image width. + = subject turned towards their left (nose towards
-// image right).
-double estimateYaw(const std::array<Landmark, 68>& l, cv::Size size) {
-    const std::vector<cv::Point3d> model = {
-        {0.0, 0.0, 0.0},        // 30 nose tip
-        {0.0, -63.6, -12.5},    // 8 chin
-        {-43.3, 32.7, -26.0},   // 36 subject's right eye outer corner (image left)
-        {43.3, 32.7, -26.0},    // 45 left eye outer corner
-        {-28.9, -28.9, -24.1},  // 48 right mouth corner
-        {28.9, -28.9, -24.1}};  // 54 left mouth corner
-    const int idx[6] = {30, 8, 36, 45, 48, 54};
-    std::vector<cv::Point2d> image;
-    for (int i : idx) image.emplace_back(l[i].position.x(), l[i].position.y());
-    // Model frame → camera frame (x right, y down, z forward): mirror x (the subject's left is
-    // image right already, so x stays), flip y and z.
-    std::vector<cv::Point3d> cam;
-    for (const auto& p : model) cam.emplace_back(p.x, -p.y, -p.z);
-    const double f = size.width;
-    cv::Matx33d K(f, 0, size.width / 2.0, 0, f, size.height / 2.0, 0, 0, 1);
-    cv::Vec3d rvec, tvec;
-    if (!cv::solvePnP(cam, image, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_ITERATIVE))
-        return 0.0;
-    cv::Matx33d R;
-    cv::Rodrigues(rvec, R);
-    // The model's forward axis (towards the camera, -z in camera frame) after rotation; yaw is
-    // its angle about the vertical axis.
-    const cv::Vec3d fwd = R * cv::Vec3d(0, 0, -1);
-    return std::atan2(fwd[0], -fwd[2]) * 180.0 / M_PI;
+// Head yaw from the nose tip's offset between the face outline points (landmarks 1 and 15,
+// at the cheekbones). Model: the head turns about a vertical axis near the tragi; the outline
+// points stay on the silhouette (≈ ±W/2 from the axis, W the face width), the nose tip is
+// about 0.7·W in front of the axis, so its offset from the outline midpoint is
+// 0.7·W·sin(yaw) and yaw = asin(offset / (0.7·W)). + = subject turned towards their left
+// (nose towards image right).
+double estimateYaw(const std::array<Landmark, 68>& l) {
+    const Eigen::Vector2d a = l[1].position, b = l[15].position, nose = l[30].position;
+    const Eigen::Vector2d axis = b - a;
+    const double w = axis.norm();
+    if (w <= 0) return 0.0;
+    const double offset = (nose - 0.5 * (a + b)).dot(axis / w);
+    return std::asin(std::clamp(offset / (0.7 * w), -1.0, 1.0)) * 180.0 / M_PI;
 }
 
 bool boxCut(const cv::Rect& box, cv::Size size, int margin) {
@@ -141,7 +123,7 @@ Result<FrontDetection> dlibFront(const cv::Mat& grey, const DetectParams& params
                              "should move to the centre of the frame");
     det.faceHeightPx = (det.landmarks[27].position - det.landmarks[8].position).norm();
     det.eyeAspect = 0.5 * (eyeAspect(det.landmarks, 36) + eyeAspect(det.landmarks, 42));
-    det.yawDeg = estimateYaw(det.landmarks, grey.size());
+    det.yawDeg = estimateYaw(det.landmarks);
     return det;
 }
 

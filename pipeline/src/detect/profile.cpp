@@ -149,7 +149,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     for (int y = topY; y < topY + (bottomY - topY) / 2; ++y)
         L = std::max(L, cv::countNonZero(mask.row(y)));
     const double H0 = 1.2 * L;
-    const double sigma = params.contourSmoothSigma * std::max(1.0, mask.cols / 1600.0 * 2.0);
+    const double sigma = params.contourSmoothSigma * H0 / 1000.0;
     sideA = smoothPolyline(sideA, sigma);
     sideB = smoothPolyline(sideB, sigma);
 
@@ -214,68 +214,109 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     if (prn < 0) return makeError("NoHead", "profile camera: no nose found on the head outline");
     put("pronasale", fc, prn, prominence(fc, prn, win, a, unit * 3));
     const double py = fc[prn].y();
-    const int nas = argBest(fc, 0, prn, py - 0.3 * H0, py - 0.04 * H0, minusA);
+
+    // The other points are successive extrema of the anterior coordinate along the contour:
+    // walking from the pronasale up, the first minimum is the nasion and the next maximum the
+    // glabella; walking down: minimum (under the nose), maximum labrale superius, minimum
+    // stomion, maximum labrale inferius, minimum (mentolabial sulcus), maximum pogonion. An
+    // extremum counts once the contour has retreated from it by `delta`.
+    auto extremum = [&](int from, int step, bool wantMax, double delta, double yLo, double yHi) {
+        auto g = [&](const Vec& p) { return wantMax ? a(p) : -a(p); };
+        int best = from;
+        double bestV = g(fc[from]);
+        for (int i = from + step; i >= 0 && i < nf; i += step) {
+            if (fc[i].y() < yLo || fc[i].y() > yHi) return -1;
+            const double v = g(fc[i]);
+            if (v > bestV)
+                bestV = v, best = i;
+            else if (bestV - v >= delta)
+                return best;
+        }
+        return -1;
+    };
+    const double dBig = 0.008 * H0;
+    const int nas = extremum(prn, -1, false, dBig, py - 0.35 * H0, py);
     put("nasion", fc, nas, prominence(fc, nas, win, minusA, unit));
     if (nas >= 0) {
-        const int gla = argBest(fc, 0, nas, fc[nas].y() - 0.15 * H0, fc[nas].y(), a);
+        int gla = extremum(nas, -1, true, dBig, fc[nas].y() - 0.2 * H0, fc[nas].y());
+        if (gla < 0) gla = argBest(fc, 0, nas, fc[nas].y() - 0.12 * H0, fc[nas].y(), a);
         put("glabella", fc, gla, prominence(fc, gla, win, a, unit * 0.5));
     }
-    const int sn = argBest(fc, prn, nf, py, py + 0.12 * H0, minusA);
-    put("subnasale", fc, sn, prominence(fc, sn, win, minusA, unit));
-    int last = sn;
-    int ls = -1, sto = -1, li = -1, pog = -1;
-    if (sn >= 0) {
-        ls = argBest(fc, sn, nf, fc[sn].y(), fc[sn].y() + 0.1 * H0, a);
-        put("labrale_superius", fc, ls, prominence(fc, ls, win / 2, a, unit * 0.5));
+    // Chin first, independently of the lips: the throat is where the contour, well behind
+    // the nose tip, turns from running back under the chin to running down the neck.
+    const int k = std::max(2, cvRound(0.01 * H0));
+    int throat = -1;
+    for (int i = prn + k; i + k < nf; ++i) {
+        if (fc[i].y() < py + 0.2 * H0) continue;
+        const Vec t = fc[i + k] - fc[i - k];
+        const double down = t.y(), back = left ? t.x() : -t.x();
+        if (a(fc[prn]) - a(fc[i]) > 0.15 * H0 && down > back && down > 0) {
+            throat = i;
+            break;
+        }
     }
-    if (ls >= 0) {
-        sto = argBest(fc, ls, nf, fc[ls].y(), fc[ls].y() + 0.07 * H0, minusA);
-        put("stomion", fc, sto, prominence(fc, sto, win / 2, minusA, unit * 0.3));
-    }
-    if (sto >= 0) {
-        li = argBest(fc, sto, nf, fc[sto].y(), fc[sto].y() + 0.08 * H0, a);
-        put("labrale_inferius", fc, li, prominence(fc, li, win / 2, a, unit * 0.5));
-        last = li;
-    }
-    if (last >= 0) {
-        const double y0 = fc[last].y() + 0.04 * H0;
-        pog = argBest(fc, last, nf, y0, y0 + 0.25 * H0, a);
+    int pog = -1;
+    if (throat > 0) {
+        // Walking up from the throat: the chin's underside comes forward to the pogonion,
+        // then the contour recedes into the mentolabial sulcus.
+        pog = extremum(throat, -1, true, dBig, py + 0.1 * H0, fc[throat].y() + 0.2 * H0);
         put("pogonion", fc, pog, prominence(fc, pog, win, a, unit));
     }
-    double mentonY = -1;
-    if (pog >= 0) {
-        // Menton: the lowest point of the chin. Follow the contour from the pogonion round the
-        // chin to the throat (where it turns from running back under the chin to running down
-        // the neck); on that stretch the menton is the extreme in the direction 30° from "down"
-        // towards anterior, which stays on the chin when the underside slopes either way.
-        const int k = std::max(2, cvRound(0.01 * H0));
-        int throat = nf - 1;
-        for (int i = pog + k; i + k < nf; ++i) {
-            const Vec t = fc[i + k] - fc[i - k];
-            const double down = t.y(), back = left ? t.x() : -t.x();
-            if (a(fc[pog]) - a(fc[i]) > 0.03 * H0 && down > back && down > 0) {
-                throat = i;
-                break;
-            }
-        }
-        const double cs = std::cos(M_PI / 6), sn30 = std::sin(M_PI / 6);
+    if (pog > 0) {
+        // Menton: the lowest point of the chin, between the pogonion and the throat — the
+        // extreme in the direction params.mentonTiltDeg from "down" towards anterior, which
+        // keeps it on the chin when the underside slopes down towards the throat.
+        const double tilt = params.mentonTiltDeg * M_PI / 180.0;
+        const double cs = std::cos(tilt), sn = std::sin(tilt);
         const Vec pp = fc[pog];
         int me = -1;
         double best = -1e9;
         for (int i = pog; i <= throat; ++i) {
-            const double v = (fc[i].y() - pp.y()) * cs + (a(fc[i]) - a(pp)) * sn30;
+            const double v = (fc[i].y() - pp.y()) * cs + (a(fc[i]) - a(pp)) * sn;
             if (v > best) best = v, me = i;
         }
-        if (me >= 0 && throat < nf - 1) {
+        if (me >= 0) {
             put("menton", fc, me, 0.8);
-            mentonY = fc[me].y();
             det.headHeightPx = (fc[me] - Vec(vtxX, topY)).norm();
+        }
+        // Lips: extrema of the depth relative to the chord pronasale → pogonion (so that a lip
+        // that is vertical in the image still has its most prominent point).
+        const double aP = a(fc[prn]), aG = a(fc[pog]), yG = fc[pog].y();
+        auto rel = [&](const Vec& p) { return a(p) - (aP + (aG - aP) * (p.y() - py) / (yG - py)); };
+        // Each lip point is the extremum of that depth in its own stretch of the pronasale →
+        // pogonion span (fractions of the span in y, adult proportions: subnasale ≈ 0.12,
+        // labrale superius ≈ 0.4, stomion ≈ 0.5, labrale inferius ≈ 0.6), each stretch
+        // starting at the point found before it.
+        auto yAt = [&](double f) { return py + f * (yG - py); };
+        auto negRel = [&](const Vec& p) { return -rel(p); };
+        const int under = argBest(fc, prn, pog, py, yAt(0.3), negRel);
+        const int ls = under >= 0 ? argBest(fc, under, pog, fc[under].y(), yAt(0.47), rel) : -1;
+        if (under >= 0) {
+            // Subnasale: where the columella turns into the upper lip — the sharpest concave
+            // turn of the contour between the pronasale and just below the deepest point.
+            const double concave = left ? 1.0 : -1.0;
+            int sn = -1;
+            double bestTurn = -1e9;
+            for (int i = prn + k; i <= under + k && i + k < nf; ++i) {
+                const Vec u = fc[i] - fc[i - k], v = fc[i + k] - fc[i];
+                const double turn = std::atan2(concave * (u.x() * v.y() - u.y() * v.x()), u.dot(v));
+                if (turn > bestTurn) bestTurn = turn, sn = i;
+            }
+            put("subnasale", fc, sn, std::clamp(bestTurn / (M_PI / 4), 0.0, 1.0));
+        }
+        if (ls >= 0) {
+            put("labrale_superius", fc, ls, prominence(fc, ls, win / 2, rel, unit * 0.3));
+            const int sto = argBest(fc, ls, pog, fc[ls].y(), yAt(0.58), negRel);
+            if (sto >= 0) {
+                put("stomion", fc, sto, prominence(fc, sto, win / 2, negRel, unit * 0.3));
+                const int li = argBest(fc, sto, pog, fc[sto].y(), yAt(0.72), rel);
+                put("labrale_inferius", fc, li, prominence(fc, li, win / 2, rel, unit * 0.3));
+            }
         }
     }
     const int op =
         argBest(bc, 0, static_cast<int>(bc.size()), topY + 0.15 * H0, topY + 0.7 * H0, minusA);
     put("opisthocranion", bc, op, 0.9);
-    (void)mentonY;
     if (!det.landmarks.count("menton"))
         warnings.push_back({"LowConfidence",
                             "profile camera: the chin could not be found on "

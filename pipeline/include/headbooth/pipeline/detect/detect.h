@@ -119,8 +119,13 @@ struct DetectParams {
     int medianAperture = 5;
 
     // --- profile ---
-    int probeCount = 72;              ///< moving probes from the head centre (seed 2 Fig. 8)
-    double contourSmoothSigma = 2.0;  ///< Gaussian smoothing of the facial contour, px at 1600 w
+    int probeCount = 72;  ///< moving probes from the head centre (seed 2 Fig. 8)
+    /// Gaussian smoothing (along the contour) of the facial and back contours, in pixels per
+    /// 1000 px of expected head height.
+    double contourSmoothSigma = 4.0;
+    /// Menton: the chin's extreme in the direction this many degrees from "down" towards
+    /// anterior (0: simply the lowest point before the throat).
+    double mentonTiltDeg = 15.0;
 };
 
 /// Front-view result. `landmarks` holds all 68 iBUG points for dlib; the classic detector fills

@@ -39,11 +39,13 @@ TEST(DetectFaceInput, SeveralFacesTakesLargestWithWarning) {
     cv::Mat canvas(a.rows, a.cols * 2, CV_8UC3, backdropColour(a));
     a.copyTo(canvas(cv::Rect(a.cols / 2, 0, a.cols, a.rows)));
     cv::Mat small;
-    cv::resize(a, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+    cv::resize(a, small, cv::Size(), 0.6, 0.6, cv::INTER_AREA);
     small.copyTo(
         canvas(cv::Rect(canvas.cols - small.cols - 4, a.rows / 4, small.cols, small.rows)));
     std::vector<detect::Warning> w;
-    auto r = detect::detectFront(core::fromMat8(canvas), paramsFor(f), w);
+    detect::DetectParams p = paramsFor(f);
+    p.detectWidth = canvas.cols;  // scan at full size so that the small face is big enough for HOG
+    auto r = detect::detectFront(core::fromMat8(canvas), p, w);
     ASSERT_TRUE(r.ok()) << r.error().message;
     EXPECT_EQ(r->facesFound, 2);
     EXPECT_NEAR(r->faceBox.centre().x(),
@@ -108,7 +110,8 @@ TEST(DetectFaceInput, EyesClosedWarns) {
     auto r = detect::detectFront(core::fromMat8(a), paramsFor(f), w);
     ASSERT_TRUE(r.ok()) << r.error().message;
     std::string msg;
-    ASSERT_TRUE(hasWarning(w, "EyesClosed", &msg)) << "eye aspect " << r->eyeAspect;
+    ASSERT_TRUE(hasWarning(w, "EyesClosed", &msg))
+        << "eye aspect " << r->eyeAspect << ", eye contrast " << r->eyeContrast;
     EXPECT_THAT(msg, HasSubstr("front camera: the eyes look closed"));
     // The untouched photo gives no such warning.
     std::vector<detect::Warning> w0;

@@ -68,6 +68,29 @@ double estimateYaw(const std::array<Landmark, 68>& l) {
     return std::asin(std::clamp(offset / (0.7 * w), -1.0, 1.0)) * 180.0 / M_PI;
 }
 
+// Open-eye contrast: the interquartile grey range inside the eye outline (landmarks
+// first..first+5) relative to the median. An open eye shows dark iris and bright sclera
+// (≈ 0.5–1); a closed lid is skin (≈ 0.1). dlib's shape model tends to keep the lids apart on a
+// closed eye, so the eye aspect ratio alone misses many closed eyes.
+double eyeContrast(const cv::Mat& grey, const std::array<Landmark, 68>& l, int first) {
+    std::vector<cv::Point> poly;
+    for (int i = first; i < first + 6; ++i)
+        poly.emplace_back(cvRound(l[i].position.x()), cvRound(l[i].position.y()));
+    const cv::Rect box = cv::boundingRect(poly) & cv::Rect(0, 0, grey.cols, grey.rows);
+    if (box.width < 3 || box.height < 2) return 1.0;
+    cv::Mat m = cv::Mat::zeros(box.size(), CV_8UC1);
+    for (auto& q : poly) q -= box.tl();
+    cv::fillConvexPoly(m, poly, cv::Scalar(255));
+    std::vector<int> v;
+    for (int y = 0; y < box.height; ++y)
+        for (int x = 0; x < box.width; ++x)
+            if (m.at<std::uint8_t>(y, x)) v.push_back(grey.at<std::uint8_t>(box.y + y, box.x + x));
+    if (v.size() < 6) return 1.0;
+    std::sort(v.begin(), v.end());
+    const double q1 = v[v.size() / 4], q2 = v[v.size() / 2], q3 = v[v.size() * 3 / 4];
+    return (q3 - q1) / std::max(1.0, q2);
+}
+
 bool boxCut(const cv::Rect& box, cv::Size size, int margin) {
     return box.x < margin || box.y < margin || box.x + box.width > size.width - margin ||
            box.y + box.height > size.height - margin;
@@ -123,6 +146,8 @@ Result<FrontDetection> dlibFront(const cv::Mat& grey, const DetectParams& params
                              "should move to the centre of the frame");
     det.faceHeightPx = (det.landmarks[27].position - det.landmarks[8].position).norm();
     det.eyeAspect = 0.5 * (eyeAspect(det.landmarks, 36) + eyeAspect(det.landmarks, 42));
+    det.eyeContrast =
+        0.5 * (eyeContrast(grey, det.landmarks, 36) + eyeContrast(grey, det.landmarks, 42));
     det.yawDeg = estimateYaw(det.landmarks);
     return det;
 }
@@ -165,7 +190,7 @@ Result<FrontDetection> detectFront(const Image8& rgb, const DetectParams& params
                                    (det->yawDeg > 0 ? "left" : "right") + " (more than " +
                                    fmt1(params.maxYawDeg) +
                                    "°); ask the subject to look straight into the front camera"});
-        if (det->eyeAspect < params.minEyeAspect)
+        if (det->eyeAspect < params.minEyeAspect || det->eyeContrast < params.minEyeContrast)
             warnings.push_back({"EyesClosed",
                                 "front camera: the eyes look closed; retake the photo with the "
                                 "subject's eyes open (the flash may have made them blink)"});

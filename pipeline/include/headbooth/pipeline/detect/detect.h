@@ -96,6 +96,9 @@ struct DetectParams {
     /// Warn (EyesClosed) when the mean eye aspect ratio (height/width of landmarks 36–47) is
     /// below this.
     double minEyeAspect = 0.12;
+    /// …or when the interquartile grey range inside the eye outlines, relative to its median,
+    /// is below this (no dark iris against bright sclera: the lids are shut).
+    double minEyeContrast = 0.5;
     /// A face box within this many pixels of the border counts as cut ("FaceCut").
     int borderMarginPx = 2;
     /// Images whose grey standard deviation is below this are "UniformImage".
@@ -139,6 +142,7 @@ struct FrontDetection {
     std::array<Landmark, 68> landmarks{};
     double yawDeg = 0.0;        ///< estimated head yaw, + = subject turned to their left
     double eyeAspect = 0.0;     ///< mean eye aspect ratio (0 when eyes not found)
+    double eyeContrast = 0.0;   ///< mean interquartile grey range / median inside the eyes
     double faceHeightPx = 0.0;  ///< landmark 27 to landmark 8 (classic: estimated)
     int facesFound = 0;
     /// Mean of eye landmarks 36–41 (subject's right eye, image left) and 42–47.

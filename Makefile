@@ -5,6 +5,11 @@ JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 FUZZ_SECONDS ?= 60
 
+# ccache: hash paths relative to the checkout, so any clone of the project (CI's included)
+# reuses objects compiled in another clone on the same machine.
+export CCACHE_BASEDIR := $(CURDIR)
+export CCACHE_NOHASHDIR := 1
+
 .PHONY: all deps build test test-fast asan fuzz bench format clean
 
 all: build

@@ -1,0 +1,82 @@
+#pragma once
+// Geometry calibration: deform the generic head so that, rendered over the registered
+// photographs, it matches them (seed 2 §3.3, then seed 1 §2.2). Steps, each switchable:
+//   a. global scale — seed 2 eqs. (1)–(2): per-axis scale from head sizes in the two images
+//      (width from the front, height from both, depth from the profile), about the head centre,
+//      then a least-squares translation onto the landmarks;
+//   b. local feature transforms — seed 2 eq. (3): per feature of the template's tree, a scale and
+//      translation fitted to that feature's landmarks, blended by the feature's vertex weights;
+//   c. multi-stage RBF — seed 1 §2.2: F(P_k) = T_k with radial basis φ(r) = r plus an affine
+//      part (Eigen), applied in stages of roughly regularly spread feature points;
+//   d. contour adjustment — seed 1 §2.2: mesh rim vertices move onto the photo silhouettes (and
+//      the jaw line onto landmarks 0–16); other vertices move by the normalised inverse-distance
+//      weighted displacements of the nearest contour points, distances along mesh edges
+//      (Dijkstra).
+// Frame: the head frame of registration.h (mm). Metrics after every step: landmark RMS (px) per
+// view, silhouette IoU per view (CPU rasterizer), flipped-triangle count.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "headbooth/pipeline/core/mesh.h"
+#include "headbooth/pipeline/model/head_template.h"
+#include "headbooth/pipeline/register/observations.h"
+#include "headbooth/pipeline/register/registration.h"
+#include "headbooth/result.h"
+
+namespace headbooth::pipeline::fit {
+
+struct FitParams {
+    bool globalScale = true;
+    bool localFeatures = true;
+    bool rbf = true;
+    bool contours = true;
+    int contourIterations = 3;
+    double contourFalloffMm = 45.0;  ///< displacements fade to 0 this far (along edges) from a contour
+    double maxContourStepPx = 40.0;  ///< search range for the photo silhouette along the rim normal
+    double featureScaleMin = 0.7, featureScaleMax = 1.4;
+    double rbfRegularisation = 1e-6;
+    /// Refuse a fit whose final IoU in either view is below this ("FitFailed").
+    double minIoU = 0.8;
+    /// Refuse a fit whose final landmark RMS in either view exceeds this many px.
+    double maxLandmarkRmsPx = 25.0;
+    int threads = 0;
+};
+
+struct StepMetrics {
+    std::string step;  ///< "template", "global", "local", "rbf", "contour"
+    double frontRmsPx = 0, profileRmsPx = 0;
+    double frontIoU = 0, profileIoU = 0;
+    int flippedTriangles = 0;
+    double ms = 0;
+};
+
+struct FitResult {
+    core::Mesh mesh;  ///< the fitted head (normals recomputed; UVs, triangles as the template)
+    registration::Registration views;
+    std::vector<StepMetrics> steps;
+    const StepMetrics& final() const { return steps.back(); }
+};
+
+/// Runs registration then the enabled steps. Errors: registration's, "DegenerateFit" (RBF system
+/// singular beyond repair), "FitFailed" (final IoU or landmark RMS beyond the bounds — the message
+/// names the view and the figure).
+Result<FitResult> fitHead(const registration::Observations& obs, const model::HeadTemplate& tmpl,
+                          const FitParams& params = {},
+                          const registration::RegistrationParams& regParams = {});
+
+/// Landmark reprojection RMS (px) of a mesh in the front view (inner landmarks 17–67) and the
+/// profile view (named points present in obs).
+std::pair<double, double> landmarkRms(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
+                                      const registration::Registration& views,
+                                      const registration::Observations& obs);
+/// Silhouette IoU of the mesh rendered in `view` against `mask` (255 = inside).
+double silhouetteIoU(const core::Mesh& mesh, const core::View& view, const core::Image8& mask);
+/// Triangles whose normal turned by more than 90° relative to the reference mesh.
+int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference);
+
+nlohmann::json toJson(const StepMetrics& m);
+
+}  // namespace headbooth::pipeline::fit

@@ -1,0 +1,589 @@
+#include "headbooth/pipeline/fit/fit.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <queue>
+#include <thread>
+
+#include <Eigen/Dense>
+
+#include "headbooth/pipeline/core/rasterizer.h"
+
+namespace headbooth::pipeline::fit {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+using registration::Observations;
+using registration::Registration;
+
+/// A 3-D target for one template vertex; only the flagged axes are constrained.
+struct Target {
+    std::string name;
+    std::int32_t vertex = -1;
+    Vector3d position = Vector3d::Zero();
+    Eigen::Vector3i axes = Eigen::Vector3i::Zero();  ///< 1 where constrained
+};
+
+const std::map<std::string, int>& profileToFront() {
+    static const std::map<std::string, int> m = {
+        {"nasion", 27}, {"pronasale", 30}, {"subnasale", 33}, {"labrale_superius", 51},
+        {"stomion", 62}, {"labrale_inferius", 57}, {"menton", 8},
+    };
+    return m;
+}
+
+bool isMidlineProfilePoint(const std::string& n) {
+    return n != "tragus_left" && n != "tragus_right";
+}
+
+Vector3d pos(const core::Mesh& m, std::int32_t v) { return m.positions[v].cast<double>(); }
+
+/// Targets in the registered head frame from both views (seed 1 §2.1: x and z from their own
+/// projections, y from both — averaged where a point is seen twice).
+std::vector<Target> buildTargets(const Observations& obs, const model::HeadTemplate& tmpl,
+                                 const Registration& reg) {
+    std::map<int, std::string> frontToProfile;
+    for (const auto& [name, idx] : profileToFront())
+        if (obs.profile.count(name)) frontToProfile[idx] = name;
+    std::vector<Target> out;
+    for (int i = 17; i < 68; ++i) {
+        Target t;
+        t.name = std::to_string(i);
+        t.vertex = tmpl.front[i].vertex;
+        if (t.vertex < 0) continue;
+        const Vector2d xy = registration::frontPixelToXY(reg.front, obs.front[i]);
+        t.position = Vector3d(xy.x(), xy.y(), 0);
+        t.axes = Eigen::Vector3i(1, 1, 0);
+        if (auto it = frontToProfile.find(i); it != frontToProfile.end()) {
+            const Vector2d yz = registration::profilePixelToYZ(reg.profile, obs.profile.at(it->second));
+            t.position.y() = 0.5 * (t.position.y() + yz.x());
+            t.position.z() = yz.y();
+            t.position.x() = 0;  // mid-line
+            t.axes.z() = 1;
+        }
+        out.push_back(t);
+    }
+    for (const auto& [name, px] : obs.profile) {
+        if (profileToFront().count(name) && name != "menton") continue;  // merged above
+        const std::int32_t v = tmpl.landmarkVertex(name);
+        if (v < 0) continue;
+        Target t;
+        t.name = name;
+        t.vertex = v;
+        const Vector2d yz = registration::profilePixelToYZ(reg.profile, px);
+        t.position = Vector3d(0, yz.x(), yz.y());
+        t.axes = Eigen::Vector3i(isMidlineProfilePoint(name) ? 1 : 0, 1, 1);
+        if (name == "menton") {  // also seen by the front (landmark 8)
+            const Vector2d xy = registration::frontPixelToXY(reg.front, obs.front[8]);
+            t.position.y() = 0.5 * (t.position.y() + xy.y());
+        }
+        out.push_back(t);
+    }
+    return out;
+}
+
+template <typename F>
+void parallelFor(int n, int threads, F&& fn) {
+    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = std::min(threads, std::max(1, n / 2048));
+    if (threads <= 1) {
+        for (int i = 0; i < n; ++i) fn(i);
+        return;
+    }
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t)
+        pool.emplace_back([&, t] {
+            for (int i = t; i < n; i += threads) fn(i);
+        });
+    for (auto& th : pool) th.join();
+}
+
+// ---------- step a: global scale (seed 2 eqs. 1–2) ----------
+
+std::optional<Vector2d> walkToEdge(const core::Image8& mask, Vector2d p, const Vector2d& dir, double maxT) {
+    std::optional<Vector2d> last;
+    for (double t = 0; t < maxT; t += 0.5) {
+        const Vector2d q = p + t * dir;
+        const int x = static_cast<int>(std::lround(q.x())), y = static_cast<int>(std::lround(q.y()));
+        if (x < 0 || y < 0 || x >= mask.width || y >= mask.height) break;
+        if (mask.at(x, y) > 127) last = q;
+    }
+    return last;
+}
+
+struct HeadSizes {
+    double width = 0, height = 0, depth = 0;  // mm
+};
+
+void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
+                 const Registration& reg, const std::vector<Target>& targets) {
+    const auto& P = mesh.positions;
+    auto V = [&](const std::string& n) { return pos(mesh, tmpl.landmarkVertex(n)); };
+    // Template sizes, measured the way the photos are.
+    Vector3d pupils = Vector3d::Zero();
+    for (int i = 36; i <= 47; ++i) pupils += pos(mesh, tmpl.front[i].vertex) / 12.0;
+    const Vector3d mouth = 0.5 * (pos(mesh, tmpl.front[48].vertex) + pos(mesh, tmpl.front[54].vertex));
+    const double eyeMouth = std::abs(pupils.y() - mouth.y());
+    const double bandY = pupils.y() + 0.8 * eyeMouth;
+    double minX = 1e9, maxX = -1e9;
+    for (const auto& p : P)
+        if (std::abs(p.y() - bandY) < 2.0) {
+            minX = std::min<double>(minX, p.x());
+            maxX = std::max<double>(maxX, p.x());
+        }
+    HeadSizes tmplSize{maxX - minX, V("vertex").y() - V("menton").y(),
+                       V("pronasale").z() - V("opisthocranion").z()};
+
+    // Photo sizes.
+    HeadSizes photo;
+    const auto& f = obs.front;
+    const Vector2d pupilsPx = 0.5 * (f[36] + f[39] + f[42] + f[45]) * 0.5;
+    const Vector2d upPx = reg.front.R.block<2, 2>(0, 0) * Vector2d(0, 1);  // image dir of +Y
+    const Vector2d rightPx = reg.front.R.block<2, 2>(0, 0) * Vector2d(1, 0);
+    const double eyeMouthPx = (0.5 * (f[48] + f[54]) - pupilsPx).norm();
+    const Vector2d band = pupilsPx + upPx * 0.8 * eyeMouthPx;
+    auto l = walkToEdge(obs.frontMask, band, -rightPx, 4000);
+    auto r = walkToEdge(obs.frontMask, band, rightPx, 4000);
+    photo.width = (l && r) ? (*r - *l).norm() / reg.front.scale : tmplSize.width;
+    double hFront = 0;
+    if (auto top = walkToEdge(obs.frontMask, pupilsPx, upPx, 4000))
+        hFront = registration::frontPixelToXY(reg.front, *top).y() -
+                 registration::frontPixelToXY(reg.front, f[8]).y();
+    double hProfile = 0, depth = 0;
+    if (obs.profile.count("vertex") && obs.profile.count("menton"))
+        hProfile = registration::profilePixelToYZ(reg.profile, obs.profile.at("vertex")).x() -
+                   registration::profilePixelToYZ(reg.profile, obs.profile.at("menton")).x();
+    if (obs.profile.count("pronasale") && obs.profile.count("opisthocranion"))
+        depth = registration::profilePixelToYZ(reg.profile, obs.profile.at("pronasale")).y() -
+                registration::profilePixelToYZ(reg.profile, obs.profile.at("opisthocranion")).y();
+    photo.height = hFront > 0 && hProfile > 0 ? 0.5 * (hFront + hProfile) : std::max(hFront, hProfile);
+    photo.depth = depth > 0 ? depth : tmplSize.depth;
+    if (photo.height <= 0) photo.height = tmplSize.height;
+
+    const Vector3d s(photo.width / tmplSize.width, photo.height / tmplSize.height,
+                     photo.depth / tmplSize.depth);
+    const Vector3d scale = s.cwiseMax(0.6).cwiseMin(1.6);
+    const core::Bounds3 b = core::bounds(mesh);
+    const Vector3d c = b.centre().cast<double>();
+    for (auto& p : mesh.positions) p = (c + scale.cwiseProduct(p.cast<double>() - c)).cast<float>();
+
+    // Least-squares translation onto the targets (per constrained axis).
+    Vector3d sum = Vector3d::Zero(), cnt = Vector3d::Zero();
+    for (const Target& t : targets)
+        for (int a = 0; a < 3; ++a)
+            if (t.axes[a]) {
+                sum[a] += t.position[a] - pos(mesh, t.vertex)[a];
+                cnt[a] += 1;
+            }
+    Vector3d shift = Vector3d::Zero();
+    for (int a = 0; a < 3; ++a)
+        if (cnt[a] > 0) shift[a] = sum[a] / cnt[a];
+    for (auto& p : mesh.positions) p += shift.cast<float>();
+}
+
+// ---------- step b: local feature transforms (seed 2 eq. 3) ----------
+
+void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const std::vector<Target>& targets,
+                const FitParams& params) {
+    std::map<std::string, const Target*> byName;
+    for (const Target& t : targets) byName[t.name] = &t;
+    for (const model::Feature& feat : tmpl.features) {
+        if (feat.parent.empty()) continue;  // the root is the global step
+        const std::vector<float>* w = tmpl.weights(feat.name);
+        if (!w) continue;
+        std::vector<const Target*> ts;
+        for (const std::string& n : feat.landmarks)
+            if (auto it = byName.find(n); it != byName.end()) ts.push_back(it->second);
+        if (ts.empty()) continue;
+        Vector3d centre = Vector3d::Zero();
+        for (const Target* t : ts) centre += pos(mesh, t->vertex);
+        centre /= static_cast<double>(ts.size());
+        const Eigen::Matrix3d A = feat.axes.cast<double>();  // columns: local axes in head frame
+        Vector3d scale = Vector3d::Ones(), shift = Vector3d::Zero();
+        for (int a = 0; a < 3; ++a) {
+            // Axis a of the local frame; use head-frame axis constraints when the local axis is
+            // aligned with one (seed 2: local frames share the global rotation).
+            int headAxis = 0;
+            A.col(a).cwiseAbs().maxCoeff(&headAxis);
+            std::vector<std::pair<double, double>> vals;  // (current, target) along the axis
+            for (const Target* t : ts)
+                if (t->axes[headAxis])
+                    vals.push_back({A.col(a).dot(pos(mesh, t->vertex) - centre),
+                                    A.col(a).dot(t->position - centre)});
+            if (vals.empty()) continue;
+            double mc = 0, mt = 0;
+            for (auto [c, t] : vals) {
+                mc += c;
+                mt += t;
+            }
+            mc /= vals.size();
+            mt /= vals.size();
+            double vc = 0, ct = 0;
+            for (auto [c, t] : vals) {
+                vc += (c - mc) * (c - mc);
+                ct += (c - mc) * (t - mt);
+            }
+            double sa = 1.0;
+            if (vals.size() >= 2 && vc / vals.size() > 4.0 * 4.0)  // spread > 4 mm
+                sa = std::clamp(ct / vc, params.featureScaleMin, params.featureScaleMax);
+            scale[a] = sa;
+            shift[a] = mt - sa * mc;  // local coordinate c ↦ sa·c + shift
+        }
+        parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
+            const float p = (*w)[i];
+            if (p <= 0) return;
+            const Vector3d v = mesh.positions[i].cast<double>();
+            const Vector3d local = A.transpose() * (v - centre);
+            const Vector3d moved = centre + A * (scale.cwiseProduct(local) + shift);
+            mesh.positions[i] = ((1.0 - p) * v + p * moved).cast<float>();  // eq. (3)
+        });
+    }
+}
+
+// ---------- step c: multi-stage RBF (seed 1 §2.2) ----------
+
+Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets, const FitParams& params) {
+    // Merge coincident control points (their targets averaged) so the system stays regular.
+    std::vector<Vector3d> P;
+    std::vector<Vector3d> D;
+    for (const Target& t : targets) {
+        const Vector3d p = pos(mesh, t.vertex);
+        Vector3d d = Vector3d::Zero();
+        for (int a = 0; a < 3; ++a)
+            if (t.axes[a]) d[a] = t.position[a] - p[a];
+        bool merged = false;
+        for (std::size_t k = 0; k < P.size(); ++k)
+            if ((P[k] - p).norm() < 0.5) {
+                D[k] = 0.5 * (D[k] + d);
+                merged = true;
+                break;
+            }
+        if (!merged) {
+            P.push_back(p);
+            D.push_back(d);
+        }
+    }
+    const int m = static_cast<int>(P.size());
+    if (m < 4) return {};
+    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(m + 4, m + 4);
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(m + 4, 3);
+    for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < m; ++j) L(i, j) = (P[i] - P[j]).norm();  // φ(r) = r
+        L(i, i) += params.rbfRegularisation;
+        L(i, m) = 1;
+        L.block<1, 3>(i, m + 1) = P[i].transpose();
+        L(m, i) = 1;
+        L.block<3, 1>(m + 1, i) = P[i];
+        rhs.row(i) = D[i].transpose();
+    }
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(L);
+    if (lu.rank() < m + 4)
+        return makeError("DegenerateFit", "RBF: the feature points are coplanar or coincident (rank " +
+                                              std::to_string(lu.rank()) + " of " + std::to_string(m + 4) + ")");
+    const Eigen::MatrixXd W = lu.solve(L.size() ? rhs : rhs);
+    if (!W.allFinite()) return makeError("DegenerateFit", "RBF: the interpolation system has no finite solution");
+    parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
+        const Vector3d v = mesh.positions[i].cast<double>();
+        Vector3d d = W.row(m).transpose() + W.block<3, 3>(m + 1, 0).transpose() * v;
+        for (int k = 0; k < m; ++k) d += W.row(k).transpose() * (v - P[k]).norm();
+        mesh.positions[i] = (v + d).cast<float>();
+    });
+    return {};
+}
+
+Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets, const FitParams& params) {
+    // Stage 1: a sparse, roughly regular frame of the head; stage 2: every feature point.
+    static const std::vector<std::string> sparse = {"vertex", "menton",  "opisthocranion", "tragus_left",
+                                                    "tragus_right", "36", "45", "48", "54", "30", "27", "8"};
+    std::vector<Target> first;
+    for (const Target& t : targets)
+        if (std::find(sparse.begin(), sparse.end(), t.name) != sparse.end()) first.push_back(t);
+    if (auto r = applyRbfStage(mesh, first, params); !r) return r;
+    return applyRbfStage(mesh, targets, params);
+}
+
+// ---------- step d: contour adjustment (seed 1 §2.2) ----------
+
+struct Graph {
+    std::vector<std::int32_t> welded;  ///< vertex → canonical vertex
+    std::vector<std::vector<std::pair<std::int32_t, float>>> adj;  ///< canonical → (neighbour, length)
+};
+
+Graph buildGraph(const core::Mesh& mesh) {
+    Graph g;
+    g.welded = mesh.weldedIds();
+    g.adj.resize(mesh.positions.size());
+    for (const auto& t : mesh.triangles)
+        for (int e = 0; e < 3; ++e) {
+            const std::int32_t a = g.welded[t[e]], b = g.welded[t[(e + 1) % 3]];
+            if (a == b) continue;
+            const float len = (mesh.positions[a] - mesh.positions[b]).norm();
+            g.adj[a].push_back({b, len});
+            g.adj[b].push_back({a, len});
+        }
+    return g;
+}
+
+/// Image-plane displacements (head frame, mm) of rim vertices onto the photo silhouette.
+void rimDisplacements(const core::Mesh& mesh, const core::View& view, const core::Image8& photoMask,
+                      const FitParams& params, float minY, std::map<std::int32_t, Vector3d>& out) {
+    if (photoMask.empty()) return;
+    const core::ViewBuffer buf = core::rasterizeView(mesh, view);
+    const core::Image8 meshMask = core::silhouette(buf);
+    const Vector3d toCam = view.directionToCamera(Vector3d::Zero());
+    auto inside = [](const core::Image8& m, const Vector2d& p) {
+        const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+        if (x < 0 || y < 0 || x >= m.width || y >= m.height) return false;
+        return m.at(x, y) > 127;
+    };
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+        const Vector3d p = mesh.positions[i].cast<double>();
+        if (p.y() < minY) continue;
+        const Vector3d n = mesh.normals[i].cast<double>();
+        if (std::abs(n.dot(toCam)) > 0.2) continue;
+        const Vector2d px = view.project(p);
+        // On the rendered outline: inside the mesh mask, with outside pixels close by.
+        Vector2d n2 = (view.R * n).head<2>();
+        if (n2.norm() < 1e-6) continue;
+        n2.normalize();
+        if (!inside(meshMask, px - 1.0 * n2) || inside(meshMask, px + 2.5 * n2)) continue;
+        // Search the photo outline along the rim normal.
+        double found = std::numeric_limits<double>::quiet_NaN();
+        if (inside(photoMask, px)) {
+            for (double t = 0; t <= params.maxContourStepPx; t += 0.5)
+                if (!inside(photoMask, px + (t + 0.5) * n2)) {
+                    found = t;
+                    break;
+                }
+        } else {
+            for (double t = 0; t <= params.maxContourStepPx; t += 0.5)
+                if (inside(photoMask, px - (t + 0.5) * n2)) {
+                    found = -t;
+                    break;
+                }
+        }
+        if (std::isnan(found)) continue;
+        const Vector2d dpx = found * n2 / view.scale;
+        const Vector3d d = view.R.transpose() * Vector3d(dpx.x(), dpx.y(), 0);
+        auto [it, fresh] = out.try_emplace(static_cast<std::int32_t>(i), d);
+        if (!fresh) it->second = 0.5 * (it->second + d);
+    }
+}
+
+void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
+                      const core::View& front, const FitParams& params, std::map<std::int32_t, Vector3d>& out) {
+    const model::Contour* jaw = tmpl.contour("jaw");
+    if (!jaw || jaw->vertices.empty()) return;
+    for (int j = 0; j <= 16; ++j) {
+        double best = 1e300;
+        std::int32_t bestV = -1;
+        Vector2d bestPx;
+        for (std::int32_t v : jaw->vertices) {
+            const Vector2d px = front.project(pos(mesh, v));
+            const double d = (px - obs.front[j]).squaredNorm();
+            if (d < best) {
+                best = d;
+                bestV = v;
+                bestPx = px;
+            }
+        }
+        if (bestV < 0 || std::sqrt(best) > params.maxContourStepPx) continue;
+        const Vector2d dpx = (obs.front[j] - bestPx) / front.scale;
+        out[bestV] = front.R.transpose() * Vector3d(dpx.x(), dpx.y(), 0);
+    }
+}
+
+void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Vector3d>& sources,
+               const FitParams& params) {
+    const std::size_t n = mesh.positions.size();
+    std::vector<float> dist(n, std::numeric_limits<float>::infinity());
+    std::vector<std::int32_t> label(n, -1);
+    using Item = std::pair<float, std::int32_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> pq;
+    std::map<std::int32_t, Vector3d> canon;
+    for (const auto& [v, d] : sources) {
+        const std::int32_t c = g.welded[v];
+        canon[c] = d;
+        dist[c] = 0;
+        label[c] = c;
+        pq.push({0.f, c});
+    }
+    const float R = static_cast<float>(params.contourFalloffMm);
+    while (!pq.empty()) {  // multi-source Dijkstra: nearest contour point along edges
+        auto [d, u] = pq.top();
+        pq.pop();
+        if (d > dist[u] || d > R) continue;
+        for (auto [w, len] : g.adj[u])
+            if (d + len < dist[w]) {
+                dist[w] = d + len;
+                label[w] = label[u];
+                pq.push({dist[w], w});
+            }
+    }
+    std::vector<Vector3d> disp(n, Vector3d::Zero());
+    std::vector<char> fixed(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (label[i] < 0 || g.welded[i] != static_cast<std::int32_t>(i)) continue;
+        const double f = std::pow(std::max(0.0, 1.0 - dist[i] / R), 2.0);
+        disp[i] = f * canon[label[i]];
+        if (dist[i] == 0) fixed[i] = 1;
+    }
+    // Normalised inverse-distance blending between neighbouring contour points: relax the field
+    // on free vertices (Jacobi iterations of the graph Laplacian), keeping contour points fixed.
+    for (int it = 0; it < 12; ++it) {
+        std::vector<Vector3d> next = disp;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (fixed[i] || g.adj[i].empty() || label[i] < 0) continue;
+            Vector3d sum = Vector3d::Zero();
+            double wsum = 0;
+            for (auto [w, len] : g.adj[i]) {
+                const double wt = 1.0 / std::max(0.1f, len);
+                sum += wt * disp[w];
+                wsum += wt;
+            }
+            next[i] = 0.5 * disp[i] + 0.5 * sum / wsum;
+        }
+        disp.swap(next);
+    }
+    for (std::size_t i = 0; i < n; ++i) mesh.positions[i] += disp[g.welded[i]].cast<float>();
+}
+
+void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
+                   const Registration& reg, const FitParams& params, const Graph& graph) {
+    float minY = 1e9f;
+    for (const auto& p : mesh.positions) minY = std::min(minY, p.y());
+    for (int it = 0; it < params.contourIterations; ++it) {
+        mesh.recomputeNormals();
+        std::map<std::int32_t, Vector3d> front, profile;
+        rimDisplacements(mesh, reg.front, obs.frontMask, params, minY + 20.f, front);
+        jawDisplacements(mesh, tmpl, obs, reg.front, params, front);
+        rimDisplacements(mesh, reg.profile, obs.profileMask, params, minY + 20.f, profile);
+        std::map<std::int32_t, Vector3d> all = front;
+        for (const auto& [v, d] : profile) {
+            auto [itr, fresh] = all.try_emplace(v, d);
+            if (!fresh) itr->second = Vector3d(itr->second.x(), 0.5 * (itr->second.y() + d.y()), d.z());
+        }
+        if (all.empty()) return;
+        propagate(mesh, graph, all, params);
+    }
+}
+
+}  // namespace
+
+// ---------- metrics ----------
+
+std::pair<double, double> landmarkRms(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
+                                      const Registration& views, const Observations& obs) {
+    double sf = 0;
+    int nf = 0;
+    for (int i = 17; i < 68; ++i) {
+        const std::int32_t v = tmpl.front[i].vertex;
+        if (v < 0) continue;
+        sf += (views.front.project(pos(mesh, v)) - obs.front[i]).squaredNorm();
+        ++nf;
+    }
+    double sp = 0;
+    int np = 0;
+    for (const auto& [name, px] : obs.profile) {
+        const std::int32_t v = tmpl.landmarkVertex(name);
+        if (v < 0) continue;
+        sp += (views.profile.project(pos(mesh, v)) - px).squaredNorm();
+        ++np;
+    }
+    return {nf ? std::sqrt(sf / nf) : 0.0, np ? std::sqrt(sp / np) : 0.0};
+}
+
+double silhouetteIoU(const core::Mesh& mesh, const core::View& view, const core::Image8& mask) {
+    if (mask.empty()) return 0;
+    const core::Image8 m = core::silhouette(core::rasterizeView(mesh, view));
+    std::size_t inter = 0, uni = 0;
+    for (int y = 0; y < std::min(m.height, mask.height); ++y)
+        for (int x = 0; x < std::min(m.width, mask.width); ++x) {
+            const bool a = m.at(x, y) > 127, b = mask.at(x, y) > 127;
+            inter += a && b;
+            uni += a || b;
+        }
+    return uni ? static_cast<double>(inter) / uni : 0.0;
+}
+
+int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference) {
+    int flipped = 0;
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+        const auto& t = mesh.triangles[f];
+        auto normal = [&](const core::Mesh& m) {
+            return (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
+        };
+        if (normal(mesh).dot(normal(reference)) <= 0) ++flipped;
+    }
+    return flipped;
+}
+
+nlohmann::json toJson(const StepMetrics& m) {
+    return {{"step", m.step},
+            {"landmark_rms_px", {{"front", m.frontRmsPx}, {"profile", m.profileRmsPx}}},
+            {"silhouette_iou", {{"front", m.frontIoU}, {"profile", m.profileIoU}}},
+            {"flipped_triangles", m.flippedTriangles},
+            {"ms", m.ms}};
+}
+
+Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tmpl, const FitParams& params,
+                          const registration::RegistrationParams& regParams) {
+    auto reg = registration::registerViews(obs, tmpl, regParams);
+    if (!reg) return reg.error();
+    FitResult result;
+    result.views = *reg;
+    result.mesh = tmpl.mesh;
+    const std::vector<Target> targets = buildTargets(obs, tmpl, *reg);
+
+    auto record = [&](const std::string& step, Clock::time_point t0) {
+        StepMetrics m;
+        m.step = step;
+        m.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        std::tie(m.frontRmsPx, m.profileRmsPx) = landmarkRms(result.mesh, tmpl, *reg, obs);
+        m.frontIoU = silhouetteIoU(result.mesh, reg->front, obs.frontMask);
+        m.profileIoU = silhouetteIoU(result.mesh, reg->profile, obs.profileMask);
+        m.flippedTriangles = flippedTriangles(result.mesh, tmpl.mesh);
+        result.steps.push_back(m);
+    };
+    record("template", Clock::now());
+    if (params.globalScale) {
+        const auto t0 = Clock::now();
+        applyGlobal(result.mesh, tmpl, obs, *reg, targets);
+        record("global", t0);
+    }
+    if (params.localFeatures) {
+        const auto t0 = Clock::now();
+        applyLocal(result.mesh, tmpl, targets, params);
+        record("local", t0);
+    }
+    if (params.rbf) {
+        const auto t0 = Clock::now();
+        if (auto r = applyRbf(result.mesh, targets, params); !r) return r.error();
+        record("rbf", t0);
+    }
+    if (params.contours) {
+        const auto t0 = Clock::now();
+        const Graph graph = buildGraph(result.mesh);
+        applyContours(result.mesh, tmpl, obs, *reg, params, graph);
+        record("contour", t0);
+    }
+    result.mesh.recomputeNormals();
+    const StepMetrics& last = result.steps.back();
+    auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
+    if (last.frontIoU < params.minIoU || last.profileIoU < params.minIoU)
+        return makeError("FitFailed", "the fitted head does not match the photographs (silhouette overlap front " +
+                                          fmt(last.frontIoU) + ", profile " + fmt(last.profileIoU) +
+                                          ", need " + fmt(params.minIoU) + ")");
+    if (last.frontRmsPx > params.maxLandmarkRmsPx || last.profileRmsPx > params.maxLandmarkRmsPx)
+        return makeError("FitFailed", "the fitted head misses the facial landmarks (RMS front " +
+                                          fmt(last.frontRmsPx) + " px, profile " + fmt(last.profileRmsPx) + " px)");
+    return result;
+}
+
+}  // namespace headbooth::pipeline::fit

@@ -1,0 +1,222 @@
+#include "headbooth/pipeline/register/registration.h"
+
+#include <cmath>
+#include <numeric>
+
+#include <Eigen/Dense>
+
+namespace headbooth::pipeline::registration {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Matrix3d rollAboutOpticalAxis(double theta) {
+    Eigen::Matrix3d Rz;
+    Rz << std::cos(theta), -std::sin(theta), 0, std::sin(theta), std::cos(theta), 0, 0, 0, 1;
+    return Rz;
+}
+
+// Angle that rotates the image "up" direction (0, -1) onto unit vector d.
+double rollFromUp(const Eigen::Vector2d& d) { return std::atan2(d.x(), -d.y()); }
+
+Eigen::Vector2d mean(const std::vector<Eigen::Vector2d>& pts) {
+    Eigen::Vector2d m = Eigen::Vector2d::Zero();
+    for (const auto& p : pts) m += p;
+    return m / static_cast<double>(pts.size());
+}
+
+Eigen::Vector2d centroid(const std::array<Eigen::Vector2d, 68>& f, int first, int last) {
+    Eigen::Vector2d m = Eigen::Vector2d::Zero();
+    for (int i = first; i <= last; ++i) m += f[i];
+    return m / (last - first + 1);
+}
+
+// Row of the first/last mask pixel along the line p0 + t·dir (t in px), scanning outwards.
+std::optional<Eigen::Vector2d> maskExtreme(const core::Image8& mask, const Eigen::Vector2d& p0,
+                                           const Eigen::Vector2d& dir) {
+    if (mask.empty()) return std::nullopt;
+    std::optional<Eigen::Vector2d> last;
+    const double maxT = std::hypot(mask.width, mask.height);
+    for (double t = 0; t < maxT; t += 0.5) {
+        const Eigen::Vector2d p = p0 + t * dir;
+        const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+        if (x < 0 || y < 0 || x >= mask.width || y >= mask.height) break;
+        if (mask.at(x, y) > 127) last = p;
+    }
+    return last;
+}
+
+}  // namespace
+
+const std::vector<MidlinePair>& midlinePairs() {
+    static const std::vector<MidlinePair> pairs = {
+        {27, "nasion"},  {30, "pronasale"},        {33, "subnasale"}, {51, "labrale_superius"},
+        {62, "stomion"}, {57, "labrale_inferius"}, {8, "menton"},
+    };
+    return pairs;
+}
+
+Eigen::Vector2d frontPixelToXY(const core::View& v, const Eigen::Vector2d& px) {
+    const Eigen::Vector2d c = (px - Eigen::Vector2d(v.cx, v.cy)) / v.scale - v.t.head<2>();
+    const Eigen::Matrix2d A = v.R.block<2, 2>(0, 0);  // camera xy from head X, Y
+    return A.inverse() * c;
+}
+
+Eigen::Vector2d profilePixelToYZ(const core::View& v, const Eigen::Vector2d& px) {
+    const Eigen::Vector2d c = (px - Eigen::Vector2d(v.cx, v.cy)) / v.scale - v.t.head<2>();
+    const Eigen::Matrix2d A = v.R.block<2, 2>(0, 1);  // camera xy from head Y, Z
+    return A.inverse() * c;
+}
+
+Result<Registration> registerViews(const Observations& obs, const model::HeadTemplate& tmpl,
+                                   const RegistrationParams& params) {
+    const auto& f = obs.front;
+    // --- Front: symmetry line from mid-line landmarks and mid-points of symmetric pairs.
+    std::vector<Eigen::Vector2d> mid = {f[27], f[28], f[29], f[30], f[33], f[51], f[57], f[8]};
+    for (auto [a, b] : {std::pair{36, 45}, {39, 42}, {31, 35}, {48, 54}, {17, 26}, {21, 22}})
+        mid.push_back(0.5 * (f[a] + f[b]));
+    const Eigen::Vector2d m = mean(mid);
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const auto& p : mid) cov += (p - m) * (p - m).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+    Eigen::Vector2d up = es.eigenvectors().col(1);  // largest spread: along the face
+    if (up.dot(f[27] - f[8]) < 0) up = -up;
+    if (!up.allFinite() || (f[27] - f[8]).norm() < 10)
+        return makeError("RegistrationFailed", "front image: the face landmarks are degenerate");
+    const double frontRoll = rollFromUp(up);
+    const Eigen::Vector2d right(-up.y(), up.x());  // image direction of +X (subject's left)
+
+    // Origin: pupils' mid-point, projected onto the symmetry line.
+    const Eigen::Vector2d pupils = 0.5 * (centroid(f, 36, 41) + centroid(f, 42, 47));
+    const Eigen::Vector2d origin = m + up * up.dot(pupils - m);
+
+    // Scale: calibrated, or the template's forehead width (seed 2 keeps the model width).
+    const double eyeMouthPx = (0.5 * (f[48] + f[54]) - pupils).norm();
+    double sFront = obs.frontPxPerMm.value_or(0.0);
+    const model::HeadTemplate& T = tmpl;
+    auto V = [&](std::int32_t i) -> Eigen::Vector3d { return T.mesh.positions[i].cast<double>(); };
+    Eigen::Vector3d tPupils = Eigen::Vector3d::Zero();
+    for (int i = 36; i <= 47; ++i) tPupils += V(T.front[i].vertex) / 12.0;
+    const Eigen::Vector3d tMouth = 0.5 * (V(T.front[48].vertex) + V(T.front[54].vertex));
+    const double tEyeMouth = std::abs(tPupils.y() - tMouth.y());
+    if (sFront <= 0) {
+        const double bandUpPx = 0.8 * eyeMouthPx;
+        const Eigen::Vector2d bandCentre = origin + up * bandUpPx;
+        auto l = maskExtreme(obs.frontMask, bandCentre, -right);
+        auto r = maskExtreme(obs.frontMask, bandCentre, right);
+        const double bandY = tPupils.y() + 0.8 * tEyeMouth;
+        float minX = 1e9f, maxX = -1e9f;
+        for (const auto& p : T.mesh.positions)
+            if (std::abs(p.y() - bandY) < 2.0f) {
+                minX = std::min(minX, p.x());
+                maxX = std::max(maxX, p.x());
+            }
+        if (l && r && maxX > minX)
+            sFront = (*r - *l).norm() / (maxX - minX);
+        else
+            sFront = eyeMouthPx / tEyeMouth;  // no usable silhouette: keep face proportions
+    }
+    if (!(sFront > 0) || !std::isfinite(sFront))
+        return makeError("RegistrationFailed", "front image: cannot determine the image scale");
+
+    Registration reg;
+    reg.frontRollDeg = frontRoll * 180 / kPi;
+    reg.front = core::View::orthographic("front", obs.frontWidth, obs.frontHeight,
+                                         rollAboutOpticalAxis(frontRoll) * core::View::frontRotation(), sFront,
+                                         Eigen::Vector3d::Zero(), origin.x(), origin.y());
+
+    // --- Profile: synchronise Y direction and scale with the front by least squares.
+    struct Pair {
+        std::string name;
+        double y;           // from the front view, mm
+        Eigen::Vector2d q;  // profile pixel
+    };
+    std::vector<Pair> pairs;
+    std::string missing;
+    for (const auto& mp : midlinePairs()) {
+        auto it = obs.profile.find(mp.profile);
+        if (it == obs.profile.end()) {
+            missing += std::string(missing.empty() ? "" : ", ") + mp.profile;
+            continue;
+        }
+        Eigen::Vector2d fp = f[mp.front];
+        if (mp.front == 62) fp = 0.5 * (f[62] + f[66]);
+        pairs.push_back({mp.profile, frontPixelToXY(reg.front, fp).y(), it->second});
+    }
+    // The vertex: top of the front silhouette on the symmetry line.
+    if (auto top = maskExtreme(obs.frontMask, origin, up); top && obs.profile.count("vertex"))
+        pairs.push_back({"vertex", frontPixelToXY(reg.front, *top).y(), obs.profile.at("vertex")});
+    if (static_cast<int>(pairs.size()) < params.minMidlinePairs)
+        return makeError("MissingMidline", "profile image: only " + std::to_string(pairs.size()) +
+                                               " mid-line points found (missing: " + missing +
+                                               "); need at least " + std::to_string(params.minMidlinePairs));
+    const int n = static_cast<int>(pairs.size());
+    Eigen::MatrixXd Q(n, 2), A(n, 2);
+    for (int i = 0; i < n; ++i) {
+        Q.row(i) = pairs[i].q.transpose();
+        A(i, 0) = pairs[i].y;
+        A(i, 1) = 1.0;
+    }
+    // Residual of g·q - (s·Y + k) after eliminating (s, k): (I - H) Q g, H the hat matrix of A.
+    const Eigen::MatrixXd H = A * (A.transpose() * A).ldlt().solve(A.transpose());
+    const Eigen::MatrixXd Rq = (Eigen::MatrixXd::Identity(n, n) - H) * Q;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es2(Rq.transpose() * Rq);
+    Eigen::Vector2d g = es2.eigenvectors().col(0);
+    Eigen::Vector2d sk = (A.transpose() * A).ldlt().solve(A.transpose() * (Q * g));
+    if (sk(0) < 0) {
+        g = -g;
+        sk = -sk;
+    }
+    double sProfile = sk(0), k = sk(1);
+    if (obs.profilePxPerMm) {
+        // Calibrated scale: best direction for that scale (1-D search around the free solution).
+        sProfile = *obs.profilePxPerMm;
+        double best = 1e300, bestPhi = 0;
+        const double phi0 = std::atan2(g.y(), g.x());
+        for (double dphi = -0.35; dphi <= 0.35; dphi += 0.0002) {
+            const Eigen::Vector2d gg(std::cos(phi0 + dphi), std::sin(phi0 + dphi));
+            const Eigen::VectorXd t = Q * gg - sProfile * A.col(0);
+            const double kk = t.mean();
+            const double e = (t.array() - kk).square().sum();
+            if (e < best) {
+                best = e;
+                bestPhi = phi0 + dphi;
+            }
+        }
+        g = Eigen::Vector2d(std::cos(bestPhi), std::sin(bestPhi));
+        k = (Q * g - sProfile * A.col(0)).mean();
+    }
+    if (!(sProfile > 0) || !std::isfinite(sProfile))
+        return makeError("RegistrationFailed", "profile image: the mid-line points do not determine a scale");
+    const bool left = obs.side == core::ProfileSide::Left;
+    const Eigen::Vector2d h = left ? Eigen::Vector2d(g.y(), -g.x()) : Eigen::Vector2d(-g.y(), g.x());
+    // Z origin: the template's pronasale depth below the observed pronasale.
+    const Eigen::Vector2d qNose = obs.profile.count("pronasale") ? obs.profile.at("pronasale") : pairs[0].q;
+    const double tNoseZ = V(T.landmarkVertex("pronasale")).z();
+    const double hOrigin = h.dot(qNose) - sProfile * tNoseZ;
+    const Eigen::Vector2d profileOrigin = k * g + hOrigin * h;
+    const double profileRoll = rollFromUp(g);
+    reg.profileRollDeg = profileRoll * 180 / kPi;
+    reg.profile = core::View::orthographic(
+        "profile", obs.profileWidth, obs.profileHeight,
+        rollAboutOpticalAxis(profileRoll) * core::View::profileRotation(obs.side), sProfile,
+        Eigen::Vector3d::Zero(), profileOrigin.x(), profileOrigin.y());
+
+    double sum = 0;
+    for (const Pair& p : pairs) {
+        const double yProfile = profilePixelToYZ(reg.profile, p.q).x();
+        reg.midlineY[p.name] = {p.y, yProfile};
+        sum += (p.y - yProfile) * (p.y - yProfile);
+    }
+    reg.residualRmsMm = std::sqrt(sum / n);
+    if (reg.residualRmsMm > params.maxResidualMm)
+        return makeError("RegistrationFailed",
+                         "front and profile disagree: mid-line heights differ by " +
+                             std::to_string(static_cast<int>(std::lround(reg.residualRmsMm))) +
+                             " mm RMS (limit " + std::to_string(static_cast<int>(params.maxResidualMm)) +
+                             " mm); were both photos taken at the same moment?");
+    return reg;
+}
+
+}  // namespace headbooth::pipeline::registration

@@ -1,0 +1,67 @@
+#pragma once
+// Test helper: a synthetic fixture (generated once per process into a temp dir) read back as
+// registration::Observations, with its ground-truth views and mesh.
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/core/view_json.h"
+#include "headbooth/pipeline/export/gltf.h"
+#include "headbooth/pipeline/register/observations.h"
+#include "headbooth/pipeline/synth/fixture.h"
+#include "headbooth/pipeline/synth/template_source.h"
+
+namespace headbooth::testing {
+
+struct LoadedFixture {
+    std::filesystem::path dir;
+    nlohmann::json json;
+    pipeline::registration::Observations obs;
+    pipeline::core::View frontGt, profileGt;
+    pipeline::core::Mesh gtMesh;
+};
+
+inline LoadedFixture loadFixture(std::uint64_t seed, pipeline::core::Projection camera =
+                                                         pipeline::core::Projection::Orthographic) {
+    namespace fs = std::filesystem;
+    using namespace headbooth::pipeline;
+    const fs::path dir = fs::temp_directory_path() /
+                         ("headbooth-fitfx-" + std::to_string(seed) + "-" + core::toString(camera));
+    if (!fs::exists(dir / "fixture.json")) {
+        static auto source = synth::builtinTemplateSource();
+        synth::FixtureOptions o;
+        o.seed = seed;
+        o.camera = camera;
+        o.force = true;
+        auto r = synth::writeFixture(source.value(), o, dir.string());
+        if (!r) throw std::runtime_error(r.error().message);
+    }
+    LoadedFixture f;
+    f.dir = dir;
+    f.json = nlohmann::json::parse(std::ifstream(dir / "fixture.json"));
+    f.frontGt = core::viewFromJson(f.json["views"]["front"]).value();
+    f.profileGt = core::viewFromJson(f.json["views"]["profile"]).value();
+    auto& o = f.obs;
+    o.frontWidth = o.profileWidth = f.json["width"];
+    o.frontHeight = o.profileHeight = f.json["height"];
+    for (int i = 0; i < 68; ++i)
+        o.front[i] = Eigen::Vector2d(f.json["landmarks"]["front"][i][0].get<double>(),
+                                     f.json["landmarks"]["front"][i][1].get<double>());
+    for (auto& [k, v] : f.json["landmarks"]["profile"].items())
+        o.profile[k] = Eigen::Vector2d(v[0].get<double>(), v[1].get<double>());
+    o.frontMask = core::readImage((dir / f.json["ground_truth"]["silhouette_front"].get<std::string>()).string(), true).value();
+    o.profileMask = core::readImage((dir / f.json["ground_truth"]["silhouette_profile"].get<std::string>()).string(), true).value();
+    o.side = f.json["profile_side"] == "right" ? core::ProfileSide::Right : core::ProfileSide::Left;
+    if (camera == core::Projection::Orthographic) {
+        o.frontPxPerMm = f.frontGt.scale;
+        o.profilePxPerMm = f.profileGt.scale;
+    }
+    auto glb = exporter::readGlb((dir / "gt/mesh.glb").string());
+    if (glb) f.gtMesh = glb->mesh;
+    return f;
+}
+
+}  // namespace headbooth::testing

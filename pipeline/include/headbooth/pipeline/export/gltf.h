@@ -35,8 +35,9 @@ namespace headbooth::pipeline::exporter {
 struct GlbOptions {
     /// Encoding of base colour (and eye) textures; JPEG q90 by default: 2048² in ~25 ms, ~1 MB.
     TextureEncoding baseColor{TextureFormat::Jpeg, 90, 1};
-    /// Encoding of the normal map. PNG: JPEG's chroma blocking shows up as shading artefacts.
-    TextureEncoding normalMap{TextureFormat::Png, 90, 1};
+    /// Encoding of the normal map: JPEG q95 without chroma subsampling (2048² in ~20 ms; PNG
+    /// takes 150–300 ms for the same atlas, see docs/export.md). Choose PNG for lossless.
+    TextureEncoding normalMap{TextureFormat::Jpeg, 95, 1, false};
     double metresPerUnit = 0.001;  ///< head frame mm → glTF metres
     float metallic = 0.0f;
     float roughness = 0.6f;
@@ -52,6 +53,23 @@ struct GlbOptions {
 /// "BadTexture", "BadOption", "EncodeFailed".
 Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
                                             const GlbOptions& options = {});
+
+/// Encoded textures of a HeadModel (empty vector: none), in the formats GlbOptions name.
+struct EncodedTextures {
+    std::vector<std::uint8_t> baseColor;
+    std::vector<std::uint8_t> normalMap;
+    std::vector<std::vector<std::uint8_t>> eyes;  ///< one per head.eyes entry
+};
+
+/// The expensive half of encodeGlb: base colour and normal map on two threads when
+/// options.parallelEncode. Same texture errors as encodeGlb.
+Result<EncodedTextures> encodeTextures(const core::HeadModel& head, const GlbOptions& options);
+
+/// The cheap half: builds the .glb around already encoded textures (so that exportHead encodes
+/// each atlas once for .glb, .dae and .obj). Checks the meshes like encodeGlb.
+Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
+                                            const EncodedTextures& textures,
+                                            const GlbOptions& options);
 
 /// encodeGlb, then writes `path` atomically (atomic_file.h). Additional errors: "NotWritable",
 /// "DiskFull", "WriteFailed".

@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps build test test-fast asan fuzz bench format clean
+.PHONY: all deps build test test-fast asan fuzz bench demo format clean
 
 all: build
 
@@ -47,6 +47,21 @@ fuzz: deps
 
 bench: build
 	scripts/run-benchmarks $(BUILD)
+
+# The README's first command: a synthetic sample pair (seed 1, generated once) through the whole
+# pipeline with a headless turntable preview; the .glb is checked with the Khronos validator.
+DEMO ?= $(BUILD)/demo
+demo: build
+	@[ -f $(DEMO)/sample/fixture.json ] || $(BUILD)/bin/headbooth fixtures synth --seed 1 --out $(DEMO)/sample
+	$(BUILD)/bin/headbooth process --fixture $(DEMO)/sample --out $(DEMO)/out --formats glb,dae,obj --preview
+	@node tools/gltf-validate.mjs $(DEMO)/out/head.glb >/dev/null && echo "glTF validator: $(DEMO)/out/head.glb has no errors"
+	@echo
+	@echo "Inputs:  $(DEMO)/sample/front.png, $(DEMO)/sample/profile.png"
+	@echo "Outputs: $(DEMO)/out/ (head.glb, head.dae, head.obj, texture.png, normal.png, report.json)"
+	@echo "Open the head in any glTF viewer, e.g. drag $(DEMO)/out/head.glb onto https://gltf-viewer.donmccurdy.com/"
+	@echo "  or run: $(BUILD)/bin/headbooth render --model $(DEMO)/out/head.glb --out $(DEMO)/render --contact-sheet"
+	@echo "Turntable contact sheet: $(DEMO)/out/preview.png (e.g. xdg-open $(DEMO)/out/preview.png)"
+	@echo "Report (timings, metrics): $(DEMO)/out/report.json; score it: $(BUILD)/bin/headbooth eval --fixture $(DEMO)/sample --result $(DEMO)/out"
 
 format:
 	git ls-files '*.cpp' '*.h' | xargs clang-format -i

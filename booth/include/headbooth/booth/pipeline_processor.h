@@ -1,0 +1,43 @@
+#pragma once
+// SessionProcessor backed by the pipeline facade (pipeline/pipeline.h): what `headbooth batch`
+// and the daemon's processing queue run for each stored session.
+//
+// A session's capture.json names its images (docs/report.md, "Session input"):
+//   "images": {"front": "front.jpg", "profile": "profile.jpg",
+//              "front_ambient"?: ..., "profile_ambient"?: ..., "profile_alt"?: ...},
+//   "profile_side"?: "left" | "right"     (default: pipeline.profile_side)
+// Each named file must be listed in capture.json "files". Outputs (head.glb, ..., texture.png,
+// normal.png) go into the staging directory, report.json last, with the session id.
+#include <memory>
+
+#include "headbooth/booth/batch.h"
+#include "headbooth/config/pipeline.h"
+#include "headbooth/pipeline/pipeline.h"
+
+namespace headbooth::booth {
+
+class PipelineSessionProcessor : public SessionProcessor {
+  public:
+    /// Loads the models once (Pipeline::create). Errors: the pipeline's ("ModelMissing", ...).
+    static Result<std::unique_ptr<PipelineSessionProcessor>> create(
+        const config::PipelineConfig& cfg);
+
+    Result<void> process(const SessionInfo& session, const fs::path& outputDir,
+                         const CancelToken& cancel) override;
+
+    const std::string& configHash() const { return pipeline_->configHash(); }
+    /// The report of the last process() call (also written as report.json).
+    const nlohmann::json& lastReport() const { return lastReport_; }
+
+  private:
+    explicit PipelineSessionProcessor(std::unique_ptr<pipeline::Pipeline> p)
+        : pipeline_(std::move(p)) {}
+    std::unique_ptr<pipeline::Pipeline> pipeline_;
+    nlohmann::json lastReport_;
+};
+
+/// Factory for BatchRunner: one processor (and one set of loaded models) per worker. Throws
+/// std::runtime_error with the pipeline's message when the models cannot be loaded.
+ProcessorFactory pipelineProcessorFactory(const config::PipelineConfig& cfg);
+
+}  // namespace headbooth::booth

@@ -1,0 +1,631 @@
+// The Pipeline facade (pipeline.h): stage sequencing, timing, cancellation and report.json.
+#include "headbooth/pipeline/pipeline.h"
+
+#include <chrono>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <future>
+
+#include "headbooth/config/config.h"
+#include "headbooth/config/log.h"
+#include "headbooth/config/version.h"
+#include "headbooth/pipeline/core/view_json.h"
+#include "headbooth/pipeline/detect/detect.h"
+#include "headbooth/pipeline/export/export.h"
+#include "headbooth/pipeline/fit/fit.h"
+#include "headbooth/pipeline/model/head_template.h"
+#include "headbooth/pipeline/register/registration.h"
+#include "headbooth/pipeline/texture/texture.h"
+
+namespace headbooth::pipeline {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::string isoNow() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+detect::FrontDetector toDetector(config::Detector d) {
+    switch (d) {
+        case config::Detector::Dlib:
+            return detect::FrontDetector::Dlib;
+        case config::Detector::Classic:
+            return detect::FrontDetector::Classic;
+        case config::Detector::Auto:
+            break;
+    }
+    return detect::FrontDetector::Auto;
+}
+
+core::ProfileSide toSide(config::ProfileSide s) {
+    return s == config::ProfileSide::Right ? core::ProfileSide::Right : core::ProfileSide::Left;
+}
+
+exporter::Format toFormat(config::ExportFormat f) {
+    switch (f) {
+        case config::ExportFormat::Dae:
+            return exporter::Format::Dae;
+        case config::ExportFormat::Obj:
+            return exporter::Format::Obj;
+        case config::ExportFormat::Glb:
+            break;
+    }
+    return exporter::Format::Glb;
+}
+
+texture::TextureParams textureParams(const config::PipelineTextureConfig& c) {
+    texture::TextureParams p;
+    p.width = p.height = c.size;
+    p.method = texture::textureMethodFromString(std::string(config::toString(c.method))).value();
+    p.lines.lambda = static_cast<float>(c.lambda);
+    p.lines.blankPenalty = static_cast<float>(c.k);
+    p.lighting.enabled = c.lightingCorrection;
+    p.merge.levelOfDetail = c.lodRegions;
+    p.blank.defaultColour = {c.blankColor.r / 255.f, c.blankColor.g / 255.f,
+                             c.blankColor.b / 255.f};
+    p.normalHeightScale = static_cast<float>(c.normalMapStrength);
+    p.debugImages = false;  // the debug images are for `headbooth texture`, not every run
+    return p;
+}
+
+fit::FitParams fitParams(const config::PipelineFitConfig& c) {
+    fit::FitParams p;
+    p.globalScale = c.globalScale;
+    p.localFeatures = c.localTransforms;
+    p.rbf = c.rbf;
+    p.contours = c.contour;
+    return p;
+}
+
+/// Loads a user template: `path` is a directory holding template.glb + template.json (what
+/// `headbooth template export` writes) or a .glb with a .json of the same stem next to it.
+Result<model::HeadTemplate> loadUserTemplate(const std::string& path) {
+    fs::path glb = path, js;
+    if (fs::is_directory(glb)) {
+        js = glb / "template.json";
+        glb = glb / "template.glb";
+    } else {
+        js = fs::path(glb).replace_extension(".json");
+    }
+    auto t = model::loadTemplate(glb.string(), js.string());
+    if (!t)
+        return makeError(t.error().code, "pipeline.template " + path + ": " + t.error().message);
+    return t;
+}
+
+json pointOrNull(const detect::Landmark& l) {
+    if (!l.found()) return nullptr;
+    return json::array({l.position.x(), l.position.y()});
+}
+
+json boxJson(const detect::Box& b) {
+    return json::array({b.x, b.y, b.width, b.height});
+}
+
+json silhouetteJson(const detect::Silhouette& s) {
+    return {{"method", detect::toString(s.method)},
+            {"confidence", s.confidence},
+            {"box", boxJson(s.box)},
+            {"neck_line_y", s.neckLineY >= 0 ? json(s.neckLineY) : json(nullptr)}};
+}
+
+/// report.json "detection" (docs/report.md): the schema's shape, built from the stage's result.
+json detectionJson(const detect::DetectionResult& r) {
+    json front = json::object(), profile = json::object();
+    json lm = json::array(), conf = json::array();
+    for (const auto& l : r.front.landmarks) {
+        lm.push_back(pointOrNull(l));
+        conf.push_back(l.confidence);
+    }
+    front = {{"box", boxJson(r.front.faceBox)},
+             {"confidence", r.front.faceConfidence},
+             {"landmarks", lm},
+             {"landmark_confidence", conf},
+             {"faces_found", r.front.facesFound},
+             {"face_height_px", r.front.faceHeightPx},
+             {"silhouette", silhouetteJson(r.frontSilhouette)}};
+    if (r.front.detector == "dlib") front["yaw_deg"] = r.front.yawDeg;
+    json plm = json::object(), pconf = json::object();
+    double minConf = 1.0;
+    for (const auto& [name, l] : r.profile.landmarks) {
+        if (!l.found()) continue;
+        plm[name] = json::array({l.position.x(), l.position.y()});
+        pconf[name] = l.confidence;
+        minConf = std::min(minConf, l.confidence);
+    }
+    profile = {{"box", boxJson(r.profile.headBox)},
+               {"confidence", plm.empty() ? 0.0 : r.profileSilhouette.confidence},
+               {"side", core::toString(r.profile.side)},
+               {"landmarks", plm},
+               {"landmark_confidence", pconf},
+               {"head_height_px", r.profile.headHeightPx},
+               {"silhouette", silhouetteJson(r.profileSilhouette)}};
+    return {{"detector", r.front.detector}, {"front", front}, {"profile", profile}};
+}
+
+json viewJson(const core::View& v) {
+    const auto P = v.projectionMatrix();
+    json rows = json::array();
+    for (int i = 0; i < 3; ++i) rows.push_back({P(i, 0), P(i, 1), P(i, 2), P(i, 3)});
+    // The fit does not fit a per-view 2D correction warp (DESIGN.md §3): its size is 0.
+    return {{"P", rows},
+            {"width", v.width},
+            {"height", v.height},
+            {"projection", v.projection == core::Projection::Pinhole ? "pinhole" : "orthographic"},
+            {"correction_warp_centres", 0},
+            {"camera", core::toJson(v)}};
+}
+
+json inputJson(const std::string& path, const core::Image8* img) {
+    json j = {{"path", path}};
+    if (img && img->width > 0) {
+        j["width"] = img->width;
+        j["height"] = img->height;
+    }
+    return j;
+}
+
+registration::Observations observationsFrom(const detect::DetectionResult& d,
+                                            const core::Image8& front,
+                                            const core::Image8& profile) {
+    registration::Observations o;
+    o.frontWidth = front.width;
+    o.frontHeight = front.height;
+    o.profileWidth = profile.width;
+    o.profileHeight = profile.height;
+    for (int i = 0; i < 68; ++i) o.front[i] = d.front.landmarks[i].position;
+    for (const auto& [name, l] : d.profile.landmarks)
+        if (l.found()) o.profile[name] = l.position;
+    o.frontMask = d.frontSilhouette.mask;
+    o.profileMask = d.profileSilhouette.mask;
+    o.side = d.profile.side;
+    return o;
+}
+
+bool samePixels(const core::Image8& a, const core::Image8& b) {
+    return a.width == b.width && a.height == b.height && a.channels == b.channels &&
+           a.data.size() == b.data.size() &&
+           std::memcmp(a.data.data(), b.data.data(), a.data.size()) == 0;
+}
+
+std::uint64_t fnv1a(const std::string& s) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : s) {
+        h ^= c;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+}  // namespace
+
+bool isInputError(const std::string& code) {
+    static const char* codes[] = {"NotFound",  "CorruptImage",  "TooLarge",      "Unreadable",
+                                  "NoFace",    "AmbiguousFace", "FaceCut",       "WrongProfileSide",
+                                  "NoHead",    "UniformImage",  "ImageTooSmall", "PlateMismatch",
+                                  "SameImage", "BadInput",      "MissingMidline"};
+    for (const char* c : codes)
+        if (code == c) return true;
+    return false;
+}
+
+std::string configHash(const config::PipelineConfig& pipeline) {
+    config::Config only;
+    only.pipeline = pipeline;
+    std::string dump = config::dump(only);
+    // Keep only the [pipeline...] tables, so that the hash depends on nothing else.
+    std::string kept;
+    bool in = false;
+    std::size_t pos = 0;
+    while (pos < dump.size()) {
+        std::size_t end = dump.find('\n', pos);
+        if (end == std::string::npos) end = dump.size();
+        const std::string line = dump.substr(pos, end - pos);
+        if (!line.empty() && line[0] == '[')
+            in = line.rfind("[pipeline]", 0) == 0 || line.rfind("[pipeline.", 0) == 0;
+        if (in) kept += line + "\n";
+        pos = end + 1;
+    }
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a(kept)));
+    return buf;
+}
+
+std::string pipelineVersion() {
+    return std::string(versionString()) + "+" + gitRevision();
+}
+
+struct Pipeline::Impl {
+    config::PipelineConfig cfg;
+    std::string hash;
+    double loadMs = 0;
+    model::HeadTemplate userTemplate;
+    bool hasUserTemplate = false;
+    const model::HeadTemplate& tmpl() const {
+        return hasUserTemplate ? userTemplate : model::builtinTemplate();
+    }
+};
+
+Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Pipeline::~Pipeline() = default;
+const config::PipelineConfig& Pipeline::config() const {
+    return impl_->cfg;
+}
+const std::string& Pipeline::configHash() const {
+    return impl_->hash;
+}
+double Pipeline::modelLoadMs() const {
+    return impl_->loadMs;
+}
+
+Result<std::unique_ptr<Pipeline>> Pipeline::create(const config::PipelineConfig& cfg) {
+    auto impl = std::make_unique<Impl>();
+    impl->cfg = cfg;
+    impl->hash = pipeline::configHash(cfg);
+    const auto t0 = Clock::now();
+    // The detector models and the template are independent: load them on two threads.
+    auto models = std::async(
+        std::launch::async, [&] { return detect::preloadModels(toDetector(cfg.detect.detector)); });
+    Result<void> tmplOk;
+    if (!cfg.templatePath.empty()) {
+        auto t = loadUserTemplate(cfg.templatePath);
+        if (t) {
+            impl->userTemplate = std::move(*t);
+            impl->hasUserTemplate = true;
+        } else {
+            tmplOk = t.error();
+        }
+    } else {
+        (void)model::builtinTemplate();  // generated once per process
+    }
+    auto m = models.get();
+    if (!m) return m.error();
+    if (!tmplOk) return tmplOk.error();
+    impl->loadMs = msSince(t0);
+    log::get(log::Category::Pipeline)
+        ->info("models loaded in {:.0f} ms (config {})", impl->loadMs, impl->hash);
+    return std::unique_ptr<Pipeline>(new Pipeline(std::move(impl)));
+}
+
+RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
+                        const std::string& outputDir) const {
+    const auto& cfg = impl_->cfg;
+    const auto tStart = Clock::now();
+    RunOutput out;
+    json& report = out.report;
+    const core::ProfileSide side = in.profileSide.value_or(toSide(cfg.profileSide));
+    report = {{"format", "headbooth-report/1"},
+              {"pipeline_version", pipelineVersion()},
+              {"config_hash", impl_->hash},
+              {"session_id", opt.sessionId.empty() ? json(nullptr) : json(opt.sessionId)},
+              {"started", isoNow()},
+              {"inputs", json::object()},
+              {"timings_ms", json::object()},
+              {"model_load_ms", impl_->loadMs},
+              {"warnings", json::array()},
+              {"error", nullptr}};
+    json& timings = report["timings_ms"];
+    json& warnings = report["warnings"];
+    std::string stage;
+    Clock::time_point tStage;
+
+    auto begin = [&](const char* name) -> bool {
+        if (opt.cancelled && opt.cancelled()) {
+            out.error = makeError("Cancelled", std::string("cancelled before ") + name);
+            out.errorStage = name;
+            return false;
+        }
+        stage = name;
+        tStage = Clock::now();
+        if (opt.progress) opt.progress(name, 0.0);
+        return true;
+    };
+    auto end = [&] {
+        timings[stage] = msSince(tStage);
+        if (opt.progress) opt.progress(stage, 1.0);
+    };
+    auto finish = [&]() -> RunOutput {
+        timings["total"] = msSince(tStart);
+        if (out.error) {
+            if (out.errorStage.empty()) out.errorStage = stage;
+            out.ok = false;
+            out.inputError = isInputError(out.error->code);
+            report["error"] = {{"code", out.error->code},
+                               {"message", out.error->message},
+                               {"stage", out.errorStage}};
+            out.model = {};
+        } else {
+            out.ok = true;
+        }
+        return std::move(out);
+    };
+    auto fail = [&](const Error& e) {
+        out.error = e;
+        out.errorStage = stage;
+        return finish();
+    };
+
+    // --- decode ---
+    if (!begin("decode")) return finish();
+    report["inputs"]["profile_side"] = core::toString(side);
+    core::Image8 frontOwned, profileOwned, frontAmb, profileAmb, altImg;
+    const core::Image8* front = in.frontImage;
+    const core::Image8* profile = in.profileImage;
+    auto readOne = [&](const std::string& role, const std::string& path,
+                       core::Image8& dst) -> std::optional<Error> {
+        if (path.empty()) return makeError("BadInput", role + " photograph: no file given");
+        auto r = core::readImage(path, false, cfg.maxInputPixels);
+        if (!r) {
+            std::string msg = r.error().message;
+            if (msg.find(path) == std::string::npos) msg = path + ": " + msg;
+            return makeError(r.error().code, role + " photograph " + msg);
+        }
+        dst = std::move(*r);
+        return std::nullopt;
+    };
+    {
+        // Decoding dominates this stage; the two photographs decode on two threads.
+        std::optional<Error> e1, e2;
+        auto fut = std::async(std::launch::async, [&] {
+            if (!profile) e2 = readOne("profile", in.profile, profileOwned);
+        });
+        if (!front) e1 = readOne("front", in.front, frontOwned);
+        fut.get();
+        if (!front) front = &frontOwned;
+        if (!profile) profile = &profileOwned;
+        report["inputs"]["front"] = inputJson(in.front, e1 ? nullptr : front);
+        report["inputs"]["profile"] = inputJson(in.profile, e2 ? nullptr : profile);
+        if (e1) return fail(*e1);
+        if (e2) return fail(*e2);
+    }
+    const struct {
+        const char* role;
+        const char* key;
+        const std::string& path;
+        core::Image8& img;
+    } optional[] = {{"front ambient", "front_ambient", in.frontAmbient, frontAmb},
+                    {"profile ambient", "profile_ambient", in.profileAmbient, profileAmb},
+                    {"second profile", "profile_alt", in.profileAlt, altImg}};
+    for (const auto& o : optional) {
+        if (o.path.empty()) continue;
+        if (auto e = readOne(o.role, o.path, o.img)) return fail(*e);
+        report["inputs"][o.key] = inputJson(o.path, &o.img);
+    }
+    if (samePixels(*front, *profile))
+        return fail(makeError(
+            "SameImage", "front photograph " + in.front + " and profile photograph " + in.profile +
+                             " are the same picture: give the front camera's "
+                             "photo as --front and the side camera's as --profile"));
+    auto checkAmbient = [&](const char* role, const core::Image8& amb,
+                            const core::Image8& still) -> std::optional<Error> {
+        if (amb.width > 0 && (amb.width != still.width || amb.height != still.height))
+            return makeError("BadInput",
+                             std::string(role) + " frame is " + std::to_string(amb.width) + "x" +
+                                 std::to_string(amb.height) + ", its photograph " +
+                                 std::to_string(still.width) + "x" + std::to_string(still.height));
+        return std::nullopt;
+    };
+    if (auto e = checkAmbient("front ambient", frontAmb, *front)) return fail(*e);
+    if (auto e = checkAmbient("profile ambient", profileAmb, *profile)) return fail(*e);
+    end();
+
+    // --- detect ---
+    if (!begin("detect")) return finish();
+    detect::DetectParams dp;
+    dp.detector = toDetector(cfg.detect.detector);
+    dp.profileSide = side;
+    detect::DetectInput di;
+    di.front = front;
+    di.profile = profile;
+    // The second profile's analysis is independent of the pair's: run it alongside.
+    std::optional<Result<std::pair<detect::Silhouette, detect::ProfileDetection>>> alt;
+    std::vector<detect::Warning> altWarnings;
+    std::future<void> altFut;
+    if (altImg.width > 0) {
+        altFut = std::async(std::launch::async, [&] {
+            detect::DetectParams ap = dp;
+            ap.profileSide = side == core::ProfileSide::Left ? core::ProfileSide::Right
+                                                             : core::ProfileSide::Left;
+            detect::SegmentHints hints;
+            hints.viewName = "second profile";
+            auto sil = detect::segmentHead(altImg, hints, ap, altWarnings);
+            if (!sil) {
+                alt = sil.error();
+                return;
+            }
+            auto pd = detect::analyseProfile(altImg, *sil, ap, altWarnings);
+            if (!pd) {
+                alt = pd.error();
+                return;
+            }
+            alt = std::make_pair(std::move(*sil), std::move(*pd));
+        });
+    }
+    auto det = detect::detect(di, dp);
+    if (altFut.valid()) altFut.get();
+    if (!det) return fail(det.error());
+    for (const auto& w : det->warnings)
+        warnings.push_back({{"code", w.code}, {"message", w.message}, {"stage", "detect"}});
+    for (const auto& w : altWarnings)
+        warnings.push_back(
+            {{"code", w.code}, {"message", "second profile: " + w.message}, {"stage", "detect"}});
+    report["detection"] = detectionJson(*det);
+    if (alt && !*alt) {
+        const Error& e = alt->error();
+        return fail(
+            makeError(e.code, "second profile photograph " + in.profileAlt + ": " + e.message));
+    }
+    end();
+
+    // --- fit (register + fit) ---
+    if (!begin("fit")) return finish();
+    const auto obs = observationsFrom(*det, *front, *profile);
+    auto fitted = fit::fitHead(obs, impl_->tmpl(), fitParams(cfg.fit));
+    if (!fitted) return fail(fitted.error());
+    std::optional<core::View> altView;
+    if (alt) {
+        // The second profile registers against the same front (seed 1 §2.1): same X/Y, its own
+        // Y synchronisation and depth origin at its pronasale.
+        registration::Observations altObs = obs;
+        altObs.profileWidth = altImg.width;
+        altObs.profileHeight = altImg.height;
+        altObs.profile.clear();
+        for (const auto& [name, l] : (**alt).second.landmarks)
+            if (l.found()) altObs.profile[name] = l.position;
+        altObs.profileMask = (**alt).first.mask;
+        altObs.side = (**alt).second.side;
+        auto reg = registration::registerViews(altObs, impl_->tmpl());
+        if (!reg)
+            return fail(makeError(reg.error().code, "second profile photograph " + in.profileAlt +
+                                                        ": " + reg.error().message));
+        altView = reg->profile;
+        altView->name = "profile_alt";
+    }
+    {
+        json steps = json::array();
+        for (const auto& s : fitted->steps) steps.push_back(fit::toJson(s));
+        const auto& f = fitted->final();
+        report["metrics"] = {
+            {"landmark_rms_px", {{"front", f.frontRmsPx}, {"profile", f.profileRmsPx}}},
+            {"silhouette_iou", {{"front", f.frontIoU}, {"profile", f.profileIoU}}},
+            {"flipped_triangles", f.flippedTriangles},
+            {"fit_steps", steps},
+            {"registration_residual_mm", fitted->views.residualRmsMm}};
+        report["views"] = {{"front", viewJson(fitted->views.front)},
+                           {"profile", viewJson(fitted->views.profile)}};
+        if (altView) report["views"]["profile_alt"] = viewJson(*altView);
+    }
+    end();
+
+    // --- texture ---
+    if (!begin("texture")) return finish();
+    texture::TextureInput ti;
+    ti.mesh = &fitted->mesh;
+    ti.front = {fitted->views.front, front, frontAmb.width > 0 ? &frontAmb : nullptr};
+    ti.profiles.push_back(
+        {fitted->views.profile, profile, profileAmb.width > 0 ? &profileAmb : nullptr});
+    if (altView) ti.profiles.push_back({*altView, &altImg, nullptr});
+    ti.frontEyeCorners = std::array<Eigen::Vector2d, 2>{det->front.landmarks[36].position,
+                                                        det->front.landmarks[45].position};
+    const auto tp = textureParams(cfg.texture);
+    auto tex = texture::generateTexture(ti, tp, opt.groundTruthTexture);
+    if (!tex) return fail(tex.error());
+    {
+        json& m = report["metrics"];
+        m["seam_step"] = tex->metrics.seam.step255;
+        m["detail_retention"] = tex->metrics.detailRetention;
+        m["blank_fraction"] = tex->metrics.blankFraction;
+        m["texture_method"] = texture::toString(tex->method);
+        if (tex->metrics.groundTruth) {
+            m["texture_psnr_db"] = tex->metrics.groundTruth->psnr;
+            m["texture_ssim"] = tex->metrics.groundTruth->ssim;
+        }
+        m["texture_cpu_ms"] = tex->timings.cpu;
+    }
+    out.model.name = opt.sessionId.empty() ? "head" : opt.sessionId;
+    out.model.mesh = std::move(fitted->mesh);
+    out.model.texture = std::move(tex->texture);
+    out.model.normalMap = std::move(tex->normalMap);
+    end();
+
+    // --- export ---
+    if (!outputDir.empty()) {
+        if (!begin("export")) return finish();
+        exporter::ExportOptions eo;
+        eo.formats.clear();
+        for (auto f : opt.formats.value_or(cfg.exportFiles.formats))
+            eo.formats.push_back(toFormat(f));
+        eo.texture.format = cfg.exportFiles.textureFormat == config::TextureFormat::Jpeg
+                                ? exporter::TextureFormat::Jpeg
+                                : exporter::TextureFormat::Png;
+        eo.texture.jpegQuality = cfg.exportFiles.jpegQuality;
+        eo.sessionId = opt.sessionId;
+        json outputs = json::object();
+        // Collada/OBJ carry the albedo as a side file; when that is texture.png it is the same
+        // image the pipeline writes anyway, so only one writer touches that name.
+        bool exporterWritesPng = false;
+        for (auto f : eo.formats)
+            exporterWritesPng |=
+                f != exporter::Format::Glb && eo.texture.format == exporter::TextureFormat::Png;
+        // The model files and the two PNGs are independent: encode them on separate threads.
+        auto pngs = std::async(std::launch::async, [&]() -> Result<void> {
+            if (!opt.writeTexturePngs) return {};
+            if (!exporterWritesPng)
+                if (auto r = core::writeImage(outputDir + "/texture.png", out.model.texture); !r)
+                    return r;
+            return core::writeImage(outputDir + "/normal.png", out.model.normalMap);
+        });
+        Result<exporter::ExportResult> ex = exporter::ExportResult{};
+        if (!eo.formats.empty()) ex = exporter::exportHead(out.model, outputDir, eo);
+        auto pr = pngs.get();
+        if (!ex) return fail(ex.error());
+        if (!pr) return fail(pr.error());
+        for (const auto& f : ex->files) {
+            const fs::path name = fs::path(f).filename();
+            if (name.stem() == eo.textureBaseName) continue;  // listed as "texture" below
+            outputs[name.extension().string().substr(1)] = name.string();
+        }
+        if (opt.writeTexturePngs || exporterWritesPng) outputs["texture"] = "texture.png";
+        for (const auto& f : ex->files)
+            if (fs::path(f).stem() == eo.textureBaseName && fs::path(f).extension() == ".jpg")
+                outputs["model_texture"] = fs::path(f).filename().string();
+        if (opt.writeTexturePngs) outputs["normal_map"] = "normal.png";
+        report["outputs"] = outputs;
+        end();
+    }
+    return finish();
+}
+
+Result<void> writeReport(const std::string& dir, const nlohmann::json& report) {
+    const fs::path path = fs::path(dir) / "report.json";
+    const fs::path tmp = fs::path(dir) / ".report.json.tmp";
+    {
+        std::ofstream f(tmp);
+        f << report.dump(2) << "\n";
+        f.close();
+        if (!f) {
+            std::error_code ec;
+            fs::remove(tmp, ec);
+            return makeError("WriteFailed", path.string() + ": cannot write");
+        }
+    }
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) return makeError("WriteFailed", path.string() + ": " + ec.message());
+    return {};
+}
+
+nlohmann::json failureReport(const Error& error, const std::string& stage, const std::string& hash,
+                             const PipelineInputs& inputs, const std::string& sessionId) {
+    json in = json::object();
+    if (!inputs.front.empty()) in["front"] = {{"path", inputs.front}};
+    if (!inputs.profile.empty()) in["profile"] = {{"path", inputs.profile}};
+    if (!inputs.profileAlt.empty()) in["profile_alt"] = {{"path", inputs.profileAlt}};
+    if (inputs.profileSide) in["profile_side"] = core::toString(*inputs.profileSide);
+    return {{"format", "headbooth-report/1"},
+            {"pipeline_version", pipelineVersion()},
+            {"config_hash", hash.empty() ? std::string(16, '0') : hash},
+            {"session_id", sessionId.empty() ? json(nullptr) : json(sessionId)},
+            {"started", isoNow()},
+            {"inputs", in},
+            {"timings_ms", {{"total", 0.0}}},
+            {"warnings", json::array()},
+            {"error", {{"code", error.code}, {"message", error.message}, {"stage", stage}}}};
+}
+
+}  // namespace headbooth::pipeline

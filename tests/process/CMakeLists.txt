@@ -1,0 +1,5 @@
+# `headbooth process` end to end (CLI), bad inputs, reports against docs/report.schema.json, and
+# the booth's PipelineSessionProcessor on a stored session.
+headbooth_add_gtest(NAME test_process SOURCES process_test.cpp
+    LIBS headbooth::pipeline headbooth::booth headbooth::config LABELS integration e2e TIMEOUT 900)
+add_dependencies(test_process headbooth)

@@ -1,0 +1,323 @@
+// `headbooth process` end to end: a full run on a small synthetic fixture, every bad input of
+// issue 11 (exit code, message, nothing but report.json in --out), every report validated
+// against docs/report.schema.json (Ajv), and PipelineSessionProcessor on a stored session.
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "headbooth/booth/pipeline_processor.h"
+#include "headbooth/booth/session_store.h"
+#include "headbooth/config/config.h"
+#include "headbooth/pipeline/core/image.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+namespace core = headbooth::pipeline::core;
+
+std::string cli() {
+    const char* e = std::getenv("HEADBOOTH_CLI");
+    return e ? e : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+}
+
+struct Run {
+    int exit = -1;
+    std::string out;  // stdout + stderr
+};
+
+Run sh(const std::string& cmd) {
+    Run r;
+    FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf{};
+    while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
+    const int st = pclose(p);
+    r.exit = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return r;
+}
+
+std::string q(const fs::path& p) {
+    return "'" + p.string() + "'";
+}
+
+fs::path tmpRoot() {
+    static const fs::path root = [] {
+        fs::path r =
+            fs::temp_directory_path() / ("headbooth-process-test-" + std::to_string(getpid()));
+        fs::create_directories(r);
+        return r;
+    }();
+    return root;
+}
+
+/// Small fixture (800×600) plus a config with a 512² atlas: the whole run stays in seconds.
+const fs::path& fixture() {
+    static const fs::path dir = [] {
+        const fs::path d = fs::temp_directory_path() / "headbooth-process-fixture-800x600-s5";
+        if (!fs::exists(d / "fixture.json")) {
+            fs::remove_all(d);
+            auto r = sh(cli() + " fixtures synth --seed 5 --size 800x600 --out " + q(d));
+            if (r.exit != 0) throw std::runtime_error("fixtures synth failed: " + r.out);
+        }
+        return d;
+    }();
+    return dir;
+}
+
+const fs::path& smallConfig() {
+    static const fs::path p = [] {
+        const fs::path c = tmpRoot() / "small.toml";
+        std::ofstream(c) << "[pipeline.texture]\nsize = 512\n";
+        return c;
+    }();
+    return p;
+}
+
+std::set<std::string> listing(const fs::path& dir) {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+    return names;
+}
+
+json readJson(const fs::path& p) {
+    return json::parse(std::ifstream(p));
+}
+
+/// Validates with tools/validate-json.mjs (Ajv, draft 2020-12).
+void expectValidReport(const fs::path& report) {
+    ASSERT_TRUE(fs::exists(report)) << report;
+    const std::string src = HEADBOOTH_SOURCE_DIR;
+    auto r = sh("node " + src + "/tools/validate-json.mjs " + src + "/docs/report.schema.json " +
+                q(report));
+    EXPECT_EQ(r.exit, 0) << report << ":\n" << r.out;
+}
+
+/// A failed run: the exit code, a message naming the input, only report.json in --out, with
+/// the error code.
+void expectRefused(const Run& r, const fs::path& out, int exitCode, const std::string& code,
+                   const std::string& messagePart) {
+    EXPECT_EQ(r.exit, exitCode) << r.out;
+    EXPECT_NE(r.out.find(code), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(messagePart), std::string::npos) << r.out;
+    ASSERT_TRUE(fs::is_directory(out));
+    EXPECT_EQ(listing(out), std::set<std::string>{"report.json"});
+    const json rep = readJson(out / "report.json");
+    ASSERT_TRUE(rep["error"].is_object()) << rep.dump(2);
+    EXPECT_EQ(rep["error"]["code"], code);
+    expectValidReport(out / "report.json");
+}
+
+Run process(const std::string& args, const fs::path& out) {
+    return sh(cli() + " --config " + q(smallConfig()) + " process " + args + " --out " + q(out));
+}
+
+TEST(Process, FixtureEndToEnd) {
+    const fs::path out = tmpRoot() / "fixture-run";
+    auto r = process("--fixture " + q(fixture()) + " --formats glb,obj", out);
+    ASSERT_EQ(r.exit, 0) << r.out;
+    const auto files = listing(out);
+    for (const char* f :
+         {"head.glb", "head.obj", "head.mtl", "texture.png", "normal.png", "report.json"})
+        EXPECT_TRUE(files.count(f)) << f << " missing; have " << r.out;
+    for (const auto& f : files) EXPECT_NE(f[0], '.') << "left-over hidden file " << f;
+    const json rep = readJson(out / "report.json");
+    EXPECT_TRUE(rep["error"].is_null());
+    EXPECT_EQ(rep["config_hash"].get<std::string>().size(), 16u);
+    for (const char* s : {"decode", "detect", "fit", "texture", "export", "total"})
+        EXPECT_TRUE(rep["timings_ms"].contains(s)) << s;
+    EXPECT_GT(rep["metrics"]["silhouette_iou"]["front"].get<double>(), 0.9);
+    EXPECT_GT(rep["metrics"]["silhouette_iou"]["profile"].get<double>(), 0.9);
+    EXPECT_LT(rep["metrics"]["landmark_rms_px"]["front"].get<double>(), 10.0);
+    EXPECT_TRUE(rep["metrics"].contains("texture_psnr_db"));  // --fixture scores the texture
+    EXPECT_EQ(rep["detection"]["front"]["landmarks"].size(), 68u);
+    EXPECT_EQ(rep["views"]["front"]["P"].size(), 3u);
+    auto tex = core::readImage((out / "texture.png").string());
+    ASSERT_TRUE(tex);
+    EXPECT_EQ(tex->width, 512);
+    expectValidReport(out / "report.json");
+
+    // The same pair given as files, with the same config, hashes the same.
+    const fs::path out2 = tmpRoot() / "pair-run";
+    auto r2 = process("--front " + q(fixture() / "front.png") + " --profile " +
+                          q(fixture() / "profile.png") + " --profile-side left --formats glb",
+                      out2);
+    ASSERT_EQ(r2.exit, 0) << r2.out;
+    const json rep2 = readJson(out2 / "report.json");
+    EXPECT_EQ(rep2["config_hash"], rep["config_hash"]);
+    EXPECT_FALSE(fs::exists(out2 / "head.obj"));
+    expectValidReport(out2 / "report.json");
+}
+
+TEST(ProcessBadInput, MissingFile) {
+    const fs::path out = tmpRoot() / "missing";
+    auto r =
+        process("--front /nonexistent/front.jpg --profile " + q(fixture() / "profile.png"), out);
+    expectRefused(r, out, 2, "NotFound", "/nonexistent/front.jpg");
+    EXPECT_NE(r.out.find("front photograph"), std::string::npos) << r.out;
+}
+
+TEST(ProcessBadInput, ZeroByteFile) {
+    const fs::path out = tmpRoot() / "zero";
+    const fs::path empty = tmpRoot() / "empty.png";
+    std::ofstream(empty).close();
+    auto r = process("--front " + q(fixture() / "front.png") + " --profile " + q(empty), out);
+    expectRefused(r, out, 2, "CorruptImage", "empty.png");
+    EXPECT_NE(r.out.find("profile photograph"), std::string::npos) << r.out;
+}
+
+TEST(ProcessBadInput, TruncatedJpeg) {
+    auto img = core::readImage((fixture() / "front.png").string());
+    ASSERT_TRUE(img);
+    const fs::path jpg = tmpRoot() / "front_full.jpg";
+    ASSERT_TRUE(core::writeImage(jpg.string(), *img, 90));
+    std::ifstream in(jpg, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const fs::path cut = tmpRoot() / "front_truncated.jpg";
+    std::ofstream(cut, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size() / 3));
+    const fs::path out = tmpRoot() / "truncated";
+    auto r = process("--front " + q(cut) + " --profile " + q(fixture() / "profile.png"), out);
+    expectRefused(r, out, 2, "CorruptImage", "front_truncated.jpg");
+}
+
+TEST(ProcessBadInput, CorruptPng) {
+    const fs::path bad = tmpRoot() / "garbage.png";
+    std::string bytes = "\x89PNG\r\n\x1a\n";
+    for (int i = 0; i < 5000; ++i) bytes += char((i * 131) & 0xff);
+    std::ofstream(bad, std::ios::binary) << bytes;
+    const fs::path out = tmpRoot() / "corrupt";
+    auto r = process("--front " + q(fixture() / "front.png") + " --profile " + q(bad), out);
+    expectRefused(r, out, 2, "CorruptImage", "garbage.png");
+}
+
+std::uint32_t crc32(const std::string& s) {
+    std::uint32_t c = 0xffffffffu;
+    for (unsigned char b : s) {
+        c ^= b;
+        for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return ~c;
+}
+
+std::string be32(std::uint32_t v) {
+    return {char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
+}
+
+TEST(ProcessBadInput, HugeImageRefusedFromHeader) {
+    // A PNG whose header says 20000×20000 (400 Mpx, above pipeline.max_input_pixels): refused
+    // from the header, without decoding (the file has no pixel data at all).
+    std::string ihdr = "IHDR" + be32(20000) + be32(20000) + std::string("\x08\x02\x00\x00\x00", 5);
+    std::string png = "\x89PNG\r\n\x1a\n" + be32(13) + ihdr + be32(crc32(ihdr));
+    const std::string iend = "IEND";
+    png += be32(0) + iend + be32(crc32(iend));
+    const fs::path big = tmpRoot() / "huge.png";
+    std::ofstream(big, std::ios::binary) << png;
+    const fs::path out = tmpRoot() / "huge";
+    auto r = process("--front " + q(big) + " --profile " + q(fixture() / "profile.png"), out);
+    expectRefused(r, out, 2, "TooLarge", "huge.png");
+}
+
+TEST(ProcessBadInput, SamePhotoTwice) {
+    const fs::path out = tmpRoot() / "same";
+    auto r = process(
+        "--front " + q(fixture() / "front.png") + " --profile " + q(fixture() / "front.png"), out);
+    expectRefused(r, out, 2, "SameImage", "same picture");
+}
+
+TEST(ProcessBadInput, ProfileGivenAsFront) {
+    const fs::path out = tmpRoot() / "swapped";
+    auto r = process(
+        "--front " + q(fixture() / "profile.png") + " --profile " + q(fixture() / "front.png"),
+        out);
+    EXPECT_EQ(r.exit, 2) << r.out;
+    EXPECT_NE(r.out.find("front camera"), std::string::npos) << r.out;
+    EXPECT_EQ(listing(out), std::set<std::string>{"report.json"});
+    expectValidReport(out / "report.json");
+}
+
+TEST(ProcessBadInput, NotAFace) {
+    // A textured, non-uniform picture without any face: concentric rings.
+    core::Image8 img(800, 600, 3);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const double r = std::hypot(x - 400.0, y - 300.0);
+            const auto v = static_cast<std::uint8_t>(128 + 100 * std::sin(r / 9.0));
+            img.at(x, y, 0) = v;
+            img.at(x, y, 1) = static_cast<std::uint8_t>(255 - v);
+            img.at(x, y, 2) = static_cast<std::uint8_t>((x * 255) / img.width);
+        }
+    const fs::path rings = tmpRoot() / "rings.png";
+    ASSERT_TRUE(core::writeImage(rings.string(), img));
+    const fs::path out = tmpRoot() / "noface";
+    auto r = process("--front " + q(rings) + " --profile " + q(fixture() / "profile.png"), out);
+    expectRefused(r, out, 2, "NoFace", "front camera");
+}
+
+TEST(ProcessBadInput, UsageErrors) {
+    const fs::path out = tmpRoot() / "usage";
+    auto r = process("--front " + q(fixture() / "front.png"), out);
+    expectRefused(r, out, 2, "BadInput", "--profile");
+    const fs::path out2 = tmpRoot() / "usage2";
+    auto r2 = process("--fixture " + q(fixture()) + " --formats glb,fbx", out2);
+    expectRefused(r2, out2, 2, "BadInput", "fbx");
+}
+
+TEST(PipelineSessionProcessor, ProcessesStoredSession) {
+    namespace booth = headbooth::booth;
+    const fs::path root = tmpRoot() / "sessions";
+    booth::SessionStore store(root);
+    auto bytes = [](const fs::path& p) {
+        std::ifstream in(p, std::ios::binary);
+        return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)), {});
+    };
+    std::vector<booth::RawFile> files{{"front.png", bytes(fixture() / "front.png")},
+                                      {"profile.png", bytes(fixture() / "profile.png")}};
+    json capture = {{"files",
+                     {{{"name", "front.png"}, {"bytes", files[0].bytes.size()}},
+                      {{"name", "profile.png"}, {"bytes", files[1].bytes.size()}}}},
+                    {"images", {{"front", "front.png"}, {"profile", "profile.png"}}},
+                    {"profile_side", "left"}};
+    auto session = store.create(files, capture);
+    ASSERT_TRUE(session) << session.error().message;
+
+    auto cfg = headbooth::config::loadString("[pipeline.texture]\nsize = 512\n").config;
+    auto proc = booth::PipelineSessionProcessor::create(cfg.pipeline);
+    ASSERT_TRUE(proc) << proc.error().message;
+    auto staging = store.beginOutput(*session);
+    ASSERT_TRUE(staging);
+    auto r = (*proc)->process(*session, *staging, {});
+    ASSERT_TRUE(r) << r.error().code << ": " << r.error().message;
+    EXPECT_TRUE(fs::exists(*staging / "head.glb"));
+    expectValidReport(*staging / "report.json");
+    EXPECT_EQ(readJson(*staging / "report.json")["session_id"], session->id);
+    ASSERT_TRUE(store.publishOutput(*session, *staging));
+    auto reopened = store.open(session->id);
+    ASSERT_TRUE(reopened);
+    EXPECT_EQ(reopened->state, booth::SessionState::Processed) << reopened->problem;
+
+    // A capture.json naming a file the capture does not have fails with a report.
+    json bad = capture;
+    bad["images"]["profile"] = "missing.png";
+    auto s2 = store.create(files, bad);
+    ASSERT_TRUE(s2);
+    auto st2 = store.beginOutput(*s2);
+    ASSERT_TRUE(st2);
+    auto r2 = (*proc)->process(*s2, *st2, {});
+    ASSERT_FALSE(r2);
+    EXPECT_EQ(r2.error().code, "BadInput");
+    EXPECT_NE(r2.error().message.find("missing.png"), std::string::npos);
+    EXPECT_EQ(listing(*st2), std::set<std::string>{"report.json"});
+    expectValidReport(*st2 / "report.json");
+}
+
+}  // namespace

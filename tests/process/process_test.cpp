@@ -61,13 +61,13 @@ fs::path tmpRoot() {
     return root;
 }
 
-/// Small fixture (800×600) plus a config with a 512² atlas: the whole run stays in seconds.
+/// The standard 1600×1200 fixture (seed 1, generated once per machine) and a 512² atlas config.
 const fs::path& fixture() {
     static const fs::path dir = [] {
-        const fs::path d = fs::temp_directory_path() / "headbooth-process-fixture-800x600-s5";
+        const fs::path d = fs::temp_directory_path() / "headbooth-process-fixture-1600x1200-s1";
         if (!fs::exists(d / "fixture.json")) {
             fs::remove_all(d);
-            auto r = sh(cli() + " fixtures synth --seed 5 --size 800x600 --out " + q(d));
+            auto r = sh(cli() + " fixtures synth --seed 1 --out " + q(d));
             if (r.exit != 0) throw std::runtime_error("fixtures synth failed: " + r.out);
         }
         return d;

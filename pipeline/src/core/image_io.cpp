@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -20,7 +21,8 @@ bool peekSize(const std::string& path, std::int64_t& w, std::int64_t& h) {
     std::ifstream in(path, std::ios::binary);
     unsigned char head[24] = {};
     in.read(reinterpret_cast<char*>(head), sizeof head);
-    if (in.gcount() >= 24 && head[0] == 0x89 && head[1] == 'P' && head[2] == 'N' && head[3] == 'G') {
+    if (in.gcount() >= 24 && head[0] == 0x89 && head[1] == 'P' && head[2] == 'N' &&
+        head[3] == 'G') {
         w = (std::int64_t(head[16]) << 24) | (head[17] << 16) | (head[18] << 8) | head[19];
         h = (std::int64_t(head[20]) << 24) | (head[21] << 16) | (head[22] << 8) | head[23];
         return true;
@@ -37,8 +39,8 @@ bool peekSize(const std::string& path, std::int64_t& w, std::int64_t& h) {
         unsigned char len[2];
         if (!in.read(reinterpret_cast<char*>(len), 2)) return false;
         const int segment = (len[0] << 8) | len[1];
-        const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
-                         marker != 0xCC;
+        const bool sof =
+            marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
         if (sof) {
             unsigned char sofData[5];
             if (!in.read(reinterpret_cast<char*>(sofData), 5)) return false;
@@ -56,24 +58,38 @@ bool peekSize(const std::string& path, std::int64_t& w, std::int64_t& h) {
 Result<Image8> readImage(const std::string& path, bool grey, std::int64_t maxPixels) {
     std::error_code ec;
     if (!fs::exists(path, ec)) return makeError("NotFound", path + ": no such file");
-    if (fs::is_directory(path, ec)) return makeError("NotFound", path + ": is a directory, not an image");
+    if (fs::is_directory(path, ec))
+        return makeError("NotFound", path + ": is a directory, not an image");
     const auto size = fs::file_size(path, ec);
     if (ec) return makeError("Unreadable", path + ": " + ec.message());
     if (size == 0) return makeError("CorruptImage", path + ": the file is empty (0 bytes)");
     std::int64_t w = 0, h = 0;
     if (!peekSize(path, w, h))
         return makeError("CorruptImage", path + ": not a PNG or JPEG image (unrecognised header)");
-    if (w <= 0 || h <= 0) return makeError("CorruptImage", path + ": the header gives a zero image size");
+    if (w <= 0 || h <= 0)
+        return makeError("CorruptImage", path + ": the header gives a zero image size");
     if (w * h > maxPixels)
         return makeError("TooLarge", path + ": " + std::to_string(w) + "x" + std::to_string(h) +
-                                         " pixels is over the limit of " + std::to_string(maxPixels));
+                                         " pixels is over the limit of " +
+                                         std::to_string(maxPixels));
+    // libjpeg decodes a truncated JPEG with a warning (grey rows where data is missing): refuse a
+    // file that has no end-of-image marker (FF D9) in its last bytes instead.
+    if (std::ifstream in(path, std::ios::binary); in && in.get() == 0xFF && in.get() == 0xD8) {
+        const auto tail = static_cast<std::streamoff>(std::min<std::uintmax_t>(size, 64));
+        in.seekg(-tail, std::ios::end);
+        std::string last(static_cast<std::size_t>(tail), '\0');
+        in.read(last.data(), tail);
+        if (last.find("\xFF\xD9") == std::string::npos)
+            return makeError("CorruptImage", path + ": truncated JPEG (no end-of-image marker)");
+    }
     cv::Mat mat;
     try {
         mat = cv::imread(path, grey ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
     } catch (const cv::Exception& e) {
         return makeError("CorruptImage", path + ": cannot decode: " + e.what());
     }
-    if (mat.empty()) return makeError("CorruptImage", path + ": cannot decode (truncated or corrupt)");
+    if (mat.empty())
+        return makeError("CorruptImage", path + ": cannot decode (truncated or corrupt)");
     return fromMat8(mat);
 }
 
@@ -100,7 +116,8 @@ Result<void> writeImage(const std::string& path, const Image8& image, int jpegQu
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
         if (!out) return makeError("WriteFailed", tmp.string() + ": cannot open for writing");
-        out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+        out.write(reinterpret_cast<const char*>(bytes.data()),
+                  static_cast<std::streamsize>(bytes.size()));
         out.flush();
         if (!out) {
             out.close();

@@ -191,9 +191,12 @@ TEST(ProcessBadInput, TruncatedJpeg) {
 }
 
 TEST(ProcessBadInput, CorruptPng) {
+    // A real PNG whose compressed pixel data is overwritten: the header is fine, decoding fails.
+    std::ifstream in(fixture() / "profile.png", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_GT(bytes.size(), 20000u);
+    for (std::size_t i = 2000; i < 12000; ++i) bytes[i] = char((i * 131) & 0xff);
     const fs::path bad = tmpRoot() / "garbage.png";
-    std::string bytes = "\x89PNG\r\n\x1a\n";
-    for (int i = 0; i < 5000; ++i) bytes += char((i * 131) & 0xff);
     std::ofstream(bad, std::ios::binary) << bytes;
     const fs::path out = tmpRoot() / "corrupt";
     auto r = process("--front " + q(fixture() / "front.png") + " --profile " + q(bad), out);

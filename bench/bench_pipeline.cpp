@@ -100,3 +100,4 @@ BENCHMARK(BM_Pipeline_EndToEnd)
     ->UseRealTime()
     ->Iterations(1)
     ->Repetitions(5);
+BENCHMARK_MAIN();

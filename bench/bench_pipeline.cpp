@@ -1,4 +1,4 @@
-// End-to-end pipeline benchmark (issue 11 point 6): a 1600×1200 synthetic pair (seed 2) →
+// End-to-end pipeline benchmark (issue 11 point 6): a 1600×1200 synthetic pair (seed 1) →
 // fitted mesh + 2048² texture + head.glb, through the Pipeline facade as `headbooth process`
 // runs it. Model loading happens once, outside the timed loop, and is reported as a counter.
 // Per-stage times come from the runs' own report.json timings (counters, ms per run).
@@ -22,11 +22,11 @@ namespace {
 
 const fs::path& fixtureDir() {
     static const fs::path dir = [] {
-        const fs::path d = fs::temp_directory_path() / "headbooth-bench-pipeline-1600x1200-s2";
+        const fs::path d = fs::temp_directory_path() / "headbooth-bench-pipeline-1600x1200-s1";
         if (!fs::exists(d / "fixture.json")) {
             auto src = pipeline::synth::builtinTemplateSource();
             pipeline::synth::FixtureOptions o;
-            o.seed = 2;
+            o.seed = 1;
             o.force = true;
             auto r = pipeline::synth::writeFixture(src.value(), o, d.string());
             if (!r) throw std::runtime_error(r.error().message);

@@ -63,7 +63,7 @@ demo: build
 	@echo
 	@echo "Inputs:  $(DEMO)/sample/front.png, $(DEMO)/sample/profile.png"
 	@echo "Outputs: $(DEMO)/out/ (head.glb, head.dae, head.obj, texture.png, normal.png, report.json)"
-	@echo "Open the head in any glTF viewer, e.g. drag $(DEMO)/out/head.glb onto https://gltf-viewer.donmccurdy.com/"
+	@echo "Open the head in any glTF 2.0 viewer (e.g. Blender: File > Import > glTF 2.0, or a web glTF viewer)"
 	@echo "  or run: $(BUILD)/bin/headbooth render --model $(DEMO)/out/head.glb --out $(DEMO)/render --contact-sheet"
 	@echo "Turntable contact sheet: $(DEMO)/out/preview.png (e.g. xdg-open $(DEMO)/out/preview.png)"
 	@echo "Report (timings, metrics): $(DEMO)/out/report.json; score it: $(BUILD)/bin/headbooth eval --fixture $(DEMO)/sample --result $(DEMO)/out"

@@ -12,15 +12,15 @@ function(headbooth_add_gtest)
         HEADBOOTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HEADBOOTH_BINARY_DIR="${CMAKE_BINARY_DIR}")
     set_target_properties(${T_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     gtest_discover_tests(${T_NAME}
-        PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+        PROPERTIES TIMEOUT ${T_TIMEOUT}
         DISCOVERY_TIMEOUT 60)
-    # ENVIRONMENT is a list, and gtest_discover_tests splits list-valued PROPERTIES into separate
-    # arguments (only the first variable would survive). Set it from a CTest include file that
-    # runs after the discovered tests are defined, with the list kept in one quoted argument.
+    # ENVIRONMENT and LABELS are lists, and gtest_discover_tests splits list-valued PROPERTIES
+    # into separate arguments (only the first entry would survive). Set them from a CTest include
+    # file that runs after the discovered tests are defined, each list in one quoted argument.
     set(_env_file ${CMAKE_CURRENT_BINARY_DIR}/${T_NAME}_environment.cmake)
     file(WRITE ${_env_file}
         "foreach(_t IN LISTS ${T_NAME}_TESTS)\n"
-        "  set_tests_properties(\"\${_t}\" PROPERTIES ENVIRONMENT \"HEADBOOTH_SOURCE_DIR=${CMAKE_SOURCE_DIR};HEADBOOTH_BINARY_DIR=${CMAKE_BINARY_DIR};HEADBOOTH_CLI=${CMAKE_BINARY_DIR}/bin/headbooth\")\n"
+        "  set_tests_properties(\"\${_t}\" PROPERTIES LABELS \"${T_LABELS}\" ENVIRONMENT \"HEADBOOTH_SOURCE_DIR=${CMAKE_SOURCE_DIR};HEADBOOTH_BINARY_DIR=${CMAKE_BINARY_DIR};HEADBOOTH_CLI=${CMAKE_BINARY_DIR}/bin/headbooth\")\n"
         "endforeach()\n")
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_env_file})
 endfunction()

@@ -13,7 +13,8 @@ namespace {
 
 /// Mean distance (mm) between corresponding vertices of the face region after the best rigid
 /// alignment (Kabsch): the fitted mesh and the ground truth share the template's topology.
-double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt, const model::HeadTemplate& tmpl) {
+double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
+                      const model::HeadTemplate& tmpl) {
     const std::vector<float>* face = tmpl.weights("face");
     std::vector<int> ids;
     for (std::size_t i = 0; i < fitted.positions.size(); ++i)
@@ -26,7 +27,9 @@ double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt, const mode
     ca /= ids.size();
     cb /= ids.size();
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    for (int i : ids) H += (fitted.positions[i].cast<double>() - ca) * (gt.positions[i].cast<double>() - cb).transpose();
+    for (int i : ids)
+        H += (fitted.positions[i].cast<double>() - ca) *
+             (gt.positions[i].cast<double>() - cb).transpose();
     Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
     Eigen::Matrix3d R = svd.matrixV() * svd.matrixU().transpose();
     if (R.determinant() < 0) {
@@ -35,7 +38,9 @@ double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt, const mode
         R = V * svd.matrixU().transpose();
     }
     double sum = 0;
-    for (int i : ids) sum += (R * (fitted.positions[i].cast<double>() - ca) + cb - gt.positions[i].cast<double>()).norm();
+    for (int i : ids)
+        sum += (R * (fitted.positions[i].cast<double>() - ca) + cb - gt.positions[i].cast<double>())
+                   .norm();
     return sum / ids.size();
 }
 
@@ -47,8 +52,9 @@ TEST(Fit, GroundTruthObservationsSeed1) {
     auto r = fit::fitHead(fx.obs, tmpl);
     ASSERT_TRUE(r.ok()) << r.error().code << ": " << r.error().message;
     for (const auto& s : r->steps)
-        std::printf("%-9s rms %.2f / %.2f px  IoU %.4f / %.4f  flipped %d  %.1f ms\n", s.step.c_str(), s.frontRmsPx,
-                    s.profileRmsPx, s.frontIoU, s.profileIoU, s.flippedTriangles, s.ms);
+        std::printf("%-9s rms %.2f / %.2f px  IoU %.4f / %.4f  flipped %d  %.1f ms\n",
+                    s.step.c_str(), s.frontRmsPx, s.profileRmsPx, s.frontIoU, s.profileIoU,
+                    s.flippedTriangles, s.ms);
     std::printf("registration residual %.2f mm, roll %.2f / %.2f deg\n", r->views.residualRmsMm,
                 r->views.frontRollDeg, r->views.profileRollDeg);
     if (!fx.gtMesh.positions.empty() && fx.gtMesh.positions.size() == r->mesh.positions.size())

@@ -52,8 +52,14 @@ inline LoadedFixture loadFixture(std::uint64_t seed, pipeline::core::Projection 
                                      f.json["landmarks"]["front"][i][1].get<double>());
     for (auto& [k, v] : f.json["landmarks"]["profile"].items())
         o.profile[k] = Eigen::Vector2d(v[0].get<double>(), v[1].get<double>());
-    o.frontMask = core::readImage((dir / f.json["ground_truth"]["silhouette_front"].get<std::string>()).string(), true).value();
-    o.profileMask = core::readImage((dir / f.json["ground_truth"]["silhouette_profile"].get<std::string>()).string(), true).value();
+    o.frontMask =
+        core::readImage(
+            (dir / f.json["ground_truth"]["silhouette_front"].get<std::string>()).string(), true)
+            .value();
+    o.profileMask =
+        core::readImage(
+            (dir / f.json["ground_truth"]["silhouette_profile"].get<std::string>()).string(), true)
+            .value();
     o.side = f.json["profile_side"] == "right" ? core::ProfileSide::Right : core::ProfileSide::Left;
     if (camera == core::Projection::Orthographic) {
         o.frontPxPerMm = f.frontGt.scale;

@@ -21,6 +21,7 @@ using Eigen::Vector2d;
 using Eigen::Vector3d;
 using registration::Observations;
 using registration::Registration;
+using Vec3 = core::Vec3f;
 
 /// A 3-D target for one template vertex; only the flagged axes are constrained.
 struct Target {
@@ -32,7 +33,7 @@ struct Target {
 
 const std::map<std::string, int>& profileToFront() {
     static const std::map<std::string, int> m = {
-        {"nasion", 27}, {"pronasale", 30}, {"subnasale", 33}, {"labrale_superius", 51},
+        {"nasion", 27},  {"pronasale", 30},        {"subnasale", 33}, {"labrale_superius", 51},
         {"stomion", 62}, {"labrale_inferius", 57}, {"menton", 8},
     };
     return m;
@@ -42,7 +43,9 @@ bool isMidlineProfilePoint(const std::string& n) {
     return n != "tragus_left" && n != "tragus_right";
 }
 
-Vector3d pos(const core::Mesh& m, std::int32_t v) { return m.positions[v].cast<double>(); }
+Vector3d pos(const core::Mesh& m, std::int32_t v) {
+    return m.positions[v].cast<double>();
+}
 
 /// Targets in the registered head frame from both views (seed 1 §2.1: x and z from their own
 /// projections, y from both — averaged where a point is seen twice).
@@ -60,8 +63,11 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
         const Vector2d xy = registration::frontPixelToXY(reg.front, obs.front[i]);
         t.position = Vector3d(xy.x(), xy.y(), 0);
         t.axes = Eigen::Vector3i(1, 1, 0);
-        if (auto it = frontToProfile.find(i); it != frontToProfile.end()) {
-            const Vector2d yz = registration::profilePixelToYZ(reg.profile, obs.profile.at(it->second));
+        if (auto it = frontToProfile.find(i);
+            it != frontToProfile.end() && tmpl.landmarkVertex(it->second) == t.vertex) {
+            // The same vertex is seen by both views: one 3-D point, y from both.
+            const Vector2d yz =
+                registration::profilePixelToYZ(reg.profile, obs.profile.at(it->second));
             t.position.y() = 0.5 * (t.position.y() + yz.x());
             t.position.z() = yz.y();
             t.position.x() = 0;  // mid-line
@@ -70,19 +76,18 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
         out.push_back(t);
     }
     for (const auto& [name, px] : obs.profile) {
-        if (profileToFront().count(name) && name != "menton") continue;  // merged above
         const std::int32_t v = tmpl.landmarkVertex(name);
         if (v < 0) continue;
+        if (auto it = profileToFront().find(name);
+            it != profileToFront().end() && tmpl.front[it->second].vertex == v && it->second >= 17)
+            continue;  // merged into the front landmark above
         Target t;
         t.name = name;
         t.vertex = v;
         const Vector2d yz = registration::profilePixelToYZ(reg.profile, px);
         t.position = Vector3d(0, yz.x(), yz.y());
         t.axes = Eigen::Vector3i(isMidlineProfilePoint(name) ? 1 : 0, 1, 1);
-        if (name == "menton") {  // also seen by the front (landmark 8)
-            const Vector2d xy = registration::frontPixelToXY(reg.front, obs.front[8]);
-            t.position.y() = 0.5 * (t.position.y() + xy.y());
-        }
+
         out.push_back(t);
     }
     return out;
@@ -106,11 +111,13 @@ void parallelFor(int n, int threads, F&& fn) {
 
 // ---------- step a: global scale (seed 2 eqs. 1–2) ----------
 
-std::optional<Vector2d> walkToEdge(const core::Image8& mask, Vector2d p, const Vector2d& dir, double maxT) {
+std::optional<Vector2d> walkToEdge(const core::Image8& mask, Vector2d p, const Vector2d& dir,
+                                   double maxT) {
     std::optional<Vector2d> last;
     for (double t = 0; t < maxT; t += 0.5) {
         const Vector2d q = p + t * dir;
-        const int x = static_cast<int>(std::lround(q.x())), y = static_cast<int>(std::lround(q.y()));
+        const int x = static_cast<int>(std::lround(q.x())),
+                  y = static_cast<int>(std::lround(q.y()));
         if (x < 0 || y < 0 || x >= mask.width || y >= mask.height) break;
         if (mask.at(x, y) > 127) last = q;
     }
@@ -128,7 +135,8 @@ void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observ
     // Template sizes, measured the way the photos are.
     Vector3d pupils = Vector3d::Zero();
     for (int i = 36; i <= 47; ++i) pupils += pos(mesh, tmpl.front[i].vertex) / 12.0;
-    const Vector3d mouth = 0.5 * (pos(mesh, tmpl.front[48].vertex) + pos(mesh, tmpl.front[54].vertex));
+    const Vector3d mouth =
+        0.5 * (pos(mesh, tmpl.front[48].vertex) + pos(mesh, tmpl.front[54].vertex));
     const double eyeMouth = std::abs(pupils.y() - mouth.y());
     const double bandY = pupils.y() + 0.8 * eyeMouth;
     double minX = 1e9, maxX = -1e9;
@@ -162,7 +170,8 @@ void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observ
     if (obs.profile.count("pronasale") && obs.profile.count("opisthocranion"))
         depth = registration::profilePixelToYZ(reg.profile, obs.profile.at("pronasale")).y() -
                 registration::profilePixelToYZ(reg.profile, obs.profile.at("opisthocranion")).y();
-    photo.height = hFront > 0 && hProfile > 0 ? 0.5 * (hFront + hProfile) : std::max(hFront, hProfile);
+    photo.height =
+        hFront > 0 && hProfile > 0 ? 0.5 * (hFront + hProfile) : std::max(hFront, hProfile);
     photo.depth = depth > 0 ? depth : tmplSize.depth;
     if (photo.height <= 0) photo.height = tmplSize.height;
 
@@ -189,8 +198,8 @@ void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observ
 
 // ---------- step b: local feature transforms (seed 2 eq. 3) ----------
 
-void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const std::vector<Target>& targets,
-                const FitParams& params) {
+void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
+                const std::vector<Target>& targets, const FitParams& params) {
     std::map<std::string, const Target*> byName;
     for (const Target& t : targets) byName[t.name] = &t;
     for (const model::Feature& feat : tmpl.features) {
@@ -248,7 +257,8 @@ void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const std::ve
 
 // ---------- step c: multi-stage RBF (seed 1 §2.2) ----------
 
-Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets, const FitParams& params) {
+Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
+                           const FitParams& params) {
     // Merge coincident control points (their targets averaged) so the system stays regular.
     std::vector<Vector3d> P;
     std::vector<Vector3d> D;
@@ -284,10 +294,12 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
     }
     Eigen::FullPivLU<Eigen::MatrixXd> lu(L);
     if (lu.rank() < m + 4)
-        return makeError("DegenerateFit", "RBF: the feature points are coplanar or coincident (rank " +
-                                              std::to_string(lu.rank()) + " of " + std::to_string(m + 4) + ")");
+        return makeError("DegenerateFit",
+                         "RBF: the feature points are coplanar or coincident (rank " +
+                             std::to_string(lu.rank()) + " of " + std::to_string(m + 4) + ")");
     const Eigen::MatrixXd W = lu.solve(L.size() ? rhs : rhs);
-    if (!W.allFinite()) return makeError("DegenerateFit", "RBF: the interpolation system has no finite solution");
+    if (!W.allFinite())
+        return makeError("DegenerateFit", "RBF: the interpolation system has no finite solution");
     parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
         const Vector3d v = mesh.positions[i].cast<double>();
         Vector3d d = W.row(m).transpose() + W.block<3, 3>(m + 1, 0).transpose() * v;
@@ -297,10 +309,13 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
     return {};
 }
 
-Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets, const FitParams& params) {
+Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets,
+                      const FitParams& params) {
     // Stage 1: a sparse, roughly regular frame of the head; stage 2: every feature point.
-    static const std::vector<std::string> sparse = {"vertex", "menton",  "opisthocranion", "tragus_left",
-                                                    "tragus_right", "36", "45", "48", "54", "30", "27", "8"};
+    static const std::vector<std::string> sparse = {"vertex",      "menton",       "opisthocranion",
+                                                    "tragus_left", "tragus_right", "36",
+                                                    "45",          "48",           "54",
+                                                    "30",          "27",           "8"};
     std::vector<Target> first;
     for (const Target& t : targets)
         if (std::find(sparse.begin(), sparse.end(), t.name) != sparse.end()) first.push_back(t);
@@ -312,7 +327,8 @@ Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets, cons
 
 struct Graph {
     std::vector<std::int32_t> welded;  ///< vertex → canonical vertex
-    std::vector<std::vector<std::pair<std::int32_t, float>>> adj;  ///< canonical → (neighbour, length)
+    std::vector<std::vector<std::pair<std::int32_t, float>>>
+        adj;  ///< canonical → (neighbour, length)
 };
 
 Graph buildGraph(const core::Mesh& mesh) {
@@ -338,7 +354,8 @@ void rimDisplacements(const core::Mesh& mesh, const core::View& view, const core
     const core::Image8 meshMask = core::silhouette(buf);
     const Vector3d toCam = view.directionToCamera(Vector3d::Zero());
     auto inside = [](const core::Image8& m, const Vector2d& p) {
-        const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+        const int x = static_cast<int>(std::lround(p.x())),
+                  y = static_cast<int>(std::lround(p.y()));
         if (x < 0 || y < 0 || x >= m.width || y >= m.height) return false;
         return m.at(x, y) > 127;
     };
@@ -376,8 +393,9 @@ void rimDisplacements(const core::Mesh& mesh, const core::View& view, const core
     }
 }
 
-void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
-                      const core::View& front, const FitParams& params, std::map<std::int32_t, Vector3d>& out) {
+void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
+                      const Observations& obs, const core::View& front, const FitParams& params,
+                      std::map<std::int32_t, Vector3d>& out) {
     const model::Contour* jaw = tmpl.contour("jaw");
     if (!jaw || jaw->vertices.empty()) return;
     for (int j = 0; j <= 16; ++j) {
@@ -467,10 +485,35 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
         std::map<std::int32_t, Vector3d> all = front;
         for (const auto& [v, d] : profile) {
             auto [itr, fresh] = all.try_emplace(v, d);
-            if (!fresh) itr->second = Vector3d(itr->second.x(), 0.5 * (itr->second.y() + d.y()), d.z());
+            if (!fresh)
+                itr->second = Vector3d(itr->second.x(), 0.5 * (itr->second.y() + d.y()), d.z());
         }
         if (all.empty()) return;
         propagate(mesh, graph, all, params);
+    }
+}
+
+/// Pulls the vertices of triangles that turned over back towards their position before the
+/// step (halving the move each round) until no triangle is flipped relative to the template.
+void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& reference) {
+    const auto welded = mesh.weldedIds();
+    for (int round = 0; round < 8; ++round) {
+        std::vector<char> bad(mesh.positions.size(), 0);
+        bool any = false;
+        for (const auto& t : mesh.triangles) {
+            const Vec3 n = (mesh.positions[t[1]] - mesh.positions[t[0]])
+                               .cross(mesh.positions[t[2]] - mesh.positions[t[0]]);
+            const Vec3 r = (reference.positions[t[1]] - reference.positions[t[0]])
+                               .cross(reference.positions[t[2]] - reference.positions[t[0]]);
+            if (n.dot(r) <= 0) {
+                for (int k = 0; k < 3; ++k) bad[welded[t[k]]] = 1;
+                any = true;
+            }
+        }
+        if (!any) return;
+        for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+            if (bad[welded[i]])
+                mesh.positions[i] = 0.5f * (mesh.positions[i] + before.positions[i]);
     }
 }
 
@@ -517,7 +560,8 @@ int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference) {
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
         const auto& t = mesh.triangles[f];
         auto normal = [&](const core::Mesh& m) {
-            return (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
+            return (m.positions[t[1]] - m.positions[t[0]])
+                .cross(m.positions[t[2]] - m.positions[t[0]]);
         };
         if (normal(mesh).dot(normal(reference)) <= 0) ++flipped;
     }
@@ -532,7 +576,8 @@ nlohmann::json toJson(const StepMetrics& m) {
             {"ms", m.ms}};
 }
 
-Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tmpl, const FitParams& params,
+Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tmpl,
+                          const FitParams& params,
                           const registration::RegistrationParams& regParams) {
     auto reg = registration::registerViews(obs, tmpl, regParams);
     if (!reg) return reg.error();
@@ -570,19 +615,26 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     if (params.contours) {
         const auto t0 = Clock::now();
         const Graph graph = buildGraph(result.mesh);
+        const core::Mesh before = result.mesh;
         applyContours(result.mesh, tmpl, obs, *reg, params, graph);
+        // Contour moves must not drag the feature points: re-pin them with one RBF pass.
+        if (params.rbf) applyRbfStage(result.mesh, targets, params);
+        unflip(result.mesh, before, tmpl.mesh);
         record("contour", t0);
     }
     result.mesh.recomputeNormals();
     const StepMetrics& last = result.steps.back();
     auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
     if (last.frontIoU < params.minIoU || last.profileIoU < params.minIoU)
-        return makeError("FitFailed", "the fitted head does not match the photographs (silhouette overlap front " +
-                                          fmt(last.frontIoU) + ", profile " + fmt(last.profileIoU) +
-                                          ", need " + fmt(params.minIoU) + ")");
+        return makeError(
+            "FitFailed",
+            "the fitted head does not match the photographs (silhouette overlap front " +
+                fmt(last.frontIoU) + ", profile " + fmt(last.profileIoU) + ", need " +
+                fmt(params.minIoU) + ")");
     if (last.frontRmsPx > params.maxLandmarkRmsPx || last.profileRmsPx > params.maxLandmarkRmsPx)
         return makeError("FitFailed", "the fitted head misses the facial landmarks (RMS front " +
-                                          fmt(last.frontRmsPx) + " px, profile " + fmt(last.profileRmsPx) + " px)");
+                                          fmt(last.frontRmsPx) + " px, profile " +
+                                          fmt(last.profileRmsPx) + " px)");
     return result;
 }
 

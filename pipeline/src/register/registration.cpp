@@ -18,7 +18,9 @@ Eigen::Matrix3d rollAboutOpticalAxis(double theta) {
 }
 
 // Angle that rotates the image "up" direction (0, -1) onto unit vector d.
-double rollFromUp(const Eigen::Vector2d& d) { return std::atan2(d.x(), -d.y()); }
+double rollFromUp(const Eigen::Vector2d& d) {
+    return std::atan2(d.x(), -d.y());
+}
 
 Eigen::Vector2d mean(const std::vector<Eigen::Vector2d>& pts) {
     Eigen::Vector2d m = Eigen::Vector2d::Zero();
@@ -40,7 +42,8 @@ std::optional<Eigen::Vector2d> maskExtreme(const core::Image8& mask, const Eigen
     const double maxT = std::hypot(mask.width, mask.height);
     for (double t = 0; t < maxT; t += 0.5) {
         const Eigen::Vector2d p = p0 + t * dir;
-        const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+        const int x = static_cast<int>(std::lround(p.x())),
+                  y = static_cast<int>(std::lround(p.y()));
         if (x < 0 || y < 0 || x >= mask.width || y >= mask.height) break;
         if (mask.at(x, y) > 127) last = p;
     }
@@ -122,9 +125,10 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
 
     Registration reg;
     reg.frontRollDeg = frontRoll * 180 / kPi;
-    reg.front = core::View::orthographic("front", obs.frontWidth, obs.frontHeight,
-                                         rollAboutOpticalAxis(frontRoll) * core::View::frontRotation(), sFront,
-                                         Eigen::Vector3d::Zero(), origin.x(), origin.y());
+    reg.front =
+        core::View::orthographic("front", obs.frontWidth, obs.frontHeight,
+                                 rollAboutOpticalAxis(frontRoll) * core::View::frontRotation(),
+                                 sFront, Eigen::Vector3d::Zero(), origin.x(), origin.y());
 
     // --- Profile: synchronise Y direction and scale with the front by least squares.
     struct Pair {
@@ -141,8 +145,13 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
             continue;
         }
         Eigen::Vector2d fp = f[mp.front];
-        if (mp.front == 62) fp = 0.5 * (f[62] + f[66]);
-        pairs.push_back({mp.profile, frontPixelToXY(reg.front, fp).y(), it->second});
+        // The front landmark and the profile point may sit on different template vertices (the
+        // outline point of the profile vs dlib's point): correct by the template's height
+        // difference so the pair compares the same height.
+        double offset = 0;
+        const std::int32_t vf = T.front[mp.front].vertex, vp = T.landmarkVertex(mp.profile);
+        if (vf >= 0 && vp >= 0) offset = V(vp).y() - V(vf).y();
+        pairs.push_back({mp.profile, frontPixelToXY(reg.front, fp).y() + offset, it->second});
     }
     // The vertex: top of the front silhouette on the symmetry line.
     if (auto top = maskExtreme(obs.frontMask, origin, up); top && obs.profile.count("vertex"))
@@ -150,7 +159,8 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
     if (static_cast<int>(pairs.size()) < params.minMidlinePairs)
         return makeError("MissingMidline", "profile image: only " + std::to_string(pairs.size()) +
                                                " mid-line points found (missing: " + missing +
-                                               "); need at least " + std::to_string(params.minMidlinePairs));
+                                               "); need at least " +
+                                               std::to_string(params.minMidlinePairs));
     const int n = static_cast<int>(pairs.size());
     Eigen::MatrixXd Q(n, 2), A(n, 2);
     for (int i = 0; i < n; ++i) {
@@ -188,11 +198,14 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
         k = (Q * g - sProfile * A.col(0)).mean();
     }
     if (!(sProfile > 0) || !std::isfinite(sProfile))
-        return makeError("RegistrationFailed", "profile image: the mid-line points do not determine a scale");
+        return makeError("RegistrationFailed",
+                         "profile image: the mid-line points do not determine a scale");
     const bool left = obs.side == core::ProfileSide::Left;
-    const Eigen::Vector2d h = left ? Eigen::Vector2d(g.y(), -g.x()) : Eigen::Vector2d(-g.y(), g.x());
+    const Eigen::Vector2d h =
+        left ? Eigen::Vector2d(g.y(), -g.x()) : Eigen::Vector2d(-g.y(), g.x());
     // Z origin: the template's pronasale depth below the observed pronasale.
-    const Eigen::Vector2d qNose = obs.profile.count("pronasale") ? obs.profile.at("pronasale") : pairs[0].q;
+    const Eigen::Vector2d qNose =
+        obs.profile.count("pronasale") ? obs.profile.at("pronasale") : pairs[0].q;
     const double tNoseZ = V(T.landmarkVertex("pronasale")).z();
     const double hOrigin = h.dot(qNose) - sProfile * tNoseZ;
     const Eigen::Vector2d profileOrigin = k * g + hOrigin * h;
@@ -214,7 +227,8 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
         return makeError("RegistrationFailed",
                          "front and profile disagree: mid-line heights differ by " +
                              std::to_string(static_cast<int>(std::lround(reg.residualRmsMm))) +
-                             " mm RMS (limit " + std::to_string(static_cast<int>(params.maxResidualMm)) +
+                             " mm RMS (limit " +
+                             std::to_string(static_cast<int>(params.maxResidualMm)) +
                              " mm); were both photos taken at the same moment?");
     return reg;
 }

@@ -34,7 +34,8 @@ struct FitParams {
     bool rbf = true;
     bool contours = true;
     int contourIterations = 3;
-    double contourFalloffMm = 45.0;  ///< displacements fade to 0 this far (along edges) from a contour
+    double contourFalloffMm =
+        45.0;  ///< displacements fade to 0 this far (along edges) from a contour
     double maxContourStepPx = 40.0;  ///< search range for the photo silhouette along the rim normal
     double featureScaleMin = 0.7, featureScaleMax = 1.4;
     double rbfRegularisation = 1e-6;

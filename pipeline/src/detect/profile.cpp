@@ -1,0 +1,328 @@
+// Profile analysis after seed 2 §3.2 / Fig. 8: the silhouette is median filtered, the head
+// centre is the mean of the head pixels, moving probes leave it in every direction and stop at
+// the first background pixel, and their end points give the head bounding box. The facial
+// contour (the silhouette's face side, from the vertex down to the neck line — what seed 2's
+// probes from the border give) is smoothed and its extrema give the profile landmarks; the back
+// contour gives the opisthocranion.
+//
+// Frame: image pixels (x right, y down). "Anterior" a = −x when the nose points to image-left
+// (left profile, DESIGN.md §3), a = +x when it points right.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image_cv.h"
+#include "internal.h"
+
+namespace headbooth::pipeline::detect {
+
+using namespace internal;
+
+namespace {
+
+using Vec = Eigen::Vector2d;
+
+// Gaussian smoothing of an open polyline (index domain), ends clamped.
+std::vector<Vec> smoothPolyline(const std::vector<Vec>& p, double sigma) {
+    if (sigma <= 0 || p.size() < 3) return p;
+    const int r = static_cast<int>(std::ceil(3 * sigma));
+    std::vector<double> w(2 * r + 1);
+    for (int k = -r; k <= r; ++k) w[k + r] = std::exp(-0.5 * k * k / (sigma * sigma));
+    std::vector<Vec> out(p.size());
+    const int n = static_cast<int>(p.size());
+    for (int i = 0; i < n; ++i) {
+        Vec s = Vec::Zero();
+        double ws = 0;
+        for (int k = -r; k <= r; ++k) {
+            const int j = std::clamp(i + k, 0, n - 1);
+            s += w[k + r] * p[j];
+            ws += w[k + r];
+        }
+        out[i] = s / ws;
+    }
+    return out;
+}
+
+// Index of the extremum of f over contour indices [from, to) whose y lies in [y0, y1].
+template <typename F>
+int argBest(const std::vector<Vec>& c, int from, int to, double y0, double y1, F score) {
+    int best = -1;
+    double bestV = -std::numeric_limits<double>::infinity();
+    for (int i = std::max(0, from); i < std::min<int>(to, c.size()); ++i) {
+        if (c[i].y() < y0 || c[i].y() > y1) continue;
+        const double v = score(c[i]);
+        if (v > bestV) bestV = v, best = i;
+    }
+    return best;
+}
+
+// Prominence of an extremum at i: how far f(i) stands above the lower of the two minima of f
+// within ±win indices (scaled by `unit`, clamped to [0, 1]).
+template <typename F>
+double prominence(const std::vector<Vec>& c, int i, int win, F f, double unit) {
+    if (i < 0) return 0;
+    double lo1 = f(c[i]), lo2 = f(c[i]);
+    for (int k = 1; k <= win; ++k) {
+        if (i - k >= 0) lo1 = std::min(lo1, f(c[i - k]));
+        if (i + k < static_cast<int>(c.size())) lo2 = std::min(lo2, f(c[i + k]));
+    }
+    return std::clamp((f(c[i]) - std::max(lo1, lo2)) / unit, 0.0, 1.0);
+}
+
+std::string sideWord(ProfileSide s) {
+    return s == ProfileSide::Left ? "left" : "right";
+}
+
+}  // namespace
+
+Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& silhouette,
+                                        const DetectParams& params,
+                                        std::vector<Warning>& warnings) {
+    if (silhouette.mask.empty())
+        return makeError("NoHead", "profile camera: no head outline to analyse");
+    cv::Mat mask = core::toMat(silhouette.mask).clone();
+    const int ap = std::max(3, cvRound(5 * mask.cols / 1600.0)) | 1;
+    cv::medianBlur(mask, mask, ap);
+    mask = largestComponent(mask);
+    if (cv::countNonZero(mask) < 100)
+        return makeError("NoHead", "profile camera: the head outline is too small to analyse");
+
+    ProfileDetection det;
+    // Head centre: mean of the head pixels (seed 2: "linear interpolation of skin tone colored
+    // pixels' coordinates"; we use the whole silhouette, which includes hair).
+    const cv::Moments mo = cv::moments(mask, true);
+    det.headCentre = {mo.m10 / mo.m00, mo.m01 / mo.m00};
+    // Moving probes from the centre, one pixel per step, stopping at the first background pixel.
+    double minX = 1e9, minY = 1e9, maxX = -1e9, maxY = -1e9;
+    for (int k = 0; k < params.probeCount; ++k) {
+        const double th = 2 * M_PI * k / params.probeCount;
+        const Vec dir(std::cos(th), std::sin(th));
+        Vec p = det.headCentre;
+        for (;;) {
+            const Vec q = p + dir;
+            const int x = cvRound(q.x()), y = cvRound(q.y());
+            if (x < 0 || y < 0 || x >= mask.cols || y >= mask.rows ||
+                mask.at<std::uint8_t>(y, x) == 0)
+                break;
+            p = q;
+        }
+        det.probeEnds.push_back(p);
+        minX = std::min(minX, p.x()), maxX = std::max(maxX, p.x());
+        minY = std::min(minY, p.y()), maxY = std::max(maxY, p.y());
+    }
+    det.headBox =
+        Box{cvFloor(minX), cvFloor(minY), cvCeil(maxX - minX) + 1, cvCeil(maxY - minY) + 1};
+
+    // Outer contour and its vertex (top-most point; the middle of a flat top run).
+    std::vector<cv::Point> raw = outerContour(mask);
+    const int n = static_cast<int>(raw.size());
+    if (n < 50)
+        return makeError("NoHead", "profile camera: the head outline is too small to analyse");
+    int topY = mask.rows;
+    for (const auto& q : raw) topY = std::min(topY, q.y);
+    std::vector<int> topIdx;
+    for (int i = 0; i < n; ++i)
+        if (raw[i].y == topY) topIdx.push_back(i);
+    int vtxX = 0;
+    for (int i : topIdx) vtxX += raw[i].x;
+    vtxX = cvRound(static_cast<double>(vtxX) / topIdx.size());
+    int vi = topIdx.front();
+    for (int i : topIdx)
+        if (std::abs(raw[i].x - vtxX) < std::abs(raw[vi].x - vtxX)) vi = i;
+    const int bottomY = cv::boundingRect(raw).br().y - 1;
+
+    // Two walks from the vertex down to the bottom (neck line): one per side of the head.
+    auto walk = [&](int dirStep) {
+        std::vector<Vec> out;
+        for (int k = 0, i = vi; k < n; ++k, i = (i + dirStep + n) % n) {
+            out.emplace_back(raw[i].x, raw[i].y);
+            if (raw[i].y >= bottomY - 1 && k > 10) break;
+        }
+        return out;
+    };
+    std::vector<Vec> sideA = walk(+1), sideB = walk(-1);
+    // Head length L: widest row of the upper half; expected head height H0 ≈ 1.2 L (adult
+    // proportions, vertex–menton ≈ 230 mm for a 190 mm long head).
+    int L = 0;
+    for (int y = topY; y < topY + (bottomY - topY) / 2; ++y)
+        L = std::max(L, cv::countNonZero(mask.row(y)));
+    const double H0 = 1.2 * L;
+    const double sigma = params.contourSmoothSigma * H0 / 1000.0;
+    sideA = smoothPolyline(sideA, sigma);
+    sideB = smoothPolyline(sideB, sigma);
+
+    // Which side is the face: the one with the prominent nose in the middle of the head.
+    // Prominence: how far the most lateral point of the middle band stands out from the contour
+    // 0.1·H0 above and below it (≈ 0.06·H0 for a nose, ≈ 0.01·H0 for the skull's curve).
+    auto noseScore = [&](const std::vector<Vec>& c, bool leftSide) {
+        auto a = [&](const Vec& p) { return leftSide ? -p.x() : p.x(); };
+        const int i =
+            argBest(c, 0, static_cast<int>(c.size()), topY + 0.3 * H0, topY + 0.8 * H0, a);
+        if (i < 0) return 0.0;
+        double best = -1e9;
+        for (double dy : {-0.1 * H0, 0.1 * H0}) {
+            double near = 1e9;
+            double target = c[i].y() + dy;
+            double bestD = 1e9;
+            for (const auto& p : c)
+                if (std::abs(p.y() - target) < bestD) bestD = std::abs(p.y() - target), near = a(p);
+            best = std::max(best, near);
+        }
+        return (a(c[i]) - best) / H0;
+    };
+    // sideA/sideB: which is image-left? Compare mean x.
+    double meanA = 0, meanB = 0;
+    for (const auto& p : sideA) meanA += p.x();
+    for (const auto& p : sideB) meanB += p.x();
+    meanA /= sideA.size();
+    meanB /= sideB.size();
+    std::vector<Vec>& leftC = meanA < meanB ? sideA : sideB;
+    std::vector<Vec>& rightC = meanA < meanB ? sideB : sideA;
+    const double scoreL = noseScore(leftC, true), scoreR = noseScore(rightC, false);
+    if (std::max(scoreL, scoreR) < 0.015)
+        return makeError("NoHead",
+                         "profile camera: no nose found on the head outline; the subject should "
+                         "stand side-on to the profile camera, looking straight ahead");
+    const ProfileSide seen = scoreL > scoreR ? ProfileSide::Left : ProfileSide::Right;
+    if (seen != params.profileSide)
+        return makeError(
+            "WrongProfileSide",
+            "profile camera: the nose points " + sideWord(seen) +
+                " but profile.side = " + sideWord(params.profileSide) +
+                "; the subject faces the wrong way (or set profile.side = " + sideWord(seen) + ")");
+    det.side = seen;
+    const bool left = seen == ProfileSide::Left;
+    det.facialContour = left ? leftC : rightC;
+    det.backContour = left ? rightC : leftC;
+    const auto& fc = det.facialContour;
+    const auto& bc = det.backContour;
+    const int nf = static_cast<int>(fc.size());
+    auto a = [&](const Vec& p) { return left ? -p.x() : p.x(); };
+    auto minusA = [&](const Vec& p) { return -a(p); };
+    const double conf = silhouette.confidence;
+    const double unit = 0.01 * H0;  // prominence of 1% head height counts as fully clear
+    const int win = std::max(3, cvRound(0.08 * H0));
+    auto put = [&](const char* name, const std::vector<Vec>& c, int i, double c0) {
+        if (i < 0) return;
+        det.landmarks[name] = Landmark{c[i], std::clamp(c0, 0.05, 1.0) * conf};
+    };
+
+    det.landmarks["vertex"] = Landmark{Vec(vtxX, topY), conf};
+    const int prn = argBest(fc, 0, nf, topY + 0.3 * H0, topY + 0.8 * H0, a);
+    if (prn < 0) return makeError("NoHead", "profile camera: no nose found on the head outline");
+    put("pronasale", fc, prn, prominence(fc, prn, win, a, unit * 3));
+    const double py = fc[prn].y();
+
+    // The other points are successive extrema of the anterior coordinate along the contour:
+    // walking from the pronasale up, the first minimum is the nasion and the next maximum the
+    // glabella; walking down: minimum (under the nose), maximum labrale superius, minimum
+    // stomion, maximum labrale inferius, minimum (mentolabial sulcus), maximum pogonion. An
+    // extremum counts once the contour has retreated from it by `delta`.
+    auto extremum = [&](int from, int step, bool wantMax, double delta, double yLo, double yHi) {
+        auto g = [&](const Vec& p) { return wantMax ? a(p) : -a(p); };
+        int best = from;
+        double bestV = g(fc[from]);
+        for (int i = from + step; i >= 0 && i < nf; i += step) {
+            if (fc[i].y() < yLo || fc[i].y() > yHi) return -1;
+            const double v = g(fc[i]);
+            if (v > bestV)
+                bestV = v, best = i;
+            else if (bestV - v >= delta)
+                return best;
+        }
+        return -1;
+    };
+    const double dBig = 0.008 * H0;
+    const int nas = extremum(prn, -1, false, dBig, py - 0.35 * H0, py);
+    put("nasion", fc, nas, prominence(fc, nas, win, minusA, unit));
+    if (nas >= 0) {
+        int gla = extremum(nas, -1, true, dBig, fc[nas].y() - 0.2 * H0, fc[nas].y());
+        if (gla < 0) gla = argBest(fc, 0, nas, fc[nas].y() - 0.12 * H0, fc[nas].y(), a);
+        put("glabella", fc, gla, prominence(fc, gla, win, a, unit * 0.5));
+    }
+    // Chin first, independently of the lips: the throat is where the contour, well behind
+    // the nose tip, turns from running back under the chin to running down the neck.
+    const int k = std::max(2, cvRound(0.01 * H0));
+    int throat = -1;
+    for (int i = prn + k; i + k < nf; ++i) {
+        if (fc[i].y() < py + 0.2 * H0) continue;
+        const Vec t = fc[i + k] - fc[i - k];
+        const double down = t.y(), back = left ? t.x() : -t.x();
+        if (a(fc[prn]) - a(fc[i]) > 0.15 * H0 && down > back && down > 0) {
+            throat = i;
+            break;
+        }
+    }
+    int pog = -1;
+    if (throat > 0) {
+        // Walking up from the throat: the chin's underside comes forward to the pogonion,
+        // then the contour recedes into the mentolabial sulcus.
+        pog = extremum(throat, -1, true, dBig, py + 0.1 * H0, fc[throat].y() + 0.2 * H0);
+        put("pogonion", fc, pog, prominence(fc, pog, win, a, unit));
+    }
+    if (pog > 0) {
+        // Menton: the lowest point of the chin, between the pogonion and the throat — the
+        // extreme in the direction params.mentonTiltDeg from "down" towards anterior, which
+        // keeps it on the chin when the underside slopes down towards the throat.
+        const double tilt = params.mentonTiltDeg * M_PI / 180.0;
+        const double cs = std::cos(tilt), sn = std::sin(tilt);
+        const Vec pp = fc[pog];
+        int me = -1;
+        double best = -1e9;
+        for (int i = pog; i <= throat; ++i) {
+            const double v = (fc[i].y() - pp.y()) * cs + (a(fc[i]) - a(pp)) * sn;
+            if (v > best) best = v, me = i;
+        }
+        if (me >= 0) {
+            put("menton", fc, me, 0.8);
+            det.headHeightPx = (fc[me] - Vec(vtxX, topY)).norm();
+        }
+        // Lips: extrema of the depth relative to the chord pronasale → pogonion (so that a lip
+        // that is vertical in the image still has its most prominent point).
+        const double aP = a(fc[prn]), aG = a(fc[pog]), yG = fc[pog].y();
+        auto rel = [&](const Vec& p) { return a(p) - (aP + (aG - aP) * (p.y() - py) / (yG - py)); };
+        // Each lip point is the extremum of that depth in its own stretch of the pronasale →
+        // pogonion span (fractions of the span in y, adult proportions: subnasale ≈ 0.12,
+        // labrale superius ≈ 0.4, stomion ≈ 0.5, labrale inferius ≈ 0.6), each stretch
+        // starting at the point found before it.
+        auto yAt = [&](double f) { return py + f * (yG - py); };
+        auto negRel = [&](const Vec& p) { return -rel(p); };
+        const int under = argBest(fc, prn, pog, py, yAt(0.3), negRel);
+        const int ls = under >= 0 ? argBest(fc, under, pog, fc[under].y(), yAt(0.47), rel) : -1;
+        if (under >= 0) {
+            // Subnasale: where the columella turns into the upper lip — the sharpest concave
+            // turn of the contour between the pronasale and just below the deepest point.
+            const double concave = left ? 1.0 : -1.0;
+            int sn = -1;
+            double bestTurn = -1e9;
+            for (int i = prn + k; i <= under + k && i + k < nf; ++i) {
+                const Vec u = fc[i] - fc[i - k], v = fc[i + k] - fc[i];
+                const double turn = std::atan2(concave * (u.x() * v.y() - u.y() * v.x()), u.dot(v));
+                if (turn > bestTurn) bestTurn = turn, sn = i;
+            }
+            put("subnasale", fc, sn, std::clamp(bestTurn / (M_PI / 4), 0.0, 1.0));
+        }
+        if (ls >= 0) {
+            put("labrale_superius", fc, ls, prominence(fc, ls, win / 2, rel, unit * 0.3));
+            const int sto = argBest(fc, ls, pog, fc[ls].y(), yAt(0.58), negRel);
+            if (sto >= 0) {
+                put("stomion", fc, sto, prominence(fc, sto, win / 2, negRel, unit * 0.3));
+                const int li = argBest(fc, sto, pog, fc[sto].y(), yAt(0.72), rel);
+                put("labrale_inferius", fc, li, prominence(fc, li, win / 2, rel, unit * 0.3));
+            }
+        }
+    }
+    const int op =
+        argBest(bc, 0, static_cast<int>(bc.size()), topY + 0.15 * H0, topY + 0.7 * H0, minusA);
+    put("opisthocranion", bc, op, 0.9);
+    if (!det.landmarks.count("menton"))
+        warnings.push_back({"LowConfidence",
+                            "profile camera: the chin could not be found on "
+                            "the head outline (is the neck hidden by a collar?)"});
+    (void)rgb;
+    return det;
+}
+
+}  // namespace headbooth::pipeline::detect

@@ -4,9 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <queue>
 #include <thread>
+#include <tuple>
 
 #include <Eigen/Dense>
 
@@ -107,6 +110,108 @@ void parallelFor(int n, int threads, F&& fn) {
             for (int i = t; i < n; i += threads) fn(i);
         });
     for (auto& th : pool) th.join();
+}
+
+// ---------- masks at reduced resolution ----------
+
+/// A binary mask sampled every `ds` pixels of a full-resolution image: cell (i, j) stands for
+/// the full-resolution pixel (ds·i + (ds−1)/2, ds·j + (ds−1)/2) (pixel-centre convention).
+struct Mask {
+    core::Image8 img;
+    int ds = 1;
+    bool inside(const Vector2d& fullPx) const {
+        const double o = 0.5 * (ds - 1);
+        const int x = static_cast<int>(std::lround((fullPx.x() - o) / ds)),
+                  y = static_cast<int>(std::lround((fullPx.y() - o) / ds));
+        if (x < 0 || y < 0 || x >= img.width || y >= img.height) return false;
+        return img.at(x, y) > 127;
+    }
+};
+
+Mask downsample(const core::Image8& full, int ds) {
+    Mask m;
+    m.ds = std::max(1, ds);
+    if (full.empty()) return m;
+    const int w = (full.width + m.ds - 1) / m.ds, h = (full.height + m.ds - 1) / m.ds;
+    m.img = core::Image8(w, h, 1, 0);
+    const int o = (m.ds - 1) / 2;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            m.img.at(x, y) = full.at(std::min(full.width - 1, x * m.ds + o),
+                                     std::min(full.height - 1, y * m.ds + o), 0) > 127
+                                 ? 255
+                                 : 0;
+    return m;
+}
+
+/// Coverage of the mesh in `view` at 1/ds resolution: the union of all projected triangles
+/// (front and back faces alike, no depth test — a silhouette needs none). Much cheaper than
+/// core::rasterizeView, which also resolves depth and barycentrics at full resolution.
+Mask coverage(const core::Mesh& mesh, const core::View& view, int ds) {
+    Mask m;
+    m.ds = std::max(1, ds);
+    const int w = (view.width + m.ds - 1) / m.ds, h = (view.height + m.ds - 1) / m.ds;
+    m.img = core::Image8(w, h, 1, 0);
+    const double o = 0.5 * (m.ds - 1);
+    std::vector<Eigen::Vector2f> q(mesh.positions.size());
+    std::vector<char> ok(mesh.positions.size(), 1);
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        const Vector3d X = mesh.positions[i].cast<double>();
+        if (view.projection == core::Projection::Pinhole && view.depth(X) <= 1e-6) ok[i] = 0;
+        q[i] = ((view.project(X) - Vector2d(o, o)) / m.ds).cast<float>();
+    }
+    for (const auto& t : mesh.triangles) {
+        if (!ok[t[0]] || !ok[t[1]] || !ok[t[2]]) continue;
+        const Eigen::Vector2f a = q[t[0]], b = q[t[1]], c = q[t[2]];
+        const float area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+        if (std::abs(area) < 1e-12f) continue;
+        const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()})))),
+                  x1 = std::min(w - 1,
+                                static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()})))),
+                  y0 = std::max(0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()})))),
+                  y1 = std::min(h - 1,
+                                static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
+        const float sgn = area > 0 ? 1.f : -1.f;
+        auto edge = [](const Eigen::Vector2f& p0, const Eigen::Vector2f& p1, float x, float y) {
+            return (p1.x() - p0.x()) * (y - p0.y()) - (p1.y() - p0.y()) * (x - p0.x());
+        };
+        for (int y = y0; y <= y1; ++y) {
+            std::uint8_t* row = m.img.row(y);
+            for (int x = x0; x <= x1; ++x) {
+                const float fx = static_cast<float>(x), fy = static_cast<float>(y);
+                if (sgn * edge(a, b, fx, fy) >= 0 && sgn * edge(b, c, fx, fy) >= 0 &&
+                    sgn * edge(c, a, fx, fy) >= 0)
+                    row[x] = 255;
+            }
+        }
+    }
+    return m;
+}
+
+double iou(const Mask& a, const Mask& b) {
+    std::size_t inter = 0, uni = 0;
+    const int h = std::min(a.img.height, b.img.height), w = std::min(a.img.width, b.img.width);
+    for (int y = 0; y < h; ++y) {
+        const std::uint8_t *ra = a.img.row(y), *rb = b.img.row(y);
+        for (int x = 0; x < w; ++x) {
+            const bool p = ra[x] > 127, r = rb[x] > 127;
+            inter += p && r;
+            uni += p || r;
+        }
+    }
+    return uni ? static_cast<double>(inter) / uni : 0.0;
+}
+
+/// Head-frame displacement (mm) of X that moves its projection by dpx pixels, parallel to the
+/// image plane.
+Vector3d imageToHead(const core::View& view, const Vector3d& X, const Vector2d& dpx) {
+    double sx = view.scale, sy = view.scale;
+    if (view.projection == core::Projection::Pinhole) {
+        const double z = std::max(1e-6, view.depth(X));
+        sx = view.fx / z;
+        sy = view.fy / z;
+    }
+    return view.R.transpose() * Vector3d(dpx.x() / sx, dpx.y() / sy, 0);
 }
 
 // ---------- step a: global scale (seed 2 eqs. 1–2) ----------
@@ -325,69 +430,94 @@ Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets,
 
 // ---------- step d: contour adjustment (seed 1 §2.2) ----------
 
+/// Edge graph of the template (topology only; edge lengths are taken from the current mesh when
+/// the graph is used). Welded vertices (UV seams) collapse onto their canonical vertex. Compact
+/// (CSR) adjacency: the neighbours of canonical vertex v are nbr[start[v] .. start[v+1]).
 struct Graph {
-    std::vector<std::int32_t> welded;  ///< vertex → canonical vertex
-    std::vector<std::vector<std::pair<std::int32_t, float>>>
-        adj;  ///< canonical → (neighbour, length)
+    std::vector<std::int32_t> welded;
+    std::vector<std::int32_t> start, nbr;
+    std::vector<std::int32_t> canonical;  ///< list of canonical vertices
 };
 
-Graph buildGraph(const core::Mesh& mesh) {
-    Graph g;
-    g.welded = mesh.weldedIds();
-    g.adj.resize(mesh.positions.size());
+std::shared_ptr<const Graph> buildGraph(const core::Mesh& mesh) {
+    auto g = std::make_shared<Graph>();
+    g->welded = mesh.weldedIds();
+    const std::size_t n = mesh.positions.size();
+    std::vector<std::vector<std::int32_t>> adj(n);
     for (const auto& t : mesh.triangles)
         for (int e = 0; e < 3; ++e) {
-            const std::int32_t a = g.welded[t[e]], b = g.welded[t[(e + 1) % 3]];
+            const std::int32_t a = g->welded[t[e]], b = g->welded[t[(e + 1) % 3]];
             if (a == b) continue;
-            const float len = (mesh.positions[a] - mesh.positions[b]).norm();
-            g.adj[a].push_back({b, len});
-            g.adj[b].push_back({a, len});
+            adj[a].push_back(b);
+            adj[b].push_back(a);
         }
+    g->start.assign(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+        auto& l = adj[i];
+        std::sort(l.begin(), l.end());
+        l.erase(std::unique(l.begin(), l.end()), l.end());
+        g->start[i + 1] = g->start[i] + static_cast<std::int32_t>(l.size());
+        if (g->welded[i] == static_cast<std::int32_t>(i))
+            g->canonical.push_back(static_cast<std::int32_t>(i));
+    }
+    g->nbr.reserve(g->start[n]);
+    for (const auto& l : adj) g->nbr.insert(g->nbr.end(), l.begin(), l.end());
     return g;
 }
 
+/// The graph of a template mesh, built once per template (topology does not change while
+/// fitting). Keyed by the template mesh's address and sizes.
+std::shared_ptr<const Graph> templateGraph(const core::Mesh& tmplMesh) {
+    static std::mutex mu;
+    static std::map<std::tuple<const void*, std::size_t, std::size_t>, std::shared_ptr<const Graph>>
+        cache;
+    const auto key = std::make_tuple(static_cast<const void*>(&tmplMesh), tmplMesh.positions.size(),
+                                     tmplMesh.triangles.size());
+    std::lock_guard<std::mutex> lock(mu);
+    auto& slot = cache[key];
+    if (!slot) slot = buildGraph(tmplMesh);
+    return slot;
+}
+
 /// Image-plane displacements (head frame, mm) of rim vertices onto the photo silhouette.
+/// `meshMask` is the mesh's own coverage (reduced resolution); the photo outline is searched at
+/// full resolution along the rim's 2-D normal.
 void rimDisplacements(const core::Mesh& mesh, const core::View& view, const core::Image8& photoMask,
-                      const FitParams& params, float minY, std::map<std::int32_t, Vector3d>& out) {
+                      const Mask& meshMask, const FitParams& params, float minY,
+                      std::map<std::int32_t, Vector3d>& out) {
     if (photoMask.empty()) return;
-    const core::ViewBuffer buf = core::rasterizeView(mesh, view);
-    const core::Image8 meshMask = core::silhouette(buf);
-    const Vector3d toCam = view.directionToCamera(Vector3d::Zero());
-    auto inside = [](const core::Image8& m, const Vector2d& p) {
-        const int x = static_cast<int>(std::lround(p.x())),
-                  y = static_cast<int>(std::lround(p.y()));
-        if (x < 0 || y < 0 || x >= m.width || y >= m.height) return false;
-        return m.at(x, y) > 127;
-    };
+    const Mask photo{photoMask, 1};
+    const double ds = meshMask.ds;
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
         const Vector3d p = mesh.positions[i].cast<double>();
         if (p.y() < minY) continue;
         const Vector3d n = mesh.normals[i].cast<double>();
-        if (std::abs(n.dot(toCam)) > 0.2) continue;
+        if (std::abs(n.dot(view.directionToCamera(p))) > 0.2) continue;
         const Vector2d px = view.project(p);
         // On the rendered outline: inside the mesh mask, with outside pixels close by.
         Vector2d n2 = (view.R * n).head<2>();
         if (n2.norm() < 1e-6) continue;
         n2.normalize();
-        if (!inside(meshMask, px - 1.0 * n2) || inside(meshMask, px + 2.5 * n2)) continue;
+        if (!meshMask.inside(px - std::max(1.0, ds) * n2) ||
+            meshMask.inside(px + std::max(2.5, 1.5 * ds) * n2))
+            continue;
         // Search the photo outline along the rim normal.
         double found = std::numeric_limits<double>::quiet_NaN();
-        if (inside(photoMask, px)) {
+        if (photo.inside(px)) {
             for (double t = 0; t <= params.maxContourStepPx; t += 0.5)
-                if (!inside(photoMask, px + (t + 0.5) * n2)) {
+                if (!photo.inside(px + (t + 0.5) * n2)) {
                     found = t;
                     break;
                 }
         } else {
             for (double t = 0; t <= params.maxContourStepPx; t += 0.5)
-                if (inside(photoMask, px - (t + 0.5) * n2)) {
+                if (photo.inside(px - (t + 0.5) * n2)) {
                     found = -t;
                     break;
                 }
         }
         if (std::isnan(found)) continue;
-        const Vector2d dpx = found * n2 / view.scale;
-        const Vector3d d = view.R.transpose() * Vector3d(dpx.x(), dpx.y(), 0);
+        const Vector3d d = imageToHead(view, p, found * n2);
         auto [it, fresh] = out.try_emplace(static_cast<std::int32_t>(i), d);
         if (!fresh) it->second = 0.5 * (it->second + d);
     }
@@ -412,64 +542,75 @@ void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
             }
         }
         if (bestV < 0 || std::sqrt(best) > params.maxContourStepPx) continue;
-        const Vector2d dpx = (obs.front[j] - bestPx) / front.scale;
-        out[bestV] = front.R.transpose() * Vector3d(dpx.x(), dpx.y(), 0);
+        out[bestV] = imageToHead(front, pos(mesh, bestV), obs.front[j] - bestPx);
     }
 }
 
+/// Seed 1 §2.2: every vertex within the falloff radius (shortest path along edges, multi-source
+/// Dijkstra bounded by the radius) takes the displacement of its nearest contour point, faded
+/// with distance; a few Jacobi rounds of inverse-edge-length weighted averaging then blend the
+/// displacements of neighbouring contour points (normalised inverse-distance weighting).
 void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Vector3d>& sources,
                const FitParams& params) {
     const std::size_t n = mesh.positions.size();
     std::vector<float> dist(n, std::numeric_limits<float>::infinity());
     std::vector<std::int32_t> label(n, -1);
+    std::vector<Vector3d> srcDisp(n, Vector3d::Zero());
     using Item = std::pair<float, std::int32_t>;
     std::priority_queue<Item, std::vector<Item>, std::greater<>> pq;
-    std::map<std::int32_t, Vector3d> canon;
+    std::vector<std::int32_t> reached;
     for (const auto& [v, d] : sources) {
         const std::int32_t c = g.welded[v];
-        canon[c] = d;
+        srcDisp[c] = d;
+        if (dist[c] != 0) reached.push_back(c);
         dist[c] = 0;
         label[c] = c;
         pq.push({0.f, c});
     }
     const float R = static_cast<float>(params.contourFalloffMm);
-    while (!pq.empty()) {  // multi-source Dijkstra: nearest contour point along edges
+    while (!pq.empty()) {
         auto [d, u] = pq.top();
         pq.pop();
-        if (d > dist[u] || d > R) continue;
-        for (auto [w, len] : g.adj[u])
-            if (d + len < dist[w]) {
-                dist[w] = d + len;
+        if (d > dist[u]) continue;
+        const Vec3 pu = mesh.positions[u];
+        for (std::int32_t k = g.start[u]; k < g.start[u + 1]; ++k) {
+            const std::int32_t w = g.nbr[k];
+            const float nd = d + (mesh.positions[w] - pu).norm();
+            if (nd < dist[w] && nd <= R) {
+                if (label[w] < 0) reached.push_back(w);
+                dist[w] = nd;
                 label[w] = label[u];
-                pq.push({dist[w], w});
+                pq.push({nd, w});
             }
+        }
     }
     std::vector<Vector3d> disp(n, Vector3d::Zero());
-    std::vector<char> fixed(n, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-        if (label[i] < 0 || g.welded[i] != static_cast<std::int32_t>(i)) continue;
+    std::vector<std::int32_t> freeVerts;
+    for (std::int32_t i : reached) {
         const double f = std::pow(std::max(0.0, 1.0 - dist[i] / R), 2.0);
-        disp[i] = f * canon[label[i]];
-        if (dist[i] == 0) fixed[i] = 1;
+        disp[i] = f * srcDisp[label[i]];
+        if (dist[i] > 0) freeVerts.push_back(i);
     }
-    // Normalised inverse-distance blending between neighbouring contour points: relax the field
-    // on free vertices (Jacobi iterations of the graph Laplacian), keeping contour points fixed.
-    for (int it = 0; it < 12; ++it) {
-        std::vector<Vector3d> next = disp;
-        for (std::size_t i = 0; i < n; ++i) {
-            if (fixed[i] || g.adj[i].empty() || label[i] < 0) continue;
+    std::vector<Vector3d> next(n);
+    for (int it = 0; it < params.contourRelaxIterations; ++it) {
+        for (std::int32_t i : freeVerts) {
             Vector3d sum = Vector3d::Zero();
             double wsum = 0;
-            for (auto [w, len] : g.adj[i]) {
-                const double wt = 1.0 / std::max(0.1f, len);
+            const Vec3 pi = mesh.positions[i];
+            for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) {
+                const std::int32_t w = g.nbr[k];
+                const double wt = 1.0 / std::max(0.1f, (mesh.positions[w] - pi).norm());
                 sum += wt * disp[w];
                 wsum += wt;
             }
-            next[i] = 0.5 * disp[i] + 0.5 * sum / wsum;
+            next[i] = wsum > 0 ? Vector3d(0.5 * disp[i] + 0.5 * sum / wsum) : disp[i];
         }
-        disp.swap(next);
+        for (std::int32_t i : freeVerts) disp[i] = next[i];
     }
-    for (std::size_t i = 0; i < n; ++i) mesh.positions[i] += disp[g.welded[i]].cast<float>();
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int32_t c = g.welded[i];
+        if (label[c] >= 0) mesh.positions[i] += disp[c].cast<float>();
+    }
 }
 
 void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
@@ -479,9 +620,13 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
     for (int it = 0; it < params.contourIterations; ++it) {
         mesh.recomputeNormals();
         std::map<std::int32_t, Vector3d> front, profile;
-        rimDisplacements(mesh, reg.front, obs.frontMask, params, minY + 20.f, front);
+        rimDisplacements(mesh, reg.front, obs.frontMask,
+                         coverage(mesh, reg.front, params.maskDownscale), params, minY + 20.f,
+                         front);
         jawDisplacements(mesh, tmpl, obs, reg.front, params, front);
-        rimDisplacements(mesh, reg.profile, obs.profileMask, params, minY + 20.f, profile);
+        rimDisplacements(mesh, reg.profile, obs.profileMask,
+                         coverage(mesh, reg.profile, params.maskDownscale), params, minY + 20.f,
+                         profile);
         std::map<std::int32_t, Vector3d> all = front;
         for (const auto& [v, d] : profile) {
             auto [itr, fresh] = all.try_emplace(v, d);
@@ -495,8 +640,8 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
 
 /// Pulls the vertices of triangles that turned over back towards their position before the
 /// step (halving the move each round) until no triangle is flipped relative to the template.
-void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& reference) {
-    const auto welded = mesh.weldedIds();
+void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& reference,
+            const std::vector<std::int32_t>& welded) {
     for (int round = 0; round < 8; ++round) {
         std::vector<char> bad(mesh.positions.size(), 0);
         bool any = false;
@@ -586,14 +731,25 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     result.mesh = tmpl.mesh;
     const std::vector<Target> targets = buildTargets(obs, tmpl, *reg);
 
+    const Mask frontPhoto = downsample(obs.frontMask, params.maskDownscale);
+    const Mask profilePhoto = downsample(obs.profileMask, params.maskDownscale);
+    auto measure = [&](StepMetrics& m) {
+        std::tie(m.frontRmsPx, m.profileRmsPx) = landmarkRms(result.mesh, tmpl, *reg, obs);
+        m.frontIoU = frontPhoto.img.empty()
+                         ? 0.0
+                         : iou(coverage(result.mesh, reg->front, params.maskDownscale), frontPhoto);
+        m.profileIoU =
+            profilePhoto.img.empty()
+                ? 0.0
+                : iou(coverage(result.mesh, reg->profile, params.maskDownscale), profilePhoto);
+        m.flippedTriangles = flippedTriangles(result.mesh, tmpl.mesh);
+        m.measured = true;
+    };
     auto record = [&](const std::string& step, Clock::time_point t0) {
         StepMetrics m;
         m.step = step;
         m.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-        std::tie(m.frontRmsPx, m.profileRmsPx) = landmarkRms(result.mesh, tmpl, *reg, obs);
-        m.frontIoU = silhouetteIoU(result.mesh, reg->front, obs.frontMask);
-        m.profileIoU = silhouetteIoU(result.mesh, reg->profile, obs.profileMask);
-        m.flippedTriangles = flippedTriangles(result.mesh, tmpl.mesh);
+        if (params.metrics) measure(m);
         result.steps.push_back(m);
     };
     record("template", Clock::now());
@@ -614,15 +770,16 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     }
     if (params.contours) {
         const auto t0 = Clock::now();
-        const Graph graph = buildGraph(result.mesh);
+        const std::shared_ptr<const Graph> graph = templateGraph(tmpl.mesh);
         const core::Mesh before = result.mesh;
-        applyContours(result.mesh, tmpl, obs, *reg, params, graph);
+        applyContours(result.mesh, tmpl, obs, *reg, params, *graph);
         // Contour moves must not drag the feature points: re-pin them with one RBF pass.
         if (params.rbf) applyRbfStage(result.mesh, targets, params);
-        unflip(result.mesh, before, tmpl.mesh);
+        unflip(result.mesh, before, tmpl.mesh, graph->welded);
         record("contour", t0);
     }
     result.mesh.recomputeNormals();
+    if (!result.steps.back().measured) measure(result.steps.back());
     const StepMetrics& last = result.steps.back();
     auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
     if (last.frontIoU < params.minIoU || last.profileIoU < params.minIoU)

@@ -44,6 +44,15 @@ struct FitParams {
     /// Refuse a fit whose final landmark RMS in either view exceeds this many px.
     double maxLandmarkRmsPx = 25.0;
     int threads = 0;
+    /// Jacobi rounds blending neighbouring contour displacements (step d).
+    int contourRelaxIterations = 12;
+    /// Silhouettes (the mesh coverage used for rim detection and the IoU metric) are
+    /// rasterised at 1/maskDownscale of the photo resolution; the photo outline itself is
+    /// searched at full resolution.
+    int maskDownscale = 2;
+    /// Compute the metrics after every step (otherwise only after the last, which the
+    /// FitFailed bounds need).
+    bool metrics = true;
 };
 
 struct StepMetrics {
@@ -52,6 +61,7 @@ struct StepMetrics {
     double frontIoU = 0, profileIoU = 0;
     int flippedTriangles = 0;
     double ms = 0;
+    bool measured = false;  ///< false when FitParams::metrics was off for this step
 };
 
 struct FitResult {

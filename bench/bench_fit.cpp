@@ -1,0 +1,42 @@
+// Fitting the built-in template to a synthetic fixture (issue 5 acceptance 4): steps a–d of
+// fit::fitHead on seed 1 at 1600×1200 with ground-truth observations (orthographic). The
+// fixture is generated once into /tmp (headbooth-fitfx-1-orthographic, ~5 s, outside the
+// timing). "Fit/metrics:1" includes the per-step metrics (landmark RMS, IoU on the half-size
+// mask, flipped triangles); "Fit/metrics:0" times the steps alone.
+#include <benchmark/benchmark.h>
+
+#include "../tests/fit/fixture_loader.h"
+#include "headbooth/pipeline/fit/fit.h"
+#include "headbooth/pipeline/model/head_template.h"
+
+namespace fit = headbooth::pipeline::fit;
+namespace model = headbooth::pipeline::model;
+
+namespace {
+
+void Fit(benchmark::State& state) {
+    static const auto fx = headbooth::testing::loadFixture(1);
+    const auto& tmpl = model::builtinTemplate();
+    fit::FitParams params;
+    params.metrics = state.range(0) != 0;
+    for (auto _ : state) {
+        auto r = fit::fitHead(fx.obs, tmpl, params);
+        if (!r) {
+            state.SkipWithError(r.error().message.c_str());
+            break;
+        }
+        benchmark::DoNotOptimize(r->mesh.positions.data());
+    }
+    state.counters["vertices"] = double(tmpl.mesh.positions.size());
+}
+BENCHMARK(Fit)
+    ->ArgName("metrics")
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

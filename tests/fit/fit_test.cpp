@@ -5,6 +5,11 @@
 #include "fixture_loader.h"
 #include "headbooth/pipeline/fit/fit.h"
 #include "headbooth/pipeline/model/head_template.h"
+#include "headbooth/pipeline/register/from_detection.h"
+
+#include <cstdlib>
+#include <string>
+#include <vector>
 
 using namespace headbooth::pipeline;
 using headbooth::testing::loadFixture;
@@ -59,4 +64,141 @@ TEST(Fit, GroundTruthObservationsSeed1) {
                 r->views.frontRollDeg, r->views.profileRollDeg);
     if (!fx.gtMesh.positions.empty() && fx.gtMesh.positions.size() == r->mesh.positions.size())
         std::printf("face distance %.2f mm\n", faceDistanceMm(r->mesh, fx.gtMesh, tmpl));
+}
+
+namespace {
+
+/// Seeds of the detector-output test: HEADBOOTH_FIT_SEEDS="1-10" or "1,4,7"; default 1-3.
+std::vector<int> seeds() {
+    const char* env = std::getenv("HEADBOOTH_FIT_SEEDS");
+    const std::string s = env ? env : "1-3";
+    std::vector<int> out;
+    if (auto dash = s.find('-'); dash != std::string::npos) {
+        for (int i = std::stoi(s.substr(0, dash)); i <= std::stoi(s.substr(dash + 1)); ++i)
+            out.push_back(i);
+    } else {
+        std::size_t p = 0;
+        while (p < s.size()) {
+            const std::size_t c = s.find(',', p);
+            out.push_back(std::stoi(s.substr(p, c - p)));
+            p = c == std::string::npos ? s.size() : c + 1;
+        }
+    }
+    return out;
+}
+
+const fit::StepMetrics* step(const fit::FitResult& r, const std::string& name) {
+    for (const auto& s : r.steps)
+        if (s.step == name) return &s;
+    return nullptr;
+}
+
+}  // namespace
+
+// Issue 5 acceptance 1–2: fit to the detector's output (dlib landmarks, GrabCut silhouettes,
+// profile analysis), orthographic fixtures at 1600×1200 with the calibrated image scale.
+TEST(Fit, DetectorOutputOrthographic) {
+    const auto& tmpl = model::builtinTemplate();
+    std::printf(
+        "| seed | step | RMS front px | RMS profile px | IoU front | IoU profile | flipped "
+        "| ms | face dist mm |\n|---|---|---|---|---|---|---|---|---|\n");
+    for (int seed : seeds()) {
+        auto fx = loadFixture(static_cast<std::uint64_t>(seed));
+        auto front = core::readImage((fx.dir / "front.png").string()).value();
+        auto profile = core::readImage((fx.dir / "profile.png").string()).value();
+        detect::DetectInput in;
+        in.front = &front;
+        in.profile = &profile;
+        detect::DetectParams dp;
+        dp.profileSide = fx.obs.side;
+        auto det = detect::detect(in, dp);
+        ASSERT_TRUE(det.ok()) << "seed " << seed << ": " << det.error().message;
+        auto obs = registration::observationsFrom(*det, fx.frontGt.scale, fx.profileGt.scale);
+        ASSERT_TRUE(obs.ok()) << obs.error().message;
+        auto r = fit::fitHead(*obs, tmpl);
+        ASSERT_TRUE(r.ok()) << "seed " << seed << ": " << r.error().code << ": "
+                            << r.error().message;
+        const double dist = faceDistanceMm(r->mesh, fx.gtMesh, tmpl);
+        for (const auto& s : r->steps)
+            std::printf("| %d | %s | %.2f | %.2f | %.4f | %.4f | %d | %.0f | %s |\n", seed,
+                        s.step.c_str(), s.frontRmsPx, s.profileRmsPx, s.frontIoU, s.profileIoU,
+                        s.flippedTriangles, s.ms,
+                        &s == &r->steps.back() ? std::to_string(dist).substr(0, 4).c_str() : "");
+        const auto& f = r->final();
+        EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
+        EXPECT_LE(f.profileRmsPx, 2.0) << "seed " << seed;
+        EXPECT_GE(f.frontIoU, 0.97) << "seed " << seed;
+        EXPECT_GE(f.profileIoU, 0.97) << "seed " << seed;
+        EXPECT_EQ(f.flippedTriangles, 0) << "seed " << seed;
+        EXPECT_LE(dist, 2.0) << "seed " << seed;
+        const auto* b = step(*r, "local");
+        ASSERT_NE(b, nullptr);
+        EXPECT_GT(f.frontIoU, b->frontIoU) << "seed " << seed;
+        EXPECT_GT(f.profileIoU, b->profileIoU) << "seed " << seed;
+        EXPECT_LT(f.frontRmsPx, b->frontRmsPx) << "seed " << seed;
+        EXPECT_LT(f.profileRmsPx, b->profileRmsPx) << "seed " << seed;
+    }
+}
+
+// ---------- bad input ----------
+
+TEST(FitBadInput, MissingMidlinePoints) {
+    auto fx = loadFixture(1);
+    auto obs = fx.obs;
+    for (const char* n : {"nasion", "pronasale", "subnasale", "stomion", "menton"})
+        obs.profile.erase(n);
+    auto r = fit::fitHead(obs, model::builtinTemplate());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, "MissingMidline");
+    EXPECT_NE(r.error().message.find("pronasale"), std::string::npos) << r.error().message;
+}
+
+TEST(FitBadInput, ResidualBeyondBound) {
+    auto fx = loadFixture(1);
+    auto obs = fx.obs;
+    obs.profile["menton"].y() += 120;  // profile chin far below the front's
+    registration::RegistrationParams rp;
+    rp.maxResidualMm = 3.0;
+    auto r = fit::fitHead(obs, model::builtinTemplate(), {}, rp);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, "RegistrationFailed") << r.error().message;
+}
+
+TEST(FitBadInput, SilhouetteThatDoesNotMatchFails) {
+    auto fx = loadFixture(1);
+    auto obs = fx.obs;
+    // A profile "silhouette" that is a small blob far from the head: IoU far below 0.8.
+    for (auto& v : obs.profileMask.data) v = 0;
+    for (int y = 10; y < 60; ++y)
+        for (int x = 10; x < 60; ++x) obs.profileMask.at(x, y) = 255;
+    auto r = fit::fitHead(obs, model::builtinTemplate());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, "FitFailed");
+    EXPECT_NE(r.error().message.find("profile"), std::string::npos) << r.error().message;
+}
+
+TEST(FitBadInput, CoincidentLandmarksDoNotCrash) {
+    auto fx = loadFixture(1);
+    auto obs = fx.obs;
+    // Every inner-face landmark on one pixel: coincident RBF targets.
+    for (int i = 17; i < 68; ++i) obs.front[i] = obs.front[30];
+    auto r = fit::fitHead(obs, model::builtinTemplate());
+    if (!r.ok()) {
+        const std::string c = r.error().code;
+        EXPECT_TRUE(c == "RegistrationFailed" || c == "DegenerateFit" || c == "FitFailed") << c;
+    } else {
+        EXPECT_EQ(r->final().flippedTriangles, 0);
+    }
+}
+
+TEST(FitBadInput, UndetectedFrontLandmarksAreAWeakDetection) {
+    detect::DetectionResult det;
+    det.frontSilhouette.mask = core::Image8(64, 48, 1, 0);
+    det.profileSilhouette.mask = core::Image8(64, 48, 1, 0);
+    det.front.detector = "classic";
+    for (int i = 36; i < 48; ++i) det.front.landmarks[i] = {Eigen::Vector2d(i, i), 0.9};
+    auto o = registration::observationsFrom(det);
+    ASSERT_FALSE(o.ok());
+    EXPECT_EQ(o.error().code, "WeakDetection");
+    EXPECT_NE(o.error().message.find("0, 1"), std::string::npos) << o.error().message;
 }

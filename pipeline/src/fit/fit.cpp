@@ -234,7 +234,8 @@ struct HeadSizes {
 };
 
 void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
-                 const Registration& reg, const std::vector<Target>& targets) {
+                 const Registration& reg, const std::vector<Target>& targets,
+                 const FitParams& params) {
     const auto& P = mesh.positions;
     auto V = [&](const std::string& n) { return pos(mesh, tmpl.landmarkVertex(n)); };
     // Template sizes, measured the way the photos are.
@@ -282,7 +283,7 @@ void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observ
 
     const Vector3d s(photo.width / tmplSize.width, photo.height / tmplSize.height,
                      photo.depth / tmplSize.depth);
-    const Vector3d scale = s.cwiseMax(0.6).cwiseMin(1.6);
+    const Vector3d scale = s.cwiseMax(params.globalScaleMin).cwiseMin(params.globalScaleMax);
     const core::Bounds3 b = core::bounds(mesh);
     const Vector3d c = b.centre().cast<double>();
     for (auto& p : mesh.positions) p = (c + scale.cwiseProduct(p.cast<double>() - c)).cast<float>();
@@ -641,9 +642,10 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
 /// Pulls the vertices of triangles that turned over back towards their position before the
 /// step (halving the move each round) until no triangle is flipped relative to the template.
 void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& reference,
-            const std::vector<std::int32_t>& welded) {
-    for (int round = 0; round < 8; ++round) {
-        std::vector<char> bad(mesh.positions.size(), 0);
+            const Graph& g) {
+    const auto& welded = g.welded;
+    auto findBad = [&](std::vector<char>& bad) {
+        bad.assign(mesh.positions.size(), 0);
         bool any = false;
         for (const auto& t : mesh.triangles) {
             const Vec3 n = (mesh.positions[t[1]] - mesh.positions[t[0]])
@@ -655,10 +657,28 @@ void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& refere
                 any = true;
             }
         }
-        if (!any) return;
+        return any;
+    };
+    std::vector<char> bad;
+    for (int round = 0; round < 8; ++round) {
+        if (!findBad(bad)) return;
         for (std::size_t i = 0; i < mesh.positions.size(); ++i)
             if (bad[welded[i]])
                 mesh.positions[i] = 0.5f * (mesh.positions[i] + before.positions[i]);
+    }
+    // Folds that were already there before the step: Laplacian smoothing of the folded
+    // vertices (each onto the mean of its edge neighbours) until the fold opens.
+    for (int round = 0; round < 20; ++round) {
+        if (!findBad(bad)) return;
+        std::vector<Vec3> next = mesh.positions;
+        for (std::int32_t c : g.canonical) {
+            if (!bad[c] || g.start[c + 1] == g.start[c]) continue;
+            Vec3 m = Vec3::Zero();
+            for (std::int32_t k = g.start[c]; k < g.start[c + 1]; ++k)
+                m += mesh.positions[g.nbr[k]];
+            next[c] = m / static_cast<float>(g.start[c + 1] - g.start[c]);
+        }
+        for (std::size_t i = 0; i < mesh.positions.size(); ++i) mesh.positions[i] = next[welded[i]];
     }
 }
 
@@ -755,17 +775,23 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     record("template", Clock::now());
     if (params.globalScale) {
         const auto t0 = Clock::now();
-        applyGlobal(result.mesh, tmpl, obs, *reg, targets);
+        applyGlobal(result.mesh, tmpl, obs, *reg, targets, params);
         record("global", t0);
     }
     if (params.localFeatures) {
         const auto t0 = Clock::now();
+        const core::Mesh before = result.mesh;
         applyLocal(result.mesh, tmpl, targets, params);
+        unflip(result.mesh, before, tmpl.mesh, *templateGraph(tmpl.mesh));
         record("local", t0);
     }
     if (params.rbf) {
         const auto t0 = Clock::now();
+        const core::Mesh before = result.mesh;
         if (auto r = applyRbf(result.mesh, targets, params); !r) return r.error();
+        // Exact interpolation of noisy, closely spaced detections can fold the surface between
+        // them: pull folded triangles back towards the pre-RBF shape.
+        unflip(result.mesh, before, tmpl.mesh, *templateGraph(tmpl.mesh));
         record("rbf", t0);
     }
     if (params.contours) {
@@ -775,7 +801,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         applyContours(result.mesh, tmpl, obs, *reg, params, *graph);
         // Contour moves must not drag the feature points: re-pin them with one RBF pass.
         if (params.rbf) applyRbfStage(result.mesh, targets, params);
-        unflip(result.mesh, before, tmpl.mesh, graph->welded);
+        unflip(result.mesh, before, tmpl.mesh, *graph);
         record("contour", t0);
     }
     result.mesh.recomputeNormals();
@@ -793,6 +819,21 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
                                           fmt(last.frontRmsPx) + " px, profile " +
                                           fmt(last.profileRmsPx) + " px)");
     return result;
+}
+
+}  // namespace headbooth::pipeline::fit
+
+namespace headbooth::pipeline::fit {
+
+FitParams paramsFromConfig(const config::PipelineFitConfig& c) {
+    FitParams p;
+    p.globalScale = c.globalScale;
+    p.localFeatures = c.localTransforms;
+    p.rbf = c.rbf;
+    p.contours = c.contour;
+    p.globalScaleMin = c.minScale;
+    p.globalScaleMax = c.maxScale;
+    return p;
 }
 
 }  // namespace headbooth::pipeline::fit

@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "headbooth/config/pipeline_fit.h"
 #include "headbooth/pipeline/core/mesh.h"
 #include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/register/observations.h"
@@ -38,6 +39,10 @@ struct FitParams {
         45.0;  ///< displacements fade to 0 this far (along edges) from a contour
     double maxContourStepPx = 40.0;  ///< search range for the photo silhouette along the rim normal
     double featureScaleMin = 0.7, featureScaleMax = 1.4;
+    /// Bounds of the global per-axis scale relative to the template (step a).
+    double globalScaleMin = 0.6, globalScaleMax = 1.6;
+    /// Smoothing added to the RBF system's diagonal (mm): 0 interpolates exactly; a little
+    /// smooths noisy detections (at the cost of landmark RMS).
     double rbfRegularisation = 1e-6;
     /// Refuse a fit whose final IoU in either view is below this ("FitFailed").
     double minIoU = 0.8;
@@ -89,5 +94,10 @@ double silhouetteIoU(const core::Mesh& mesh, const core::View& view, const core:
 int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference);
 
 nlohmann::json toJson(const StepMetrics& m);
+
+/// [pipeline.fit] onto FitParams: the four step switches and the global scale bounds
+/// (min_scale, max_scale). rbf_stages and max_displacement are not used by this fit (two RBF
+/// stages; displacements bounded by the contour search range and the un-flip pass).
+FitParams paramsFromConfig(const config::PipelineFitConfig& config);
 
 }  // namespace headbooth::pipeline::fit

@@ -28,6 +28,11 @@ namespace headbooth::booth {
 struct CancelToken {
     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
     const std::atomic<bool>* abort = nullptr;  ///< set on a second SIGTERM
+    /// Optional: stage progress for the booth screen ("detect", 0.2); called on the worker.
+    std::function<void(const std::string& stage, double fraction)> progress;
+    void report(const std::string& stage, double fraction) const {
+        if (progress) progress(stage, fraction);
+    }
     bool cancelled() const {
         return (abort && abort->load()) || std::chrono::steady_clock::now() > deadline;
     }

@@ -1,0 +1,49 @@
+#pragma once
+// headboothd: the booth appliance (DESIGN.md §8, issue 10). One event loop decides; everything
+// slow runs on a worker thread and posts its result back:
+//
+//   loop thread     signals (TERM/INT/HUP), timers, button fd, control socket, watchdog,
+//                   BoothFlow (state_machine.h) and the execution of its actions
+//   capture worker  owns the CaptureRig: captures, stores them durably (SessionStore::create),
+//                   reopens cameras with backoff after a failure, grabs preview frames
+//   process worker  owns the SessionProcessor: beginOutput → process → publishOutput, retention
+//   display thread  DisplayThread (display/), fed by post() only
+//
+// Files (all derived from the config, so tests can point them at a temp dir):
+//   <storage.state_dir>/sessions/          SessionStore root
+//   booth.control_socket                   control socket (status / trigger / reload)
+//   <dir of control_socket>/busy.lock      flock(LOCK_EX) held while a visitor is served
+//                                          (countdown → result); `headbooth batch` yields to it
+//                                          (BatchOptions::boothBusyLock = busyLockPath(config))
+
+#include <filesystem>
+#include <string>
+
+#include "headbooth/booth/batch.h"
+#include "headbooth/config/config.h"
+
+namespace headbooth::booth {
+
+struct DaemonOptions {
+    std::filesystem::path configPath;  ///< config::load location ("" = /etc/headbooth)
+    /// Processing of a captured session (one instance, made on the process worker).
+    ProcessorFactory processor;
+    /// Written into status and the log; the processor's reports carry their own.
+    std::string pipelineVersion;
+    /// Debug/tests: write the first frame drawn after every screen change as
+    /// DIR/NNNN-<screen>.png (NNNN counts from 0). Empty: off.
+    std::filesystem::path dumpFramesDir;
+};
+
+/// Sessions root of a config.
+std::filesystem::path sessionsRoot(const config::Config& config);
+/// The busy lock file of a config (next to the control socket).
+std::filesystem::path busyLockPath(const config::Config& config);
+/// Stable 16-hex-digit FNV-1a hash of the effective config (config::dump), for report.json.
+std::string configHash(const config::Config& config);
+
+/// Runs the daemon until SIGTERM/SIGINT. Exit codes: 0 clean stop, 1 start-up failure
+/// (display, control socket, state directory), 2 config error at start-up.
+int runDaemon(const DaemonOptions& options);
+
+}  // namespace headbooth::booth

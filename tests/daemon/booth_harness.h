@@ -1,0 +1,232 @@
+#pragma once
+// Runs the daemon binary (headboothd_test: runDaemon + the cheap test processor) in a temp dir
+// with fixture cameras, sim GPIO and a headless display, and talks to it over its control socket.
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "headbooth/booth/control_socket.h"
+#include "headbooth/pipeline/core/image.h"
+
+namespace headbooth::booth::test {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+inline fs::path binary(const char* name) {
+    const char* dir = std::getenv("HEADBOOTH_BINARY_DIR");
+    return fs::path(dir ? dir : HEADBOOTH_BINARY_DIR) / "tests" / name;
+}
+
+/// A recorded sequence (CONTRACTS.md) of `frames` frames, the one at `flashIndex` flash-lit:
+/// a textured gradient (so PNGs cost what real frames cost), ambient dim, flash bright.
+inline void writeSequence(const fs::path& root, const std::string& camera, int w, int h,
+                          int frames = 6, int flashIndex = 4) {
+    const fs::path dir = root / "sequence" / camera;
+    fs::create_directories(dir / "frames");
+    nlohmann::json list = nlohmann::json::array();
+    std::mt19937 rng(camera == "front" ? 1 : 2);
+    for (int i = 0; i < frames; ++i) {
+        const bool flash = i == flashIndex;
+        pipeline::core::Image8 img(w, h, 3);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const int base = flash ? 150 : 40 + i;
+                const int dx = x - w / 2, dy = y - h / 2;
+                const bool head = dx * dx + dy * dy * 2 < (h * h) / 8;
+                const int v = base + (head ? 50 : 0) + (x * 30) / w + static_cast<int>(rng() % 8);
+                for (int c = 0; c < 3; ++c)
+                    img.at(x, y, c) = static_cast<std::uint8_t>(std::min(255, v + c * 5));
+            }
+        char name[32];
+        std::snprintf(name, sizeof name, "frames/%03d.png", i);
+        if (auto r = pipeline::core::writeImage((dir / name).string(), img); !r)
+            throw std::runtime_error(r.error().message);
+        list.push_back(
+            {{"file", name}, {"timestamp_us", i * 33333}, {"exposure_us", 8000}, {"flash", flash}});
+    }
+    nlohmann::json m{
+        {"format", "headbooth-sequence/1"}, {"camera", camera}, {"width", w}, {"height", h},
+        {"frame_interval_us", 33333},       {"frames", list}};
+    std::ofstream(dir / "manifest.json") << m.dump(2);
+}
+
+struct BoothSettings {
+    int width = 640, height = 480;
+    std::string countdown = "1s";
+    std::string resultTime = "1s";
+    std::string minFree = "1MiB";
+    int frontStallAfter = 0, profileDisconnectAfter = 0, frontCorruptEvery = 0;
+    std::string extra;  ///< appended TOML
+};
+
+class Booth {
+  public:
+    explicit Booth(const std::string& name) {
+        dir_ = fs::temp_directory_path() / ("hb-daemon-" + name + "-" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    ~Booth() {
+        if (pid_ > 0) {
+            ::kill(pid_, SIGKILL);
+            ::waitpid(pid_, nullptr, 0);
+        }
+        if (!std::getenv("HEADBOOTH_KEEP_TEST_DIRS")) fs::remove_all(dir_);
+    }
+    const fs::path& dir() const { return dir_; }
+    fs::path sessions() const { return dir_ / "state" / "sessions"; }
+    fs::path socket() const { return dir_ / "run" / "control.sock"; }
+    fs::path frames() const { return dir_ / "frames"; }
+    fs::path configFile() const { return dir_ / "headbooth.toml"; }
+    fs::path logFile() const { return dir_ / "daemon.log"; }
+    pid_t pid() const { return pid_; }
+
+    void fixtures(int w, int h) {
+        writeSequence(dir_ / "fixture", "front", w, h);
+        writeSequence(dir_ / "fixture", "profile", w, h);
+    }
+
+    std::string config(const BoothSettings& s) const {
+        const std::string fx = (dir_ / "fixture").string();
+        std::string t;
+        auto camera = [&](const char* role, int stall, int disconnect, int corrupt) {
+            t += std::string("[cameras.") + role +
+                 "]\nbackend = \"fixture\"\nwidth = " + std::to_string(s.width) +
+                 "\nheight = " + std::to_string(s.height) + "\ngrab_timeout = \"400ms\"\n";
+            t += std::string("[cameras.") + role + ".fixture]\ndirectory = \"" + fx +
+                 "\"\nstall_after = " + std::to_string(stall) +
+                 "\ndisconnect_after = " + std::to_string(disconnect) +
+                 "\ncorrupt_every = " + std::to_string(corrupt) + "\n";
+        };
+        camera("front", s.frontStallAfter, 0, s.frontCorruptEvery);
+        camera("profile", 0, s.profileDisconnectAfter, 0);
+        t += "[gpio]\nbackend = \"sim\"\n";
+        t += "[rig]\nsettle_time = \"100ms\"\nflash_pulse = \"60ms\"\nretries = 1\n"
+             "retry_delay = \"50ms\"\ncapture_timeout = \"3s\"\n";
+        t += "[display]\nsurface = \"headless\"\nmode = \"320x240\"\nshading = \"unlit\"\n"
+             "msaa = 0\ncountdown = \"" +
+             s.countdown + "\"\nresult_time = \"" + s.resultTime + "\"\n";
+        t += "[storage]\nstate_dir = \"" + (dir_ / "state").string() + "\"\n";
+        t += "[storage.retention]\nmin_free = \"" + s.minFree + "\"\n";
+        t += "[booth]\ncontrol_socket = \"" + socket().string() + "\"\ncontrol_group = \"\"\n";
+        t += s.extra;
+        return t;
+    }
+    void writeConfig(const BoothSettings& s) const { std::ofstream(configFile()) << config(s); }
+
+    /// Starts the daemon; `env` adds NAME=VALUE entries; `pidEnv` names variables set to the
+    /// child's own pid (WATCHDOG_PID).
+    void start(std::vector<std::string> env = {}, std::vector<std::string> pidEnv = {},
+               bool dumpFrames = false) {
+        const std::string bin = binary("headboothd_test").string();
+        const std::string cfg = configFile().string(), fr = frames().string(),
+                          log = logFile().string();
+        pid_ = ::fork();
+        if (pid_ == 0) {
+            for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
+            for (const auto& e : pidEnv) ::setenv(e.c_str(), std::to_string(::getpid()).c_str(), 1);
+            const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+            if (fd >= 0) {
+                ::dup2(fd, 1);
+                ::dup2(fd, 2);
+                ::close(fd);
+            }
+            if (dumpFrames)
+                ::execl(bin.c_str(), bin.c_str(), "--config", cfg.c_str(), "--dump-frames",
+                        fr.c_str(), nullptr);
+            else
+                ::execl(bin.c_str(), bin.c_str(), "--config", cfg.c_str(), nullptr);
+            ::_exit(127);
+        }
+    }
+
+    bool alive() const { return pid_ > 0 && ::waitpid(pid_, nullptr, WNOHANG) == 0; }
+
+    nlohmann::json request(const std::string& r) const {
+        auto j = controlRequest(socket().string(), r, 5s);
+        return j ? *j : nlohmann::json{{"ok", false}, {"client_error", j.error().message}};
+    }
+    nlohmann::json status() const { return request("status"); }
+
+    bool waitFor(const std::function<bool(const nlohmann::json&)>& pred,
+                 std::chrono::milliseconds timeout, nlohmann::json* last = nullptr) const {
+        const auto end = std::chrono::steady_clock::now() + timeout;
+        while (std::chrono::steady_clock::now() < end) {
+            auto s = status();
+            if (last) *last = s;
+            if (s.value("ok", false) && pred(s)) return true;
+            std::this_thread::sleep_for(50ms);
+        }
+        return false;
+    }
+    bool waitReady(std::chrono::milliseconds timeout = 30s) const {
+        return waitFor([](const nlohmann::json& s) { return s.value("ready", false); }, timeout);
+    }
+
+    /// Sends `sig` and waits for the exit; returns the exit code (128+signal when killed).
+    int stop(int sig = SIGTERM, std::chrono::milliseconds timeout = 30s) {
+        if (pid_ <= 0) return -1;
+        ::kill(pid_, sig);
+        const auto end = std::chrono::steady_clock::now() + timeout;
+        int st = 0;
+        while (std::chrono::steady_clock::now() < end) {
+            const pid_t r = ::waitpid(pid_, &st, WNOHANG);
+            if (r == pid_) {
+                pid_ = -1;
+                return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+            }
+            std::this_thread::sleep_for(20ms);
+        }
+        ::kill(pid_, SIGKILL);
+        ::waitpid(pid_, &st, 0);
+        pid_ = -1;
+        return -2;  // did not stop in time
+    }
+
+    std::string log() const {
+        std::ifstream in(logFile());
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    }
+
+  private:
+    fs::path dir_;
+    pid_t pid_ = -1;
+};
+
+/// Entries of /proc/PID/fd, /proc/PID/task, and VmRSS in KiB.
+struct ProcUsage {
+    int fds = 0, threads = 0;
+    long rssKiB = 0;
+};
+inline ProcUsage procUsage(pid_t pid) {
+    ProcUsage u;
+    const fs::path p = fs::path("/proc") / std::to_string(pid);
+    std::error_code ec;
+    for (auto it = fs::directory_iterator(p / "fd", ec); !ec && it != fs::end(it); it.increment(ec))
+        ++u.fds;
+    for (auto it = fs::directory_iterator(p / "task", ec); !ec && it != fs::end(it);
+         it.increment(ec))
+        ++u.threads;
+    std::ifstream st(p / "status");
+    std::string line;
+    while (std::getline(st, line))
+        if (line.rfind("VmRSS:", 0) == 0) u.rssKiB = std::atol(line.c_str() + 6);
+    return u;
+}
+
+}  // namespace headbooth::booth::test

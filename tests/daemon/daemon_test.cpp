@@ -1,0 +1,457 @@
+// End-to-end tests of headboothd (issue 10 acceptance 1–5): the daemon binary runs with fixture
+// cameras, sim GPIO and the headless display in a temp dir; tests drive it through the control
+// socket (and the sim button) and check what it stored, showed and reported.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+
+#include <array>
+#include <cstdio>
+#include <set>
+
+#include "booth_harness.h"
+#include "headbooth/booth/session_store.h"
+#include "headbooth/pipeline/export/gltf.h"
+#include "test_processor.h"
+
+namespace headbooth::booth::test {
+namespace {
+
+namespace core = pipeline::core;
+
+/// Every stored session: raw pair readable; "processed" only with a readable head.glb.
+void checkStore(const fs::path& root, int* captured = nullptr, int* processed = nullptr) {
+    SessionStore store(root);
+    int c = 0, p = 0;
+    for (const SessionInfo& s : store.scan()) {
+        SCOPED_TRACE(s.id);
+        ASSERT_NE(s.state, SessionState::Incomplete) << s.problem;
+        ++c;
+        for (const char* f :
+             {"front.png", "profile.png", "front_ambient.png", "profile_ambient.png"}) {
+            auto img = core::readImage((s.path / f).string());
+            ASSERT_TRUE(img) << f << ": " << img.error().message;
+            EXPECT_GT(img->width, 0);
+        }
+        EXPECT_EQ(s.capture.value("format", ""), "headbooth-capture/1");
+        if (s.state == SessionState::Processed) {
+            ++p;
+            auto m = pipeline::exporter::readGlb((s.path / "output" / "head.glb").string());
+            ASSERT_TRUE(m) << m.error().message;
+            EXPECT_GT(m->mesh.triangleCount(), 0u);
+            EXPECT_EQ(s.report.value("pipeline_version", ""), kTestPipelineVersion);
+            EXPECT_FALSE(s.report.value("config_hash", "").empty());
+        }
+        // No half-published outputs under the final name.
+        std::error_code ec;
+        if (fs::exists(s.path / "output", ec)) {
+            EXPECT_TRUE(fs::exists(s.path / "output" / "report.json"));
+        }
+    }
+    if (captured) *captured = c;
+    if (processed) *processed = p;
+}
+
+std::string runCli(const std::string& args, int* status) {
+    const char* cli = std::getenv("HEADBOOTH_CLI");
+    const std::string bin = cli ? cli : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    std::string out;
+    FILE* p = ::popen((bin + " " + args + " 2>&1").c_str(), "r");
+    if (!p) return out;
+    std::array<char, 4096> buf{};
+    while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+    const int st = ::pclose(p);
+    *status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return out;
+}
+
+TEST(Daemon, EndToEndButtonToResult) {
+    Booth b("e2e");
+    b.fixtures(640, 480);
+    b.writeConfig({});
+    b.start({}, {}, /*dumpFrames=*/true);
+    ASSERT_TRUE(b.waitReady()) << b.log();
+    EXPECT_EQ(b.status()["state"], "idle");
+
+    // The sim button, through the debouncer, as a visitor would.
+    auto pressed = b.request("press");
+    ASSERT_TRUE(pressed.value("ok", false)) << pressed.dump();
+    nlohmann::json s;
+    ASSERT_TRUE(
+        b.waitFor([](const auto& j) { return j["processing"].value("ok", 0) == 1; }, 60s, &s))
+        << s.dump() << b.log();
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "idle"; }, 30s, &s)) << s.dump();
+    EXPECT_GE(s["screens"].value("countdown", 0), 1);
+    EXPECT_GE(s["screens"].value("result", 0), 1);
+    EXPECT_EQ(s["captures"].value("ok", 0), 1);
+    EXPECT_TRUE(s["display"].value("has_model", false));
+
+    // The frames the headless surface drew for each screen.
+    std::set<std::string> shown;
+    for (int i = 0; i < 100; ++i) {  // the dump worker writes shortly after the draw
+        shown.clear();
+        for (const auto& e : fs::directory_iterator(b.frames()))
+            if (e.path().extension() == ".png" && e.path().filename().string()[0] != '.')
+                shown.insert(e.path().stem().string().substr(5));
+        if (shown.count("countdown") && shown.count("result") && shown.count("idle")) break;
+        std::this_thread::sleep_for(100ms);
+    }
+    EXPECT_TRUE(shown.count("countdown"));
+    EXPECT_TRUE(shown.count("capturing"));
+    EXPECT_TRUE(shown.count("processing"));
+    EXPECT_TRUE(shown.count("result"));
+    for (const auto& e : fs::directory_iterator(b.frames())) {
+        if (e.path().stem().string().find("result") == std::string::npos) continue;
+        auto img = core::readImage(e.path().string());
+        ASSERT_TRUE(img) << img.error().message;
+        EXPECT_EQ(img->width, 320);
+        // Not a blank frame: the head and the texts differ from the background.
+        int lo = 255, hi = 0;
+        for (auto v : img->data) lo = std::min<int>(lo, v), hi = std::max<int>(hi, v);
+        EXPECT_GT(hi - lo, 60);
+    }
+
+    int captured = 0, processed = 0;
+    checkStore(b.sessions(), &captured, &processed);
+    EXPECT_EQ(captured, 1);
+    EXPECT_EQ(processed, 1);
+    const std::string last = s.value("last_session", "");
+    EXPECT_TRUE(fs::exists(b.sessions() / last / "capture.json")) << last;
+    EXPECT_TRUE(fs::exists(b.sessions() / last / "output" / "report.json"));
+
+    // The operator CLI against the same socket.
+    int st = -1;
+    const std::string out = runCli("status --socket " + b.socket().string(), &st);
+    EXPECT_EQ(st, 0) << out;
+    EXPECT_NE(out.find("state:        idle"), std::string::npos) << out;
+    const std::string trig = runCli("trigger --socket " + b.socket().string(), &st);
+    EXPECT_EQ(st, 0) << trig;
+    EXPECT_NE(trig.find("triggered"), std::string::npos) << trig;
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["captures"].value("ok", 0) == 2; }, 30s, &s))
+        << s.dump();
+
+    EXPECT_EQ(b.stop(SIGTERM), 0) << b.log();
+    const std::string none = runCli("status --socket " + b.socket().string(), &st);
+    EXPECT_EQ(st, 1) << none;
+    EXPECT_NE(none.find("NoDaemon"), std::string::npos) << none;
+}
+
+TEST(Daemon, KillNineDuringCaptureAndProcessingLosesNothing) {
+    Booth b("crash");
+    b.fixtures(640, 480);
+    BoothSettings cfg;
+    cfg.countdown = "0s";
+    b.writeConfig(cfg);
+    std::mt19937 rng(7);
+    const int runs = 20;
+    int killedProcessing = 0, killedCapturing = 0;
+    for (int run = 0; run < runs; ++run) {
+        SCOPED_TRACE("run " + std::to_string(run));
+        b.start({"HEADBOOTH_TEST_PROCESS_MS=600"});
+        ASSERT_TRUE(b.waitReady()) << b.log();
+        auto t = b.request("trigger");
+        ASSERT_TRUE(t.value("accepted", false)) << t.dump();
+        // Capture ≈ 0.3–0.6 s, processing ≥ 0.6 s: kill anywhere in the first 1.6 s.
+        std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 1600));
+        const std::string state = b.status().value("state", "");
+        killedProcessing += state == "processing";
+        killedCapturing += state == "capturing";
+        EXPECT_EQ(b.stop(SIGKILL), 128 + SIGKILL);
+        checkStore(b.sessions());
+        if (HasFatalFailure()) return;
+    }
+    // A final clean start finds everything in order.
+    b.start();
+    ASSERT_TRUE(b.waitReady()) << b.log();
+    int captured = 0, processed = 0;
+    checkStore(b.sessions(), &captured, &processed);
+    EXPECT_EQ(b.stop(SIGTERM), 0);
+    std::printf(
+        "[crash] %d kill -9 runs: %d while capturing, %d while processing; %d sessions "
+        "stored, %d processed\n",
+        runs, killedCapturing, killedProcessing, captured, processed);
+    EXPECT_GT(killedCapturing + killedProcessing, 0);
+    EXPECT_GT(captured, 0);
+}
+
+TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
+    Booth b("faults");
+    b.fixtures(320, 240);
+    BoothSettings cfg;
+    cfg.width = 320;
+    cfg.height = 240;
+    cfg.countdown = "0s";
+    cfg.resultTime = "1s";
+    cfg.frontStallAfter = 40;         // a stall every few captures (counters restart on reopen)
+    cfg.profileDisconnectAfter = 57;  // and a disconnect
+    cfg.frontCorruptEvery = 9;        // corrupt frames skipped throughout
+    b.writeConfig(cfg);
+    b.start();
+    ASSERT_TRUE(b.waitReady()) << b.log();
+
+    const char* env = std::getenv("HEADBOOTH_SOAK_CAPTURES");
+    const int target = env ? std::atoi(env) : 200;
+    const auto budget = 100s;
+    const auto t0 = std::chrono::steady_clock::now();
+    ProcUsage warm{}, peak{};
+    int attempts = 0;
+    nlohmann::json s;
+    for (; attempts < target && std::chrono::steady_clock::now() - t0 < budget; ++attempts) {
+        const auto before = b.status();
+        const int done = before["captures"].value("ok", 0) + before["captures"].value("failed", 0);
+        // Result and error screens accept a press; an unavailable booth must come back first.
+        ASSERT_TRUE(b.waitFor(
+            [](const auto& j) {
+                return j["state"] == "idle" || j["state"] == "result" || j["state"] == "error";
+            },
+            30s, &s))
+            << s.dump() << b.log();
+        auto t = b.request("trigger");
+        ASSERT_TRUE(t.value("ok", false)) << t.dump();
+        ASSERT_TRUE(b.waitFor(
+            [done](const auto& j) {
+                const std::string st = j["state"];
+                return j["captures"].value("ok", 0) + j["captures"].value("failed", 0) > done &&
+                       st != "processing" && st != "capturing";
+            },
+            30s, &s))
+            << s.dump() << b.log();
+        const ProcUsage u = procUsage(b.pid());
+        if (attempts == 10) warm = u;
+        if (attempts >= 10) {
+            peak.fds = std::max(peak.fds, u.fds);
+            peak.threads = std::max(peak.threads, u.threads);
+            peak.rssKiB = std::max(peak.rssKiB, u.rssKiB);
+        }
+    }
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] != "unavailable"; }, 30s, &s));
+    const ProcUsage end = procUsage(b.pid());
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const int ok = s["captures"].value("ok", 0), failed = s["captures"].value("failed", 0);
+    std::printf(
+        "[soak] %d triggered captures in %.1f s (%.2f s each): %d ok, %d failed, %llu "
+        "camera recoveries, %d processed; fds %d→%d (peak %d), threads %d→%d (peak %d), "
+        "VmRSS %ld→%ld KiB (peak %ld)\n",
+        attempts, secs, secs / std::max(1, attempts), ok, failed,
+        static_cast<unsigned long long>(s.value("camera_recoveries", 0ULL)),
+        s["processing"].value("ok", 0), warm.fds, end.fds, peak.fds, warm.threads, end.threads,
+        peak.threads, warm.rssKiB, end.rssKiB, peak.rssKiB);
+    EXPECT_GE(attempts, 40) << "too few captures fit the time budget";
+    EXPECT_GT(ok, 0);
+    EXPECT_GT(failed, 0) << "the injected faults never hit a capture";
+    EXPECT_GT(s.value("camera_recoveries", 0), 0);
+    EXPECT_GE(s["screens"].value("error", 0), 1);
+    // Bounds: no fd or thread growth after warm-up, RSS within 40 MiB of the warm value.
+    EXPECT_LE(peak.fds, warm.fds + 2);
+    EXPECT_LE(end.fds, warm.fds);
+    EXPECT_LE(peak.threads, warm.threads + 1);
+    EXPECT_LE(peak.rssKiB, warm.rssKiB + 40 * 1024);
+    EXPECT_TRUE(b.alive());
+    EXPECT_EQ(b.stop(SIGTERM), 0);
+    checkStore(b.sessions());
+}
+
+/// A datagram socket standing in for systemd's notify socket.
+class NotifySocket {
+  public:
+    explicit NotifySocket(const fs::path& path) : path_(path) {
+        fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+        sockaddr_un a{};
+        a.sun_family = AF_UNIX;
+        std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+        ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    }
+    ~NotifySocket() {
+        ::close(fd_);
+        ::unlink(path_.c_str());
+    }
+    /// Messages received so far (each datagram split into lines).
+    std::vector<std::string> drain() {
+        char buf[4096];
+        for (;;) {
+            const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+            if (n <= 0) break;
+            std::string d(buf, static_cast<std::size_t>(n));
+            std::size_t start = 0;
+            while (start < d.size()) {
+                auto end = d.find('\n', start);
+                if (end == std::string::npos) end = d.size();
+                messages_.push_back(d.substr(start, end - start));
+                start = end + 1;
+            }
+        }
+        return messages_;
+    }
+    int count(const std::string& prefix) {
+        drain();
+        int n = 0;
+        for (const auto& m : messages_) n += m.rfind(prefix, 0) == 0;
+        return n;
+    }
+
+  private:
+    fs::path path_;
+    int fd_ = -1;
+    std::vector<std::string> messages_;
+};
+
+TEST(Daemon, SystemdNotifyWatchdogReloadAndStop) {
+    Booth b("notify");
+    b.fixtures(320, 240);
+    BoothSettings cfg;
+    cfg.width = 320;
+    cfg.height = 240;
+    b.writeConfig(cfg);
+    NotifySocket notify(b.dir() / "notify.sock");
+    b.start({"NOTIFY_SOCKET=" + (b.dir() / "notify.sock").string(), "WATCHDOG_USEC=400000"},
+            {"WATCHDOG_PID"});
+    ASSERT_TRUE(b.waitReady()) << b.log();
+    std::this_thread::sleep_for(1500ms);
+    EXPECT_EQ(notify.count("READY=1"), 1);
+    EXPECT_GE(notify.count("STATUS=idle"), 1);
+    // Pings every 200 ms: ≥ 5 in 1.5 s even on a loaded machine.
+    EXPECT_GE(notify.count("WATCHDOG=1"), 5);
+
+    // A bad new config is refused and the old one kept.
+    std::ofstream(b.configFile()) << "[rig]\nretries = \"many\"\n";
+    ::kill(b.pid(), SIGHUP);
+    nlohmann::json s;
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j.contains("last_reload_error"); }, 10s, &s))
+        << s.dump();
+    EXPECT_NE(s["last_reload_error"].get<std::string>().find("rig.retries"), std::string::npos);
+    EXPECT_EQ(s["state"], "idle");
+    EXPECT_GE(notify.count("RELOADING=1"), 1);
+    EXPECT_EQ(notify.count("READY=1"), 2);  // after the (refused) reload
+    EXPECT_GE(notify.count("STATUS=reload refused"), 1);
+    EXPECT_NE(b.log().find("reload refused"), std::string::npos);
+    // The old config still works: a capture goes through.
+    auto t = b.request("trigger");
+    EXPECT_TRUE(t.value("accepted", false)) << t.dump();
+    ASSERT_TRUE(
+        b.waitFor([](const auto& j) { return j["processing"].value("ok", 0) == 1; }, 30s, &s))
+        << s.dump();
+    // A good config reloads (over the control socket this time).
+    b.writeConfig(cfg);
+    auto r = b.request("reload");
+    EXPECT_TRUE(r.value("ok", false)) << r.dump();
+    EXPECT_FALSE(b.status().contains("last_reload_error"));
+
+    EXPECT_EQ(b.stop(SIGTERM), 0) << b.log();
+    EXPECT_EQ(notify.count("STOPPING=1"), 1);
+}
+
+TEST(Daemon, DiskFullGoesOutOfOrderAndKeepsSessions) {
+    Booth b("diskfull");
+    b.fixtures(320, 240);
+    BoothSettings cfg;
+    cfg.width = 320;
+    cfg.height = 240;
+    cfg.countdown = "0s";
+    b.writeConfig(cfg);
+    b.start();
+    ASSERT_TRUE(b.waitReady()) << b.log();
+    b.request("trigger");
+    nlohmann::json s;
+    ASSERT_TRUE(
+        b.waitFor([](const auto& j) { return j["processing"].value("ok", 0) == 1; }, 30s, &s))
+        << s.dump();
+    // More free space demanded than any disk has: out of order, nothing deleted.
+    cfg.minFree = "1000000TiB";
+    b.writeConfig(cfg);
+    EXPECT_TRUE(b.request("reload").value("ok", false));
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "out-of-order"; }, 10s, &s))
+        << s.dump();
+    EXPECT_TRUE(s["disk"].value("full", false));
+    auto t = b.request("trigger");
+    EXPECT_FALSE(t.value("accepted", true)) << t.dump();
+    int captured = 0, processed = 0;
+    checkStore(b.sessions(), &captured, &processed);
+    EXPECT_EQ(captured, 1);
+    EXPECT_EQ(processed, 1);
+    cfg.minFree = "1MiB";
+    b.writeConfig(cfg);
+    EXPECT_TRUE(b.request("reload").value("ok", false));
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "idle"; }, 10s, &s)) << s.dump();
+    EXPECT_EQ(b.stop(SIGTERM), 0);
+}
+
+int connectTo(const fs::path& path) {
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+        ::close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+TEST(Daemon, ControlSocketFuzzLeavesItResponsive) {
+    Booth b("fuzz");
+    b.fixtures(320, 240);
+    BoothSettings cfg;
+    cfg.width = 320;
+    cfg.height = 240;
+    b.writeConfig(cfg);
+    b.start();
+    ASSERT_TRUE(b.waitReady()) << b.log();
+    std::mt19937 rng(42);
+    // Random bytes, with and without newlines.
+    for (int i = 0; i < 300; ++i) {
+        const int fd = connectTo(b.socket());
+        ASSERT_GE(fd, 0);
+        std::string junk(1 + rng() % 600, '\0');
+        for (auto& c : junk) c = static_cast<char>(rng() % 256);
+        if (rng() % 2) junk += '\n';
+        ::send(fd, junk.data(), junk.size(), MSG_NOSIGNAL);
+        if (rng() % 3 == 0) ::shutdown(fd, SHUT_WR);  // half-closed
+        ::close(fd);
+    }
+    // A huge line (4 MiB) is answered with TooLong and the connection keeps working.
+    {
+        const int fd = connectTo(b.socket());
+        ASSERT_GE(fd, 0);
+        std::thread reader([fd] {
+            char buf[4096];
+            while (::recv(fd, buf, sizeof buf, 0) > 0) {
+            }
+        });
+        const std::string chunk(64 * 1024, 'x');
+        for (int i = 0; i < 64; ++i) ::send(fd, chunk.data(), chunk.size(), MSG_NOSIGNAL);
+        ::send(fd, "\nstatus\n", 8, MSG_NOSIGNAL);
+        ::shutdown(fd, SHUT_WR);
+        reader.join();
+        ::close(fd);
+    }
+    // Malformed JSON, wrong types, unknown commands.
+    for (const char* r : {"{", "{\"cmd\": 5}", "[1,2]", "{\"cmd\": \"nope\"}", "nope", "\r",
+                          "{\"cmd\": \"status\", \"x\": [[[[[[[[[[[[]]]]]]]]]]]]}"}) {
+        auto j = b.request(r);
+        EXPECT_TRUE(j.is_object()) << r;
+    }
+    EXPECT_EQ(b.request("nope")["error"]["code"], "UnknownCommand");
+    EXPECT_EQ(b.request("{\"cmd\": 5}")["error"]["code"], "BadRequest");
+    // Many idle connections held open (beyond the server's client limit), then released.
+    std::vector<int> idle;
+    for (int i = 0; i < 40; ++i)
+        if (int fd = connectTo(b.socket()); fd >= 0) idle.push_back(fd);
+    for (int fd : idle) ::close(fd);
+    // A half-written request left hanging, then the peer vanishes.
+    if (int fd = connectTo(b.socket()); fd >= 0) {
+        ::send(fd, "sta", 3, MSG_NOSIGNAL);
+        ::shutdown(fd, SHUT_WR);
+        ::close(fd);
+    }
+    nlohmann::json s;
+    EXPECT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "idle"; }, 10s, &s)) << s.dump();
+    EXPECT_TRUE(b.alive());
+    const ProcUsage u = procUsage(b.pid());
+    EXPECT_LT(u.fds, 64) << "connections leaked";
+    EXPECT_EQ(b.stop(SIGTERM), 0) << b.log();
+}
+
+}  // namespace
+}  // namespace headbooth::booth::test

@@ -72,9 +72,20 @@ ControlServer::ControlServer(EventLoop& loop, UniqueFd fd, std::string path,
       gid_(gid),
       handler_(std::move(handler)) {
     loop_.watchFd(listenFd_.get(), POLLIN, [this](short) { accept(); });
+    idleTimer_ = loop_.addTimer(
+        std::chrono::seconds(1), [this] { dropIdle(); }, /*repeat=*/true);
+}
+
+void ControlServer::dropIdle() {
+    const auto now = EventLoop::Clock::now();
+    std::vector<int> idle;
+    for (const auto& [fd, c] : clients_)
+        if (now - c.lastActivity > kIdleTimeout) idle.push_back(fd);
+    for (int fd : idle) drop(fd);
 }
 
 ControlServer::~ControlServer() {
+    loop_.cancelTimer(idleTimer_);
     for (auto& [fd, client] : clients_) loop_.unwatchFd(fd);
     loop_.unwatchFd(listenFd_.get());
     ::unlink(path_.c_str());
@@ -119,7 +130,7 @@ void ControlServer::accept() {
             continue;
         }
         const int fd = client.get();
-        clients_[fd] = Client{std::move(client), {}, false};
+        clients_[fd] = Client{std::move(client), {}, false, EventLoop::Clock::now()};
         loop_.watchFd(fd, POLLIN, [this, fd](short) { readable(fd); });
     }
 }
@@ -146,6 +157,7 @@ void ControlServer::readable(int fd) {
         return;
     }
     if (n < 0) return;
+    c.lastActivity = EventLoop::Clock::now();
     for (ssize_t i = 0; i < n; ++i) {
         const char ch = buf[i];
         if (ch != '\n') {

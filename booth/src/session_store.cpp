@@ -322,6 +322,22 @@ Result<void> SessionStore::publishOutput(const SessionInfo& session,
     std::error_code ec;
     if (!fs::exists(staging / "report.json", ec))
         return makeError("BadOutput", staging.string() + ": report.json missing; not publishing");
+    // Processors write with ordinary streams: make every output file durable before the swap,
+    // so that after a power cut a published output/ never holds empty or torn files.
+    for (auto it = fs::recursive_directory_iterator(staging, ec); !ec && it != fs::end(it);
+         it.increment(ec)) {
+        if (it->is_directory(ec)) {
+            if (auto r = syncDirectory(it->path()); !r) return r;
+            continue;
+        }
+        if (!it->is_regular_file(ec)) continue;
+        const int fd = ::open(it->path().c_str(), O_RDONLY | O_CLOEXEC);
+        if (fd < 0) return ioError(it->path(), errno, "cannot open for fsync");
+        const int rc = ::fsync(fd);
+        const int err = errno;
+        ::close(fd);
+        if (rc != 0) return ioError(it->path(), err, "fsync failed");
+    }
     if (auto r = syncDirectory(staging); !r) return r;
     const fs::path target = session.path / kOutput;
     if (!fs::exists(target, ec)) {

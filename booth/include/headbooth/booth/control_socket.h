@@ -8,6 +8,7 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <functional>
 #include <map>
 #include <optional>
@@ -24,6 +25,9 @@ class ControlServer {
   public:
     static constexpr std::size_t kMaxRequest = 4096;
     static constexpr std::size_t kMaxClients = 16;
+    /// A connection that sends nothing for this long is closed, so that silent clients cannot
+    /// hold every slot.
+    static constexpr std::chrono::seconds kIdleTimeout{10};
     /// Returns the JSON response for a command; throw nothing.
     using Handler =
         std::function<nlohmann::json(const std::string& cmd, const nlohmann::json& request)>;
@@ -44,11 +48,15 @@ class ControlServer {
     void drop(int fd);
     bool authorised(int fd) const;
 
+    void dropIdle();
+
     struct Client {
         UniqueFd fd;
         std::string buffer;
         bool discarding = false;  ///< inside an over-long line
+        EventLoop::Clock::time_point lastActivity = EventLoop::Clock::now();
     };
+    EventLoop::TimerId idleTimer_ = 0;
     EventLoop& loop_;
     UniqueFd listenFd_;
     std::string path_;

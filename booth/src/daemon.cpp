@@ -356,6 +356,10 @@ int Daemon::start() {
     }
     // Crash recovery: complete captures left in .incoming move into place, stale output
     // staging directories go. Nothing captured is ever deleted here.
+    // Encoding scratch directories of a previous run never hold anything the store needs.
+    for (const auto& e : fs::directory_iterator(store_.root() / ".incoming", ec))
+        if (e.path().filename().string().rfind(".encode-", 0) == 0) fs::remove_all(e.path(), ec);
+    ec.clear();
     const auto sessions = store_.scan();
     std::size_t unprocessed = 0;
     for (const auto& s : sessions)
@@ -719,12 +723,20 @@ void Daemon::reload() {
         flow_.setSettings(flowSettings(n));
         // Cameras, GPIO, display and the control socket are opened once; their changes need a
         // restart (systemctl restart headbooth). Everything else applies now.
-        const bool hardwareChanged =
-            config::dump(config::Config{n.cameras, n.gpio, n.rig, {}, n.display, {}, {}, {}, {}}) !=
-                config::dump(config::Config{
-                    cfg_.cameras, cfg_.gpio, cfg_.rig, {}, cfg_.display, {}, {}, {}, {}}) ||
-            n.booth.controlSocket != cfg_.booth.controlSocket ||
-            n.storage.stateDir != cfg_.storage.stateDir;
+        // Compare only what needs a restart (countdown and result time apply live).
+        auto hardware = [](const config::Config& c) {
+            config::Config h;
+            h.cameras = c.cameras;
+            h.gpio = c.gpio;
+            h.rig = c.rig;
+            h.display = c.display;
+            h.display.countdown = {};
+            h.display.resultTime = {};
+            h.booth.controlSocket = c.booth.controlSocket;
+            h.storage.stateDir = c.storage.stateDir;
+            return config::dump(h);
+        };
+        const bool hardwareChanged = hardware(n) != hardware(cfg_);
         const auto keep = cfg_;
         cfg_ = n;
         cfg_.cameras = keep.cameras;

@@ -2,7 +2,10 @@
 // behind Blender's and many engines' importers) for re-import.
 #include <gtest/gtest.h>
 
+#include <sys/mount.h>
+
 #include <cerrno>
+#include <cstring>
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -164,4 +167,42 @@ TEST(Interchange, DiskFullMidExportLeavesNoFinalFiles) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
     EXPECT_TRUE(fs::is_empty(dir)) << "neither final files nor temporaries may remain";
+}
+
+// The real thing when the test may mount a file system (root in a container/VM): a 2 MiB tmpfs
+// fills up during the export. Skips elsewhere; the injected-ENOSPC test above always runs.
+TEST(Interchange, FullTmpfsGivesDiskFullAndNoFiles) {
+    const auto dir = test::scratchDir("tmpfs");
+    if (::mount("tmpfs", dir.c_str(), "tmpfs", MS_NOSUID | MS_NODEV, "size=2m") != 0)
+        GTEST_SKIP() << "cannot mount a tmpfs here (" << std::strerror(errno) << ")";
+    auto r = exportHead(testHead(), dir.string());
+    const bool empty = fs::is_empty(dir);
+    ::umount2(dir.c_str(), MNT_DETACH);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
+    EXPECT_TRUE(empty) << "neither final files nor temporaries may remain";
+}
+
+TEST(Interchange, ConfigSectionMapsOntoOptions) {
+    config::PipelineExportConfig cfg;  // defaults: ["glb"], png side files, quality 90
+    cfg.formats = {config::ExportFormat::Glb, config::ExportFormat::Obj};
+    cfg.jpegQuality = 85;
+    const ExportOptions opt = exportOptionsFromConfig(cfg);
+    ASSERT_EQ(opt.formats.size(), 2u);
+    EXPECT_EQ(opt.formats[1], Format::Obj);
+    EXPECT_EQ(opt.texture.format, TextureFormat::Jpeg);
+    EXPECT_EQ(opt.texture.jpegQuality, 85);
+    ASSERT_TRUE(opt.sideTexture.has_value());
+    EXPECT_EQ(opt.sideTexture->format, TextureFormat::Png);
+
+    const auto dir = test::scratchDir("config_map");
+    ASSERT_TRUE(exportHead(testHead(), dir.string(), opt).ok());
+    // The side file is a lossless PNG while the .glb embeds JPEG.
+    auto img = core::readImage((dir / "texture.png").string());
+    ASSERT_TRUE(img.ok());
+    EXPECT_EQ(img->data, testHead().texture.data);
+    const test::Glb g = test::parseGlb(test::readBytes(dir / "head.glb"));
+    EXPECT_EQ(g.json["images"][0]["mimeType"], "image/jpeg");
+    EXPECT_FALSE(fs::exists(dir / "head.dae"));
+    expectReimportMatches(dir / "head.obj", testHead().mesh);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <future>
 
 namespace headbooth::pipeline::exporter {
 
@@ -27,7 +28,28 @@ Result<void> checkInput(const core::HeadModel& head) {
     return {};
 }
 
+bool sameEncoding(const TextureEncoding& a, const TextureEncoding& b) {
+    if (a.format != b.format) return false;
+    if (a.format == TextureFormat::Png) return a.pngCompression == b.pngCompression;
+    return a.jpegQuality == b.jpegQuality && a.chromaSubsampling == b.chromaSubsampling;
+}
+
 }  // namespace
+
+ExportOptions exportOptionsFromConfig(const config::PipelineExportConfig& config) {
+    ExportOptions o;
+    o.formats.clear();
+    for (auto f : config.formats)
+        o.formats.push_back(f == config::ExportFormat::Glb   ? Format::Glb
+                            : f == config::ExportFormat::Dae ? Format::Dae
+                                                             : Format::Obj);
+    o.texture.jpegQuality = config.jpegQuality;
+    TextureEncoding side = o.texture;
+    side.format = config.textureFormat == config::TextureFormat::Png ? TextureFormat::Png
+                                                                     : TextureFormat::Jpeg;
+    o.sideTexture = side;
+    return o;
+}
 
 Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& directory,
                                 const ExportOptions& options, const FileOps& ops) {
@@ -48,18 +70,34 @@ Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& 
     glb.roughness = options.roughness;
     glb.sessionId = options.sessionId;
     glb.parallelEncode = options.parallelEncode;
-    // Each atlas is encoded once; the .glb embeds the same bytes as texture.jpg.
-    auto textures = encodeTextures(head, glb);
-    if (!textures) return textures.error();
-
     const fs::path dir(directory);
-    const std::string ext = fileExtension(options.texture.format);
+    const TextureEncoding sideEncoding = options.sideTexture.value_or(options.texture);
+    const std::string ext = fileExtension(sideEncoding.format);
     const std::string textureFile = options.textureBaseName + ext;
     std::vector<std::string> eyeFiles;
-    for (std::size_t i = 0; i < head.eyes.size(); ++i)
-        eyeFiles.push_back(!textures->eyes[i].empty()
-                               ? options.textureBaseName + "_eye_" + std::to_string(i) + ext
-                               : std::string());
+    for (std::size_t i = 0; i < head.eyes.size(); ++i) {
+        const bool textured = i < head.eyeTextures.size() && !head.eyeTextures[i].empty();
+        eyeFiles.push_back(textured ? options.textureBaseName + "_eye_" + std::to_string(i) + ext
+                                    : std::string());
+    }
+
+    // Collada and OBJ text do not depend on the encoded textures (only on their file names), so
+    // Assimp runs on its own threads while the atlases are encoded.
+    using Encoded = Result<std::vector<std::pair<std::string, std::string>>>;
+    std::vector<std::pair<Format, std::future<Encoded>>> interchangeJobs;
+    for (Format f : {Format::Obj, Format::Dae})
+        if (has(options.formats, f))
+            interchangeJobs.emplace_back(
+                f, std::async(options.parallelEncode ? std::launch::async : std::launch::deferred,
+                              [&, f] {
+                                  return encodeInterchange(head, f, options.baseName, textureFile,
+                                                           eyeFiles, options);
+                              }));
+    // Each atlas is encoded once; the .glb embeds the same bytes as texture.jpg.
+    auto textures = encodeTextures(head, glb);
+    std::vector<std::pair<Format, Encoded>> interchangeFiles;
+    for (auto& [f, job] : interchangeJobs) interchangeFiles.emplace_back(f, job.get());
+    if (!textures) return textures.error();
 
     AtomicFileSet staged(ops);
     ExportResult result;
@@ -72,17 +110,29 @@ Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& 
     };
     const bool interchange = has(options.formats, Format::Dae) || has(options.formats, Format::Obj);
     if (interchange) {  // textures first: a reader that sees head.dae finds its texture
-        if (auto r = stage(textureFile, textures->baseColor.data(), textures->baseColor.size()); !r)
+        EncodedTextures side;
+        const EncodedTextures* files = &textures.value();
+        if (!sameEncoding(sideEncoding, options.texture)) {  // encode the side files separately
+            core::HeadModel colourOnly;
+            colourOnly.name = head.name;
+            colourOnly.texture = head.texture;
+            colourOnly.eyeTextures = head.eyeTextures;
+            colourOnly.eyes.resize(head.eyes.size());
+            GlbOptions sideOptions = glb;
+            sideOptions.baseColor = sideEncoding;
+            auto encoded = encodeTextures(colourOnly, sideOptions);
+            if (!encoded) return encoded.error();
+            side = std::move(encoded.value());
+            files = &side;
+        }
+        if (auto r = stage(textureFile, files->baseColor.data(), files->baseColor.size()); !r)
             return r.error();
         for (std::size_t i = 0; i < eyeFiles.size(); ++i)
             if (!eyeFiles[i].empty())
-                if (auto r = stage(eyeFiles[i], textures->eyes[i].data(), textures->eyes[i].size());
-                    !r)
+                if (auto r = stage(eyeFiles[i], files->eyes[i].data(), files->eyes[i].size()); !r)
                     return r.error();
     }
-    for (Format f : {Format::Obj, Format::Dae}) {
-        if (!has(options.formats, f)) continue;
-        auto files = encodeInterchange(head, f, options.baseName, textureFile, eyeFiles, options);
+    for (auto& [f, files] : interchangeFiles) {
         if (!files) return files.error();
         // OBJ: head.mtl sorts before head.obj — the material is in place before the model.
         std::sort(files->begin(), files->end(), [](const auto& a, const auto& b) {

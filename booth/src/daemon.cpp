@@ -296,7 +296,8 @@ class Daemon {
     bool camerasWork(std::string& why);
     void recoverCameras(const std::string& why);
     Result<SessionInfo> storeCapture(const capture::CapturePair& pair);
-    void processJob(const std::string& sessionId, std::chrono::seconds timeout);
+    void processJob(const std::string& sessionId, std::chrono::seconds timeout,
+                    const config::Config& cfg);
     void shutdownWorkers();
 
     DaemonOptions options_;
@@ -441,37 +442,38 @@ void Daemon::dispatch(const Event& e) {
 }
 
 void Daemon::execute(const Action& a) {
-    std::visit(
-        Overload{
-            [&](const action::ShowScreen& s) { showScreen(s); },
-            [&](const action::SetLed& l) { setLed(l.led); },
-            [&](const action::StartCountdownTimer&) {
-                loop_.cancelTimer(countdownTimer_);
-                countdownTimer_ = loop_.addTimer(
-                    1s, [this] { dispatch(event::Tick{}); }, true);
-            },
-            [&](const action::StopCountdownTimer&) { loop_.cancelTimer(countdownTimer_); },
-            [&](const action::StartCapture&) {
-                const std::uint64_t minFree = cfg_.storage.retention.minFree.bytes;
-                captureWorker_.post([this, minFree] { captureJob(minFree); });
-            },
-            [&](const action::StartProcessing& p) {
-                const auto timeout =
-                    std::chrono::duration_cast<std::chrono::seconds>(cfg_.batch.sessionTimeout);
-                processWorker_.post([this, id = p.sessionId, timeout] { processJob(id, timeout); });
-            },
-            [&](const action::StartTimer& t) {
-                loop_.cancelTimer(flowTimer_);
-                flowTimer_ = loop_.addTimer(t.after, [this] { dispatch(event::Timeout{}); });
-            },
-            [&](const action::CancelTimer&) { loop_.cancelTimer(flowTimer_); },
-            [&](const action::Status& s) {
-                status_ = s.text;
-                notifier_.status(s.text);
-                logger().info("state: {}", s.text);
-            },
-        },
-        a);
+    std::visit(Overload{
+                   [&](const action::ShowScreen& s) { showScreen(s); },
+                   [&](const action::SetLed& l) { setLed(l.led); },
+                   [&](const action::StartCountdownTimer&) {
+                       loop_.cancelTimer(countdownTimer_);
+                       countdownTimer_ = loop_.addTimer(
+                           1s, [this] { dispatch(event::Tick{}); }, true);
+                   },
+                   [&](const action::StopCountdownTimer&) { loop_.cancelTimer(countdownTimer_); },
+                   [&](const action::StartCapture&) {
+                       const std::uint64_t minFree = cfg_.storage.retention.minFree.bytes;
+                       captureWorker_.post([this, minFree] { captureJob(minFree); });
+                   },
+                   [&](const action::StartProcessing& p) {
+                       const auto timeout = std::chrono::duration_cast<std::chrono::seconds>(
+                           cfg_.batch.sessionTimeout);
+                       processWorker_.post([this, id = p.sessionId, timeout, cfg = cfg_] {
+                           processJob(id, timeout, cfg);
+                       });
+                   },
+                   [&](const action::StartTimer& t) {
+                       loop_.cancelTimer(flowTimer_);
+                       flowTimer_ = loop_.addTimer(t.after, [this] { dispatch(event::Timeout{}); });
+                   },
+                   [&](const action::CancelTimer&) { loop_.cancelTimer(flowTimer_); },
+                   [&](const action::Status& s) {
+                       status_ = s.text;
+                       notifier_.status(s.text);
+                       logger().info("state: {}", s.text);
+                   },
+               },
+               a);
 }
 
 void Daemon::showScreen(const action::ShowScreen& s) {
@@ -732,6 +734,7 @@ void Daemon::reload() {
             h.display = c.display;
             h.display.countdown = {};
             h.display.resultTime = {};
+            h.pipeline = c.pipeline;
             h.booth.controlSocket = c.booth.controlSocket;
             h.storage.stateDir = c.storage.stateDir;
             return config::dump(h);
@@ -742,6 +745,7 @@ void Daemon::reload() {
         cfg_.cameras = keep.cameras;
         cfg_.gpio = keep.gpio;
         cfg_.rig = keep.rig;
+        cfg_.pipeline = keep.pipeline;
         cfg_.display = keep.display;
         cfg_.display.countdown = n.display.countdown;
         cfg_.display.resultTime = n.display.resultTime;
@@ -983,13 +987,22 @@ Result<SessionInfo> Daemon::storeCapture(const capture::CapturePair& pair) {
     }
     std::sort(files.begin(), files.end(),
               [](const RawFile& a, const RawFile& b) { return a.name < b.name; });
+    // "images" (docs/report.md "Session input"): which stored file is which view.
+    nlohmann::json images = nlohmann::json::object();
+    if (meta.contains("views") && meta["views"].is_object())
+        for (const auto& [role, v] : meta["views"].items()) {
+            if (v.contains("image")) images[role] = v["image"];
+            if (v.contains("ambient")) images[role + "_ambient"] = v["ambient"];
+        }
+    meta["images"] = images;
     meta["booth"] = {{"daemon_version", versionString()}, {"config_hash", configHash(cfg_)}};
     return store_.create(files, std::move(meta));
 }
 
 // --- process worker --------------------------------------------------------------------------
 
-void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeout) {
+void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeout,
+                        const config::Config& cfg) {
     auto fail = [this](std::string code, std::string message) {
         logger().warn("processing failed: {}: {}", code, message);
         loop_.post([this, code, message] {
@@ -997,7 +1010,13 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
             dispatch(event::ProcessingFailed{code, message});
         });
     };
-    if (!processor_ && options_.processor) processor_ = options_.processor();
+    if (!processor_ && options_.processor) {
+        try {
+            processor_ = options_.processor(cfg);
+        } catch (const std::exception& e) {
+            return fail("PipelineUnavailable", e.what());
+        }
+    }
     if (!processor_)
         return fail("NoPipeline", "this headboothd has no pipeline; session " + sessionId +
                                       " is stored for headbooth batch");
@@ -1017,7 +1036,12 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
         loop_.post([this, stage, fraction] { dispatch(event::Progress{stage, fraction}); });
     };
     const auto t0 = std::chrono::steady_clock::now();
-    auto r = processor_->process(*session, *staging, token);
+    Result<void> r;
+    try {
+        r = processor_->process(*session, *staging, token);
+    } catch (const std::exception& e) {
+        r = makeError("Internal", std::string("processor threw: ") + e.what());
+    }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (abort_) {

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
         if (std::strcmp(argv[i], "--dump-frames") == 0) options.dumpFramesDir = argv[i + 1];
     }
     options.pipelineVersion = headbooth::booth::test::kTestPipelineVersion;
-    options.processor = [] {
+    options.processor = [](const headbooth::config::Config&) {
         return std::make_unique<headbooth::booth::test::TestSessionProcessor>();
     };
     return headbooth::booth::runDaemon(options);

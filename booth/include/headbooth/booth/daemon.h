@@ -17,6 +17,8 @@
 //                                          (BatchOptions::boothBusyLock = busyLockPath(config))
 
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <string>
 
 #include "headbooth/booth/batch.h"
@@ -26,8 +28,10 @@ namespace headbooth::booth {
 
 struct DaemonOptions {
     std::filesystem::path configPath;  ///< config::load location ("" = /etc/headbooth)
-    /// Processing of a captured session (one instance, made on the process worker).
-    ProcessorFactory processor;
+    /// Makes the processor of captured sessions (once, on the process worker, from the config
+    /// in use then; may throw std::exception with an operator message). Empty: no pipeline in
+    /// this build — captures are stored and the visitor is told staff will process them.
+    std::function<std::unique_ptr<SessionProcessor>(const config::Config&)> processor;
     /// Written into status and the log; the processor's reports carry their own.
     std::string pipelineVersion;
     /// Debug/tests: write the first frame drawn after every screen change as

@@ -136,7 +136,9 @@ void ControlServer::accept() {
 }
 
 void ControlServer::respond(int fd, const nlohmann::json& response) {
-    const std::string line = response.dump() + "\n";
+    // Replace invalid UTF-8 (a client's bytes echoed in an error) instead of throwing.
+    const std::string line =
+        response.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     // Responses are small; a client that does not read gets its reply truncated, not a stall.
     [[maybe_unused]] auto n = ::send(fd, line.data(), line.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
 }

@@ -1,8 +1,13 @@
 #include "headbooth/booth/notify.h"
 
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <systemd/sd-daemon.h>
+#include <unistd.h>
 
+#include <cstddef>
 #include <cstdlib>
+#include <cstring>
 
 namespace headbooth::booth {
 
@@ -13,7 +18,27 @@ ServiceNotifier::ServiceNotifier() {
 }
 
 void ServiceNotifier::send(const std::string& message) {
-    if (enabled_) sd_notify(0, message.c_str());
+    // Not sd_notify(): it sends on a blocking socket, and a notify socket whose reader lags
+    // (queue full) would then stall the event loop — watchdog pings included. A message that
+    // does not fit at once is dropped; the kernel adds our credentials (systemd uses
+    // SO_PASSCRED), which is all NotifyAccess=main needs.
+    if (!enabled_) return;
+    const char* path = std::getenv("NOTIFY_SOCKET");
+    if (!path || !*path) return;
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    const std::size_t len = std::strlen(path);
+    if (len >= sizeof addr.sun_path || (path[0] != '/' && path[0] != '@')) return;
+    std::memcpy(addr.sun_path, path, len);
+    if (path[0] == '@') addr.sun_path[0] = '\0';  // abstract namespace
+    const socklen_t alen =
+        static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + len + (path[0] == '@' ? 0 : 1));
+    const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    if (fd < 0) return;
+    [[maybe_unused]] auto n =
+        ::sendto(fd, message.data(), message.size(), MSG_NOSIGNAL | MSG_DONTWAIT,
+                 reinterpret_cast<const sockaddr*>(&addr), alen);
+    ::close(fd);
 }
 
 void ServiceNotifier::ready() {

@@ -123,7 +123,7 @@ class Booth {
              s.countdown + "\"\nresult_time = \"" + s.resultTime + "\"\n";
         t += "[storage]\nstate_dir = \"" + (dir_ / "state").string() + "\"\n";
         t += "[storage.retention]\nmin_free = \"" + s.minFree + "\"\n";
-        t += "[booth]\ncontrol_socket = \"" + socket().string() + "\"\ncontrol_group = \"\"\n";
+        t += "[booth]\ncontrol_socket = \"" + socket().string() + "\"\n";
         t += s.extra;
         return t;
     }

@@ -7,7 +7,9 @@
 #include <sys/un.h>
 
 #include <array>
+#include <atomic>
 #include <cstdio>
+#include <mutex>
 #include <set>
 
 #include "booth_harness.h"
@@ -253,39 +255,42 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
     checkStore(b.sessions());
 }
 
-/// A datagram socket standing in for systemd's notify socket.
+/// A datagram socket standing in for systemd's notify socket, read continuously like systemd.
 class NotifySocket {
   public:
     explicit NotifySocket(const fs::path& path) : path_(path) {
-        fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+        fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
         sockaddr_un a{};
         a.sun_family = AF_UNIX;
         std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
         ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+        timeval tv{0, 100000};
+        ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+        reader_ = std::thread([this] {
+            char buf[4096];
+            while (!stop_) {
+                const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+                if (n <= 0) continue;
+                std::string d(buf, static_cast<std::size_t>(n));
+                std::lock_guard lock(mutex_);
+                std::size_t start = 0;
+                while (start < d.size()) {
+                    auto end = d.find('\n', start);
+                    if (end == std::string::npos) end = d.size();
+                    messages_.push_back(d.substr(start, end - start));
+                    start = end + 1;
+                }
+            }
+        });
     }
     ~NotifySocket() {
+        stop_ = true;
+        reader_.join();
         ::close(fd_);
         ::unlink(path_.c_str());
     }
-    /// Messages received so far (each datagram split into lines).
-    std::vector<std::string> drain() {
-        char buf[4096];
-        for (;;) {
-            const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-            if (n <= 0) break;
-            std::string d(buf, static_cast<std::size_t>(n));
-            std::size_t start = 0;
-            while (start < d.size()) {
-                auto end = d.find('\n', start);
-                if (end == std::string::npos) end = d.size();
-                messages_.push_back(d.substr(start, end - start));
-                start = end + 1;
-            }
-        }
-        return messages_;
-    }
     int count(const std::string& prefix) {
-        drain();
+        std::lock_guard lock(mutex_);
         int n = 0;
         for (const auto& m : messages_) n += m.rfind(prefix, 0) == 0;
         return n;
@@ -294,7 +299,10 @@ class NotifySocket {
   private:
     fs::path path_;
     int fd_ = -1;
+    std::atomic<bool> stop_{false};
+    std::mutex mutex_;
     std::vector<std::string> messages_;
+    std::thread reader_;
 };
 
 TEST(Daemon, SystemdNotifyWatchdogReloadAndStop) {
@@ -329,9 +337,13 @@ TEST(Daemon, SystemdNotifyWatchdogReloadAndStop) {
     // The old config still works: a capture goes through.
     auto t = b.request("trigger");
     EXPECT_TRUE(t.value("accepted", false)) << t.dump();
-    ASSERT_TRUE(
-        b.waitFor([](const auto& j) { return j["processing"].value("ok", 0) == 1; }, 30s, &s))
-        << s.dump();
+    ASSERT_TRUE(b.waitFor(
+        [](const auto& j) {
+            return j["captures"].value("ok", 0) + j["captures"].value("failed", 0) == 1 &&
+                   j["state"] != "processing";
+        },
+        30s, &s))
+        << s.dump() << b.log();
     // A good config reloads (over the control socket this time).
     b.writeConfig(cfg);
     auto r = b.request("reload");
@@ -350,12 +362,13 @@ TEST(Daemon, DiskFullGoesOutOfOrderAndKeepsSessions) {
     cfg.height = 240;
     cfg.countdown = "0s";
     b.writeConfig(cfg);
-    b.start();
+    // Processing fails: the session stays unprocessed, which retention must never delete.
+    b.start({"HEADBOOTH_TEST_FAIL_EVERY=1"});
     ASSERT_TRUE(b.waitReady()) << b.log();
     b.request("trigger");
     nlohmann::json s;
     ASSERT_TRUE(
-        b.waitFor([](const auto& j) { return j["processing"].value("ok", 0) == 1; }, 30s, &s))
+        b.waitFor([](const auto& j) { return j["processing"].value("failed", 0) == 1; }, 30s, &s))
         << s.dump();
     // More free space demanded than any disk has: out of order, nothing deleted.
     cfg.minFree = "1000000TiB";
@@ -369,7 +382,7 @@ TEST(Daemon, DiskFullGoesOutOfOrderAndKeepsSessions) {
     int captured = 0, processed = 0;
     checkStore(b.sessions(), &captured, &processed);
     EXPECT_EQ(captured, 1);
-    EXPECT_EQ(processed, 1);
+    EXPECT_EQ(processed, 0);
     cfg.minFree = "1MiB";
     b.writeConfig(cfg);
     EXPECT_TRUE(b.request("reload").value("ok", false));

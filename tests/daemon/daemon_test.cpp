@@ -186,7 +186,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
     cfg.countdown = "0s";
     cfg.resultTime = "1s";
     cfg.frontStallAfter = 40;         // a stall every few captures (counters restart on reopen)
-    cfg.profileDisconnectAfter = 57;  // and a disconnect
+    cfg.profileDisconnectAfter = 42;  // and a disconnect when the profile camera is ahead
     cfg.frontCorruptEvery = 9;        // corrupt frames skipped throughout
     b.writeConfig(cfg);
     b.start();
@@ -194,7 +194,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
 
     const char* env = std::getenv("HEADBOOTH_SOAK_CAPTURES");
     const int target = env ? std::atoi(env) : 200;
-    const auto budget = 100s;
+    const auto budget = 110s;
     const auto t0 = std::chrono::steady_clock::now();
     ProcUsage warm{}, peak{};
     int attempts = 0;

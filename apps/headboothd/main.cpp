@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include "headbooth/booth/daemon.h"
+#include "headbooth/booth/pipeline_processor.h"
 #include "headbooth/config/version.h"
 
 int main(int argc, char** argv) {
@@ -19,8 +20,10 @@ int main(int argc, char** argv) {
     CLI11_PARSE(app, argc, argv);
     options.configPath = config;
     options.dumpFramesDir = dump;
-    // The pipeline processor joins here once the process stage is merged; without it every
-    // capture is stored durably and the visitor is told staff will process it (NoPipeline).
-    options.pipelineVersion = "none";
+    // The real pipeline (models loaded once, on the processing worker).
+    options.processor = [](const headbooth::config::Config& c) {
+        return headbooth::booth::pipelineProcessorFactory(c.pipeline)();
+    };
+    options.pipelineVersion = headbooth::pipeline::pipelineVersion();
     return headbooth::booth::runDaemon(options);
 }

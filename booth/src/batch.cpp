@@ -246,7 +246,22 @@ BatchSummary BatchRunner::run() {
                 report(result);
                 continue;
             }
-            if (!processor) processor = factory_();
+            if (!processor) {
+                // A factory that cannot load its models must not take the process down from a
+                // worker thread (std::terminate); the session fails with the reason instead.
+                try {
+                    processor = factory_();
+                } catch (const std::exception& e) {
+                    result.reason = std::string("cannot create the processor: ") + e.what();
+                    result.errorCode = "ProcessorUnavailable";
+                }
+                if (!processor) {
+                    if (result.reason.empty()) result.reason = "processor factory returned none";
+                    result.seconds = secondsSince(t0);
+                    report(result);
+                    continue;
+                }
+            }
             auto staging = store.beginOutput(*fresh);
             if (!staging) {
                 result.reason = staging.error().message;
@@ -302,6 +317,7 @@ BatchSummary BatchRunner::run() {
     for (int i = 0; i < options_.jobs; ++i) workers.emplace_back(worker);
     for (auto& w : workers) w.join();
     summary.interrupted = stop_ && !queue.empty();
+    if (options_.progressBar && done > 0 && done < total) std::fputc('\n', stderr);  // end bar
 
     for (const auto& r : summary.sessions) {
         switch (r.outcome) {

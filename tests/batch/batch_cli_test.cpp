@@ -1,0 +1,153 @@
+// `headbooth batch` through the CLI binary: usage errors, a rerun over up-to-date sessions that
+// skips everything without loading a model, and `--shard 1/3, 2/3, 3/3` covering every session
+// exactly once. Skipped when the binary has no `batch` command (it is built only together with
+// the pipeline-backed session processor, see docs/batch.md).
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "headbooth/booth/batch.h"
+
+using namespace headbooth;
+using namespace headbooth::booth;
+
+namespace {
+
+std::string cliPath() {
+    if (const char* p = std::getenv("HEADBOOTH_CLI")) return p;
+    return std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth";
+}
+
+struct Run {
+    int status = -1;  // exit status, -1 if not exited normally
+    std::string out;
+};
+
+Run run(const std::string& args) {
+    Run r;
+    const std::string cmd = cliPath() + " " + args + " 2>/dev/null";
+    FILE* f = ::popen(cmd.c_str(), "r");
+    if (!f) return r;
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) r.out.append(buf, n);
+    const int st = ::pclose(f);
+    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return r;
+}
+
+std::string readText(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// The newest batch-*.json in `dir`.
+nlohmann::json latestSummary(const fs::path& dir) {
+    fs::path best;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().filename().string().rfind("batch-", 0) == 0 &&
+            e.path().extension() == ".json" && (best.empty() || e.path() > best))
+            best = e.path();
+    if (best.empty()) return {};
+    return nlohmann::json::parse(readText(best));
+}
+
+class batch_cli : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        if (::access(cliPath().c_str(), X_OK) != 0) GTEST_SKIP() << "no CLI at " << cliPath();
+        if (run("batch --help").status != 0)
+            GTEST_SKIP() << "`headbooth batch` is not in this build (needs the pipeline processor)";
+        dir_ = fs::temp_directory_path() / ("headbooth-batch-cli-" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_ / "etc");
+        fs::create_directories(dir_ / "sessions");
+        // An empty config directory: the documented defaults, no dependence on /etc/headbooth.
+        common_ = "--config " + (dir_ / "etc").string() + " batch --root " +
+                  (dir_ / "sessions").string() + " --jobs 2";
+    }
+    void TearDown() override {
+        if (!dir_.empty() && !HasFailure()) fs::remove_all(dir_);
+    }
+
+    /// `n` sessions already processed by this very build and config (report with the current
+    /// pipeline_version and config_hash, learnt from a run that selects nothing).
+    std::vector<SessionInfo> upToDateSessions(int n) {
+        SessionStore store(dir_ / "sessions");
+        std::vector<SessionInfo> out;
+        for (int i = 0; i < n; ++i) {
+            auto s =
+                store.create({{"front.png", {1, 2, 3}}, {"profile.png", {4, 5, 6}}}, {{"n", i}});
+            EXPECT_TRUE(s.ok());
+            out.push_back(*s);
+        }
+        const Run probe = run(common_ + " --session none/000000-000000 --report-dir " +
+                              (dir_ / "probe").string());
+        EXPECT_EQ(probe.status, 0) << probe.out;
+        const auto j = latestSummary(dir_ / "probe");
+        version_ = j.value("pipeline_version", "");
+        hash_ = j.value("config_hash", "");
+        EXPECT_FALSE(version_.empty());
+        EXPECT_FALSE(hash_.empty());
+        for (const auto& s : out) {
+            auto staging = store.beginOutput(s);
+            EXPECT_TRUE(staging.ok());
+            std::ofstream(*staging / "report.json") << nlohmann::json{
+                {"pipeline_version", version_},
+                {"config_hash", hash_},
+                {"error", nullptr}}.dump();
+            EXPECT_TRUE(store.publishOutput(s, *staging).ok());
+        }
+        return out;
+    }
+
+    fs::path dir_;
+    std::string common_;
+    std::string version_, hash_;
+};
+
+TEST_F(batch_cli, UsageErrorsExit2) {
+    EXPECT_EQ(run(common_ + " --shard 4/3").status, 2);
+    EXPECT_EQ(run(common_ + " --shard 0/3").status, 2);
+    EXPECT_EQ(run(common_ + " --since 2026-13-01").status, 2);
+    EXPECT_EQ(run(common_ + " --only-missing --force").status, 2);
+    EXPECT_EQ(run(common_ + " --timeout 5").status, 2) << "a duration needs a unit";
+    EXPECT_EQ(
+        run("--config " + (dir_ / "etc").string() + " batch --root " + (dir_ / "nope").string())
+            .status,
+        2);
+}
+
+TEST_F(batch_cli, RerunOfUpToDateSessionsSkipsEverything) {
+    auto sessions = upToDateSessions(12);
+    const Run r = run(common_ + " --report-dir " + (dir_ / "r").string());
+    EXPECT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("0 processed, 12 skipped"), std::string::npos) << r.out;
+    const auto j = latestSummary(dir_ / "r");
+    EXPECT_EQ(j["counts"]["skipped"], 12);
+    EXPECT_EQ(j["counts"]["processed"], 0);
+    EXPECT_TRUE(fs::exists(dir_ / "r" / "index.html"));
+}
+
+TEST_F(batch_cli, ShardsThroughTheCliCoverEverySessionOnce) {
+    auto sessions = upToDateSessions(12);
+    std::multiset<std::string> seen;
+    for (int k = 1; k <= 3; ++k) {
+        const fs::path rep = dir_ / ("shard-" + std::to_string(k));
+        const Run r =
+            run(common_ + " --shard " + std::to_string(k) + "/3 --report-dir " + rep.string());
+        EXPECT_EQ(r.status, 0) << r.out;
+        const auto j = latestSummary(rep);
+        EXPECT_EQ(j["shard"], std::to_string(k) + "/3");
+        for (const auto& s : j["sessions"]) seen.insert(s["id"].get<std::string>());
+    }
+    EXPECT_EQ(seen.size(), 12u);
+    for (const auto& s : sessions) EXPECT_EQ(seen.count(s.id), 1u) << s.id;
+}
+
+}  // namespace

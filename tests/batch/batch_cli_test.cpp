@@ -24,13 +24,13 @@ std::string cliPath() {
     return std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth";
 }
 
-struct Run {
+struct CliRun {
     int status = -1;  // exit status, -1 if not exited normally
     std::string out;
 };
 
-Run run(const std::string& args) {
-    Run r;
+CliRun run(const std::string& args) {
+    CliRun r;
     const std::string cmd = cliPath() + " " + args + " 2>/dev/null";
     FILE* f = ::popen(cmd.c_str(), "r");
     if (!f) return r;
@@ -86,8 +86,8 @@ class batch_cli : public ::testing::Test {
             EXPECT_TRUE(s.ok());
             out.push_back(*s);
         }
-        const Run probe = run(common_ + " --session none/000000-000000 --report-dir " +
-                              (dir_ / "probe").string());
+        const CliRun probe = run(common_ + " --session none/000000-000000 --report-dir " +
+                                 (dir_ / "probe").string());
         EXPECT_EQ(probe.status, 0) << probe.out;
         const auto j = latestSummary(dir_ / "probe");
         version_ = j.value("pipeline_version", "");
@@ -125,7 +125,7 @@ TEST_F(batch_cli, UsageErrorsExit2) {
 
 TEST_F(batch_cli, RerunOfUpToDateSessionsSkipsEverything) {
     auto sessions = upToDateSessions(12);
-    const Run r = run(common_ + " --report-dir " + (dir_ / "r").string());
+    const CliRun r = run(common_ + " --report-dir " + (dir_ / "r").string());
     EXPECT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find("0 processed, 12 skipped"), std::string::npos) << r.out;
     const auto j = latestSummary(dir_ / "r");
@@ -139,7 +139,7 @@ TEST_F(batch_cli, ShardsThroughTheCliCoverEverySessionOnce) {
     std::multiset<std::string> seen;
     for (int k = 1; k <= 3; ++k) {
         const fs::path rep = dir_ / ("shard-" + std::to_string(k));
-        const Run r =
+        const CliRun r =
             run(common_ + " --shard " + std::to_string(k) + "/3 --report-dir " + rep.string());
         EXPECT_EQ(r.status, 0) << r.out;
         const auto j = latestSummary(rep);

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <regex>
 #include <set>
@@ -107,7 +108,8 @@ class batch_gallery : public ::testing::Test {
         fs::create_directories(dir_);
     }
     void TearDown() override {
-        if (!HasFailure()) fs::remove_all(dir_);
+        // Kept on failure, or on request to look at the gallery: HEADBOOTH_KEEP_TEST_DIR=1.
+        if (!HasFailure() && !std::getenv("HEADBOOTH_KEEP_TEST_DIR")) fs::remove_all(dir_);
     }
     fs::path dir_;
 };

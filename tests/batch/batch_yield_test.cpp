@@ -1,6 +1,7 @@
 // Yielding to the booth (issue 12 point 6): while the daemon holds its busy lock (LOCK_EX), a
 // batch runner takes no new session; once released it goes on. A stop request while waiting
-// ends the run with the sessions left for the next one.
+// ends the run with the sessions left for the next one. Also: a processor factory that cannot
+// load its models fails the sessions with its reason instead of terminating the process.
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -96,6 +97,23 @@ TEST_F(batch_yield, StopWhileWaitingLeavesTheRestForTheNextRun) {
     auto next =
         BatchRunner(options(), [&] { return std::make_unique<CountingProcessor>(calls); }).run();
     EXPECT_EQ(next.processed, 4);
+}
+
+TEST_F(batch_yield, FactoryThatThrowsFailsSessionsWithItsReason) {
+    BatchOptions o = options();
+    o.boothBusyLock.clear();
+    BatchSummary summary = BatchRunner(o, []() -> std::unique_ptr<SessionProcessor> {
+                               throw std::runtime_error("ModelMissing: no shape predictor");
+                           }).run();
+    EXPECT_EQ(summary.failed, 4);
+    EXPECT_TRUE(summary.anyFailed());
+    for (const auto& r : summary.sessions) {
+        EXPECT_EQ(r.errorCode, "ProcessorUnavailable");
+        EXPECT_NE(r.reason.find("no shape predictor"), std::string::npos) << r.reason;
+    }
+    // Nothing was recorded in the sessions: they are still due for the next run.
+    for (const auto& s : SessionStore(dir_ / "sessions").scan())
+        EXPECT_EQ(s.state, SessionState::Captured);
 }
 
 }  // namespace

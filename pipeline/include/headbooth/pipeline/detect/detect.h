@@ -97,8 +97,10 @@ struct DetectParams {
     /// below this.
     double minEyeAspect = 0.12;
     /// …or when the interquartile grey range inside the eye outlines, relative to its median,
-    /// is below this (no dark iris against bright sclera: the lids are shut).
-    double minEyeContrast = 0.5;
+    /// is below this (no dark iris against bright sclera: the lids are shut). Measured on the
+    /// synthetic fixtures: open eyes ≈ 2.9, painted-shut lids 0.25–0.83 depending on the
+    /// template's eye shape; the threshold sits between the two groups.
+    double minEyeContrast = 1.4;
     /// A face box within this many pixels of the border counts as cut ("FaceCut").
     int borderMarginPx = 2;
     /// Images whose grey standard deviation is below this are "UniformImage".

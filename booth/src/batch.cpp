@@ -269,7 +269,9 @@ BatchSummary BatchRunner::run() {
                 report(result);
                 continue;
             }
-            CancelToken cancel{Clock::now() + options_.sessionTimeout, &abort_};
+            CancelToken cancel;
+            cancel.deadline = Clock::now() + options_.sessionTimeout;
+            cancel.abort = &abort_;
             Result<void> outcome = makeError("Internal", "processor did not run");
             try {
                 outcome = processor->process(*fresh, *staging, cancel);

@@ -181,6 +181,8 @@ Result<SessionInfo> SessionStore::create(const std::vector<RawFile>& files, nloh
     const std::string id = date + "/" + name;
     capture["session_id"] = id;
     capture["created"] = formatTime(when, "%Y-%m-%dT%H:%M:%S%z");
+    capture["created_unix"] =
+        std::chrono::duration_cast<std::chrono::seconds>(when.time_since_epoch()).count();
     capture["files"] = fileList;
     if (auto r = writeFileDurably(staging / "capture.json", capture.dump(2) + "\n"); !r)
         return fail(r.error());
@@ -203,6 +205,12 @@ SessionInfo SessionStore::inspect(const fs::path& dir, const std::string& id) co
             mtime - fs::file_time_type::clock::now() + std::chrono::system_clock::now());
     std::string problem;
     s.capture = readJson(dir / "capture.json", problem);
+    // The capture time, when recorded, is the session's age (the directory's mtime changes
+    // whenever outputs are published).
+    if (s.capture.is_object() && s.capture.contains("created_unix") &&
+        s.capture["created_unix"].is_number_integer())
+        s.created = std::chrono::system_clock::time_point(
+            std::chrono::seconds(s.capture["created_unix"].get<std::int64_t>()));
     if (s.capture.is_null()) {
         s.state = SessionState::Incomplete;
         s.problem = problem;

@@ -87,6 +87,14 @@ TEST_F(ControlSocketTest, SurvivesGarbageHugeLinesAndHalfClosedClients) {
         if (i % 3 == 0) ::shutdown(fd, SHUT_WR);
         ::close(fd);
     }
+    // Let the server take in and drop the garbage clients (it serves at most kMaxClients at
+    // once) before the next check.
+    for (int i = 0; i < 200; ++i) {
+        auto r = controlRequest(path_, "status", 500ms);
+        if (r.ok() && r->value("state", "") == "idle") break;
+        std::this_thread::sleep_for(20ms);
+    }
+    std::this_thread::sleep_for(100ms);
     // A 1 MiB line is refused with TooLong and the connection still works afterwards.
     const int fd = connectRaw();
     std::string huge(1 << 20, 'x');

@@ -34,10 +34,12 @@ test: build
 test-fast: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# AddressSanitizer + UndefinedBehaviorSanitizer build running the unit tests.
+# AddressSanitizer + UndefinedBehaviorSanitizer build running the unit tests. -O1 (asserts kept):
+# at -O0 the generated head template alone takes minutes per test process under ASan.
 asan: deps
 	@[ -f build-asan/CMakeCache.txt ] || cmake -S . -B build-asan -G Ninja \
-	    -DCMAKE_BUILD_TYPE=Debug -DHEADBOOTH_SANITIZE=ON -DHEADBOOTH_BUILD_BENCH=OFF
+	    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+	    -DHEADBOOTH_SANITIZE=ON -DHEADBOOTH_BUILD_BENCH=OFF
 	cmake --build build-asan -j $(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	    ctest --output-on-failure -j $(JOBS) -L unit

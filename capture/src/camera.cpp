@@ -10,6 +10,19 @@
 
 namespace headbooth::capture {
 
+void Controls::mergeFrom(const Controls& o) {
+    auto take = [](auto& dst, const auto& src) {
+        if (src) dst = src;
+    };
+    take(autoExposure, o.autoExposure);
+    take(exposureUs, o.exposureUs);
+    take(analogueGain, o.analogueGain);
+    take(autoWhiteBalance, o.autoWhiteBalance);
+    take(colourTemperatureK, o.colourTemperatureK);
+    take(redGain, o.redGain);
+    take(blueGain, o.blueGain);
+}
+
 Errc errcFromErrno(int err) {
     switch (err) {
         case ENOENT:

@@ -182,16 +182,7 @@ void FixtureCamera::close() {
 
 Result<void> FixtureCamera::setControls(const Controls& c) {
     // Recorded frames have fixed exposure; keep what was asked so metadata shows it.
-    auto merge = [](auto& dst, const auto& src) {
-        if (src) dst = src;
-    };
-    merge(controls_.autoExposure, c.autoExposure);
-    merge(controls_.exposureUs, c.exposureUs);
-    merge(controls_.analogueGain, c.analogueGain);
-    merge(controls_.autoWhiteBalance, c.autoWhiteBalance);
-    merge(controls_.colourTemperatureK, c.colourTemperatureK);
-    merge(controls_.redGain, c.redGain);
-    merge(controls_.blueGain, c.blueGain);
+    controls_.mergeFrom(c);
     return {};
 }
 

@@ -623,16 +623,7 @@ Result<void> V4l2Camera::applyControls(const Controls& c) {
 }
 
 Result<void> V4l2Camera::setControls(const Controls& c) {
-    auto merge = [](auto& dst, const auto& src) {
-        if (src) dst = src;
-    };
-    merge(controls_.autoExposure, c.autoExposure);
-    merge(controls_.exposureUs, c.exposureUs);
-    merge(controls_.analogueGain, c.analogueGain);
-    merge(controls_.autoWhiteBalance, c.autoWhiteBalance);
-    merge(controls_.colourTemperatureK, c.colourTemperatureK);
-    merge(controls_.redGain, c.redGain);
-    merge(controls_.blueGain, c.blueGain);
+    controls_.mergeFrom(c);
     // Re-locking after auto: drop a stale manual exposure so the device keeps its own value.
     if (c.autoExposure && *c.autoExposure) controls_.exposureUs.reset();
     auto r = applyControls(c);

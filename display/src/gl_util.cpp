@@ -5,30 +5,30 @@
 
 namespace headbooth::display::detail {
 
-GlBuffer genBuffer() {
+namespace {
+// glGen* all share one signature; each handle type owns what its generator made.
+template <typename Handle>
+Handle genOne(void (*gen)(GLsizei, GLuint*)) {
     GLuint n = 0;
-    glGenBuffers(1, &n);
-    return GlBuffer(n);
+    gen(1, &n);
+    return Handle(n);
+}
+}  // namespace
+
+GlBuffer genBuffer() {
+    return genOne<GlBuffer>(glGenBuffers);
 }
 GlTexture genTexture() {
-    GLuint n = 0;
-    glGenTextures(1, &n);
-    return GlTexture(n);
+    return genOne<GlTexture>(glGenTextures);
 }
 GlFramebuffer genFramebuffer() {
-    GLuint n = 0;
-    glGenFramebuffers(1, &n);
-    return GlFramebuffer(n);
+    return genOne<GlFramebuffer>(glGenFramebuffers);
 }
 GlRenderbuffer genRenderbuffer() {
-    GLuint n = 0;
-    glGenRenderbuffers(1, &n);
-    return GlRenderbuffer(n);
+    return genOne<GlRenderbuffer>(glGenRenderbuffers);
 }
 GlVertexArray genVertexArray() {
-    GLuint n = 0;
-    glGenVertexArrays(1, &n);
-    return GlVertexArray(n);
+    return genOne<GlVertexArray>(glGenVertexArrays);
 }
 
 namespace {

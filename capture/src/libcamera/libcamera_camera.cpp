@@ -246,15 +246,9 @@ class LibcameraCamera final : public Camera {
     }
 
     Result<void> setControls(const Controls& c) override {
-        auto merge = [](auto& dst, const auto& src) {
-            if (src) dst = src;
-        };
-        merge(controls_.autoExposure, c.autoExposure);
-        merge(controls_.exposureUs, c.exposureUs);
-        merge(controls_.analogueGain, c.analogueGain);
-        merge(controls_.autoWhiteBalance, c.autoWhiteBalance);
-        merge(controls_.redGain, c.redGain);
-        merge(controls_.blueGain, c.blueGain);
+        Controls supported = c;
+        supported.colourTemperatureK.reset();  // rejected below: not remembered as applied
+        controls_.mergeFrom(supported);
         std::lock_guard lock(mutex_);
         if (c.autoExposure) {
             pending_.set(lc::controls::AeEnable, *c.autoExposure);

@@ -86,6 +86,10 @@ struct Controls {
     std::optional<int> colourTemperatureK;  ///< V4L2 white_balance_temperature
     std::optional<double> redGain;          ///< libcamera ColourGains[0]; V4L2 red_balance
     std::optional<double> blueGain;         ///< libcamera ColourGains[1]; V4L2 blue_balance
+
+    /// Takes every control that `other` sets; the rest keep their values (backends remember
+    /// what was asked so frame metadata reports it).
+    void mergeFrom(const Controls& other);
 };
 
 /// How grab() picks among frames that are already waiting.

@@ -230,6 +230,12 @@ struct Target {
     GlTexture tex[2];
 };
 
+/// A horizontal band of the frame, in GL window rows (origin at the bottom).
+struct Band {
+    int y = 0;
+    int height = 0;  ///< 0: the whole frame
+};
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -265,6 +271,8 @@ struct Renderer::Impl {
     // tsd targets: irradiance, blur numerator/denominator, blurred.
     Target irr, blurA, blurred;
     int tsdSize = 0;
+    bool tsdValid = false;        ///< `blurred` holds the atlas for `tsdRotation`
+    Eigen::Matrix3f tsdRotation;  ///< head-to-camera rotation the atlas was lit with
 
     GlTexture preview;
     int previewW = 0, previewH = 0;
@@ -276,8 +284,10 @@ struct Renderer::Impl {
     void drawModel(const Program& p, const Eigen::Matrix4f& model, const Eigen::Matrix4f& proj,
                    bool eyesToo);
     View headView(int w, int h, double angle) const;
-    /// tsd passes (if needed), then binds + clears the frame target and draws the head.
-    Result<void> drawHead(int w, int h, double angle);
+    /// tsd passes (if needed), then binds + clears the w×h frame target and draws the head into
+    /// `band` (GL viewport, origin bottom left; the whole frame when empty).
+    Result<void> drawHead(int w, int h, double angle, const Band& band = {});
+    /// UV-space irradiance + blur, skipped while the cached atlas is close enough (reuseDegrees).
     void tsdPasses(const Eigen::Matrix4f& model);
     void beginFrame(int w, int h);
     Result<void> endFrame(const RenderTarget& t);
@@ -415,6 +425,7 @@ void Renderer::Impl::ensureFrameTarget(int w, int h) {
 Result<void> Renderer::Impl::ensureTsdTargets() {
     const int s = std::clamp(options.tsd.atlasSize, 64, 4096);
     if (tsdSize == s) return {};
+    tsdValid = false;
     auto make = [&](Target& t, int count) -> Result<void> {
         t.fbo = genFramebuffer();
         glBindFramebuffer(GL_FRAMEBUFFER, t.fbo.get());
@@ -487,6 +498,15 @@ void Renderer::Impl::drawModel(const Program& p, const Eigen::Matrix4f& model,
 }
 
 void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
+    const Eigen::Matrix3f R = model.topLeftCorner<3, 3>();
+    if (tsdValid && options.tsd.reuseDegrees > 0) {
+        // Angle of the relative rotation: cos θ = (trace(Rᵀ R') − 1) / 2.
+        const float c =
+            std::clamp(0.5f * ((tsdRotation.transpose() * R).trace() - 1.0f), -1.0f, 1.0f);
+        if (std::acos(c) * 180.0f / float(kPi) < options.tsd.reuseDegrees) return;
+    }
+    tsdRotation = R;
+    tsdValid = true;
     const int s = tsdSize;
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
@@ -608,8 +628,9 @@ View Renderer::Impl::headView(int w, int h, double angleDeg) const {
     return View::pinhole("turntable", w, h, View::frontRotation() * rx * ry, focal, centre, dist);
 }
 
-Result<void> Renderer::Impl::drawHead(int w, int h, double angle) {
-    const View v = headView(w, h, angle);
+Result<void> Renderer::Impl::drawHead(int w, int h, double angle, const Band& band) {
+    const Band b = band.height > 0 ? band : Band{0, h};
+    const View v = headView(w, b.height, angle);
     const Eigen::Matrix4f model = rigid(v);
     const double dist = (v.t + v.R * bounds.centre().cast<double>()).z();
     const double r = 0.5 * bounds.size().norm();
@@ -621,6 +642,7 @@ Result<void> Renderer::Impl::drawHead(int w, int h, double angle) {
         tsdPasses(model);
     }
     beginFrame(w, h);
+    glViewport(0, b.y, w, b.height);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glEnable(GL_CULL_FACE);
@@ -633,6 +655,7 @@ Result<void> Renderer::Impl::drawHead(int w, int h, double angle) {
     drawModel(p, model, proj, true);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
+    glViewport(0, 0, w, h);
     return {};
 }
 
@@ -762,12 +785,14 @@ Result<void> Renderer::setModel(const HeadModel& model) {
         m.radiusXZ = std::max(m.radiusXZ, double(std::hypot(p.x() - c.x(), p.z() - c.z())));
     m.mmPerUnit = mmPerUv(model.mesh);
     m.hasModel = true;
+    m.tsdValid = false;
     if (auto e = glErrors(); !e.empty()) return makeError("GlError", "uploading the model: " + e);
     return {};
 }
 
 void Renderer::clearModel() {
     impl_->hasModel = false;
+    impl_->tsdValid = false;
     impl_->head = GpuMesh();
     impl_->eyes.clear();
     impl_->eyeTextures.clear();
@@ -839,7 +864,12 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
     auto px = [&](float size) { return std::max(8, int(std::lround(size * s))); };
 
     if (screen.kind == ScreenKind::Result && m.hasModel) {
-        if (auto r = m.drawHead(w, h, angleAt(seconds)); !r) return r;
+        // The head turns in the band between the title and the session id (GL rows from the
+        // bottom), so neither text ever sits on the face.
+        const int top = int(105 * s), bottom = int(130 * s);
+        if (auto r = m.drawHead(w, h, angleAt(seconds), {bottom, std::max(1, h - top - bottom)});
+            !r)
+            return r;
     } else {
         m.beginFrame(w, h);
     }

@@ -311,6 +311,34 @@ TEST_F(Render, TsdSoftensNormalMapDetailRedMost) {
     EXPECT_LT(redRatio, blueRatio) << redRatio << " vs " << blueRatio;
 }
 
+// tsd keeps its UV-space irradiance while the head turns less than reuseDegrees (1.5° default):
+// a 1° step reuses the atlas (close to, but not exactly, a fresh one), a 30° step recomputes it
+// (the same pixels whatever was rendered before).
+TEST_F(Render, TsdReusesItsAtlasOnlyForSmallTurns) {
+    ASSERT_TRUE(gl_->renderer
+                    ->setModel(test::sphereModel(test::skinTexture(256), test::bumpyNormalMap(256)))
+                    .ok());
+    render(*gl_, Shading::Tsd, 0);
+    const Image8 reused = render(*gl_, Shading::Tsd, 1);  // lit as at 0°
+    render(*gl_, Shading::Tsd, 30);
+    const Image8 fresh = render(*gl_, Shading::Tsd, 1);  // 29° away: recomputed at 1°
+    double sum = 0;
+    int maxDiff = 0;
+    for (std::size_t i = 0; i < fresh.data.size(); ++i) {
+        const int d = std::abs(int(fresh.data[i]) - int(reused.data[i]));
+        sum += d;
+        maxDiff = std::max(maxDiff, d);
+    }
+    EXPECT_GT(maxDiff, 0) << "a 1° turn should have reused the 0° atlas";
+    EXPECT_LT(sum / double(fresh.data.size()), 0.5) << "1° of lighting lag must be invisible";
+
+    render(*gl_, Shading::Tsd, 0);
+    const Image8 a = render(*gl_, Shading::Tsd, 30);
+    render(*gl_, Shading::Tsd, 60);
+    const Image8 b = render(*gl_, Shading::Tsd, 30);
+    EXPECT_EQ(a.data, b.data) << "large turns must recompute the atlas";
+}
+
 // Successive turntable frames rotate: the red quadrant (u < 0.5, the subject's right) moves
 // right (towards +X on screen) as the face turns towards +X, and shrinks as it turns away.
 TEST_F(Render, SuccessiveFramesRotate) {

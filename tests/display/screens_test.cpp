@@ -147,6 +147,13 @@ TEST_F(Screens, ResultShowsTheTurningHeadAndTheId) {
     EXPECT_GT(c[0], 120);
     EXPECT_GT(c[0], c[2]);
     EXPECT_GT(brightPixels(img, kH - kH / 6 - 10, kH - kH / 12), 200u);
+    // The head turns below the title: no skin-coloured pixel in the title band (the title is
+    // white, the background dark grey; layouts scale with height from 1280×720, band 105 px).
+    const int titleBand = kH * 105 / 720;
+    std::size_t skinInTitle = 0;
+    for (int y = 0; y < titleBand; ++y)
+        for (int x = 0; x < kW; ++x) skinInTitle += img.at(x, y, 0) > img.at(x, y, 2) + 40;
+    EXPECT_EQ(skinInTitle, 0u) << "the turning head overlaps the title";
     s.sessionId.clear();
     const Image8 noId = draw(s, 0);
     EXPECT_LT(brightPixels(noId, kH - kH / 6 - 10, kH - kH / 12),

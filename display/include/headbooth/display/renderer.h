@@ -61,6 +61,11 @@ struct TsdOptions {
     /// version of GPU Gems 3's sum of Gaussians; red scatters most.
     Eigen::Vector3f scatter{0.85f, 0.55f, 0.4f};
     int taps = 6;  ///< taps each side of the centre per blur pass
+    /// The blurred irradiance atlas is reused while the head has turned less than this since it
+    /// was computed (0: recompute every frame). The lights are fixed to the camera, so the atlas
+    /// only depends on the head's rotation; at the default turntable speed and 30 fps the head
+    /// turns 1° per frame and the UV-space passes run every second frame, a lighting lag of 1°.
+    float reuseDegrees = 1.5f;
 };
 
 struct RendererOptions {

@@ -3,3 +3,10 @@
 # `headbooth batch` through the CLI binary (skipped when the binary has no batch command).
 headbooth_add_gtest(NAME test_batch SOURCES batch_gallery_test.cpp batch_yield_test.cpp batch_cli_test.cpp
     LIBS headbooth::booth LABELS integration batch TIMEOUT 180)
+add_dependencies(test_batch headbooth)
+
+# The CLI with the real pipeline on sessions made from `headbooth fixtures synth` (acceptance 1-4):
+# three tests of about 1 min each on a loaded 2-core machine (texture size 256, see the source).
+headbooth_add_gtest(NAME test_batch_pipeline SOURCES batch_pipeline_test.cpp
+    LIBS headbooth::booth LABELS integration batch e2e TIMEOUT 240)
+add_dependencies(test_batch_pipeline headbooth)

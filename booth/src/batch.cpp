@@ -69,6 +69,29 @@ void yieldToBooth(const fs::path& lockPath, const std::atomic<bool>& stop) {
     ::close(fd);
 }
 
+std::string formatNumber(const nlohmann::json& v) {
+    if (v.is_number_integer() || v.is_number_unsigned()) return v.dump();
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4g", v.get<double>());
+    return buf;
+}
+
+// A metric as the gallery shows it: numbers to 4 significant digits, strings and booleans as
+// they are, a flat object of those as "front 0.994, profile 0.986". Nested structures (per-step
+// fit logs and the like) are left to the summary JSON: "" = not shown.
+std::string metricText(const nlohmann::json& v) {
+    if (v.is_number()) return formatNumber(v);
+    if (v.is_string()) return v.get<std::string>();
+    if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+    if (!v.is_object() || v.empty()) return "";
+    std::string out;
+    for (const auto& [k, x] : v.items()) {
+        if (!x.is_number() && !x.is_string() && !x.is_boolean()) return "";
+        out += (out.empty() ? "" : ", ") + k + " " + metricText(x);
+    }
+    return out;
+}
+
 fs::path findPreview(const fs::path& output) {
     for (const char* name : {"contact_sheet.png", "preview.png", "texture.png"}) {
         std::error_code ec;
@@ -403,7 +426,8 @@ Result<void> writeGallery(const fs::path& path, const BatchSummary& summary) {
          ".grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(260px,1fr));gap:12px}"
          ".card{background:#fff;border:1px solid #ddd;border-radius:6px;padding:8px}"
          ".failed,.broken{border-color:#c33;background:#fff4f4}.card img{width:100%}"
-         ".id{font-family:monospace;font-size:90%}table{font-size:85%}"
+         ".id{font-family:monospace;font-size:90%}table{font-size:85%;width:100%}"
+         "td{vertical-align:top;overflow-wrap:anywhere}.card div{overflow-wrap:anywhere}"
          "</style></head><body>\n";
     h << "<h1>headbooth batch report</h1>\n<p>" << summary.processed << " processed, "
       << summary.failed << " failed, " << summary.broken << " broken captures, " << summary.skipped
@@ -424,9 +448,12 @@ Result<void> writeGallery(const fs::path& path, const BatchSummary& summary) {
         }
         if (r->metrics.is_object() && !r->metrics.empty()) {
             h << "<table>";
-            for (const auto& [k, v] : r->metrics.items())
-                h << "<tr><td>" << htmlEscape(k) << "</td><td>" << htmlEscape(v.dump())
-                  << "</td></tr>";
+            for (const auto& [k, v] : r->metrics.items()) {
+                const std::string text = metricText(v);
+                if (!text.empty())
+                    h << "<tr><td>" << htmlEscape(k) << "</td><td>" << htmlEscape(text)
+                      << "</td></tr>";
+            }
             h << "</table>";
         }
         h << "</div>\n";

@@ -311,8 +311,10 @@ std::string completeOutputProblem(const fs::path& output, const std::string& con
 // Acceptance 1 and 2: 12 sessions, two with a corrupt raw front image, one whose profile image
 // is gone; `headbooth batch --jobs 2` with the real pipeline; then a rerun and `--force`.
 TEST_F(batch_pipeline, TwelveFixtureSessionsThreeErrorsGalleryInChromiumRerunAndForce) {
+    const auto t0 = Clock::now();
     auto sessions = storeSessions(12, {1, 2});
     ASSERT_EQ(sessions.size(), 12u);
+    std::printf("12 sessions stored: %.1f s\n", secondsSince(t0));
     // (3) bit rot: same size, garbage instead of the PNG; (8) a PNG whose header survives but
     // whose image data is overwritten from the middle on (the decoder must notice).
     {
@@ -431,6 +433,7 @@ TEST_F(batch_pipeline, TwelveFixtureSessionsThreeErrorsGalleryInChromiumRerunAnd
             res.seconds = secondsSince(t0);
             return res;
         }();
+        std::printf("chromium: %.1f s\n", c.seconds);
         ASSERT_EQ(c.status, 0) << "chromium failed: " << c.err;
         ASSERT_NE(c.out.find("data-checked=\"yes\""), std::string::npos) << c.out.substr(0, 2000);
         const std::regex tag(R"(<img[^>]*>)");

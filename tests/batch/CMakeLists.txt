@@ -5,8 +5,8 @@ headbooth_add_gtest(NAME test_batch SOURCES batch_gallery_test.cpp batch_yield_t
     LIBS headbooth::booth LABELS integration batch TIMEOUT 180)
 add_dependencies(test_batch headbooth)
 
-# The CLI with the real pipeline on sessions made from `headbooth fixtures synth` (acceptance 1-4):
-# three tests of about 40 s, 90 s and 20 s on a loaded 2-core machine (texture size 256, see the
+# The CLI with the real pipeline on sessions made from `headbooth fixtures synth` (acceptance 1-4 and SIGTERM):
+# four tests of about 40 s, 90 s, 8 s and 20 s on a loaded 2-core machine (texture size 256, see the
 # source); the first run on a clean tree also renders two fixtures into build/tests/batch/fixtures.
 headbooth_add_gtest(NAME test_batch_pipeline SOURCES batch_pipeline_test.cpp
     LIBS headbooth::booth LABELS integration batch e2e TIMEOUT 240)

@@ -602,6 +602,45 @@ TEST_F(batch_pipeline, SigkillAtRandomMomentsNeverMixesOutputsAndTheNextRunFinis
     }
 }
 
+// Acceptance 3, the gentle stop: SIGTERM once the first session is published. The runner takes
+// no new session, finishes (and publishes) the one in hand, writes its summary marked
+// interrupted with what is left, and exits 0; the sessions not started are untouched.
+TEST_F(batch_pipeline, SigtermFinishesTheSessionInHandAndLeavesTheRest) {
+    auto sessions = storeSessions(4, {1, 2});
+    const auto hash = versionAndHash("etc").second;
+    const Child c = spawnCli(batchArgs("etc", "term", {"--jobs", "1"}), dir_ / "logs" / "term");
+    ASSERT_GT(c.pid, 0);
+    const auto t0 = Clock::now();
+    auto anyPublished = [&] {
+        for (const auto& s : sessions)
+            if (fs::exists(s.path / "output" / "report.json")) return true;
+        return false;
+    };
+    while (!anyPublished() && secondsSince(t0) < 120)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_TRUE(anyPublished()) << "no session was published within 120 s";
+    ::kill(c.pid, SIGTERM);
+    EXPECT_EQ(waitChild(c), 0) << readText(c.err);
+    const auto j = summary("term");
+    ASSERT_TRUE(j.is_object()) << "no summary after SIGTERM";
+    EXPECT_EQ(j["interrupted"], true);
+    const auto processed = idsWithOutcome(j, "processed");
+    std::printf("SIGTERM after the first publish: %zu processed, %d left\n", processed.size(),
+                j["left"].get<int>());
+    EXPECT_GE(processed.size(), 1u);
+    EXPECT_LE(processed.size(), 2u) << "at most the published one and the one in hand";
+    EXPECT_EQ(int(processed.size()) + j["left"].get<int>(), int(sessions.size()));
+    for (const auto& s : sessions) {
+        if (processed.count(s.id))
+            EXPECT_EQ(completeOutputProblem(s.path / "output", hash, 256), "") << s.id;
+        else
+            EXPECT_FALSE(fs::exists(s.path / "output")) << s.id;
+        for (const auto& e : fs::directory_iterator(s.path))
+            EXPECT_NE(e.path().filename().string().rfind(".output", 0), 0u)
+                << "left behind: " << e.path();
+    }
+}
+
 // Acceptance 4: two `headbooth batch` processes started together on one root never process the
 // same session; between them they process each exactly once.
 TEST_F(batch_pipeline, TwoConcurrentCliRunnersNeverProcessTheSameSession) {

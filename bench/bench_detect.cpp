@@ -45,6 +45,14 @@ const Pair& pair() {
                 return out;
             }
         }
+        // A generated fixture is removed when the benchmark exits.
+        static const struct Cleanup {
+            fs::path dir;
+            ~Cleanup() {
+                std::error_code ec;
+                if (!dir.empty()) fs::remove_all(dir, ec);
+            }
+        } cleanup{std::getenv("HEADBOOTH_DETECT_FIXTURE") ? fs::path() : dir};
         nlohmann::json meta;
         std::ifstream(dir / "fixture.json") >> meta;
         auto f = core::readImage((dir / meta["images"]["front"].get<std::string>()).string());
@@ -122,7 +130,14 @@ void BM_SegmentAndAnalyseProfile(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_DetectPair)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+// detect() runs the profile on a second thread: "CPU" is the process CPU time (both threads),
+// "Time" the wall-clock time.
+BENCHMARK(BM_DetectPair)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 BENCHMARK(BM_DetectFrontLandmarks)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectClassicFront)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SegmentAndAnalyseProfile)->Unit(benchmark::kMillisecond);

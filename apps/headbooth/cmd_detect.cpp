@@ -5,7 +5,9 @@
 #include <iostream>
 
 #include "command.h"
+#include "headbooth/config/config.h"
 #include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/detect/background_plate.h"
 #include "headbooth/pipeline/detect/detect.h"
 
 namespace headbooth::cli {
@@ -17,8 +19,9 @@ namespace core = headbooth::pipeline::core;
 
 struct DetectOptions {
     std::string front, profile, frontPlate, profilePlate, out;
-    std::string side = "left";
-    std::string detector = "auto";
+    std::string side;      // empty: pipeline.profile_side
+    std::string detector;  // empty: pipeline.detect.detector
+    bool noPlates = false;
 };
 
 // Input files and bad photos are the operator's to fix (exit 2); anything else failed (1).
@@ -32,30 +35,60 @@ int exitFor(const Error& e) {
     return kExitFailed;
 }
 
-int run(const DetectOptions& o) {
+int run(const DetectOptions& o, const std::string& configPath) {
     auto fail = [](const Error& e) {
         std::cerr << "headbooth detect: " << e.code << ": " << e.message << "\n";
         return exitFor(e);
     };
+    // [pipeline] of the config: detector, model files, profile side, stored background plates.
+    config::Loaded loaded;
+    try {
+        loaded = config::load(configPath);
+    } catch (const config::ConfigError& e) {
+        std::cerr << "headbooth detect: BadConfig: " << e.what() << "\n";
+        return kExitUsage;
+    }
+    const config::PipelineConfig& pc = loaded.config.pipeline;
     detect::DetectParams params;
-    params.profileSide = *detect::profileSideFromString(o.side);
-    params.detector = *detect::frontDetectorFromString(o.detector);
+    params.shapePredictor = pc.detect.shapePredictor;
+    params.haarDir = pc.detect.haarDir;
+    params.profileSide = *detect::profileSideFromString(
+        o.side.empty() ? std::string(config::toString(pc.profileSide)) : o.side);
+    params.detector = *detect::frontDetectorFromString(
+        o.detector.empty() ? std::string(config::toString(pc.detect.detector)) : o.detector);
 
     auto front = core::readImage(o.front);
     if (!front) return fail(front.error());
     auto profile = core::readImage(o.profile);
     if (!profile) return fail(profile.error());
-    Result<core::Image8> frontPlate = core::Image8{}, profilePlate = core::Image8{};
-    if (!o.frontPlate.empty() && !(frontPlate = core::readImage(o.frontPlate)))
-        return fail(frontPlate.error());
-    if (!o.profilePlate.empty() && !(profilePlate = core::readImage(o.profilePlate)))
-        return fail(profilePlate.error());
+    // A plate given on the command line wins; else the stored one (calibrate background).
+    core::Image8 plates[2];
+    const core::Image8* use[2] = {nullptr, nullptr};
+    const std::string* given[2] = {&o.frontPlate, &o.profilePlate};
+    const char* cams[2] = {"front", "profile"};
+    for (int i = 0; i < 2; ++i) {
+        if (!given[i]->empty()) {
+            auto p = core::readImage(*given[i]);
+            if (!p) return fail(p.error());
+            plates[i] = std::move(*p);
+            use[i] = &plates[i];
+        } else if (!o.noPlates) {
+            auto p = detect::loadPlate(pc.detect.backgroundDir, cams[i]);
+            if (!p) return fail(p.error());
+            if (*p) {
+                plates[i] = std::move(**p);
+                use[i] = &plates[i];
+                std::cerr << "note: " << cams[i] << " camera: using the stored background plate "
+                          << detect::platePath(pc.detect.backgroundDir, cams[i]) << "\n";
+            }
+        }
+    }
 
     detect::DetectInput in;
     in.front = &*front;
     in.profile = &*profile;
-    in.frontPlate = o.frontPlate.empty() ? nullptr : &*frontPlate;
-    in.profilePlate = o.profilePlate.empty() ? nullptr : &*profilePlate;
+    in.frontPlate = use[0];
+    in.profilePlate = use[1];
     auto r = detect::detect(in, params);
     if (!r) return fail(r.error());
 
@@ -64,6 +97,10 @@ int run(const DetectOptions& o) {
     if (ec) return fail(makeError("Unwritable", o.out + ": " + ec.message()));
     nlohmann::json j = detect::toJson(*r);
     j["inputs"] = {{"front", o.front}, {"profile", o.profile}};
+    for (int i = 0; i < 2; ++i)
+        if (use[i])
+            j["inputs"][std::string(cams[i]) + "_plate"] =
+                given[i]->empty() ? detect::platePath(pc.detect.backgroundDir, cams[i]) : *given[i];
     {
         const std::string path = o.out + "/detect.json";
         std::ofstream f(path + ".tmp");
@@ -99,17 +136,21 @@ const RegisterCommand reg("detect", order::kDetect, [](CLI::App& parent, Context
     cmd->add_option("--profile", opts->profile, "Profile photograph (PNG or JPEG)")->required();
     cmd->add_option("--profile-side", opts->side,
                     "Side of the subject the profile camera sees (nose towards image-left for "
-                    "left)")
+                    "left; default pipeline.profile_side)")
         ->check(CLI::IsMember({"left", "right"}));
-    cmd->add_option("--detector", opts->detector, "Front landmark detector")
+    cmd->add_option("--detector", opts->detector,
+                    "Front landmark detector (default pipeline.detect.detector)")
         ->check(CLI::IsMember({"dlib", "classic", "auto"}));
     cmd->add_option("--front-plate", opts->frontPlate,
-                    "Photo of the empty booth from the front camera (background plate)");
+                    "Photo of the empty booth from the front camera (background plate; default: "
+                    "the stored plate in pipeline.detect.background_dir, if any)");
     cmd->add_option("--profile-plate", opts->profilePlate,
                     "Photo of the empty booth from the profile camera (background plate)");
+    cmd->add_flag("--no-plates", opts->noPlates,
+                  "Ignore the plates stored by `headbooth calibrate background`");
     cmd->add_option("--out", opts->out, "Output directory (detect.json, overlay_*.png)")
         ->required();
-    cmd->callback([opts, &ctx] { ctx.exitCode = run(*opts); });
+    cmd->callback([opts, &ctx] { ctx.exitCode = run(*opts, ctx.configPath); });
 });
 
 }  // namespace

@@ -1,4 +1,6 @@
 // Root field table: the top-level sections, in the order of docs and dumps.
+#include <filesystem>
+
 #include "schema.h"
 
 namespace headbooth::config::detail {
@@ -26,3 +28,12 @@ const SectionDesc& rootSchema() {
 }
 
 }  // namespace headbooth::config::detail
+
+namespace headbooth::config {
+
+std::string derivedBackgroundDir(const StorageConfig& storage) {
+    if (storage.stateDir.empty()) return {};
+    return (std::filesystem::path(storage.stateDir) / "background").string();
+}
+
+}  // namespace headbooth::config

@@ -34,7 +34,13 @@ std::string cell(std::string text) {
 
 }  // namespace
 
-std::string dump(const Config& config) {
+std::string dump(const Config& given) {
+    // pipeline.detect.background_dir defaults to <storage.state_dir>/background (the loader
+    // fills it in); a value equal to that default is dumped as the default "", so that a dump
+    // holds what was configured, not what was derived from another key.
+    Config config = given;
+    if (config.pipeline.detect.backgroundDir == derivedBackgroundDir(config.storage))
+        config.pipeline.detect.backgroundDir.clear();
     std::string out;
     walk(detail::rootSchema(), "", &config,
          [&](const SectionDesc& s, const std::string& path, const void* obj) {

@@ -11,6 +11,10 @@ void describe(Schema<PipelineDetectConfig>& s) {
             "dlib 68-landmark model (Debian libdlib-data).");
     s.field("haar_dir", &PipelineDetectConfig::haarDir,
             "Directory of the OpenCV Haar cascades (Debian opencv-data).");
+    s.field("background_dir", &PipelineDetectConfig::backgroundDir,
+            "Background plates front.png / profile.png written by `headbooth calibrate "
+            "background`, used for the plate-difference silhouette; empty = "
+            "<storage.state_dir>/background.");
 }
 
 }  // namespace headbooth::config::detail

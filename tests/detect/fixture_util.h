@@ -54,6 +54,14 @@ inline const Fixture& fixture(int seed, const std::string& camera) {
     static std::map<std::string, Fixture> cache;
     static const fs::path root =
         fs::temp_directory_path() / ("headbooth_detect_fx_" + std::to_string(::getpid()));
+    // Removed when the test binary exits (HEADBOOTH_DETECT_KEEP=1 keeps them for a look).
+    static const struct Cleanup {
+        fs::path dir;
+        ~Cleanup() {
+            std::error_code ec;
+            if (env("HEADBOOTH_DETECT_KEEP", "").empty()) fs::remove_all(dir, ec);
+        }
+    } cleanup{root};
     std::lock_guard lock(m);
     const std::string key = camera + std::to_string(seed);
     auto it = cache.find(key);

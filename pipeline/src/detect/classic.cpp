@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <mutex>
 
 #include <opencv2/imgproc.hpp>
@@ -29,21 +31,37 @@ std::mutex& cascadeMutex() {
     return m;
 }
 
-Cascades& cascades() {
-    static Cascades c = [] {
-        Cascades k;
-        const std::string dir = HEADBOOTH_HAAR_DIR;
-        auto load = [&](cv::CascadeClassifier& cc, const char* name) {
-            const std::string path = dir + "/" + name;
-            if (!cc.load(path) && k.error.empty())
-                k.error = "Haar cascade " + path + " cannot be loaded (install opencv-data)";
-        };
-        load(k.face, "haarcascade_frontalface_alt2.xml");
-        load(k.eye, "haarcascade_eye.xml");
-        load(k.eyeGlasses, "haarcascade_eye_tree_eyeglasses.xml");
+// One set of cascades per directory (config pipeline.detect.haar_dir), loaded on first use and
+// kept; callers hold cascadeMutex().
+Cascades& cascades(const std::string& dir) {
+    static std::map<std::string, std::unique_ptr<Cascades>> loaded;
+    auto& slot = loaded[dir];
+    if (slot) return *slot;
+    slot = std::make_unique<Cascades>();
+    Cascades& k = *slot;
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) {
+        k.error = "Haar cascade directory " + (dir.empty() ? std::string("\"\"") : dir) +
+                  " does not exist (pipeline.detect.haar_dir; the default comes with the Debian "
+                  "package opencv-data)";
         return k;
-    }();
-    return c;
+    }
+    auto load = [&](cv::CascadeClassifier& cc, const char* name) {
+        const std::string path = dir + "/" + name;
+        bool ok = false;
+        try {
+            ok = cc.load(path);
+        } catch (const cv::Exception&) {
+            ok = false;
+        }
+        if (!ok && k.error.empty())
+            k.error = "Haar cascade " + path +
+                      " cannot be loaded (pipeline.detect.haar_dir; install opencv-data)";
+    };
+    load(k.face, "haarcascade_frontalface_alt2.xml");
+    load(k.eye, "haarcascade_eye.xml");
+    load(k.eyeGlasses, "haarcascade_eye_tree_eyeglasses.xml");
+    return k;
 }
 
 struct EyeGuess {
@@ -104,16 +122,17 @@ void setPoint(FrontDetection& d, int i, cv::Point2d p, double c) {
 
 }  // namespace
 
-Result<void> preloadHaar() {
+Result<void> preloadHaar(const std::string& dir) {
     std::lock_guard lock(cascadeMutex());
-    if (!cascades().error.empty()) return makeError("ModelMissing", cascades().error);
+    const Cascades& cc = cascades(dir);
+    if (!cc.error.empty()) return makeError("ModelMissing", cc.error);
     return {};
 }
 
 Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
                                     const DetectParams& params, std::vector<Warning>& warnings) {
     std::lock_guard lock(cascadeMutex());
-    Cascades& cc = cascades();
+    Cascades& cc = cascades(params.haarDir);
     if (!cc.error.empty()) return makeError("ModelMissing", "front camera: " + cc.error);
 
     // Face: Haar on a downscaled, equalised copy.

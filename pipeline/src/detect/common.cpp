@@ -46,6 +46,14 @@ std::optional<ProfileSide> profileSideFromString(const std::string& s) {
     return std::nullopt;
 }
 
+std::string defaultShapePredictor() {
+    return HEADBOOTH_DLIB_MODEL;
+}
+
+std::string defaultHaarDir() {
+    return HEADBOOTH_HAAR_DIR;
+}
+
 Eigen::Vector2d FrontDetection::eyeCentre(bool subjectRight) const {
     const int first = subjectRight ? 36 : 42;
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();

@@ -2,6 +2,8 @@
 #include "dlib_backend.h"
 
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 
@@ -24,25 +26,37 @@ struct Predictor {
     std::string error;  // empty when loaded
 };
 
-// Loaded once per process; shape_predictor::operator() is const and safe to share.
-const Predictor& sharedPredictor() {
-    static const Predictor predictor = [] {
-        Predictor p;
-        const std::string path = HEADBOOTH_DLIB_MODEL;
-        std::error_code ec;
-        if (!std::filesystem::exists(path, ec)) {
-            p.error = "dlib landmark model " + path +
-                      " is missing (install the Debian package libdlib-data)";
-            return p;
-        }
+// One predictor per model path, loaded on first use and kept for the process (a booth uses
+// one; tests switch paths). shape_predictor::operator() is const and safe to share; the map is
+// only touched under the mutex and its entries never move.
+const Predictor& sharedPredictor(const std::string& path) {
+    static std::mutex m;
+    static std::map<std::string, std::unique_ptr<Predictor>> loaded;
+    std::lock_guard lock(m);
+    auto& slot = loaded[path];
+    if (slot) return *slot;
+    slot = std::make_unique<Predictor>();
+    Predictor& p = *slot;
+    std::error_code ec;
+    if (path.empty()) {
+        p.error = "no dlib landmark model configured (pipeline.detect.shape_predictor is empty)";
+    } else if (!std::filesystem::is_regular_file(path, ec)) {
+        p.error = "dlib landmark model " + path +
+                  " is missing (pipeline.detect.shape_predictor; the default comes with the "
+                  "Debian package libdlib-data)";
+    } else {
         try {
             dlib::deserialize(path) >> p.model;
+            if (p.model.num_parts() != 68)
+                p.error = "dlib landmark model " + path + " has " +
+                          std::to_string(p.model.num_parts()) +
+                          " points, not the 68 iBUG points (pipeline.detect.shape_predictor)";
         } catch (const std::exception& e) {
-            p.error = "dlib landmark model " + path + " cannot be read: " + e.what();
+            p.error = "dlib landmark model " + path +
+                      " cannot be read (pipeline.detect.shape_predictor): " + e.what();
         }
-        return p;
-    }();
-    return predictor;
+    }
+    return p;
 }
 
 }  // namespace
@@ -64,16 +78,17 @@ std::vector<Face> detectFaces(const cv::Mat& grey, double adjustThreshold) {
     return out;
 }
 
-Result<std::array<cv::Point2f, 68>> landmarks68(const cv::Mat& grey, const cv::Rect& box) {
+Result<std::array<cv::Point2f, 68>> landmarks68(const cv::Mat& grey, const cv::Rect& box,
+                                                const std::string& modelPath) {
     CV_Assert(grey.type() == CV_8UC1);
-    const Predictor& p = sharedPredictor();
+    const Predictor& p = sharedPredictor(modelPath);
     if (!p.error.empty()) return makeError("ModelMissing", p.error);
     dlib::cv_image<unsigned char> img(grey);
     const dlib::rectangle rect(box.x, box.y, box.x + box.width - 1, box.y + box.height - 1);
     const dlib::full_object_detection shape = p.model(img, rect);
     if (shape.num_parts() != 68)
-        return makeError("ModelMissing", std::string("dlib landmark model ") +
-                                             HEADBOOTH_DLIB_MODEL + " does not give 68 points");
+        return makeError("ModelMissing",
+                         "dlib landmark model " + modelPath + " does not give 68 points");
     std::array<cv::Point2f, 68> pts;
     for (unsigned i = 0; i < 68; ++i)
         pts[i] = cv::Point2f(static_cast<float>(shape.part(i).x()),
@@ -81,8 +96,8 @@ Result<std::array<cv::Point2f, 68>> landmarks68(const cv::Mat& grey, const cv::R
     return pts;
 }
 
-Result<void> preload() {
-    const Predictor& p = sharedPredictor();
+Result<void> preload(const std::string& modelPath) {
+    const Predictor& p = sharedPredictor(modelPath);
     if (!p.error.empty()) return makeError("ModelMissing", p.error);
     (void)sharedDetector();
     return {};

@@ -3,6 +3,7 @@
 // dlib_backend.cpp alone.
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -21,11 +22,13 @@ struct Face {
 /// object_detector is not thread-safe), copied from a process-wide instance.
 std::vector<Face> detectFaces(const cv::Mat& grey, double adjustThreshold = 0.0);
 
-/// 68 iBUG landmarks for `box` in `grey` (full resolution). The shape predictor is loaded once
-/// per process (thread-safe) from HEADBOOTH_DLIB_MODEL. Errors: ModelMissing.
-Result<std::array<cv::Point2f, 68>> landmarks68(const cv::Mat& grey, const cv::Rect& box);
+/// 68 iBUG landmarks for `box` in `grey` (full resolution), with the shape predictor stored at
+/// `modelPath` (config pipeline.detect.shape_predictor). Each model file is loaded once per
+/// process (thread-safe) and kept. Errors: ModelMissing (message names the path).
+Result<std::array<cv::Point2f, 68>> landmarks68(const cv::Mat& grey, const cv::Rect& box,
+                                                const std::string& modelPath);
 
-/// Loads the shape predictor now. Errors: ModelMissing.
-Result<void> preload();
+/// Loads the shape predictor at `modelPath` now. Errors: ModelMissing.
+Result<void> preload(const std::string& modelPath);
 
 }  // namespace headbooth::pipeline::detect::dlibwrap

@@ -125,7 +125,7 @@ Result<FrontDetection> dlibFront(const cv::Mat& grey, const DetectParams& params
         return makeError("FaceCut",
                          "front camera: the face is cut by the image border; the subject should "
                          "move to the centre of the frame (or the camera be re-aimed)");
-    auto pts = dlibwrap::landmarks68(grey, face.box);
+    auto pts = dlibwrap::landmarks68(grey, face.box, params.shapePredictor);
     if (!pts) return pts.error();
 
     FrontDetection det;
@@ -170,9 +170,10 @@ Result<FrontDetection> detectFront(const Image8& rgb, const DetectParams& params
         const bool fallback = params.detector == FrontDetector::Auto &&
                               (noFace || (!det && det.error().code == "ModelMissing"));
         if (fallback) {
-            warnings.push_back({"DlibFallback", "front camera: dlib found no face (" +
-                                                    det.error().message +
-                                                    "); the classic Haar detector was used"});
+            warnings.push_back({"DlibFallback",
+                                std::string("front camera: ") +
+                                    (noFace ? "dlib found no face (" : "dlib cannot be used (") +
+                                    det.error().message + "); the classic Haar detector was used"});
             det = internal::classicFront(bgr, grey, params, warnings);
         } else {
             warnings.insert(warnings.end(), dlibWarnings.begin(), dlibWarnings.end());
@@ -198,12 +199,19 @@ Result<FrontDetection> detectFront(const Image8& rgb, const DetectParams& params
     return det;
 }
 
-Result<void> preloadModels(FrontDetector detector) {
-    if (detector != FrontDetector::Classic) {
-        auto r = dlibwrap::preload();
-        if (!r && detector == FrontDetector::Dlib) return r;
+Result<void> preloadModels(const DetectParams& params) {
+    if (params.detector != FrontDetector::Classic) {
+        auto r = dlibwrap::preload(params.shapePredictor);
+        // auto falls back to classic (with a DlibFallback warning naming the model) per photo.
+        if (!r && params.detector == FrontDetector::Dlib) return r;
     }
-    return internal::preloadHaar();
+    return internal::preloadHaar(params.haarDir);
+}
+
+Result<void> preloadModels(FrontDetector detector) {
+    DetectParams p;
+    p.detector = detector;
+    return preloadModels(p);
 }
 
 }  // namespace headbooth::pipeline::detect

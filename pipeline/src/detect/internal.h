@@ -40,7 +40,7 @@ double faceRank(const cv::Rect& box, cv::Size image);
 Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
                                     const DetectParams& params, std::vector<Warning>& warnings);
 
-/// Loads the Haar cascades now. Errors: ModelMissing.
-Result<void> preloadHaar();
+/// Loads the Haar cascades of `dir` now. Errors: ModelMissing (message names the path).
+Result<void> preloadHaar(const std::string& dir);
 
 }  // namespace headbooth::pipeline::detect::internal

@@ -7,11 +7,13 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <tuple>
 
 #include "headbooth/config/config.h"
 #include "headbooth/config/log.h"
 #include "headbooth/config/version.h"
 #include "headbooth/pipeline/core/view_json.h"
+#include "headbooth/pipeline/detect/background_plate.h"
 #include "headbooth/pipeline/detect/detect.h"
 #include "headbooth/pipeline/export/export.h"
 #include "headbooth/pipeline/fit/fit.h"
@@ -50,6 +52,15 @@ detect::FrontDetector toDetector(config::Detector d) {
             break;
     }
     return detect::FrontDetector::Auto;
+}
+
+/// [pipeline.detect] as detect stage parameters (detector and model locations).
+detect::DetectParams detectParams(const config::PipelineDetectConfig& c) {
+    detect::DetectParams p;
+    p.detector = toDetector(c.detector);
+    p.shapePredictor = c.shapePredictor;
+    p.haarDir = c.haarDir;
+    return p;
 }
 
 core::ProfileSide toSide(config::ProfileSide s) {
@@ -279,8 +290,8 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const config::PipelineConfig&
     impl->hash = pipeline::configHash(cfg);
     const auto t0 = Clock::now();
     // The detector models and the template are independent: load them on two threads.
-    auto models = std::async(
-        std::launch::async, [&] { return detect::preloadModels(toDetector(cfg.detect.detector)); });
+    auto models = std::async(std::launch::async,
+                             [&] { return detect::preloadModels(detectParams(cfg.detect)); });
     Result<void> tmplOk;
     if (!cfg.templatePath.empty()) {
         auto t = loadUserTemplate(cfg.templatePath);
@@ -426,12 +437,42 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
 
     // --- detect ---
     if (!begin("detect")) return finish();
-    detect::DetectParams dp;
-    dp.detector = toDetector(cfg.detect.detector);
+    detect::DetectParams dp = detectParams(cfg.detect);
     dp.profileSide = side;
     detect::DetectInput di;
     di.front = front;
     di.profile = profile;
+    // Background plates stored by `headbooth calibrate background` (pipeline.detect.
+    // background_dir). A plate that cannot be used is a warning, not a failed session: the
+    // silhouette then comes from GrabCut as without a plate.
+    core::Image8 frontPlate, profilePlate;
+    for (auto [camera, photo, plate, slot] :
+         {std::tuple{"front", front, &frontPlate, &di.frontPlate},
+          std::tuple{"profile", profile, &profilePlate, &di.profilePlate}}) {
+        auto loaded = detect::loadPlate(cfg.detect.backgroundDir, camera);
+        if (!loaded) {
+            warnings.push_back({{"code", "PlateUnusable"},
+                                {"message", loaded.error().message + "; not used"},
+                                {"stage", "detect"}});
+        } else if (*loaded &&
+                   ((*loaded)->width != photo->width || (*loaded)->height != photo->height)) {
+            warnings.push_back(
+                {{"code", "PlateUnusable"},
+                 {"message", std::string(camera) + " camera: the background plate " +
+                                 detect::platePath(cfg.detect.backgroundDir, camera) + " is " +
+                                 std::to_string((*loaded)->width) + "x" +
+                                 std::to_string((*loaded)->height) + " but the photo is " +
+                                 std::to_string(photo->width) + "x" +
+                                 std::to_string(photo->height) +
+                                 "; not used (capture a new one with `headbooth calibrate "
+                                 "background --camera " +
+                                 camera + "`)"},
+                 {"stage", "detect"}});
+        } else if (*loaded) {
+            *plate = std::move(**loaded);
+            *slot = plate;
+        }
+    }
     // The second profile's analysis is independent of the pair's: run it alongside.
     std::optional<Result<std::pair<detect::Silhouette, detect::ProfileDetection>>> alt;
     std::vector<detect::Warning> altWarnings;

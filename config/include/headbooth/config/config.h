@@ -87,6 +87,10 @@ Loaded loadFiles(const std::vector<std::filesystem::path>& files);
 /// Loads TOML text (tests, fuzzing); `name` stands in for the file name in messages.
 Loaded loadString(std::string_view toml, std::string_view name = "<string>");
 
+/// <state_dir>/background: where pipeline.detect.background_dir points when it is not set
+/// (load() fills it in, dump() leaves it out again).
+std::string derivedBackgroundDir(const StorageConfig& storage);
+
 /// The effective config as TOML that loads back to the same config (`headbooth config dump`).
 std::string dump(const Config& config);
 /// The commented example file: every key with its doc and default (config/examples/).

@@ -18,6 +18,9 @@ struct PipelineDetectConfig {
     Detector detector = Detector::Auto;  ///< auto: dlib, falling back to classic
     std::string shapePredictor = "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
     std::string haarDir = "/usr/share/opencv4/haarcascades";
+    /// Background plates <camera>.png (`headbooth calibrate background`); empty in a file means
+    /// <storage.state_dir>/background, filled in by the loader.
+    std::string backgroundDir;
 };
 
 }  // namespace headbooth::config

@@ -76,11 +76,21 @@ struct Landmark {
     bool found() const { return confidence > 0.0; }
 };
 
+/// Build-time model locations (cmake HEADBOOTH_DLIB_MODEL, HEADBOOTH_HAAR_DIR; Debian
+/// libdlib-data and opencv-data), the defaults of DetectParams::shapePredictor / haarDir.
+std::string defaultShapePredictor();
+std::string defaultHaarDir();
+
 /// Parameters of the whole stage. Defaults are the values measured on the synthetic fixtures
 /// (docs/detection.md); config key `pipeline.detect` maps onto this struct.
 struct DetectParams {
     FrontDetector detector = FrontDetector::Auto;
     ProfileSide profileSide = ProfileSide::Left;  ///< which side the profile camera sees
+    /// dlib 68-landmark shape predictor (config pipeline.detect.shape_predictor) and the
+    /// directory of OpenCV's Haar cascades (pipeline.detect.haar_dir). Each file is loaded once
+    /// per process; a missing one is "ModelMissing" naming the path (auto: DlibFallback).
+    std::string shapePredictor = defaultShapePredictor();
+    std::string haarDir = defaultHaarDir();
     /// Images smaller than this on either side are refused ("ImageTooSmall"): dlib's HOG window
     /// is 80 px and the face must be several times that for 2% landmark accuracy.
     int minImageSide = 200;
@@ -160,7 +170,10 @@ struct Silhouette {
     double confidence = 0.0;
 };
 
-/// Seed 2 Fig. 8 profile analysis. Named landmarks use CONTRACTS.md names.
+/// Seed 2 Fig. 8 profile analysis. Named landmarks use CONTRACTS.md names: the midline points
+/// from the facial contour, opisthocranion from the back contour, and the visible ear's
+/// tragus ("tragus_left" for a left profile) from the ear's anterior border inside the
+/// silhouette when it can be seen (else absent, with a NoTragus warning).
 struct ProfileDetection {
     ProfileSide side = ProfileSide::Left;  ///< verified from the image
     Eigen::Vector2d headCentre = Eigen::Vector2d::Zero();
@@ -231,8 +244,12 @@ Image8 drawFrontOverlay(const Image8& rgb, const FrontDetection& front, const Si
 Image8 drawProfileOverlay(const Image8& rgb, const ProfileDetection& profile,
                           const Silhouette& sil);
 
-/// Loads the dlib model and Haar cascades now (they are otherwise loaded on first use, once per
-/// process). Errors: ModelMissing.
+/// Loads the dlib model and Haar cascades that `params` names now (they are otherwise loaded on
+/// first use, once per process and path). Errors: ModelMissing, naming the missing path; with
+/// the auto detector a missing dlib model is not an error (each photo then falls back to
+/// classic with a DlibFallback warning).
+Result<void> preloadModels(const DetectParams& params);
+/// The same with the build-time model locations.
 Result<void> preloadModels(FrontDetector detector);
 
 }  // namespace headbooth::pipeline::detect

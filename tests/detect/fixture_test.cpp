@@ -31,8 +31,7 @@ using namespace headbooth::pipeline;
 class Accuracy : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Accuracy, DlibFrontProfileSilhouettes) {
-    double fe = 0, pe = 0, ce = 0, te = 0, iouF = 1, iouP = 1;
-    int tragusFound = 0;
+    double fe = 0, pe = 0, ce = 0, iouF = 1, iouP = 1;
     std::map<std::string, double> perName;
     int n = 0;
     std::printf(
@@ -57,16 +56,8 @@ TEST_P(Accuracy, DlibFrontProfileSilhouettes) {
         auto c = detect::detectFront(f.front, cp, w);
         ASSERT_TRUE(c.ok()) << "classic, seed " << seed << ": " << c.error().message;
         const double e3 = classicError(*c, f);
-        // Tragus of the visible ear (not part of the acceptance's six points).
-        const std::string tragus = "tragus_" + f.meta["profile_side"].get<std::string>();
-        double e4 = -1;
-        if (auto it = r->profile.landmarks.find(tragus); it != r->profile.landmarks.end()) {
-            e4 = (it->second.position - pt(f.meta["landmarks"]["profile"][tragus])).norm() /
-                 f.meta["head_height_px"].get<double>();
-            te += e4, ++tragusFound;
-        }
-        std::printf("| %d | %s | %.2f | %.2f | %.2f | %.4f | %.4f | tragus %.2f |\n", seed,
-                    GetParam().c_str(), 100 * e1, 100 * e3, 100 * e2, i1, i2, 100 * e4);
+        std::printf("| %d | %s | %.2f | %.2f | %.2f | %.4f | %.4f |\n", seed, GetParam().c_str(),
+                    100 * e1, 100 * e3, 100 * e2, i1, i2);
         for (auto& [k, v] : each) perName[k] += v;
         fe += e1, pe += e2, ce += e3, ++n;
         iouF = std::min(iouF, i1), iouP = std::min(iouP, i2);
@@ -82,11 +73,6 @@ TEST_P(Accuracy, DlibFrontProfileSilhouettes) {
     EXPECT_LE(fe / n, 0.03) << "front landmark error, mean over seeds";
     EXPECT_LE(pe / n, 0.02) << "profile landmark error, mean over seeds";
     EXPECT_LE(ce / n, 0.05) << "classic front error, mean over seeds";
-    EXPECT_EQ(tragusFound, n) << "tragus found in every seed";
-    if (tragusFound > 0) {
-        std::printf("tragus: mean %.2f %% of head height\n", 100 * te / tragusFound);
-        EXPECT_LE(te / tragusFound, 0.03) << "tragus error, mean over seeds";
-    }
 }
 
 INSTANTIATE_TEST_SUITE_P(Cameras, Accuracy, ::testing::Values("ortho", "pinhole"));

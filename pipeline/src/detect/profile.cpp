@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <optional>
 
 #include <opencv2/imgproc.hpp>
 
@@ -70,70 +69,6 @@ double prominence(const std::vector<Vec>& c, int i, int win, F f, double unit) {
         if (i + k < static_cast<int>(c.size())) lo2 = std::min(lo2, f(c[i + k]));
     }
     return std::clamp((f(c[i]) - std::max(lo1, lo2)) / unit, 0.0, 1.0);
-}
-
-// Tragus: the ear lies inside the profile silhouette, so no contour point reaches it. Under
-// the flash at the lens the ear's rim and the fold in front of the ear canal turn away from the
-// camera and darken, while the cheek in front of the ear is smooth: the ear's anterior border is
-// the most anterior strong grey-level edge behind the cheek. Search window (adult proportions,
-// relative to the facial landmarks): anteroposteriorly 40–75 % of the way from the pronasale to
-// the opisthocranion, vertically the band from 20 % to 70 % of the nasion → subnasale height
-// below the nasion. Per row the most anterior pixel whose gradient magnitude is in the top 8 %
-// of the window (inside the eroded silhouette) is the ear's front; the tragus is the median
-// of those positions. nullopt when too few rows show an edge (hair over the ear).
-std::optional<Vec> findTragus(const Image8& rgb, const cv::Mat& mask, bool left, const Vec& prn,
-                              const Vec& nas, const Vec& sn, const Vec& op, double H0) {
-    auto a = [&](double x) { return left ? -x : x; };
-    const double aP = a(prn.x()), aO = a(op.x());
-    if (aP - aO < 0.3 * H0 || sn.y() - nas.y() < 0.03 * H0) return std::nullopt;
-    const double xa = left ? -(aP - 0.40 * (aP - aO)) : aP - 0.40 * (aP - aO);
-    const double xb = left ? -(aP - 0.75 * (aP - aO)) : aP - 0.75 * (aP - aO);
-    const double span = sn.y() - nas.y();
-    const int x0 = std::max(0, cvFloor(std::min(xa, xb))),
-              x1 = std::min(mask.cols - 1, cvCeil(std::max(xa, xb)));
-    const int y0 = std::max(0, cvFloor(nas.y() + 0.2 * span)),
-              y1 = std::min(mask.rows - 1, cvCeil(nas.y() + 0.7 * span));
-    if (x1 - x0 < 8 || y1 - y0 < 4) return std::nullopt;
-    const int pad = std::max(3, cvRound(0.02 * H0));
-    const cv::Rect win =
-        cv::Rect(x0 - pad, y0 - pad, x1 - x0 + 1 + 2 * pad, y1 - y0 + 1 + 2 * pad) &
-        cv::Rect(0, 0, mask.cols, mask.rows);
-    cv::Mat bgr = core::toMat(rgb), grey;
-    if (bgr.channels() == 1)
-        grey = bgr(win).clone();
-    else
-        cv::cvtColor(bgr(win), grey, cv::COLOR_BGR2GRAY);
-    cv::Mat g;
-    cv::GaussianBlur(grey, g, cv::Size(), std::max(1.0, 0.004 * H0));
-    cv::Mat gx, gy, mag;
-    cv::Sobel(g, gx, CV_32F, 1, 0);
-    cv::Sobel(g, gy, CV_32F, 0, 1);
-    cv::magnitude(gx, gy, mag);
-    cv::Mat inside;
-    cv::erode(mask(win), inside, cv::Mat(), cv::Point(-1, -1), pad);
-    std::vector<float> vals;
-    for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x)
-            if (inside.at<std::uint8_t>(y - win.y, x - win.x))
-                vals.push_back(mag.at<float>(y - win.y, x - win.x));
-    if (vals.size() < 50) return std::nullopt;
-    const auto q = vals.begin() + static_cast<long>(vals.size() * 0.92);
-    std::nth_element(vals.begin(), q, vals.end());
-    const float thr = std::max(*q, 4.0f);
-    std::vector<double> xs;
-    for (int y = y0; y <= y1; ++y) {
-        // Walk from the anterior end of the window backwards.
-        const int from = left ? x0 : x1, to = left ? x1 : x0, step = left ? 1 : -1;
-        for (int x = from; x != to + step; x += step)
-            if (inside.at<std::uint8_t>(y - win.y, x - win.x) &&
-                mag.at<float>(y - win.y, x - win.x) >= thr) {
-                xs.push_back(x);
-                break;
-            }
-    }
-    if (xs.size() < static_cast<std::size_t>(0.5 * (y1 - y0 + 1))) return std::nullopt;
-    std::nth_element(xs.begin(), xs.begin() + xs.size() / 2, xs.end());
-    return Vec(xs[xs.size() / 2], nas.y() + 0.45 * span);
 }
 
 std::string sideWord(ProfileSide s) {
@@ -382,20 +317,11 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     const int op =
         argBest(bc, 0, static_cast<int>(bc.size()), topY + 0.15 * H0, topY + 0.7 * H0, minusA);
     put("opisthocranion", bc, op, 0.9);
-    if (nas >= 0 && op >= 0 && det.landmarks.count("subnasale")) {
-        const std::string name = left ? "tragus_left" : "tragus_right";
-        if (auto t = findTragus(rgb, mask, left, fc[prn], fc[nas],
-                                det.landmarks["subnasale"].position, bc[op], H0))
-            det.landmarks[name] = Landmark{*t, 0.5 * conf};
-    }
-    if (!det.landmarks.count(left ? "tragus_left" : "tragus_right"))
-        warnings.push_back({"NoTragus",
-                            "profile camera: the ear (tragus) was not found (hair over the ear?); "
-                            "the fit places it from the other landmarks"});
     if (!det.landmarks.count("menton"))
         warnings.push_back({"LowConfidence",
                             "profile camera: the chin could not be found on "
                             "the head outline (is the neck hidden by a collar?)"});
+    (void)rgb;
     return det;
 }
 

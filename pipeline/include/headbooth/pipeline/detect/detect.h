@@ -171,9 +171,7 @@ struct Silhouette {
 };
 
 /// Seed 2 Fig. 8 profile analysis. Named landmarks use CONTRACTS.md names: the midline points
-/// from the facial contour, opisthocranion from the back contour, and the visible ear's
-/// tragus ("tragus_left" for a left profile) from the ear's anterior border inside the
-/// silhouette when it can be seen (else absent, with a NoTragus warning).
+/// from the facial contour, opisthocranion from the back contour. The tragus is not detected.
 struct ProfileDetection {
     ProfileSide side = ProfileSide::Left;  ///< verified from the image
     Eigen::Vector2d headCentre = Eigen::Vector2d::Zero();

@@ -83,6 +83,16 @@ class Worker {
         std::unique_lock lock(mutex_);
         return !cv_.wait_for(lock, d, [this] { return stopping_; });
     }
+    /// Waits `d` unless stopping or another job is posted; returns false in those cases (a
+    /// long-running job such as the preview gives way to the next job).
+    bool sleepUnlessQueued(std::chrono::milliseconds d) {
+        std::unique_lock lock(mutex_);
+        return !cv_.wait_for(lock, d, [this] { return stopping_ || !jobs_.empty(); });
+    }
+    bool hasQueued() const {
+        std::lock_guard lock(mutex_);
+        return stopping_ || !jobs_.empty();
+    }
     std::size_t pending() const {
         std::lock_guard lock(mutex_);
         return jobs_.size() + (busy_ ? 1 : 0);
@@ -275,6 +285,8 @@ class Daemon {
     void dispatch(const Event& e);
     void execute(const Action& a);
     void showScreen(const action::ShowScreen& s);
+    void dumpFrame(const std::string& name);  ///< the next frame drawn, as DIR/NNNN-name.png
+    void dumpPreviewFrame();
     void setLed(Led led);
     void scheduleLed();
     void updateBusy();
@@ -293,8 +305,11 @@ class Daemon {
     // Workers.
     void startCameras();
     void captureJob(std::uint64_t minFree);
-    bool camerasWork(std::string& why);
+    bool camerasWork(std::string& why, std::vector<std::string>* failed = nullptr);
     void recoverCameras(const std::string& why);
+    void updatePreview();
+    void previewJob();
+    void previewLoop();
     Result<SessionInfo> storeCapture(const capture::CapturePair& pair);
     void processJob(const std::string& sessionId, std::chrono::seconds timeout,
                     const config::Config& cfg);
@@ -313,6 +328,9 @@ class Daemon {
     std::unique_ptr<SessionProcessor> processor_;  ///< process worker only
     Worker captureWorker_{"capture"}, processWorker_{"process"}, dumpWorker_{"dump"};
     std::atomic<bool> abort_{false};
+    /// Live preview (idle/countdown): wanted is set by the loop thread from the booth state,
+    /// running while a preview job is queued or runs on the capture worker.
+    std::atomic<bool> previewWanted_{false}, previewRunning_{false};
 
     EventLoop::TimerId countdownTimer_ = 0, flowTimer_ = 0, buttonTimer_ = 0, ledTimer_ = 0;
     UniqueFd busyFd_;
@@ -332,6 +350,9 @@ class Daemon {
     std::uint64_t capturesOk_ = 0, capturesFailed_ = 0, processedOk_ = 0, processedFailed_ = 0;
     std::uint64_t framesDumped_ = 0;
     std::uint64_t cameraRecoveries_ = 0;
+    std::map<std::string, std::uint64_t> cameraFaults_;  ///< by error code, capture + preview
+    std::uint64_t previewFrames_ = 0;
+    bool previewDumped_ = false;  ///< a frame with the preview was dumped for this screen
     std::chrono::steady_clock::time_point startedAt_ = std::chrono::steady_clock::now();
     std::uint64_t encodeCounter_ = 0;  ///< capture worker only
 };
@@ -414,7 +435,12 @@ int Daemon::start() {
     dumpWorker_.start();
     notifier_.startWatchdog(loop_);
     loop_.addTimer(
-        10s, [this] { checkDisk(); }, true);
+        10s,
+        [this] {
+            checkDisk();
+            updatePreview();  // self-healing should a preview job have given way and not resumed
+        },
+        true);
     loop_.addTimer(
         10min, [this] { runRetention(); }, true);
     runRetention();
@@ -439,6 +465,7 @@ void Daemon::dispatch(const Event& e) {
         e);
     for (const Action& a : flow_.handle(e)) execute(a);
     updateBusy();
+    updatePreview();
 }
 
 void Daemon::execute(const Action& a) {
@@ -478,6 +505,7 @@ void Daemon::execute(const Action& a) {
 
 void Daemon::showScreen(const action::ShowScreen& s) {
     const std::string name = screenName(s.screen);
+    if (recentScreens_.empty() || recentScreens_.back() != name) previewDumped_ = false;
     ++screenCounts_[name];
     recentScreens_.push_back(name);
     while (recentScreens_.size() > 32) recentScreens_.pop_front();
@@ -525,7 +553,21 @@ void Daemon::showScreen(const action::ShowScreen& s) {
     if (s.screen == Screen::Processing && recentScreens_.size() >= 2 &&
         recentScreens_[recentScreens_.size() - 2] == name)
         return;
-    char file[64];
+    dumpFrame(name);
+}
+
+void Daemon::dumpPreviewFrame() {
+    // Once per idle/countdown screen: the first frame drawn with a camera image in it.
+    if (options_.dumpFramesDir.empty() || !display_ || previewDumped_ || recentScreens_.empty())
+        return;
+    const std::string& screen = recentScreens_.back();
+    if (screen != "idle" && screen != "countdown") return;
+    previewDumped_ = true;
+    dumpFrame(screen + "-preview");
+}
+
+void Daemon::dumpFrame(const std::string& name) {
+    char file[80];
     std::snprintf(file, sizeof file, "%04llu-%s.png",
                   static_cast<unsigned long long>(framesDumped_++), name.c_str());
     auto frame =
@@ -658,6 +700,8 @@ nlohmann::json Daemon::statusJson() {
         {"cameras", cams},
         {"camera_problem", cameraProblem_},
         {"camera_recoveries", cameraRecoveries_},
+        {"camera_faults", cameraFaults_},
+        {"preview", {{"frames", previewFrames_}, {"running", previewRunning_.load()}}},
         {"last_session", flow_.lastSession()},
         {"last_error", flow_.lastError()},
         {"press_queued", flow_.pressQueued()},
@@ -778,6 +822,7 @@ void Daemon::terminate(const char* why) {
         return;
     }
     stopping_ = true;
+    previewWanted_ = false;
     logger().info(
         "{}: stopping (a capture in hand is finished and stored; processing is "
         "abandoned and left for headbooth batch)",
@@ -860,51 +905,153 @@ void Daemon::startCameras() {
     });
 }
 
-bool Daemon::camerasWork(std::string& why) {
+bool Daemon::camerasWork(std::string& why, std::vector<std::string>* failed) {
     capture::CaptureRig& rig = *capture_.rig;
     if (auto r = rig.start(); !r) {
+        // start() stops every camera when one fails; the message names the camera, not its role
+        // in a form worth parsing: treat them all as failed.
         why = r.error().code + ": " + r.error().message;
+        if (failed)
+            for (const char* role : {"front", "profile", "profile_alt"})
+                if (rig.camera(role)) failed->push_back(role);
         return false;
     }
+    bool ok = true;
     for (const char* role : {"front", "profile", "profile_alt"}) {
         capture::Camera* cam = rig.camera(role);
         if (!cam) continue;
         auto f = cam->grab(rig.options().frameTimeout, capture::GrabMode::Newest);
         if (!f) {
-            why = std::string(role) + " camera: " + f.error().code + ": " + f.error().message;
-            return false;
+            if (ok)
+                why = std::string(role) + " camera: " + f.error().code + ": " + f.error().message;
+            ok = false;
+            if (!failed) return false;
+            failed->push_back(role);  // probe the others too: only failed cameras are reopened
         }
     }
-    return true;
+    return ok;
 }
 
 void Daemon::recoverCameras(const std::string& firstWhy) {
     // ustreamer's habit: close, wait, reopen; say why meanwhile; log a repeated failure once.
+    // Only the cameras that fail a probe are closed: the others keep streaming (and keep their
+    // settled exposure), and one camera's fault never resets another's state.
+    loop_.post([this, firstWhy] {
+        if (firstWhy != cameraProblem_) dispatch(event::CameraLost{firstWhy});
+    });
     auto backoff = 250ms;
     std::string why = firstWhy, lastLogged;
-    bool lostPosted = false;
+    std::vector<std::string> failing;
+    camerasWork(why, &failing);
     for (;;) {
         if (why != lastLogged) {
             logger().warn("cameras unavailable ({}); reopening with backoff", why);
             lastLogged = why;
         }
         capture_.rig->stop();
-        for (const char* role : {"front", "profile", "profile_alt"})
+        if (failing.empty())
+            failing = {"front", "profile", "profile_alt"};  // probe passed: reset all
+        for (const auto& role : failing)
             if (capture::Camera* cam = capture_.rig->camera(role)) cam->close();
         if (!captureWorker_.sleepFor(backoff)) return;
-        if (camerasWork(why)) {
+        failing.clear();
+        if (camerasWork(why, &failing)) {
             logger().info("cameras are back");
-            loop_.post([this, lostPosted] {
+            loop_.post([this] {
                 ++cameraRecoveries_;
-                if (lostPosted || !cameraProblem_.empty()) dispatch(event::CameraBack{});
+                dispatch(event::CameraBack{});
             });
             return;
         }
-        if (!lostPosted) {
-            loop_.post([this, why] { dispatch(event::CameraLost{why}); });
-            lostPosted = true;
-        }
+        loop_.post([this, why] {
+            if (why != cameraProblem_) dispatch(event::CameraLost{why});
+        });
         backoff = std::min<std::chrono::milliseconds>(backoff * 2, 5s);
+    }
+}
+
+// --- live preview (capture worker) ----------------------------------------------------------
+
+namespace {
+
+constexpr int kPreviewFps = 12;        ///< the idle screen's mirror; the display coalesces frames
+constexpr int kPreviewMaxWidth = 640;  ///< box-downscaled to at most this width before upload
+
+/// Box filter by an integer factor (frame → preview texture; sRGB averaged as stored, which is
+/// fine for a mirror image).
+pipeline::core::Image8 downscale(const pipeline::core::Image8& in, int factor) {
+    if (factor <= 1) return in;
+    const int w = in.width / factor, h = in.height / factor, ch = in.channels;
+    pipeline::core::Image8 out(w, h, ch);
+    const int n = factor * factor;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < ch; ++c) {
+                int sum = 0;
+                for (int dy = 0; dy < factor; ++dy)
+                    for (int dx = 0; dx < factor; ++dx)
+                        sum += in.at(x * factor + dx, y * factor + dy, c);
+                out.at(x, y, c) = static_cast<std::uint8_t>((sum + n / 2) / n);
+            }
+    return out;
+}
+
+}  // namespace
+
+void Daemon::updatePreview() {
+    const BoothState s = flow_.state();
+    const bool want = display_ && capture_.rig && capture_.rig->camera("front") && !stopping_ &&
+                      (s == BoothState::Idle || s == BoothState::Countdown);
+    previewWanted_ = want;
+    if (want && !previewRunning_.exchange(true)) captureWorker_.post([this] { previewJob(); });
+}
+
+void Daemon::previewJob() {
+    for (;;) {
+        previewLoop();
+        previewRunning_ = false;
+        // Wanted again between the loop's last check and the flag: resume (the loop thread saw
+        // running = true and posted nothing). A queued job goes first; it ends in a state
+        // change, whose updatePreview() posts a new preview job if still wanted.
+        if (!previewWanted_ || captureWorker_.hasQueued() || previewRunning_.exchange(true)) return;
+    }
+}
+
+void Daemon::previewLoop() {
+    capture::CaptureRig& rig = *capture_.rig;
+    capture::Camera* cam = rig.camera("front");
+    const auto interval = std::chrono::milliseconds(1000 / kPreviewFps);
+    while (previewWanted_ && !captureWorker_.hasQueued()) {
+        const auto t0 = std::chrono::steady_clock::now();
+        std::optional<Error> err;
+        std::optional<capture::Frame> frame;
+        if (auto r = rig.start(); !r)
+            err = r.error();
+        else if (auto g = cam->grab(rig.options().frameTimeout, capture::GrabMode::Newest); !g)
+            err = g.error();
+        else
+            frame.emplace(std::move(*g));
+        if (err) {
+            // A visitor pressed meanwhile: the capture reports (and recovers) a real fault.
+            if (!previewWanted_) return;
+            logger().warn("preview: front camera: {}: {}", err->code, err->message);
+            if (!isCameraError(err->code)) return;
+            loop_.post([this, code = err->code] { ++cameraFaults_[code]; });
+            recoverCameras("front camera: " + err->code + ": " + err->message);
+            return;
+        }
+        auto rgb = capture::frameToRgb(*frame);
+        if (rgb) {
+            const int factor = (rgb->width + kPreviewMaxWidth - 1) / kPreviewMaxWidth;
+            display_->previewFrame(downscale(*rgb, factor));
+            loop_.post([this] {
+                ++previewFrames_;
+                dumpPreviewFrame();
+            });
+        }
+        const auto left = interval - std::chrono::duration_cast<std::chrono::milliseconds>(
+                                         std::chrono::steady_clock::now() - t0);
+        if (left.count() > 0 && !captureWorker_.sleepUnlessQueued(left)) return;
     }
 }
 
@@ -926,6 +1073,7 @@ void Daemon::captureJob(std::uint64_t minFree) {
         logger().warn("capture failed: {}: {}", e.code, e.message);
         loop_.post([this, e] {
             ++capturesFailed_;
+            if (isCameraError(e.code)) ++cameraFaults_[e.code];
             dispatch(event::CaptureFailed{e.code, e.message});
         });
         if (isCameraError(e.code)) recoverCameras(e.code + ": " + e.message);

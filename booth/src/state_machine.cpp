@@ -157,6 +157,8 @@ std::vector<Action> BoothFlow::handle(const Event& e) {
                 switch (state_) {
                     case BoothState::Idle:
                     case BoothState::Error: {
+                        // An error screen kept up while a camera is reopened takes no press.
+                        if (cameraLost_) return {};
                         std::vector<Action> a{action::CancelTimer{}};
                         append(a, startCountdown());
                         return a;
@@ -224,10 +226,12 @@ std::vector<Action> BoothFlow::handle(const Event& e) {
             [&](const event::CameraLost& c) -> std::vector<Action> {
                 cameraLost_ = true;
                 unavailableReason_ = c.message;
+                // Finish what is in hand; an error screen stays up for its time so the visitor
+                // reads why the capture failed, then enterIdle() shows "unavailable".
                 if (state_ == BoothState::Processing || state_ == BoothState::Result ||
-                    state_ == BoothState::Starting || state_ == BoothState::OutOfOrder)
-                    return {
-                        action::Status{"camera problem: " + c.message}};  // finish what is in hand
+                    state_ == BoothState::Starting || state_ == BoothState::OutOfOrder ||
+                    state_ == BoothState::Error)
+                    return {action::Status{"camera problem: " + c.message}};
                 std::vector<Action> a{action::StopCountdownTimer{}, action::CancelTimer{}};
                 append(a, enter(BoothState::Unavailable, c.message));
                 return a;

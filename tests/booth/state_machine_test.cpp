@@ -122,3 +122,30 @@ TEST(BoothFlow, CameraLossDuringProcessingFinishesTheVisitorFirst) {
     f.handle(event::Timeout{});
     EXPECT_EQ(f.state(), BoothState::Unavailable);
 }
+
+TEST(BoothFlow, CameraLostAfterAFailedCaptureKeepsTheErrorScreenThenUnavailable) {
+    BoothFlow f = readyFlow(FlowSettings{0});
+    f.handle(event::Press{});
+    f.handle(event::CaptureFailed{"Timeout", "camera 'front': no frame (injected stall)"});
+    EXPECT_EQ(f.state(), BoothState::Error);
+    // The daemon reopens the camera at once and says so; the visitor still reads the error.
+    auto a = f.handle(event::CameraLost{"front camera: Timeout"});
+    EXPECT_EQ(f.state(), BoothState::Error);
+    EXPECT_EQ(screenOf(a), nullptr);
+    ASSERT_TRUE(has<action::Status>(a));
+    // No capture while the camera is being reopened.
+    EXPECT_TRUE(f.handle(event::Press{}).empty());
+    EXPECT_EQ(f.state(), BoothState::Error);
+    // Back before the error screen's time is up: the error timeout leads to idle, and a press
+    // works again meanwhile.
+    f.handle(event::CameraBack{});
+    EXPECT_EQ(f.state(), BoothState::Error);
+    f.handle(event::Press{});
+    EXPECT_EQ(f.state(), BoothState::Capturing);
+    f.handle(event::CaptureFailed{"Disconnected", "camera 'profile': disconnected"});
+    f.handle(event::CameraLost{"profile camera: Disconnected"});
+    f.handle(event::Timeout{});
+    EXPECT_EQ(f.state(), BoothState::Unavailable);
+    f.handle(event::CameraBack{});
+    EXPECT_EQ(f.state(), BoothState::Idle);
+}

@@ -8,6 +8,7 @@
 
 #include <fcntl.h>
 
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -33,9 +34,11 @@ inline fs::path binary(const char* name) {
 }
 
 /// A recorded sequence (CONTRACTS.md) of `frames` frames, the one at `flashIndex` flash-lit:
-/// a textured gradient (so PNGs cost what real frames cost), ambient dim, flash bright.
+/// a textured gradient (so PNGs cost what real frames cost), ambient dim, flash bright; `gain`
+/// scales the R, G, B channels (a tinted camera, to recognise its image on the screen).
 inline void writeSequence(const fs::path& root, const std::string& camera, int w, int h,
-                          int frames = 6, int flashIndex = 4) {
+                          int frames = 6, int flashIndex = 4,
+                          std::array<double, 3> gain = {1, 1, 1}) {
     const fs::path dir = root / "sequence" / camera;
     fs::create_directories(dir / "frames");
     nlohmann::json list = nlohmann::json::array();
@@ -50,7 +53,8 @@ inline void writeSequence(const fs::path& root, const std::string& camera, int w
                 const bool head = dx * dx + dy * dy * 2 < (h * h) / 8;
                 const int v = base + (head ? 50 : 0) + (x * 30) / w + static_cast<int>(rng() % 8);
                 for (int c = 0; c < 3; ++c)
-                    img.at(x, y, c) = static_cast<std::uint8_t>(std::min(255, v + c * 5));
+                    img.at(x, y, c) = static_cast<std::uint8_t>(std::min(
+                        255, static_cast<int>((v + c * 5) * gain[static_cast<std::size_t>(c)])));
             }
         char name[32];
         std::snprintf(name, sizeof name, "frames/%03d.png", i);
@@ -96,9 +100,15 @@ class Booth {
     fs::path logFile() const { return dir_ / "daemon.log"; }
     pid_t pid() const { return pid_; }
 
-    void fixtures(int w, int h) {
-        writeSequence(dir_ / "fixture", "front", w, h);
+    void fixtures(int w, int h, std::array<double, 3> frontGain = {1, 1, 1}) {
+        writeSequence(dir_ / "fixture", "front", w, h, 6, 4, frontGain);
         writeSequence(dir_ / "fixture", "profile", w, h);
+    }
+    fs::path fixtureDir() const { return dir_ / "fixture"; }
+    /// Runs the real headboothd (bin/headboothd: the pipeline) instead of headboothd_test.
+    void useRealDaemon() {
+        const char* dir = std::getenv("HEADBOOTH_BINARY_DIR");
+        daemon_ = fs::path(dir ? dir : HEADBOOTH_BINARY_DIR) / "bin" / "headboothd";
     }
 
     std::string config(const BoothSettings& s) const {
@@ -133,7 +143,8 @@ class Booth {
     /// child's own pid (WATCHDOG_PID).
     void start(std::vector<std::string> env = {}, std::vector<std::string> pidEnv = {},
                bool dumpFrames = false) {
-        const std::string bin = binary("headboothd_test").string();
+        const std::string bin =
+            daemon_.empty() ? binary("headboothd_test").string() : daemon_.string();
         const std::string cfg = configFile().string(), fr = frames().string(),
                           log = logFile().string();
         pid_ = ::fork();
@@ -205,6 +216,7 @@ class Booth {
 
   private:
     fs::path dir_;
+    fs::path daemon_;
     pid_t pid_ = -1;
 };
 

@@ -23,7 +23,8 @@ namespace {
 namespace core = pipeline::core;
 
 /// Every stored session: raw pair readable; "processed" only with a readable head.glb.
-void checkStore(const fs::path& root, int* captured = nullptr, int* processed = nullptr) {
+void checkStore(const fs::path& root, int* captured = nullptr, int* processed = nullptr,
+                const std::string& pipelineVersion = kTestPipelineVersion) {
     SessionStore store(root);
     int c = 0, p = 0;
     for (const SessionInfo& s : store.scan()) {
@@ -42,7 +43,7 @@ void checkStore(const fs::path& root, int* captured = nullptr, int* processed = 
             auto m = pipeline::exporter::readGlb((s.path / "output" / "head.glb").string());
             ASSERT_TRUE(m) << m.error().message;
             EXPECT_GT(m->mesh.triangleCount(), 0u);
-            EXPECT_EQ(s.report.value("pipeline_version", ""), kTestPipelineVersion);
+            EXPECT_EQ(s.report.value("pipeline_version", ""), pipelineVersion);
             EXPECT_FALSE(s.report.value("config_hash", "").empty());
         }
         // No half-published outputs under the final name.
@@ -68,21 +69,48 @@ std::string runCli(const std::string& args, int* status) {
     return out;
 }
 
+/// Screens whose frames the daemon dumped (--dump-frames): "0003-countdown.png" → "countdown".
+std::set<std::string> dumpedScreens(const fs::path& dir) {
+    std::set<std::string> shown;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().extension() == ".png" && e.path().filename().string()[0] != '.')
+            shown.insert(e.path().stem().string().substr(5));
+    return shown;
+}
+
+// Acceptance 1: the real headboothd (bin/headboothd, the real pipeline) with fixture cameras
+// replaying a synthetic person (headbooth fixtures synth), sim GPIO and the headless display.
 TEST(Daemon, EndToEndButtonToResult) {
     Booth b("e2e");
-    b.fixtures(640, 480);
-    b.writeConfig({});
+    int st = -1;
+    const std::string synth =
+        runCli("fixtures synth --seed 1 --out " + b.fixtureDir().string(), &st);
+    ASSERT_EQ(st, 0) << synth;
+    b.useRealDaemon();
+    BoothSettings cfg;
+    cfg.width = 1600;  // the synthetic fixture's size
+    cfg.height = 1200;
+    cfg.extra = "[pipeline.texture]\nsize = 512\n";  // as test_process: seconds, not minutes
+    b.writeConfig(cfg);
     b.start({}, {}, /*dumpFrames=*/true);
     ASSERT_TRUE(b.waitReady()) << b.log();
     EXPECT_EQ(b.status()["state"], "idle");
+    const std::string pipelineVersion = b.status().value("pipeline_version", "");
+    EXPECT_FALSE(pipelineVersion.empty());
+    EXPECT_NE(pipelineVersion, kTestPipelineVersion);
 
     // The sim button, through the debouncer, as a visitor would.
     auto pressed = b.request("press");
     ASSERT_TRUE(pressed.value("ok", false)) << pressed.dump();
     nlohmann::json s;
-    ASSERT_TRUE(
-        b.waitFor([](const auto& j) { return j["processing"].value("ok", 0) == 1; }, 60s, &s))
+    ASSERT_TRUE(b.waitFor(
+        [](const auto& j) {
+            return j["processing"].value("ok", 0) + j["processing"].value("failed", 0) == 1;
+        },
+        240s, &s))
         << s.dump() << b.log();
+    ASSERT_EQ(s["processing"].value("ok", 0), 1) << s.dump() << b.log();
     ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "idle"; }, 30s, &s)) << s.dump();
     EXPECT_GE(s["screens"].value("countdown", 0), 1);
     EXPECT_GE(s["screens"].value("result", 0), 1);
@@ -92,10 +120,7 @@ TEST(Daemon, EndToEndButtonToResult) {
     // The frames the headless surface drew for each screen.
     std::set<std::string> shown;
     for (int i = 0; i < 100; ++i) {  // the dump worker writes shortly after the draw
-        shown.clear();
-        for (const auto& e : fs::directory_iterator(b.frames()))
-            if (e.path().extension() == ".png" && e.path().filename().string()[0] != '.')
-                shown.insert(e.path().stem().string().substr(5));
+        shown = dumpedScreens(b.frames());
         if (shown.count("countdown") && shown.count("result") && shown.count("idle")) break;
         std::this_thread::sleep_for(100ms);
     }
@@ -115,25 +140,35 @@ TEST(Daemon, EndToEndButtonToResult) {
     }
 
     int captured = 0, processed = 0;
-    checkStore(b.sessions(), &captured, &processed);
+    checkStore(b.sessions(), &captured, &processed, pipelineVersion);
     EXPECT_EQ(captured, 1);
     EXPECT_EQ(processed, 1);
     const std::string last = s.value("last_session", "");
-    EXPECT_TRUE(fs::exists(b.sessions() / last / "capture.json")) << last;
-    EXPECT_TRUE(fs::exists(b.sessions() / last / "output" / "report.json"));
+    const fs::path session = b.sessions() / last;
+    EXPECT_TRUE(fs::exists(session / "capture.json")) << last;
+    for (const char* f : {"head.glb", "texture.png", "report.json"})
+        EXPECT_TRUE(fs::exists(session / "output" / f)) << f;
+    std::ifstream rin(session / "output" / "report.json");
+    const auto report = nlohmann::json::parse(rin, nullptr, false);
+    ASSERT_TRUE(report.is_object());
+    EXPECT_TRUE(report["error"].is_null()) << report.dump(2);
+    EXPECT_EQ(report.value("session_id", ""), last);
+    EXPECT_EQ(report.value("pipeline_version", ""), pipelineVersion);
 
     // The operator CLI against the same socket.
-    int st = -1;
     const std::string out = runCli("status --socket " + b.socket().string(), &st);
     EXPECT_EQ(st, 0) << out;
     EXPECT_NE(out.find("state:        idle"), std::string::npos) << out;
     const std::string trig = runCli("trigger --socket " + b.socket().string(), &st);
     EXPECT_EQ(st, 0) << trig;
     EXPECT_NE(trig.find("triggered"), std::string::npos) << trig;
-    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["captures"].value("ok", 0) == 2; }, 30s, &s))
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["captures"].value("ok", 0) == 2; }, 60s, &s))
         << s.dump();
 
+    // SIGTERM during the second processing: abandoned cleanly, left "captured" for batch.
     EXPECT_EQ(b.stop(SIGTERM), 0) << b.log();
+    checkStore(b.sessions(), &captured, &processed, pipelineVersion);
+    EXPECT_EQ(captured, 2);
     const std::string none = runCli("status --socket " + b.socket().string(), &st);
     EXPECT_EQ(st, 1) << none;
     EXPECT_NE(none.find("NoDaemon"), std::string::npos) << none;
@@ -177,84 +212,6 @@ TEST(Daemon, KillNineDuringCaptureAndProcessingLosesNothing) {
     EXPECT_GT(captured, 0);
 }
 
-TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
-    Booth b("faults");
-    b.fixtures(320, 240);
-    BoothSettings cfg;
-    cfg.width = 320;
-    cfg.height = 240;
-    cfg.countdown = "0s";
-    cfg.resultTime = "1s";
-    cfg.frontStallAfter = 40;         // a stall every few captures (counters restart on reopen)
-    cfg.profileDisconnectAfter = 42;  // and a disconnect when the profile camera is ahead
-    cfg.frontCorruptEvery = 9;        // corrupt frames skipped throughout
-    b.writeConfig(cfg);
-    b.start();
-    ASSERT_TRUE(b.waitReady()) << b.log();
-
-    const char* env = std::getenv("HEADBOOTH_SOAK_CAPTURES");
-    const int target = env ? std::atoi(env) : 200;
-    const auto budget = 110s;
-    const auto t0 = std::chrono::steady_clock::now();
-    ProcUsage warm{}, peak{};
-    int attempts = 0;
-    nlohmann::json s;
-    for (; attempts < target && std::chrono::steady_clock::now() - t0 < budget; ++attempts) {
-        const auto before = b.status();
-        const int done = before["captures"].value("ok", 0) + before["captures"].value("failed", 0);
-        // Result and error screens accept a press; an unavailable booth must come back first.
-        ASSERT_TRUE(b.waitFor(
-            [](const auto& j) {
-                return j["state"] == "idle" || j["state"] == "result" || j["state"] == "error";
-            },
-            30s, &s))
-            << s.dump() << b.log();
-        auto t = b.request("trigger");
-        ASSERT_TRUE(t.value("ok", false)) << t.dump();
-        ASSERT_TRUE(b.waitFor(
-            [done](const auto& j) {
-                const std::string st = j["state"];
-                return j["captures"].value("ok", 0) + j["captures"].value("failed", 0) > done &&
-                       st != "processing" && st != "capturing";
-            },
-            30s, &s))
-            << s.dump() << b.log();
-        const ProcUsage u = procUsage(b.pid());
-        if (attempts == 10) warm = u;
-        if (attempts >= 10) {
-            peak.fds = std::max(peak.fds, u.fds);
-            peak.threads = std::max(peak.threads, u.threads);
-            peak.rssKiB = std::max(peak.rssKiB, u.rssKiB);
-        }
-    }
-    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] != "unavailable"; }, 30s, &s));
-    const ProcUsage end = procUsage(b.pid());
-    const double secs =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const int ok = s["captures"].value("ok", 0), failed = s["captures"].value("failed", 0);
-    std::printf(
-        "[soak] %d triggered captures in %.1f s (%.2f s each): %d ok, %d failed, %llu "
-        "camera recoveries, %d processed; fds %d→%d (peak %d), threads %d→%d (peak %d), "
-        "VmRSS %ld→%ld KiB (peak %ld)\n",
-        attempts, secs, secs / std::max(1, attempts), ok, failed,
-        static_cast<unsigned long long>(s.value("camera_recoveries", 0ULL)),
-        s["processing"].value("ok", 0), warm.fds, end.fds, peak.fds, warm.threads, end.threads,
-        peak.threads, warm.rssKiB, end.rssKiB, peak.rssKiB);
-    EXPECT_GE(attempts, 40) << "too few captures fit the time budget";
-    EXPECT_GT(ok, 0);
-    EXPECT_GT(failed, 0) << "the injected faults never hit a capture";
-    EXPECT_GT(s.value("camera_recoveries", 0), 0);
-    EXPECT_GE(s["screens"].value("error", 0), 1);
-    // Bounds: no fd or thread growth after warm-up, RSS within 40 MiB of the warm value.
-    EXPECT_LE(peak.fds, warm.fds + 2);
-    EXPECT_LE(end.fds, warm.fds);
-    EXPECT_LE(peak.threads, warm.threads + 1);
-    EXPECT_LE(peak.rssKiB, warm.rssKiB + 40 * 1024);
-    EXPECT_TRUE(b.alive());
-    EXPECT_EQ(b.stop(SIGTERM), 0);
-    checkStore(b.sessions());
-}
-
 /// A datagram socket standing in for systemd's notify socket, read continuously like systemd.
 class NotifySocket {
   public:
@@ -289,10 +246,12 @@ class NotifySocket {
         ::close(fd_);
         ::unlink(path_.c_str());
     }
-    int count(const std::string& prefix) {
+    /// Messages starting with `prefix` and containing `part`.
+    int count(const std::string& prefix, const std::string& part = "") {
         std::lock_guard lock(mutex_);
         int n = 0;
-        for (const auto& m : messages_) n += m.rfind(prefix, 0) == 0;
+        for (const auto& m : messages_)
+            n += m.rfind(prefix, 0) == 0 && m.find(part) != std::string::npos;
         return n;
     }
 
@@ -304,6 +263,111 @@ class NotifySocket {
     std::vector<std::string> messages_;
     std::thread reader_;
 };
+
+TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
+    Booth b("faults");
+    b.fixtures(320, 240);
+    BoothSettings cfg;
+    cfg.width = 320;
+    cfg.height = 240;
+    cfg.countdown = "0s";
+    cfg.resultTime = "1s";
+    // Fault counters restart when a camera is reopened, and the daemon reopens only the camera
+    // that failed: the front camera stalls every 40 frames, the profile camera disconnects
+    // every 31, each on its own clock, so both faults keep hitting captures (and previews).
+    cfg.frontStallAfter = 40;
+    cfg.profileDisconnectAfter = 31;
+    cfg.frontCorruptEvery = 9;  // corrupt frames skipped throughout (a corrupt flash → retry)
+    b.writeConfig(cfg);
+    NotifySocket notify(b.dir() / "notify.sock");
+    b.start({"NOTIFY_SOCKET=" + (b.dir() / "notify.sock").string()});
+    ASSERT_TRUE(b.waitReady()) << b.log();
+
+    const char* env = std::getenv("HEADBOOTH_SOAK_CAPTURES");
+    const int target = env ? std::atoi(env) : 200;
+    const auto budget = 110s;
+    const auto t0 = std::chrono::steady_clock::now();
+    ProcUsage warm{}, peak{};
+    int attempts = 0;
+    nlohmann::json s;
+    int refused = 0;
+    for (; attempts < target && std::chrono::steady_clock::now() - t0 < budget; ++attempts) {
+        // Result and error screens accept a press; a booth reopening a camera must come back
+        // first (its error screen refuses presses meanwhile).
+        ASSERT_TRUE(b.waitFor(
+            [](const auto& j) {
+                const std::string st = j["state"];
+                return (st == "idle" || st == "result" || st == "error") &&
+                       j.value("camera_problem", "").empty();
+            },
+            30s, &s))
+            << s.dump() << b.log();
+        const int done = s["captures"].value("ok", 0) + s["captures"].value("failed", 0);
+        auto t = b.request("trigger");
+        ASSERT_TRUE(t.value("ok", false)) << t.dump();
+        if (!t.value("accepted", false)) {  // a camera failed (e.g. in the preview) meanwhile
+            ++refused;
+            --attempts;
+            ASSERT_LT(refused, 200) << t.dump() << b.log();
+            continue;
+        }
+        ASSERT_TRUE(b.waitFor(
+            [done](const auto& j) {
+                const std::string st = j["state"];
+                return j["captures"].value("ok", 0) + j["captures"].value("failed", 0) > done &&
+                       st != "processing" && st != "capturing";
+            },
+            30s, &s))
+            << s.dump() << b.log();
+        const ProcUsage u = procUsage(b.pid());
+        if (attempts == 10) warm = u;
+        if (attempts >= 10) {
+            peak.fds = std::max(peak.fds, u.fds);
+            peak.threads = std::max(peak.threads, u.threads);
+            peak.rssKiB = std::max(peak.rssKiB, u.rssKiB);
+        }
+    }
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] != "unavailable"; }, 30s, &s));
+    const ProcUsage end = procUsage(b.pid());
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const int ok = s["captures"].value("ok", 0), failed = s["captures"].value("failed", 0);
+    std::printf(
+        "[soak] %d triggered captures in %.1f s (%.2f s each): %d ok, %d failed, %llu "
+        "camera recoveries, faults %s, %d presses refused, %d processed; fds %d→%d (peak %d), "
+        "threads %d→%d (peak %d), VmRSS %ld→%ld KiB (peak %ld)\n",
+        attempts, secs, secs / std::max(1, attempts), ok, failed,
+        static_cast<unsigned long long>(s.value("camera_recoveries", 0ULL)),
+        s["camera_faults"].dump().c_str(), refused, s["processing"].value("ok", 0), warm.fds,
+        end.fds, peak.fds, warm.threads, end.threads, peak.threads, warm.rssKiB, end.rssKiB,
+        peak.rssKiB);
+    EXPECT_GE(attempts, 40) << "too few captures fit the time budget";
+    EXPECT_GT(ok, 0);
+    EXPECT_GT(failed, 0) << "the injected faults never hit a capture";
+    EXPECT_GT(s.value("camera_recoveries", 0), 0);
+    EXPECT_GE(s["screens"].value("error", 0), 1);
+    // Both kinds of camera fault hit, and each was recovered from without a restart.
+    EXPECT_GE(s["camera_faults"].value("Timeout", 0), 1) << s.dump();
+    EXPECT_GE(s["camera_faults"].value("Disconnected", 0), 1) << s.dump();
+    EXPECT_NE(b.log().find("disconnected (injected fault)"), std::string::npos);
+    EXPECT_NE(b.log().find("(injected stall)"), std::string::npos);
+    EXPECT_NE(b.log().find("cameras are back"), std::string::npos);
+    // systemd's STATUS= said why while a camera was reopened.
+    EXPECT_GE(notify.count("STATUS=camera problem: ", "Disconnected") +
+                  notify.count("STATUS=unavailable: ", "Disconnected"),
+              1);
+    EXPECT_GE(notify.count("STATUS=camera problem: ", "Timeout") +
+                  notify.count("STATUS=unavailable: ", "Timeout"),
+              1);
+    // Bounds: no fd or thread growth after warm-up, RSS within 40 MiB of the warm value.
+    EXPECT_LE(peak.fds, warm.fds + 2);
+    EXPECT_LE(end.fds, warm.fds);
+    EXPECT_LE(peak.threads, warm.threads + 1);
+    EXPECT_LE(peak.rssKiB, warm.rssKiB + 40 * 1024);
+    EXPECT_TRUE(b.alive());
+    EXPECT_EQ(b.stop(SIGTERM), 0);
+    checkStore(b.sessions());
+}
 
 TEST(Daemon, SystemdNotifyWatchdogReloadAndStop) {
     Booth b("notify");
@@ -463,6 +527,83 @@ TEST(Daemon, ControlSocketFuzzLeavesItResponsive) {
     EXPECT_TRUE(b.alive());
     const ProcUsage u = procUsage(b.pid());
     EXPECT_LT(u.fds, 64) << "connections leaked";
+    EXPECT_EQ(b.stop(SIGTERM), 0) << b.log();
+}
+
+/// Mean R, G, B of the w×h box centred at (cx, cy).
+std::array<double, 3> meanColour(const core::Image8& img, int cx, int cy, int w, int h) {
+    std::array<double, 3> m{0, 0, 0};
+    int n = 0;
+    for (int y = cy - h / 2; y < cy + h / 2; ++y)
+        for (int x = cx - w / 2; x < cx + w / 2; ++x, ++n)
+            for (int c = 0; c < 3; ++c) m[static_cast<std::size_t>(c)] += img.at(x, y, c);
+    for (auto& v : m) v /= std::max(1, n);
+    return m;
+}
+
+// Issue item: the idle screen mirrors the front camera (throttled preview grabs on the capture
+// worker), and the preview stops while the booth captures and processes.
+TEST(Daemon, IdleScreenShowsTheFrontCameraPreview) {
+    Booth b("preview");
+    // A strongly tinted front camera, so its image is told apart from any screen colour.
+    const std::array<double, 3> tint{1.8, 0.35, 1.0};
+    b.fixtures(320, 240, tint);
+    BoothSettings cfg;
+    cfg.width = 320;
+    cfg.height = 240;
+    cfg.countdown = "0s";
+    b.writeConfig(cfg);
+    b.start({"HEADBOOTH_TEST_PROCESS_MS=1500"}, {}, /*dumpFrames=*/true);
+    ASSERT_TRUE(b.waitReady()) << b.log();
+    nlohmann::json s;
+    ASSERT_TRUE(
+        b.waitFor([](const auto& j) { return j["preview"].value("frames", 0) >= 10; }, 20s, &s))
+        << s.dump() << b.log();
+
+    fs::path shot;
+    for (int i = 0; i < 100 && shot.empty(); ++i) {
+        for (const auto& e : fs::directory_iterator(b.frames()))
+            if (e.path().stem().string().find("-idle-preview") != std::string::npos &&
+                e.path().filename().string()[0] != '.')
+                shot = e.path();
+        if (shot.empty()) std::this_thread::sleep_for(100ms);
+    }
+    ASSERT_FALSE(shot.empty()) << "no idle frame with the preview was dumped";
+    auto screen = core::readImage(shot.string());
+    ASSERT_TRUE(screen) << screen.error().message;
+    auto camera = core::readImage((b.fixtureDir() / "sequence/front/frames/000.png").string());
+    ASSERT_TRUE(camera) << camera.error().message;
+    // The centre of the screen is the centre of the (mirrored, scaled) camera image.
+    const auto want = meanColour(*camera, camera->width / 2, camera->height / 2, 40, 30);
+    const auto got = meanColour(*screen, screen->width / 2, screen->height / 2, 20, 16);
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(got[static_cast<std::size_t>(c)], want[static_cast<std::size_t>(c)], 25.0)
+            << "channel " << c << " of " << shot << " vs the front fixture";
+    EXPECT_GT(got[0] - got[1], 60.0) << "the tint of the front camera is not on the screen";
+
+    // Captures and processing stop the preview; idle resumes it.
+    auto t = b.request("trigger");
+    ASSERT_TRUE(t.value("accepted", false)) << t.dump();
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "processing"; }, 20s, &s))
+        << s.dump();
+    std::this_thread::sleep_for(200ms);  // a grab in flight when the press came is delivered
+    const auto during = b.status();
+    std::this_thread::sleep_for(700ms);
+    const auto later = b.status();
+    ASSERT_EQ(later["state"], "processing") << later.dump();
+    EXPECT_FALSE(later["preview"].value("running", true));
+    EXPECT_EQ(later["preview"].value("frames", 0), during["preview"].value("frames", 0));
+    ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "idle"; }, 30s, &s)) << s.dump();
+    const int resumed = s["preview"].value("frames", 0);
+    EXPECT_TRUE(b.waitFor(
+        [resumed](const auto& j) { return j["preview"].value("frames", 0) >= resumed + 5; }, 10s,
+        &s))
+        << s.dump();
+    // Throttled: ≈ 12 frames a second at most.
+    const auto a0 = b.status();
+    std::this_thread::sleep_for(1000ms);
+    const auto a1 = b.status();
+    EXPECT_LE(a1["preview"].value("frames", 0) - a0["preview"].value("frames", 0), 16);
     EXPECT_EQ(b.stop(SIGTERM), 0) << b.log();
 }
 

@@ -313,6 +313,8 @@ class Daemon {
     Result<SessionInfo> storeCapture(const capture::CapturePair& pair);
     void processJob(const std::string& sessionId, std::chrono::seconds timeout,
                     const config::Config& cfg);
+    /// Makes processor_ if there is none yet; the error message when the factory throws.
+    std::optional<std::string> ensureProcessor(const config::Config& cfg);
     void shutdownWorkers();
 
     DaemonOptions options_;
@@ -433,6 +435,17 @@ int Daemon::start() {
     captureWorker_.start();
     processWorker_.start();
     dumpWorker_.start();
+    // Load the pipeline's models now (seconds), not when the first visitor is waiting; a failure
+    // is logged here and retried (and reported) by the first processing.
+    processWorker_.post([this, cfg = cfg_] {
+        const auto t0 = std::chrono::steady_clock::now();
+        if (auto why = ensureProcessor(cfg))
+            logger().error("pipeline unavailable: {} (retried at the next capture)", *why);
+        else if (processor_)
+            logger().info(
+                "processor ready in {:.2f} s",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    });
     notifier_.startWatchdog(loop_);
     loop_.addTimer(
         10s,
@@ -1149,6 +1162,16 @@ Result<SessionInfo> Daemon::storeCapture(const capture::CapturePair& pair) {
 
 // --- process worker --------------------------------------------------------------------------
 
+std::optional<std::string> Daemon::ensureProcessor(const config::Config& cfg) {
+    if (processor_ || !options_.processor) return std::nullopt;
+    try {
+        processor_ = options_.processor(cfg);
+    } catch (const std::exception& e) {
+        return std::string(e.what());
+    }
+    return std::nullopt;
+}
+
 void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeout,
                         const config::Config& cfg) {
     auto fail = [this](std::string code, std::string message) {
@@ -1158,13 +1181,7 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
             dispatch(event::ProcessingFailed{code, message});
         });
     };
-    if (!processor_ && options_.processor) {
-        try {
-            processor_ = options_.processor(cfg);
-        } catch (const std::exception& e) {
-            return fail("PipelineUnavailable", e.what());
-        }
-    }
+    if (auto why = ensureProcessor(cfg)) return fail("PipelineUnavailable", *why);
     if (!processor_)
         return fail("NoPipeline", "this headboothd has no pipeline; session " + sessionId +
                                       " is stored for headbooth batch");

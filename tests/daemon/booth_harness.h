@@ -74,6 +74,7 @@ struct BoothSettings {
     std::string countdown = "1s";
     std::string resultTime = "1s";
     std::string minFree = "1MiB";
+    std::string grabTimeout = "400ms";
     int frontStallAfter = 0, profileDisconnectAfter = 0, frontCorruptEvery = 0;
     std::string extra;  ///< appended TOML
 };
@@ -117,7 +118,8 @@ class Booth {
         auto camera = [&](const char* role, int stall, int disconnect, int corrupt) {
             t += std::string("[cameras.") + role +
                  "]\nbackend = \"fixture\"\nwidth = " + std::to_string(s.width) +
-                 "\nheight = " + std::to_string(s.height) + "\ngrab_timeout = \"400ms\"\n";
+                 "\nheight = " + std::to_string(s.height) + "\ngrab_timeout = \"" + s.grabTimeout +
+                 "\"\n";
             t += std::string("[cameras.") + role + ".fixture]\ndirectory = \"" + fx +
                  "\"\nstall_after = " + std::to_string(stall) +
                  "\ndisconnect_after = " + std::to_string(disconnect) +
@@ -225,6 +227,20 @@ struct ProcUsage {
     int fds = 0, threads = 0;
     long rssKiB = 0;
 };
+ProcUsage procUsage(pid_t pid);
+/// The fewest fds and threads over a few samples: a control connection or notify datagram in
+/// flight is not a leak.
+inline ProcUsage steadyUsage(pid_t pid) {
+    ProcUsage m = procUsage(pid);
+    for (int i = 0; i < 5; ++i) {
+        std::this_thread::sleep_for(30ms);
+        const ProcUsage u = procUsage(pid);
+        m.fds = std::min(m.fds, u.fds);
+        m.threads = std::min(m.threads, u.threads);
+        m.rssKiB = u.rssKiB;
+    }
+    return m;
+}
 inline ProcUsage procUsage(pid_t pid) {
     ProcUsage u;
     const fs::path p = fs::path("/proc") / std::to_string(pid);

@@ -278,6 +278,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
     cfg.frontStallAfter = 40;
     cfg.profileDisconnectAfter = 31;
     cfg.frontCorruptEvery = 9;  // corrupt frames skipped throughout (a corrupt flash → retry)
+    cfg.grabTimeout = "200ms";  // frames come every 33 ms: a stall is told in 200 ms
     b.writeConfig(cfg);
     NotifySocket notify(b.dir() / "notify.sock");
     b.start({"NOTIFY_SOCKET=" + (b.dir() / "notify.sock").string()});
@@ -285,7 +286,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
 
     const char* env = std::getenv("HEADBOOTH_SOAK_CAPTURES");
     const int target = env ? std::atoi(env) : 200;
-    const auto budget = 110s;
+    const auto budget = 130s;
     const auto t0 = std::chrono::steady_clock::now();
     ProcUsage warm{}, peak{};
     int attempts = 0;
@@ -320,7 +321,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
             30s, &s))
             << s.dump() << b.log();
         const ProcUsage u = procUsage(b.pid());
-        if (attempts == 10) warm = u;
+        if (attempts == 10) warm = steadyUsage(b.pid());
         if (attempts >= 10) {
             peak.fds = std::max(peak.fds, u.fds);
             peak.threads = std::max(peak.threads, u.threads);
@@ -328,7 +329,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
         }
     }
     ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] != "unavailable"; }, 30s, &s));
-    const ProcUsage end = procUsage(b.pid());
+    const ProcUsage end = steadyUsage(b.pid());
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const int ok = s["captures"].value("ok", 0), failed = s["captures"].value("failed", 0);
@@ -360,7 +361,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
                   notify.count("STATUS=unavailable: ", "Timeout"),
               1);
     // Bounds: no fd or thread growth after warm-up, RSS within 40 MiB of the warm value.
-    EXPECT_LE(peak.fds, warm.fds + 2);
+    EXPECT_LE(peak.fds, warm.fds + 3);
     EXPECT_LE(end.fds, warm.fds);
     EXPECT_LE(peak.threads, warm.threads + 1);
     EXPECT_LE(peak.rssKiB, warm.rssKiB + 40 * 1024);

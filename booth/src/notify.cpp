@@ -5,6 +5,7 @@
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
@@ -35,9 +36,17 @@ void ServiceNotifier::send(const std::string& message) {
         static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + len + (path[0] == '@' ? 0 : 1));
     const int fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
     if (fd < 0) return;
-    [[maybe_unused]] auto n =
-        ::sendto(fd, message.data(), message.size(), MSG_NOSIGNAL | MSG_DONTWAIT,
-                 reinterpret_cast<const sockaddr*>(&addr), alen);
+    // A full queue (EAGAIN: the reader lags, max_dgram_qlen is 10) drops a watchdog ping — the
+    // next one follows — but READY=1, RELOADING=1, STOPPING=1 and STATUS= are state changes the
+    // manager must see: those are retried a few times, stalling the loop for at most ~20 ms.
+    const bool droppable = message.rfind("WATCHDOG=", 0) == 0;
+    for (int attempt = 0;; ++attempt) {
+        const auto n = ::sendto(fd, message.data(), message.size(), MSG_NOSIGNAL | MSG_DONTWAIT,
+                                reinterpret_cast<const sockaddr*>(&addr), alen);
+        if (n >= 0 || droppable || attempt >= 10 || (errno != EAGAIN && errno != EWOULDBLOCK))
+            break;
+        ::usleep(2000);
+    }
     ::close(fd);
 }
 

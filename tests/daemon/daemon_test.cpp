@@ -246,6 +246,13 @@ class NotifySocket {
         ::close(fd_);
         ::unlink(path_.c_str());
     }
+    /// Waits until `count(prefix)` reaches `n` (the reader thread lags on a loaded machine).
+    bool waitCount(const std::string& prefix, int n, std::chrono::milliseconds timeout = 5s) {
+        const auto end = std::chrono::steady_clock::now() + timeout;
+        while (count(prefix) < n && std::chrono::steady_clock::now() < end)
+            std::this_thread::sleep_for(20ms);
+        return count(prefix) >= n;
+    }
     /// Messages starting with `prefix` and containing `part`.
     int count(const std::string& prefix, const std::string& part = "") {
         std::lock_guard lock(mutex_);
@@ -286,7 +293,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
 
     const char* env = std::getenv("HEADBOOTH_SOAK_CAPTURES");
     const int target = env ? std::atoi(env) : 200;
-    const auto budget = 130s;
+    const auto budget = 180s;  // a safety stop: 200 captures take ≈ 105 s here
     const auto t0 = std::chrono::steady_clock::now();
     ProcUsage warm{}, peak{};
     int attempts = 0;
@@ -342,7 +349,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
         s["camera_faults"].dump().c_str(), refused, s["processing"].value("ok", 0), warm.fds,
         end.fds, peak.fds, warm.threads, end.threads, peak.threads, warm.rssKiB, end.rssKiB,
         peak.rssKiB);
-    EXPECT_GE(attempts, 40) << "too few captures fit the time budget";
+    EXPECT_EQ(attempts, target) << "the captures did not fit the time budget";
     EXPECT_GT(ok, 0);
     EXPECT_GT(failed, 0) << "the injected faults never hit a capture";
     EXPECT_GT(s.value("camera_recoveries", 0), 0);
@@ -382,8 +389,9 @@ TEST(Daemon, SystemdNotifyWatchdogReloadAndStop) {
             {"WATCHDOG_PID"});
     ASSERT_TRUE(b.waitReady()) << b.log();
     std::this_thread::sleep_for(1500ms);
+    EXPECT_TRUE(notify.waitCount("READY=1", 1));
     EXPECT_EQ(notify.count("READY=1"), 1);
-    EXPECT_GE(notify.count("STATUS=idle"), 1);
+    EXPECT_TRUE(notify.waitCount("STATUS=idle", 1));
     // Pings every 200 ms: ≥ 5 in 1.5 s even on a loaded machine.
     EXPECT_GE(notify.count("WATCHDOG=1"), 5);
 
@@ -395,8 +403,10 @@ TEST(Daemon, SystemdNotifyWatchdogReloadAndStop) {
         << s.dump();
     EXPECT_NE(s["last_reload_error"].get<std::string>().find("rig.retries"), std::string::npos);
     EXPECT_EQ(s["state"], "idle");
-    EXPECT_GE(notify.count("RELOADING=1"), 1);
-    EXPECT_EQ(notify.count("READY=1"), 2);  // after the (refused) reload
+    EXPECT_TRUE(notify.waitCount("RELOADING=1", 1));
+    EXPECT_TRUE(notify.waitCount("READY=1", 2));  // after the (refused) reload
+    EXPECT_TRUE(notify.waitCount("STATUS=reload refused", 1));
+    EXPECT_EQ(notify.count("READY=1"), 2);
     EXPECT_GE(notify.count("STATUS=reload refused"), 1);
     EXPECT_NE(b.log().find("reload refused"), std::string::npos);
     // The old config still works: a capture goes through.
@@ -416,6 +426,7 @@ TEST(Daemon, SystemdNotifyWatchdogReloadAndStop) {
     EXPECT_FALSE(b.status().contains("last_reload_error"));
 
     EXPECT_EQ(b.stop(SIGTERM), 0) << b.log();
+    EXPECT_TRUE(notify.waitCount("STOPPING=1", 1));
     EXPECT_EQ(notify.count("STOPPING=1"), 1);
 }
 

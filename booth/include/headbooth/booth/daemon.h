@@ -5,7 +5,8 @@
 //   loop thread     signals (TERM/INT/HUP), timers, button fd, control socket, watchdog,
 //                   BoothFlow (state_machine.h) and the execution of its actions
 //   capture worker  owns the CaptureRig: captures, stores them durably (SessionStore::create),
-//                   reopens cameras with backoff after a failure, grabs preview frames
+//                   reopens failed cameras with backoff, grabs front preview frames (~12 fps)
+//                   while idle/counting down and gives way as soon as another job is posted
 //   process worker  owns the SessionProcessor: beginOutput → process → publishOutput, retention
 //   display thread  DisplayThread (display/), fed by post() only
 //
@@ -35,7 +36,8 @@ struct DaemonOptions {
     /// Written into status and the log; the processor's reports carry their own.
     std::string pipelineVersion;
     /// Debug/tests: write the first frame drawn after every screen change as
-    /// DIR/NNNN-<screen>.png (NNNN counts from 0). Empty: off.
+    /// DIR/NNNN-<screen>.png (NNNN counts from 0), and on idle/countdown the first frame with
+    /// the live preview in it as DIR/NNNN-<screen>-preview.png. Empty: off.
     std::filesystem::path dumpFramesDir;
 };
 

@@ -355,6 +355,7 @@ class Daemon {
     std::map<std::string, std::uint64_t> cameraFaults_;  ///< by error code, capture + preview
     std::uint64_t previewFrames_ = 0;
     bool previewDumped_ = false;  ///< a frame with the preview was dumped for this screen
+    std::string processorState_ = "none", processorError_;  ///< none, loading, ready, unavailable
     std::chrono::steady_clock::time_point startedAt_ = std::chrono::steady_clock::now();
     std::uint64_t encodeCounter_ = 0;  ///< capture worker only
 };
@@ -437,6 +438,7 @@ int Daemon::start() {
     dumpWorker_.start();
     // Load the pipeline's models now (seconds), not when the first visitor is waiting; a failure
     // is logged here and retried (and reported) by the first processing.
+    processorState_ = options_.processor ? "loading" : "none";
     processWorker_.post([this, cfg = cfg_] {
         const auto t0 = std::chrono::steady_clock::now();
         if (auto why = ensureProcessor(cfg))
@@ -708,6 +710,7 @@ nlohmann::json Daemon::statusJson() {
         {"pid", ::getpid()},
         {"version", versionString()},
         {"pipeline_version", options_.pipelineVersion},
+        {"processor", {{"state", processorState_}, {"error", processorError_}}},
         {"uptime_s",
          std::chrono::duration<double>(std::chrono::steady_clock::now() - startedAt_).count()},
         {"cameras", cams},
@@ -1167,8 +1170,16 @@ std::optional<std::string> Daemon::ensureProcessor(const config::Config& cfg) {
     try {
         processor_ = options_.processor(cfg);
     } catch (const std::exception& e) {
+        loop_.post([this, why = std::string(e.what())] {
+            processorState_ = "unavailable";
+            processorError_ = why;
+        });
         return std::string(e.what());
     }
+    loop_.post([this] {
+        processorState_ = "ready";
+        processorError_.clear();
+    });
     return std::nullopt;
 }
 

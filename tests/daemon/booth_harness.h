@@ -75,6 +75,7 @@ struct BoothSettings {
     std::string resultTime = "1s";
     std::string minFree = "1MiB";
     std::string grabTimeout = "400ms";
+    std::string captureTimeout = "3s";
     int frontStallAfter = 0, profileDisconnectAfter = 0, frontCorruptEvery = 0;
     std::string extra;  ///< appended TOML
 };
@@ -129,7 +130,8 @@ class Booth {
         camera("profile", 0, s.profileDisconnectAfter, 0);
         t += "[gpio]\nbackend = \"sim\"\n";
         t += "[rig]\nsettle_time = \"100ms\"\nflash_pulse = \"60ms\"\nretries = 1\n"
-             "retry_delay = \"50ms\"\ncapture_timeout = \"3s\"\n";
+             "retry_delay = \"50ms\"\ncapture_timeout = \"" +
+             s.captureTimeout + "\"\n";
         t += "[display]\nsurface = \"headless\"\nmode = \"320x240\"\nshading = \"unlit\"\n"
              "msaa = 0\ncountdown = \"" +
              s.countdown + "\"\nresult_time = \"" + s.resultTime + "\"\n";

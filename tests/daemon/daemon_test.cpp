@@ -92,10 +92,18 @@ TEST(Daemon, EndToEndButtonToResult) {
     cfg.width = 1600;  // the synthetic fixture's size
     cfg.height = 1200;
     cfg.extra = "[pipeline.texture]\nsize = 512\n";  // as test_process: seconds, not minutes
+    cfg.captureTimeout = "10s";  // first decodes of 1600×1200 fixture frames on a loaded machine
     b.writeConfig(cfg);
     b.start({}, {}, /*dumpFrames=*/true);
     ASSERT_TRUE(b.waitReady()) << b.log();
     EXPECT_EQ(b.status()["state"], "idle");
+    // The models load on the processing worker at start-up; a visitor on a quiet booth comes
+    // after that (on this loaded 2-core machine the load would starve the capture).
+    nlohmann::json s;
+    ASSERT_TRUE(
+        b.waitFor([](const auto& j) { return j["processor"]["state"] != "loading"; }, 120s, &s))
+        << s.dump();
+    ASSERT_EQ(s["processor"]["state"], "ready") << s.dump() << b.log();
     const std::string pipelineVersion = b.status().value("pipeline_version", "");
     EXPECT_FALSE(pipelineVersion.empty());
     EXPECT_NE(pipelineVersion, kTestPipelineVersion);
@@ -103,13 +111,14 @@ TEST(Daemon, EndToEndButtonToResult) {
     // The sim button, through the debouncer, as a visitor would.
     auto pressed = b.request("press");
     ASSERT_TRUE(pressed.value("ok", false)) << pressed.dump();
-    nlohmann::json s;
     ASSERT_TRUE(b.waitFor(
         [](const auto& j) {
-            return j["processing"].value("ok", 0) + j["processing"].value("failed", 0) == 1;
+            return j["processing"].value("ok", 0) + j["processing"].value("failed", 0) == 1 ||
+                   j["captures"].value("failed", 0) > 0;
         },
         240s, &s))
         << s.dump() << b.log();
+    ASSERT_EQ(s["captures"].value("failed", 0), 0) << s.dump() << b.log();
     ASSERT_EQ(s["processing"].value("ok", 0), 1) << s.dump() << b.log();
     ASSERT_TRUE(b.waitFor([](const auto& j) { return j["state"] == "idle"; }, 30s, &s)) << s.dump();
     EXPECT_GE(s["screens"].value("countdown", 0), 1);

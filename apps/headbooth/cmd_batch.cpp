@@ -119,6 +119,8 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
     // When there is work, load the models once up front so that a missing model is one clear
     // error, not one per session; that first processor goes to the first worker. A run with
     // nothing to do (the usual rerun) loads nothing.
+    // The gallery shows each session's turntable contact sheet (preview.png).
+    const booth::ProcessorOptions processorOptions{true};
     auto spare = std::make_shared<std::unique_ptr<booth::SessionProcessor>>();
     bool anyWork = false;
     for (const auto& s : booth::SessionStore(o.root).scan())
@@ -127,7 +129,7 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
             break;
         }
     if (anyWork) {
-        auto first = booth::PipelineSessionProcessor::create(cfg.pipeline);
+        auto first = booth::PipelineSessionProcessor::create(cfg.pipeline, processorOptions);
         if (!first) {
             std::cerr << "headbooth batch: cannot load the pipeline: " << first.error().code << ": "
                       << first.error().message << "\n";
@@ -136,7 +138,7 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
         *spare = std::move(*first);
     }
     auto spareMutex = std::make_shared<std::mutex>();
-    booth::ProcessorFactory more = booth::pipelineProcessorFactory(cfg.pipeline);
+    booth::ProcessorFactory more = booth::pipelineProcessorFactory(cfg.pipeline, processorOptions);
     booth::ProcessorFactory factory = [spare, spareMutex,
                                        more]() -> std::unique_ptr<booth::SessionProcessor> {
         {

@@ -16,6 +16,7 @@
 
 #include "command.h"
 #include "headbooth/config/config.h"
+#include "headbooth/display/contact_sheet.h"
 #include "headbooth/display/renderer.h"
 #include "headbooth/display/surface.h"
 #include "headbooth/pipeline/pipeline.h"
@@ -86,48 +87,11 @@ std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
     return std::nullopt;
 }
 
-/// Box-filters `img` down by an integer factor (contact sheet tiles).
-core::Image8 shrink(const core::Image8& img, int factor) {
-    core::Image8 out(img.width / factor, img.height / factor, 3);
-    for (int y = 0; y < out.height; ++y)
-        for (int x = 0; x < out.width; ++x)
-            for (int k = 0; k < 3; ++k) {
-                int sum = 0;
-                for (int dy = 0; dy < factor; ++dy)
-                    for (int dx = 0; dx < factor; ++dx)
-                        sum += img.at(x * factor + dx, y * factor + dy, k);
-                out.at(x, y, k) = static_cast<std::uint8_t>(sum / (factor * factor));
-            }
-    return out;
-}
-
-/// Turntable contact sheet (8 views, 4 columns) rendered headless with the tsd shading.
+/// Turntable contact sheet (8 views, 4 columns, 320×240 tiles) rendered headless with tsd.
 Result<void> writeContactSheet(const core::HeadModel& model, const std::string& path) {
-    constexpr int kW = 640, kH = 480, kViews = 8, kCols = 4, kShrink = 2;
-    display::SurfaceOptions so;
-    so.width = kW;
-    so.height = kH;
-    auto surface = display::createSurface("headless", so);
-    if (!surface) return surface.error();
-    display::RendererOptions ro;
-    ro.shading = display::Shading::Tsd;
-    auto renderer = display::Renderer::create(ro);
-    if (!renderer) return renderer.error();
-    if (auto r = (*renderer)->setModel(model); !r) return r;
-    const display::RenderTarget target{(*surface)->framebuffer(), kW, kH};
-    const int tw = kW / kShrink, th = kH / kShrink;
-    core::Image8 sheet(tw * kCols, th * ((kViews + kCols - 1) / kCols), 3);
-    for (int i = 0; i < kViews; ++i) {
-        if (auto r = (*renderer)->renderHead(target, 360.0 * i / kViews); !r) return r;
-        if (auto r = (*surface)->present(); !r) return r;
-        auto frame = (*surface)->readFrame();
-        if (!frame) return frame.error();
-        const core::Image8 tile = shrink(*frame, kShrink);
-        const int ox = (i % kCols) * tw, oy = (i / kCols) * th;
-        for (int y = 0; y < th; ++y)
-            std::copy(tile.row(y), tile.row(y) + tw * 3, sheet.row(oy + y) + ox * 3);
-    }
-    return core::writeImage(path, sheet);
+    auto sheet = display::renderContactSheet(model, 640, 480);
+    if (!sheet) return sheet.error();
+    return core::writeImage(path, *sheet);
 }
 
 std::string uniqueSuffix() {
@@ -230,6 +194,26 @@ int run(const ProcessArgs& a, const Context& ctx) {
                     "input", kExitUsage);
         }
         opt.formats = fmts;
+    }
+
+    // The photographs' headers are checked before the models load (seconds), so a typo in a
+    // path or a broken file is refused at once; the pipeline still decodes and checks them.
+    const struct {
+        const char* role;
+        const std::string& path;
+    } photos[] = {{"front", in.front},
+                  {"profile", in.profile},
+                  {"second profile", in.profileAlt},
+                  {"front ambient", in.frontAmbient},
+                  {"profile ambient", in.profileAmbient}};
+    for (const auto& p : photos) {
+        if (p.path.empty()) continue;
+        if (auto h = core::probeImage(p.path, loaded.config.pipeline.maxInputPixels); !h) {
+            std::string msg = h.error().message;
+            if (msg.find(p.path) == std::string::npos) msg = p.path + ": " + msg;
+            return failEarly(makeError(h.error().code, std::string(p.role) + " photograph " + msg),
+                             "decode", kExitUsage);
+        }
     }
 
     std::error_code ec;

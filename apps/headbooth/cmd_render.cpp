@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "headbooth/display/contact_sheet.h"
 #include "headbooth/display/renderer.h"
 #include "headbooth/display/surface.h"
 #include "headbooth/pipeline/export/gltf.h"
@@ -32,21 +33,6 @@ struct RenderArgs {
     double tilt = 8.0;
     int msaa = 4;
 };
-
-/// Box-filters `img` down by an integer factor (contact sheet tiles).
-Image8 shrink(const Image8& img, int factor) {
-    Image8 out(img.width / factor, img.height / factor, 3);
-    for (int y = 0; y < out.height; ++y)
-        for (int x = 0; x < out.width; ++x)
-            for (int k = 0; k < 3; ++k) {
-                int sum = 0;
-                for (int dy = 0; dy < factor; ++dy)
-                    for (int dx = 0; dx < factor; ++dx)
-                        sum += img.at(x * factor + dx, y * factor + dy, k);
-                out.at(x, y, k) = std::uint8_t(sum / (factor * factor));
-            }
-    return out;
-}
 
 int runRender(const RenderArgs& a) {
     int w = 0, h = 0;
@@ -140,23 +126,14 @@ int runRender(const RenderArgs& a) {
     nlohmann::json sheet = nullptr;
     if (a.contactSheet) {
         const int views = std::max(1, a.sheetViews), cols = std::clamp(a.sheetColumns, 1, views);
-        const int rows = (views + cols - 1) / cols, factor = 2;
-        const int tw = w / factor, th = h / factor;
-        Image8 grid(tw * cols, th * rows, 3);
-        for (int v = 0; v < views; ++v) {
-            if (auto res = r.renderHead(target, 360.0 * v / views); !res) {
-                std::cerr << "headbooth render: contact sheet: " << res.error().message << "\n";
-                return kExitFailed;
-            }
-            auto frame = s.readFrame();
-            if (!frame) return kExitFailed;
-            const Image8 tile = shrink(*frame, factor);
-            for (int y = 0; y < th; ++y)
-                std::copy_n(tile.row(y), std::size_t(tw) * 3,
-                            grid.row((v / cols) * th + y) + std::size_t(v % cols) * tw * 3);
+        const int tw = w / 2, th = h / 2;
+        auto grid = display::renderContactSheet(r, s, {views, cols, 2});
+        if (!grid) {
+            std::cerr << "headbooth render: contact sheet: " << grid.error().message << "\n";
+            return kExitFailed;
         }
         if (auto wr =
-                pipeline::core::writeImage((fs::path(a.out) / "contact_sheet.png").string(), grid);
+                pipeline::core::writeImage((fs::path(a.out) / "contact_sheet.png").string(), *grid);
             !wr) {
             std::cerr << "headbooth render: " << wr.error().message << "\n";
             return kExitFailed;

@@ -1,7 +1,10 @@
 // PipelineSessionProcessor: a stored session through the pipeline facade.
 #include "headbooth/booth/pipeline_processor.h"
 
+#include <chrono>
 #include <stdexcept>
+
+#include "headbooth/display/contact_sheet.h"
 
 namespace headbooth::booth {
 
@@ -58,10 +61,11 @@ Result<pipeline::PipelineInputs> sessionInputs(const SessionInfo& s) {
 }  // namespace
 
 Result<std::unique_ptr<PipelineSessionProcessor>> PipelineSessionProcessor::create(
-    const config::PipelineConfig& cfg) {
+    const config::PipelineConfig& cfg, const ProcessorOptions& options) {
     auto p = pipeline::Pipeline::create(cfg);
     if (!p) return p.error();
-    return std::unique_ptr<PipelineSessionProcessor>(new PipelineSessionProcessor(std::move(*p)));
+    return std::unique_ptr<PipelineSessionProcessor>(
+        new PipelineSessionProcessor(std::move(*p), options));
 }
 
 Result<void> PipelineSessionProcessor::process(const SessionInfo& session,
@@ -84,14 +88,35 @@ Result<void> PipelineSessionProcessor::process(const SessionInfo& session,
         std::error_code ec;
         for (const auto& e : fs::directory_iterator(outputDir, ec)) fs::remove_all(e.path(), ec);
     }
+    if (out.ok && options_.contactSheet) {
+        // A missing preview is a warning: the head itself is complete.
+        const auto t0 = std::chrono::steady_clock::now();
+        const fs::path file = outputDir / "preview.png";
+        auto sheet = display::renderContactSheet(out.model, 640, 480);
+        auto written =
+            sheet ? pipeline::core::writeImage(file.string(), *sheet) : Result<void>(sheet.error());
+        if (written) {
+            lastReport_["outputs"]["preview"] = "preview.png";
+            lastReport_["timings_ms"]["preview"] =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count();
+        } else {
+            lastReport_["warnings"].push_back(
+                {{"code", "PreviewFailed"},
+                 {"message",
+                  "no contact sheet: " + written.error().code + ": " + written.error().message},
+                 {"stage", "preview"}});
+        }
+    }
     if (auto w = pipeline::writeReport(outputDir.string(), lastReport_); !w) return w;
     if (!out.ok) return *out.error;
     return {};
 }
 
-ProcessorFactory pipelineProcessorFactory(const config::PipelineConfig& cfg) {
-    return [cfg]() -> std::unique_ptr<SessionProcessor> {
-        auto p = PipelineSessionProcessor::create(cfg);
+ProcessorFactory pipelineProcessorFactory(const config::PipelineConfig& cfg,
+                                          const ProcessorOptions& options) {
+    return [cfg, options]() -> std::unique_ptr<SessionProcessor> {
+        auto p = PipelineSessionProcessor::create(cfg, options);
         if (!p) throw std::runtime_error(p.error().code + ": " + p.error().message);
         return std::move(*p);
     };

@@ -392,6 +392,10 @@ TEST_F(batch_pipeline, TwelveFixtureSessionsThreeErrorsGalleryInChromiumRerunAnd
          it != std::sregex_iterator(); ++it) {
         auto img = core::readImage((gallery.parent_path() / (*it)[1].str()).string());
         ASSERT_TRUE(img.ok()) << (*it)[1].str();
+        // Each card is the session's turntable contact sheet: 4×2 tiles of 320×240.
+        EXPECT_NE((*it)[1].str().find("output/preview.png"), std::string::npos) << (*it)[1].str();
+        EXPECT_EQ(img->width, 1280) << (*it)[1].str();
+        EXPECT_EQ(img->height, 480) << (*it)[1].str();
         expectedSizes.emplace_back(img->width, img->height);
     }
     EXPECT_EQ(expectedSizes.size(), 9u) << "one preview per processed session";

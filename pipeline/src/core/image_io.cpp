@@ -55,7 +55,7 @@ bool peekSize(const std::string& path, std::int64_t& w, std::int64_t& h) {
 
 }  // namespace
 
-Result<Image8> readImage(const std::string& path, bool grey, std::int64_t maxPixels) {
+Result<ImageHeader> probeImage(const std::string& path, std::int64_t maxPixels) {
     std::error_code ec;
     if (!fs::exists(path, ec)) return makeError("NotFound", path + ": no such file");
     if (fs::is_directory(path, ec))
@@ -82,6 +82,11 @@ Result<Image8> readImage(const std::string& path, bool grey, std::int64_t maxPix
         if (last.find("\xFF\xD9") == std::string::npos)
             return makeError("CorruptImage", path + ": truncated JPEG (no end-of-image marker)");
     }
+    return ImageHeader{w, h};
+}
+
+Result<Image8> readImage(const std::string& path, bool grey, std::int64_t maxPixels) {
+    if (auto header = probeImage(path, maxPixels); !header) return header.error();
     cv::Mat mat;
     try {
         mat = cv::imread(path, grey ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);

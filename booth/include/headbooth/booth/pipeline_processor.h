@@ -16,11 +16,17 @@
 
 namespace headbooth::booth {
 
+struct ProcessorOptions {
+    /// Also render preview.png: an 8-view turntable contact sheet (640×480 frames, tsd, headless
+    /// EGL) — what the batch gallery shows. Off for the daemon, whose screen shows the head.
+    bool contactSheet = false;
+};
+
 class PipelineSessionProcessor : public SessionProcessor {
   public:
     /// Loads the models once (Pipeline::create). Errors: the pipeline's ("ModelMissing", ...).
     static Result<std::unique_ptr<PipelineSessionProcessor>> create(
-        const config::PipelineConfig& cfg);
+        const config::PipelineConfig& cfg, const ProcessorOptions& options = {});
 
     Result<void> process(const SessionInfo& session, const fs::path& outputDir,
                          const CancelToken& cancel) override;
@@ -30,14 +36,16 @@ class PipelineSessionProcessor : public SessionProcessor {
     const nlohmann::json& lastReport() const { return lastReport_; }
 
   private:
-    explicit PipelineSessionProcessor(std::unique_ptr<pipeline::Pipeline> p)
-        : pipeline_(std::move(p)) {}
+    PipelineSessionProcessor(std::unique_ptr<pipeline::Pipeline> p, const ProcessorOptions& o)
+        : pipeline_(std::move(p)), options_(o) {}
     std::unique_ptr<pipeline::Pipeline> pipeline_;
+    ProcessorOptions options_;
     nlohmann::json lastReport_;
 };
 
 /// Factory for BatchRunner: one processor (and one set of loaded models) per worker. Throws
 /// std::runtime_error with the pipeline's message when the models cannot be loaded.
-ProcessorFactory pipelineProcessorFactory(const config::PipelineConfig& cfg);
+ProcessorFactory pipelineProcessorFactory(const config::PipelineConfig& cfg,
+                                          const ProcessorOptions& options = {});
 
 }  // namespace headbooth::booth

@@ -23,7 +23,9 @@ struct Image {
 
     bool empty() const { return data.empty(); }
     T* row(int y) { return data.data() + static_cast<std::size_t>(y) * width * channels; }
-    const T* row(int y) const { return data.data() + static_cast<std::size_t>(y) * width * channels; }
+    const T* row(int y) const {
+        return data.data() + static_cast<std::size_t>(y) * width * channels;
+    }
     T& at(int x, int y, int c = 0) { return row(y)[static_cast<std::size_t>(x) * channels + c]; }
     const T& at(int x, int y, int c = 0) const {
         return row(y)[static_cast<std::size_t>(x) * channels + c];
@@ -33,6 +35,14 @@ struct Image {
 using Image8 = Image<std::uint8_t>;  ///< 0..255, 1 (grey/mask) or 3 (RGB) channels
 using ImageF = Image<float>;         ///< linear values, usually 0..1
 
+/// What the file header says, read without decoding the pixels.
+struct ImageHeader {
+    std::int64_t width = 0, height = 0;
+};
+/// The checks readImage makes before decoding — the file exists, is a PNG or JPEG with a
+/// non-zero size within maxPixels, a JPEG ends with its end-of-image marker — in a few
+/// microseconds, so a command can refuse bad input before loading its models. Same errors.
+Result<ImageHeader> probeImage(const std::string& path, std::int64_t maxPixels = 100'000'000);
 /// Reads a PNG or JPEG as RGB (or grey when `grey`). Errors: "NotFound", "CorruptImage",
 /// "TooLarge" (more than maxPixels, checked from the header before decoding).
 Result<Image8> readImage(const std::string& path, bool grey = false,

@@ -224,6 +224,19 @@ TEST(HeadTemplate, LandmarksArePresentAndAnatomicallyOrdered) {
     EXPECT_LT(pos(t.front[41].vertex).y(), eyeY);
     EXPECT_GT(pos(t.front[19].vertex).y(), pos(t.front[37].vertex).y() + 10);
     EXPECT_EQ(t.front[30].vertex, t.landmarkVertex("pronasale"));
+    // iBUG 27 (top of the nose bridge) lies near the eye-corner level, not on the brow.
+    EXPECT_LT(std::abs(pos(t.front[27].vertex).y() - pos(t.front[39].vertex).y()), 5.0f);
+    // The subnasale is the nose-lip junction on the side-view outline: no surface point at its
+    // height lies more than 1.5 mm in front of it (the alae must not hide it in profile).
+    {
+        const core::Vec3f sn = lm("subnasale");
+        float outlineZ = -1e9f;
+        for (const core::Vec3f& q : t.mesh.positions)
+            if (std::abs(q.y() - sn.y()) < 0.4f) outlineZ = std::max(outlineZ, q.z());
+        EXPECT_LT(outlineZ - sn.z(), 1.5f);
+        EXPECT_LT(sn.y(), lm("pronasale").y() - 5);
+        EXPECT_GT(sn.y(), lm("labrale_superius").y() + 2);
+    }
     EXPECT_EQ(t.landmarkVertex("68"), -1);
     EXPECT_EQ(t.landmarkVertex("nonsense"), -1);
 }
@@ -254,7 +267,8 @@ TEST(HeadTemplate, ContoursAndFeatureTree) {
     const auto welded = t.mesh.weldedIds();
     std::set<std::int32_t> onLine;
     for (std::int32_t v : pl->vertices) onLine.insert(welded[v]);
-    for (const char* name : {"glabella", "nasion", "pronasale", "stomion", "pogonion", "menton"})
+    for (const char* name :
+         {"glabella", "nasion", "pronasale", "subnasale", "stomion", "pogonion", "menton"})
         EXPECT_TRUE(onLine.count(welded[t.landmarkVertex(name)])) << name;
     // Front silhouette reaches the widest point of the head (the ears).
     float maxX = 0;

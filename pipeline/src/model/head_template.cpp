@@ -32,18 +32,28 @@ V2 eyeTarget(double t, bool upper, bool subjectLeft) {
     return p;
 }
 
+// dlib puts the outer canthus (36/45) where the lids visibly meet, well inside the geometric
+// end of the fissure, whose last millimetres are a thin shaded slit: t = 0.8 on the fissure,
+// midway between the lid margins (x = ±43.5 mm).
+V2 eyeOuterCorner(bool subjectLeft) {
+    const double t = 0.8;
+    V2 p = 0.5 * (detail::eyeMargin(t, true) + detail::eyeMargin(t, false));
+    if (!subjectLeft) p.x() = -p.x();
+    return p;
+}
+
 std::array<V2, kFrontLandmarkCount> frontTargets() {
     std::array<V2, kFrontLandmarkCount> p{};
     // 17–21 right brow outer→inner; 22–26 left brow inner→outer.
-    const V2 brow[5] = {{55, 13.5}, {47, 19.5}, {36, 21.5}, {25, 20}, {15, 16}};
+    const V2 brow[5] = {{58.5, 10.5}, {47, 19.5}, {36, 21.5}, {25, 20}, {15, 16}};
     for (int i = 0; i < 5; ++i) {
         p[17 + i] = V2(-brow[i].x(), brow[i].y());
         p[26 - i] = brow[i];
     }
     // 27–30 nose bridge (nasion → tip), 31–35 nostril base.
-    p[27] = {0, 6};
-    p[28] = {0, -6};
-    p[29] = {0, -17.5};
+    p[27] = {0, 2.5};
+    p[28] = {0, -8};
+    p[29] = {0, -18.5};
     p[30] = {0, -29};
     p[31] = {-13, -40};
     p[32] = {-6.5, -42.5};
@@ -52,7 +62,7 @@ std::array<V2, kFrontLandmarkCount> frontTargets() {
     p[35] = {13, -40};
     // Eyes: t = −1 inner corner, +1 outer corner of the fissure (detail::eyeMargin).
     const double c = 0.96, m = 0.35;
-    p[36] = eyeTarget(c, true, false);
+    p[36] = eyeOuterCorner(false);
     p[37] = eyeTarget(m, true, false);
     p[38] = eyeTarget(-m, true, false);
     p[39] = eyeTarget(-c, true, false);
@@ -61,7 +71,7 @@ std::array<V2, kFrontLandmarkCount> frontTargets() {
     p[42] = eyeTarget(-c, true, true);
     p[43] = eyeTarget(-m, true, true);
     p[44] = eyeTarget(m, true, true);
-    p[45] = eyeTarget(c, true, true);
+    p[45] = eyeOuterCorner(true);
     p[46] = eyeTarget(m, false, true);
     p[47] = eyeTarget(-m, false, true);
     // Outer lips 48–59 (from the right corner, over the upper lip, back along the lower lip).
@@ -80,13 +90,13 @@ std::array<V2, kFrontLandmarkCount> frontTargets() {
     p[59] = {-16, -72};
     // Inner lips 60–67 on the contact line (closed mouth).
     p[60] = {-(mw - 2), my};
-    p[61] = {-11, my + 0.5};
+    p[61] = {-7.5, my + 0.5};
     p[62] = {0, my + 0.5};
-    p[63] = {11, my + 0.5};
+    p[63] = {7.5, my + 0.5};
     p[64] = {mw - 2, my};
-    p[65] = {11, my - 0.5};
+    p[65] = {7.5, my - 0.5};
     p[66] = {0, my - 0.5};
-    p[67] = {-11, my - 0.5};
+    p[67] = {-7.5, my - 0.5};
     return p;
 }
 
@@ -310,21 +320,56 @@ void annotate(HeadTemplate& t, const GridMesh& g) {
     const std::int32_t glabella = pickFront(12, 40, maxZ);
     const std::int32_t nasion = pickFront(0, m.positions[glabella].y(), minZ);
     const std::int32_t pronasale = pickFront(-45, 0, maxZ);
-    const std::int32_t subnasale = pickFront(-50, m.positions[pronasale].y() - 5, minZ);
+    // The deepest midline point under the nose bounds the search for the labrale superius; it
+    // lies in a notch behind the columella that the alae hide in a side view, so the subnasale
+    // proper is chosen below on the visible outline.
+    const std::int32_t noseNotch = pickFront(-50, m.positions[pronasale].y() - 5, minZ);
     const std::int32_t stomion = pickFront(detail::kMouthY - 3, detail::kMouthY + 3, minZ);
     const std::int32_t labSup =
-        pickFront(m.positions[stomion].y(), m.positions[subnasale].y() - 4, maxZ);
+        pickFront(m.positions[stomion].y(), m.positions[noseNotch].y() - 4, maxZ);
+    // Subnasale as a profile detector sees it (docs/detection.md): the nose–lip junction, the
+    // midline vertex deepest behind the chord pronasale → labrale superius among those that lie
+    // on the side-view outline (within 1.5 mm of the most forward surface point at their height).
+    std::int32_t subnasale = noseNotch;
+    {
+        const core::Vec3f& a = m.positions[pronasale];
+        const core::Vec3f& b = m.positions[labSup];
+        const V2 chord = V2(b.z() - a.z(), b.y() - a.y()).normalized();
+        double deepest = -std::numeric_limits<double>::infinity();
+        for (int k = 0; k < rings; ++k) {
+            const std::int32_t v = frontRing(k);
+            const core::Vec3f& p = m.positions[v];
+            if (p.z() <= 0 || p.y() >= a.y() - 5 || p.y() <= b.y() + 2) continue;
+            float outlineZ = -std::numeric_limits<float>::max();
+            for (const core::Vec3f& q : m.positions)
+                if (std::abs(q.y() - p.y()) < 0.4f) outlineZ = std::max(outlineZ, q.z());
+            if (p.z() < outlineZ - 1.5f) continue;  // hidden behind the alae in profile
+            const V2 d(p.z() - a.z(), p.y() - a.y());
+            const double depth = chord.x() * d.y() - chord.y() * d.x();  // > 0 behind the chord
+            if (depth > deepest) {
+                deepest = depth;
+                subnasale = v;
+            }
+        }
+    }
     const std::int32_t labInf = pickFront(-84, m.positions[stomion].y(), maxZ);
     const std::int32_t pogonion = pickFront(-112, -88, maxZ);
     std::int32_t menton = -1;
-    for (int k = 0; k < rings; ++k) {
-        const std::int32_t v = frontRing(k);
-        const core::Vec3f& p = m.positions[v];
-        // Lowest point of the chin: within 25 mm behind the pogonion (the submental line may
-        // keep descending towards the neck further back).
-        if (p.z() > m.positions[pogonion].z() - 25 && p.y() < -80 &&
-            (menton < 0 || p.y() < m.positions[menton].y()))
-            menton = v;
+    {
+        // Lowest point of the chin, taken as a profile detector finds it (docs/detection.md):
+        // the extreme in the direction 15° from "down" towards anterior, within 25 mm behind the
+        // pogonion (the submental line may keep descending towards the neck further back).
+        const double tilt = 15.0 * 3.14159265358979 / 180.0;
+        auto key = [&](const core::Vec3f& p) {
+            return -p.y() * std::cos(tilt) + p.z() * std::sin(tilt);
+        };
+        for (int k = 0; k < rings; ++k) {
+            const std::int32_t v = frontRing(k);
+            const core::Vec3f& p = m.positions[v];
+            if (p.z() > m.positions[pogonion].z() - 25 && p.y() < -80 &&
+                (menton < 0 || key(p) > key(m.positions[menton])))
+                menton = v;
+        }
     }
     std::int32_t opisthocranion = -1;
     for (int k = 0; k < rings; ++k) {

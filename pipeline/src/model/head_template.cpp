@@ -345,7 +345,7 @@ void annotate(HeadTemplate& t, const GridMesh& g) {
                 if (std::abs(q.y() - p.y()) < 0.4f) outlineZ = std::max(outlineZ, q.z());
             if (p.z() < outlineZ - 1.5f) continue;  // hidden behind the alae in profile
             const V2 d(p.z() - a.z(), p.y() - a.y());
-            const double depth = chord.x() * d.y() - chord.y() * d.x();  // > 0 behind the chord
+            const double depth = chord.y() * d.x() - chord.x() * d.y();  // > 0 behind the chord
             if (depth > deepest) {
                 deepest = depth;
                 subnasale = v;

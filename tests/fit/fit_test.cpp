@@ -115,7 +115,20 @@ TEST(Fit, DetectorOutputOrthographic) {
         ASSERT_TRUE(det.ok()) << "seed " << seed << ": " << det.error().message;
         auto obs = registration::observationsFrom(*det, fx.frontGt.scale, fx.profileGt.scale);
         ASSERT_TRUE(obs.ok()) << obs.error().message;
-        auto r = fit::fitHead(*obs, tmpl);
+        fit::FitParams fp;
+        if (std::getenv("HEADBOOTH_FIT_NOREPIN")) fp.contourRepin = false;
+        if (const char* e = std::getenv("HEADBOOTH_FIT_REPIN_RADIUS"))
+            fp.repinRadiusMm = std::atof(e);
+        if (const char* e = std::getenv("HEADBOOTH_FIT_REPIN_EXCLUDE")) {
+            std::string s = e;
+            std::size_t p = 0;
+            while (p < s.size()) {
+                const std::size_t c = s.find(',', p);
+                fp.repinExclude.push_back(s.substr(p, c - p));
+                p = c == std::string::npos ? s.size() : c + 1;
+            }
+        }
+        auto r = fit::fitHead(*obs, tmpl, fp);
         ASSERT_TRUE(r.ok()) << "seed " << seed << ": " << r.error().code << ": "
                             << r.error().message;
         const double dist = faceDistanceMm(r->mesh, fx.gtMesh, tmpl);
@@ -124,6 +137,25 @@ TEST(Fit, DetectorOutputOrthographic) {
                         s.step.c_str(), s.frontRmsPx, s.profileRmsPx, s.frontIoU, s.profileIoU,
                         s.flippedTriangles, s.ms,
                         &s == &r->steps.back() ? std::to_string(dist).substr(0, 4).c_str() : "");
+        if (std::getenv("HEADBOOTH_FIT_VERBOSE")) {
+            // Per-landmark residuals (px) of the fitted mesh: which points drive the RMS.
+            std::printf("seed %d profile residuals:", seed);
+            for (const auto& [name, px] : obs->profile) {
+                const std::int32_t v = tmpl.landmarkVertex(name);
+                if (v < 0) continue;
+                const Eigen::Vector2d d =
+                    r->views.profile.project(r->mesh.positions[v].cast<double>()) - px;
+                std::printf(" %s %.1f,%.1f", name.c_str(), d.x(), d.y());
+            }
+            std::printf("\nseed %d front residuals > 2 px:", seed);
+            for (int i = 17; i < 68; ++i) {
+                const Eigen::Vector2d d =
+                    r->views.front.project(r->mesh.positions[tmpl.front[i].vertex].cast<double>()) -
+                    obs->front[i];
+                if (d.norm() > 2) std::printf(" %d %.1f,%.1f", i, d.x(), d.y());
+            }
+            std::printf("\n");
+        }
         const auto& f = r->final();
         EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
         // Profile RMS ≤ 2 px and face distance ≤ 2 mm are not met yet (docs/fit.md: 4–6.7 px,

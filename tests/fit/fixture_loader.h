@@ -1,15 +1,18 @@
 #pragma once
 // Test helper: a synthetic fixture (generated once per process into a temp dir) read back as
 // registration::Observations, with its ground-truth views and mesh.
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/view_json.h"
 #include "headbooth/pipeline/export/gltf.h"
+#include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/register/observations.h"
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
@@ -24,12 +27,32 @@ struct LoadedFixture {
     pipeline::core::Mesh gtMesh;
 };
 
+/// FNV-1a hash of the built-in template's landmark bindings: fixture landmarks are the template's
+/// landmarks projected, so a cached fixture from another template revision must not be reused.
+inline std::string templateKey() {
+    const auto& t = pipeline::model::builtinTemplate();
+    std::uint64_t h = 1469598103934665603ull;
+    auto mix = [&](std::int64_t v) {
+        for (int b = 0; b < 8; ++b) {
+            h ^= static_cast<std::uint64_t>(v >> (8 * b)) & 0xff;
+            h *= 1099511628211ull;
+        }
+    };
+    mix(static_cast<std::int64_t>(t.mesh.positions.size()));
+    for (const auto& f : t.front) mix(f.vertex);
+    for (const auto& [name, v] : t.profile) mix(v);
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return std::string(buf).substr(0, 8);
+}
+
 inline LoadedFixture loadFixture(std::uint64_t seed, pipeline::core::Projection camera =
                                                          pipeline::core::Projection::Orthographic) {
     namespace fs = std::filesystem;
     using namespace headbooth::pipeline;
-    const fs::path dir = fs::temp_directory_path() /
-                         ("headbooth-fitfx-" + std::to_string(seed) + "-" + core::toString(camera));
+    const fs::path dir =
+        fs::temp_directory_path() / ("headbooth-fitfx-" + std::to_string(seed) + "-" +
+                                     core::toString(camera) + "-" + templateKey());
     if (!fs::exists(dir / "fixture.json")) {
         static auto source = synth::builtinTemplateSource();
         synth::FixtureOptions o;

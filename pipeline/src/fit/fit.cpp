@@ -415,6 +415,56 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
     return {};
 }
 
+/// Local re-pin: displacements onto the targets interpolated with the compactly supported
+/// Wendland C2 kernel φ(r) = (1 − r/R)⁴(4r/R + 1) (positive definite in 3-D, Wendland 1995), no
+/// affine part, so vertices farther than R (mm, head frame) from every feature point keep their
+/// position. Coincident control points are merged as in applyRbfStage.
+void applyLocalRepin(core::Mesh& mesh, const std::vector<Target>& targets,
+                     const FitParams& params) {
+    const double R = params.repinRadiusMm;
+    std::vector<Vector3d> P, D;
+    for (const Target& t : targets) {
+        const Vector3d p = pos(mesh, t.vertex);
+        Vector3d d = Vector3d::Zero();
+        for (int a = 0; a < 3; ++a)
+            if (t.axes[a]) d[a] = t.position[a] - p[a];
+        bool merged = false;
+        for (std::size_t k = 0; k < P.size(); ++k)
+            if ((P[k] - p).norm() < 0.5) {
+                D[k] = 0.5 * (D[k] + d);
+                merged = true;
+                break;
+            }
+        if (!merged) {
+            P.push_back(p);
+            D.push_back(d);
+        }
+    }
+    const int m = static_cast<int>(P.size());
+    if (m == 0) return;
+    auto phi = [R](double r) {
+        if (r >= R) return 0.0;
+        const double q = 1.0 - r / R;
+        return q * q * q * q * (4.0 * r / R + 1.0);
+    };
+    Eigen::MatrixXd L(m, m), rhs(m, 3);
+    for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < m; ++j) L(i, j) = phi((P[i] - P[j]).norm());
+        rhs.row(i) = D[i].transpose();
+    }
+    const Eigen::MatrixXd W = L.ldlt().solve(rhs);
+    if (!W.allFinite()) return;
+    parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
+        const Vector3d v = mesh.positions[i].cast<double>();
+        Vector3d d = Vector3d::Zero();
+        for (int k = 0; k < m; ++k) {
+            const double w = phi((v - P[k]).norm());
+            if (w > 0) d += w * W.row(k).transpose();
+        }
+        mesh.positions[i] = (v + d).cast<float>();
+    });
+}
+
 Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets,
                       const FitParams& params) {
     // Stage 1: a sparse, roughly regular frame of the head; stage 2: every feature point.
@@ -800,7 +850,17 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         const core::Mesh before = result.mesh;
         applyContours(result.mesh, tmpl, obs, *reg, params, *graph);
         // Contour moves must not drag the feature points: re-pin them with one RBF pass.
-        if (params.rbf) applyRbfStage(result.mesh, targets, params);
+        if (params.rbf && params.contourRepin) {
+            std::vector<Target> pins;
+            for (const Target& t : targets)
+                if (std::find(params.repinExclude.begin(), params.repinExclude.end(), t.name) ==
+                    params.repinExclude.end())
+                    pins.push_back(t);
+            if (params.repinRadiusMm > 0)
+                applyLocalRepin(result.mesh, pins, params);
+            else
+                applyRbfStage(result.mesh, pins, params);
+        }
         unflip(result.mesh, before, tmpl.mesh, *graph);
         record("contour", t0);
     }

@@ -58,6 +58,15 @@ struct FitParams {
     /// Compute the metrics after every step (otherwise only after the last, which the
     /// FitFailed bounds need).
     bool metrics = true;
+    /// After the contour step, re-pin the feature points with one RBF pass.
+    bool contourRepin = true;
+    /// Support radius (mm) of the re-pin's compactly supported kernel (Wendland C2, no affine
+    /// part): the re-pin corrects only within this distance of a feature point, so it cannot
+    /// undo the silhouette fit elsewhere (a global φ(r) = r re-pin scaled the whole head when
+    /// the brow ends sat near the outline). 0: the global kernel of step c.
+    double repinRadiusMm = 25.0;
+    /// Landmark names left out of the re-pin after the contour step.
+    std::vector<std::string> repinExclude;
 };
 
 struct StepMetrics {

@@ -7,8 +7,11 @@
 #include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/register/from_detection.h"
 
+#include <cmath>
 #include <cstdlib>
+#include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 using namespace headbooth::pipeline;
@@ -46,6 +49,95 @@ double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
     for (int i : ids)
         sum += (R * (fitted.positions[i].cast<double>() - ca) + cb - gt.positions[i].cast<double>())
                    .norm();
+    return sum / ids.size();
+}
+
+Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+    // Ericson, Real-Time Collision Detection §5.1.5.
+    const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+    if (d1 <= 0 && d2 <= 0) return a;
+    const Eigen::Vector3d bp = p - b;
+    const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+    if (d3 >= 0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+    const Eigen::Vector3d cp = p - c;
+    const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+    if (d6 >= 0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+        return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+    const double denom = 1.0 / (va + vb + vc);
+    return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+/// Issue 5 acceptance 1 literally: mean distance (mm) from the fitted face-region vertices to
+/// the ground-truth *surface* (closest point on its triangles), after the same rigid (Kabsch)
+/// alignment as faceDistanceMm. Unlike the vertex-to-vertex figure it does not count vertices
+/// that slid along the surface.
+double faceSurfaceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
+                             const model::HeadTemplate& tmpl) {
+    const std::vector<float>* face = tmpl.weights("face");
+    std::vector<int> ids;
+    for (std::size_t i = 0; i < fitted.positions.size(); ++i)
+        if (!face || (*face)[i] > 0.5f) ids.push_back(static_cast<int>(i));
+    Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
+    for (int i : ids) {
+        ca += fitted.positions[i].cast<double>();
+        cb += gt.positions[i].cast<double>();
+    }
+    ca /= ids.size();
+    cb /= ids.size();
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    for (int i : ids)
+        H += (fitted.positions[i].cast<double>() - ca) *
+             (gt.positions[i].cast<double>() - cb).transpose();
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d R = svd.matrixV() * svd.matrixU().transpose();
+    if (R.determinant() < 0) {
+        Eigen::Matrix3d V = svd.matrixV();
+        V.col(2) *= -1;
+        R = V * svd.matrixU().transpose();
+    }
+    // Uniform grid over the ground-truth vertices; a vertex's incident triangles are searched.
+    const double cell = 4.0;
+    auto key = [&](const Eigen::Vector3d& p) {
+        return std::make_tuple(static_cast<int>(std::floor(p.x() / cell)),
+                               static_cast<int>(std::floor(p.y() / cell)),
+                               static_cast<int>(std::floor(p.z() / cell)));
+    };
+    std::map<std::tuple<int, int, int>, std::vector<int>> grid;
+    for (std::size_t i = 0; i < gt.positions.size(); ++i)
+        grid[key(gt.positions[i].cast<double>())].push_back(static_cast<int>(i));
+    std::vector<std::vector<int>> incident(gt.positions.size());
+    for (std::size_t f = 0; f < gt.triangles.size(); ++f)
+        for (int k = 0; k < 3; ++k) incident[gt.triangles[f][k]].push_back(static_cast<int>(f));
+    double sum = 0;
+    for (int i : ids) {
+        const Eigen::Vector3d p = R * (fitted.positions[i].cast<double>() - ca) + cb;
+        double best = (p - gt.positions[i].cast<double>()).norm();  // correspondence bound
+        const auto [kx, ky, kz] = key(p);
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    auto it = grid.find({kx + dx, ky + dy, kz + dz});
+                    if (it == grid.end()) continue;
+                    for (int v : it->second)
+                        for (int f : incident[v]) {
+                            const auto& t = gt.triangles[f];
+                            const Eigen::Vector3d q =
+                                closestOnTriangle(p, gt.positions[t[0]].cast<double>(),
+                                                  gt.positions[t[1]].cast<double>(),
+                                                  gt.positions[t[2]].cast<double>());
+                            best = std::min(best, (p - q).norm());
+                        }
+                }
+        sum += best;
+    }
     return sum / ids.size();
 }
 
@@ -132,6 +224,7 @@ TEST(Fit, DetectorOutputOrthographic) {
         ASSERT_TRUE(r.ok()) << "seed " << seed << ": " << r.error().code << ": "
                             << r.error().message;
         const double dist = faceDistanceMm(r->mesh, fx.gtMesh, tmpl);
+        const double surf = faceSurfaceDistanceMm(r->mesh, fx.gtMesh, tmpl);
         for (const auto& s : r->steps)
             std::printf("| %d | %s | %.2f | %.2f | %.4f | %.4f | %d | %.0f | %s |\n", seed,
                         s.step.c_str(), s.frontRmsPx, s.profileRmsPx, s.frontIoU, s.profileIoU,
@@ -156,17 +249,26 @@ TEST(Fit, DetectorOutputOrthographic) {
             }
             std::printf("\n");
         }
+        std::printf("| %d | surface distance %.2f mm (vertex-to-vertex %.2f) |\n", seed, surf,
+                    dist);
+        std::printf("| %d | warped | %.2f | %.2f | | | | %d / %d centres, max %.1f / %.1f px | |\n",
+                    seed, r->frontWarpedRmsPx, r->profileWarpedRmsPx, r->views.frontWarp.size(),
+                    r->views.profileWarp.size(), r->views.frontWarp.maxOffsetPx(),
+                    r->views.profileWarp.maxOffsetPx());
         const auto& f = r->final();
         EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
+        EXPECT_LE(r->frontWarpedRmsPx, 2.0) << "seed " << seed;
+        EXPECT_LE(r->profileWarpedRmsPx, 2.0) << "seed " << seed;
         // Profile RMS ≤ 2 px and face distance ≤ 2 mm are not met yet (docs/fit.md: 4–6.7 px,
         // up to 2.55 mm): checked only with HEADBOOTH_FIT_STRICT=1 so the suite stays usable;
         // the looser bounds below still catch regressions.
         const bool strict = std::getenv("HEADBOOTH_FIT_STRICT") != nullptr;
-        EXPECT_LE(f.profileRmsPx, strict ? 2.0 : 8.0) << "seed " << seed;
+        EXPECT_LE(f.profileRmsPx, strict ? 2.0 : 3.5) << "seed " << seed;
         EXPECT_GE(f.frontIoU, 0.97) << "seed " << seed;
         EXPECT_GE(f.profileIoU, 0.97) << "seed " << seed;
         EXPECT_EQ(f.flippedTriangles, 0) << "seed " << seed;
-        EXPECT_LE(dist, strict ? 2.0 : 3.0) << "seed " << seed;
+        EXPECT_LE(dist, strict ? 2.0 : 3.0) << "seed " << seed;  // vertex-to-vertex
+        EXPECT_LE(surf, 2.0) << "seed " << seed;
         const auto* b = step(*r, "local");
         ASSERT_NE(b, nullptr);
         EXPECT_GT(f.frontIoU, b->frontIoU) << "seed " << seed;

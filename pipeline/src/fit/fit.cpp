@@ -363,28 +363,39 @@ void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
 
 // ---------- step c: multi-stage RBF (seed 1 §2.2) ----------
 
-Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
-                           const FitParams& params) {
-    // Merge coincident control points (their targets averaged) so the system stays regular.
-    std::vector<Vector3d> P;
-    std::vector<Vector3d> D;
+/// Control points (current positions, head frame mm) and their displacements onto the targets.
+/// Targets on coincident vertices (within 0.5 mm) merge into one control point so the system
+/// stays regular; each axis averages only the targets that constrain it (the subnasale's depth
+/// from the profile must not be halved by a front landmark on the next vertex that says nothing
+/// about depth). An axis no merged target constrains keeps its position (displacement 0).
+void controlPoints(const core::Mesh& mesh, const std::vector<Target>& targets,
+                   std::vector<Vector3d>& P, std::vector<Vector3d>& D) {
+    std::vector<Vector3d> sum, cnt;
     for (const Target& t : targets) {
         const Vector3d p = pos(mesh, t.vertex);
-        Vector3d d = Vector3d::Zero();
-        for (int a = 0; a < 3; ++a)
-            if (t.axes[a]) d[a] = t.position[a] - p[a];
-        bool merged = false;
-        for (std::size_t k = 0; k < P.size(); ++k)
-            if ((P[k] - p).norm() < 0.5) {
-                D[k] = 0.5 * (D[k] + d);
-                merged = true;
-                break;
-            }
-        if (!merged) {
+        std::size_t k = 0;
+        while (k < P.size() && (P[k] - p).norm() >= 0.5) ++k;
+        if (k == P.size()) {
             P.push_back(p);
-            D.push_back(d);
+            sum.push_back(Vector3d::Zero());
+            cnt.push_back(Vector3d::Zero());
         }
+        for (int a = 0; a < 3; ++a)
+            if (t.axes[a]) {
+                sum[k][a] += t.position[a] - p[a];
+                cnt[k][a] += 1;
+            }
     }
+    D.assign(P.size(), Vector3d::Zero());
+    for (std::size_t k = 0; k < P.size(); ++k)
+        for (int a = 0; a < 3; ++a)
+            if (cnt[k][a] > 0) D[k][a] = sum[k][a] / cnt[k][a];
+}
+
+Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
+                           const FitParams& params) {
+    std::vector<Vector3d> P, D;
+    controlPoints(mesh, targets, P, D);
     const int m = static_cast<int>(P.size());
     if (m < 4) return {};
     Eigen::MatrixXd L = Eigen::MatrixXd::Zero(m + 4, m + 4);
@@ -423,23 +434,7 @@ void applyLocalRepin(core::Mesh& mesh, const std::vector<Target>& targets,
                      const FitParams& params) {
     const double R = params.repinRadiusMm;
     std::vector<Vector3d> P, D;
-    for (const Target& t : targets) {
-        const Vector3d p = pos(mesh, t.vertex);
-        Vector3d d = Vector3d::Zero();
-        for (int a = 0; a < 3; ++a)
-            if (t.axes[a]) d[a] = t.position[a] - p[a];
-        bool merged = false;
-        for (std::size_t k = 0; k < P.size(); ++k)
-            if ((P[k] - p).norm() < 0.5) {
-                D[k] = 0.5 * (D[k] + d);
-                merged = true;
-                break;
-            }
-        if (!merged) {
-            P.push_back(p);
-            D.push_back(d);
-        }
-    }
+    controlPoints(mesh, targets, P, D);
     const int m = static_cast<int>(P.size());
     if (m == 0) return;
     auto phi = [R](double r) {
@@ -732,6 +727,53 @@ void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& refere
     }
 }
 
+/// Projected fitted landmarks and their observations in each view (the points landmarkRms uses).
+void landmarkPairs(const core::Mesh& mesh, const model::HeadTemplate& tmpl, const Registration& reg,
+                   const Observations& obs, std::vector<Vector2d>& frontFrom,
+                   std::vector<Vector2d>& frontTo, std::vector<Vector2d>& profileFrom,
+                   std::vector<Vector2d>& profileTo) {
+    for (int i = 17; i < 68; ++i) {
+        const std::int32_t v = tmpl.front[i].vertex;
+        if (v < 0) continue;
+        frontFrom.push_back(reg.front.project(pos(mesh, v)));
+        frontTo.push_back(obs.front[i]);
+    }
+    for (const auto& [name, px] : obs.profile) {
+        const std::int32_t v = tmpl.landmarkVertex(name);
+        if (v < 0) continue;
+        profileFrom.push_back(reg.profile.project(pos(mesh, v)));
+        profileTo.push_back(px);
+    }
+}
+
+double rmsThrough(const registration::CorrectionWarp& w, const std::vector<Vector2d>& from,
+                  const std::vector<Vector2d>& to) {
+    double s = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) s += (w.apply(from[i]) - to[i]).squaredNorm();
+    return from.empty() ? 0.0 : std::sqrt(s / from.size());
+}
+
+/// Seed 1 §2.1: each view keeps its own correction of what the one 3-D head cannot reconcile
+/// (mid-line heights the two photos disagree on, detector noise).
+void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations& obs,
+              const FitParams& params) {
+    std::vector<Vector2d> ff, ft, pf, pt;
+    landmarkPairs(r.mesh, tmpl, r.views, obs, ff, ft, pf, pt);
+    if (params.correctionWarp) {
+        auto pxPerMm = [](const core::View& v) {
+            return v.projection == core::Projection::Pinhole
+                       ? v.fx / std::max(1.0, v.depth(Vector3d::Zero()))
+                       : v.scale;
+        };
+        r.views.frontWarp = registration::fitCorrectionWarp(
+            ff, ft, params.warpRadiusMm * pxPerMm(r.views.front), params.warpSmoothing);
+        r.views.profileWarp = registration::fitCorrectionWarp(
+            pf, pt, params.warpRadiusMm * pxPerMm(r.views.profile), params.warpSmoothing);
+    }
+    r.frontWarpedRmsPx = rmsThrough(r.views.frontWarp, ff, ft);
+    r.profileWarpedRmsPx = rmsThrough(r.views.profileWarp, pf, pt);
+}
+
 }  // namespace
 
 // ---------- metrics ----------
@@ -866,6 +908,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     }
     result.mesh.recomputeNormals();
     if (!result.steps.back().measured) measure(result.steps.back());
+    fitWarps(result, tmpl, obs, params);
     const StepMetrics& last = result.steps.back();
     auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
     if (last.frontIoU < params.minIoU || last.profileIoU < params.minIoU)

@@ -1,5 +1,6 @@
 #include "headbooth/pipeline/register/registration.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 
@@ -51,6 +52,67 @@ std::optional<Eigen::Vector2d> maskExtreme(const core::Image8& mask, const Eigen
 }
 
 }  // namespace
+
+namespace {
+
+double wendland(double r, double R) {
+    if (r >= R) return 0.0;
+    const double q = 1.0 - r / R;
+    return q * q * q * q * (4.0 * r / R + 1.0);
+}
+
+}  // namespace
+
+Eigen::Vector2d CorrectionWarp::offset(const Eigen::Vector2d& px) const {
+    Eigen::Vector2d d = Eigen::Vector2d::Zero();
+    for (std::size_t k = 0; k < centres.size(); ++k)
+        d += wendland((px - centres[k]).norm(), radiusPx) * weights[k];
+    return d;
+}
+
+double CorrectionWarp::maxOffsetPx() const {
+    double m = 0;
+    for (const auto& c : centres) m = std::max(m, offset(c).norm());
+    return m;
+}
+
+CorrectionWarp fitCorrectionWarp(const std::vector<Eigen::Vector2d>& from,
+                                 const std::vector<Eigen::Vector2d>& to, double radiusPx,
+                                 double smoothing) {
+    CorrectionWarp w;
+    w.radiusPx = radiusPx;
+    if (from.size() != to.size() || from.empty() || !(radiusPx > 0)) return w;
+    std::vector<Eigen::Vector2d> sum;
+    std::vector<int> count;
+    for (std::size_t i = 0; i < from.size(); ++i) {
+        if (!from[i].allFinite() || !to[i].allFinite()) continue;
+        std::size_t k = 0;
+        while (k < w.centres.size() && (w.centres[k] - from[i]).norm() >= 1.0) ++k;
+        if (k == w.centres.size()) {
+            w.centres.push_back(from[i]);
+            sum.push_back(Eigen::Vector2d::Zero());
+            count.push_back(0);
+        }
+        sum[k] += to[i] - from[i];
+        ++count[k];
+    }
+    const int m = w.size();
+    if (m == 0) return w;
+    Eigen::MatrixXd L(m, m), rhs(m, 2);
+    for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < m; ++j)
+            L(i, j) = wendland((w.centres[i] - w.centres[j]).norm(), radiusPx);
+        L(i, i) += std::max(0.0, smoothing);
+        rhs.row(i) = (sum[i] / count[i]).transpose();
+    }
+    const Eigen::MatrixXd W = L.ldlt().solve(rhs);
+    if (!W.allFinite()) {
+        w.centres.clear();
+        return w;
+    }
+    for (int i = 0; i < m; ++i) w.weights.push_back(W.row(i).transpose());
+    return w;
+}
 
 const std::vector<MidlinePair>& midlinePairs() {
     static const std::vector<MidlinePair> pairs = {

@@ -65,6 +65,14 @@ struct FitParams {
     /// undo the silhouette fit elsewhere (a global φ(r) = r re-pin scaled the whole head when
     /// the brow ends sat near the outline). 0: the global kernel of step c.
     double repinRadiusMm = 25.0;
+    /// Fit each view's 2-D correction warp (registration::CorrectionWarp) to the landmark
+    /// residuals left after the last step.
+    bool correctionWarp = true;
+    /// Support radius of the correction warp in mm at the subject (converted with the view's
+    /// scale): about a feature's size, so a residual at the lips does not shift the eyes.
+    double warpRadiusMm = 15.0;
+    /// Diagonal smoothing of the warp system (see fitCorrectionWarp).
+    double warpSmoothing = 0.05;
     /// Landmark names left out of the re-pin after the contour step.
     std::vector<std::string> repinExclude;
 };
@@ -82,6 +90,9 @@ struct FitResult {
     core::Mesh mesh;  ///< the fitted head (normals recomputed; UVs, triangles as the template)
     registration::Registration views;
     std::vector<StepMetrics> steps;
+    /// Landmark RMS (px) of the final mesh looked up through each view's correction warp
+    /// (views.frontWarp / profileWarp); equal to the final step's RMS when the warp is off.
+    double frontWarpedRmsPx = 0, profileWarpedRmsPx = 0;
     const StepMetrics& final() const { return steps.back(); }
 };
 

@@ -29,6 +29,32 @@ struct MidlinePair {
 };
 const std::vector<MidlinePair>& midlinePairs();
 
+/// A view's 2-D correction warp (seed 1 §2.1: each view keeps its own y; DESIGN.md §3): an
+/// image-plane offset field fitted to the residuals of corresponding points (observed landmark
+/// − projected fitted landmark, px), so that looking a mesh point up in a photo through
+/// `apply(view.project(X))` lands on the photographed feature even where the two views disagree
+/// by more than one 3-D head can reconcile. Kernel: Wendland C2 φ(r) = (1 − r/R)⁴(4r/R + 1) with
+/// support R px (positive definite in 2-D), no affine part (the registration owns the global
+/// transform), so the warp is 0 farther than R from every centre.
+struct CorrectionWarp {
+    std::vector<Eigen::Vector2d> centres;  ///< px, the projected fitted landmarks
+    std::vector<Eigen::Vector2d> weights;  ///< px, one per centre
+    double radiusPx = 0;
+    int size() const { return static_cast<int>(centres.size()); }
+    /// Offset (px) at image point `px`.
+    Eigen::Vector2d offset(const Eigen::Vector2d& px) const;
+    Eigen::Vector2d apply(const Eigen::Vector2d& px) const { return px + offset(px); }
+    /// Largest offset at the centres (px): how much the views disagree after the fit.
+    double maxOffsetPx() const;
+};
+
+/// Fits a correction warp taking `from[i]` onto `to[i]` (px). `smoothing` (≥ 0, px² per unit
+/// weight, added to the kernel matrix diagonal) trades exactness for smoothness; centres closer
+/// than 1 px merge (their residuals averaged). Fewer than one centre → the empty warp.
+CorrectionWarp fitCorrectionWarp(const std::vector<Eigen::Vector2d>& from,
+                                 const std::vector<Eigen::Vector2d>& to, double radiusPx,
+                                 double smoothing = 0.0);
+
 struct Registration {
     core::View front;
     core::View profile;
@@ -38,6 +64,8 @@ struct Registration {
     double residualRmsMm = 0;  ///< RMS of the Y differences above
     double frontRollDeg = 0;   ///< image-plane rotation of the front symmetry line
     double profileRollDeg = 0;
+    /// Per-view correction warps, fitted by fit::fitHead after the last step (empty before).
+    CorrectionWarp frontWarp, profileWarp;
 };
 
 struct RegistrationParams {

@@ -259,9 +259,11 @@ TEST(Fit, DetectorOutputOrthographic) {
         EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
         EXPECT_LE(r->frontWarpedRmsPx, 2.0) << "seed " << seed;
         EXPECT_LE(r->profileWarpedRmsPx, 2.0) << "seed " << seed;
-        // Profile RMS ≤ 2 px and face distance ≤ 2 mm are not met yet (docs/fit.md: 4–6.7 px,
-        // up to 2.55 mm): checked only with HEADBOOTH_FIT_STRICT=1 so the suite stays usable;
-        // the looser bounds below still catch regressions.
+        // The acceptance RMS is met through each view's correction warp (above). The mesh alone
+        // (no warp) reaches 2 px in the profile on 7 of 10 seeds (docs/fit.md: 2.1–2.8 px on
+        // seeds 2, 4, 9, where front and profile disagree); HEADBOOTH_FIT_STRICT=1 asks 2 px of
+        // the mesh itself and the vertex-to-vertex distance. The face distance of acceptance 1
+        // is the surface distance `surf`.
         const bool strict = std::getenv("HEADBOOTH_FIT_STRICT") != nullptr;
         EXPECT_LE(f.profileRmsPx, strict ? 2.0 : 3.5) << "seed " << seed;
         EXPECT_GE(f.frontIoU, 0.97) << "seed " << seed;

@@ -105,6 +105,15 @@ int runFit(const FitArgs& a) {
     j["registration"] = {{"residual_rms_mm", r->views.residualRmsMm},
                          {"front_roll_deg", r->views.frontRollDeg},
                          {"profile_roll_deg", r->views.profileRollDeg}};
+    // Per-view 2-D correction warps (seed 1 §2.1): their size and what they absorb.
+    auto warpJson = [](const registration::CorrectionWarp& w, double rms) {
+        return nlohmann::json{{"centres", w.size()},
+                              {"radius_px", w.radiusPx},
+                              {"max_offset_px", w.maxOffsetPx()},
+                              {"landmark_rms_px", rms}};
+    };
+    j["correction_warp"] = {{"front", warpJson(r->views.frontWarp, r->frontWarpedRmsPx)},
+                            {"profile", warpJson(r->views.profileWarp, r->profileWarpedRmsPx)}};
     for (const auto& s : r->steps) j["steps"].push_back(fit::toJson(s));
     std::ofstream(out / "fit.json") << j.dump(2) << "\n";
 

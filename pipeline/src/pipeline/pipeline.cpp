@@ -169,17 +169,32 @@ json detectionJson(const detect::DetectionResult& r) {
     return {{"detector", r.front.detector}, {"front", front}, {"profile", profile}};
 }
 
-json viewJson(const core::View& v) {
+/// A view's camera plus its 2-D correction warp (registration::CorrectionWarp): a program that
+/// projects the exported mesh onto the photo applies P, then adds the warp's offset.
+json viewJson(const core::View& v, const registration::CorrectionWarp* warp = nullptr) {
     const auto P = v.projectionMatrix();
     json rows = json::array();
     for (int i = 0; i < 3; ++i) rows.push_back({P(i, 0), P(i, 1), P(i, 2), P(i, 3)});
-    // The fit does not fit a per-view 2D correction warp (DESIGN.md §3): its size is 0.
-    return {{"P", rows},
-            {"width", v.width},
-            {"height", v.height},
-            {"projection", v.projection == core::Projection::Pinhole ? "pinhole" : "orthographic"},
-            {"correction_warp_centres", 0},
-            {"camera", core::toJson(v)}};
+    json j = {
+        {"P", rows},
+        {"width", v.width},
+        {"height", v.height},
+        {"projection", v.projection == core::Projection::Pinhole ? "pinhole" : "orthographic"},
+        {"correction_warp_centres", warp ? warp->size() : 0},
+        {"camera", core::toJson(v)}};
+    if (warp && warp->size() > 0) {
+        json centres = json::array(), weights = json::array();
+        for (int i = 0; i < warp->size(); ++i) {
+            centres.push_back({warp->centres[i].x(), warp->centres[i].y()});
+            weights.push_back({warp->weights[i].x(), warp->weights[i].y()});
+        }
+        j["correction_warp"] = {{"kernel", "wendland_c2"},
+                                {"radius_px", warp->radiusPx},
+                                {"max_offset_px", warp->maxOffsetPx()},
+                                {"centres", centres},
+                                {"weights", weights}};
+    }
+    return j;
 }
 
 json inputJson(const std::string& path, const core::Image8* img) {
@@ -547,8 +562,9 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             {"flipped_triangles", f.flippedTriangles},
             {"fit_steps", steps},
             {"registration_residual_mm", fitted->views.residualRmsMm}};
-        report["views"] = {{"front", viewJson(fitted->views.front)},
-                           {"profile", viewJson(fitted->views.profile)}};
+        report["views"] = {
+            {"front", viewJson(fitted->views.front, &fitted->views.frontWarp)},
+            {"profile", viewJson(fitted->views.profile, &fitted->views.profileWarp)}};
         if (altView) report["views"]["profile_alt"] = viewJson(*altView);
     }
     end();

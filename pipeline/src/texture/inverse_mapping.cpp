@@ -2,10 +2,63 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "headbooth/pipeline/texture/steps.h"
 
 namespace headbooth::pipeline::texture {
+
+namespace {
+
+// The last UV rasterisation, keyed by a hash of the layout (UVs, triangles) and the size.
+struct UvCacheEntry {
+    std::uint64_t key = 0;
+    int width = 0, height = 0;
+    std::shared_ptr<const core::UvBuffer> uv;
+    std::vector<std::uint8_t> covered;
+    std::size_t coveredCount = 0;
+};
+std::mutex uvCacheMutex;
+UvCacheEntry uvCache;
+
+std::uint64_t layoutKey(const core::Mesh& mesh) {
+    // FNV-1a over the raw bytes of the UVs and triangles.
+    std::uint64_t h = 1469598103934665603ull;
+    auto mix = [&](const void* data, std::size_t bytes) {
+        const auto* p = static_cast<const unsigned char*>(data);
+        for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 1099511628211ull;
+    };
+    const std::size_t nu = mesh.uvs.size(), nt = mesh.triangles.size();
+    mix(&nu, sizeof nu);
+    mix(&nt, sizeof nt);
+    for (const auto& uv : mesh.uvs) mix(uv.data(), 2 * sizeof(float));
+    for (const auto& t : mesh.triangles) mix(t.data(), 3 * sizeof(t[0]));
+    return h;
+}
+
+}  // namespace
+
+core::Vec3f TexelSurface::point(const core::Mesh& mesh, std::size_t i) const {
+    const core::Triangle& tri = mesh.triangles[uv->triangle[i]];
+    const Eigen::Vector2f b = uv->bary[i];
+    return (1.f - b.x() - b.y()) * mesh.positions[tri[0]] + b.x() * mesh.positions[tri[1]] +
+           b.y() * mesh.positions[tri[2]];
+}
+
+core::Vec3f TexelSurface::normal(const core::Mesh& mesh, std::size_t i) const {
+    const core::Triangle& tri = mesh.triangles[uv->triangle[i]];
+    const Eigen::Vector2f b = uv->bary[i];
+    core::Vec3f n;
+    if (mesh.normals.size() == mesh.positions.size()) {
+        n = (1.f - b.x() - b.y()) * mesh.normals[tri[0]] + b.x() * mesh.normals[tri[1]] +
+            b.y() * mesh.normals[tri[2]];
+    } else {
+        const core::Vec3f& pa = mesh.positions[tri[0]];
+        n = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
+    }
+    const float len = n.norm();
+    return len > 0 ? core::Vec3f(n / len) : n;
+}
 
 Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads) {
     if (width < 16 || height < 16 || width > 16384 || height > 16384)
@@ -15,41 +68,33 @@ Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height,
     if (mesh.uvs.size() != mesh.positions.size() || mesh.positions.empty())
         return makeError("InvalidMesh", "mesh has no texture coordinates (uvs) for its " +
                                             std::to_string(mesh.positions.size()) + " vertices");
-    core::RasterOptions ro;
-    ro.threads = threads;
-    const core::UvBuffer uv = core::rasterizeUv(mesh, width, height, ro);
-    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
+    const std::uint64_t key = layoutKey(mesh);
     TexelSurface s;
     s.width = width;
     s.height = height;
+    {
+        std::lock_guard<std::mutex> lock(uvCacheMutex);
+        if (uvCache.uv && uvCache.key == key && uvCache.width == width &&
+            uvCache.height == height) {
+            s.uv = uvCache.uv;
+            s.covered = uvCache.covered;
+            s.coveredCount = uvCache.coveredCount;
+            return s;
+        }
+    }
+    core::RasterOptions ro;
+    ro.threads = threads;
+    auto uv = std::make_shared<core::UvBuffer>(core::rasterizeUv(mesh, width, height, ro));
     const std::size_t n = static_cast<std::size_t>(width) * height;
     s.covered.assign(n, 0);
-    s.point.assign(n, core::Vec3f::Zero());
-    s.normal.assign(n, core::Vec3f::Zero());
-    parallelRows(height, threads, [&](int y0, int y1) {
-        for (int y = y0; y < y1; ++y)
-            for (int x = 0; x < width; ++x) {
-                const std::size_t i = static_cast<std::size_t>(y) * width + x;
-                const std::int32_t t = uv.triangle[i];
-                if (t == core::kNoTriangle) continue;
-                const core::Triangle& tri = mesh.triangles[t];
-                const Eigen::Vector2f b = uv.bary[i];
-                const float b0 = 1.f - b.x() - b.y();
-                const core::Vec3f& pa = mesh.positions[tri[0]];
-                const core::Vec3f& pb = mesh.positions[tri[1]];
-                const core::Vec3f& pc = mesh.positions[tri[2]];
-                s.point[i] = b0 * pa + b.x() * pb + b.y() * pc;
-                core::Vec3f nn = haveNormals ? core::Vec3f(b0 * mesh.normals[tri[0]] +
-                                                           b.x() * mesh.normals[tri[1]] +
-                                                           b.y() * mesh.normals[tri[2]])
-                                             : core::Vec3f((pb - pa).cross(pc - pa));
-                const float len = nn.norm();
-                if (len > 0) nn /= len;
-                s.normal[i] = nn;
-                s.covered[i] = 1;
-            }
-    });
-    for (auto c : s.covered) s.coveredCount += c;
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int32_t t = uv->triangle[i];
+        s.covered[i] = t != core::kNoTriangle;
+        s.coveredCount += s.covered[i];
+    }
+    s.uv = std::move(uv);
+    std::lock_guard<std::mutex> lock(uvCacheMutex);
+    uvCache = {key, width, height, s.uv, s.covered, s.coveredCount};
     return s;
 }
 
@@ -81,6 +126,8 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
     const int iw = view.width, ih = view.height;
     const bool ortho = view.projection == core::Projection::Orthographic;
     const int stride = std::max(1, options.stride);
+    const int extraStride = std::max(1, options.extraStride);
+    const int margin = options.edgeMarginPx;
     const Eigen::Matrix3f Rf = view.R.cast<float>();
     const core::Vec3f tf = view.t.cast<float>();
     const core::Vec3f dirOrtho = (-view.R.transpose().col(2)).cast<float>();
@@ -92,6 +139,49 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
         if (x < 0 || y < 0 || x >= iw || y >= ih) return std::numeric_limits<float>::infinity();
         return vb.depth[static_cast<std::size_t>(y) * iw + x];
     };
+    // Edge check tables: min and max depth over the pixel block [x − m, x + 1 + m] ×
+    // [y − m, y + 1 + m] (pixels outside the image count as +inf), by separable min/max filters.
+    // "Every pixel of the block is within ±tol of the texel's depth" is then
+    // max − depth ≤ tol and depth − min ≤ tol: two lookups instead of (2 + 2m)² per texel.
+    std::vector<float> blockMin, blockMax;
+    if (margin >= 0) {
+        const std::size_t np = static_cast<std::size_t>(iw) * ih;
+        std::vector<float> rowMin(np), rowMax(np);
+        blockMin.resize(np);
+        blockMax.resize(np);
+        const int k = 2 + 2 * margin;
+        parallelRows(ih, options.threads, [&](int r0, int r1) {
+            for (int y = r0; y < r1; ++y)
+                for (int x = 0; x < iw; ++x) {
+                    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+                    for (int d = 0; d < k; ++d) {
+                        const float z = depthAt(x - margin + d, y);
+                        lo = std::min(lo, z);
+                        hi = std::max(hi, z);
+                    }
+                    rowMin[static_cast<std::size_t>(y) * iw + x] = lo;
+                    rowMax[static_cast<std::size_t>(y) * iw + x] = hi;
+                }
+        });
+        parallelRows(ih, options.threads, [&](int r0, int r1) {
+            for (int y = r0; y < r1; ++y)
+                for (int x = 0; x < iw; ++x) {
+                    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+                    for (int d = 0; d < k; ++d) {
+                        const int yy = y - margin + d;
+                        if (yy < 0 || yy >= ih) {
+                            hi = std::numeric_limits<float>::infinity();
+                            continue;
+                        }
+                        const std::size_t j = static_cast<std::size_t>(yy) * iw + x;
+                        lo = std::min(lo, rowMin[j]);
+                        hi = std::max(hi, rowMax[j]);
+                    }
+                    blockMin[static_cast<std::size_t>(y) * iw + x] = lo;
+                    blockMax[static_cast<std::size_t>(y) * iw + x] = hi;
+                }
+        });
+    }
     parallelRows(H, options.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
@@ -99,11 +189,11 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                 if (!surface.covered[i]) continue;
                 if (stride > 1 && (x + y) % stride != 0) continue;
                 // Camera coordinates in float (the view's R, t; same maths as View::project).
-                const core::Vec3f& P = surface.point[i];
+                const core::Vec3f P = surface.point(mesh, i);
                 const core::Vec3f c = Rf * P + tf;
                 core::Vec3f toCam = ortho ? dirOrtho : core::Vec3f(centre - P);
                 if (!ortho) toCam.normalize();
-                const float w = surface.normal[i].dot(toCam);
+                const float w = surface.normal(mesh, i).dot(toCam);
                 if (w <= 0) continue;
                 const float depth = c.z();
                 if (!ortho && depth <= 0) continue;
@@ -122,11 +212,24 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                 const double tol = options.depthToleranceMm +
                                    options.slopeTolerance * pixelMm / std::max(double(w), 0.05);
                 if (!(depth <= zmin + tol)) continue;
+                if (margin >= 0) {
+                    // Every pixel of the footprint grown by `margin` must show this surface:
+                    // background (+inf) or another surface (depth step) there means the
+                    // bilinear sample mixes in colours that are not this texel's.
+                    const double edgeTol =
+                        options.depthToleranceMm +
+                        (options.slopeTolerance + margin) * pixelMm / std::max(double(w), 0.05);
+                    const std::size_t b = static_cast<std::size_t>(fy) * iw + fx;
+                    if (!(blockMax[b] - depth <= edgeTol) || !(depth - blockMin[b] <= edgeTol))
+                        continue;
+                }
                 // Bilinear sample.
                 const int x0 = std::min(fx, iw - 2), y0i = std::min(fy, ih - 2);
                 const float ax = static_cast<float>(px.x() - x0),
                             ay = static_cast<float>(px.y() - y0i);
-                for (std::size_t k = 0; k < images.size(); ++k) {
+                const std::size_t sampled =
+                    (extraStride > 1 && (x + y) % extraStride != 0) ? 1 : images.size();
+                for (std::size_t k = 0; k < sampled; ++k) {
                     const Image8& im = *images[k];
                     const std::uint8_t* r0 = im.row(y0i) + x0 * 3;
                     const std::uint8_t* r1 = im.row(y0i + 1) + x0 * 3;

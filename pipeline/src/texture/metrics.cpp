@@ -66,31 +66,43 @@ SeamStep seamStep(const ImageF& colour, const LabelMap& labels) {
 }
 
 double detailRetention(const ImageF& result, const LabelMap& labels, const ViewTexture& front,
-                       const ViewTexture& profile) {
+                       const ViewTexture& profile, int threads) {
     const int W = labels.width, H = labels.height;
-    double eRes = 0, eBest = 0;
-    for (int y = 1; y < H - 1; ++y)
-        for (int x = 1; x < W - 1; ++x) {
-            const bool useFront = front.weight.at(x, y) >= profile.weight.at(x, y);
-            const ViewTexture& best = useFront ? front : profile;
-            bool ok = true;
-            for (int j = -1; j <= 1 && ok; ++j)
-                for (int i = -1; i <= 1 && ok; ++i)
-                    ok = seen(labels.at(x + i, y + j)) && best.weight.at(x + i, y + j) > 0;
-            if (!ok) continue;
-            for (int c = 0; c < 3; ++c) {
-                double mr = 0, mb = 0;
-                for (int j = -1; j <= 1; ++j)
-                    for (int i = -1; i <= 1; ++i) {
-                        mr += result.at(x + i, y + j, c);
-                        mb += best.colour.at(x + i, y + j, c);
+    // Row bands in parallel; each band sums its rows in order, the bands are added in order.
+    const int bands = std::max(1, std::min(H, 64));
+    std::vector<double> bandRes(bands, 0.0), bandBest(bands, 0.0);
+    parallelRows(bands, threads, [&](int b0, int b1) {
+        for (int b = b0; b < b1; ++b) {
+            const int ya = std::max(1, b * H / bands), yb = std::min(H - 1, (b + 1) * H / bands);
+            double eRes = 0, eBest = 0;
+            for (int y = ya; y < yb; ++y)
+                for (int x = 1; x < W - 1; ++x) {
+                    const bool useFront = front.weight.at(x, y) >= profile.weight.at(x, y);
+                    const ViewTexture& best = useFront ? front : profile;
+                    bool ok = true;
+                    for (int j = -1; j <= 1 && ok; ++j)
+                        for (int i = -1; i <= 1 && ok; ++i)
+                            ok = seen(labels.at(x + i, y + j)) && best.weight.at(x + i, y + j) > 0;
+                    if (!ok) continue;
+                    for (int c = 0; c < 3; ++c) {
+                        double mr = 0, mb = 0;
+                        for (int j = -1; j <= 1; ++j)
+                            for (int i = -1; i <= 1; ++i) {
+                                mr += result.at(x + i, y + j, c);
+                                mb += best.colour.at(x + i, y + j, c);
+                            }
+                        const double hr = result.at(x, y, c) - mr / 9.0;
+                        const double hb = best.colour.at(x, y, c) - mb / 9.0;
+                        eRes += hr * hb;  // the part of the result's detail that is the best view's
+                        eBest += hb * hb;
                     }
-                const double hr = result.at(x, y, c) - mr / 9.0;
-                const double hb = best.colour.at(x, y, c) - mb / 9.0;
-                eRes += hr * hb;  // the part of the result's detail that is the best view's
-                eBest += hb * hb;
-            }
+                }
+            bandRes[b] = eRes;
+            bandBest[b] = eBest;
         }
+    });
+    double eRes = 0, eBest = 0;
+    for (int b = 0; b < bands; ++b) eRes += bandRes[b], eBest += bandBest[b];
     return eBest > 0 ? eRes / eBest : 0.0;
 }
 

@@ -28,14 +28,14 @@ double processCpuMs() {
 
 // Texture column whose front projection is nearest to `pixel` (searched on every 2nd texel,
 // then refined around the best one).
-int columnOfFrontPixel(const TexelSurface& s, const ViewTexture& front, const core::View& view,
-                       const Eigen::Vector2d& pixel) {
+int columnOfFrontPixel(const TexelSurface& s, const core::Mesh& mesh, const ViewTexture& front,
+                       const core::View& view, const Eigen::Vector2d& pixel) {
     double best = std::numeric_limits<double>::infinity();
     int bx = -1, by = -1;
     auto visit = [&](int x, int y) {
         const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
         if (!s.covered[i] || front.weight.data[i] <= 0) return;
-        const double d = (view.project(s.point[i].cast<double>()) - pixel).squaredNorm();
+        const double d = (view.project(s.point(mesh, i).cast<double>()) - pixel).squaredNorm();
         if (d < best) best = d, bx = x, by = y;
     };
     for (int y = 0; y < s.height; y += 2)
@@ -138,15 +138,12 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     InverseMappingOptions mo = p.mapping;
     mo.threads = p.threads;
     auto mapView = [&](const TextureViewInput& v) -> Result<std::vector<ViewTexture>> {
-        auto flash = inverseMap(*mesh, out.surface, v.view, {v.image}, mo);
-        if (!flash || !ambient) return flash;
-        // Ambient frames only feed the lighting estimate: every 3rd texel, no mirroring.
-        InverseMappingOptions sparse = mo;
-        sparse.stride = 3;
-        auto amb = inverseMap(*mesh, out.surface, v.view, {v.ambient}, sparse);
-        if (!amb) return amb.error();
-        flash->push_back(std::move((*amb)[0]));
-        return flash;
+        if (!ambient) return inverseMap(*mesh, out.surface, v.view, {v.image}, mo);
+        // Ambient frames only feed the lighting estimate: every 3rd texel, no mirroring; they
+        // share the flash frame's projection and visibility.
+        InverseMappingOptions withAmbient = mo;
+        withAmbient.extraStride = 3;
+        return inverseMap(*mesh, out.surface, v.view, {v.image, v.ambient}, withAmbient);
     };
     auto front = mapView(in.front);
     if (!front) return front.error();
@@ -195,10 +192,10 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     out.timings.merge = msSince(t);
 
     if (in.frontEyeCorners) {
-        const int a =
-            columnOfFrontPixel(out.surface, out.front, in.front.view, (*in.frontEyeCorners)[0]);
-        const int b =
-            columnOfFrontPixel(out.surface, out.front, in.front.view, (*in.frontEyeCorners)[1]);
+        const int a = columnOfFrontPixel(out.surface, *mesh, out.front, in.front.view,
+                                         (*in.frontEyeCorners)[0]);
+        const int b = columnOfFrontPixel(out.surface, *mesh, out.front, in.front.view,
+                                         (*in.frontEyeCorners)[1]);
         if (a >= 0 && b >= 0) out.seed2Joints = std::array<int, 2>{std::min(a, b), std::max(a, b)};
     }
     out.timings.total = msSince(t0);
@@ -279,7 +276,8 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     r.metrics.blankFraction =
         pr.surface.coveredCount ? double(bs.blankTexels) / pr.surface.coveredCount : 0.0;
     r.metrics.seam = seamStep(r.colour, r.labels);
-    r.metrics.detailRetention = detailRetention(r.colour, r.labels, pr.front, pr.profile);
+    r.metrics.detailRetention =
+        detailRetention(r.colour, r.labels, pr.front, pr.profile, p.threads);
     if (groundTruth && !groundTruth->empty()) {
         core::Image8 gt = *groundTruth;
         if (gt.channels != 3)

@@ -31,9 +31,14 @@ void parallelRows(int count, int threads, const std::function<void(int, int)>& b
 
 Image8 toImage8(const ImageF& image) {
     Image8 out(image.width, image.height, image.channels);
-    for (std::size_t i = 0; i < image.data.size(); ++i)
-        out.data[i] =
-            static_cast<std::uint8_t>(std::clamp(std::lround(image.data[i] * 255.f), 0L, 255L));
+    for (std::size_t i = 0; i < image.data.size(); ++i) {
+        // lround without the libm call: the float product is exact in double, so adding 0.5
+        // and truncating rounds half away from zero like lround for the clamped, non-negative
+        // values (NaN maps to 0 through the clamp's comparisons).
+        const float v = image.data[i] * 255.f;
+        const double c = v > 0.f ? (v < 255.f ? double(v) : 255.0) : 0.0;
+        out.data[i] = static_cast<std::uint8_t>(c + 0.5);
+    }
     return out;
 }
 

@@ -25,7 +25,7 @@ SeamStep seamStep(const ImageF& colour, const LabelMap& labels);
 /// best view's detail (rather than an energy ratio) counts only detail that belongs there: blur
 /// lowers it, while seams or another view's noise do not raise it. 1 = all detail kept.
 double detailRetention(const ImageF& result, const LabelMap& labels, const ViewTexture& front,
-                       const ViewTexture& profile);
+                       const ViewTexture& profile, int threads = 0);
 
 /// Comparison with a ground-truth texture (same layout, resized beforehand) over the texels
 /// labelled Front/Profile (the stage passes only texels a camera saw, not mirrored ones), after a

@@ -3,6 +3,7 @@
 // typed inputs and outputs. texture.h chains them into the stage.
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -18,19 +19,25 @@ namespace headbooth::pipeline::texture {
 // ---------------------------------------------------------------- 1. inverse texture mapping
 // (§3.1)
 
-/// The atlas' surface samples: for every covered texel its head-frame point (mm) and unit
-/// normal interpolated from the triangle (vertex normals, or the face normal if the mesh has
-/// none). `covered` is 1 where a triangle of the UV layout covers the texel.
+/// The atlas' surface samples: for every covered texel the triangle of the UV layout that covers
+/// it and its barycentrics, from which `point` (head frame, mm) and `normal` (unit, interpolated
+/// vertex normals, or the face normal if the mesh has none) are evaluated for a mesh with the
+/// layout's triangles and UVs. `covered` is 1 where a triangle of the UV layout covers the texel.
+/// The UV rasterisation depends only on the layout (UVs, triangles, size), not on the vertex
+/// positions, so it is shared between runs on meshes of the same template.
 struct TexelSurface {
     int width = 0;
     int height = 0;
     std::vector<std::uint8_t> covered;
-    std::vector<core::Vec3f> point;
-    std::vector<core::Vec3f> normal;
+    std::shared_ptr<const core::UvBuffer> uv;
     std::size_t coveredCount = 0;
+
+    core::Vec3f point(const core::Mesh& mesh, std::size_t i) const;
+    core::Vec3f normal(const core::Mesh& mesh, std::size_t i) const;
 };
 
-/// Rasterises the mesh in UV space (core::rasterizeUv). Errors: mesh without UVs, bad size.
+/// Rasterises the mesh in UV space (core::rasterizeUv), or reuses the rasterisation of the
+/// previous call with the same UVs, triangles and size. Errors: mesh without UVs, bad size.
 Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads = 0);
 
 struct InverseMappingOptions {
@@ -39,9 +46,20 @@ struct InverseMappingOptions {
     /// footprints divided by n·v (grazing surfaces change depth quickly within a pixel).
     double depthToleranceMm = 0.5;
     double slopeTolerance = 1.5;
+    /// Silhouette and occlusion edges: a texel is kept only when every pixel within
+    /// `edgeMarginPx` pixels of its bilinear 2×2 footprint shows the same surface (finite depth
+    /// within the visibility tolerance, widened for the extra distance). Pixels on the head
+    /// outline mix head and backdrop (pixel area, anti-aliasing, blur) and pixels on a depth
+    /// edge mix two surfaces; such texels are left unseen in this view (weight 0), so that the
+    /// other view, the mirror or blank filling supplies them. 0: only the 2×2 footprint is
+    /// checked; < 0: no check.
+    int edgeMarginPx = 1;
     /// Sample only texels with (x + y) % stride == 0 (others get weight 0). Used for the
     /// ambient frames, which only feed the two-number lighting estimate.
     int stride = 1;
+    /// The images after the first (e.g. the ambient frame) are sampled only at texels with
+    /// (x + y) % extraStride == 0 (weight 0 elsewhere); one projection and depth test serve all.
+    int extraStride = 1;
     int threads = 0;
 };
 

@@ -31,6 +31,25 @@ std::vector<Rgb> inverseSquareBruteForce(const std::vector<TexelPoint>& targets,
 
 namespace {
 
+// Inclusive texel bounding box [x0, x1] × [y0, y1] of the targets and the sources together.
+struct TexelBox {
+    int x0, y0, x1, y1;
+};
+TexelBox boundingBox(const std::vector<TexelPoint>& targets,
+                     const std::vector<BoundarySample>& sources) {
+    TexelBox b{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
+               std::numeric_limits<int>::min(), std::numeric_limits<int>::min()};
+    auto grow = [&](int x, int y) {
+        b.x0 = std::min(b.x0, x);
+        b.y0 = std::min(b.y0, y);
+        b.x1 = std::max(b.x1, x);
+        b.y1 = std::max(b.y1, y);
+    };
+    for (const auto& t : targets) grow(t.x, t.y);
+    for (const auto& s : sources) grow(s.x, s.y);
+    return b;
+}
+
 constexpr int kNodes = 6;  // Chebyshev nodes per axis and tile
 constexpr int kNodeCount = kNodes * kNodes;
 constexpr int kAcc = 4;  // numerator R, G, B and denominator
@@ -104,16 +123,8 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
     std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
     if (targets.empty() || sources.empty()) return out;
 
-    int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(),
-        y1 = x1;
-    auto grow = [&](int x, int y) {
-        x0 = std::min(x0, x);
-        y0 = std::min(y0, y);
-        x1 = std::max(x1, x);
-        y1 = std::max(y1, y);
-    };
-    for (const auto& t : targets) grow(t.x, t.y);
-    for (const auto& s : sources) grow(s.x, s.y);
+    const TexelBox box = boundingBox(targets, sources);
+    const int x0 = box.x0, y0 = box.y0, x1 = box.x1, y1 = box.y1;
     const int extent = std::max(x1 - x0 + 1, y1 - y0 + 1);
     const int leaf = std::max(4, options.leafTile);
 
@@ -345,16 +356,8 @@ std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,
                                      const std::vector<BoundarySample>& sources, int sweeps) {
     std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
     if (targets.empty() || sources.empty()) return out;
-    int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(),
-        y1 = x1;
-    auto grow = [&](int x, int y) {
-        x0 = std::min(x0, x);
-        y0 = std::min(y0, y);
-        x1 = std::max(x1, x);
-        y1 = std::max(y1, y);
-    };
-    for (const auto& t : targets) grow(t.x, t.y);
-    for (const auto& s : sources) grow(s.x, s.y);
+    const TexelBox box = boundingBox(targets, sources);
+    const int x0 = box.x0, y0 = box.y0, x1 = box.x1, y1 = box.y1;
     const int W = x1 - x0 + 1, H = y1 - y0 + 1;
 
     // Grid state: 0 outside, 1 unknown, 2 fixed. Values per channel.

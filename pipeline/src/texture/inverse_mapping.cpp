@@ -38,28 +38,6 @@ std::uint64_t layoutKey(const core::Mesh& mesh) {
 
 }  // namespace
 
-core::Vec3f TexelSurface::point(const core::Mesh& mesh, std::size_t i) const {
-    const core::Triangle& tri = mesh.triangles[uv->triangle[i]];
-    const Eigen::Vector2f b = uv->bary[i];
-    return (1.f - b.x() - b.y()) * mesh.positions[tri[0]] + b.x() * mesh.positions[tri[1]] +
-           b.y() * mesh.positions[tri[2]];
-}
-
-core::Vec3f TexelSurface::normal(const core::Mesh& mesh, std::size_t i) const {
-    const core::Triangle& tri = mesh.triangles[uv->triangle[i]];
-    const Eigen::Vector2f b = uv->bary[i];
-    core::Vec3f n;
-    if (mesh.normals.size() == mesh.positions.size()) {
-        n = (1.f - b.x() - b.y()) * mesh.normals[tri[0]] + b.x() * mesh.normals[tri[1]] +
-            b.y() * mesh.normals[tri[2]];
-    } else {
-        const core::Vec3f& pa = mesh.positions[tri[0]];
-        n = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
-    }
-    const float len = n.norm();
-    return len > 0 ? core::Vec3f(n / len) : n;
-}
-
 Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads) {
     if (width < 16 || height < 16 || width > 16384 || height > 16384)
         return makeError("InvalidArgument", "texture size " + std::to_string(width) + "x" +

@@ -44,13 +44,24 @@ std::array<double, 3> ratioFromAmbient(const ViewTexture& flash, const ViewTextu
     return k;
 }
 
-void relight(ViewTexture& t, const std::array<double, 3>& k) {
-    for (std::size_t i = 0; i < t.weight.size(); ++i) {
-        const float w = t.weight.data[i];
-        if (w <= 0) continue;
-        for (int c = 0; c < 3; ++c)
-            t.colour.data[i * 3 + c] *= static_cast<float>(1.0 / (k[c] * w + 1.0));
-    }
+// body(begin, end) over texel index ranges on the row bands of parallelRows.
+template <typename F>
+void forTexels(std::size_t n, int width, int threads, F&& body) {
+    const int rows = width > 0 ? static_cast<int>(n / width) : 0;
+    parallelRows(rows, threads, [&](int y0, int y1) {
+        body(static_cast<std::size_t>(y0) * width, static_cast<std::size_t>(y1) * width);
+    });
+}
+
+void relight(ViewTexture& t, const std::array<double, 3>& k, int threads) {
+    forTexels(t.weight.size(), t.weight.width, threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+            const float w = t.weight.data[i];
+            if (w <= 0) continue;
+            for (int c = 0; c < 3; ++c)
+                t.colour.data[i * 3 + c] *= static_cast<float>(1.0 / (k[c] * w + 1.0));
+        }
+    });
 }
 
 float percentile(std::vector<float> v, double p) {
@@ -101,8 +112,8 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         est.ratioFront = est.ratioProfile = k;
         kf = kp = {k, k, k};
     }
-    relight(front, kf);
-    relight(profile, kp);
+    relight(front, kf, o.threads);
+    relight(profile, kp, o.threads);
 
     // Remaining per-channel scale between the views (ambient and exposure differ per camera),
     // least squares over the texels both see well.
@@ -121,8 +132,10 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         for (int c = 0; c < 3; ++c)
             if (den[c] > 0) gain[c] = static_cast<float>(num[c] / den[c]);
     est.profileGain = (gain[0] + gain[1] + gain[2]) / 3.0;
-    for (std::size_t i = 0; i < N; ++i)
-        for (int c = 0; c < 3; ++c) profile.colour.data[i * 3 + c] *= gain[c];
+    forTexels(N, front.weight.width, o.threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i)
+            for (int c = 0; c < 3; ++c) profile.colour.data[i * 3 + c] *= gain[c];
+    });
 
     if (o.keepFront) {
         // Back to the front's own lighting: multiply both by the front's flash factor.
@@ -142,8 +155,12 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         const float p0 = percentile(before, 0.99), p1 = percentile(after, 0.99);
         est.scale = (p1 > 1e-4f) ? p0 / p1 : 1.0;
         const float s = static_cast<float>(est.scale);
-        for (auto& v : front.colour.data) v *= s;
-        for (auto& v : profile.colour.data) v *= s;
+        forTexels(N, front.weight.width, o.threads, [&](std::size_t b, std::size_t e) {
+            for (std::size_t i = 3 * b; i < 3 * e; ++i) {
+                front.colour.data[i] *= s;
+                profile.colour.data[i] *= s;
+            }
+        });
     }
     est.applied = true;
     return est;

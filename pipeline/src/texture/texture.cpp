@@ -175,8 +175,10 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     out.timings.mapping = msSince(t);
 
     t = Clock::now();
+    LightingOptions lightOptions = p.lighting;
+    lightOptions.threads = p.threads;
     out.lighting = correctLighting(out.front, out.profile, ambient ? &frontAmb : nullptr,
-                                   ambient ? &profAmb : nullptr, p.lighting);
+                                   ambient ? &profAmb : nullptr, lightOptions);
     out.timings.lighting = msSince(t);
 
     t = Clock::now();

@@ -36,6 +36,28 @@ struct TexelSurface {
     core::Vec3f normal(const core::Mesh& mesh, std::size_t i) const;
 };
 
+inline core::Vec3f TexelSurface::point(const core::Mesh& mesh, std::size_t i) const {
+    const core::Triangle& tri = mesh.triangles[uv->triangle[i]];
+    const Eigen::Vector2f b = uv->bary[i];
+    return (1.f - b.x() - b.y()) * mesh.positions[tri[0]] + b.x() * mesh.positions[tri[1]] +
+           b.y() * mesh.positions[tri[2]];
+}
+
+inline core::Vec3f TexelSurface::normal(const core::Mesh& mesh, std::size_t i) const {
+    const core::Triangle& tri = mesh.triangles[uv->triangle[i]];
+    const Eigen::Vector2f b = uv->bary[i];
+    core::Vec3f n;
+    if (mesh.normals.size() == mesh.positions.size()) {
+        n = (1.f - b.x() - b.y()) * mesh.normals[tri[0]] + b.x() * mesh.normals[tri[1]] +
+            b.y() * mesh.normals[tri[2]];
+    } else {
+        const core::Vec3f& pa = mesh.positions[tri[0]];
+        n = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
+    }
+    const float len = n.norm();
+    return len > 0 ? core::Vec3f(n / len) : n;
+}
+
 /// Rasterises the mesh in UV space (core::rasterizeUv), or reuses the rasterisation of the
 /// previous call with the same UVs, triangles and size. Errors: mesh without UVs, bad size.
 Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads = 0);
@@ -88,6 +110,7 @@ struct LightingOptions {
     bool keepFront = false;      ///< leave the front unchanged, relight the profile like it
     float minWeight = 0.35f;     ///< texels "well represented" in both views: w_f, w_p ≥ this
     float minIntensity = 0.04f;  ///< ignore near-black texels (noise, shadows)
+    int threads = 0;             ///< 0: hardware concurrency
 };
 
 struct LightingEstimate {

@@ -114,11 +114,15 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.counters["stage_cpu_ms"] = t.cpu;
     state.SetLabel(toString(p.method));
 }
+// One run per repetition, 7 repetitions: the aggregates give the median wall time (issue 6
+// acceptance 3) and the spread, which is large on a shared machine. The first run also
+// rasterises the UV layout; later runs reuse it, as the appliance does for its one template.
 BENCHMARK(BM_TextureStage2048)
     ->Arg(static_cast<int>(TextureMethod::Compensate))
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->Iterations(5);
+    ->Iterations(1)
+    ->Repetitions(7);
 
 }  // namespace
 

@@ -463,18 +463,20 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
     bool isAdjacent[256] = {};
     for (Label l : pass.adjacent) isAdjacent[static_cast<int>(l)] = true;
 
-    std::vector<std::int32_t> component(static_cast<std::size_t>(W) * H, -1);
+    // Visited flags of the flood fill (a byte per texel instead of a component id: only
+    // membership is needed, and the smaller buffer costs fewer page faults).
+    std::vector<std::uint8_t> visited(static_cast<std::size_t>(W) * H, 0);
     std::vector<int> stack;
     double sumAbs = 0;
     for (int y0 = 0; y0 < H; ++y0)
         for (int x0 = 0; x0 < W; ++x0) {
             const std::size_t seed = static_cast<std::size_t>(y0) * W + x0;
-            if (labels.data[seed] != pass.region || component[seed] >= 0) continue;
-            const int id = stats.regions++;
+            if (labels.data[seed] != pass.region || visited[seed]) continue;
+            ++stats.regions;
             std::vector<TexelPoint> interior;
             std::vector<BoundarySample> boundary;
             stack.assign(1, static_cast<int>(seed));
-            component[seed] = id;
+            visited[seed] = 1;
             while (!stack.empty()) {
                 const int i = stack.back();
                 stack.pop_back();
@@ -486,8 +488,8 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                     const std::size_t j = static_cast<std::size_t>(q[1]) * W + q[0];
                     const Label lj = labels.data[j];
                     if (lj == pass.region) {
-                        if (component[j] < 0) {
-                            component[j] = id;
+                        if (!visited[j]) {
+                            visited[j] = 1;
                             stack.push_back(static_cast<int>(j));
                         }
                     } else if (isAdjacent[static_cast<int>(lj)]) {

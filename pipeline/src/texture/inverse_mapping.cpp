@@ -103,6 +103,7 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
     }
     const int iw = view.width, ih = view.height;
     const bool ortho = view.projection == core::Projection::Orthographic;
+    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
     const int stride = std::max(1, options.stride);
     const int extraStride = std::max(1, options.extraStride);
     const int margin = options.edgeMarginPx;
@@ -167,11 +168,28 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                 if (!surface.covered[i]) continue;
                 if (stride > 1 && (x + y) % stride != 0) continue;
                 // Camera coordinates in float (the view's R, t; same maths as View::project).
-                const core::Vec3f P = surface.point(mesh, i);
+                // TexelSurface::point / normal, written out so that the triangle is fetched
+                // once for both.
+                const core::Triangle& tri = mesh.triangles[surface.uv->triangle[i]];
+                const Eigen::Vector2f bc = surface.uv->bary[i];
+                const float b0 = 1.f - bc.x() - bc.y();
+                const core::Vec3f P = b0 * mesh.positions[tri[0]] +
+                                      bc.x() * mesh.positions[tri[1]] +
+                                      bc.y() * mesh.positions[tri[2]];
+                core::Vec3f N;
+                if (haveNormals) {
+                    N = b0 * mesh.normals[tri[0]] + bc.x() * mesh.normals[tri[1]] +
+                        bc.y() * mesh.normals[tri[2]];
+                } else {
+                    const core::Vec3f& pa = mesh.positions[tri[0]];
+                    N = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
+                }
+                const float nlen = N.norm();
+                if (nlen > 0) N /= nlen;
                 const core::Vec3f c = Rf * P + tf;
                 core::Vec3f toCam = ortho ? dirOrtho : core::Vec3f(centre - P);
                 if (!ortho) toCam.normalize();
-                const float w = surface.normal(mesh, i).dot(toCam);
+                const float w = N.dot(toCam);
                 if (w <= 0) continue;
                 const float depth = c.z();
                 if (!ortho && depth <= 0) continue;

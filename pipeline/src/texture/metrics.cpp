@@ -68,35 +68,70 @@ SeamStep seamStep(const ImageF& colour, const LabelMap& labels) {
 double detailRetention(const ImageF& result, const LabelMap& labels, const ViewTexture& front,
                        const ViewTexture& profile, int threads) {
     const int W = labels.width, H = labels.height;
+    if (W < 3 || H < 3) return 0.0;
+    // 3×3 sums by rows: for each row, horizontal 3-sums of the result, front and profile colours
+    // (9 values) and of the "seen and this view has data" flags (2 counts) are kept for the rows
+    // y − 1, y, y + 1 in a ring; a texel's 3×3 sum is the sum of its three row sums.
+    constexpr int kVals = 9, kCounts = 2;
+    auto rowSums = [&](int y, std::vector<double>& v, std::vector<int>& n) {
+        auto flagF = [&](int x) {
+            return seen(labels.at(x, y)) && front.weight.at(x, y) > 0 ? 1 : 0;
+        };
+        auto flagP = [&](int x) {
+            return seen(labels.at(x, y)) && profile.weight.at(x, y) > 0 ? 1 : 0;
+        };
+        for (int x = 1; x < W - 1; ++x) {
+            double* o = &v[static_cast<std::size_t>(x) * kVals];
+            for (int c = 0; c < 3; ++c) {
+                o[c] = double(result.at(x - 1, y, c)) + result.at(x, y, c) + result.at(x + 1, y, c);
+                o[3 + c] = double(front.colour.at(x - 1, y, c)) + front.colour.at(x, y, c) +
+                           front.colour.at(x + 1, y, c);
+                o[6 + c] = double(profile.colour.at(x - 1, y, c)) + profile.colour.at(x, y, c) +
+                           profile.colour.at(x + 1, y, c);
+            }
+            n[static_cast<std::size_t>(x) * kCounts] = flagF(x - 1) + flagF(x) + flagF(x + 1);
+            n[static_cast<std::size_t>(x) * kCounts + 1] = flagP(x - 1) + flagP(x) + flagP(x + 1);
+        }
+    };
     // Row bands in parallel; each band sums its rows in order, the bands are added in order.
-    const int bands = std::max(1, std::min(H, 64));
+    const int bands = std::max(1, std::min(H - 2, 64));
     std::vector<double> bandRes(bands, 0.0), bandBest(bands, 0.0);
     parallelRows(bands, threads, [&](int b0, int b1) {
+        std::vector<double> v[3];
+        std::vector<int> n[3];
+        for (int k = 0; k < 3; ++k) {
+            v[k].assign(static_cast<std::size_t>(W) * kVals, 0.0);
+            n[k].assign(static_cast<std::size_t>(W) * kCounts, 0);
+        }
         for (int b = b0; b < b1; ++b) {
-            const int ya = std::max(1, b * H / bands), yb = std::min(H - 1, (b + 1) * H / bands);
+            const int ya = 1 + b * (H - 2) / bands, yb = 1 + (b + 1) * (H - 2) / bands;
             double eRes = 0, eBest = 0;
-            for (int y = ya; y < yb; ++y)
+            if (ya < yb) {
+                rowSums(ya - 1, v[(ya - 1) % 3], n[(ya - 1) % 3]);
+                rowSums(ya, v[ya % 3], n[ya % 3]);
+            }
+            for (int y = ya; y < yb; ++y) {
+                rowSums(y + 1, v[(y + 1) % 3], n[(y + 1) % 3]);
+                const std::vector<double>&va = v[(y + 2) % 3], &vb = v[y % 3], &vc = v[(y + 1) % 3];
+                const std::vector<int>&na = n[(y + 2) % 3], &nb = n[y % 3], &nc = n[(y + 1) % 3];
                 for (int x = 1; x < W - 1; ++x) {
                     const bool useFront = front.weight.at(x, y) >= profile.weight.at(x, y);
+                    const int k = useFront ? 0 : 1;
+                    const std::size_t ci = static_cast<std::size_t>(x) * kCounts + k;
+                    if (na[ci] + nb[ci] + nc[ci] != 9) continue;
                     const ViewTexture& best = useFront ? front : profile;
-                    bool ok = true;
-                    for (int j = -1; j <= 1 && ok; ++j)
-                        for (int i = -1; i <= 1 && ok; ++i)
-                            ok = seen(labels.at(x + i, y + j)) && best.weight.at(x + i, y + j) > 0;
-                    if (!ok) continue;
+                    const std::size_t vi = static_cast<std::size_t>(x) * kVals;
+                    const int off = useFront ? 3 : 6;
                     for (int c = 0; c < 3; ++c) {
-                        double mr = 0, mb = 0;
-                        for (int j = -1; j <= 1; ++j)
-                            for (int i = -1; i <= 1; ++i) {
-                                mr += result.at(x + i, y + j, c);
-                                mb += best.colour.at(x + i, y + j, c);
-                            }
+                        const double mr = va[vi + c] + vb[vi + c] + vc[vi + c];
+                        const double mb = va[vi + off + c] + vb[vi + off + c] + vc[vi + off + c];
                         const double hr = result.at(x, y, c) - mr / 9.0;
                         const double hb = best.colour.at(x, y, c) - mb / 9.0;
                         eRes += hr * hb;  // the part of the result's detail that is the best view's
                         eBest += hb * hb;
                     }
                 }
+            }
             bandRes[b] = eRes;
             bandBest[b] = eBest;
         }

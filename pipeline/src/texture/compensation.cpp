@@ -466,7 +466,7 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
     // Visited flags of the flood fill (a byte per texel instead of a component id: only
     // membership is needed, and the smaller buffer costs fewer page faults).
     std::vector<std::uint8_t> visited(static_cast<std::size_t>(W) * H, 0);
-    std::vector<int> stack;
+    std::vector<TexelPoint> stack;  // coordinates, not indices: no division per texel
     double sumAbs = 0;
     for (int y0 = 0; y0 < H; ++y0)
         for (int x0 = 0; x0 < W; ++x0) {
@@ -475,12 +475,11 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
             ++stats.regions;
             std::vector<TexelPoint> interior;
             std::vector<BoundarySample> boundary;
-            stack.assign(1, static_cast<int>(seed));
+            stack.assign(1, TexelPoint{x0, y0});
             visited[seed] = 1;
             while (!stack.empty()) {
-                const int i = stack.back();
+                const auto [x, y] = stack.back();
                 stack.pop_back();
-                const int x = i % W, y = i / W;
                 bool isBoundary = false;
                 const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
                 for (const auto& q : nb) {
@@ -490,7 +489,7 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                     if (lj == pass.region) {
                         if (!visited[j]) {
                             visited[j] = 1;
-                            stack.push_back(static_cast<int>(j));
+                            stack.push_back({q[0], q[1]});
                         }
                     } else if (isAdjacent[static_cast<int>(lj)]) {
                         isBoundary = true;

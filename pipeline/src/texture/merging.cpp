@@ -148,26 +148,27 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
         std::vector<std::uint8_t> cand(static_cast<std::size_t>(W) * H, 0);
         for (std::size_t i = 0; i < cand.size(); ++i)
             cand[i] = m.labels.data[i] == Label::Front && wf.data[i] < wp.data[i];
-        std::vector<int> stack, comp;
+        std::vector<int> comp;
+        std::vector<std::array<int, 2>> stack;  // coordinates: no division per texel
         for (std::size_t s = 0; s < cand.size(); ++s) {
             if (cand[s] != 1) continue;
             comp.clear();
-            stack.assign(1, static_cast<int>(s));
+            stack.assign(1, {static_cast<int>(s % W), static_cast<int>(s / W)});
             cand[s] = 2;
             bool frontBlank = false;
             while (!stack.empty()) {
-                const int i = stack.back();
+                const auto [x, y] = stack.back();
                 stack.pop_back();
+                const int i = y * W + x;
                 comp.push_back(i);
                 if (wf.data[i] <= 0) frontBlank = true;
-                const int x = i % W, y = i / W;
                 const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
                 for (const auto& q : nb) {
                     if (q[0] < 0 || q[1] < 0 || q[0] >= W || q[1] >= H) continue;
                     const int j = q[1] * W + q[0];
                     if (cand[j] == 1) {
                         cand[j] = 2;
-                        stack.push_back(j);
+                        stack.push_back({q[0], q[1]});
                     }
                 }
             }

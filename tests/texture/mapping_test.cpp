@@ -1,0 +1,120 @@
+// Inverse texture mapping (seed 1 §3.1) on the test ellipsoid: the silhouette edge check, the
+// sparse extra images, and the cached UV rasterisation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "headbooth/pipeline/texture/steps.h"
+#include "texture_scene.h"
+
+using namespace headbooth::pipeline;
+using namespace headbooth::pipeline::texture;
+
+namespace {
+
+struct Mapped {
+    core::Mesh mesh = headbooth::texture_test::sceneMesh(96, 72);
+    core::View view = core::View::orthographic("front", 400, 300, core::View::frontRotation(), 1.0,
+                                               Eigen::Vector3d(0, 20, 0), 200.0, 150.0);
+    core::Image8 image{400, 300, 3, 128};
+    TexelSurface surface;
+    Mapped() {
+        auto s = texelSurface(mesh, 256, 256);
+        EXPECT_TRUE(s.ok());
+        surface = std::move(*s);
+    }
+};
+
+}  // namespace
+
+TEST(InverseMapping, TexelsAtTheSilhouetteAreUnseenInterioursKept) {
+    Mapped m;
+    InverseMappingOptions off;
+    off.edgeMarginPx = -1;
+    auto withEdge = inverseMap(m.mesh, m.surface, m.view, {&m.image});
+    auto noEdge = inverseMap(m.mesh, m.surface, m.view, {&m.image}, off);
+    ASSERT_TRUE(withEdge.ok() && noEdge.ok());
+    const Plane& we = (*withEdge)[0].weight;
+    const Plane& wn = (*noEdge)[0].weight;
+    const core::ViewBuffer vb = core::rasterizeView(m.mesh, m.view);
+    auto background = [&](int x, int y) {
+        return x < 0 || y < 0 || x >= vb.width || y >= vb.height || std::isinf(vb.depthAt(x, y));
+    };
+    std::size_t kept = 0, removed = 0, grazing = 0;
+    float maxGrazingW = 0;
+    for (std::size_t i = 0; i < we.size(); ++i) {
+        if (wn.data[i] <= 0) {
+            EXPECT_EQ(we.data[i], 0.f);  // the check only removes texels
+            continue;
+        }
+        const Eigen::Vector2d px = m.view.project(m.surface.point(m.mesh, i).cast<double>());
+        const int fx = static_cast<int>(std::floor(px.x())),
+                  fy = static_cast<int>(std::floor(px.y()));
+        bool touches = false;
+        for (int y = fy - 1; y <= fy + 2; ++y)
+            for (int x = fx - 1; x <= fx + 2; ++x) touches = touches || background(x, y);
+        if (we.data[i] > 0) {
+            ++kept;
+            EXPECT_EQ(we.data[i], wn.data[i]);
+            EXPECT_FALSE(touches) << "texel " << i << " kept next to the backdrop";
+        } else {
+            ++removed;
+            // Only texels seen at a grazing angle lie that close to the outline of a convex head.
+            EXPECT_LT(wn.data[i], 0.45f) << "texel " << i << " removed although well seen";
+            // A smooth convex surface has no occlusion edges: texels are removed at the outline,
+            // or where the surface turns away so fast that the block's depth range exceeds the
+            // slope tolerance (grazing texels close to the outline).
+            if (!touches) {
+                ++grazing;
+                maxGrazingW = std::max(maxGrazingW, wn.data[i]);
+            }
+        }
+    }
+    std::printf("kept %zu removed %zu (not touching the backdrop %zu, max w %.3f)\n", kept, removed,
+                grazing, maxGrazingW);
+    EXPECT_GT(removed, 100u);
+    EXPECT_GT(kept, removed);
+    EXPECT_LT(maxGrazingW, 0.45f);
+}
+
+TEST(InverseMapping, ExtraImagesAreSampledSparselyWithTheSameVisibility) {
+    Mapped m;
+    core::Image8 ambient(400, 300, 3, 60);
+    InverseMappingOptions o;
+    o.extraStride = 3;
+    auto r = inverseMap(m.mesh, m.surface, m.view, {&m.image, &ambient}, o);
+    ASSERT_TRUE(r.ok());
+    ASSERT_EQ(r->size(), 2u);
+    const ViewTexture &flash = (*r)[0], &amb = (*r)[1];
+    std::size_t sparse = 0;
+    for (int y = 0; y < 256; ++y)
+        for (int x = 0; x < 256; ++x) {
+            const float wf = flash.weight.at(x, y), wa = amb.weight.at(x, y);
+            if ((x + y) % 3 == 0) {
+                EXPECT_EQ(wa, wf);
+                if (wa > 0) {
+                    ++sparse;
+                    EXPECT_NEAR(amb.colour.at(x, y, 0), 60 / 255.f, 1e-6);
+                }
+            } else {
+                EXPECT_EQ(wa, 0.f);
+            }
+        }
+    EXPECT_GT(sparse, 1000u);
+}
+
+TEST(InverseMapping, UvRasterisationIsReusedForTheSameLayout) {
+    Mapped m;
+    auto again = texelSurface(m.mesh, 256, 256);
+    ASSERT_TRUE(again.ok());
+    EXPECT_EQ(again->uv.get(), m.surface.uv.get());
+    EXPECT_EQ(again->coveredCount, m.surface.coveredCount);
+    core::Mesh moved = m.mesh;  // positions do not matter, the layout does
+    for (auto& p : moved.positions) p *= 1.1f;
+    EXPECT_EQ(texelSurface(moved, 256, 256)->uv.get(), m.surface.uv.get());
+    core::Mesh other = m.mesh;
+    other.uvs[0].x() += 0.01f;
+    EXPECT_NE(texelSurface(other, 256, 256)->uv.get(), m.surface.uv.get());
+    EXPECT_NE(texelSurface(m.mesh, 128, 128)->uv.get(), m.surface.uv.get());
+}

@@ -6,6 +6,9 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <mutex>
+
+#include <malloc.h>
 
 #include <opencv2/imgproc.hpp>
 
@@ -45,6 +48,19 @@ int columnOfFrontPixel(const TexelSurface& s, const core::Mesh& mesh, const View
     for (int y = std::max(0, cy - 2); y <= std::min(s.height - 1, cy + 2); ++y)
         for (int x = std::max(0, cx - 2); x <= std::min(s.width - 1, cx + 2); ++x) visit(x, y);
     return bx;
+}
+
+// The stage allocates a dozen 2048² float maps per run (12–48 MB each). glibc serves blocks that
+// large with mmap and unmaps them on free, so every run page-faults and zeroes ~0.5 GB again
+// (≈ 13 % of the stage's CPU). Disabling mmap-backed blocks and heap trimming once per process
+// lets later runs reuse the freed heap: a process-wide workspace, paid for by keeping the peak
+// heap (≈ 0.55 GB at 2048²) resident — the appliance textures one capture after another.
+void keepFreedBuffersInHeap() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        mallopt(M_MMAP_MAX, 0);
+        mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+    });
 }
 
 }  // namespace
@@ -107,6 +123,7 @@ TextureParams paramsFromConfig(const config::PipelineTextureConfig& c) {
 Result<PreparedTexture> prepareTexture(const TextureInput& in, const TextureParams& p) {
     const auto t0 = Clock::now();
     const double cpu0 = processCpuMs();
+    keepFreedBuffersInHeap();
     if (!in.mesh) return makeError("InvalidArgument", "texture: no mesh given");
     if (!in.front.image) return makeError("InvalidArgument", "texture: no front image given");
     if (in.profiles.empty() || in.profiles.size() > 2)

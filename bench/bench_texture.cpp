@@ -93,6 +93,7 @@ void BM_TextureStage2048(benchmark::State& state) {
     in.profiles = {{s.profile, &s.profileImage, &s.profileAmbient}};
     in.frontEyeCorners = s.eyeCorners;
     TextureTimings t;
+    std::uint32_t hash = 2166136261u;
     for (auto _ : state) {
         auto r = generateTexture(in, p);
         if (!r) {
@@ -101,7 +102,12 @@ void BM_TextureStage2048(benchmark::State& state) {
         }
         t = r->timings;
         benchmark::DoNotOptimize(r->texture.data.data());
+        // FNV-1a of the 8-bit texture: speed changes that keep the outputs byte-identical
+        // show the same value.
+        hash = 2166136261u;
+        for (std::uint8_t b : r->texture.data) hash = (hash ^ b) * 16777619u;
     }
+    state.counters["texture_fnv"] = double(hash);
     state.counters["surface_ms"] = t.surface;
     state.counters["mapping_ms"] = t.mapping;
     state.counters["lighting_ms"] = t.lighting;

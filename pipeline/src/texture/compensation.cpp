@@ -463,38 +463,80 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
     bool isAdjacent[256] = {};
     for (Label l : pass.adjacent) isAdjacent[static_cast<int>(l)] = true;
 
-    // Visited flags of the flood fill (a byte per texel instead of a component id: only
-    // membership is needed, and the smaller buffer costs fewer page faults).
-    std::vector<std::uint8_t> visited(static_cast<std::size_t>(W) * H, 0);
-    std::vector<TexelPoint> stack;  // coordinates, not indices: no division per texel
+    // Connected components (4-connected) by row runs and union-find instead of a per-texel
+    // flood fill: one scan finds the runs of region texels per row, overlapping runs of
+    // consecutive rows are joined, and each component is then walked run by run. Components
+    // are processed in the order of their first texel in row-major order — the order the
+    // flood fill seeded them — because a compensated component can feed the visual filter of
+    // a later, diagonally adjacent one.
+    struct Run {
+        int y, x0, x1;  // inclusive
+    };
+    std::vector<Run> runs;
+    std::vector<int> rowStart(static_cast<std::size_t>(H) + 1, 0);
+    for (int y = 0; y < H; ++y) {
+        rowStart[y] = static_cast<int>(runs.size());
+        const Label* row = &labels.data[static_cast<std::size_t>(y) * W];
+        for (int x = 0; x < W;) {
+            if (row[x] != pass.region) {
+                ++x;
+                continue;
+            }
+            const int a = x;
+            while (x < W && row[x] == pass.region) ++x;
+            runs.push_back({y, a, x - 1});
+        }
+    }
+    rowStart[H] = static_cast<int>(runs.size());
+    std::vector<int> parent(runs.size());
+    for (std::size_t r = 0; r < runs.size(); ++r) parent[r] = static_cast<int>(r);
+    const auto find = [&](int r) {
+        while (parent[r] != r) r = parent[r] = parent[parent[r]];
+        return r;
+    };
+    for (int y = 1; y < H; ++y) {
+        int j = rowStart[y - 1];
+        for (int r = rowStart[y]; r < rowStart[y + 1]; ++r) {
+            while (j < rowStart[y] && runs[j].x1 < runs[r].x0) ++j;
+            for (int k = j; k < rowStart[y] && runs[k].x0 <= runs[r].x1; ++k) {
+                const int a = find(r), b = find(k);
+                if (a != b) parent[std::max(a, b)] = std::min(a, b);
+            }
+        }
+    }
+    // Component ids in order of first run; runs bucketed per component (row-major kept).
+    std::vector<int> component(runs.size(), -1), firstOfRoot(runs.size(), -1);
+    int components = 0;
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+        const int root = find(static_cast<int>(r));
+        if (firstOfRoot[root] < 0) firstOfRoot[root] = components++;
+        component[r] = firstOfRoot[root];
+    }
+    std::vector<int> compStart(static_cast<std::size_t>(components) + 1, 0), compRuns(runs.size());
+    for (int c : component) ++compStart[c + 1];
+    for (int c = 0; c < components; ++c) compStart[c + 1] += compStart[c];
+    {
+        std::vector<int> fill(compStart.begin(), compStart.end() - 1);
+        for (std::size_t r = 0; r < runs.size(); ++r)
+            compRuns[fill[component[r]]++] = static_cast<int>(r);
+    }
+    const auto adjacentAt = [&](int x, int y) {
+        return isAdjacent[static_cast<int>(labels.data[static_cast<std::size_t>(y) * W + x])];
+    };
     double sumAbs = 0;
-    for (int y0 = 0; y0 < H; ++y0)
-        for (int x0 = 0; x0 < W; ++x0) {
-            const std::size_t seed = static_cast<std::size_t>(y0) * W + x0;
-            if (labels.data[seed] != pass.region || visited[seed]) continue;
-            ++stats.regions;
-            std::vector<TexelPoint> interior;
-            std::vector<BoundarySample> boundary;
-            stack.assign(1, TexelPoint{x0, y0});
-            visited[seed] = 1;
-            while (!stack.empty()) {
-                const auto [x, y] = stack.back();
-                stack.pop_back();
-                bool isBoundary = false;
-                const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
-                for (const auto& q : nb) {
-                    if (q[0] < 0 || q[1] < 0 || q[0] >= W || q[1] >= H) continue;
-                    const std::size_t j = static_cast<std::size_t>(q[1]) * W + q[0];
-                    const Label lj = labels.data[j];
-                    if (lj == pass.region) {
-                        if (!visited[j]) {
-                            visited[j] = 1;
-                            stack.push_back({q[0], q[1]});
-                        }
-                    } else if (isAdjacent[static_cast<int>(lj)]) {
-                        isBoundary = true;
-                    }
-                }
+    for (int comp = 0; comp < components; ++comp) {
+        ++stats.regions;
+        std::vector<TexelPoint> interior;
+        std::vector<BoundarySample> boundary;
+        for (int k = compStart[comp]; k < compStart[comp + 1]; ++k) {
+            const Run& run = runs[compRuns[k]];
+            const int y = run.y;
+            for (int x = run.x0; x <= run.x1; ++x) {
+                // Left/right neighbours inside the run are region texels, not adjacent.
+                const bool isBoundary = (y > 0 && adjacentAt(x, y - 1)) ||
+                                        (y + 1 < H && adjacentAt(x, y + 1)) ||
+                                        (x == run.x0 && x > 0 && adjacentAt(x - 1, y)) ||
+                                        (x == run.x1 && x + 1 < W && adjacentAt(x + 1, y));
                 float ref[3], src[3];
                 if (isBoundary &&
                     visualFilterAt(*pass.reference, inReference, pass.visualFilter, x, y, ref) &&
@@ -509,29 +551,29 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                     interior.push_back({x, y});
                 }
             }
-            stats.regionTexels += interior.size() + boundary.size();
-            stats.boundaryTexels += boundary.size();
-            if (boundary.empty()) continue;
-            std::vector<Rgb> corr;
-            switch (pass.method) {
-                case CompensationMethod::Compensate:
-                    corr = inverseSquareFast(interior, boundary, {16, pass.threads});
-                    break;
-                case CompensationMethod::BruteForce:
-                    corr = inverseSquareBruteForce(interior, boundary);
-                    break;
-                case CompensationMethod::Poisson:
-                    corr = membraneInterpolate(interior, boundary);
-                    break;
-                case CompensationMethod::None:
-                    break;
-            }
-            for (std::size_t i = 0; i < interior.size(); ++i)
-                for (int c = 0; c < 3; ++c)
-                    texture.at(interior[i].x, interior[i].y, c) += corr[i][c];
-            for (const auto& b : boundary)
-                for (int c = 0; c < 3; ++c) texture.at(b.x, b.y, c) += b.d[c];
         }
+        stats.regionTexels += interior.size() + boundary.size();
+        stats.boundaryTexels += boundary.size();
+        if (boundary.empty()) continue;
+        std::vector<Rgb> corr;
+        switch (pass.method) {
+            case CompensationMethod::Compensate:
+                corr = inverseSquareFast(interior, boundary, {16, pass.threads});
+                break;
+            case CompensationMethod::BruteForce:
+                corr = inverseSquareBruteForce(interior, boundary);
+                break;
+            case CompensationMethod::Poisson:
+                corr = membraneInterpolate(interior, boundary);
+                break;
+            case CompensationMethod::None:
+                break;
+        }
+        for (std::size_t i = 0; i < interior.size(); ++i)
+            for (int c = 0; c < 3; ++c) texture.at(interior[i].x, interior[i].y, c) += corr[i][c];
+        for (const auto& b : boundary)
+            for (int c = 0; c < 3; ++c) texture.at(b.x, b.y, c) += b.d[c];
+    }
     if (stats.boundaryTexels) stats.meanAbsBoundaryDiff = sumAbs / stats.boundaryTexels;
     return stats;
 }

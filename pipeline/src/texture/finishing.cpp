@@ -15,19 +15,43 @@ namespace headbooth::pipeline::texture {
 void pushPullFill(ImageF& colour, const Plane& valid) {
     // Mask-weighted pyramid down ("push"), then fill the holes of each level from the coarser
     // level ("pull"). Smooth, fast hole filling used where the values only must not be black.
+    // The finest level is `colour` itself (masked on the fly, filled in place at the end):
+    // no full-size copy of the colours and the mask.
     const int C = colour.channels;
+    const int W = colour.width, H = colour.height;
+    const auto mask = [&](std::size_t i) { return valid.data[i] > 0 ? 1.f : 0.f; };
+    if (W <= 1 && H <= 1) {
+        for (std::size_t i = 0; i < valid.size(); ++i)
+            for (int c = 0; c < C; ++c) colour.data[i * C + c] *= mask(i);
+        return;
+    }
     struct Lvl {
         int w, h;
         std::vector<float> c, m;
     };
-    std::vector<Lvl> pyr(1);
-    pyr[0].w = colour.width;
-    pyr[0].h = colour.height;
-    pyr[0].c = colour.data;
-    pyr[0].m.resize(valid.size());
-    for (std::size_t i = 0; i < valid.size(); ++i) {
-        pyr[0].m[i] = valid.data[i] > 0 ? 1.f : 0.f;
-        for (int c = 0; c < C; ++c) pyr[0].c[i * C + c] *= pyr[0].m[i];
+    const auto normalise = [C](Lvl& g) {
+        for (std::size_t j = 0; j < g.m.size(); ++j)
+            if (g.m[j] > 0) {
+                for (int c = 0; c < C; ++c) g.c[j * C + c] /= g.m[j];
+                g.m[j] = 1.f;
+            }
+    };
+    std::vector<Lvl> pyr(1);  // pyr[k] is level k + 1
+    {
+        Lvl& g = pyr[0];
+        g.w = (W + 1) / 2;
+        g.h = (H + 1) / 2;
+        g.c.assign(static_cast<std::size_t>(g.w) * g.h * C, 0.f);
+        g.m.assign(static_cast<std::size_t>(g.w) * g.h, 0.f);
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y) * W + x;
+                const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                const float m = mask(i);
+                g.m[j] += m;
+                for (int c = 0; c < C; ++c) g.c[j * C + c] += colour.data[i * C + c] * m;
+            }
+        normalise(g);
     }
     while (pyr.back().w > 1 || pyr.back().h > 1) {
         const Lvl& f = pyr.back();
@@ -43,11 +67,7 @@ void pushPullFill(ImageF& colour, const Plane& valid) {
                 g.m[j] += f.m[i];
                 for (int c = 0; c < C; ++c) g.c[j * C + c] += f.c[i * C + c];
             }
-        for (std::size_t j = 0; j < g.m.size(); ++j)
-            if (g.m[j] > 0) {
-                for (int c = 0; c < C; ++c) g.c[j * C + c] /= g.m[j];
-                g.m[j] = 1.f;
-            }
+        normalise(g);
         pyr.push_back(std::move(g));
     }
     for (int l = static_cast<int>(pyr.size()) - 2; l >= 0; --l) {
@@ -62,9 +82,14 @@ void pushPullFill(ImageF& colour, const Plane& valid) {
                 f.m[i] = 1.f;
             }
     }
-    for (std::size_t i = 0; i < valid.size(); ++i)
-        if (valid.data[i] <= 0)
-            for (int c = 0; c < C; ++c) colour.data[i * C + c] = pyr[0].c[i * C + c];
+    const Lvl& g = pyr[0];
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const std::size_t i = static_cast<std::size_t>(y) * W + x;
+            if (valid.data[i] > 0) continue;
+            const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+            for (int c = 0; c < C; ++c) colour.data[i * C + c] = g.c[j * C + c];
+        }
 }
 
 BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptions& o,

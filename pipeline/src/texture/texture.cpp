@@ -282,8 +282,17 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     r.timings.blank = msSince(t);
 
     t = Clock::now();
-    for (auto& v : r.colour.data) v = std::clamp(v, 0.f, 1.f);
-    r.texture = toImage8(r.colour);
+    // Clamp and 8-bit conversion in one pass, rows in parallel.
+    r.texture = core::Image8(W, H, 3);
+    parallelRows(H, p.threads, [&](int y0, int y1) {
+        const std::size_t b = static_cast<std::size_t>(y0) * W * 3,
+                          e = static_cast<std::size_t>(y1) * W * 3;
+        for (std::size_t i = b; i < e; ++i) {
+            float& v = r.colour.data[i];
+            v = std::clamp(v, 0.f, 1.f);
+            r.texture.data[i] = toByte(v);
+        }
+    });
     r.normalMap = normalMap(r.colour, p.normalHeightScale, p.threads);
     r.timings.normal = msSince(t);
     r.timings.total = pr.timings.total + msSince(t0);

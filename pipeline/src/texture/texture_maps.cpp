@@ -31,14 +31,7 @@ void parallelRows(int count, int threads, const std::function<void(int, int)>& b
 
 Image8 toImage8(const ImageF& image) {
     Image8 out(image.width, image.height, image.channels);
-    for (std::size_t i = 0; i < image.data.size(); ++i) {
-        // lround without the libm call: the float product is exact in double, so adding 0.5
-        // and truncating rounds half away from zero like lround for the clamped, non-negative
-        // values (NaN maps to 0 through the clamp's comparisons).
-        const float v = image.data[i] * 255.f;
-        const double c = v > 0.f ? (v < 255.f ? double(v) : 255.0) : 0.0;
-        out.data[i] = static_cast<std::uint8_t>(c + 0.5);
-    }
+    for (std::size_t i = 0; i < image.data.size(); ++i) out.data[i] = toByte(image.data[i]);
     return out;
 }
 
@@ -50,7 +43,6 @@ ImageF toImageF(const Image8& image) {
 
 void visualFilter(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
                   ImageF& filtered, Plane& valid, int threads, int x0, int x1) {
-    (void)threads;
     const int W = colour.width, H = colour.height, C = colour.channels;
     const int xb = std::max(0, x0), xe = x1 < 0 ? W : std::min(W, x1);
     // Reuse the outputs when they already have the right size (several column ranges).
@@ -59,42 +51,47 @@ void visualFilter(const ImageF& colour, const Plane& mask, const std::array<floa
     if (valid.width != W || valid.height != H) valid = Plane(W, H, 0.f);
     if (xe <= xb || C != 3) return;
     // Normalised convolution with OpenCV's vectorised filter2D on the column range plus a
-    // one-texel apron: ĉ = Σ v·c·m / Σ v·m.
+    // one-texel apron: ĉ = Σ v·c·m / Σ v·m. Packing and unpacking are per texel, over rows
+    // in parallel.
     const int ab = std::max(0, xb - 1), ae = std::min(W, xe + 1), aw = ae - ab;
     cv::Mat cm(H, aw, CV_32FC3), m(H, aw, CV_32FC1);
-    for (int y = 0; y < H; ++y) {
-        float* pc = cm.ptr<float>(y);
-        float* pm = m.ptr<float>(y);
-        for (int x = 0; x < aw; ++x) {
-            const float k = mask.at(ab + x, y) > 0 ? 1.f : 0.f;
-            pm[x] = k;
-            const float* src = &colour.at(ab + x, y, 0);
-            pc[3 * x] = src[0] * k;
-            pc[3 * x + 1] = src[1] * k;
-            pc[3 * x + 2] = src[2] * k;
+    parallelRows(H, threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y) {
+            float* pc = cm.ptr<float>(y);
+            float* pm = m.ptr<float>(y);
+            for (int x = 0; x < aw; ++x) {
+                const float k = mask.at(ab + x, y) > 0 ? 1.f : 0.f;
+                pm[x] = k;
+                const float* src = &colour.at(ab + x, y, 0);
+                pc[3 * x] = src[0] * k;
+                pc[3 * x + 1] = src[1] * k;
+                pc[3 * x + 2] = src[2] * k;
+            }
         }
-    }
+    });
     cv::Mat kernel(3, 3, CV_32FC1);
     for (int j = 0; j < 3; ++j)
         for (int i = 0; i < 3; ++i) kernel.at<float>(j, i) = v[j * 3 + i];
     cv::Mat fc, fm;
     cv::filter2D(cm, fc, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
     cv::filter2D(m, fm, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
-    for (int y = 0; y < H; ++y) {
-        const float* pc = fc.ptr<float>(y);
-        const float* pm = fm.ptr<float>(y);
-        const float* pk = m.ptr<float>(y);
-        for (int x = xb; x < xe; ++x) {
-            const int ax = x - ab;
-            if (pk[ax] <= 0 || pm[ax] <= 1e-6f) continue;
-            const float inv = 1.f / pm[ax];
-            float* dst = &filtered.at(x, y, 0);
-            dst[0] = pc[3 * ax] * inv;
-            dst[1] = pc[3 * ax + 1] * inv;
-            dst[2] = pc[3 * ax + 2] * inv;
-            valid.at(x, y) = 1.f;
+    parallelRows(H, threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y) {
+            const float* pc = fc.ptr<float>(y);
+            const float* pm = fm.ptr<float>(y);
+            const float* pk = m.ptr<float>(y);
+            for (int x = xb; x < xe; ++x) {
+                const int ax = x - ab;
+                if (pk[ax] <= 0 || pm[ax] <= 1e-6f) continue;
+                const float inv = 1.f / pm[ax];
+                float* dst = &filtered.at(x, y, 0);
+                dst[0] = pc[3 * ax] * inv;
+                dst[1] = pc[3 * ax + 1] * inv;
+                dst[2] = pc[3 * ax + 2] * inv;
+                valid.at(x, y) = 1.f;
+            }
         }
-    }
+    });
 }
 
 }  // namespace headbooth::pipeline::texture

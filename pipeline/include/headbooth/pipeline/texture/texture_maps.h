@@ -61,6 +61,14 @@ struct LabelMap {
 /// (0: hardware concurrency). Used for row-parallel loops.
 void parallelRows(int count, int threads, const std::function<void(int, int)>& body);
 
+/// One float channel value in [0, 1] to 8 bits, rounded half up (NaN and negatives → 0, ≥ 1 →
+/// 255). lround without the libm call: the float product is exact in double, so adding 0.5 and
+/// truncating rounds like lround for the clamped, non-negative values.
+inline std::uint8_t toByte(float value) {
+    const float v = value * 255.f;
+    const double c = v > 0.f ? (v < 255.f ? double(v) : 255.0) : 0.0;
+    return static_cast<std::uint8_t>(c + 0.5);
+}
 /// 8-bit RGB from a 0..1 float image (rounded, clamped).
 Image8 toImage8(const ImageF& image);
 /// 0..1 float image from 8-bit.

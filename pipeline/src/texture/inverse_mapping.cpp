@@ -184,11 +184,15 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                     const core::Vec3f& pa = mesh.positions[tri[0]];
                     N = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
                 }
+                core::Vec3f toCam = ortho ? dirOrtho : core::Vec3f(centre - P);
+                if (!ortho) toCam.normalize();
+                // Clearly back-facing (cosine below −10⁻⁴ before normalising N; rounding of
+                // the normalisation is ~10⁻⁷): w ≤ 0 anyway, skip the square root and divisions.
+                const float rawDot = N.dot(toCam);
+                if (rawDot < 0 && rawDot * rawDot > 1e-8f * N.squaredNorm()) continue;
                 const float nlen = N.norm();
                 if (nlen > 0) N /= nlen;
                 const core::Vec3f c = Rf * P + tf;
-                core::Vec3f toCam = ortho ? dirOrtho : core::Vec3f(centre - P);
-                if (!ortho) toCam.normalize();
                 const float w = N.dot(toCam);
                 if (w <= 0) continue;
                 const float depth = c.z();

@@ -50,7 +50,11 @@ TexelBox boundingBox(const std::vector<TexelPoint>& targets,
     return b;
 }
 
-constexpr int kNodes = 6;  // Chebyshev nodes per axis and tile
+// Two double lanes (GCC vector extension, SSE2 on x86-64): IEEE per lane like scalar code.
+typedef double V2d __attribute__((vector_size(16)));
+
+constexpr int kNodes = 6;  // the interaction sums divide nodes in pairs (dyv below lists 3)  // Chebyshev
+                           // nodes per axis and tile
 constexpr int kNodeCount = kNodes * kNodes;
 constexpr int kAcc = 4;  // numerator R, G, B and denominator
 
@@ -207,7 +211,10 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                               sx1 = std::min(lv.nx - 1, (tx / 2 + 1) * 2 + 1);
                     const int sy0 = std::max(0, (ty / 2 - 1) * 2),
                               sy1 = std::min(lv.ny - 1, (ty / 2 + 1) * 2 + 1);
-                    double acc[kNodeCount][kAcc];
+                    // Accumulators as SSE2 pairs (numerator R, G) and (numerator B, denominator);
+                    // six reciprocals as three 2-lane divisions. Per lane the same IEEE double
+                    // operations in the same order as the scalar loop (g · 1 = g exactly).
+                    V2d acc[kNodeCount][2];
                     bool any = false;
                     for (int sy = sy0; sy <= sy1; ++sy)
                         for (int sx = sx0; sx <= sx1; ++sx) {
@@ -216,7 +223,7 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                             const int b = lv.sources.offset[s], e = lv.sources.offset[s + 1];
                             if (b == e) continue;
                             if (!any) {
-                                std::fill(&acc[0][0], &acc[0][0] + kNodeCount * kAcc, 0.0);
+                                for (auto& q : acc) q[0] = q[1] = V2d{0.0, 0.0};
                                 any = true;
                             }
                             for (int k = b; k < e; ++k) {
@@ -226,16 +233,21 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                                     const double dy = nys[n] - src.y;
                                     dy2[n] = dy * dy;
                                 }
+                                const V2d d01{src.d[0], src.d[1]}, d23{src.d[2], 1.0};
+                                const V2d dyv[kNodes / 2] = {
+                                    {dy2[0], dy2[1]}, {dy2[2], dy2[3]}, {dy2[4], dy2[5]}};
                                 for (int n = 0; n < kNodes; ++n) {
                                     const double dx = nxs[n] - src.x;
                                     const double dx2 = dx * dx;
-                                    for (int m = 0; m < kNodes; ++m) {
-                                        const double g = 1.0 / (dx2 + dy2[m]);
-                                        double* a = acc[m * kNodes + n];
-                                        a[0] += g * src.d[0];
-                                        a[1] += g * src.d[1];
-                                        a[2] += g * src.d[2];
-                                        a[3] += g;
+                                    const V2d dxv{dx2, dx2};
+                                    for (int mm = 0; mm < kNodes / 2; ++mm) {
+                                        const V2d g2 = 1.0 / (dxv + dyv[mm]);
+                                        for (int l = 0; l < 2; ++l) {
+                                            const V2d g{g2[l], g2[l]};
+                                            V2d* a = acc[(2 * mm + l) * kNodes + n];
+                                            a[0] += g * d01;
+                                            a[1] += g * d23;
+                                        }
                                     }
                                 }
                             }
@@ -243,7 +255,7 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                     if (any)
                         for (int q = 0; q < kNodeCount; ++q)
                             for (int a = 0; a < kAcc; ++a)
-                                V[q * kAcc + a] += static_cast<float>(acc[q][a]);
+                                V[q * kAcc + a] += static_cast<float>(acc[q][a / 2][a % 2]);
                 }
         });
     }

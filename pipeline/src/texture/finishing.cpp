@@ -12,7 +12,7 @@
 
 namespace headbooth::pipeline::texture {
 
-void pushPullFill(ImageF& colour, const Plane& valid) {
+void pushPullFill(ImageF& colour, const Plane& valid, int threads) {
     // Mask-weighted pyramid down ("push"), then fill the holes of each level from the coarser
     // level ("pull"). Smooth, fast hole filling used where the values only must not be black.
     // The finest level is `colour` itself (masked on the fly, filled in place at the end):
@@ -43,14 +43,18 @@ void pushPullFill(ImageF& colour, const Plane& valid) {
         g.h = (H + 1) / 2;
         g.c.assign(static_cast<std::size_t>(g.w) * g.h * C, 0.f);
         g.m.assign(static_cast<std::size_t>(g.w) * g.h, 0.f);
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                const std::size_t i = static_cast<std::size_t>(y) * W + x;
-                const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
-                const float m = mask(i);
-                g.m[j] += m;
-                for (int c = 0; c < C; ++c) g.c[j * C + c] += colour.data[i * C + c] * m;
-            }
+        // Rows of level 1 in parallel; each output texel sums its 2×2 inputs in the same order
+        // as a serial row-major scan.
+        parallelRows(g.h, threads, [&](int j0, int j1) {
+            for (int y = 2 * j0; y < std::min(H, 2 * j1); ++y)
+                for (int x = 0; x < W; ++x) {
+                    const std::size_t i = static_cast<std::size_t>(y) * W + x;
+                    const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                    const float m = mask(i);
+                    g.m[j] += m;
+                    for (int c = 0; c < C; ++c) g.c[j * C + c] += colour.data[i * C + c] * m;
+                }
+        });
         normalise(g);
     }
     while (pyr.back().w > 1 || pyr.back().h > 1) {
@@ -83,13 +87,15 @@ void pushPullFill(ImageF& colour, const Plane& valid) {
             }
     }
     const Lvl& g = pyr[0];
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            const std::size_t i = static_cast<std::size_t>(y) * W + x;
-            if (valid.data[i] > 0) continue;
-            const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
-            for (int c = 0; c < C; ++c) colour.data[i * C + c] = g.c[j * C + c];
-        }
+    parallelRows(H, threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y)
+            for (int x = 0; x < W; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y) * W + x;
+                if (valid.data[i] > 0) continue;
+                const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                for (int c = 0; c < C; ++c) colour.data[i * C + c] = g.c[j * C + c];
+            }
+    });
 }
 
 BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptions& o,
@@ -121,7 +127,7 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
         Plane filled(W, H, 0.f);
         for (std::size_t i = 0; i < labels.data.size(); ++i)
             filled.data[i] = labels.data[i] != Label::Outside ? 1.f : 0.f;
-        pushPullFill(colour, filled);
+        pushPullFill(colour, filled, o.threads);
     }
     return st;
 }

@@ -235,8 +235,9 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
                           const std::array<float, 9>& visualFilter);
 
 /// Push–pull hole filling: texels with valid ≤ 0 get a smooth fill from the valid ones
-/// (mask-weighted pyramid down, then coarse-to-fine fill). Valid texels are unchanged.
-void pushPullFill(ImageF& colour, const Plane& valid);
+/// (mask-weighted pyramid down, then coarse-to-fine fill). Valid texels are unchanged. The
+/// full-size passes run on `threads` threads (0: hardware concurrency); same result for any.
+void pushPullFill(ImageF& colour, const Plane& valid, int threads = 0);
 
 // ---------------------------------------------------------------- 7. normal map (seed 2 §3.3)
 

@@ -31,7 +31,30 @@ std::vector<Rgb> inverseSquareBruteForce(const std::vector<TexelPoint>& targets,
 
 namespace {
 
-constexpr int kNodes = 6;  // Chebyshev nodes per axis and tile
+// Inclusive texel bounding box [x0, x1] × [y0, y1] of the targets and the sources together.
+struct TexelBox {
+    int x0, y0, x1, y1;
+};
+TexelBox boundingBox(const std::vector<TexelPoint>& targets,
+                     const std::vector<BoundarySample>& sources) {
+    TexelBox b{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
+               std::numeric_limits<int>::min(), std::numeric_limits<int>::min()};
+    auto grow = [&](int x, int y) {
+        b.x0 = std::min(b.x0, x);
+        b.y0 = std::min(b.y0, y);
+        b.x1 = std::max(b.x1, x);
+        b.y1 = std::max(b.y1, y);
+    };
+    for (const auto& t : targets) grow(t.x, t.y);
+    for (const auto& s : sources) grow(s.x, s.y);
+    return b;
+}
+
+// Two double lanes (GCC vector extension, SSE2 on x86-64): IEEE per lane like scalar code.
+typedef double V2d __attribute__((vector_size(16)));
+
+constexpr int kNodes = 6;  // the interaction sums divide nodes in pairs (dyv below lists 3)  // Chebyshev
+                           // nodes per axis and tile
 constexpr int kNodeCount = kNodes * kNodes;
 constexpr int kAcc = 4;  // numerator R, G, B and denominator
 
@@ -104,16 +127,8 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
     std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
     if (targets.empty() || sources.empty()) return out;
 
-    int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(),
-        y1 = x1;
-    auto grow = [&](int x, int y) {
-        x0 = std::min(x0, x);
-        y0 = std::min(y0, y);
-        x1 = std::max(x1, x);
-        y1 = std::max(y1, y);
-    };
-    for (const auto& t : targets) grow(t.x, t.y);
-    for (const auto& s : sources) grow(s.x, s.y);
+    const TexelBox box = boundingBox(targets, sources);
+    const int x0 = box.x0, y0 = box.y0, x1 = box.x1, y1 = box.y1;
     const int extent = std::max(x1 - x0 + 1, y1 - y0 + 1);
     const int leaf = std::max(4, options.leafTile);
 
@@ -196,7 +211,10 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                               sx1 = std::min(lv.nx - 1, (tx / 2 + 1) * 2 + 1);
                     const int sy0 = std::max(0, (ty / 2 - 1) * 2),
                               sy1 = std::min(lv.ny - 1, (ty / 2 + 1) * 2 + 1);
-                    double acc[kNodeCount][kAcc];
+                    // Accumulators as SSE2 pairs (numerator R, G) and (numerator B, denominator);
+                    // six reciprocals as three 2-lane divisions. Per lane the same IEEE double
+                    // operations in the same order as the scalar loop (g · 1 = g exactly).
+                    V2d acc[kNodeCount][2];
                     bool any = false;
                     for (int sy = sy0; sy <= sy1; ++sy)
                         for (int sx = sx0; sx <= sx1; ++sx) {
@@ -205,7 +223,7 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                             const int b = lv.sources.offset[s], e = lv.sources.offset[s + 1];
                             if (b == e) continue;
                             if (!any) {
-                                std::fill(&acc[0][0], &acc[0][0] + kNodeCount * kAcc, 0.0);
+                                for (auto& q : acc) q[0] = q[1] = V2d{0.0, 0.0};
                                 any = true;
                             }
                             for (int k = b; k < e; ++k) {
@@ -215,16 +233,21 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                                     const double dy = nys[n] - src.y;
                                     dy2[n] = dy * dy;
                                 }
+                                const V2d d01{src.d[0], src.d[1]}, d23{src.d[2], 1.0};
+                                const V2d dyv[kNodes / 2] = {
+                                    {dy2[0], dy2[1]}, {dy2[2], dy2[3]}, {dy2[4], dy2[5]}};
                                 for (int n = 0; n < kNodes; ++n) {
                                     const double dx = nxs[n] - src.x;
                                     const double dx2 = dx * dx;
-                                    for (int m = 0; m < kNodes; ++m) {
-                                        const double g = 1.0 / (dx2 + dy2[m]);
-                                        double* a = acc[m * kNodes + n];
-                                        a[0] += g * src.d[0];
-                                        a[1] += g * src.d[1];
-                                        a[2] += g * src.d[2];
-                                        a[3] += g;
+                                    const V2d dxv{dx2, dx2};
+                                    for (int mm = 0; mm < kNodes / 2; ++mm) {
+                                        const V2d g2 = 1.0 / (dxv + dyv[mm]);
+                                        for (int l = 0; l < 2; ++l) {
+                                            const V2d g{g2[l], g2[l]};
+                                            V2d* a = acc[(2 * mm + l) * kNodes + n];
+                                            a[0] += g * d01;
+                                            a[1] += g * d23;
+                                        }
                                     }
                                 }
                             }
@@ -232,7 +255,7 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                     if (any)
                         for (int q = 0; q < kNodeCount; ++q)
                             for (int a = 0; a < kAcc; ++a)
-                                V[q * kAcc + a] += static_cast<float>(acc[q][a]);
+                                V[q * kAcc + a] += static_cast<float>(acc[q][a / 2][a % 2]);
                 }
         });
     }
@@ -345,16 +368,8 @@ std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,
                                      const std::vector<BoundarySample>& sources, int sweeps) {
     std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
     if (targets.empty() || sources.empty()) return out;
-    int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(),
-        y1 = x1;
-    auto grow = [&](int x, int y) {
-        x0 = std::min(x0, x);
-        y0 = std::min(y0, y);
-        x1 = std::max(x1, x);
-        y1 = std::max(y1, y);
-    };
-    for (const auto& t : targets) grow(t.x, t.y);
-    for (const auto& s : sources) grow(s.x, s.y);
+    const TexelBox box = boundingBox(targets, sources);
+    const int x0 = box.x0, y0 = box.y0, x1 = box.x1, y1 = box.y1;
     const int W = x1 - x0 + 1, H = y1 - y0 + 1;
 
     // Grid state: 0 outside, 1 unknown, 2 fixed. Values per channel.
@@ -460,37 +475,80 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
     bool isAdjacent[256] = {};
     for (Label l : pass.adjacent) isAdjacent[static_cast<int>(l)] = true;
 
-    std::vector<std::int32_t> component(static_cast<std::size_t>(W) * H, -1);
-    std::vector<int> stack;
+    // Connected components (4-connected) by row runs and union-find instead of a per-texel
+    // flood fill: one scan finds the runs of region texels per row, overlapping runs of
+    // consecutive rows are joined, and each component is then walked run by run. Components
+    // are processed in the order of their first texel in row-major order — the order the
+    // flood fill seeded them — because a compensated component can feed the visual filter of
+    // a later, diagonally adjacent one.
+    struct Run {
+        int y, x0, x1;  // inclusive
+    };
+    std::vector<Run> runs;
+    std::vector<int> rowStart(static_cast<std::size_t>(H) + 1, 0);
+    for (int y = 0; y < H; ++y) {
+        rowStart[y] = static_cast<int>(runs.size());
+        const Label* row = &labels.data[static_cast<std::size_t>(y) * W];
+        for (int x = 0; x < W;) {
+            if (row[x] != pass.region) {
+                ++x;
+                continue;
+            }
+            const int a = x;
+            while (x < W && row[x] == pass.region) ++x;
+            runs.push_back({y, a, x - 1});
+        }
+    }
+    rowStart[H] = static_cast<int>(runs.size());
+    std::vector<int> parent(runs.size());
+    for (std::size_t r = 0; r < runs.size(); ++r) parent[r] = static_cast<int>(r);
+    const auto find = [&](int r) {
+        while (parent[r] != r) r = parent[r] = parent[parent[r]];
+        return r;
+    };
+    for (int y = 1; y < H; ++y) {
+        int j = rowStart[y - 1];
+        for (int r = rowStart[y]; r < rowStart[y + 1]; ++r) {
+            while (j < rowStart[y] && runs[j].x1 < runs[r].x0) ++j;
+            for (int k = j; k < rowStart[y] && runs[k].x0 <= runs[r].x1; ++k) {
+                const int a = find(r), b = find(k);
+                if (a != b) parent[std::max(a, b)] = std::min(a, b);
+            }
+        }
+    }
+    // Component ids in order of first run; runs bucketed per component (row-major kept).
+    std::vector<int> component(runs.size(), -1), firstOfRoot(runs.size(), -1);
+    int components = 0;
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+        const int root = find(static_cast<int>(r));
+        if (firstOfRoot[root] < 0) firstOfRoot[root] = components++;
+        component[r] = firstOfRoot[root];
+    }
+    std::vector<int> compStart(static_cast<std::size_t>(components) + 1, 0), compRuns(runs.size());
+    for (int c : component) ++compStart[c + 1];
+    for (int c = 0; c < components; ++c) compStart[c + 1] += compStart[c];
+    {
+        std::vector<int> fill(compStart.begin(), compStart.end() - 1);
+        for (std::size_t r = 0; r < runs.size(); ++r)
+            compRuns[fill[component[r]]++] = static_cast<int>(r);
+    }
+    const auto adjacentAt = [&](int x, int y) {
+        return isAdjacent[static_cast<int>(labels.data[static_cast<std::size_t>(y) * W + x])];
+    };
     double sumAbs = 0;
-    for (int y0 = 0; y0 < H; ++y0)
-        for (int x0 = 0; x0 < W; ++x0) {
-            const std::size_t seed = static_cast<std::size_t>(y0) * W + x0;
-            if (labels.data[seed] != pass.region || component[seed] >= 0) continue;
-            const int id = stats.regions++;
-            std::vector<TexelPoint> interior;
-            std::vector<BoundarySample> boundary;
-            stack.assign(1, static_cast<int>(seed));
-            component[seed] = id;
-            while (!stack.empty()) {
-                const int i = stack.back();
-                stack.pop_back();
-                const int x = i % W, y = i / W;
-                bool isBoundary = false;
-                const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
-                for (const auto& q : nb) {
-                    if (q[0] < 0 || q[1] < 0 || q[0] >= W || q[1] >= H) continue;
-                    const std::size_t j = static_cast<std::size_t>(q[1]) * W + q[0];
-                    const Label lj = labels.data[j];
-                    if (lj == pass.region) {
-                        if (component[j] < 0) {
-                            component[j] = id;
-                            stack.push_back(static_cast<int>(j));
-                        }
-                    } else if (isAdjacent[static_cast<int>(lj)]) {
-                        isBoundary = true;
-                    }
-                }
+    for (int comp = 0; comp < components; ++comp) {
+        ++stats.regions;
+        std::vector<TexelPoint> interior;
+        std::vector<BoundarySample> boundary;
+        for (int k = compStart[comp]; k < compStart[comp + 1]; ++k) {
+            const Run& run = runs[compRuns[k]];
+            const int y = run.y;
+            for (int x = run.x0; x <= run.x1; ++x) {
+                // Left/right neighbours inside the run are region texels, not adjacent.
+                const bool isBoundary = (y > 0 && adjacentAt(x, y - 1)) ||
+                                        (y + 1 < H && adjacentAt(x, y + 1)) ||
+                                        (x == run.x0 && x > 0 && adjacentAt(x - 1, y)) ||
+                                        (x == run.x1 && x + 1 < W && adjacentAt(x + 1, y));
                 float ref[3], src[3];
                 if (isBoundary &&
                     visualFilterAt(*pass.reference, inReference, pass.visualFilter, x, y, ref) &&
@@ -505,29 +563,29 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                     interior.push_back({x, y});
                 }
             }
-            stats.regionTexels += interior.size() + boundary.size();
-            stats.boundaryTexels += boundary.size();
-            if (boundary.empty()) continue;
-            std::vector<Rgb> corr;
-            switch (pass.method) {
-                case CompensationMethod::Compensate:
-                    corr = inverseSquareFast(interior, boundary, {16, pass.threads});
-                    break;
-                case CompensationMethod::BruteForce:
-                    corr = inverseSquareBruteForce(interior, boundary);
-                    break;
-                case CompensationMethod::Poisson:
-                    corr = membraneInterpolate(interior, boundary);
-                    break;
-                case CompensationMethod::None:
-                    break;
-            }
-            for (std::size_t i = 0; i < interior.size(); ++i)
-                for (int c = 0; c < 3; ++c)
-                    texture.at(interior[i].x, interior[i].y, c) += corr[i][c];
-            for (const auto& b : boundary)
-                for (int c = 0; c < 3; ++c) texture.at(b.x, b.y, c) += b.d[c];
         }
+        stats.regionTexels += interior.size() + boundary.size();
+        stats.boundaryTexels += boundary.size();
+        if (boundary.empty()) continue;
+        std::vector<Rgb> corr;
+        switch (pass.method) {
+            case CompensationMethod::Compensate:
+                corr = inverseSquareFast(interior, boundary, {16, pass.threads});
+                break;
+            case CompensationMethod::BruteForce:
+                corr = inverseSquareBruteForce(interior, boundary);
+                break;
+            case CompensationMethod::Poisson:
+                corr = membraneInterpolate(interior, boundary);
+                break;
+            case CompensationMethod::None:
+                break;
+        }
+        for (std::size_t i = 0; i < interior.size(); ++i)
+            for (int c = 0; c < 3; ++c) texture.at(interior[i].x, interior[i].y, c) += corr[i][c];
+        for (const auto& b : boundary)
+            for (int c = 0; c < 3; ++c) texture.at(b.x, b.y, c) += b.d[c];
+    }
     if (stats.boundaryTexels) stats.meanAbsBoundaryDiff = sumAbs / stats.boundaryTexels;
     return stats;
 }

@@ -6,6 +6,9 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <mutex>
+
+#include <malloc.h>
 
 #include <opencv2/imgproc.hpp>
 
@@ -28,14 +31,14 @@ double processCpuMs() {
 
 // Texture column whose front projection is nearest to `pixel` (searched on every 2nd texel,
 // then refined around the best one).
-int columnOfFrontPixel(const TexelSurface& s, const ViewTexture& front, const core::View& view,
-                       const Eigen::Vector2d& pixel) {
+int columnOfFrontPixel(const TexelSurface& s, const core::Mesh& mesh, const ViewTexture& front,
+                       const core::View& view, const Eigen::Vector2d& pixel) {
     double best = std::numeric_limits<double>::infinity();
     int bx = -1, by = -1;
     auto visit = [&](int x, int y) {
         const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
         if (!s.covered[i] || front.weight.data[i] <= 0) return;
-        const double d = (view.project(s.point[i].cast<double>()) - pixel).squaredNorm();
+        const double d = (view.project(s.point(mesh, i).cast<double>()) - pixel).squaredNorm();
         if (d < best) best = d, bx = x, by = y;
     };
     for (int y = 0; y < s.height; y += 2)
@@ -45,6 +48,19 @@ int columnOfFrontPixel(const TexelSurface& s, const ViewTexture& front, const co
     for (int y = std::max(0, cy - 2); y <= std::min(s.height - 1, cy + 2); ++y)
         for (int x = std::max(0, cx - 2); x <= std::min(s.width - 1, cx + 2); ++x) visit(x, y);
     return bx;
+}
+
+// The stage allocates a dozen 2048² float maps per run (12–48 MB each). glibc serves blocks that
+// large with mmap and unmaps them on free, so every run page-faults and zeroes ~0.5 GB again
+// (≈ 13 % of the stage's CPU). Disabling mmap-backed blocks and heap trimming once per process
+// lets later runs reuse the freed heap: a process-wide workspace, paid for by keeping the peak
+// heap (≈ 0.55 GB at 2048²) resident — the appliance textures one capture after another.
+void keepFreedBuffersInHeap() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        mallopt(M_MMAP_MAX, 0);
+        mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+    });
 }
 
 }  // namespace
@@ -107,6 +123,7 @@ TextureParams paramsFromConfig(const config::PipelineTextureConfig& c) {
 Result<PreparedTexture> prepareTexture(const TextureInput& in, const TextureParams& p) {
     const auto t0 = Clock::now();
     const double cpu0 = processCpuMs();
+    keepFreedBuffersInHeap();
     if (!in.mesh) return makeError("InvalidArgument", "texture: no mesh given");
     if (!in.front.image) return makeError("InvalidArgument", "texture: no front image given");
     if (in.profiles.empty() || in.profiles.size() > 2)
@@ -138,15 +155,12 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     InverseMappingOptions mo = p.mapping;
     mo.threads = p.threads;
     auto mapView = [&](const TextureViewInput& v) -> Result<std::vector<ViewTexture>> {
-        auto flash = inverseMap(*mesh, out.surface, v.view, {v.image}, mo);
-        if (!flash || !ambient) return flash;
-        // Ambient frames only feed the lighting estimate: every 3rd texel, no mirroring.
-        InverseMappingOptions sparse = mo;
-        sparse.stride = 3;
-        auto amb = inverseMap(*mesh, out.surface, v.view, {v.ambient}, sparse);
-        if (!amb) return amb.error();
-        flash->push_back(std::move((*amb)[0]));
-        return flash;
+        if (!ambient) return inverseMap(*mesh, out.surface, v.view, {v.image}, mo);
+        // Ambient frames only feed the lighting estimate: every 3rd texel, no mirroring; they
+        // share the flash frame's projection and visibility.
+        InverseMappingOptions withAmbient = mo;
+        withAmbient.extraStride = 3;
+        return inverseMap(*mesh, out.surface, v.view, {v.image, v.ambient}, withAmbient);
     };
     auto front = mapView(in.front);
     if (!front) return front.error();
@@ -178,8 +192,10 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     out.timings.mapping = msSince(t);
 
     t = Clock::now();
+    LightingOptions lightOptions = p.lighting;
+    lightOptions.threads = p.threads;
     out.lighting = correctLighting(out.front, out.profile, ambient ? &frontAmb : nullptr,
-                                   ambient ? &profAmb : nullptr, p.lighting);
+                                   ambient ? &profAmb : nullptr, lightOptions);
     out.timings.lighting = msSince(t);
 
     t = Clock::now();
@@ -195,10 +211,10 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     out.timings.merge = msSince(t);
 
     if (in.frontEyeCorners) {
-        const int a =
-            columnOfFrontPixel(out.surface, out.front, in.front.view, (*in.frontEyeCorners)[0]);
-        const int b =
-            columnOfFrontPixel(out.surface, out.front, in.front.view, (*in.frontEyeCorners)[1]);
+        const int a = columnOfFrontPixel(out.surface, *mesh, out.front, in.front.view,
+                                         (*in.frontEyeCorners)[0]);
+        const int b = columnOfFrontPixel(out.surface, *mesh, out.front, in.front.view,
+                                         (*in.frontEyeCorners)[1]);
         if (a >= 0 && b >= 0) out.seed2Joints = std::array<int, 2>{std::min(a, b), std::max(a, b)};
     }
     out.timings.total = msSince(t0);
@@ -266,8 +282,17 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     r.timings.blank = msSince(t);
 
     t = Clock::now();
-    for (auto& v : r.colour.data) v = std::clamp(v, 0.f, 1.f);
-    r.texture = toImage8(r.colour);
+    // Clamp and 8-bit conversion in one pass, rows in parallel.
+    r.texture = core::Image8(W, H, 3);
+    parallelRows(H, p.threads, [&](int y0, int y1) {
+        const std::size_t b = static_cast<std::size_t>(y0) * W * 3,
+                          e = static_cast<std::size_t>(y1) * W * 3;
+        for (std::size_t i = b; i < e; ++i) {
+            float& v = r.colour.data[i];
+            v = std::clamp(v, 0.f, 1.f);
+            r.texture.data[i] = toByte(v);
+        }
+    });
     r.normalMap = normalMap(r.colour, p.normalHeightScale, p.threads);
     r.timings.normal = msSince(t);
     r.timings.total = pr.timings.total + msSince(t0);
@@ -279,7 +304,8 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     r.metrics.blankFraction =
         pr.surface.coveredCount ? double(bs.blankTexels) / pr.surface.coveredCount : 0.0;
     r.metrics.seam = seamStep(r.colour, r.labels);
-    r.metrics.detailRetention = detailRetention(r.colour, r.labels, pr.front, pr.profile);
+    r.metrics.detailRetention =
+        detailRetention(r.colour, r.labels, pr.front, pr.profile, p.threads);
     if (groundTruth && !groundTruth->empty()) {
         core::Image8 gt = *groundTruth;
         if (gt.channels != 3)

@@ -19,10 +19,16 @@ using headbooth::testing::loadFixture;
 
 namespace {
 
-/// Mean distance (mm) between corresponding vertices of the face region after the best rigid
-/// alignment (Kabsch): the fitted mesh and the ground truth share the template's topology.
-double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
-                      const model::HeadTemplate& tmpl) {
+/// The face-region vertices (face weight > 0.5) and the rigid alignment (Kabsch) taking them
+/// onto the ground truth's: p ↦ R (p − ca) + cb. The ground truth shares the template topology.
+struct FaceAlignment {
+    std::vector<int> ids;
+    Eigen::Vector3d ca, cb;
+    Eigen::Matrix3d R;
+};
+
+FaceAlignment alignFace(const core::Mesh& fitted, const core::Mesh& gt,
+                        const model::HeadTemplate& tmpl) {
     const std::vector<float>* face = tmpl.weights("face");
     std::vector<int> ids;
     for (std::size_t i = 0; i < fitted.positions.size(); ++i)
@@ -45,6 +51,14 @@ double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
         V.col(2) *= -1;
         R = V * svd.matrixU().transpose();
     }
+    return {std::move(ids), ca, cb, R};
+}
+
+/// Mean distance (mm) between corresponding vertices of the face region after the best rigid
+/// alignment (Kabsch): the fitted mesh and the ground truth share the template's topology.
+double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
+                      const model::HeadTemplate& tmpl) {
+    const auto [ids, ca, cb, R] = alignFace(fitted, gt, tmpl);
     double sum = 0;
     for (int i : ids)
         sum += (R * (fitted.positions[i].cast<double>() - ca) + cb - gt.positions[i].cast<double>())
@@ -81,28 +95,7 @@ Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3
 /// that slid along the surface.
 double faceSurfaceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
                              const model::HeadTemplate& tmpl) {
-    const std::vector<float>* face = tmpl.weights("face");
-    std::vector<int> ids;
-    for (std::size_t i = 0; i < fitted.positions.size(); ++i)
-        if (!face || (*face)[i] > 0.5f) ids.push_back(static_cast<int>(i));
-    Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
-    for (int i : ids) {
-        ca += fitted.positions[i].cast<double>();
-        cb += gt.positions[i].cast<double>();
-    }
-    ca /= ids.size();
-    cb /= ids.size();
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    for (int i : ids)
-        H += (fitted.positions[i].cast<double>() - ca) *
-             (gt.positions[i].cast<double>() - cb).transpose();
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d R = svd.matrixV() * svd.matrixU().transpose();
-    if (R.determinant() < 0) {
-        Eigen::Matrix3d V = svd.matrixV();
-        V.col(2) *= -1;
-        R = V * svd.matrixU().transpose();
-    }
+    const auto [ids, ca, cb, R] = alignFace(fitted, gt, tmpl);
     // Uniform grid over the ground-truth vertices; a vertex's incident triangles are searched.
     const double cell = 4.0;
     auto key = [&](const Eigen::Vector3d& p) {

@@ -61,14 +61,24 @@ fs::path tmpRoot() {
     return root;
 }
 
-/// The standard 1600×1200 fixture (seed 1, generated once per machine) and a 512² atlas config.
+/// The standard 1600×1200 fixture (seed 1, generated once per build tree, so a new template
+/// gets a new fixture) and a 512² atlas config. ctest runs these tests as parallel processes:
+/// each generates into a private directory and renames it into place, so a process sees either
+/// no fixture or a complete one; the loser of a race drops its copy.
 const fs::path& fixture() {
     static const fs::path dir = [] {
-        const fs::path d = fs::temp_directory_path() / "headbooth-process-fixture-1600x1200-s1";
+        const fs::path d = fs::path(HEADBOOTH_BINARY_DIR) / "tests/process/fixture-1600x1200-s1";
         if (!fs::exists(d / "fixture.json")) {
-            fs::remove_all(d);
-            auto r = sh(cli() + " fixtures synth --seed 1 --out " + q(d));
+            const fs::path mine = d.string() + ".tmp-" + std::to_string(getpid());
+            fs::remove_all(mine);
+            fs::create_directories(d.parent_path());
+            auto r = sh(cli() + " fixtures synth --seed 1 --out " + q(mine));
             if (r.exit != 0) throw std::runtime_error("fixtures synth failed: " + r.out);
+            std::error_code ec;
+            fs::rename(mine, d, ec);  // fails when another process got there first
+            if (ec) fs::remove_all(mine);
+            if (!fs::exists(d / "fixture.json"))
+                throw std::runtime_error(d.string() + ": no fixture after generating it");
         }
         return d;
     }();

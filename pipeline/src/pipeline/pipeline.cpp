@@ -80,16 +80,7 @@ exporter::Format toFormat(config::ExportFormat f) {
 }
 
 texture::TextureParams textureParams(const config::PipelineTextureConfig& c) {
-    texture::TextureParams p;
-    p.width = p.height = c.size;
-    p.method = texture::textureMethodFromString(std::string(config::toString(c.method))).value();
-    p.lines.lambda = static_cast<float>(c.lambda);
-    p.lines.blankPenalty = static_cast<float>(c.k);
-    p.lighting.enabled = c.lightingCorrection;
-    p.merge.levelOfDetail = c.lodRegions;
-    p.blank.defaultColour = {c.blankColor.r / 255.f, c.blankColor.g / 255.f,
-                             c.blankColor.b / 255.f};
-    p.normalHeightScale = static_cast<float>(c.normalMapStrength);
+    texture::TextureParams p = texture::paramsFromConfig(c);
     p.debugImages = false;  // the debug images are for `headbooth texture`, not every run
     return p;
 }

@@ -62,6 +62,9 @@ const char* toString(ScreenKind k) {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+/// tsd irradiance is stored × 0.5 in its RGBA8 targets (the three lights and ambient sum to
+/// < 2), the blurred result as sqrt(0.5 E), which keeps shadows precise should it be RGBA8 too.
+constexpr float kIrradianceScale = 0.5f;
 
 /// Tangent-space normal map from the albedo, seed 2 §3.3: grey (0..255) as height, x and y
 /// differences with the next texel scaled by 0.01, normal = normalize(-dh/du, -dh/dv, 1),
@@ -192,7 +195,7 @@ Eigen::Vector2f mmPerUv(const Mesh& mesh) {
 struct Uniforms {
     GLint model = -1, proj = -1, albedo = -1, normalMap = -1, irradiance = -1, irrScale = -1;
     GLint scatter = -1;
-    GLint lightDir = -1, lightColor = -1, ambient = -1, specular = -1, shininess = -1;
+    GLint lightDir = -1, lightColor = -1, ambient = -1, specular = -1;
 };
 
 struct Program {
@@ -221,13 +224,19 @@ Result<Program> meshProgram(const std::string& name, const std::string& defines)
     u.lightColor = glGetUniformLocation(id, "uLightColor");
     u.ambient = glGetUniformLocation(id, "uAmbient");
     u.specular = glGetUniformLocation(id, "uSpecular");
-    u.shininess = glGetUniformLocation(id, "uShininess");
     return out;
 }
 
+/// A texture and the framebuffer that draws into it.
 struct Target {
     GlFramebuffer fbo;
-    GlTexture tex[2];
+    GlTexture tex;
+};
+
+/// A UV-space blur program: one axis of the separable Gaussian.
+struct BlurProgram {
+    GlProgram program;
+    GLint step = -1, weights = -1, src = -1, den = -1;
 };
 
 /// A horizontal band of the frame, in GL window rows (origin at the bottom).
@@ -244,10 +253,10 @@ struct Renderer::Impl {
     bool floatTargets = false;
     std::string glRenderer;
 
-    Program unlit, phong, normalmap, tsdIrradiance, tsdComposite;
-    GlProgram blurFirst, blurSecond, sprite;
-    GLint blurFirstStep = -1, blurFirstWeights = -1;
-    GLint blurSecondStep = -1, blurSecondWeights = -1;
+    Program unlit, phong, normalmap, tsdNormals, tsdComposite;
+    Program tsdIrradiance;  ///< full-screen; `u.model` is the uRotation mat3
+    BlurProgram blur, blurAlpha, blurDivide;
+    GlProgram sprite;
     GLint spriteViewport = -1, spriteColor = -1, spriteMode = -1;
     GlVertexArray emptyVao, spriteVao;
     GlBuffer spriteVbo;
@@ -268,9 +277,12 @@ struct Renderer::Impl {
     GlFramebuffer msFbo;
     GlRenderbuffer msColour, msDepth;
     int msWidth = 0, msHeight = 0;
-    // tsd targets: irradiance, blur numerator/denominator, blurred.
-    Target irr, blurA, blurred;
+    // tsd targets, all tsdSize²: per model the head-frame normals (alpha = coverage) and the
+    // blurred coverage (the normalised convolution's denominator); per rotation the irradiance,
+    // the first blur axis and the blurred irradiance.
+    Target normals, den, irr, blurA, blurred;
     int tsdSize = 0;
+    bool tsdModelValid = false;   ///< `normals` and `den` belong to the current model
     bool tsdValid = false;        ///< `blurred` holds the atlas for `tsdRotation`
     Eigen::Matrix3f tsdRotation;  ///< head-to-camera rotation the atlas was lit with
 
@@ -289,6 +301,12 @@ struct Renderer::Impl {
     Result<void> drawHead(int w, int h, double angle, const Band& band = {});
     /// UV-space irradiance + blur, skipped while the cached atlas is close enough (reuseDegrees).
     void tsdPasses(const Eigen::Matrix4f& model);
+    /// Once per model and atlas size: the normal atlas and the blurred coverage.
+    void tsdModelPasses();
+    /// Per channel Gaussian weights for |i| = 0..taps and the tap spacing in mm (tsdPasses).
+    float blurWeights(float* weights) const;
+    void blurAxis(const BlurProgram& p, const Target& dst, GLuint src, bool alongU,
+                  const float* weights, float stepMm) const;
     void beginFrame(int w, int h);
     Result<void> endFrame(const RenderTarget& t);
 
@@ -325,8 +343,10 @@ Result<void> Renderer::Impl::init() {
         {&unlit, "unlit", "#define UNLIT\n"},
         {&phong, "phong", ""},
         {&normalmap, "normalmap", "#define NORMAL_MAP\n"},
-        {&tsdIrradiance, "tsd-irradiance",
-         "#define UV_SPACE\n#define IRRADIANCE\n#define NORMAL_MAP\n"},
+        {&tsdNormals, "tsd-normals",
+         floatTargets ? "#define UV_SPACE\n#define NORMAL_ATLAS\n#define NORMAL_MAP\n"
+                      : "#define UV_SPACE\n#define NORMAL_ATLAS\n#define NORMAL_MAP\n"
+                        "#define PACKED\n"},
         {&tsdComposite, "tsd-composite", "#define TSD_COMPOSITE\n#define NORMAL_MAP\n"},
     };
     for (const auto& v : variants) {
@@ -337,19 +357,40 @@ Result<void> Renderer::Impl::init() {
     const std::string fsVs = std::string(shaders::kVersion) + shaders::kFullscreenVs;
     const std::string taps =
         "#define TAPS " + std::to_string(std::clamp(options.tsd.taps, 1, 16)) + "\n";
-    const std::string b1 =
-        std::string(shaders::kVersion) + taps + "#define BLUR_FIRST\n" + shaders::kBlurFs;
-    const std::string b2 = std::string(shaders::kVersion) + taps + shaders::kBlurFs;
-    auto p1 = buildProgram("tsd-blur-1", fsVs.c_str(), b1.c_str());
-    if (!p1) return p1.error();
-    auto p2 = buildProgram("tsd-blur-2", fsVs.c_str(), b2.c_str());
-    if (!p2) return p2.error();
-    blurFirst = std::move(*p1);
-    blurSecond = std::move(*p2);
-    blurFirstStep = glGetUniformLocation(blurFirst.get(), "uStep");
-    blurFirstWeights = glGetUniformLocation(blurFirst.get(), "uWeights");
-    blurSecondStep = glGetUniformLocation(blurSecond.get(), "uStep");
-    blurSecondWeights = glGetUniformLocation(blurSecond.get(), "uWeights");
+    const std::string irrFs = std::string(shaders::kVersion) +
+                              (floatTargets ? "" : "#define PACKED\n") + shaders::kLighting +
+                              shaders::kIrradianceFs;
+    auto pi = buildProgram("tsd-irradiance", fsVs.c_str(), irrFs.c_str());
+    if (!pi) return pi.error();
+    tsdIrradiance.program = std::move(*pi);
+    {
+        const GLuint id = tsdIrradiance.program.get();
+        auto& u = tsdIrradiance.u;
+        u.model = glGetUniformLocation(id, "uRotation");
+        u.normalMap = glGetUniformLocation(id, "uNormals");
+        u.irrScale = glGetUniformLocation(id, "uIrradianceScale");
+        u.lightDir = glGetUniformLocation(id, "uLightDir");
+        u.lightColor = glGetUniformLocation(id, "uLightColor");
+        u.ambient = glGetUniformLocation(id, "uAmbient");
+    }
+    const struct {
+        BlurProgram* out;
+        const char* name;
+        const char* defines;
+    } blurs[] = {{&blur, "tsd-blur", ""},
+                 {&blurAlpha, "tsd-blur-coverage", "#define FROM_ALPHA\n"},
+                 {&blurDivide, "tsd-blur-divide", "#define BLUR_DIVIDE\n"}};
+    for (const auto& b : blurs) {
+        const std::string fs = std::string(shaders::kVersion) + taps + b.defines + shaders::kBlurFs;
+        auto p = buildProgram(b.name, fsVs.c_str(), fs.c_str());
+        if (!p) return p.error();
+        b.out->program = std::move(*p);
+        const GLuint id = b.out->program.get();
+        b.out->step = glGetUniformLocation(id, "uStep");
+        b.out->weights = glGetUniformLocation(id, "uWeights");
+        b.out->src = glGetUniformLocation(id, "uSrc");
+        b.out->den = glGetUniformLocation(id, "uDen");
+    }
     const std::string sv = std::string(shaders::kVersion) + shaders::kSpriteVs;
     const std::string sf = std::string(shaders::kVersion) + shaders::kSpriteFs;
     auto ps = buildProgram("sprite", sv.c_str(), sf.c_str());
@@ -402,7 +443,6 @@ void Renderer::Impl::setLights(const Uniforms& u) const {
     glUniform3fv(u.lightColor, 3, colours);
     glUniform3f(u.ambient, 0.10f, 0.10f, 0.11f);
     glUniform1f(u.specular, 0.12f);
-    glUniform1f(u.shininess, 24.0f);
 }
 
 void Renderer::Impl::ensureFrameTarget(int w, int h) {
@@ -426,33 +466,34 @@ Result<void> Renderer::Impl::ensureTsdTargets() {
     const int s = std::clamp(options.tsd.atlasSize, 64, 4096);
     if (tsdSize == s) return {};
     tsdValid = false;
-    auto make = [&](Target& t, int count) -> Result<void> {
+    tsdModelValid = false;
+    auto make = [&](Target& t, bool fp16) -> Result<void> {
         t.fbo = genFramebuffer();
         glBindFramebuffer(GL_FRAMEBUFFER, t.fbo.get());
-        GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-        for (int i = 0; i < count; ++i) {
-            t.tex[i] = genTexture();
-            glBindTexture(GL_TEXTURE_2D, t.tex[i].get());
-            if (floatTargets)
-                glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, s, s, 0, GL_RGBA, GL_HALF_FLOAT,
-                             nullptr);
-            else
-                glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s, s, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-                             nullptr);
-            glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-            glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-            glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-            glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-            glFramebufferTexture2D(GL_FRAMEBUFFER, bufs[i], GL_TEXTURE_2D, t.tex[i].get(), 0);
-        }
-        glDrawBuffers(count, bufs);
+        t.tex = genTexture();
+        glBindTexture(GL_TEXTURE_2D, t.tex.get());
+        if (fp16)
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, s, s, 0, GL_RGBA, GL_HALF_FLOAT, nullptr);
+        else
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, s, s, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.tex.get(), 0);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
             return makeError("GlError", "tsd render target " + std::to_string(s) + "² incomplete");
         return {};
     };
-    if (auto r = make(irr, 1); !r) return r;
-    if (auto r = make(blurA, 2); !r) return r;
-    if (auto r = make(blurred, 1); !r) return r;
+    // RGBA8 for the intermediate targets: llvmpipe filters RGBA8 on its fast 8-bit path, far
+    // cheaper than fp16 (measured: the UV passes cost ≈ 10 ms of CPU less per atlas); their
+    // 8-bit steps are averaged away by the blur that follows. The normals (fetched once per
+    // texel) and the blurred result (magnified on screen, where 8-bit steps showed as
+    // contours) keep fp16 when the driver renders to it.
+    if (auto r = make(normals, floatTargets); !r) return r;
+    for (Target* t : {&den, &irr, &blurA})
+        if (auto r = make(*t, false); !r) return r;
+    if (auto r = make(blurred, floatTargets); !r) return r;
     tsdSize = s;
     return {};
 }
@@ -463,7 +504,7 @@ void Renderer::Impl::drawModel(const Program& p, const Eigen::Matrix4f& model,
     glUniformMatrix4fv(p.u.model, 1, GL_FALSE, model.data());
     glUniformMatrix4fv(p.u.proj, 1, GL_FALSE, proj.data());
     setLights(p.u);
-    glUniform1f(p.u.irrScale, floatTargets ? 1.0f : 0.5f);
+    glUniform1f(p.u.irrScale, kIrradianceScale);
     const Eigen::Vector3f scatter = options.tsd.scatter.cwiseMax(0.0f).cwiseMin(1.0f);
     glUniform3f(p.u.scatter, scatter.x(), scatter.y(), scatter.z());
     glUniform1i(p.u.albedo, 0);
@@ -474,7 +515,7 @@ void Renderer::Impl::drawModel(const Program& p, const Eigen::Matrix4f& model,
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, normalMap.get());
     glActiveTexture(GL_TEXTURE2);
-    glBindTexture(GL_TEXTURE_2D, blurred.tex[0].get());
+    glBindTexture(GL_TEXTURE_2D, blurred.tex.get());
     glBindVertexArray(head.vao.get());
     glDrawElements(GL_TRIANGLES, head.indexCount, GL_UNSIGNED_INT, nullptr);
     if (eyesToo && !eyes.empty()) {
@@ -497,40 +538,12 @@ void Renderer::Impl::drawModel(const Program& p, const Eigen::Matrix4f& model,
     glBindVertexArray(0);
 }
 
-void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
-    const Eigen::Matrix3f R = model.topLeftCorner<3, 3>();
-    if (tsdValid && options.tsd.reuseDegrees > 0) {
-        // Angle of the relative rotation: cos θ = (trace(Rᵀ R') − 1) / 2.
-        const float c =
-            std::clamp(0.5f * ((tsdRotation.transpose() * R).trace() - 1.0f), -1.0f, 1.0f);
-        if (std::acos(c) * 180.0f / float(kPi) < options.tsd.reuseDegrees) return;
-    }
-    tsdRotation = R;
-    tsdValid = true;
-    const int s = tsdSize;
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glViewport(0, 0, s, s);
-    // 1. Irradiance in UV space (alpha 1 where the surface is).
-    glBindFramebuffer(GL_FRAMEBUFFER, irr.fbo.get());
-    glClearColor(0, 0, 0, 0);
-    glClear(GL_COLOR_BUFFER_BIT);
-    glUseProgram(tsdIrradiance.program.get());
-    glUniformMatrix4fv(tsdIrradiance.u.model, 1, GL_FALSE, model.data());
-    setLights(tsdIrradiance.u);
-    glUniform1f(tsdIrradiance.u.irrScale, floatTargets ? 1.0f : 0.5f);
-    glUniform1i(tsdIrradiance.u.normalMap, 1);
-    glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D, normalMap.get());
-    glBindVertexArray(head.vao.get());
-    glDrawElements(GL_TRIANGLES, head.indexCount, GL_UNSIGNED_INT, nullptr);
-
-    // 2. Separable Gaussian, widths per channel in mm on the skin, tap spacing set by the widest
+float Renderer::Impl::blurWeights(float* weights) const {
+    // Separable Gaussian, widths per channel in mm on the skin, tap spacing set by the widest
     // (red) channel so that ±taps spans 2.5 σ_red.
     const int taps = std::clamp(options.tsd.taps, 1, 16);
     const Eigen::Vector3f sigma = options.tsd.sigmaMm.cwiseMax(1e-3f);
     const float stepMm = 2.5f * sigma.maxCoeff() / float(taps);
-    float weights[17 * 3] = {};
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();
     for (int i = 0; i <= taps; ++i)
         for (int c = 0; c < 3; ++c) {
@@ -540,28 +553,87 @@ void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
         }
     for (int i = 0; i <= taps; ++i)
         for (int c = 0; c < 3; ++c) weights[i * 3 + c] /= sum[c];
+    return stepMm;
+}
 
-    glBindVertexArray(emptyVao.get());
-    glBindFramebuffer(GL_FRAMEBUFFER, blurA.fbo.get());
-    glUseProgram(blurFirst.get());
-    glUniform2f(blurFirstStep, stepMm / mmPerUnit.x(), 0.0f);
-    glUniform3fv(blurFirstWeights, taps + 1, weights);
-    glUniform1i(glGetUniformLocation(blurFirst.get(), "uSrc"), 0);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, irr.tex[0].get());
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-
-    glBindFramebuffer(GL_FRAMEBUFFER, blurred.fbo.get());
-    glUseProgram(blurSecond.get());
-    glUniform2f(blurSecondStep, 0.0f, stepMm / mmPerUnit.y());
-    glUniform3fv(blurSecondWeights, taps + 1, weights);
-    glUniform1i(glGetUniformLocation(blurSecond.get(), "uNum"), 0);
-    glUniform1i(glGetUniformLocation(blurSecond.get(), "uDen"), 1);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, blurA.tex[0].get());
+void Renderer::Impl::blurAxis(const BlurProgram& p, const Target& dst, GLuint src, bool alongU,
+                              const float* weights, float stepMm) const {
+    const int taps = std::clamp(options.tsd.taps, 1, 16);
+    glBindFramebuffer(GL_FRAMEBUFFER, dst.fbo.get());
+    glUseProgram(p.program.get());
+    if (alongU)
+        glUniform2f(p.step, stepMm / mmPerUnit.x(), 0.0f);
+    else
+        glUniform2f(p.step, 0.0f, stepMm / mmPerUnit.y());
+    glUniform3fv(p.weights, taps + 1, weights);
+    glUniform1i(p.src, 0);
+    glUniform1i(p.den, 1);
     glActiveTexture(GL_TEXTURE1);
-    glBindTexture(GL_TEXTURE_2D, blurA.tex[1].get());
+    glBindTexture(GL_TEXTURE_2D, den.tex.get());
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, src);
     glDrawArrays(GL_TRIANGLES, 0, 3);
+}
+
+void Renderer::Impl::tsdModelPasses() {
+    const int s = tsdSize;
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glViewport(0, 0, s, s);
+    // Normal atlas: the mesh drawn in UV space in the head frame (identity model matrix), the
+    // normal map applied; alpha 1 where a triangle covers the texel centre.
+    glBindFramebuffer(GL_FRAMEBUFFER, normals.fbo.get());
+    glClearColor(0, 0, 0, 0);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glUseProgram(tsdNormals.program.get());
+    const Eigen::Matrix4f identity = Eigen::Matrix4f::Identity();
+    glUniformMatrix4fv(tsdNormals.u.model, 1, GL_FALSE, identity.data());
+    glUniform1i(tsdNormals.u.normalMap, 1);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, normalMap.get());
+    glBindVertexArray(head.vao.get());
+    glDrawElements(GL_TRIANGLES, head.indexCount, GL_UNSIGNED_INT, nullptr);
+    // Denominator of the normalised convolution: the coverage blurred like the irradiance.
+    float weights[17 * 3] = {};
+    const float stepMm = blurWeights(weights);
+    glBindVertexArray(emptyVao.get());
+    blurAxis(blurAlpha, blurA, normals.tex.get(), true, weights, stepMm);
+    blurAxis(blur, den, blurA.tex.get(), false, weights, stepMm);
+    glBindVertexArray(0);
+    tsdModelValid = true;
+}
+
+void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
+    const Eigen::Matrix3f R = model.topLeftCorner<3, 3>();
+    if (tsdValid && options.tsd.reuseDegrees > 0) {
+        // Angle of the relative rotation: cos θ = (trace(Rᵀ R') − 1) / 2.
+        const float c =
+            std::clamp(0.5f * ((tsdRotation.transpose() * R).trace() - 1.0f), -1.0f, 1.0f);
+        if (std::acos(c) * 180.0f / float(kPi) < options.tsd.reuseDegrees) return;
+    }
+    if (!tsdModelValid) tsdModelPasses();
+    tsdRotation = R;
+    tsdValid = true;
+    const int s = tsdSize;
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glViewport(0, 0, s, s);
+    glBindVertexArray(emptyVao.get());
+    // 1. Irradiance in UV space from the normal atlas (premultiplied by coverage).
+    glBindFramebuffer(GL_FRAMEBUFFER, irr.fbo.get());
+    glUseProgram(tsdIrradiance.program.get());
+    glUniformMatrix3fv(tsdIrradiance.u.model, 1, GL_FALSE, R.data());
+    setLights(tsdIrradiance.u);
+    glUniform1f(tsdIrradiance.u.irrScale, kIrradianceScale);
+    glUniform1i(tsdIrradiance.u.normalMap, 0);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, normals.tex.get());
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    // 2. Separable Gaussian along u, then along v divided by the blurred coverage.
+    float weights[17 * 3] = {};
+    const float stepMm = blurWeights(weights);
+    blurAxis(blur, blurA, irr.tex.get(), true, weights, stepMm);
+    blurAxis(blurDivide, blurred, blurA.tex.get(), false, weights, stepMm);
     glBindVertexArray(0);
 }
 
@@ -786,6 +858,7 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.mmPerUnit = mmPerUv(model.mesh);
     m.hasModel = true;
     m.tsdValid = false;
+    m.tsdModelValid = false;
     if (auto e = glErrors(); !e.empty()) return makeError("GlError", "uploading the model: " + e);
     return {};
 }
@@ -793,6 +866,7 @@ Result<void> Renderer::setModel(const HeadModel& model) {
 void Renderer::clearModel() {
     impl_->hasModel = false;
     impl_->tsdValid = false;
+    impl_->tsdModelValid = false;
     impl_->head = GpuMesh();
     impl_->eyes.clear();
     impl_->eyeTextures.clear();
@@ -949,7 +1023,7 @@ std::string Renderer::describe() const {
     const Impl& m = *impl_;
     return m.glRenderer + ", MSAA " + (m.samples ? std::to_string(m.samples) + "x" : "off") +
            ", tsd " + std::to_string(m.options.tsd.atlasSize) + "² " +
-           (m.floatTargets ? "fp16" : "rgba8");
+           (m.floatTargets ? "rgba8 + fp16" : "rgba8");
 }
 
 }  // namespace headbooth::display

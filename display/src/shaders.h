@@ -40,7 +40,6 @@ uniform vec3 uLightDir[3];    // unit, from the surface towards the light
 uniform vec3 uLightColor[3];
 uniform vec3 uAmbient;
 uniform float uSpecular;
-uniform float uShininess;
 vec3 toLinear(vec3 c) { return pow(c, vec3(2.2)); }
 vec3 toSrgb(vec3 c) { return pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)); }
 vec3 diffuseLight(vec3 n) {
@@ -52,7 +51,11 @@ vec3 specularLight(vec3 n, vec3 v) {
     vec3 s = vec3(0.0);
     for (int i = 0; i < 3; ++i) {
         float nl = dot(n, uLightDir[i]);
-        if (nl > 0.0) s += uLightColor[i] * pow(max(dot(reflect(-uLightDir[i], n), v), 0.0), uShininess);
+        // Phong exponent 24 as x^16 · x^8: four multiplications instead of pow()'s exp2/log2,
+        // which llvmpipe evaluates as polynomials (2 ms of CPU per 1280×720 frame).
+        float x = max(dot(reflect(-uLightDir[i], n), v), 0.0);
+        float x2 = x * x, x4 = x2 * x2, x8 = x4 * x4;
+        if (nl > 0.0) s += uLightColor[i] * (x8 * x8 * x8);
     }
     return uSpecular * s;
 }
@@ -85,26 +88,30 @@ uniform vec3 uScatter;       // tsd: per-channel share of the blurred irradiance
 out vec4 oColor;
 )";
 
-/// unlit / phong / normalmap / tsd composite (TSD_COMPOSITE) and the tsd irradiance pass
-/// (IRRADIANCE).
+/// unlit / phong / normalmap / tsd composite (TSD_COMPOSITE) and the tsd normal atlas
+/// (NORMAL_ATLAS: the normal-mapped surface normal in the head frame, drawn once per model in UV
+/// space; PACKED stores it as n * 0.5 + 0.5 in RGBA8).
 inline constexpr const char* kMeshFsMain = R"(
 void main() {
 #if defined(UNLIT)
     oColor = vec4(texture(uAlbedo, vUv).rgb, 1.0);
+#elif defined(NORMAL_ATLAS)
+  #ifdef PACKED
+    oColor = vec4(surfaceNormal() * 0.5 + 0.5, 1.0);
+  #else
+    oColor = vec4(surfaceNormal(), 1.0);
+  #endif
 #else
     vec3 n = surfaceNormal();
     vec3 v = normalize(-vPos);
-  #if defined(IRRADIANCE)
-    oColor = vec4(diffuseLight(n) * uIrradianceScale, 1.0);
-  #else
     vec3 albedo = toLinear(texture(uAlbedo, vUv).rgb);
-    #if defined(TSD_COMPOSITE)
-    vec3 e = mix(diffuseLight(n), texture(uIrradiance, vUv).rgb / uIrradianceScale, uScatter);
-    #else
+  #if defined(TSD_COMPOSITE)
+    vec3 t = texture(uIrradiance, vUv).rgb;  // sqrt(scale · E), see BLUR_DIVIDE
+    vec3 e = mix(diffuseLight(n), t * t / uIrradianceScale, uScatter);
+  #else
     vec3 e = diffuseLight(n);
-    #endif
-    oColor = vec4(toSrgb(albedo * e + specularLight(n, v)), 1.0);
   #endif
+    oColor = vec4(toSrgb(albedo * e + specularLight(n, v)), 1.0);
 #endif
 }
 )";
@@ -119,45 +126,59 @@ void main() {
 }
 )";
 
-/// Separable Gaussian with per-channel widths as a normalised convolution: uncovered texels
-/// (alpha 0) carry no weight, so the blur neither darkens UV island borders nor bleeds the
-/// background in. Pass 1 (BLUR_FIRST) writes numerator and denominator to two targets, pass 2
-/// blurs both along the other axis and divides.
-inline constexpr const char* kBlurFs = R"(
-in vec2 vUv;
-uniform vec2 uStep;           // UV offset between taps
-uniform vec3 uWeights[TAPS + 1];  // per channel, index |i|; TAPS is a compile-time constant
-                                  // so the loops unroll (llvmpipe runs them much faster)
-#ifdef BLUR_FIRST
-uniform sampler2D uSrc;
-layout(location = 0) out vec4 oNum;
-layout(location = 1) out vec4 oDen;
-void main() {
-    vec3 num = vec3(0.0), den = vec3(0.0);
-    for (int i = -TAPS; i <= TAPS; ++i) {
-        vec4 s = texture(uSrc, vUv + float(i) * uStep);
-        vec3 w = uWeights[i < 0 ? -i : i] * s.a;
-        num += w * s.rgb;
-        den += w;
-    }
-    oNum = vec4(num, 1.0);
-    oDen = vec4(den, 1.0);
-}
-#else
-uniform sampler2D uNum;
-uniform sampler2D uDen;
+/// tsd irradiance in UV space, one texel per fragment: the head-frame normal of the normal atlas
+/// turned into the camera frame, lit by the diffuse lights; premultiplied by coverage (alpha 0
+/// where no triangle covers the texel). The lights are fixed to the camera, so this equals
+/// rasterising the mesh in UV space with the rotated normals (GPU Gems 3 ch. 14's irradiance
+/// texture) without drawing a single triangle per frame.
+inline constexpr const char* kIrradianceFs = R"(
+uniform sampler2D uNormals;
+uniform mat3 uRotation;       // head frame -> camera frame
+uniform float uIrradianceScale;
 out vec4 oColor;
 void main() {
-    vec3 num = vec3(0.0), den = vec3(0.0);
-    for (int i = -TAPS; i <= TAPS; ++i) {
-        vec2 uv = vUv + float(i) * uStep;
-        vec3 w = uWeights[i < 0 ? -i : i];
-        num += w * texture(uNum, uv).rgb;
-        den += w * texture(uDen, uv).rgb;
-    }
-    oColor = vec4(num / max(den, vec3(1e-5)), 1.0);
-}
+    vec4 s = texelFetch(uNormals, ivec2(gl_FragCoord.xy), 0);
+#ifdef PACKED
+    vec3 n = uRotation * (s.xyz * 2.0 - 1.0);
+#else
+    vec3 n = uRotation * s.xyz;
 #endif
+    n *= inversesqrt(max(dot(n, n), 1e-12));
+    oColor = vec4(diffuseLight(n) * uIrradianceScale, 1.0) * s.a;
+}
+)";
+
+/// One axis of the separable Gaussian with per-channel widths. The blur is a normalised
+/// convolution: the irradiance is premultiplied by coverage, and the second pass divides by the
+/// blurred coverage (uDen, computed once per model with FROM_ALPHA), so uncovered texels carry
+/// no weight and UV island borders neither darken nor bleed the background in.
+inline constexpr const char* kBlurFs = R"(
+in vec2 vUv;
+uniform vec2 uStep;               // UV offset between taps
+uniform vec3 uWeights[TAPS + 1];  // per channel, index |i|; TAPS is a compile-time constant
+                                  // so the loop unrolls (llvmpipe runs it much faster)
+uniform sampler2D uSrc;
+#ifdef BLUR_DIVIDE
+uniform sampler2D uDen;
+#endif
+out vec4 oColor;
+void main() {
+    vec3 sum = vec3(0.0);
+    for (int i = -TAPS; i <= TAPS; ++i) {
+        vec4 s = texture(uSrc, vUv + float(i) * uStep);
+#ifdef FROM_ALPHA
+        sum += uWeights[i < 0 ? -i : i] * s.a;
+#else
+        sum += uWeights[i < 0 ? -i : i] * s.rgb;
+#endif
+    }
+#ifdef BLUR_DIVIDE
+    // Stored as sqrt(scale · E): in an RGBA8 target, twice the precision in shadows.
+    oColor = vec4(sqrt(sum / max(texture(uDen, vUv).rgb, vec3(1e-5))), 1.0);
+#else
+    oColor = vec4(sum, 1.0);
+#endif
+}
 )";
 
 /// 2D overlay: pixel coordinates (origin top-left), solid colour, RGB image or glyph alpha.

@@ -1,7 +1,7 @@
 // Headless surface: EGL on Mesa's surfaceless platform (EGL_MESA_platform_surfaceless), which
 // needs no window system and no DRM node, so it runs on llvmpipe in containers and CI. Falls back
 // to a 1×1 pbuffer on the default display when the surfaceless platform is missing. The frame is
-// an RGBA8 framebuffer object that readFrame() reads back.
+// an RGBA8 + depth framebuffer object that readFrame() reads back.
 
 #include <GLES3/gl3.h>
 
@@ -23,6 +23,7 @@ class HeadlessSurface final : public Surface {
     ~HeadlessSurface() override {
         // GL names first (context still current), then context, surface, display.
         colour_.reset();
+        depth_.reset();
         fbo_.reset();
     }
 
@@ -34,6 +35,12 @@ class HeadlessSurface final : public Surface {
         glBindFramebuffer(GL_FRAMEBUFFER, fbo_.get());
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
                                   colour_.get());
+        // Depth too, so that a renderer without multisampling draws straight into this frame.
+        depth_ = genRenderbuffer();
+        glBindRenderbuffer(GL_RENDERBUFFER, depth_.get());
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width_, height_);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                  depth_.get());
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
             return makeError("GlError", "headless framebuffer " + std::to_string(width_) + "x" +
                                             std::to_string(height_) + " is incomplete");
@@ -59,6 +66,7 @@ class HeadlessSurface final : public Surface {
     int width_, height_;
     GlFramebuffer fbo_;
     GlRenderbuffer colour_;
+    GlRenderbuffer depth_;
 };
 
 }  // namespace

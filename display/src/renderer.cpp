@@ -277,6 +277,10 @@ struct Renderer::Impl {
     GlFramebuffer msFbo;
     GlRenderbuffer msColour, msDepth;
     int msWidth = 0, msHeight = 0;
+    /// Framebuffer the current frame is drawn into: msFbo, or the target itself when there is
+    /// no multisampling and the target has a depth buffer (saves the full-frame copy, ≈ 2 ms of
+    /// CPU per 1280×720 frame on llvmpipe).
+    GLuint frameFbo = 0;
     // tsd targets, all tsdSize²: per model the head-frame normals (alpha = coverage) and the
     // blurred coverage (the normalised convolution's denominator); per rotation the irradiance,
     // the first blur axis and the blurred irradiance.
@@ -298,7 +302,7 @@ struct Renderer::Impl {
     View headView(int w, int h, double angle) const;
     /// tsd passes (if needed), then binds + clears the w×h frame target and draws the head into
     /// `band` (GL viewport, origin bottom left; the whole frame when empty).
-    Result<void> drawHead(int w, int h, double angle, const Band& band = {});
+    Result<void> drawHead(const RenderTarget& t, double angle, const Band& band = {});
     /// UV-space irradiance + blur, skipped while the cached atlas is close enough (reuseDegrees).
     void tsdPasses(const Eigen::Matrix4f& model);
     /// Once per model and atlas size: the normal atlas and the blurred coverage.
@@ -307,7 +311,7 @@ struct Renderer::Impl {
     float blurWeights(float* weights) const;
     void blurAxis(const BlurProgram& p, const Target& dst, GLuint src, bool alongU,
                   const float* weights, float stepMm) const;
-    void beginFrame(int w, int h);
+    void beginFrame(const RenderTarget& t);
     Result<void> endFrame(const RenderTarget& t);
 
     // 2D
@@ -637,9 +641,24 @@ void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
     glBindVertexArray(0);
 }
 
-void Renderer::Impl::beginFrame(int w, int h) {
-    ensureFrameTarget(w, h);
-    glBindFramebuffer(GL_FRAMEBUFFER, msFbo.get());
+void Renderer::Impl::beginFrame(const RenderTarget& t) {
+    const int w = t.width, h = t.height;
+    bool direct = false;
+    if (samples == 0) {
+        glBindFramebuffer(GL_FRAMEBUFFER, t.framebuffer);
+        GLint type = GL_NONE;
+        glGetFramebufferAttachmentParameteriv(GL_FRAMEBUFFER,
+                                              t.framebuffer ? GL_DEPTH_ATTACHMENT : GL_DEPTH,
+                                              GL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE, &type);
+        direct = type != GL_NONE;
+    }
+    if (direct) {
+        frameFbo = t.framebuffer;
+    } else {
+        ensureFrameTarget(w, h);
+        frameFbo = msFbo.get();
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, frameFbo);
     glViewport(0, 0, w, h);
     const Eigen::Vector3f& b = options.background;
     glClearColor(b.x(), b.y(), b.z(), 1.0f);
@@ -647,10 +666,12 @@ void Renderer::Impl::beginFrame(int w, int h) {
 }
 
 Result<void> Renderer::Impl::endFrame(const RenderTarget& t) {
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, msFbo.get());
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, t.framebuffer);
-    glBlitFramebuffer(0, 0, msWidth, msHeight, 0, 0, t.width, t.height, GL_COLOR_BUFFER_BIT,
-                      GL_NEAREST);
+    if (frameFbo != t.framebuffer) {
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, frameFbo);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, t.framebuffer);
+        glBlitFramebuffer(0, 0, msWidth, msHeight, 0, 0, t.width, t.height, GL_COLOR_BUFFER_BIT,
+                          GL_NEAREST);
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, t.framebuffer);
     if (auto e = glErrors(); !e.empty()) return makeError("GlError", "drawing a frame: " + e);
     return {};
@@ -700,7 +721,8 @@ View Renderer::Impl::headView(int w, int h, double angleDeg) const {
     return View::pinhole("turntable", w, h, View::frontRotation() * rx * ry, focal, centre, dist);
 }
 
-Result<void> Renderer::Impl::drawHead(int w, int h, double angle, const Band& band) {
+Result<void> Renderer::Impl::drawHead(const RenderTarget& t, double angle, const Band& band) {
+    const int w = t.width, h = t.height;
     const Band b = band.height > 0 ? band : Band{0, h};
     const View v = headView(w, b.height, angle);
     const Eigen::Matrix4f model = rigid(v);
@@ -713,7 +735,7 @@ Result<void> Renderer::Impl::drawHead(int w, int h, double angle, const Band& ba
         if (auto res = ensureTsdTargets(); !res) return res;
         tsdPasses(model);
     }
-    beginFrame(w, h);
+    beginFrame(t);
     glViewport(0, b.y, w, b.height);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
@@ -922,7 +944,7 @@ View Renderer::headView(int width, int height, double angleDegrees) const {
 
 Result<void> Renderer::renderHead(const RenderTarget& target, double angleDegrees) {
     if (!impl_->hasModel) return makeError("NoModel", "no head model to render (setModel first)");
-    if (auto r = impl_->drawHead(target.width, target.height, angleDegrees); !r) return r;
+    if (auto r = impl_->drawHead(target, angleDegrees); !r) return r;
     return impl_->endFrame(target);
 }
 
@@ -941,11 +963,11 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
         // The head turns in the band between the title and the session id (GL rows from the
         // bottom), so neither text ever sits on the face.
         const int top = int(105 * s), bottom = int(130 * s);
-        if (auto r = m.drawHead(w, h, angleAt(seconds), {bottom, std::max(1, h - top - bottom)});
+        if (auto r = m.drawHead(target, angleAt(seconds), {bottom, std::max(1, h - top - bottom)});
             !r)
             return r;
     } else {
-        m.beginFrame(w, h);
+        m.beginFrame(target);
     }
 
     auto previewBox = [&](float top, float bottom, float dim) -> bool {

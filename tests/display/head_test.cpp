@@ -82,14 +82,14 @@ TEST_F(Head, EveryModeCoversTheRasterizedArea) {
     }
 }
 
-// Unlit pixels equal the texture sampled where the CPU rasterizer says each pixel lands (a
-// wrongly bound or flipped texture fails this).
-TEST_F(Head, UnlitPixelsAreTheTexture) {
-    ASSERT_TRUE(gl_->renderer->setModel(*head_).ok());
-    const auto view = gl_->renderer->headView(kW, kH, 20);
-    const auto buf = pipeline::core::rasterizeView(head_->mesh, view);
-    const Image8 img = render(Shading::Unlit, 20);
-    const Image8& tex = head_->texture;
+namespace {
+/// Mean |rendered − texture| over interior pixels, the texture sampled at the UV the CPU
+/// rasterizer finds for each pixel (a wrongly bound or flipped texture, or a broken depth test,
+/// fails it).
+double unlitTextureError(const pipeline::core::HeadModel& head, const pipeline::core::View& view,
+                         const Image8& img) {
+    const auto buf = pipeline::core::rasterizeView(head.mesh, view);
+    const Image8& tex = head.texture;
     double err = 0;
     int n = 0;
     for (int y = 2; y < kH - 2; y += 3)
@@ -98,19 +98,27 @@ TEST_F(Head, UnlitPixelsAreTheTexture) {
             for (int d = -2; d <= 2; ++d)
                 interior &= buf.triangleAt(x + d, y) >= 0 && buf.triangleAt(x, y + d) >= 0;
             if (!interior) continue;
-            const auto& t = head_->mesh.triangles[buf.triangleAt(x, y)];
+            const auto& t = head.mesh.triangles[buf.triangleAt(x, y)];
             const auto b = buf.baryAt(x, y);
-            const Eigen::Vector2f uv = (1 - b.x() - b.y()) * head_->mesh.uvs[t[0]] +
-                                       b.x() * head_->mesh.uvs[t[1]] +
-                                       b.y() * head_->mesh.uvs[t[2]];
+            const Eigen::Vector2f uv = (1 - b.x() - b.y()) * head.mesh.uvs[t[0]] +
+                                       b.x() * head.mesh.uvs[t[1]] + b.y() * head.mesh.uvs[t[2]];
             const int tx = std::clamp(int(uv.x() * tex.width), 0, tex.width - 1);
             const int ty = std::clamp(int((1 - uv.y()) * tex.height), 0, tex.height - 1);
             for (int k = 0; k < 3; ++k)
                 err += std::abs(int(img.at(x, y, k)) - int(tex.at(tx, ty, k)));
             n += 3;
         }
-    ASSERT_GT(n, 3000);
-    EXPECT_LT(err / n, 12.0) << "mean |rendered - texture|";
+    EXPECT_GT(n, 3000);
+    return n ? err / n : 1e9;
+}
+}  // namespace
+
+// Unlit pixels equal the texture sampled where the CPU rasterizer says each pixel lands.
+TEST_F(Head, UnlitPixelsAreTheTexture) {
+    ASSERT_TRUE(gl_->renderer->setModel(*head_).ok());
+    const Image8 img = render(Shading::Unlit, 20);
+    EXPECT_LT(unlitTextureError(*head_, gl_->renderer->headView(kW, kH, 20), img), 12.0)
+        << "mean |rendered - texture|";
 }
 
 TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
@@ -142,4 +150,46 @@ TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
                             " --out " + (dir / "x").string() + " 2> /dev/null";
     EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 2);
     fs::remove_all(dir);
+}
+
+// Without MSAA the renderer draws straight into the surface's framebuffer (its own depth buffer,
+// no copy): same silhouette, same texture, depth test intact, tsd lit. Its own suite and context,
+// created and destroyed here, after the shared fixture's tests.
+TEST(HeadDirect, WithoutMsaaDrawsIntoTheSurfaceCorrectly) {
+    RendererOptions o;
+    o.background = {0, 0, 0};
+    o.msaaSamples = 0;
+    test::Gl gl = test::makeGl(kW, kH, o);
+    ASSERT_TRUE(gl.renderer);
+    ASSERT_EQ(gl.renderer->msaaSamples(), 0);
+    const pipeline::core::HeadModel head = test::templateHead(512);
+    ASSERT_TRUE(gl.renderer->setModel(head).ok());
+    auto frame = [&](Shading s, double angle) {
+        gl.renderer->setShading(s);
+        EXPECT_TRUE(gl.renderer->renderHead(test::targetOf(*gl.surface), angle).ok());
+        auto img = gl.surface->readFrame();
+        EXPECT_TRUE(img.ok());
+        return img.ok() ? std::move(*img) : Image8();
+    };
+    EXPECT_LT(unlitTextureError(head, gl.renderer->headView(kW, kH, 20), frame(Shading::Unlit, 20)),
+              12.0);
+    for (double angle : {0.0, 90.0}) {
+        const Image8 cpu = pipeline::core::silhouette(
+            pipeline::core::rasterizeView(head.mesh, gl.renderer->headView(kW, kH, angle)));
+        const Image8 img = frame(Shading::Tsd, angle);
+        std::size_t expected = 0, got = 0, both = 0;
+        double red = 0;
+        for (int y = 0; y < kH; ++y)
+            for (int x = 0; x < kW; ++x) {
+                const bool a = cpu.at(x, y) > 0, b = drawn(img, x, y);
+                expected += a;
+                got += b;
+                both += a && b;
+                if (a && b) red += img.at(x, y, 0);
+            }
+        ASSERT_GT(expected, std::size_t(kW * kH / 10));
+        EXPECT_NEAR(double(got) / double(expected), 1.0, 0.02) << angle << "°";
+        EXPECT_GT(double(both) / double(expected), 0.98) << angle << "°";
+        EXPECT_GT(red / double(both), 80.0) << "tsd lit, not black, at " << angle << "°";
+    }
 }

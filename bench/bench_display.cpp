@@ -4,6 +4,8 @@
 // painted albedo and the normal map derived from it. A frame is timed to glFinish (present).
 #include <sys/resource.h>
 
+#include <GLES3/gl3.h>
+
 #include <map>
 #include <memory>
 
@@ -59,6 +61,13 @@ Scene& scene(int msaa, int atlas) {
     return s;
 }
 
+double cpuSeconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 void BM_Turntable(benchmark::State& state) {
     const auto shading = static_cast<Shading>(state.range(0));
     const int msaa = int(state.range(1));
@@ -74,12 +83,6 @@ void BM_Turntable(benchmark::State& state) {
     (void)s.surface->present();
     // Process CPU time (llvmpipe's worker threads included), so the figure means something on a
     // shared machine: fps on N idle cores ≈ N / cpu seconds per frame when llvmpipe scales.
-    auto cpuSeconds = [] {
-        rusage u{};
-        getrusage(RUSAGE_SELF, &u);
-        return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-               1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-    };
     const double cpu0 = cpuSeconds();
     for (auto _ : state) {
         angle += 1.0;
@@ -98,7 +101,60 @@ void BM_Turntable(benchmark::State& state) {
     state.SetLabel(std::string(toString(shading)) + ", " + s.renderer->describe());
 }
 
+/// As a double-buffered display runs: frame N is submitted (glFlush) and the loop waits only
+/// for frame N − 1 to be finished (a fence), so llvmpipe's vertex and binning work for the next
+/// frame on the application thread overlaps the rasteriser threads finishing the last one.
+void BM_TurntablePipelined(benchmark::State& state) {
+    const auto shading = static_cast<Shading>(state.range(0));
+    const int msaa = int(state.range(1));
+    Scene& s = scene(msaa, int(state.range(2)));
+    if (!s.renderer) {
+        state.SkipWithError(s.error.c_str());
+        return;
+    }
+    s.renderer->setShading(shading);
+    const RenderTarget target{s.surface->framebuffer(), 1280, 720};
+    double angle = 0;
+    (void)s.renderer->renderHead(target, angle);
+    (void)s.surface->present();
+    GLsync previous = nullptr;
+    const double cpu0 = cpuSeconds();
+    for (auto _ : state) {
+        angle += 1.0;
+        if (auto r = s.renderer->renderHead(target, angle); !r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        GLsync fence = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
+        glFlush();
+        if (previous) {
+            glClientWaitSync(previous, 0, GLuint64(10'000'000'000));
+            glDeleteSync(previous);
+        }
+        previous = fence;
+    }
+    if (previous) {
+        glClientWaitSync(previous, 0, GLuint64(10'000'000'000));
+        glDeleteSync(previous);
+    }
+    state.counters["fps"] =
+        benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+    state.counters["cpu_ms_per_frame"] =
+        1000.0 * (cpuSeconds() - cpu0) /
+        double(std::max<benchmark::IterationCount>(1, state.iterations()));
+    state.SetLabel(std::string(toString(shading)) + ", one frame in flight, " +
+                   s.renderer->describe());
+}
+
 }  // namespace
+
+BENCHMARK(BM_TurntablePipelined)
+    ->Args({int(Shading::Phong), 0, 256})
+    ->Args({int(Shading::Tsd), 0, 256})
+    ->ArgNames({"shading", "msaa", "tsd_atlas"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(1.0);
 
 BENCHMARK(BM_Turntable)
     ->ArgsProduct({{int(Shading::Unlit), int(Shading::Phong), int(Shading::Normalmap),

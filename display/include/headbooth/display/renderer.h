@@ -18,7 +18,8 @@
 //             rendered into a UV-space target, blurred by separable Gaussians whose widths (mm on
 //             the skin) differ per colour channel — red widest — blended per channel with the
 //             sharp irradiance (TsdOptions::scatter), then multiplied by the albedo; specular is
-//             added unblurred.
+//             added unblurred. The irradiance comes from a per-model UV-space atlas of head-frame
+//             normals turned by the head rotation, so no triangles are drawn per atlas update.
 //
 // Threading: create and use on the thread whose EGL context is current (the surface's).
 
@@ -118,7 +119,8 @@ class Renderer {
     /// Draws a booth screen; `seconds` drives animations (the result screen's turntable).
     Result<void> renderScreen(const RenderTarget& target, const Screen& screen, double seconds);
 
-    /// Renderer description for logs and render.json ("llvmpipe ..., MSAA 4x, fp16 targets").
+    /// Renderer description for logs and render.json
+    /// ("llvmpipe ..., MSAA 4x, tsd 256² rgba8 + fp16").
     std::string describe() const;
     int msaaSamples() const;
 

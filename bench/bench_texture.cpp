@@ -56,6 +56,23 @@ void BM_CompensationFast2048(benchmark::State& state) {
 // (also single-threaded) even on a loaded machine.
 BENCHMARK(BM_CompensationFast2048)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The field on 2×2 cells, interpolated (CompensationPass::coarse = 2, the stage's default for
+// the profile regions). Args = threads, cell size.
+void BM_CompensationCoarse2048(benchmark::State& state) {
+    const Problem& p = problem();
+    const int threads = static_cast<int>(state.range(0));
+    for (auto _ : state) {
+        auto r =
+            coarseInverseSquare(p.targets, p.sources, static_cast<int>(state.range(1)), threads);
+        benchmark::DoNotOptimize(r.data());
+    }
+}
+BENCHMARK(BM_CompensationCoarse2048)
+    ->Args({1, 2})
+    ->Args({1, 4})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 // The naive formula (single thread) on every 64th target row of the same region: 1/64 of the
 // work; multiply its time by 1/fraction for the full region.
 void BM_CompensationBruteForce2048(benchmark::State& state) {
@@ -118,6 +135,14 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.counters["normal_ms"] = t.normal;
     state.counters["stage_ms"] = t.total;
     state.counters["stage_cpu_ms"] = t.cpu;
+    // Process CPU per step (all threads): comparable on the loaded, shared machine.
+    state.counters["c_map"] = t.cpuSteps.mapping;
+    state.counters["c_light"] = t.cpuSteps.lighting;
+    state.counters["c_lines"] = t.cpuSteps.lines;
+    state.counters["c_merge"] = t.cpuSteps.merge;
+    state.counters["c_comp"] = t.cpuSteps.compensation;
+    state.counters["c_blank"] = t.cpuSteps.blank;
+    state.counters["c_normal"] = t.cpuSteps.normal;
     state.SetLabel(toString(p.method));
 }
 // One run per repetition, 7 repetitions: the aggregates give the median wall time (issue 6

@@ -137,7 +137,8 @@ TEST(Lighting, RecoversConsistentIntensityWithoutAmbient) {
             }
         }
     LightingOptions o;
-    const LightingEstimate e = correctLighting(f, p, nullptr, nullptr, o);
+    const LightingEstimate e =
+        correctLighting(f, p, static_cast<const ViewTexture*>(nullptr), nullptr, o);
     EXPECT_TRUE(e.applied);
     EXPECT_NEAR(e.ratioFront, 2.0, 0.02);
     for (int y = 0; y < H; y += 7)

@@ -53,8 +53,8 @@ TexelBox boundingBox(const std::vector<TexelPoint>& targets,
 // Two double lanes (GCC vector extension, SSE2 on x86-64): IEEE per lane like scalar code.
 typedef double V2d __attribute__((vector_size(16)));
 
-constexpr int kNodes = 6;  // the interaction sums divide nodes in pairs (dyv below lists 3)  // Chebyshev
-                           // nodes per axis and tile
+constexpr int kNodes = 6;  // the interaction sums divide nodes in pairs (dyv below lists 3)  //
+                           // Chebyshev nodes per axis and tile
 constexpr int kNodeCount = kNodes * kNodes;
 constexpr int kAcc = 4;  // numerator R, G, B and denominator
 
@@ -341,6 +341,109 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
     return out;
 }
 
+std::vector<Rgb> coarseInverseSquare(const std::vector<TexelPoint>& targets,
+                                     const std::vector<BoundarySample>& sources, int factor,
+                                     int threads) {
+    std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
+    if (targets.empty() || sources.empty()) return out;
+    const int f = std::max(1, factor);
+    if (f == 1) return inverseSquareFast(targets, sources, {16, threads});
+    // Cells of f×f texels over the bounding box; cell (i, j) stands for its centre texel
+    // position. State per cell: 0 none, 1 target cell (contains a target), 2 source cell.
+    const TexelBox box = boundingBox(targets, sources);
+    const int x0 = box.x0, y0 = box.y0;
+    const int cw = (box.x1 - x0) / f + 1, ch = (box.y1 - y0) / f + 1;
+    const std::size_t nc = static_cast<std::size_t>(cw) * ch;
+    std::vector<std::uint8_t> state(nc, 0);
+    std::vector<float> value(nc * 3, 0.f);
+    std::vector<int> count(nc, 0);
+    auto cellOf = [&](int x, int y) {
+        return static_cast<std::size_t>((y - y0) / f) * cw + (x - x0) / f;
+    };
+    // Source cells: the mean difference of their boundary texels (one coarse source each).
+    for (const auto& s : sources) {
+        const std::size_t c = cellOf(s.x, s.y);
+        state[c] = 2;
+        ++count[c];
+        for (int k = 0; k < 3; ++k) value[c * 3 + k] += s.d[k];
+    }
+    std::vector<BoundarySample> coarseSources;
+    for (std::size_t c = 0; c < nc; ++c)
+        if (count[c]) {
+            BoundarySample b{static_cast<int>(c % cw), static_cast<int>(c / cw), {}};
+            for (int k = 0; k < 3; ++k) b.d[k] = value[c * 3 + k] /= count[c];
+            coarseSources.push_back(b);
+        }
+    // Each target's cell, once (shifts for power-of-two cells).
+    int shift = -1;
+    for (int k = 0; k < 8; ++k)
+        if ((1 << k) == f) shift = k;
+    std::vector<std::uint32_t> cellOfTarget(targets.size());
+    parallelRows(static_cast<int>((targets.size() + 4095) / 4096), threads, [&](int b, int e) {
+        const std::size_t ib = static_cast<std::size_t>(b) * 4096,
+                          ie = std::min(targets.size(), static_cast<std::size_t>(e) * 4096);
+        for (std::size_t i = ib; i < ie; ++i) {
+            const int dx = targets[i].x - x0, dy = targets[i].y - y0;
+            const int cx = shift >= 0 ? dx >> shift : dx / f,
+                      cy = shift >= 0 ? dy >> shift : dy / f;
+            cellOfTarget[i] = static_cast<std::uint32_t>(cy * cw + cx);
+        }
+    });
+    std::vector<TexelPoint> coarseTargets;
+    std::vector<std::uint32_t> targetCell;
+    for (const std::uint32_t c : cellOfTarget)
+        if (state[c] == 0) {
+            state[c] = 1;
+            coarseTargets.push_back({static_cast<int>(c % cw), static_cast<int>(c / cw)});
+            targetCell.push_back(c);
+        }
+    // The formula on the coarse grid (source cells keep their own mean difference: the field's
+    // limit at a source).
+    const std::vector<Rgb> coarse = inverseSquareFast(coarseTargets, coarseSources, {16, threads});
+    for (std::size_t q = 0; q < coarse.size(); ++q)
+        for (int k = 0; k < 3; ++k) value[targetCell[q] * 3 + k] = coarse[q][k];
+    // Bilinear interpolation between the centres of the (up to) four nearest cells that hold a
+    // value; the texel's own cell is always one of them. The weights depend only on the texel's
+    // offset in its cell: tabulated per offset.
+    struct Tap {
+        int di, dj;  // cell offset of the top-left of the four cells
+        float ax, ay;
+    };
+    std::vector<Tap> taps(static_cast<std::size_t>(f) * f);
+    for (int oy = 0; oy < f; ++oy)
+        for (int ox = 0; ox < f; ++ox) {
+            const float cx = (ox - 0.5f * (f - 1)) / f, cy = (oy - 0.5f * (f - 1)) / f;
+            const int i0 = static_cast<int>(std::floor(cx)), j0 = static_cast<int>(std::floor(cy));
+            taps[oy * f + ox] = {i0, j0, cx - i0, cy - j0};
+        }
+    parallelRows(static_cast<int>((targets.size() + 4095) / 4096), threads, [&](int b, int e) {
+        const std::size_t ib = static_cast<std::size_t>(b) * 4096,
+                          ie = std::min(targets.size(), static_cast<std::size_t>(e) * 4096);
+        for (std::size_t i = ib; i < ie; ++i) {
+            const int dx = targets[i].x - x0, dy = targets[i].y - y0;
+            const int ci0 = shift >= 0 ? dx >> shift : dx / f,
+                      cj0 = shift >= 0 ? dy >> shift : dy / f;
+            const int ox = targets[i].x - x0 - ci0 * f, oy = targets[i].y - y0 - cj0 * f;
+            const Tap& tp = taps[oy * f + ox];
+            float acc[3] = {0, 0, 0}, ws = 0;
+            for (int dj = 0; dj <= 1; ++dj)
+                for (int di = 0; di <= 1; ++di) {
+                    const int ci = ci0 + tp.di + di, cj = cj0 + tp.dj + dj;
+                    if (ci < 0 || cj < 0 || ci >= cw || cj >= ch) continue;
+                    const std::size_t c = static_cast<std::size_t>(cj) * cw + ci;
+                    if (!state[c]) continue;
+                    const float w = (di ? tp.ax : 1.f - tp.ax) * (dj ? tp.ay : 1.f - tp.ay);
+                    if (w <= 0) continue;
+                    ws += w;
+                    for (int k = 0; k < 3; ++k) acc[k] += w * value[c * 3 + k];
+                }
+            if (ws > 0)
+                for (int k = 0; k < 3; ++k) out[i][k] = acc[k] / ws;
+        }
+    });
+    return out;
+}
+
 const char* toString(CompensationMethod method) {
     switch (method) {
         case CompensationMethod::Compensate:
@@ -570,7 +673,9 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
         std::vector<Rgb> corr;
         switch (pass.method) {
             case CompensationMethod::Compensate:
-                corr = inverseSquareFast(interior, boundary, {16, pass.threads});
+                corr = pass.coarse > 1 && interior.size() >= kCoarseMinTexels
+                           ? coarseInverseSquare(interior, boundary, pass.coarse, pass.threads)
+                           : inverseSquareFast(interior, boundary, {16, pass.threads});
                 break;
             case CompensationMethod::BruteForce:
                 corr = inverseSquareBruteForce(interior, boundary);

@@ -121,6 +121,7 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
         pass.referenceMask = &known;
         pass.visualFilter = v;
         pass.threads = o.threads;
+        pass.coarse = o.coarse;
         st.regions = compensateRegions(colour, labels, pass).regions;
     }
     if (o.bleed > 0) {
@@ -202,9 +203,12 @@ ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
 Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
     const int W = colour.width, H = colour.height;
     std::vector<float> g(static_cast<std::size_t>(W) * H);
-    for (std::size_t i = 0; i < g.size(); ++i)
-        g[i] = 255.f * (0.299f * colour.data[i * 3] + 0.587f * colour.data[i * 3 + 1] +
-                        0.114f * colour.data[i * 3 + 2]);
+    parallelRows(H, threads, [&](int y0, int y1) {
+        for (std::size_t i = static_cast<std::size_t>(y0) * W; i < static_cast<std::size_t>(y1) * W;
+             ++i)
+            g[i] = 255.f * (0.299f * colour.data[i * 3] + 0.587f * colour.data[i * 3 + 1] +
+                            0.114f * colour.data[i * 3 + 2]);
+    });
     Image8 out(W, H, 3);
     parallelRows(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)

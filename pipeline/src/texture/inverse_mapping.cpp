@@ -76,11 +76,31 @@ Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height,
     return s;
 }
 
-Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelSurface& surface,
-                                            const core::View& view,
-                                            const std::vector<const Image8*>& images,
-                                            const InverseMappingOptions& options) {
-    if (images.empty()) return makeError("InvalidArgument", "inverseMap: no image given");
+namespace {
+
+// Per-view state of the mapping pass: the camera in float, the depth buffer and the edge-check
+// tables.
+struct ViewPass {
+    const core::View* view = nullptr;
+    std::vector<const Image8*> images;
+    core::ViewBuffer vb;
+    std::vector<float> blockMin, blockMax;
+    bool ortho = false;
+    Eigen::Matrix3f Rf;
+    core::Vec3f tf, dirOrtho, centre;
+    float sx = 0, sy = 0, ccx = 0, ccy = 0;
+    float pixelMm = 0;  ///< pixel footprint (mm): orthographic 1/scale, pinhole per mm depth 1/fx
+    int iw = 0, ih = 0;
+    float depthAt(int x, int y) const {
+        if (x < 0 || y < 0 || x >= iw || y >= ih) return std::numeric_limits<float>::infinity();
+        return vb.depth[static_cast<std::size_t>(y) * iw + x];
+    }
+};
+
+Result<void> checkImages(const core::View& view, const std::vector<const Image8*>& images) {
+    if (images.empty())
+        return makeError("InvalidArgument",
+                         "inverseMap: no image given for view '" + view.name + "'");
     for (const Image8* im : images) {
         if (!im || im->empty() || im->channels != 3)
             return makeError("InvalidArgument",
@@ -91,85 +111,123 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                                  "x" + std::to_string(im->height) + " but the view is " +
                                  std::to_string(view.width) + "x" + std::to_string(view.height));
     }
+    return {};
+}
+
+void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingOptions& options) {
+    const core::View& view = *vp.view;
     core::RasterOptions ro;
     ro.threads = options.threads;
     ro.cullBackFaces = true;
-    const core::ViewBuffer vb = core::rasterizeView(mesh, view, ro);
-    const int W = surface.width, H = surface.height;
-    std::vector<ViewTexture> out(images.size());
-    for (auto& t : out) {
-        t.colour = ImageF(W, H, 3);
-        t.weight = Plane(W, H, 0.f);
-    }
-    const int iw = view.width, ih = view.height;
-    const bool ortho = view.projection == core::Projection::Orthographic;
-    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
-    const int stride = std::max(1, options.stride);
-    const int extraStride = std::max(1, options.extraStride);
+    vp.vb = core::rasterizeView(mesh, view, ro);
+    vp.iw = view.width;
+    vp.ih = view.height;
+    vp.ortho = view.projection == core::Projection::Orthographic;
+    vp.Rf = view.R.cast<float>();
+    vp.tf = view.t.cast<float>();
+    vp.dirOrtho = (-view.R.transpose().col(2)).cast<float>();
+    vp.centre = view.centre().cast<float>();
+    vp.sx = static_cast<float>(vp.ortho ? view.scale : view.fx);
+    vp.sy = static_cast<float>(vp.ortho ? view.scale : view.fy);
+    vp.ccx = static_cast<float>(view.cx);
+    vp.ccy = static_cast<float>(view.cy);
+    vp.pixelMm = static_cast<float>(vp.ortho ? 1.0 / view.scale : 1.0 / view.fx);
     const int margin = options.edgeMarginPx;
-    const Eigen::Matrix3f Rf = view.R.cast<float>();
-    const core::Vec3f tf = view.t.cast<float>();
-    const core::Vec3f dirOrtho = (-view.R.transpose().col(2)).cast<float>();
-    const core::Vec3f centre = view.centre().cast<float>();
-    const float sx = static_cast<float>(ortho ? view.scale : view.fx);
-    const float sy = static_cast<float>(ortho ? view.scale : view.fy);
-    const float ccx = static_cast<float>(view.cx), ccy = static_cast<float>(view.cy);
-    auto depthAt = [&](int x, int y) {
-        if (x < 0 || y < 0 || x >= iw || y >= ih) return std::numeric_limits<float>::infinity();
-        return vb.depth[static_cast<std::size_t>(y) * iw + x];
-    };
+    if (margin < 0) return;
     // Edge check tables: min and max depth over the pixel block [x − m, x + 1 + m] ×
     // [y − m, y + 1 + m] (pixels outside the image count as +inf), by separable min/max filters.
     // "Every pixel of the block is within ±tol of the texel's depth" is then
     // max − depth ≤ tol and depth − min ≤ tol: two lookups instead of (2 + 2m)² per texel.
-    std::vector<float> blockMin, blockMax;
-    if (margin >= 0) {
-        const std::size_t np = static_cast<std::size_t>(iw) * ih;
-        std::vector<float> rowMin(np), rowMax(np);
-        blockMin.resize(np);
-        blockMax.resize(np);
-        const int k = 2 + 2 * margin;
-        parallelRows(ih, options.threads, [&](int r0, int r1) {
-            for (int y = r0; y < r1; ++y)
-                for (int x = 0; x < iw; ++x) {
-                    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-                    for (int d = 0; d < k; ++d) {
-                        const float z = depthAt(x - margin + d, y);
-                        lo = std::min(lo, z);
-                        hi = std::max(hi, z);
-                    }
-                    rowMin[static_cast<std::size_t>(y) * iw + x] = lo;
-                    rowMax[static_cast<std::size_t>(y) * iw + x] = hi;
+    const int iw = vp.iw, ih = vp.ih;
+    const std::size_t np = static_cast<std::size_t>(iw) * ih;
+    std::vector<float> rowMin(np), rowMax(np);
+    vp.blockMin.resize(np);
+    vp.blockMax.resize(np);
+    const int k = 2 + 2 * margin;
+    parallelRows(ih, options.threads, [&](int r0, int r1) {
+        for (int y = r0; y < r1; ++y)
+            for (int x = 0; x < iw; ++x) {
+                float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+                for (int d = 0; d < k; ++d) {
+                    const float z = vp.depthAt(x - margin + d, y);
+                    lo = std::min(lo, z);
+                    hi = std::max(hi, z);
                 }
-        });
-        parallelRows(ih, options.threads, [&](int r0, int r1) {
-            for (int y = r0; y < r1; ++y)
-                for (int x = 0; x < iw; ++x) {
-                    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-                    for (int d = 0; d < k; ++d) {
-                        const int yy = y - margin + d;
-                        if (yy < 0 || yy >= ih) {
-                            hi = std::numeric_limits<float>::infinity();
-                            continue;
-                        }
-                        const std::size_t j = static_cast<std::size_t>(yy) * iw + x;
-                        lo = std::min(lo, rowMin[j]);
-                        hi = std::max(hi, rowMax[j]);
+                rowMin[static_cast<std::size_t>(y) * iw + x] = lo;
+                rowMax[static_cast<std::size_t>(y) * iw + x] = hi;
+            }
+    });
+    parallelRows(ih, options.threads, [&](int r0, int r1) {
+        for (int y = r0; y < r1; ++y)
+            for (int x = 0; x < iw; ++x) {
+                float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+                for (int d = 0; d < k; ++d) {
+                    const int yy = y - margin + d;
+                    if (yy < 0 || yy >= ih) {
+                        hi = std::numeric_limits<float>::infinity();
+                        continue;
                     }
-                    blockMin[static_cast<std::size_t>(y) * iw + x] = lo;
-                    blockMax[static_cast<std::size_t>(y) * iw + x] = hi;
+                    const std::size_t j = static_cast<std::size_t>(yy) * iw + x;
+                    lo = std::min(lo, rowMin[j]);
+                    hi = std::max(hi, rowMax[j]);
                 }
-        });
+                vp.blockMin[static_cast<std::size_t>(y) * iw + x] = lo;
+                vp.blockMax[static_cast<std::size_t>(y) * iw + x] = hi;
+            }
+    });
+}
+
+inline void bilinearRgb(const Image8& im, int x0, int y0, float ax, float ay, float* dst) {
+    const std::uint8_t* r0 = im.row(y0) + x0 * 3;
+    const std::uint8_t* r1 = im.row(y0 + 1) + x0 * 3;
+    for (int c = 0; c < 3; ++c) {
+        const float top = r0[c] + ax * (r0[3 + c] - r0[c]);
+        const float bot = r1[c] + ax * (r1[3 + c] - r1[c]);
+        dst[c] = (top + ay * (bot - top)) * (1.f / 255.f);
     }
+}
+
+}  // namespace
+
+Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const TexelSurface& surface,
+                                                const std::vector<ViewImages>& views,
+                                                const InverseMappingOptions& options) {
+    if (views.empty()) return makeError("InvalidArgument", "inverseMap: no view given");
+    std::vector<ViewPass> passes(views.size());
+    for (std::size_t v = 0; v < views.size(); ++v) {
+        if (!views[v].view) return makeError("InvalidArgument", "inverseMap: null view");
+        auto ok = checkImages(*views[v].view, views[v].images);
+        if (!ok) return ok.error();
+        passes[v].view = views[v].view;
+        passes[v].images = views[v].images;
+        prepareViewPass(passes[v], mesh, options);
+    }
+    const int W = surface.width, H = surface.height;
+    const std::size_t V = views.size();
+    std::vector<MappedView> out(V);
+    for (std::size_t v = 0; v < V; ++v) {
+        out[v].texture.colour = ImageF(W, H, 3);
+        out[v].texture.weight = Plane(W, H, 0.f);
+        out[v].extra.resize(passes[v].images.size() - 1);
+    }
+    // Sparse extra samples per row and view, concatenated in row order afterwards.
+    using Rows = std::vector<std::vector<ExtraSample>>;  // per image row
+    std::vector<std::vector<Rows>> extraRows(V);
+    for (std::size_t v = 0; v < V; ++v) extraRows[v].assign(out[v].extra.size(), Rows(H));
+    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
+    const int stride = std::max(1, options.stride);
+    const int extraStride = std::max(1, options.extraStride);
+    const int margin = options.edgeMarginPx;
+    const float depthTol = static_cast<float>(options.depthToleranceMm);
+    const float slopeTol = static_cast<float>(options.slopeTolerance);
     parallelRows(H, options.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
                 if (!surface.covered[i]) continue;
                 if (stride > 1 && (x + y) % stride != 0) continue;
-                // Camera coordinates in float (the view's R, t; same maths as View::project).
                 // TexelSurface::point / normal, written out so that the triangle is fetched
-                // once for both.
+                // once for all views: one surface evaluation per texel.
                 const core::Triangle& tri = mesh.triangles[surface.uv->triangle[i]];
                 const Eigen::Vector2f bc = surface.uv->bary[i];
                 const float b0 = 1.f - bc.x() - bc.y();
@@ -184,65 +242,97 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                     const core::Vec3f& pa = mesh.positions[tri[0]];
                     N = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
                 }
-                core::Vec3f toCam = ortho ? dirOrtho : core::Vec3f(centre - P);
-                if (!ortho) toCam.normalize();
-                // Clearly back-facing (cosine below −10⁻⁴ before normalising N; rounding of
-                // the normalisation is ~10⁻⁷): w ≤ 0 anyway, skip the square root and divisions.
-                const float rawDot = N.dot(toCam);
-                if (rawDot < 0 && rawDot * rawDot > 1e-8f * N.squaredNorm()) continue;
-                const float nlen = N.norm();
-                if (nlen > 0) N /= nlen;
-                const core::Vec3f c = Rf * P + tf;
-                const float w = N.dot(toCam);
-                if (w <= 0) continue;
-                const float depth = c.z();
-                if (!ortho && depth <= 0) continue;
-                const Eigen::Vector2f px =
-                    ortho ? Eigen::Vector2f(sx * c.x() + ccx, sy * c.y() + ccy)
-                          : Eigen::Vector2f(sx * c.x() / depth + ccx, sy * c.y() / depth + ccy);
-                if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1)) continue;
-                // Pixel footprint in mm at this depth.
-                const double pixelMm = ortho ? 1.0 / view.scale : depth / view.fx;
-                const int fx = static_cast<int>(std::floor(px.x())),
-                          fy = static_cast<int>(std::floor(px.y()));
-                float zmin = std::numeric_limits<float>::infinity();
-                for (int dy = 0; dy <= 1; ++dy)
-                    for (int dx = 0; dx <= 1; ++dx)
-                        zmin = std::min(zmin, depthAt(fx + dx, fy + dy));
-                const double tol = options.depthToleranceMm +
-                                   options.slopeTolerance * pixelMm / std::max(double(w), 0.05);
-                if (!(depth <= zmin + tol)) continue;
-                if (margin >= 0) {
-                    // Every pixel of the footprint grown by `margin` must show this surface:
-                    // background (+inf) or another surface (depth step) there means the
-                    // bilinear sample mixes in colours that are not this texel's.
-                    const double edgeTol =
-                        options.depthToleranceMm +
-                        (options.slopeTolerance + margin) * pixelMm / std::max(double(w), 0.05);
-                    const std::size_t b = static_cast<std::size_t>(fy) * iw + fx;
-                    if (!(blockMax[b] - depth <= edgeTol) || !(depth - blockMin[b] <= edgeTol))
+                const float nn = N.squaredNorm();
+                const float invLen = nn > 0 ? 1.f / std::sqrt(nn) : 0.f;
+                for (std::size_t v = 0; v < V; ++v) {
+                    const ViewPass& vp = passes[v];
+                    const bool ortho = vp.ortho;
+                    core::Vec3f toCam = ortho ? vp.dirOrtho : core::Vec3f(vp.centre - P);
+                    if (!ortho) toCam.normalize();
+                    const float w = nn > 0 ? N.dot(toCam) * invLen : N.dot(toCam);
+                    if (!(w > 0)) continue;
+                    // Camera coordinates in float (the view's R, t; same maths as
+                    // View::project).
+                    const core::Vec3f c = vp.Rf * P + vp.tf;
+                    const float depth = c.z();
+                    if (!ortho && depth <= 0) continue;
+                    const Eigen::Vector2f px =
+                        ortho ? Eigen::Vector2f(vp.sx * c.x() + vp.ccx, vp.sy * c.y() + vp.ccy)
+                              : Eigen::Vector2f(vp.sx * c.x() / depth + vp.ccx,
+                                                vp.sy * c.y() / depth + vp.ccy);
+                    const int iw = vp.iw, ih = vp.ih;
+                    if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1))
                         continue;
-                }
-                // Bilinear sample.
-                const int x0 = std::min(fx, iw - 2), y0i = std::min(fy, ih - 2);
-                const float ax = static_cast<float>(px.x() - x0),
-                            ay = static_cast<float>(px.y() - y0i);
-                const std::size_t sampled =
-                    (extraStride > 1 && (x + y) % extraStride != 0) ? 1 : images.size();
-                for (std::size_t k = 0; k < sampled; ++k) {
-                    const Image8& im = *images[k];
-                    const std::uint8_t* r0 = im.row(y0i) + x0 * 3;
-                    const std::uint8_t* r1 = im.row(y0i + 1) + x0 * 3;
-                    float* dst = &out[k].colour.at(x, y, 0);
-                    for (int c = 0; c < 3; ++c) {
-                        const float top = r0[c] + ax * (r0[3 + c] - r0[c]);
-                        const float bot = r1[c] + ax * (r1[3 + c] - r1[c]);
-                        dst[c] = (top + ay * (bot - top)) * (1.f / 255.f);
+                    // Pixel footprint in mm at this depth.
+                    const float pixelMm = ortho ? vp.pixelMm : depth * vp.pixelMm;
+                    // px ≥ 0 here: truncation is floor.
+                    const int fx = static_cast<int>(px.x()), fy = static_cast<int>(px.y());
+                    float zmin = std::numeric_limits<float>::infinity();
+                    for (int dy = 0; dy <= 1; ++dy)
+                        for (int dx = 0; dx <= 1; ++dx)
+                            zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
+                    const float slope = pixelMm / std::max(w, 0.05f);
+                    const float tol = depthTol + slopeTol * slope;
+                    if (!(depth <= zmin + tol)) continue;
+                    if (margin >= 0) {
+                        // Every pixel of the footprint grown by `margin` must show this
+                        // surface: background (+inf) or another surface (depth step) there
+                        // means the bilinear sample mixes in colours that are not this texel's.
+                        const float edgeTol = depthTol + (slopeTol + margin) * slope;
+                        const std::size_t b = static_cast<std::size_t>(fy) * iw + fx;
+                        if (!(vp.blockMax[b] - depth <= edgeTol) ||
+                            !(depth - vp.blockMin[b] <= edgeTol))
+                            continue;
                     }
-                    out[k].weight.at(x, y) = w;
+                    // Bilinear sample.
+                    const int x0 = std::min(fx, iw - 2), y0i = std::min(fy, ih - 2);
+                    const float ax = static_cast<float>(px.x() - x0),
+                                ay = static_cast<float>(px.y() - y0i);
+                    ViewTexture& t = out[v].texture;
+                    float* dst = &t.colour.data[i * 3];
+                    bilinearRgb(*vp.images[0], x0, y0i, ax, ay, dst);
+                    t.weight.data[i] = w;
+                    if (vp.images.size() > 1 && (x + y) % extraStride == 0)
+                        for (std::size_t k = 1; k < vp.images.size(); ++k) {
+                            ExtraSample s;
+                            s.texel = static_cast<std::uint32_t>(i);
+                            s.weight = w;
+                            s.flash = {dst[0], dst[1], dst[2]};
+                            bilinearRgb(*vp.images[k], x0, y0i, ax, ay, s.extra.data());
+                            extraRows[v][k - 1][y].push_back(s);
+                        }
                 }
             }
     });
+    for (std::size_t v = 0; v < V; ++v)
+        for (std::size_t k = 0; k < out[v].extra.size(); ++k) {
+            std::size_t n = 0;
+            for (const auto& r : extraRows[v][k]) n += r.size();
+            out[v].extra[k].reserve(n);
+            for (const auto& r : extraRows[v][k])
+                out[v].extra[k].insert(out[v].extra[k].end(), r.begin(), r.end());
+        }
+    return out;
+}
+
+Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelSurface& surface,
+                                            const core::View& view,
+                                            const std::vector<const Image8*>& images,
+                                            const InverseMappingOptions& options) {
+    auto mapped = inverseMapViews(mesh, surface, {ViewImages{&view, images}}, options);
+    if (!mapped) return mapped.error();
+    MappedView& m = (*mapped)[0];
+    std::vector<ViewTexture> out;
+    out.push_back(std::move(m.texture));
+    const int W = surface.width, H = surface.height;
+    for (const auto& samples : m.extra) {
+        ViewTexture t{ImageF(W, H, 3), Plane(W, H, 0.f)};
+        for (const ExtraSample& s : samples) {
+            t.weight.data[s.texel] = s.weight;
+            for (int c = 0; c < 3; ++c) t.colour.data[s.texel * 3 + c] = s.extra[c];
+        }
+        out.push_back(std::move(t));
+    }
     return out;
 }
 
@@ -262,6 +352,32 @@ void mirrorFill(ViewTexture& profile, std::vector<ViewTexture*> extra) {
                 for (int c = 0; c < 3; ++c) e->colour.at(to, y, c) = e->colour.at(from, y, c);
             }
         }
+}
+
+void mirrorFill(ViewTexture& profile, std::vector<std::uint8_t>* direct, int threads) {
+    const int W = profile.weight.width, H = profile.weight.height;
+    if (direct) direct->assign(profile.weight.size(), 0);
+    // Each row is its own mirror image (column x ↔ W−1−x): rows are independent.
+    parallelRows(H, threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y) {
+            float* w = &profile.weight.data[static_cast<std::size_t>(y) * W];
+            float* c = &profile.colour.data[static_cast<std::size_t>(y) * W * 3];
+            std::uint8_t* d = direct ? &(*direct)[static_cast<std::size_t>(y) * W] : nullptr;
+            for (int x = 0; x < (W + 1) / 2; ++x) {
+                const int m = W - 1 - x;
+                const float wa = w[x], wb = w[m];
+                if (wa == wb) {
+                    if (d) d[x] = d[m] = wa > 0;
+                    continue;
+                }
+                // Copy the better-seen side onto the other one.
+                const int from = wa > wb ? x : m, to = wa > wb ? m : x;
+                w[to] = w[from];
+                for (int k = 0; k < 3; ++k) c[to * 3 + k] = c[from * 3 + k];
+                if (d) d[from] = 1;
+            }
+        }
+    });
 }
 
 ViewTexture combineByWeight(const ViewTexture& a, const ViewTexture& b) {

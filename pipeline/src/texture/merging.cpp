@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "headbooth/pipeline/texture/filters.h"
 #include "headbooth/pipeline/texture/steps.h"
@@ -14,12 +15,19 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
                                           const MergingLineOptions& o) {
     const int W = wf.width, H = wf.height;
     std::vector<int> both(W, 0), any(W, 0);
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            const float a = wf.at(x, y), b = wp.at(x, y);
-            if (a > 0 || b > 0) ++any[x];
-            if (a >= o.stripeMinWeight && b >= o.stripeMinWeight) ++both[x];
-        }
+    // Column counts over row bands in parallel (integer sums: same result for any split).
+    std::mutex m;
+    parallelRows(H, o.threads, [&](int y0, int y1) {
+        std::vector<int> b(W, 0), a(W, 0);
+        for (int y = y0; y < y1; ++y)
+            for (int x = 0; x < W; ++x) {
+                const float f = wf.at(x, y), p = wp.at(x, y);
+                a[x] += f > 0 || p > 0;
+                b[x] += f >= o.stripeMinWeight && p >= o.stripeMinWeight;
+            }
+        std::lock_guard<std::mutex> lock(m);
+        for (int x = 0; x < W; ++x) any[x] += a[x], both[x] += b[x];
+    });
     std::array<Stripe, 2> s{};
     const char* names[2] = {"left (subject's right side)", "right (subject's left side)"};
     for (int side = 0; side < 2; ++side) {
@@ -136,13 +144,15 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
     m.labels = LabelMap(W, H, Label::Outside);
     const auto& wf = front.weight;
     const auto& wp = profile.weight;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            const std::size_t i = static_cast<std::size_t>(y) * W + x;
-            if (!surface.covered[i]) continue;
-            const bool central = x > lines.left[y] && x < lines.right[y];
-            m.labels.data[i] = central ? Label::Front : Label::Profile;
-        }
+    parallelRows(H, options.threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y)
+            for (int x = 0; x < W; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y) * W + x;
+                if (!surface.covered[i]) continue;
+                const bool central = x > lines.left[y] && x < lines.right[y];
+                m.labels.data[i] = central ? Label::Front : Label::Profile;
+            }
+    });
     if (options.levelOfDetail) {
         // T_p = {w_f < w_p} inside the front part, as 4-connected components.
         std::vector<std::uint8_t> cand(static_cast<std::size_t>(W) * H, 0);
@@ -179,18 +189,23 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
         }
     }
     // Data availability: a chosen source without data gives way to the other one.
-    for (std::size_t i = 0; i < m.labels.data.size(); ++i) {
-        Label& l = m.labels.data[i];
-        if (l == Label::Outside) continue;
-        if (l == Label::Front && wf.data[i] <= 0)
-            l = wp.data[i] > 0 ? Label::Profile : Label::Blank;
-        if (l == Label::Profile && wp.data[i] <= 0)
-            l = wf.data[i] > 0 ? Label::Front : Label::Blank;
-        const ImageF* src =
-            l == Label::Front ? &front.colour : (l == Label::Profile ? &profile.colour : nullptr);
-        if (src)
-            for (int c = 0; c < 3; ++c) m.colour.data[i * 3 + c] = src->data[i * 3 + c];
-    }
+    parallelRows(H, options.threads, [&](int y0, int y1) {
+        const std::size_t b = static_cast<std::size_t>(y0) * W,
+                          e = static_cast<std::size_t>(y1) * W;
+        for (std::size_t i = b; i < e; ++i) {
+            Label& l = m.labels.data[i];
+            if (l == Label::Outside) continue;
+            if (l == Label::Front && wf.data[i] <= 0)
+                l = wp.data[i] > 0 ? Label::Profile : Label::Blank;
+            if (l == Label::Profile && wp.data[i] <= 0)
+                l = wf.data[i] > 0 ? Label::Front : Label::Blank;
+            const ImageF* src = l == Label::Front
+                                    ? &front.colour
+                                    : (l == Label::Profile ? &profile.colour : nullptr);
+            if (src)
+                for (int c = 0; c < 3; ++c) m.colour.data[i * 3 + c] = src->data[i * 3 + c];
+        }
+    });
     return m;
 }
 

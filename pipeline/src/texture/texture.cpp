@@ -29,7 +29,7 @@ double processCpuMs() {
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-// Texture column whose front projection is nearest to `pixel` (searched on every 2nd texel,
+// Texture column whose front projection is nearest to `pixel` (searched on every 4th texel,
 // then refined around the best one).
 int columnOfFrontPixel(const TexelSurface& s, const core::Mesh& mesh, const ViewTexture& front,
                        const core::View& view, const Eigen::Vector2d& pixel) {
@@ -41,12 +41,12 @@ int columnOfFrontPixel(const TexelSurface& s, const core::Mesh& mesh, const View
         const double d = (view.project(s.point(mesh, i).cast<double>()) - pixel).squaredNorm();
         if (d < best) best = d, bx = x, by = y;
     };
-    for (int y = 0; y < s.height; y += 2)
-        for (int x = 0; x < s.width; x += 2) visit(x, y);
+    for (int y = 0; y < s.height; y += 4)
+        for (int x = 0; x < s.width; x += 4) visit(x, y);
     if (bx < 0) return -1;
     const int cx = bx, cy = by;
-    for (int y = std::max(0, cy - 2); y <= std::min(s.height - 1, cy + 2); ++y)
-        for (int x = std::max(0, cx - 2); x <= std::min(s.width - 1, cx + 2); ++x) visit(x, y);
+    for (int y = std::max(0, cy - 4); y <= std::min(s.height - 1, cy + 4); ++y)
+        for (int x = std::max(0, cx - 4); x <= std::min(s.width - 1, cx + 4); ++x) visit(x, y);
     return bx;
 }
 
@@ -146,69 +146,84 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     }
     PreparedTexture out;
     auto t = Clock::now();
+    double c = processCpuMs();
     auto surface = texelSurface(*mesh, p.width, p.height, p.threads);
     if (!surface) return surface.error();
     out.surface = std::move(*surface);
     out.timings.surface = msSince(t);
+    out.timings.cpuSteps.surface = processCpuMs() - c;
 
     t = Clock::now();
+
+    c = processCpuMs();
     InverseMappingOptions mo = p.mapping;
     mo.threads = p.threads;
-    auto mapView = [&](const TextureViewInput& v) -> Result<std::vector<ViewTexture>> {
-        if (!ambient) return inverseMap(*mesh, out.surface, v.view, {v.image}, mo);
-        // Ambient frames only feed the lighting estimate: every 3rd texel, no mirroring; they
-        // share the flash frame's projection and visibility.
-        InverseMappingOptions withAmbient = mo;
-        withAmbient.extraStride = 3;
-        return inverseMap(*mesh, out.surface, v.view, {v.image, v.ambient}, withAmbient);
+    // All views in one pass over the texels (one surface evaluation per texel). Ambient frames
+    // only feed the lighting estimate: sparse samples on every 3rd texel, sharing the flash
+    // frame's projection and visibility, no mirroring.
+    mo.extraStride = 3;
+    std::vector<ViewImages> views;
+    auto imagesOf = [&](const TextureViewInput& v) {
+        ViewImages vi{&v.view, {v.image}};
+        if (ambient) vi.images.push_back(v.ambient);
+        return vi;
     };
-    auto front = mapView(in.front);
-    if (!front) return front.error();
-    std::vector<std::vector<ViewTexture>> profiles;
-    for (const auto& v : in.profiles) {
-        auto pr = mapView(v);
-        if (!pr) return pr.error();
-        profiles.push_back(std::move(*pr));
+    views.push_back(imagesOf(in.front));
+    for (const auto& v : in.profiles) views.push_back(imagesOf(v));
+    auto mapped = inverseMapViews(*mesh, out.surface, views, mo);
+    if (!mapped) return mapped.error();
+    out.front = std::move((*mapped)[0].texture);
+    std::vector<ExtraSample> frontAmb, profAmb;
+    if (ambient) {
+        frontAmb = std::move((*mapped)[0].extra[0]);
+        for (std::size_t v = 1; v < mapped->size(); ++v)
+            profAmb.insert(profAmb.end(), (*mapped)[v].extra[0].begin(),
+                           (*mapped)[v].extra[0].end());
     }
-    out.front = std::move((*front)[0]);
-    const Plane directWeight = profiles[0][0].weight;
-    ViewTexture frontAmb, profAmb;
-    if (ambient) frontAmb = std::move((*front)[1]);
-    if (profiles.size() == 1) {
-        out.profile = std::move(profiles[0][0]);
-        if (ambient) profAmb = std::move(profiles[0][1]);
-        mirrorFill(out.profile);
-        out.profileDirect.assign(directWeight.size(), 0);
-        for (std::size_t i = 0; i < directWeight.size(); ++i)
-            out.profileDirect[i] =
-                directWeight.data[i] > 0 && out.profile.weight.data[i] == directWeight.data[i];
+    if (in.profiles.size() == 1) {
+        out.profile = std::move((*mapped)[1].texture);
+        mirrorFill(out.profile, &out.profileDirect, p.threads);
     } else {
-        out.profile = combineByWeight(profiles[0][0], profiles[1][0]);
-        if (ambient) profAmb = combineByWeight(profiles[0][1], profiles[1][1]);
-        out.profileDirect.assign(directWeight.size(), 0);
-        for (std::size_t i = 0; i < directWeight.size(); ++i)
+        out.profile = combineByWeight((*mapped)[1].texture, (*mapped)[2].texture);
+        out.profileDirect.assign(out.profile.weight.size(), 0);
+        for (std::size_t i = 0; i < out.profile.weight.size(); ++i)
             out.profileDirect[i] = out.profile.weight.data[i] > 0;
     }
+    std::vector<MappedView>().swap(*mapped);
     out.timings.mapping = msSince(t);
+    out.timings.cpuSteps.mapping = processCpuMs() - c;
 
     t = Clock::now();
+
+    c = processCpuMs();
     LightingOptions lightOptions = p.lighting;
     lightOptions.threads = p.threads;
     out.lighting = correctLighting(out.front, out.profile, ambient ? &frontAmb : nullptr,
                                    ambient ? &profAmb : nullptr, lightOptions);
+    frontAmb = {};
+    profAmb = {};
     out.timings.lighting = msSince(t);
+    out.timings.cpuSteps.lighting = processCpuMs() - c;
 
     t = Clock::now();
+
+    c = processCpuMs();
     MergingLineOptions lo = p.lines;
     lo.threads = p.threads;
     auto lines = findMergingLines(out.front, out.profile, out.surface, lo);
     if (!lines) return lines.error();
     out.lines = std::move(*lines);
     out.timings.lines = msSince(t);
+    out.timings.cpuSteps.lines = processCpuMs() - c;
 
     t = Clock::now();
-    out.merge = mergeTextures(out.front, out.profile, out.surface, out.lines, p.merge);
+
+    c = processCpuMs();
+    MergeOptions mergeOptions = p.merge;
+    mergeOptions.threads = p.threads;
+    out.merge = mergeTextures(out.front, out.profile, out.surface, out.lines, mergeOptions);
     out.timings.merge = msSince(t);
+    out.timings.cpuSteps.merge = processCpuMs() - c;
 
     if (in.frontEyeCorners) {
         const int a = columnOfFrontPixel(out.surface, *mesh, out.front, in.front.view,
@@ -232,6 +247,7 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     const int W = pr.surface.width, H = pr.surface.height;
 
     auto t = Clock::now();
+    double c = processCpuMs();
     switch (method) {
         case TextureMethod::Compensate:
         case TextureMethod::Poisson:
@@ -248,6 +264,7 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
             pass.method = method == TextureMethod::Compensate ? CompensationMethod::Compensate
                                                               : CompensationMethod::Poisson;
             pass.threads = p.threads;
+            pass.coarse = p.compensationCoarse;
             r.compensation = compensateRegions(r.colour, r.labels, pass);
             break;
         }
@@ -273,15 +290,20 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
         if (r.labels.data[i] == Label::Outside && pr.surface.covered[i])
             r.labels.data[i] = Label::Blank;
     r.timings.compensation = msSince(t);
+    r.timings.cpuSteps.compensation = processCpuMs() - c;
 
     // Metrics that need the colours before blank filling changes nothing seen: compute after.
     t = Clock::now();
+    c = processCpuMs();
     BlankFillOptions bo = p.blank;
     bo.threads = p.threads;
     const BlankFillStats bs = fillBlanks(r.colour, r.labels, bo, p.lines.visualFilter);
     r.timings.blank = msSince(t);
+    r.timings.cpuSteps.blank = processCpuMs() - c;
 
     t = Clock::now();
+
+    c = processCpuMs();
     // Clamp and 8-bit conversion in one pass, rows in parallel.
     r.texture = core::Image8(W, H, 3);
     parallelRows(H, p.threads, [&](int y0, int y1) {
@@ -295,10 +317,13 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     });
     r.normalMap = normalMap(r.colour, p.normalHeightScale, p.threads);
     r.timings.normal = msSince(t);
+    r.timings.cpuSteps.normal = processCpuMs() - c;
     r.timings.total = pr.timings.total + msSince(t0);
     r.timings.cpu = pr.timings.cpu + processCpuMs() - cpu0;
 
     t = Clock::now();
+
+    c = processCpuMs();
     r.metrics.coveredTexels = pr.surface.coveredCount;
     r.metrics.blankTexels = bs.blankTexels;
     r.metrics.blankFraction =

@@ -55,6 +55,16 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                                    const std::vector<BoundarySample>& sources,
                                    const FastInterpolationOptions& options = {});
 
+/// The same field evaluated on a grid of factor×factor texel cells and interpolated bilinearly
+/// to the targets: each cell holding boundary texels becomes one source with their mean d_k;
+/// the cells holding targets are evaluated with inverseSquareFast at the cell centres. The field
+/// is smooth away from the boundary, so this is close to the exact formula there (within a few
+/// texels of the boundary it is the cell-level average); about factor² fewer evaluations and
+/// factor (lines) to factor² (areas) fewer sources. factor 1 = inverseSquareFast.
+std::vector<Rgb> coarseInverseSquare(const std::vector<TexelPoint>& targets,
+                                     const std::vector<BoundarySample>& sources, int factor,
+                                     int threads = 0);
+
 /// How the visual difference along region boundaries is removed.
 enum class CompensationMethod {
     Compensate,  ///< seed 1 §3.4 inverse-square propagation into the profile regions (default)
@@ -86,8 +96,15 @@ struct CompensationPass {
     std::vector<Label> adjacent = {Label::Front};
     std::array<float, 9> visualFilter{};  ///< v_ij of §3.2, row-major 3×3
     CompensationMethod method = CompensationMethod::Compensate;
+    /// Compensate only: evaluate the propagated field on factor×factor cells
+    /// (coarseInverseSquare) for components of at least kCoarseMinTexels interior texels;
+    /// 1 = the exact formula everywhere. Boundary texels always get their own c + d_k.
+    int coarse = 1;
     int threads = 0;
 };
+
+/// Components smaller than this are compensated exactly even when CompensationPass::coarse > 1.
+inline constexpr std::size_t kCoarseMinTexels = 4096;
 
 /// Applies one pass in place: `texture` holds the merged colours; at each boundary texel
 /// d_k = ĉ_ref − ĉ_src, with ĉ_src the visual filter of the region's own colours (over region

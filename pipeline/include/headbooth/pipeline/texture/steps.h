@@ -94,11 +94,46 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
                                             const std::vector<const Image8*>& images,
                                             const InverseMappingOptions& options = {});
 
+/// One view's photographs for inverseMapViews: the flash photograph first, then extra frames
+/// of the same camera (e.g. its ambient frame), all of the view's size.
+struct ViewImages {
+    const core::View* view = nullptr;
+    std::vector<const Image8*> images;
+};
+
+/// A sample of an extra frame (e.g. the ambient frame) at one texel, with the flash
+/// photograph's sample and the weight w = n·v at the same texel (same projection and
+/// visibility).
+struct ExtraSample {
+    std::uint32_t texel = 0;  ///< row-major texel index
+    float weight = 0;
+    std::array<float, 3> flash{};  ///< flash photograph, 0..1
+    std::array<float, 3> extra{};  ///< extra frame, 0..1
+};
+
+struct MappedView {
+    ViewTexture texture;  ///< flash photograph's texture and weights
+    /// Per extra frame, its samples at the seen texels with (x + y) % extraStride == 0, in
+    /// row-major order. Sparse lists instead of full-size textures: the extra frames only feed
+    /// the lighting estimate.
+    std::vector<std::vector<ExtraSample>> extra;
+};
+
+/// inverseMap for several views in one pass over the texels: the texel's surface point and
+/// normal are evaluated once and projected into every view.
+Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const TexelSurface& surface,
+                                                const std::vector<ViewImages>& views,
+                                                const InverseMappingOptions& options = {});
+
 /// Fills the texels a single profile camera cannot see from the mirrored texel (the layout is
 /// mirror-symmetric: (−X, Y, Z) ↔ column W−1−i, DESIGN.md §3): each texel keeps whichever of
 /// its own sample and its mirror's has the larger weight. Applies the same choice to `extra`
 /// (e.g. the ambient texture).
 void mirrorFill(ViewTexture& profile, std::vector<ViewTexture*> extra = {});
+
+/// mirrorFill with rows in parallel; `direct` (if given) is set to 1 where the texel kept its
+/// own sample with weight > 0 (seen directly), 0 where it took the mirror's or has none.
+void mirrorFill(ViewTexture& profile, std::vector<std::uint8_t>* direct, int threads);
 
 /// Combines two profile cameras (left and right) per texel by the larger weight.
 ViewTexture combineByWeight(const ViewTexture& a, const ViewTexture& b);
@@ -133,6 +168,13 @@ struct LightingEstimate {
 /// of `front` and `profile` are changed in place.
 LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
                                  const ViewTexture* frontAmbient, const ViewTexture* profileAmbient,
+                                 const LightingOptions& options);
+
+/// The same with the ambient frames as sparse samples (inverseMapViews' extra samples of each
+/// view: flash and ambient colour and w at the same texel, before mirroring).
+LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
+                                 const std::vector<ExtraSample>* frontAmbient,
+                                 const std::vector<ExtraSample>* profileAmbient,
                                  const LightingOptions& options);
 
 // ---------------------------------------------------------------- 3. optimal merging lines (§3.2)
@@ -190,6 +232,7 @@ struct MergeOptions {
     bool levelOfDetail = true;  ///< take T_p = {w_f < w_p} inside the front part from the profile
     /// Drop T_p components smaller than this many texels (speckle where w_f ≈ w_p).
     int minLodRegion = 64;
+    int threads = 0;  ///< row-parallel passes (0: hardware concurrency); same result for any
 };
 
 struct MergeResult {
@@ -220,6 +263,9 @@ ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
 struct BlankFillOptions {
     std::array<float, 3> defaultColour{0.5f, 0.42f, 0.36f};  ///< 0..1 RGB initial guess
     bool compensate = true;  ///< then propagate the boundary difference (§3.4 formula)
+    /// Cell size (texels) of the propagated field in blank regions (CompensationPass::coarse):
+    /// blank texels carry no photograph detail, only the smooth fill.
+    int coarse = 4;
     /// Fill the texels outside the UV layout too (push–pull), so that mip-maps and bilinear
     /// lookups at island edges do not pull in black. 0: leave them black.
     int bleed = 1;

@@ -52,6 +52,9 @@ struct TextureParams {
     MergingLineOptions lines;  ///< λ = 0.05, K = 10, v_ij binomial 3×3
     MergeOptions merge;
     BlankFillOptions blank;
+    /// Cell size (texels) on which the compensation field of the profile regions is evaluated
+    /// and then interpolated (CompensationPass::coarse); 1 = exact formula per texel.
+    int compensationCoarse = 1;
     int multibandLevels = 6;
     int poissonSweeps = 60;
     float normalHeightScale = 0.01f;  ///< seed 2's height scale constant
@@ -88,6 +91,11 @@ struct TextureInput {
 struct TextureTimings {
     double surface = 0, mapping = 0, lighting = 0, lines = 0, merge = 0, compensation = 0,
            blank = 0, normal = 0, metrics = 0, total = 0, cpu = 0;
+    /// Process CPU milliseconds (all threads) per step.
+    struct Steps {
+        double surface = 0, mapping = 0, lighting = 0, lines = 0, merge = 0, compensation = 0,
+               blank = 0, normal = 0;
+    } cpuSteps;
 };
 
 /// Steps 1–4, shared by every method of one run.

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "headbooth/pipeline/texture/compensation.h"
@@ -83,6 +84,50 @@ TEST(InverseSquare, ConstantDifferenceGivesConstantCorrection) {
     for (auto& s : sources) s.d = {0.05f, -0.02f, 0.1f};
     const auto fast = inverseSquareFast(targets, sources);
     for (const auto& v : fast) {
+        EXPECT_NEAR(v[0], 0.05f, 1e-5);
+        EXPECT_NEAR(v[1], -0.02f, 1e-5);
+        EXPECT_NEAR(v[2], 0.1f, 1e-5);
+    }
+}
+
+TEST(InverseSquare, CoarseFieldFollowsTheExactFormulaAwayFromTheBoundary) {
+    // Smooth differences along a straight boundary column plus a slowly varying second edge.
+    std::vector<TexelPoint> targets;
+    std::vector<BoundarySample> sources;
+    const int W = 160, H = 200;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            if (x == 0 || y == 0)
+                sources.push_back({x,
+                                   y,
+                                   {0.1f * std::sin(y * 0.03f + x * 0.02f), 0.05f,
+                                    -0.08f * std::cos(y * 0.02f)}});
+            else
+                targets.push_back({x, y});
+        }
+    const auto exact = inverseSquareBruteForce(targets, sources);
+    for (int f : {2, 4}) {
+        const auto coarse = coarseInverseSquare(targets, sources, f, 2);
+        ASSERT_EQ(coarse.size(), exact.size());
+        double maxFar = 0, maxAll = 0;
+        for (std::size_t i = 0; i < exact.size(); ++i)
+            for (int c = 0; c < 3; ++c) {
+                const double d = std::abs(coarse[i][c] - exact[i][c]);
+                maxAll = std::max(maxAll, d);
+                if (std::min(targets[i].x, targets[i].y) >= 4 * f) maxFar = std::max(maxFar, d);
+            }
+        std::printf(
+            "cells %d: max |coarse - exact| %.5f (>= %d texels from the boundary), %.5f "
+            "(all)\n",
+            f, maxFar, 4 * f, maxAll);
+        // Differences span ±0.1; the cell average may differ near the boundary, but stays a
+        // weighted mean of the boundary values.
+        EXPECT_LT(maxFar, 3e-3);
+        EXPECT_LT(maxAll, 0.05);
+    }
+    // A constant difference stays exactly constant.
+    for (auto& s : sources) s.d = {0.05f, -0.02f, 0.1f};
+    for (const auto& v : coarseInverseSquare(targets, sources, 4, 2)) {
         EXPECT_NEAR(v[0], 0.05f, 1e-5);
         EXPECT_NEAR(v[1], -0.02f, 1e-5);
         EXPECT_NEAR(v[2], 0.1f, 1e-5);

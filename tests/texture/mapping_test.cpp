@@ -118,3 +118,39 @@ TEST(InverseMapping, UvRasterisationIsReusedForTheSameLayout) {
     EXPECT_NE(texelSurface(other, 256, 256)->uv.get(), m.surface.uv.get());
     EXPECT_NE(texelSurface(m.mesh, 128, 128)->uv.get(), m.surface.uv.get());
 }
+
+TEST(InverseMapping, CorrectionWarpMovesThePhotoLookupOnly) {
+    // A photo with a horizontal ramp, and the same photo shifted right by 3 px: sampling the
+    // shifted photo at projection + (3, 0) must give the original's samples, with the same
+    // visibility (weights) — the warp moves the lookup, not the geometry.
+    Mapped m;
+    core::Image8 ramp(400, 300, 3), shifted(400, 300, 3);
+    for (int y = 0; y < 300; ++y)
+        for (int x = 0; x < 400; ++x)
+            for (int c = 0; c < 3; ++c) {
+                ramp.at(x, y, c) = static_cast<std::uint8_t>((x * 7 + y * 3 + c * 40) % 256);
+                const int xs = std::max(0, x - 3);
+                shifted.at(x, y, c) = static_cast<std::uint8_t>((xs * 7 + y * 3 + c * 40) % 256);
+            }
+    const PixelOffset warp = [](const Eigen::Vector2d&) { return Eigen::Vector2d(3.0, 0.0); };
+    auto plain = inverseMapViews(m.mesh, m.surface, {ViewImages{&m.view, {&ramp}}});
+    auto warped = inverseMapViews(m.mesh, m.surface, {ViewImages{&m.view, {&shifted}, &warp}});
+    ASSERT_TRUE(plain.ok() && warped.ok());
+    const ViewTexture &a = (*plain)[0].texture, &b = (*warped)[0].texture;
+    std::size_t compared = 0, differentFromUnwarped = 0;
+    auto unwarped = inverseMapViews(m.mesh, m.surface, {ViewImages{&m.view, {&shifted}}});
+    ASSERT_TRUE(unwarped.ok());
+    for (std::size_t i = 0; i < a.weight.size(); ++i) {
+        if (a.weight.data[i] <= 0 || b.weight.data[i] <= 0) continue;
+        EXPECT_EQ(a.weight.data[i], b.weight.data[i]);
+        // The ramp wraps every 256/7 px; skip texels whose 2×2 footprint straddles a wrap.
+        const float va = a.colour.data[i * 3], vb = b.colour.data[i * 3];
+        if (std::abs(va - vb) > 0.5f) continue;
+        ++compared;
+        EXPECT_NEAR(va, vb, 1e-4f) << "texel " << i;
+        differentFromUnwarped +=
+            std::abs((*unwarped)[0].texture.colour.data[i * 3] - vb) > 10 / 255.f;
+    }
+    EXPECT_GT(compared, 5000u);
+    EXPECT_GT(differentFromUnwarped, compared / 2);  // the warp did change the lookup
+}

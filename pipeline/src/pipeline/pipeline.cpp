@@ -567,6 +567,14 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     ti.front = {fitted->views.front, front, frontAmb.width > 0 ? &frontAmb : nullptr};
     ti.profiles.push_back(
         {fitted->views.profile, profile, profileAmb.width > 0 ? &profileAmb : nullptr});
+    // Each view keeps its own 2-D correction after the fit (seed 1 §2.1): the texture samples
+    // the photo at projection + warp offset.
+    auto warpOffset = [](const registration::CorrectionWarp& w) -> texture::PixelOffset {
+        if (w.size() == 0) return {};
+        return [w](const Eigen::Vector2d& px) { return w.offset(px); };
+    };
+    ti.front.pixelOffset = warpOffset(fitted->views.frontWarp);
+    ti.profiles[0].pixelOffset = warpOffset(fitted->views.profileWarp);
     if (altView) ti.profiles.push_back({*altView, &altImg, nullptr});
     ti.frontEyeCorners = std::array<Eigen::Vector2d, 2>{det->front.landmarks[36].position,
                                                         det->front.landmarks[45].position};

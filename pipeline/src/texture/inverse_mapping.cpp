@@ -91,6 +91,21 @@ struct ViewPass {
     float sx = 0, sy = 0, ccx = 0, ccy = 0;
     float pixelMm = 0;  ///< pixel footprint (mm): orthographic 1/scale, pinhole per mm depth 1/fx
     int iw = 0, ih = 0;
+    /// The correction warp's offset (px) tabulated every kOffsetStep pixels (empty: none).
+    std::vector<Eigen::Vector2f> offsetGrid;
+    int gridW = 0, gridH = 0;
+    static constexpr int kOffsetStep = 4;
+    Eigen::Vector2f offsetAt(const Eigen::Vector2f& p) const {
+        const float gx = p.x() / kOffsetStep, gy = p.y() / kOffsetStep;
+        const int x0 = std::min(static_cast<int>(gx), gridW - 2),
+                  y0 = std::min(static_cast<int>(gy), gridH - 2);
+        const float ax = gx - x0, ay = gy - y0;
+        const Eigen::Vector2f* r0 = &offsetGrid[static_cast<std::size_t>(y0) * gridW + x0];
+        const Eigen::Vector2f* r1 = r0 + gridW;
+        const Eigen::Vector2f top = r0[0] + ax * (r0[1] - r0[0]);
+        const Eigen::Vector2f bot = r1[0] + ax * (r1[1] - r1[0]);
+        return top + ay * (bot - top);
+    }
     float depthAt(int x, int y) const {
         if (x < 0 || y < 0 || x >= iw || y >= ih) return std::numeric_limits<float>::infinity();
         return vb.depth[static_cast<std::size_t>(y) * iw + x];
@@ -114,7 +129,8 @@ Result<void> checkImages(const core::View& view, const std::vector<const Image8*
     return {};
 }
 
-void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingOptions& options) {
+void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingOptions& options,
+                     const PixelOffset* offset) {
     const core::View& view = *vp.view;
     core::RasterOptions ro;
     ro.threads = options.threads;
@@ -132,6 +148,21 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     vp.ccx = static_cast<float>(view.cx);
     vp.ccy = static_cast<float>(view.cy);
     vp.pixelMm = static_cast<float>(vp.ortho ? 1.0 / view.scale : 1.0 / view.fx);
+    if (offset && *offset) {
+        // The warp is smooth (Wendland kernels of radius ≫ 4 px): tabulated and interpolated
+        // bilinearly instead of summing every kernel per texel.
+        vp.gridW = (vp.iw - 1) / ViewPass::kOffsetStep + 2;
+        vp.gridH = (vp.ih - 1) / ViewPass::kOffsetStep + 2;
+        vp.offsetGrid.resize(static_cast<std::size_t>(vp.gridW) * vp.gridH);
+        parallelRows(vp.gridH, options.threads, [&](int r0, int r1) {
+            for (int gy = r0; gy < r1; ++gy)
+                for (int gx = 0; gx < vp.gridW; ++gx)
+                    vp.offsetGrid[static_cast<std::size_t>(gy) * vp.gridW + gx] =
+                        (*offset)(
+                            Eigen::Vector2d(gx * ViewPass::kOffsetStep, gy * ViewPass::kOffsetStep))
+                            .cast<float>();
+        });
+    }
     const int margin = options.edgeMarginPx;
     if (margin < 0) return;
     // Edge check tables: min and max depth over the pixel block [x − m, x + 1 + m] ×
@@ -200,7 +231,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
         if (!ok) return ok.error();
         passes[v].view = views[v].view;
         passes[v].images = views[v].images;
-        prepareViewPass(passes[v], mesh, options);
+        prepareViewPass(passes[v], mesh, options, views[v].pixelOffset);
     }
     const int W = surface.width, H = surface.height;
     const std::size_t V = views.size();
@@ -284,10 +315,17 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                             !(depth - vp.blockMin[b] <= edgeTol))
                             continue;
                     }
-                    // Bilinear sample.
-                    const int x0 = std::min(fx, iw - 2), y0i = std::min(fy, ih - 2);
-                    const float ax = static_cast<float>(px.x() - x0),
-                                ay = static_cast<float>(px.y() - y0i);
+                    // Bilinear sample at the projection, moved by the view's correction warp
+                    // (visibility above is the mesh's own projection, the depth buffer's).
+                    Eigen::Vector2f q = px;
+                    if (!vp.offsetGrid.empty()) {
+                        q += vp.offsetAt(px);
+                        if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1))
+                            continue;
+                    }
+                    const int x0 = std::min(static_cast<int>(q.x()), iw - 2),
+                              y0i = std::min(static_cast<int>(q.y()), ih - 2);
+                    const float ax = q.x() - x0, ay = q.y() - y0i;
                     ViewTexture& t = out[v].texture;
                     float* dst = &t.colour.data[i * 3];
                     bilinearRgb(*vp.images[0], x0, y0i, ax, ay, dst);

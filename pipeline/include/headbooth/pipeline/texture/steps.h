@@ -3,6 +3,7 @@
 // typed inputs and outputs. texture.h chains them into the stage.
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -96,9 +97,16 @@ Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelS
 
 /// One view's photographs for inverseMapViews: the flash photograph first, then extra frames
 /// of the same camera (e.g. its ambient frame), all of the view's size.
+/// A view's 2-D correction in the image (px → offset in px), e.g. the fit's
+/// registration::CorrectionWarp::offset: the photo is sampled at projection + offset.
+using PixelOffset = std::function<Eigen::Vector2d(const Eigen::Vector2d&)>;
+
 struct ViewImages {
     const core::View* view = nullptr;
     std::vector<const Image8*> images;
+    /// Optional correction warp of this view (null or empty: none). Visibility (depth buffer,
+    /// edge check) uses the mesh's own projection; only the photo lookup moves.
+    const PixelOffset* pixelOffset = nullptr;
 };
 
 /// A sample of an extra frame (e.g. the ambient frame) at one texel, with the flash

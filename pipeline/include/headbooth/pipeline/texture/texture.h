@@ -15,6 +15,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -70,9 +71,18 @@ TextureParams paramsFromConfig(const config::PipelineTextureConfig& c);
 
 /// One camera's input. `ambient` is its no-flash frame, if the capture kept one.
 struct TextureViewInput {
+    TextureViewInput() = default;
+    // A constructor rather than aggregate initialisation: `{view, &image, &ambient}` stays valid
+    // without naming the optional warp.
+    TextureViewInput(core::View v, const core::Image8* im, const core::Image8* amb = nullptr,
+                     PixelOffset offset = {})
+        : view(std::move(v)), image(im), ambient(amb), pixelOffset(std::move(offset)) {}
     core::View view;
     const core::Image8* image = nullptr;
     const core::Image8* ambient = nullptr;
+    /// The view's 2-D correction warp (seed 1 §2.1: each view keeps its own correction after
+    /// the fit), px → offset px; empty: none. The photo is sampled at projection + offset.
+    PixelOffset pixelOffset;
 };
 
 struct TextureInput {

@@ -15,6 +15,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -52,6 +53,9 @@ struct TextureParams {
     MergingLineOptions lines;  ///< λ = 0.05, K = 10, v_ij binomial 3×3
     MergeOptions merge;
     BlankFillOptions blank;
+    /// Cell size (texels) on which the compensation field of the profile regions is evaluated
+    /// and then interpolated (CompensationPass::coarse); 1 = exact formula per texel.
+    int compensationCoarse = 1;
     int multibandLevels = 6;
     int poissonSweeps = 60;
     float normalHeightScale = 0.01f;  ///< seed 2's height scale constant
@@ -67,9 +71,18 @@ TextureParams paramsFromConfig(const config::PipelineTextureConfig& c);
 
 /// One camera's input. `ambient` is its no-flash frame, if the capture kept one.
 struct TextureViewInput {
+    TextureViewInput() = default;
+    // A constructor rather than aggregate initialisation: `{view, &image, &ambient}` stays valid
+    // without naming the optional warp.
+    TextureViewInput(core::View v, const core::Image8* im, const core::Image8* amb = nullptr,
+                     PixelOffset offset = {})
+        : view(std::move(v)), image(im), ambient(amb), pixelOffset(std::move(offset)) {}
     core::View view;
     const core::Image8* image = nullptr;
     const core::Image8* ambient = nullptr;
+    /// The view's 2-D correction warp (seed 1 §2.1: each view keeps its own correction after
+    /// the fit), px → offset px; empty: none. The photo is sampled at projection + offset.
+    PixelOffset pixelOffset;
 };
 
 struct TextureInput {
@@ -88,6 +101,11 @@ struct TextureInput {
 struct TextureTimings {
     double surface = 0, mapping = 0, lighting = 0, lines = 0, merge = 0, compensation = 0,
            blank = 0, normal = 0, metrics = 0, total = 0, cpu = 0;
+    /// Process CPU milliseconds (all threads) per step.
+    struct Steps {
+        double surface = 0, mapping = 0, lighting = 0, lines = 0, merge = 0, compensation = 0,
+               blank = 0, normal = 0;
+    } cpuSteps;
 };
 
 /// Steps 1–4, shared by every method of one run.

@@ -120,9 +120,12 @@ Result<json> evaluate(const fs::path& fx, const fs::path& result) {
     const json& gl = (*fj)["landmarks"];
     json out;
 
-    // Landmarks: the fitted model's landmark vertices projected by the result's views, and the
-    // detector's points, both against the ground truth (inner points 17–67; the jaw line is a
-    // contour, not fixed vertices).
+    // Landmarks, two different questions. `landmark_rms_px` is the pipeline's own reprojection
+    // RMS (issue 5): the fitted model's landmarks against the points the detector found, as the
+    // report states it. `landmark_error_px` / `detection_error_px` compare the model's and the
+    // detector's points with the ground truth (inner points 17–67; the jaw line is a contour,
+    // not fixed vertices): they include the detector's own error (issue 4 allows 2 % of the
+    // face height, ≈ 10 px at 1600×1200).
     std::vector<double> modelF, detF, modelP, detP;
     const json& dl = (*rep)["detection"]["front"]["landmarks"];
     for (int i = 17; i < 68; ++i) {
@@ -140,8 +143,11 @@ Result<json> evaluate(const fs::path& fx, const fs::path& result) {
         modelP.push_back((profile->project(mesh.positions[v].cast<double>()) - g).squaredNorm());
         if (dp.contains(name)) detP.push_back((pt(dp[name]) - g).squaredNorm());
     }
-    out["landmark_rms_px"] = {{"front", num(rms(modelF))}, {"profile", num(rms(modelP))}};
-    out["detection_rms_px"] = {{"front", num(rms(detF))}, {"profile", num(rms(detP))}};
+    const json& fitRms = (*rep)["metrics"]["landmark_rms_px"];
+    out["landmark_rms_px"] = {{"front", fitRms.value("front", json(nullptr))},
+                              {"profile", fitRms.value("profile", json(nullptr))}};
+    out["landmark_error_px"] = {{"front", num(rms(modelF))}, {"profile", num(rms(modelP))}};
+    out["detection_error_px"] = {{"front", num(rms(detF))}, {"profile", num(rms(detP))}};
 
     // Silhouettes: the fitted mesh rendered in the result's views against the true masks.
     auto maskF = core::readImage((fx / "gt/silhouette_front.png").string(), true);
@@ -248,8 +254,9 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         a.keep.empty() ? fs::temp_directory_path() / ("headbooth-eval-" + std::to_string(getpid()))
                        : fs::path(a.keep);
     fs::create_directories(root);
-    std::cout << "seed  ok  lmk_f  lmk_p  iou_f   iou_p   surf_mm  psnr_dB  ssim   ms\n";
-    std::vector<double> lf, lp, iof, iop, surf, psnr, ssim, ms;
+    std::cout
+        << "seed  ok  lmk_f  lmk_p  gt_f   gt_p   iou_f   iou_p   surf_mm  psnr_dB  ssim   ms\n";
+    std::vector<double> lf, lp, gf, gp, iof, iop, surf, psnr, ssim, ms;
     int failures = 0;
     json rows = json::array();
     for (int i = 0; i < a.suite; ++i) {
@@ -302,6 +309,8 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         const json& e = row["eval"];
         lf.push_back(get(e, "landmark_rms_px", "front"));
         lp.push_back(get(e, "landmark_rms_px", "profile"));
+        gf.push_back(get(e, "landmark_error_px", "front"));
+        gp.push_back(get(e, "landmark_error_px", "profile"));
         iof.push_back(get(e, "silhouette_iou", "front"));
         iop.push_back(get(e, "silhouette_iou", "profile"));
         surf.push_back(get(e, "surface_distance_mm", "mean"));
@@ -310,6 +319,7 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         ms.push_back(get(e, "timings_ms", "total"));
         std::cout << std::fixed << std::setw(4) << seed << "  yes " << std::setprecision(2)
                   << std::setw(6) << lf.back() << " " << std::setw(6) << lp.back() << " "
+                  << std::setw(6) << gf.back() << " " << std::setw(6) << gp.back() << " "
                   << std::setprecision(4) << std::setw(7) << iof.back() << " " << std::setw(7)
                   << iop.back() << " " << std::setprecision(2) << std::setw(8) << surf.back() << " "
                   << std::setw(8) << psnr.back() << " " << std::setprecision(3) << std::setw(6)
@@ -318,7 +328,8 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         rows.push_back(row);
     }
     std::cout << std::fixed << "median    " << std::setprecision(2) << std::setw(6) << median(lf)
-              << " " << std::setw(6) << median(lp) << " " << std::setprecision(4) << std::setw(7)
+              << " " << std::setw(6) << median(lp) << " " << std::setw(6) << median(gf) << " "
+              << std::setw(6) << median(gp) << " " << std::setprecision(4) << std::setw(7)
               << median(iof) << " " << std::setw(7) << median(iop) << " " << std::setprecision(2)
               << std::setw(8) << median(surf) << " " << std::setw(8) << median(psnr) << " "
               << std::setprecision(3) << std::setw(6) << median(ssim) << " " << std::setprecision(0)
@@ -329,6 +340,7 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         {"runs", rows},
         {"median",
          {{"landmark_rms_px", {{"front", num(median(lf))}, {"profile", num(median(lp))}}},
+          {"landmark_error_px", {{"front", num(median(gf))}, {"profile", num(median(gp))}}},
           {"silhouette_iou", {{"front", num(median(iof))}, {"profile", num(median(iop))}}},
           {"surface_distance_mm", num(median(surf))},
           {"texture_psnr_db", num(median(psnr))},

@@ -6,7 +6,6 @@
 #include <spdlog/spdlog.h>
 #include <algorithm>
 #include <atomic>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -14,21 +13,13 @@
 #include <thread>
 
 #include "headbooth/capture/clock.h"
+#include "headbooth/utc_time.h"
 
 namespace headbooth::capture {
 
 using pipeline::core::Image8;
 
 namespace {
-
-std::string utcNow() {
-    const std::time_t t = std::time(nullptr);
-    std::tm tm{};
-    gmtime_r(&t, &tm);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    return buf;
-}
 
 struct Collected {
     Image8 image;
@@ -370,7 +361,7 @@ Result<CapturePair> CaptureRig::capture() {
         pair.flash = *pulse;
         pair.attempts = attempt;
         pair.startedUs = t0;
-        pair.capturedAt = utcNow();
+        pair.capturedAt = utcTimestamp();
         for (std::size_t i = 0; i < cameras_.size(); ++i) {
             auto& f = collectors[i].frames[*chosen[i]];
             CapturedView v;

@@ -10,9 +10,6 @@ void describe(Schema<RigConfig>& s) {
         .range(0s, 10s);
     s.field("flash_pulse", &RigConfig::flashPulse, "Width of the flash trigger pulse.")
         .range(100us, 1s);
-    s.field("flash_window", &RigConfig::flashWindow,
-            "A frame counts as the flash frame if its exposure starts within this window.")
-        .range(1ms, 1s);
     s.field("brightness_jump", &RigConfig::brightnessJump,
             "Minimum relative gain in mean brightness that proves the flash fired (0.2 = 20%).")
         .range(0.0, 10.0);

@@ -124,7 +124,15 @@ TEST(Daemon, EndToEndButtonToResult) {
     EXPECT_GE(s["screens"].value("countdown", 0), 1);
     EXPECT_GE(s["screens"].value("result", 0), 1);
     EXPECT_EQ(s["captures"].value("ok", 0), 1);
-    EXPECT_TRUE(s["display"].value("has_model", false));
+    // The result model reached the display (a failed readGlb or upload is in the log). The
+    // display's figures are those of its last drawn frame, which on a loaded machine can lag
+    // behind the daemon's state: wait for it rather than sample once.
+    EXPECT_TRUE(b.waitFor(
+        [](const auto& j) {
+            return j.contains("display") && j["display"].value("has_model", false);
+        },
+        30s, &s))
+        << s.dump() << b.log();
 
     // The frames the headless surface drew for each screen.
     std::set<std::string> shown;

@@ -96,7 +96,7 @@ std::string boothConfig(const fs::path& fixtureDir, const fs::path& stateDir, co
            "\"\n[cameras.profile.fixture]\n" + d +
            "[gpio]\nbackend = \"sim\"\n"
            // Lenient flash timing: the fixture replay runs on a loaded build machine.
-           "[rig]\nsettle_time = \"100ms\"\nflash_pulse = \"200ms\"\nflash_window = \"200ms\"\n"
+           "[rig]\nsettle_time = \"100ms\"\nflash_pulse = \"200ms\"\n"
            "retries = 4\n"
            "[storage]\nstate_dir = \"" +
            stateDir.string() + "\"\n";

@@ -3,7 +3,6 @@
 
 #include <chrono>
 #include <cstring>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -12,6 +11,7 @@
 #include "headbooth/config/config.h"
 #include "headbooth/config/log.h"
 #include "headbooth/config/version.h"
+#include "headbooth/utc_time.h"
 #include "headbooth/pipeline/core/view_json.h"
 #include "headbooth/pipeline/detect/background_plate.h"
 #include "headbooth/pipeline/detect/detect.h"
@@ -31,15 +31,6 @@ namespace {
 
 double msSince(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-std::string isoNow() {
-    const std::time_t t = std::time(nullptr);
-    std::tm tm{};
-    gmtime_r(&t, &tm);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    return buf;
 }
 
 detect::FrontDetector toDetector(config::Detector d) {
@@ -330,7 +321,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
               {"pipeline_version", pipelineVersion()},
               {"config_hash", impl_->hash},
               {"session_id", opt.sessionId.empty() ? json(nullptr) : json(opt.sessionId)},
-              {"started", isoNow()},
+              {"started", utcTimestamp()},
               {"inputs", json::object()},
               {"timings_ms", json::object()},
               {"model_load_ms", impl_->loadMs},
@@ -669,7 +660,7 @@ nlohmann::json failureReport(const Error& error, const std::string& stage, const
             {"pipeline_version", pipelineVersion()},
             {"config_hash", hash.empty() ? std::string(16, '0') : hash},
             {"session_id", sessionId.empty() ? json(nullptr) : json(sessionId)},
-            {"started", isoNow()},
+            {"started", utcTimestamp()},
             {"inputs", in},
             {"timings_ms", {{"total", 0.0}}},
             {"warnings", json::array()},

@@ -8,7 +8,6 @@ namespace headbooth::config {
 struct RigConfig {
     Duration settleTime = std::chrono::milliseconds(500);  ///< after exposure lock, before flash
     Duration flashPulse = std::chrono::milliseconds(20);   ///< flash trigger pulse width
-    Duration flashWindow = std::chrono::milliseconds(50);  ///< exposure must start within this
     double brightnessJump = 0.2;  ///< min relative mean-brightness gain of the flash frame
     int retries = 2;
     Duration retryDelay = std::chrono::milliseconds(500);

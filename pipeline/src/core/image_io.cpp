@@ -107,7 +107,7 @@ Result<void> writeImage(const std::string& path, const Image8& image, int jpegQu
     if (ext == ".jpg" || ext == ".jpeg")
         params = {cv::IMWRITE_JPEG_QUALITY, jpegQuality};
     else if (ext == ".png")
-        params = {cv::IMWRITE_PNG_COMPRESSION, 3};
+        params = {cv::IMWRITE_PNG_COMPRESSION, 1};  // zlib 1: ~2x faster than 3, ~5 % larger
     else
         return makeError("UnsupportedFormat", path + ": write PNG (.png) or JPEG (.jpg)");
     std::vector<unsigned char> bytes;

@@ -11,7 +11,6 @@
 #include "headbooth/config/config.h"
 #include "headbooth/config/log.h"
 #include "headbooth/config/version.h"
-#include "headbooth/utc_time.h"
 #include "headbooth/pipeline/core/view_json.h"
 #include "headbooth/pipeline/detect/background_plate.h"
 #include "headbooth/pipeline/detect/detect.h"
@@ -20,6 +19,7 @@
 #include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/register/registration.h"
 #include "headbooth/pipeline/texture/texture.h"
+#include "headbooth/utc_time.h"
 
 namespace headbooth::pipeline {
 
@@ -56,18 +56,6 @@ detect::DetectParams detectParams(const config::PipelineDetectConfig& c) {
 
 core::ProfileSide toSide(config::ProfileSide s) {
     return s == config::ProfileSide::Right ? core::ProfileSide::Right : core::ProfileSide::Left;
-}
-
-exporter::Format toFormat(config::ExportFormat f) {
-    switch (f) {
-        case config::ExportFormat::Dae:
-            return exporter::Format::Dae;
-        case config::ExportFormat::Obj:
-            return exporter::Format::Obj;
-        case config::ExportFormat::Glb:
-            break;
-    }
-    return exporter::Format::Glb;
 }
 
 texture::TextureParams textureParams(const config::PipelineTextureConfig& c) {
@@ -585,33 +573,38 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     // --- export ---
     if (!outputDir.empty()) {
         if (!begin("export")) return finish();
-        exporter::ExportOptions eo;
-        eo.formats.clear();
-        for (auto f : opt.formats.value_or(cfg.exportFiles.formats))
-            eo.formats.push_back(toFormat(f));
-        eo.texture.format = cfg.exportFiles.textureFormat == config::TextureFormat::Jpeg
-                                ? exporter::TextureFormat::Jpeg
-                                : exporter::TextureFormat::Png;
-        eo.texture.jpegQuality = cfg.exportFiles.jpegQuality;
+        // The exporter's own mapping of [pipeline.export]: `texture_format` is the dae/obj side
+        // file's format; the .glb's base colour stays JPEG (a 2048² PNG costs ~200 ms more).
+        config::PipelineExportConfig exportCfg = cfg.exportFiles;
+        if (opt.formats) exportCfg.formats = *opt.formats;
+        exporter::ExportOptions eo = exporter::exportOptionsFromConfig(exportCfg);
         eo.sessionId = opt.sessionId;
+        const exporter::TextureEncoding side = eo.sideTexture.value_or(eo.texture);
         json outputs = json::object();
         // Collada/OBJ carry the albedo as a side file; when that is texture.png it is the same
         // image the pipeline writes anyway, so only one writer touches that name.
         bool exporterWritesPng = false;
         for (auto f : eo.formats)
             exporterWritesPng |=
-                f != exporter::Format::Glb && eo.texture.format == exporter::TextureFormat::Png;
-        // The model files and the two PNGs are independent: encode them on separate threads.
-        auto pngs = std::async(std::launch::async, [&]() -> Result<void> {
-            if (!opt.writeTexturePngs) return {};
-            if (!exporterWritesPng)
-                if (auto r = core::writeImage(outputDir + "/texture.png", out.model.texture); !r)
-                    return r;
-            return core::writeImage(outputDir + "/normal.png", out.model.normalMap);
-        });
+                f != exporter::Format::Glb && side.format == exporter::TextureFormat::Png;
+        // The model files and the two PNGs are independent: each PNG on its own thread, beside
+        // the exporter (which encodes its two JPEGs on two threads).
+        auto writePng = [&](const char* name, const core::Image8& image) {
+            return std::async(std::launch::async, [&, name]() -> Result<void> {
+                return core::writeImage(outputDir + "/" + name, image);
+            });
+        };
+        std::future<Result<void>> texturePng, normalPng;
+        if (opt.writeTexturePngs) {
+            if (!exporterWritesPng) texturePng = writePng("texture.png", out.model.texture);
+            normalPng = writePng("normal.png", out.model.normalMap);
+        }
         Result<exporter::ExportResult> ex = exporter::ExportResult{};
         if (!eo.formats.empty()) ex = exporter::exportHead(out.model, outputDir, eo);
-        auto pr = pngs.get();
+        Result<void> pr;
+        for (auto* f : {&texturePng, &normalPng})
+            if (f->valid())
+                if (auto r = f->get(); !r && pr) pr = r;
         if (!ex) return fail(ex.error());
         if (!pr) return fail(pr.error());
         for (const auto& f : ex->files) {

@@ -1,8 +1,9 @@
 // Fitting the built-in template to a synthetic fixture (issue 5 acceptance 4): steps a–d of
 // fit::fitHead on seed 1 at 1600×1200 with ground-truth observations (orthographic). The
-// fixture is generated once into /tmp (headbooth-fitfx-1-orthographic, ~5 s, outside the
-// timing). "Fit/metrics:1" includes the per-step metrics (landmark RMS, IoU on the half-size
-// mask, flipped triangles); "Fit/metrics:0" times the steps alone.
+// fixture is generated once into $HEADBOOTH_BINARY_DIR/tests/fit or /tmp/headbooth-fit-cache
+// (tests/fit/fixture_loader.h; ~5 s, outside the timing). "Fit/metrics:1" includes the per-step
+// metrics (landmark RMS, IoU on the half-size mask, flipped triangles); "Fit/metrics:0" times
+// the steps alone.
 #include <benchmark/benchmark.h>
 
 #include "../tests/fit/fixture_loader.h"

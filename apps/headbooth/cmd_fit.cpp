@@ -16,6 +16,7 @@
 #include "headbooth/pipeline/fit/fit.h"
 #include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/register/from_detection.h"
+#include "headbooth/pipeline/register/rig.h"
 
 namespace headbooth::cli {
 namespace {
@@ -24,7 +25,7 @@ namespace fs = std::filesystem;
 using namespace headbooth::pipeline;
 
 struct FitArgs {
-    std::string front, profile, side = "left", out;
+    std::string front, profile, side = "left", out, rig;
 };
 
 void dot(core::Image8& img, const Eigen::Vector2d& p, int r, std::uint8_t cr, std::uint8_t cg,
@@ -84,8 +85,18 @@ int runFit(const FitArgs& a) {
         std::cerr << "headbooth fit: " << obs.error().code << ": " << obs.error().message << "\n";
         return kExitFailed;
     }
+    registration::RegistrationParams rp;
+    if (!a.rig.empty()) {
+        auto rig = registration::loadRig(a.rig);
+        if (!rig) {
+            std::cerr << "headbooth fit: --rig: " << rig.error().code << ": " << rig.error().message
+                      << "\n";
+            return kExitUsage;
+        }
+        rp.rig = *rig;
+    }
     const auto& tmpl = model::builtinTemplate();
-    auto r = fit::fitHead(*obs, tmpl);
+    auto r = fit::fitHead(*obs, tmpl, {}, rp);
     if (!r) {
         std::cerr << "headbooth fit: " << r.error().code << ": " << r.error().message << "\n";
         return kExitFailed;
@@ -102,9 +113,11 @@ int runFit(const FitArgs& a) {
     j["format"] = "headbooth-fit/1";
     j["views"] = {{"front", core::toJson(r->views.front)},
                   {"profile", core::toJson(r->views.profile)}};
-    j["registration"] = {{"residual_rms_mm", r->views.residualRmsMm},
-                         {"front_roll_deg", r->views.frontRollDeg},
-                         {"profile_roll_deg", r->views.profileRollDeg}};
+    j["registration"] = {
+        {"model", rp.rig ? "pinhole (calibrated rig " + a.rig + ")" : std::string("orthographic")},
+        {"residual_rms_mm", r->views.residualRmsMm},
+        {"front_roll_deg", r->views.frontRollDeg},
+        {"profile_roll_deg", r->views.profileRollDeg}};
     // Per-view 2-D correction warps (seed 1 §2.1): their size and what they absorb.
     auto warpJson = [](const registration::CorrectionWarp& w, double rms) {
         return nlohmann::json{{"centres", w.size()},
@@ -153,6 +166,9 @@ const RegisterCommand reg("fit", order::kFit, [](CLI::App& app, Context& ctx) {
     cmd->add_option("--profile-side", args->side, "Side the profile camera sees")
         ->check(CLI::IsMember({"left", "right"}));
     cmd->add_option("--out", args->out, "Output directory (created if missing)")->required();
+    cmd->add_option("--rig", args->rig,
+                    "Calibrated rig file (`headbooth calibrate rig`): register with its pinhole "
+                    "cameras instead of the orthographic model");
     cmd->callback([args, &ctx] { ctx.exitCode = runFit(*args); });
 });
 

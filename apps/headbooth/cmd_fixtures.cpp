@@ -5,6 +5,7 @@
 #include <regex>
 
 #include "command.h"
+#include "headbooth/pipeline/synth/calibration_target.h"
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
 
@@ -68,6 +69,64 @@ int runSynth(const SynthArgs& a) {
     return kExitOk;
 }
 
+struct TargetArgs {
+    std::uint64_t seed = 1;
+    std::string out;
+    std::string size = "1600x1200";
+    std::string profileSide = "left";
+    int poses = 10;
+    std::string board = "9x6";
+    double squareMm = 30;
+    bool force = false;
+};
+
+int runTarget(const TargetArgs& a) {
+    namespace synth = headbooth::pipeline::synth;
+    synth::CalibrationTargetOptions o;
+    o.seed = a.seed;
+    const std::regex sizeRe(R"(^\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*$)");
+    std::smatch m;
+    if (!std::regex_match(a.size, m, sizeRe)) {
+        std::cerr << "headbooth fixtures calibration-target: --size '" << a.size
+                  << "' is not WIDTHxHEIGHT (for example 1600x1200)\n";
+        return kExitUsage;
+    }
+    o.width = std::stoi(m[1]);
+    o.height = std::stoi(m[2]);
+    if (!std::regex_match(a.board, m, sizeRe)) {
+        std::cerr << "headbooth fixtures calibration-target: --board '" << a.board
+                  << "' is not COLSxROWS of inner corners (for example 9x6)\n";
+        return kExitUsage;
+    }
+    o.board.cornersX = std::stoi(m[1]);
+    o.board.cornersY = std::stoi(m[2]);
+    o.board.squareMm = a.squareMm;
+    o.poses = a.poses;
+    o.profileSide = a.profileSide == "right" ? pipeline::core::ProfileSide::Right
+                                             : pipeline::core::ProfileSide::Left;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto tpl = synth::builtinTemplateSource();
+    if (!tpl) {
+        std::cerr << "headbooth fixtures calibration-target: template: " << tpl.error().message
+                  << "\n";
+        return kExitFailed;
+    }
+    auto r = synth::writeCalibrationTarget(*tpl, o, a.out, a.force);
+    if (!r) {
+        std::cerr << "headbooth fixtures calibration-target: " << r.error().message << "\n";
+        const auto& c = r.error().code;
+        return (c == "OutputNotEmpty" || c == "OutputNotDirectory" || c == "BadSize" ||
+                c == "BadInput")
+                   ? kExitUsage
+                   : kExitFailed;
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("wrote %d image pairs + target.json to %s (seed %llu, %dx%d, %s board) in %.1f s\n",
+                o.poses, a.out.c_str(), static_cast<unsigned long long>(a.seed), o.width, o.height,
+                a.board.c_str(), s);
+    return kExitOk;
+}
+
 const RegisterCommand reg("fixtures", order::kFixtures, [](CLI::App& parent, Context& ctx) {
     CLI::App* group = parent.add_subcommand("fixtures", "Synthetic test data with ground truth");
     group->require_subcommand(1);
@@ -97,6 +156,32 @@ const RegisterCommand reg("fixtures", order::kFixtures, [](CLI::App& parent, Con
         ->check(CLI::Range(1, 100));
     synth->add_flag("--force", args->force, "Write into a non-empty output directory");
     synth->callback([args, &ctx] { ctx.exitCode = runSynth(*args); });
+
+    auto targs = std::make_shared<TargetArgs>();
+    CLI::App* target = group->add_subcommand(
+        "calibration-target",
+        "Render a chessboard at several poses through the pinhole cameras of `fixtures synth "
+        "--camera pinhole --seed S` (image pairs for `headbooth calibrate rig`, ground-truth "
+        "cameras and board poses in target.json)");
+    target->add_option("--seed", targs->seed, "Fixture seed whose cameras to use")
+        ->capture_default_str();
+    target->add_option("--out", targs->out, "Output directory (created; must be empty)")
+        ->required();
+    target->add_option("--size", targs->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+    target
+        ->add_option("--profile-side", targs->profileSide,
+                     "Side of the subject the profile camera sees")
+        ->check(CLI::IsMember({"left", "right"}))
+        ->capture_default_str();
+    target->add_option("--poses", targs->poses, "Board poses (image pairs), 1..50")
+        ->check(CLI::Range(1, 50))
+        ->capture_default_str();
+    target->add_option("--board", targs->board, "Inner corners COLSxROWS")->capture_default_str();
+    target->add_option("--square-mm", targs->squareMm, "Side of a board square (mm)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    target->add_flag("--force", targs->force, "Write into a non-empty output directory");
+    target->callback([targs, &ctx] { ctx.exitCode = runTarget(*targs); });
 });
 
 }  // namespace

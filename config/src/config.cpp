@@ -36,4 +36,9 @@ std::string derivedBackgroundDir(const StorageConfig& storage) {
     return (std::filesystem::path(storage.stateDir) / "background").string();
 }
 
+std::string derivedRigFile(const StorageConfig& storage) {
+    if (storage.stateDir.empty()) return {};
+    return (std::filesystem::path(storage.stateDir) / "rig" / "rig.json").string();
+}
+
 }  // namespace headbooth::config

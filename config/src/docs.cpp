@@ -41,6 +41,8 @@ std::string dump(const Config& given) {
     Config config = given;
     if (config.pipeline.detect.backgroundDir == derivedBackgroundDir(config.storage))
         config.pipeline.detect.backgroundDir.clear();
+    if (config.pipeline.fit.rigFile == derivedRigFile(config.storage))
+        config.pipeline.fit.rigFile.clear();
     std::string out;
     walk(detail::rootSchema(), "", &config,
          [&](const SectionDesc& s, const std::string& path, const void* obj) {

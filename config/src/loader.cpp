@@ -258,6 +258,8 @@ Loaded finish(LoadState& st, std::vector<fs::path> files) {
     // Keys whose default lies under another key's directory.
     if (auto& bg = st.config.pipeline.detect.backgroundDir; bg.empty())
         bg = derivedBackgroundDir(st.config.storage);
+    if (auto& rig = st.config.pipeline.fit.rigFile; rig.empty())
+        rig = derivedRigFile(st.config.storage);
     if (!st.issues.empty()) {
         std::stable_sort(st.issues.begin(), st.issues.end(), [](const auto& a, const auto& b) {
             return a.first != b.first ? a.first < b.first : a.second.line < b.second.line;

@@ -21,6 +21,12 @@ void describe(Schema<PipelineFitConfig>& s) {
             "Largest displacement of one vertex by the RBF and contour steps.")
         .range(0.0, 500.0)
         .unit("mm");
+    s.field("rig_file", &PipelineFitConfig::rigFile,
+            "Calibrated camera rig (pinhole cameras) written by `headbooth calibrate rig`; empty = "
+            "<storage.state_dir>/rig/rig.json.");
+    s.field("use_rig", &PipelineFitConfig::useRig,
+            "Register with the rig's pinhole cameras when the rig file exists; false = always the "
+            "orthographic registration.");
     s.validate([](const PipelineFitConfig& c, Checker& check) {
         if (c.minScale >= c.maxScale) check.fail("min_scale", "must be less than max_scale");
     });

@@ -1,7 +1,10 @@
 #pragma once
 // Test helper: a synthetic fixture (generated once per process into a temp dir) read back as
 // registration::Observations, with its ground-truth views and mesh.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -46,21 +49,52 @@ inline std::string templateKey() {
     return std::string(buf).substr(0, 8);
 }
 
+/// Where generated fixtures are cached: the build tree (HEADBOOTH_BINARY_DIR)
+/// under tests/fit/, so a new build tree regenerates them; the temp directory otherwise.
+inline std::filesystem::path cacheRoot() {
+#ifdef HEADBOOTH_BINARY_DIR
+    return std::filesystem::path(HEADBOOTH_BINARY_DIR) / "tests/fit";
+#else
+    const char* b = std::getenv("HEADBOOTH_BINARY_DIR");
+    return b && *b ? std::filesystem::path(b) / "tests/fit"
+                   : std::filesystem::temp_directory_path() / "headbooth-fit-cache";
+#endif
+}
+
+/// ctest runs test processes in parallel: each generates into a private directory and renames
+/// it into place, so a process sees either no fixture or a complete one; the loser of a race
+/// drops its copy.
+inline std::filesystem::path privateDir(const std::filesystem::path& dir) {
+    const std::filesystem::path mine = dir.string() + ".tmp-" + std::to_string(::getpid());
+    std::filesystem::remove_all(mine);
+    std::filesystem::create_directories(mine);
+    return mine;
+}
+inline void publish(const std::filesystem::path& mine, const std::filesystem::path& dir,
+                    const std::string& marker) {
+    std::error_code ec;
+    std::filesystem::rename(mine, dir, ec);  // fails when another process got there first
+    if (ec) std::filesystem::remove_all(mine);
+    if (!std::filesystem::exists(dir / marker))
+        throw std::runtime_error(dir.string() + ": no " + marker + " after generating it");
+}
+
 inline LoadedFixture loadFixture(std::uint64_t seed, pipeline::core::Projection camera =
                                                          pipeline::core::Projection::Orthographic) {
     namespace fs = std::filesystem;
     using namespace headbooth::pipeline;
-    const fs::path dir =
-        fs::temp_directory_path() / ("headbooth-fitfx-" + std::to_string(seed) + "-" +
-                                     core::toString(camera) + "-" + templateKey());
+    const fs::path dir = cacheRoot() / ("fitfx-" + std::to_string(seed) + "-" +
+                                        core::toString(camera) + "-" + templateKey());
     if (!fs::exists(dir / "fixture.json")) {
         static auto source = synth::builtinTemplateSource();
         synth::FixtureOptions o;
         o.seed = seed;
         o.camera = camera;
         o.force = true;
-        auto r = synth::writeFixture(source.value(), o, dir.string());
+        const fs::path mine = privateDir(dir);
+        auto r = synth::writeFixture(source.value(), o, mine.string());
         if (!r) throw std::runtime_error(r.error().message);
+        publish(mine, dir, "fixture.json");
     }
     LoadedFixture f;
     f.dir = dir;

@@ -52,8 +52,13 @@ Vector3d pos(const core::Mesh& m, std::int32_t v) {
 
 /// Targets in the registered head frame from both views (seed 1 §2.1: x and z from their own
 /// projections, y from both — averaged where a point is seen twice).
+///
+/// Pinhole views (calibrated rig): a pixel fixes a ray, not a point on the image plane, so each
+/// front landmark is taken where its ray meets the plane Z = (the landmark vertex's depth in
+/// `mesh`), and each profile point where its ray meets X = 0 (mid-line) or X = the vertex's x
+/// (tragi). Orthographic views ignore the depths.
 std::vector<Target> buildTargets(const Observations& obs, const model::HeadTemplate& tmpl,
-                                 const Registration& reg) {
+                                 const Registration& reg, const core::Mesh& mesh) {
     std::map<int, std::string> frontToProfile;
     for (const auto& [name, idx] : profileToFront())
         if (obs.profile.count(name)) frontToProfile[idx] = name;
@@ -63,7 +68,8 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
         t.name = std::to_string(i);
         t.vertex = tmpl.front[i].vertex;
         if (t.vertex < 0) continue;
-        const Vector2d xy = registration::frontPixelToXY(reg.front, obs.front[i]);
+        const Vector2d xy =
+            registration::frontPixelToXY(reg.front, obs.front[i], pos(mesh, t.vertex).z());
         t.position = Vector3d(xy.x(), xy.y(), 0);
         t.axes = Eigen::Vector3i(1, 1, 0);
         if (auto it = frontToProfile.find(i);
@@ -71,6 +77,8 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
             // The same vertex is seen by both views: one 3-D point, y from both.
             const Vector2d yz =
                 registration::profilePixelToYZ(reg.profile, obs.profile.at(it->second));
+            if (reg.front.projection == core::Projection::Pinhole)
+                t.position.y() = registration::frontPixelToXY(reg.front, obs.front[i], yz.y()).y();
             t.position.y() = 0.5 * (t.position.y() + yz.x());
             t.position.z() = yz.y();
             t.position.x() = 0;  // mid-line
@@ -87,7 +95,8 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
         Target t;
         t.name = name;
         t.vertex = v;
-        const Vector2d yz = registration::profilePixelToYZ(reg.profile, px);
+        const Vector2d yz = registration::profilePixelToYZ(
+            reg.profile, px, isMidlineProfilePoint(name) ? 0.0 : pos(mesh, v).x());
         t.position = Vector3d(0, yz.x(), yz.y());
         t.axes = Eigen::Vector3i(isMidlineProfilePoint(name) ? 1 : 0, 1, 1);
 
@@ -233,6 +242,8 @@ struct HeadSizes {
     double width = 0, height = 0, depth = 0;  // mm
 };
 
+void applyGlobalShift(core::Mesh& mesh, const std::vector<Target>& targets);
+
 void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
                  const Registration& reg, const std::vector<Target>& targets,
                  const FitParams& params) {
@@ -264,11 +275,16 @@ void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observ
     const Vector2d band = pupilsPx + upPx * 0.8 * eyeMouthPx;
     auto l = walkToEdge(obs.frontMask, band, -rightPx, 4000);
     auto r = walkToEdge(obs.frontMask, band, rightPx, 4000);
-    photo.width = (l && r) ? (*r - *l).norm() / reg.front.scale : tmplSize.width;
+    // px per mm at the head: the orthographic scale, or fx over the depth of the head-frame
+    // origin (about the tragi, where the head is widest) for a pinhole view.
+    const double frontPxPerMm = reg.front.projection == core::Projection::Pinhole
+                                    ? reg.front.fx / reg.front.depth(Vector3d::Zero())
+                                    : reg.front.scale;
+    photo.width = (l && r) ? (*r - *l).norm() / frontPxPerMm : tmplSize.width;
     double hFront = 0;
     if (auto top = walkToEdge(obs.frontMask, pupilsPx, upPx, 4000))
-        hFront = registration::frontPixelToXY(reg.front, *top).y() -
-                 registration::frontPixelToXY(reg.front, f[8]).y();
+        hFront = registration::frontPixelToXY(reg.front, *top, V("vertex").z()).y() -
+                 registration::frontPixelToXY(reg.front, f[8], V("menton").z()).y();
     double hProfile = 0, depth = 0;
     if (obs.profile.count("vertex") && obs.profile.count("menton"))
         hProfile = registration::profilePixelToYZ(reg.profile, obs.profile.at("vertex")).x() -
@@ -288,7 +304,11 @@ void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observ
     const Vector3d c = b.centre().cast<double>();
     for (auto& p : mesh.positions) p = (c + scale.cwiseProduct(p.cast<double>() - c)).cast<float>();
 
-    // Least-squares translation onto the targets (per constrained axis).
+    applyGlobalShift(mesh, targets);
+}
+
+/// Least-squares translation onto the targets (per constrained axis).
+void applyGlobalShift(core::Mesh& mesh, const std::vector<Target>& targets) {
     Vector3d sum = Vector3d::Zero(), cnt = Vector3d::Zero();
     for (const Target& t : targets)
         for (int a = 0; a < 3; ++a)
@@ -841,7 +861,14 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     FitResult result;
     result.views = *reg;
     result.mesh = tmpl.mesh;
-    const std::vector<Target> targets = buildTargets(obs, tmpl, *reg);
+    std::vector<Target> targets = buildTargets(obs, tmpl, *reg, result.mesh);
+    // Pinhole targets depend on the landmark depths: rebuild them from the current mesh after
+    // each step (orthographic targets do not change).
+    const bool pinhole = reg->front.projection == core::Projection::Pinhole ||
+                         reg->profile.projection == core::Projection::Pinhole;
+    auto retarget = [&] {
+        if (pinhole) targets = buildTargets(obs, tmpl, *reg, result.mesh);
+    };
 
     const Mask frontPhoto = downsample(obs.frontMask, params.maskDownscale);
     const Mask profilePhoto = downsample(obs.profileMask, params.maskDownscale);
@@ -868,6 +895,8 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     if (params.globalScale) {
         const auto t0 = Clock::now();
         applyGlobal(result.mesh, tmpl, obs, *reg, targets, params);
+        retarget();
+        if (pinhole) applyGlobalShift(result.mesh, targets);
         record("global", t0);
     }
     if (params.localFeatures) {
@@ -875,6 +904,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         const core::Mesh before = result.mesh;
         applyLocal(result.mesh, tmpl, targets, params);
         unflip(result.mesh, before, tmpl.mesh, *templateGraph(tmpl.mesh));
+        retarget();
         record("local", t0);
     }
     if (params.rbf) {
@@ -884,6 +914,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         // Exact interpolation of noisy, closely spaced detections can fold the surface between
         // them: pull folded triangles back towards the pre-RBF shape.
         unflip(result.mesh, before, tmpl.mesh, *templateGraph(tmpl.mesh));
+        retarget();
         record("rbf", t0);
     }
     if (params.contours) {

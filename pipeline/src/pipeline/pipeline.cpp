@@ -522,7 +522,12 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     // --- fit (register + fit) ---
     if (!begin("fit")) return finish();
     const auto obs = observationsFrom(*det, *front, *profile);
-    auto fitted = fit::fitHead(obs, impl_->tmpl(), fitParams(cfg.fit));
+    // A calibrated rig (headbooth calibrate rig) switches registration to its pinhole cameras.
+    auto rig = registration::rigFromConfig(cfg.fit);
+    if (!rig) return fail(rig.error());
+    registration::RegistrationParams regParams;
+    regParams.rig = *rig;
+    auto fitted = fit::fitHead(obs, impl_->tmpl(), fitParams(cfg.fit), regParams);
     if (!fitted) return fail(fitted.error());
     std::optional<core::View> altView;
     if (alt) {

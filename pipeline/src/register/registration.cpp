@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <Eigen/Dense>
@@ -122,20 +123,222 @@ const std::vector<MidlinePair>& midlinePairs() {
     return pairs;
 }
 
-Eigen::Vector2d frontPixelToXY(const core::View& v, const Eigen::Vector2d& px) {
+namespace {
+
+/// Viewing ray of pixel `px` in the frame the view maps from (head or rig frame): origin the
+/// camera centre, unit direction.
+struct Ray {
+    Eigen::Vector3d o, d;
+};
+Ray rayOf(const core::View& v, const Eigen::Vector2d& px) {
+    const Eigen::Vector3d dc((px.x() - v.cx) / v.fx, (px.y() - v.cy) / v.fy, 1.0);
+    return {v.centre(), (v.R.transpose() * dc).normalized()};
+}
+/// Intersection of a ray with the plane n·X = c (nullopt when parallel).
+std::optional<Eigen::Vector3d> onPlane(const Ray& r, const Eigen::Vector3d& n, double c) {
+    const double den = n.dot(r.d);
+    if (std::abs(den) < 1e-9) return std::nullopt;
+    return r.o + (c - n.dot(r.o)) / den * r.d;
+}
+/// Mid-point of the closest approach of two rays (triangulation; nullopt when parallel).
+std::optional<Eigen::Vector3d> closestApproach(const Ray& a, const Ray& b) {
+    const Eigen::Vector3d w = a.o - b.o;
+    const double A = a.d.dot(a.d), B = a.d.dot(b.d), C = b.d.dot(b.d), D = a.d.dot(w),
+                 E = b.d.dot(w);
+    const double den = A * C - B * B;
+    if (std::abs(den) < 1e-9) return std::nullopt;
+    const double s = (B * E - C * D) / den, t = (A * E - B * D) / den;
+    return 0.5 * ((a.o + s * a.d) + (b.o + t * b.d));
+}
+
+}  // namespace
+
+Eigen::Vector2d frontPixelToXY(const core::View& v, const Eigen::Vector2d& px, double z) {
+    if (v.projection == core::Projection::Pinhole) {
+        if (auto p = onPlane(rayOf(v, px), Eigen::Vector3d::UnitZ(), z)) return p->head<2>();
+        return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
     const Eigen::Vector2d c = (px - Eigen::Vector2d(v.cx, v.cy)) / v.scale - v.t.head<2>();
     const Eigen::Matrix2d A = v.R.block<2, 2>(0, 0);  // camera xy from head X, Y
     return A.inverse() * c;
 }
 
-Eigen::Vector2d profilePixelToYZ(const core::View& v, const Eigen::Vector2d& px) {
+Eigen::Vector2d profilePixelToYZ(const core::View& v, const Eigen::Vector2d& px, double x) {
+    if (v.projection == core::Projection::Pinhole) {
+        if (auto p = onPlane(rayOf(v, px), Eigen::Vector3d::UnitX(), x)) return p->tail<2>();
+        return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
     const Eigen::Vector2d c = (px - Eigen::Vector2d(v.cx, v.cy)) / v.scale - v.t.head<2>();
     const Eigen::Matrix2d A = v.R.block<2, 2>(0, 1);  // camera xy from head Y, Z
     return A.inverse() * c;
 }
 
+namespace {
+
+/// The front symmetry line (PCA of mid-line landmarks and mid-points of symmetric pairs): unit
+/// image direction `up` (chin → brow), a point on it, and the pupils' mid-point.
+struct Symmetry {
+    Eigen::Vector2d up, mean, pupils;
+};
+Result<Symmetry> frontSymmetry(const std::array<Eigen::Vector2d, 68>& f) {
+    std::vector<Eigen::Vector2d> mid = {f[27], f[28], f[29], f[30], f[33], f[51], f[57], f[8]};
+    for (auto [a, b] : {std::pair{36, 45}, {39, 42}, {31, 35}, {48, 54}, {17, 26}, {21, 22}})
+        mid.push_back(0.5 * (f[a] + f[b]));
+    const Eigen::Vector2d m = mean(mid);
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const auto& p : mid) cov += (p - m) * (p - m).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+    Eigen::Vector2d up = es.eigenvectors().col(1);  // largest spread: along the face
+    if (up.dot(f[27] - f[8]) < 0) up = -up;
+    if (!up.allFinite() || (f[27] - f[8]).norm() < 10)
+        return makeError("RegistrationFailed", "front image: the face landmarks are degenerate");
+    return Symmetry{up, m, 0.5 * (centroid(f, 36, 41) + centroid(f, 42, 47))};
+}
+
+/// Pinhole registration with a calibrated rig (see registration.h).
+Result<Registration> registerPinhole(const Observations& obs, const model::HeadTemplate& T,
+                                     const RegistrationParams& params, const Rig& rig) {
+    auto size = [](int w, int h) { return std::to_string(w) + "x" + std::to_string(h); };
+    if (obs.frontWidth != rig.front.width || obs.frontHeight != rig.front.height)
+        return makeError("RigMismatch", "front photograph is " +
+                                            size(obs.frontWidth, obs.frontHeight) +
+                                            ", the calibrated rig's front camera " +
+                                            size(rig.front.width, rig.front.height) +
+                                            "; recalibrate (headbooth calibrate rig)");
+    if (obs.profileWidth != rig.profile.width || obs.profileHeight != rig.profile.height)
+        return makeError("RigMismatch", "profile photograph is " +
+                                            size(obs.profileWidth, obs.profileHeight) +
+                                            ", the calibrated rig's profile camera " +
+                                            size(rig.profile.width, rig.profile.height) +
+                                            "; recalibrate (headbooth calibrate rig)");
+    if (obs.side != rig.side)
+        return makeError("RigMismatch", std::string("the profile photograph sees the ") +
+                                            core::toString(obs.side) +
+                                            " side, the rig was calibrated for the " +
+                                            core::toString(rig.side) + " side");
+    const auto& f = obs.front;
+    auto sym = frontSymmetry(f);
+    if (!sym) return sym.error();
+    const Eigen::Vector2d up = sym->up;
+    // Head axes in the front camera's frame: Y along the symmetry line in the image plane,
+    // Z towards the camera, X = Y × Z (the subject's left = image right).
+    const core::View& F = rig.front;
+    const Eigen::Vector3d Yc = Eigen::Vector3d(up.x() / F.fx, up.y() / F.fy, 0).normalized();
+    const Eigen::Vector3d Zc(0, 0, -1);
+    const Eigen::Vector3d Xc = Yc.cross(Zc);
+    Eigen::Matrix3d Rhr;  // head → rig rotation: columns = head axes in the rig frame
+    Rhr.col(0) = F.R.transpose() * Xc;
+    Rhr.col(1) = F.R.transpose() * Yc;
+    Rhr.col(2) = F.R.transpose() * Zc;
+    const Eigen::Vector3d X = Rhr.col(0), Y = Rhr.col(1), Z = Rhr.col(2);
+    auto V = [&](std::int32_t i) -> Eigen::Vector3d { return T.mesh.positions[i].cast<double>(); };
+
+    // Symmetry plane X·P = x0 through the triangulated mid-line points.
+    double sumX = 0;
+    int nTri = 0;
+    std::string missing;
+    for (const auto& mp : midlinePairs()) {
+        auto it = obs.profile.find(mp.profile);
+        if (it == obs.profile.end()) {
+            missing += std::string(missing.empty() ? "" : ", ") + mp.profile;
+            continue;
+        }
+        if (auto P =
+                closestApproach(rayOf(rig.front, f[mp.front]), rayOf(rig.profile, it->second))) {
+            sumX += X.dot(*P);
+            ++nTri;
+        }
+    }
+    if (nTri < params.minMidlinePairs)
+        return makeError("MissingMidline", "profile image: only " + std::to_string(nTri) +
+                                               " mid-line points found (missing: " + missing +
+                                               "); need at least " +
+                                               std::to_string(params.minMidlinePairs));
+    const double x0 = sumX / nTri;
+    auto frontOnPlane = [&](const Eigen::Vector2d& px) {
+        return onPlane(rayOf(rig.front, px), X, x0);
+    };
+    auto profileOnPlane = [&](const Eigen::Vector2d& px) {
+        return onPlane(rayOf(rig.profile, px), X, x0);
+    };
+    const auto pupils = frontOnPlane(sym->pupils);
+    // Z origin from the pronasale (or, without it, the first mid-line point found).
+    std::optional<Eigen::Vector3d> nose;
+    double tNoseZ = 0;
+    for (const char* name : {"pronasale", "subnasale", "nasion", "labrale_superius"})
+        if (auto it = obs.profile.find(name); it != obs.profile.end()) {
+            nose = profileOnPlane(it->second);
+            tNoseZ = V(T.landmarkVertex(name)).z();
+            break;
+        }
+    if (!pupils || !nose)
+        return makeError("RegistrationFailed",
+                         "the front and profile rays do not meet the symmetry plane; does the rig "
+                         "file belong to this booth?");
+    const Eigen::Vector3d O = x0 * X + Y.dot(*pupils) * Y + (Z.dot(*nose) - tNoseZ) * Z;
+    // Both cameras in front of the head?
+    for (const core::View* c : {&rig.front, &rig.profile})
+        if ((c->R * O + c->t).z() <= 0)
+            return makeError("RegistrationFailed", std::string("the head lands behind the ") +
+                                                       c->name + " camera of the rig");
+
+    Registration reg;
+    reg.frontRollDeg = rollFromUp(up) * 180 / kPi;
+    auto headView = [&](const core::View& c, const char* name) {
+        core::View v = c;
+        v.name = name;
+        v.R = c.R * Rhr;
+        v.t = c.R * O + c.t;
+        return v;
+    };
+    reg.front = headView(rig.front, "front");
+    reg.profile = headView(rig.profile, "profile");
+    {
+        const Eigen::Vector2d a = reg.profile.project(Eigen::Vector3d::Zero()),
+                              b = reg.profile.project(Eigen::Vector3d(0, 50, 0));
+        reg.profileRollDeg = rollFromUp((b - a).normalized()) * 180 / kPi;
+    }
+    // Mid-line heights seen by each view on the symmetry plane (the registration residual).
+    double sum = 0;
+    int n = 0;
+    auto addPair = [&](const std::string& name, const Eigen::Vector2d& fp, double offset,
+                       const Eigen::Vector2d& q) {
+        const auto a = frontOnPlane(fp);
+        const auto b = profileOnPlane(q);
+        if (!a || !b) return;
+        const double yf = Y.dot(*a - O) + offset, yp = Y.dot(*b - O);
+        reg.midlineY[name] = {yf, yp};
+        sum += (yf - yp) * (yf - yp);
+        ++n;
+    };
+    for (const auto& mp : midlinePairs()) {
+        auto it = obs.profile.find(mp.profile);
+        if (it == obs.profile.end()) continue;
+        double offset = 0;
+        const std::int32_t vf = T.front[mp.front].vertex, vp = T.landmarkVertex(mp.profile);
+        if (vf >= 0 && vp >= 0) offset = V(vp).y() - V(vf).y();
+        addPair(mp.profile, f[mp.front], offset, it->second);
+    }
+    const Eigen::Vector2d originPx = sym->mean + up * up.dot(sym->pupils - sym->mean);
+    if (auto top = maskExtreme(obs.frontMask, originPx, up); top && obs.profile.count("vertex"))
+        addPair("vertex", *top, 0.0, obs.profile.at("vertex"));
+    reg.residualRmsMm = n ? std::sqrt(sum / n) : 0.0;
+    if (reg.residualRmsMm > params.maxResidualMm)
+        return makeError("RegistrationFailed",
+                         "front and profile disagree: mid-line heights differ by " +
+                             std::to_string(static_cast<int>(std::lround(reg.residualRmsMm))) +
+                             " mm RMS (limit " +
+                             std::to_string(static_cast<int>(params.maxResidualMm)) +
+                             " mm); were both photos taken at the same moment with the "
+                             "calibrated rig?");
+    return reg;
+}
+
+}  // namespace
+
 Result<Registration> registerViews(const Observations& obs, const model::HeadTemplate& tmpl,
                                    const RegistrationParams& params) {
+    if (params.rig) return registerPinhole(obs, tmpl, params, *params.rig);
     const auto& f = obs.front;
     // --- Front: symmetry line from mid-line landmarks and mid-points of symmetric pairs.
     std::vector<Eigen::Vector2d> mid = {f[27], f[28], f[29], f[30], f[33], f[51], f[57], f[8]};

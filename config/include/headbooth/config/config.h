@@ -90,6 +90,9 @@ Loaded loadString(std::string_view toml, std::string_view name = "<string>");
 /// <state_dir>/background: where pipeline.detect.background_dir points when it is not set
 /// (load() fills it in, dump() leaves it out again).
 std::string derivedBackgroundDir(const StorageConfig& storage);
+/// <state_dir>/rig/rig.json: where pipeline.fit.rig_file points when it is not set (load() fills
+/// it in, dump() leaves it out again).
+std::string derivedRigFile(const StorageConfig& storage);
 
 /// The effective config as TOML that loads back to the same config (`headbooth config dump`).
 std::string dump(const Config& config);

@@ -1,6 +1,8 @@
 #pragma once
 // [pipeline.fit]: the template fitting steps (DESIGN.md §5.3), each switchable, and its bounds.
 
+#include <string>
+
 namespace headbooth::config {
 
 struct PipelineFitConfig {
@@ -12,6 +14,12 @@ struct PipelineFitConfig {
     double minScale = 0.6;  ///< global scale bounds relative to the template
     double maxScale = 1.6;
     double maxDisplacement = 40.0;  ///< mm, per vertex
+    /// Calibrated camera rig written by `headbooth calibrate rig`; empty =
+    /// <storage.state_dir>/rig/rig.json (registration::rigFilePath).
+    std::string rigFile;
+    /// Register with the rig's pinhole cameras when the rig file exists (otherwise, and when
+    /// false, the orthographic registration of seed 1 §2.1).
+    bool useRig = true;
 };
 
 }  // namespace headbooth::config

@@ -12,12 +12,14 @@
 // `register` is a C++ keyword.)
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "headbooth/pipeline/core/view.h"
 #include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/register/observations.h"
+#include "headbooth/pipeline/register/rig.h"
 #include "headbooth/result.h"
 
 namespace headbooth::pipeline::registration {
@@ -73,17 +75,33 @@ struct RegistrationParams {
     double maxResidualMm = 12.0;
     /// Minimum number of mid-line pairs (of midlinePairs()) the profile must provide.
     int minMidlinePairs = 4;
+    /// A calibrated rig (rig.h): when set, registration uses its pinhole cameras
+    /// (registerViews' pinhole path) instead of the orthographic model.
+    std::optional<Rig> rig;
 };
 
-/// Registers both views (orthographic). Errors: "MissingMidline" (too few mid-line points in the
-/// profile), "RegistrationFailed" (degenerate geometry or residual over the bound); messages say
-/// which points are missing or how large the residual was.
+/// Registers both views. Orthographic (no params.rig): as in the header comment. With a
+/// calibrated rig (pinhole, issue 5 §1) the cameras are the rig's and only the head frame is
+/// placed in the rig frame: Z towards the front camera along its optical axis, Y the front
+/// symmetry line's direction in the front image plane (the orthographic convention: X, Y in the
+/// front image plane), X = Y × Z; the symmetry plane X = 0 through the mid-line points
+/// triangulated from both views (front landmark ray ↔ profile point ray, closest approach);
+/// Y = 0 at the pupils' height (front ray onto the symmetry plane); Z = 0 the template's
+/// pronasale depth below the profile pronasale (profile ray onto the symmetry plane). Output:
+/// one pinhole View per camera, head frame → camera.
+/// Errors: "MissingMidline" (too few mid-line points in the profile), "RegistrationFailed"
+/// (degenerate geometry or residual over the bound), "RigMismatch" (the photographs' sizes or
+/// profile side differ from the rig's); messages say which points are missing or how large the
+/// residual was.
 Result<Registration> registerViews(const Observations& obs, const model::HeadTemplate& tmpl,
                                    const RegistrationParams& params = {});
 
-/// Head-frame X and Y (mm) of a front-image pixel, and Y and Z of a profile-image pixel, under
-/// an orthographic view (inverse of View::project restricted to the image plane).
-Eigen::Vector2d frontPixelToXY(const core::View& front, const Eigen::Vector2d& px);
-Eigen::Vector2d profilePixelToYZ(const core::View& profile, const Eigen::Vector2d& px);
+/// Head-frame X and Y (mm) of a front-image pixel, and Y and Z of a profile-image pixel: the
+/// inverse of View::project restricted to the image plane (orthographic; `z` / `x` unused), or
+/// for a pinhole view the viewing ray's intersection with the plane Z = z (front) / X = x
+/// (profile), head frame mm.
+Eigen::Vector2d frontPixelToXY(const core::View& front, const Eigen::Vector2d& px, double z = 0);
+Eigen::Vector2d profilePixelToYZ(const core::View& profile, const Eigen::Vector2d& px,
+                                 double x = 0);
 
 }  // namespace headbooth::pipeline::registration

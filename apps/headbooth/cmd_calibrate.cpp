@@ -246,7 +246,7 @@ int runRig(const RigArgs& a, const std::string& configPath) {
                                kExitFailed);
             }
             reg::BoardPair bp;
-            char num[8];
+            char num[16];
             std::snprintf(num, sizeof num, "%02d", k);
             bp.frontName = "capture " + std::to_string(k + 1) + " (front)";
             bp.profileName = "capture " + std::to_string(k + 1) + " (profile)";

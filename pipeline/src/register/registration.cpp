@@ -255,13 +255,15 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
                                                "); need at least " +
                                                std::to_string(params.minMidlinePairs));
     const double x0 = sumX / nTri;
-    auto frontOnPlane = [&](const Eigen::Vector2d& px) {
-        return onPlane(rayOf(rig.front, px), X, x0);
-    };
+    // Profile rays cross the symmetry plane steeply: a well-conditioned point. Front rays run
+    // almost inside it, so a front pixel is taken at a given depth instead (rig-frame plane
+    // Z·P = z).
     auto profileOnPlane = [&](const Eigen::Vector2d& px) {
         return onPlane(rayOf(rig.profile, px), X, x0);
     };
-    const auto pupils = frontOnPlane(sym->pupils);
+    auto frontAtDepth = [&](const Eigen::Vector2d& px, double z) {
+        return onPlane(rayOf(rig.front, px), Z, z);
+    };
     // Z origin from the pronasale (or, without it, the first mid-line point found).
     std::optional<Eigen::Vector3d> nose;
     double tNoseZ = 0;
@@ -271,11 +273,20 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
             tNoseZ = V(T.landmarkVertex(name)).z();
             break;
         }
-    if (!pupils || !nose)
+    if (!nose)
         return makeError("RegistrationFailed",
-                         "the front and profile rays do not meet the symmetry plane; does the rig "
-                         "file belong to this booth?");
-    const Eigen::Vector3d O = x0 * X + Y.dot(*pupils) * Y + (Z.dot(*nose) - tNoseZ) * Z;
+                         "the profile rays do not meet the symmetry plane; does the rig file "
+                         "belong to this booth?");
+    const double z0 = Z.dot(*nose) - tNoseZ;  // rig-frame Z of the head origin
+    // Y origin: the pupils, at the template's pupil depth.
+    double tPupilZ = 0;
+    for (int i = 36; i <= 47; ++i) tPupilZ += V(T.front[i].vertex).z() / 12.0;
+    const auto pupils = frontAtDepth(sym->pupils, z0 + tPupilZ);
+    if (!pupils)
+        return makeError("RegistrationFailed",
+                         "the front camera's rays do not reach the head; does the rig file belong "
+                         "to this booth?");
+    const Eigen::Vector3d O = x0 * X + Y.dot(*pupils) * Y + z0 * Z;
     // Both cameras in front of the head?
     for (const core::View* c : {&rig.front, &rig.profile})
         if ((c->R * O + c->t).z() <= 0)
@@ -301,11 +312,14 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
     // Mid-line heights seen by each view on the symmetry plane (the registration residual).
     double sum = 0;
     int n = 0;
+    // The front landmark is taken at the profile point's depth (plus the template's depth
+    // difference of the two vertices), its height corrected by their height difference.
     auto addPair = [&](const std::string& name, const Eigen::Vector2d& fp, double offset,
-                       const Eigen::Vector2d& q) {
-        const auto a = frontOnPlane(fp);
+                       double depthOffset, const Eigen::Vector2d& q) {
         const auto b = profileOnPlane(q);
-        if (!a || !b) return;
+        if (!b) return;
+        const auto a = frontAtDepth(fp, Z.dot(*b) + depthOffset);
+        if (!a) return;
         const double yf = Y.dot(*a - O) + offset, yp = Y.dot(*b - O);
         reg.midlineY[name] = {yf, yp};
         sum += (yf - yp) * (yf - yp);
@@ -314,14 +328,17 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
     for (const auto& mp : midlinePairs()) {
         auto it = obs.profile.find(mp.profile);
         if (it == obs.profile.end()) continue;
-        double offset = 0;
+        double offset = 0, depthOffset = 0;
         const std::int32_t vf = T.front[mp.front].vertex, vp = T.landmarkVertex(mp.profile);
-        if (vf >= 0 && vp >= 0) offset = V(vp).y() - V(vf).y();
-        addPair(mp.profile, f[mp.front], offset, it->second);
+        if (vf >= 0 && vp >= 0) {
+            offset = V(vp).y() - V(vf).y();
+            depthOffset = V(vf).z() - V(vp).z();
+        }
+        addPair(mp.profile, f[mp.front], offset, depthOffset, it->second);
     }
     const Eigen::Vector2d originPx = sym->mean + up * up.dot(sym->pupils - sym->mean);
     if (auto top = maskExtreme(obs.frontMask, originPx, up); top && obs.profile.count("vertex"))
-        addPair("vertex", *top, 0.0, obs.profile.at("vertex"));
+        addPair("vertex", *top, 0.0, 0.0, obs.profile.at("vertex"));
     reg.residualRmsMm = n ? std::sqrt(sum / n) : 0.0;
     if (reg.residualRmsMm > params.maxResidualMm)
         return makeError("RegistrationFailed",

@@ -86,8 +86,9 @@ struct RegistrationParams {
 /// symmetry line's direction in the front image plane (the orthographic convention: X, Y in the
 /// front image plane), X = Y × Z; the symmetry plane X = 0 through the mid-line points
 /// triangulated from both views (front landmark ray ↔ profile point ray, closest approach);
-/// Y = 0 at the pupils' height (front ray onto the symmetry plane); Z = 0 the template's
-/// pronasale depth below the profile pronasale (profile ray onto the symmetry plane). Output:
+/// Z = 0 the template's pronasale depth below the profile pronasale (profile ray onto the
+/// symmetry plane); Y = 0 at the pupils (front ray at the template's pupil depth — front rays
+/// run almost inside the symmetry plane, so front pixels are always taken at a depth). Output:
 /// one pinhole View per camera, head frame → camera.
 /// Errors: "MissingMidline" (too few mid-line points in the profile), "RegistrationFailed"
 /// (degenerate geometry or residual over the bound), "RigMismatch" (the photographs' sizes or

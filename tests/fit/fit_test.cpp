@@ -561,3 +561,32 @@ TEST(RigFit, DetectorOutputPinhole) {
         EXPECT_LE(surf, 2.0) << "seed " << seed;
     }
 }
+
+// Ground-truth observations through the calibrated rig: what registration + fit reach without
+// detector noise (the synthetic landmarks are the template's, so the mesh can meet them).
+TEST(RigFit, GroundTruthObservationsSeed1) {
+    auto fx = loadFixture(1, core::Projection::Pinhole);
+    const auto& tmpl = model::builtinTemplate();
+    registration::RegistrationParams rp;
+    rp.rig = calibratedRig(1);
+    auto r = fit::fitHead(fx.obs, tmpl, {}, rp);
+    ASSERT_TRUE(r.ok()) << r.error().code << ": " << r.error().message;
+    const auto& f = r->final();
+    std::printf(
+        "rms %.2f / %.2f px  IoU %.4f / %.4f  flipped %d  residual %.2f mm  surface %.2f mm\n",
+        f.frontRmsPx, f.profileRmsPx, f.frontIoU, f.profileIoU, f.flippedTriangles,
+        r->views.residualRmsMm, faceSurfaceDistanceMm(r->mesh, fx.gtMesh, tmpl));
+    std::printf("profile residuals:");
+    for (const auto& [name, px] : fx.obs.profile) {
+        const std::int32_t v = tmpl.landmarkVertex(name);
+        if (v < 0) continue;
+        const Eigen::Vector2d d =
+            r->views.profile.project(r->mesh.positions[v].cast<double>()) - px;
+        std::printf(" %s %.1f,%.1f", name.c_str(), d.x(), d.y());
+    }
+    std::printf("\n");
+    EXPECT_LE(f.frontRmsPx, 1.0);
+    EXPECT_LE(f.profileRmsPx, 1.0);
+    EXPECT_LT(r->views.residualRmsMm, 1.0);
+    EXPECT_EQ(f.flippedTriangles, 0);
+}

@@ -559,6 +559,12 @@ TEST(RigFit, DetectorOutputPinhole) {
         EXPECT_GE(f.profileIoU, 0.97) << "seed " << seed;
         EXPECT_EQ(f.flippedTriangles, 0) << "seed " << seed;
         EXPECT_LE(surf, 2.0) << "seed " << seed;
+        const auto* b = step(*r, "local");  // acceptance 2 with the rig
+        ASSERT_NE(b, nullptr);
+        EXPECT_GT(f.frontIoU, b->frontIoU) << "seed " << seed;
+        EXPECT_GT(f.profileIoU, b->profileIoU) << "seed " << seed;
+        EXPECT_LT(f.frontRmsPx, b->frontRmsPx) << "seed " << seed;
+        EXPECT_LT(f.profileRmsPx, b->profileRmsPx) << "seed " << seed;
     }
 }
 

@@ -257,8 +257,8 @@ TEST(Fit, DetectorOutputOrthographic) {
         EXPECT_LE(r->frontWarpedRmsPx, 2.0) << "seed " << seed;
         EXPECT_LE(r->profileWarpedRmsPx, 2.0) << "seed " << seed;
         // The acceptance RMS is met through each view's correction warp (above). The mesh alone
-        // (no warp) reaches 2 px in the profile on 7 of 10 seeds (docs/fit.md: 2.1–2.8 px on
-        // seeds 2, 4, 9, where front and profile disagree); HEADBOOTH_FIT_STRICT=1 asks 2 px of
+        // (no warp) reaches 2 px in the profile on 8 of 10 seeds (docs/fit.md: 2.7 and 2.1 px on
+        // seeds 4 and 9, where front and profile disagree); HEADBOOTH_FIT_STRICT=1 asks 2 px of
         // the mesh itself and the vertex-to-vertex distance. The face distance of acceptance 1
         // is the surface distance `surf`.
         const bool strict = std::getenv("HEADBOOTH_FIT_STRICT") != nullptr;

@@ -706,8 +706,12 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
 
 /// Pulls the vertices of triangles that turned over back towards their position before the
 /// step (halving the move each round) until no triangle is flipped relative to the template.
-void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& reference,
-            const Graph& g) {
+/// With `pinned` (feature-point vertices the step put on their targets): first let the folded
+/// *other* vertices follow them (Laplacian smoothing of the folded, unpinned vertices), so a
+/// feature point pulled a few mm out of the template's surface — the subnasale onto the
+/// detected columella–lip junction — takes its neighbours along instead of being pulled back.
+void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& reference, const Graph& g,
+            const std::vector<char>* pinned = nullptr) {
     const auto& welded = g.welded;
     auto findBad = [&](std::vector<char>& bad) {
         bad.assign(mesh.positions.size(), 0);
@@ -725,6 +729,23 @@ void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& refere
         return any;
     };
     std::vector<char> bad;
+    if (pinned)
+        for (int round = 0; round < 30; ++round) {
+            if (!findBad(bad)) return;
+            std::vector<Vec3> next = mesh.positions;
+            bool moved = false;
+            for (std::int32_t c : g.canonical) {
+                if (!bad[c] || (*pinned)[c] || g.start[c + 1] == g.start[c]) continue;
+                Vec3 m = Vec3::Zero();
+                for (std::int32_t k = g.start[c]; k < g.start[c + 1]; ++k)
+                    m += mesh.positions[g.nbr[k]];
+                next[c] = m / static_cast<float>(g.start[c + 1] - g.start[c]);
+                moved = true;
+            }
+            if (!moved) break;
+            for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+                mesh.positions[i] = next[welded[i]];
+        }
     for (int round = 0; round < 8; ++round) {
         if (!findBad(bad)) return;
         for (std::size_t i = 0; i < mesh.positions.size(); ++i)
@@ -745,6 +766,13 @@ void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& refere
         }
         for (std::size_t i = 0; i < mesh.positions.size(); ++i) mesh.positions[i] = next[welded[i]];
     }
+}
+
+/// Canonical vertices of the targets (welded ids), 1 = pinned.
+std::vector<char> pinnedVertices(const std::vector<Target>& targets, const Graph& g) {
+    std::vector<char> p(g.welded.size(), 0);
+    for (const Target& t : targets) p[g.welded[t.vertex]] = 1;
+    return p;
 }
 
 /// Projected fitted landmarks and their observations in each view (the points landmarkRms uses).
@@ -912,8 +940,11 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         const core::Mesh before = result.mesh;
         if (auto r = applyRbf(result.mesh, targets, params); !r) return r.error();
         // Exact interpolation of noisy, closely spaced detections can fold the surface between
-        // them: pull folded triangles back towards the pre-RBF shape.
-        unflip(result.mesh, before, tmpl.mesh, *templateGraph(tmpl.mesh));
+        // them: let the neighbours follow, else pull folded triangles back towards the pre-RBF
+        // shape.
+        const std::shared_ptr<const Graph> graph = templateGraph(tmpl.mesh);
+        const std::vector<char> pins = pinnedVertices(targets, *graph);
+        unflip(result.mesh, before, tmpl.mesh, *graph, params.unflipFollow ? &pins : nullptr);
         retarget();
         record("rbf", t0);
     }
@@ -934,7 +965,9 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
             else
                 applyRbfStage(result.mesh, pins, params);
         }
-        unflip(result.mesh, before, tmpl.mesh, *graph);
+        const std::vector<char> pins = pinnedVertices(targets, *graph);
+        unflip(result.mesh, before, tmpl.mesh, *graph,
+               params.unflipFollow && params.contourRepin ? &pins : nullptr);
         record("contour", t0);
     }
     result.mesh.recomputeNormals();

@@ -73,6 +73,9 @@ struct FitParams {
     double warpRadiusMm = 15.0;
     /// Diagonal smoothing of the warp system (see fitCorrectionWarp).
     double warpSmoothing = 0.05;
+    /// When a step folds triangles, first smooth the folded vertices other than the feature
+    /// points (so the neighbours follow a pinned point) before pulling the fold back.
+    bool unflipFollow = true;
     /// Landmark names left out of the re-pin after the contour step.
     std::vector<std::string> repinExclude;
 };

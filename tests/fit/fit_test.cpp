@@ -596,3 +596,17 @@ TEST(RigFit, GroundTruthObservationsSeed1) {
     EXPECT_LT(r->views.residualRmsMm, 1.0);
     EXPECT_EQ(f.flippedTriangles, 0);
 }
+
+TEST(RigFile, ConfigDefaultsUnderTheStateDir) {
+    namespace cfg = headbooth::config;
+    const cfg::Loaded l = cfg::loadString("[storage]\nstate_dir = \"/srv/booth\"\n");
+    EXPECT_EQ(l.config.pipeline.fit.rigFile, "/srv/booth/rig/rig.json");
+    EXPECT_TRUE(l.config.pipeline.fit.useRig);
+    EXPECT_EQ(registration::rigFilePath(l.config), "/srv/booth/rig/rig.json");
+    // The derived default is not dumped (a dump holds what was configured).
+    EXPECT_EQ(cfg::dump(l.config).find("/srv/booth/rig"), std::string::npos);
+    const cfg::Loaded set = cfg::loadString(
+        "[pipeline.fit]\nrig_file = \"/etc/headbooth/rig.json\"\nuse_rig = false\n");
+    EXPECT_EQ(set.config.pipeline.fit.rigFile, "/etc/headbooth/rig.json");
+    EXPECT_FALSE(set.config.pipeline.fit.useRig);
+}

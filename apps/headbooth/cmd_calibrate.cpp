@@ -185,7 +185,7 @@ int runRig(const RigArgs& a, const std::string& configPath) {
     std::vector<reg::BoardPair> pairs;
     auto load = [](const std::string& path, core::Image8& img) -> Result<void> {
         auto r = core::readImage(path, true);
-        if (!r) return makeError(r.error().code, path + ": " + r.error().message);
+        if (!r) return r.error();  // the message names the file
         img = std::move(*r);
         return {};
     };

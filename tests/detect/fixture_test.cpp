@@ -61,16 +61,16 @@ TEST_P(Accuracy, DlibFrontProfileSilhouettes) {
         for (auto& [k, v] : each) perName[k] += v;
         fe += e1, pe += e2, ce += e3, ++n;
         iouF = std::min(iouF, i1), iouP = std::min(iouP, i2);
+        EXPECT_LE(e3, 0.05) << "classic front error, seed " << seed;
         EXPECT_GE(i1, 0.97) << "front silhouette, seed " << seed;
         EXPECT_GE(i2, 0.97) << "profile silhouette, seed " << seed;
     }
     std::printf("per profile landmark (mean %% of head height):");
     for (auto& [k, v] : perName) std::printf(" %s %.2f", k.c_str(), 100 * v / n);
     std::printf("\n");
-    // Issue 4 asks for 2 %; dlib's 68-point model on the synthetic faces measures 2.2–2.7 %
-    // (docs/detection.md: the nose bridge 27–28 and brow ends sit where iBUG annotators put
-    // them, not on the template's vertices). This bar guards against regressions.
-    EXPECT_LE(fe / n, 0.03) << "front landmark error, mean over seeds";
+    // Issue 4 acceptance 1 (front ≤ 2 %, profile ≤ 2 % of the face / head height, means over
+    // the seeds) and 3 (classic ≤ 5 %, on every seed: asserted in the loop above).
+    EXPECT_LE(fe / n, 0.02) << "front landmark error, mean over seeds";
     EXPECT_LE(pe / n, 0.02) << "profile landmark error, mean over seeds";
     EXPECT_LE(ce / n, 0.05) << "classic front error, mean over seeds";
 }

@@ -1,6 +1,7 @@
 // Front view: face box + 68 landmarks (dlib), with the classic detector as fallback, and the
 // checks on the result (several faces, face cut by the border, yaw, closed eyes).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -21,6 +22,9 @@ std::string fmt1(double v) {
     std::snprintf(buf, sizeof buf, "%.0f", v);
     return buf;
 }
+
+// Face width (px) of the second, finer HOG pass (refineBox).
+constexpr int kRefineFaceWidth = 160;
 
 struct Candidate {
     cv::Rect box;  // full-resolution pixels
@@ -43,6 +47,133 @@ std::vector<Candidate> hogFaces(const cv::Mat& grey, int width) {
         out.push_back({r, f.score, faceRank(r, grey.size())});
     }
     return out;
+}
+
+// A finer face box: HOG's 8-pixel cells on the coarse copy quantise the box to ~1/12 of the face
+// width, and the shape predictor's result depends on where the box sits. A second HOG pass on a
+// crop of three box widths around the coarse box, scaled so the face is `faceWidth` pixels
+// wide (about twice dlib's 80-pixel window), places it more precisely; the coarse box stays
+// when that pass finds nothing. Measured on the synthetic fixtures (docs/detection.md): front
+// error 2.02 → 1.90 % with the mirror average below.
+cv::Rect refineBox(const cv::Mat& grey, const cv::Rect& coarse, int faceWidth) {
+    const cv::Rect crop = cv::Rect(coarse.x - coarse.width, coarse.y - coarse.height,
+                                   3 * coarse.width, 3 * coarse.height) &
+                          cv::Rect(0, 0, grey.cols, grey.rows);
+    if (crop.width < 2 || crop.height < 2 || coarse.width <= 0) return coarse;
+    const double s = static_cast<double>(faceWidth) / coarse.width;
+    cv::Mat small;
+    cv::resize(grey(crop), small, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+    const cv::Point2d centre(coarse.x + 0.5 * coarse.width, coarse.y + 0.5 * coarse.height);
+    cv::Rect best;
+    double bestD = 1e18;
+    for (const auto& f : dlibwrap::detectFaces(small)) {
+        const cv::Rect r(crop.x + cvRound(f.box.x / s), crop.y + cvRound(f.box.y / s),
+                         cvRound(f.box.width / s), cvRound(f.box.height / s));
+        const double d = cv::norm(cv::Point2d(r.x + 0.5 * r.width, r.y + 0.5 * r.height) - centre);
+        // The same face: centre within half the coarse box, similar size.
+        if (d < 0.5 * coarse.width && r.width > 0.7 * coarse.width &&
+            r.width < 1.4 * coarse.width && d < bestD)
+            bestD = d, best = r;
+    }
+    return best.empty() ? coarse : best;
+}
+
+// iBUG-68 index of each point's mirror image (left–right swap of the face).
+constexpr std::array<int, 68> kMirror = [] {
+    std::array<int, 68> m{};
+    for (int k = 0; k < 68; ++k) m[k] = k;
+    for (int k = 0; k <= 16; ++k) m[k] = 16 - k;   // jaw
+    for (int k = 17; k <= 26; ++k) m[k] = 43 - k;  // brows 17–21 ↔ 26–22
+    const int pairs[][2] = {{31, 35}, {32, 34}, {36, 45}, {37, 44}, {38, 43}, {39, 42},
+                            {40, 47}, {41, 46}, {48, 54}, {49, 53}, {50, 52}, {55, 59},
+                            {56, 58}, {60, 64}, {61, 63}, {65, 67}};
+    for (const auto& p : pairs) m[p[0]] = p[1], m[p[1]] = p[0];
+    return m;
+}();
+
+// Mirror test-time averaging: the shape predictor runs on the face and on its horizontally
+// flipped copy (with the mirrored box); the flipped result is mapped back (x → width − 1 − x,
+// indices through kMirror) and the two are averaged. The regression trees' errors are not
+// mirror-symmetric, so the average cancels part of them. The flip covers only the face's
+// neighbourhood (the predictor samples pixels near the shape).
+Result<std::array<cv::Point2f, 68>> mirroredLandmarks(const cv::Mat& grey, const cv::Rect& box,
+                                                      const std::string& model) {
+    auto direct = dlibwrap::landmarks68(grey, box, model);
+    if (!direct) return direct;
+    const cv::Rect crop =
+        cv::Rect(box.x - box.width, box.y - box.height, 3 * box.width, 3 * box.height) &
+        cv::Rect(0, 0, grey.cols, grey.rows);
+    cv::Mat flipped;
+    cv::flip(grey(crop), flipped, 1);
+    const cv::Rect fbox(crop.width - (box.x - crop.x) - box.width, box.y - crop.y, box.width,
+                        box.height);
+    auto mirrored = dlibwrap::landmarks68(flipped, fbox, model);
+    if (!mirrored) return mirrored;
+    std::array<cv::Point2f, 68> out;
+    for (int i = 0; i < 68; ++i) {
+        const cv::Point2f q = (*mirrored)[kMirror[i]];
+        const cv::Point2f back(static_cast<float>(crop.x + crop.width - 1) - q.x, crop.y + q.y);
+        out[i] = 0.5f * ((*direct)[i] + back);
+    }
+    return out;
+}
+
+// Jaw points 1–3 and 13–15 (the cheeks, between the ear and the jaw angle) moved along the jaw
+// line's normal to the strongest grey-level edge within ±8 % of the face height: the cheek's
+// outline. dlib tends to place these points on the ear or in the hair beside the cheek (by 5–7 %
+// of the face height on the synthetic fixtures); under a flash at the camera the cheek darkens
+// towards its outline and whatever lies behind it (ear, hair, backdrop) differs, so the outline
+// is the strongest edge across the jaw line there. The lower jaw (4–12, over the neck) and the
+// ends 0/16 are left to dlib: its points are within ~1 % there and the jaw–neck edge is weak.
+// Frame: full-resolution image pixels. Measured: jaw error 3.3 → 2.0 % (docs/detection.md).
+void refineCheeks(const cv::Mat& grey, std::array<cv::Point2f, 68>& pts) {
+    const double fh = cv::norm(pts[27] - pts[8]);
+    if (fh < 20) return;
+    const double reach = 0.08 * fh, step = 0.5;
+    cv::Point2f centre(0, 0);
+    for (int i = 27; i <= 35; ++i) centre += pts[i] * (1.f / 9.f);
+    // Smoothed grey of the region the search can reach.
+    std::vector<cv::Point> jaw;
+    for (int i = 0; i <= 16; ++i) jaw.emplace_back(cvRound(pts[i].x), cvRound(pts[i].y));
+    const int pad = cvCeil(reach) + 4;
+    const cv::Rect br = cv::boundingRect(jaw);
+    const cv::Rect roi = cv::Rect(br.x - pad, br.y - pad, br.width + 2 * pad, br.height + 2 * pad) &
+                         cv::Rect(0, 0, grey.cols, grey.rows);
+    if (roi.width < 4 || roi.height < 4) return;
+    cv::Mat g;
+    grey(roi).convertTo(g, CV_32F);
+    cv::GaussianBlur(g, g, cv::Size(0, 0), std::max(0.5, 0.006 * fh));
+    auto sample = [&](cv::Point2f p) {
+        const float x = std::clamp(p.x - roi.x, 0.f, g.cols - 1.001f);
+        const float y = std::clamp(p.y - roi.y, 0.f, g.rows - 1.001f);
+        const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+        const float fx = x - x0, fy = y - y0;
+        const float* r0 = g.ptr<float>(y0);
+        const float* r1 = g.ptr<float>(std::min(y0 + 1, g.rows - 1));
+        const int x1 = std::min(x0 + 1, g.cols - 1);
+        return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x1]) +
+               fy * ((1 - fx) * r1[x0] + fx * r1[x1]);
+    };
+    const std::array<cv::Point2f, 68> orig = pts;
+    const int K = cvRound(reach / step);
+    for (int i : {1, 2, 3, 13, 14, 15}) {
+        cv::Point2f t = orig[i + 1] - orig[i - 1];
+        const double tl = cv::norm(t);
+        if (tl <= 0) continue;
+        t *= static_cast<float>(1.0 / tl);
+        cv::Point2f n(-t.y, t.x);
+        if (n.dot(orig[i] - centre) < 0) n = -n;  // outwards
+        std::vector<float> prof(2 * K + 1);
+        for (int k = -K; k <= K; ++k)
+            prof[k + K] = sample(orig[i] + n * static_cast<float>(k * step));
+        int bestK = K;
+        float bestG = -1;
+        for (int k = 1; k + 1 < static_cast<int>(prof.size()); ++k) {
+            const float gk = std::abs(prof[k + 1] - prof[k - 1]);
+            if (gk > bestG) bestG = gk, bestK = k;
+        }
+        pts[i] = orig[i] + n * static_cast<float>((bestK - K) * step);
+    }
 }
 
 // Eye aspect ratio (Soukupová & Čech 2016): mean vertical lid distance over corner distance.
@@ -125,12 +256,14 @@ Result<FrontDetection> dlibFront(const cv::Mat& grey, const DetectParams& params
         return makeError("FaceCut",
                          "front camera: the face is cut by the image border; the subject should "
                          "move to the centre of the frame (or the camera be re-aimed)");
-    auto pts = dlibwrap::landmarks68(grey, face.box, params.shapePredictor);
+    const cv::Rect box = refineBox(grey, face.box, kRefineFaceWidth);
+    auto pts = mirroredLandmarks(grey, box, params.shapePredictor);
     if (!pts) return pts.error();
+    refineCheeks(grey, *pts);
 
     FrontDetection det;
     det.detector = "dlib";
-    det.faceBox = internal::toBox(face.box);
+    det.faceBox = internal::toBox(box);
     det.facesFound = static_cast<int>(faces.size());
     det.faceConfidence = 1.0 / (1.0 + std::exp(-2.0 * (face.score + 0.25)));
     for (int i = 0; i < 68; ++i) {

@@ -249,7 +249,7 @@ Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
     const cv::Point2d d = eye[1].centre - eye[0].centre;
     const double iod = std::hypot(d.x, d.y);
     const cv::Point2d ux = d / iod, uy(-ux.y, ux.x);  // uy points down the face
-    const cv::Point2d noseTip = mid + 0.72 * iod * uy;
+    cv::Point2d noseTip = mid + 0.72 * iod * uy;      // prior, refined below
     cv::Point2d stomion = mid + 1.15 * iod * uy;
     double halfMouth = 0.40 * iod;
 
@@ -295,6 +295,31 @@ Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
                     stomion.x = mw.x + 0.5 * (minX + maxX);
                 }
             }
+        }
+    }
+    // Nose tip from the image: on the face's midline, the underside of the nose (nostrils,
+    // columella) is the darkest row between the eyes and the upper lip, and the tip is the
+    // brightness maximum just above it (it faces the camera and its flash). The midline grey
+    // profile is a band of ±0.12·|d| about the eye midpoint's column, smoothed along it.
+    {
+        const double hw = std::max(1.0, 0.12 * iod);
+        const int y0 = cvRound(mid.y + 0.3 * iod), y1 = cvRound(stomion.y - 0.25 * iod);
+        const cv::Rect band = cv::Rect(cvRound(mid.x - hw), y0, cvRound(2 * hw + 1), y1 - y0) &
+                              cv::Rect(0, 0, grey.cols, grey.rows);
+        if (band.height > 8 && band.width > 0 && band.y == y0) {
+            cv::Mat rows;
+            cv::reduce(grey(band), rows, 1, cv::REDUCE_AVG, CV_64F);
+            cv::GaussianBlur(rows, rows, cv::Size(1, 0), 1.0, std::max(0.5, 0.02 * iod));
+            const auto v = [&](int i) { return rows.at<double>(i, 0); };
+            int dark = 0;
+            for (int i = 1; i < rows.rows; ++i)
+                if (v(i) < v(dark)) dark = i;
+            int tip = dark;
+            while (tip > 0 && v(tip - 1) >= v(tip)) --tip;
+            // Accept a clear shadow only (15 % darker than the tip) that is not at the band's
+            // ends (there the profile is cut, not at an extremum).
+            if (dark > 0 && dark < rows.rows - 1 && tip > 0 && v(dark) < 0.85 * v(tip))
+                noseTip = mid + (band.y + tip - mid.y) * uy;
         }
     }
     const double cNose = 0.4 * eye[0].confidence, cMouth = 0.5 * eye[0].confidence;

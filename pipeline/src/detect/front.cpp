@@ -51,13 +51,12 @@ std::vector<Candidate> hogFaces(const cv::Mat& grey, int width) {
 
 // A finer face box: HOG's 8-pixel cells on the coarse copy quantise the box to ~1/12 of the face
 // width, and the shape predictor's result depends on where the box sits. A second HOG pass on a
-// crop of three box widths around the coarse box, scaled so the face is `faceWidth` pixels
+// crop of two box widths around the coarse box, scaled so the face is `faceWidth` pixels
 // wide (about twice dlib's 80-pixel window), places it more precisely; the coarse box stays
-// when that pass finds nothing. Measured on the synthetic fixtures (docs/detection.md): front
-// error 2.02 → 1.90 % with the mirror average below.
+// when that pass finds nothing (docs/detection.md has the figures).
 cv::Rect refineBox(const cv::Mat& grey, const cv::Rect& coarse, int faceWidth) {
-    const cv::Rect crop = cv::Rect(coarse.x - coarse.width, coarse.y - coarse.height,
-                                   3 * coarse.width, 3 * coarse.height) &
+    const cv::Rect crop = cv::Rect(coarse.x - coarse.width / 2, coarse.y - coarse.height / 2,
+                                   2 * coarse.width, 2 * coarse.height) &
                           cv::Rect(0, 0, grey.cols, grey.rows);
     if (crop.width < 2 || crop.height < 2 || coarse.width <= 0) return coarse;
     const double s = static_cast<double>(faceWidth) / coarse.width;
@@ -125,7 +124,7 @@ Result<std::array<cv::Point2f, 68>> mirroredLandmarks(const cv::Mat& grey, const
 // towards its outline and whatever lies behind it (ear, hair, backdrop) differs, so the outline
 // is the strongest edge across the jaw line there. The lower jaw (4–12, over the neck) and the
 // ends 0/16 are left to dlib: its points are within ~1 % there and the jaw–neck edge is weak.
-// Frame: full-resolution image pixels. Measured: jaw error 3.3 → 2.0 % (docs/detection.md).
+// Frame: full-resolution image pixels.
 void refineCheeks(const cv::Mat& grey, std::array<cv::Point2f, 68>& pts) {
     const double fh = cv::norm(pts[27] - pts[8]);
     if (fh < 20) return;

@@ -82,8 +82,16 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
                                         std::vector<Warning>& warnings) {
     if (silhouette.mask.empty())
         return makeError("NoHead", "profile camera: no head outline to analyse");
-    cv::Mat mask = core::toMat(silhouette.mask).clone();
-    const int ap = std::max(3, cvRound(5 * mask.cols / 1600.0)) | 1;
+    // Everything below works on the silhouette's bounding box (plus a margin for the median
+    // filter), in that box's coordinates; positions are moved back to the image at the end.
+    const cv::Mat full = core::toMat(silhouette.mask);
+    const int ap = std::max(3, cvRound(5 * full.cols / 1600.0)) | 1;
+    cv::Rect crop = silhouette.box.empty() ? cv::boundingRect(full) : toRect(silhouette.box);
+    crop = cv::Rect(crop.x - ap - 2, crop.y - ap - 2, crop.width + 2 * ap + 4,
+                    crop.height + 2 * ap + 4) &
+           cv::Rect(0, 0, full.cols, full.rows);
+    if (crop.empty()) return makeError("NoHead", "profile camera: the head outline is empty");
+    cv::Mat mask = full(crop).clone();
     cv::medianBlur(mask, mask, ap);
     mask = largestComponent(mask);
     if (cv::countNonZero(mask) < 100)
@@ -321,6 +329,15 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         warnings.push_back({"LowConfidence",
                             "profile camera: the chin could not be found on "
                             "the head outline (is the neck hidden by a collar?)"});
+    // Back to image pixels.
+    const Vec off(crop.x, crop.y);
+    det.headCentre += off;
+    for (auto& e : det.probeEnds) e += off;
+    det.headBox.x += crop.x;
+    det.headBox.y += crop.y;
+    for (auto& q : det.facialContour) q += off;
+    for (auto& q : det.backContour) q += off;
+    for (auto& [name, l] : det.landmarks) l.position += off;
     (void)rgb;
     return det;
 }

@@ -123,7 +123,7 @@ struct DetectParams {
     /// GrabCut runs on a copy of the head region whose longer side is this many pixels, for
     /// this many iterations; the boundary is then refined at full resolution in the band of
     /// about ±3 downscaled pixels where the coarse mask is uncertain.
-    int grabCutSide = 200;
+    int grabCutSide = 150;
     int grabCutIterations = 2;
     /// Neck line: at most this many face heights (front: landmark 27 to 8) below the chin, and
     /// higher where the silhouette widens into shoulders (width above shoulderWidthRatio × the

@@ -1,5 +1,9 @@
 // Overlay images for a person to check a detection: silhouette tinted and outlined, boxes,
 // landmarks with their index or name.
+#include <algorithm>
+#include <string>
+#include <vector>
+
 #include <opencv2/imgproc.hpp>
 
 #include "headbooth/pipeline/core/image_cv.h"
@@ -78,15 +82,58 @@ Image8 drawProfileOverlay(const Image8& rgb, const ProfileDetection& p, const Si
     };
     poly(p.facialContour, kContour);
     poly(p.backContour, cv::Scalar(0, 128, 255));
+    // Labels beside their points, towards the inside of the head so that they do not hide the
+    // outline. Points close together (the lips) would give overlapping labels: labels are placed
+    // top to bottom, each moved down below any label it would overlap, and a moved label gets a
+    // leader line to its point.
     const bool left = p.side == ProfileSide::Left;
+    const int font = cv::FONT_HERSHEY_SIMPLEX;
+    const double fontScale = 0.45 * s;
+    const int thick = std::max(1, cvRound(s)), gap = cvRound(3 * s), offset = cvRound(8 * s);
+    struct Label {
+        std::string name;
+        cv::Point point;
+        cv::Rect rect;  // text box, image pixels
+        int baseline = 0;
+    };
+    std::vector<Label> labels;
     for (const auto& [name, l] : p.landmarks) {
         dot(img, l.position, s, kPoint);
-        // Labels on the side away from the face so they do not hide the outline.
-        const int w = cvRound(name.size() * 9 * s);
-        const cv::Point at(cvRound(l.position.x()) + (left ? cvRound(8 * s) : -w - cvRound(8 * s)),
-                           cvRound(l.position.y() + 4 * s));
-        cv::putText(img, name, at, cv::FONT_HERSHEY_SIMPLEX, 0.45 * s, kText, cvRound(s),
+        Label lab;
+        lab.name = name;
+        lab.point = cv::Point(cvRound(l.position.x()), cvRound(l.position.y()));
+        const cv::Size ts = cv::getTextSize(name, font, fontScale, thick, &lab.baseline);
+        const int x = left ? lab.point.x + offset : lab.point.x - offset - ts.width;
+        lab.rect = cv::Rect(x, lab.point.y - ts.height / 2, ts.width, ts.height + lab.baseline);
+        labels.push_back(lab);
+    }
+    std::sort(labels.begin(), labels.end(),
+              [](const Label& a, const Label& b) { return a.rect.y < b.rect.y; });
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+        for (bool moved = true; moved;) {
+            moved = false;
+            for (std::size_t j = 0; j < i; ++j) {
+                const cv::Rect grown(labels[j].rect.x - gap, labels[j].rect.y - gap,
+                                     labels[j].rect.width + 2 * gap,
+                                     labels[j].rect.height + 2 * gap);
+                if ((labels[i].rect & grown).area() > 0) {
+                    labels[i].rect.y = grown.y + grown.height;
+                    moved = true;
+                }
+            }
+        }
+    }
+    for (const auto& lab : labels) {
+        const cv::Point anchor(
+            left ? lab.rect.x - cvRound(2 * s) : lab.rect.br().x + cvRound(2 * s),
+            lab.rect.y + lab.rect.height / 2);
+        if (std::abs(anchor.y - lab.point.y) > gap)
+            cv::line(img, lab.point, anchor, kText, 1, cv::LINE_AA);
+        const cv::Point org(lab.rect.x, lab.rect.y + lab.rect.height - lab.baseline);
+        // Dark outline under the white text: readable on skin, hair and backdrop alike.
+        cv::putText(img, lab.name, org, font, fontScale, cv::Scalar(0, 0, 0), thick + 2,
                     cv::LINE_AA);
+        cv::putText(img, lab.name, org, font, fontScale, kText, thick, cv::LINE_AA);
     }
     return core::fromMat8(img);
 }

@@ -7,14 +7,20 @@
 // backdrop, flash and sensor noise as the photographs, without the person.
 #include <sys/wait.h>
 
+#include <array>
 #include <cstdio>
 #include <fstream>
+
+#include <opencv2/imgproc.hpp>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "fixture_util.h"
+#include "headbooth/config/config.h"
+#include "headbooth/pipeline/core/image_cv.h"
 #include "headbooth/pipeline/detect/background_plate.h"
+#include "headbooth/pipeline/pipeline.h"
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
 
@@ -169,6 +175,43 @@ TEST_F(CalibrateBackground, StoresPlatesThatDetectUses) {
     std::printf("plate silhouettes, seed 4 ortho: IoU front %.4f, profile %.4f\n", iF, iP);
     EXPECT_GE(iF, 0.97);
     EXPECT_GE(iP, 0.97);
+
+    // The pipeline (`headbooth process`, the daemon, batch) picks the stored plates up from
+    // pipeline.detect.background_dir by itself: report.json's detection says "plate" for both
+    // silhouettes and their boxes are the ground truth's. The run stops after the detect stage.
+    {
+        const headbooth::config::Loaded loaded = headbooth::config::load(cfg);
+        EXPECT_EQ(loaded.config.pipeline.detect.backgroundDir, (state / "background").string());
+        auto pipe = Pipeline::create(loaded.config.pipeline);
+        ASSERT_TRUE(pipe.ok()) << pipe.error().message;
+        PipelineInputs pin;
+        pin.front = (f.dir / "front.png").string();
+        pin.profile = (f.dir / "profile.png").string();
+        pin.profileSide = paramsFor(f).profileSide;
+        bool detected = false;
+        RunOptions ro;
+        ro.progress = [&](std::string_view stage, double fraction) {
+            if (stage == "detect" && fraction >= 1.0) detected = true;
+        };
+        ro.cancelled = [&] { return detected; };
+        const RunOutput out = (*pipe)->run(pin, ro);
+        ASSERT_TRUE(detected) << out.report.dump(1).substr(0, 2000);
+        const nlohmann::json& det = out.report["detection"];
+        ASSERT_TRUE(det.is_object()) << out.report.dump(1).substr(0, 2000);
+        for (const char* view : {"front", "profile"}) {
+            const nlohmann::json& sil = det[view]["silhouette"];
+            EXPECT_EQ(sil["method"], "plate") << view;
+            cv::Mat gt = core::toMat(std::string(view) == "front" ? f.gtFront : f.gtProfile);
+            const cv::Rect g = cv::boundingRect(gt > 127);
+            const std::array<int, 4> box = sil["box"].get<std::array<int, 4>>();
+            // Within 1 % of the image width on every edge.
+            const int tol = f.front.width / 100;
+            EXPECT_NEAR(box[0], g.x, tol) << view;
+            EXPECT_NEAR(box[1], g.y, tol) << view;
+            EXPECT_NEAR(box[0] + box[2], g.x + g.width, tol) << view;
+            EXPECT_NEAR(box[1] + box[3], g.y + g.height, tol) << view;
+        }
+    }
 
     // --no-plates ignores them.
     r = run("--config " + cfg.string() + " detect --no-plates --front " +

@@ -52,7 +52,7 @@ std::vector<Candidate> hogFaces(const cv::Mat& grey, int width) {
 // A finer face box: HOG's 8-pixel cells on the coarse copy quantise the box to ~1/12 of the face
 // width, and the shape predictor's result depends on where the box sits. A second HOG pass on a
 // crop of two box widths around the coarse box, scaled so the face is `faceWidth` pixels
-// wide (about twice dlib's 80-pixel window), places it more precisely; the coarse box stays
+// wide (twice dlib's 80-pixel window), places it more precisely; the coarse box stays
 // when that pass finds nothing (docs/detection.md has the figures).
 cv::Rect refineBox(const cv::Mat& grey, const cv::Rect& coarse, int faceWidth) {
     const cv::Rect crop = cv::Rect(coarse.x - coarse.width / 2, coarse.y - coarse.height / 2,

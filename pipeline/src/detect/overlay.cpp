@@ -103,7 +103,10 @@ Image8 drawProfileOverlay(const Image8& rgb, const ProfileDetection& p, const Si
         lab.name = name;
         lab.point = cv::Point(cvRound(l.position.x()), cvRound(l.position.y()));
         const cv::Size ts = cv::getTextSize(name, font, fontScale, thick, &lab.baseline);
-        const int x = left ? lab.point.x + offset : lab.point.x - offset - ts.width;
+        // Flipped to the other side where the label would leave the image.
+        int x = left ? lab.point.x + offset : lab.point.x - offset - ts.width;
+        if (x + ts.width > img.cols) x = lab.point.x - offset - ts.width;
+        if (x < 0) x = lab.point.x + offset;
         lab.rect = cv::Rect(x, lab.point.y - ts.height / 2, ts.width, ts.height + lab.baseline);
         labels.push_back(lab);
     }
@@ -124,8 +127,9 @@ Image8 drawProfileOverlay(const Image8& rgb, const ProfileDetection& p, const Si
         }
     }
     for (const auto& lab : labels) {
+        const bool rightOfPoint = lab.rect.x > lab.point.x;
         const cv::Point anchor(
-            left ? lab.rect.x - cvRound(2 * s) : lab.rect.br().x + cvRound(2 * s),
+            rightOfPoint ? lab.rect.x - cvRound(2 * s) : lab.rect.br().x + cvRound(2 * s),
             lab.rect.y + lab.rect.height / 2);
         if (std::abs(anchor.y - lab.point.y) > gap)
             cv::line(img, lab.point, anchor, kText, 1, cv::LINE_AA);

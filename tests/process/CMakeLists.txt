@@ -3,3 +3,7 @@
 headbooth_add_gtest(NAME test_process SOURCES process_test.cpp
     LIBS headbooth::pipeline headbooth::booth headbooth::config LABELS integration e2e TIMEOUT 900)
 add_dependencies(test_process headbooth)
+
+# pipeline::configHash (the hash batch compares): keys and calibration files.
+headbooth_add_gtest(NAME test_config_hash SOURCES config_hash_test.cpp
+    LIBS headbooth::pipeline headbooth::config LABELS unit TIMEOUT 60)

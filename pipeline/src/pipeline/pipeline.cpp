@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <iterator>
 #include <tuple>
 
 #include "headbooth/config/config.h"
@@ -237,6 +238,20 @@ std::string configHash(const config::PipelineConfig& pipeline) {
         if (in) kept += line + "\n";
         pos = end + 1;
     }
+    // What the operator calibrated changes the results as much as a key does: the stored rig
+    // and background plates are hashed with the config, so the nightly batch redoes the
+    // sessions after a recalibration (`headbooth calibrate rig|background`).
+    auto addFile = [&kept](const std::string& path) {
+        std::error_code ec;
+        if (path.empty() || !fs::is_regular_file(path, ec)) return;
+        std::ifstream in(path, std::ios::binary);
+        kept += "\n# calibration file " + fs::path(path).filename().string() + "\n";
+        kept.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    };
+    if (pipeline.fit.useRig) addFile(pipeline.fit.rigFile);
+    if (!pipeline.detect.backgroundDir.empty())
+        for (const char* camera : {"front", "profile", "profile_alt"})
+            addFile(detect::platePath(pipeline.detect.backgroundDir, camera));
     char buf[17];
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a(kept)));
     return buf;

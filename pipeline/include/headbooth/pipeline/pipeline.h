@@ -68,8 +68,10 @@ struct RunOutput {
 /// Error codes that mean "fix the input" (exit 2) rather than "processing failed" (exit 1).
 bool isInputError(const std::string& code);
 
-/// 16 lowercase hex digits: FNV-1a 64 of config::dump of a Config holding only `pipeline`.
-/// Equal configs give equal hashes on every machine; any effective change alters it.
+/// 16 lowercase hex digits: FNV-1a 64 of config::dump of a Config holding only `pipeline`,
+/// followed by the bytes of the calibration files it names (the rig file when `fit.use_rig`, the
+/// background plates in `detect.background_dir`). Equal configs and calibrations give equal
+/// hashes on every machine; any effective change, a recalibration included, alters it.
 std::string configHash(const config::PipelineConfig& pipeline);
 /// "<version>+<git revision>", e.g. "0.1.0+3f12d3f".
 std::string pipelineVersion();

@@ -2,7 +2,10 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <regex>
+#include <tuple>
+#include <utility>
 
 #include "command.h"
 #include "headbooth/pipeline/synth/calibration_target.h"
@@ -11,6 +14,14 @@
 
 namespace headbooth::cli {
 namespace {
+
+/// "1600x1200" / "9 X 6" → {1600, 1200}; nothing when `text` is not two numbers joined by x.
+std::optional<std::pair<int, int>> parseAxB(const std::string& text) {
+    static const std::regex re(R"(^\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*$)");
+    std::smatch m;
+    if (!std::regex_match(text, m, re)) return std::nullopt;
+    return std::pair{std::stoi(m[1]), std::stoi(m[2])};
+}
 
 struct SynthArgs {
     std::uint64_t seed = 1;
@@ -27,15 +38,13 @@ int runSynth(const SynthArgs& a) {
     namespace synth = headbooth::pipeline::synth;
     synth::FixtureOptions o;
     o.seed = a.seed;
-    const std::regex sizeRe(R"(^\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*$)");
-    std::smatch m;
-    if (!std::regex_match(a.size, m, sizeRe)) {
+    const auto size = parseAxB(a.size);
+    if (!size) {
         std::cerr << "headbooth fixtures synth: --size '" << a.size
                   << "' is not WIDTHxHEIGHT (for example 1600x1200)\n";
         return kExitUsage;
     }
-    o.width = std::stoi(m[1]);
-    o.height = std::stoi(m[2]);
+    std::tie(o.width, o.height) = *size;
     o.camera = a.camera == "pinhole" ? pipeline::core::Projection::Pinhole
                                      : pipeline::core::Projection::Orthographic;
     o.profileSide = a.profileSide == "right" ? pipeline::core::ProfileSide::Right
@@ -84,22 +93,20 @@ int runTarget(const TargetArgs& a) {
     namespace synth = headbooth::pipeline::synth;
     synth::CalibrationTargetOptions o;
     o.seed = a.seed;
-    const std::regex sizeRe(R"(^\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*$)");
-    std::smatch m;
-    if (!std::regex_match(a.size, m, sizeRe)) {
+    const auto size = parseAxB(a.size);
+    if (!size) {
         std::cerr << "headbooth fixtures calibration-target: --size '" << a.size
                   << "' is not WIDTHxHEIGHT (for example 1600x1200)\n";
         return kExitUsage;
     }
-    o.width = std::stoi(m[1]);
-    o.height = std::stoi(m[2]);
-    if (!std::regex_match(a.board, m, sizeRe)) {
+    std::tie(o.width, o.height) = *size;
+    const auto board = parseAxB(a.board);
+    if (!board) {
         std::cerr << "headbooth fixtures calibration-target: --board '" << a.board
                   << "' is not COLSxROWS of inner corners (for example 9x6)\n";
         return kExitUsage;
     }
-    o.board.cornersX = std::stoi(m[1]);
-    o.board.cornersY = std::stoi(m[2]);
+    std::tie(o.board.cornersX, o.board.cornersY) = *board;
     o.board.squareMm = a.squareMm;
     o.poses = a.poses;
     o.profileSide = a.profileSide == "right" ? pipeline::core::ProfileSide::Right

@@ -182,6 +182,32 @@ const fit::StepMetrics* step(const fit::FitResult& r, const std::string& name) {
     return nullptr;
 }
 
+/// HEADBOOTH_FIT_STRICT=1: the mesh itself must meet 2 px in the profile (see the callers).
+bool strictFit() {
+    return std::getenv("HEADBOOTH_FIT_STRICT") != nullptr;
+}
+
+/// Acceptance 1 (landmark RMS through the correction warps ≤ 2 px per view, the mesh's own
+/// profile RMS ≤ 3.5 px or 2 px when strict, IoU ≥ 0.97 per view, no flips, face surface distance
+/// `surfMm` ≤ 2 mm) and acceptance 2 (step d beats step b on IoU and RMS in both views).
+void expectAcceptance(const fit::FitResult& r, int seed, double surfMm) {
+    const auto& f = r.final();
+    EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
+    EXPECT_LE(r.frontWarpedRmsPx, 2.0) << "seed " << seed;
+    EXPECT_LE(r.profileWarpedRmsPx, 2.0) << "seed " << seed;
+    EXPECT_LE(f.profileRmsPx, strictFit() ? 2.0 : 3.5) << "seed " << seed;
+    EXPECT_GE(f.frontIoU, 0.97) << "seed " << seed;
+    EXPECT_GE(f.profileIoU, 0.97) << "seed " << seed;
+    EXPECT_EQ(f.flippedTriangles, 0) << "seed " << seed;
+    EXPECT_LE(surfMm, 2.0) << "seed " << seed;
+    const auto* b = step(r, "local");
+    ASSERT_NE(b, nullptr) << "seed " << seed;
+    EXPECT_GT(f.frontIoU, b->frontIoU) << "seed " << seed;
+    EXPECT_GT(f.profileIoU, b->profileIoU) << "seed " << seed;
+    EXPECT_LT(f.frontRmsPx, b->frontRmsPx) << "seed " << seed;
+    EXPECT_LT(f.profileRmsPx, b->profileRmsPx) << "seed " << seed;
+}
+
 }  // namespace
 
 // Issue 5 acceptance 1–2: fit to the detector's output (dlib landmarks, GrabCut silhouettes,
@@ -252,28 +278,13 @@ TEST(Fit, DetectorOutputOrthographic) {
                     seed, r->frontWarpedRmsPx, r->profileWarpedRmsPx, r->views.frontWarp.size(),
                     r->views.profileWarp.size(), r->views.frontWarp.maxOffsetPx(),
                     r->views.profileWarp.maxOffsetPx());
-        const auto& f = r->final();
-        EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
-        EXPECT_LE(r->frontWarpedRmsPx, 2.0) << "seed " << seed;
-        EXPECT_LE(r->profileWarpedRmsPx, 2.0) << "seed " << seed;
-        // The acceptance RMS is met through each view's correction warp (above). The mesh alone
-        // (no warp) reaches 2 px in the profile on 8 of 10 seeds (docs/fit.md: 2.7 and 2.1 px on
+        // The acceptance RMS is met through each view's correction warp. The mesh alone (no
+        // warp) reaches 2 px in the profile on 8 of 10 seeds (docs/fit.md: 2.7 and 2.1 px on
         // seeds 4 and 9, where front and profile disagree); HEADBOOTH_FIT_STRICT=1 asks 2 px of
         // the mesh itself and the vertex-to-vertex distance. The face distance of acceptance 1
         // is the surface distance `surf`.
-        const bool strict = std::getenv("HEADBOOTH_FIT_STRICT") != nullptr;
-        EXPECT_LE(f.profileRmsPx, strict ? 2.0 : 3.5) << "seed " << seed;
-        EXPECT_GE(f.frontIoU, 0.97) << "seed " << seed;
-        EXPECT_GE(f.profileIoU, 0.97) << "seed " << seed;
-        EXPECT_EQ(f.flippedTriangles, 0) << "seed " << seed;
-        EXPECT_LE(dist, strict ? 2.0 : 3.0) << "seed " << seed;  // vertex-to-vertex
-        EXPECT_LE(surf, 2.0) << "seed " << seed;
-        const auto* b = step(*r, "local");
-        ASSERT_NE(b, nullptr);
-        EXPECT_GT(f.frontIoU, b->frontIoU) << "seed " << seed;
-        EXPECT_GT(f.profileIoU, b->profileIoU) << "seed " << seed;
-        EXPECT_LT(f.frontRmsPx, b->frontRmsPx) << "seed " << seed;
-        EXPECT_LT(f.profileRmsPx, b->profileRmsPx) << "seed " << seed;
+        expectAcceptance(*r, seed, surf);
+        EXPECT_LE(dist, strictFit() ? 2.0 : 3.0) << "seed " << seed;  // vertex-to-vertex
     }
 }
 
@@ -549,22 +560,7 @@ TEST(RigFit, DetectorOutputPinhole) {
             }
             std::printf("\n");
         }
-        const auto& f = r->final();
-        EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
-        EXPECT_LE(r->frontWarpedRmsPx, 2.0) << "seed " << seed;
-        EXPECT_LE(r->profileWarpedRmsPx, 2.0) << "seed " << seed;
-        const bool strict = std::getenv("HEADBOOTH_FIT_STRICT") != nullptr;
-        EXPECT_LE(f.profileRmsPx, strict ? 2.0 : 3.5) << "seed " << seed;
-        EXPECT_GE(f.frontIoU, 0.97) << "seed " << seed;
-        EXPECT_GE(f.profileIoU, 0.97) << "seed " << seed;
-        EXPECT_EQ(f.flippedTriangles, 0) << "seed " << seed;
-        EXPECT_LE(surf, 2.0) << "seed " << seed;
-        const auto* b = step(*r, "local");  // acceptance 2 with the rig
-        ASSERT_NE(b, nullptr);
-        EXPECT_GT(f.frontIoU, b->frontIoU) << "seed " << seed;
-        EXPECT_GT(f.profileIoU, b->profileIoU) << "seed " << seed;
-        EXPECT_LT(f.frontRmsPx, b->frontRmsPx) << "seed " << seed;
-        EXPECT_LT(f.profileRmsPx, b->profileRmsPx) << "seed " << seed;
+        expectAcceptance(*r, seed, surf);  // acceptance 1 and 2 with the rig
     }
 }
 

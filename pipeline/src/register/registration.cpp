@@ -358,22 +358,13 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
     if (params.rig) return registerPinhole(obs, tmpl, params, *params.rig);
     const auto& f = obs.front;
     // --- Front: symmetry line from mid-line landmarks and mid-points of symmetric pairs.
-    std::vector<Eigen::Vector2d> mid = {f[27], f[28], f[29], f[30], f[33], f[51], f[57], f[8]};
-    for (auto [a, b] : {std::pair{36, 45}, {39, 42}, {31, 35}, {48, 54}, {17, 26}, {21, 22}})
-        mid.push_back(0.5 * (f[a] + f[b]));
-    const Eigen::Vector2d m = mean(mid);
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (const auto& p : mid) cov += (p - m) * (p - m).transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
-    Eigen::Vector2d up = es.eigenvectors().col(1);  // largest spread: along the face
-    if (up.dot(f[27] - f[8]) < 0) up = -up;
-    if (!up.allFinite() || (f[27] - f[8]).norm() < 10)
-        return makeError("RegistrationFailed", "front image: the face landmarks are degenerate");
+    auto sym = frontSymmetry(f);
+    if (!sym) return sym.error();
+    const Eigen::Vector2d up = sym->up, m = sym->mean, pupils = sym->pupils;
     const double frontRoll = rollFromUp(up);
     const Eigen::Vector2d right(-up.y(), up.x());  // image direction of +X (subject's left)
 
     // Origin: pupils' mid-point, projected onto the symmetry line.
-    const Eigen::Vector2d pupils = 0.5 * (centroid(f, 36, 41) + centroid(f, 42, 47));
     const Eigen::Vector2d origin = m + up * up.dot(pupils - m);
 
     // Scale: calibrated, or the template's forehead width (seed 2 keeps the model width).

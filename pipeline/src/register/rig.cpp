@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 
@@ -14,6 +13,7 @@
 
 #include "headbooth/pipeline/core/image_cv.h"
 #include "headbooth/pipeline/core/view_json.h"
+#include "headbooth/utc_time.h"
 
 namespace headbooth::pipeline::registration {
 
@@ -38,15 +38,6 @@ double meanIn(const cv::Mat& g, const std::vector<cv::Point2f>& quad) {
     cv::fillConvexPoly(mask, poly, cv::Scalar(255));
     cv::erode(mask, mask, cv::Mat(), cv::Point(-1, -1), 1);
     return cv::mean(g, mask)[0];
-}
-
-std::string isoNow() {
-    const std::time_t t = std::time(nullptr);
-    std::tm tm{};
-    gmtime_r(&t, &tm);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    return buf;
 }
 
 }  // namespace
@@ -200,7 +191,7 @@ Result<Rig> calibrateRig(const std::vector<BoardPair>& pairs, const CalibratePar
     rig.side = params.side;
     rig.board = b;
     rig.pairsUsed = static_cast<int>(obj.size());
-    rig.created = isoNow();
+    rig.created = utcTimestamp();
     return rig;
 }
 

@@ -1,16 +1,21 @@
 // End-to-end pipeline benchmark (issue 11 point 6): a 1600×1200 synthetic pair (seed 1) →
 // fitted mesh + 2048² texture + head.glb, through the Pipeline facade as `headbooth process`
 // runs it. Model loading happens once, outside the timed loop, and is reported as a counter.
-// Per-stage times come from the runs' own report.json timings (counters, ms per run).
+// Per-stage times come from the runs' own report.json timings (counters, ms per run); the
+// `cpu_<stage>_ms` counters are the process CPU time (all threads) between the stage's progress
+// callbacks, which moves much less than wall time on a loaded machine. Work that overlaps a
+// later stage (the no-flash frames decode during detect and fit) counts in that stage's CPU.
 // docs/performance.md records the figures.
 #include <benchmark/benchmark.h>
 
 #include <sys/resource.h>
+#include <time.h>
 
 #include <filesystem>
 #include <map>
 
 #include "headbooth/config/config.h"
+#include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/pipeline.h"
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
@@ -19,6 +24,12 @@ namespace fs = std::filesystem;
 using namespace headbooth;
 
 namespace {
+
+double processCpuMs() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 const fs::path& fixtureDir() {
     static const fs::path dir = [] {
@@ -56,7 +67,15 @@ void runPipeline(benchmark::State& state, bool pngs) {
     in.profileAmbient = (fx / "profile_ambient.png").string();
     pipeline::RunOptions opt;
     opt.writeTexturePngs = pngs;
-    std::map<std::string, double> stageMs;
+    std::map<std::string, double> stageMs, stageCpu;
+    double cpuAtStart = 0;
+    opt.progress = [&](std::string_view stage, double fraction) {
+        const double now = processCpuMs();
+        if (fraction == 0.0)
+            cpuAtStart = now;
+        else
+            stageCpu[std::string(stage)] += now - cpuAtStart;
+    };
     const fs::path out = fs::temp_directory_path() / "headbooth-bench-pipeline-out";
     int runs = 0;
     for (auto _ : state) {
@@ -64,7 +83,9 @@ void runPipeline(benchmark::State& state, bool pngs) {
         fs::remove_all(out);
         fs::create_directories(out);
         state.ResumeTiming();
+        const double cpu0 = processCpuMs();
         auto r = p.run(in, opt, out.string());
+        stageCpu["total"] += processCpuMs() - cpu0;
         if (!r.ok) {
             state.SkipWithError(r.error->message.c_str());
             return;
@@ -73,6 +94,7 @@ void runPipeline(benchmark::State& state, bool pngs) {
         ++runs;
     }
     for (const auto& [k, v] : stageMs) state.counters[k + "_ms"] = v / runs;
+    for (const auto& [k, v] : stageCpu) state.counters["cpu_" + k + "_ms"] = v / runs;
     state.counters["model_load_ms"] = p.modelLoadMs();
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
@@ -88,8 +110,22 @@ void BM_Pipeline_EndToEnd_GlbOnly(benchmark::State& state) {
     runPipeline(state, false);
 }
 
+/// The decode stage's unit of work: one 1600×1200 PNG photograph read into an RGB Image8.
+void BM_DecodePng1600x1200(benchmark::State& state) {
+    const std::string path = (fixtureDir() / "front.png").string();
+    for (auto _ : state) {
+        auto r = pipeline::core::readImage(path);
+        if (!r) {
+            state.SkipWithError(r.error().message.c_str());
+            return;
+        }
+        benchmark::DoNotOptimize(r->data.data());
+    }
+}
+
 }  // namespace
 
+BENCHMARK(BM_DecodePng1600x1200)->Unit(benchmark::kMillisecond)->Repetitions(5);
 BENCHMARK(BM_Pipeline_EndToEnd_GlbOnly)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()

@@ -213,6 +213,26 @@ TEST(ProcessBadInput, CorruptPng) {
     expectRefused(r, out, 2, "CorruptImage", "garbage.png");
 }
 
+TEST(ProcessBadInput, CorruptAmbientFrame) {
+    // The no-flash frames decode on a second thread while the pair is detected and fitted; a
+    // frame whose header is sound but whose pixel data is not still fails the decode stage with
+    // an input error naming it, and leaves nothing but report.json.
+    const fs::path fx = tmpRoot() / "fixture-bad-ambient";
+    fs::remove_all(fx);
+    fs::create_directories(fx);
+    for (const char* f : {"fixture.json", "front.png", "profile.png", "profile_ambient.png"})
+        fs::copy_file(fixture() / f, fx / f);
+    std::ifstream in(fixture() / "front_ambient.png", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    ASSERT_GT(bytes.size(), 20000u);
+    for (std::size_t i = 2000; i < 12000; ++i) bytes[i] = char((i * 131) & 0xff);
+    std::ofstream(fx / "front_ambient.png", std::ios::binary) << bytes;
+    const fs::path out = tmpRoot() / "corrupt-ambient";
+    auto r = process("--fixture " + q(fx), out);
+    expectRefused(r, out, 2, "CorruptImage", "front ambient photograph");
+    EXPECT_EQ(readJson(out / "report.json")["error"]["stage"], "decode");
+}
+
 std::uint32_t crc32(const std::string& s) {
     std::uint32_t c = 0xffffffffu;
     for (unsigned char b : s) {

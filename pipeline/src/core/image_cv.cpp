@@ -28,23 +28,27 @@ template <typename T>
 Image<T> fromMatImpl(const cv::Mat& mat, int depth) {
     if (mat.empty()) return {};
     if (mat.depth() != depth) throw std::invalid_argument("fromMat: unexpected cv::Mat depth");
-    cv::Mat rgb;
+    // The channel swap writes straight into the image's buffer (a Mat header over it), not
+    // into a temporary that is then copied: one pass over the pixels instead of two.
+    Image<T> out(mat.cols, mat.rows, mat.channels());
+    cv::Mat dst(mat.rows, mat.cols, mat.type(), out.data.data());
     if (mat.channels() == 3)
-        cv::cvtColor(mat, rgb, cv::COLOR_BGR2RGB);
+        cv::cvtColor(mat, dst, cv::COLOR_BGR2RGB);
     else if (mat.channels() == 4)
-        cv::cvtColor(mat, rgb, cv::COLOR_BGRA2RGBA);
+        cv::cvtColor(mat, dst, cv::COLOR_BGRA2RGBA);
     else
-        rgb = mat;
-    if (!rgb.isContinuous()) rgb = rgb.clone();
-    Image<T> out(rgb.cols, rgb.rows, rgb.channels());
-    std::memcpy(out.data.data(), rgb.data, out.data.size() * sizeof(T));
+        mat.copyTo(dst);
     return out;
 }
 
 }  // namespace
 
-cv::Mat toMat(const Image8& image) { return toMatImpl(image, CV_8U); }
-cv::Mat toMat(const ImageF& image) { return toMatImpl(image, CV_32F); }
+cv::Mat toMat(const Image8& image) {
+    return toMatImpl(image, CV_8U);
+}
+cv::Mat toMat(const ImageF& image) {
+    return toMatImpl(image, CV_32F);
+}
 
 Image8 fromMat8(const cv::Mat& mat) {
     if (mat.depth() == CV_8U) return fromMatImpl<std::uint8_t>(mat, CV_8U);

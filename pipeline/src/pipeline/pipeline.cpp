@@ -404,35 +404,52 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         if (e1) return fail(*e1);
         if (e2) return fail(*e2);
     }
-    const struct {
-        const char* role;
-        const char* key;
-        const std::string& path;
-        core::Image8& img;
-    } optional[] = {{"front ambient", "front_ambient", in.frontAmbient, frontAmb},
-                    {"profile ambient", "profile_ambient", in.profileAmbient, profileAmb},
-                    {"second profile", "profile_alt", in.profileAlt, altImg}};
-    for (const auto& o : optional) {
-        if (o.path.empty()) continue;
-        if (auto e = readOne(o.role, o.path, o.img)) return fail(*e);
-        report["inputs"][o.key] = inputJson(o.path, &o.img);
-    }
     if (samePixels(*front, *profile))
         return fail(makeError(
             "SameImage", "front photograph " + in.front + " and profile photograph " + in.profile +
                              " are the same picture: give the front camera's "
                              "photo as --front and the side camera's as --profile"));
-    auto checkAmbient = [&](const char* role, const core::Image8& amb,
-                            const core::Image8& still) -> std::optional<Error> {
-        if (amb.width > 0 && (amb.width != still.width || amb.height != still.height))
-            return makeError("BadInput",
-                             std::string(role) + " frame is " + std::to_string(amb.width) + "x" +
-                                 std::to_string(amb.height) + ", its photograph " +
-                                 std::to_string(still.width) + "x" + std::to_string(still.height));
-        return std::nullopt;
-    };
-    if (auto e = checkAmbient("front ambient", frontAmb, *front)) return fail(*e);
-    if (auto e = checkAmbient("profile ambient", profileAmb, *profile)) return fail(*e);
+    if (!in.profileAlt.empty()) {
+        if (auto e = readOne("second profile", in.profileAlt, altImg)) return fail(*e);
+        report["inputs"]["profile_alt"] = inputJson(in.profileAlt, &altImg);
+    }
+    // The no-flash frames are needed only by the texture stage: their headers are checked here
+    // (a missing, truncated or wrongly sized file still fails the decode stage before any work),
+    // and the decoding runs on a second thread while the photographs are detected and fitted.
+    const struct {
+        const char* role;
+        const char* key;
+        const std::string& path;
+        core::Image8& img;
+        const core::Image8& still;
+    } ambient[] = {{"front ambient", "front_ambient", in.frontAmbient, frontAmb, *front},
+                   {"profile ambient", "profile_ambient", in.profileAmbient, profileAmb, *profile}};
+    for (const auto& a : ambient) {
+        if (a.path.empty()) continue;
+        auto header = core::probeImage(a.path, cfg.maxInputPixels);
+        if (!header) {
+            std::string msg = header.error().message;
+            if (msg.find(a.path) == std::string::npos) msg = a.path + ": " + msg;
+            return fail(makeError(header.error().code, std::string(a.role) + " photograph " + msg));
+        }
+        if (header->width != a.still.width || header->height != a.still.height)
+            return fail(makeError(
+                "BadInput",
+                std::string(a.role) + " frame " + a.path + " is " + std::to_string(header->width) +
+                    "x" + std::to_string(header->height) + ", its photograph " +
+                    std::to_string(a.still.width) + "x" + std::to_string(a.still.height)));
+        report["inputs"][a.key] = {
+            {"path", a.path}, {"width", header->width}, {"height", header->height}};
+    }
+    // Joined before the texture stage, or on any early return (a std::async future blocks in
+    // its destructor, and it is destroyed before the images it writes into).
+    std::optional<Error> ambientError;
+    std::future<void> ambientJob;
+    if (!in.frontAmbient.empty() || !in.profileAmbient.empty())
+        ambientJob = std::async(std::launch::async, [&] {
+            for (const auto& a : ambient)
+                if (!a.path.empty() && !ambientError) ambientError = readOne(a.role, a.path, a.img);
+        });
     end();
 
     // --- detect ---
@@ -561,6 +578,13 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
 
     // --- texture ---
     if (!begin("texture")) return finish();
+    if (ambientJob.valid()) ambientJob.get();
+    if (ambientError) {
+        // Its header was sound but the data is not: still an input error of the decode stage.
+        out.error = *ambientError;
+        out.errorStage = "decode";
+        return finish();
+    }
     texture::TextureInput ti;
     ti.mesh = &fitted->mesh;
     ti.front = {fitted->views.front, front, frontAmb.width > 0 ? &frontAmb : nullptr};

@@ -154,3 +154,69 @@ TEST(InverseMapping, CorrectionWarpMovesThePhotoLookupOnly) {
     EXPECT_GT(compared, 5000u);
     EXPECT_GT(differentFromUnwarped, compared / 2);  // the warp did change the lookup
 }
+
+TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
+    // Mask out the photo's left half (x < 200) and a small square; texels whose sample point's
+    // nearest pixel is masked get weight 0, all others keep their weight and colour exactly.
+    Mapped m;
+    core::Image8 ramp(400, 300, 3);
+    for (int y = 0; y < 300; ++y)
+        for (int x = 0; x < 400; ++x)
+            for (int c = 0; c < 3; ++c)
+                ramp.at(x, y, c) = static_cast<std::uint8_t>((x + 2 * y + 50 * c) % 256);
+    core::Image8 mask(400, 300, 1, 255);
+    for (int y = 0; y < 300; ++y)
+        for (int x = 0; x < 400; ++x)
+            if (x < 200 || (x >= 250 && x < 270 && y >= 140 && y < 160)) mask.at(x, y, 0) = 0;
+    auto plain = inverseMapViews(m.mesh, m.surface, {ViewImages{&m.view, {&ramp}}});
+    ViewImages masked{&m.view, {&ramp}};
+    masked.foreground = &mask;
+    auto withMask = inverseMapViews(m.mesh, m.surface, {masked});
+    ASSERT_TRUE(plain.ok() && withMask.ok());
+    const ViewTexture &a = (*plain)[0].texture, &b = (*withMask)[0].texture;
+    std::size_t zeroed = 0, kept = 0;
+    for (std::size_t i = 0; i < a.weight.size(); ++i) {
+        if (a.weight.data[i] <= 0) {
+            EXPECT_EQ(b.weight.data[i], 0.f);
+            continue;
+        }
+        const Eigen::Vector2d px = m.view.project(m.surface.point(m.mesh, i).cast<double>());
+        const int nx = static_cast<int>(std::lround(px.x())),
+                  ny = static_cast<int>(std::lround(px.y()));
+        // Float vs double projection: skip texels within 0.01 px of a mask edge.
+        const double ex = std::min(
+            {std::abs(px.x() - 199.5), std::abs(px.x() - 249.5), std::abs(px.x() - 269.5)});
+        const double ey = std::min(std::abs(px.y() - 139.5), std::abs(px.y() - 159.5));
+        if (ex < 0.01 || ey < 0.01) continue;
+        if (mask.at(nx, ny, 0) == 0) {
+            ++zeroed;
+            EXPECT_EQ(b.weight.data[i], 0.f) << "texel " << i << " over a masked pixel";
+        } else {
+            ++kept;
+            EXPECT_EQ(b.weight.data[i], a.weight.data[i]);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_EQ(b.colour.data[i * 3 + c], a.colour.data[i * 3 + c]);
+        }
+    }
+    EXPECT_GT(zeroed, 3000u);
+    EXPECT_GT(kept, 3000u);
+
+    // A null mask is today's behaviour; a mask of the wrong size or channels is an error that
+    // names the view.
+    ViewImages none{&m.view, {&ramp}};
+    none.foreground = nullptr;
+    auto same = inverseMapViews(m.mesh, m.surface, {none});
+    ASSERT_TRUE(same.ok());
+    EXPECT_EQ((*same)[0].texture.weight.data, a.weight.data);
+    EXPECT_EQ((*same)[0].texture.colour.data, a.colour.data);
+    core::Image8 small(200, 150, 1, 255), rgb(400, 300, 3, 255);
+    for (const core::Image8* bad : {&small, &rgb}) {
+        ViewImages vi{&m.view, {&ramp}};
+        vi.foreground = bad;
+        auto r = inverseMapViews(m.mesh, m.surface, {vi});
+        ASSERT_FALSE(r.ok());
+        EXPECT_EQ(r.error().code, "InvalidArgument");
+        EXPECT_NE(r.error().message.find("foreground mask for view 'front'"), std::string::npos)
+            << r.error().message;
+    }
+}

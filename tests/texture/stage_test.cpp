@@ -144,3 +144,46 @@ TEST_F(StageFixture, CompensateMeetsTargetsAndBeatsBaselines) {
         }
     EXPECT_EQ(same, front);
 }
+
+TEST_F(StageFixture, FrontForegroundMaskIsPassedToTheMapping) {
+    // TextureViewInput::foreground: front photo pixels in a 200×120 px rectangle left of the
+    // nose marked background. Texels seen there by the front get front weight 0, every other
+    // texel keeps the fixture's front weight (lighting does not change weights).
+    const core::View& fv = scene->front;
+    core::Image8 mask(fv.width, fv.height, 1, 255);
+    const int rx0 = fv.width / 2 - 260, ry0 = fv.height / 2 - 60;
+    for (int y = ry0; y < ry0 + 120; ++y)
+        for (int x = rx0; x < rx0 + 200; ++x) mask.at(x, y, 0) = 0;
+    TextureInput in;
+    in.mesh = &scene->mesh;
+    in.front = {fv, &scene->frontImage, &scene->frontAmbient};
+    in.front.foreground = &mask;
+    in.profiles = {{scene->profile, &scene->profileImage, &scene->profileAmbient}};
+    auto pr = prepareTexture(in, *params);
+    ASSERT_TRUE(pr.ok()) << pr.error().message;
+    std::size_t zeroed = 0, kept = 0;
+    for (std::size_t i = 0; i < pr->front.weight.size(); ++i) {
+        const float before = prepared->front.weight.data[i], after = pr->front.weight.data[i];
+        if (before <= 0) {
+            EXPECT_EQ(after, 0.f);
+            continue;
+        }
+        const Eigen::Vector2d px = fv.project(pr->surface.point(scene->mesh, i).cast<double>());
+        const double dx =
+                         std::min(std::abs(px.x() - (rx0 - 0.5)), std::abs(px.x() - (rx0 + 199.5))),
+                     dy =
+                         std::min(std::abs(px.y() - (ry0 - 0.5)), std::abs(px.y() - (ry0 + 119.5)));
+        if (dx < 0.01 || dy < 0.01) continue;  // float vs double projection at the edge
+        const int nx = static_cast<int>(std::lround(px.x())),
+                  ny = static_cast<int>(std::lround(px.y()));
+        if (mask.at(nx, ny, 0) == 0) {
+            ++zeroed;
+            EXPECT_EQ(after, 0.f);
+        } else {
+            ++kept;
+            EXPECT_EQ(after, before);
+        }
+    }
+    EXPECT_GT(zeroed, 5000u);
+    EXPECT_GT(kept, 100000u);
+}

@@ -83,6 +83,7 @@ namespace {
 struct ViewPass {
     const core::View* view = nullptr;
     std::vector<const Image8*> images;
+    const Image8* foreground = nullptr;  ///< 1 channel, 0 = background; null: none
     core::ViewBuffer vb;
     std::vector<float> blockMin, blockMax;
     bool ortho = false;
@@ -231,6 +232,18 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
         if (!ok) return ok.error();
         passes[v].view = views[v].view;
         passes[v].images = views[v].images;
+        if (const Image8* fg = views[v].foreground) {
+            const core::View& view = *views[v].view;
+            if (fg->empty() || fg->channels != 1 || fg->width != view.width ||
+                fg->height != view.height)
+                return makeError("InvalidArgument",
+                                 "foreground mask for view '" + view.name + "' is " +
+                                     std::to_string(fg->width) + "x" + std::to_string(fg->height) +
+                                     "x" + std::to_string(fg->channels) + " but must be " +
+                                     std::to_string(view.width) + "x" +
+                                     std::to_string(view.height) + " with 1 channel");
+            passes[v].foreground = fg;
+        }
         prepareViewPass(passes[v], mesh, options, views[v].pixelOffset);
     }
     const int W = surface.width, H = surface.height;
@@ -323,6 +336,11 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                         if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1))
                             continue;
                     }
+                    // Foreground mask: the nearest pixel of the sample point must be head.
+                    if (vp.foreground &&
+                        vp.foreground->data[static_cast<std::size_t>(q.y() + 0.5f) * iw +
+                                            static_cast<std::size_t>(q.x() + 0.5f)] == 0)
+                        continue;
                     const int x0 = std::min(static_cast<int>(q.x()), iw - 2),
                               y0i = std::min(static_cast<int>(q.y()), ih - 2);
                     const float ax = q.x() - x0, ay = q.y() - y0i;

@@ -164,7 +164,7 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     mo.extraStride = 3;
     std::vector<ViewImages> views;
     auto imagesOf = [&](const TextureViewInput& v) {
-        ViewImages vi{&v.view, {v.image}, v.pixelOffset ? &v.pixelOffset : nullptr};
+        ViewImages vi{&v.view, {v.image}, v.pixelOffset ? &v.pixelOffset : nullptr, v.foreground};
         if (ambient) vi.images.push_back(v.ambient);
         return vi;
     };

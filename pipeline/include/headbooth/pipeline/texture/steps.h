@@ -107,6 +107,9 @@ struct ViewImages {
     /// Optional correction warp of this view (null or empty: none). Visibility (depth buffer,
     /// edge check) uses the mesh's own projection; only the photo lookup moves.
     const PixelOffset* pixelOffset = nullptr;
+    /// Optional foreground mask (1 channel, the view's size, 0 = background): texels whose
+    /// photo sample point (projection + offset, nearest pixel) falls on a 0 pixel get weight 0.
+    const core::Image8* foreground = nullptr;
 };
 
 /// A sample of an extra frame (e.g. the ambient frame) at one texel, with the flash

@@ -75,14 +75,24 @@ struct TextureViewInput {
     // A constructor rather than aggregate initialisation: `{view, &image, &ambient}` stays valid
     // without naming the optional warp.
     TextureViewInput(core::View v, const core::Image8* im, const core::Image8* amb = nullptr,
-                     PixelOffset offset = {})
-        : view(std::move(v)), image(im), ambient(amb), pixelOffset(std::move(offset)) {}
+                     PixelOffset offset = {}, const core::Image8* fg = nullptr)
+        : view(std::move(v)),
+          image(im),
+          ambient(amb),
+          pixelOffset(std::move(offset)),
+          foreground(fg) {}
     core::View view;
     const core::Image8* image = nullptr;
     const core::Image8* ambient = nullptr;
     /// The view's 2-D correction warp (seed 1 §2.1: each view keeps its own correction after
     /// the fit), px → offset px; empty: none. The photo is sampled at projection + offset.
     PixelOffset pixelOffset;
+    /// Optional foreground mask of the photograph (1 channel, the photo's size; 255 = head,
+    /// 0 = background, e.g. the detector's head silhouette). A texel whose photo sample point
+    /// (projection + offset, nearest pixel) falls on a 0 pixel gets weight 0 in this view: the
+    /// photo shows background there, not the head, so the texel is supplied by the other view,
+    /// the mirror or blank filling. Null: no mask.
+    const core::Image8* foreground = nullptr;
 };
 
 struct TextureInput {

@@ -598,7 +598,15 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     };
     ti.front.pixelOffset = warpOffset(fitted->views.frontWarp);
     ti.profiles[0].pixelOffset = warpOffset(fitted->views.profileWarp);
-    if (altView) ti.profiles.push_back({*altView, &altImg, nullptr});
+    // The detector's head silhouettes as foreground masks: where the fitted surface projects
+    // onto backdrop (a little outside the true outline) the photo does not show the head, so
+    // that view gives the texel no colour (the other view, the mirror or blank filling does).
+    ti.front.foreground = &det->frontSilhouette.mask;
+    ti.profiles[0].foreground = &det->profileSilhouette.mask;
+    if (altView) {
+        ti.profiles.push_back({*altView, &altImg, nullptr});
+        ti.profiles.back().foreground = &(**alt).first.mask;
+    }
     ti.frontEyeCorners = std::array<Eigen::Vector2d, 2>{det->front.landmarks[36].position,
                                                         det->front.landmarks[45].position};
     const auto tp = textureParams(cfg.texture);

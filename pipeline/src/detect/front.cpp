@@ -258,6 +258,16 @@ Result<FrontDetection> dlibFront(const cv::Mat& grey, const DetectParams& params
     const cv::Rect box = refineBox(grey, face.box, kRefineFaceWidth);
     auto pts = mirroredLandmarks(grey, box, params.shapePredictor);
     if (!pts) return pts.error();
+    // Box-jitter averaging: the predictor's result moves with the box (above), and neither box
+    // is the better one on every face — on the synthetic suite the refined box alone put the
+    // eyes of two seeds 4–5 % of the face height too narrow (EyesClosed, texture PSNR 22 dB).
+    // The mean of the two boxes' (mirror-averaged) shapes has the lower error over all 68
+    // points (docs/detection.md); it costs two more predictor runs (a few ms).
+    if (box != face.box) {
+        auto coarsePts = mirroredLandmarks(grey, face.box, params.shapePredictor);
+        if (!coarsePts) return coarsePts.error();
+        for (int i = 0; i < 68; ++i) (*pts)[i] = 0.5f * ((*pts)[i] + (*coarsePts)[i]);
+    }
     refineCheeks(grey, *pts);
 
     FrontDetection det;

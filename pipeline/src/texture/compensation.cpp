@@ -99,8 +99,14 @@ Buckets bucket(const std::vector<P>& points, int x0, int y0, int tile, int nx, i
     Buckets b;
     b.offset.assign(static_cast<std::size_t>(nx) * ny + 1, 0);
     std::vector<int> cell(points.size());
+    // Tiles are powers of two (16, 32, …): shifts instead of integer divisions per point.
+    int shift = -1;
+    for (int k = 0; k < 30; ++k)
+        if ((1 << k) == tile) shift = k;
     for (std::size_t i = 0; i < points.size(); ++i) {
-        const int tx = (points[i].x - x0) / tile, ty = (points[i].y - y0) / tile;
+        const int dx = points[i].x - x0, dy = points[i].y - y0;  // ≥ 0
+        const int tx = shift >= 0 ? dx >> shift : dx / tile,
+                  ty = shift >= 0 ? dy >> shift : dy / tile;
         cell[i] = ty * nx + tx;
         ++b.offset[cell[i] + 1];
     }
@@ -570,11 +576,18 @@ std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,
 CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                                     const CompensationPass& pass) {
     CompensationStats stats;
-    if (pass.method == CompensationMethod::None || !pass.reference || !pass.referenceMask)
+    if (pass.method == CompensationMethod::None || !pass.reference ||
+        (!pass.referenceMask && pass.referenceLabels.empty()))
         return stats;
     const int W = labels.width, H = labels.height;
     const auto inRegion = [&](int x, int y) { return labels.at(x, y) == pass.region; };
-    const auto inReference = [&](int x, int y) { return pass.referenceMask->at(x, y) > 0; };
+    bool isReferenceLabel[256] = {};
+    for (Label l : pass.referenceLabels) isReferenceLabel[static_cast<int>(l)] = true;
+    const bool byLabel = !pass.referenceLabels.empty();
+    const auto inReference = [&](int x, int y) {
+        return byLabel ? isReferenceLabel[static_cast<int>(labels.at(x, y))]
+                       : pass.referenceMask->at(x, y) > 0;
+    };
     bool isAdjacent[256] = {};
     for (Label l : pass.adjacent) isAdjacent[static_cast<int>(l)] = true;
 

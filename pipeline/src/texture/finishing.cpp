@@ -1,5 +1,6 @@
 // Blank filling (seed 1 §3.6), multiband alternative (§3.4), normal map (seed 2 §3.3), baselines.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 
@@ -12,16 +13,20 @@
 
 namespace headbooth::pipeline::texture {
 
-void pushPullFill(ImageF& colour, const Plane& valid, int threads) {
+namespace {
+
+// `valid(i)` is true where texel i (row-major) holds a value.
+template <typename Valid>
+void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
     // Mask-weighted pyramid down ("push"), then fill the holes of each level from the coarser
     // level ("pull"). Smooth, fast hole filling used where the values only must not be black.
     // The finest level is `colour` itself (masked on the fly, filled in place at the end):
     // no full-size copy of the colours and the mask.
     const int C = colour.channels;
     const int W = colour.width, H = colour.height;
-    const auto mask = [&](std::size_t i) { return valid.data[i] > 0 ? 1.f : 0.f; };
+    const auto mask = [&](std::size_t i) { return valid(i) ? 1.f : 0.f; };
     if (W <= 1 && H <= 1) {
-        for (std::size_t i = 0; i < valid.size(); ++i)
+        for (std::size_t i = 0; i < static_cast<std::size_t>(W) * H; ++i)
             for (int c = 0; c < C; ++c) colour.data[i * C + c] *= mask(i);
         return;
     }
@@ -91,26 +96,37 @@ void pushPullFill(ImageF& colour, const Plane& valid, int threads) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
-                if (valid.data[i] > 0) continue;
+                if (valid(i)) continue;
                 const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
                 for (int c = 0; c < C; ++c) colour.data[i * C + c] = g.c[j * C + c];
             }
     });
 }
 
+}  // namespace
+
+void pushPullFill(ImageF& colour, const Plane& valid, int threads) {
+    pushPullFillImpl(
+        colour, [&](std::size_t i) { return valid.data[i] > 0; }, threads);
+}
+
 BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptions& o,
                           const std::array<float, 9>& v) {
     BlankFillStats st;
     const int W = labels.width, H = labels.height;
-    Plane known(W, H, 0.f);
-    for (std::size_t i = 0; i < labels.data.size(); ++i) {
-        const Label l = labels.data[i];
-        if (l == Label::Blank) {
-            ++st.blankTexels;
-            for (int c = 0; c < 3; ++c) colour.data[i * 3 + c] = o.defaultColour[c];
-        }
-        known.data[i] = (l == Label::Front || l == Label::Profile) ? 1.f : 0.f;
-    }
+    // Default colour on the blank texels, rows in parallel (integer counts: any split).
+    std::atomic<std::size_t> blank{0};
+    parallelRows(H, o.threads, [&](int y0, int y1) {
+        std::size_t n = 0;
+        for (std::size_t i = static_cast<std::size_t>(y0) * W; i < static_cast<std::size_t>(y1) * W;
+             ++i)
+            if (labels.data[i] == Label::Blank) {
+                ++n;
+                for (int c = 0; c < 3; ++c) colour.data[i * 3 + c] = o.defaultColour[c];
+            }
+        blank += n;
+    });
+    st.blankTexels = blank;
     if (st.blankTexels && o.compensate) {
         CompensationPass pass;
         pass.region = Label::Blank;
@@ -118,18 +134,15 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
         // The reference is the known texels' colours (unchanged by this pass, which only
         // writes blank texels); ĉ_ref at a blank boundary texel uses its known neighbours.
         pass.reference = &colour;
-        pass.referenceMask = &known;
+        pass.referenceLabels = {Label::Front, Label::Profile};
         pass.visualFilter = v;
         pass.threads = o.threads;
         pass.coarse = o.coarse;
         st.regions = compensateRegions(colour, labels, pass).regions;
     }
-    if (o.bleed > 0) {
-        Plane filled(W, H, 0.f);
-        for (std::size_t i = 0; i < labels.data.size(); ++i)
-            filled.data[i] = labels.data[i] != Label::Outside ? 1.f : 0.f;
-        pushPullFill(colour, filled, o.threads);
-    }
+    if (o.bleed > 0)
+        pushPullFillImpl(
+            colour, [&](std::size_t i) { return labels.data[i] != Label::Outside; }, o.threads);
     return st;
 }
 
@@ -202,27 +215,30 @@ ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
 
 Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
     const int W = colour.width, H = colour.height;
-    std::vector<float> g(static_cast<std::size_t>(W) * H);
-    parallelRows(H, threads, [&](int y0, int y1) {
-        for (std::size_t i = static_cast<std::size_t>(y0) * W; i < static_cast<std::size_t>(y1) * W;
-             ++i)
-            g[i] = 255.f * (0.299f * colour.data[i * 3] + 0.587f * colour.data[i * 3 + 1] +
-                            0.114f * colour.data[i * 3 + 2]);
-    });
+    // Rec. 601 grey (0..255) as height, evaluated on the fly from the colours (no full-size
+    // height buffer; the same float expression per texel).
+    const auto grey = [&](std::size_t i) {
+        return 255.f * (0.299f * colour.data[i * 3] + 0.587f * colour.data[i * 3 + 1] +
+                        0.114f * colour.data[i * 3 + 2]);
+    };
     Image8 out(W, H, 3);
     parallelRows(H, threads, [&](int y0, int y1) {
-        for (int y = y0; y < y1; ++y)
+        for (int y = y0; y < y1; ++y) {
+            const std::size_t r = static_cast<std::size_t>(y) * W;
+            const std::size_t up = y > 0 ? r - W : r;  // +v neighbour (row above)
+            float h = grey(r);
             for (int x = 0; x < W; ++x) {
-                const float h = g[static_cast<std::size_t>(y) * W + x];
-                const float hx = x + 1 < W ? g[static_cast<std::size_t>(y) * W + x + 1] : h;
-                const float hv = y > 0 ? g[static_cast<std::size_t>(y - 1) * W + x] : h;  // +v
+                const float hx = x + 1 < W ? grey(r + x + 1) : h;
+                const float hv = y > 0 ? grey(up + x) : h;
                 const float dx = (hx - h) * heightScale, dy = (hv - h) * heightScale;
                 const float inv = 1.f / std::sqrt(dx * dx + dy * dy + 1.f);
                 const float n[3] = {-dx * inv, -dy * inv, inv};
-                std::uint8_t* o = &out.at(x, y, 0);
+                std::uint8_t* o = &out.data[(r + x) * 3];
                 for (int c = 0; c < 3; ++c)
                     o[c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
+                h = hx;
             }
+        }
     });
     return out;
 }

@@ -85,7 +85,12 @@ struct ViewPass {
     std::vector<const Image8*> images;
     const Image8* foreground = nullptr;  ///< 1 channel, 0 = background; null: none
     core::ViewBuffer vb;
-    std::vector<float> blockMin, blockMax;
+    /// Per pixel (x, y): the min / max depth over the bilinear footprint {x, x+1} × {y, y+1}
+    /// grown by the edge margin, side by side so that the edge check reads one 8-byte entry.
+    struct Vis {
+        float lo, hi;
+    };
+    std::vector<Vis> vis;
     bool ortho = false;
     Eigen::Matrix3f Rf;
     core::Vec3f tf, dirOrtho, centre;
@@ -165,47 +170,62 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
         });
     }
     const int margin = options.edgeMarginPx;
+    const int iw = vp.iw, ih = vp.ih;
+    const std::size_t np = static_cast<std::size_t>(iw) * ih;
+    const float inf = std::numeric_limits<float>::infinity();
     if (margin < 0) return;
+    vp.vis.resize(np);
     // Edge check tables: min and max depth over the pixel block [x − m, x + 1 + m] ×
     // [y − m, y + 1 + m] (pixels outside the image count as +inf), by separable min/max filters.
     // "Every pixel of the block is within ±tol of the texel's depth" is then
     // max − depth ≤ tol and depth − min ≤ tol: two lookups instead of (2 + 2m)² per texel.
-    const int iw = vp.iw, ih = vp.ih;
-    const std::size_t np = static_cast<std::size_t>(iw) * ih;
+    // Pixels outside the image count as +inf in both passes: rows are padded with +inf and
+    // rows outside the image are +inf rows, so the inner loops are plain (vectorisable) min/max.
     std::vector<float> rowMin(np), rowMax(np);
-    vp.blockMin.resize(np);
-    vp.blockMax.resize(np);
     const int k = 2 + 2 * margin;
     parallelRows(ih, options.threads, [&](int r0, int r1) {
-        for (int y = r0; y < r1; ++y)
+        std::vector<float> pad(static_cast<std::size_t>(iw) + k, inf);
+        for (int y = r0; y < r1; ++y) {
+            const float* src = &vp.vb.depth[static_cast<std::size_t>(y) * iw];
+            std::copy(src, src + iw, pad.begin() + margin);
+            float* lo = &rowMin[static_cast<std::size_t>(y) * iw];
+            float* hi = &rowMax[static_cast<std::size_t>(y) * iw];
+            // pad[x + d] is pixel x − margin + d.
             for (int x = 0; x < iw; ++x) {
-                float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-                for (int d = 0; d < k; ++d) {
-                    const float z = vp.depthAt(x - margin + d, y);
-                    lo = std::min(lo, z);
-                    hi = std::max(hi, z);
+                float a = pad[x], b = pad[x];
+                for (int d = 1; d < k; ++d) {
+                    a = std::min(a, pad[x + d]);
+                    b = std::max(b, pad[x + d]);
                 }
-                rowMin[static_cast<std::size_t>(y) * iw + x] = lo;
-                rowMax[static_cast<std::size_t>(y) * iw + x] = hi;
+                lo[x] = a;
+                hi[x] = b;
             }
+        }
     });
     parallelRows(ih, options.threads, [&](int r0, int r1) {
-        for (int y = r0; y < r1; ++y)
-            for (int x = 0; x < iw; ++x) {
-                float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-                for (int d = 0; d < k; ++d) {
-                    const int yy = y - margin + d;
-                    if (yy < 0 || yy >= ih) {
-                        hi = std::numeric_limits<float>::infinity();
-                        continue;
-                    }
-                    const std::size_t j = static_cast<std::size_t>(yy) * iw + x;
-                    lo = std::min(lo, rowMin[j]);
-                    hi = std::max(hi, rowMax[j]);
+        std::vector<float> lo(iw), hi(iw);
+        for (int y = r0; y < r1; ++y) {
+            std::fill(lo.begin(), lo.end(), inf);
+            std::fill(hi.begin(), hi.end(), -inf);
+            for (int d = 0; d < k; ++d) {
+                const int yy = y - margin + d;
+                if (yy < 0 || yy >= ih) {
+                    std::fill(hi.begin(), hi.end(), inf);  // a +inf row: max +inf, min unchanged
+                    continue;
                 }
-                vp.blockMin[static_cast<std::size_t>(y) * iw + x] = lo;
-                vp.blockMax[static_cast<std::size_t>(y) * iw + x] = hi;
+                const float* a = &rowMin[static_cast<std::size_t>(yy) * iw];
+                const float* b = &rowMax[static_cast<std::size_t>(yy) * iw];
+                for (int x = 0; x < iw; ++x) {
+                    lo[x] = std::min(lo[x], a[x]);
+                    hi[x] = std::max(hi[x], b[x]);
+                }
             }
+            ViewPass::Vis* out = &vp.vis[static_cast<std::size_t>(y) * iw];
+            for (int x = 0; x < iw; ++x) {
+                out[x].lo = lo[x];
+                out[x].hi = hi[x];
+            }
+        }
     });
 }
 
@@ -249,11 +269,14 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     const int W = surface.width, H = surface.height;
     const std::size_t V = views.size();
     std::vector<MappedView> out(V);
-    for (std::size_t v = 0; v < V; ++v) {
-        out[v].texture.colour = ImageF(W, H, 3);
-        out[v].texture.weight = Plane(W, H, 0.f);
-        out[v].extra.resize(passes[v].images.size() - 1);
-    }
+    // The views' full-size outputs (64 MB each at 2048², zero-filled) allocated in parallel.
+    parallelRows(static_cast<int>(V), options.threads, [&](int v0, int v1) {
+        for (int v = v0; v < v1; ++v) {
+            out[v].texture.colour = ImageF(W, H, 3);
+            out[v].texture.weight = Plane(W, H, 0.f);
+        }
+    });
+    for (std::size_t v = 0; v < V; ++v) out[v].extra.resize(passes[v].images.size() - 1);
     // Sparse extra samples per row and view, concatenated in row order afterwards.
     using Rows = std::vector<std::vector<ExtraSample>>;  // per image row
     std::vector<std::vector<Rows>> extraRows(V);
@@ -323,10 +346,8 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                         // surface: background (+inf) or another surface (depth step) there
                         // means the bilinear sample mixes in colours that are not this texel's.
                         const float edgeTol = depthTol + (slopeTol + margin) * slope;
-                        const std::size_t b = static_cast<std::size_t>(fy) * iw + fx;
-                        if (!(vp.blockMax[b] - depth <= edgeTol) ||
-                            !(depth - vp.blockMin[b] <= edgeTol))
-                            continue;
+                        const ViewPass::Vis vis = vp.vis[static_cast<std::size_t>(fy) * iw + fx];
+                        if (!(vis.hi - depth <= edgeTol) || !(depth - vis.lo <= edgeTol)) continue;
                     }
                     // Bilinear sample at the projection, moved by the view's correction warp
                     // (visibility above is the mesh's own projection, the depth buffer's).

@@ -53,6 +53,9 @@ Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered,
     const int SW = stripe.sr - stripe.sl + 1, H = wf.height;
     Plane p(SW, H, 0.f);
     const float diffScale = o.lambda * static_cast<float>(stripe.sr - stripe.sl) * 255.f / 3.f;
+    // Filtered images of the texture's width, or of the stripe's (visualFilterColumns).
+    const int fOff = frontFiltered.width == SW && SW != wf.width ? stripe.sl : 0;
+    const int pOff = profileFiltered.width == SW && SW != wf.width ? stripe.sl : 0;
     parallelRows(H, o.threads, [&](int y0, int y1) {
         std::vector<double> pre(SW + 1), fre(SW + 1);
         for (int y = y0; y < y1; ++y) {
@@ -68,7 +71,8 @@ Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered,
                 float d = 0;
                 if (wf.at(x, y) > 0 && wp.at(x, y) > 0)
                     for (int c = 0; c < 3; ++c)
-                        d += std::abs(frontFiltered.at(x, y, c) - profileFiltered.at(x, y, c));
+                        d += std::abs(frontFiltered.at(x - fOff, y, c) -
+                                      profileFiltered.at(x - pOff, y, c));
                 double sum;
                 if (profileOnLeft)  // profile on sl..s, front on s+1..sr
                     sum = pre[i + 1] + (fre[SW] - fre[i + 1]);
@@ -111,17 +115,15 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     (void)surface;
     auto stripes = findStripes(front.weight, profile.weight, o);
     if (!stripes) return stripes.error();
-    ImageF ff, pf;
-    Plane fv, pv;
-    for (const Stripe& s : *stripes) {  // ĉ is needed inside the stripes only
-        visualFilter(front.colour, front.weight, o.visualFilter, ff, fv, o.threads, s.sl, s.sr + 1);
-        visualFilter(profile.colour, profile.weight, o.visualFilter, pf, pv, o.threads, s.sl,
-                     s.sr + 1);
-    }
     MergingLines lines;
     lines.stripes = *stripes;
     for (int side = 0; side < 2; ++side) {
         const Stripe& s = lines.stripes[side];
+        // ĉ is needed inside the stripe only: stripe-wide images, no full-size buffers.
+        const ImageF ff = visualFilterColumns(front.colour, front.weight, o.visualFilter, s.sl,
+                                              s.sr + 1, o.threads);
+        const ImageF pf = visualFilterColumns(profile.colour, profile.weight, o.visualFilter, s.sl,
+                                              s.sr + 1, o.threads);
         const Plane pen = mergingPenalty(ff, pf, front.weight, profile.weight, s, side == 0, o);
         std::vector<int> path = minimumPath(pen);
         double total = 0;
@@ -155,9 +157,12 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
     });
     if (options.levelOfDetail) {
         // T_p = {w_f < w_p} inside the front part, as 4-connected components.
-        std::vector<std::uint8_t> cand(static_cast<std::size_t>(W) * H, 0);
-        for (std::size_t i = 0; i < cand.size(); ++i)
-            cand[i] = m.labels.data[i] == Label::Front && wf.data[i] < wp.data[i];
+        std::vector<std::uint8_t> cand(static_cast<std::size_t>(W) * H);
+        parallelRows(H, options.threads, [&](int y0, int y1) {
+            for (std::size_t i = static_cast<std::size_t>(y0) * W;
+                 i < static_cast<std::size_t>(y1) * W; ++i)
+                cand[i] = m.labels.data[i] == Label::Front && wf.data[i] < wp.data[i];
+        });
         std::vector<int> comp;
         std::vector<std::array<int, 2>> stack;  // coordinates: no division per texel
         for (std::size_t s = 0; s < cand.size(); ++s) {

@@ -285,10 +285,12 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
             r.colour = weightedBaseline({&pr.front, &pr.profile}, &r.labels);
             break;
     }
-    // Baselines label unseen covered texels as Outside; mark them Blank like the merge does.
-    for (std::size_t i = 0; i < r.labels.data.size(); ++i)
-        if (r.labels.data[i] == Label::Outside && pr.surface.covered[i])
-            r.labels.data[i] = Label::Blank;
+    // Baselines label unseen covered texels as Outside; mark them Blank like the merge does
+    // (the merge's labels already are: Outside only off the layout).
+    if (method == TextureMethod::Seed2 || method == TextureMethod::Weighted)
+        for (std::size_t i = 0; i < r.labels.data.size(); ++i)
+            if (r.labels.data[i] == Label::Outside && pr.surface.covered[i])
+                r.labels.data[i] = Label::Blank;
     r.timings.compensation = msSince(t);
     r.timings.cpuSteps.compensation = processCpuMs() - c;
 

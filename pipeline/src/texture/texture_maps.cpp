@@ -41,18 +41,15 @@ ImageF toImageF(const Image8& image) {
     return out;
 }
 
-void visualFilter(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
-                  ImageF& filtered, Plane& valid, int threads, int x0, int x1) {
-    const int W = colour.width, H = colour.height, C = colour.channels;
-    const int xb = std::max(0, x0), xe = x1 < 0 ? W : std::min(W, x1);
-    // Reuse the outputs when they already have the right size (several column ranges).
-    if (filtered.width != W || filtered.height != H || filtered.channels != C)
-        filtered = ImageF(W, H, C);
-    if (valid.width != W || valid.height != H) valid = Plane(W, H, 0.f);
-    if (xe <= xb || C != 3) return;
-    // Normalised convolution with OpenCV's vectorised filter2D on the column range plus a
-    // one-texel apron: ĉ = Σ v·c·m / Σ v·m. Packing and unpacking are per texel, over rows
-    // in parallel.
+namespace {
+
+// Normalised convolution with OpenCV's vectorised filter2D on the columns [xb, xe) plus a
+// one-texel apron: ĉ = Σ v·c·m / Σ v·m. Writes texel (x, y) to out + (y·outStride + x − ox)·3
+// and, if given, 1 to valid[y·outStride + x − ox] where the centre is valid and some neighbour
+// weight is > 0 (untouched elsewhere). Packing and unpacking are per texel, rows in parallel.
+void filterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v, int xb,
+                   int xe, int threads, float* out, float* valid, int outStride, int ox) {
+    const int W = colour.width, H = colour.height;
     const int ab = std::max(0, xb - 1), ae = std::min(W, xe + 1), aw = ae - ab;
     cv::Mat cm(H, aw, CV_32FC3), m(H, aw, CV_32FC1);
     parallelRows(H, threads, [&](int y0, int y1) {
@@ -84,14 +81,39 @@ void visualFilter(const ImageF& colour, const Plane& mask, const std::array<floa
                 const int ax = x - ab;
                 if (pk[ax] <= 0 || pm[ax] <= 1e-6f) continue;
                 const float inv = 1.f / pm[ax];
-                float* dst = &filtered.at(x, y, 0);
+                const std::size_t o = static_cast<std::size_t>(y) * outStride + (x - ox);
+                float* dst = out + o * 3;
                 dst[0] = pc[3 * ax] * inv;
                 dst[1] = pc[3 * ax + 1] * inv;
                 dst[2] = pc[3 * ax + 2] * inv;
-                valid.at(x, y) = 1.f;
+                if (valid) valid[o] = 1.f;
             }
         }
     });
+}
+
+}  // namespace
+
+void visualFilter(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
+                  ImageF& filtered, Plane& valid, int threads, int x0, int x1) {
+    const int W = colour.width, H = colour.height, C = colour.channels;
+    const int xb = std::max(0, x0), xe = x1 < 0 ? W : std::min(W, x1);
+    // Reuse the outputs when they already have the right size (several column ranges).
+    if (filtered.width != W || filtered.height != H || filtered.channels != C)
+        filtered = ImageF(W, H, C);
+    if (valid.width != W || valid.height != H) valid = Plane(W, H, 0.f);
+    if (xe <= xb || C != 3) return;
+    filterColumns(colour, mask, v, xb, xe, threads, filtered.data.data(), valid.data.data(), W, 0);
+}
+
+ImageF visualFilterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
+                           int x0, int x1, int threads) {
+    const int W = colour.width, H = colour.height;
+    const int xb = std::clamp(x0, 0, W), xe = std::clamp(x1, xb, W);
+    ImageF out(xe - xb, H, 3);
+    if (xe <= xb || colour.channels != 3) return out;
+    filterColumns(colour, mask, v, xb, xe, threads, out.data.data(), nullptr, xe - xb, xb);
+    return out;
 }
 
 }  // namespace headbooth::pipeline::texture

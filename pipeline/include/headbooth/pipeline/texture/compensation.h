@@ -92,6 +92,9 @@ struct CompensationPass {
     /// their visual filter over the valid 3×3 neighbours.
     const ImageF* reference = nullptr;
     const Plane* referenceMask = nullptr;
+    /// If not empty, the reference is valid where the texel's label is one of these, instead of
+    /// referenceMask (blank filling: the known Front and Profile texels, no mask to build).
+    std::vector<Label> referenceLabels;
     /// A region texel is a boundary texel when a 4-neighbour carries one of these labels.
     std::vector<Label> adjacent = {Label::Front};
     std::array<float, 9> visualFilter{};  ///< v_ij of §3.2, row-major 3×3

@@ -20,6 +20,12 @@ inline constexpr std::array<float, 9> kDefaultVisualFilter = {
 void visualFilter(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
                   ImageF& filtered, Plane& valid, int threads = 0, int x0 = 0, int x1 = -1);
 
+/// visualFilter on the columns [x0, x1) only, into an image of width x1 − x0 (texture column x
+/// at column x − x0): no full-size output where only a stripe is needed. Texels whose centre is
+/// invalid (or that have no valid neighbour weight) are 0.
+ImageF visualFilterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
+                           int x0, int x1, int threads = 0);
+
 /// ĉ at one texel over the neighbours for which valid(x, y) holds (the centre need not be
 /// valid); false when no neighbour is. Used where ĉ is needed at a few texels only (boundaries).
 template <typename Valid>

@@ -215,7 +215,8 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
 
 /// Penalty p_st of §3.2 for one stripe. `profileOnLeft`: the profile lies left of the line (left
 /// stripe) or right of it (right stripe). |d| is the mean absolute RGB difference of the filtered
-/// colours in 1/255 units. Result: (sr − sl + 1) × height, row-major.
+/// colours in 1/255 units. The filtered images are of the texture's width or of the stripe's
+/// (column sl at 0, visualFilterColumns). Result: (sr − sl + 1) × height, row-major.
 Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered, const Plane& wf,
                      const Plane& wp, const Stripe& stripe, bool profileOnLeft,
                      const MergingLineOptions& options);

@@ -127,13 +127,16 @@ struct Level {
 
 }  // namespace
 
-std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
-                                   const std::vector<BoundarySample>& sources,
-                                   const FastInterpolationOptions& options) {
-    std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
-    if (targets.empty() || sources.empty()) return out;
+namespace {
 
-    const TexelBox box = boundingBox(targets, sources);
+// The fast sum over `box` (inclusive, holding every target and source). `targets` supplies the
+// target texels: markLeaves(x0, y0, leaf, nx, ny, active) flags the leaf tiles holding targets,
+// forEach(t, tx, ty, f) calls f(x, y, key) for each target of leaf tile t, store(key, acc) takes
+// the sums (numerator R, G, B, denominator) of one target. Each target's value depends only on
+// its position: the same for any target representation.
+template <typename Targets>
+void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& sources,
+                       const FastInterpolationOptions& options, Targets& targets) {
     const int x0 = box.x0, y0 = box.y0, x1 = box.x1, y1 = box.y1;
     const int extent = std::max(x1 - x0 + 1, y1 - y0 + 1);
     const int leaf = std::max(4, options.leafTile);
@@ -150,9 +153,7 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
         if (tile >= extent) break;
     }
     const int L = static_cast<int>(levels.size());
-    const Buckets targetBuckets = bucket(targets, x0, y0, leaf, levels[0].nx, levels[0].ny);
-    for (int t = 0; t < levels[0].nx * levels[0].ny; ++t)
-        levels[0].active[t] = targetBuckets.offset[t + 1] > targetBuckets.offset[t];
+    targets.markLeaves(x0, y0, leaf, levels[0].nx, levels[0].ny, levels[0].active);
     for (int l = 1; l < L; ++l)
         for (int ty = 0; ty < levels[l - 1].ny; ++ty)
             for (int tx = 0; tx < levels[l - 1].nx; ++tx)
@@ -275,8 +276,7 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
         for (int ty = rowBegin; ty < rowEnd; ++ty)
             for (int tx = 0; tx < lv.nx; ++tx) {
                 const int t = ty * lv.nx + tx;
-                const int tb = targetBuckets.offset[t], te = targetBuckets.offset[t + 1];
-                if (tb == te) continue;
+                if (!lv.active[t]) continue;
                 const float* V = &lv.nodes[static_cast<std::size_t>(t) * kNodeCount * kAcc];
                 const int sx0 = std::max(0, tx - 1), sx1 = std::min(lv.nx - 1, tx + 1);
                 const int sy0 = std::max(0, ty - 1), sy1 = std::min(lv.ny - 1, ty + 1);
@@ -316,15 +316,13 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                             nearD2.push_back(src.d[2]);
                         }
                     }
-                for (int q = tb; q < te; ++q) {
-                    const int idx = targetBuckets.index[q];
-                    const TexelPoint p = targets[idx];
-                    const int ox = p.x - x0 - tx * leaf, oy = p.y - y0 - ty * leaf;
+                targets.forEach(t, tx, ty, [&](int x, int y, auto key) {
+                    const int ox = x - x0 - tx * leaf, oy = y - y0 - ty * leaf;
                     const float* f = &far[(oy * leaf + ox) * kAcc];
                     double acc[kAcc] = {f[0], f[1], f[2], f[3]};
                     // Near field: the 3×3 neighbour tiles' boundary texels, summed directly.
                     float n0 = 0, n1 = 0, n2 = 0, n3 = 0;
-                    const float px = static_cast<float>(p.x), py = static_cast<float>(p.y);
+                    const float px = static_cast<float>(x), py = static_cast<float>(y);
                     for (std::size_t k = 0; k < nearX.size(); ++k) {
                         const float dx = px - nearX[k], dy = py - nearY[k];
                         const float r = dx * dx + dy * dy;
@@ -338,12 +336,81 @@ std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
                     acc[1] += n1;
                     acc[2] += n2;
                     acc[3] += n3;
-                    if (acc[3] > 0)
-                        for (int c = 0; c < 3; ++c)
-                            out[idx][c] = static_cast<float>(acc[c] / acc[3]);
-                }
+                    targets.store(key, acc);
+                });
             }
     });
+}
+
+// Targets as a list (inverseSquareFast): bucketed per leaf tile, results into `out`.
+struct ListTargets {
+    const std::vector<TexelPoint>& points;
+    std::vector<Rgb>& out;
+    Buckets buckets;
+    void markLeaves(int x0, int y0, int leaf, int nx, int ny, std::vector<std::uint8_t>& active) {
+        buckets = bucket(points, x0, y0, leaf, nx, ny);
+        for (int t = 0; t < nx * ny; ++t) active[t] = buckets.offset[t + 1] > buckets.offset[t];
+    }
+    template <typename F>
+    void forEach(int t, int, int, F&& f) const {
+        for (int q = buckets.offset[t]; q < buckets.offset[t + 1]; ++q) {
+            const int idx = buckets.index[q];
+            f(points[idx].x, points[idx].y, idx);
+        }
+    }
+    void store(int idx, const double* acc) const {
+        if (acc[3] > 0)
+            for (int c = 0; c < 3; ++c) out[idx][c] = static_cast<float>(acc[c] / acc[3]);
+    }
+};
+
+// Targets as a mask over the box (compensateRegions): leaf tiles scan their rows of the mask,
+// results are added to the texture in place — no target list, buckets or result vector.
+struct GridTargets {
+    int bx = 0, by = 0, bw = 0, bh = 0;     // box origin and size
+    const std::vector<std::uint8_t>& mask;  // bw × bh, 1 = target
+    ImageF& texture;
+    int leaf = 16;
+    void markLeaves(int x0, int y0, int lf, int nx, int ny, std::vector<std::uint8_t>& active) {
+        (void)x0, (void)y0, (void)nx;
+        leaf = lf;
+        // Leaf tile (tx, ty) covers box columns tx·leaf .. and rows ty·leaf .. (x0 = bx).
+        for (int y = 0; y < bh; ++y) {
+            const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
+            const int ty = y / leaf;
+            if (ty >= ny) break;
+            for (int x = 0; x < bw; ++x)
+                if (row[x]) active[static_cast<std::size_t>(ty) * nx + x / leaf] = 1;
+        }
+    }
+    template <typename F>
+    void forEach(int, int tx, int ty, F&& f) const {
+        const int xb = tx * leaf, xe = std::min(bw, xb + leaf);
+        const int yb = ty * leaf, ye = std::min(bh, yb + leaf);
+        for (int y = yb; y < ye; ++y) {
+            const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
+            for (int x = xb; x < xe; ++x)
+                if (row[x])
+                    f(bx + x, by + y, static_cast<std::size_t>(by + y) * texture.width + (bx + x));
+        }
+    }
+    // The texel's own index: each target is written by the one thread that owns its leaf tile.
+    void store(std::size_t texel, const double* acc) const {
+        if (acc[3] > 0)
+            for (int c = 0; c < 3; ++c)
+                texture.data[texel * 3 + c] += static_cast<float>(acc[c] / acc[3]);
+    }
+};
+
+}  // namespace
+
+std::vector<Rgb> inverseSquareFast(const std::vector<TexelPoint>& targets,
+                                   const std::vector<BoundarySample>& sources,
+                                   const FastInterpolationOptions& options) {
+    std::vector<Rgb> out(targets.size(), Rgb{0.f, 0.f, 0.f});
+    if (targets.empty() || sources.empty()) return out;
+    ListTargets lt{targets, out, {}};
+    inverseSquareCore(boundingBox(targets, sources), sources, options, lt);
     return out;
 }
 
@@ -449,6 +516,93 @@ std::vector<Rgb> coarseInverseSquare(const std::vector<TexelPoint>& targets,
     });
     return out;
 }
+
+namespace {
+
+// coarseInverseSquare with the targets as a mask over `box` (bw × bh, 1 = target), adding the
+// interpolated field to the texture in place: the same cells, coarse sum and interpolation
+// weights, without the per-texel lists (compensateRegions).
+void coarseInverseSquareOnMask(const TexelBox& box, int bw, int bh,
+                               const std::vector<std::uint8_t>& mask,
+                               const std::vector<BoundarySample>& sources, int f, int threads,
+                               ImageF& texture) {
+    const int x0 = box.x0, y0 = box.y0;
+    const int cw = (box.x1 - x0) / f + 1, ch = (box.y1 - y0) / f + 1;
+    const std::size_t nc = static_cast<std::size_t>(cw) * ch;
+    std::vector<std::uint8_t> state(nc, 0);
+    std::vector<float> value(nc * 3, 0.f);
+    std::vector<int> count(nc, 0);
+    for (const auto& s : sources) {
+        const std::size_t c = static_cast<std::size_t>((s.y - y0) / f) * cw + (s.x - x0) / f;
+        state[c] = 2;
+        ++count[c];
+        for (int k = 0; k < 3; ++k) value[c * 3 + k] += s.d[k];
+    }
+    std::vector<BoundarySample> coarseSources;
+    for (std::size_t c = 0; c < nc; ++c)
+        if (count[c]) {
+            BoundarySample b{static_cast<int>(c % cw), static_cast<int>(c / cw), {}};
+            for (int k = 0; k < 3; ++k) b.d[k] = value[c * 3 + k] /= count[c];
+            coarseSources.push_back(b);
+        }
+    // Target cells: cells holding a target that are not source cells.
+    for (int y = 0; y < bh; ++y) {
+        const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
+        std::uint8_t* srow = &state[static_cast<std::size_t>(y / f) * cw];
+        for (int x = 0; x < bw; ++x)
+            if (row[x] && srow[x / f] == 0) srow[x / f] = 1;
+    }
+    std::vector<TexelPoint> coarseTargets;
+    std::vector<std::uint32_t> targetCell;
+    for (std::size_t c = 0; c < nc; ++c)
+        if (state[c] == 1) {
+            coarseTargets.push_back({static_cast<int>(c % cw), static_cast<int>(c / cw)});
+            targetCell.push_back(static_cast<std::uint32_t>(c));
+        }
+    const std::vector<Rgb> coarse = inverseSquareFast(coarseTargets, coarseSources, {16, threads});
+    for (std::size_t q = 0; q < coarse.size(); ++q)
+        for (int k = 0; k < 3; ++k) value[targetCell[q] * 3 + k] = coarse[q][k];
+    struct Tap {
+        int di, dj;
+        float ax, ay;
+    };
+    std::vector<Tap> taps(static_cast<std::size_t>(f) * f);
+    for (int oy = 0; oy < f; ++oy)
+        for (int ox = 0; ox < f; ++ox) {
+            const float cx = (ox - 0.5f * (f - 1)) / f, cy = (oy - 0.5f * (f - 1)) / f;
+            const int i0 = static_cast<int>(std::floor(cx)), j0 = static_cast<int>(std::floor(cy));
+            taps[oy * f + ox] = {i0, j0, cx - i0, cy - j0};
+        }
+    parallelRows(bh, threads, [&](int r0, int r1) {
+        for (int y = r0; y < r1; ++y) {
+            const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
+            const int cj0 = y / f, oy = y - cj0 * f;
+            for (int x = 0; x < bw; ++x) {
+                if (!row[x]) continue;
+                const int ci0 = x / f, ox = x - ci0 * f;
+                const Tap& tp = taps[oy * f + ox];
+                float acc[3] = {0, 0, 0}, ws = 0;
+                for (int dj = 0; dj <= 1; ++dj)
+                    for (int di = 0; di <= 1; ++di) {
+                        const int ci = ci0 + tp.di + di, cj = cj0 + tp.dj + dj;
+                        if (ci < 0 || cj < 0 || ci >= cw || cj >= ch) continue;
+                        const std::size_t c = static_cast<std::size_t>(cj) * cw + ci;
+                        if (!state[c]) continue;
+                        const float w = (di ? tp.ax : 1.f - tp.ax) * (dj ? tp.ay : 1.f - tp.ay);
+                        if (w <= 0) continue;
+                        ws += w;
+                        for (int k = 0; k < 3; ++k) acc[k] += w * value[c * 3 + k];
+                    }
+                if (ws > 0) {
+                    float* t = &texture.at(x0 + x, y0 + y, 0);
+                    for (int k = 0; k < 3; ++k) t[k] += acc[k] / ws;
+                }
+            }
+        }
+    });
+}
+
+}  // namespace
 
 const char* toString(CompensationMethod method) {
     switch (method) {
@@ -652,13 +806,26 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
         return isAdjacent[static_cast<int>(labels.data[static_cast<std::size_t>(y) * W + x])];
     };
     double sumAbs = 0;
+    std::vector<std::uint8_t> mask;
     for (int comp = 0; comp < components; ++comp) {
         ++stats.regions;
-        std::vector<TexelPoint> interior;
+        // The component's box and its interior texels as a mask over the box (1 = interior).
+        TexelBox box{W, H, -1, -1};
+        for (int k = compStart[comp]; k < compStart[comp + 1]; ++k) {
+            const Run& run = runs[compRuns[k]];
+            box.x0 = std::min(box.x0, run.x0);
+            box.x1 = std::max(box.x1, run.x1);
+            box.y0 = std::min(box.y0, run.y);
+            box.y1 = std::max(box.y1, run.y);
+        }
+        const int bw = box.x1 - box.x0 + 1, bh = box.y1 - box.y0 + 1;
+        mask.assign(static_cast<std::size_t>(bw) * bh, 0);
+        std::size_t interiorCount = 0;
         std::vector<BoundarySample> boundary;
         for (int k = compStart[comp]; k < compStart[comp + 1]; ++k) {
             const Run& run = runs[compRuns[k]];
             const int y = run.y;
+            std::uint8_t* mrow = mask.data() + static_cast<std::size_t>(y - box.y0) * bw;
             for (int x = run.x0; x <= run.x1; ++x) {
                 // Left/right neighbours inside the run are region texels, not adjacent.
                 const bool isBoundary = (y > 0 && adjacentAt(x, y - 1)) ||
@@ -676,31 +843,49 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                     }
                     boundary.push_back(b);
                 } else {
-                    interior.push_back({x, y});
+                    mrow[x - box.x0] = 1;
+                    ++interiorCount;
                 }
             }
         }
-        stats.regionTexels += interior.size() + boundary.size();
+        stats.regionTexels += interiorCount + boundary.size();
         stats.boundaryTexels += boundary.size();
         if (boundary.empty()) continue;
-        std::vector<Rgb> corr;
-        switch (pass.method) {
-            case CompensationMethod::Compensate:
-                corr = pass.coarse > 1 && interior.size() >= kCoarseMinTexels
-                           ? coarseInverseSquare(interior, boundary, pass.coarse, pass.threads)
-                           : inverseSquareFast(interior, boundary, {16, pass.threads});
-                break;
-            case CompensationMethod::BruteForce:
-                corr = inverseSquareBruteForce(interior, boundary);
-                break;
-            case CompensationMethod::Poisson:
-                corr = membraneInterpolate(interior, boundary);
-                break;
-            case CompensationMethod::None:
-                break;
+        const bool coarse = pass.coarse > 1 && interiorCount >= kCoarseMinTexels;
+        if (pass.method == CompensationMethod::Compensate && coarse) {
+            coarseInverseSquareOnMask(box, bw, bh, mask, boundary, pass.coarse, pass.threads,
+                                      texture);
+        } else if (pass.method == CompensationMethod::Compensate) {
+            // The exact fast sum straight on the mask, adding into the texture: no target list,
+            // buckets or result vector (the same values as inverseSquareFast on the list).
+            if (interiorCount) {
+                GridTargets grid{box.x0, box.y0, bw, bh, mask, texture};
+                inverseSquareCore(box, boundary, {16, pass.threads}, grid);
+            }
+        } else if (pass.method != CompensationMethod::None) {
+            // The interior as a list, in row-major order (the order of the runs).
+            std::vector<TexelPoint> interior;
+            interior.reserve(interiorCount);
+            for (int y = 0; y < bh; ++y)
+                for (int x = 0; x < bw; ++x)
+                    if (mask[static_cast<std::size_t>(y) * bw + x])
+                        interior.push_back({box.x0 + x, box.y0 + y});
+            std::vector<Rgb> corr;
+            switch (pass.method) {
+                case CompensationMethod::BruteForce:
+                    corr = inverseSquareBruteForce(interior, boundary);
+                    break;
+                case CompensationMethod::Poisson:
+                    corr = membraneInterpolate(interior, boundary);
+                    break;
+                case CompensationMethod::Compensate:  // on the mask, above
+                case CompensationMethod::None:
+                    break;
+            }
+            for (std::size_t i = 0; i < corr.size(); ++i)
+                for (int c = 0; c < 3; ++c)
+                    texture.at(interior[i].x, interior[i].y, c) += corr[i][c];
         }
-        for (std::size_t i = 0; i < interior.size(); ++i)
-            for (int c = 0; c < 3; ++c) texture.at(interior[i].x, interior[i].y, c) += corr[i][c];
         for (const auto& b : boundary)
             for (int c = 0; c < 3; ++c) texture.at(b.x, b.y, c) += b.d[c];
     }

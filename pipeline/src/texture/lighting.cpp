@@ -173,16 +173,42 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     }
     // keepFront: back to the front's own lighting, both multiplied by the front's flash factor
     // (the front's colours are then unchanged).
+    // The six reciprocals of a texel (3 channels × 2 views) as three 2-lane SSE2 divisions
+    // (GCC vector extension): per lane the same IEEE double operations as relit(), so the
+    // result is bit-identical to the scalar loop.
+    typedef double V2d __attribute__((vector_size(16)));
     forTexels(N, wf.width, o.threads, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
             const float a1 = wf.data[i], a2 = wp.data[i];
+            if (!(a1 > 0) && !(a2 > 0) && !o.keepFront) {
+                // relit = 1 for both views: only the scales apply.
+                float* f = &front.colour.data[i * 3];
+                float* q = &profile.colour.data[i * 3];
+                for (int c = 0; c < 3; ++c) {
+                    f[c] *= 1.f * frontScale[c];
+                    q[c] *= 1.f * gain[c] * frontScale[c];
+                }
+                continue;
+            }
+            const double d1 = a1, d2 = a2;
+            // Lanes: (front R, front G), (front B, profile R), (profile G, profile B).
+            const V2d den0{kf[0] * d1 + 1.0, kf[1] * d1 + 1.0};
+            const V2d den1{kf[2] * d1 + 1.0, kp[0] * d2 + 1.0};
+            const V2d den2{kp[1] * d2 + 1.0, kp[2] * d2 + 1.0};
+            const V2d r0 = 1.0 / den0, r1 = 1.0 / den1, r2 = 1.0 / den2;
+            const float rf[3] = {a1 > 0 ? static_cast<float>(r0[0]) : 1.f,
+                                 a1 > 0 ? static_cast<float>(r0[1]) : 1.f,
+                                 a1 > 0 ? static_cast<float>(r1[0]) : 1.f};
+            const float rp[3] = {a2 > 0 ? static_cast<float>(r1[1]) : 1.f,
+                                 a2 > 0 ? static_cast<float>(r2[0]) : 1.f,
+                                 a2 > 0 ? static_cast<float>(r2[1]) : 1.f};
             float* f = &front.colour.data[i * 3];
             float* q = &profile.colour.data[i * 3];
             for (int c = 0; c < 3; ++c) {
                 const float back =
                     o.keepFront ? static_cast<float>(kf[c] * a1 + 1.0) : frontScale[c];
-                f[c] *= relit(kf, a1, c) * back;
-                q[c] *= relit(kp, a2, c) * gain[c] * back;
+                f[c] *= rf[c] * back;
+                q[c] *= rp[c] * gain[c] * back;
             }
         }
     });

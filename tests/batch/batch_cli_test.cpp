@@ -12,17 +12,14 @@
 
 #include <gtest/gtest.h>
 
+#include "batch_test_util.h"
 #include "headbooth/booth/batch.h"
 
 using namespace headbooth;
 using namespace headbooth::booth;
+using namespace headbooth::booth::test;
 
 namespace {
-
-std::string cliPath() {
-    if (const char* p = std::getenv("HEADBOOTH_CLI")) return p;
-    return std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth";
-}
 
 struct CliRun {
     int status = -1;  // exit status, -1 if not exited normally
@@ -39,22 +36,6 @@ CliRun run(const std::string& args) {
     const int st = ::pclose(f);
     r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
     return r;
-}
-
-std::string readText(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
-
-/// The newest batch-*.json in `dir`.
-nlohmann::json latestSummary(const fs::path& dir) {
-    fs::path best;
-    for (const auto& e : fs::directory_iterator(dir))
-        if (e.path().filename().string().rfind("batch-", 0) == 0 &&
-            e.path().extension() == ".json" && (best.empty() || e.path() > best))
-            best = e.path();
-    if (best.empty()) return {};
-    return nlohmann::json::parse(readText(best));
 }
 
 class batch_cli : public ::testing::Test {

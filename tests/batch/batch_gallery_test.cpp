@@ -15,26 +15,18 @@
 
 #include <gtest/gtest.h>
 
+#include "batch_test_util.h"
 #include "headbooth/booth/batch.h"
 #include "headbooth/pipeline/core/image.h"
 
 using namespace headbooth;
 using namespace headbooth::booth;
+using namespace headbooth::booth::test;
 namespace core = headbooth::pipeline::core;
 
 namespace {
 
 constexpr int kW = 80, kH = 60;  // raw image size; the contact sheet is 2kW x kH
-
-std::vector<std::uint8_t> readBytes(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
-
-std::string readText(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
 
 class ContactSheetProcessor : public SessionProcessor {
   public:
@@ -91,12 +83,6 @@ std::string capture(const std::string& cmd, int* status) {
     for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) out.append(buf, n);
     *status = ::pclose(f);
     return out;
-}
-
-std::string findChromium() {
-    for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
-        if (::access(p, X_OK) == 0) return p;
-    return {};
 }
 
 class batch_gallery : public ::testing::Test {

@@ -29,6 +29,7 @@
 
 #include <gtest/gtest.h>
 
+#include "batch_test_util.h"
 #include "headbooth/booth/batch.h"
 #include "headbooth/pipeline/core/image.h"
 
@@ -36,27 +37,13 @@ extern char** environ;
 
 using namespace headbooth;
 using namespace headbooth::booth;
+using namespace headbooth::booth::test;
 using namespace std::chrono_literals;
 namespace core = headbooth::pipeline::core;
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string cliPath() {
-    if (const char* p = std::getenv("HEADBOOTH_CLI")) return p;
-    return std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth";
-}
-
-std::string readText(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
-
-std::vector<std::uint8_t> readBytes(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
 
 double secondsSince(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -115,18 +102,6 @@ CliRun runCli(const std::vector<std::string>& args, const fs::path& logStem) {
     return r;
 }
 
-/// The batch-*.json in `dir` (each test run writes into its own report dir).
-nlohmann::json summaryIn(const fs::path& dir) {
-    std::error_code ec;
-    fs::path best;
-    for (const auto& e : fs::directory_iterator(dir, ec))
-        if (e.path().filename().string().rfind("batch-", 0) == 0 &&
-            e.path().extension() == ".json" && (best.empty() || e.path() > best))
-            best = e.path();
-    if (best.empty()) return {};
-    return nlohmann::json::parse(readText(best), nullptr, false);
-}
-
 std::map<std::string, nlohmann::json> sessionsById(const nlohmann::json& summary) {
     std::map<std::string, nlohmann::json> m;
     if (summary.is_object() && summary.contains("sessions"))
@@ -150,12 +125,6 @@ std::map<std::string, std::vector<std::uint8_t>> snapshot(const fs::path& dir) {
         if (it->is_regular_file())
             m[fs::relative(it->path(), dir).string()] = readBytes(it->path());
     return m;
-}
-
-std::string findChromium() {
-    for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
-        if (::access(p, X_OK) == 0) return p;
-    return {};
 }
 
 class batch_pipeline : public ::testing::Test {
@@ -257,7 +226,7 @@ class batch_pipeline : public ::testing::Test {
         return r;
     }
     nlohmann::json summary(const std::string& reportName) {
-        return summaryIn(dir_ / "reports" / reportName);
+        return latestSummary(dir_ / "reports" / reportName);
     }
 
     /// The current pipeline_version and config_hash of config `etc`, from a run that selects

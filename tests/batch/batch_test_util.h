@@ -1,0 +1,55 @@
+// Helpers shared by the batch tests: the CLI under test, whole-file reads, the browser used for
+// the gallery check, and the newest batch summary in a report directory.
+#pragma once
+
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace headbooth::booth::test {
+
+/// `headbooth` of this build, or $HEADBOOTH_CLI.
+inline std::string cliPath() {
+    if (const char* p = std::getenv("HEADBOOTH_CLI")) return p;
+    return std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth";
+}
+
+inline std::string readText(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+inline std::vector<std::uint8_t> readBytes(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// Debian's chromium (scripts/deps/batch.txt), or empty when it is not installed.
+inline std::string findChromium() {
+    for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
+        if (::access(p, X_OK) == 0) return p;
+    return {};
+}
+
+/// The newest batch-*.json in `dir` (the names sort by time); null when there is none or it
+/// does not parse.
+inline nlohmann::json latestSummary(const std::filesystem::path& dir) {
+    std::error_code ec;
+    std::filesystem::path best;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+        if (e.path().filename().string().rfind("batch-", 0) == 0 &&
+            e.path().extension() == ".json" && (best.empty() || e.path() > best))
+            best = e.path();
+    if (best.empty()) return {};
+    return nlohmann::json::parse(readText(best), nullptr, false);
+}
+
+}  // namespace headbooth::booth::test

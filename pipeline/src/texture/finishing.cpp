@@ -215,29 +215,32 @@ ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
 
 Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
     const int W = colour.width, H = colour.height;
-    // Rec. 601 grey (0..255) as height, evaluated on the fly from the colours (no full-size
-    // height buffer; the same float expression per texel).
-    const auto grey = [&](std::size_t i) {
-        return 255.f * (0.299f * colour.data[i * 3] + 0.587f * colour.data[i * 3 + 1] +
-                        0.114f * colour.data[i * 3 + 2]);
+    // Rec. 601 grey (0..255) as height, one row at a time (each thread keeps the row above its
+    // current one): no full-size height buffer, each texel's grey evaluated once per thread.
+    const auto greyRow = [&](int y, float* g) {
+        const float* c = &colour.data[static_cast<std::size_t>(y) * W * 3];
+        for (int x = 0; x < W; ++x)
+            g[x] = 255.f * (0.299f * c[3 * x] + 0.587f * c[3 * x + 1] + 0.114f * c[3 * x + 2]);
     };
     Image8 out(W, H, 3);
     parallelRows(H, threads, [&](int y0, int y1) {
+        std::vector<float> cur(W), up(W);
+        if (y0 > 0) greyRow(y0 - 1, up.data());
         for (int y = y0; y < y1; ++y) {
-            const std::size_t r = static_cast<std::size_t>(y) * W;
-            const std::size_t up = y > 0 ? r - W : r;  // +v neighbour (row above)
-            float h = grey(r);
+            greyRow(y, cur.data());
+            const float* hvRow = y > 0 ? up.data() : cur.data();  // +v neighbour: row above
+            std::uint8_t* o = &out.data[static_cast<std::size_t>(y) * W * 3];
             for (int x = 0; x < W; ++x) {
-                const float hx = x + 1 < W ? grey(r + x + 1) : h;
-                const float hv = y > 0 ? grey(up + x) : h;
+                const float h = cur[x];
+                const float hx = x + 1 < W ? cur[x + 1] : h;
+                const float hv = hvRow[x];
                 const float dx = (hx - h) * heightScale, dy = (hv - h) * heightScale;
                 const float inv = 1.f / std::sqrt(dx * dx + dy * dy + 1.f);
                 const float n[3] = {-dx * inv, -dy * inv, inv};
-                std::uint8_t* o = &out.data[(r + x) * 3];
                 for (int c = 0; c < 3; ++c)
-                    o[c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
-                h = hx;
+                    o[3 * x + c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
             }
+            std::swap(cur, up);
         }
     });
     return out;

@@ -277,8 +277,9 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
         }
     });
     for (std::size_t v = 0; v < V; ++v) out[v].extra.resize(passes[v].images.size() - 1);
-    // Sparse extra samples per row and view, concatenated in row order afterwards.
-    using Rows = std::vector<std::vector<ExtraSample>>;  // per image row
+    // Sparse extra samples per row band (indexed by the band's first row) and view,
+    // concatenated in row order afterwards: row-major order as a serial loop.
+    using Rows = std::vector<std::vector<ExtraSample>>;  // per band start row
     std::vector<std::vector<Rows>> extraRows(V);
     for (std::size_t v = 0; v < V; ++v) extraRows[v].assign(out[v].extra.size(), Rows(H));
     const bool haveNormals = mesh.normals.size() == mesh.positions.size();
@@ -376,7 +377,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                             s.weight = w;
                             s.flash = {dst[0], dst[1], dst[2]};
                             bilinearRgb(*vp.images[k], x0, y0i, ax, ay, s.extra.data());
-                            extraRows[v][k - 1][y].push_back(s);
+                            extraRows[v][k - 1][y0].push_back(s);
                         }
                 }
             }

@@ -17,27 +17,32 @@ float grey(const ImageF& im, std::size_t i) {
 // ambient light may differ in colour); returns I_d/I_a = α/β (≥ 0) per channel.
 std::array<double, 3> ratioFromAmbient(const std::vector<ExtraSample>& samples,
                                        const LightingOptions& o, std::size_t& used) {
-    std::array<double, 3> k{0, 0, 0};
-    for (int c = 0; c < 3; ++c) {
-        double sw = 0, sr = 0, sww = 0, swr = 0, n = 0;
-        for (const ExtraSample& s : samples) {
-            const float w = s.weight;
-            if (w < 0.1f) continue;
+    // The three channels' sums in one pass over the samples (each channel's sums are added in
+    // the same order as a pass per channel).
+    double sw[3] = {0, 0, 0}, sr[3] = {0, 0, 0}, sww[3] = {0, 0, 0}, swr[3] = {0, 0, 0},
+           n[3] = {0, 0, 0};
+    for (const ExtraSample& s : samples) {
+        const float w = s.weight;
+        if (w < 0.1f) continue;
+        for (int c = 0; c < 3; ++c) {
             const float a = s.extra[c], f = s.flash[c];
             if (a < o.minIntensity * 0.5f || f < o.minIntensity || f > 0.98f) continue;
             const double r = f / a;
-            sw += w;
-            sr += r;
-            sww += double(w) * w;
-            swr += w * r;
-            n += 1;
+            sw[c] += w;
+            sr[c] += r;
+            sww[c] += double(w) * w;
+            swr[c] += w * r;
+            n[c] += 1;
         }
-        if (c == 0) used += static_cast<std::size_t>(n);
-        if (n < 100) continue;
-        const double det = n * sww - sw * sw;
+    }
+    used += static_cast<std::size_t>(n[0]);
+    std::array<double, 3> k{0, 0, 0};
+    for (int c = 0; c < 3; ++c) {
+        if (n[c] < 100) continue;
+        const double det = n[c] * sww[c] - sw[c] * sw[c];
         if (std::abs(det) < 1e-12) continue;
-        const double alpha = (n * swr - sw * sr) / det;
-        const double beta = (sr - alpha * sw) / n;
+        const double alpha = (n[c] * swr[c] - sw[c] * sr[c]) / det;
+        const double beta = (sr[c] - alpha * sw[c]) / n[c];
         if (beta > 0) k[c] = std::max(0.0, alpha / beta);
     }
     return k;

@@ -545,12 +545,17 @@ void coarseInverseSquareOnMask(const TexelBox& box, int bw, int bh,
             for (int k = 0; k < 3; ++k) b.d[k] = value[c * 3 + k] /= count[c];
             coarseSources.push_back(b);
         }
+    // Cells of power-of-two size: shifts instead of divisions per texel.
+    int shift = -1;
+    for (int k = 0; k < 16; ++k)
+        if ((1 << k) == f) shift = k;
+    const auto cellIndex = [&](int v) { return shift >= 0 ? v >> shift : v / f; };
     // Target cells: cells holding a target that are not source cells.
     for (int y = 0; y < bh; ++y) {
         const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
-        std::uint8_t* srow = &state[static_cast<std::size_t>(y / f) * cw];
+        std::uint8_t* srow = &state[static_cast<std::size_t>(cellIndex(y)) * cw];
         for (int x = 0; x < bw; ++x)
-            if (row[x] && srow[x / f] == 0) srow[x / f] = 1;
+            if (row[x] && srow[cellIndex(x)] == 0) srow[cellIndex(x)] = 1;
     }
     std::vector<TexelPoint> coarseTargets;
     std::vector<std::uint32_t> targetCell;
@@ -576,10 +581,10 @@ void coarseInverseSquareOnMask(const TexelBox& box, int bw, int bh,
     parallelRows(bh, threads, [&](int r0, int r1) {
         for (int y = r0; y < r1; ++y) {
             const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
-            const int cj0 = y / f, oy = y - cj0 * f;
+            const int cj0 = cellIndex(y), oy = y - cj0 * f;
             for (int x = 0; x < bw; ++x) {
                 if (!row[x]) continue;
-                const int ci0 = x / f, ox = x - ci0 * f;
+                const int ci0 = cellIndex(x), ox = x - ci0 * f;
                 const Tap& tp = taps[oy * f + ox];
                 float acc[3] = {0, 0, 0}, ws = 0;
                 for (int dj = 0; dj <= 1; ++dj)

@@ -290,7 +290,9 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     const float slopeTol = static_cast<float>(options.slopeTolerance);
     parallelRows(H, options.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
-            for (int x = 0; x < W; ++x) {
+            // extraPhase = (x + y) % extraStride, stepped along the row (no division per texel).
+            for (int x = 0, extraPhase = y % extraStride; x < W;
+                 ++x, extraPhase = extraPhase + 1 == extraStride ? 0 : extraPhase + 1) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
                 if (!surface.covered[i]) continue;
                 if (stride > 1 && (x + y) % stride != 0) continue;
@@ -370,7 +372,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                     float* dst = &t.colour.data[i * 3];
                     bilinearRgb(*vp.images[0], x0, y0i, ax, ay, dst);
                     t.weight.data[i] = w;
-                    if (vp.images.size() > 1 && (x + y) % extraStride == 0)
+                    if (vp.images.size() > 1 && extraPhase == 0)
                         for (std::size_t k = 1; k < vp.images.size(); ++k) {
                             ExtraSample s;
                             s.texel = static_cast<std::uint32_t>(i);

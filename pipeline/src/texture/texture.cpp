@@ -237,8 +237,13 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     return out;
 }
 
-Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod method,
-                                    const TextureParams& p, const core::Image8* groundTruth) {
+namespace {
+
+// finishTexture; with `take` (the prepared data is not used afterwards) the merge's colours and
+// labels are moved into the result instead of copied (48 + 4 MB at 2048²).
+Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod method,
+                                        const TextureParams& p, const core::Image8* groundTruth,
+                                        PreparedTexture* take) {
     const auto t0 = Clock::now();
     const double cpu0 = processCpuMs();
     TextureResult r;
@@ -252,8 +257,13 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
         case TextureMethod::Compensate:
         case TextureMethod::Poisson:
         case TextureMethod::None: {
-            r.colour = pr.merge.colour;
-            r.labels = pr.merge.labels;
+            if (take) {
+                r.colour = std::move(take->merge.colour);
+                r.labels = std::move(take->merge.labels);
+            } else {
+                r.colour = pr.merge.colour;
+                r.labels = pr.merge.labels;
+            }
             if (method == TextureMethod::None) break;
             CompensationPass pass;
             pass.region = Label::Profile;
@@ -351,6 +361,13 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     return r;
 }
 
+}  // namespace
+
+Result<TextureResult> finishTexture(const PreparedTexture& prepared, TextureMethod method,
+                                    const TextureParams& params, const core::Image8* groundTruth) {
+    return finishTextureImpl(prepared, method, params, groundTruth, nullptr);
+}
+
 LabelMap groundTruthLabels(const PreparedTexture& pr, const LabelMap& labels) {
     LabelMap out = labels;
     for (std::size_t i = 0; i < out.data.size(); ++i) {
@@ -366,7 +383,9 @@ Result<TextureResult> generateTexture(const TextureInput& input, const TexturePa
                                       const core::Image8* groundTruth) {
     auto pr = prepareTexture(input, params);
     if (!pr) return pr.error();
-    auto r = finishTexture(*pr, params.method, params, groundTruth);
+    // Without debug images nothing reads the prepared merge afterwards: move it.
+    auto r = finishTextureImpl(*pr, params.method, params, groundTruth,
+                               params.debugImages ? nullptr : &*pr);
     if (!r) return r.error();
     if (params.debugImages) r->debug = preparedDebugImages(*pr);
     return r;

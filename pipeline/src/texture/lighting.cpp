@@ -17,27 +17,32 @@ float grey(const ImageF& im, std::size_t i) {
 // ambient light may differ in colour); returns I_d/I_a = α/β (≥ 0) per channel.
 std::array<double, 3> ratioFromAmbient(const std::vector<ExtraSample>& samples,
                                        const LightingOptions& o, std::size_t& used) {
-    std::array<double, 3> k{0, 0, 0};
-    for (int c = 0; c < 3; ++c) {
-        double sw = 0, sr = 0, sww = 0, swr = 0, n = 0;
-        for (const ExtraSample& s : samples) {
-            const float w = s.weight;
-            if (w < 0.1f) continue;
+    // The three channels' sums in one pass over the samples (each channel's sums are added in
+    // the same order as a pass per channel).
+    double sw[3] = {0, 0, 0}, sr[3] = {0, 0, 0}, sww[3] = {0, 0, 0}, swr[3] = {0, 0, 0},
+           n[3] = {0, 0, 0};
+    for (const ExtraSample& s : samples) {
+        const float w = s.weight;
+        if (w < 0.1f) continue;
+        for (int c = 0; c < 3; ++c) {
             const float a = s.extra[c], f = s.flash[c];
             if (a < o.minIntensity * 0.5f || f < o.minIntensity || f > 0.98f) continue;
             const double r = f / a;
-            sw += w;
-            sr += r;
-            sww += double(w) * w;
-            swr += w * r;
-            n += 1;
+            sw[c] += w;
+            sr[c] += r;
+            sww[c] += double(w) * w;
+            swr[c] += w * r;
+            n[c] += 1;
         }
-        if (c == 0) used += static_cast<std::size_t>(n);
-        if (n < 100) continue;
-        const double det = n * sww - sw * sw;
+    }
+    used += static_cast<std::size_t>(n[0]);
+    std::array<double, 3> k{0, 0, 0};
+    for (int c = 0; c < 3; ++c) {
+        if (n[c] < 100) continue;
+        const double det = n[c] * sww[c] - sw[c] * sw[c];
         if (std::abs(det) < 1e-12) continue;
-        const double alpha = (n * swr - sw * sr) / det;
-        const double beta = (sr - alpha * sw) / n;
+        const double alpha = (n[c] * swr[c] - sw[c] * sr[c]) / det;
+        const double beta = (sr[c] - alpha * sw[c]) / n[c];
         if (beta > 0) k[c] = std::max(0.0, alpha / beta);
     }
     return k;
@@ -173,16 +178,42 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     }
     // keepFront: back to the front's own lighting, both multiplied by the front's flash factor
     // (the front's colours are then unchanged).
+    // The six reciprocals of a texel (3 channels × 2 views) as three 2-lane SSE2 divisions
+    // (GCC vector extension): per lane the same IEEE double operations as relit(), so the
+    // result is bit-identical to the scalar loop.
+    typedef double V2d __attribute__((vector_size(16)));
     forTexels(N, wf.width, o.threads, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
             const float a1 = wf.data[i], a2 = wp.data[i];
+            if (!(a1 > 0) && !(a2 > 0) && !o.keepFront) {
+                // relit = 1 for both views: only the scales apply.
+                float* f = &front.colour.data[i * 3];
+                float* q = &profile.colour.data[i * 3];
+                for (int c = 0; c < 3; ++c) {
+                    f[c] *= 1.f * frontScale[c];
+                    q[c] *= 1.f * gain[c] * frontScale[c];
+                }
+                continue;
+            }
+            const double d1 = a1, d2 = a2;
+            // Lanes: (front R, front G), (front B, profile R), (profile G, profile B).
+            const V2d den0{kf[0] * d1 + 1.0, kf[1] * d1 + 1.0};
+            const V2d den1{kf[2] * d1 + 1.0, kp[0] * d2 + 1.0};
+            const V2d den2{kp[1] * d2 + 1.0, kp[2] * d2 + 1.0};
+            const V2d r0 = 1.0 / den0, r1 = 1.0 / den1, r2 = 1.0 / den2;
+            const float rf[3] = {a1 > 0 ? static_cast<float>(r0[0]) : 1.f,
+                                 a1 > 0 ? static_cast<float>(r0[1]) : 1.f,
+                                 a1 > 0 ? static_cast<float>(r1[0]) : 1.f};
+            const float rp[3] = {a2 > 0 ? static_cast<float>(r1[1]) : 1.f,
+                                 a2 > 0 ? static_cast<float>(r2[0]) : 1.f,
+                                 a2 > 0 ? static_cast<float>(r2[1]) : 1.f};
             float* f = &front.colour.data[i * 3];
             float* q = &profile.colour.data[i * 3];
             for (int c = 0; c < 3; ++c) {
                 const float back =
                     o.keepFront ? static_cast<float>(kf[c] * a1 + 1.0) : frontScale[c];
-                f[c] *= relit(kf, a1, c) * back;
-                q[c] *= relit(kp, a2, c) * gain[c] * back;
+                f[c] *= rf[c] * back;
+                q[c] *= rp[c] * gain[c] * back;
             }
         }
     });

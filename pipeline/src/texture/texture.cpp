@@ -164,7 +164,7 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     mo.extraStride = 3;
     std::vector<ViewImages> views;
     auto imagesOf = [&](const TextureViewInput& v) {
-        ViewImages vi{&v.view, {v.image}, v.pixelOffset ? &v.pixelOffset : nullptr};
+        ViewImages vi{&v.view, {v.image}, v.pixelOffset ? &v.pixelOffset : nullptr, v.foreground};
         if (ambient) vi.images.push_back(v.ambient);
         return vi;
     };
@@ -237,8 +237,13 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     return out;
 }
 
-Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod method,
-                                    const TextureParams& p, const core::Image8* groundTruth) {
+namespace {
+
+// finishTexture; with `take` (the prepared data is not used afterwards) the merge's colours and
+// labels are moved into the result instead of copied (48 + 4 MB at 2048²).
+Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod method,
+                                        const TextureParams& p, const core::Image8* groundTruth,
+                                        PreparedTexture* take) {
     const auto t0 = Clock::now();
     const double cpu0 = processCpuMs();
     TextureResult r;
@@ -252,8 +257,13 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
         case TextureMethod::Compensate:
         case TextureMethod::Poisson:
         case TextureMethod::None: {
-            r.colour = pr.merge.colour;
-            r.labels = pr.merge.labels;
+            if (take) {
+                r.colour = std::move(take->merge.colour);
+                r.labels = std::move(take->merge.labels);
+            } else {
+                r.colour = pr.merge.colour;
+                r.labels = pr.merge.labels;
+            }
             if (method == TextureMethod::None) break;
             CompensationPass pass;
             pass.region = Label::Profile;
@@ -285,10 +295,12 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
             r.colour = weightedBaseline({&pr.front, &pr.profile}, &r.labels);
             break;
     }
-    // Baselines label unseen covered texels as Outside; mark them Blank like the merge does.
-    for (std::size_t i = 0; i < r.labels.data.size(); ++i)
-        if (r.labels.data[i] == Label::Outside && pr.surface.covered[i])
-            r.labels.data[i] = Label::Blank;
+    // Baselines label unseen covered texels as Outside; mark them Blank like the merge does
+    // (the merge's labels already are: Outside only off the layout).
+    if (method == TextureMethod::Seed2 || method == TextureMethod::Weighted)
+        for (std::size_t i = 0; i < r.labels.data.size(); ++i)
+            if (r.labels.data[i] == Label::Outside && pr.surface.covered[i])
+                r.labels.data[i] = Label::Blank;
     r.timings.compensation = msSince(t);
     r.timings.cpuSteps.compensation = processCpuMs() - c;
 
@@ -349,6 +361,13 @@ Result<TextureResult> finishTexture(const PreparedTexture& pr, TextureMethod met
     return r;
 }
 
+}  // namespace
+
+Result<TextureResult> finishTexture(const PreparedTexture& prepared, TextureMethod method,
+                                    const TextureParams& params, const core::Image8* groundTruth) {
+    return finishTextureImpl(prepared, method, params, groundTruth, nullptr);
+}
+
 LabelMap groundTruthLabels(const PreparedTexture& pr, const LabelMap& labels) {
     LabelMap out = labels;
     for (std::size_t i = 0; i < out.data.size(); ++i) {
@@ -364,7 +383,9 @@ Result<TextureResult> generateTexture(const TextureInput& input, const TexturePa
                                       const core::Image8* groundTruth) {
     auto pr = prepareTexture(input, params);
     if (!pr) return pr.error();
-    auto r = finishTexture(*pr, params.method, params, groundTruth);
+    // Without debug images nothing reads the prepared merge afterwards: move it.
+    auto r = finishTextureImpl(*pr, params.method, params, groundTruth,
+                               params.debugImages ? nullptr : &*pr);
     if (!r) return r.error();
     if (params.debugImages) r->debug = preparedDebugImages(*pr);
     return r;

@@ -107,6 +107,9 @@ struct ViewImages {
     /// Optional correction warp of this view (null or empty: none). Visibility (depth buffer,
     /// edge check) uses the mesh's own projection; only the photo lookup moves.
     const PixelOffset* pixelOffset = nullptr;
+    /// Optional foreground mask (1 channel, the view's size, 0 = background): texels whose
+    /// photo sample point (projection + offset, nearest pixel) falls on a 0 pixel get weight 0.
+    const core::Image8* foreground = nullptr;
 };
 
 /// A sample of an extra frame (e.g. the ambient frame) at one texel, with the flash
@@ -212,7 +215,8 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
 
 /// Penalty p_st of §3.2 for one stripe. `profileOnLeft`: the profile lies left of the line (left
 /// stripe) or right of it (right stripe). |d| is the mean absolute RGB difference of the filtered
-/// colours in 1/255 units. Result: (sr − sl + 1) × height, row-major.
+/// colours in 1/255 units. The filtered images are of the texture's width or of the stripe's
+/// (column sl at 0, visualFilterColumns). Result: (sr − sl + 1) × height, row-major.
 Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered, const Plane& wf,
                      const Plane& wp, const Stripe& stripe, bool profileOnLeft,
                      const MergingLineOptions& options);

@@ -182,20 +182,15 @@ const fit::StepMetrics* step(const fit::FitResult& r, const std::string& name) {
     return nullptr;
 }
 
-/// HEADBOOTH_FIT_STRICT=1: the mesh itself must meet 2 px in the profile (see the callers).
-bool strictFit() {
-    return std::getenv("HEADBOOTH_FIT_STRICT") != nullptr;
-}
-
-/// Acceptance 1 (landmark RMS through the correction warps ≤ 2 px per view, the mesh's own
-/// profile RMS ≤ 3.5 px or 2 px when strict, IoU ≥ 0.97 per view, no flips, face surface distance
-/// `surfMm` ≤ 2 mm) and acceptance 2 (step d beats step b on IoU and RMS in both views).
+/// Acceptance 1 (landmark RMS of the fitted mesh itself ≤ 2 px per view, and through the
+/// correction warps too; IoU ≥ 0.97 per view; no flips; face surface distance `surfMm` ≤ 2 mm)
+/// and acceptance 2 (step d beats step b on IoU and RMS in both views).
 void expectAcceptance(const fit::FitResult& r, int seed, double surfMm) {
     const auto& f = r.final();
     EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
     EXPECT_LE(r.frontWarpedRmsPx, 2.0) << "seed " << seed;
     EXPECT_LE(r.profileWarpedRmsPx, 2.0) << "seed " << seed;
-    EXPECT_LE(f.profileRmsPx, strictFit() ? 2.0 : 3.5) << "seed " << seed;
+    EXPECT_LE(f.profileRmsPx, 2.0) << "seed " << seed;
     EXPECT_GE(f.frontIoU, 0.97) << "seed " << seed;
     EXPECT_GE(f.profileIoU, 0.97) << "seed " << seed;
     EXPECT_EQ(f.flippedTriangles, 0) << "seed " << seed;
@@ -278,13 +273,10 @@ TEST(Fit, DetectorOutputOrthographic) {
                     seed, r->frontWarpedRmsPx, r->profileWarpedRmsPx, r->views.frontWarp.size(),
                     r->views.profileWarp.size(), r->views.frontWarp.maxOffsetPx(),
                     r->views.profileWarp.maxOffsetPx());
-        // The acceptance RMS is met through each view's correction warp. The mesh alone (no
-        // warp) reaches 2 px in the profile on 8 of 10 seeds (docs/fit.md: 2.7 and 2.1 px on
-        // seeds 4 and 9, where front and profile disagree); HEADBOOTH_FIT_STRICT=1 asks 2 px of
-        // the mesh itself and the vertex-to-vertex distance. The face distance of acceptance 1
-        // is the surface distance `surf`.
+        // The face distance of acceptance 1 is the surface distance `surf`; the vertex-to-vertex
+        // figure also counts vertices that slid along the surface (docs/fit.md).
         expectAcceptance(*r, seed, surf);
-        EXPECT_LE(dist, strictFit() ? 2.0 : 3.0) << "seed " << seed;  // vertex-to-vertex
+        EXPECT_LE(dist, 3.0) << "seed " << seed;  // vertex-to-vertex, a looser sanity bound
     }
 }
 
@@ -557,6 +549,13 @@ TEST(RigFit, DetectorOutputPinhole) {
                 const Eigen::Vector2d d =
                     r->views.profile.project(r->mesh.positions[v].cast<double>()) - px;
                 std::printf(" %s %.1f,%.1f", name.c_str(), d.x(), d.y());
+            }
+            std::printf("\nseed %d front residuals > 2 px:", seed);
+            for (int i = 17; i < 68; ++i) {
+                const Eigen::Vector2d d =
+                    r->views.front.project(r->mesh.positions[tmpl.front[i].vertex].cast<double>()) -
+                    obs->front[i];
+                if (d.norm() > 2) std::printf(" %d %.1f,%.1f", i, d.x(), d.y());
             }
             std::printf("\n");
         }

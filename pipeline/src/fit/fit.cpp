@@ -32,6 +32,10 @@ struct Target {
     std::int32_t vertex = -1;
     Vector3d position = Vector3d::Zero();
     Eigen::Vector3i axes = Eigen::Vector3i::Zero();  ///< 1 where constrained
+    /// Weight of each constrained axis where targets on one vertex are averaged (controlPoints):
+    /// (px per mm)² / (landmark count) of the view the axis comes from, so the compromise
+    /// minimises the sum of the views' squared landmark RMS (see buildTargets).
+    Vector3d weight = Vector3d::Zero();
 };
 
 const std::map<std::string, int>& profileToFront() {
@@ -50,18 +54,83 @@ Vector3d pos(const core::Mesh& m, std::int32_t v) {
     return m.positions[v].cast<double>();
 }
 
+/// Image scale (px per mm) at the head: the orthographic scale, or fx over the depth of the
+/// head-frame origin for a pinhole view.
+double pxPerMm(const core::View& v) {
+    return v.projection == core::Projection::Pinhole
+               ? v.fx / std::max(1.0, v.depth(Vector3d::Zero()))
+               : v.scale;
+}
+
+/// Keeps the heights of the mid-line targets in the template's order: two neighbouring mid-line
+/// vertices (template heights y_i > y_j) whose targets come closer than a tenth of their
+/// template spacing are pushed apart to that spacing, each by the share of the other's weight
+/// (the weighted least-squares move onto the constraint). Only an inversion is repaired: asking
+/// half the template spacing (tried) moved the front's 33 by 6 px on pinhole seed 3 and raised
+/// the front RMS there from 0.95 to 1.49 px. The front's nose bottom (33) and the
+/// profile's subnasale are 2.4 mm apart on the template, and where the two views disagree on
+/// the nose's height by more than that (pinhole seed 3: 33 above the subnasale) interpolating
+/// both folds the nose base and the un-flip pass then pulls both off their targets.
+void orderMidline(std::vector<Target>& targets, const core::Mesh& tmplMesh) {
+    constexpr double kMinSpacing = 0.1;  // of the template spacing
+    std::vector<Target*> mid;
+    for (Target& t : targets)
+        if (t.axes.y() && std::abs(tmplMesh.positions[t.vertex].x()) < 0.5f &&
+            tmplMesh.positions[t.vertex].z() > 0)
+            mid.push_back(&t);
+    std::sort(mid.begin(), mid.end(), [&](const Target* a, const Target* b) {
+        return tmplMesh.positions[a->vertex].y() > tmplMesh.positions[b->vertex].y();
+    });
+    for (int pass = 0; pass < 4; ++pass) {
+        bool moved = false;
+        for (std::size_t k = 0; k + 1 < mid.size(); ++k) {
+            Target& hi = *mid[k];
+            Target& lo = *mid[k + 1];
+            const double spacing = kMinSpacing * (tmplMesh.positions[hi.vertex].y() -
+                                                  tmplMesh.positions[lo.vertex].y());
+            const double gap = hi.position.y() - lo.position.y();
+            if (spacing <= 0 || gap >= spacing - 1e-9) continue;
+            const double wh = std::max(hi.weight.y(), 1e-9), wl = std::max(lo.weight.y(), 1e-9);
+            const double need = spacing - gap;
+            hi.position.y() += need * wl / (wh + wl);
+            lo.position.y() -= need * wh / (wh + wl);
+            moved = true;
+        }
+        if (!moved) break;
+    }
+}
+
 /// Targets in the registered head frame from both views (seed 1 §2.1: x and z from their own
-/// projections, y from both — averaged where a point is seen twice).
+/// projections, y from both where a point is seen twice).
+///
+/// Where the two views constrain the same coordinate (the height of a mid-line point), the
+/// target is their weighted mean with weight (px/mm)² / N per view, N = the view's landmark count
+/// (front 17–67, profile named points): that compromise minimises RMS_front² + RMS_profile², the
+/// landmark RMS being per view. An even split (the first version) charged the profile, with a
+/// fifth of the front's landmarks, the same share of each height disagreement, and its RMS went
+/// over 2 px on the stomion / pronasale heights alone (`FitParams::balanceViews`).
 ///
 /// Pinhole views (calibrated rig): a pixel fixes a ray, not a point on the image plane, so each
 /// front landmark is taken where its ray meets the plane Z = (the landmark vertex's depth in
 /// `mesh`), and each profile point where its ray meets X = 0 (mid-line) or X = the vertex's x
 /// (tragi). Orthographic views ignore the depths.
 std::vector<Target> buildTargets(const Observations& obs, const model::HeadTemplate& tmpl,
-                                 const Registration& reg, const core::Mesh& mesh) {
+                                 const Registration& reg, const core::Mesh& mesh,
+                                 const FitParams& params) {
     std::map<int, std::string> frontToProfile;
     for (const auto& [name, idx] : profileToFront())
         if (obs.profile.count(name)) frontToProfile[idx] = name;
+    int nFront = 0, nProfile = 0;
+    for (int i = 17; i < 68; ++i) nFront += tmpl.front[i].vertex >= 0;
+    for (const auto& [name, px] : obs.profile) nProfile += tmpl.landmarkVertex(name) >= 0;
+    double wf = 1, wp = 1;
+    if (params.balanceViews && nFront > 0 && nProfile > 0) {
+        wf = std::pow(pxPerMm(reg.front), 2) / nFront;
+        wp = std::pow(pxPerMm(reg.profile), 2) / nProfile;
+        const double sum = wf + wp;
+        wf /= sum;
+        wp /= sum;
+    }
     std::vector<Target> out;
     for (int i = 17; i < 68; ++i) {
         Target t;
@@ -72,6 +141,7 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
             registration::frontPixelToXY(reg.front, obs.front[i], pos(mesh, t.vertex).z());
         t.position = Vector3d(xy.x(), xy.y(), 0);
         t.axes = Eigen::Vector3i(1, 1, 0);
+        t.weight = Vector3d(wf, wf, 0);
         if (auto it = frontToProfile.find(i);
             it != frontToProfile.end() && tmpl.landmarkVertex(it->second) == t.vertex) {
             // The same vertex is seen by both views: one 3-D point, y from both.
@@ -79,10 +149,11 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
                 registration::profilePixelToYZ(reg.profile, obs.profile.at(it->second));
             if (reg.front.projection == core::Projection::Pinhole)
                 t.position.y() = registration::frontPixelToXY(reg.front, obs.front[i], yz.y()).y();
-            t.position.y() = 0.5 * (t.position.y() + yz.x());
+            t.position.y() = (wf * t.position.y() + wp * yz.x()) / (wf + wp);
             t.position.z() = yz.y();
             t.position.x() = 0;  // mid-line
             t.axes.z() = 1;
+            t.weight = Vector3d(wf, wf + wp, wp);
         }
         out.push_back(t);
     }
@@ -99,9 +170,10 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
             reg.profile, px, isMidlineProfilePoint(name) ? 0.0 : pos(mesh, v).x());
         t.position = Vector3d(0, yz.x(), yz.y());
         t.axes = Eigen::Vector3i(isMidlineProfilePoint(name) ? 1 : 0, 1, 1);
-
+        t.weight = Vector3d(isMidlineProfilePoint(name) ? wp : 0, wp, wp);
         out.push_back(t);
     }
+    if (params.midlineOrder) orderMidline(out, tmpl.mesh);
     return out;
 }
 
@@ -383,64 +455,117 @@ void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
 
 // ---------- step c: multi-stage RBF (seed 1 §2.2) ----------
 
-/// Control points (current positions, head frame mm) and their displacements onto the targets.
-/// Targets on coincident vertices (within 0.5 mm) merge into one control point so the system
-/// stays regular; each axis averages only the targets that constrain it (the subnasale's depth
-/// from the profile must not be halved by a front landmark on the next vertex that says nothing
-/// about depth). An axis no merged target constrains keeps its position (displacement 0).
-void controlPoints(const core::Mesh& mesh, const std::vector<Target>& targets,
-                   std::vector<Vector3d>& P, std::vector<Vector3d>& D) {
-    std::vector<Vector3d> sum, cnt;
+/// Control points (current positions, head frame mm), their displacements onto the targets and
+/// which axes they constrain. Targets on coincident vertices (within 0.5 mm) merge into one
+/// control point so the system stays regular; each axis takes the weighted mean (Target::weight)
+/// of only the targets that constrain it (the subnasale's depth from the profile must not be
+/// halved by a front landmark on the next vertex that says nothing about depth).
+struct Controls {
+    std::vector<Vector3d> P, D;
+    std::vector<Eigen::Vector3i> constrained;  ///< 1 where some target constrains the axis
+    int size() const { return static_cast<int>(P.size()); }
+};
+
+Controls controlPoints(const core::Mesh& mesh, const std::vector<Target>& targets) {
+    Controls c;
+    std::vector<Vector3d> sum, wsum;
     for (const Target& t : targets) {
         const Vector3d p = pos(mesh, t.vertex);
         std::size_t k = 0;
-        while (k < P.size() && (P[k] - p).norm() >= 0.5) ++k;
-        if (k == P.size()) {
-            P.push_back(p);
+        while (k < c.P.size() && (c.P[k] - p).norm() >= 0.5) ++k;
+        if (k == c.P.size()) {
+            c.P.push_back(p);
             sum.push_back(Vector3d::Zero());
-            cnt.push_back(Vector3d::Zero());
+            wsum.push_back(Vector3d::Zero());
         }
         for (int a = 0; a < 3; ++a)
             if (t.axes[a]) {
-                sum[k][a] += t.position[a] - p[a];
-                cnt[k][a] += 1;
+                const double w = t.weight[a] > 0 ? t.weight[a] : 1.0;
+                sum[k][a] += w * (t.position[a] - p[a]);
+                wsum[k][a] += w;
             }
     }
-    D.assign(P.size(), Vector3d::Zero());
-    for (std::size_t k = 0; k < P.size(); ++k)
+    c.D.assign(c.P.size(), Vector3d::Zero());
+    c.constrained.assign(c.P.size(), Eigen::Vector3i::Zero());
+    for (std::size_t k = 0; k < c.P.size(); ++k)
         for (int a = 0; a < 3; ++a)
-            if (cnt[k][a] > 0) D[k][a] = sum[k][a] / cnt[k][a];
+            if (wsum[k][a] > 0) {
+                c.D[k][a] = sum[k][a] / wsum[k][a];
+                c.constrained[k][a] = 1;
+            }
+    return c;
 }
 
+/// The control points that take part in axis `a`'s interpolation: those that constrain it, or
+/// all of them (the unconstrained ones with displacement 0) when `freeAxes` is off.
+std::vector<int> axisControls(const Controls& c, int a, bool freeAxes) {
+    std::vector<int> idx;
+    for (int k = 0; k < c.size(); ++k)
+        if (!freeAxes || c.constrained[k][a]) idx.push_back(k);
+    return idx;
+}
+
+/// One RBF stage of seed 1 §2.2, head frame (mm): per axis a, d_a(v) = Σ_k w_ak |v − P_k| +
+/// affine part, interpolating the displacements of the control points that constrain axis a.
+/// A coordinate the selected points do not spread along (< 5 mm: all the depth controls lie on
+/// the mid-sagittal plane X = 0) is left out of that axis's affine part, which keeps the
+/// system regular and the field symmetric in it.
+///
+/// With `FitParams::freeAxes` (default) an axis a control point does not constrain is
+/// interpolated like any other vertex: the front landmarks carry no depth, so the nostril points
+/// 31–35 move forward with the profile's subnasale instead of holding their depth 2–3 mm away
+/// from it (the fold at the nose base that kept the subnasale off its target on 4 seeds).
 Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
                            const FitParams& params) {
-    std::vector<Vector3d> P, D;
-    controlPoints(mesh, targets, P, D);
-    const int m = static_cast<int>(P.size());
+    const Controls c = controlPoints(mesh, targets);
+    const int m = c.size();
     if (m < 4) return {};
-    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(m + 4, m + 4);
-    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(m + 4, 3);
-    for (int i = 0; i < m; ++i) {
-        for (int j = 0; j < m; ++j) L(i, j) = (P[i] - P[j]).norm();  // φ(r) = r
-        L(i, i) += params.rbfRegularisation;
-        L(i, m) = 1;
-        L.block<1, 3>(i, m + 1) = P[i].transpose();
-        L(m, i) = 1;
-        L.block<3, 1>(m + 1, i) = P[i];
-        rhs.row(i) = D[i].transpose();
+    Eigen::MatrixXd W = Eigen::MatrixXd::Zero(m, 3);  // kernel weights, column per axis
+    Eigen::Matrix<double, 4, 3> A = Eigen::Matrix<double, 4, 3>::Zero();  // rows: 1, x, y, z
+    for (int a = 0; a < 3; ++a) {
+        const std::vector<int> idx = axisControls(c, a, params.freeAxes);
+        const int n = static_cast<int>(idx.size());
+        if (n == 0) continue;
+        std::vector<int> cols = {0};
+        for (int b = 0; b < 3; ++b) {
+            double lo = 1e300, hi = -1e300;
+            for (int k : idx) {
+                lo = std::min(lo, c.P[k][b]);
+                hi = std::max(hi, c.P[k][b]);
+            }
+            if (hi - lo >= 5.0) cols.push_back(b + 1);
+        }
+        const int q = static_cast<int>(cols.size());
+        Eigen::MatrixXd L = Eigen::MatrixXd::Zero(n + q, n + q);
+        Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + q);
+        for (int i = 0; i < n; ++i) {
+            const Vector3d& Pi = c.P[idx[i]];
+            for (int j = 0; j < n; ++j) L(i, j) = (Pi - c.P[idx[j]]).norm();  // φ(r) = r
+            L(i, i) += params.rbfRegularisation;
+            for (int j = 0; j < q; ++j) {
+                const double basis = cols[j] == 0 ? 1.0 : Pi[cols[j] - 1];
+                L(i, n + j) = basis;
+                L(n + j, i) = basis;
+            }
+            rhs[i] = c.D[idx[i]][a];
+        }
+        Eigen::FullPivLU<Eigen::MatrixXd> lu(L);
+        if (lu.rank() < n + q)
+            return makeError("DegenerateFit", std::string("RBF: the feature points constraining ") +
+                                                  "xyz"[a] + " are coincident or collinear (rank " +
+                                                  std::to_string(lu.rank()) + " of " +
+                                                  std::to_string(n + q) + ")");
+        const Eigen::VectorXd w = lu.solve(rhs);
+        if (!w.allFinite())
+            return makeError("DegenerateFit",
+                             "RBF: the interpolation system has no finite solution");
+        for (int i = 0; i < n; ++i) W(idx[i], a) = w[i];
+        for (int j = 0; j < q; ++j) A(cols[j], a) = w[n + j];
     }
-    Eigen::FullPivLU<Eigen::MatrixXd> lu(L);
-    if (lu.rank() < m + 4)
-        return makeError("DegenerateFit",
-                         "RBF: the feature points are coplanar or coincident (rank " +
-                             std::to_string(lu.rank()) + " of " + std::to_string(m + 4) + ")");
-    const Eigen::MatrixXd W = lu.solve(L.size() ? rhs : rhs);
-    if (!W.allFinite())
-        return makeError("DegenerateFit", "RBF: the interpolation system has no finite solution");
     parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
         const Vector3d v = mesh.positions[i].cast<double>();
-        Vector3d d = W.row(m).transpose() + W.block<3, 3>(m + 1, 0).transpose() * v;
-        for (int k = 0; k < m; ++k) d += W.row(k).transpose() * (v - P[k]).norm();
+        Vector3d d = A.row(0).transpose() + A.bottomRows<3>().transpose() * v;
+        for (int k = 0; k < m; ++k) d += W.row(k).transpose() * (v - c.P[k]).norm();
         mesh.positions[i] = (v + d).cast<float>();
     });
     return {};
@@ -449,31 +574,41 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
 /// Local re-pin: displacements onto the targets interpolated with the compactly supported
 /// Wendland C2 kernel φ(r) = (1 − r/R)⁴(4r/R + 1) (positive definite in 3-D, Wendland 1995), no
 /// affine part, so vertices farther than R (mm, head frame) from every feature point keep their
-/// position. Coincident control points are merged as in applyRbfStage.
+/// position. Coincident control points are merged, and axes chosen, as in applyRbfStage.
 void applyLocalRepin(core::Mesh& mesh, const std::vector<Target>& targets,
                      const FitParams& params) {
     const double R = params.repinRadiusMm;
-    std::vector<Vector3d> P, D;
-    controlPoints(mesh, targets, P, D);
-    const int m = static_cast<int>(P.size());
+    const Controls c = controlPoints(mesh, targets);
+    const int m = c.size();
     if (m == 0) return;
     auto phi = [R](double r) {
         if (r >= R) return 0.0;
         const double q = 1.0 - r / R;
         return q * q * q * q * (4.0 * r / R + 1.0);
     };
-    Eigen::MatrixXd L(m, m), rhs(m, 3);
-    for (int i = 0; i < m; ++i) {
-        for (int j = 0; j < m; ++j) L(i, j) = phi((P[i] - P[j]).norm());
-        rhs.row(i) = D[i].transpose();
+    Eigen::MatrixXd K(m, m);
+    for (int i = 0; i < m; ++i)
+        for (int j = 0; j < m; ++j) K(i, j) = phi((c.P[i] - c.P[j]).norm());
+    Eigen::MatrixXd W = Eigen::MatrixXd::Zero(m, 3);
+    for (int a = 0; a < 3; ++a) {
+        const std::vector<int> idx = axisControls(c, a, params.freeAxes);
+        const int n = static_cast<int>(idx.size());
+        if (n == 0) continue;
+        Eigen::MatrixXd L(n, n);
+        Eigen::VectorXd rhs(n);
+        for (int i = 0; i < n; ++i) {
+            for (int j = 0; j < n; ++j) L(i, j) = K(idx[i], idx[j]);
+            rhs[i] = c.D[idx[i]][a];
+        }
+        const Eigen::VectorXd w = L.ldlt().solve(rhs);
+        if (!w.allFinite()) continue;
+        for (int i = 0; i < n; ++i) W(idx[i], a) = w[i];
     }
-    const Eigen::MatrixXd W = L.ldlt().solve(rhs);
-    if (!W.allFinite()) return;
     parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
         const Vector3d v = mesh.positions[i].cast<double>();
         Vector3d d = Vector3d::Zero();
         for (int k = 0; k < m; ++k) {
-            const double w = phi((v - P[k]).norm());
+            const double w = phi((v - c.P[k]).norm());
             if (w > 0) d += w * W.row(k).transpose();
         }
         mesh.positions[i] = (v + d).cast<float>();
@@ -808,11 +943,6 @@ void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations&
     std::vector<Vector2d> ff, ft, pf, pt;
     landmarkPairs(r.mesh, tmpl, r.views, obs, ff, ft, pf, pt);
     if (params.correctionWarp) {
-        auto pxPerMm = [](const core::View& v) {
-            return v.projection == core::Projection::Pinhole
-                       ? v.fx / std::max(1.0, v.depth(Vector3d::Zero()))
-                       : v.scale;
-        };
         r.views.frontWarp = registration::fitCorrectionWarp(
             ff, ft, params.warpRadiusMm * pxPerMm(r.views.front), params.warpSmoothing);
         r.views.profileWarp = registration::fitCorrectionWarp(
@@ -889,13 +1019,13 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     FitResult result;
     result.views = *reg;
     result.mesh = tmpl.mesh;
-    std::vector<Target> targets = buildTargets(obs, tmpl, *reg, result.mesh);
+    std::vector<Target> targets = buildTargets(obs, tmpl, *reg, result.mesh, params);
     // Pinhole targets depend on the landmark depths: rebuild them from the current mesh after
     // each step (orthographic targets do not change).
     const bool pinhole = reg->front.projection == core::Projection::Pinhole ||
                          reg->profile.projection == core::Projection::Pinhole;
     auto retarget = [&] {
-        if (pinhole) targets = buildTargets(obs, tmpl, *reg, result.mesh);
+        if (pinhole) targets = buildTargets(obs, tmpl, *reg, result.mesh, params);
     };
 
     const Mask frontPhoto = downsample(obs.frontMask, params.maskDownscale);

@@ -76,6 +76,16 @@ struct FitParams {
     /// When a step folds triangles, first smooth the folded vertices other than the feature
     /// points (so the neighbours follow a pinned point) before pulling the fold back.
     bool unflipFollow = true;
+    /// RBF and re-pin: an axis a feature point does not constrain (the depth of a front
+    /// landmark) is interpolated from the points that do, instead of held (displacement 0).
+    bool freeAxes = true;
+    /// Where both views give a mid-line point's height, weight each view by (px/mm)² over its
+    /// landmark count (minimising the sum of the views' squared RMS) instead of an even split.
+    bool balanceViews = true;
+    /// Keep the mid-line targets' heights in the template's order (at least half the template
+    /// spacing apart), so two views disagreeing on a height cannot fold the surface between
+    /// neighbouring mid-line points of different views.
+    bool midlineOrder = true;
     /// Landmark names left out of the re-pin after the contour step.
     std::vector<std::string> repinExclude;
 };

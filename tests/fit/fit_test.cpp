@@ -185,8 +185,15 @@ const fit::StepMetrics* step(const fit::FitResult& r, const std::string& name) {
 /// Acceptance 1 (landmark RMS of the fitted mesh itself ≤ 2 px per view, and through the
 /// correction warps too; IoU ≥ 0.97 per view; no flips; face surface distance `surfMm` ≤ 2 mm)
 /// and acceptance 2 (step d beats step b on IoU and RMS in both views).
-void expectAcceptance(const fit::FitResult& r, int seed, double surfMm) {
+void expectAcceptance(const fit::FitResult& r, const registration::Observations& obs, int seed,
+                      double surfMm) {
     const auto& f = r.final();
+    // The metrics' IoU (mesh coverage sampled on a half-resolution grid against the photo
+    // mask's pixel counts) is the full-resolution rasterizer's figure within 0.002.
+    EXPECT_NEAR(f.frontIoU, fit::silhouetteIoU(r.mesh, r.views.front, obs.frontMask), 0.002)
+        << "seed " << seed;
+    EXPECT_NEAR(f.profileIoU, fit::silhouetteIoU(r.mesh, r.views.profile, obs.profileMask), 0.002)
+        << "seed " << seed;
     EXPECT_LE(f.frontRmsPx, 2.0) << "seed " << seed;
     EXPECT_LE(r.frontWarpedRmsPx, 2.0) << "seed " << seed;
     EXPECT_LE(r.profileWarpedRmsPx, 2.0) << "seed " << seed;
@@ -275,7 +282,7 @@ TEST(Fit, DetectorOutputOrthographic) {
                     r->views.profileWarp.maxOffsetPx());
         // The face distance of acceptance 1 is the surface distance `surf`; the vertex-to-vertex
         // figure also counts vertices that slid along the surface (docs/fit.md).
-        expectAcceptance(*r, seed, surf);
+        expectAcceptance(*r, *obs, seed, surf);
         EXPECT_LE(dist, 3.0) << "seed " << seed;  // vertex-to-vertex, a looser sanity bound
     }
 }
@@ -559,7 +566,7 @@ TEST(RigFit, DetectorOutputPinhole) {
             }
             std::printf("\n");
         }
-        expectAcceptance(*r, seed, surf);  // acceptance 1 and 2 with the rig
+        expectAcceptance(*r, *obs, seed, surf);  // acceptance 1 and 2 with the rig
     }
 }
 

@@ -1,6 +1,7 @@
 #include "headbooth/pipeline/fit/fit.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -193,6 +194,123 @@ void parallelFor(int n, int threads, F&& fn) {
     for (auto& th : pool) th.join();
 }
 
+/// Runs f and g, on two threads when more than one is allowed (FitParams::threads, 0 = the
+/// hardware's) and the machine has two cores: the front and the profile view are independent.
+template <typename F, typename G>
+void bothViews(int threads, F&& f, G&& g) {
+    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    if (threads <= 1) {
+        f();
+        g();
+        return;
+    }
+    std::thread t(std::forward<G>(g));
+    f();
+    t.join();
+}
+
+// ---------- template graph ----------
+
+/// Edge graph of the template (topology only; edge lengths are taken from the current mesh when
+/// the graph is used). Welded vertices (UV seams) collapse onto their canonical vertex. Compact
+/// (CSR) adjacency: the neighbours of canonical vertex v are nbr[start[v] .. start[v+1]).
+struct Graph {
+    std::vector<std::int32_t> welded;
+    std::vector<std::int32_t> start, nbr;
+    std::vector<std::int32_t> canonical;  ///< list of canonical vertices
+    /// Per triangle: within kOpeningBandMm of the mesh's open boundary (the neck's cut), where a
+    /// camera may see the inside of the surface through the opening (coverage rasterises these
+    /// triangles whichever way they face).
+    std::vector<char> nearOpening;
+};
+
+constexpr float kOpeningBandMm = 40.f;
+
+std::shared_ptr<const Graph> buildGraph(const core::Mesh& mesh) {
+    auto g = std::make_shared<Graph>();
+    g->welded = mesh.weldedIds();
+    const std::size_t n = mesh.positions.size();
+    std::vector<std::vector<std::int32_t>> adj(n);
+    for (const auto& t : mesh.triangles)
+        for (int e = 0; e < 3; ++e) {
+            const std::int32_t a = g->welded[t[e]], b = g->welded[t[(e + 1) % 3]];
+            if (a == b) continue;
+            adj[a].push_back(b);
+            adj[b].push_back(a);
+        }
+    g->start.assign(n + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+        auto& l = adj[i];
+        std::sort(l.begin(), l.end());
+        l.erase(std::unique(l.begin(), l.end()), l.end());
+        g->start[i + 1] = g->start[i] + static_cast<std::int32_t>(l.size());
+        if (g->welded[i] == static_cast<std::int32_t>(i))
+            g->canonical.push_back(static_cast<std::int32_t>(i));
+    }
+    g->nbr.reserve(g->start[n]);
+    for (const auto& l : adj) g->nbr.insert(g->nbr.end(), l.begin(), l.end());
+    // Open boundary: welded edges with one triangle.
+    std::map<std::pair<std::int32_t, std::int32_t>, int> edgeUse;
+    for (const auto& t : mesh.triangles)
+        for (int e = 0; e < 3; ++e) {
+            std::int32_t a = g->welded[t[e]], b = g->welded[t[(e + 1) % 3]];
+            if (a == b) continue;
+            if (a > b) std::swap(a, b);
+            ++edgeUse[{a, b}];
+        }
+    std::vector<Vec3> boundary;
+    for (const auto& [e, k] : edgeUse)
+        if (k == 1) {
+            boundary.push_back(mesh.positions[e.first]);
+            boundary.push_back(mesh.positions[e.second]);
+        }
+    std::vector<char> nearV(n, 0);
+    for (std::size_t i = 0; i < n; ++i)
+        for (const Vec3& b : boundary)
+            if ((mesh.positions[i] - b).squaredNorm() < kOpeningBandMm * kOpeningBandMm) {
+                nearV[i] = 1;
+                break;
+            }
+    g->nearOpening.resize(mesh.triangles.size());
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+        const auto& t = mesh.triangles[f];
+        g->nearOpening[f] = nearV[t[0]] || nearV[t[1]] || nearV[t[2]];
+    }
+    return g;
+}
+
+/// The graph of a template mesh, built once per template (topology does not change while
+/// fitting). Keyed by the template mesh's address and sizes.
+std::shared_ptr<const Graph> templateGraph(const core::Mesh& tmplMesh) {
+    static std::mutex mu;
+    static std::map<std::tuple<const void*, std::size_t, std::size_t>, std::shared_ptr<const Graph>>
+        cache;
+    const auto key = std::make_tuple(static_cast<const void*>(&tmplMesh), tmplMesh.positions.size(),
+                                     tmplMesh.triangles.size());
+    std::lock_guard<std::mutex> lock(mu);
+    auto& slot = cache[key];
+    if (!slot) slot = buildGraph(tmplMesh);
+    return slot;
+}
+
+/// Area-weighted vertex normals, as core::Mesh::recomputeNormals but with the template's welded
+/// ids (which the fit keeps: every step moves coincident vertices alike) instead of hashing the
+/// positions again on every call.
+void recomputeNormals(core::Mesh& mesh, const Graph& g) {
+    std::vector<Vec3> accum(mesh.positions.size(), Vec3::Zero());
+    for (const auto& t : mesh.triangles) {
+        const Vec3& a = mesh.positions[t[0]];
+        const Vec3 n = (mesh.positions[t[1]] - a).cross(mesh.positions[t[2]] - a);
+        for (int k = 0; k < 3; ++k) accum[g.welded[t[k]]] += n;
+    }
+    mesh.normals.resize(mesh.positions.size());
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+        const Vec3& n = accum[g.welded[i]];
+        const float len = n.norm();
+        mesh.normals[i] = len > 0 ? Vec3(n / len) : Vec3(0, 0, 1);
+    }
+}
+
 // ---------- masks at reduced resolution ----------
 
 /// A binary mask sampled every `ds` pixels of a full-resolution image: cell (i, j) stands for
@@ -209,78 +327,150 @@ struct Mask {
     }
 };
 
-Mask downsample(const core::Image8& full, int ds) {
-    Mask m;
-    m.ds = std::max(1, ds);
-    if (full.empty()) return m;
-    const int w = (full.width + m.ds - 1) / m.ds, h = (full.height + m.ds - 1) / m.ds;
-    m.img = core::Image8(w, h, 1, 0);
-    const int o = (m.ds - 1) / 2;
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            m.img.at(x, y) = full.at(std::min(full.width - 1, x * m.ds + o),
-                                     std::min(full.height - 1, y * m.ds + o), 0) > 127
-                                 ? 255
-                                 : 0;
-    return m;
+/// The photo mask counted per cell of a 1/ds grid: how many of the ds × ds full-resolution
+/// pixels of each cell are inside (ds ≤ 15). The IoU metric compares the mesh coverage sampled at
+/// the cell centres with these counts, so only the mesh is sampled; sampling the photo mask too
+/// (one pixel per cell, the first version, or a majority vote) biases the figure where the
+/// outline runs along the grid — up to 0.003 against the full-resolution IoU at ds = 2.
+struct CellCounts {
+    core::Image8 count;  ///< inside pixels per cell
+    core::Image8 area;   ///< pixels per cell (smaller in the last row and column)
+    int ds = 1;
+    bool empty() const { return count.empty(); }
+};
+
+CellCounts cellCounts(const core::Image8& full, int ds) {
+    CellCounts c;
+    c.ds = std::clamp(ds, 1, 15);
+    if (full.empty()) return c;
+    const int w = (full.width + c.ds - 1) / c.ds, h = (full.height + c.ds - 1) / c.ds;
+    c.count = core::Image8(w, h, 1, 0);
+    c.area = core::Image8(w, h, 1, 0);
+    std::vector<std::uint8_t> col(full.width);  // inside pixels per column of the cell row
+    const int ch = full.channels;
+    for (int y = 0; y < h; ++y) {
+        std::fill(col.begin(), col.end(), 0);
+        const int yEnd = std::min(full.height, (y + 1) * c.ds);
+        for (int fy = y * c.ds; fy < yEnd; ++fy) {
+            const std::uint8_t* row = full.row(fy);
+            if (ch == 1)
+                for (int fx = 0; fx < full.width; ++fx) col[fx] += row[fx] >> 7;  // > 127
+            else
+                for (int fx = 0; fx < full.width; ++fx) col[fx] += row[fx * ch] >> 7;
+        }
+        std::uint8_t *out = c.count.row(y), *area = c.area.row(y);
+        for (int x = 0; x < w; ++x) {
+            int n = 0;
+            for (int fx = x * c.ds; fx < std::min(full.width, (x + 1) * c.ds); ++fx) n += col[fx];
+            out[x] = static_cast<std::uint8_t>(n);
+            area[x] = static_cast<std::uint8_t>((std::min(full.width, (x + 1) * c.ds) - x * c.ds) *
+                                                (yEnd - y * c.ds));
+        }
+    }
+    return c;
 }
 
-/// Coverage of the mesh in `view` at 1/ds resolution: the union of all projected triangles
-/// (front and back faces alike, no depth test — a silhouette needs none). Much cheaper than
+/// Silhouette IoU at full resolution estimated from the mesh coverage at 1/ds (one sample per
+/// cell, standing for the cell's pixels) and the photo's exact counts per cell.
+double iou(const Mask& mesh, const CellCounts& photo) {
+    std::size_t inter = 0, meshArea = 0, photoArea = 0;
+    const int h = std::min(mesh.img.height, photo.count.height),
+              w = std::min(mesh.img.width, photo.count.width);
+    for (int y = 0; y < h; ++y) {
+        const std::uint8_t *m = mesh.img.row(y), *n = photo.count.row(y), *a = photo.area.row(y);
+        for (int x = 0; x < w; ++x) {
+            const unsigned in = m[x] >> 7;  // 0 or 1
+            inter += in * n[x];
+            meshArea += in * a[x];
+            photoArea += n[x];
+        }
+    }
+    const std::size_t uni = meshArea + photoArea - inter;
+    return uni ? static_cast<double>(inter) / uni : 0.0;
+}
+
+/// Projected vertices of the mesh in `view`, in the pixel grid of a 1/ds mask (cell centres at
+/// integers), and whether each lies in front of a pinhole camera.
+struct Projected {
+    std::vector<Eigen::Vector2f> q;
+    std::vector<char> ok;
+};
+
+Projected projectAll(const core::Mesh& mesh, const core::View& view, int ds) {
+    Projected pr;
+    const std::size_t n = mesh.positions.size();
+    pr.q.resize(n);
+    pr.ok.assign(n, 1);
+    const double o = 0.5 * (ds - 1);
+    // The view's projection written out (core::View::project): camera coordinates R·X + t,
+    // then the orthographic scale or the pinhole division.
+    const Eigen::Matrix3d& R = view.R;
+    const Vector3d& t = view.t;
+    const bool pin = view.projection == core::Projection::Pinhole;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vector3d c = R * mesh.positions[i].cast<double>() + t;
+        Vector2d px;
+        if (pin) {
+            if (c.z() <= 1e-6) pr.ok[i] = 0;
+            px = Vector2d(view.fx * c.x() / c.z() + view.cx, view.fy * c.y() / c.z() + view.cy);
+        } else {
+            px = Vector2d(view.scale * c.x() + view.cx, view.scale * c.y() + view.cy);
+        }
+        pr.q[i] = ((px - Vector2d(o, o)) / ds).cast<float>();
+    }
+    return pr;
+}
+
+/// Coverage of the mesh in `view` at 1/ds resolution: the union of the projected triangles that
+/// face the camera (no depth test — a silhouette needs none). The template is a closed surface
+/// but for the neck's cut, which no booth camera looks into, so the camera-facing triangles
+/// cover exactly what all triangles cover (checked against the unculled union on seeds 1–10,
+/// both views, orthographic and pinhole: identical masks) at half the cost. Much cheaper than
 /// core::rasterizeView, which also resolves depth and barycentrics at full resolution.
-Mask coverage(const core::Mesh& mesh, const core::View& view, int ds) {
+Mask coverage(const core::Mesh& mesh, const core::View& view, int ds, const Graph& g) {
     Mask m;
     m.ds = std::max(1, ds);
     const int w = (view.width + m.ds - 1) / m.ds, h = (view.height + m.ds - 1) / m.ds;
     m.img = core::Image8(w, h, 1, 0);
-    const double o = 0.5 * (m.ds - 1);
-    std::vector<Eigen::Vector2f> q(mesh.positions.size());
-    std::vector<char> ok(mesh.positions.size(), 1);
-    for (std::size_t i = 0; i < q.size(); ++i) {
-        const Vector3d X = mesh.positions[i].cast<double>();
-        if (view.projection == core::Projection::Pinhole && view.depth(X) <= 1e-6) ok[i] = 0;
-        q[i] = ((view.project(X) - Vector2d(o, o)) / m.ds).cast<float>();
-    }
-    for (const auto& t : mesh.triangles) {
-        if (!ok[t[0]] || !ok[t[1]] || !ok[t[2]]) continue;
-        const Eigen::Vector2f a = q[t[0]], b = q[t[1]], c = q[t[2]];
+    const Projected pr = projectAll(mesh, view, m.ds);
+    const auto& q = pr.q;
+    // Image y points down, so a triangle wound counter-clockwise seen from outside (mesh.h)
+    // has negative signed area here when it faces the camera.
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+        const auto& t = mesh.triangles[f];
+        if (!pr.ok[t[0]] || !pr.ok[t[1]] || !pr.ok[t[2]]) continue;
+        Eigen::Vector2f a = q[t[0]], b = q[t[1]], c = q[t[2]];
         const float area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-        if (std::abs(area) < 1e-12f) continue;
+        if (area > 1e-12f && g.nearOpening[f])
+            std::swap(a, b);  // the inside seen through the neck's opening
+        else if (!(area < -1e-12f))
+            continue;  // back-facing or degenerate
         const int x0 = std::max(0, static_cast<int>(std::ceil(std::min({a.x(), b.x(), c.x()})))),
                   x1 = std::min(w - 1,
                                 static_cast<int>(std::floor(std::max({a.x(), b.x(), c.x()})))),
                   y0 = std::max(0, static_cast<int>(std::ceil(std::min({a.y(), b.y(), c.y()})))),
                   y1 = std::min(h - 1,
                                 static_cast<int>(std::floor(std::max({a.y(), b.y(), c.y()}))));
-        const float sgn = area > 0 ? 1.f : -1.f;
-        auto edge = [](const Eigen::Vector2f& p0, const Eigen::Vector2f& p1, float x, float y) {
-            return (p1.x() - p0.x()) * (y - p0.y()) - (p1.y() - p0.y()) * (x - p0.x());
-        };
+        if (x0 > x1 || y0 > y1) continue;  // covers no cell centre
+        std::swap(b, c);  // now positive area: inside where all three edge functions are ≥ 0
+        // Edge function of p0 → p1 at (x, y): (p1.x − p0.x)(y − p0.y) − (p1.y − p0.y)(x − p0.x).
+        const float ax = b.x() - a.x(), ay = b.y() - a.y();
+        const float bx = c.x() - b.x(), by = c.y() - b.y();
+        const float cxx = a.x() - c.x(), cy = a.y() - c.y();
         for (int y = y0; y <= y1; ++y) {
             std::uint8_t* row = m.img.row(y);
+            const float fy = static_cast<float>(y);
+            const float ea = ax * (fy - a.y()), eb = bx * (fy - b.y()), ec = cxx * (fy - c.y());
             for (int x = x0; x <= x1; ++x) {
-                const float fx = static_cast<float>(x), fy = static_cast<float>(y);
-                if (sgn * edge(a, b, fx, fy) >= 0 && sgn * edge(b, c, fx, fy) >= 0 &&
-                    sgn * edge(c, a, fx, fy) >= 0)
-                    row[x] = 255;
+                const float fx = static_cast<float>(x);
+                // Branch-free: the three tests and the write vectorise.
+                const bool in = (ea - ay * (fx - a.x()) >= 0) & (eb - by * (fx - b.x()) >= 0) &
+                                (ec - cy * (fx - c.x()) >= 0);
+                row[x] |= static_cast<std::uint8_t>(-static_cast<int>(in));
             }
         }
     }
     return m;
-}
-
-double iou(const Mask& a, const Mask& b) {
-    std::size_t inter = 0, uni = 0;
-    const int h = std::min(a.img.height, b.img.height), w = std::min(a.img.width, b.img.width);
-    for (int y = 0; y < h; ++y) {
-        const std::uint8_t *ra = a.img.row(y), *rb = b.img.row(y);
-        for (int x = 0; x < w; ++x) {
-            const bool p = ra[x] > 127, r = rb[x] > 127;
-            inter += p && r;
-            uni += p || r;
-        }
-    }
-    return uni ? static_cast<double>(inter) / uni : 0.0;
 }
 
 /// Head-frame displacement (mm) of X that moves its projection by dpx pixels, parallel to the
@@ -396,6 +586,26 @@ void applyGlobalShift(core::Mesh& mesh, const std::vector<Target>& targets) {
 
 // ---------- step b: local feature transforms (seed 2 eq. 3) ----------
 
+/// The vertices a feature's weights reach (weight > 0), listed once per weight vector:
+/// most features cover a small part of the head, and visiting only these is what step b costs.
+const std::vector<std::int32_t>& featureSupport(const std::string& feature,
+                                                const std::vector<float>& w) {
+    static std::mutex mu;
+    static std::map<std::tuple<const void*, std::string, std::size_t, double>,
+                    std::vector<std::int32_t>>
+        cache;
+    std::lock_guard<std::mutex> lock(mu);
+    // Keyed by the weights' storage and a checksum of them, so another template at the same
+    // address does not reuse a stale list.
+    double sum = 0;
+    for (float v : w) sum += v;
+    auto& ids = cache[{static_cast<const void*>(w.data()), feature, w.size(), sum}];
+    if (ids.empty())
+        for (std::size_t i = 0; i < w.size(); ++i)
+            if (w[i] > 0) ids.push_back(static_cast<std::int32_t>(i));
+    return ids;
+}
+
 void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
                 const std::vector<Target>& targets, const FitParams& params) {
     std::map<std::string, const Target*> byName;
@@ -442,14 +652,13 @@ void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
             scale[a] = sa;
             shift[a] = mt - sa * mc;  // local coordinate c ↦ sa·c + shift
         }
-        parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
+        for (std::int32_t i : featureSupport(feat.name, *w)) {
             const float p = (*w)[i];
-            if (p <= 0) return;
             const Vector3d v = mesh.positions[i].cast<double>();
             const Vector3d local = A.transpose() * (v - centre);
             const Vector3d moved = centre + A * (scale.cwiseProduct(local) + shift);
             mesh.positions[i] = ((1.0 - p) * v + p * moved).cast<float>();  // eq. (3)
-        });
+        }
     }
 }
 
@@ -631,55 +840,6 @@ Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets,
 
 // ---------- step d: contour adjustment (seed 1 §2.2) ----------
 
-/// Edge graph of the template (topology only; edge lengths are taken from the current mesh when
-/// the graph is used). Welded vertices (UV seams) collapse onto their canonical vertex. Compact
-/// (CSR) adjacency: the neighbours of canonical vertex v are nbr[start[v] .. start[v+1]).
-struct Graph {
-    std::vector<std::int32_t> welded;
-    std::vector<std::int32_t> start, nbr;
-    std::vector<std::int32_t> canonical;  ///< list of canonical vertices
-};
-
-std::shared_ptr<const Graph> buildGraph(const core::Mesh& mesh) {
-    auto g = std::make_shared<Graph>();
-    g->welded = mesh.weldedIds();
-    const std::size_t n = mesh.positions.size();
-    std::vector<std::vector<std::int32_t>> adj(n);
-    for (const auto& t : mesh.triangles)
-        for (int e = 0; e < 3; ++e) {
-            const std::int32_t a = g->welded[t[e]], b = g->welded[t[(e + 1) % 3]];
-            if (a == b) continue;
-            adj[a].push_back(b);
-            adj[b].push_back(a);
-        }
-    g->start.assign(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-        auto& l = adj[i];
-        std::sort(l.begin(), l.end());
-        l.erase(std::unique(l.begin(), l.end()), l.end());
-        g->start[i + 1] = g->start[i] + static_cast<std::int32_t>(l.size());
-        if (g->welded[i] == static_cast<std::int32_t>(i))
-            g->canonical.push_back(static_cast<std::int32_t>(i));
-    }
-    g->nbr.reserve(g->start[n]);
-    for (const auto& l : adj) g->nbr.insert(g->nbr.end(), l.begin(), l.end());
-    return g;
-}
-
-/// The graph of a template mesh, built once per template (topology does not change while
-/// fitting). Keyed by the template mesh's address and sizes.
-std::shared_ptr<const Graph> templateGraph(const core::Mesh& tmplMesh) {
-    static std::mutex mu;
-    static std::map<std::tuple<const void*, std::size_t, std::size_t>, std::shared_ptr<const Graph>>
-        cache;
-    const auto key = std::make_tuple(static_cast<const void*>(&tmplMesh), tmplMesh.positions.size(),
-                                     tmplMesh.triangles.size());
-    std::lock_guard<std::mutex> lock(mu);
-    auto& slot = cache[key];
-    if (!slot) slot = buildGraph(tmplMesh);
-    return slot;
-}
-
 /// Image-plane displacements (head frame, mm) of rim vertices onto the photo silhouette.
 /// `meshMask` is the mesh's own coverage (reduced resolution); the photo outline is searched at
 /// full resolution along the rim's 2-D normal.
@@ -754,80 +914,118 @@ void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
 void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Vector3d>& sources,
                const FitParams& params) {
     const std::size_t n = mesh.positions.size();
+    // Edge lengths of the current mesh, once (CSR order of g.nbr): the search and all relaxation
+    // rounds use them, the mesh does not move until the end.
+    std::vector<float> len(g.nbr.size());
+    for (std::int32_t u : g.canonical)
+        for (std::int32_t k = g.start[u]; k < g.start[u + 1]; ++k)
+            len[k] = (mesh.positions[g.nbr[k]] - mesh.positions[u]).norm();
     std::vector<float> dist(n, std::numeric_limits<float>::infinity());
     std::vector<std::int32_t> label(n, -1);
-    std::vector<Vector3d> srcDisp(n, Vector3d::Zero());
-    using Item = std::pair<float, std::int32_t>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> pq;
+    std::vector<Vec3> srcDisp(n, Vec3::Zero());
+    // Multi-source shortest paths bounded by R: a bucket queue (Dial) of width kBucketMm with
+    // label correction — a vertex whose distance drops after it was expanded is queued again and
+    // expanded again, so the distances are exact, as with a binary heap, at O(1) per push.
+    constexpr float kBucketMm = 0.25f;
+    const float R = static_cast<float>(params.contourFalloffMm);
+    const int nb = static_cast<int>(R / kBucketMm) + 2;
+    std::vector<std::vector<std::int32_t>> buckets(nb);
+    auto bucketOf = [&](float d) { return std::min(nb - 1, static_cast<int>(d / kBucketMm)); };
     std::vector<std::int32_t> reached;
+    reached.reserve(n);
     for (const auto& [v, d] : sources) {
         const std::int32_t c = g.welded[v];
-        srcDisp[c] = d;
+        srcDisp[c] = d.cast<float>();
         if (dist[c] != 0) reached.push_back(c);
         dist[c] = 0;
         label[c] = c;
-        pq.push({0.f, c});
+        buckets[0].push_back(c);
     }
-    const float R = static_cast<float>(params.contourFalloffMm);
-    while (!pq.empty()) {
-        auto [d, u] = pq.top();
-        pq.pop();
-        if (d > dist[u]) continue;
-        const Vec3 pu = mesh.positions[u];
-        for (std::int32_t k = g.start[u]; k < g.start[u + 1]; ++k) {
-            const std::int32_t w = g.nbr[k];
-            const float nd = d + (mesh.positions[w] - pu).norm();
-            if (nd < dist[w] && nd <= R) {
-                if (label[w] < 0) reached.push_back(w);
-                dist[w] = nd;
-                label[w] = label[u];
-                pq.push({nd, w});
+    for (int b = 0; b < nb; ++b) {
+        auto& bucket = buckets[b];
+        for (std::size_t j = 0; j < bucket.size(); ++j) {  // the bucket may grow while expanded
+            const std::int32_t u = bucket[j];
+            const float d = dist[u];
+            if (bucketOf(d) != b) continue;  // stale: u was queued again with a shorter path
+            for (std::int32_t k = g.start[u]; k < g.start[u + 1]; ++k) {
+                const std::int32_t w = g.nbr[k];
+                const float nd = d + len[k];
+                if (nd < dist[w] && nd <= R) {
+                    if (label[w] < 0) reached.push_back(w);
+                    dist[w] = nd;
+                    label[w] = label[u];
+                    buckets[bucketOf(nd)].push_back(w);
+                }
             }
         }
+        std::vector<std::int32_t>().swap(bucket);
     }
-    std::vector<Vector3d> disp(n, Vector3d::Zero());
+    std::vector<Vec3> disp(n, Vec3::Zero());
     std::vector<std::int32_t> freeVerts;
+    freeVerts.reserve(reached.size());
     for (std::int32_t i : reached) {
-        const double f = std::pow(std::max(0.0, 1.0 - dist[i] / R), 2.0);
-        disp[i] = f * srcDisp[label[i]];
+        const float f = std::max(0.f, 1.f - dist[i] / R);
+        disp[i] = (f * f) * srcDisp[label[i]];
         if (dist[i] > 0) freeVerts.push_back(i);
     }
-    std::vector<Vector3d> next(n);
+    // Jacobi rounds: next_i = ½ d_i + ½ Σ_j w_ij d_j / Σ_j w_ij, w_ij = 1 / |edge| (≥ 0.1 mm);
+    // the normalised weights (with the ½) are computed once.
+    std::vector<float> wt(g.nbr.size(), 0.f);
+    for (std::int32_t i : freeVerts) {
+        float wsum = 0;
+        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) {
+            wt[k] = 1.f / std::max(0.1f, len[k]);
+            wsum += wt[k];
+        }
+        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) wt[k] *= 0.5f / wsum;
+    }
+    std::vector<Vec3> next(n);
     for (int it = 0; it < params.contourRelaxIterations; ++it) {
         for (std::int32_t i : freeVerts) {
-            Vector3d sum = Vector3d::Zero();
-            double wsum = 0;
-            const Vec3 pi = mesh.positions[i];
-            for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) {
-                const std::int32_t w = g.nbr[k];
-                const double wt = 1.0 / std::max(0.1f, (mesh.positions[w] - pi).norm());
-                sum += wt * disp[w];
-                wsum += wt;
+            if (g.start[i + 1] == g.start[i]) {
+                next[i] = disp[i];
+                continue;
             }
-            next[i] = wsum > 0 ? Vector3d(0.5 * disp[i] + 0.5 * sum / wsum) : disp[i];
+            Vec3 sum = 0.5f * disp[i];
+            for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k)
+                sum += wt[k] * disp[g.nbr[k]];
+            next[i] = sum;
         }
         for (std::int32_t i : freeVerts) disp[i] = next[i];
     }
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t c = g.welded[i];
-        if (label[c] >= 0) mesh.positions[i] += disp[c].cast<float>();
+        if (label[c] >= 0) mesh.positions[i] += disp[c];
     }
 }
 
+/// `first`: the coverage of `mesh` in the front and profile view at maskDownscale, when the
+/// caller has it already (the metrics of the step before).
 void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
-                   const Registration& reg, const FitParams& params, const Graph& graph) {
+                   const Registration& reg, const FitParams& params, const Graph& graph,
+                   const std::array<Mask, 2>* first) {
     float minY = 1e9f;
     for (const auto& p : mesh.positions) minY = std::min(minY, p.y());
     for (int it = 0; it < params.contourIterations; ++it) {
-        mesh.recomputeNormals();
+        recomputeNormals(mesh, graph);
         std::map<std::int32_t, Vector3d> front, profile;
-        rimDisplacements(mesh, reg.front, obs.frontMask,
-                         coverage(mesh, reg.front, params.maskDownscale), params, minY + 20.f,
-                         front);
-        jawDisplacements(mesh, tmpl, obs, reg.front, params, front);
-        rimDisplacements(mesh, reg.profile, obs.profileMask,
-                         coverage(mesh, reg.profile, params.maskDownscale), params, minY + 20.f,
-                         profile);
+        bothViews(
+            params.threads,
+            [&] {
+                rimDisplacements(mesh, reg.front, obs.frontMask,
+                                 it == 0 && first
+                                     ? (*first)[0]
+                                     : coverage(mesh, reg.front, params.maskDownscale, graph),
+                                 params, minY + 20.f, front);
+                jawDisplacements(mesh, tmpl, obs, reg.front, params, front);
+            },
+            [&] {
+                rimDisplacements(mesh, reg.profile, obs.profileMask,
+                                 it == 0 && first
+                                     ? (*first)[1]
+                                     : coverage(mesh, reg.profile, params.maskDownscale, graph),
+                                 params, minY + 20.f, profile);
+            });
         std::map<std::int32_t, Vector3d> all = front;
         for (const auto& [v, d] : profile) {
             auto [itr, fresh] = all.try_emplace(v, d);
@@ -845,8 +1043,8 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
 /// *other* vertices follow them (Laplacian smoothing of the folded, unpinned vertices), so a
 /// feature point pulled a few mm out of the template's surface — the subnasale onto the
 /// detected columella–lip junction — takes its neighbours along instead of being pulled back.
-void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& reference, const Graph& g,
-            const std::vector<char>* pinned = nullptr) {
+void unflip(core::Mesh& mesh, const std::vector<Vec3>& before, const core::Mesh& reference,
+            const Graph& g, const std::vector<char>* pinned = nullptr) {
     const auto& welded = g.welded;
     auto findBad = [&](std::vector<char>& bad) {
         bad.assign(mesh.positions.size(), 0);
@@ -884,8 +1082,7 @@ void unflip(core::Mesh& mesh, const core::Mesh& before, const core::Mesh& refere
     for (int round = 0; round < 8; ++round) {
         if (!findBad(bad)) return;
         for (std::size_t i = 0; i < mesh.positions.size(); ++i)
-            if (bad[welded[i]])
-                mesh.positions[i] = 0.5f * (mesh.positions[i] + before.positions[i]);
+            if (bad[welded[i]]) mesh.positions[i] = 0.5f * (mesh.positions[i] + before[i]);
     }
     // Folds that were already there before the step: Laplacian smoothing of the folded
     // vertices (each onto the mean of its edge neighbours) until the fold opens.
@@ -1028,17 +1225,24 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         if (pinhole) targets = buildTargets(obs, tmpl, *reg, result.mesh, params);
     };
 
-    const Mask frontPhoto = downsample(obs.frontMask, params.maskDownscale);
-    const Mask profilePhoto = downsample(obs.profileMask, params.maskDownscale);
+    const CellCounts frontPhoto = cellCounts(obs.frontMask, params.metricsDownscale);
+    const CellCounts profilePhoto = cellCounts(obs.profileMask, params.metricsDownscale);
+    // The coverage the last measure rasterised (front, profile): the contour step's first round
+    // starts from the same mesh and takes it when the grids agree.
+    std::array<Mask, 2> lastCoverage;
     auto measure = [&](StepMetrics& m) {
         std::tie(m.frontRmsPx, m.profileRmsPx) = landmarkRms(result.mesh, tmpl, *reg, obs);
-        m.frontIoU = frontPhoto.img.empty()
-                         ? 0.0
-                         : iou(coverage(result.mesh, reg->front, params.maskDownscale), frontPhoto);
-        m.profileIoU =
-            profilePhoto.img.empty()
-                ? 0.0
-                : iou(coverage(result.mesh, reg->profile, params.maskDownscale), profilePhoto);
+        const Graph& g = *templateGraph(tmpl.mesh);
+        bothViews(
+            params.threads,
+            [&] {
+                lastCoverage[0] = coverage(result.mesh, reg->front, params.metricsDownscale, g);
+                m.frontIoU = frontPhoto.empty() ? 0.0 : iou(lastCoverage[0], frontPhoto);
+            },
+            [&] {
+                lastCoverage[1] = coverage(result.mesh, reg->profile, params.metricsDownscale, g);
+                m.profileIoU = profilePhoto.empty() ? 0.0 : iou(lastCoverage[1], profilePhoto);
+            });
         m.flippedTriangles = flippedTriangles(result.mesh, tmpl.mesh);
         m.measured = true;
     };
@@ -1059,7 +1263,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     }
     if (params.localFeatures) {
         const auto t0 = Clock::now();
-        const core::Mesh before = result.mesh;
+        const std::vector<Vec3> before = result.mesh.positions;
         applyLocal(result.mesh, tmpl, targets, params);
         unflip(result.mesh, before, tmpl.mesh, *templateGraph(tmpl.mesh));
         retarget();
@@ -1067,7 +1271,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     }
     if (params.rbf) {
         const auto t0 = Clock::now();
-        const core::Mesh before = result.mesh;
+        const std::vector<Vec3> before = result.mesh.positions;
         if (auto r = applyRbf(result.mesh, targets, params); !r) return r.error();
         // Exact interpolation of noisy, closely spaced detections can fold the surface between
         // them: let the neighbours follow, else pull folded triangles back towards the pre-RBF
@@ -1081,8 +1285,10 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     if (params.contours) {
         const auto t0 = Clock::now();
         const std::shared_ptr<const Graph> graph = templateGraph(tmpl.mesh);
-        const core::Mesh before = result.mesh;
-        applyContours(result.mesh, tmpl, obs, *reg, params, *graph);
+        const std::vector<Vec3> before = result.mesh.positions;
+        const bool reuse = params.metrics && params.metricsDownscale == params.maskDownscale;
+        applyContours(result.mesh, tmpl, obs, *reg, params, *graph,
+                      reuse ? &lastCoverage : nullptr);
         // Contour moves must not drag the feature points: re-pin them with one RBF pass.
         if (params.rbf && params.contourRepin) {
             std::vector<Target> pins;
@@ -1100,7 +1306,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
                params.unflipFollow && params.contourRepin ? &pins : nullptr);
         record("contour", t0);
     }
-    result.mesh.recomputeNormals();
+    recomputeNormals(result.mesh, *templateGraph(tmpl.mesh));
     if (!result.steps.back().measured) measure(result.steps.back());
     fitWarps(result, tmpl, obs, params);
     const StepMetrics& last = result.steps.back();

@@ -51,10 +51,14 @@ struct FitParams {
     int threads = 0;
     /// Jacobi rounds blending neighbouring contour displacements (step d).
     int contourRelaxIterations = 12;
-    /// Silhouettes (the mesh coverage used for rim detection and the IoU metric) are
-    /// rasterised at 1/maskDownscale of the photo resolution; the photo outline itself is
-    /// searched at full resolution.
+    /// The mesh coverage used for rim detection (step d) is rasterised at 1/maskDownscale of
+    /// the photo resolution; the photo outline itself is searched at full resolution.
     int maskDownscale = 2;
+    /// The IoU metric samples the mesh coverage once per metricsDownscale² photo pixels against
+    /// the photo mask's exact pixel counts per cell (1..15; 1 = full resolution). At 2 it is
+    /// within 0.002 of the full-resolution IoU (docs/fit.md) and the contour step reuses the
+    /// coverage of the metrics before it.
+    int metricsDownscale = 2;
     /// Compute the metrics after every step (otherwise only after the last, which the
     /// FitFailed bounds need).
     bool metrics = true;

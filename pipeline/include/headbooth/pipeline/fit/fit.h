@@ -51,10 +51,14 @@ struct FitParams {
     int threads = 0;
     /// Jacobi rounds blending neighbouring contour displacements (step d).
     int contourRelaxIterations = 12;
-    /// Silhouettes (the mesh coverage used for rim detection and the IoU metric) are
-    /// rasterised at 1/maskDownscale of the photo resolution; the photo outline itself is
-    /// searched at full resolution.
+    /// The mesh coverage used for rim detection (step d) is rasterised at 1/maskDownscale of
+    /// the photo resolution; the photo outline itself is searched at full resolution.
     int maskDownscale = 2;
+    /// The IoU metric samples the mesh coverage once per metricsDownscale² photo pixels against
+    /// the photo mask's exact pixel counts per cell (1..15; 1 = full resolution). At 2 it is
+    /// within 0.002 of the full-resolution IoU (docs/fit.md) and the contour step reuses the
+    /// coverage of the metrics before it.
+    int metricsDownscale = 2;
     /// Compute the metrics after every step (otherwise only after the last, which the
     /// FitFailed bounds need).
     bool metrics = true;
@@ -76,6 +80,16 @@ struct FitParams {
     /// When a step folds triangles, first smooth the folded vertices other than the feature
     /// points (so the neighbours follow a pinned point) before pulling the fold back.
     bool unflipFollow = true;
+    /// RBF and re-pin: an axis a feature point does not constrain (the depth of a front
+    /// landmark) is interpolated from the points that do, instead of held (displacement 0).
+    bool freeAxes = true;
+    /// Where both views give a mid-line point's height, weight each view by (px/mm)² over its
+    /// landmark count (minimising the sum of the views' squared RMS) instead of an even split.
+    bool balanceViews = true;
+    /// Keep the mid-line targets' heights in the template's order (at least half the template
+    /// spacing apart), so two views disagreeing on a height cannot fold the surface between
+    /// neighbouring mid-line points of different views.
+    bool midlineOrder = true;
     /// Landmark names left out of the re-pin after the contour step.
     std::vector<std::string> repinExclude;
 };

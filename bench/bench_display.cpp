@@ -2,6 +2,7 @@
 // driver is present (Mesa llvmpipe on the CI machine; DESIGN.md §11 target: tsd ≥ 30 fps on
 // 2 cores). The model is the built-in template head (pipeline/model) with a 1024² procedurally
 // painted albedo and the normal map derived from it. A frame is timed to glFinish (present).
+// Argument `aa`: 0 none, 1 FXAA (the default on llvmpipe), 4 4× MSAA (the default on a GPU).
 #include <sys/resource.h>
 
 #include <GLES3/gl3.h>
@@ -27,9 +28,10 @@ struct Scene {
     std::size_t triangles = 0;
 };
 
-Scene& scene(int msaa, int atlas) {
+/// Benchmark argument `aa`: 0 no anti-aliasing, 1 FXAA, N >= 2 N× MSAA.
+Scene& scene(int aa, int atlas) {
     static std::map<int, Scene> scenes;
-    const int key = msaa * 100000 + atlas;
+    const int key = aa * 100000 + atlas;
     auto it = scenes.find(key);
     if (it != scenes.end()) return it->second;
     scenes.clear();  // one surface at a time
@@ -43,7 +45,8 @@ Scene& scene(int msaa, int atlas) {
         return s;
     }
     RendererOptions ro;
-    ro.msaaSamples = msaa;
+    ro.antialias = aa == 0 ? Antialias::Off : aa == 1 ? Antialias::Fxaa : Antialias::Msaa;
+    ro.msaaSamples = aa >= 2 ? aa : 4;
     ro.tsd.atlasSize = atlas;
     auto renderer = Renderer::create(ro);
     if (!renderer) {
@@ -70,8 +73,7 @@ double cpuSeconds() {
 
 void BM_Turntable(benchmark::State& state) {
     const auto shading = static_cast<Shading>(state.range(0));
-    const int msaa = int(state.range(1));
-    Scene& s = scene(msaa, int(state.range(2)));
+    Scene& s = scene(int(state.range(1)), int(state.range(2)));
     if (!s.renderer) {
         state.SkipWithError(s.error.c_str());
         return;
@@ -106,8 +108,7 @@ void BM_Turntable(benchmark::State& state) {
 /// frame on the application thread overlaps the rasteriser threads finishing the last one.
 void BM_TurntablePipelined(benchmark::State& state) {
     const auto shading = static_cast<Shading>(state.range(0));
-    const int msaa = int(state.range(1));
-    Scene& s = scene(msaa, int(state.range(2)));
+    Scene& s = scene(int(state.range(1)), int(state.range(2)));
     if (!s.renderer) {
         state.SkipWithError(s.error.c_str());
         return;
@@ -149,9 +150,9 @@ void BM_TurntablePipelined(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_TurntablePipelined)
-    ->Args({int(Shading::Phong), 0, 256})
-    ->Args({int(Shading::Tsd), 0, 256})
-    ->ArgNames({"shading", "msaa", "tsd_atlas"})
+    ->Args({int(Shading::Phong), 1, 256})
+    ->Args({int(Shading::Tsd), 1, 256})
+    ->ArgNames({"shading", "aa", "tsd_atlas"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);
@@ -159,11 +160,11 @@ BENCHMARK(BM_TurntablePipelined)
 BENCHMARK(BM_Turntable)
     ->ArgsProduct({{int(Shading::Unlit), int(Shading::Phong), int(Shading::Normalmap),
                     int(Shading::Tsd)},
-                   {4, 0},
+                   {0, 1, 4},
                    {256}})
-    ->Args({int(Shading::Tsd), 0, 128})
-    ->Args({int(Shading::Tsd), 0, 512})
-    ->ArgNames({"shading", "msaa", "tsd_atlas"})
+    ->Args({int(Shading::Tsd), 1, 128})
+    ->Args({int(Shading::Tsd), 1, 512})
+    ->ArgNames({"shading", "aa", "tsd_atlas"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);

@@ -32,6 +32,7 @@ struct RenderArgs {
     int sheetColumns = 4;
     double tilt = 8.0;
     int msaa = 4;
+    std::string antialias = "auto";
 };
 
 int runRender(const RenderArgs& a) {
@@ -44,6 +45,11 @@ int runRender(const RenderArgs& a) {
     auto shading = display::parseShading(a.shading);
     if (!shading) {
         std::cerr << "headbooth render: --shading: " << shading.error().message << "\n";
+        return kExitUsage;
+    }
+    auto antialias = display::parseAntialias(a.antialias);
+    if (!antialias) {
+        std::cerr << "headbooth render: --antialias: " << antialias.error().message << "\n";
         return kExitUsage;
     }
     auto model = pipeline::exporter::readGlb(a.model);
@@ -73,6 +79,7 @@ int runRender(const RenderArgs& a) {
     ro.shading = *shading;
     ro.turntable.tiltDegrees = a.tilt;
     ro.msaaSamples = a.msaa;
+    ro.antialias = *antialias;
     auto renderer = display::Renderer::create(ro);
     if (!renderer) {
         std::cerr << "headbooth render: " << renderer.error().code << ": "
@@ -152,6 +159,7 @@ int runRender(const RenderArgs& a) {
         {"shading", display::toString(*shading)},
         {"tilt_degrees", a.tilt},
         {"renderer", r.describe()},
+        {"antialias", display::toString(r.antialias())},
         {"frames", files},
         {"fps", fps},
         {"render_ms_per_frame", a.frames ? 1000.0 * renderSeconds / a.frames : 0.0},
@@ -200,7 +208,11 @@ const RegisterCommand kRender("render", order::kRender, [](CLI::App& parent, Con
         ->check(CLI::Range(1, 64));
     cmd->add_option("--tilt", args->tilt, "Camera elevation above the head centre, degrees")
         ->capture_default_str();
-    cmd->add_option("--msaa", args->msaa, "Multisample count (clamped to the GPU's maximum)")
+    cmd->add_option("--antialias", args->antialias,
+                    "auto | msaa | fxaa | off (auto: FXAA on a software rasteriser, else MSAA)")
+        ->capture_default_str();
+    cmd->add_option("--msaa", args->msaa,
+                    "Multisample count when MSAA is used (clamped to the GPU's maximum)")
         ->capture_default_str();
     cmd->callback([args, &ctx] { ctx.exitCode = runRender(*args); });
 });

@@ -165,6 +165,20 @@ display::DisplayOptions displayOptions(const config::Config& c) {
             break;
     }
     o.renderer.msaaSamples = c.display.msaa;
+    switch (c.display.antialias) {
+        case config::Antialias::Auto:
+            o.renderer.antialias = display::Antialias::Auto;
+            break;
+        case config::Antialias::Msaa:
+            o.renderer.antialias = display::Antialias::Msaa;
+            break;
+        case config::Antialias::Fxaa:
+            o.renderer.antialias = display::Antialias::Fxaa;
+            break;
+        case config::Antialias::Off:
+            o.renderer.antialias = display::Antialias::Off;
+            break;
+    }
     o.renderer.fontPath = c.display.font;
     o.renderer.turntable.degreesPerSecond = c.display.turntable.speed;
     o.renderer.turntable.tiltDegrees = c.display.turntable.tilt;

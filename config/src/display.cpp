@@ -45,9 +45,18 @@ void describe(Schema<DisplayConfig>& s) {
         .range(1s, 600s);
     s.field("countdown", &DisplayConfig::countdown, "Countdown between button press and capture.")
         .range(0s, 30s);
-    s.field("msaa", &DisplayConfig::msaa, "Multisample anti-aliasing samples (0 = off).")
+    s.field("antialias", &DisplayConfig::antialias,
+            "Edge anti-aliasing: auto = FXAA on a software rasteriser (llvmpipe), MSAA on a GPU; "
+            "msaa; fxaa (one post-process pass); off.")
+        .names(kAntialiases);
+    s.field("msaa", &DisplayConfig::msaa,
+            "Multisample anti-aliasing samples when MSAA is used (0 = none: auto then uses FXAA).")
         .oneOf({0, 2, 4, 8});
     s.field("font", &DisplayConfig::font, "TrueType font of the screen texts.");
+    s.validate([](const DisplayConfig& c, Checker& check) {
+        if (c.antialias == Antialias::Msaa && c.msaa < 2)
+            check.fail("msaa", "must be 2, 4 or 8 when antialias = \"msaa\"");
+    });
     s.section("turntable", &DisplayConfig::turntable, "The rotating head on the result screen.");
     s.section("texts", &DisplayConfig::texts, "Texts of the booth screens (UTF-8).");
 }

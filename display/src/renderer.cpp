@@ -41,6 +41,50 @@ Result<Shading> parseShading(std::string_view name) {
                                        "' (expected unlit, phong, normalmap or tsd)");
 }
 
+const char* toString(Antialias a) {
+    switch (a) {
+        case Antialias::Auto:
+            return "auto";
+        case Antialias::Msaa:
+            return "msaa";
+        case Antialias::Fxaa:
+            return "fxaa";
+        case Antialias::Off:
+            return "off";
+    }
+    return "?";
+}
+
+Result<Antialias> parseAntialias(std::string_view name) {
+    for (Antialias a : {Antialias::Auto, Antialias::Msaa, Antialias::Fxaa, Antialias::Off})
+        if (name == toString(a)) return a;
+    return makeError("BadAntialias", "unknown anti-aliasing '" + std::string(name) +
+                                         "' (expected auto, msaa, fxaa or off)");
+}
+
+bool isSoftwareRenderer(std::string_view r) {
+    for (std::string_view name : {"llvmpipe", "softpipe", "SwiftShader", "swrast",
+                                  "Software Rasterizer", "Microsoft Basic Render"})
+        if (r.find(name) != std::string_view::npos) return true;
+    return false;
+}
+
+Antialias resolveAntialias(Antialias requested, std::string_view glRenderer, int msaaSamples,
+                           int maxSamples) {
+    const bool msaaPossible = msaaSamples >= 2 && maxSamples >= 2;
+    switch (requested) {
+        case Antialias::Auto:
+            return !isSoftwareRenderer(glRenderer) && msaaPossible ? Antialias::Msaa
+                                                                   : Antialias::Fxaa;
+        case Antialias::Msaa:
+            return msaaPossible ? Antialias::Msaa : Antialias::Fxaa;
+        case Antialias::Fxaa:
+        case Antialias::Off:
+            return requested;
+    }
+    return Antialias::Off;
+}
+
 const char* toString(ScreenKind k) {
     switch (k) {
         case ScreenKind::Idle:
@@ -249,14 +293,16 @@ struct Band {
 
 struct Renderer::Impl {
     RendererOptions options;
-    int samples = 0;
+    Antialias aa = Antialias::Off;  ///< resolved: Msaa, Fxaa or Off
+    int samples = 0;                ///< MSAA samples, 0 unless aa == Msaa
     bool floatTargets = false;
     std::string glRenderer;
 
     Program unlit, phong, normalmap, tsdNormals, tsdComposite;
     Program tsdIrradiance;  ///< full-screen; `u.model` is the uRotation mat3
     BlurProgram blur, blurAlpha, blurDivide;
-    GlProgram sprite;
+    GlProgram sprite, fxaa;
+    GLint fxaaFrame = -1, fxaaTexel = -1;
     GLint spriteViewport = -1, spriteColor = -1, spriteMode = -1;
     GlVertexArray emptyVao, spriteVao;
     GlBuffer spriteVbo;
@@ -270,6 +316,9 @@ struct Renderer::Impl {
     std::vector<GlTexture> eyeTextures;
     GlTexture albedo, normalMap, white, flatNormal;
     pipeline::core::Bounds3 bounds;
+    /// Head and eye vertices (head frame, mm): projected per FXAA frame for the filter's
+    /// screen rectangle (≈ 0.2 ms for 30 k vertices; the box's projection is ≈ 1.5× larger).
+    std::vector<Eigen::Vector3f> outline;
     double radiusXZ = 0;  ///< max horizontal distance from the turntable axis, mm
     Eigen::Vector2f mmPerUnit{1, 1};
 
@@ -281,6 +330,12 @@ struct Renderer::Impl {
     /// no multisampling and the target has a depth buffer (saves the full-frame copy, ≈ 2 ms of
     /// CPU per 1280×720 frame on llvmpipe).
     GLuint frameFbo = 0;
+    // FXAA: the head is drawn into this single-sampled RGBA8 texture (+ depth), then filtered
+    // into the target over the head's screen rectangle.
+    GlFramebuffer aaFbo;
+    GlTexture aaColour;
+    GlRenderbuffer aaDepth;
+    int aaWidth = 0, aaHeight = 0;
     // tsd targets, all tsdSize²: per model the head-frame normals (alpha = coverage) and the
     // blurred coverage (the normalised convolution's denominator); per rotation the irradiance,
     // the first blur axis and the blurred irradiance.
@@ -296,6 +351,10 @@ struct Renderer::Impl {
     Result<void> init();
     void setLights(const Uniforms& u) const;
     void ensureFrameTarget(int w, int h);
+    Result<void> ensureFxaaTarget(int w, int h);
+    /// FXAA from aaColour into the target: the target cleared to the background, the filter run
+    /// inside `rect` (GL window coordinates x0, y0, x1, y1) only, where the head is.
+    void fxaaResolve(const RenderTarget& t, const Eigen::Vector4i& rect);
     Result<void> ensureTsdTargets();
     void drawModel(const Program& p, const Eigen::Matrix4f& model, const Eigen::Matrix4f& proj,
                    bool eyesToo);
@@ -311,7 +370,9 @@ struct Renderer::Impl {
     float blurWeights(float* weights) const;
     void blurAxis(const BlurProgram& p, const Target& dst, GLuint src, bool alongU,
                   const float* weights, float stepMm) const;
-    void beginFrame(const RenderTarget& t);
+    /// Binds + clears the frame target. `head`: a head will be drawn (FXAA draws it offscreen;
+    /// 2D-only screens go straight into the target).
+    Result<void> beginFrame(const RenderTarget& t, bool head);
     Result<void> endFrame(const RenderTarget& t);
 
     // 2D
@@ -335,8 +396,8 @@ Result<void> Renderer::Impl::init() {
                    exts.find("GL_EXT_color_buffer_half_float") != std::string::npos;
     GLint maxSamples = 0;
     glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
-    samples = options.msaaSamples > 1 ? std::min(options.msaaSamples, int(maxSamples)) : 0;
-    if (samples == 1) samples = 0;
+    aa = resolveAntialias(options.antialias, glRenderer, options.msaaSamples, int(maxSamples));
+    samples = aa == Antialias::Msaa ? std::min(options.msaaSamples, int(maxSamples)) : 0;
 
     struct Variant {
         Program* out;
@@ -400,6 +461,12 @@ Result<void> Renderer::Impl::init() {
     auto ps = buildProgram("sprite", sv.c_str(), sf.c_str());
     if (!ps) return ps.error();
     sprite = std::move(*ps);
+    const std::string fxFs = std::string(shaders::kVersion) + shaders::kFxaaFs;
+    auto pf = buildProgram("fxaa", fsVs.c_str(), fxFs.c_str());
+    if (!pf) return pf.error();
+    fxaa = std::move(*pf);
+    fxaaFrame = glGetUniformLocation(fxaa.get(), "uFrame");
+    fxaaTexel = glGetUniformLocation(fxaa.get(), "uTexel");
     spriteViewport = glGetUniformLocation(sprite.get(), "uViewport");
     spriteColor = glGetUniformLocation(sprite.get(), "uColor");
     spriteMode = glGetUniformLocation(sprite.get(), "uMode");
@@ -464,6 +531,54 @@ void Renderer::Impl::ensureFrameTarget(int w, int h) {
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msDepth.get());
     msWidth = w;
     msHeight = h;
+}
+
+Result<void> Renderer::Impl::ensureFxaaTarget(int w, int h) {
+    if (aaFbo && aaWidth == w && aaHeight == h) return {};
+    aaFbo = genFramebuffer();
+    aaColour = genTexture();
+    aaDepth = genRenderbuffer();
+    glBindTexture(GL_TEXTURE_2D, aaColour.get());
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glBindRenderbuffer(GL_RENDERBUFFER, aaDepth.get());
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+    glBindFramebuffer(GL_FRAMEBUFFER, aaFbo.get());
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, aaColour.get(), 0);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, aaDepth.get());
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        aaFbo.reset();
+        return makeError("GlError", "FXAA frame target " + std::to_string(w) + "x" +
+                                        std::to_string(h) + " incomplete");
+    }
+    aaWidth = w;
+    aaHeight = h;
+    return {};
+}
+
+void Renderer::Impl::fxaaResolve(const RenderTarget& t, const Eigen::Vector4i& rect) {
+    glBindFramebuffer(GL_FRAMEBUFFER, t.framebuffer);
+    glViewport(0, 0, t.width, t.height);
+    const Eigen::Vector3f& b = options.background;
+    glClearColor(b.x(), b.y(), b.z(), 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);  // colour only: nothing drawn later tests depth
+    if (rect[2] > rect[0] && rect[3] > rect[1]) {
+        glEnable(GL_SCISSOR_TEST);
+        glScissor(rect[0], rect[1], rect[2] - rect[0], rect[3] - rect[1]);
+        glUseProgram(fxaa.get());
+        glUniform1i(fxaaFrame, 0);
+        glUniform2f(fxaaTexel, 1.0f / float(aaWidth), 1.0f / float(aaHeight));
+        glActiveTexture(GL_TEXTURE0);
+        glBindTexture(GL_TEXTURE_2D, aaColour.get());
+        glBindVertexArray(emptyVao.get());
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glBindVertexArray(0);
+        glDisable(GL_SCISSOR_TEST);
+    }
+    frameFbo = t.framebuffer;  // overlays (text) go straight into the target, unfiltered
 }
 
 Result<void> Renderer::Impl::ensureTsdTargets() {
@@ -641,28 +756,38 @@ void Renderer::Impl::tsdPasses(const Eigen::Matrix4f& model) {
     glBindVertexArray(0);
 }
 
-void Renderer::Impl::beginFrame(const RenderTarget& t) {
+Result<void> Renderer::Impl::beginFrame(const RenderTarget& t, bool head) {
     const int w = t.width, h = t.height;
-    bool direct = false;
-    if (samples == 0) {
-        glBindFramebuffer(GL_FRAMEBUFFER, t.framebuffer);
-        GLint type = GL_NONE;
-        glGetFramebufferAttachmentParameteriv(GL_FRAMEBUFFER,
-                                              t.framebuffer ? GL_DEPTH_ATTACHMENT : GL_DEPTH,
-                                              GL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE, &type);
-        direct = type != GL_NONE;
-    }
-    if (direct) {
-        frameFbo = t.framebuffer;
+    if (aa == Antialias::Fxaa) {
+        if (head) {
+            if (auto r = ensureFxaaTarget(w, h); !r) return r;
+            frameFbo = aaFbo.get();
+        } else {
+            frameFbo = t.framebuffer;  // 2D only: glyphs are anti-aliased by their coverage
+        }
     } else {
-        ensureFrameTarget(w, h);
-        frameFbo = msFbo.get();
+        bool direct = false;
+        if (samples == 0) {
+            glBindFramebuffer(GL_FRAMEBUFFER, t.framebuffer);
+            GLint type = GL_NONE;
+            glGetFramebufferAttachmentParameteriv(GL_FRAMEBUFFER,
+                                                  t.framebuffer ? GL_DEPTH_ATTACHMENT : GL_DEPTH,
+                                                  GL_FRAMEBUFFER_ATTACHMENT_OBJECT_TYPE, &type);
+            direct = type != GL_NONE;
+        }
+        if (direct) {
+            frameFbo = t.framebuffer;
+        } else {
+            ensureFrameTarget(w, h);
+            frameFbo = msFbo.get();
+        }
     }
     glBindFramebuffer(GL_FRAMEBUFFER, frameFbo);
     glViewport(0, 0, w, h);
     const Eigen::Vector3f& b = options.background;
     glClearColor(b.x(), b.y(), b.z(), 1.0f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    return {};
 }
 
 Result<void> Renderer::Impl::endFrame(const RenderTarget& t) {
@@ -691,6 +816,43 @@ Eigen::Matrix4f projection(const View& v, float nearMm, float farMm) {
     P(2, 3) = -2 * farMm * nearMm / (farMm - nearMm);
     P(3, 2) = 1;
     return P;
+}
+
+/// GL window rectangle (x0, y0, x1, y1; origin bottom left) that holds every pixel of the
+/// triangles over `points` (head frame, mm) seen through `v` and drawn into `band`, plus a
+/// margin of 3 pixels for FXAA's blend across the silhouette. The projection of a triangle lies
+/// within its projected corners' box when they are in front of the camera; otherwise the band.
+Eigen::Vector4i screenRect(const View& v, const std::vector<Eigen::Vector3f>& points,
+                           const Band& band, int width) {
+    const Eigen::Vector4i whole(0, band.y, width, band.y + band.height);
+    const Eigen::Matrix3f R = v.R.cast<float>();
+    const Eigen::Vector3f t = v.t.cast<float>();
+    float u0 = 1e30f, u1 = -1e30f, v0 = 1e30f, v1 = -1e30f;
+    for (const Eigen::Vector3f& X : points) {
+        const Eigen::Vector3f c = R * X + t;  // camera frame
+        if (c.z() <= 1e-3f) return whole;
+        const float iz = 1.0f / c.z(), px = c.x() * iz, py = c.y() * iz;
+        u0 = std::min(u0, px);
+        u1 = std::max(u1, px);
+        v0 = std::min(v0, py);
+        v1 = std::max(v1, py);
+    }
+    if (points.empty()) return whole;
+    // Pixel coordinates: integers at pixel centres, row 0 at the top (pinhole View).
+    const float pu0 = float(v.fx) * u0 + float(v.cx), pu1 = float(v.fx) * u1 + float(v.cx);
+    const float pv0 = float(v.fy) * v0 + float(v.cy), pv1 = float(v.fy) * v1 + float(v.cy);
+    u0 = std::min(pu0, pu1);
+    u1 = std::max(pu0, pu1);
+    v0 = std::min(pv0, pv1);
+    v1 = std::max(pv0, pv1);
+    constexpr int kMargin = 3;
+    const int x0 = std::max(0, int(std::floor(u0)) - kMargin);
+    const int x1 = std::min(width, int(std::ceil(u1)) + 1 + kMargin);
+    // Image row r covers GL rows band.y + band.height - 1 - r.
+    const int top = band.y + band.height;
+    const int y0 = std::max(band.y, top - 1 - int(std::ceil(v1)) - kMargin);
+    const int y1 = std::min(top, top - int(std::floor(v0)) + kMargin);
+    return {x0, y0, x1, y1};
 }
 
 Eigen::Matrix4f rigid(const View& v) {
@@ -735,7 +897,7 @@ Result<void> Renderer::Impl::drawHead(const RenderTarget& t, double angle, const
         if (auto res = ensureTsdTargets(); !res) return res;
         tsdPasses(model);
     }
-    beginFrame(t);
+    if (auto r = beginFrame(t, true); !r) return r;
     glViewport(0, b.y, w, b.height);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
@@ -750,6 +912,7 @@ Result<void> Renderer::Impl::drawHead(const RenderTarget& t, double angle, const
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
     glViewport(0, 0, w, h);
+    if (aa == Antialias::Fxaa) fxaaResolve(t, screenRect(v, outline, b, w));
     return {};
 }
 
@@ -873,6 +1036,9 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.normalMap = uploadImage(
         model.normalMap.empty() ? normalMapFromAlbedo(model.texture) : model.normalMap, true);
     m.bounds = pipeline::core::bounds(model.mesh);
+    m.outline = model.mesh.positions;
+    for (const auto& e : model.eyes)
+        m.outline.insert(m.outline.end(), e.positions.begin(), e.positions.end());
     const Eigen::Vector3f c = m.bounds.centre();
     m.radiusXZ = 0;
     for (const auto& p : model.mesh.positions)
@@ -905,6 +1071,9 @@ Shading Renderer::shading() const {
 }
 void Renderer::setTexts(const ScreenTexts& t) {
     impl_->options.texts = t;
+}
+Antialias Renderer::antialias() const {
+    return impl_->aa;
 }
 int Renderer::msaaSamples() const {
     return impl_->samples;
@@ -966,8 +1135,8 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
         if (auto r = m.drawHead(target, angleAt(seconds), {bottom, std::max(1, h - top - bottom)});
             !r)
             return r;
-    } else {
-        m.beginFrame(target);
+    } else if (auto r = m.beginFrame(target, false); !r) {
+        return r;
     }
 
     auto previewBox = [&](float top, float bottom, float dim) -> bool {
@@ -1043,7 +1212,10 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
 
 std::string Renderer::describe() const {
     const Impl& m = *impl_;
-    return m.glRenderer + ", MSAA " + (m.samples ? std::to_string(m.samples) + "x" : "off") +
+    const std::string aa = m.aa == Antialias::Msaa   ? "MSAA " + std::to_string(m.samples) + "x"
+                           : m.aa == Antialias::Fxaa ? std::string("FXAA")
+                                                     : std::string("no anti-aliasing");
+    return m.glRenderer + ", " + aa + (m.options.antialias == Antialias::Auto ? " (auto)" : "") +
            ", tsd " + std::to_string(m.options.tsd.atlasSize) + "² " +
            (m.floatTargets ? "rgba8 + fp16" : "rgba8");
 }

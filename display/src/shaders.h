@@ -181,6 +181,54 @@ void main() {
 }
 )";
 
+/// Post-process anti-aliasing (FXAA, T. Lottes, NVIDIA 2009/2011, the "console" variant): the
+/// luma of four bilinear fetches at the pixel's corners gives the local gradient; where the
+/// contrast is an edge, the frame is averaged along the edge (perpendicular to the gradient),
+/// two taps (a) or four (b), and b is kept unless it overshoots the neighbourhood's luma range
+/// (then the edge is thin and a is safer). Low-contrast pixels keep their colour, so texture
+/// detail inside the head stays sharp. Selects instead of branches: llvmpipe runs both sides of
+/// a branch anyway. (Gradients from the four direct neighbours by texelFetch were tried: 10 %
+/// cheaper, but a staircase step then sees the wrong direction and stays jagged.) uFrame is the
+/// frame, same size and origin as the target.
+inline constexpr const char* kFxaaFs = R"(
+uniform sampler2D uFrame;
+uniform vec2 uTexel;          // 1 / frame size
+out vec4 oColor;
+const float kSpan = 8.0;              // longest blend, pixels
+const float kReduceMul = 1.0 / 8.0;
+const float kReduceMin = 1.0 / 128.0;
+const float kEdgeThreshold = 0.125;   // contrast relative to the local maximum luma
+const float kEdgeThresholdMin = 0.0625;
+float luma(vec3 c) { return dot(c, vec3(0.299, 0.587, 0.114)); }
+void main() {
+    vec2 p = gl_FragCoord.xy * uTexel;
+    vec3 m = texelFetch(uFrame, ivec2(gl_FragCoord.xy), 0).rgb;
+    // Corners, GL orientation (+y up): north = +y.
+    float nw = luma(texture(uFrame, p + vec2(-0.5, 0.5) * uTexel).rgb);
+    float ne = luma(texture(uFrame, p + vec2(0.5, 0.5) * uTexel).rgb);
+    float sw = luma(texture(uFrame, p + vec2(-0.5, -0.5) * uTexel).rgb);
+    float se = luma(texture(uFrame, p + vec2(0.5, -0.5) * uTexel).rgb);
+    float lm = luma(m);
+    float lMin = min(lm, min(min(nw, ne), min(sw, se)));
+    float lMax = max(lm, max(max(nw, ne), max(sw, se)));
+    // Along the edge: the luma gradient (gx, gy) turned by 90°.
+    float gx = (ne + se) - (nw + sw);
+    float gy = (nw + ne) - (sw + se);
+    vec2 dir = vec2(-gy, gx);
+    float reduce = max((nw + ne + sw + se) * (0.25 * kReduceMul), kReduceMin);
+    float scale = 1.0 / (min(abs(dir.x), abs(dir.y)) + reduce);
+    dir = clamp(dir * scale, vec2(-kSpan), vec2(kSpan)) * uTexel;
+    vec3 a = 0.5 * (texture(uFrame, p + dir * (1.0 / 3.0 - 0.5)).rgb +
+                    texture(uFrame, p + dir * (2.0 / 3.0 - 0.5)).rgb);
+    vec3 b = 0.5 * a + 0.25 * (texture(uFrame, p - 0.5 * dir).rgb +
+                               texture(uFrame, p + 0.5 * dir).rgb);
+    float lb = luma(b);
+    vec3 aa = (lb < lMin || lb > lMax) ? a : b;
+    bool edge = lMax - lMin >= max(kEdgeThresholdMin, lMax * kEdgeThreshold);
+    oColor = vec4(edge ? aa : m, 1.0);
+}
+)";
+
 /// 2D overlay: pixel coordinates (origin top-left), solid colour, RGB image or glyph alpha.
 inline constexpr const char* kSpriteVs = R"(
 layout(location = 0) in vec2 aPos;

@@ -3,6 +3,7 @@
 // kms behaviour without a DRM device.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -30,6 +31,7 @@ RendererOptions testOptions(Shading s) {
     o.turntable.tiltDegrees = 0;
     o.turntable.fill = 0.7;
     o.background = {0, 0, 0};
+    o.antialias = Antialias::Msaa;  // the goldens sphere_<mode>.png are 4x MSAA
     return o;
 }
 
@@ -393,4 +395,188 @@ TEST_F(Render, MatchesGoldens) {
         EXPECT_LT(sum / double(img.data.size()), 1.5) << toString(s);
         EXPECT_LT(double(bad) / double(img.data.size()), 0.005) << toString(s);
     }
+}
+
+namespace {
+
+// ------------------------------------------------------------------------- anti-aliasing
+
+/// A flat-coloured sphere on black, unlit: without anti-aliasing every pixel is exactly the
+/// background or exactly the colour, so any third value is an edge blend.
+struct AaFrame {
+    Image8 img;
+    Antialias resolved = Antialias::Auto;
+    std::string describe;
+};
+
+AaFrame renderFlatSphere(Antialias aa, Shading s = Shading::Unlit, bool flat = true) {
+    RendererOptions o = testOptions(s);
+    o.antialias = aa;
+    test::Gl gl = test::makeGl(kW, kH, o);
+    if (!gl.renderer) return {};
+    const Image8 tex = flat ? Image8(64, 64, 3, 180) : test::quadrantTexture(128);
+    EXPECT_TRUE(
+        gl.renderer->setModel(test::sphereModel(tex, flat ? Image8() : test::bumpyNormalMap(128)))
+            .ok());
+    AaFrame f;
+    f.img = render(gl, s, 30);
+    f.resolved = gl.renderer->antialias();
+    f.describe = gl.renderer->describe();
+    return f;
+}
+
+bool isColour(const Image8& img, int x, int y, int v) {
+    for (int k = 0; k < 3; ++k)
+        if (std::abs(int(img.at(x, y, k)) - v) > 2) return false;
+    return true;
+}
+
+}  // namespace
+
+TEST(Antialias, NamesRoundTripAndBadNameIsAnError) {
+    for (Antialias a : {Antialias::Auto, Antialias::Msaa, Antialias::Fxaa, Antialias::Off}) {
+        auto p = parseAntialias(toString(a));
+        ASSERT_TRUE(p.ok());
+        EXPECT_EQ(*p, a);
+    }
+    auto bad = parseAntialias("ssaa");
+    ASSERT_FALSE(bad.ok());
+    EXPECT_EQ(bad.error().code, "BadAntialias");
+    EXPECT_NE(bad.error().message.find("'ssaa'"), std::string::npos);
+}
+
+TEST(Antialias, AutoIsFxaaOnSoftwareRasterisersAndMsaaOnGpus) {
+    const char* llvmpipe = "llvmpipe (LLVM 15.0.6, 256 bits)";
+    EXPECT_TRUE(isSoftwareRenderer(llvmpipe));
+    EXPECT_TRUE(isSoftwareRenderer("softpipe"));
+    EXPECT_FALSE(isSoftwareRenderer("Mali-G52 (Panfrost)"));
+    EXPECT_FALSE(isSoftwareRenderer("V3D 4.2"));
+    EXPECT_EQ(resolveAntialias(Antialias::Auto, llvmpipe, 4, 8), Antialias::Fxaa);
+    EXPECT_EQ(resolveAntialias(Antialias::Auto, "V3D 4.2", 4, 4), Antialias::Msaa);
+    EXPECT_EQ(resolveAntialias(Antialias::Auto, "V3D 4.2", 0, 4), Antialias::Fxaa);
+    EXPECT_EQ(resolveAntialias(Antialias::Auto, "V3D 4.2", 4, 1), Antialias::Fxaa);
+    EXPECT_EQ(resolveAntialias(Antialias::Msaa, llvmpipe, 4, 8), Antialias::Msaa);
+    EXPECT_EQ(resolveAntialias(Antialias::Msaa, "V3D 4.2", 4, 0), Antialias::Fxaa);
+    EXPECT_EQ(resolveAntialias(Antialias::Fxaa, "V3D 4.2", 4, 4), Antialias::Fxaa);
+    EXPECT_EQ(resolveAntialias(Antialias::Off, llvmpipe, 4, 8), Antialias::Off);
+}
+
+// Off: two values only. FXAA and MSAA: the silhouette gets intermediate values and loses its
+// staircase, the inside keeps the texture's colour exactly, nothing outside the silhouette's
+// neighbourhood changes, and the area stays the sphere's.
+TEST(Antialias, EdgesAreBlendedAndTheInsideStaysExact) {
+    const AaFrame off = renderFlatSphere(Antialias::Off);
+    const AaFrame fx = renderFlatSphere(Antialias::Fxaa);
+    const AaFrame ms = renderFlatSphere(Antialias::Msaa);
+    const AaFrame au = renderFlatSphere(Antialias::Auto);
+    ASSERT_FALSE(off.img.empty());
+    ASSERT_FALSE(fx.img.empty());
+    ASSERT_FALSE(ms.img.empty());
+    EXPECT_EQ(off.resolved, Antialias::Off);
+    EXPECT_EQ(fx.resolved, Antialias::Fxaa);
+    EXPECT_NE(fx.describe.find("FXAA"), std::string::npos) << fx.describe;
+    if (isSoftwareRenderer(au.describe)) {
+        EXPECT_EQ(au.resolved, Antialias::Fxaa) << au.describe;
+        EXPECT_NE(au.describe.find("FXAA (auto)"), std::string::npos) << au.describe;
+    }
+    const int fg = off.img.at(kW / 2, kH / 2, 0);
+    ASSERT_GT(fg, 100);
+    // Edge pixels of the un-aliased frame: the colour with a background 4-neighbour, and the
+    // background with a coloured one.
+    std::vector<std::pair<int, int>> edge, inside, far;
+    std::size_t offThird = 0;
+    for (int y = 1; y < kH - 1; ++y)
+        for (int x = 1; x < kW - 1; ++x) {
+            const bool c = !isBackground(off.img, x, y);
+            if (c && !isColour(off.img, x, y, fg)) ++offThird;
+            int differ = 0, near = 0;
+            for (int dy = -4; dy <= 4; ++dy)
+                for (int dx = -4; dx <= 4; ++dx) {
+                    const int xx = std::clamp(x + dx, 0, kW - 1),
+                              yy = std::clamp(y + dy, 0, kH - 1);
+                    const bool cc = !isBackground(off.img, xx, yy);
+                    if (cc != c) {
+                        near += std::abs(dx) + std::abs(dy) == 1;
+                        ++differ;
+                    }
+                }
+            if (near > 0)
+                edge.emplace_back(x, y);
+            else if (differ == 0 && c)
+                inside.emplace_back(x, y);
+            else if (differ == 0)
+                far.emplace_back(x, y);
+        }
+    ASSERT_GT(edge.size(), 300u);
+    EXPECT_EQ(offThird, 0u) << "off has only the background and the texture colour";
+    auto thirdValues = [&](const Image8& img) {
+        std::size_t n = 0;
+        for (auto [x, y] : edge) n += !isBackground(img, x, y) && !isColour(img, x, y, fg);
+        return double(n) / double(edge.size());
+    };
+    EXPECT_GT(thirdValues(fx.img), 0.25) << "FXAA blends the silhouette";
+    EXPECT_GT(thirdValues(ms.img), 0.25) << "MSAA blends the silhouette";
+    // Jaggedness: the silhouette's sub-pixel position per row (right half: the sum of the
+    // row's coverage, value / colour) and per column (lower half), and the mean |second
+    // difference| of that position along the edge where it is steeper than 45°. A staircase
+    // jumps by whole pixels, a smooth edge follows the circle.
+    auto jaggedness = [&](const Image8& img) {
+        auto profile = [&](bool rows) {
+            std::vector<double> e;
+            const int n = rows ? kH : kW;
+            for (int i = 0; i < n; ++i) {
+                double sum = 0;
+                if (rows)
+                    for (int x = kW / 2; x < kW; ++x) sum += img.at(x, i, 1) / double(fg);
+                else
+                    for (int y = kH / 2; y < kH; ++y) sum += img.at(i, y, 1) / double(fg);
+                e.push_back(sum);
+            }
+            return e;
+        };
+        double j = 0;
+        int n = 0;
+        for (bool rows : {true, false}) {
+            const std::vector<double> e = profile(rows);
+            for (std::size_t i = 1; i + 1 < e.size(); ++i)
+                if (e[i - 1] > 3 && e[i] > 3 && e[i + 1] > 3 && std::abs(e[i + 1] - e[i - 1]) < 2) {
+                    j += std::abs(e[i + 1] - 2 * e[i] + e[i - 1]);
+                    ++n;
+                }
+        }
+        return n ? j / n : 0.0;
+    };
+    const double jOff = jaggedness(off.img), jFx = jaggedness(fx.img), jMs = jaggedness(ms.img);
+    std::printf("jaggedness: off %.3f, FXAA %.3f, MSAA %.3f px\n", jOff, jFx, jMs);
+    EXPECT_LT(jMs, 0.5 * jOff) << "MSAA: " << jMs << " vs " << jOff;
+    EXPECT_LT(jFx, 0.5 * jOff) << "FXAA smooths the staircase: " << jFx << " vs " << jOff;
+    for (auto [x, y] : inside) ASSERT_TRUE(isColour(fx.img, x, y, fg)) << x << "," << y;
+    for (auto [x, y] : far) ASSERT_TRUE(isBackground(fx.img, x, y)) << x << "," << y;
+    EXPECT_NEAR(double(coverage(fx.img)) / double(coverage(off.img)), 1.0, 0.05);
+}
+
+// FXAA is also the booth default on llvmpipe: its own golden (tsd, textured, normal-mapped).
+TEST(Antialias, FxaaTsdMatchesItsGolden) {
+    const AaFrame f = renderFlatSphere(Antialias::Fxaa, Shading::Tsd, false);
+    ASSERT_FALSE(f.img.empty());
+    const std::string path =
+        (fs::path(HEADBOOTH_SOURCE_DIR) / "tests/display/golden/sphere_tsd_fxaa.png").string();
+    if (std::getenv("HEADBOOTH_UPDATE_GOLDENS") != nullptr) {
+        ASSERT_TRUE(pipeline::core::writeImage(path, f.img).ok());
+        return;
+    }
+    auto golden = pipeline::core::readImage(path);
+    ASSERT_TRUE(golden.ok()) << path << ": " << golden.error().message
+                             << " (HEADBOOTH_UPDATE_GOLDENS=1 to create)";
+    ASSERT_EQ(golden->width, f.img.width);
+    ASSERT_EQ(golden->height, f.img.height);
+    double sum = 0;
+    std::size_t bad = 0;
+    for (std::size_t i = 0; i < f.img.data.size(); ++i) {
+        const int d = std::abs(int(f.img.data[i]) - int(golden->data[i]));
+        sum += d;
+        bad += d > 24;
+    }
+    EXPECT_LT(sum / double(f.img.data.size()), 1.5);
+    EXPECT_LT(double(bad) / double(f.img.data.size()), 0.005);
 }

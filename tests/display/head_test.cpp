@@ -158,10 +158,11 @@ TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
 TEST(HeadDirect, WithoutMsaaDrawsIntoTheSurfaceCorrectly) {
     RendererOptions o;
     o.background = {0, 0, 0};
-    o.msaaSamples = 0;
+    o.antialias = Antialias::Off;
     test::Gl gl = test::makeGl(kW, kH, o);
     ASSERT_TRUE(gl.renderer);
     ASSERT_EQ(gl.renderer->msaaSamples(), 0);
+    ASSERT_EQ(gl.renderer->antialias(), Antialias::Off);
     const pipeline::core::HeadModel head = test::templateHead(512);
     ASSERT_TRUE(gl.renderer->setModel(head).ok());
     auto frame = [&](Shading s, double angle) {

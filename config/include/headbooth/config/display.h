@@ -24,6 +24,16 @@ constexpr std::string_view toString(Shading v) {
     return nameOf(kShadings, v);
 }
 
+/// Edge anti-aliasing of the head (display/renderer.h Antialias).
+enum class Antialias { Auto, Msaa, Fxaa, Off };
+inline constexpr EnumTable<Antialias, 4> kAntialiases{{{Antialias::Auto, "auto"},
+                                                       {Antialias::Msaa, "msaa"},
+                                                       {Antialias::Fxaa, "fxaa"},
+                                                       {Antialias::Off, "off"}}};
+constexpr std::string_view toString(Antialias v) {
+    return nameOf(kAntialiases, v);
+}
+
 struct TurntableConfig {
     double speed = 30.0;      ///< degrees per second
     double tilt = 10.0;       ///< degrees, camera above the head's equator
@@ -46,6 +56,7 @@ struct DisplayConfig {
     Shading shading = Shading::Tsd;
     Duration resultTime = std::chrono::seconds(20);
     Duration countdown = std::chrono::seconds(3);
+    Antialias antialias = Antialias::Auto;
     int msaa = 4;
     std::string font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
     TurntableConfig turntable;

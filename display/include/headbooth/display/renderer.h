@@ -43,6 +43,26 @@ const char* toString(Shading s);
 /// "unlit" | "phong" | "normalmap" | "tsd"; error "BadShading" names the value.
 Result<Shading> parseShading(std::string_view name);
 
+/// Anti-aliasing of the head's edges.
+///   msaa  multisampling (RendererOptions::msaaSamples, clamped to GL_MAX_SAMPLES)
+///   fxaa  one post-process pass over the head's screen rectangle (FXAA, T. Lottes 2009/2011):
+///         silhouette pixels are blended along the edge direction found from the luma
+///         gradient; about a tenth of MSAA's cost on a software rasteriser
+///   off   none
+///   auto  fxaa when GL_RENDERER is a software rasteriser (llvmpipe, softpipe, SwiftShader),
+///         where 4x MSAA roughly doubles every frame's fragment work; msaa on a GPU that has
+///         it (msaaSamples >= 2 and GL_MAX_SAMPLES >= 2), otherwise fxaa
+enum class Antialias { Auto, Msaa, Fxaa, Off };
+const char* toString(Antialias a);
+/// "auto" | "msaa" | "fxaa" | "off"; error "BadAntialias" names the value.
+Result<Antialias> parseAntialias(std::string_view name);
+/// True for renderer strings of CPU rasterisers ("llvmpipe (LLVM 15.0.6, 256 bits)", ...).
+bool isSoftwareRenderer(std::string_view glRenderer);
+/// What `requested` becomes on a driver: never Auto. Msaa needs msaaSamples >= 2 and
+/// maxSamples >= 2; a request the driver cannot honour falls back to Fxaa.
+Antialias resolveAntialias(Antialias requested, std::string_view glRenderer, int msaaSamples,
+                           int maxSamples);
+
 struct TurntableOptions {
     double degreesPerSecond = 30.0;  ///< positive: the face turns towards the subject's left (+X)
     double startDegrees = 0.0;       ///< 0: facing the camera
@@ -71,7 +91,8 @@ struct TsdOptions {
 
 struct RendererOptions {
     Shading shading = Shading::Tsd;
-    int msaaSamples = 4;  ///< clamped to GL_MAX_SAMPLES; <= 1 disables multisampling
+    Antialias antialias = Antialias::Auto;
+    int msaaSamples = 4;  ///< when MSAA is used; clamped to GL_MAX_SAMPLES
     TurntableOptions turntable;
     TsdOptions tsd;
     Eigen::Vector3f background{0.08f, 0.09f, 0.11f};  ///< clear colour, sRGB 0..1
@@ -120,8 +141,10 @@ class Renderer {
     Result<void> renderScreen(const RenderTarget& target, const Screen& screen, double seconds);
 
     /// Renderer description for logs and render.json
-    /// ("llvmpipe ..., MSAA 4x, tsd 256² rgba8 + fp16").
+    /// ("llvmpipe ..., FXAA (auto), tsd 256² rgba8 + fp16").
     std::string describe() const;
+    /// The anti-aliasing in use (Auto resolved) and its sample count (0 unless Msaa).
+    Antialias antialias() const;
     int msaaSamples() const;
 
     struct Impl;

@@ -50,7 +50,8 @@ void describe(Schema<DisplayConfig>& s) {
             "msaa; fxaa (one post-process pass); off.")
         .names(kAntialiases);
     s.field("msaa", &DisplayConfig::msaa,
-            "Multisample anti-aliasing samples when MSAA is used (0 = none: auto then uses FXAA).")
+            "Multisample anti-aliasing samples when MSAA is used: 2, 4 or 8 with antialias = "
+            "\"msaa\"; 0 = none (auto then uses FXAA).")
         .oneOf({0, 2, 4, 8});
     s.field("font", &DisplayConfig::font, "TrueType font of the screen texts.");
     s.validate([](const DisplayConfig& c, Checker& check) {

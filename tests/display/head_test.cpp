@@ -152,9 +152,10 @@ TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
     fs::remove_all(dir);
 }
 
-// Without MSAA the renderer draws straight into the surface's framebuffer (its own depth buffer,
-// no copy): same silhouette, same texture, depth test intact, tsd lit. Its own suite and context,
-// created and destroyed here, after the shared fixture's tests.
+// Without anti-aliasing (antialias = off) the renderer draws straight into the surface's
+// framebuffer (its own depth buffer, no copy): same silhouette, same texture, depth test intact,
+// tsd lit. Its own suite and context, created and destroyed here, after the shared fixture's
+// tests.
 TEST(HeadDirect, WithoutMsaaDrawsIntoTheSurfaceCorrectly) {
     RendererOptions o;
     o.background = {0, 0, 0};

@@ -210,6 +210,10 @@ TEST(ConfigErrors, CrossKeyChecksPointAtTheKeysInvolved) {
               "t.toml:3: cameras.profile_alt.fixture.directory: must be set when backend = "
               "\"fixture\"");
     EXPECT_THAT(oneError("[pipeline.export]\nformats = []\n"), HasSubstr("at least one format"));
+    EXPECT_EQ(oneError("[display]\nantialias = \"msaa\"\nmsaa = 0\n"),
+              "t.toml:3: display.msaa: must be 2, 4 or 8 when antialias = \"msaa\"");
+    EXPECT_EQ(loadString("[display]\nantialias = \"fxaa\"\nmsaa = 0\n").config.display.antialias,
+              Antialias::Fxaa);
 }
 
 TEST(ConfigErrors, SyntaxErrorsCarryTheLine) {

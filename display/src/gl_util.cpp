@@ -132,6 +132,9 @@ GlTexture uploadImage(const pipeline::core::Image8& image, bool mipmaps, bool fl
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTexImage2D(GL_TEXTURE_2D, 0, outC == 1 ? GL_R8 : GL_RGBA8, w, h, 0,
                  outC == 1 ? GL_RED : GL_RGBA, GL_UNSIGNED_BYTE, px.data());
+    // Bilinear from the nearest mip level, not trilinear: half the texel reads, 4–5 ms of CPU
+    // per 1280×720 head frame on llvmpipe; the head is drawn near level 0–1, where the switch
+    // between levels does not show (docs/display.md, texture filtering).
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER,
                     mipmaps ? GL_LINEAR_MIPMAP_NEAREST : GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);

@@ -152,16 +152,18 @@ TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
     fs::remove_all(dir);
 }
 
-// Without MSAA the renderer draws straight into the surface's framebuffer (its own depth buffer,
-// no copy): same silhouette, same texture, depth test intact, tsd lit. Its own suite and context,
-// created and destroyed here, after the shared fixture's tests.
+// Without anti-aliasing (antialias = off) the renderer draws straight into the surface's
+// framebuffer (its own depth buffer, no copy): same silhouette, same texture, depth test intact,
+// tsd lit. Its own suite and context, created and destroyed here, after the shared fixture's
+// tests.
 TEST(HeadDirect, WithoutMsaaDrawsIntoTheSurfaceCorrectly) {
     RendererOptions o;
     o.background = {0, 0, 0};
-    o.msaaSamples = 0;
+    o.antialias = Antialias::Off;
     test::Gl gl = test::makeGl(kW, kH, o);
     ASSERT_TRUE(gl.renderer);
     ASSERT_EQ(gl.renderer->msaaSamples(), 0);
+    ASSERT_EQ(gl.renderer->antialias(), Antialias::Off);
     const pipeline::core::HeadModel head = test::templateHead(512);
     ASSERT_TRUE(gl.renderer->setModel(head).ok());
     auto frame = [&](Shading s, double angle) {

@@ -4,6 +4,8 @@
 
 #include <random>
 
+#include <sys/resource.h>
+
 #include "../tests/texture/texture_scene.h"
 #include "headbooth/pipeline/texture/compensation.h"
 #include "headbooth/pipeline/texture/texture.h"
@@ -111,8 +113,13 @@ void BM_TextureStage2048(benchmark::State& state) {
     in.frontEyeCorners = s.eyeCorners;
     TextureTimings t;
     std::uint32_t hash = 2166136261u;
+    long faults = 0;
     for (auto _ : state) {
+        rusage ru0{}, ru1{};
+        getrusage(RUSAGE_SELF, &ru0);
         auto r = generateTexture(in, p);
+        getrusage(RUSAGE_SELF, &ru1);
+        faults = ru1.ru_minflt - ru0.ru_minflt;
         if (!r) {
             state.SkipWithError(r.error().message.c_str());
             return;
@@ -135,6 +142,8 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.counters["normal_ms"] = t.normal;
     state.counters["stage_ms"] = t.total;
     state.counters["stage_cpu_ms"] = t.cpu;
+    // Minor page faults of the run (fresh pages touched: heap growth, per-thread arenas).
+    state.counters["faults"] = double(faults);
     // Process CPU per step (all threads): comparable on the loaded, shared machine.
     state.counters["c_map"] = t.cpuSteps.mapping;
     state.counters["c_light"] = t.cpuSteps.lighting;

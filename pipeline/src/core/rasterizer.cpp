@@ -153,9 +153,23 @@ std::size_t drawRows(const PreparedTriangle& t, std::int32_t id, const Setup& se
         std::int64_t e[3];
         for (int k = 0; k < 3; ++k)
             e[k] = edge(t.x[a[k]], t.y[a[k]], t.x[b[k]], t.y[b[k]], px0, py);
+        float* depthRow = target.depth ? target.depth + std::size_t(y) * target.width : nullptr;
+        if (!target.triangle) {
+            // Depth only (view mode): the same depth values, no triangle ids or barycentrics.
+            for (int x = t.minX; x <= t.maxX;
+                 ++x, e[0] += stepX[0], e[1] += stepX[1], e[2] += stepX[2]) {
+                if (e[0] + bias[0] < 0 || e[1] + bias[1] < 0 || e[2] + bias[2] < 0) continue;
+                const double w[3] = {double(e[0]) * invArea, double(e[1]) * invArea,
+                                     double(e[2]) * invArea};
+                const float z =
+                    persp ? float(1.0 / (w[0] * iz0 + w[1] * iz1 + w[2] * iz2))
+                          : float(w[0] * t.z[0] + w[1] * t.z[1] + w[2] * t.z[2]);
+                if (z < depthRow[x]) depthRow[x] = z;
+            }
+            continue;
+        }
         std::int32_t* triRow = target.triangle + std::size_t(y) * target.width;
         Eigen::Vector2f* baryRow = target.bary + std::size_t(y) * target.width;
-        float* depthRow = target.depth ? target.depth + std::size_t(y) * target.width : nullptr;
         for (int x = t.minX; x <= t.maxX;
              ++x, e[0] += stepX[0], e[1] += stepX[1], e[2] += stepX[2]) {
             if (e[0] + bias[0] < 0 || e[1] + bias[1] < 0 || e[2] + bias[2] < 0) continue;
@@ -241,9 +255,14 @@ void allocate(Buffer& buf, int width, int height) {
 
 ViewBuffer rasterizeView(const Mesh& mesh, const View& view, const RasterOptions& options) {
     ViewBuffer buf;
-    allocate(buf, view.width, view.height);
-    buf.depth.assign(buf.triangle.size(), std::numeric_limits<float>::infinity());
-    if (buf.triangle.empty()) return buf;
+    if (options.depthOnly) {
+        buf.width = std::max(0, view.width);
+        buf.height = std::max(0, view.height);
+    } else {
+        allocate(buf, view.width, view.height);
+    }
+    buf.depth.assign(std::size_t(buf.width) * buf.height, std::numeric_limits<float>::infinity());
+    if (buf.depth.empty()) return buf;
 
     Setup setup;
     setup.mode = Mode::View;
@@ -264,7 +283,8 @@ ViewBuffer rasterizeView(const Mesh& mesh, const View& view, const RasterOptions
         s.z = float(c.z());
         s.valid = std::isfinite(s.z);
     }
-    Target target{buf.width, buf.triangle.data(), buf.bary.data(), buf.depth.data()};
+    Target target{buf.width, options.depthOnly ? nullptr : buf.triangle.data(),
+                  options.depthOnly ? nullptr : buf.bary.data(), buf.depth.data()};
     rasterize(mesh, verts, setup, buf.width, buf.height, options, target);
     return buf;
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <thread>
 
 #include "headbooth/pipeline/texture/steps.h"
 
@@ -85,12 +86,16 @@ struct ViewPass {
     std::vector<const Image8*> images;
     const Image8* foreground = nullptr;  ///< 1 channel, 0 = background; null: none
     core::ViewBuffer vb;
-    /// Per pixel (x, y): the min / max depth over the bilinear footprint {x, x+1} × {y, y+1}
-    /// grown by the edge margin, side by side so that the edge check reads one 8-byte entry.
+    /// Per pixel (x, y) of the window [visX0, visX0 + visW) × [visY0, visY0 + visH): the min /
+    /// max depth over the bilinear footprint {x, x+1} × {y, y+1} grown by the edge margin, side
+    /// by side so that the edge check reads one 8-byte entry. The window holds every pixel whose
+    /// grown footprint reaches a finite depth; outside it the footprint is all background
+    /// (max = +inf): the check fails there without a lookup.
     struct Vis {
         float lo, hi;
     };
     std::vector<Vis> vis;
+    int visX0 = 0, visY0 = 0, visW = 0, visH = 0;
     bool ortho = false;
     Eigen::Matrix3f Rf;
     core::Vec3f tf, dirOrtho, centre;
@@ -141,6 +146,7 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     core::RasterOptions ro;
     ro.threads = options.threads;
     ro.cullBackFaces = true;
+    ro.depthOnly = true;  // visibility reads the depth buffer only
     vp.vb = core::rasterizeView(mesh, view, ro);
     vp.iw = view.width;
     vp.ih = view.height;
@@ -171,9 +177,30 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     }
     const int margin = options.edgeMarginPx;
     const int iw = vp.iw, ih = vp.ih;
-    const std::size_t np = static_cast<std::size_t>(iw) * ih;
     const float inf = std::numeric_limits<float>::infinity();
     if (margin < 0) return;
+    // Bounding box of the finite depths; a pixel's grown footprint [x − m, x + 1 + m] reaches
+    // it only for x in [bx0 − 1 − m, bx1 + m] (likewise y): the tables cover that window.
+    int bx0 = iw, bx1 = -1, by0 = ih, by1 = -1;
+    for (int y = 0; y < ih; ++y) {
+        const float* row = &vp.vb.depth[static_cast<std::size_t>(y) * iw];
+        int x0 = 0;
+        while (x0 < iw && row[x0] == inf) ++x0;
+        if (x0 == iw) continue;
+        int x1 = iw - 1;
+        while (row[x1] == inf) --x1;
+        bx0 = std::min(bx0, x0);
+        bx1 = std::max(bx1, x1);
+        by0 = std::min(by0, y);
+        by1 = y;
+    }
+    if (bx1 < 0) return;  // nothing drawn: every edge check fails (visW = 0)
+    vp.visX0 = std::max(0, bx0 - 1 - margin);
+    vp.visY0 = std::max(0, by0 - 1 - margin);
+    vp.visW = std::min(iw - 1, bx1 + margin) - vp.visX0 + 1;
+    vp.visH = std::min(ih - 1, by1 + margin) - vp.visY0 + 1;
+    const int ww = vp.visW, wh = vp.visH, wx0 = vp.visX0, wy0 = vp.visY0;
+    const std::size_t np = static_cast<std::size_t>(ww) * wh;
     vp.vis.resize(np);
     // Edge check tables: min and max depth over the pixel block [x − m, x + 1 + m] ×
     // [y − m, y + 1 + m] (pixels outside the image count as +inf), by separable min/max filters.
@@ -181,17 +208,25 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     // max − depth ≤ tol and depth − min ≤ tol: two lookups instead of (2 + 2m)² per texel.
     // Pixels outside the image count as +inf in both passes: rows are padded with +inf and
     // rows outside the image are +inf rows, so the inner loops are plain (vectorisable) min/max.
-    std::vector<float> rowMin(np), rowMax(np);
+    // The row pass covers the window's rows grown by the block (the column pass reads them).
+    const int ry0 = std::max(0, wy0 - margin), ry1 = std::min(ih - 1, wy0 + wh + margin);
+    std::vector<float> rowMin(static_cast<std::size_t>(ry1 - ry0 + 1) * ww),
+        rowMax(rowMin.size());
     const int k = 2 + 2 * margin;
-    parallelRows(ih, options.threads, [&](int r0, int r1) {
-        std::vector<float> pad(static_cast<std::size_t>(iw) + k, inf);
-        for (int y = r0; y < r1; ++y) {
+    parallelRows(ry1 - ry0 + 1, options.threads, [&](int r0, int r1) {
+        std::vector<float> pad(static_cast<std::size_t>(ww) + k, inf);
+        for (int r = r0; r < r1; ++r) {
+            const int y = ry0 + r;
+            // pad[j] is pixel wx0 − margin + j (+inf outside the image).
             const float* src = &vp.vb.depth[static_cast<std::size_t>(y) * iw];
-            std::copy(src, src + iw, pad.begin() + margin);
-            float* lo = &rowMin[static_cast<std::size_t>(y) * iw];
-            float* hi = &rowMax[static_cast<std::size_t>(y) * iw];
-            // pad[x + d] is pixel x − margin + d.
-            for (int x = 0; x < iw; ++x) {
+            for (int j = 0; j < ww + k; ++j) {
+                const int x = wx0 - margin + j;
+                pad[j] = x >= 0 && x < iw ? src[x] : inf;
+            }
+            float* lo = &rowMin[static_cast<std::size_t>(r) * ww];
+            float* hi = &rowMax[static_cast<std::size_t>(r) * ww];
+            // pad[x + d] is pixel wx0 + x − margin + d.
+            for (int x = 0; x < ww; ++x) {
                 float a = pad[x], b = pad[x];
                 for (int d = 1; d < k; ++d) {
                     a = std::min(a, pad[x + d]);
@@ -202,9 +237,10 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
             }
         }
     });
-    parallelRows(ih, options.threads, [&](int r0, int r1) {
-        std::vector<float> lo(iw), hi(iw);
-        for (int y = r0; y < r1; ++y) {
+    parallelRows(wh, options.threads, [&](int r0, int r1) {
+        std::vector<float> lo(ww), hi(ww);
+        for (int r = r0; r < r1; ++r) {
+            const int y = wy0 + r;
             std::fill(lo.begin(), lo.end(), inf);
             std::fill(hi.begin(), hi.end(), -inf);
             for (int d = 0; d < k; ++d) {
@@ -213,15 +249,15 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
                     std::fill(hi.begin(), hi.end(), inf);  // a +inf row: max +inf, min unchanged
                     continue;
                 }
-                const float* a = &rowMin[static_cast<std::size_t>(yy) * iw];
-                const float* b = &rowMax[static_cast<std::size_t>(yy) * iw];
-                for (int x = 0; x < iw; ++x) {
+                const float* a = &rowMin[static_cast<std::size_t>(yy - ry0) * ww];
+                const float* b = &rowMax[static_cast<std::size_t>(yy - ry0) * ww];
+                for (int x = 0; x < ww; ++x) {
                     lo[x] = std::min(lo[x], a[x]);
                     hi[x] = std::max(hi[x], b[x]);
                 }
             }
-            ViewPass::Vis* out = &vp.vis[static_cast<std::size_t>(y) * iw];
-            for (int x = 0; x < iw; ++x) {
+            ViewPass::Vis* out = &vp.vis[static_cast<std::size_t>(r) * ww];
+            for (int x = 0; x < ww; ++x) {
                 out[x].lo = lo[x];
                 out[x].hi = hi[x];
             }
@@ -269,27 +305,40 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     const int W = surface.width, H = surface.height;
     const std::size_t V = views.size();
     std::vector<MappedView> out(V);
-    // The views' full-size outputs (64 MB each at 2048², zero-filled) allocated in parallel.
-    parallelRows(static_cast<int>(V), options.threads, [&](int v0, int v1) {
-        for (int v = v0; v < v1; ++v) {
-            out[v].texture.colour = ImageF(W, H, 3);
-            out[v].texture.weight = Plane(W, H, 0.f);
-        }
-    });
-    for (std::size_t v = 0; v < V; ++v) out[v].extra.resize(passes[v].images.size() - 1);
-    // Sparse extra samples per row band (indexed by the band's first row) and view,
-    // concatenated in row order afterwards: row-major order as a serial loop.
-    using Rows = std::vector<std::vector<ExtraSample>>;  // per band start row
-    std::vector<std::vector<Rows>> extraRows(V);
-    for (std::size_t v = 0; v < V; ++v) extraRows[v].assign(out[v].extra.size(), Rows(H));
-    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
+    // The views' full-size outputs (64 MB each at 2048², zero-filled). Allocated by this thread:
+    // a worker thread would take them from its own malloc arena, whose heaps glibc maps and
+    // unmaps per run (fresh pages, page faults on every run).
+    for (std::size_t v = 0; v < V; ++v) {
+        out[v].texture.colour = ImageF(W, H, 3);
+        out[v].texture.weight = Plane(W, H, 0.f);
+    }
     const int stride = std::max(1, options.stride);
     const int extraStride = std::max(1, options.extraStride);
+    // The rows in one contiguous band per thread. Sparse extra samples are collected per band
+    // and view into vectors reserved here for the band's maximum count (no reallocation and
+    // copying while the loop pushes, no allocation in the workers), then concatenated in band
+    // order: row-major order as a serial loop.
+    const int bands = std::clamp(
+        options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency()),
+        1, H);
+    const int bandRows = (H + bands - 1) / bands;
+    const std::size_t perRow = static_cast<std::size_t>((W + extraStride - 1) / extraStride);
+    std::vector<std::vector<std::vector<std::vector<ExtraSample>>>> extraBands(V);
+    for (std::size_t v = 0; v < V; ++v) {
+        out[v].extra.resize(passes[v].images.size() - 1);
+        extraBands[v].resize(out[v].extra.size(), std::vector<std::vector<ExtraSample>>(bands));
+        for (auto& perBand : extraBands[v])
+            for (int b = 0; b < bands; ++b)
+                // Band 0 becomes the view's list: room for all bands' samples.
+                perBand[b].reserve(perRow * static_cast<std::size_t>(b == 0 ? H : bandRows));
+    }
+    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
     const int margin = options.edgeMarginPx;
     const float depthTol = static_cast<float>(options.depthToleranceMm);
     const float slopeTol = static_cast<float>(options.slopeTolerance);
-    parallelRows(H, options.threads, [&](int y0, int y1) {
-        for (int y = y0; y < y1; ++y)
+    parallelRows(bands, options.threads, [&](int band0, int band1) {
+      for (int band = band0; band < band1; ++band)
+        for (int y = band * bandRows; y < std::min(H, (band + 1) * bandRows); ++y)
             // extraPhase = (x + y) % extraStride, stepped along the row (no division per texel).
             for (int x = 0, extraPhase = y % extraStride; x < W;
                  ++x, extraPhase = extraPhase + 1 == extraStride ? 0 : extraPhase + 1) {
@@ -349,7 +398,14 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                         // surface: background (+inf) or another surface (depth step) there
                         // means the bilinear sample mixes in colours that are not this texel's.
                         const float edgeTol = depthTol + (slopeTol + margin) * slope;
-                        const ViewPass::Vis vis = vp.vis[static_cast<std::size_t>(fy) * iw + fx];
+                        const unsigned wx = static_cast<unsigned>(fx - vp.visX0),
+                                       wy = static_cast<unsigned>(fy - vp.visY0);
+                        // Outside the window the footprint is all background.
+                        if (wx >= static_cast<unsigned>(vp.visW) ||
+                            wy >= static_cast<unsigned>(vp.visH))
+                            continue;
+                        const ViewPass::Vis vis =
+                            vp.vis[static_cast<std::size_t>(wy) * vp.visW + wx];
                         if (!(vis.hi - depth <= edgeTol) || !(depth - vis.lo <= edgeTol)) continue;
                     }
                     // Bilinear sample at the projection, moved by the view's correction warp
@@ -379,18 +435,18 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                             s.weight = w;
                             s.flash = {dst[0], dst[1], dst[2]};
                             bilinearRgb(*vp.images[k], x0, y0i, ax, ay, s.extra.data());
-                            extraRows[v][k - 1][y0].push_back(s);
+                            extraBands[v][k - 1][band].push_back(s);
                         }
                 }
             }
     });
     for (std::size_t v = 0; v < V; ++v)
         for (std::size_t k = 0; k < out[v].extra.size(); ++k) {
-            std::size_t n = 0;
-            for (const auto& r : extraRows[v][k]) n += r.size();
-            out[v].extra[k].reserve(n);
-            for (const auto& r : extraRows[v][k])
-                out[v].extra[k].insert(out[v].extra[k].end(), r.begin(), r.end());
+            auto& perBand = extraBands[v][k];
+            out[v].extra[k] = std::move(perBand[0]);
+            for (int b = 1; b < bands; ++b)
+                out[v].extra[k].insert(out[v].extra[k].end(), perBand[b].begin(),
+                                       perBand[b].end());
         }
     return out;
 }

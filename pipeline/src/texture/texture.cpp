@@ -176,7 +176,8 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     std::vector<ExtraSample> frontAmb, profAmb;
     if (ambient) {
         frontAmb = std::move((*mapped)[0].extra[0]);
-        for (std::size_t v = 1; v < mapped->size(); ++v)
+        profAmb = std::move((*mapped)[1].extra[0]);
+        for (std::size_t v = 2; v < mapped->size(); ++v)
             profAmb.insert(profAmb.end(), (*mapped)[v].extra[0].begin(),
                            (*mapped)[v].extra[0].end());
     }

@@ -50,6 +50,9 @@ struct ViewBuffer : CoverageBuffer {
 struct RasterOptions {
     bool cullBackFaces = true;
     int threads = 0;  ///< 0: hardware concurrency
+    /// rasterizeView only: resolve the depth buffer alone and leave `triangle` and `bary` empty
+    /// (depth values identical to a full rasterisation). For callers that only test visibility.
+    bool depthOnly = false;
 };
 
 ViewBuffer rasterizeView(const Mesh& mesh, const View& view, const RasterOptions& options = {});

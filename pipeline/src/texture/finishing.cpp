@@ -213,34 +213,88 @@ ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
     return res;
 }
 
+namespace {
+
+// Rec. 601 grey (0..255) of row y as height; `clamp`: of the colours clamped to 0..1.
+void greyRow(const ImageF& colour, int y, bool clamp, float* g) {
+    const int W = colour.width;
+    const float* c = &colour.data[static_cast<std::size_t>(y) * W * 3];
+    for (int x = 0; x < W; ++x) {
+        float r = c[3 * x], gr = c[3 * x + 1], b = c[3 * x + 2];
+        if (clamp) {
+            r = std::clamp(r, 0.f, 1.f);
+            gr = std::clamp(gr, 0.f, 1.f);
+            b = std::clamp(b, 0.f, 1.f);
+        }
+        g[x] = 255.f * (0.299f * r + 0.587f * gr + 0.114f * b);
+    }
+}
+
+// One row of the normal map from the heights of the row (`cur`) and of its +v neighbour (`up`).
+void normalRow(const float* cur, const float* up, int W, float heightScale, std::uint8_t* o) {
+    for (int x = 0; x < W; ++x) {
+        const float h = cur[x];
+        const float hx = x + 1 < W ? cur[x + 1] : h;
+        const float hv = up[x];
+        const float dx = (hx - h) * heightScale, dy = (hv - h) * heightScale;
+        const float inv = 1.f / std::sqrt(dx * dx + dy * dy + 1.f);
+        const float n[3] = {-dx * inv, -dy * inv, inv};
+        for (int c = 0; c < 3; ++c)
+            o[3 * x + c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
+    }
+}
+
+}  // namespace
+
 Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
     const int W = colour.width, H = colour.height;
-    // Rec. 601 grey (0..255) as height, one row at a time (each thread keeps the row above its
-    // current one): no full-size height buffer, each texel's grey evaluated once per thread.
-    const auto greyRow = [&](int y, float* g) {
-        const float* c = &colour.data[static_cast<std::size_t>(y) * W * 3];
-        for (int x = 0; x < W; ++x)
-            g[x] = 255.f * (0.299f * c[3 * x] + 0.587f * c[3 * x + 1] + 0.114f * c[3 * x + 2]);
-    };
+    // One row of heights at a time (each thread keeps the row above its current one): no
+    // full-size height buffer, each texel's grey evaluated once per thread.
     Image8 out(W, H, 3);
     parallelRows(H, threads, [&](int y0, int y1) {
         std::vector<float> cur(W), up(W);
-        if (y0 > 0) greyRow(y0 - 1, up.data());
+        if (y0 > 0) greyRow(colour, y0 - 1, false, up.data());
         for (int y = y0; y < y1; ++y) {
-            greyRow(y, cur.data());
+            greyRow(colour, y, false, cur.data());
             const float* hvRow = y > 0 ? up.data() : cur.data();  // +v neighbour: row above
-            std::uint8_t* o = &out.data[static_cast<std::size_t>(y) * W * 3];
-            for (int x = 0; x < W; ++x) {
-                const float h = cur[x];
-                const float hx = x + 1 < W ? cur[x + 1] : h;
-                const float hv = hvRow[x];
-                const float dx = (hx - h) * heightScale, dy = (hv - h) * heightScale;
-                const float inv = 1.f / std::sqrt(dx * dx + dy * dy + 1.f);
-                const float n[3] = {-dx * inv, -dy * inv, inv};
-                for (int c = 0; c < 3; ++c)
-                    o[3 * x + c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
-            }
+            normalRow(cur.data(), hvRow, W, heightScale,
+                      &out.data[static_cast<std::size_t>(y) * W * 3]);
             std::swap(cur, up);
+        }
+    });
+    return out;
+}
+
+std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightScale,
+                                                   int threads) {
+    const int W = colour.width, H = colour.height;
+    std::pair<Image8, Image8> out{Image8(W, H, 3), Image8(W, H, 3)};
+    Image8& texture = out.first;
+    if (H == 0) return out;
+    // One band of rows per thread; the row above each band is another band's, which that
+    // thread clamps in place meanwhile: its heights are taken here first (clamped on the fly).
+    const int bands = std::min(threadCount(threads), H);
+    const int bandRows = (H + bands - 1) / bands;
+    std::vector<std::vector<float>> above(bands, std::vector<float>(W));
+    for (int b = 1; b < bands; ++b)
+        if (b * bandRows < H) greyRow(colour, b * bandRows - 1, true, above[b].data());
+    parallelRows(bands, threads, [&](int b0, int b1) {
+        std::vector<float> cur(W), up(W);
+        for (int b = b0; b < b1; ++b) {
+            const int y0 = b * bandRows, y1 = std::min(H, y0 + bandRows);
+            if (y0 > 0) std::swap(up, above[b]);
+            for (int y = y0; y < y1; ++y) {
+                const std::size_t rb = static_cast<std::size_t>(y) * W * 3;
+                for (std::size_t i = rb; i < rb + static_cast<std::size_t>(W) * 3; ++i) {
+                    float& v = colour.data[i];
+                    v = std::clamp(v, 0.f, 1.f);
+                    texture.data[i] = toByte(v);
+                }
+                greyRow(colour, y, false, cur.data());
+                const float* hvRow = y > 0 ? up.data() : cur.data();  // +v neighbour: row above
+                normalRow(cur.data(), hvRow, W, heightScale, &out.second.data[rb]);
+                std::swap(cur, up);
+            }
         }
     });
     return out;

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
-#include <thread>
 
 #include "headbooth/pipeline/texture/steps.h"
 
@@ -318,9 +317,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     // and view into vectors reserved here for the band's maximum count (no reallocation and
     // copying while the loop pushes, no allocation in the workers), then concatenated in band
     // order: row-major order as a serial loop.
-    const int bands = std::clamp(
-        options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency()),
-        1, H);
+    const int bands = std::min(threadCount(options.threads), H);
     const int bandRows = (H + bands - 1) / bands;
     const std::size_t perRow = static_cast<std::size_t>((W + extraStride - 1) / extraStride);
     std::vector<std::vector<std::vector<std::vector<ExtraSample>>>> extraBands(V);

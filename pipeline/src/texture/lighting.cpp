@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 
 #include "headbooth/pipeline/texture/steps.h"
 
@@ -73,6 +74,14 @@ void forTexels(std::size_t n, int width, int threads, F&& body) {
     });
 }
 
+// Runs the tasks concurrently, one per thread (serially with one thread). Each task's own
+// arithmetic is unchanged, so the results do not depend on the thread count.
+void concurrently(int threads, const std::vector<std::function<void()>>& tasks) {
+    parallelRows(static_cast<int>(tasks.size()), threads, [&](int b, int e) {
+        for (int t = b; t < e; ++t) tasks[t]();
+    });
+}
+
 float percentile(std::vector<float> v, double p) {
     if (v.empty()) return 0;
     const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1)));
@@ -105,8 +114,10 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     std::array<double, 3> kf{0, 0, 0}, kp{0, 0, 0};
     if (frontAmbient && profileAmbient) {
         est.fromAmbient = true;
-        kf = ratioFromAmbient(*frontAmbient, o, est.samples);
-        kp = ratioFromAmbient(*profileAmbient, o, est.samples);
+        std::size_t usedFront = 0, usedProfile = 0;
+        concurrently(o.threads, {[&] { kf = ratioFromAmbient(*frontAmbient, o, usedFront); },
+                                 [&] { kp = ratioFromAmbient(*profileAmbient, o, usedProfile); }});
+        est.samples += usedFront + usedProfile;
         est.ratioFront = (kf[0] + kf[1] + kf[2]) / 3.0;
         est.ratioProfile = (kp[0] + kp[1] + kp[2]) / 3.0;
     } else {
@@ -133,30 +144,25 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     };
 
     // Remaining per-channel scale between the views (ambient and exposure differ per camera),
-    // least squares over the texels both see well.
+    // least squares over the texels both see well; concurrently with the front's scale below.
     double num[3] = {0, 0, 0}, den[3] = {0, 0, 0};
     std::size_t overlap = 0;
-    for (std::size_t i = 0; i < N; i += 2) {
-        const float a1 = wf.data[i], a2 = wp.data[i];
-        if (a1 < o.minWeight || a2 < o.minWeight) continue;
-        ++overlap;
-        for (int c = 0; c < 3; ++c) {
-            const double f = front.colour.data[i * 3 + c] * relit(kf, a1, c);
-            const double q = profile.colour.data[i * 3 + c] * relit(kp, a2, c);
-            num[c] += f * q;
-            den[c] += q * q;
+    const auto profileGain = [&] {
+        for (std::size_t i = 0; i < N; i += 2) {
+            const float a1 = wf.data[i], a2 = wp.data[i];
+            if (a1 < o.minWeight || a2 < o.minWeight) continue;
+            ++overlap;
+            for (int c = 0; c < 3; ++c) {
+                const double f = front.colour.data[i * 3 + c] * relit(kf, a1, c);
+                const double q = profile.colour.data[i * 3 + c] * relit(kp, a2, c);
+                num[c] += f * q;
+                den[c] += q * q;
+            }
         }
-    }
-    float gain[3] = {1, 1, 1};
-    if (overlap >= 50)
-        for (int c = 0; c < 3; ++c)
-            if (den[c] > 0) gain[c] = static_cast<float>(num[c] / den[c]);
-    est.profileGain = (gain[0] + gain[1] + gain[2]) / 3.0;
-
-    float frontScale[3] = {1, 1, 1};
-    if (!o.keepFront) {
-        // One common scale that keeps the front's intensity range (99th percentile), from a
-        // regular subsample before and after relighting.
+    };
+    // One common scale that keeps the front's intensity range (99th percentile), from a
+    // regular subsample before and after relighting.
+    const auto frontRangeScale = [&] {
         constexpr std::size_t kStride = 5;
         std::vector<float> before, after;
         before.reserve(N / kStride / 2);
@@ -172,10 +178,20 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         const float p0 = percentile(std::move(before), 0.99),
                     p1 = percentile(std::move(after), 0.99);
         est.scale = (p1 > 1e-4f) ? p0 / p1 : 1.0;
+    };
+    est.scale = 1;
+    if (o.keepFront)
+        profileGain();
+    else
+        concurrently(o.threads, {profileGain, frontRangeScale});
+    float gain[3] = {1, 1, 1};
+    if (overlap >= 50)
+        for (int c = 0; c < 3; ++c)
+            if (den[c] > 0) gain[c] = static_cast<float>(num[c] / den[c]);
+    est.profileGain = (gain[0] + gain[1] + gain[2]) / 3.0;
+    float frontScale[3] = {1, 1, 1};
+    if (!o.keepFront)
         for (float& s : frontScale) s = static_cast<float>(est.scale);
-    } else {
-        est.scale = 1;
-    }
     // keepFront: back to the front's own lighting, both multiplied by the front's flash factor
     // (the front's colours are then unchanged).
     // The six reciprocals of a texel (3 channels × 2 views) as three 2-lane SSE2 divisions

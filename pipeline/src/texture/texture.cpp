@@ -7,6 +7,7 @@
 #include <ctime>
 #include <limits>
 #include <mutex>
+#include <tuple>
 
 #include <malloc.h>
 
@@ -29,24 +30,33 @@ double processCpuMs() {
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-// Texture column whose front projection is nearest to `pixel` (searched on every 4th texel,
-// then refined around the best one).
-int columnOfFrontPixel(const TexelSurface& s, const core::Mesh& mesh, const ViewTexture& front,
-                       const core::View& view, const Eigen::Vector2d& pixel) {
-    double best = std::numeric_limits<double>::infinity();
-    int bx = -1, by = -1;
-    auto visit = [&](int x, int y) {
+// For each of the two pixels, the texture column whose front projection is nearest to it
+// (searched on every 4th texel, then refined around the best one; -1 if the front sees
+// nothing). One projection per texel serves both pixels.
+std::array<int, 2> columnsOfFrontPixels(const TexelSurface& s, const core::Mesh& mesh,
+                                        const ViewTexture& front, const core::View& view,
+                                        const std::array<Eigen::Vector2d, 2>& pixels) {
+    std::array<double, 2> best{std::numeric_limits<double>::infinity(),
+                               std::numeric_limits<double>::infinity()};
+    std::array<int, 2> bx{-1, -1}, by{-1, -1};
+    auto visit = [&](int x, int y, int first, int last) {
         const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
         if (!s.covered[i] || front.weight.data[i] <= 0) return;
-        const double d = (view.project(s.point(mesh, i).cast<double>()) - pixel).squaredNorm();
-        if (d < best) best = d, bx = x, by = y;
+        const Eigen::Vector2d p = view.project(s.point(mesh, i).cast<double>());
+        for (int k = first; k <= last; ++k) {
+            const double d = (p - pixels[k]).squaredNorm();
+            if (d < best[k]) best[k] = d, bx[k] = x, by[k] = y;
+        }
     };
     for (int y = 0; y < s.height; y += 4)
-        for (int x = 0; x < s.width; x += 4) visit(x, y);
-    if (bx < 0) return -1;
-    const int cx = bx, cy = by;
-    for (int y = std::max(0, cy - 4); y <= std::min(s.height - 1, cy + 4); ++y)
-        for (int x = std::max(0, cx - 4); x <= std::min(s.width - 1, cx + 4); ++x) visit(x, y);
+        for (int x = 0; x < s.width; x += 4) visit(x, y, 0, 1);
+    for (int k = 0; k < 2; ++k) {
+        if (bx[k] < 0) continue;
+        const int cx = bx[k], cy = by[k];
+        for (int y = std::max(0, cy - 4); y <= std::min(s.height - 1, cy + 4); ++y)
+            for (int x = std::max(0, cx - 4); x <= std::min(s.width - 1, cx + 4); ++x)
+                visit(x, y, k, k);
+    }
     return bx;
 }
 
@@ -227,10 +237,8 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     out.timings.cpuSteps.merge = processCpuMs() - c;
 
     if (in.frontEyeCorners) {
-        const int a = columnOfFrontPixel(out.surface, *mesh, out.front, in.front.view,
-                                         (*in.frontEyeCorners)[0]);
-        const int b = columnOfFrontPixel(out.surface, *mesh, out.front, in.front.view,
-                                         (*in.frontEyeCorners)[1]);
+        const auto [a, b] = columnsOfFrontPixels(out.surface, *mesh, out.front, in.front.view,
+                                                 *in.frontEyeCorners);
         if (a >= 0 && b >= 0) out.seed2Joints = std::array<int, 2>{std::min(a, b), std::max(a, b)};
     }
     out.timings.total = msSince(t0);
@@ -317,18 +325,9 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
     t = Clock::now();
 
     c = processCpuMs();
-    // Clamp and 8-bit conversion in one pass, rows in parallel.
-    r.texture = core::Image8(W, H, 3);
-    parallelRows(H, p.threads, [&](int y0, int y1) {
-        const std::size_t b = static_cast<std::size_t>(y0) * W * 3,
-                          e = static_cast<std::size_t>(y1) * W * 3;
-        for (std::size_t i = b; i < e; ++i) {
-            float& v = r.colour.data[i];
-            v = std::clamp(v, 0.f, 1.f);
-            r.texture.data[i] = toByte(v);
-        }
-    });
-    r.normalMap = normalMap(r.colour, p.normalHeightScale, p.threads);
+    // Clamp, 8-bit conversion and normal map in one pass over the colours, rows in parallel.
+    std::tie(r.texture, r.normalMap) =
+        clampedTextureAndNormals(r.colour, p.normalHeightScale, p.threads);
     r.timings.normal = msSince(t);
     r.timings.cpuSteps.normal = processCpuMs() - c;
     r.timings.total = pr.timings.total + msSince(t0);

@@ -10,10 +10,13 @@
 
 namespace headbooth::pipeline::texture {
 
+int threadCount(int threads) {
+    return std::max(1, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
+}
+
 void parallelRows(int count, int threads, const std::function<void(int, int)>& body) {
     if (count <= 0) return;
-    int n = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
-    n = std::clamp(n, 1, count);
+    const int n = std::min(threadCount(threads), count);
     if (n == 1) {
         body(0, count);
         return;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "headbooth/pipeline/core/mesh.h"
@@ -304,6 +305,12 @@ void pushPullFill(ImageF& colour, const Plane& valid, int threads = 0);
 /// tangent frame u right, v up (OpenGL convention, y difference taken towards +v); stored as
 /// RGB (n + 1) / 2 · 255.
 Image8 normalMap(const ImageF& colour, float heightScale = 0.01f, int threads = 0);
+
+/// The stage's last pass: clamps `colour` to 0..1 in place and returns its 8-bit copy and the
+/// normal map of the clamped colours (= normalMap of the clamped image), in one row-parallel
+/// pass over the colours.
+std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightScale = 0.01f,
+                                                   int threads = 0);
 
 // ---------------------------------------------------------------- 8. baselines
 

@@ -60,6 +60,8 @@ struct LabelMap {
 /// Runs body(begin, end) over [0, count) split into contiguous chunks on `threads` threads
 /// (0: hardware concurrency). Used for row-parallel loops.
 void parallelRows(int count, int threads, const std::function<void(int, int)>& body);
+/// The number of threads parallelRows uses for `threads` (0: hardware concurrency), at least 1.
+int threadCount(int threads);
 
 /// One float channel value in [0, 1] to 8 bits, rounded half up (NaN and negatives → 0, ≥ 1 →
 /// 255). lround without the libm call: the float product is exact in double, so adding 0.5 and

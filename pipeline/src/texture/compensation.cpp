@@ -759,19 +759,37 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
     struct Run {
         int y, x0, x1;  // inclusive
     };
+    // The runs of each band of rows in parallel, then concatenated in row order.
     std::vector<Run> runs;
     std::vector<int> rowStart(static_cast<std::size_t>(H) + 1, 0);
-    for (int y = 0; y < H; ++y) {
-        rowStart[y] = static_cast<int>(runs.size());
-        const Label* row = &labels.data[static_cast<std::size_t>(y) * W];
-        for (int x = 0; x < W;) {
-            if (row[x] != pass.region) {
-                ++x;
-                continue;
-            }
-            const int a = x;
-            while (x < W && row[x] == pass.region) ++x;
-            runs.push_back({y, a, x - 1});
+    {
+        const int bands = std::min(threadCount(pass.threads), std::max(1, H));
+        const int bandRows = (H + bands - 1) / bands;
+        std::vector<std::vector<Run>> bandRuns(bands);
+        parallelRows(bands, pass.threads, [&](int b0, int b1) {
+            for (int b = b0; b < b1; ++b)
+                for (int y = b * bandRows; y < std::min(H, (b + 1) * bandRows); ++y) {
+                    // rowStart[y] relative to the band's first run for now.
+                    rowStart[y] = static_cast<int>(bandRuns[b].size());
+                    const Label* row = &labels.data[static_cast<std::size_t>(y) * W];
+                    for (int x = 0; x < W;) {
+                        if (row[x] != pass.region) {
+                            ++x;
+                            continue;
+                        }
+                        const int a = x;
+                        while (x < W && row[x] == pass.region) ++x;
+                        bandRuns[b].push_back({y, a, x - 1});
+                    }
+                }
+        });
+        std::size_t total = 0;
+        for (const auto& r : bandRuns) total += r.size();
+        runs.reserve(total);
+        for (int b = 0; b < bands; ++b) {
+            const int base = static_cast<int>(runs.size());
+            for (int y = b * bandRows; y < std::min(H, (b + 1) * bandRows); ++y) rowStart[y] += base;
+            runs.insert(runs.end(), bandRuns[b].begin(), bandRuns[b].end());
         }
     }
     rowStart[H] = static_cast<int>(runs.size());

@@ -78,6 +78,9 @@ Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height,
 
 namespace {
 
+// Views mapped in one pass (front + up to two profiles in the stage).
+constexpr std::size_t kMaxViews = 8;
+
 // Per-view state of the mapping pass: the camera in float, the depth buffer and the edge-check
 // tables.
 struct ViewPass {
@@ -280,6 +283,10 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                                                 const std::vector<ViewImages>& views,
                                                 const InverseMappingOptions& options) {
     if (views.empty()) return makeError("InvalidArgument", "inverseMap: no view given");
+    if (views.size() > kMaxViews)
+        return makeError("InvalidArgument", "inverseMap: at most " + std::to_string(kMaxViews) +
+                                                " views in one pass, got " +
+                                                std::to_string(views.size()));
     std::vector<ViewPass> passes(views.size());
     for (std::size_t v = 0; v < views.size(); ++v) {
         if (!views[v].view) return makeError("InvalidArgument", "inverseMap: null view");
@@ -359,13 +366,23 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                     N = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
                 }
                 const float nn = N.squaredNorm();
+                // n·v unnormalised per view first: the square root and division only for
+                // texels that face some view (the sign of w is that of N·v).
+                float dots[kMaxViews];
+                bool facing = false;
+                for (std::size_t v = 0; v < V; ++v) {
+                    const ViewPass& vp = passes[v];
+                    core::Vec3f toCam = vp.ortho ? vp.dirOrtho : core::Vec3f(vp.centre - P);
+                    if (!vp.ortho) toCam.normalize();
+                    dots[v] = N.dot(toCam);
+                    facing = facing || dots[v] > 0;
+                }
+                if (!facing) continue;
                 const float invLen = nn > 0 ? 1.f / std::sqrt(nn) : 0.f;
                 for (std::size_t v = 0; v < V; ++v) {
                     const ViewPass& vp = passes[v];
                     const bool ortho = vp.ortho;
-                    core::Vec3f toCam = ortho ? vp.dirOrtho : core::Vec3f(vp.centre - P);
-                    if (!ortho) toCam.normalize();
-                    const float w = nn > 0 ? N.dot(toCam) * invLen : N.dot(toCam);
+                    const float w = nn > 0 ? dots[v] * invLen : dots[v];
                     if (!(w > 0)) continue;
                     // Camera coordinates in float (the view's R, t; same maths as
                     // View::project).

@@ -1,6 +1,8 @@
 // Seed 1 §3.2 (optimal merging lines) and §3.3 (merge with level-of-detail regions).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <mutex>
 
@@ -117,13 +119,22 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     if (!stripes) return stripes.error();
     MergingLines lines;
     lines.stripes = *stripes;
+    // ĉ is needed inside the stripes only: stripe-wide images, no full-size buffers. The four
+    // filters (2 stripes × front, profile) are independent: one per thread (each filter's own
+    // passes then single-threaded; the same values for any thread count).
+    std::array<ImageF, 4> filtered;  // side 0 front, side 0 profile, side 1 front, side 1 profile
+    parallelRows(4, o.threads, [&](int k0, int k1) {
+        for (int k = k0; k < k1; ++k) {
+            const Stripe& s = lines.stripes[k / 2];
+            const ViewTexture& t = k % 2 ? profile : front;
+            filtered[k] =
+                visualFilterColumns(t.colour, t.weight, o.visualFilter, s.sl, s.sr + 1, 1);
+        }
+    });
     for (int side = 0; side < 2; ++side) {
         const Stripe& s = lines.stripes[side];
-        // ĉ is needed inside the stripe only: stripe-wide images, no full-size buffers.
-        const ImageF ff = visualFilterColumns(front.colour, front.weight, o.visualFilter, s.sl,
-                                              s.sr + 1, o.threads);
-        const ImageF pf = visualFilterColumns(profile.colour, profile.weight, o.visualFilter, s.sl,
-                                              s.sr + 1, o.threads);
+        const ImageF& ff = filtered[2 * side];
+        const ImageF& pf = filtered[2 * side + 1];
         const Plane pen = mergingPenalty(ff, pf, front.weight, profile.weight, s, side == 0, o);
         std::vector<int> path = minimumPath(pen);
         double total = 0;
@@ -146,6 +157,9 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
     m.labels = LabelMap(W, H, Label::Outside);
     const auto& wf = front.weight;
     const auto& wp = profile.weight;
+    // Labels by the lines and, in the same pass, the level-of-detail candidates
+    // T_p = {w_f < w_p} inside the front part.
+    std::vector<std::uint8_t> cand(options.levelOfDetail ? static_cast<std::size_t>(W) * H : 0);
     parallelRows(H, options.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
@@ -153,19 +167,23 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
                 if (!surface.covered[i]) continue;
                 const bool central = x > lines.left[y] && x < lines.right[y];
                 m.labels.data[i] = central ? Label::Front : Label::Profile;
+                if (central && options.levelOfDetail) cand[i] = wf.data[i] < wp.data[i];
             }
     });
     if (options.levelOfDetail) {
-        // T_p = {w_f < w_p} inside the front part, as 4-connected components.
-        std::vector<std::uint8_t> cand(static_cast<std::size_t>(W) * H);
-        parallelRows(H, options.threads, [&](int y0, int y1) {
-            for (std::size_t i = static_cast<std::size_t>(y0) * W;
-                 i < static_cast<std::size_t>(y1) * W; ++i)
-                cand[i] = m.labels.data[i] == Label::Front && wf.data[i] < wp.data[i];
-        });
+        // T_p as 4-connected components.
         std::vector<int> comp;
         std::vector<std::array<int, 2>> stack;  // coordinates: no division per texel
         for (std::size_t s = 0; s < cand.size(); ++s) {
+            // Candidates are sparse: skip 8 zero bytes at a time.
+            if ((s & 7) == 0 && s + 8 <= cand.size()) {
+                std::uint64_t word;
+                std::memcpy(&word, &cand[s], 8);
+                if (word == 0) {
+                    s += 7;
+                    continue;
+                }
+            }
             if (cand[s] != 1) continue;
             comp.clear();
             stack.assign(1, {static_cast<int>(s % W), static_cast<int>(s / W)});

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "headbooth/pipeline/texture/steps.h"
@@ -76,6 +77,30 @@ TEST(InverseMapping, TexelsAtTheSilhouetteAreUnseenInterioursKept) {
     EXPECT_GT(removed, 100u);
     EXPECT_GT(kept, removed);
     EXPECT_LT(maxGrazingW, 0.45f);
+}
+
+TEST(InverseMapping, DepthOnlyViewRasterisationHasTheSameDepth) {
+    // The mapping's visibility uses core::RasterOptions::depthOnly: the depth buffer must be
+    // the full rasterisation's, for orthographic and pinhole views.
+    Mapped m;
+    const core::View pinhole =
+        core::View::pinhole("pin", 400, 300, core::View::frontRotation(), 500.0,
+                            Eigen::Vector3d(0, 20, 0), 600.0);
+    for (const core::View& v : {m.view, pinhole}) {
+        const core::ViewBuffer full = core::rasterizeView(m.mesh, v);
+        core::RasterOptions ro;
+        ro.depthOnly = true;
+        const core::ViewBuffer depth = core::rasterizeView(m.mesh, v, ro);
+        EXPECT_TRUE(depth.triangle.empty());
+        EXPECT_TRUE(depth.bary.empty());
+        ASSERT_EQ(depth.depth.size(), full.depth.size());
+        std::size_t finite = 0;
+        for (std::size_t i = 0; i < full.depth.size(); ++i) {
+            finite += std::isfinite(full.depth[i]);
+            ASSERT_EQ(std::memcmp(&depth.depth[i], &full.depth[i], sizeof(float)), 0) << i;
+        }
+        EXPECT_GT(finite, 1000u) << v.name;
+    }
 }
 
 TEST(InverseMapping, ExtraImagesAreSampledSparselyWithTheSameVisibility) {

@@ -1,6 +1,7 @@
 // Unit tests of the individual texture steps on small synthetic arrays.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "headbooth/pipeline/texture/filters.h"
@@ -211,6 +212,24 @@ TEST(NormalMap, FlatIsUpAndRampTilts) {
     const double nx = -0.1 / std::sqrt(1.01);
     EXPECT_NEAR(r.at(3, 3, 0), (nx + 1) * 127.5, 1.0);
     EXPECT_EQ(r.at(3, 3, 1), 128);
+}
+
+TEST(NormalMap, OnePassEqualsClampThenNormalMapForAnyThreadCount) {
+    // Colours outside 0..1 (compensation can overshoot) on an odd-sized image.
+    ImageF c(37, 29, 3);
+    for (std::size_t i = 0; i < c.data.size(); ++i)
+        c.data[i] = static_cast<float>((i * 7919) % 1000) / 800.f - 0.1f;
+    ImageF clamped = c;
+    for (float& v : clamped.data) v = std::clamp(v, 0.f, 1.f);
+    const Image8 expectedNormals = normalMap(clamped, 0.02f, 1);
+    const Image8 expectedTexture = toImage8(clamped);
+    for (int threads : {1, 2, 3, 8}) {
+        ImageF work = c;
+        const auto [texture, normals] = clampedTextureAndNormals(work, 0.02f, threads);
+        EXPECT_EQ(work.data, clamped.data) << threads << " threads";
+        EXPECT_EQ(texture.data, expectedTexture.data) << threads << " threads";
+        EXPECT_EQ(normals.data, expectedNormals.data) << threads << " threads";
+    }
 }
 
 TEST(Metrics, SeamStepMeasuresSystematicSteps) {

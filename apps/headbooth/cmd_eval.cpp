@@ -228,11 +228,12 @@ struct EvalArgs {
 };
 
 int runSuite(const EvalArgs& a, const Context& ctx) {
-    int w = 0, h = 0;
-    if (std::sscanf(a.size.c_str(), "%dx%d", &w, &h) != 2) {
+    const auto size = parseAxB(a.size);
+    if (!size) {
         std::cerr << "headbooth eval: --size '" << a.size << "' is not WIDTHxHEIGHT\n";
         return kExitUsage;
     }
+    const int w = size->first, h = size->second;
     config::Loaded loaded;
     try {
         loaded = config::load(ctx.configPath);

@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <iostream>
 #include <optional>
-#include <regex>
 #include <tuple>
 #include <utility>
 
@@ -14,14 +13,6 @@
 
 namespace headbooth::cli {
 namespace {
-
-/// "1600x1200" / "9 X 6" → {1600, 1200}; nothing when `text` is not two numbers joined by x.
-std::optional<std::pair<int, int>> parseAxB(const std::string& text) {
-    static const std::regex re(R"(^\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*$)");
-    std::smatch m;
-    if (!std::regex_match(text, m, re)) return std::nullopt;
-    return std::pair{std::stoi(m[1]), std::stoi(m[2])};
-}
 
 struct SynthArgs {
     std::uint64_t seed = 1;

@@ -36,12 +36,13 @@ struct RenderArgs {
 };
 
 int runRender(const RenderArgs& a) {
-    int w = 0, h = 0;
-    if (std::sscanf(a.size.c_str(), "%dx%d", &w, &h) != 2 || w < 16 || h < 16 || w > 8192 ||
-        h > 8192) {
+    const auto size = parseAxB(a.size);
+    if (!size || size->first < 16 || size->second < 16 || size->first > 8192 ||
+        size->second > 8192) {
         std::cerr << "headbooth render: --size '" << a.size << "' is not WIDTHxHEIGHT (16..8192)\n";
         return kExitUsage;
     }
+    const int w = size->first, h = size->second;
     auto shading = display::parseShading(a.shading);
     if (!shading) {
         std::cerr << "headbooth render: --shading: " << shading.error().message << "\n";

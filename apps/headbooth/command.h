@@ -5,7 +5,9 @@
 // Exit codes (docs/cli.md): 0 ok, 1 processing failed, 2 usage or input error.
 
 #include <functional>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -27,6 +29,10 @@ struct Command {
 };
 
 std::vector<Command>& registry();
+
+/// "1600x1200" / "9 X 6" → {1600, 1200}: two unsigned numbers of up to 5 digits joined by x or X,
+/// optional blanks around them; nothing for anything else ("1600x1200px", "-3x4", "1600").
+std::optional<std::pair<int, int>> parseAxB(const std::string& text);
 
 struct RegisterCommand {
     RegisterCommand(std::string name, int order, std::function<void(CLI::App&, Context&)> setup) {

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <exception>
 #include <iostream>
+#include <regex>
 
 #include "command.h"
 #include "headbooth/config/version.h"
@@ -10,6 +11,13 @@ namespace headbooth::cli {
 std::vector<Command>& registry() {
     static std::vector<Command> commands;
     return commands;
+}
+
+std::optional<std::pair<int, int>> parseAxB(const std::string& text) {
+    static const std::regex re(R"(^\s*(\d{1,5})\s*[xX]\s*(\d{1,5})\s*$)");
+    std::smatch m;
+    if (!std::regex_match(text, m, re)) return std::nullopt;
+    return std::pair{std::stoi(m[1]), std::stoi(m[2])};
 }
 }  // namespace headbooth::cli
 

@@ -84,6 +84,28 @@ TEST(Cli, UsageErrorsExitWithTwo) {
     EXPECT_EQ(headbooth("config check a b").status, 2);
 }
 
+TEST(Cli, MalformedSizesAreUsageErrorsNamingTheValue) {
+    // One parser (parseAxB) for every WIDTHxHEIGHT option: trailing text, signs and missing
+    // parts are refused before any work starts.
+    for (const std::string bad : {"1600x1200px", "-640x480", "640", "640x", "x480", "64 0x480"}) {
+        const CliRun eval = headbooth("eval --suite 1 --size '" + bad + "'");
+        EXPECT_EQ(eval.status, 2) << bad << ": " << eval.out;
+        EXPECT_THAT(eval.out, HasSubstr("--size '" + bad + "' is not WIDTHxHEIGHT"));
+        const CliRun render =
+            headbooth("render --model /nonexistent.glb --out /tmp/hb-none --size '" + bad + "'");
+        EXPECT_EQ(render.status, 2) << bad << ": " << render.out;
+        EXPECT_THAT(render.out, HasSubstr("--size '" + bad + "' is not WIDTHxHEIGHT"));
+        const CliRun synth =
+            headbooth("fixtures synth --seed 1 --out /tmp/hb-none --size '" + bad + "'");
+        EXPECT_EQ(synth.status, 2) << bad << ": " << synth.out;
+        EXPECT_THAT(synth.out, HasSubstr("--size '" + bad + "'"));
+    }
+    const CliRun tooSmall =
+        headbooth("render --model /nonexistent.glb --out /tmp/hb-none --size 8x8");
+    EXPECT_EQ(tooSmall.status, 2);
+    EXPECT_THAT(tooSmall.out, HasSubstr("(16..8192)"));
+}
+
 TEST(Cli, ConfigCheckAcceptsTheExample) {
     const CliRun r = headbooth("config check '" + source("config/examples/headbooth.toml") + "'");
     EXPECT_EQ(r.status, 0) << r.out;

@@ -732,6 +732,85 @@ std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,
     return out;
 }
 
+namespace {
+
+// Per-channel mean of (reference − colour) over the texels of the (2·radius+1)² box around
+// (x, y) for which shared(xx, yy) holds: the two views compared on the same texels. False when
+// no texel of the box qualifies.
+template <typename Shared>
+bool boxDifferenceAt(const ImageF& reference, const ImageF& colour, Shared&& shared, int radius,
+                     int x, int y, float out[3]) {
+    double acc[3] = {0, 0, 0};
+    int n = 0;
+    const int ya = std::max(0, y - radius), yb = std::min(colour.height - 1, y + radius);
+    const int xa = std::max(0, x - radius), xb = std::min(colour.width - 1, x + radius);
+    for (int yy = ya; yy <= yb; ++yy)
+        for (int xx = xa; xx <= xb; ++xx) {
+            if (!shared(xx, yy)) continue;
+            ++n;
+            const float* r = &reference.at(xx, yy, 0);
+            const float* c = &colour.at(xx, yy, 0);
+            for (int k = 0; k < 3; ++k) acc[k] += r[k] - c[k];
+        }
+    if (!n) return false;
+    for (int k = 0; k < 3; ++k) out[k] = static_cast<float>(acc[k] / n);
+    return true;
+}
+
+// Median of v (reordered); v must not be empty. Even sizes: the mean of the two middle values.
+float medianOf(std::vector<float>& v) {
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    float m = *mid;
+    if (v.size() % 2 == 0) m = 0.5f * (m + *std::max_element(v.begin(), mid));
+    return m;
+}
+
+}  // namespace
+
+void medianAlongBoundary(std::vector<BoundarySample>& samples, int radius) {
+    if (radius <= 0 || samples.size() < 2) return;
+    TexelBox b{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
+               std::numeric_limits<int>::min(), std::numeric_limits<int>::min()};
+    for (const auto& s : samples) {
+        b.x0 = std::min(b.x0, s.x);
+        b.y0 = std::min(b.y0, s.y);
+        b.x1 = std::max(b.x1, s.x);
+        b.y1 = std::max(b.y1, s.y);
+    }
+    // Sample index per texel of the samples' box (boundaries are thin: the box is small).
+    const int bw = b.x1 - b.x0 + 1, bh = b.y1 - b.y0 + 1;
+    std::vector<int> at(static_cast<std::size_t>(bw) * bh, -1);
+    for (std::size_t k = 0; k < samples.size(); ++k)
+        at[static_cast<std::size_t>(samples[k].y - b.y0) * bw + (samples[k].x - b.x0)] =
+            static_cast<int>(k);
+    const std::vector<BoundarySample> original = samples;
+    std::array<std::vector<float>, 3> window;
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+        for (auto& w : window) w.clear();
+        const int sx = original[k].x - b.x0, sy = original[k].y - b.y0;
+        for (int y = std::max(0, sy - radius); y <= std::min(bh - 1, sy + radius); ++y)
+            for (int x = std::max(0, sx - radius); x <= std::min(bw - 1, sx + radius); ++x) {
+                const int j = at[static_cast<std::size_t>(y) * bw + x];
+                if (j < 0) continue;
+                for (int c = 0; c < 3; ++c) window[c].push_back(original[j].d[c]);
+            }
+        for (int c = 0; c < 3; ++c) samples[k].d[c] = medianOf(window[c]);
+    }
+}
+
+void clampToMad(std::vector<BoundarySample>& samples, float k) {
+    if (k <= 0.f || samples.empty()) return;
+    std::vector<float> v(samples.size());
+    for (int c = 0; c < 3; ++c) {
+        for (std::size_t i = 0; i < samples.size(); ++i) v[i] = samples[i].d[c];
+        const float m = medianOf(v);
+        for (std::size_t i = 0; i < samples.size(); ++i) v[i] = std::abs(samples[i].d[c] - m);
+        const float lim = k * 1.4826f * medianOf(v);
+        for (auto& s : samples) s.d[c] = std::clamp(s.d[c], m - lim, m + lim);
+    }
+}
+
 CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                                     const CompensationPass& pass) {
     CompensationStats stats;
@@ -810,6 +889,21 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
     const auto adjacentAt = [&](int x, int y) {
         return isAdjacent[static_cast<int>(labels.data[static_cast<std::size_t>(y) * W + x])];
     };
+    // d_k at a boundary texel: the wide-footprint difference over the texels both views share
+    // (RobustBoundary::footprint), else — or where the box holds no shared texel — the §3.2
+    // visual filters ĉ_ref − ĉ_src. False: no difference can be measured (an interior texel).
+    const auto inShared = [&](int x, int y) { return inRegion(x, y) && inReference(x, y); };
+    const auto boundaryDifference = [&](int x, int y, float d[3]) {
+        if (pass.robust.footprint > 0 &&
+            boxDifferenceAt(*pass.reference, texture, inShared, pass.robust.footprint, x, y, d))
+            return true;
+        float ref[3], src[3];
+        if (!visualFilterAt(*pass.reference, inReference, pass.visualFilter, x, y, ref) ||
+            !visualFilterAt(texture, inRegion, pass.visualFilter, x, y, src))
+            return false;
+        for (int c = 0; c < 3; ++c) d[c] = ref[c] - src[c];
+        return true;
+    };
     double sumAbs = 0;
     std::vector<std::uint8_t> mask;
     for (int comp = 0; comp < components; ++comp) {
@@ -837,15 +931,8 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                                         (y + 1 < H && adjacentAt(x, y + 1)) ||
                                         (x == run.x0 && x > 0 && adjacentAt(x - 1, y)) ||
                                         (x == run.x1 && x + 1 < W && adjacentAt(x + 1, y));
-                float ref[3], src[3];
-                if (isBoundary &&
-                    visualFilterAt(*pass.reference, inReference, pass.visualFilter, x, y, ref) &&
-                    visualFilterAt(texture, inRegion, pass.visualFilter, x, y, src)) {
-                    BoundarySample b{x, y, {}};
-                    for (int c = 0; c < 3; ++c) {
-                        b.d[c] = ref[c] - src[c];
-                        sumAbs += std::abs(b.d[c]) / 3.0;
-                    }
+                BoundarySample b{x, y, {}};
+                if (isBoundary && boundaryDifference(x, y, b.d.data())) {
                     boundary.push_back(b);
                 } else {
                     mrow[x - box.x0] = 1;
@@ -853,6 +940,10 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                 }
             }
         }
+        medianAlongBoundary(boundary, pass.robust.medianRadius);
+        clampToMad(boundary, pass.robust.madClamp);
+        for (const auto& b : boundary)
+            for (int c = 0; c < 3; ++c) sumAbs += std::abs(b.d[c]) / 3.0;
         stats.regionTexels += interiorCount + boundary.size();
         stats.boundaryTexels += boundary.size();
         if (boundary.empty()) continue;

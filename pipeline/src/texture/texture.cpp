@@ -275,6 +275,7 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
                                                               : CompensationMethod::Poisson;
             pass.threads = p.threads;
             pass.coarse = p.compensationCoarse;
+            pass.robust = p.robustBoundary;
             r.compensation = compensateRegions(r.colour, r.labels, pass);
             break;
         }

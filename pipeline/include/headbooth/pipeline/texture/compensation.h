@@ -84,6 +84,35 @@ struct CompensationStats {
     double meanAbsBoundaryDiff = 0;  ///< mean |d_k| before compensation (0..1 units)
 };
 
+/// Robust boundary differences (docs/texture.md "Robust boundary differences"). With the plain
+/// §3.2 differences (all fields 0) d_k is the 3×3 visual filter of the reference minus that of
+/// the region at the boundary texel. Where the views disagree along the boundary because the
+/// surface slid under the photographs (misregistration, not lighting), that d_k carries image
+/// detail — a hairline, an eyebrow, a shadow edge seen at two places — and the propagation
+/// spreads it over the whole region. Each stage below removes part of it; 0 switches it off.
+struct RobustBoundary {
+    /// > 0: d_k is the per-channel mean of (reference − region colour) over the texels of the
+    /// (2·footprint+1)² box around the boundary texel that are region texels with valid
+    /// reference data — both views compared on the same texels (the low-passed difference).
+    int footprint = 0;
+    /// > 0: each d_k is then replaced by the per-channel median of the d within Chebyshev
+    /// distance `medianRadius` texels of it on the component's boundary (medianAlongBoundary).
+    int medianRadius = 0;
+    /// > 0: each d_k is finally clamped to m ± madClamp·1.4826·MAD per channel, m and MAD the
+    /// median and median absolute deviation of the component's d (clampToMad).
+    float madClamp = 0.f;
+    bool enabled() const { return footprint > 0 || medianRadius > 0 || madClamp > 0.f; }
+};
+
+/// Replaces each d_k by the per-channel median of the d of the samples within Chebyshev
+/// distance `radius` texels of it (itself included); radius ≤ 0 leaves them unchanged.
+void medianAlongBoundary(std::vector<BoundarySample>& samples, int radius);
+
+/// Clamps each channel of every d_k to median ± k·1.4826·MAD of that channel over `samples`
+/// (1.4826·MAD estimates the standard deviation of normally distributed d); k ≤ 0 leaves them
+/// unchanged.
+void clampToMad(std::vector<BoundarySample>& samples, float k);
+
 /// Input of one compensation pass over a label map.
 struct CompensationPass {
     Label region = Label::Profile;  ///< texels to change (each 4-connected component is one T)
@@ -103,6 +132,9 @@ struct CompensationPass {
     /// (coarseInverseSquare) for components of at least kCoarseMinTexels interior texels;
     /// 1 = the exact formula everywhere. Boundary texels always get their own c + d_k.
     int coarse = 1;
+    /// How d_k is measured (off by default; the profile pass of the texture stage sets
+    /// TextureParams::robustBoundary).
+    RobustBoundary robust;
     int threads = 0;
 };
 

@@ -225,6 +225,7 @@ struct EvalArgs {
     std::string fixture, result, size = "1600x1200", keep;
     int suite = 0;
     std::uint64_t firstSeed = 1;
+    bool reuse = false;
 };
 
 int runSuite(const EvalArgs& a, const Context& ctx) {
@@ -263,17 +264,28 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         const std::uint64_t seed = a.firstSeed + std::uint64_t(i);
         const fs::path fx = root / ("fixture-" + std::to_string(seed));
         const fs::path res = root / ("result-" + std::to_string(seed));
-        fs::remove_all(fx);
+        // --reuse-fixtures: a fixture an earlier --keep run wrote for this seed and size is used
+        // as it is (generating one is most of a run's time).
+        bool reuse = false;
+        if (a.reuse) {
+            auto fj = readJsonFile(fx / "fixture.json");
+            reuse = fj && fj->value("seed", std::uint64_t(0)) == seed &&
+                    fj->value("width", 0) == w && fj->value("height", 0) == h;
+        }
+        if (!reuse) fs::remove_all(fx);
         fs::remove_all(res);
         fs::create_directories(res);
         pipeline::synth::FixtureOptions fo;
         fo.seed = seed;
         fo.width = w;
         fo.height = h;
-        auto written = pipeline::synth::writeFixture(*source, fo, fx.string());
+        std::string synthError;
+        if (!reuse)
+            if (auto written = pipeline::synth::writeFixture(*source, fo, fx.string()); !written)
+                synthError = written.error().message;
         json row = {{"seed", seed}};
         std::string why;
-        if (written) {
+        if (synthError.empty()) {
             auto gt = core::readImage((fx / "gt/texture.png").string());
             pipeline::PipelineInputs in;
             in.front = (fx / "front.png").string();
@@ -295,7 +307,7 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
                 why = out.error->code + ": " + out.error->message;
             }
         } else {
-            why = "synth: " + written.error().message;
+            why = "synth: " + synthError;
         }
         const bool ok = why.empty();
         row["ok"] = ok;
@@ -378,6 +390,9 @@ const RegisterCommand reg("eval", order::kEval, [](CLI::App& parent, Context& ct
     cmd->add_option("--size", a->size, "Suite image size WIDTHxHEIGHT (default 1600x1200)");
     cmd->add_option("--keep", a->keep,
                     "Suite: write fixtures, results and suite.json here (default: a temp dir)");
+    cmd->add_flag("--reuse-fixtures", a->reuse,
+                  "Suite: use the fixtures already in --keep DIR (same seed and size) instead of "
+                  "generating them again");
     cmd->callback([a, &ctx] { ctx.exitCode = runEval(*a, ctx); });
 });
 

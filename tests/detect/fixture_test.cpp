@@ -77,4 +77,40 @@ TEST_P(Accuracy, DlibFrontProfileSilhouettes) {
 
 INSTANTIATE_TEST_SUITE_P(Cameras, Accuracy, ::testing::Values("ortho", "pinhole"));
 
+// Mean distance of the eye points 36–47 from the ground truth, in face heights.
+double eyeError(const detect::FrontDetection& d, const Fixture& f) {
+    const auto& gt = f.meta["landmarks"]["front"];
+    double e = 0;
+    for (int i = 36; i <= 47; ++i) e += (d.landmarks[i].position - pt(gt[i])).norm();
+    return e / 12 / f.meta["face_height_px"].get<double>();
+}
+
+// The eye outline refinement (DetectParams::refineEyes): corners and lids on the white of the
+// eye. On every seed the eye points must be closer to the truth than dlib's own, and on the
+// mean clearly so (1600×1200 suite, seeds 1–10: 2.28 → 0.74 % of the face height).
+TEST(EyeRefinement, CornersAndLidsCloserThanDlibAlone) {
+    double on = 0, off = 0;
+    int n = 0;
+    for (int seed : seeds()) {
+        const Fixture& f = fixture(seed, "ortho");
+        detect::DetectParams p = paramsFor(f);
+        std::vector<detect::Warning> w;
+        auto refined = detect::detectFront(f.front, p, w);
+        p.refineEyes = false;
+        auto plain = detect::detectFront(f.front, p, w);
+        ASSERT_TRUE(refined.ok() && plain.ok()) << "seed " << seed;
+        const double a = eyeError(*refined, f), b = eyeError(*plain, f);
+        std::printf("seed %d: eye points %.2f %% refined, %.2f %% dlib alone\n", seed, 100 * a,
+                    100 * b);
+        EXPECT_LT(a, b) << "seed " << seed;
+        // Points other than the eyes are left as they were.
+        for (int i = 0; i < 68; ++i)
+            if (i < 36 || i > 47)
+                EXPECT_EQ(refined->landmarks[i].position, plain->landmarks[i].position) << i;
+        on += a, off += b, ++n;
+    }
+    EXPECT_LT(on / n, 0.7 * off / n);
+    EXPECT_LT(on / n, 0.015);
+}
+
 }  // namespace

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 
@@ -175,6 +176,209 @@ void refineCheeks(const cv::Mat& grey, std::array<cv::Point2f, 68>& pts) {
     }
 }
 
+// Eye corners against the white of the eye. dlib's eye shapes can come out shifted towards the
+// nose and too narrow (on the synthetic fixtures the outer corners sat 1.5–5.5 % of the face
+// height inside the eye, on every seed): the regression trees were trained on iBUG faces and
+// follow the lash line and the brow more than the eye opening itself. iBUG's corners are where
+// the lids meet, i.e. where the visible sclera ends, and the sclera is the one surface near the
+// eye that is both bright and nearly colourless, whatever the flash's level and the skin's tone:
+// whiteness min(R,G,B)/max(R,G,B) is 1 for grey, about 0.5–0.7 for skin and does not change
+// with shading. Per eye: the sclera mask (whiteness and brightness halfway between the
+// skin's level, measured on a ring around the eye, and the sclera's, measured inside dlib's eye
+// outline) in a window around the eye; its components that touch dlib's outline; the outer corner
+// is the mask's farthest pixel along the eye axis (the tip of the white wedge, averaged over the
+// last pixel of depth). The inner corner is not moved: the caruncle (pink) lies between the white
+// and iBUG's inner corner. The lid points follow the outer corner by stretching the eye along its
+// axis (their positions between the corners kept). Nothing changes when the white is not clearly
+// whiter than the skin (closed eyes, glasses glare, low light) or the tip lies implausibly far.
+// Frame: full-resolution image pixels of `bgr` (8-bit BGR).
+void refineEyes(const cv::Mat& bgr, std::array<cv::Point2f, 68>& pts) {
+    for (const int first : {36, 42}) {
+        const int outer = first == 36 ? 36 : 45, inner = first == 36 ? 39 : 42;
+        const cv::Point2f cOut = pts[outer], cIn = pts[inner];
+        const double w = cv::norm(cOut - cIn);
+        if (w < 12) continue;
+        const cv::Point2f a = (cOut - cIn) * static_cast<float>(1.0 / w);  // outwards
+        const cv::Point2f n(-a.y, a.x);
+        cv::Point2f centre(0, 0);
+        for (int i = first; i < first + 6; ++i) centre += pts[i] * (1.f / 6.f);
+        // Window: from the inner corner to 0.45 w beyond the outer one, ±0.45 w across.
+        std::vector<cv::Point2f> corners = {
+            cIn - a * 0.1f * w + n * 0.45f * w, cIn - a * 0.1f * w - n * 0.45f * w,
+            cOut + a * 0.45f * w + n * 0.45f * w, cOut + a * 0.45f * w - n * 0.45f * w};
+        const cv::Rect roi = cv::boundingRect(corners) & cv::Rect(0, 0, bgr.cols, bgr.rows);
+        if (roi.width < 8 || roi.height < 8) continue;
+        std::vector<cv::Point> outline;
+        for (int i = first; i < first + 6; ++i)
+            outline.emplace_back(cvRound(pts[i].x) - roi.x, cvRound(pts[i].y) - roi.y);
+        cv::Mat eyeMask = cv::Mat::zeros(roi.size(), CV_8UC1);
+        cv::fillConvexPoly(eyeMask, outline, cv::Scalar(255));
+        // Ring: the window outside the outline dilated by a quarter of the eye width.
+        cv::Mat near;
+        const int r = std::max(1, cvRound(0.25 * w));
+        cv::dilate(eyeMask, near,
+                   cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
+        cv::Mat white(roi.size(), CV_32F), value(roi.size(), CV_32F);
+        std::vector<float> skinW, skinV, eyeW, eyeV;
+        for (int y = 0; y < roi.height; ++y) {
+            const cv::Vec3b* row = bgr.ptr<cv::Vec3b>(roi.y + y) + roi.x;
+            for (int x = 0; x < roi.width; ++x) {
+                const int mx = std::max({row[x][0], row[x][1], row[x][2]});
+                const int mn = std::min({row[x][0], row[x][1], row[x][2]});
+                const float wh = mx > 0 ? static_cast<float>(mn) / mx : 0.f;
+                white.at<float>(y, x) = wh;
+                value.at<float>(y, x) = static_cast<float>(mx);
+                if (eyeMask.at<std::uint8_t>(y, x)) {
+                    eyeW.push_back(wh);
+                    eyeV.push_back(static_cast<float>(mx));
+                } else if (!near.at<std::uint8_t>(y, x)) {
+                    skinW.push_back(wh);
+                    skinV.push_back(static_cast<float>(mx));
+                }
+            }
+        }
+        if (skinW.size() < 20 || eyeW.size() < 20) continue;
+        const auto quantile = [](std::vector<float>& v, double q) {
+            const auto it = v.begin() + static_cast<std::ptrdiff_t>(q * (v.size() - 1));
+            std::nth_element(v.begin(), it, v.end());
+            return *it;
+        };
+        const float kW = quantile(skinW, 0.5), kV = quantile(skinV, 0.5);
+        const float sW = quantile(eyeW, 0.9);
+        if (sW - kW < 0.15f) continue;  // no clearly white sclera: leave dlib's corners
+        const float tW = 0.5f * (kW + sW), tV = 0.6f * kV;
+        cv::Mat sclera = (white >= tW) & (value >= tV);
+        // Components of the white that overlap dlib's outline.
+        cv::Mat labels;
+        const int nl = cv::connectedComponents(sclera, labels, 8, CV_32S);
+        std::vector<char> keep(static_cast<std::size_t>(nl), 0);
+        for (int y = 0; y < roi.height; ++y)
+            for (int x = 0; x < roi.width; ++x)
+                if (eyeMask.at<std::uint8_t>(y, x) && labels.at<int>(y, x) > 0)
+                    keep[static_cast<std::size_t>(labels.at<int>(y, x))] = 1;
+        // The corner along `dir` (±a): the white wedge's farthest pixels, and the lines through
+        // its two borders (the lids) over the last fifth of the eye width, intersected — where
+        // the lids meet, a little beyond the last pixel that is still mostly white. Falls back to
+        // the farthest pixel's edge when the borders do not converge there.
+        const auto wedgeCorner = [&](cv::Point2f dir) -> std::optional<cv::Point2f> {
+            const cv::Point2f across(-dir.y, dir.x);
+            std::vector<cv::Point2f> tv;  // (t along dir, s across) per white pixel
+            double tMax = -1e9;
+            for (int y = 0; y < roi.height; ++y)
+                for (int x = 0; x < roi.width; ++x)
+                    if (keep[static_cast<std::size_t>(labels.at<int>(y, x))]) {
+                        const cv::Point2f q(static_cast<float>(roi.x + x - centre.x),
+                                            static_cast<float>(roi.y + y - centre.y));
+                        tv.emplace_back(q.dot(dir), q.dot(across));
+                        tMax = std::max(tMax, static_cast<double>(tv.back().x));
+                    }
+            if (tv.empty()) return std::nullopt;
+            const double len = 0.2 * w;
+            const int bins = std::max(1, static_cast<int>(std::ceil(len)));
+            std::vector<float> lo(bins, 1e9f), hi(bins, -1e9f);
+            for (const auto& q : tv) {
+                const int b = static_cast<int>(std::floor(tMax - q.x));
+                if (b < 0 || b >= bins) continue;
+                lo[b] = std::min(lo[b], q.y);
+                hi[b] = std::max(hi[b], q.y);
+            }
+            // Least-squares lines s = α + β·t through each border (pixel centres ± ½ px).
+            double n0 = 0, st = 0, stt = 0, sl = 0, stl = 0, sh = 0, sth = 0;
+            for (int b = 0; b < bins; ++b) {
+                if (lo[b] > hi[b]) continue;
+                const double t = tMax - b - 0.5, l = lo[b] - 0.5, h = hi[b] + 0.5;
+                n0 += 1, st += t, stt += t * t, sl += l, stl += t * l, sh += h, sth += t * h;
+            }
+            double tc = tMax + 0.5, sc = 0;
+            int tipCount = 0;
+            for (const auto& q : tv)
+                if (q.x >= tMax - 1.0) sc += q.y, ++tipCount;
+            sc /= std::max(1, tipCount);
+            const double det = n0 * stt - st * st;
+            if (n0 >= 4 && det > 1e-9) {
+                const double bl = (n0 * stl - st * sl) / det, al = (sl - bl * st) / n0;
+                const double bh = (n0 * sth - st * sh) / det, ah = (sh - bh * st) / n0;
+                if (bh - bl < -1e-3) {  // the borders converge along dir
+                    const double t = (al - ah) / (bh - bl);
+                    if (t >= tMax && t <= tMax + 0.15 * w) tc = t, sc = al + bl * t;
+                }
+            }
+            return centre + dir * static_cast<float>(tc) + across * static_cast<float>(sc);
+        };
+        const auto newOut = wedgeCorner(a);
+        const auto newIn = wedgeCorner(-a);
+        if (!newOut || !newIn) continue;
+        const cv::Point2f cOut2 = cv::norm(*newOut - cOut) <= 0.35 * w ? *newOut : cOut;
+        const cv::Point2f cIn2 = cv::norm(*newIn - cIn) <= 0.35 * w ? *newIn : cIn;
+        const cv::Point2f axisNew = cOut2 - cIn2;
+        const double wNew = cv::norm(axisNew);
+        if (wNew < 0.6 * w || wNew > 1.6 * w) continue;
+        // The lid points keep their fractions between the corners and their distance across.
+        const cv::Point2f aNew = axisNew * static_cast<float>(1.0 / wNew), nNew(-aNew.y, aNew.x);
+        for (int i = first; i < first + 6; ++i) {
+            const cv::Point2f d = pts[i] - cIn;
+            const double u = d.dot(a) / w, v = d.dot(n);
+            pts[i] = cIn2 + aNew * static_cast<float>(u * wNew) + nNew * static_cast<float>(v);
+        }
+        pts[outer] = cOut2;
+        pts[inner] = cIn2;
+        // Lids: each lid as a parabola through the two corners, v(u) = chord(u) + c·(u − u_in)·
+        // (u − u_out) in the new corners' frame, its one parameter the median over the white's
+        // border beside the corners — the outer 8–30 % of the eye width at either end, where
+        // the white reaches the lid whatever the iris does (it covers the middle 40 %). The
+        // upper points (37, 38 / 43, 44) and lower ones (40, 41 / 46, 47) move across the
+        // axis onto their lid, at their place along it.
+        std::vector<float> upper, lower;  // c samples
+        std::vector<float> colLo, colHi;
+        const int nb = static_cast<int>(std::ceil(wNew)) + 1;
+        colLo.assign(nb, 1e9f);
+        colHi.assign(nb, -1e9f);
+        for (int y = 0; y < roi.height; ++y)
+            for (int x = 0; x < roi.width; ++x)
+                if (keep[static_cast<std::size_t>(labels.at<int>(y, x))]) {
+                    const cv::Point2f q(static_cast<float>(roi.x + x),
+                                        static_cast<float>(roi.y + y));
+                    const float u = (q - cIn2).dot(aNew), v = (q - cIn2).dot(nNew);
+                    const int b = static_cast<int>(std::floor(u));
+                    if (b < 0 || b >= nb) continue;
+                    colLo[b] = std::min(colLo[b], v);
+                    colHi[b] = std::max(colHi[b], v);
+                }
+        for (int b = 0; b < nb; ++b) {
+            const double u = b + 0.5, f = u / wNew;
+            if (colLo[b] > colHi[b] || !((f >= 0.08 && f <= 0.3) || (f >= 0.7 && f <= 0.92)))
+                continue;
+            const double k = u * (u - wNew);  // < 0 inside the eye
+            upper.push_back(static_cast<float>((colLo[b] - 0.5) / k));
+            lower.push_back(static_cast<float>((colHi[b] + 0.5) / k));
+        }
+        if (upper.size() < 6) continue;
+        const auto median = [](std::vector<float> v) {
+            std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2),
+                             v.end());
+            return v[v.size() / 2];
+        };
+        // n points down for the left eye (a to the right) and up for the right one.
+        const float cUp = median(upper), cLo = median(lower);
+        const std::array<int, 2> ups =
+            first == 36 ? std::array<int, 2>{37, 38} : std::array<int, 2>{43, 44};
+        const std::array<int, 2> los =
+            first == 36 ? std::array<int, 2>{40, 41} : std::array<int, 2>{46, 47};
+        for (int i : ups) {
+            const double u = (pts[i] - cIn2).dot(aNew);
+            const double v = cUp * u * (u - wNew);
+            const double now = (pts[i] - cIn2).dot(nNew);
+            if (std::abs(v - now) <= 0.25 * wNew) pts[i] += nNew * static_cast<float>(v - now);
+        }
+        for (int i : los) {
+            const double u = (pts[i] - cIn2).dot(aNew);
+            const double v = cLo * u * (u - wNew);
+            const double now = (pts[i] - cIn2).dot(nNew);
+            if (std::abs(v - now) <= 0.25 * wNew) pts[i] += nNew * static_cast<float>(v - now);
+        }
+    }
+}
+
 // Eye aspect ratio (Soukupová & Čech 2016): mean vertical lid distance over corner distance.
 double eyeAspect(const std::array<Landmark, 68>& l, int first) {
     auto p = [&](int i) { return l[first + i].position; };
@@ -226,8 +430,9 @@ bool boxCut(const cv::Rect& box, cv::Size size, int margin) {
            box.y + box.height > size.height - margin;
 }
 
-Result<FrontDetection> dlibFront(const cv::Mat& grey, const DetectParams& params,
-                                 std::vector<Warning>& warnings, bool& noFace) {
+Result<FrontDetection> dlibFront(const cv::Mat& bgr, const cv::Mat& grey,
+                                 const DetectParams& params, std::vector<Warning>& warnings,
+                                 bool& noFace) {
     noFace = false;
     std::vector<Candidate> faces = hogFaces(grey, params.detectWidth);
     if (faces.empty() && grey.cols > params.detectWidth)
@@ -269,6 +474,7 @@ Result<FrontDetection> dlibFront(const cv::Mat& grey, const DetectParams& params
         for (int i = 0; i < 68; ++i) (*pts)[i] = 0.5f * ((*pts)[i] + (*coarsePts)[i]);
     }
     refineCheeks(grey, *pts);
+    if (params.refineEyes) refineEyes(bgr, *pts);
 
     FrontDetection det;
     det.detector = "dlib";
@@ -308,7 +514,7 @@ Result<FrontDetection> detectFront(const Image8& rgb, const DetectParams& params
     if (params.detector != FrontDetector::Classic) {
         std::vector<Warning> dlibWarnings;
         bool noFace = false;
-        det = dlibFront(grey, params, dlibWarnings, noFace);
+        det = dlibFront(bgr, grey, params, dlibWarnings, noFace);
         const bool fallback = params.detector == FrontDetector::Auto &&
                               (noFace || (!det && det.error().code == "ModelMissing"));
         if (fallback) {

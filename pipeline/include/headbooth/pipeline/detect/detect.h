@@ -111,6 +111,9 @@ struct DetectParams {
     /// synthetic fixtures: open eyes ≈ 2.9, painted-shut lids 0.25–0.83 depending on the
     /// template's eye shape; the threshold sits between the two groups.
     double minEyeContrast = 1.4;
+    /// dlib only: move the eye corners and lids onto the white of the eye (docs/detection.md
+    /// "eye outline"); off = dlib's eye points as the predictor gives them.
+    bool refineEyes = true;
     /// A face box within this many pixels of the border counts as cut ("FaceCut").
     int borderMarginPx = 2;
     /// Images whose grey standard deviation is below this are "UniformImage".

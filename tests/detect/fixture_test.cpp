@@ -104,9 +104,10 @@ TEST(EyeRefinement, CornersAndLidsCloserThanDlibAlone) {
                     100 * b);
         EXPECT_LT(a, b) << "seed " << seed;
         // Points other than the eyes are left as they were.
-        for (int i = 0; i < 68; ++i)
-            if (i < 36 || i > 47)
-                EXPECT_EQ(refined->landmarks[i].position, plain->landmarks[i].position) << i;
+        for (int i = 0; i < 68; ++i) {
+            if (i >= 36 && i <= 47) continue;
+            EXPECT_EQ(refined->landmarks[i].position, plain->landmarks[i].position) << i;
+        }
         on += a, off += b, ++n;
     }
     EXPECT_LT(on / n, 0.7 * off / n);

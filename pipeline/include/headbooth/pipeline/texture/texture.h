@@ -57,10 +57,10 @@ struct TextureParams {
     /// and then interpolated (CompensationPass::coarse); 1 = exact formula per texel.
     int compensationCoarse = 1;
     /// How the profile regions' boundary differences d_k are measured (RobustBoundary): by
-    /// default §3.2's 3×3 differences clamped to the component's median ± 2·(1.4826·MAD), so
+    /// default §3.2's 3×3 differences clamped to the component's median ± 3·(1.4826·MAD), so
     /// that a misregistered feature on the merging line does not shift a whole region's colour
     /// (docs/texture.md "Robust boundary differences").
-    RobustBoundary robustBoundary{0, 0, 2.0f};
+    RobustBoundary robustBoundary{0, 0, 3.0f};
     int multibandLevels = 6;
     int poissonSweeps = 60;
     float normalHeightScale = 0.01f;  ///< seed 2's height scale constant

@@ -185,12 +185,14 @@ void refineCheeks(const cv::Mat& grey, std::array<cv::Point2f, 68>& pts) {
 // whiteness min(R,G,B)/max(R,G,B) is 1 for grey, about 0.5–0.7 for skin and does not change
 // with shading. Per eye: the sclera mask (whiteness and brightness halfway between the
 // skin's level, measured on a ring around the eye, and the sclera's, measured inside dlib's eye
-// outline) in a window around the eye; its components that touch dlib's outline; the outer corner
-// is the mask's farthest pixel along the eye axis (the tip of the white wedge, averaged over the
-// last pixel of depth). The inner corner is not moved: the caruncle (pink) lies between the white
-// and iBUG's inner corner. The lid points follow the outer corner by stretching the eye along its
-// axis (their positions between the corners kept). Nothing changes when the white is not clearly
-// whiter than the skin (closed eyes, glasses glare, low light) or the tip lies implausibly far.
+// outline) in a window around the eye; its components that touch dlib's outline. Each corner is
+// where the white wedge's two borders (the lids) meet beyond its farthest pixel along the eye
+// axis, or that farthest pixel's edge when the borders do not converge; a corner that would move
+// more than 0.35 of the eye width keeps dlib's position. The lid points are carried along with the
+// corners (their fractions between them kept) and then moved across the axis onto a parabola
+// through the corners fitted to the white's border near the corners, where the iris never covers
+// it. Nothing changes when the white is not clearly whiter than the skin (closed eyes, glasses
+// glare, low light) or the new eye width is implausible (below 0.6 or above 1.6 of dlib's).
 // Frame: full-resolution image pixels of `bgr` (8-bit BGR).
 void refineEyes(const cv::Mat& bgr, std::array<cv::Point2f, 68>& pts) {
     for (const int first : {36, 42}) {

@@ -83,9 +83,8 @@ TEST(InverseMapping, DepthOnlyViewRasterisationHasTheSameDepth) {
     // The mapping's visibility uses core::RasterOptions::depthOnly: the depth buffer must be
     // the full rasterisation's, for orthographic and pinhole views.
     Mapped m;
-    const core::View pinhole =
-        core::View::pinhole("pin", 400, 300, core::View::frontRotation(), 500.0,
-                            Eigen::Vector3d(0, 20, 0), 600.0);
+    const core::View pinhole = core::View::pinhole("pin", 400, 300, core::View::frontRotation(),
+                                                   500.0, Eigen::Vector3d(0, 20, 0), 600.0);
     for (const core::View& v : {m.view, pinhole}) {
         const core::ViewBuffer full = core::rasterizeView(m.mesh, v);
         core::RasterOptions ro;

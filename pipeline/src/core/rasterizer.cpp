@@ -161,9 +161,8 @@ std::size_t drawRows(const PreparedTriangle& t, std::int32_t id, const Setup& se
                 if (e[0] + bias[0] < 0 || e[1] + bias[1] < 0 || e[2] + bias[2] < 0) continue;
                 const double w[3] = {double(e[0]) * invArea, double(e[1]) * invArea,
                                      double(e[2]) * invArea};
-                const float z =
-                    persp ? float(1.0 / (w[0] * iz0 + w[1] * iz1 + w[2] * iz2))
-                          : float(w[0] * t.z[0] + w[1] * t.z[1] + w[2] * t.z[2]);
+                const float z = persp ? float(1.0 / (w[0] * iz0 + w[1] * iz1 + w[2] * iz2))
+                                      : float(w[0] * t.z[0] + w[1] * t.z[1] + w[2] * t.z[2]);
                 if (z < depthRow[x]) depthRow[x] = z;
             }
             continue;

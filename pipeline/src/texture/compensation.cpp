@@ -867,7 +867,8 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
         runs.reserve(total);
         for (int b = 0; b < bands; ++b) {
             const int base = static_cast<int>(runs.size());
-            for (int y = b * bandRows; y < std::min(H, (b + 1) * bandRows); ++y) rowStart[y] += base;
+            for (int y = b * bandRows; y < std::min(H, (b + 1) * bandRows); ++y)
+                rowStart[y] += base;
             runs.insert(runs.end(), bandRuns[b].begin(), bandRuns[b].end());
         }
     }

@@ -265,8 +265,7 @@ Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
     return out;
 }
 
-std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightScale,
-                                                   int threads) {
+std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightScale, int threads) {
     const int W = colour.width, H = colour.height;
     std::pair<Image8, Image8> out{Image8(W, H, 3), Image8(W, H, 3)};
     Image8& texture = out.first;

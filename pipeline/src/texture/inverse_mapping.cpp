@@ -212,8 +212,7 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     // rows outside the image are +inf rows, so the inner loops are plain (vectorisable) min/max.
     // The row pass covers the window's rows grown by the block (the column pass reads them).
     const int ry0 = std::max(0, wy0 - margin), ry1 = std::min(ih - 1, wy0 + wh + margin);
-    std::vector<float> rowMin(static_cast<std::size_t>(ry1 - ry0 + 1) * ww),
-        rowMax(rowMin.size());
+    std::vector<float> rowMin(static_cast<std::size_t>(ry1 - ry0 + 1) * ww), rowMax(rowMin.size());
     const int k = 2 + 2 * margin;
     parallelRows(ry1 - ry0 + 1, options.threads, [&](int r0, int r1) {
         std::vector<float> pad(static_cast<std::size_t>(ww) + k, inf);
@@ -341,126 +340,127 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     const float depthTol = static_cast<float>(options.depthToleranceMm);
     const float slopeTol = static_cast<float>(options.slopeTolerance);
     parallelRows(bands, options.threads, [&](int band0, int band1) {
-      for (int band = band0; band < band1; ++band)
-        for (int y = band * bandRows; y < std::min(H, (band + 1) * bandRows); ++y)
-            // extraPhase = (x + y) % extraStride, stepped along the row (no division per texel).
-            for (int x = 0, extraPhase = y % extraStride; x < W;
-                 ++x, extraPhase = extraPhase + 1 == extraStride ? 0 : extraPhase + 1) {
-                const std::size_t i = static_cast<std::size_t>(y) * W + x;
-                if (!surface.covered[i]) continue;
-                if (stride > 1 && (x + y) % stride != 0) continue;
-                // TexelSurface::point / normal, written out so that the triangle is fetched
-                // once for all views: one surface evaluation per texel.
-                const core::Triangle& tri = mesh.triangles[surface.uv->triangle[i]];
-                const Eigen::Vector2f bc = surface.uv->bary[i];
-                const float b0 = 1.f - bc.x() - bc.y();
-                const core::Vec3f P = b0 * mesh.positions[tri[0]] +
-                                      bc.x() * mesh.positions[tri[1]] +
-                                      bc.y() * mesh.positions[tri[2]];
-                core::Vec3f N;
-                if (haveNormals) {
-                    N = b0 * mesh.normals[tri[0]] + bc.x() * mesh.normals[tri[1]] +
-                        bc.y() * mesh.normals[tri[2]];
-                } else {
-                    const core::Vec3f& pa = mesh.positions[tri[0]];
-                    N = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
-                }
-                const float nn = N.squaredNorm();
-                // n·v unnormalised per view first: the square root and division only for
-                // texels that face some view (the sign of w is that of N·v).
-                float dots[kMaxViews];
-                bool facing = false;
-                for (std::size_t v = 0; v < V; ++v) {
-                    const ViewPass& vp = passes[v];
-                    core::Vec3f toCam = vp.ortho ? vp.dirOrtho : core::Vec3f(vp.centre - P);
-                    if (!vp.ortho) toCam.normalize();
-                    dots[v] = N.dot(toCam);
-                    facing = facing || dots[v] > 0;
-                }
-                if (!facing) continue;
-                const float invLen = nn > 0 ? 1.f / std::sqrt(nn) : 0.f;
-                for (std::size_t v = 0; v < V; ++v) {
-                    const ViewPass& vp = passes[v];
-                    const bool ortho = vp.ortho;
-                    const float w = nn > 0 ? dots[v] * invLen : dots[v];
-                    if (!(w > 0)) continue;
-                    // Camera coordinates in float (the view's R, t; same maths as
-                    // View::project).
-                    const core::Vec3f c = vp.Rf * P + vp.tf;
-                    const float depth = c.z();
-                    if (!ortho && depth <= 0) continue;
-                    const Eigen::Vector2f px =
-                        ortho ? Eigen::Vector2f(vp.sx * c.x() + vp.ccx, vp.sy * c.y() + vp.ccy)
-                              : Eigen::Vector2f(vp.sx * c.x() / depth + vp.ccx,
-                                                vp.sy * c.y() / depth + vp.ccy);
-                    const int iw = vp.iw, ih = vp.ih;
-                    if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1))
-                        continue;
-                    // Pixel footprint in mm at this depth.
-                    const float pixelMm = ortho ? vp.pixelMm : depth * vp.pixelMm;
-                    // px ≥ 0 here: truncation is floor.
-                    const int fx = static_cast<int>(px.x()), fy = static_cast<int>(px.y());
-                    float zmin = std::numeric_limits<float>::infinity();
-                    for (int dy = 0; dy <= 1; ++dy)
-                        for (int dx = 0; dx <= 1; ++dx)
-                            zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
-                    const float slope = pixelMm / std::max(w, 0.05f);
-                    const float tol = depthTol + slopeTol * slope;
-                    if (!(depth <= zmin + tol)) continue;
-                    if (margin >= 0) {
-                        // Every pixel of the footprint grown by `margin` must show this
-                        // surface: background (+inf) or another surface (depth step) there
-                        // means the bilinear sample mixes in colours that are not this texel's.
-                        const float edgeTol = depthTol + (slopeTol + margin) * slope;
-                        const unsigned wx = static_cast<unsigned>(fx - vp.visX0),
-                                       wy = static_cast<unsigned>(fy - vp.visY0);
-                        // Outside the window the footprint is all background.
-                        if (wx >= static_cast<unsigned>(vp.visW) ||
-                            wy >= static_cast<unsigned>(vp.visH))
-                            continue;
-                        const ViewPass::Vis vis =
-                            vp.vis[static_cast<std::size_t>(wy) * vp.visW + wx];
-                        if (!(vis.hi - depth <= edgeTol) || !(depth - vis.lo <= edgeTol)) continue;
+        for (int band = band0; band < band1; ++band)
+            for (int y = band * bandRows; y < std::min(H, (band + 1) * bandRows); ++y)
+                // extraPhase = (x + y) % extraStride, stepped along the row (no division per
+                // texel).
+                for (int x = 0, extraPhase = y % extraStride; x < W;
+                     ++x, extraPhase = extraPhase + 1 == extraStride ? 0 : extraPhase + 1) {
+                    const std::size_t i = static_cast<std::size_t>(y) * W + x;
+                    if (!surface.covered[i]) continue;
+                    if (stride > 1 && (x + y) % stride != 0) continue;
+                    // TexelSurface::point / normal, written out so that the triangle is fetched
+                    // once for all views: one surface evaluation per texel.
+                    const core::Triangle& tri = mesh.triangles[surface.uv->triangle[i]];
+                    const Eigen::Vector2f bc = surface.uv->bary[i];
+                    const float b0 = 1.f - bc.x() - bc.y();
+                    const core::Vec3f P = b0 * mesh.positions[tri[0]] +
+                                          bc.x() * mesh.positions[tri[1]] +
+                                          bc.y() * mesh.positions[tri[2]];
+                    core::Vec3f N;
+                    if (haveNormals) {
+                        N = b0 * mesh.normals[tri[0]] + bc.x() * mesh.normals[tri[1]] +
+                            bc.y() * mesh.normals[tri[2]];
+                    } else {
+                        const core::Vec3f& pa = mesh.positions[tri[0]];
+                        N = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
                     }
-                    // Bilinear sample at the projection, moved by the view's correction warp
-                    // (visibility above is the mesh's own projection, the depth buffer's).
-                    Eigen::Vector2f q = px;
-                    if (!vp.offsetGrid.empty()) {
-                        q += vp.offsetAt(px);
-                        if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1))
-                            continue;
+                    const float nn = N.squaredNorm();
+                    // n·v unnormalised per view first: the square root and division only for
+                    // texels that face some view (the sign of w is that of N·v).
+                    float dots[kMaxViews];
+                    bool facing = false;
+                    for (std::size_t v = 0; v < V; ++v) {
+                        const ViewPass& vp = passes[v];
+                        core::Vec3f toCam = vp.ortho ? vp.dirOrtho : core::Vec3f(vp.centre - P);
+                        if (!vp.ortho) toCam.normalize();
+                        dots[v] = N.dot(toCam);
+                        facing = facing || dots[v] > 0;
                     }
-                    // Foreground mask: the nearest pixel of the sample point must be head.
-                    if (vp.foreground &&
-                        vp.foreground->data[static_cast<std::size_t>(q.y() + 0.5f) * iw +
-                                            static_cast<std::size_t>(q.x() + 0.5f)] == 0)
-                        continue;
-                    const int x0 = std::min(static_cast<int>(q.x()), iw - 2),
-                              y0i = std::min(static_cast<int>(q.y()), ih - 2);
-                    const float ax = q.x() - x0, ay = q.y() - y0i;
-                    ViewTexture& t = out[v].texture;
-                    float* dst = &t.colour.data[i * 3];
-                    bilinearRgb(*vp.images[0], x0, y0i, ax, ay, dst);
-                    t.weight.data[i] = w;
-                    if (vp.images.size() > 1 && extraPhase == 0)
-                        for (std::size_t k = 1; k < vp.images.size(); ++k) {
-                            ExtraSample s;
-                            s.texel = static_cast<std::uint32_t>(i);
-                            s.weight = w;
-                            s.flash = {dst[0], dst[1], dst[2]};
-                            bilinearRgb(*vp.images[k], x0, y0i, ax, ay, s.extra.data());
-                            extraBands[v][k - 1][band].push_back(s);
+                    if (!facing) continue;
+                    const float invLen = nn > 0 ? 1.f / std::sqrt(nn) : 0.f;
+                    for (std::size_t v = 0; v < V; ++v) {
+                        const ViewPass& vp = passes[v];
+                        const bool ortho = vp.ortho;
+                        const float w = nn > 0 ? dots[v] * invLen : dots[v];
+                        if (!(w > 0)) continue;
+                        // Camera coordinates in float (the view's R, t; same maths as
+                        // View::project).
+                        const core::Vec3f c = vp.Rf * P + vp.tf;
+                        const float depth = c.z();
+                        if (!ortho && depth <= 0) continue;
+                        const Eigen::Vector2f px =
+                            ortho ? Eigen::Vector2f(vp.sx * c.x() + vp.ccx, vp.sy * c.y() + vp.ccy)
+                                  : Eigen::Vector2f(vp.sx * c.x() / depth + vp.ccx,
+                                                    vp.sy * c.y() / depth + vp.ccy);
+                        const int iw = vp.iw, ih = vp.ih;
+                        if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1))
+                            continue;
+                        // Pixel footprint in mm at this depth.
+                        const float pixelMm = ortho ? vp.pixelMm : depth * vp.pixelMm;
+                        // px ≥ 0 here: truncation is floor.
+                        const int fx = static_cast<int>(px.x()), fy = static_cast<int>(px.y());
+                        float zmin = std::numeric_limits<float>::infinity();
+                        for (int dy = 0; dy <= 1; ++dy)
+                            for (int dx = 0; dx <= 1; ++dx)
+                                zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
+                        const float slope = pixelMm / std::max(w, 0.05f);
+                        const float tol = depthTol + slopeTol * slope;
+                        if (!(depth <= zmin + tol)) continue;
+                        if (margin >= 0) {
+                            // Every pixel of the footprint grown by `margin` must show this
+                            // surface: background (+inf) or another surface (depth step) there
+                            // means the bilinear sample mixes in colours that are not this texel's.
+                            const float edgeTol = depthTol + (slopeTol + margin) * slope;
+                            const unsigned wx = static_cast<unsigned>(fx - vp.visX0),
+                                           wy = static_cast<unsigned>(fy - vp.visY0);
+                            // Outside the window the footprint is all background.
+                            if (wx >= static_cast<unsigned>(vp.visW) ||
+                                wy >= static_cast<unsigned>(vp.visH))
+                                continue;
+                            const ViewPass::Vis vis =
+                                vp.vis[static_cast<std::size_t>(wy) * vp.visW + wx];
+                            if (!(vis.hi - depth <= edgeTol) || !(depth - vis.lo <= edgeTol))
+                                continue;
                         }
+                        // Bilinear sample at the projection, moved by the view's correction warp
+                        // (visibility above is the mesh's own projection, the depth buffer's).
+                        Eigen::Vector2f q = px;
+                        if (!vp.offsetGrid.empty()) {
+                            q += vp.offsetAt(px);
+                            if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1))
+                                continue;
+                        }
+                        // Foreground mask: the nearest pixel of the sample point must be head.
+                        if (vp.foreground &&
+                            vp.foreground->data[static_cast<std::size_t>(q.y() + 0.5f) * iw +
+                                                static_cast<std::size_t>(q.x() + 0.5f)] == 0)
+                            continue;
+                        const int x0 = std::min(static_cast<int>(q.x()), iw - 2),
+                                  y0i = std::min(static_cast<int>(q.y()), ih - 2);
+                        const float ax = q.x() - x0, ay = q.y() - y0i;
+                        ViewTexture& t = out[v].texture;
+                        float* dst = &t.colour.data[i * 3];
+                        bilinearRgb(*vp.images[0], x0, y0i, ax, ay, dst);
+                        t.weight.data[i] = w;
+                        if (vp.images.size() > 1 && extraPhase == 0)
+                            for (std::size_t k = 1; k < vp.images.size(); ++k) {
+                                ExtraSample s;
+                                s.texel = static_cast<std::uint32_t>(i);
+                                s.weight = w;
+                                s.flash = {dst[0], dst[1], dst[2]};
+                                bilinearRgb(*vp.images[k], x0, y0i, ax, ay, s.extra.data());
+                                extraBands[v][k - 1][band].push_back(s);
+                            }
+                    }
                 }
-            }
     });
     for (std::size_t v = 0; v < V; ++v)
         for (std::size_t k = 0; k < out[v].extra.size(); ++k) {
             auto& perBand = extraBands[v][k];
             out[v].extra[k] = std::move(perBand[0]);
             for (int b = 1; b < bands; ++b)
-                out[v].extra[k].insert(out[v].extra[k].end(), perBand[b].begin(),
-                                       perBand[b].end());
+                out[v].extra[k].insert(out[v].extra[k].end(), perBand[b].begin(), perBand[b].end());
         }
     return out;
 }

@@ -237,8 +237,8 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     out.timings.cpuSteps.merge = processCpuMs() - c;
 
     if (in.frontEyeCorners) {
-        const auto [a, b] = columnsOfFrontPixels(out.surface, *mesh, out.front, in.front.view,
-                                                 *in.frontEyeCorners);
+        const auto [a, b] =
+            columnsOfFrontPixels(out.surface, *mesh, out.front, in.front.view, *in.frontEyeCorners);
         if (a >= 0 && b >= 0) out.seed2Joints = std::array<int, 2>{std::min(a, b), std::max(a, b)};
     }
     out.timings.total = msSince(t0);

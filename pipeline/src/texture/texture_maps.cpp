@@ -11,7 +11,8 @@
 namespace headbooth::pipeline::texture {
 
 int threadCount(int threads) {
-    return std::max(1, threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
+    return std::max(1,
+                    threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
 }
 
 void parallelRows(int count, int threads, const std::function<void(int, int)>& body) {

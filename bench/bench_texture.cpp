@@ -142,6 +142,8 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.counters["normal_ms"] = t.normal;
     state.counters["stage_ms"] = t.total;
     state.counters["stage_cpu_ms"] = t.cpu;
+    // Texture metrics (seam step, detail retention): after the stage, in the pipeline's stage.
+    state.counters["metrics_ms"] = t.metrics;
     // Minor page faults of the run (fresh pages touched: heap growth, per-thread arenas).
     state.counters["faults"] = double(faults);
     // Process CPU per step (all threads): comparable on the loaded, shared machine.

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <cstdint>
+#include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/imgproc.hpp>
 
 #include "headbooth/pipeline/core/image_cv.h"
@@ -16,50 +18,60 @@ bool seen(Label l) {
 }
 }  // namespace
 
-SeamStep seamStep(const ImageF& colour, const LabelMap& labels) {
+SeamStep seamStep(const ImageF& colour, const LabelMap& labels, int threads) {
     const int W = labels.width, H = labels.height, R = 3, tile = 32;
     auto sideMean = [&](int x, int y, Label l, double out[3]) {
         double n = 0;
         out[0] = out[1] = out[2] = 0;
-        for (int j = -R; j <= R; ++j)
-            for (int i = -R; i <= R; ++i) {
-                const int xx = x + i, yy = y + j;
-                if (xx < 0 || yy < 0 || xx >= W || yy >= H || labels.at(xx, yy) != l) continue;
-                for (int c = 0; c < 3; ++c) out[c] += colour.at(xx, yy, c);
+        for (int yy = std::max(0, y - R); yy <= std::min(H - 1, y + R); ++yy) {
+            const Label* lr = &labels.data[static_cast<std::size_t>(yy) * W];
+            const float* cr = &colour.data[static_cast<std::size_t>(yy) * W * 3];
+            for (int xx = std::max(0, x - R); xx <= std::min(W - 1, x + R); ++xx) {
+                if (lr[xx] != l) continue;
+                for (int c = 0; c < 3; ++c) out[c] += cr[xx * 3 + c];
                 n += 1;
             }
+        }
         for (int c = 0; c < 3; ++c) out[c] /= n;
     };
     struct Acc {
         double s[3] = {0, 0, 0};
         std::size_t n = 0;
     };
-    std::map<int, Acc> tiles;
-    SeamStep out;
-    for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) {
-            const Label a = labels.at(x, y);
-            if (!seen(a)) continue;
-            const int nb[2][2] = {{x + 1, y}, {x, y + 1}};
-            for (const auto& q : nb) {
-                if (q[0] >= W || q[1] >= H) continue;
-                const Label b = labels.at(q[0], q[1]);
-                if (!seen(b) || b == a) continue;
-                double ma[3], mb[3];
-                sideMean(x, y, a, ma);
-                sideMean(q[0], q[1], b, mb);
-                const double sign = a == Label::Front ? 1.0 : -1.0;
-                Acc& t = tiles[(y / tile) * ((W + tile - 1) / tile) + x / tile];
-                for (int c = 0; c < 3; ++c) t.s[c] += sign * (ma[c] - mb[c]);
-                ++t.n;
-                ++out.pairs;
+    const int tilesX = (W + tile - 1) / tile, tilesY = (H + tile - 1) / tile;
+    std::vector<Acc> tiles(static_cast<std::size_t>(tilesX) * tilesY);
+    // A pair counts in the tile of its first texel: the tile rows are independent (threads),
+    // and each tile sums its pairs in row-major order whatever the split.
+    parallelRows(tilesY, threads, [&](int t0, int t1) {
+        for (int y = t0 * tile; y < std::min(H, t1 * tile); ++y) {
+            const Label* row = &labels.data[static_cast<std::size_t>(y) * W];
+            for (int x = 0; x < W; ++x) {
+                const Label a = row[x];
+                if (!seen(a)) continue;
+                const int nb[2][2] = {{x + 1, y}, {x, y + 1}};
+                for (const auto& q : nb) {
+                    if (q[0] >= W || q[1] >= H) continue;
+                    const Label b = labels.at(q[0], q[1]);
+                    if (!seen(b) || b == a) continue;
+                    double ma[3], mb[3];
+                    sideMean(x, y, a, ma);
+                    sideMean(q[0], q[1], b, mb);
+                    const double sign = a == Label::Front ? 1.0 : -1.0;
+                    Acc& t = tiles[static_cast<std::size_t>(y / tile) * tilesX + x / tile];
+                    for (int c = 0; c < 3; ++c) t.s[c] += sign * (ma[c] - mb[c]);
+                    ++t.n;
+                }
             }
         }
+    });
+    SeamStep out;
     double sum = 0;
-    for (const auto& [k, t] : tiles) {
+    for (const Acc& t : tiles) {
+        if (!t.n) continue;
         double m = 0;
         for (int c = 0; c < 3; ++c) m += std::abs(t.s[c] / t.n) / 3.0;
         sum += m * t.n;
+        out.pairs += t.n;
     }
     if (out.pairs) out.step255 = 255.0 * sum / out.pairs;
     return out;
@@ -69,66 +81,87 @@ double detailRetention(const ImageF& result, const LabelMap& labels, const ViewT
                        const ViewTexture& profile, int threads) {
     const int W = labels.width, H = labels.height;
     if (W < 3 || H < 3) return 0.0;
-    // 3×3 sums by rows: for each row, horizontal 3-sums of the result, front and profile colours
-    // (9 values) and of the "seen and this view has data" flags (2 counts) are kept for the rows
-    // y − 1, y, y + 1 in a ring; a texel's 3×3 sum is the sum of its three row sums.
-    constexpr int kVals = 9, kCounts = 2;
-    auto rowSums = [&](int y, std::vector<double>& v, std::vector<int>& n) {
-        auto flagF = [&](int x) {
-            return seen(labels.at(x, y)) && front.weight.at(x, y) > 0 ? 1 : 0;
+    // 3×3 sums by rows: for each row, the horizontal 3-sums of the result, front and profile
+    // colours and of the "seen and this view has data" flags are kept for the rows y − 1, y,
+    // y + 1 in a ring; a texel's 3×3 sum is the sum of its three row sums. The products are
+    // summed in double.
+    struct Row {
+        std::vector<float> res, f, p;              // 3 per texel, valid for x in [1, W − 2]
+        std::vector<std::uint8_t> nf, np, ff, fp;  // 3-sums of the flags; the flags
+    };
+    const std::size_t W3 = static_cast<std::size_t>(W) * 3;
+    auto rowSums = [&](int y, Row& r) {
+        const std::size_t o = static_cast<std::size_t>(y) * W;
+        const float* cr = &result.data[o * 3];
+        const float* cf = &front.colour.data[o * 3];
+        const float* cp = &profile.colour.data[o * 3];
+        // Element i of the 3-sum (i in [3, 3W − 3)) is c[i − 3] + c[i] + c[i + 3]; Eigen's
+        // packet maths makes these SIMD loops whatever the compiler's vectoriser decides.
+        const Eigen::Index n = static_cast<Eigen::Index>(W3) - 6;
+        auto threeSum = [n](const float* c, std::vector<float>& out) {
+            using Row = Eigen::Map<const Eigen::ArrayXf>;
+            Eigen::Map<Eigen::ArrayXf>(out.data() + 3, n) =
+                Row(c, n) + Row(c + 3, n) + Row(c + 6, n);
         };
-        auto flagP = [&](int x) {
-            return seen(labels.at(x, y)) && profile.weight.at(x, y) > 0 ? 1 : 0;
-        };
+        threeSum(cr, r.res);
+        threeSum(cf, r.f);
+        threeSum(cp, r.p);
+        const Label* l = &labels.data[o];
+        const float* wf = &front.weight.data[o];
+        const float* wp = &profile.weight.data[o];
+        for (int x = 0; x < W; ++x) {
+            const bool s = seen(l[x]);
+            r.ff[x] = s && wf[x] > 0;
+            r.fp[x] = s && wp[x] > 0;
+        }
         for (int x = 1; x < W - 1; ++x) {
-            double* o = &v[static_cast<std::size_t>(x) * kVals];
-            for (int c = 0; c < 3; ++c) {
-                o[c] = double(result.at(x - 1, y, c)) + result.at(x, y, c) + result.at(x + 1, y, c);
-                o[3 + c] = double(front.colour.at(x - 1, y, c)) + front.colour.at(x, y, c) +
-                           front.colour.at(x + 1, y, c);
-                o[6 + c] = double(profile.colour.at(x - 1, y, c)) + profile.colour.at(x, y, c) +
-                           profile.colour.at(x + 1, y, c);
-            }
-            n[static_cast<std::size_t>(x) * kCounts] = flagF(x - 1) + flagF(x) + flagF(x + 1);
-            n[static_cast<std::size_t>(x) * kCounts + 1] = flagP(x - 1) + flagP(x) + flagP(x + 1);
+            r.nf[x] = static_cast<std::uint8_t>(r.ff[x - 1] + r.ff[x] + r.ff[x + 1]);
+            r.np[x] = static_cast<std::uint8_t>(r.fp[x - 1] + r.fp[x] + r.fp[x + 1]);
         }
     };
     // Row bands in parallel; each band sums its rows in order, the bands are added in order.
     const int bands = std::max(1, std::min(H - 2, 64));
     std::vector<double> bandRes(bands, 0.0), bandBest(bands, 0.0);
     parallelRows(bands, threads, [&](int b0, int b1) {
-        std::vector<double> v[3];
-        std::vector<int> n[3];
-        for (int k = 0; k < 3; ++k) {
-            v[k].assign(static_cast<std::size_t>(W) * kVals, 0.0);
-            n[k].assign(static_cast<std::size_t>(W) * kCounts, 0);
+        Row ring[3];
+        for (Row& r : ring) {
+            r.res.assign(W3, 0.f);
+            r.f.assign(W3, 0.f);
+            r.p.assign(W3, 0.f);
+            for (auto* v : {&r.nf, &r.np, &r.ff, &r.fp}) v->assign(W, 0);
         }
         for (int b = b0; b < b1; ++b) {
             const int ya = 1 + b * (H - 2) / bands, yb = 1 + (b + 1) * (H - 2) / bands;
             double eRes = 0, eBest = 0;
             if (ya < yb) {
-                rowSums(ya - 1, v[(ya - 1) % 3], n[(ya - 1) % 3]);
-                rowSums(ya, v[ya % 3], n[ya % 3]);
+                rowSums(ya - 1, ring[(ya - 1) % 3]);
+                rowSums(ya, ring[ya % 3]);
             }
             for (int y = ya; y < yb; ++y) {
-                rowSums(y + 1, v[(y + 1) % 3], n[(y + 1) % 3]);
-                const std::vector<double>&va = v[(y + 2) % 3], &vb = v[y % 3], &vc = v[(y + 1) % 3];
-                const std::vector<int>&na = n[(y + 2) % 3], &nb = n[y % 3], &nc = n[(y + 1) % 3];
+                rowSums(y + 1, ring[(y + 1) % 3]);
+                const Row &ra = ring[(y + 2) % 3], &rb = ring[y % 3], &rc = ring[(y + 1) % 3];
+                const std::size_t o = static_cast<std::size_t>(y) * W;
+                const float* wf = &front.weight.data[o];
+                const float* wp = &profile.weight.data[o];
+                const float* cr = &result.data[o * 3];
                 for (int x = 1; x < W - 1; ++x) {
-                    const bool useFront = front.weight.at(x, y) >= profile.weight.at(x, y);
-                    const int k = useFront ? 0 : 1;
-                    const std::size_t ci = static_cast<std::size_t>(x) * kCounts + k;
-                    if (na[ci] + nb[ci] + nc[ci] != 9) continue;
-                    const ViewTexture& best = useFront ? front : profile;
-                    const std::size_t vi = static_cast<std::size_t>(x) * kVals;
-                    const int off = useFront ? 3 : 6;
+                    const bool useFront = wf[x] >= wp[x];
+                    const int n =
+                        useFront ? ra.nf[x] + rb.nf[x] + rc.nf[x] : ra.np[x] + rb.np[x] + rc.np[x];
+                    if (n != 9) continue;
+                    const float* cb =
+                        (useFront ? &front.colour.data[o * 3] : &profile.colour.data[o * 3]);
+                    const std::vector<float>&sa = useFront ? ra.f : ra.p,
+                          &sb = useFront ? rb.f : rb.p, &sc = useFront ? rc.f : rc.p;
+                    const std::size_t i = static_cast<std::size_t>(x) * 3;
                     for (int c = 0; c < 3; ++c) {
-                        const double mr = va[vi + c] + vb[vi + c] + vc[vi + c];
-                        const double mb = va[vi + off + c] + vb[vi + off + c] + vc[vi + off + c];
-                        const double hr = result.at(x, y, c) - mr / 9.0;
-                        const double hb = best.colour.at(x, y, c) - mb / 9.0;
-                        eRes += hr * hb;  // the part of the result's detail that is the best view's
-                        eBest += hb * hb;
+                        const float mr = ra.res[i + c] + rb.res[i + c] + rc.res[i + c];
+                        const float mb = sa[i + c] + sb[i + c] + sc[i + c];
+                        const float hr = cr[i + c] - mr * (1.f / 9.f);
+                        const float hb = cb[i + c] - mb * (1.f / 9.f);
+                        // The part of the result's detail that is the best view's.
+                        eRes += double(hr * hb);
+                        eBest += double(hb * hb);
                     }
                 }
             }

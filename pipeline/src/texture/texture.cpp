@@ -341,7 +341,7 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
     r.metrics.blankTexels = bs.blankTexels;
     r.metrics.blankFraction =
         pr.surface.coveredCount ? double(bs.blankTexels) / pr.surface.coveredCount : 0.0;
-    r.metrics.seam = seamStep(r.colour, r.labels);
+    r.metrics.seam = seamStep(r.colour, r.labels, p.threads);
     r.metrics.detailRetention =
         detailRetention(r.colour, r.labels, pr.front, pr.profile, p.threads);
     if (groundTruth && !groundTruth->empty()) {

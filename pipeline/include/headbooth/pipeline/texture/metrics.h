@@ -12,12 +12,13 @@ namespace headbooth::pipeline::texture {
 /// (Front | Profile), the signed difference of the one-sided 7×7 means (each side over its own
 /// label, Front minus Profile). The signed differences are averaged per 32×32 tile so that the
 /// photographs' fine detail (zero-mean) cancels and a systematic step remains; the result is
-/// the pair-weighted mean over tiles of |tile mean| (mean of the three channels).
+/// the pair-weighted mean over tiles of |tile mean| (mean of the three channels). Rows of tiles
+/// in parallel (`threads`, 0: hardware concurrency); the value does not depend on the split.
 struct SeamStep {
     double step255 = 0;
     std::size_t pairs = 0;
 };
-SeamStep seamStep(const ImageF& colour, const LabelMap& labels);
+SeamStep seamStep(const ImageF& colour, const LabelMap& labels, int threads = 0);
 
 /// Detail retention: Σ h(result)·h(best) / Σ h(best)² with h = c − mean3×3(c) (high pass), where
 /// the best view is the one with the larger weight per texel; over texels whose 3×3 window is

@@ -89,12 +89,14 @@ struct ViewPass {
     const Image8* foreground = nullptr;  ///< 1 channel, 0 = background; null: none
     core::ViewBuffer vb;
     /// Per pixel (x, y) of the window [visX0, visX0 + visW) × [visY0, visY0 + visH): the min /
-    /// max depth over the bilinear footprint {x, x+1} × {y, y+1} grown by the edge margin, side
-    /// by side so that the edge check reads one 8-byte entry. The window holds every pixel whose
-    /// grown footprint reaches a finite depth; outside it the footprint is all background
+    /// max depth over the bilinear footprint {x, x+1} × {y, y+1} grown by the edge margin, and
+    /// the min over the footprint itself (the visibility test's nearest surface), side by side
+    /// so that the visibility and edge checks read one 12-byte entry instead of four depth
+    /// buffer pixels on two rows and the entry. The window holds every pixel whose grown
+    /// footprint reaches a finite depth; outside it the footprint is all background
     /// (max = +inf): the check fails there without a lookup.
     struct Vis {
-        float lo, hi;
+        float lo, hi, nearest;
     };
     std::vector<Vis> vis;
     int visX0 = 0, visY0 = 0, visW = 0, visH = 0;
@@ -104,16 +106,19 @@ struct ViewPass {
     float sx = 0, sy = 0, ccx = 0, ccy = 0;
     float pixelMm = 0;  ///< pixel footprint (mm): orthographic 1/scale, pinhole per mm depth 1/fx
     int iw = 0, ih = 0;
-    /// The correction warp's offset (px) tabulated every kOffsetStep pixels (empty: none).
+    /// The correction warp's offset (px) tabulated every kOffsetStep pixels (empty: none), at
+    /// the nodes (gridX0 + i, gridY0 + j) · kOffsetStep, i < gridW, j < gridH: the nodes around
+    /// every point offsetAt is asked for (the drawn window's pixels).
     std::vector<Eigen::Vector2f> offsetGrid;
-    int gridW = 0, gridH = 0;
+    int gridX0 = 0, gridY0 = 0, gridW = 0, gridH = 0;
     static constexpr int kOffsetStep = 4;
     Eigen::Vector2f offsetAt(const Eigen::Vector2f& p) const {
         const float gx = p.x() / kOffsetStep, gy = p.y() / kOffsetStep;
-        const int x0 = std::min(static_cast<int>(gx), gridW - 2),
-                  y0 = std::min(static_cast<int>(gy), gridH - 2);
+        const int x0 = std::clamp(static_cast<int>(gx), gridX0, gridX0 + gridW - 2),
+                  y0 = std::clamp(static_cast<int>(gy), gridY0, gridY0 + gridH - 2);
         const float ax = gx - x0, ay = gy - y0;
-        const Eigen::Vector2f* r0 = &offsetGrid[static_cast<std::size_t>(y0) * gridW + x0];
+        const Eigen::Vector2f* r0 =
+            &offsetGrid[static_cast<std::size_t>(y0 - gridY0) * gridW + (x0 - gridX0)];
         const Eigen::Vector2f* r1 = r0 + gridW;
         const Eigen::Vector2f top = r0[0] + ax * (r0[1] - r0[0]);
         const Eigen::Vector2f bot = r1[0] + ax * (r1[1] - r1[0]);
@@ -162,25 +167,30 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     vp.ccx = static_cast<float>(view.cx);
     vp.ccy = static_cast<float>(view.cy);
     vp.pixelMm = static_cast<float>(vp.ortho ? 1.0 / view.scale : 1.0 / view.fx);
-    if (offset && *offset) {
-        // The warp is smooth (Wendland kernels of radius ≫ 4 px): tabulated and interpolated
-        // bilinearly instead of summing every kernel per texel.
-        vp.gridW = (vp.iw - 1) / ViewPass::kOffsetStep + 2;
-        vp.gridH = (vp.ih - 1) / ViewPass::kOffsetStep + 2;
-        vp.offsetGrid.resize(static_cast<std::size_t>(vp.gridW) * vp.gridH);
-        parallelRows(vp.gridH, options.threads, [&](int r0, int r1) {
-            for (int gy = r0; gy < r1; ++gy)
-                for (int gx = 0; gx < vp.gridW; ++gx)
-                    vp.offsetGrid[static_cast<std::size_t>(gy) * vp.gridW + gx] =
-                        (*offset)(
-                            Eigen::Vector2d(gx * ViewPass::kOffsetStep, gy * ViewPass::kOffsetStep))
-                            .cast<float>();
-        });
-    }
     const int margin = options.edgeMarginPx;
     const int iw = vp.iw, ih = vp.ih;
     const float inf = std::numeric_limits<float>::infinity();
-    if (margin < 0) return;
+    // The warp is smooth (Wendland kernels of radius ≫ 4 px): tabulated and interpolated
+    // bilinearly instead of summing every kernel per texel. The mapping looks it up only at
+    // projections inside the window of drawn pixels (with the edge check) or anywhere in the
+    // image (without): the grid covers the cells of [x0, x1] × [y0, y1].
+    auto tabulateOffset = [&](int x0, int y0, int x1, int y1) {
+        if (!offset || !*offset) return;
+        const int step = ViewPass::kOffsetStep;
+        vp.gridX0 = x0 / step;
+        vp.gridY0 = y0 / step;
+        vp.gridW = x1 / step - vp.gridX0 + 2;
+        vp.gridH = y1 / step - vp.gridY0 + 2;
+        vp.offsetGrid.resize(static_cast<std::size_t>(vp.gridW) * vp.gridH);
+        parallelRows(vp.gridH, options.threads, [&](int r0, int r1) {
+            for (int j = r0; j < r1; ++j)
+                for (int i = 0; i < vp.gridW; ++i)
+                    vp.offsetGrid[static_cast<std::size_t>(j) * vp.gridW + i] =
+                        (*offset)(Eigen::Vector2d((vp.gridX0 + i) * step, (vp.gridY0 + j) * step))
+                            .cast<float>();
+        });
+    };
+    if (margin < 0) return tabulateOffset(0, 0, iw - 1, ih - 1);
     // Bounding box of the finite depths; a pixel's grown footprint [x − m, x + 1 + m] reaches
     // it only for x in [bx0 − 1 − m, bx1 + m] (likewise y): the tables cover that window.
     int bx0 = iw, bx1 = -1, by0 = ih, by1 = -1;
@@ -201,6 +211,8 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     vp.visY0 = std::max(0, by0 - 1 - margin);
     vp.visW = std::min(iw - 1, bx1 + margin) - vp.visX0 + 1;
     vp.visH = std::min(ih - 1, by1 + margin) - vp.visY0 + 1;
+    // Projections p with floor(p) in the window: p < visX0 + visW (likewise y).
+    tabulateOffset(vp.visX0, vp.visY0, vp.visX0 + vp.visW - 1, vp.visY0 + vp.visH - 1);
     const int ww = vp.visW, wh = vp.visH, wx0 = vp.visX0, wy0 = vp.visY0;
     const std::size_t np = static_cast<std::size_t>(ww) * wh;
     vp.vis.resize(np);
@@ -261,6 +273,10 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
             for (int x = 0; x < ww; ++x) {
                 out[x].lo = lo[x];
                 out[x].hi = hi[x];
+                const int px = wx0 + x;
+                out[x].nearest =
+                    std::min(std::min(vp.depthAt(px, y), vp.depthAt(px + 1, y)),
+                             std::min(vp.depthAt(px, y + 1), vp.depthAt(px + 1, y + 1)));
             }
         }
     });
@@ -340,7 +356,13 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     const float depthTol = static_cast<float>(options.depthToleranceMm);
     const float slopeTol = static_cast<float>(options.slopeTolerance);
     parallelRows(bands, options.threads, [&](int band0, int band1) {
-        for (int band = band0; band < band1; ++band)
+        for (int band = band0; band < band1; ++band) {
+            // The band's sample lists are moved here for the loop and back after it: the
+            // bands' vector headers sit side by side in memory, and pushing to them in place
+            // from two threads would write one cache line from both on every sample.
+            std::vector<std::vector<std::vector<ExtraSample>>> sink(V);
+            for (std::size_t v = 0; v < V; ++v)
+                for (auto& perBand : extraBands[v]) sink[v].push_back(std::move(perBand[band]));
             for (int y = band * bandRows; y < std::min(H, (band + 1) * bandRows); ++y)
                 // extraPhase = (x + y) % extraStride, stepped along the row (no division per
                 // texel).
@@ -400,28 +422,33 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                         const float pixelMm = ortho ? vp.pixelMm : depth * vp.pixelMm;
                         // px ≥ 0 here: truncation is floor.
                         const int fx = static_cast<int>(px.x()), fy = static_cast<int>(px.y());
-                        float zmin = std::numeric_limits<float>::infinity();
-                        for (int dy = 0; dy <= 1; ++dy)
-                            for (int dx = 0; dx <= 1; ++dx)
-                                zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
                         const float slope = pixelMm / std::max(w, 0.05f);
                         const float tol = depthTol + slopeTol * slope;
-                        if (!(depth <= zmin + tol)) continue;
+                        // Visible: the depth is at most the nearest surface over the bilinear
+                        // footprint (min over the 2×2 pixels) plus the tolerance.
                         if (margin >= 0) {
-                            // Every pixel of the footprint grown by `margin` must show this
-                            // surface: background (+inf) or another surface (depth step) there
-                            // means the bilinear sample mixes in colours that are not this texel's.
-                            const float edgeTol = depthTol + (slopeTol + margin) * slope;
                             const unsigned wx = static_cast<unsigned>(fx - vp.visX0),
                                            wy = static_cast<unsigned>(fy - vp.visY0);
-                            // Outside the window the footprint is all background.
+                            // Outside the window the footprint is all background: the edge
+                            // check below fails there.
                             if (wx >= static_cast<unsigned>(vp.visW) ||
                                 wy >= static_cast<unsigned>(vp.visH))
                                 continue;
                             const ViewPass::Vis vis =
                                 vp.vis[static_cast<std::size_t>(wy) * vp.visW + wx];
+                            if (!(depth <= vis.nearest + tol)) continue;
+                            // Every pixel of the footprint grown by `margin` must show this
+                            // surface: background (+inf) or another surface (depth step) there
+                            // means the bilinear sample mixes in colours that are not this texel's.
+                            const float edgeTol = depthTol + (slopeTol + margin) * slope;
                             if (!(vis.hi - depth <= edgeTol) || !(depth - vis.lo <= edgeTol))
                                 continue;
+                        } else {
+                            float zmin = std::numeric_limits<float>::infinity();
+                            for (int dy = 0; dy <= 1; ++dy)
+                                for (int dx = 0; dx <= 1; ++dx)
+                                    zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
+                            if (!(depth <= zmin + tol)) continue;
                         }
                         // Bilinear sample at the projection, moved by the view's correction warp
                         // (visibility above is the mesh's own projection, the depth buffer's).
@@ -450,10 +477,14 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                                 s.weight = w;
                                 s.flash = {dst[0], dst[1], dst[2]};
                                 bilinearRgb(*vp.images[k], x0, y0i, ax, ay, s.extra.data());
-                                extraBands[v][k - 1][band].push_back(s);
+                                sink[v][k - 1].push_back(s);
                             }
                     }
                 }
+            for (std::size_t v = 0; v < V; ++v)
+                for (std::size_t k = 0; k < sink[v].size(); ++k)
+                    extraBands[v][k][band] = std::move(sink[v][k]);
+        }
     });
     for (std::size_t v = 0; v < V; ++v)
         for (std::size_t k = 0; k < out[v].extra.size(); ++k) {

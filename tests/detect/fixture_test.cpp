@@ -94,6 +94,7 @@ TEST(EyeRefinement, CornersAndLidsCloserThanDlibAlone) {
     for (int seed : seeds()) {
         const Fixture& f = fixture(seed, "ortho");
         detect::DetectParams p = paramsFor(f);
+        p.templateOffsets = false;  // the eye step alone (the offsets move eye points too)
         std::vector<detect::Warning> w;
         auto refined = detect::detectFront(f.front, p, w);
         p.refineEyes = false;
@@ -112,6 +113,57 @@ TEST(EyeRefinement, CornersAndLidsCloserThanDlibAlone) {
     }
     EXPECT_LT(on / n, 0.7 * off / n);
     EXPECT_LT(on / n, 0.015);
+}
+
+// Mean distance of the front inner points 17–67 from the ground truth, in face heights.
+double innerError(const detect::FrontDetection& d, const Fixture& f) {
+    const auto& gt = f.meta["landmarks"]["front"];
+    double e = 0;
+    for (int i = 17; i < 68; ++i) e += (d.landmarks[i].position - pt(gt[i])).norm();
+    return e / 51 / f.meta["face_height_px"].get<double>();
+}
+
+// The template offsets (DetectParams::templateOffsets): the points the detector places
+// systematically off the template's landmark vertices move by the mean offset measured on seeds
+// 11–20. On the test seeds (not used for the table) the front inner points and the profile's
+// subnasale must be closer to the truth on the mean, the jaw line must stay where the detector
+// put it, and the profile points without an offset must not move.
+TEST(TemplateOffsets, InnerPointsAndSubnasaleCloserToTheTemplateVertices) {
+    double frontOn = 0, frontOff = 0, snOn = 0, snOff = 0;
+    int n = 0;
+    for (int seed : seeds()) {
+        const Fixture& f = fixture(seed, "ortho");
+        detect::DetectInput in;
+        in.front = &f.front;
+        in.profile = &f.profile;
+        detect::DetectParams p = paramsFor(f);
+        auto on = detect::detect(in, p);
+        p.templateOffsets = false;
+        auto off = detect::detect(in, p);
+        ASSERT_TRUE(on.ok() && off.ok()) << "seed " << seed;
+        const double a = innerError(on->front, f), b = innerError(off->front, f);
+        const Eigen::Vector2d gtSn = pt(f.meta["landmarks"]["profile"]["subnasale"]);
+        const double h = f.meta["head_height_px"].get<double>();
+        const double c = (on->profile.landmarks.at("subnasale").position - gtSn).norm() / h;
+        const double d = (off->profile.landmarks.at("subnasale").position - gtSn).norm() / h;
+        std::printf(
+            "seed %d: inner points %.2f %% with offsets, %.2f %% without; subnasale %.2f "
+            "/ %.2f %% of the head height\n",
+            seed, 100 * a, 100 * b, 100 * c, 100 * d);
+        for (int i = 0; i <= 16; ++i)
+            EXPECT_EQ(on->front.landmarks[i].position, off->front.landmarks[i].position) << i;
+        for (const char* name : {"vertex", "glabella", "pronasale", "pogonion", "menton"})
+            EXPECT_EQ(on->profile.landmarks.at(name).position,
+                      off->profile.landmarks.at(name).position)
+                << name;
+        frontOn += a, frontOff += b, snOn += c, snOff += d, ++n;
+    }
+    // The eval suite's seeds 1–10 at 1600×1200 (docs/detection.md): inner points 1.24 → 0.77 %
+    // of the face height, subnasale 2.10 → 0.24 % of the head height (means). Here (800×600,
+    // seeds 1–3): inner points 1.09 / 1.05 / 1.27 → 0.71 / 0.54 / 1.02 %, subnasale 2.12 / 2.39 /
+    // 1.52 → 0.17 / 0.23 / 1.95 % (seed 3 worse, not analysed).
+    EXPECT_LT(frontOn / n, 0.85 * frontOff / n);
+    EXPECT_LT(snOn / n, 0.5 * snOff / n);
 }
 
 }  // namespace

@@ -91,6 +91,54 @@ constexpr std::array<int, 68> kMirror = [] {
     return m;
 }();
 
+// Template offsets (DetectParams::templateOffsets): where the detector's placement of a point
+// differs systematically from the template's landmark vertex (docs/template.md), the mean
+// difference, in the face's own frame: {index, lateral (away from the midline along the eye
+// line), down (perpendicular to it)}, % of the face height (27 → 8). Measured on the synthetic
+// fixtures of seeds 11–20 (ground truth = the template's vertices on the deformed head) against
+// this detector's output with the offsets off; mirror pairs averaged; a component is kept where
+// its mean is at least 0.3 % and at least its standard deviation over the seeds (a placement
+// habit, not noise). Seeds 1–10, the eval suite, were not used. The jaw line 0–16 is left out:
+// it is an outline, matched as such by the fit, and moving it made the suite's texture worse
+// (docs/detection.md).
+struct TemplateOffset {
+    int index;
+    float lateral, down;
+};
+constexpr TemplateOffset kTemplateOffsets[] = {
+    {17, 1.52, 0.00},  {19, 0.00, 0.91},  {20, 1.85, 0.00},  {21, 3.31, -1.40}, {22, 3.31, -1.40},
+    {23, 1.85, 0.00},  {24, 0.00, 0.91},  {26, 1.52, 0.00},  {27, 0.00, -1.66}, {28, 0.00, -1.01},
+    {30, 0.00, -1.16}, {31, 1.97, 0.00},  {32, 0.60, 0.00},  {34, 0.60, 0.00},  {35, 1.97, 0.00},
+    {37, 0.90, 0.00},  {38, 0.47, 0.00},  {39, -0.84, 0.00}, {40, -0.32, 0.57}, {41, 0.00, -0.54},
+    {42, -0.84, 0.00}, {43, 0.47, 0.00},  {44, 0.90, 0.00},  {46, 0.00, -0.54}, {47, -0.32, 0.57},
+    {48, 0.00, -0.64}, {49, 0.69, 0.00},  {50, 0.00, -0.42}, {52, 0.00, -0.42}, {53, 0.69, 0.00},
+    {54, 0.00, -0.64}, {56, 0.00, 1.31},  {57, 0.00, 0.81},  {58, 0.00, 1.31},  {60, 2.06, -0.60},
+    {61, 0.44, 0.00},  {62, 0.00, -0.43}, {63, 0.44, 0.00},  {64, 2.06, -0.60}, {65, 0.00, -0.44},
+    {66, 0.00, -0.98}, {67, 0.00, -0.44},
+};
+
+// Moves each point by its offset in the face's own frame: lateral along the eye line (away from
+// the midline; midline points have none), down perpendicular to it, in % of the face height
+// (27 → 8).
+void applyTemplateOffsets(std::array<cv::Point2f, 68>& pts) {
+    cv::Point2f e = pts[45] - pts[36];
+    const float en = std::hypot(e.x, e.y);
+    if (en < 1e-3f) return;
+    e /= en;
+    const cv::Point2f down(-e.y, e.x);  // image y points down: the eye line turned by +90°
+    const cv::Point2f d8 = pts[8] - pts[27];
+    const float unit = std::hypot(d8.x, d8.y) / 100.f;  // 1 % of the face height
+    const cv::Point2f mid = 0.5f * (pts[39] + pts[42]);
+    const std::array<cv::Point2f, 68> in = pts;  // the frame comes from the uncorrected points
+    for (const TemplateOffset& o : kTemplateOffsets) {
+        const int i = o.index;
+        // Away from the midline: the side of the eye line's midpoint the point lies on (midline
+        // points have no lateral offset in the table).
+        const float side = (in[i] - mid).dot(e) >= 0 ? 1.f : -1.f;
+        pts[i] = in[i] + unit * (o.lateral * side * e + o.down * down);
+    }
+}
+
 // Mirror test-time averaging: the shape predictor runs on the face and on its horizontally
 // flipped copy (with the mirrored box); the flipped result is mapped back (x → width − 1 − x,
 // indices through kMirror) and the two are averaged. The regression trees' errors are not
@@ -477,6 +525,7 @@ Result<FrontDetection> dlibFront(const cv::Mat& bgr, const cv::Mat& grey,
     }
     refineCheeks(grey, *pts);
     if (params.refineEyes) refineEyes(bgr, *pts);
+    if (params.templateOffsets) applyTemplateOffsets(*pts);
 
     FrontDetection det;
     det.detector = "dlib";

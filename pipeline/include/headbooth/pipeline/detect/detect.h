@@ -114,6 +114,13 @@ struct DetectParams {
     /// dlib only: move the eye corners and lids onto the white of the eye (docs/detection.md
     /// "eye outline"); off = dlib's eye points as the predictor gives them.
     bool refineEyes = true;
+    /// Move the points that this detector places systematically off the template's landmark
+    /// vertices by the mean offset measured on synthetic fixtures (front: dlib only, 42 inner
+    /// points; profile: six named points, the subnasale by 2.2 % of the head height). The fit
+    /// pins the template's vertices onto the points, so a placement habit slides the surface
+    /// under the photographs (docs/detection.md "template offsets"). Off = the detector's
+    /// placement.
+    bool templateOffsets = true;
     /// A face box within this many pixels of the border counts as cut ("FaceCut").
     int borderMarginPx = 2;
     /// Images whose grey standard deviation is below this are "UniformImage".

@@ -1230,18 +1230,30 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     // The coverage the last measure rasterised (front, profile): the contour step's first round
     // starts from the same mesh and takes it when the grids agree.
     std::array<Mask, 2> lastCoverage;
-    auto measure = [&](StepMetrics& m) {
+    // The final figure (the one report.json gives and FitFailed tests) is taken at full
+    // resolution: on seed 7 with the detector's template offsets the half-resolution estimate
+    // was 0.0032 below the full-resolution IoU (0.9942 vs 0.9974), beyond the 0.002 the
+    // per-step figures are held to.
+    CellCounts frontExact, profileExact;
+    auto measure = [&](StepMetrics& m, bool exact) {
         std::tie(m.frontRmsPx, m.profileRmsPx) = landmarkRms(result.mesh, tmpl, *reg, obs);
         const Graph& g = *templateGraph(tmpl.mesh);
+        const int ds = exact ? 1 : params.metricsDownscale;
+        if (exact && ds != params.metricsDownscale) {
+            frontExact = cellCounts(obs.frontMask, 1);
+            profileExact = cellCounts(obs.profileMask, 1);
+        }
+        const CellCounts& fp = ds == params.metricsDownscale ? frontPhoto : frontExact;
+        const CellCounts& pp = ds == params.metricsDownscale ? profilePhoto : profileExact;
         bothViews(
             params.threads,
             [&] {
-                lastCoverage[0] = coverage(result.mesh, reg->front, params.metricsDownscale, g);
-                m.frontIoU = frontPhoto.empty() ? 0.0 : iou(lastCoverage[0], frontPhoto);
+                lastCoverage[0] = coverage(result.mesh, reg->front, ds, g);
+                m.frontIoU = fp.empty() ? 0.0 : iou(lastCoverage[0], fp);
             },
             [&] {
-                lastCoverage[1] = coverage(result.mesh, reg->profile, params.metricsDownscale, g);
-                m.profileIoU = profilePhoto.empty() ? 0.0 : iou(lastCoverage[1], profilePhoto);
+                lastCoverage[1] = coverage(result.mesh, reg->profile, ds, g);
+                m.profileIoU = pp.empty() ? 0.0 : iou(lastCoverage[1], pp);
             });
         m.flippedTriangles = flippedTriangles(result.mesh, tmpl.mesh);
         m.measured = true;
@@ -1250,7 +1262,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         StepMetrics m;
         m.step = step;
         m.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-        if (params.metrics) measure(m);
+        if (params.metrics) measure(m, false);
         result.steps.push_back(m);
     };
     record("template", Clock::now());
@@ -1307,7 +1319,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         record("contour", t0);
     }
     recomputeNormals(result.mesh, *templateGraph(tmpl.mesh));
-    if (!result.steps.back().measured) measure(result.steps.back());
+    measure(result.steps.back(), true);
     fitWarps(result, tmpl, obs, params);
     const StepMetrics& last = result.steps.back();
     auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };

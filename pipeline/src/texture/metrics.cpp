@@ -99,9 +99,9 @@ double detailRetention(const ImageF& result, const LabelMap& labels, const ViewT
         // packet maths makes these SIMD loops whatever the compiler's vectoriser decides.
         const Eigen::Index n = static_cast<Eigen::Index>(W3) - 6;
         auto threeSum = [n](const float* c, std::vector<float>& out) {
-            using Row = Eigen::Map<const Eigen::ArrayXf>;
+            using Span = Eigen::Map<const Eigen::ArrayXf>;
             Eigen::Map<Eigen::ArrayXf>(out.data() + 3, n) =
-                Row(c, n) + Row(c + 3, n) + Row(c + 6, n);
+                Span(c, n) + Span(c + 3, n) + Span(c + 6, n);
         };
         threeSum(cr, r.res);
         threeSum(cf, r.f);

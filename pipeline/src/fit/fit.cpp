@@ -1234,12 +1234,13 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     // resolution: on seed 7 with the detector's template offsets the half-resolution estimate
     // was 0.0032 below the full-resolution IoU (0.9942 vs 0.9974), beyond the 0.002 the
     // per-step figures are held to.
-    CellCounts frontExact, profileExact;
     auto measure = [&](StepMetrics& m, bool exact) {
         std::tie(m.frontRmsPx, m.profileRmsPx) = landmarkRms(result.mesh, tmpl, *reg, obs);
         const Graph& g = *templateGraph(tmpl.mesh);
         const int ds = exact ? 1 : params.metricsDownscale;
-        if (exact && ds != params.metricsDownscale) {
+        // The photo's cell counts at full resolution, when the per-step ones are coarser.
+        CellCounts frontExact, profileExact;
+        if (ds != params.metricsDownscale) {
             frontExact = cellCounts(obs.frontMask, 1);
             profileExact = cellCounts(obs.profileMask, 1);
         }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "headbooth/pipeline/texture/filters.h"
 #include "headbooth/pipeline/texture/metrics.h"
@@ -229,6 +230,45 @@ TEST(NormalMap, OnePassEqualsClampThenNormalMapForAnyThreadCount) {
         EXPECT_EQ(work.data, clamped.data) << threads << " threads";
         EXPECT_EQ(texture.data, expectedTexture.data) << threads << " threads";
         EXPECT_EQ(normals.data, expectedNormals.data) << threads << " threads";
+    }
+}
+
+TEST(NormalMap, FourLaneRowsEqualTheScalarFormula) {
+    // Rows of 4k + 1 .. 4k + 4 texels (lane loop + scalar tail), steep and flat height steps,
+    // colours outside 0..1 and a NaN: texture bytes and normals as the per-texel formulas.
+    for (int W : {5, 6, 7, 8, 13}) {
+        const int H = 4;
+        ImageF c(W, H, 3);
+        for (std::size_t i = 0; i < c.data.size(); ++i)
+            c.data[i] = static_cast<float>((i * 104729) % 1201) / 1000.f - 0.1f;
+        c.data[4] = std::numeric_limits<float>::quiet_NaN();
+        const float scale = 0.05f;
+        ImageF work = c;
+        const auto [texture, normals] = clampedTextureAndNormals(work, scale, 1);
+        auto height = [&](int x, int y) {
+            const float* p = &work.at(x, y, 0);
+            return 255.f * (0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2]);
+        };
+        for (std::size_t i = 0; i < c.data.size(); ++i) {
+            const float v = std::clamp(c.data[i], 0.f, 1.f);
+            ASSERT_EQ(texture.data[i], toByte(v)) << "W " << W << " value " << i;
+            if (!std::isnan(v)) {
+                ASSERT_EQ(work.data[i], v);
+            }
+        }
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                const float h = height(x, y);
+                const float dx = ((x + 1 < W ? height(x + 1, y) : h) - h) * scale;
+                const float dy = ((y > 0 ? height(x, y - 1) : h) - h) * scale;
+                const float inv = 1.f / std::sqrt(dx * dx + dy * dy + 1.f);
+                const float n[3] = {-dx * inv, -dy * inv, inv};
+                if (std::isnan(h) || std::isnan(dx) || std::isnan(dy)) continue;
+                for (int ch = 0; ch < 3; ++ch)
+                    ASSERT_EQ(normals.at(x, y, ch),
+                              static_cast<std::uint8_t>((n[ch] + 1.f) * 127.5f + 0.5f))
+                        << "W " << W << " texel " << x << "," << y << " channel " << ch;
+            }
     }
 }
 

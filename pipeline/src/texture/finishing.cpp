@@ -10,6 +10,7 @@
 #include "headbooth/pipeline/texture/compensation.h"
 #include "headbooth/pipeline/texture/filters.h"
 #include "headbooth/pipeline/texture/steps.h"
+#include "lanes.h"
 
 namespace headbooth::pipeline::texture {
 
@@ -34,12 +35,15 @@ void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
         int w, h;
         std::vector<float> c, m;
     };
-    const auto normalise = [C](Lvl& g) {
-        for (std::size_t j = 0; j < g.m.size(); ++j)
-            if (g.m[j] > 0) {
-                for (int c = 0; c < C; ++c) g.c[j * C + c] /= g.m[j];
-                g.m[j] = 1.f;
-            }
+    const auto normalise = [C, threads](Lvl& g) {
+        parallelRows(g.h, g.h >= 256 ? threads : 1, [&](int y0, int y1) {
+            for (std::size_t j = static_cast<std::size_t>(y0) * g.w;
+                 j < static_cast<std::size_t>(y1) * g.w; ++j)
+                if (g.m[j] > 0) {
+                    for (int c = 0; c < C; ++c) g.c[j * C + c] /= g.m[j];
+                    g.m[j] = 1.f;
+                }
+        });
     };
     std::vector<Lvl> pyr(1);  // pyr[k] is level k + 1
     {
@@ -69,27 +73,32 @@ void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
         g.h = (f.h + 1) / 2;
         g.c.assign(static_cast<std::size_t>(g.w) * g.h * C, 0.f);
         g.m.assign(static_cast<std::size_t>(g.w) * g.h, 0.f);
-        for (int y = 0; y < f.h; ++y)
-            for (int x = 0; x < f.w; ++x) {
-                const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
-                const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
-                g.m[j] += f.m[i];
-                for (int c = 0; c < C; ++c) g.c[j * C + c] += f.c[i * C + c];
-            }
+        // Rows of the coarser level in parallel on the large levels (same sums, same order).
+        parallelRows(g.h, g.h >= 256 ? threads : 1, [&](int j0, int j1) {
+            for (int y = 2 * j0; y < std::min(f.h, 2 * j1); ++y)
+                for (int x = 0; x < f.w; ++x) {
+                    const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
+                    const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                    g.m[j] += f.m[i];
+                    for (int c = 0; c < C; ++c) g.c[j * C + c] += f.c[i * C + c];
+                }
+        });
         normalise(g);
         pyr.push_back(std::move(g));
     }
     for (int l = static_cast<int>(pyr.size()) - 2; l >= 0; --l) {
         Lvl& f = pyr[l];
         const Lvl& g = pyr[l + 1];
-        for (int y = 0; y < f.h; ++y)
-            for (int x = 0; x < f.w; ++x) {
-                const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
-                if (f.m[i] > 0) continue;
-                const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
-                for (int c = 0; c < C; ++c) f.c[i * C + c] = g.c[j * C + c];
-                f.m[i] = 1.f;
-            }
+        parallelRows(f.h, f.h >= 256 ? threads : 1, [&](int y0, int y1) {
+            for (int y = y0; y < y1; ++y)
+                for (int x = 0; x < f.w; ++x) {
+                    const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
+                    if (f.m[i] > 0) continue;
+                    const std::size_t j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+                    for (int c = 0; c < C; ++c) f.c[i * C + c] = g.c[j * C + c];
+                    f.m[i] = 1.f;
+                }
+        });
     }
     const Lvl& g = pyr[0];
     parallelRows(H, threads, [&](int y0, int y1) {
@@ -230,9 +239,25 @@ void greyRow(const ImageF& colour, int y, bool clamp, float* g) {
     }
 }
 
-// One row of the normal map from the heights of the row (`cur`) and of its +v neighbour (`up`).
+// One row of the normal map from the heights of the row (`cur`) and of its +v neighbour (`up`):
+// n = (−dx, −dy, 1) / |.| with dx, dy the height differences to the +u and +v neighbours times
+// heightScale, stored as (n + 1) · 127.5 rounded. Four texels per step (lanes.h: the same
+// operations per lane as the scalar tail), the last texel (no +u neighbour) and the rest scalar.
 void normalRow(const float* cur, const float* up, int W, float heightScale, std::uint8_t* o) {
-    for (int x = 0; x < W; ++x) {
+    using namespace lanes;
+    int x = 0;
+    for (; x + 4 < W; x += 4) {
+        const V4f h = load(cur + x);
+        const V4f dx = (load(cur + x + 1) - h) * heightScale;
+        const V4f dy = (load(up + x) - h) * heightScale;
+        const V4f inv = invSqrt(dx * dx + dy * dy + 1.f);
+        const V4i n[3] = {__builtin_convertvector((-dx * inv + 1.f) * 127.5f + 0.5f, V4i),
+                          __builtin_convertvector((-dy * inv + 1.f) * 127.5f + 0.5f, V4i),
+                          __builtin_convertvector((inv + 1.f) * 127.5f + 0.5f, V4i)};
+        for (int k = 0; k < 4; ++k)
+            for (int c = 0; c < 3; ++c) o[3 * (x + k) + c] = static_cast<std::uint8_t>(n[c][k]);
+    }
+    for (; x < W; ++x) {
         const float h = cur[x];
         const float hx = x + 1 < W ? cur[x + 1] : h;
         const float hv = up[x];
@@ -241,6 +266,22 @@ void normalRow(const float* cur, const float* up, int W, float heightScale, std:
         const float n[3] = {-dx * inv, -dy * inv, inv};
         for (int c = 0; c < 3; ++c)
             o[3 * x + c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
+    }
+}
+
+// Clamps n colour values to 0..1 in place and writes their toByte values to `bytes`.
+void clampToBytes(float* values, std::size_t n, std::uint8_t* bytes) {
+    using namespace lanes;
+    std::size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+        const V4f v = clamp01(load(values + i));
+        store(values + i, v);
+        const V4b b = bytesOfUnit(v);
+        std::memcpy(bytes + i, &b, sizeof b);
+    }
+    for (; i < n; ++i) {
+        values[i] = std::clamp(values[i], 0.f, 1.f);
+        bytes[i] = toByte(values[i]);
     }
 }
 
@@ -284,11 +325,7 @@ std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightS
             if (y0 > 0) std::swap(up, above[b]);
             for (int y = y0; y < y1; ++y) {
                 const std::size_t rb = static_cast<std::size_t>(y) * W * 3;
-                for (std::size_t i = rb; i < rb + static_cast<std::size_t>(W) * 3; ++i) {
-                    float& v = colour.data[i];
-                    v = std::clamp(v, 0.f, 1.f);
-                    texture.data[i] = toByte(v);
-                }
+                clampToBytes(&colour.data[rb], static_cast<std::size_t>(W) * 3, &texture.data[rb]);
                 greyRow(colour, y, false, cur.data());
                 const float* hvRow = y > 0 ? up.data() : cur.data();  // +v neighbour: row above
                 normalRow(cur.data(), hvRow, W, heightScale, &out.second.data[rb]);

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "headbooth/pipeline/texture/filters.h"
+#include "lanes.h"
 
 namespace headbooth::pipeline::texture {
 
@@ -273,6 +274,9 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
         std::vector<float> rowsX(static_cast<std::size_t>(kNodes) * leaf * kAcc);
         std::vector<float> far(static_cast<std::size_t>(leaf) * leaf * kAcc);
         std::vector<float> nearX, nearY, nearD0, nearD1, nearD2;
+        std::vector<float> tgX, tgY;
+        std::vector<int> tgFar;
+        std::vector<std::size_t> tgKey;
         for (int ty = rowBegin; ty < rowEnd; ++ty)
             for (int tx = 0; tx < lv.nx; ++tx) {
                 const int t = ty * lv.nx + tx;
@@ -283,25 +287,21 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
                 // Far field at every texel of the tile, separably: along x for each node row,
                 // then along y (leaf·p·(p + leaf) multiply-adds per channel instead of p² per
                 // texel).
+                // The kAcc = 4 sums of a node or texel are one four-lane vector.
+                static_assert(kAcc == 4);
                 for (int m = 0; m < kNodes; ++m)
                     for (int o = 0; o < leaf; ++o) {
-                        float a[kAcc] = {0, 0, 0, 0};
-                        for (int n = 0; n < kNodes; ++n) {
-                            const float b = texelBasis[o][n];
-                            const float* v = V + (m * kNodes + n) * kAcc;
-                            for (int c = 0; c < kAcc; ++c) a[c] += b * v[c];
-                        }
-                        for (int c = 0; c < kAcc; ++c) rowsX[(m * leaf + o) * kAcc + c] = a[c];
+                        lanes::V4f a{};
+                        for (int n = 0; n < kNodes; ++n)
+                            a += texelBasis[o][n] * lanes::load(V + (m * kNodes + n) * kAcc);
+                        lanes::store(&rowsX[(m * leaf + o) * kAcc], a);
                     }
                 for (int oy = 0; oy < leaf; ++oy)
                     for (int ox = 0; ox < leaf; ++ox) {
-                        float a[kAcc] = {0, 0, 0, 0};
-                        for (int m = 0; m < kNodes; ++m) {
-                            const float b = texelBasis[oy][m];
-                            const float* v = &rowsX[(m * leaf + ox) * kAcc];
-                            for (int c = 0; c < kAcc; ++c) a[c] += b * v[c];
-                        }
-                        for (int c = 0; c < kAcc; ++c) far[(oy * leaf + ox) * kAcc + c] = a[c];
+                        lanes::V4f a{};
+                        for (int m = 0; m < kNodes; ++m)
+                            a += texelBasis[oy][m] * lanes::load(&rowsX[(m * leaf + ox) * kAcc]);
+                        lanes::store(&far[(oy * leaf + ox) * kAcc], a);
                     }
                 nearX.clear(), nearY.clear(), nearD0.clear(), nearD1.clear(), nearD2.clear();
                 for (int sy = sy0; sy <= sy1; ++sy)
@@ -316,28 +316,52 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
                             nearD2.push_back(src.d[2]);
                         }
                     }
-                targets.forEach(t, tx, ty, [&](int x, int y, auto key) {
+                if (nearX.empty()) {  // far field only (most tiles)
+                    targets.forEach(t, tx, ty, [&](int x, int y, std::size_t key) {
+                        const int ox = x - x0 - tx * leaf, oy = y - y0 - ty * leaf;
+                        const float* f = &far[(oy * leaf + ox) * kAcc];
+                        const double acc[kAcc] = {f[0], f[1], f[2], f[3]};
+                        targets.store(key, acc);
+                    });
+                    continue;
+                }
+                // The tile's targets, then their near fields four at a time: one lane per
+                // target, each lane summing over the sources in the scalar order.
+                tgX.clear(), tgY.clear(), tgFar.clear(), tgKey.clear();
+                targets.forEach(t, tx, ty, [&](int x, int y, std::size_t key) {
                     const int ox = x - x0 - tx * leaf, oy = y - y0 - ty * leaf;
-                    const float* f = &far[(oy * leaf + ox) * kAcc];
-                    double acc[kAcc] = {f[0], f[1], f[2], f[3]};
-                    // Near field: the 3×3 neighbour tiles' boundary texels, summed directly.
-                    float n0 = 0, n1 = 0, n2 = 0, n3 = 0;
-                    const float px = static_cast<float>(x), py = static_cast<float>(y);
+                    tgX.push_back(static_cast<float>(x));
+                    tgY.push_back(static_cast<float>(y));
+                    tgFar.push_back((oy * leaf + ox) * kAcc);
+                    tgKey.push_back(key);
+                });
+                for (std::size_t j = 0; j < tgKey.size(); j += 4) {
+                    const std::size_t used = std::min<std::size_t>(4, tgKey.size() - j);
+                    lanes::V4f px{}, py{};
+                    for (std::size_t q = 0; q < 4; ++q) {
+                        px[q] = tgX[j + (q < used ? q : 0)];
+                        py[q] = tgY[j + (q < used ? q : 0)];
+                    }
+                    lanes::V4f n0{}, n1{}, n2{}, n3{};
                     for (std::size_t k = 0; k < nearX.size(); ++k) {
-                        const float dx = px - nearX[k], dy = py - nearY[k];
-                        const float r = dx * dx + dy * dy;
-                        const float g = r > 0 ? 1.f / r : 0.f;
+                        const lanes::V4f dx = px - nearX[k], dy = py - nearY[k];
+                        const lanes::V4f r = dx * dx + dy * dy;
+                        const lanes::V4f g = r > 0.f ? 1.f / r : lanes::V4f{};
                         n0 += g * nearD0[k];
                         n1 += g * nearD1[k];
                         n2 += g * nearD2[k];
                         n3 += g;
                     }
-                    acc[0] += n0;
-                    acc[1] += n1;
-                    acc[2] += n2;
-                    acc[3] += n3;
-                    targets.store(key, acc);
-                });
+                    for (std::size_t q = 0; q < used; ++q) {
+                        const float* f = &far[tgFar[j + q]];
+                        double acc[kAcc] = {f[0], f[1], f[2], f[3]};
+                        acc[0] += n0[q];
+                        acc[1] += n1[q];
+                        acc[2] += n2[q];
+                        acc[3] += n3[q];
+                        targets.store(tgKey[j + q], acc);
+                    }
+                }
             }
     });
 }
@@ -358,7 +382,7 @@ struct ListTargets {
             f(points[idx].x, points[idx].y, idx);
         }
     }
-    void store(int idx, const double* acc) const {
+    void store(std::size_t idx, const double* acc) const {
         if (acc[3] > 0)
             for (int c = 0; c < 3; ++c) out[idx][c] = static_cast<float>(acc[c] / acc[3]);
     }
@@ -396,9 +420,13 @@ struct GridTargets {
     }
     // The texel's own index: each target is written by the one thread that owns its leaf tile.
     void store(std::size_t texel, const double* acc) const {
-        if (acc[3] > 0)
-            for (int c = 0; c < 3; ++c)
-                texture.data[texel * 3 + c] += static_cast<float>(acc[c] / acc[3]);
+        if (!(acc[3] > 0)) return;
+        // The three quotients as a 2-lane and a 1-lane division (the same IEEE quotients).
+        const V2d q = V2d{acc[0], acc[1]} / V2d{acc[3], acc[3]};
+        float* t = &texture.data[texel * 3];
+        t[0] += static_cast<float>(q[0]);
+        t[1] += static_cast<float>(q[1]);
+        t[2] += static_cast<float>(acc[2] / acc[3]);
     }
 };
 
@@ -938,26 +966,51 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
         }
         const int bw = box.x1 - box.x0 + 1, bh = box.y1 - box.y0 + 1;
         mask.assign(static_cast<std::size_t>(bw) * bh, 0);
-        std::size_t interiorCount = 0;
-        std::vector<BoundarySample> boundary;
-        for (int k = compStart[comp]; k < compStart[comp + 1]; ++k) {
-            const Run& run = runs[compRuns[k]];
-            const int y = run.y;
-            std::uint8_t* mrow = mask.data() + static_cast<std::size_t>(y - box.y0) * bw;
-            for (int x = run.x0; x <= run.x1; ++x) {
-                // Left/right neighbours inside the run are region texels, not adjacent.
-                const bool isBoundary = (y > 0 && adjacentAt(x, y - 1)) ||
-                                        (y + 1 < H && adjacentAt(x, y + 1)) ||
-                                        (x == run.x0 && x > 0 && adjacentAt(x - 1, y)) ||
-                                        (x == run.x1 && x + 1 < W && adjacentAt(x + 1, y));
-                BoundarySample b{x, y, {}};
-                if (isBoundary && boundaryDifference(x, y, b.d.data())) {
-                    boundary.push_back(b);
-                } else {
-                    mrow[x - box.x0] = 1;
-                    ++interiorCount;
+        // Boundary samples and interior mask, the component's runs in chunks on the threads
+        // (the texture is only read here; every run writes its own mask texels), the chunks'
+        // samples then concatenated in run order: the serial scan's order.
+        const int firstRun = compStart[comp], runCount = compStart[comp + 1] - firstRun;
+        constexpr int kRunsPerChunk = 256;
+        const int chunks = (runCount + kRunsPerChunk - 1) / kRunsPerChunk;
+        std::vector<std::vector<BoundarySample>> chunkBoundary(chunks);
+        std::vector<std::size_t> chunkInterior(chunks, 0);
+        const auto scanChunk = [&](int ch) {
+            std::vector<BoundarySample>& out = chunkBoundary[ch];
+            for (int k = firstRun + ch * kRunsPerChunk;
+                 k < std::min(firstRun + runCount, firstRun + (ch + 1) * kRunsPerChunk); ++k) {
+                const Run& run = runs[compRuns[k]];
+                const int y = run.y;
+                std::uint8_t* mrow = mask.data() + static_cast<std::size_t>(y - box.y0) * bw;
+                for (int x = run.x0; x <= run.x1; ++x) {
+                    // Left/right neighbours inside the run are region texels, not adjacent.
+                    const bool isBoundary = (y > 0 && adjacentAt(x, y - 1)) ||
+                                            (y + 1 < H && adjacentAt(x, y + 1)) ||
+                                            (x == run.x0 && x > 0 && adjacentAt(x - 1, y)) ||
+                                            (x == run.x1 && x + 1 < W && adjacentAt(x + 1, y));
+                    BoundarySample b{x, y, {}};
+                    if (isBoundary && boundaryDifference(x, y, b.d.data())) {
+                        out.push_back(b);
+                    } else {
+                        mrow[x - box.x0] = 1;
+                        ++chunkInterior[ch];
+                    }
                 }
             }
+        };
+        if (chunks > 1) {
+            parallelRows(chunks, pass.threads, [&](int c0, int c1) {
+                for (int ch = c0; ch < c1; ++ch) scanChunk(ch);
+            });
+        } else if (chunks == 1) {
+            scanChunk(0);  // small components: no thread start
+        }
+        std::size_t interiorCount = 0;
+        std::vector<BoundarySample> boundary;
+        if (chunks > 0) boundary = std::move(chunkBoundary[0]);
+        for (int ch = 0; ch < chunks; ++ch) {
+            interiorCount += chunkInterior[ch];
+            if (ch > 0)
+                boundary.insert(boundary.end(), chunkBoundary[ch].begin(), chunkBoundary[ch].end());
         }
         medianAlongBoundary(boundary, pass.robust.medianRadius);
         clampToMad(boundary, pass.robust.madClamp);

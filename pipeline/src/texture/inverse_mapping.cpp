@@ -1,10 +1,12 @@
 // Seed 1 §3.1: inverse texture mapping with per-texel level-of-detail weights w = n·v.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 
 #include "headbooth/pipeline/texture/steps.h"
+#include "lanes.h"
 
 namespace headbooth::pipeline::texture {
 
@@ -282,14 +284,25 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     });
 }
 
+// The RGB of the pixel at p and of its right neighbour as lanes 0–2 (lane 3: unused), from
+// two 4-byte loads inside the pair's 6 bytes.
+inline std::pair<lanes::V4f, lanes::V4f> pixelPair(const std::uint8_t* p) {
+    lanes::V4b a, b;
+    std::memcpy(&a, p, sizeof a);      // R G B of p, R of the neighbour
+    std::memcpy(&b, p + 2, sizeof b);  // B of p, R G B of the neighbour
+    return {__builtin_convertvector(a, lanes::V4f),
+            __builtin_convertvector(__builtin_shufflevector(b, b, 1, 2, 3, 0), lanes::V4f)};
+}
+
+// Bilinear RGB at (x0 + ax, y0 + ay), 0..1: per channel top = c00 + ax·(c01 − c00), likewise
+// bottom, then top + ay·(bottom − top), over 255 — the channels as lanes.
 inline void bilinearRgb(const Image8& im, int x0, int y0, float ax, float ay, float* dst) {
-    const std::uint8_t* r0 = im.row(y0) + x0 * 3;
-    const std::uint8_t* r1 = im.row(y0 + 1) + x0 * 3;
-    for (int c = 0; c < 3; ++c) {
-        const float top = r0[c] + ax * (r0[3 + c] - r0[c]);
-        const float bot = r1[c] + ax * (r1[3 + c] - r1[c]);
-        dst[c] = (top + ay * (bot - top)) * (1.f / 255.f);
-    }
+    const auto [c00, c01] = pixelPair(im.row(y0) + x0 * 3);
+    const auto [c10, c11] = pixelPair(im.row(y0 + 1) + x0 * 3);
+    const lanes::V4f top = c00 + ax * (c01 - c00);
+    const lanes::V4f bot = c10 + ax * (c11 - c10);
+    const lanes::V4f v = (top + ay * (bot - top)) * (1.f / 255.f);
+    std::memcpy(dst, &v, 3 * sizeof(float));
 }
 
 }  // namespace

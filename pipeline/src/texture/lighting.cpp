@@ -201,16 +201,9 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     forTexels(N, wf.width, o.threads, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
             const float a1 = wf.data[i], a2 = wp.data[i];
-            if (!(a1 > 0) && !(a2 > 0) && !o.keepFront) {
-                // relit = 1 for both views: only the scales apply.
-                float* f = &front.colour.data[i * 3];
-                float* q = &profile.colour.data[i * 3];
-                for (int c = 0; c < 3; ++c) {
-                    f[c] *= 1.f * frontScale[c];
-                    q[c] *= 1.f * gain[c] * frontScale[c];
-                }
-                continue;
-            }
+            // Neither view has data here: both colours are 0 (inverse mapping writes a colour
+            // only with its weight), and scaling changes nothing.
+            if (!(a1 > 0) && !(a2 > 0)) continue;
             const double d1 = a1, d2 = a2;
             // Lanes: (front R, front G), (front B, profile R), (profile G, profile B).
             const V2d den0{kf[0] * d1 + 1.0, kf[1] * d1 + 1.0};

@@ -30,7 +30,8 @@ struct Plane {
 
 /// Texture extracted from one view (or the combination of the profile views) by inverse texture
 /// mapping (seed 1 §3.1): colour per texel and its level-of-detail weight w = n·v (0 where the
-/// view has no data: occluded, back-facing, outside the image, or outside the layout).
+/// view has no data: occluded, back-facing, outside the image, or outside the layout; the colour
+/// is 0 there too, which the lighting correction relies on).
 struct ViewTexture {
     ImageF colour;  ///< 3 channels, 0..1
     Plane weight;   ///< 0..1

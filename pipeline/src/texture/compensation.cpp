@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -399,12 +400,17 @@ struct GridTargets {
         (void)x0, (void)y0, (void)nx;
         leaf = lf;
         // Leaf tile (tx, ty) covers box columns tx·leaf .. and rows ty·leaf .. (x0 = bx).
+        // Per row, the tiles not yet known to be active, each by one memchr over its columns.
         for (int y = 0; y < bh; ++y) {
             const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
             const int ty = y / leaf;
             if (ty >= ny) break;
-            for (int x = 0; x < bw; ++x)
-                if (row[x]) active[static_cast<std::size_t>(ty) * nx + x / leaf] = 1;
+            std::uint8_t* tileRow = &active[static_cast<std::size_t>(ty) * nx];
+            for (int tx = 0; tx < nx && tx * leaf < bw; ++tx) {
+                if (tileRow[tx]) continue;
+                const int xb = tx * leaf, n = std::min(bw - xb, leaf);
+                if (std::memchr(row + xb, 1, static_cast<std::size_t>(n))) tileRow[tx] = 1;
+            }
         }
     }
     template <typename F>

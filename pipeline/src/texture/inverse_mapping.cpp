@@ -240,8 +240,20 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
             }
             float* lo = &rowMin[static_cast<std::size_t>(r) * ww];
             float* hi = &rowMax[static_cast<std::size_t>(r) * ww];
-            // pad[x + d] is pixel wx0 + x − margin + d.
-            for (int x = 0; x < ww; ++x) {
+            // pad[x + d] is pixel wx0 + x − margin + d. Four pixels per step as lanes
+            // (std::min / std::max per lane), the rest scalar.
+            int x = 0;
+            for (; x + 4 <= ww; x += 4) {
+                lanes::V4f a = lanes::load(&pad[x]), b = a;
+                for (int d = 1; d < k; ++d) {
+                    const lanes::V4f v = lanes::load(&pad[x + d]);
+                    a = v < a ? v : a;
+                    b = b < v ? v : b;
+                }
+                lanes::store(lo + x, a);
+                lanes::store(hi + x, b);
+            }
+            for (; x < ww; ++x) {
                 float a = pad[x], b = pad[x];
                 for (int d = 1; d < k; ++d) {
                     a = std::min(a, pad[x + d]);
@@ -266,19 +278,39 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
                 }
                 const float* a = &rowMin[static_cast<std::size_t>(yy - ry0) * ww];
                 const float* b = &rowMax[static_cast<std::size_t>(yy - ry0) * ww];
-                for (int x = 0; x < ww; ++x) {
+                int x = 0;
+                for (; x + 4 <= ww; x += 4) {
+                    const lanes::V4f l = lanes::load(&lo[x]), va = lanes::load(a + x);
+                    const lanes::V4f h = lanes::load(&hi[x]), vb = lanes::load(b + x);
+                    lanes::store(&lo[x], va < l ? va : l);
+                    lanes::store(&hi[x], h < vb ? vb : h);
+                }
+                for (; x < ww; ++x) {
                     lo[x] = std::min(lo[x], a[x]);
                     hi[x] = std::max(hi[x], b[x]);
                 }
             }
             ViewPass::Vis* out = &vp.vis[static_cast<std::size_t>(r) * ww];
-            for (int x = 0; x < ww; ++x) {
-                out[x].lo = lo[x];
-                out[x].hi = hi[x];
+            // The nearest depth of the 2×2 footprint, four pixels per step where the
+            // footprints lie inside the image columns (the window's pixels do; their right
+            // neighbours up to the last column), the rest by depthAt (+inf outside).
+            const float* d0 = &vp.vb.depth[static_cast<std::size_t>(y) * iw];
+            const float* d1 = y + 1 < ih ? d0 + iw : nullptr;
+            int x = 0;
+            for (; x + 4 <= ww && wx0 + x + 4 < iw; x += 4) {
                 const int px = wx0 + x;
-                out[x].nearest =
-                    std::min(std::min(vp.depthAt(px, y), vp.depthAt(px + 1, y)),
-                             std::min(vp.depthAt(px, y + 1), vp.depthAt(px + 1, y + 1)));
+                const lanes::V4f a = lanes::load(d0 + px), b = lanes::load(d0 + px + 1);
+                const lanes::V4f c = d1 ? lanes::load(d1 + px) : lanes::splat(inf);
+                const lanes::V4f d = d1 ? lanes::load(d1 + px + 1) : lanes::splat(inf);
+                const lanes::V4f top = b < a ? b : a, bottom = d < c ? d : c;
+                const lanes::V4f nearest = bottom < top ? bottom : top;
+                for (int q = 0; q < 4; ++q) out[x + q] = {lo[x + q], hi[x + q], nearest[q]};
+            }
+            for (; x < ww; ++x) {
+                const int px = wx0 + x;
+                out[x] = {lo[x], hi[x],
+                          std::min(std::min(vp.depthAt(px, y), vp.depthAt(px + 1, y)),
+                                   std::min(vp.depthAt(px, y + 1), vp.depthAt(px + 1, y + 1)))};
             }
         }
     });

@@ -89,6 +89,28 @@ float percentile(std::vector<float> v, double p) {
     return v[k];
 }
 
+typedef double V2d __attribute__((vector_size(16)));
+
+// The relighting factors 1 / ((n·v) I_d/I_a + 1) of the three channels of the front (weight a1,
+// ratios kf) and the profile (a2, kp); 1 where the weight is not > 0. The six reciprocals as
+// three 2-lane SSE2 divisions (GCC vector extension): per lane the same IEEE double operations
+// as the scalar formula, so the factors are bit-identical to it.
+void relitFactors(const std::array<double, 3>& kf, float a1, const std::array<double, 3>& kp,
+                  float a2, float rf[3], float rp[3]) {
+    const double d1 = a1, d2 = a2;
+    // Lanes: (front R, front G), (front B, profile R), (profile G, profile B).
+    const V2d den0{kf[0] * d1 + 1.0, kf[1] * d1 + 1.0};
+    const V2d den1{kf[2] * d1 + 1.0, kp[0] * d2 + 1.0};
+    const V2d den2{kp[1] * d2 + 1.0, kp[2] * d2 + 1.0};
+    const V2d r0 = 1.0 / den0, r1 = 1.0 / den1, r2 = 1.0 / den2;
+    rf[0] = a1 > 0 ? static_cast<float>(r0[0]) : 1.f;
+    rf[1] = a1 > 0 ? static_cast<float>(r0[1]) : 1.f;
+    rf[2] = a1 > 0 ? static_cast<float>(r1[0]) : 1.f;
+    rp[0] = a2 > 0 ? static_cast<float>(r1[1]) : 1.f;
+    rp[1] = a2 > 0 ? static_cast<float>(r2[0]) : 1.f;
+    rp[2] = a2 > 0 ? static_cast<float>(r2[1]) : 1.f;
+}
+
 }  // namespace
 
 LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
@@ -137,8 +159,9 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         est.ratioFront = est.ratioProfile = k;
         kf = kp = {k, k, k};
     }
-    // Relighting factor 1 / ((n·v) I_d/I_a + 1) per channel; the steps below read relit colours
-    // on the fly, and one pass at the end applies relighting, gain and scale together.
+    // Relighting factor 1 / ((n·v) I_d/I_a + 1) per channel (relitFactors: both views' at once);
+    // the steps below read relit colours on the fly, and one pass at the end applies
+    // relighting, gain and scale together.
     const auto relit = [](const std::array<double, 3>& k, float w, int c) {
         return w > 0 ? static_cast<float>(1.0 / (k[c] * w + 1.0)) : 1.f;
     };
@@ -152,9 +175,11 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
             const float a1 = wf.data[i], a2 = wp.data[i];
             if (a1 < o.minWeight || a2 < o.minWeight) continue;
             ++overlap;
+            float rf[3], rp[3];
+            relitFactors(kf, a1, kp, a2, rf, rp);
             for (int c = 0; c < 3; ++c) {
-                const double f = front.colour.data[i * 3 + c] * relit(kf, a1, c);
-                const double q = profile.colour.data[i * 3 + c] * relit(kp, a2, c);
+                const double f = front.colour.data[i * 3 + c] * rf[c];
+                const double q = profile.colour.data[i * 3 + c] * rp[c];
                 num[c] += f * q;
                 den[c] += q * q;
             }
@@ -194,28 +219,14 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
         for (float& s : frontScale) s = static_cast<float>(est.scale);
     // keepFront: back to the front's own lighting, both multiplied by the front's flash factor
     // (the front's colours are then unchanged).
-    // The six reciprocals of a texel (3 channels × 2 views) as three 2-lane SSE2 divisions
-    // (GCC vector extension): per lane the same IEEE double operations as relit(), so the
-    // result is bit-identical to the scalar loop.
-    typedef double V2d __attribute__((vector_size(16)));
     forTexels(N, wf.width, o.threads, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
             const float a1 = wf.data[i], a2 = wp.data[i];
             // Neither view has data here: both colours are 0 (inverse mapping writes a colour
             // only with its weight), and scaling changes nothing.
             if (!(a1 > 0) && !(a2 > 0)) continue;
-            const double d1 = a1, d2 = a2;
-            // Lanes: (front R, front G), (front B, profile R), (profile G, profile B).
-            const V2d den0{kf[0] * d1 + 1.0, kf[1] * d1 + 1.0};
-            const V2d den1{kf[2] * d1 + 1.0, kp[0] * d2 + 1.0};
-            const V2d den2{kp[1] * d2 + 1.0, kp[2] * d2 + 1.0};
-            const V2d r0 = 1.0 / den0, r1 = 1.0 / den1, r2 = 1.0 / den2;
-            const float rf[3] = {a1 > 0 ? static_cast<float>(r0[0]) : 1.f,
-                                 a1 > 0 ? static_cast<float>(r0[1]) : 1.f,
-                                 a1 > 0 ? static_cast<float>(r1[0]) : 1.f};
-            const float rp[3] = {a2 > 0 ? static_cast<float>(r1[1]) : 1.f,
-                                 a2 > 0 ? static_cast<float>(r2[0]) : 1.f,
-                                 a2 > 0 ? static_cast<float>(r2[1]) : 1.f};
+            float rf[3], rp[3];
+            relitFactors(kf, a1, kp, a2, rf, rp);
             float* f = &front.colour.data[i * 3];
             float* q = &profile.colour.data[i * 3];
             for (int c = 0; c < 3; ++c) {

@@ -131,20 +131,27 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
                 visualFilterColumns(t.colour, t.weight, o.visualFilter, s.sl, s.sr + 1, 1);
         }
     });
-    for (int side = 0; side < 2; ++side) {
-        const Stripe& s = lines.stripes[side];
-        const ImageF& ff = filtered[2 * side];
-        const ImageF& pf = filtered[2 * side + 1];
-        const Plane pen = mergingPenalty(ff, pf, front.weight, profile.weight, s, side == 0, o);
-        std::vector<int> path = minimumPath(pen);
-        double total = 0;
-        for (int y = 0; y < pen.height; ++y) {
-            total += pen.at(path[y], y);
-            path[y] += s.sl;
+    // The two sides' penalties and paths (the dynamic programme is sequential in y) side by
+    // side, one per thread; each penalty's rows then on one thread (the same values).
+    MergingLineOptions perSide = o;
+    perSide.threads = 1;
+    parallelRows(2, o.threads, [&](int s0, int s1) {
+        for (int side = s0; side < s1; ++side) {
+            const Stripe& s = lines.stripes[side];
+            const ImageF& ff = filtered[2 * side];
+            const ImageF& pf = filtered[2 * side + 1];
+            const Plane pen =
+                mergingPenalty(ff, pf, front.weight, profile.weight, s, side == 0, perSide);
+            std::vector<int> path = minimumPath(pen);
+            double total = 0;
+            for (int y = 0; y < pen.height; ++y) {
+                total += pen.at(path[y], y);
+                path[y] += s.sl;
+            }
+            (side == 0 ? lines.left : lines.right) = std::move(path);
+            (side == 0 ? lines.leftPenalty : lines.rightPenalty) = total;
         }
-        (side == 0 ? lines.left : lines.right) = std::move(path);
-        (side == 0 ? lines.leftPenalty : lines.rightPenalty) = total;
-    }
+    });
     return lines;
 }
 

@@ -277,7 +277,8 @@ Result<Frame> FixtureCamera::grab(std::chrono::milliseconds timeout, GrabMode mo
         auto img = load(idx);
         if (!img) return img.error();
         const Image8& im = **img;
-        Frame frame(im.width, im.height, PixelFormat::RGB24, im.data);
+        Frame frame(im.width, im.height, PixelFormat::RGB24,
+                    std::vector<std::uint8_t>(im.data.begin(), im.data.end()));
         frame.timestampUs = slotStartUs(k);
         frame.exposureUs = manifest_.frames[idx].exposureUs;
         frame.sequence = static_cast<std::uint64_t>(k);

@@ -308,7 +308,9 @@ Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
 
 std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightScale, int threads) {
     const int W = colour.width, H = colour.height;
-    std::pair<Image8, Image8> out{Image8(W, H, 3), Image8(W, H, 3)};
+    // Every byte of both is written below.
+    std::pair<Image8, Image8> out{Image8(W, H, 3, core::Uninitialised{}),
+                                  Image8(W, H, 3, core::Uninitialised{})};
     Image8& texture = out.first;
     if (H == 0) return out;
     // One band of rows per thread; the row above each band is another band's, which that

@@ -371,12 +371,13 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     const int W = surface.width, H = surface.height;
     const std::size_t V = views.size();
     std::vector<MappedView> out(V);
-    // The views' full-size outputs (64 MB each at 2048², zero-filled). Allocated by this thread:
-    // a worker thread would take them from its own malloc arena, whose heaps glibc maps and
-    // unmaps per run (fresh pages, page faults on every run).
+    // The views' full-size outputs (64 MB each at 2048²). Allocated by this thread: a worker
+    // thread would take them from its own malloc arena, whose heaps glibc maps and unmaps per
+    // run (fresh pages, page faults on every run). Not zero-filled here: the workers zero each
+    // row just before mapping it (in parallel, and the row is then in cache for the writes).
     for (std::size_t v = 0; v < V; ++v) {
-        out[v].texture.colour = ImageF(W, H, 3);
-        out[v].texture.weight = Plane(W, H, 0.f);
+        out[v].texture.colour = ImageF(W, H, 3, core::Uninitialised{});
+        out[v].texture.weight = Plane(W, H, core::Uninitialised{});
     }
     const int stride = std::max(1, options.stride);
     const int extraStride = std::max(1, options.extraStride);
@@ -408,7 +409,12 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
             std::vector<std::vector<std::vector<ExtraSample>>> sink(V);
             for (std::size_t v = 0; v < V; ++v)
                 for (auto& perBand : extraBands[v]) sink[v].push_back(std::move(perBand[band]));
-            for (int y = band * bandRows; y < std::min(H, (band + 1) * bandRows); ++y)
+            for (int y = band * bandRows; y < std::min(H, (band + 1) * bandRows); ++y) {
+                for (std::size_t v = 0; v < V; ++v) {
+                    ViewTexture& t = out[v].texture;
+                    std::fill_n(t.colour.row(y), static_cast<std::size_t>(W) * 3, 0.f);
+                    std::fill_n(&t.weight.data[static_cast<std::size_t>(y) * W], W, 0.f);
+                }
                 // extraPhase = (x + y) % extraStride, stepped along the row (no division per
                 // texel).
                 for (int x = 0, extraPhase = y % extraStride; x < W;
@@ -526,6 +532,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                             }
                     }
                 }
+            }
             for (std::size_t v = 0; v < V; ++v)
                 for (std::size_t k = 0; k < sink[v].size(); ++k)
                     extraBands[v][k][band] = std::move(sink[v][k]);

@@ -160,8 +160,9 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
                           const MergeOptions& options) {
     const int W = surface.width, H = surface.height;
     MergeResult m;
-    m.colour = ImageF(W, H, 3);
-    m.labels = LabelMap(W, H, Label::Outside);
+    // Both written completely below, rows in parallel (no serial zero fill of 52 MB first).
+    m.colour = ImageF(W, H, 3, core::Uninitialised{});
+    m.labels = LabelMap(W, H, core::Uninitialised{});
     const auto& wf = front.weight;
     const auto& wp = profile.weight;
     // Labels by the lines and, in the same pass, the level-of-detail candidates
@@ -171,7 +172,10 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
-                if (!surface.covered[i]) continue;
+                if (!surface.covered[i]) {
+                    m.labels.data[i] = Label::Outside;
+                    continue;
+                }
                 const bool central = x > lines.left[y] && x < lines.right[y];
                 m.labels.data[i] = central ? Label::Front : Label::Profile;
                 if (central && options.levelOfDetail) cand[i] = wf.data[i] < wp.data[i];
@@ -224,7 +228,11 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
                           e = static_cast<std::size_t>(y1) * W;
         for (std::size_t i = b; i < e; ++i) {
             Label& l = m.labels.data[i];
-            if (l == Label::Outside) continue;
+            float* dst = &m.colour.data[i * 3];
+            if (l == Label::Outside) {
+                dst[0] = dst[1] = dst[2] = 0.f;
+                continue;
+            }
             if (l == Label::Front && wf.data[i] <= 0)
                 l = wp.data[i] > 0 ? Label::Profile : Label::Blank;
             if (l == Label::Profile && wp.data[i] <= 0)
@@ -232,8 +240,7 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
             const ImageF* src = l == Label::Front
                                     ? &front.colour
                                     : (l == Label::Profile ? &profile.colour : nullptr);
-            if (src)
-                for (int c = 0; c < 3; ++c) m.colour.data[i * 3 + c] = src->data[i * 3 + c];
+            for (int c = 0; c < 3; ++c) dst[c] = src ? src->data[i * 3 + c] : 0.f;
         }
     });
     return m;

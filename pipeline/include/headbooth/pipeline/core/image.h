@@ -3,23 +3,57 @@
 // Colour images are RGB (not OpenCV's BGR); conversions live in image_cv.h only.
 
 #include <cstdint>
+#include <memory>
+#include <new>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "headbooth/result.h"
 
 namespace headbooth::pipeline::core {
 
+/// std::allocator, except that an element constructed without a value is default-initialised
+/// (for pixels: left uninitialised) instead of value-initialised (zeroed). Filling or copying
+/// constructs with a value as usual. Buffers that a step overwrites completely (or zeroes where
+/// and when it writes them, on its own threads) skip the serial zero fill of std::vector(n):
+/// 48 MB for one 2048² float RGB map.
+template <typename T>
+struct DefaultInitAllocator : std::allocator<T> {
+    template <typename U>
+    struct rebind {
+        using other = DefaultInitAllocator<U>;
+    };
+    DefaultInitAllocator() = default;
+    template <typename U>
+    DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    template <typename U>
+    void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <typename U, typename... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+
+/// Tag of the constructors that leave the elements uninitialised (see DefaultInitAllocator).
+struct Uninitialised {};
+
 template <typename T>
 struct Image {
     int width = 0;
     int height = 0;
     int channels = 0;
-    std::vector<T> data;
+    std::vector<T, DefaultInitAllocator<T>> data;
 
     Image() = default;
     Image(int w, int h, int c, T fill = T{})
         : width(w), height(h), channels(c), data(static_cast<std::size_t>(w) * h * c, fill) {}
+    /// Pixels uninitialised: for images the caller writes completely.
+    Image(int w, int h, int c, Uninitialised)
+        : width(w), height(h), channels(c), data(static_cast<std::size_t>(w) * h * c) {}
 
     bool empty() const { return data.empty(); }
     T* row(int y) { return data.data() + static_cast<std::size_t>(y) * width * channels; }

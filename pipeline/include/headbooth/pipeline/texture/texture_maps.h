@@ -18,11 +18,14 @@ using core::ImageF;
 struct Plane {
     int width = 0;
     int height = 0;
-    std::vector<float> data;
+    std::vector<float, core::DefaultInitAllocator<float>> data;
 
     Plane() = default;
     Plane(int w, int h, float fill = 0.f)
         : width(w), height(h), data(static_cast<std::size_t>(w) * h, fill) {}
+    /// Values uninitialised: for planes the caller writes completely.
+    Plane(int w, int h, core::Uninitialised)
+        : width(w), height(h), data(static_cast<std::size_t>(w) * h) {}
     float& at(int x, int y) { return data[static_cast<std::size_t>(y) * width + x]; }
     float at(int x, int y) const { return data[static_cast<std::size_t>(y) * width + x]; }
     std::size_t size() const { return data.size(); }
@@ -49,11 +52,14 @@ enum class Label : std::uint8_t {
 struct LabelMap {
     int width = 0;
     int height = 0;
-    std::vector<Label> data;
+    std::vector<Label, core::DefaultInitAllocator<Label>> data;
 
     LabelMap() = default;
     LabelMap(int w, int h, Label fill = Label::Outside)
         : width(w), height(h), data(static_cast<std::size_t>(w) * h, fill) {}
+    /// Labels uninitialised: for maps the caller writes completely.
+    LabelMap(int w, int h, core::Uninitialised)
+        : width(w), height(h), data(static_cast<std::size_t>(w) * h) {}
     Label& at(int x, int y) { return data[static_cast<std::size_t>(y) * width + x]; }
     Label at(int x, int y) const { return data[static_cast<std::size_t>(y) * width + x]; }
 };

@@ -909,8 +909,8 @@ void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
 
 /// Seed 1 §2.2: every vertex within the falloff radius (shortest path along edges, multi-source
 /// Dijkstra bounded by the radius) takes the displacement of its nearest contour point, faded
-/// with distance; a few Jacobi rounds of inverse-edge-length weighted averaging then blend the
-/// displacements of neighbouring contour points (normalised inverse-distance weighting).
+/// with distance; a few Gauss-Seidel rounds of inverse-edge-length weighted averaging then blend
+/// the displacements of neighbouring contour points (normalised inverse-distance weighting).
 void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Vector3d>& sources,
                const FitParams& params) {
     const std::size_t n = mesh.positions.size();
@@ -968,8 +968,12 @@ void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Ve
         disp[i] = (f * f) * srcDisp[label[i]];
         if (dist[i] > 0) freeVerts.push_back(i);
     }
-    // Jacobi rounds: next_i = ½ d_i + ½ Σ_j w_ij d_j / Σ_j w_ij, w_ij = 1 / |edge| (≥ 0.1 mm);
-    // the normalised weights (with the ½) are computed once.
+    // Gauss-Seidel rounds, in place: d_i = Σ_j w_ij d_j / Σ_j w_ij, w_ij = 1 / |edge| (≥ 0.1 mm),
+    // the contour vertices (distance 0) held; the normalised weights are computed once. A round
+    // smooths about four times as much as a round of the lazy Jacobi iteration used before
+    // (next_i = ½ d_i + ½ Σ_j w_ij d_j / Σ_j w_ij; no self term: ×2, in place: ×2) at the same
+    // cost: 12 Gauss-Seidel rounds act about like 50 Jacobi rounds, which lifted the eval suite's
+    // texture PSNR (docs/performance.md, session 7) but cost ~50 ms more than 12.
     std::vector<float> wt(g.nbr.size(), 0.f);
     for (std::int32_t i : freeVerts) {
         float wsum = 0;
@@ -977,22 +981,16 @@ void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Ve
             wt[k] = 1.f / std::max(0.1f, len[k]);
             wsum += wt[k];
         }
-        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) wt[k] *= 0.5f / wsum;
+        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) wt[k] /= wsum;
     }
-    std::vector<Vec3> next(n);
-    for (int it = 0; it < params.contourRelaxIterations; ++it) {
+    for (int it = 0; it < params.contourRelaxIterations; ++it)
         for (std::int32_t i : freeVerts) {
-            if (g.start[i + 1] == g.start[i]) {
-                next[i] = disp[i];
-                continue;
-            }
-            Vec3 sum = 0.5f * disp[i];
+            if (g.start[i + 1] == g.start[i]) continue;
+            Vec3 sum = Vec3::Zero();
             for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k)
                 sum += wt[k] * disp[g.nbr[k]];
-            next[i] = sum;
+            disp[i] = sum;
         }
-        for (std::int32_t i : freeVerts) disp[i] = next[i];
-    }
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t c = g.welded[i];
         if (label[c] >= 0) mesh.positions[i] += disp[c];

@@ -35,8 +35,11 @@ struct FitParams {
     bool rbf = true;
     bool contours = true;
     int contourIterations = 3;
-    double contourFalloffMm =
-        45.0;  ///< displacements fade to 0 this far (along edges) from a contour
+    /// Contour displacements fade to 0 this far (along edges) from a contour. 90 mm (45 before
+    /// session 7) carries the silhouette fit over the skull and hair between the outlines:
+    /// texture PSNR medians on the eval suite 29.68 → 29.86 dB (seeds 1–10), 29.71 → 29.95 dB
+    /// (21–30), with the Gauss-Seidel relaxation (docs/performance.md).
+    double contourFalloffMm = 90.0;
     double maxContourStepPx = 40.0;  ///< search range for the photo silhouette along the rim normal
     double featureScaleMin = 0.7, featureScaleMax = 1.4;
     /// Bounds of the global per-axis scale relative to the template (step a).
@@ -49,7 +52,7 @@ struct FitParams {
     /// Refuse a fit whose final landmark RMS in either view exceeds this many px.
     double maxLandmarkRmsPx = 25.0;
     int threads = 0;
-    /// Jacobi rounds blending neighbouring contour displacements (step d).
+    /// Gauss-Seidel rounds blending neighbouring contour displacements (step d).
     int contourRelaxIterations = 12;
     /// The mesh coverage used for rim detection (step d) is rasterised at 1/maskDownscale of
     /// the photo resolution; the photo outline itself is searched at full resolution.

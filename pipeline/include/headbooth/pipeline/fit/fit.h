@@ -35,11 +35,11 @@ struct FitParams {
     bool rbf = true;
     bool contours = true;
     int contourIterations = 3;
-    /// Contour displacements fade to 0 this far (along edges) from a contour. 90 mm (45 before
+    /// Contour displacements fade to 0 this far (along edges) from a contour. 120 mm (45 before
     /// session 7) carries the silhouette fit over the skull and hair between the outlines:
-    /// texture PSNR medians on the eval suite 29.68 → 29.86 dB (seeds 1–10), 29.71 → 29.95 dB
+    /// texture PSNR medians on the eval suite 29.68 → 30.04 dB (seeds 1–10), 29.71 → 29.97 dB
     /// (21–30), with the Gauss-Seidel relaxation (docs/performance.md).
-    double contourFalloffMm = 90.0;
+    double contourFalloffMm = 120.0;
     double maxContourStepPx = 40.0;  ///< search range for the photo silhouette along the rim normal
     double featureScaleMin = 0.7, featureScaleMax = 1.4;
     /// Bounds of the global per-axis scale relative to the template (step a).

@@ -95,8 +95,9 @@ typedef double V2d __attribute__((vector_size(16)));
 // ratios kf) and the profile (a2, kp); 1 where the weight is not > 0. The six reciprocals as
 // three 2-lane SSE2 divisions (GCC vector extension): per lane the same IEEE double operations
 // as the scalar formula, so the factors are bit-identical to it.
-void relitFactors(const std::array<double, 3>& kf, float a1, const std::array<double, 3>& kp,
-                  float a2, float rf[3], float rp[3]) {
+[[gnu::always_inline]] inline void relitFactors(const std::array<double, 3>& kf, float a1,
+                                                const std::array<double, 3>& kp, float a2,
+                                                float rf[3], float rp[3]) {
     const double d1 = a1, d2 = a2;
     // Lanes: (front R, front G), (front B, profile R), (profile G, profile B).
     const V2d den0{kf[0] * d1 + 1.0, kf[1] * d1 + 1.0};

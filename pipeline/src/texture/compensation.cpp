@@ -52,8 +52,8 @@ TexelBox boundingBox(const std::vector<TexelPoint>& targets,
     return b;
 }
 
-// Two double lanes (GCC vector extension, SSE2 on x86-64): IEEE per lane like scalar code.
-typedef double V2d __attribute__((vector_size(16)));
+// Two double lanes (lanes.h; SSE2 on x86-64): IEEE per lane like scalar code.
+using lanes::V2d;
 
 constexpr int kNodes = 6;  // the interaction sums divide nodes in pairs (dyv below lists 3)  //
                            // Chebyshev nodes per axis and tile

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include "headbooth/pipeline/texture/steps.h"
+#include "lanes.h"
 
 namespace headbooth::pipeline::texture {
 
@@ -89,7 +90,7 @@ float percentile(std::vector<float> v, double p) {
     return v[k];
 }
 
-typedef double V2d __attribute__((vector_size(16)));
+using lanes::V2d;
 
 // The relighting factors 1 / ((n·v) I_d/I_a + 1) of the three channels of the front (weight a1,
 // ratios kf) and the profile (a2, kp); 1 where the weight is not > 0. The six reciprocals as

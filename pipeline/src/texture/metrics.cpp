@@ -49,12 +49,18 @@ SeamStep seamStep(const ImageF& colour, const LabelMap& labels, int threads) {
                 const Label a = row[x];
                 if (!seen(a)) continue;
                 const int nb[2][2] = {{x + 1, y}, {x, y + 1}};
+                // This texel's side mean once for both of its pairs.
+                double ma[3];
+                bool haveMa = false;
                 for (const auto& q : nb) {
                     if (q[0] >= W || q[1] >= H) continue;
                     const Label b = labels.at(q[0], q[1]);
                     if (!seen(b) || b == a) continue;
-                    double ma[3], mb[3];
-                    sideMean(x, y, a, ma);
+                    if (!haveMa) {
+                        sideMean(x, y, a, ma);
+                        haveMa = true;
+                    }
+                    double mb[3];
                     sideMean(q[0], q[1], b, mb);
                     const double sign = a == Label::Front ? 1.0 : -1.0;
                     Acc& t = tiles[static_cast<std::size_t>(y / tile) * tilesX + x / tile];

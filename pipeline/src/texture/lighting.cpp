@@ -96,21 +96,26 @@ using lanes::V2d;
 // ratios kf) and the profile (a2, kp); 1 where the weight is not > 0. The six reciprocals as
 // three 2-lane SSE2 divisions (GCC vector extension): per lane the same IEEE double operations
 // as the scalar formula, so the factors are bit-identical to it.
-[[gnu::always_inline]] inline void relitFactors(const std::array<double, 3>& kf, float a1,
-                                                const std::array<double, 3>& kp, float a2,
+// The relighting factors 1 / ((n·v) I_d/I_a + 1) of the three channels of the front (weight a1,
+// ratios kf) and the profile (a2, kp); 1 where the weight is not > 0. In float, the six
+// reciprocals as two 4-lane divisions.
+struct RelitRatios {
+    lanes::V4f k0, k1;  ///< (kf R, kf G, kf B, kp R), (kp G, kp B, 0, 0)
+    explicit RelitRatios(const std::array<double, 3>& kf, const std::array<double, 3>& kp)
+        : k0{float(kf[0]), float(kf[1]), float(kf[2]), float(kp[0])},
+          k1{float(kp[1]), float(kp[2]), 0.f, 0.f} {}
+};
+[[gnu::always_inline]] inline void relitFactors(const RelitRatios& k, float a1, float a2,
                                                 float rf[3], float rp[3]) {
-    const double d1 = a1, d2 = a2;
-    // Lanes: (front R, front G), (front B, profile R), (profile G, profile B).
-    const V2d den0{kf[0] * d1 + 1.0, kf[1] * d1 + 1.0};
-    const V2d den1{kf[2] * d1 + 1.0, kp[0] * d2 + 1.0};
-    const V2d den2{kp[1] * d2 + 1.0, kp[2] * d2 + 1.0};
-    const V2d r0 = 1.0 / den0, r1 = 1.0 / den1, r2 = 1.0 / den2;
-    rf[0] = a1 > 0 ? static_cast<float>(r0[0]) : 1.f;
-    rf[1] = a1 > 0 ? static_cast<float>(r0[1]) : 1.f;
-    rf[2] = a1 > 0 ? static_cast<float>(r1[0]) : 1.f;
-    rp[0] = a2 > 0 ? static_cast<float>(r1[1]) : 1.f;
-    rp[1] = a2 > 0 ? static_cast<float>(r2[0]) : 1.f;
-    rp[2] = a2 > 0 ? static_cast<float>(r2[1]) : 1.f;
+    const float d1 = a1 > 0 ? a1 : 0.f, d2 = a2 > 0 ? a2 : 0.f;
+    const lanes::V4f r0 = 1.f / (k.k0 * lanes::V4f{d1, d1, d1, d2} + 1.f);
+    const lanes::V4f r1 = 1.f / (k.k1 * lanes::V4f{d2, d2, d2, d2} + 1.f);
+    rf[0] = r0[0];
+    rf[1] = r0[1];
+    rf[2] = r0[2];
+    rp[0] = r0[3];
+    rp[1] = r1[0];
+    rp[2] = r1[1];
 }
 
 }  // namespace
@@ -164,53 +169,72 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     // Relighting factor 1 / ((n·v) I_d/I_a + 1) per channel (relitFactors: both views' at once);
     // the steps below read relit colours on the fly, and one pass at the end applies
     // relighting, gain and scale together.
-    const auto relit = [](const std::array<double, 3>& k, float w, int c) {
-        return w > 0 ? static_cast<float>(1.0 / (k[c] * w + 1.0)) : 1.f;
-    };
+    const RelitRatios ratios(kf, kp);
 
-    // Remaining per-channel scale between the views (ambient and exposure differ per camera),
-    // least squares over the texels both see well; concurrently with the front's scale below.
-    double num[3] = {0, 0, 0}, den[3] = {0, 0, 0};
-    std::size_t overlap = 0;
-    const auto profileGain = [&] {
-        for (std::size_t i = 0; i < N; i += 2) {
-            const float a1 = wf.data[i], a2 = wp.data[i];
-            if (a1 < o.minWeight || a2 < o.minWeight) continue;
-            ++overlap;
-            float rf[3], rp[3];
-            relitFactors(kf, a1, kp, a2, rf, rp);
-            for (int c = 0; c < 3; ++c) {
-                const double f = front.colour.data[i * 3 + c] * rf[c];
-                const double q = profile.colour.data[i * 3 + c] * rp[c];
-                num[c] += f * q;
-                den[c] += q * q;
+    // Two sums over the texels, in one parallel sweep over fixed row chunks (each chunk's sums
+    // added in chunk order, so the result does not depend on the thread count):
+    // - the remaining per-channel scale between the views (ambient and exposure differ per
+    //   camera), least squares over the texels both see well (every 2nd texel);
+    // - one common scale that keeps the front's intensity range (99th percentile), from a
+    //   regular subsample (every 5th texel) before and after relighting.
+    constexpr int kChunks = 16;
+    constexpr std::size_t kRangeStride = 5;
+    struct Chunk {
+        double num[3] = {0, 0, 0}, den[3] = {0, 0, 0};
+        std::size_t overlap = 0;
+        std::vector<float> before, after;
+    };
+    std::vector<Chunk> chunks(kChunks);
+    const std::size_t W = static_cast<std::size_t>(wf.width);
+    const int rows = wf.height;
+    parallelRows(kChunks, o.threads, [&](int c0, int c1) {
+        for (int k = c0; k < c1; ++k) {
+            Chunk& ch = chunks[k];
+            const std::size_t b = static_cast<std::size_t>(rows * k / kChunks) * W,
+                              e = static_cast<std::size_t>(rows * (k + 1) / kChunks) * W;
+            for (std::size_t i = b + (b & 1); i < e; i += 2) {
+                const float a1 = wf.data[i], a2 = wp.data[i];
+                if (a1 < o.minWeight || a2 < o.minWeight) continue;
+                ++ch.overlap;
+                float rf[3], rp[3];
+                relitFactors(ratios, a1, a2, rf, rp);
+                for (int c = 0; c < 3; ++c) {
+                    const double f = front.colour.data[i * 3 + c] * rf[c];
+                    const double q = profile.colour.data[i * 3 + c] * rp[c];
+                    ch.num[c] += f * q;
+                    ch.den[c] += q * q;
+                }
+            }
+            if (o.keepFront) continue;
+            for (std::size_t i = (b + kRangeStride - 1) / kRangeStride * kRangeStride; i < e;
+                 i += kRangeStride) {
+                const float w = wf.data[i];
+                if (w <= 0) continue;
+                const float* p = &front.colour.data[i * 3];
+                float rf[3], rp[3];
+                relitFactors(ratios, w, 0.f, rf, rp);
+                ch.before.push_back(0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2]);
+                ch.after.push_back(0.299f * p[0] * rf[0] + 0.587f * p[1] * rf[1] +
+                                   0.114f * p[2] * rf[2]);
             }
         }
-    };
-    // One common scale that keeps the front's intensity range (99th percentile), from a
-    // regular subsample before and after relighting.
-    const auto frontRangeScale = [&] {
-        constexpr std::size_t kStride = 5;
-        std::vector<float> before, after;
-        before.reserve(N / kStride / 2);
-        after.reserve(N / kStride / 2);
-        for (std::size_t i = 0; i < N; i += kStride) {
-            const float w = wf.data[i];
-            if (w <= 0) continue;
-            const float* p = &front.colour.data[i * 3];
-            before.push_back(0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2]);
-            after.push_back(0.299f * p[0] * relit(kf, w, 0) + 0.587f * p[1] * relit(kf, w, 1) +
-                            0.114f * p[2] * relit(kf, w, 2));
-        }
-        const float p0 = percentile(std::move(before), 0.99),
-                    p1 = percentile(std::move(after), 0.99);
-        est.scale = (p1 > 1e-4f) ? p0 / p1 : 1.0;
-    };
+    });
+    double num[3] = {0, 0, 0}, den[3] = {0, 0, 0};
+    std::size_t overlap = 0;
+    std::vector<float> before, after;
+    for (const Chunk& ch : chunks) {
+        for (int c = 0; c < 3; ++c) num[c] += ch.num[c], den[c] += ch.den[c];
+        overlap += ch.overlap;
+        before.insert(before.end(), ch.before.begin(), ch.before.end());
+        after.insert(after.end(), ch.after.begin(), ch.after.end());
+    }
     est.scale = 1;
-    if (o.keepFront)
-        profileGain();
-    else
-        concurrently(o.threads, {profileGain, frontRangeScale});
+    if (!o.keepFront) {
+        float p0 = 0, p1 = 0;
+        concurrently(o.threads, {[&] { p0 = percentile(std::move(before), 0.99); },
+                                 [&] { p1 = percentile(std::move(after), 0.99); }});
+        est.scale = (p1 > 1e-4f) ? p0 / p1 : 1.0;
+    }
     float gain[3] = {1, 1, 1};
     if (overlap >= 50)
         for (int c = 0; c < 3; ++c)
@@ -228,7 +252,7 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
             // only with its weight), and scaling changes nothing.
             if (!(a1 > 0) && !(a2 > 0)) continue;
             float rf[3], rp[3];
-            relitFactors(kf, a1, kp, a2, rf, rp);
+            relitFactors(ratios, a1, a2, rf, rp);
             float* f = &front.colour.data[i * 3];
             float* q = &profile.colour.data[i * 3];
             for (int c = 0; c < 3; ++c) {

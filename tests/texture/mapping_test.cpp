@@ -244,3 +244,35 @@ TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
             << r.error().message;
     }
 }
+
+TEST(InverseMapping, MirrorInsideThePassEqualsMirrorFillAfterIt) {
+    // A profile camera sees one side; mirroring each row inside the mapping pass must give
+    // exactly what mirrorFill gives on the finished texture, with the same `direct` flags.
+    Mapped m;
+    const core::View profile = core::View::orthographic(
+        "profile", 400, 300, core::View::profileRotation(core::ProfileSide::Left), 1.0,
+        Eigen::Vector3d(0, 20, 0), 200.0, 150.0);
+    core::Image8 photo(400, 300, 3);
+    for (int y = 0; y < 300; ++y)
+        for (int x = 0; x < 400; ++x)
+            for (int c = 0; c < 3; ++c)
+                photo.at(x, y, c) = static_cast<std::uint8_t>((x * 3 + y * 5 + c * 40) % 256);
+    const std::vector<ViewImages> views{ViewImages{&m.view, {&m.image}},
+                                        ViewImages{&profile, {&photo}}};
+    auto plain = inverseMapViews(m.mesh, m.surface, views);
+    InverseMappingOptions o;
+    o.mirrorView = 1;
+    auto inside = inverseMapViews(m.mesh, m.surface, views, o);
+    ASSERT_TRUE(plain.ok() && inside.ok());
+    ViewTexture after = (*plain)[1].texture;
+    std::vector<std::uint8_t> direct;
+    mirrorFill(after, &direct, 2);
+    const ViewTexture& got = (*inside)[1].texture;
+    EXPECT_EQ(got.weight.data, after.weight.data);
+    EXPECT_EQ(got.colour.data, after.colour.data);
+    EXPECT_EQ((*inside)[1].direct, direct);
+    EXPECT_TRUE((*plain)[1].direct.empty());
+    // The front is not mirrored; the fill did something (unseen texels took the mirror's).
+    EXPECT_EQ((*inside)[0].texture.weight.data, (*plain)[0].texture.weight.data);
+    EXPECT_NE(after.weight.data, (*plain)[1].texture.weight.data);
+}

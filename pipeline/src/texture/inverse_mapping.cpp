@@ -337,6 +337,32 @@ inline void bilinearRgb(const Image8& im, int x0, int y0, float ax, float ay, fl
     std::memcpy(dst, &v, 3 * sizeof(float));
 }
 
+// mirrorFill of row y: each texel keeps whichever of its own sample and its mirror's (column
+// W−1−x) has the larger weight; `direct` (if given, the whole map's flags) is set to 1 where
+// the texel kept its own sample with weight > 0.
+void mirrorRow(ViewTexture& profile, std::uint8_t* direct, int y) {
+    const int W = profile.weight.width;
+    float* w = &profile.weight.data[static_cast<std::size_t>(y) * W];
+    float* c = &profile.colour.data[static_cast<std::size_t>(y) * W * 3];
+    std::uint8_t* d = direct ? direct + static_cast<std::size_t>(y) * W : nullptr;
+    for (int x = 0; x < (W + 1) / 2; ++x) {
+        const int m = W - 1 - x;
+        const float wa = w[x], wb = w[m];
+        if (wa == wb) {
+            if (d) d[x] = d[m] = wa > 0;
+            continue;
+        }
+        // Copy the better-seen side onto the other one.
+        const int from = wa > wb ? x : m, to = wa > wb ? m : x;
+        w[to] = w[from];
+        for (int k = 0; k < 3; ++k) c[to * 3 + k] = c[from * 3 + k];
+        if (d) {
+            d[from] = 1;
+            d[to] = 0;
+        }
+    }
+}
+
 }  // namespace
 
 Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const TexelSurface& surface,
@@ -397,6 +423,9 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                 // Band 0 becomes the view's list: room for all bands' samples.
                 perBand[b].reserve(perRow * static_cast<std::size_t>(b == 0 ? H : bandRows));
     }
+    const bool mirror = options.mirrorView >= 0 && static_cast<std::size_t>(options.mirrorView) < V;
+    const std::size_t mirrorView = mirror ? static_cast<std::size_t>(options.mirrorView) : 0;
+    if (mirror) out[mirrorView].direct.assign(static_cast<std::size_t>(W) * H, 0);
     const bool haveNormals = mesh.normals.size() == mesh.positions.size();
     const int margin = options.edgeMarginPx;
     const float depthTol = static_cast<float>(options.depthToleranceMm);
@@ -532,6 +561,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                             }
                     }
                 }
+                if (mirror) mirrorRow(out[mirrorView].texture, out[mirrorView].direct.data(), y);
             }
             for (std::size_t v = 0; v < V; ++v)
                 for (std::size_t k = 0; k < sink[v].size(); ++k)
@@ -588,28 +618,11 @@ void mirrorFill(ViewTexture& profile, std::vector<ViewTexture*> extra) {
 }
 
 void mirrorFill(ViewTexture& profile, std::vector<std::uint8_t>* direct, int threads) {
-    const int W = profile.weight.width, H = profile.weight.height;
+    const int H = profile.weight.height;
     if (direct) direct->assign(profile.weight.size(), 0);
     // Each row is its own mirror image (column x ↔ W−1−x): rows are independent.
     parallelRows(H, threads, [&](int y0, int y1) {
-        for (int y = y0; y < y1; ++y) {
-            float* w = &profile.weight.data[static_cast<std::size_t>(y) * W];
-            float* c = &profile.colour.data[static_cast<std::size_t>(y) * W * 3];
-            std::uint8_t* d = direct ? &(*direct)[static_cast<std::size_t>(y) * W] : nullptr;
-            for (int x = 0; x < (W + 1) / 2; ++x) {
-                const int m = W - 1 - x;
-                const float wa = w[x], wb = w[m];
-                if (wa == wb) {
-                    if (d) d[x] = d[m] = wa > 0;
-                    continue;
-                }
-                // Copy the better-seen side onto the other one.
-                const int from = wa > wb ? x : m, to = wa > wb ? m : x;
-                w[to] = w[from];
-                for (int k = 0; k < 3; ++k) c[to * 3 + k] = c[from * 3 + k];
-                if (d) d[from] = 1;
-            }
-        }
+        for (int y = y0; y < y1; ++y) mirrorRow(profile, direct ? direct->data() : nullptr, y);
     });
 }
 

@@ -172,6 +172,8 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     // only feed the lighting estimate: sparse samples on every 3rd texel, sharing the flash
     // frame's projection and visibility, no mirroring.
     mo.extraStride = 3;
+    // A single profile camera: its texture is mirror-filled row by row inside the pass.
+    if (in.profiles.size() == 1) mo.mirrorView = 1;
     std::vector<ViewImages> views;
     auto imagesOf = [&](const TextureViewInput& v) {
         ViewImages vi{&v.view, {v.image}, v.pixelOffset ? &v.pixelOffset : nullptr, v.foreground};
@@ -193,7 +195,7 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     }
     if (in.profiles.size() == 1) {
         out.profile = std::move((*mapped)[1].texture);
-        mirrorFill(out.profile, &out.profileDirect, p.threads);
+        out.profileDirect = std::move((*mapped)[1].direct);
     } else {
         out.profile = combineByWeight((*mapped)[1].texture, (*mapped)[2].texture);
         out.profileDirect.assign(out.profile.weight.size(), 0);

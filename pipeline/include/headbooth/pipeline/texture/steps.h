@@ -84,6 +84,9 @@ struct InverseMappingOptions {
     /// The images after the first (e.g. the ambient frame) are sampled only at texels with
     /// (x + y) % extraStride == 0 (weight 0 elsewhere); one projection and depth test serve all.
     int extraStride = 1;
+    /// inverseMapViews: the index of the view whose texture is mirror-filled (mirrorFill with
+    /// `direct`, row by row right after the row is mapped, while it is in cache); -1: none.
+    int mirrorView = -1;
     int threads = 0;
 };
 
@@ -129,6 +132,8 @@ struct MappedView {
     /// row-major order. Sparse lists instead of full-size textures: the extra frames only feed
     /// the lighting estimate.
     std::vector<std::vector<ExtraSample>> extra;
+    /// For InverseMappingOptions::mirrorView: mirrorFill's `direct` flags (empty otherwise).
+    std::vector<std::uint8_t> direct;
 };
 
 /// inverseMap for several views in one pass over the texels: the texel's surface point and

@@ -50,46 +50,46 @@ namespace {
 // Normalised convolution with OpenCV's vectorised filter2D on the columns [xb, xe) plus a
 // one-texel apron: ĉ = Σ v·c·m / Σ v·m. Writes texel (x, y) to out + (y·outStride + x − ox)·3
 // and, if given, 1 to valid[y·outStride + x − ox] where the centre is valid and some neighbour
-// weight is > 0 (untouched elsewhere). Packing and unpacking are per texel, rows in parallel.
+// weight is > 0 (untouched elsewhere). The masked colour and the mask are packed as the four
+// channels (c·m, m) of one image, so a single filter2D pass gives both sums. Packing and
+// unpacking are per texel, rows in parallel.
 void filterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v, int xb,
                    int xe, int threads, float* out, float* valid, int outStride, int ox) {
     const int W = colour.width, H = colour.height;
     const int ab = std::max(0, xb - 1), ae = std::min(W, xe + 1), aw = ae - ab;
-    cv::Mat cm(H, aw, CV_32FC3), m(H, aw, CV_32FC1);
+    cv::Mat packed(H, aw, CV_32FC4);
     parallelRows(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
-            float* pc = cm.ptr<float>(y);
-            float* pm = m.ptr<float>(y);
+            float* p = packed.ptr<float>(y);
             for (int x = 0; x < aw; ++x) {
                 const float k = mask.at(ab + x, y) > 0 ? 1.f : 0.f;
-                pm[x] = k;
                 const float* src = &colour.at(ab + x, y, 0);
-                pc[3 * x] = src[0] * k;
-                pc[3 * x + 1] = src[1] * k;
-                pc[3 * x + 2] = src[2] * k;
+                p[4 * x] = src[0] * k;
+                p[4 * x + 1] = src[1] * k;
+                p[4 * x + 2] = src[2] * k;
+                p[4 * x + 3] = k;
             }
         }
     });
     cv::Mat kernel(3, 3, CV_32FC1);
     for (int j = 0; j < 3; ++j)
         for (int i = 0; i < 3; ++i) kernel.at<float>(j, i) = v[j * 3 + i];
-    cv::Mat fc, fm;
-    cv::filter2D(cm, fc, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
-    cv::filter2D(m, fm, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
+    cv::Mat filtered;
+    cv::filter2D(packed, filtered, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
     parallelRows(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
-            const float* pc = fc.ptr<float>(y);
-            const float* pm = fm.ptr<float>(y);
-            const float* pk = m.ptr<float>(y);
+            const float* pf = filtered.ptr<float>(y);
+            const float* pk = packed.ptr<float>(y);
             for (int x = xb; x < xe; ++x) {
                 const int ax = x - ab;
-                if (pk[ax] <= 0 || pm[ax] <= 1e-6f) continue;
-                const float inv = 1.f / pm[ax];
+                const float sum = pf[4 * ax + 3];
+                if (pk[4 * ax + 3] <= 0 || sum <= 1e-6f) continue;
+                const float inv = 1.f / sum;
                 const std::size_t o = static_cast<std::size_t>(y) * outStride + (x - ox);
                 float* dst = out + o * 3;
-                dst[0] = pc[3 * ax] * inv;
-                dst[1] = pc[3 * ax + 1] * inv;
-                dst[2] = pc[3 * ax + 2] * inv;
+                dst[0] = pf[4 * ax] * inv;
+                dst[1] = pf[4 * ax + 1] * inv;
+                dst[2] = pf[4 * ax + 2] * inv;
                 if (valid) valid[o] = 1.f;
             }
         }

@@ -276,3 +276,39 @@ TEST(InverseMapping, MirrorInsideThePassEqualsMirrorFillAfterIt) {
     EXPECT_EQ((*inside)[0].texture.weight.data, (*plain)[0].texture.weight.data);
     EXPECT_NE(after.weight.data, (*plain)[1].texture.weight.data);
 }
+
+TEST(InverseMapping, ATexelsSampleDoesNotDependOnItsNeighbours) {
+    // Texels are mapped in groups of four lanes: clearing the coverage of some texels must
+    // leave every other texel's weight and colour exactly as they were, also in the last,
+    // partial group of a row (254 columns).
+    core::Mesh mesh = headbooth::texture_test::sceneMesh(96, 72);
+    const core::View view = core::View::orthographic("front", 400, 300, core::View::frontRotation(),
+                                                     1.0, Eigen::Vector3d(0, 20, 0), 200.0, 150.0);
+    core::Image8 photo(400, 300, 3);
+    for (int y = 0; y < 300; ++y)
+        for (int x = 0; x < 400; ++x)
+            for (int c = 0; c < 3; ++c)
+                photo.at(x, y, c) = static_cast<std::uint8_t>((x * 7 + y * 3 + c * 50) % 256);
+    auto full = texelSurface(mesh, 254, 254);
+    ASSERT_TRUE(full.ok());
+    TexelSurface sparse = *full;
+    for (std::size_t i = 0; i < sparse.covered.size(); ++i)
+        if (i % 3 == 1 || i % 7 == 0) sparse.covered[i] = 0;
+    auto a = inverseMap(mesh, *full, view, {&photo});
+    auto b = inverseMap(mesh, sparse, view, {&photo});
+    ASSERT_TRUE(a.ok() && b.ok());
+    const ViewTexture &ta = (*a)[0], &tb = (*b)[0];
+    std::size_t kept = 0, seen = 0;
+    for (std::size_t i = 0; i < sparse.covered.size(); ++i) {
+        if (!sparse.covered[i]) {
+            EXPECT_EQ(tb.weight.data[i], 0.f);
+            continue;
+        }
+        ++kept;
+        seen += ta.weight.data[i] > 0;
+        ASSERT_EQ(tb.weight.data[i], ta.weight.data[i]) << "texel " << i;
+        for (int c = 0; c < 3; ++c) ASSERT_EQ(tb.colour.data[i * 3 + c], ta.colour.data[i * 3 + c]);
+    }
+    EXPECT_GT(kept, 10000u);
+    EXPECT_GT(seen, 5000u);
+}

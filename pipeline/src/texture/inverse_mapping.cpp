@@ -363,6 +363,203 @@ void mirrorRow(ViewTexture& profile, std::uint8_t* direct, int y) {
     }
 }
 
+// What mapRow needs besides the row: the views' passes and outputs, the options' tolerances.
+struct RowContext {
+    const core::Mesh& mesh;
+    const TexelSurface& surface;
+    const std::vector<ViewPass>& passes;
+    std::vector<MappedView>& out;
+    std::size_t views;
+    bool haveNormals;
+    int stride, extraStride, margin;
+    float depthTol, slopeTol;
+};
+
+// The vertex the lanes of unmapped texels read: zero geometry never faces a view.
+const core::Vec3f kZeroVertex = core::Vec3f::Zero();
+
+// Lanes where the comparison holds (GCC vector comparisons give −1 for true, 0 for false).
+inline bool lane(lanes::V4i mask, int l) {
+    return mask[l] != 0;
+}
+
+// Maps row y, four consecutive texels per step: the surface point and normal, the weights
+// w = n·v, the projections and the visibility tolerances of the four texels as lanes (the
+// same float operations per lane for every texel, so the result does not depend on a texel's
+// position in its group of four), then per texel that faces a view inside its image the depth
+// table checks, the photo lookup and the writes. `sink` collects the extra images' samples.
+void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<ExtraSample>>>& sink) {
+    using lanes::V4f;
+    using lanes::V4i;
+    const core::Mesh& mesh = cx.mesh;
+    const int W = cx.surface.width;
+    const std::size_t V = cx.views;
+    const std::size_t rowStart = static_cast<std::size_t>(y) * W;
+    for (int xb = 0; xb < W; xb += 4) {
+        // The group's covered texels; the others get zero geometry (never facing a view).
+        int live = 0;
+        for (int l = 0; l < 4; ++l) {
+            const int x = xb + l;
+            if (x < W && cx.surface.covered[rowStart + x] &&
+                (cx.stride == 1 || (x + y) % cx.stride == 0))
+                live |= 1 << l;
+        }
+        if (!live) continue;
+        // TexelSurface::point / normal per lane, gathered into lanes: P = b0·p0 + b1·p1 + b2·p2.
+        // Vertex pointers per lane (a zero vertex for the texels not mapped), then each
+        // coordinate of the four texels' vertices built as one vector from its four scalars.
+        const core::Vec3f* pos[3][4];
+        const core::Vec3f* nor[3][4];
+        V4f b1{}, b2{};
+        for (int l = 0; l < 4; ++l) {
+            if (!(live >> l & 1)) {
+                for (int k = 0; k < 3; ++k) pos[k][l] = nor[k][l] = &kZeroVertex;
+                continue;
+            }
+            const std::size_t i = rowStart + xb + l;
+            const core::Triangle& tri = mesh.triangles[cx.surface.uv->triangle[i]];
+            const Eigen::Vector2f bc = cx.surface.uv->bary[i];
+            b1[l] = bc.x();
+            b2[l] = bc.y();
+            for (int k = 0; k < 3; ++k) {
+                pos[k][l] = &mesh.positions[tri[k]];
+                nor[k][l] = cx.haveNormals ? &mesh.normals[tri[k]] : &kZeroVertex;
+            }
+        }
+        const auto gather = [](const core::Vec3f* const(&q)[4], int c) {
+            return V4f{(*q[0])[c], (*q[1])[c], (*q[2])[c], (*q[3])[c]};
+        };
+        const V4f b0 = 1.f - b1 - b2;
+        V4f P[3], N[3];
+        for (int c = 0; c < 3; ++c)
+            P[c] = b0 * gather(pos[0], c) + b1 * gather(pos[1], c) + b2 * gather(pos[2], c);
+        if (cx.haveNormals) {
+            for (int c = 0; c < 3; ++c)
+                N[c] = b0 * gather(nor[0], c) + b1 * gather(nor[1], c) + b2 * gather(nor[2], c);
+        } else {
+            // The face normal (p1 − p0) × (p2 − p0).
+            V4f e1[3], e2[3];
+            for (int c = 0; c < 3; ++c) {
+                e1[c] = gather(pos[1], c) - gather(pos[0], c);
+                e2[c] = gather(pos[2], c) - gather(pos[0], c);
+            }
+            N[0] = e1[1] * e2[2] - e1[2] * e2[1];
+            N[1] = e1[2] * e2[0] - e1[0] * e2[2];
+            N[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        }
+        const V4f nn = N[0] * N[0] + N[1] * N[1] + N[2] * N[2];
+        // n·v unnormalised per view first: the square roots and divisions only for groups
+        // that face some view (the sign of w is that of N·v).
+        V4f dots[kMaxViews];
+        V4i facing{};
+        for (std::size_t v = 0; v < V; ++v) {
+            const ViewPass& vp = cx.passes[v];
+            V4f t[3];
+            if (vp.ortho) {
+                for (int c = 0; c < 3; ++c) t[c] = lanes::splat(vp.dirOrtho[c]);
+            } else {
+                for (int c = 0; c < 3; ++c) t[c] = vp.centre[c] - P[c];
+                const V4f len2 = t[0] * t[0] + t[1] * t[1] + t[2] * t[2];
+                const V4f len = lanes::sqrt(len2);
+                for (int c = 0; c < 3; ++c) t[c] = len2 > 0.f ? t[c] / len : t[c];
+            }
+            dots[v] = N[0] * t[0] + N[1] * t[1] + N[2] * t[2];
+            facing |= dots[v] > 0.f;
+        }
+        if (!(facing[0] | facing[1] | facing[2] | facing[3])) continue;
+        const V4i hasLength = nn > 0.f;
+        const V4f invLen = hasLength ? 1.f / lanes::sqrt(nn) : lanes::splat(0.f);
+        for (std::size_t v = 0; v < V; ++v) {
+            const ViewPass& vp = cx.passes[v];
+            const V4f w = hasLength ? dots[v] * invLen : dots[v];
+            V4i ok = w > 0.f;
+            if (!(ok[0] | ok[1] | ok[2] | ok[3])) continue;
+            // Camera coordinates (the view's R, t; View::project's maths) and the projection.
+            V4f cam[3];
+            for (int r = 0; r < 3; ++r)
+                cam[r] = vp.Rf(r, 0) * P[0] + vp.Rf(r, 1) * P[1] + vp.Rf(r, 2) * P[2] + vp.tf[r];
+            const V4f depth = cam[2];
+            V4f u, vv;
+            if (vp.ortho) {
+                u = vp.sx * cam[0] + vp.ccx;
+                vv = vp.sy * cam[1] + vp.ccy;
+            } else {
+                ok &= depth > 0.f;
+                u = vp.sx * cam[0] / depth + vp.ccx;
+                vv = vp.sy * cam[1] / depth + vp.ccy;
+            }
+            const float xMax = static_cast<float>(vp.iw - 1), yMax = static_cast<float>(vp.ih - 1);
+            ok &= (u >= 0.f) & (vv >= 0.f) & (u <= xMax) & (vv <= yMax);
+            if (!(ok[0] | ok[1] | ok[2] | ok[3])) continue;
+            // Pixel footprint in mm at this depth; the visibility tolerances grow with it over
+            // n·v (grazing surfaces change depth quickly within a pixel).
+            const V4f pixelMm = vp.ortho ? lanes::splat(vp.pixelMm) : depth * vp.pixelMm;
+            const V4f slope = pixelMm / (w < 0.05f ? lanes::splat(0.05f) : w);
+            const V4f tol = cx.depthTol + cx.slopeTol * slope;
+            const V4f edgeTol = cx.depthTol + (cx.slopeTol + cx.margin) * slope;
+            for (int l = 0; l < 4; ++l) {
+                if (!lane(ok, l)) continue;
+                const std::size_t i = rowStart + xb + l;
+                const float d = depth[l];
+                // u, vv ≥ 0 here: truncation is floor.
+                const int fx = static_cast<int>(u[l]), fy = static_cast<int>(vv[l]);
+                // Visible: the depth is at most the nearest surface over the bilinear
+                // footprint (min over the 2×2 pixels) plus the tolerance.
+                if (cx.margin >= 0) {
+                    const unsigned wx = static_cast<unsigned>(fx - vp.visX0),
+                                   wy = static_cast<unsigned>(fy - vp.visY0);
+                    // Outside the window the footprint is all background: the edge check
+                    // below fails there.
+                    if (wx >= static_cast<unsigned>(vp.visW) ||
+                        wy >= static_cast<unsigned>(vp.visH))
+                        continue;
+                    const ViewPass::Vis vis = vp.vis[static_cast<std::size_t>(wy) * vp.visW + wx];
+                    if (!(d <= vis.nearest + tol[l])) continue;
+                    // Every pixel of the footprint grown by `margin` must show this surface:
+                    // background (+inf) or another surface (depth step) there means the
+                    // bilinear sample mixes in colours that are not this texel's.
+                    if (!(vis.hi - d <= edgeTol[l]) || !(d - vis.lo <= edgeTol[l])) continue;
+                } else {
+                    float zmin = std::numeric_limits<float>::infinity();
+                    for (int dy = 0; dy <= 1; ++dy)
+                        for (int dx = 0; dx <= 1; ++dx)
+                            zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
+                    if (!(d <= zmin + tol[l])) continue;
+                }
+                // Bilinear sample at the projection, moved by the view's correction warp
+                // (visibility above is the mesh's own projection, the depth buffer's).
+                const int iw = vp.iw, ih = vp.ih;
+                Eigen::Vector2f q(u[l], vv[l]);
+                if (!vp.offsetGrid.empty()) {
+                    q += vp.offsetAt(q);
+                    if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1)) continue;
+                }
+                // Foreground mask: the nearest pixel of the sample point must be head.
+                if (vp.foreground &&
+                    vp.foreground->data[static_cast<std::size_t>(q.y() + 0.5f) * iw +
+                                        static_cast<std::size_t>(q.x() + 0.5f)] == 0)
+                    continue;
+                const int x0 = std::min(static_cast<int>(q.x()), iw - 2),
+                          y0 = std::min(static_cast<int>(q.y()), ih - 2);
+                const float ax = q.x() - x0, ay = q.y() - y0;
+                ViewTexture& t = cx.out[v].texture;
+                float* dst = &t.colour.data[i * 3];
+                bilinearRgb(*vp.images[0], x0, y0, ax, ay, dst);
+                t.weight.data[i] = w[l];
+                if (vp.images.size() > 1 && (xb + l + y) % cx.extraStride == 0)
+                    for (std::size_t k = 1; k < vp.images.size(); ++k) {
+                        ExtraSample s;
+                        s.texel = static_cast<std::uint32_t>(i);
+                        s.weight = w[l];
+                        s.flash = {dst[0], dst[1], dst[2]};
+                        bilinearRgb(*vp.images[k], x0, y0, ax, ay, s.extra.data());
+                        sink[v][k - 1].push_back(s);
+                    }
+            }
+        }
+    }
+}
+
 }  // namespace
 
 Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const TexelSurface& surface,
@@ -426,10 +623,17 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     const bool mirror = options.mirrorView >= 0 && static_cast<std::size_t>(options.mirrorView) < V;
     const std::size_t mirrorView = mirror ? static_cast<std::size_t>(options.mirrorView) : 0;
     if (mirror) out[mirrorView].direct.assign(static_cast<std::size_t>(W) * H, 0);
-    const bool haveNormals = mesh.normals.size() == mesh.positions.size();
-    const int margin = options.edgeMarginPx;
-    const float depthTol = static_cast<float>(options.depthToleranceMm);
-    const float slopeTol = static_cast<float>(options.slopeTolerance);
+    const RowContext rc{mesh,
+                        surface,
+                        passes,
+                        out,
+                        V,
+                        mesh.normals.size() == mesh.positions.size(),
+                        stride,
+                        extraStride,
+                        options.edgeMarginPx,
+                        static_cast<float>(options.depthToleranceMm),
+                        static_cast<float>(options.slopeTolerance)};
     parallelRows(bands, options.threads, [&](int band0, int band1) {
         for (int band = band0; band < band1; ++band) {
             // The band's sample lists are moved here for the loop and back after it: the
@@ -444,123 +648,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                     std::fill_n(t.colour.row(y), static_cast<std::size_t>(W) * 3, 0.f);
                     std::fill_n(&t.weight.data[static_cast<std::size_t>(y) * W], W, 0.f);
                 }
-                // extraPhase = (x + y) % extraStride, stepped along the row (no division per
-                // texel).
-                for (int x = 0, extraPhase = y % extraStride; x < W;
-                     ++x, extraPhase = extraPhase + 1 == extraStride ? 0 : extraPhase + 1) {
-                    const std::size_t i = static_cast<std::size_t>(y) * W + x;
-                    if (!surface.covered[i]) continue;
-                    if (stride > 1 && (x + y) % stride != 0) continue;
-                    // TexelSurface::point / normal, written out so that the triangle is fetched
-                    // once for all views: one surface evaluation per texel.
-                    const core::Triangle& tri = mesh.triangles[surface.uv->triangle[i]];
-                    const Eigen::Vector2f bc = surface.uv->bary[i];
-                    const float b0 = 1.f - bc.x() - bc.y();
-                    const core::Vec3f P = b0 * mesh.positions[tri[0]] +
-                                          bc.x() * mesh.positions[tri[1]] +
-                                          bc.y() * mesh.positions[tri[2]];
-                    core::Vec3f N;
-                    if (haveNormals) {
-                        N = b0 * mesh.normals[tri[0]] + bc.x() * mesh.normals[tri[1]] +
-                            bc.y() * mesh.normals[tri[2]];
-                    } else {
-                        const core::Vec3f& pa = mesh.positions[tri[0]];
-                        N = (mesh.positions[tri[1]] - pa).cross(mesh.positions[tri[2]] - pa);
-                    }
-                    const float nn = N.squaredNorm();
-                    // n·v unnormalised per view first: the square root and division only for
-                    // texels that face some view (the sign of w is that of N·v).
-                    float dots[kMaxViews];
-                    bool facing = false;
-                    for (std::size_t v = 0; v < V; ++v) {
-                        const ViewPass& vp = passes[v];
-                        core::Vec3f toCam = vp.ortho ? vp.dirOrtho : core::Vec3f(vp.centre - P);
-                        if (!vp.ortho) toCam.normalize();
-                        dots[v] = N.dot(toCam);
-                        facing = facing || dots[v] > 0;
-                    }
-                    if (!facing) continue;
-                    const float invLen = nn > 0 ? 1.f / std::sqrt(nn) : 0.f;
-                    for (std::size_t v = 0; v < V; ++v) {
-                        const ViewPass& vp = passes[v];
-                        const bool ortho = vp.ortho;
-                        const float w = nn > 0 ? dots[v] * invLen : dots[v];
-                        if (!(w > 0)) continue;
-                        // Camera coordinates in float (the view's R, t; same maths as
-                        // View::project).
-                        const core::Vec3f c = vp.Rf * P + vp.tf;
-                        const float depth = c.z();
-                        if (!ortho && depth <= 0) continue;
-                        const Eigen::Vector2f px =
-                            ortho ? Eigen::Vector2f(vp.sx * c.x() + vp.ccx, vp.sy * c.y() + vp.ccy)
-                                  : Eigen::Vector2f(vp.sx * c.x() / depth + vp.ccx,
-                                                    vp.sy * c.y() / depth + vp.ccy);
-                        const int iw = vp.iw, ih = vp.ih;
-                        if (!(px.x() >= 0 && px.y() >= 0 && px.x() <= iw - 1 && px.y() <= ih - 1))
-                            continue;
-                        // Pixel footprint in mm at this depth.
-                        const float pixelMm = ortho ? vp.pixelMm : depth * vp.pixelMm;
-                        // px ≥ 0 here: truncation is floor.
-                        const int fx = static_cast<int>(px.x()), fy = static_cast<int>(px.y());
-                        const float slope = pixelMm / std::max(w, 0.05f);
-                        const float tol = depthTol + slopeTol * slope;
-                        // Visible: the depth is at most the nearest surface over the bilinear
-                        // footprint (min over the 2×2 pixels) plus the tolerance.
-                        if (margin >= 0) {
-                            const unsigned wx = static_cast<unsigned>(fx - vp.visX0),
-                                           wy = static_cast<unsigned>(fy - vp.visY0);
-                            // Outside the window the footprint is all background: the edge
-                            // check below fails there.
-                            if (wx >= static_cast<unsigned>(vp.visW) ||
-                                wy >= static_cast<unsigned>(vp.visH))
-                                continue;
-                            const ViewPass::Vis vis =
-                                vp.vis[static_cast<std::size_t>(wy) * vp.visW + wx];
-                            if (!(depth <= vis.nearest + tol)) continue;
-                            // Every pixel of the footprint grown by `margin` must show this
-                            // surface: background (+inf) or another surface (depth step) there
-                            // means the bilinear sample mixes in colours that are not this texel's.
-                            const float edgeTol = depthTol + (slopeTol + margin) * slope;
-                            if (!(vis.hi - depth <= edgeTol) || !(depth - vis.lo <= edgeTol))
-                                continue;
-                        } else {
-                            float zmin = std::numeric_limits<float>::infinity();
-                            for (int dy = 0; dy <= 1; ++dy)
-                                for (int dx = 0; dx <= 1; ++dx)
-                                    zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
-                            if (!(depth <= zmin + tol)) continue;
-                        }
-                        // Bilinear sample at the projection, moved by the view's correction warp
-                        // (visibility above is the mesh's own projection, the depth buffer's).
-                        Eigen::Vector2f q = px;
-                        if (!vp.offsetGrid.empty()) {
-                            q += vp.offsetAt(px);
-                            if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1))
-                                continue;
-                        }
-                        // Foreground mask: the nearest pixel of the sample point must be head.
-                        if (vp.foreground &&
-                            vp.foreground->data[static_cast<std::size_t>(q.y() + 0.5f) * iw +
-                                                static_cast<std::size_t>(q.x() + 0.5f)] == 0)
-                            continue;
-                        const int x0 = std::min(static_cast<int>(q.x()), iw - 2),
-                                  y0i = std::min(static_cast<int>(q.y()), ih - 2);
-                        const float ax = q.x() - x0, ay = q.y() - y0i;
-                        ViewTexture& t = out[v].texture;
-                        float* dst = &t.colour.data[i * 3];
-                        bilinearRgb(*vp.images[0], x0, y0i, ax, ay, dst);
-                        t.weight.data[i] = w;
-                        if (vp.images.size() > 1 && extraPhase == 0)
-                            for (std::size_t k = 1; k < vp.images.size(); ++k) {
-                                ExtraSample s;
-                                s.texel = static_cast<std::uint32_t>(i);
-                                s.weight = w;
-                                s.flash = {dst[0], dst[1], dst[2]};
-                                bilinearRgb(*vp.images[k], x0, y0i, ax, ay, s.extra.data());
-                                sink[v][k - 1].push_back(s);
-                            }
-                    }
-                }
+                mapRow(rc, y, sink);
                 if (mirror) mirrorRow(out[mirrorView].texture, out[mirrorView].direct.data(), y);
             }
             for (std::size_t v = 0; v < V; ++v)

@@ -48,6 +48,11 @@ inline V4b bytesOfUnit(V4f v) {
     return __builtin_convertvector(i, V4b);
 }
 
+/// std::sqrt per lane.
+inline V4f sqrt(V4f x) {
+    return V4f{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])};
+}
+
 /// 1 / std::sqrt(x) per lane.
 inline V4f invSqrt(V4f x) {
     const V4f root{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])};

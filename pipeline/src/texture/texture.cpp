@@ -35,27 +35,43 @@ double processCpuMs() {
 // nothing). One projection per texel serves both pixels.
 std::array<int, 2> columnsOfFrontPixels(const TexelSurface& s, const core::Mesh& mesh,
                                         const ViewTexture& front, const core::View& view,
-                                        const std::array<Eigen::Vector2d, 2>& pixels) {
-    std::array<double, 2> best{std::numeric_limits<double>::infinity(),
-                               std::numeric_limits<double>::infinity()};
-    std::array<int, 2> bx{-1, -1}, by{-1, -1};
-    auto visit = [&](int x, int y, int first, int last) {
+                                        const std::array<Eigen::Vector2d, 2>& pixels, int threads) {
+    struct Best {
+        std::array<double, 2> d{std::numeric_limits<double>::infinity(),
+                                std::numeric_limits<double>::infinity()};
+        std::array<int, 2> x{-1, -1}, y{-1, -1};
+    };
+    auto visit = [&](Best& b, int x, int y, int first, int last) {
         const std::size_t i = static_cast<std::size_t>(y) * s.width + x;
         if (!s.covered[i] || front.weight.data[i] <= 0) return;
         const Eigen::Vector2d p = view.project(s.point(mesh, i).cast<double>());
         for (int k = first; k <= last; ++k) {
             const double d = (p - pixels[k]).squaredNorm();
-            if (d < best[k]) best[k] = d, bx[k] = x, by[k] = y;
+            if (d < b.d[k]) b.d[k] = d, b.x[k] = x, b.y[k] = y;
         }
     };
-    for (int y = 0; y < s.height; y += 4)
-        for (int x = 0; x < s.width; x += 4) visit(x, y, 0, 1);
+    // The coarse search in row chunks on the threads; the chunks' bests are then combined in
+    // row order, a later chunk winning only when strictly nearer: the serial scan's choice.
+    constexpr int kChunks = 16;
+    const int gridRows = (s.height + 3) / 4;
+    std::array<Best, kChunks> chunkBest;
+    parallelRows(kChunks, threads, [&](int c0, int c1) {
+        for (int c = c0; c < c1; ++c)
+            for (int r = gridRows * c / kChunks; r < gridRows * (c + 1) / kChunks; ++r)
+                for (int x = 0; x < s.width; x += 4) visit(chunkBest[c], x, 4 * r, 0, 1);
+    });
+    Best best;
+    for (const Best& b : chunkBest)
+        for (int k = 0; k < 2; ++k)
+            if (b.d[k] < best.d[k]) best.d[k] = b.d[k], best.x[k] = b.x[k], best.y[k] = b.y[k];
+    std::array<int, 2>& bx = best.x;
+    std::array<int, 2>& by = best.y;
     for (int k = 0; k < 2; ++k) {
         if (bx[k] < 0) continue;
         const int cx = bx[k], cy = by[k];
         for (int y = std::max(0, cy - 4); y <= std::min(s.height - 1, cy + 4); ++y)
             for (int x = std::max(0, cx - 4); x <= std::min(s.width - 1, cx + 4); ++x)
-                visit(x, y, k, k);
+                visit(best, x, y, k, k);
     }
     return bx;
 }
@@ -169,9 +185,9 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     InverseMappingOptions mo = p.mapping;
     mo.threads = p.threads;
     // All views in one pass over the texels (one surface evaluation per texel). Ambient frames
-    // only feed the lighting estimate: sparse samples on every 3rd texel, sharing the flash
+    // only feed the lighting estimate: sparse samples on every 6th texel, sharing the flash
     // frame's projection and visibility, no mirroring.
-    mo.extraStride = 3;
+    mo.extraStride = 6;
     // A single profile camera: its texture is mirror-filled row by row inside the pass.
     if (in.profiles.size() == 1) mo.mirrorView = 1;
     std::vector<ViewImages> views;
@@ -239,8 +255,8 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     out.timings.cpuSteps.merge = processCpuMs() - c;
 
     if (in.frontEyeCorners) {
-        const auto [a, b] =
-            columnsOfFrontPixels(out.surface, *mesh, out.front, in.front.view, *in.frontEyeCorners);
+        const auto [a, b] = columnsOfFrontPixels(out.surface, *mesh, out.front, in.front.view,
+                                                 *in.frontEyeCorners, p.threads);
         if (a >= 0 && b >= 0) out.seed2Joints = std::array<int, 2>{std::min(a, b), std::max(a, b)};
     }
     out.timings.total = msSince(t0);

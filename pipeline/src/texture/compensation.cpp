@@ -845,6 +845,47 @@ void clampToMad(std::vector<BoundarySample>& samples, float k) {
     }
 }
 
+namespace {
+
+// Finds the first label of a set in a row of labels, eight labels per step: a byte equal to L
+// is a zero byte of word ^ (L repeated), found with the usual carry trick.
+class LabelScan {
+  public:
+    explicit LabelScan(const std::vector<Label>& set) {
+        for (Label l : set) {
+            member_[static_cast<int>(l)] = true;
+            patterns_.push_back(0x0101010101010101ull * static_cast<std::uint8_t>(l));
+        }
+    }
+    /// The first x in [from, to] whose label is in the set, else to + 1.
+    int first(const std::uint8_t* row, int from, int to) const {
+        int x = from;
+        for (; x <= to && (x & 7); ++x)
+            if (member_[row[x]]) return x;
+        for (; x + 7 <= to; x += 8) {
+            std::uint64_t word;
+            std::memcpy(&word, row + x, 8);
+            if (anyIn(word)) break;
+        }
+        for (; x <= to; ++x)
+            if (member_[row[x]]) return x;
+        return to + 1;
+    }
+
+  private:
+    bool anyIn(std::uint64_t word) const {
+        for (std::uint64_t p : patterns_) {
+            const std::uint64_t v = word ^ p;
+            if ((v - 0x0101010101010101ull) & ~v & 0x8080808080808080ull) return true;
+        }
+        return false;
+    }
+    bool member_[256] = {};
+    std::vector<std::uint64_t> patterns_;
+};
+
+}  // namespace
+
 CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                                     const CompensationPass& pass) {
     CompensationStats stats;
@@ -942,6 +983,10 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
     const auto adjacentAt = [&](int x, int y) {
         return isAdjacent[static_cast<int>(labels.data[static_cast<std::size_t>(y) * W + x])];
     };
+    const auto labelRow = [&](int y) {
+        return reinterpret_cast<const std::uint8_t*>(&labels.data[static_cast<std::size_t>(y) * W]);
+    };
+    const LabelScan adjacentScan(pass.adjacent);
     // d_k at a boundary texel: the wide-footprint difference over the texels both views share
     // (RobustBoundary::footprint), else — or where the box holds no shared texel — the §3.2
     // visual filters ĉ_ref − ĉ_src. False: no difference can be measured (an interior texel).
@@ -987,19 +1032,37 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                 const Run& run = runs[compRuns[k]];
                 const int y = run.y;
                 std::uint8_t* mrow = mask.data() + static_cast<std::size_t>(y - box.y0) * bw;
-                for (int x = run.x0; x <= run.x1; ++x) {
-                    // Left/right neighbours inside the run are region texels, not adjacent.
-                    const bool isBoundary = (y > 0 && adjacentAt(x, y - 1)) ||
-                                            (y + 1 < H && adjacentAt(x, y + 1)) ||
-                                            (x == run.x0 && x > 0 && adjacentAt(x - 1, y)) ||
-                                            (x == run.x1 && x + 1 < W && adjacentAt(x + 1, y));
-                    BoundarySample b{x, y, {}};
-                    if (isBoundary && boundaryDifference(x, y, b.d.data())) {
+                // A run texel is on the boundary when the texel above or below it, or (at the
+                // run's ends) beside it, has an adjacent label; left/right neighbours inside
+                // the run are region texels. The next such texel is found by scanning the rows
+                // above and below eight labels at a time; the texels before it are interior.
+                const std::uint8_t* above = y > 0 ? labelRow(y - 1) : nullptr;
+                const std::uint8_t* below = y + 1 < H ? labelRow(y + 1) : nullptr;
+                const bool leftEnd = run.x0 > 0 && adjacentAt(run.x0 - 1, y);
+                const bool rightEnd = run.x1 + 1 < W && adjacentAt(run.x1 + 1, y);
+                const auto nextIn = [&](const std::uint8_t* row, int from) {
+                    return row ? adjacentScan.first(row, from, run.x1) : run.x1 + 1;
+                };
+                int nextAbove = nextIn(above, run.x0), nextBelow = nextIn(below, run.x0);
+                for (int x = run.x0; x <= run.x1;) {
+                    int stop = std::min(nextAbove, nextBelow);
+                    if (leftEnd && x == run.x0) stop = run.x0;
+                    if (rightEnd) stop = std::min(stop, run.x1);
+                    if (stop > x) {
+                        std::memset(mrow + (x - box.x0), 1, static_cast<std::size_t>(stop - x));
+                        chunkInterior[ch] += static_cast<std::size_t>(stop - x);
+                    }
+                    if (stop > run.x1) break;
+                    BoundarySample b{stop, y, {}};
+                    if (boundaryDifference(stop, y, b.d.data())) {
                         out.push_back(b);
                     } else {
-                        mrow[x - box.x0] = 1;
+                        mrow[stop - box.x0] = 1;
                         ++chunkInterior[ch];
                     }
+                    x = stop + 1;
+                    if (nextAbove < x) nextAbove = nextIn(above, x);
+                    if (nextBelow < x) nextBelow = nextIn(below, x);
                 }
             }
         };

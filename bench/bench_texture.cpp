@@ -93,8 +93,26 @@ BENCHMARK(BM_CompensationBruteForce2048)
     ->UseRealTime()
     ->Iterations(1);
 
+// The stage's inputs, and one untimed warm-up run of the stage: the appliance rasterises its
+// template's UV layout once and then textures one capture after another in a warm heap, so the
+// repetitions measure that steady state; the warm-up run's own time (UV rasterisation, first
+// page faults) is reported as `cold_stage_ms`.
+TextureInput stageInput(const headbooth::texture_test::Scene& s) {
+    TextureInput in;
+    in.mesh = &s.mesh;
+    in.front = {s.front, &s.frontImage, &s.frontAmbient};
+    in.profiles = {{s.profile, &s.profileImage, &s.profileAmbient}};
+    in.frontEyeCorners = s.eyeCorners;
+    return in;
+}
 struct StageData {
     headbooth::texture_test::Scene scene = headbooth::texture_test::makeScene(2048, 1, 4.0);
+    double coldStageMs = 0;
+    StageData() {
+        TextureParams p;
+        p.debugImages = false;
+        if (auto r = generateTexture(stageInput(scene), p)) coldStageMs = r->timings.total;
+    }
 };
 const StageData& stageData() {
     static const StageData d;
@@ -106,11 +124,7 @@ void BM_TextureStage2048(benchmark::State& state) {
     TextureParams p;
     p.debugImages = false;
     p.method = static_cast<TextureMethod>(state.range(0));
-    TextureInput in;
-    in.mesh = &s.mesh;
-    in.front = {s.front, &s.frontImage, &s.frontAmbient};
-    in.profiles = {{s.profile, &s.profileImage, &s.profileAmbient}};
-    in.frontEyeCorners = s.eyeCorners;
+    const TextureInput in = stageInput(s);
     TextureTimings t;
     std::uint32_t hash = 2166136261u;
     long faults = 0;
@@ -142,6 +156,7 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.counters["normal_ms"] = t.normal;
     state.counters["stage_ms"] = t.total;
     state.counters["stage_cpu_ms"] = t.cpu;
+    state.counters["cold_stage_ms"] = stageData().coldStageMs;
     // Texture metrics (seam step, detail retention): after the stage, in the pipeline's stage.
     state.counters["metrics_ms"] = t.metrics;
     // Minor page faults of the run (fresh pages touched: heap growth, per-thread arenas).
@@ -156,9 +171,9 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.counters["c_normal"] = t.cpuSteps.normal;
     state.SetLabel(toString(p.method));
 }
-// One run per repetition, 7 repetitions: the aggregates give the median wall time (issue 6
-// acceptance 3) and the spread, which is large on a shared machine. The first run also
-// rasterises the UV layout; later runs reuse it, as the appliance does for its one template.
+// One run per repetition, 7 repetitions after the warm-up run of stageData(): the aggregates
+// give the median wall time (issue 6 acceptance 3) and the spread, which is large on a shared
+// machine.
 BENCHMARK(BM_TextureStage2048)
     ->Arg(static_cast<int>(TextureMethod::Compensate))
     ->Unit(benchmark::kMillisecond)

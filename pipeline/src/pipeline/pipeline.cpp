@@ -304,6 +304,14 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const config::PipelineConfig&
     } else {
         (void)model::builtinTemplate();  // generated once per process
     }
+    if (tmplOk) {
+        // The template's UV layout at the configured atlas size, rasterised now (beside the
+        // detector models' loading) into the texture stage's cache: the first capture then
+        // costs what every later one does. Fitted meshes keep the template's UVs and
+        // triangles, so they hit the cache.
+        const auto tp = textureParams(cfg.texture);
+        (void)texture::texelSurface(impl->tmpl().mesh, tp.width, tp.height, tp.threads);
+    }
     auto m = models.get();
     if (!m) return m.error();
     if (!tmplOk) return tmplOk.error();

@@ -90,12 +90,6 @@ float percentile(std::vector<float> v, double p) {
     return v[k];
 }
 
-using lanes::V2d;
-
-// The relighting factors 1 / ((n·v) I_d/I_a + 1) of the three channels of the front (weight a1,
-// ratios kf) and the profile (a2, kp); 1 where the weight is not > 0. The six reciprocals as
-// three 2-lane SSE2 divisions (GCC vector extension): per lane the same IEEE double operations
-// as the scalar formula, so the factors are bit-identical to it.
 // The relighting factors 1 / ((n·v) I_d/I_a + 1) of the three channels of the front (weight a1,
 // ratios kf) and the profile (a2, kp); 1 where the weight is not > 0. In float, the six
 // reciprocals as two 4-lane divisions.

@@ -12,31 +12,28 @@ namespace headbooth::pipeline::texture {
 
 namespace {
 
-// The last UV rasterisation, keyed by a hash of the layout (UVs, triangles) and the size.
+// The last UV rasterisation with the layout it was made for (a copy of the UVs and triangles,
+// compared bytewise: exact, and faster than hashing 1.5 MB per run) and the size.
 struct UvCacheEntry {
-    std::uint64_t key = 0;
+    std::vector<core::Vec2f> uvs;
+    std::vector<core::Triangle> triangles;
     int width = 0, height = 0;
     std::shared_ptr<const core::UvBuffer> uv;
     std::vector<std::uint8_t> covered;
     std::size_t coveredCount = 0;
+
+    bool holds(const core::Mesh& mesh, int w, int h) const {
+        return uv && width == w && height == h && sameBytes(uvs, mesh.uvs) &&
+               sameBytes(triangles, mesh.triangles);
+    }
+    template <typename T>
+    static bool sameBytes(const std::vector<T>& a, const std::vector<T>& b) {
+        return a.size() == b.size() &&
+               (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+    }
 };
 std::mutex uvCacheMutex;
 UvCacheEntry uvCache;
-
-std::uint64_t layoutKey(const core::Mesh& mesh) {
-    // FNV-1a over the raw bytes of the UVs and triangles.
-    std::uint64_t h = 1469598103934665603ull;
-    auto mix = [&](const void* data, std::size_t bytes) {
-        const auto* p = static_cast<const unsigned char*>(data);
-        for (std::size_t k = 0; k < bytes; ++k) h = (h ^ p[k]) * 1099511628211ull;
-    };
-    const std::size_t nu = mesh.uvs.size(), nt = mesh.triangles.size();
-    mix(&nu, sizeof nu);
-    mix(&nt, sizeof nt);
-    for (const auto& uv : mesh.uvs) mix(uv.data(), 2 * sizeof(float));
-    for (const auto& t : mesh.triangles) mix(t.data(), 3 * sizeof(t[0]));
-    return h;
-}
 
 }  // namespace
 
@@ -48,14 +45,12 @@ Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height,
     if (mesh.uvs.size() != mesh.positions.size() || mesh.positions.empty())
         return makeError("InvalidMesh", "mesh has no texture coordinates (uvs) for its " +
                                             std::to_string(mesh.positions.size()) + " vertices");
-    const std::uint64_t key = layoutKey(mesh);
     TexelSurface s;
     s.width = width;
     s.height = height;
     {
         std::lock_guard<std::mutex> lock(uvCacheMutex);
-        if (uvCache.uv && uvCache.key == key && uvCache.width == width &&
-            uvCache.height == height) {
+        if (uvCache.holds(mesh, width, height)) {
             s.uv = uvCache.uv;
             s.covered = uvCache.covered;
             s.coveredCount = uvCache.coveredCount;
@@ -74,7 +69,7 @@ Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height,
     }
     s.uv = std::move(uv);
     std::lock_guard<std::mutex> lock(uvCacheMutex);
-    uvCache = {key, width, height, s.uv, s.covered, s.coveredCount};
+    uvCache = {mesh.uvs, mesh.triangles, width, height, s.uv, s.covered, s.coveredCount};
     return s;
 }
 

@@ -584,7 +584,18 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                                      std::to_string(view.height) + " with 1 channel");
             passes[v].foreground = fg;
         }
-        prepareViewPass(passes[v], mesh, options, views[v].pixelOffset);
+    }
+    // The views' depth buffers and tables, one view per thread (each view's own work then on
+    // one thread: its serial parts — vertex projection, triangle set-up, the drawn box — overlap
+    // instead of adding up; the same values for any split).
+    {
+        const int workers = std::min(threadCount(options.threads), static_cast<int>(views.size()));
+        InverseMappingOptions perView = options;
+        if (workers > 1) perView.threads = 1;
+        parallelRows(static_cast<int>(views.size()), workers, [&](int v0, int v1) {
+            for (int v = v0; v < v1; ++v)
+                prepareViewPass(passes[v], mesh, perView, views[v].pixelOffset);
+        });
     }
     const int W = surface.width, H = surface.height;
     const std::size_t V = views.size();

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -184,5 +185,56 @@ TEST(CompensateRegions, RemovesStepAndKeepsFrontAndDetail) {
         for (int x = W / 2 + 1; x < W - 1; ++x)
             EXPECT_NEAR(tex.at(x + 1, y, 0) - tex.at(x, y, 0),
                         before.at(x + 1, y, 0) - before.at(x, y, 0), 0.012);
+    }
+}
+
+TEST(CompensateRegions, BoundaryTexelsAreTheRegionTexelsBesideAnAdjacentLabel) {
+    // Random label maps: the boundary samples are exactly the region texels with a 4-neighbour
+    // of an adjacent label (the reference is valid everywhere, so every such texel has a
+    // difference), and every region texel is counted once.
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+        const int W = 77, H = 53;
+        std::mt19937 rng(seed);
+        LabelMap labels(W, H, Label::Outside);
+        ImageF tex(W, H, 3), ref(W, H, 3);
+        // Blocks of random labels (runs of several texels, so the scan meets long runs too).
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W;) {
+                const int len = 1 + static_cast<int>(rng() % 19);
+                const Label l = static_cast<Label>(rng() % 4);
+                for (int k = 0; k < len && x < W; ++k, ++x) labels.at(x, y) = l;
+            }
+        for (std::size_t i = 0; i < tex.data.size(); ++i) {
+            tex.data[i] = 0.25f + 0.5f * static_cast<float>(rng() % 100) / 100.f;
+            ref.data[i] = 0.5f;
+        }
+        for (const auto& adjacent :
+             {std::vector<Label>{Label::Front}, std::vector<Label>{Label::Front, Label::Blank}}) {
+            Plane valid(W, H, 1.f);
+            CompensationPass pass;
+            pass.region = Label::Profile;
+            pass.adjacent = adjacent;
+            pass.reference = &ref;
+            pass.referenceMask = &valid;
+            pass.visualFilter = kDefaultVisualFilter;
+            std::size_t region = 0, boundary = 0;
+            const auto isAdjacent = [&](int x, int y) {
+                if (x < 0 || y < 0 || x >= W || y >= H) return false;
+                return std::find(adjacent.begin(), adjacent.end(), labels.at(x, y)) !=
+                       adjacent.end();
+            };
+            for (int y = 0; y < H; ++y)
+                for (int x = 0; x < W; ++x) {
+                    if (labels.at(x, y) != Label::Profile) continue;
+                    ++region;
+                    boundary += isAdjacent(x - 1, y) || isAdjacent(x + 1, y) ||
+                                isAdjacent(x, y - 1) || isAdjacent(x, y + 1);
+                }
+            ImageF t = tex;
+            const auto stats = compensateRegions(t, labels, pass);
+            EXPECT_EQ(stats.regionTexels, region) << "seed " << seed;
+            EXPECT_EQ(stats.boundaryTexels, boundary) << "seed " << seed;
+            EXPECT_GT(boundary, 100u);
+        }
     }
 }

@@ -847,8 +847,9 @@ void clampToMad(std::vector<BoundarySample>& samples, float k) {
 
 namespace {
 
-// Finds the first label of a set in a row of labels, eight labels per step: a byte equal to L
-// is a zero byte of word ^ (L repeated), found with the usual carry trick.
+// A set of labels: membership of one label, and the first member in a row of labels, found
+// eight labels per step (a byte equal to L is a zero byte of word ^ (L repeated), found with
+// the usual carry trick).
 class LabelScan {
   public:
     explicit LabelScan(const std::vector<Label>& set) {
@@ -857,6 +858,7 @@ class LabelScan {
             patterns_.push_back(0x0101010101010101ull * static_cast<std::uint8_t>(l));
         }
     }
+    bool contains(Label l) const { return member_[static_cast<int>(l)]; }
     /// The first x in [from, to] whose label is in the set, else to + 1.
     int first(const std::uint8_t* row, int from, int to) const {
         int x = from;
@@ -901,8 +903,7 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
         return byLabel ? isReferenceLabel[static_cast<int>(labels.at(x, y))]
                        : pass.referenceMask->at(x, y) > 0;
     };
-    bool isAdjacent[256] = {};
-    for (Label l : pass.adjacent) isAdjacent[static_cast<int>(l)] = true;
+    const LabelScan adjacent(pass.adjacent);
 
     // Connected components (4-connected) by row runs and union-find instead of a per-texel
     // flood fill: one scan finds the runs of region texels per row, overlapping runs of
@@ -981,12 +982,11 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
             compRuns[fill[component[r]]++] = static_cast<int>(r);
     }
     const auto adjacentAt = [&](int x, int y) {
-        return isAdjacent[static_cast<int>(labels.data[static_cast<std::size_t>(y) * W + x])];
+        return adjacent.contains(labels.data[static_cast<std::size_t>(y) * W + x]);
     };
     const auto labelRow = [&](int y) {
         return reinterpret_cast<const std::uint8_t*>(&labels.data[static_cast<std::size_t>(y) * W]);
     };
-    const LabelScan adjacentScan(pass.adjacent);
     // d_k at a boundary texel: the wide-footprint difference over the texels both views share
     // (RobustBoundary::footprint), else — or where the box holds no shared texel — the §3.2
     // visual filters ĉ_ref − ĉ_src. False: no difference can be measured (an interior texel).
@@ -1041,7 +1041,7 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
                 const bool leftEnd = run.x0 > 0 && adjacentAt(run.x0 - 1, y);
                 const bool rightEnd = run.x1 + 1 < W && adjacentAt(run.x1 + 1, y);
                 const auto nextIn = [&](const std::uint8_t* row, int from) {
-                    return row ? adjacentScan.first(row, from, run.x1) : run.x1 + 1;
+                    return row ? adjacent.first(row, from, run.x1) : run.x1 + 1;
                 };
                 int nextAbove = nextIn(above, run.x0), nextBelow = nextIn(below, run.x0);
                 for (int x = run.x0; x <= run.x1;) {

@@ -364,7 +364,6 @@ struct RowContext {
     const TexelSurface& surface;
     const std::vector<ViewPass>& passes;
     std::vector<MappedView>& out;
-    std::size_t views;
     bool haveNormals;
     int stride, extraStride, margin;
     float depthTol, slopeTol;
@@ -388,7 +387,7 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
     using lanes::V4i;
     const core::Mesh& mesh = cx.mesh;
     const int W = cx.surface.width;
-    const std::size_t V = cx.views;
+    const std::size_t V = cx.passes.size();
     const std::size_t rowStart = static_cast<std::size_t>(y) * W;
     for (int xb = 0; xb < W; xb += 4) {
         // The group's covered texels; the others get zero geometry (never facing a view).
@@ -463,7 +462,7 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
         }
         if (!(facing[0] | facing[1] | facing[2] | facing[3])) continue;
         const V4i hasLength = nn > 0.f;
-        const V4f invLen = hasLength ? 1.f / lanes::sqrt(nn) : lanes::splat(0.f);
+        const V4f invLen = hasLength ? lanes::invSqrt(nn) : lanes::splat(0.f);
         for (std::size_t v = 0; v < V; ++v) {
             const ViewPass& vp = cx.passes[v];
             const V4f w = hasLength ? dots[v] * invLen : dots[v];
@@ -633,7 +632,6 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                         surface,
                         passes,
                         out,
-                        V,
                         mesh.normals.size() == mesh.positions.size(),
                         stride,
                         extraStride,

@@ -55,8 +55,7 @@ inline V4f sqrt(V4f x) {
 
 /// 1 / std::sqrt(x) per lane.
 inline V4f invSqrt(V4f x) {
-    const V4f root{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])};
-    return 1.f / root;
+    return 1.f / sqrt(x);
 }
 
 }  // namespace headbooth::pipeline::texture::lanes

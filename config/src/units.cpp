@@ -25,7 +25,9 @@ bool equalsIgnoreCase(std::string_view a, std::string_view b) {
 }
 
 /// Splits "1.5GiB" style text into terms of (number, unit) and sums number × factor. Returns
-/// nullopt on syntax errors, unknown units, a missing unit, or values beyond int64.
+/// nullopt on syntax errors, unknown units, a missing unit, or values beyond int64. Numbers are
+/// read as long double, whose 64-bit mantissa holds every integer up to int64's range exactly, so
+/// a formatted count such as "16000002359999999us" reads back as the same count.
 template <std::size_t N>
 std::optional<long double> parseTerms(std::string_view text, const std::array<Unit, N>& units,
                                       bool caseInsensitive, bool single) {
@@ -47,7 +49,7 @@ std::optional<long double> parseTerms(std::string_view text, const std::array<Un
             if (i == fracStart) return std::nullopt;
         }
         if (i == numStart || text[numStart] == '.') return std::nullopt;
-        double number = 0;
+        long double number = 0;
         const auto [ptr, ec] = std::from_chars(text.data() + numStart, text.data() + i, number);
         if (ec != std::errc() || ptr != text.data() + i || !std::isfinite(number))
             return std::nullopt;
@@ -61,7 +63,7 @@ std::optional<long double> parseTerms(std::string_view text, const std::array<Un
             if (caseInsensitive ? equalsIgnoreCase(u.name, unitText) : u.name == unitText)
                 unit = &u;
         if (unit == nullptr) return std::nullopt;
-        total += static_cast<long double>(number) * unit->factor;
+        total += number * unit->factor;
         if (total > static_cast<long double>(std::numeric_limits<std::int64_t>::max()))
             return std::nullopt;
         ++terms;

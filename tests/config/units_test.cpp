@@ -41,6 +41,15 @@ TEST(Duration, FormatsWithTheLargestExactUnit) {
         EXPECT_EQ(parseDuration(formatDuration(*parseDuration(text))), parseDuration(text)) << text;
 }
 
+// Counts above 2^53 do not fit a double's mantissa; the fuzzer found "4444444.1h60min", which
+// formats as an odd microsecond count that a double-based parser read back one off.
+TEST(Duration, LargeCountsRoundTripExactly) {
+    const auto d = parseDuration("4444444.1h60min");
+    ASSERT_TRUE(d.has_value());
+    EXPECT_EQ(parseDuration(formatDuration(*d)), d);
+    EXPECT_EQ(parseDuration("9007199254740993us"), Duration(9'007'199'254'740'993LL));
+}
+
 TEST(ByteSize, ParsesBinaryAndDecimalUnits) {
     EXPECT_EQ(parseByteSize("50GiB")->bytes, 50ULL << 30);
     EXPECT_EQ(parseByteSize("1.5KiB")->bytes, 1536U);
@@ -57,6 +66,7 @@ TEST(ByteSize, FormatsWithTheLargestExactUnit) {
     EXPECT_EQ(formatByteSize({50ULL << 30}), "50GiB");
     EXPECT_EQ(formatByteSize({500'000'000}), "500MB");
     EXPECT_EQ(formatByteSize({1023}), "1023B");
+    EXPECT_EQ(parseByteSize("9007199254740993B")->bytes, 9'007'199'254'740'993ULL);
 }
 
 TEST(Rgb8, ParsesAndFormatsHex) {

@@ -177,7 +177,7 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
         lv.nodes.assign(static_cast<std::size_t>(lv.nx) * lv.ny * kNodeCount * kAcc, 0.f);
         const Level* parent = (l + 1 < L) ? &levels[l + 1] : nullptr;
         parallelRows(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
-            std::array<double, kNodes> nxs{}, nys{};
+            std::array<float, kNodes> nxf{}, nyf{};
             for (int ty = rowBegin; ty < rowEnd; ++ty)
                 for (int tx = 0; tx < lv.nx; ++tx) {
                     const int t = ty * lv.nx + tx;
@@ -213,17 +213,21 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
                     const double cxT = x0 + tx * lv.tile - 0.5 + half;
                     const double cyT = y0 + ty * lv.tile - 0.5 + half;
                     for (int n = 0; n < kNodes; ++n) {
-                        nxs[n] = cxT + half * cheb.xi[n];
-                        nys[n] = cyT + half * cheb.xi[n];
+                        nxf[n] = static_cast<float>(cxT + half * cheb.xi[n]);
+                        nyf[n] = static_cast<float>(cyT + half * cheb.xi[n]);
                     }
+                    // The y nodes as lanes 0–3 and 4–5 (lanes 6, 7 far away: never divide by 0).
+                    const lanes::V4f nyA{nyf[0], nyf[1], nyf[2], nyf[3]};
+                    const lanes::V4f nyB{nyf[4], nyf[5], nyf[5] + 1e6f, nyf[5] + 1e6f};
                     const int sx0 = std::max(0, (tx / 2 - 1) * 2),
                               sx1 = std::min(lv.nx - 1, (tx / 2 + 1) * 2 + 1);
                     const int sy0 = std::max(0, (ty / 2 - 1) * 2),
                               sy1 = std::min(lv.ny - 1, (ty / 2 + 1) * 2 + 1);
-                    // Accumulators as SSE2 pairs (numerator R, G) and (numerator B, denominator);
-                    // six reciprocals as three 2-lane divisions. Per lane the same IEEE double
-                    // operations in the same order as the scalar loop (g · 1 = g exactly).
-                    V2d acc[kNodeCount][2];
+                    // The four sums (numerator R, G, B and denominator) of a node are one float
+                    // lane vector; the reciprocals of a source's 36 node distances are twelve
+                    // four-lane divisions (the y nodes 0–3 and 4–5 for each x node). Interaction
+                    // tiles are at least one tile apart, so no distance is below the tile size.
+                    lanes::V4f acc[kNodeCount];
                     bool any = false;
                     for (int sy = sy0; sy <= sy1; ++sy)
                         for (int sx = sx0; sx <= sx1; ++sx) {
@@ -232,39 +236,30 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
                             const int b = lv.sources.offset[s], e = lv.sources.offset[s + 1];
                             if (b == e) continue;
                             if (!any) {
-                                for (auto& q : acc) q[0] = q[1] = V2d{0.0, 0.0};
+                                for (auto& q : acc) q = lanes::V4f{};
                                 any = true;
                             }
                             for (int k = b; k < e; ++k) {
                                 const BoundarySample& src = sources[lv.sources.index[k]];
-                                double dy2[kNodes];
+                                const float sxf = static_cast<float>(src.x);
+                                const float syf = static_cast<float>(src.y);
+                                const lanes::V4f dyA = nyA - syf, dyB = nyB - syf;
+                                const lanes::V4f dyA2 = dyA * dyA, dyB2 = dyB * dyB;
+                                const lanes::V4f dv{src.d[0], src.d[1], src.d[2], 1.f};
                                 for (int n = 0; n < kNodes; ++n) {
-                                    const double dy = nys[n] - src.y;
-                                    dy2[n] = dy * dy;
-                                }
-                                const V2d d01{src.d[0], src.d[1]}, d23{src.d[2], 1.0};
-                                const V2d dyv[kNodes / 2] = {
-                                    {dy2[0], dy2[1]}, {dy2[2], dy2[3]}, {dy2[4], dy2[5]}};
-                                for (int n = 0; n < kNodes; ++n) {
-                                    const double dx = nxs[n] - src.x;
-                                    const double dx2 = dx * dx;
-                                    const V2d dxv{dx2, dx2};
-                                    for (int mm = 0; mm < kNodes / 2; ++mm) {
-                                        const V2d g2 = 1.0 / (dxv + dyv[mm]);
-                                        for (int l = 0; l < 2; ++l) {
-                                            const V2d g{g2[l], g2[l]};
-                                            V2d* a = acc[(2 * mm + l) * kNodes + n];
-                                            a[0] += g * d01;
-                                            a[1] += g * d23;
-                                        }
-                                    }
+                                    const float dx = nxf[n] - sxf;
+                                    const lanes::V4f dx2 = lanes::splat(dx * dx);
+                                    const lanes::V4f gA = 1.f / (dx2 + dyA2);
+                                    const lanes::V4f gB = 1.f / (dx2 + dyB2);
+                                    for (int m = 0; m < 4; ++m) acc[m * kNodes + n] += gA[m] * dv;
+                                    for (int m = 0; m < 2; ++m)
+                                        acc[(4 + m) * kNodes + n] += gB[m] * dv;
                                 }
                             }
                         }
                     if (any)
                         for (int q = 0; q < kNodeCount; ++q)
-                            for (int a = 0; a < kAcc; ++a)
-                                V[q * kAcc + a] += static_cast<float>(acc[q][a / 2][a % 2]);
+                            lanes::store(V + q * kAcc, lanes::load(V + q * kAcc) + acc[q]);
                 }
         });
     }

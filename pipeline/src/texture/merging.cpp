@@ -122,13 +122,21 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     // ĉ is needed inside the stripes only: stripe-wide images, no full-size buffers. The four
     // filters (2 stripes × front, profile) are independent: one per thread (each filter's own
     // passes then single-threaded; the same values for any thread count).
+    // Their images are allocated here, on this thread (prepareColumnFilter: memory the next
+    // run reuses instead of fresh pages).
     std::array<ImageF, 4> filtered;  // side 0 front, side 0 profile, side 1 front, side 1 profile
+    std::array<FilterScratch, 4> scratch;
+    for (int k = 0; k < 4; ++k) {
+        const Stripe& s = lines.stripes[k / 2];
+        prepareColumnFilter(k % 2 ? profile.colour : front.colour, s.sl, s.sr + 1, filtered[k],
+                            scratch[k]);
+    }
     parallelRows(4, o.threads, [&](int k0, int k1) {
         for (int k = k0; k < k1; ++k) {
             const Stripe& s = lines.stripes[k / 2];
             const ViewTexture& t = k % 2 ? profile : front;
-            filtered[k] =
-                visualFilterColumns(t.colour, t.weight, o.visualFilter, s.sl, s.sr + 1, 1);
+            visualFilterColumns(t.colour, t.weight, o.visualFilter, s.sl, s.sr + 1, filtered[k],
+                                scratch[k], 1);
         }
     });
     // The two sides' penalties and paths (the dynamic programme is sequential in y) side by

@@ -50,14 +50,24 @@ namespace {
 // Normalised convolution with OpenCV's vectorised filter2D on the columns [xb, xe) plus a
 // one-texel apron: ĉ = Σ v·c·m / Σ v·m. Writes texel (x, y) to out + (y·outStride + x − ox)·3
 // and, if given, 1 to valid[y·outStride + x − ox] where the centre is valid and some neighbour
-// weight is > 0 (untouched elsewhere). The masked colour and the mask are packed as the four
-// channels (c·m, m) of one image, so a single filter2D pass gives both sums. Packing and
-// unpacking are per texel, rows in parallel.
+// weight is > 0; elsewhere the texel is set to 0 with `zeroInvalid`, else left untouched. The
+// masked colour and the mask are packed as the four channels (c·m, m) of one image, so a single
+// filter2D pass gives both sums; `scratch` holds that image and the filtered one (sized here if
+// it is not yet). Packing and unpacking are per texel, rows in parallel.
+void sizeScratch(FilterScratch& scratch, int aw, int H) {
+    for (ImageF* m : {&scratch.packed, &scratch.filtered})
+        if (m->width != aw || m->height != H || m->channels != 4)
+            *m = ImageF(aw, H, 4, core::Uninitialised{});
+}
+
 void filterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v, int xb,
-                   int xe, int threads, float* out, float* valid, int outStride, int ox) {
+                   int xe, int threads, float* out, float* valid, int outStride, int ox,
+                   bool zeroInvalid, FilterScratch& scratch) {
     const int W = colour.width, H = colour.height;
     const int ab = std::max(0, xb - 1), ae = std::min(W, xe + 1), aw = ae - ab;
-    cv::Mat packed(H, aw, CV_32FC4);
+    sizeScratch(scratch, aw, H);
+    cv::Mat packed(H, aw, CV_32FC4, scratch.packed.data.data());
+    cv::Mat filtered(H, aw, CV_32FC4, scratch.filtered.data.data());
     parallelRows(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
             float* p = packed.ptr<float>(y);
@@ -74,7 +84,7 @@ void filterColumns(const ImageF& colour, const Plane& mask, const std::array<flo
     cv::Mat kernel(3, 3, CV_32FC1);
     for (int j = 0; j < 3; ++j)
         for (int i = 0; i < 3; ++i) kernel.at<float>(j, i) = v[j * 3 + i];
-    cv::Mat filtered;
+    // Into the scratch image: same size and type, so filter2D does not reallocate it.
     cv::filter2D(packed, filtered, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
     parallelRows(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
@@ -83,10 +93,13 @@ void filterColumns(const ImageF& colour, const Plane& mask, const std::array<flo
             for (int x = xb; x < xe; ++x) {
                 const int ax = x - ab;
                 const float sum = pf[4 * ax + 3];
-                if (pk[4 * ax + 3] <= 0 || sum <= 1e-6f) continue;
-                const float inv = 1.f / sum;
                 const std::size_t o = static_cast<std::size_t>(y) * outStride + (x - ox);
                 float* dst = out + o * 3;
+                if (pk[4 * ax + 3] <= 0 || sum <= 1e-6f) {
+                    if (zeroInvalid) dst[0] = dst[1] = dst[2] = 0.f;
+                    continue;
+                }
+                const float inv = 1.f / sum;
                 dst[0] = pf[4 * ax] * inv;
                 dst[1] = pf[4 * ax + 1] * inv;
                 dst[2] = pf[4 * ax + 2] * inv;
@@ -107,16 +120,38 @@ void visualFilter(const ImageF& colour, const Plane& mask, const std::array<floa
         filtered = ImageF(W, H, C);
     if (valid.width != W || valid.height != H) valid = Plane(W, H, 0.f);
     if (xe <= xb || C != 3) return;
-    filterColumns(colour, mask, v, xb, xe, threads, filtered.data.data(), valid.data.data(), W, 0);
+    FilterScratch scratch;
+    filterColumns(colour, mask, v, xb, xe, threads, filtered.data.data(), valid.data.data(), W, 0,
+                  false, scratch);
+}
+
+void prepareColumnFilter(const ImageF& colour, int x0, int x1, ImageF& out,
+                         FilterScratch& scratch) {
+    const int W = colour.width, H = colour.height;
+    const int xb = std::clamp(x0, 0, W), xe = std::clamp(x1, xb, W);
+    if (out.width != xe - xb || out.height != H || out.channels != 3)
+        out = ImageF(xe - xb, H, 3, core::Uninitialised{});
+    sizeScratch(scratch, std::min(W, xe + 1) - std::max(0, xb - 1), H);
+}
+
+void visualFilterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
+                         int x0, int x1, ImageF& out, FilterScratch& scratch, int threads) {
+    const int W = colour.width;
+    const int xb = std::clamp(x0, 0, W), xe = std::clamp(x1, xb, W);
+    prepareColumnFilter(colour, x0, x1, out, scratch);
+    if (xe <= xb || colour.channels != 3) {
+        std::fill(out.data.begin(), out.data.end(), 0.f);
+        return;
+    }
+    filterColumns(colour, mask, v, xb, xe, threads, out.data.data(), nullptr, xe - xb, xb, true,
+                  scratch);
 }
 
 ImageF visualFilterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
                            int x0, int x1, int threads) {
-    const int W = colour.width, H = colour.height;
-    const int xb = std::clamp(x0, 0, W), xe = std::clamp(x1, xb, W);
-    ImageF out(xe - xb, H, 3);
-    if (xe <= xb || colour.channels != 3) return out;
-    filterColumns(colour, mask, v, xb, xe, threads, out.data.data(), nullptr, xe - xb, xb);
+    ImageF out;
+    FilterScratch scratch;
+    visualFilterColumns(colour, mask, v, x0, x1, out, scratch, threads);
     return out;
 }
 

@@ -26,6 +26,25 @@ void visualFilter(const ImageF& colour, const Plane& mask, const std::array<floa
 ImageF visualFilterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
                            int x0, int x1, int threads = 0);
 
+/// The column filter's working images (the masked colour packed with its mask, and its
+/// convolution: four channels over the columns plus a one-texel apron).
+struct FilterScratch {
+    ImageF packed, filtered;
+};
+
+/// Sizes `out` and `scratch` for visualFilterColumns on `colour`'s columns [x0, x1), leaving
+/// them uninitialised; does nothing to those already of that size. For callers that filter on
+/// short-lived worker threads: allocated here, on the caller's thread, the memory comes from
+/// that thread's malloc arena and is reused by the next run, whereas a worker's arena gives
+/// its heaps back to the kernel when the thread ends (fresh pages then cost a page fault per
+/// 4 KiB on every run).
+void prepareColumnFilter(const ImageF& colour, int x0, int x1, ImageF& out, FilterScratch& scratch);
+
+/// visualFilterColumns into `out` with the working images of `scratch` (both sized by
+/// prepareColumnFilter if they are not yet); every texel of `out` is written.
+void visualFilterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,
+                         int x0, int x1, ImageF& out, FilterScratch& scratch, int threads = 0);
+
 /// ĉ at one texel over the neighbours for which valid(x, y) holds (the centre need not be
 /// valid); false when no neighbour is. Used where ĉ is needed at a few texels only (boundaries).
 template <typename Valid>

@@ -5,6 +5,8 @@
 // `cpu_<stage>_ms` counters are the process CPU time (all threads) between the stage's progress
 // callbacks, which moves much less than wall time on a loaded machine. Work that overlaps a
 // later stage (the no-flash frames decode during detect and fit) counts in that stage's CPU.
+// Each benchmark starts with one untimed run (`cold_total_ms`); `faults` counts the minor page
+// faults per timed run.
 // docs/performance.md records the figures.
 #include <benchmark/benchmark.h>
 
@@ -77,14 +79,36 @@ void runPipeline(benchmark::State& state, bool pngs) {
             stageCpu[std::string(stage)] += now - cpuAtStart;
     };
     const fs::path out = fs::temp_directory_path() / "headbooth-bench-pipeline-out";
+    // Once per benchmark, one untimed run before its first repetition, reported as
+    // `cold_total_ms`: the process's first capture also pays for fresh heap pages (≈ 90 000
+    // page faults against a few thousand later) while the allocator settles. The booth's daemon
+    // keeps one Pipeline for every capture, so the timed runs are its steady state.
+    static std::map<bool, double> coldMs;
+    if (!coldMs.count(pngs)) {
+        fs::remove_all(out);
+        fs::create_directories(out);
+        pipeline::RunOptions warm;
+        warm.writeTexturePngs = pngs;
+        auto r = p.run(in, warm, out.string());
+        if (!r.ok) {
+            state.SkipWithError(r.error->message.c_str());
+            return;
+        }
+        coldMs[pngs] = r.report["timings_ms"]["total"].get<double>();
+    }
     int runs = 0;
+    long faults = 0;
     for (auto _ : state) {
         state.PauseTiming();
         fs::remove_all(out);
         fs::create_directories(out);
         state.ResumeTiming();
         const double cpu0 = processCpuMs();
+        rusage ru0{}, ru1{};
+        getrusage(RUSAGE_SELF, &ru0);
         auto r = p.run(in, opt, out.string());
+        getrusage(RUSAGE_SELF, &ru1);
+        faults += ru1.ru_minflt - ru0.ru_minflt;
         stageCpu["total"] += processCpuMs() - cpu0;
         if (!r.ok) {
             state.SkipWithError(r.error->message.c_str());
@@ -96,6 +120,10 @@ void runPipeline(benchmark::State& state, bool pngs) {
     for (const auto& [k, v] : stageMs) state.counters[k + "_ms"] = v / runs;
     for (const auto& [k, v] : stageCpu) state.counters["cpu_" + k + "_ms"] = v / runs;
     state.counters["model_load_ms"] = p.modelLoadMs();
+    // Minor page faults per run: fresh pages of the run's large buffers (each costs the kernel
+    // a zeroed page).
+    state.counters["faults"] = double(faults) / runs;
+    state.counters["cold_total_ms"] = coldMs[pngs];
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     state.counters["peak_rss_mb"] = double(ru.ru_maxrss) / 1024.0;

@@ -1,6 +1,10 @@
 // The Pipeline facade (pipeline.h): stage sequencing, timing, cancellation and report.json.
 #include "headbooth/pipeline/pipeline.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -455,6 +459,11 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     std::future<void> ambientJob;
     if (!in.frontAmbient.empty() || !in.profileAmbient.empty())
         ambientJob = std::async(std::launch::async, [&] {
+            // Background work: needed only when the texture stage starts. At the lowest
+            // priority (nice 19, this thread only) it takes the cores' idle time — the profile
+            // thread finishes detection well before the front one, the fit uses ≈ 1.3 cores —
+            // instead of a third of the detection threads' time.
+            setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 19);
             for (const auto& a : ambient)
                 if (!a.path.empty() && !ambientError) ambientError = readOne(a.role, a.path, a.img);
         });

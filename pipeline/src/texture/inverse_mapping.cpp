@@ -103,24 +103,11 @@ struct ViewPass {
     float sx = 0, sy = 0, ccx = 0, ccy = 0;
     float pixelMm = 0;  ///< pixel footprint (mm): orthographic 1/scale, pinhole per mm depth 1/fx
     int iw = 0, ih = 0;
-    /// The correction warp's offset (px) tabulated every kOffsetStep pixels (empty: none), at
-    /// the nodes (gridX0 + i, gridY0 + j) · kOffsetStep, i < gridW, j < gridH: the nodes around
-    /// every point offsetAt is asked for (the drawn window's pixels).
-    std::vector<Eigen::Vector2f> offsetGrid;
-    int gridX0 = 0, gridY0 = 0, gridW = 0, gridH = 0;
-    static constexpr int kOffsetStep = 4;
-    Eigen::Vector2f offsetAt(const Eigen::Vector2f& p) const {
-        const float gx = p.x() / kOffsetStep, gy = p.y() / kOffsetStep;
-        const int x0 = std::clamp(static_cast<int>(gx), gridX0, gridX0 + gridW - 2),
-                  y0 = std::clamp(static_cast<int>(gy), gridY0, gridY0 + gridH - 2);
-        const float ax = gx - x0, ay = gy - y0;
-        const Eigen::Vector2f* r0 =
-            &offsetGrid[static_cast<std::size_t>(y0 - gridY0) * gridW + (x0 - gridX0)];
-        const Eigen::Vector2f* r1 = r0 + gridW;
-        const Eigen::Vector2f top = r0[0] + ax * (r0[1] - r0[0]);
-        const Eigen::Vector2f bot = r1[0] + ax * (r1[1] - r1[0]);
-        return top + ay * (bot - top);
-    }
+    /// The correction warp's offset (px) at each mesh vertex's projection (empty: no warp). A
+    /// texel's lookup moves by the offsets of its triangle's vertices, interpolated with its
+    /// barycentrics: the warp is smooth (Wendland kernels of radius ≫ a triangle's few pixels),
+    /// so the piecewise-linear field follows it closely, and a constant or affine warp exactly.
+    std::vector<Eigen::Vector2f> vertexOffset;
     float depthAt(int x, int y) const {
         if (x < 0 || y < 0 || x >= iw || y >= ih) return std::numeric_limits<float>::infinity();
         return vb.depth[static_cast<std::size_t>(y) * iw + x];
@@ -167,27 +154,15 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     const int margin = options.edgeMarginPx;
     const int iw = vp.iw, ih = vp.ih;
     const float inf = std::numeric_limits<float>::infinity();
-    // The warp is smooth (Wendland kernels of radius ≫ 4 px): tabulated and interpolated
-    // bilinearly instead of summing every kernel per texel. The mapping looks it up only at
-    // projections inside the window of drawn pixels (with the edge check) or anywhere in the
-    // image (without): the grid covers the cells of [x0, x1] × [y0, y1].
-    auto tabulateOffset = [&](int x0, int y0, int x1, int y1) {
-        if (!offset || !*offset) return;
-        const int step = ViewPass::kOffsetStep;
-        vp.gridX0 = x0 / step;
-        vp.gridY0 = y0 / step;
-        vp.gridW = x1 / step - vp.gridX0 + 2;
-        vp.gridH = y1 / step - vp.gridY0 + 2;
-        vp.offsetGrid.resize(static_cast<std::size_t>(vp.gridW) * vp.gridH);
-        parallelRows(vp.gridH, options.threads, [&](int r0, int r1) {
-            for (int j = r0; j < r1; ++j)
-                for (int i = 0; i < vp.gridW; ++i)
-                    vp.offsetGrid[static_cast<std::size_t>(j) * vp.gridW + i] =
-                        (*offset)(Eigen::Vector2d((vp.gridX0 + i) * step, (vp.gridY0 + j) * step))
-                            .cast<float>();
+    if (offset && *offset) {
+        vp.vertexOffset.resize(mesh.positions.size());
+        parallelRows(static_cast<int>(mesh.positions.size()), options.threads, [&](int v0, int v1) {
+            for (int v = v0; v < v1; ++v)
+                vp.vertexOffset[v] =
+                    (*offset)(view.project(mesh.positions[v].cast<double>())).cast<float>();
         });
-    };
-    if (margin < 0) return tabulateOffset(0, 0, iw - 1, ih - 1);
+    }
+    if (margin < 0) return;
     // Bounding box of the finite depths; a pixel's grown footprint [x − m, x + 1 + m] reaches
     // it only for x in [bx0 − 1 − m, bx1 + m] (likewise y): the tables cover that window.
     int bx0 = iw, bx1 = -1, by0 = ih, by1 = -1;
@@ -209,7 +184,6 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     vp.visW = std::min(iw - 1, bx1 + margin) - vp.visX0 + 1;
     vp.visH = std::min(ih - 1, by1 + margin) - vp.visY0 + 1;
     // Projections p with floor(p) in the window: p < visX0 + visW (likewise y).
-    tabulateOffset(vp.visX0, vp.visY0, vp.visX0 + vp.visW - 1, vp.visY0 + vp.visH - 1);
     const int ww = vp.visW, wh = vp.visH, wx0 = vp.visX0, wy0 = vp.visY0;
     const std::size_t np = static_cast<std::size_t>(ww) * wh;
     vp.vis.resize(np);
@@ -371,6 +345,8 @@ struct RowContext {
 
 // The vertex the lanes of unmapped texels read: zero geometry never faces a view.
 const core::Vec3f kZeroVertex = core::Vec3f::Zero();
+// The triangle those lanes read the warp's vertex offsets from (vertex 0: any valid index).
+const core::Triangle kVertexZeroTriangle = core::Triangle::Zero();
 
 // Lanes where the comparison holds (GCC vector comparisons give −1 for true, 0 for false).
 inline bool lane(lanes::V4i mask, int l) {
@@ -404,14 +380,17 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
         // coordinate of the four texels' vertices built as one vector from its four scalars.
         const core::Vec3f* pos[3][4];
         const core::Vec3f* nor[3][4];
+        const core::Triangle* tris[4];  // for the correction warps' vertex offsets
         V4f b1{}, b2{};
         for (int l = 0; l < 4; ++l) {
             if (!(live >> l & 1)) {
                 for (int k = 0; k < 3; ++k) pos[k][l] = nor[k][l] = &kZeroVertex;
+                tris[l] = &kVertexZeroTriangle;
                 continue;
             }
             const std::size_t i = rowStart + xb + l;
             const core::Triangle& tri = mesh.triangles[cx.surface.uv->triangle[i]];
+            tris[l] = &tri;
             const Eigen::Vector2f bc = cx.surface.uv->bary[i];
             b1[l] = bc.x();
             b2[l] = bc.y();
@@ -491,6 +470,22 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
             const V4f slope = pixelMm / (w < 0.05f ? lanes::splat(0.05f) : w);
             const V4f tol = cx.depthTol + cx.slopeTol * slope;
             const V4f edgeTol = cx.depthTol + (cx.slopeTol + cx.margin) * slope;
+            // Where the photo is sampled: the projection moved by the view's correction warp,
+            // the vertex offsets interpolated like the point (visibility below is the mesh's
+            // own projection, the depth buffer's).
+            V4f qu = u, qv = vv;
+            const bool warped = !vp.vertexOffset.empty();
+            if (warped) {
+                V4f o[3][2];
+                for (int k = 0; k < 3; ++k)
+                    for (int l = 0; l < 4; ++l) {
+                        const Eigen::Vector2f& d = vp.vertexOffset[(*tris[l])[k]];
+                        o[k][0][l] = d.x();
+                        o[k][1][l] = d.y();
+                    }
+                qu += b0 * o[0][0] + b1 * o[1][0] + b2 * o[2][0];
+                qv += b0 * o[0][1] + b1 * o[1][1] + b2 * o[2][1];
+            }
             for (int l = 0; l < 4; ++l) {
                 if (!lane(ok, l)) continue;
                 const std::size_t i = rowStart + xb + l;
@@ -520,14 +515,11 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
                             zmin = std::min(zmin, vp.depthAt(fx + dx, fy + dy));
                     if (!(d <= zmin + tol[l])) continue;
                 }
-                // Bilinear sample at the projection, moved by the view's correction warp
-                // (visibility above is the mesh's own projection, the depth buffer's).
+                // Bilinear sample at the (warped) projection.
                 const int iw = vp.iw, ih = vp.ih;
-                Eigen::Vector2f q(u[l], vv[l]);
-                if (!vp.offsetGrid.empty()) {
-                    q += vp.offsetAt(q);
-                    if (!(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1)) continue;
-                }
+                const Eigen::Vector2f q(qu[l], qv[l]);
+                if (warped && !(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1))
+                    continue;
                 // Foreground mask: the nearest pixel of the sample point must be head.
                 if (vp.foreground &&
                     vp.foreground->data[static_cast<std::size_t>(q.y() + 0.5f) * iw +

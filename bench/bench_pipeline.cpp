@@ -154,11 +154,14 @@ void BM_DecodePng1600x1200(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_DecodePng1600x1200)->Unit(benchmark::kMillisecond)->Repetitions(5);
+// The acceptance figure: 15 runs (was 7 until session 9). The allocator takes the first three
+// or four runs of a process to settle (thousands of page faults at ≈ 10 µs each on the VM), and
+// a single slow run of the machine moves a 7-run median noticeably.
 BENCHMARK(BM_Pipeline_EndToEnd_GlbOnly)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)
-    ->Repetitions(7);
+    ->Repetitions(15);
 BENCHMARK(BM_Pipeline_EndToEnd)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()

@@ -53,7 +53,7 @@ fuzz: deps
 	scripts/run-fuzzers build-fuzz $(FUZZ_SECONDS)
 
 bench: build
-	scripts/run-benchmarks $(BUILD)
+	scripts/run-benchmarks $(BUILD) $(BENCH_FILTER)
 
 # The README's first command: a synthetic sample pair (seed 1, generated once) through the whole
 # pipeline with a headless turntable preview; the .glb is checked with the Khronos validator.

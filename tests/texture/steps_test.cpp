@@ -31,6 +31,41 @@ TEST(VisualFilter, NormalisesOverValidNeighbours) {
     EXPECT_NEAR(at[0], 0.75f, 1e-6);  // centre excluded, left (1) and right (0.5) equally
 }
 
+TEST(VisualFilter, ColumnsIntoReusedBuffersEqualTheFullFilter) {
+    // visualFilterColumns into buffers that hold a previous, larger run's values (as prepared
+    // buffers reused across runs do) must write every texel: the full filter's values on the
+    // columns, 0 where the full filter's texel is invalid.
+    const int W = 40, H = 12, x0 = 7, x1 = 23;
+    ImageF c(W, H, 3);
+    Plane m(W, H, 1.f);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            for (int k = 0; k < 3; ++k) c.at(x, y, k) = 0.01f * ((x * 7 + y * 3 + k * 5) % 50);
+            if ((x * 5 + y * 11) % 7 == 0) m.at(x, y) = 0.f;
+        }
+    ImageF full;
+    Plane valid;
+    visualFilter(c, m, kDefaultVisualFilter, full, valid);
+    ImageF out(x1 - x0, H, 3, 9.f);  // stale values
+    FilterScratch scratch;
+    prepareColumnFilter(c, x0, x1, out, scratch);
+    std::fill(scratch.packed.data.begin(), scratch.packed.data.end(), 7.f);
+    std::fill(scratch.filtered.data.begin(), scratch.filtered.data.end(), 7.f);
+    visualFilterColumns(c, m, kDefaultVisualFilter, x0, x1, out, scratch, 1);
+    ASSERT_EQ(out.width, x1 - x0);
+    std::size_t invalid = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = x0; x < x1; ++x)
+            for (int k = 0; k < 3; ++k) {
+                const float want = valid.at(x, y) > 0 ? full.at(x, y, k) : 0.f;
+                invalid += valid.at(x, y) == 0 && k == 0;
+                ASSERT_EQ(out.at(x - x0, y, k), want) << x << "," << y;
+            }
+    EXPECT_GT(invalid, 10u);  // the masked texels were exercised
+    // The returning variant agrees.
+    const ImageF fresh = visualFilterColumns(c, m, kDefaultVisualFilter, x0, x1, 1);
+    EXPECT_EQ(fresh.data, out.data);
+}
 TEST(MergingLines, MinimumPathIsEightConnectedAndOptimal) {
     // Cheap diagonal valley from (0, 0) to (5, 5), then straight down.
     Plane p(8, 10, 5.f);

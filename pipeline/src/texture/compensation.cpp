@@ -216,7 +216,8 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
                         nxf[n] = static_cast<float>(cxT + half * cheb.xi[n]);
                         nyf[n] = static_cast<float>(cyT + half * cheb.xi[n]);
                     }
-                    // The y nodes as lanes 0–3 and 4–5 (lanes 6, 7 far away: never divide by 0).
+                    // The y nodes as lanes 0–3 and 4–5, the two spare lanes far away (no division
+                    // by zero there).
                     const lanes::V4f nyA{nyf[0], nyf[1], nyf[2], nyf[3]};
                     const lanes::V4f nyB{nyf[4], nyf[5], nyf[5] + 1e6f, nyf[5] + 1e6f};
                     const int sx0 = std::max(0, (tx / 2 - 1) * 2),

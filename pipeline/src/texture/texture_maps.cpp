@@ -47,6 +47,13 @@ ImageF toImageF(const Image8& image) {
 
 namespace {
 
+// The scratch images for a filter over `aw` columns (the stripe plus its apron) × H rows.
+void sizeScratch(FilterScratch& scratch, int aw, int H) {
+    for (ImageF* m : {&scratch.packed, &scratch.filtered})
+        if (m->width != aw || m->height != H || m->channels != 4)
+            *m = ImageF(aw, H, 4, core::Uninitialised{});
+}
+
 // Normalised convolution with OpenCV's vectorised filter2D on the columns [xb, xe) plus a
 // one-texel apron: ĉ = Σ v·c·m / Σ v·m. Writes texel (x, y) to out + (y·outStride + x − ox)·3
 // and, if given, 1 to valid[y·outStride + x − ox] where the centre is valid and some neighbour
@@ -54,12 +61,6 @@ namespace {
 // masked colour and the mask are packed as the four channels (c·m, m) of one image, so a single
 // filter2D pass gives both sums; `scratch` holds that image and the filtered one (sized here if
 // it is not yet). Packing and unpacking are per texel, rows in parallel.
-void sizeScratch(FilterScratch& scratch, int aw, int H) {
-    for (ImageF* m : {&scratch.packed, &scratch.filtered})
-        if (m->width != aw || m->height != H || m->channels != 4)
-            *m = ImageF(aw, H, 4, core::Uninitialised{});
-}
-
 void filterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v, int xb,
                    int xe, int threads, float* out, float* valid, int outStride, int ox,
                    bool zeroInvalid, FilterScratch& scratch) {

@@ -47,6 +47,15 @@ ImageF toImageF(const Image8& image) {
 
 namespace {
 
+// The columns a filter over [xb, xe) reads: one texel of apron on each side, within the image.
+struct Apron {
+    int begin, width;
+};
+Apron apron(int W, int xb, int xe) {
+    const int ab = std::max(0, xb - 1);
+    return {ab, std::min(W, xe + 1) - ab};
+}
+
 // The scratch images for a filter over `aw` columns (the stripe plus its apron) × H rows.
 void sizeScratch(FilterScratch& scratch, int aw, int H) {
     for (ImageF* m : {&scratch.packed, &scratch.filtered})
@@ -65,7 +74,7 @@ void filterColumns(const ImageF& colour, const Plane& mask, const std::array<flo
                    int xe, int threads, float* out, float* valid, int outStride, int ox,
                    bool zeroInvalid, FilterScratch& scratch) {
     const int W = colour.width, H = colour.height;
-    const int ab = std::max(0, xb - 1), ae = std::min(W, xe + 1), aw = ae - ab;
+    const auto [ab, aw] = apron(W, xb, xe);
     sizeScratch(scratch, aw, H);
     cv::Mat packed(H, aw, CV_32FC4, scratch.packed.data.data());
     cv::Mat filtered(H, aw, CV_32FC4, scratch.filtered.data.data());
@@ -132,7 +141,7 @@ void prepareColumnFilter(const ImageF& colour, int x0, int x1, ImageF& out,
     const int xb = std::clamp(x0, 0, W), xe = std::clamp(x1, xb, W);
     if (out.width != xe - xb || out.height != H || out.channels != 3)
         out = ImageF(xe - xb, H, 3, core::Uninitialised{});
-    sizeScratch(scratch, std::min(W, xe + 1) - std::max(0, xb - 1), H);
+    sizeScratch(scratch, apron(W, xb, xe).width, H);
 }
 
 void visualFilterColumns(const ImageF& colour, const Plane& mask, const std::array<float, 9>& v,

@@ -9,49 +9,17 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <limits>
 #include <optional>
 
 #include "convert.h"
 #include "headbooth/capture/clock.h"
+#include "v4l2_util.h"
 
 namespace headbooth::capture {
 
-namespace fs = std::filesystem;
-
-namespace {
-
-std::string fourccString(std::uint32_t f) {
-    std::string s(4, ' ');
-    for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((f >> (8 * i)) & 0xFF);
-    return s;
-}
-
-std::string errnoText(int err) {
-    return std::string(std::strerror(err));
-}
-
-struct CtrlName {
-    std::uint32_t id;
-    const char* name;
-};
-const char* ctrlName(std::uint32_t id) {
-    static const CtrlName names[] = {
-        {V4L2_CID_EXPOSURE_AUTO, "exposure_auto"},
-        {V4L2_CID_EXPOSURE_ABSOLUTE, "exposure_absolute"},
-        {V4L2_CID_GAIN, "gain"},
-        {V4L2_CID_AUTO_WHITE_BALANCE, "white_balance_automatic"},
-        {V4L2_CID_WHITE_BALANCE_TEMPERATURE, "white_balance_temperature"},
-        {V4L2_CID_RED_BALANCE, "red_balance"},
-        {V4L2_CID_BLUE_BALANCE, "blue_balance"},
-    };
-    for (const auto& n : names)
-        if (n.id == id) return n.name;
-    return "control";
-}
-
-}  // namespace
+using detail::errnoText;
+using detail::fourccString;
 
 /// The buffers of one streaming session. Destroying it turns streaming off (RAII stream-on) and
 /// drops this side's references to the mappings; frames still borrowing a buffer keep only its
@@ -84,31 +52,6 @@ struct V4l2Camera::Stream {
         return dev->ioctl(fd, VIDIOC_QBUF, &buf);
     }
 };
-
-Result<std::string> resolveV4l2Device(const V4l2Options& options) {
-    const std::string& d = options.device;
-    if (d.empty()) return captureError(Errc::InvalidArgument, "camera device is empty");
-    if (d.front() == '/') return d;
-    std::error_code ec;
-    for (const std::string& dir : {options.byIdDir, options.byPathDir}) {
-        fs::path p = fs::path(dir) / d;
-        if (fs::exists(p, ec)) return p.string();
-    }
-    // A unique substring of a by-id name (e.g. "Logitech_BRIO_1234"): what operators type.
-    std::vector<std::string> matches;
-    if (fs::is_directory(options.byIdDir, ec))
-        for (const auto& e : fs::directory_iterator(options.byIdDir, ec))
-            if (e.path().filename().string().find(d) != std::string::npos &&
-                e.path().filename().string().find("video-index0") != std::string::npos)
-                matches.push_back(e.path().string());
-    if (matches.size() == 1) return matches.front();
-    if (matches.size() > 1)
-        return captureError(Errc::InvalidArgument,
-                            "camera device '" + d + "' matches " + std::to_string(matches.size()) +
-                                " devices in " + options.byIdDir + "; give the full name");
-    return captureError(Errc::NoDevice, "camera device '" + d + "' not found in " +
-                                            options.byIdDir + " or " + options.byPathDir);
-}
 
 V4l2Camera::V4l2Camera(V4l2Options options, std::shared_ptr<V4l2Device> device)
     : options_(std::move(options)), dev_(std::move(device)) {
@@ -554,163 +497,6 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
         ++stats_.frames;
         return std::move(*chosen);
     }
-}
-
-Result<void> V4l2Camera::applyControls(const Controls& c) {
-    if (!fd_.valid()) return {};
-    struct Set {
-        std::uint32_t id;
-        std::int32_t value;
-    };
-    std::vector<Set> sets;
-    // Order matters: auto modes off before manual values (UVC rejects them otherwise).
-    if (c.autoExposure)
-        sets.push_back({V4L2_CID_EXPOSURE_AUTO,
-                        *c.autoExposure ? V4L2_EXPOSURE_APERTURE_PRIORITY : V4L2_EXPOSURE_MANUAL});
-    if (c.exposureUs)
-        sets.push_back({V4L2_CID_EXPOSURE_ABSOLUTE,
-                        static_cast<std::int32_t>(std::max<std::int64_t>(1, *c.exposureUs / 100))});
-    if (c.analogueGain)
-        sets.push_back({V4L2_CID_GAIN, static_cast<std::int32_t>(std::lround(*c.analogueGain))});
-    if (c.autoWhiteBalance)
-        sets.push_back({V4L2_CID_AUTO_WHITE_BALANCE, *c.autoWhiteBalance ? 1 : 0});
-    if (c.colourTemperatureK)
-        sets.push_back({V4L2_CID_WHITE_BALANCE_TEMPERATURE, *c.colourTemperatureK});
-    if (c.redGain)
-        sets.push_back({V4L2_CID_RED_BALANCE, static_cast<std::int32_t>(std::lround(*c.redGain))});
-    if (c.blueGain)
-        sets.push_back(
-            {V4L2_CID_BLUE_BALANCE, static_cast<std::int32_t>(std::lround(*c.blueGain))});
-    if (sets.empty()) return {};
-
-    std::vector<v4l2_ext_control> ext(sets.size());
-    for (std::size_t i = 0; i < sets.size(); ++i) {
-        ext[i] = v4l2_ext_control{};
-        ext[i].id = sets[i].id;
-        ext[i].value = sets[i].value;
-    }
-    v4l2_ext_controls ctrls{};
-    ctrls.which = V4L2_CTRL_WHICH_CUR_VAL;
-    ctrls.count = static_cast<std::uint32_t>(ext.size());
-    ctrls.controls = ext.data();
-    std::string failed;
-    if (dev_->ioctl(fd_.get(), VIDIOC_S_EXT_CTRLS, &ctrls) < 0) {
-        // Fall back to one VIDIOC_S_CTRL per control so one unsupported control does not block
-        // the others.
-        for (const Set& s : sets) {
-            v4l2_control ctl{s.id, s.value};
-            int rc = dev_->ioctl(fd_.get(), VIDIOC_S_CTRL, &ctl);
-            if (rc < 0 && s.id == V4L2_CID_EXPOSURE_AUTO && s.value != V4L2_EXPOSURE_MANUAL) {
-                ctl.value = V4L2_EXPOSURE_AUTO;  // some sensors only know full auto
-                rc = dev_->ioctl(fd_.get(), VIDIOC_S_CTRL, &ctl);
-            }
-            if (rc < 0)
-                failed += std::string(failed.empty() ? "" : ", ") + ctrlName(s.id) + " (" +
-                          errnoText(errno) + ")";
-        }
-    }
-    // With auto exposure off the exposure is known: read it back for frame timestamps.
-    if (c.autoExposure && !*c.autoExposure) {
-        v4l2_control ctl{V4L2_CID_EXPOSURE_ABSOLUTE, 0};
-        if (dev_->ioctl(fd_.get(), VIDIOC_G_CTRL, &ctl) == 0) exposureUs_ = ctl.value * 100LL;
-    } else if (c.autoExposure && *c.autoExposure) {
-        exposureUs_ = 0;
-    }
-    if (c.exposureUs) exposureUs_ = std::max<std::int64_t>(1, *c.exposureUs / 100) * 100;
-    if (!failed.empty())
-        return captureError(Errc::Unsupported, info_.device + " rejects control(s): " + failed);
-    return {};
-}
-
-Result<void> V4l2Camera::setControls(const Controls& c) {
-    controls_.mergeFrom(c);
-    // Re-locking after auto: drop a stale manual exposure so the device keeps its own value.
-    if (c.autoExposure && *c.autoExposure) controls_.exposureUs.reset();
-    auto r = applyControls(c);
-    if (exposureUs_ > 0 && controls_.autoExposure && !*controls_.autoExposure)
-        controls_.exposureUs = exposureUs_;
-    return r;
-}
-
-Controls V4l2Camera::controls() const {
-    return controls_;
-}
-
-CameraInfo V4l2Camera::info() const {
-    return info_;
-}
-
-// ---- enumeration -------------------------------------------------------------------------
-
-Result<V4l2DeviceInfo> queryV4l2Device(const std::shared_ptr<V4l2Device>& dev,
-                                       const std::string& path) {
-    const int raw = dev->open(path, O_RDWR | O_NONBLOCK | O_CLOEXEC);
-    if (raw < 0) {
-        const int err = errno;
-        return captureError(errcFromErrno(err), "cannot open " + path + ": " + errnoText(err));
-    }
-    V4l2Fd fd(dev, raw);
-    v4l2_capability cap{};
-    if (dev->ioctl(fd.get(), VIDIOC_QUERYCAP, &cap) < 0)
-        return captureError(Errc::Unsupported, path + " is not a V4L2 device");
-    const std::uint32_t caps =
-        (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
-    if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-        return captureError(Errc::Unsupported, path + " is not a video capture node");
-    V4l2DeviceInfo info;
-    info.path = path;
-    info.card = reinterpret_cast<const char*>(cap.card);
-    info.driver = reinterpret_cast<const char*>(cap.driver);
-    info.bus = reinterpret_cast<const char*>(cap.bus_info);
-    for (std::uint32_t i = 0;; ++i) {
-        v4l2_fmtdesc desc{};
-        desc.index = i;
-        desc.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-        if (dev->ioctl(fd.get(), VIDIOC_ENUM_FMT, &desc) < 0) break;
-        V4l2FormatInfo f;
-        f.fourcc = fourccString(desc.pixelformat);
-        f.description = reinterpret_cast<const char*>(desc.description);
-        for (std::uint32_t k = 0;; ++k) {
-            v4l2_frmsizeenum fs{};
-            fs.index = k;
-            fs.pixel_format = desc.pixelformat;
-            if (dev->ioctl(fd.get(), VIDIOC_ENUM_FRAMESIZES, &fs) < 0) break;
-            if (fs.type == V4L2_FRMSIZE_TYPE_DISCRETE) {
-                f.sizes.emplace_back(fs.discrete.width, fs.discrete.height);
-            } else {
-                f.sizes.emplace_back(fs.stepwise.min_width, fs.stepwise.min_height);
-                f.sizes.emplace_back(fs.stepwise.max_width, fs.stepwise.max_height);
-                break;
-            }
-        }
-        info.formats.push_back(std::move(f));
-    }
-    return info;
-}
-
-std::vector<V4l2DeviceInfo> listV4l2Devices(const std::shared_ptr<V4l2Device>& dev,
-                                            const std::string& devDir) {
-    std::vector<V4l2DeviceInfo> out;
-    std::error_code ec;
-    std::vector<std::string> nodes;
-    for (const auto& e : fs::directory_iterator(devDir, ec)) {
-        const std::string name = e.path().filename().string();
-        if (name.rfind("video", 0) == 0 && name.size() > 5 &&
-            std::all_of(name.begin() + 5, name.end(), ::isdigit))
-            nodes.push_back(e.path().string());
-    }
-    std::sort(nodes.begin(), nodes.end());
-    for (const auto& node : nodes) {
-        auto info = queryV4l2Device(dev, node);
-        if (!info) continue;
-        for (const auto& link : fs::directory_iterator(fs::path(devDir) / "v4l/by-id", ec)) {
-            std::error_code ec2;
-            if (fs::canonical(link.path(), ec2) == fs::path(node))
-                info->links.push_back(link.path().filename().string());
-        }
-        out.push_back(std::move(*info));
-    }
-    return out;
 }
 
 }  // namespace headbooth::capture

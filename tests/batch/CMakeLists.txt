@@ -10,6 +10,6 @@ add_dependencies(test_batch headbooth)
 # source); the first run on a clean tree also renders two fixtures into build/tests/batch/fixtures.
 # At load 13 (a fresh-machine check beside four builds) the first two took 220 s and > 240 s, so the
 # timeout is a hang guard with room, not a speed check.
-headbooth_add_gtest(NAME test_batch_pipeline SOURCES batch_pipeline_test.cpp
+headbooth_add_gtest(NAME test_batch_pipeline SOURCES batch_pipeline_test.cpp batch_interrupt_test.cpp
     LIBS headbooth::booth LABELS integration batch e2e TIMEOUT 600)
 add_dependencies(test_batch_pipeline headbooth)

@@ -1,0 +1,272 @@
+// Fit stage, step d: contour adjustment (seed 1 §2.2), and the fold repair after each step.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <vector>
+
+#include "fit_internal.h"
+
+namespace headbooth::pipeline::fit::detail {
+
+namespace {
+
+/// Image-plane displacements (head frame, mm) of rim vertices onto the photo silhouette.
+/// `meshMask` is the mesh's own coverage (reduced resolution); the photo outline is searched at
+/// full resolution along the rim's 2-D normal.
+void rimDisplacements(const core::Mesh& mesh, const core::View& view, const core::Image8& photoMask,
+                      const Mask& meshMask, const FitParams& params, float minY,
+                      std::map<std::int32_t, Vector3d>& out) {
+    if (photoMask.empty()) return;
+    const Mask photo{photoMask, 1};
+    const double ds = meshMask.ds;
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+        const Vector3d p = mesh.positions[i].cast<double>();
+        if (p.y() < minY) continue;
+        const Vector3d n = mesh.normals[i].cast<double>();
+        if (std::abs(n.dot(view.directionToCamera(p))) > 0.2) continue;
+        const Vector2d px = view.project(p);
+        // On the rendered outline: inside the mesh mask, with outside pixels close by.
+        Vector2d n2 = (view.R * n).head<2>();
+        if (n2.norm() < 1e-6) continue;
+        n2.normalize();
+        if (!meshMask.inside(px - std::max(1.0, ds) * n2) ||
+            meshMask.inside(px + std::max(2.5, 1.5 * ds) * n2))
+            continue;
+        // Search the photo outline along the rim normal.
+        double found = std::numeric_limits<double>::quiet_NaN();
+        if (photo.inside(px)) {
+            for (double t = 0; t <= params.maxContourStepPx; t += 0.5)
+                if (!photo.inside(px + (t + 0.5) * n2)) {
+                    found = t;
+                    break;
+                }
+        } else {
+            for (double t = 0; t <= params.maxContourStepPx; t += 0.5)
+                if (photo.inside(px - (t + 0.5) * n2)) {
+                    found = -t;
+                    break;
+                }
+        }
+        if (std::isnan(found)) continue;
+        const Vector3d d = imageToHead(view, p, found * n2);
+        auto [it, fresh] = out.try_emplace(static_cast<std::int32_t>(i), d);
+        if (!fresh) it->second = 0.5 * (it->second + d);
+    }
+}
+
+void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
+                      const Observations& obs, const core::View& front, const FitParams& params,
+                      std::map<std::int32_t, Vector3d>& out) {
+    const model::Contour* jaw = tmpl.contour("jaw");
+    if (!jaw || jaw->vertices.empty()) return;
+    for (int j = 0; j <= 16; ++j) {
+        double best = 1e300;
+        std::int32_t bestV = -1;
+        Vector2d bestPx;
+        for (std::int32_t v : jaw->vertices) {
+            const Vector2d px = front.project(pos(mesh, v));
+            const double d = (px - obs.front[j]).squaredNorm();
+            if (d < best) {
+                best = d;
+                bestV = v;
+                bestPx = px;
+            }
+        }
+        if (bestV < 0 || std::sqrt(best) > params.maxContourStepPx) continue;
+        out[bestV] = imageToHead(front, pos(mesh, bestV), obs.front[j] - bestPx);
+    }
+}
+
+/// Seed 1 §2.2: every vertex within the falloff radius (shortest path along edges, multi-source
+/// Dijkstra bounded by the radius) takes the displacement of its nearest contour point, faded
+/// with distance; a few Gauss-Seidel rounds of inverse-edge-length weighted averaging then blend
+/// the displacements of neighbouring contour points (normalised inverse-distance weighting).
+void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Vector3d>& sources,
+               const FitParams& params) {
+    const std::size_t n = mesh.positions.size();
+    // Edge lengths of the current mesh, once (CSR order of g.nbr): the search and all relaxation
+    // rounds use them, the mesh does not move until the end.
+    std::vector<float> len(g.nbr.size());
+    for (std::int32_t u : g.canonical)
+        for (std::int32_t k = g.start[u]; k < g.start[u + 1]; ++k)
+            len[k] = (mesh.positions[g.nbr[k]] - mesh.positions[u]).norm();
+    std::vector<float> dist(n, std::numeric_limits<float>::infinity());
+    std::vector<std::int32_t> label(n, -1);
+    std::vector<Vec3> srcDisp(n, Vec3::Zero());
+    // Multi-source shortest paths bounded by R: a bucket queue (Dial) of width kBucketMm with
+    // label correction — a vertex whose distance drops after it was expanded is queued again and
+    // expanded again, so the distances are exact, as with a binary heap, at O(1) per push.
+    constexpr float kBucketMm = 0.25f;
+    const float R = static_cast<float>(params.contourFalloffMm);
+    const int nb = static_cast<int>(R / kBucketMm) + 2;
+    std::vector<std::vector<std::int32_t>> buckets(nb);
+    auto bucketOf = [&](float d) { return std::min(nb - 1, static_cast<int>(d / kBucketMm)); };
+    std::vector<std::int32_t> reached;
+    reached.reserve(n);
+    for (const auto& [v, d] : sources) {
+        const std::int32_t c = g.welded[v];
+        srcDisp[c] = d.cast<float>();
+        if (dist[c] != 0) reached.push_back(c);
+        dist[c] = 0;
+        label[c] = c;
+        buckets[0].push_back(c);
+    }
+    for (int b = 0; b < nb; ++b) {
+        auto& bucket = buckets[b];
+        for (std::size_t j = 0; j < bucket.size(); ++j) {  // the bucket may grow while expanded
+            const std::int32_t u = bucket[j];
+            const float d = dist[u];
+            if (bucketOf(d) != b) continue;  // stale: u was queued again with a shorter path
+            for (std::int32_t k = g.start[u]; k < g.start[u + 1]; ++k) {
+                const std::int32_t w = g.nbr[k];
+                const float nd = d + len[k];
+                if (nd < dist[w] && nd <= R) {
+                    if (label[w] < 0) reached.push_back(w);
+                    dist[w] = nd;
+                    label[w] = label[u];
+                    buckets[bucketOf(nd)].push_back(w);
+                }
+            }
+        }
+        std::vector<std::int32_t>().swap(bucket);
+    }
+    std::vector<Vec3> disp(n, Vec3::Zero());
+    std::vector<std::int32_t> freeVerts;
+    freeVerts.reserve(reached.size());
+    for (std::int32_t i : reached) {
+        const float f = std::max(0.f, 1.f - dist[i] / R);
+        disp[i] = (f * f) * srcDisp[label[i]];
+        if (dist[i] > 0) freeVerts.push_back(i);
+    }
+    // Gauss-Seidel rounds, in place: d_i = Σ_j w_ij d_j / Σ_j w_ij, w_ij = 1 / |edge| (≥ 0.1 mm),
+    // the contour vertices (distance 0) held; the normalised weights are computed once. A round
+    // smooths about four times as much as a round of the lazy Jacobi iteration used before
+    // (next_i = ½ d_i + ½ Σ_j w_ij d_j / Σ_j w_ij; no self term: ×2, in place: ×2) at the same
+    // cost: 12 Gauss-Seidel rounds act about like 50 Jacobi rounds, which lifted the eval suite's
+    // texture PSNR (docs/performance.md, session 7) but cost ~50 ms more than 12.
+    std::vector<float> wt(g.nbr.size(), 0.f);
+    for (std::int32_t i : freeVerts) {
+        float wsum = 0;
+        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) {
+            wt[k] = 1.f / std::max(0.1f, len[k]);
+            wsum += wt[k];
+        }
+        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) wt[k] /= wsum;
+    }
+    for (int it = 0; it < params.contourRelaxIterations; ++it)
+        for (std::int32_t i : freeVerts) {
+            if (g.start[i + 1] == g.start[i]) continue;
+            Vec3 sum = Vec3::Zero();
+            for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k)
+                sum += wt[k] * disp[g.nbr[k]];
+            disp[i] = sum;
+        }
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int32_t c = g.welded[i];
+        if (label[c] >= 0) mesh.positions[i] += disp[c];
+    }
+}
+
+}  // namespace
+
+void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
+                   const Registration& reg, const FitParams& params, const Graph& graph,
+                   const std::array<Mask, 2>* first) {
+    float minY = 1e9f;
+    for (const auto& p : mesh.positions) minY = std::min(minY, p.y());
+    for (int it = 0; it < params.contourIterations; ++it) {
+        recomputeNormals(mesh, graph);
+        std::map<std::int32_t, Vector3d> front, profile;
+        bothViews(
+            params.threads,
+            [&] {
+                rimDisplacements(mesh, reg.front, obs.frontMask,
+                                 it == 0 && first
+                                     ? (*first)[0]
+                                     : coverage(mesh, reg.front, params.maskDownscale, graph),
+                                 params, minY + 20.f, front);
+                jawDisplacements(mesh, tmpl, obs, reg.front, params, front);
+            },
+            [&] {
+                rimDisplacements(mesh, reg.profile, obs.profileMask,
+                                 it == 0 && first
+                                     ? (*first)[1]
+                                     : coverage(mesh, reg.profile, params.maskDownscale, graph),
+                                 params, minY + 20.f, profile);
+            });
+        std::map<std::int32_t, Vector3d> all = front;
+        for (const auto& [v, d] : profile) {
+            auto [itr, fresh] = all.try_emplace(v, d);
+            if (!fresh)
+                itr->second = Vector3d(itr->second.x(), 0.5 * (itr->second.y() + d.y()), d.z());
+        }
+        if (all.empty()) return;
+        propagate(mesh, graph, all, params);
+    }
+}
+
+void unflip(core::Mesh& mesh, const std::vector<Vec3>& before, const core::Mesh& reference,
+            const Graph& g, const std::vector<char>* pinned) {
+    const auto& welded = g.welded;
+    auto findBad = [&](std::vector<char>& bad) {
+        bad.assign(mesh.positions.size(), 0);
+        bool any = false;
+        for (const auto& t : mesh.triangles) {
+            const Vec3 n = (mesh.positions[t[1]] - mesh.positions[t[0]])
+                               .cross(mesh.positions[t[2]] - mesh.positions[t[0]]);
+            const Vec3 r = (reference.positions[t[1]] - reference.positions[t[0]])
+                               .cross(reference.positions[t[2]] - reference.positions[t[0]]);
+            if (n.dot(r) <= 0) {
+                for (int k = 0; k < 3; ++k) bad[welded[t[k]]] = 1;
+                any = true;
+            }
+        }
+        return any;
+    };
+    std::vector<char> bad;
+    if (pinned)
+        for (int round = 0; round < 30; ++round) {
+            if (!findBad(bad)) return;
+            std::vector<Vec3> next = mesh.positions;
+            bool moved = false;
+            for (std::int32_t c : g.canonical) {
+                if (!bad[c] || (*pinned)[c] || g.start[c + 1] == g.start[c]) continue;
+                Vec3 m = Vec3::Zero();
+                for (std::int32_t k = g.start[c]; k < g.start[c + 1]; ++k)
+                    m += mesh.positions[g.nbr[k]];
+                next[c] = m / static_cast<float>(g.start[c + 1] - g.start[c]);
+                moved = true;
+            }
+            if (!moved) break;
+            for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+                mesh.positions[i] = next[welded[i]];
+        }
+    for (int round = 0; round < 8; ++round) {
+        if (!findBad(bad)) return;
+        for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+            if (bad[welded[i]]) mesh.positions[i] = 0.5f * (mesh.positions[i] + before[i]);
+    }
+    // Folds that were already there before the step: Laplacian smoothing of the folded
+    // vertices (each onto the mean of its edge neighbours) until the fold opens.
+    for (int round = 0; round < 20; ++round) {
+        if (!findBad(bad)) return;
+        std::vector<Vec3> next = mesh.positions;
+        for (std::int32_t c : g.canonical) {
+            if (!bad[c] || g.start[c + 1] == g.start[c]) continue;
+            Vec3 m = Vec3::Zero();
+            for (std::int32_t k = g.start[c]; k < g.start[c + 1]; ++k)
+                m += mesh.positions[g.nbr[k]];
+            next[c] = m / static_cast<float>(g.start[c + 1] - g.start[c]);
+        }
+        for (std::size_t i = 0; i < mesh.positions.size(); ++i) mesh.positions[i] = next[welded[i]];
+    }
+}
+
+std::vector<char> pinnedVertices(const std::vector<Target>& targets, const Graph& g) {
+    std::vector<char> p(g.welded.size(), 0);
+    for (const Target& t : targets) p[g.welded[t.vertex]] = 1;
+    return p;
+}
+
+}  // namespace headbooth::pipeline::fit::detail

@@ -1,0 +1,119 @@
+// Fit stage: the metrics of each step (landmark RMS, silhouette IoU, folds) and the per-view
+// correction warps with their residuals.
+#include <cmath>
+#include <vector>
+
+#include "headbooth/pipeline/core/rasterizer.h"
+
+#include "fit_internal.h"
+
+namespace headbooth::pipeline::fit::detail {
+
+namespace {
+
+/// Projected fitted landmarks and their observations in each view (the points landmarkRms uses).
+void landmarkPairs(const core::Mesh& mesh, const model::HeadTemplate& tmpl, const Registration& reg,
+                   const Observations& obs, std::vector<Vector2d>& frontFrom,
+                   std::vector<Vector2d>& frontTo, std::vector<Vector2d>& profileFrom,
+                   std::vector<Vector2d>& profileTo) {
+    for (int i = 17; i < 68; ++i) {
+        const std::int32_t v = tmpl.front[i].vertex;
+        if (v < 0) continue;
+        frontFrom.push_back(reg.front.project(pos(mesh, v)));
+        frontTo.push_back(obs.front[i]);
+    }
+    for (const auto& [name, px] : obs.profile) {
+        const std::int32_t v = tmpl.landmarkVertex(name);
+        if (v < 0) continue;
+        profileFrom.push_back(reg.profile.project(pos(mesh, v)));
+        profileTo.push_back(px);
+    }
+}
+
+double rmsThrough(const registration::CorrectionWarp& w, const std::vector<Vector2d>& from,
+                  const std::vector<Vector2d>& to) {
+    double s = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) s += (w.apply(from[i]) - to[i]).squaredNorm();
+    return from.empty() ? 0.0 : std::sqrt(s / from.size());
+}
+
+}  // namespace
+
+void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations& obs,
+              const FitParams& params) {
+    std::vector<Vector2d> ff, ft, pf, pt;
+    landmarkPairs(r.mesh, tmpl, r.views, obs, ff, ft, pf, pt);
+    if (params.correctionWarp) {
+        r.views.frontWarp = registration::fitCorrectionWarp(
+            ff, ft, params.warpRadiusMm * pxPerMm(r.views.front), params.warpSmoothing);
+        r.views.profileWarp = registration::fitCorrectionWarp(
+            pf, pt, params.warpRadiusMm * pxPerMm(r.views.profile), params.warpSmoothing);
+    }
+    r.frontWarpedRmsPx = rmsThrough(r.views.frontWarp, ff, ft);
+    r.profileWarpedRmsPx = rmsThrough(r.views.profileWarp, pf, pt);
+}
+
+}  // namespace headbooth::pipeline::fit::detail
+
+namespace headbooth::pipeline::fit {
+
+using detail::pos;
+using registration::Observations;
+using registration::Registration;
+
+std::pair<double, double> landmarkRms(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
+                                      const Registration& views, const Observations& obs) {
+    double sf = 0;
+    int nf = 0;
+    for (int i = 17; i < 68; ++i) {
+        const std::int32_t v = tmpl.front[i].vertex;
+        if (v < 0) continue;
+        sf += (views.front.project(pos(mesh, v)) - obs.front[i]).squaredNorm();
+        ++nf;
+    }
+    double sp = 0;
+    int np = 0;
+    for (const auto& [name, px] : obs.profile) {
+        const std::int32_t v = tmpl.landmarkVertex(name);
+        if (v < 0) continue;
+        sp += (views.profile.project(pos(mesh, v)) - px).squaredNorm();
+        ++np;
+    }
+    return {nf ? std::sqrt(sf / nf) : 0.0, np ? std::sqrt(sp / np) : 0.0};
+}
+
+double silhouetteIoU(const core::Mesh& mesh, const core::View& view, const core::Image8& mask) {
+    if (mask.empty()) return 0;
+    const core::Image8 m = core::silhouette(core::rasterizeView(mesh, view));
+    std::size_t inter = 0, uni = 0;
+    for (int y = 0; y < std::min(m.height, mask.height); ++y)
+        for (int x = 0; x < std::min(m.width, mask.width); ++x) {
+            const bool a = m.at(x, y) > 127, b = mask.at(x, y) > 127;
+            inter += a && b;
+            uni += a || b;
+        }
+    return uni ? static_cast<double>(inter) / uni : 0.0;
+}
+
+int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference) {
+    int flipped = 0;
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+        const auto& t = mesh.triangles[f];
+        auto normal = [&](const core::Mesh& m) {
+            return (m.positions[t[1]] - m.positions[t[0]])
+                .cross(m.positions[t[2]] - m.positions[t[0]]);
+        };
+        if (normal(mesh).dot(normal(reference)) <= 0) ++flipped;
+    }
+    return flipped;
+}
+
+nlohmann::json toJson(const StepMetrics& m) {
+    return {{"step", m.step},
+            {"landmark_rms_px", {{"front", m.frontRmsPx}, {"profile", m.profileRmsPx}}},
+            {"silhouette_iou", {{"front", m.frontIoU}, {"profile", m.profileIoU}}},
+            {"flipped_triangles", m.flippedTriangles},
+            {"ms", m.ms}};
+}
+
+}  // namespace headbooth::pipeline::fit

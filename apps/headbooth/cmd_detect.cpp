@@ -1,5 +1,5 @@
 // `headbooth detect`: run the detect stage on a photo pair and write detect.json plus one
-// overlay PNG per view (docs/detection.md).
+// overlay PNG per view (docs/detection.md), also when detection fails.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -89,13 +89,22 @@ int run(const DetectOptions& o, const std::string& configPath) {
     in.profile = &*profile;
     in.frontPlate = use[0];
     in.profilePlate = use[1];
-    auto r = detect::detect(in, params);
-    if (!r) return fail(r.error());
+    // The overlays and detect.json are written also when detection fails: what was found
+    // before the failure, with the reason in words, shows the operator why.
+    detect::DetectionResult partial;
+    auto r = detect::detect(in, params, &partial);
+    const detect::DetectionResult& shown = r ? *r : partial;
 
     std::error_code ec;
     std::filesystem::create_directories(o.out, ec);
     if (ec) return fail(makeError("Unwritable", o.out + ": " + ec.message()));
-    nlohmann::json j = detect::toJson(*r);
+    nlohmann::json j =
+        r ? detect::toJson(*r) : nlohmann::json{{"format", "headbooth-detect/1"}};
+    if (!r) {
+        j["error"] = {{"code", r.error().code}, {"message", r.error().message}};
+        j["warnings"] = nlohmann::json::array();
+        for (const auto& w : partial.warnings) j["warnings"].push_back(detect::toJson(w));
+    }
     j["inputs"] = {{"front", o.front}, {"profile", o.profile}};
     for (int i = 0; i < 2; ++i)
         if (use[i])
@@ -110,15 +119,16 @@ int run(const DetectOptions& o, const std::string& configPath) {
         std::filesystem::rename(path + ".tmp", path, ec);
         if (ec) return fail(makeError("Unwritable", path + ": " + ec.message()));
     }
-    if (auto w = core::writeImage(o.out + "/overlay_front.png",
-                                  detect::drawFrontOverlay(*front, r->front, r->frontSilhouette));
-        !w)
-        return fail(w.error());
-    if (auto w = core::writeImage(
-            o.out + "/overlay_profile.png",
-            detect::drawProfileOverlay(*profile, r->profile, r->profileSilhouette));
-        !w)
-        return fail(w.error());
+    const auto overlays =
+        detect::drawOverlays(*front, *profile, shown, r ? nullptr : &r.error(), shown.warnings);
+    for (const auto& [name, image] : {std::pair{"/overlay_front.png", &overlays.front},
+                                      std::pair{"/overlay_profile.png", &overlays.profile}})
+        if (auto w = core::writeImage(o.out + name, *image); !w) return fail(w.error());
+    if (!r) {
+        std::cerr << "wrote " << o.out << "/detect.json and the overlays (why: " << o.out
+                  << "/overlay_*.png)\n";
+        return fail(r.error());
+    }
     for (const auto& w : r->warnings)
         std::cerr << "warning: " << w.code << ": " << w.message << "\n";
     std::cout << "front: " << r->front.detector << ", "

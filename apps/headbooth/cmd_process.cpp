@@ -4,7 +4,8 @@
 //
 // Outputs go to a hidden staging directory inside --out and are renamed into place only once
 // all of them are complete, report.json last; a failed run leaves only report.json (with
-// "error") in --out and never a partial file.
+// "error") in --out and, once detection ran, the two overlays that show why; never a partial
+// model file.
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,7 @@
 #include "headbooth/display/renderer.h"
 #include "headbooth/display/surface.h"
 #include "headbooth/pipeline/pipeline.h"
+#include "pair_inputs.h"
 
 namespace headbooth::cli {
 namespace {
@@ -34,64 +36,24 @@ struct ProcessArgs {
     bool preview = false;
 };
 
-/// Reads a JSON file; nullopt with `problem` set when missing or malformed.
-std::optional<json> readJson(const fs::path& path, std::string& problem) {
-    std::ifstream f(path);
-    if (!f) {
-        problem = path.string() + ": cannot open";
-        return std::nullopt;
-    }
-    try {
-        return json::parse(f);
-    } catch (const std::exception& e) {
-        problem = path.string() + ": not valid JSON (" + e.what() + ")";
-        return std::nullopt;
-    }
-}
-
-/// Fills the inputs from a directory whose JSON file names the images under "images" (fixture
-/// contract, CONTRACTS.md; session capture.json, docs/report.md) and the side under
-/// "profile_side".
-std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
-                                         pipeline::PipelineInputs& in) {
-    std::string problem;
-    auto j = readJson(dir / file, problem);
-    if (!j) return makeError("BadInput", problem);
-    if (!j->contains("images") || !(*j)["images"].is_object())
-        return makeError("BadInput", (dir / file).string() +
-                                         ": no \"images\" object naming the "
-                                         "front and profile files");
-    const json& im = (*j)["images"];
-    auto path = [&](const char* key) -> std::string {
-        if (!im.contains(key) || !im[key].is_string()) return {};
-        return (dir / im[key].get<std::string>()).string();
-    };
-    in.front = path("front");
-    in.profile = path("profile");
-    in.profileAlt = path("profile_alt");
-    in.frontAmbient = path("front_ambient");
-    in.profileAmbient = path("profile_ambient");
-    if (in.front.empty() || in.profile.empty())
-        return makeError("BadInput", (dir / file).string() +
-                                         ": \"images\" must name both \"front\" and \"profile\"");
-    if (j->contains("profile_side")) {
-        const auto s = (*j)["profile_side"];
-        if (s == "left")
-            in.profileSide = core::ProfileSide::Left;
-        else if (s == "right")
-            in.profileSide = core::ProfileSide::Right;
-        else
-            return makeError("BadInput", (dir / file).string() +
-                                             ": \"profile_side\" must be \"left\" or \"right\"");
-    }
-    return std::nullopt;
-}
-
 /// Turntable contact sheet (8 views, 4 columns, 320×240 tiles) rendered headless with tsd.
 Result<void> writeContactSheet(const core::HeadModel& model, const std::string& path) {
     auto sheet = display::renderContactSheet(model, 640, 480);
     if (!sheet) return sheet.error();
     return core::writeImage(path, *sheet);
+}
+
+/// overlay_front.png and overlay_profile.png of a run into `dir`, listed in the report's
+/// "outputs" (nothing when the run stopped before detection).
+Result<void> writeOverlays(pipeline::RunOutput& result, const fs::path& dir) {
+    if (result.overlayFront.empty()) return {};
+    for (const auto& [key, image] : {std::pair{"overlay_front", &result.overlayFront},
+                                     std::pair{"overlay_profile", &result.overlayProfile}}) {
+        const std::string name = std::string(key) + ".png";
+        if (auto w = core::writeImage((dir / name).string(), *image); !w) return w;
+        result.report["outputs"][key] = name;
+    }
+    return {};
 }
 
 std::string uniqueSuffix() {
@@ -243,18 +205,29 @@ int run(const ProcessArgs& a, const Context& ctx) {
     opt.progress = [](std::string_view stage, double fraction) {
         if (fraction == 0.0) std::cerr << "  " << stage << "...\n";
     };
+    opt.overlays = true;
     auto result = (*pipe)->run(in, opt, staging.string());
     for (const auto& w : result.report["warnings"])
         std::cerr << "warning: " << w["code"].get<std::string>() << ": "
                   << w["message"].get<std::string>() << "\n";
     if (!result.ok) {
-        // Drop everything staged; only the report (with the error) reaches --out.
+        // Drop everything staged; only the report (with the error) and the overlays that show
+        // why reach --out.
         fs::remove_all(staging, ec);
         std::cerr << "headbooth process: " << result.error->code << ": " << result.error->message
                   << "\n";
+        if (auto w = writeOverlays(result, out); !w)
+            std::cerr << "headbooth process: " << w.error().message << "\n";
+        else if (!result.overlayFront.empty())
+            std::cerr << "headbooth process: why: " << (out / "overlay_front.png").string() << ", "
+                      << (out / "overlay_profile.png").string() << "\n";
         if (auto w = pipeline::writeReport(out.string(), result.report); !w)
             std::cerr << "headbooth process: " << w.error().message << "\n";
         return result.inputError ? kExitUsage : kExitFailed;
+    }
+    if (auto w = writeOverlays(result, staging); !w) {
+        std::cerr << "headbooth process: " << w.error().message << "\n";
+        return kExitFailed;
     }
     if (a.preview) {
         const auto t0 = std::chrono::steady_clock::now();

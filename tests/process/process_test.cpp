@@ -1,6 +1,7 @@
-// `headbooth process` end to end: a full run on a small synthetic fixture, every bad input of
-// issue 11 (exit code, message, nothing but report.json in --out), every report validated
-// against docs/report.schema.json (Ajv), and PipelineSessionProcessor on a stored session.
+// `headbooth process` end to end: a full run on a small synthetic fixture, every bad input
+// (exit code, message, nothing but report.json — and the overlays once detection ran — in --out),
+// every report validated against docs/report.schema.json (Ajv), and PipelineSessionProcessor on a
+// stored session.
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -113,15 +114,21 @@ void expectValidReport(const fs::path& report) {
     EXPECT_EQ(r.exit, 0) << report << ":\n" << r.out;
 }
 
-/// A failed run: the exit code, a message naming the input, only report.json in --out, with
-/// the error code.
+const std::set<std::string> kReportOnly{"report.json"};
+/// What a run refused by detection leaves: the report and the overlays that show why.
+const std::set<std::string> kReportAndOverlays{"report.json", "overlay_front.png",
+                                               "overlay_profile.png"};
+
+/// A failed run: the exit code, a message naming the input, only report.json in --out (and the
+/// overlays once detection ran), with the error code.
 void expectRefused(const Run& r, const fs::path& out, int exitCode, const std::string& code,
-                   const std::string& messagePart) {
+                   const std::string& messagePart,
+                   const std::set<std::string>& files = kReportOnly) {
     EXPECT_EQ(r.exit, exitCode) << r.out;
     EXPECT_NE(r.out.find(code), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(messagePart), std::string::npos) << r.out;
     ASSERT_TRUE(fs::is_directory(out));
-    EXPECT_EQ(listing(out), std::set<std::string>{"report.json"});
+    EXPECT_EQ(listing(out), files);
     const json rep = readJson(out / "report.json");
     ASSERT_TRUE(rep["error"].is_object()) << rep.dump(2);
     EXPECT_EQ(rep["error"]["code"], code);
@@ -137,8 +144,8 @@ TEST(Process, FixtureEndToEnd) {
     auto r = process("--fixture " + q(fixture()) + " --formats glb,obj", out);
     ASSERT_EQ(r.exit, 0) << r.out;
     const auto files = listing(out);
-    for (const char* f :
-         {"head.glb", "head.obj", "head.mtl", "texture.png", "normal.png", "report.json"})
+    for (const char* f : {"head.glb", "head.obj", "head.mtl", "texture.png", "normal.png",
+                          "overlay_front.png", "overlay_profile.png", "report.json"})
         EXPECT_TRUE(files.count(f)) << f << " missing; have " << r.out;
     for (const auto& f : files) EXPECT_NE(f[0], '.') << "left-over hidden file " << f;
     const json rep = readJson(out / "report.json");
@@ -274,7 +281,7 @@ TEST(ProcessBadInput, ProfileGivenAsFront) {
         out);
     EXPECT_EQ(r.exit, 2) << r.out;
     EXPECT_NE(r.out.find("front camera"), std::string::npos) << r.out;
-    EXPECT_EQ(listing(out), std::set<std::string>{"report.json"});
+    EXPECT_EQ(listing(out), kReportAndOverlays);
     expectValidReport(out / "report.json");
 }
 
@@ -293,7 +300,7 @@ TEST(ProcessBadInput, NotAFace) {
     ASSERT_TRUE(core::writeImage(rings.string(), img));
     const fs::path out = tmpRoot() / "noface";
     auto r = process("--front " + q(rings) + " --profile " + q(fixture() / "profile.png"), out);
-    expectRefused(r, out, 2, "NoFace", "front camera");
+    expectRefused(r, out, 2, "NoFace", "front camera", kReportAndOverlays);
 }
 
 TEST(ProcessBadInput, UsageErrors) {

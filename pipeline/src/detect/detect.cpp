@@ -7,15 +7,23 @@
 
 namespace headbooth::pipeline::detect {
 
-Result<DetectionResult> detect(const DetectInput& input, const DetectParams& params) {
+Result<DetectionResult> detect(const DetectInput& input, const DetectParams& params,
+                               DetectionResult* partial) {
     if (!input.front || !input.profile)
         return makeError("UniformImage", std::string(!input.front ? "front" : "profile") +
                                              " camera: no image was given");
     DetectionResult r;
+    // A failure hands over what was found so far (for the overlays).
+    auto failed = [&](const Error& e) -> Result<DetectionResult> {
+        if (partial) *partial = std::move(r);
+        return e;
+    };
     // Check both images before the expensive work, so that a blank profile frame is reported
     // even when the front would also fail later.
-    if (auto ok = internal::checkImage(*input.front, "front", params); !ok) return ok.error();
-    if (auto ok = internal::checkImage(*input.profile, "profile", params); !ok) return ok.error();
+    if (auto ok = internal::checkImage(*input.front, "front", params); !ok)
+        return failed(ok.error());
+    if (auto ok = internal::checkImage(*input.profile, "profile", params); !ok)
+        return failed(ok.error());
 
     // The two views are independent until the result is assembled: the profile runs on a
     // second thread (the booth has two cores), the front on this one.
@@ -41,15 +49,15 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
         fs = segmentHead(*input.front, fh, params, r.warnings);
     }
     ProfileOut prof = profileJob.get();
-    // Front errors first: the operator fixes the front camera's problem first.
-    if (!front) return front.error();
-    if (!fs) return fs.error();
-    r.frontSilhouette = std::move(*fs);
-    if (!prof.silhouette) return prof.silhouette.error();
-    if (!prof.analysis) return prof.analysis.error();
-    r.profileSilhouette = std::move(*prof.silhouette);
-    r.profile = std::move(*prof.analysis);
+    if (fs) r.frontSilhouette = std::move(*fs);
+    if (prof.silhouette) r.profileSilhouette = std::move(*prof.silhouette);
+    if (prof.analysis) r.profile = std::move(*prof.analysis);
     r.warnings.insert(r.warnings.end(), prof.warnings.begin(), prof.warnings.end());
+    // Front errors first: the operator fixes the front camera's problem first.
+    if (!front) return failed(front.error());
+    if (!fs) return failed(fs.error());
+    if (!prof.silhouette) return failed(prof.silhouette.error());
+    if (!prof.analysis) return failed(prof.analysis.error());
     return r;
 }
 

@@ -47,7 +47,7 @@ void dot(cv::Mat& img, const Eigen::Vector2d& p, double s, const cv::Scalar& col
 Image8 drawFrontOverlay(const Image8& rgb, const FrontDetection& f, const Silhouette& sil) {
     double s = 1;
     cv::Mat img = base(rgb, sil, s);
-    cv::rectangle(img, internal::toRect(f.faceBox), kBox, cvRound(2 * s));
+    if (!f.faceBox.empty()) cv::rectangle(img, internal::toRect(f.faceBox), kBox, cvRound(2 * s));
     // The jaw line is a contour; draw it as one.
     std::vector<cv::Point> jaw;
     for (int i = 0; i <= 16; ++i)
@@ -59,6 +59,7 @@ Image8 drawFrontOverlay(const Image8& rgb, const FrontDetection& f, const Silhou
         if (!f.landmarks[i].found()) continue;
         dot(img, f.landmarks[i].position, s, kPoint);
     }
+    if (f.faceBox.empty()) return core::fromMat8(img);  // no face found: nothing to label
     const std::string label =
         f.detector + "  face " + std::to_string(f.faceBox.width) + "x" +
         std::to_string(f.faceBox.height) +
@@ -74,7 +75,7 @@ Image8 drawProfileOverlay(const Image8& rgb, const ProfileDetection& p, const Si
     const cv::Point c(cvRound(p.headCentre.x()), cvRound(p.headCentre.y()));
     for (const auto& e : p.probeEnds)
         cv::line(img, c, cv::Point(cvRound(e.x()), cvRound(e.y())), kProbe, 1, cv::LINE_AA);
-    cv::rectangle(img, internal::toRect(p.headBox), kBox, cvRound(2 * s));
+    if (!p.headBox.empty()) cv::rectangle(img, internal::toRect(p.headBox), kBox, cvRound(2 * s));
     auto poly = [&](const std::vector<Eigen::Vector2d>& v, const cv::Scalar& col) {
         std::vector<cv::Point> q;
         for (const auto& x : v) q.emplace_back(cvRound(x.x()), cvRound(x.y()));

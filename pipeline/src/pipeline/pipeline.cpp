@@ -346,6 +346,10 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     json& warnings = report["warnings"];
     std::string stage;
     Clock::time_point tStage;
+    // What the overlays show (RunOptions::overlays): the photos and, once detection ran, its
+    // result (partial when it failed).
+    const core::Image8 *shownFront = nullptr, *shownProfile = nullptr;
+    const detect::DetectionResult* shownDetection = nullptr;
 
     auto begin = [&](const char* name) -> bool {
         if (opt.cancelled && opt.cancelled()) {
@@ -374,6 +378,15 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             out.model = {};
         } else {
             out.ok = true;
+        }
+        if (opt.overlays && shownDetection) {
+            std::vector<detect::Warning> all;
+            for (const auto& w : warnings)
+                all.push_back({w["code"].get<std::string>(), w["message"].get<std::string>()});
+            auto o = detect::drawOverlays(*shownFront, *shownProfile, *shownDetection,
+                                          out.error ? &*out.error : nullptr, all);
+            out.overlayFront = std::move(o.front);
+            out.overlayProfile = std::move(o.profile);
         }
         return std::move(out);
     };
@@ -531,11 +544,15 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             alt = std::make_pair(std::move(*sil), std::move(*pd));
         });
     }
-    auto det = detect::detect(di, dp);
+    detect::DetectionResult partial;
+    auto det = detect::detect(di, dp, &partial);
     if (altFut.valid()) altFut.get();
-    if (!det) return fail(det.error());
-    for (const auto& w : det->warnings)
+    shownFront = front;
+    shownProfile = profile;
+    shownDetection = det ? &*det : &partial;
+    for (const auto& w : shownDetection->warnings)
         warnings.push_back({{"code", w.code}, {"message", w.message}, {"stage", "detect"}});
+    if (!det) return fail(det.error());
     for (const auto& w : altWarnings)
         warnings.push_back(
             {{"code", w.code}, {"message", "second profile: " + w.message}, {"stage", "detect"}});
@@ -546,6 +563,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             makeError(e.code, "second profile photograph " + in.profileAlt + ": " + e.message));
     }
     end();
+    if (opt.detectOnly) return finish();
 
     // --- fit (register + fit) ---
     if (!begin("fit")) return finish();

@@ -51,6 +51,10 @@ struct RunOptions {
     bool writeTexturePngs = true;
     /// Ground-truth texture (same UV layout) for PSNR/SSIM in the report (eval, benchmarks).
     const core::Image8* groundTruthTexture = nullptr;
+    /// Draw the detection overlays into RunOutput (overlayFront, overlayProfile).
+    bool overlays = false;
+    /// Stop after the detect stage (decode and detect only; ok when detection succeeded).
+    bool detectOnly = false;
 };
 
 struct RunOutput {
@@ -63,6 +67,11 @@ struct RunOutput {
     core::HeadModel model;  ///< the textured head (empty on failure)
     /// report.json content (always complete; "outputs" lists files written into outputDir).
     nlohmann::json report;
+    /// With RunOptions::overlays: detect::drawOverlays of the pair, captioned with the outcome
+    /// (the error of whichever stage failed, else the warnings). On a failure they show what
+    /// detection found before it. Empty when the run stopped before detection (a photo that
+    /// does not decode, the same photo twice).
+    core::Image8 overlayFront, overlayProfile;
 };
 
 /// Error codes that mean "fix the input" (exit 2) rather than "processing failed" (exit 1).

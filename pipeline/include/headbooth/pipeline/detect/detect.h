@@ -236,7 +236,11 @@ struct DetectInput {
 
 /// Front + profile detection with all input checks. Error messages start with the camera
 /// ("front camera: ...", "profile camera: ...").
-Result<DetectionResult> detect(const DetectInput& input, const DetectParams& params);
+/// On failure `partial`, when given, receives what was found before the failure, for the
+/// overlays: the front detection and the silhouettes and profile analysis that succeeded (the
+/// others keep their defaults: empty box, no landmarks, empty mask) and the warnings so far.
+Result<DetectionResult> detect(const DetectInput& input, const DetectParams& params,
+                               DetectionResult* partial = nullptr);
 
 /// JSON form used in detect.json and report.json ("detection"): boxes, landmarks with
 /// confidences (front as 68-entry array, null where not found; profile by name), detector and
@@ -247,10 +251,22 @@ nlohmann::json toJson(const ProfileDetection& profile);
 nlohmann::json toJson(const Silhouette& silhouette);
 nlohmann::json toJson(const Warning& warning);
 
-/// Overlay PNGs for a person to check: silhouette tinted and outlined, boxes, landmarks.
+/// Overlay PNGs for a person to check: silhouette tinted and outlined, boxes, landmarks. Parts
+/// that were not found (empty box or mask, no landmarks) are left out.
 Image8 drawFrontOverlay(const Image8& rgb, const FrontDetection& front, const Silhouette& sil);
 Image8 drawProfileOverlay(const Image8& rgb, const ProfileDetection& profile,
                           const Silhouette& sil);
+
+/// Both overlays of a pair, each with a caption band above the photo that says the outcome in
+/// words: the refusal (`error`: code and message, on red) when set, else the warnings (on
+/// amber), else "detected" (on green). With an error, `result` holds what was found before the
+/// failure (detect()'s `partial`); the photos may be empty (not decoded): that overlay is then
+/// the caption alone.
+struct Overlays {
+    Image8 front, profile;
+};
+Overlays drawOverlays(const Image8& front, const Image8& profile, const DetectionResult& result,
+                      const Error* error, const std::vector<Warning>& warnings);
 
 /// Loads the dlib model and Haar cascades that `params` names now (they are otherwise loaded on
 /// first use, once per process and path). Errors: ModelMissing, naming the missing path; with

@@ -43,8 +43,9 @@ struct RegisterCommand {
 /// Help-order slots, so that `headbooth --help` lists groups in a stable, sensible order.
 namespace order {
 inline constexpr int kProcess = 10, kBatch = 20, kDetect = 30, kFit = 31, kTexture = 32,
-                     kRender = 40, kFixtures = 50, kTemplate = 51, kEval = 60, kConfig = 70,
-                     kCalibrate = 80, kCameras = 81, kCapture = 82, kStatus = 90, kTrigger = 91;
+                     kGallery = 35, kRender = 40, kFixtures = 50, kTemplate = 51, kEval = 60,
+                     kConfig = 70, kCalibrate = 80, kCameras = 81, kCapture = 82, kStatus = 90,
+                     kTrigger = 91;
 }
 
 }  // namespace headbooth::cli

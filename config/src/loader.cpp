@@ -1,14 +1,18 @@
 // Reading, merging and validating config files. The only file that includes toml++.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <sstream>
 #include <system_error>
 
 #include <toml++/toml.h>
 
+#include "headbooth/utf8.h"
 #include "schema.h"
 
 namespace headbooth::config {
@@ -32,40 +36,50 @@ std::string joinIssues(const std::vector<ConfigIssue>& issues) {
 
 constexpr std::uintmax_t kMaxFileBytes = 1 << 20;
 
-/// Line of the first byte that is not part of a valid UTF-8 sequence, or 0 if all is valid.
-/// Rejects overlong forms, surrogates and code points above U+10FFFF.
-std::pair<int, unsigned> firstInvalidUtf8(std::string_view s) {
-    int line = 1;
-    std::size_t i = 0;
-    while (i < s.size()) {
-        const auto c = static_cast<unsigned char>(s[i]);
-        if (c == '\n') ++line;
-        if (c < 0x80) {
-            ++i;
-            continue;
+// The schema is four levels deep. toml++ parses dotted keys, tables and arrays recursively, so
+// input nested thousands deep would exhaust the stack: refuse it before the parser sees it.
+constexpr int kMaxNesting = 32;
+
+/// Line where `text` nests deeper than kMaxNesting (brackets and braces open, plus the dots of
+/// the key or value being read), or 0. A lexical scan: strings and comments are skipped.
+int tooDeepLine(std::string_view text) {
+    int line = 1, depth = 0, dots = 0;
+    const std::size_t n = text.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+            dots = 0;
+        } else if (c == '#') {
+            while (i + 1 < n && text[i + 1] != '\n') ++i;
+        } else if (c == '"' || c == '\'') {
+            const bool multi = text.substr(i, 3) == std::string(3, c);
+            std::size_t j = i + (multi ? 3 : 1);
+            for (; j < n; ++j) {
+                if (c == '"' && text[j] == '\\') {
+                    if (j + 1 < n && text[j + 1] == '\n') ++line;
+                    ++j;
+                } else if (text[j] == '\n') {
+                    ++line;
+                    if (!multi) break;
+                } else if (text[j] == c && (!multi || text.substr(j, 3) == std::string(3, c))) {
+                    if (multi) j += 2;
+                    break;
+                }
+            }
+            i = j;
+        } else if (c == '[' || c == '{') {
+            if (++depth + dots > kMaxNesting) return line;
+        } else if (c == ']' || c == '}') {
+            if (depth > 0) --depth;
+            dots = 0;
+        } else if (c == '.') {
+            if (depth + ++dots > kMaxNesting) return line;
+        } else if (c == '=' || c == ',') {
+            dots = 0;
         }
-        int len = 0;
-        std::uint32_t cp = 0;
-        if ((c & 0xE0) == 0xC0)
-            len = 2, cp = c & 0x1F;
-        else if ((c & 0xF0) == 0xE0)
-            len = 3, cp = c & 0x0F;
-        else if ((c & 0xF8) == 0xF0)
-            len = 4, cp = c & 0x07;
-        else
-            return {line, c};
-        if (i + static_cast<std::size_t>(len) > s.size()) return {line, c};
-        for (int k = 1; k < len; ++k) {
-            const auto cc = static_cast<unsigned char>(s[i + static_cast<std::size_t>(k)]);
-            if ((cc & 0xC0) != 0x80) return {line, c};
-            cp = (cp << 6) | (cc & 0x3F);
-        }
-        const bool overlong =
-            (len == 2 && cp < 0x80) || (len == 3 && cp < 0x800) || (len == 4 && cp < 0x10000);
-        if (overlong || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return {line, c};
-        i += static_cast<std::size_t>(len);
     }
-    return {0, 0};
+    return 0;
 }
 
 struct Where {
@@ -207,11 +221,19 @@ void applyTable(const detail::SectionDesc& section, void* obj, const toml::table
 }
 
 void applyDocument(std::string_view text, const std::string& file, int fileIndex, LoadState& st) {
-    if (auto [line, byte] = firstInvalidUtf8(text); line > 0) {
+    if (const std::size_t bad = firstInvalidUtf8(text); bad != std::string_view::npos) {
+        const int line =
+            1 + static_cast<int>(std::count(text.begin(), text.begin() + bad, '\n'));
         char hex[8];
-        std::snprintf(hex, sizeof hex, "0x%02x", byte);
+        std::snprintf(hex, sizeof hex, "0x%02x", static_cast<unsigned char>(text[bad]));
         st.error(fileIndex, file, line, "",
                  std::string("not valid UTF-8 (byte ") + hex + "); config files must be UTF-8");
+        return;
+    }
+    if (const int line = tooDeepLine(text); line > 0) {
+        st.error(fileIndex, file, line, "",
+                 "nested deeper than " + std::to_string(kMaxNesting) +
+                     " levels (dotted keys, tables, arrays); not a config file");
         return;
     }
     toml::table table;
@@ -271,6 +293,32 @@ Loaded finish(LoadState& st, std::vector<fs::path> files) {
     return Loaded{std::move(st.config), std::move(files), std::move(st.overrides)};
 }
 
+/// Reads a config file into `text` (at most kMaxFileBytes + 1 bytes); "" or why not. Only
+/// regular files: a FIFO or device would block start-up and reload, so the file is opened
+/// without blocking and checked before anything is read.
+std::string readConfigFile(const fs::path& path, std::string& text) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) return std::string("cannot read: ") + std::strerror(errno);
+    struct stat st {};
+    std::string problem;
+    if (::fstat(fd, &st) != 0)
+        problem = std::string("cannot read: ") + std::strerror(errno);
+    else if (S_ISDIR(st.st_mode))
+        problem = "is a directory, not a config file";
+    else if (!S_ISREG(st.st_mode))
+        problem = "not a regular file (a FIFO, socket or device); not read";
+    char buf[8192];
+    while (problem.empty() && text.size() <= kMaxFileBytes) {
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) problem = std::string("cannot read: ") + std::strerror(errno);
+        if (n <= 0) break;
+        text.append(buf, static_cast<std::size_t>(n));
+    }
+    ::close(fd);
+    return problem;
+}
+
 }  // namespace
 
 ConfigError::ConfigError(std::vector<ConfigIssue> issues)
@@ -281,9 +329,16 @@ std::vector<fs::path> configFiles(const fs::path& location) {
     fs::path dir = location.empty() ? fs::path(kDefaultConfigDir) : location;
     if (!location.empty() && !fs::is_directory(location, ec)) return {location};
     std::vector<fs::path> files;
-    if (fs::exists(dir / "headbooth.toml", ec)) files.push_back(dir / "headbooth.toml");
+    // Present as a name (even a dangling or looping link) = read, so that reading reports it.
+    if (fs::exists(fs::symlink_status(dir / "headbooth.toml", ec)))
+        files.push_back(dir / "headbooth.toml");
     const fs::path confd = dir / "conf.d";
-    if (!fs::is_directory(confd, ec)) return files;
+    // A conf.d that exists but cannot be resolved (a symlink loop, a dangling link, no
+    // permission) is an error, not "no drop-ins": the operator's overrides would be ignored.
+    const fs::file_status confdType = fs::status(confd, ec);
+    if (ec && fs::symlink_status(confd).type() != fs::file_type::not_found)
+        throw ConfigError({ConfigIssue{confd.string(), 0, "", "cannot open: " + ec.message()}});
+    if (!fs::is_directory(confdType)) return files;
     std::vector<fs::path> extra;
     fs::directory_iterator it(confd, ec);
     for (; !ec && it != fs::directory_iterator(); it.increment(ec)) {
@@ -304,24 +359,9 @@ Loaded loadFiles(const std::vector<fs::path>& files) {
     for (std::size_t i = 0; i < files.size(); ++i) {
         const std::string name = files[i].string();
         const int index = static_cast<int>(i);
-        std::error_code ec;
-        if (fs::is_directory(files[i], ec)) {
-            st.error(index, name, 0, "", "is a directory, not a config file");
-            continue;
-        }
-        std::ifstream in(files[i], std::ios::binary);
-        if (!in) {
-            st.error(index, name, 0, "", std::string("cannot read: ") + std::strerror(errno));
-            continue;
-        }
         std::string text;
-        char buf[8192];
-        while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-            text.append(buf, static_cast<std::size_t>(in.gcount()));
-            if (text.size() > kMaxFileBytes) break;
-        }
-        if (in.bad()) {
-            st.error(index, name, 0, "", std::string("cannot read: ") + std::strerror(errno));
+        if (std::string problem = readConfigFile(files[i], text); !problem.empty()) {
+            st.error(index, name, 0, "", problem);
             continue;
         }
         if (text.size() > kMaxFileBytes) {

@@ -1,4 +1,6 @@
-// The real `headbooth` binary: --help, --version, `config check`/`dump` and their exit codes.
+// The real `headbooth` binary: --help, --version, `config check`/`dump` and their exit codes,
+// and `config check` on hostile input (nesting thousands deep, FIFOs, symlink loops).
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,7 +32,8 @@ CliRun headbooth(const std::string& args) {
     EXPECT_NE(cli, nullptr) << "HEADBOOTH_CLI is not set (run through ctest)";
     CliRun r;
     if (cli == nullptr) return r;
-    const std::string cmd = std::string("'") + cli + "' " + args + " 2>&1";
+    // Under `timeout`: a command that hangs fails the test (status 124) instead of stalling it.
+    const std::string cmd = std::string("timeout 120 '") + cli + "' " + args + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     if (p == nullptr) return r;
     std::array<char, 4096> buf{};
@@ -170,6 +173,48 @@ TEST(Cli, ConfigExampleIsTheCommittedExample) {
     const std::string committed((std::istreambuf_iterator<char>(in)),
                                 std::istreambuf_iterator<char>());
     EXPECT_EQ(r.out, committed);
+}
+
+TEST(Cli, ConfigCheckOfADeeplyNestedKeyIsAnErrorNotACrash) {
+    // 40000 dotted levels once overflowed the parser's stack (SIGSEGV).
+    std::string deep = "[";
+    for (int i = 0; i < 40000; ++i) deep += "a.";
+    const TempFile key(deep + "a]\n");
+    CliRun r = headbooth("config check '" + key.path() + "'");
+    EXPECT_EQ(r.status, 2) << r.out.substr(0, 300);
+    EXPECT_THAT(r.out, HasSubstr(key.path() + ":1: nested deeper than 32 levels"));
+    const TempFile arrays("x = " + std::string(100000, '[') + "\n");
+    r = headbooth("config check '" + arrays.path() + "'");
+    EXPECT_EQ(r.status, 2) << r.out.substr(0, 300);
+    EXPECT_THAT(r.out, HasSubstr(arrays.path() + ":1: nested deeper than 32 levels"));
+}
+
+TEST(Cli, ConfigCheckReadsRegularFilesOnlyAndReportsUnreadableConfD) {
+    char tmpl[] = "/tmp/headbooth-cli-confd-XXXXXX";
+    const fs::path dir = mkdtemp(tmpl);
+    fs::create_directories(dir / "conf.d");
+    std::ofstream(dir / "conf.d" / "10-ok.toml") << "[rig]\nretries = 4\n";
+    ASSERT_EQ(mkfifo((dir / "conf.d" / "20-fifo.toml").c_str(), 0600), 0);
+    CliRun r = headbooth("config check '" + dir.string() + "'");  // once hung on the FIFO
+    EXPECT_EQ(r.status, 2) << r.out;
+    EXPECT_THAT(r.out, HasSubstr((dir / "conf.d" / "20-fifo.toml").string() +
+                                 ": not a regular file (a FIFO, socket or device); not read"));
+    fs::remove_all(dir / "conf.d");
+    // conf.d a link to itself: once "all defaults", exit 0.
+    fs::create_directory_symlink("conf.d", dir / "conf.d");
+    r = headbooth("config check '" + dir.string() + "'");
+    EXPECT_EQ(r.status, 2) << r.out;
+    EXPECT_THAT(r.out, HasSubstr((dir / "conf.d").string() + ": cannot open: Too many levels of "
+                                                             "symbolic links"));
+    fs::remove(dir / "conf.d");
+    // A drop-in that is a link loop is named, not skipped.
+    fs::create_directories(dir / "conf.d");
+    fs::create_symlink("x.toml", dir / "conf.d" / "x.toml");
+    r = headbooth("config check '" + dir.string() + "'");
+    EXPECT_EQ(r.status, 2) << r.out;
+    EXPECT_THAT(r.out, HasSubstr((dir / "conf.d" / "x.toml").string() +
+                                 ": cannot read: Too many levels of symbolic links"));
+    fs::remove_all(dir);
 }
 
 }  // namespace

@@ -382,3 +382,35 @@ exposure = "10ms"
 
 }  // namespace
 }  // namespace headbooth::config
+
+namespace headbooth::config {
+namespace {
+using ::testing::Not;
+
+TEST(ConfigLoad, NestingDeeperThan32LevelsIsRefusedBeforeTheParser) {
+    std::string dotted = "[";
+    for (int i = 0; i < 40000; ++i) dotted += "a.";
+    EXPECT_THAT(oneError(dotted + "a]\n"), HasSubstr("t.toml:1: nested deeper than 32 levels"));
+    std::string inlineTables = "\n\nx = ";
+    for (int i = 0; i < 5000; ++i) inlineTables += "{a=";
+    EXPECT_THAT(oneError(inlineTables), HasSubstr("t.toml:3: nested deeper than 32 levels"));
+    EXPECT_THAT(oneError("x = " + std::string(40, '[') + std::string(40, ']')),
+                HasSubstr("nested deeper than 32 levels"));
+}
+
+TEST(ConfigLoad, DotsAndBracketsInStringsAndCommentsAreNotNesting) {
+    // Strings and comments are skipped by the nesting scan: these load (or fail on their own
+    // merits, not on depth).
+    const std::string many(200, '.');
+    const Loaded l = loadString("# " + many + std::string(100, '[') + "\n[storage]\nstate_dir = \"/var/" +
+                                many + "/x\"\n");
+    EXPECT_EQ(l.config.storage.stateDir, "/var/" + many + "/x");
+    const auto issues =
+        issuesOf("[rig]\nflash_pulse = '''" + std::string(100, '{') + "\n" + many + "'''\n");
+    ASSERT_EQ(issues.size(), 1U);
+    EXPECT_THAT(issues.front().message, Not(HasSubstr("nested")));
+    EXPECT_EQ(issues.front().line, 2);
+}
+
+}  // namespace
+}  // namespace headbooth::config

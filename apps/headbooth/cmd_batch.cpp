@@ -1,4 +1,4 @@
-// `headbooth batch`: unattended reprocessing of stored sessions (issue 12, docs/batch.md).
+// `headbooth batch`: unattended reprocessing of stored sessions (docs/batch.md).
 //
 // Thin over booth::BatchRunner: options and config defaults, the pipeline processor factory,
 // signal handling (first SIGTERM/SIGINT finishes the sessions in hand, a second cancels them),
@@ -22,6 +22,7 @@
 
 #include "command.h"
 #include "headbooth/booth/batch.h"
+#include "headbooth/booth/pid_lock.h"
 #include "headbooth/booth/pipeline_processor.h"
 #include "headbooth/config/config.h"
 #include "headbooth/pipeline/pipeline.h"
@@ -94,6 +95,14 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
             return usage("--since '" + a.since + "': expected a date YYYY-MM-DD");
         o.since = a.since;
     }
+    // A session id names a directory two levels under the root: anything else ("../../x")
+    // is refused before the root is touched.
+    static const std::regex kSessionId(R"(\d{4}-\d{2}-\d{2}/\d{6}-[0-9a-f]{6})");
+    for (const std::string& id : a.sessions)
+        if (!std::regex_match(id, kSessionId))
+            return usage("--session '" + id +
+                         "': not a session id (<YYYY-MM-DD>/<HHMMSS>-<6 hex digits>, e.g. "
+                         "2026-12-24/120000-a1b2c3)");
     o.sessionIds = a.sessions;
     auto shard = booth::parseShard(a.shard);
     if (!shard) return usage(shard.error().message);
@@ -122,12 +131,30 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
     // The gallery shows each session's turntable contact sheet (preview.png).
     const booth::ProcessorOptions processorOptions{true};
     auto spare = std::make_shared<std::unique_ptr<booth::SessionProcessor>>();
+    // One runner per report directory: two would write the same batch-*.json and index.html.
+    // (Runners over one root with their own --report-dir are fine: sessions lock one by one.)
+    std::error_code ec;
+    fs::create_directories(o.reportDir, ec);
+    auto reportLock = booth::PidLock::acquire(o.reportDir / ".batch.lock");
+    if (!reportLock) {
+        std::cerr << "headbooth batch: " << reportLock.error().code << ": "
+                  << reportLock.error().message
+                  << (reportLock.error().code == "Busy"
+                          ? ": another headbooth batch is writing its report into " +
+                                o.reportDir.string() + " (give this one its own --report-dir)"
+                          : std::string())
+                  << "\n";
+        return kExitFailed;
+    }
     bool anyWork = false;
-    for (const auto& s : booth::SessionStore(o.root).scan())
-        if (booth::needsWork(s, o)) {
-            anyWork = true;
-            break;
-        }
+    std::vector<std::string> unseen = a.sessions;
+    for (const auto& s : booth::SessionStore(o.root).scan()) {
+        std::erase(unseen, s.id);
+        if (booth::needsWork(s, o)) anyWork = true;
+    }
+    if (!unseen.empty())
+        return usage("--session " + unseen.front() + ": no such session under " +
+                     o.root.string());
     if (anyWork) {
         auto first = booth::PipelineSessionProcessor::create(cfg.pipeline, processorOptions);
         if (!first) {
@@ -157,9 +184,9 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
     ::sigaction(SIGTERM, &sa, &oldTerm);
     ::sigaction(SIGINT, &sa, &oldInt);
     std::atomic<bool> finished{false};
-    std::thread watcher([&] {
+    std::jthread watcher([&](const std::stop_token& halt) {
         int seen = 0;
-        while (!finished) {
+        while (!finished && !halt.stop_requested()) {
             for (const int now = gSignals.load(); seen < now; ++seen) {
                 std::cerr << (seen == 0 ? "headbooth batch: stop requested, finishing the "
                                           "sessions in hand (signal again to cancel them)\n"
@@ -169,11 +196,23 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
             std::this_thread::sleep_for(std::chrono::milliseconds(50));
         }
     });
-    booth::BatchSummary summary = runner.run();
+    // The watcher is joined on every path out of here: an exception from the run must end
+    // in a message and exit 1, never in std::terminate of a running thread.
+    booth::BatchSummary summary;
+    std::string failure;
+    try {
+        summary = runner.run();
+    } catch (const std::exception& e) {
+        failure = e.what();
+    }
     finished = true;
     watcher.join();
     ::sigaction(SIGTERM, &oldTerm, nullptr);
     ::sigaction(SIGINT, &oldInt, nullptr);
+    if (!failure.empty()) {
+        std::cerr << "headbooth batch: Internal: the run stopped: " << failure << "\n";
+        return kExitFailed;
+    }
 
     printSummary(summary);
     return summary.anyFailed() ? kExitFailed : kExitOk;

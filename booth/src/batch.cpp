@@ -15,6 +15,8 @@
 #include <sstream>
 #include <thread>
 
+#include "headbooth/utf8.h"
+
 namespace headbooth::booth {
 
 namespace {
@@ -34,7 +36,14 @@ std::string timestamp(const char* fmt) {
     return buf;
 }
 
-std::string htmlEscape(const std::string& s) {
+// Session ids are directory names and reasons quote files: any bytes. The JSON writer needs
+// valid UTF-8 (else it throws), and so does the gallery.
+std::string jsonText(const nlohmann::json& j) {
+    return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+std::string htmlEscape(const std::string& raw) {
+    const std::string s = validUtf8(raw);
     std::string out;
     for (char c : s) {
         switch (c) {
@@ -59,12 +68,28 @@ std::string htmlEscape(const std::string& s) {
 
 // Waits while the booth daemon holds its busy lock (it takes LOCK_EX while a visitor is being
 // served); we take LOCK_SH for an instant. Polls so that a stop request is still noticed.
-void yieldToBooth(const fs::path& lockPath, const std::atomic<bool>& stop) {
+// A wait is said once when it begins and once when it ends (with its length), so that a run
+// that stands still says why.
+void yieldToBooth(const fs::path& lockPath, const std::atomic<bool>& stop,
+                  const std::function<void(const std::string&)>& log) {
     if (lockPath.empty()) return;
-    const int fd = ::open(lockPath.c_str(), O_RDONLY | O_CLOEXEC);
+    const int fd = ::open(lockPath.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) return;  // no daemon on this machine
-    while (!stop && ::flock(fd, LOCK_SH | LOCK_NB) != 0)
+    const auto t0 = Clock::now();
+    bool waited = false;
+    while (!stop && ::flock(fd, LOCK_SH | LOCK_NB) != 0) {
+        if (!waited)
+            log("batch: waiting: the booth is serving a visitor (" + lockPath.string() +
+                " is locked); the next session starts when it is released");
+        waited = true;
         std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    if (waited) {
+        std::ostringstream line;
+        line << "batch: " << (stop ? "stopped while waiting" : "the booth is idle again")
+             << " after " << std::fixed << std::setprecision(1) << secondsSince(t0) << " s";
+        log(line.str());
+    }
     ::flock(fd, LOCK_UN);
     ::close(fd);
 }
@@ -157,8 +182,8 @@ std::optional<std::string> needsWork(const SessionInfo& s, const BatchOptions& o
     if (s.state == SessionState::Failed) return std::string("failed before");
     if (o.onlyFailed) return std::nullopt;
     if (s.state == SessionState::Captured) return std::string("not processed");
-    const std::string version = s.report.value("pipeline_version", "");
-    const std::string hash = s.report.value("config_hash", "");
+    const std::string version = jsonString(s.report, "pipeline_version");
+    const std::string hash = jsonString(s.report, "config_hash");
     if (!o.pipelineVersion.empty() && version != o.pipelineVersion)
         return "pipeline " + version + " -> " + o.pipelineVersion;
     if (!o.configHash.empty() && hash != o.configHash) return std::string("config changed");
@@ -176,7 +201,10 @@ void BatchRunner::requestStop() {
 }
 
 void BatchRunner::log(const std::string& line) {
-    std::cerr << line << std::endl;
+    if (options_.log)
+        options_.log(line);
+    else
+        std::cerr << line << std::endl;
 }
 
 BatchSummary BatchRunner::run() {
@@ -199,9 +227,12 @@ BatchSummary BatchRunner::run() {
         if (needsWork(s, options_))
             queue.push_back(std::move(s));
         else
-            summary.sessions.push_back({s.id, Outcome::Skipped, "up to date", "", 0,
-                                        s.report.value("metrics", nlohmann::json()),
-                                        findPreview(s.path / "output")});
+            summary.sessions.push_back(
+                {s.id, Outcome::Skipped, s.report.is_null() ? "not selected" : "up to date", "",
+                 0,
+                 s.report.is_object() ? s.report.value("metrics", nlohmann::json())
+                                      : nlohmann::json(),
+                 findPreview(s.path / "output")});
     }
     const std::size_t total = queue.size();
     log("batch: " + std::to_string(total) + " session(s) to process, " +
@@ -229,7 +260,9 @@ BatchSummary BatchRunner::run() {
             lastLine = Clock::now();
             std::ostringstream line;
             line << "batch: " << done << "/" << total << " " << r.id << " " << toString(r.outcome);
-            if (!r.reason.empty()) line << ": " << r.reason;
+            if (!r.reason.empty())
+                line << (r.outcome == Outcome::Processed ? " (selected: " + r.reason + ")"
+                                                         : ": " + r.reason);
             line << " (" << std::fixed << std::setprecision(1) << r.seconds << " s, ETA "
                  << std::setprecision(0) << eta << " s)";
             log(line.str());
@@ -246,7 +279,10 @@ BatchSummary BatchRunner::run() {
                 session = std::move(queue.front());
                 queue.pop_front();
             }
-            yieldToBooth(options_.boothBusyLock, stop_);
+            yieldToBooth(options_.boothBusyLock, stop_, [&](const std::string& line) {
+                std::lock_guard lock(mutex);
+                log(line);
+            });
             if (stop_) {
                 std::lock_guard lock(mutex);
                 queue.push_front(std::move(session));
@@ -263,7 +299,8 @@ BatchSummary BatchRunner::run() {
             }
             // Re-read under the lock: another runner may have finished it meanwhile.
             auto fresh = store.open(session.path.string());
-            if (!fresh || !needsWork(*fresh, options_)) {
+            const auto why = fresh ? needsWork(*fresh, options_) : std::nullopt;
+            if (!why) {
                 result.outcome = Outcome::Skipped;
                 result.reason = "done by another runner";
                 report(result);
@@ -306,6 +343,7 @@ BatchSummary BatchRunner::run() {
             if (outcome.ok() && hasReport) {
                 if (auto p = store.publishOutput(*fresh, *staging); p.ok()) {
                     result.outcome = Outcome::Processed;
+                    result.reason = *why;  // why it was selected: "not processed", ...
                 } else {
                     result.reason = p.error().message;
                     result.errorCode = p.error().code;
@@ -325,7 +363,7 @@ BatchSummary BatchRunner::run() {
                         {"error", {{"code", result.errorCode}, {"message", result.reason}}},
                         {"time", timestamp("%Y-%m-%dT%H:%M:%S%z")},
                         {"pipeline_version", options_.pipelineVersion}};
-                    writeFileDurably(fresh->path / "last-batch-error.json", note.dump(2) + "\n");
+                    writeFileDurably(fresh->path / "last-batch-error.json", jsonText(note));
                 }
             }
             if (auto after = store.open(fresh->path.string()); after.ok()) {
@@ -390,7 +428,7 @@ BatchSummary BatchRunner::run() {
     std::error_code ec;
     fs::create_directories(options_.reportDir, ec);
     summary.summaryJson = options_.reportDir / ("batch-" + timestamp("%Y%m%d-%H%M%S") + ".json");
-    if (auto w = writeFileDurably(summary.summaryJson, j.dump(2) + "\n"); !w)
+    if (auto w = writeFileDurably(summary.summaryJson, jsonText(j)); !w)
         log("batch: " + w.error().message);
     summary.galleryHtml = options_.reportDir / "index.html";
     if (auto g = writeGallery(summary.galleryHtml, summary); !g) log("batch: " + g.error().message);
@@ -438,7 +476,9 @@ Result<void> writeGallery(const fs::path& path, const BatchSummary& summary) {
     for (const SessionResult* r : order) {
         h << "<div class=\"card " << toString(r->outcome) << "\"><div class=\"id\">"
           << htmlEscape(r->id) << "</div><div><b>" << toString(r->outcome) << "</b>";
-        if (!r->reason.empty()) h << ": " << htmlEscape(r->reason);
+        if (!r->reason.empty())
+            h << (r->outcome == Outcome::Processed ? " (selected: " : ": ")
+              << htmlEscape(r->reason) << (r->outcome == Outcome::Processed ? ")" : "");
         h << "</div>";
         if (!r->previewImage.empty()) {
             std::error_code ec;

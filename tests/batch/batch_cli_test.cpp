@@ -27,15 +27,8 @@ struct CliRun {
 };
 
 CliRun run(const std::string& args) {
-    CliRun r;
-    const std::string cmd = cliPath() + " " + args + " 2>/dev/null";
-    FILE* f = ::popen(cmd.c_str(), "r");
-    if (!f) return r;
-    char buf[4096];
-    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) r.out.append(buf, n);
-    const int st = ::pclose(f);
-    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return r;
+    const CliResult r = runCli(args, {});
+    return {r.status, r.out};
 }
 
 class batch_cli : public ::testing::Test {
@@ -67,7 +60,7 @@ class batch_cli : public ::testing::Test {
             EXPECT_TRUE(s.ok());
             out.push_back(*s);
         }
-        const CliRun probe = run(common_ + " --session none/000000-000000 --report-dir " +
+        const CliRun probe = run(common_ + " --since 9999-12-31 --report-dir " +
                                  (dir_ / "probe").string());
         EXPECT_EQ(probe.status, 0) << probe.out;
         const auto j = latestSummary(dir_ / "probe");

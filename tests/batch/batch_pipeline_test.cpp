@@ -233,7 +233,7 @@ class batch_pipeline : public ::testing::Test {
     /// nothing (it loads no model).
     std::pair<std::string, std::string> versionAndHash(const std::string& etc) {
         const std::string name = "probe-" + etc;
-        const CliRun r = batch(etc, name, {"--session", "none/000000-000000"});
+        const CliRun r = batch(etc, name, {"--since", "9999-12-31"});
         EXPECT_EQ(r.status, 0) << r.err;
         const auto j = summary(name);
         return {j.value("pipeline_version", ""), j.value("config_hash", "")};

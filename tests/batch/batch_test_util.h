@@ -2,8 +2,10 @@
 // the gallery check, and the newest batch summary in a report directory.
 #pragma once
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -30,6 +32,31 @@ inline std::string readText(const std::filesystem::path& p) {
 inline std::vector<std::uint8_t> readBytes(const std::filesystem::path& p) {
     std::ifstream in(p, std::ios::binary);
     return {std::istreambuf_iterator<char>(in), {}};
+}
+
+struct CliResult {
+    int status = -1;  ///< exit status; 128 + signal when killed (134 = SIGABRT), -1 unknown
+    std::string out, err;
+};
+
+/// `headbooth ARGS` (ARGS already quoted for the shell) under `timeout`, stdout and stderr
+/// kept apart (stderr through a file in `scratch`, which must exist; dropped when empty).
+inline CliResult runCli(const std::string& args, const std::filesystem::path& scratch,
+                        int timeoutSeconds = 120) {
+    CliResult r;
+    const std::filesystem::path errFile =
+        scratch.empty() ? std::filesystem::path("/dev/null") : scratch / "cli-stderr.txt";
+    const std::string cmd = "timeout " + std::to_string(timeoutSeconds) + " '" + cliPath() +
+                            "' " + args + " 2>'" + errFile.string() + "'";
+    FILE* f = ::popen(cmd.c_str(), "r");
+    if (!f) return r;
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) r.out.append(buf, n);
+    const int st = ::pclose(f);
+    // The shell reports a child killed by signal S as 128 + S.
+    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    if (!scratch.empty()) r.err = readText(errFile);
+    return r;
 }
 
 /// Debian's chromium (scripts/deps/batch.txt), or empty when it is not installed.

@@ -1,4 +1,4 @@
-// Yielding to the booth (issue 12 point 6): while the daemon holds its busy lock (LOCK_EX), a
+// Yielding to the booth: while the daemon holds its busy lock (LOCK_EX), a
 // batch runner takes no new session; once released it goes on. A stop request while waiting
 // ends the run with the sessions left for the next one. Also: a processor factory that cannot
 // load its models fails the sessions with its reason instead of terminating the process.
@@ -72,13 +72,23 @@ TEST_F(batch_yield, WaitsWhileTheBoothIsBusyThenContinues) {
     std::atomic<int> calls{0};
     BatchRunner runner(options(), [&] { return std::make_unique<CountingProcessor>(calls); });
     BatchSummary summary;
+    ::testing::internal::CaptureStderr();
     std::thread t([&] { summary = runner.run(); });
     std::this_thread::sleep_for(800ms);
     EXPECT_EQ(calls.load(), 0) << "processed while the booth was busy";
     ASSERT_EQ(::flock(busyFd_, LOCK_UN), 0);  // visitor done
     t.join();
+    const std::string log = ::testing::internal::GetCapturedStderr();
     EXPECT_EQ(calls.load(), 4);
     EXPECT_EQ(summary.processed, 4);
+    // The wait is reported, not a silent stall: when it starts, and when it ends.
+    EXPECT_NE(log.find("waiting: the booth is serving a visitor (" + lockFile_.string() +
+                       " is locked)"),
+              std::string::npos)
+        << log;
+    EXPECT_NE(log.find("the booth is idle again after"), std::string::npos) << log;
+    // A processed session records why it was selected.
+    for (const auto& r : summary.sessions) EXPECT_EQ(r.reason, "not processed") << r.id;
 }
 
 TEST_F(batch_yield, StopWhileWaitingLeavesTheRestForTheNextRun) {

@@ -73,6 +73,8 @@ struct BatchOptions {
     fs::path reportDir;           ///< where batch-*.json and index.html go (default: root)
     fs::path boothBusyLock;       ///< if set: wait while the booth daemon holds it (flock)
     bool progressBar = false;     ///< terminal progress bar instead of plain lines
+    /// Where progress lines go (default: stderr); the progress bar always goes to stderr.
+    std::function<void(const std::string&)> log;
 };
 
 enum class Outcome { Processed, Failed, Skipped, Locked, Broken };
@@ -81,7 +83,7 @@ const char* toString(Outcome o);
 struct SessionResult {
     std::string id;
     Outcome outcome = Outcome::Skipped;
-    std::string reason;  ///< why skipped / failed / broken
+    std::string reason;  ///< why skipped / failed / broken; for processed, why it was selected
     std::string errorCode;
     double seconds = 0;
     nlohmann::json metrics;  ///< report.json "metrics", if any

@@ -117,6 +117,14 @@ class SessionLock {
     int fd_ = -1;
 };
 
+/// `object[key]` when `object` is an object and that member a string, else "" (session files
+/// are untrusted: nlohmann's value() throws on any other shape).
+inline std::string jsonString(const nlohmann::json& object, const char* key) {
+    if (!object.is_object()) return {};
+    const auto it = object.find(key);
+    return it != object.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
 /// Durable file write: temp file in the same directory, write, fsync, rename, fsync directory.
 /// Errors: "DiskFull" (ENOSPC/EDQUOT) or "WriteFailed", naming the path.
 Result<void> writeFileDurably(const fs::path& path, const void* data, std::size_t size);

@@ -19,6 +19,14 @@ std::optional<std::string> controlSocketPath(const Context& ctx, const std::stri
     }
 }
 
+/// "CODE: message" of a daemon's error answer ({"ok": false, "error": {...}}), or its JSON
+/// text when it has no error object. Shared with cmd_trigger.cpp.
+std::string describeRefusal(const nlohmann::json& r) {
+    if (r.contains("error") && r["error"].is_object())
+        return r["error"].value("code", "Refused") + ": " + r["error"].value("message", "");
+    return r.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 namespace {
 
 void printHuman(const nlohmann::json& s) {
@@ -72,6 +80,8 @@ void setup(CLI::App& parent, Context& ctx) {
         }
         if (*json)
             std::cout << r->dump(2) << "\n";
+        else if (!r->value("ok", false))
+            std::cerr << "headbooth status: " << describeRefusal(*r) << "\n";
         else
             printHuman(*r);
         ctx.exitCode = r->value("ok", false) ? kExitOk : kExitFailed;

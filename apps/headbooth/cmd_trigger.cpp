@@ -7,6 +7,7 @@
 namespace headbooth::cli {
 
 std::optional<std::string> controlSocketPath(const Context& ctx, const std::string& given);
+std::string describeRefusal(const nlohmann::json& response);
 
 namespace {
 
@@ -32,7 +33,7 @@ void setup(CLI::App& parent, Context& ctx) {
             return;
         }
         if (!r->value("ok", false)) {
-            std::cerr << "headbooth trigger: " << r->dump() << "\n";
+            std::cerr << "headbooth trigger: " << describeRefusal(*r) << "\n";
             ctx.exitCode = kExitFailed;
             return;
         }

@@ -31,6 +31,29 @@ nlohmann::json errorResponse(const std::string& code, const std::string& message
     return {{"ok", false}, {"error", {{"code", code}, {"message", message}}}};
 }
 
+/// Makes `path` free for bind(): nothing there, or a stale socket (removed). Never removes
+/// anything else, and never a socket a live process answers on.
+Result<void> clearStaleSocket(const std::string& path, const sockaddr_un& addr) {
+    struct stat st {};
+    if (::lstat(path.c_str(), &st) != 0) {
+        if (errno == ENOENT) return {};
+        return makeError("SocketFailed", path + ": " + std::strerror(errno));
+    }
+    if (!S_ISSOCK(st.st_mode))
+        return makeError("SocketFailed", path +
+                                             " exists and is not a socket; not removed (check "
+                                             "booth.control_socket)");
+    UniqueFd probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    if (probe.valid() &&
+        ::connect(probe.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0)
+        return makeError("Busy", path + " is in use: another headboothd answers on it");
+    if (errno != ECONNREFUSED && errno != ENOENT)
+        return makeError("SocketFailed",
+                         path + ": cannot tell whether it is in use: " + std::strerror(errno));
+    ::unlink(path.c_str());  // stale: its daemon is gone
+    return {};
+}
+
 }  // namespace
 
 Result<std::unique_ptr<ControlServer>> ControlServer::listen(EventLoop& loop,
@@ -42,7 +65,7 @@ Result<std::unique_ptr<ControlServer>> ControlServer::listen(EventLoop& loop,
     UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
     if (!fd.valid())
         return makeError("SocketFailed", std::string("socket: ") + std::strerror(errno));
-    ::unlink(path.c_str());  // a stale socket from a previous run
+    if (auto free = clearStaleSocket(path, *addr); !free) return free.error();
     // Create the socket file with no access for others from the start (no chmod race).
     const mode_t old = ::umask(0117);
     const int rc =
@@ -78,10 +101,14 @@ ControlServer::ControlServer(EventLoop& loop, UniqueFd fd, std::string path,
 
 void ControlServer::dropIdle() {
     const auto now = EventLoop::Clock::now();
-    std::vector<int> idle;
+    std::vector<int> late;
     for (const auto& [fd, c] : clients_)
-        if (now - c.lastActivity > kIdleTimeout) idle.push_back(fd);
-    for (int fd : idle) drop(fd);
+        if (now > c.deadline) late.push_back(fd);
+    for (int fd : late) {
+        respond(fd, errorResponse("Timeout", "no complete request within " +
+                                                 std::to_string(kRequestTimeout.count()) + " s"));
+        drop(fd);
+    }
 }
 
 ControlServer::~ControlServer() {
@@ -121,16 +148,25 @@ void ControlServer::accept() {
     for (;;) {
         UniqueFd client(::accept4(listenFd_.get(), nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK));
         if (!client.valid()) return;  // EAGAIN or a transient error: wait for the next POLLIN
-        if (clients_.size() >= kMaxClients) {
-            respond(client.get(), errorResponse("Busy", "too many control connections"));
-            continue;
-        }
         if (!authorised(client.get())) {
             respond(client.get(), errorResponse("Forbidden", "not allowed to control the booth"));
             continue;
         }
+        if (clients_.size() >= kMaxClients) {
+            // Every slot taken: the connection that has waited longest for its request to
+            // complete gives its slot up, so clients that hold slots without finishing a
+            // request (slow, dripping, idle) cannot lock out one that asks right away.
+            const auto oldest = std::min_element(
+                clients_.begin(), clients_.end(),
+                [](const auto& a, const auto& b) { return a.second.since < b.second.since; });
+            respond(oldest->first,
+                    errorResponse("Busy", "too many control connections; this one was the "
+                                          "oldest without a complete request"));
+            drop(oldest->first);
+        }
         const int fd = client.get();
-        clients_[fd] = Client{std::move(client), {}, false, EventLoop::Clock::now()};
+        const auto now = EventLoop::Clock::now();
+        clients_[fd] = Client{std::move(client), {}, false, now + kRequestTimeout, now};
         loop_.watchFd(fd, POLLIN, [this, fd](short) { readable(fd); });
     }
 }
@@ -159,7 +195,6 @@ void ControlServer::readable(int fd) {
         return;
     }
     if (n < 0) return;
-    c.lastActivity = EventLoop::Clock::now();
     for (ssize_t i = 0; i < n; ++i) {
         const char ch = buf[i];
         if (ch != '\n') {
@@ -201,6 +236,8 @@ void ControlServer::readable(int fd) {
             response = errorResponse("Internal", e.what());
         }
         respond(fd, response);
+        c.deadline = EventLoop::Clock::now() + kRequestTimeout;  // for the next request
+        c.since = EventLoop::Clock::now();
     }
 }
 
@@ -215,10 +252,24 @@ Result<nlohmann::json> controlRequest(const std::string& path, const std::string
         return makeError("NoDaemon", "cannot reach the booth daemon at " + path + ": " +
                                          std::strerror(errno) + " (is headboothd running?)");
     const std::string line = request + "\n";
-    if (::send(fd.get(), line.data(), line.size(), MSG_NOSIGNAL) !=
-        static_cast<ssize_t>(line.size()))
-        return makeError("NoDaemon", "cannot send to " + path);
     std::string response;
+    if (::send(fd.get(), line.data(), line.size(), MSG_NOSIGNAL) !=
+        static_cast<ssize_t>(line.size())) {
+        // The daemon may have answered and closed before reading (not authorised, no free
+        // slot): its answer says why, better than "cannot send".
+        const int err = errno;
+        char buf[4096];
+        pollfd p{fd.get(), POLLIN, 0};
+        const ssize_t n = ::poll(&p, 1, 200) > 0 ? ::recv(fd.get(), buf, sizeof buf, 0) : -1;
+        if (n > 0) response.assign(buf, static_cast<std::size_t>(n));
+        const auto refusal = nlohmann::json::parse(response.substr(0, response.find('\n')),
+                                                   nullptr, false);
+        if (refusal.is_object() && refusal.contains("error") && refusal["error"].is_object())
+            return makeError(refusal["error"].value("code", "Refused"),
+                             "the booth daemon at " + path + " refused: " +
+                                 refusal["error"].value("message", ""));
+        return makeError("NoDaemon", "cannot send to " + path + ": " + std::strerror(err));
+    }
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (response.find('\n') == std::string::npos) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(

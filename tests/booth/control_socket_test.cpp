@@ -1,7 +1,10 @@
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cstring>
+#include <fstream>
 #include <random>
 #include <thread>
 
@@ -115,6 +118,118 @@ TEST_F(ControlSocketTest, SurvivesGarbageHugeLinesAndHalfClosedClients) {
     EXPECT_NE(got.find("idle"), std::string::npos);
     auto r = controlRequest(path_, "status");
     ASSERT_TRUE(r.ok()) << "daemon stopped answering after garbage: " << r.error().message;
+}
+
+TEST_F(ControlSocketTest, SixteenDrippingClientsDoNotLockOutStatus) {
+    // Each holds a slot and sends one byte now and then, never a whole line.
+    std::vector<int> drippers;
+    for (std::size_t i = 0; i < ControlServer::kMaxClients; ++i) drippers.push_back(connectRaw());
+    std::atomic<bool> done{false};
+    std::thread drip([&] {
+        while (!done) {
+            for (int fd : drippers) [[maybe_unused]] auto n = ::send(fd, "s", 1, MSG_NOSIGNAL);
+            std::this_thread::sleep_for(300ms);
+        }
+    });
+    std::this_thread::sleep_for(500ms);
+    for (int i = 0; i < 3; ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        auto r = controlRequest(path_, "status", 1s);
+        const auto took = std::chrono::steady_clock::now() - t0;
+        ASSERT_TRUE(r.ok()) << "status refused while 16 clients drip: " << r.error().code << ": "
+                            << r.error().message;
+        EXPECT_EQ((*r)["state"], "idle");
+        EXPECT_LT(took, 1s);
+    }
+    done = true;
+    drip.join();
+    for (int fd : drippers) ::close(fd);
+}
+
+TEST_F(ControlSocketTest, ARequestHasADeadlineThatTricklingBytesDoNotExtend) {
+    const int fd = connectRaw();
+    const auto t0 = std::chrono::steady_clock::now();
+    bool closed = false;
+    while (!closed && std::chrono::steady_clock::now() - t0 < ControlServer::kRequestTimeout + 3s) {
+        [[maybe_unused]] auto n = ::send(fd, "s", 1, MSG_NOSIGNAL);
+        pollfd p{fd, POLLIN, 0};
+        if (::poll(&p, 1, 400) > 0) {
+            char buf[256];
+            while (::recv(fd, buf, sizeof buf, MSG_DONTWAIT) > 0) {
+            }
+            closed = ::recv(fd, buf, sizeof buf, MSG_DONTWAIT) == 0;
+        }
+    }
+    const auto took = std::chrono::steady_clock::now() - t0;
+    ::close(fd);
+    EXPECT_TRUE(closed) << "a client sending a byte every 400 ms kept its connection";
+    EXPECT_GE(took, ControlServer::kRequestTimeout - 100ms);
+    EXPECT_LT(took, ControlServer::kRequestTimeout + 2s);
+    // A prompt client on a fresh connection is still served.
+    EXPECT_TRUE(controlRequest(path_, "status").ok());
+}
+
+TEST_F(ControlSocketTest, OnlyAStaleSocketIsReplaced) {
+    EventLoop other;
+    auto handler = [](const std::string&, const nlohmann::json&) {
+        return nlohmann::json{{"ok", true}};
+    };
+    // A regular file where the socket should go: refused, file kept.
+    const std::string file = path_ + ".file";
+    { std::ofstream(file) << "precious"; }
+    auto onFile = ControlServer::listen(other, file, "", handler);
+    ASSERT_FALSE(onFile.ok());
+    EXPECT_EQ(onFile.error().code, "SocketFailed");
+    EXPECT_NE(onFile.error().message.find("exists and is not a socket; not removed"),
+              std::string::npos)
+        << onFile.error().message;
+    std::ifstream in(file);
+    std::string kept;
+    std::getline(in, kept);
+    EXPECT_EQ(kept, "precious");
+    ::unlink(file.c_str());
+    // The socket of a live server: refused, and the first server still answers.
+    auto onLive = ControlServer::listen(other, path_, "", handler);
+    ASSERT_FALSE(onLive.ok());
+    EXPECT_EQ(onLive.error().code, "Busy");
+    EXPECT_TRUE(controlRequest(path_, "status").ok());
+    // A socket file nobody listens on (its daemon was killed): replaced.
+    const std::string stale = path_ + ".stale";
+    {
+        UniqueFd s(::socket(AF_UNIX, SOCK_STREAM, 0));
+        sockaddr_un addr{};
+        addr.sun_family = AF_UNIX;
+        std::strcpy(addr.sun_path, stale.c_str());
+        ASSERT_EQ(::bind(s.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    }
+    auto onStale = ControlServer::listen(other, stale, "", handler);
+    ASSERT_TRUE(onStale.ok()) << onStale.error().message;
+}
+
+TEST(ControlClient, ARefusalIsReportedAsSuchNotAsNoDaemon) {
+    // A daemon that answers Forbidden and closes without reading, as the real one does for a
+    // peer that may not control it.
+    const std::string path = "/tmp/headbooth-ctl-refuse-" + std::to_string(::getpid()) + ".sock";
+    ::unlink(path.c_str());
+    UniqueFd server(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strcpy(addr.sun_path, path.c_str());
+    ASSERT_EQ(::bind(server.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    ASSERT_EQ(::listen(server.get(), 4), 0);
+    std::thread refuse([&] {
+        UniqueFd c(::accept(server.get(), nullptr, nullptr));
+        const std::string line =
+            R"({"ok":false,"error":{"code":"Forbidden","message":"not allowed to control the booth"}})"
+            "\n";
+        [[maybe_unused]] auto n = ::send(c.get(), line.data(), line.size(), MSG_NOSIGNAL);
+    });
+    // A request large enough that the send cannot complete before the close.
+    auto r = controlRequest(path, std::string(1 << 20, 'x'), 2s);
+    refuse.join();
+    ::unlink(path.c_str());
+    const std::string code = r.ok() ? (*r)["error"].value("code", "") : r.error().code;
+    EXPECT_EQ(code, "Forbidden") << (r.ok() ? r->dump() : r.error().message);
 }
 
 }  // namespace

@@ -25,14 +25,17 @@ class ControlServer {
   public:
     static constexpr std::size_t kMaxRequest = 4096;
     static constexpr std::size_t kMaxClients = 16;
-    /// A connection that sends nothing for this long is closed, so that silent clients cannot
-    /// hold every slot.
-    static constexpr std::chrono::seconds kIdleTimeout{10};
+    /// Each request line must be complete within this time of the connection or of the
+    /// previous answer, however the bytes trickle in (a deadline, not an idle timer that each
+    /// byte would reset); a connection that misses it is closed.
+    static constexpr std::chrono::seconds kRequestTimeout{5};
     /// Returns the JSON response for a command; throw nothing.
     using Handler =
         std::function<nlohmann::json(const std::string& cmd, const nlohmann::json& request)>;
 
-    /// Binds `path` (replacing a stale socket file), mode 0660, group `group` when it exists.
+    /// Binds `path`, mode 0660, group `group` when it exists. An existing `path` is removed only
+    /// when it is a socket nobody listens on (a stale one): a regular file or any other kind is
+    /// an error ("SocketFailed") and left alone, and a socket another process serves is "Busy".
     static Result<std::unique_ptr<ControlServer>> listen(EventLoop& loop, const std::string& path,
                                                          const std::string& group, Handler handler);
     ~ControlServer();
@@ -54,7 +57,8 @@ class ControlServer {
         UniqueFd fd;
         std::string buffer;
         bool discarding = false;  ///< inside an over-long line
-        EventLoop::Clock::time_point lastActivity = EventLoop::Clock::now();
+        EventLoop::Clock::time_point deadline;  ///< for the request line being read
+        EventLoop::Clock::time_point since;     ///< connected
     };
     EventLoop::TimerId idleTimer_ = 0;
     EventLoop& loop_;
@@ -66,7 +70,8 @@ class ControlServer {
 };
 
 /// Client side (headbooth status / trigger): sends one request, waits up to `timeout` for the
-/// response line. Errors: "NoDaemon" (socket missing / refused), "Timeout", "BadResponse".
+/// response line. Errors: "NoDaemon" (socket missing / refused), "Timeout", "BadResponse", and
+/// the daemon's refusal when it answers without reading the request ("Forbidden", "Busy").
 Result<nlohmann::json> controlRequest(const std::string& path, const std::string& request,
                                       std::chrono::milliseconds timeout = std::chrono::seconds(5));
 

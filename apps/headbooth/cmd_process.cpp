@@ -2,10 +2,17 @@
 // head out — exports, texture.png, normal.png, report.json and optionally a turntable contact
 // sheet (docs/report.md, docs/cli.md).
 //
-// Outputs go to a hidden staging directory inside --out and are renamed into place only once
-// all of them are complete, report.json last; a failed run leaves only report.json (with
-// "error") in --out and never a partial file.
+// --out is replaced as a whole: the complete output set (or, for a failed run, only its
+// report.json with "error") is written to a hidden sibling directory and swapped with --out in
+// one renameat2(RENAME_EXCHANGE), so --out never mixes files of two runs. An existing --out
+// must be empty or a previous output set (it holds report.json); anything else is refused
+// untouched.
+#include <fcntl.h>
+#include <stdio.h>  // renameat2, RENAME_EXCHANGE
+
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -101,44 +108,98 @@ std::string uniqueSuffix() {
     return s.str();
 }
 
-/// Moves every file of `staging` into `out` (report.json last) and removes `staging`.
-Result<std::vector<std::string>> commit(const fs::path& staging, const fs::path& out) {
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(staging))
-        if (e.path().filename() != "report.json") files.push_back(e.path());
-    std::sort(files.begin(), files.end());
-    files.push_back(staging / "report.json");
-    std::vector<std::string> names;
-    for (const auto& f : files) {
+/// The next content of --out, built in a hidden sibling directory and swapped in by publish().
+/// Dropped (with everything in it) unless published.
+class OutputSet {
+  public:
+    /// Errors ("BadOutput", exit 2): --out is not a directory, or holds files but no report.json
+    /// (so it is not a previous output set), or its parent cannot be written.
+    static Result<std::unique_ptr<OutputSet>> begin(const fs::path& requested) {
+        fs::path out = fs::absolute(requested).lexically_normal();
+        if (!out.has_filename()) out = out.parent_path();  // "DIR/"
         std::error_code ec;
-        fs::rename(f, out / f.filename(), ec);
-        if (ec)
-            return makeError("WriteFailed", (out / f.filename()).string() + ": " + ec.message());
-        names.push_back(f.filename().string());
+        const fs::file_status st = fs::symlink_status(out, ec);
+        if (fs::exists(st)) {
+            if (!fs::is_directory(st))
+                return makeError("BadOutput", "--out " + out.string() + " is not a directory");
+            const bool empty = fs::is_empty(out, ec);
+            if (!empty && !fs::exists(fs::symlink_status(out / "report.json", ec)))
+                return makeError("BadOutput",
+                                 "--out " + out.string() +
+                                     " holds files but is not a previous output (no "
+                                     "report.json); it would be replaced as a whole, so give an "
+                                     "empty or new directory");
+        }
+        fs::create_directories(out.parent_path(), ec);
+        const fs::path staging =
+            out.parent_path() / ("." + out.filename().string() + ".staging-" + uniqueSuffix());
+        if (!fs::create_directory(staging, ec) || ec)
+            return makeError("BadOutput", "cannot write next to --out " + out.string() + ": " +
+                                              (ec ? ec.message() : "exists"));
+        return std::unique_ptr<OutputSet>(new OutputSet(out, staging));
     }
-    std::error_code ec;
-    fs::remove_all(staging, ec);
-    return names;
-}
+    ~OutputSet() {
+        std::error_code ec;
+        if (!published_) fs::remove_all(staging_, ec);
+    }
+    const fs::path& staging() const { return staging_; }
+    const fs::path& out() const { return out_; }
+    /// Drops what the staging directory holds (a failed run publishes its report alone).
+    void clear() {
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(staging_, ec)) fs::remove_all(e.path(), ec);
+    }
+    /// Makes the staging directory --out in one step; the previous --out is removed afterwards.
+    /// Returns the names published.
+    Result<std::vector<std::string>> publish() {
+        std::vector<std::string> names;
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(staging_, ec))
+            names.push_back(e.path().filename().string());
+        std::sort(names.begin(), names.end());
+        if (::rename(staging_.c_str(), out_.c_str()) != 0) {
+            // --out exists (rename over a non-empty directory fails): exchange the two.
+            if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, out_.c_str(),
+                            RENAME_EXCHANGE) != 0)
+                return makeError("WriteFailed",
+                                 out_.string() + ": cannot replace: " + std::strerror(errno));
+            fs::remove_all(staging_, ec);  // now the previous output set
+        }
+        published_ = true;
+        return names;
+    }
+
+  private:
+    OutputSet(fs::path out, fs::path staging) : out_(std::move(out)), staging_(std::move(staging)) {}
+    fs::path out_, staging_;
+    bool published_ = false;
+};
 
 int run(const ProcessArgs& a, const Context& ctx) {
-    const fs::path out = a.out;
     pipeline::PipelineInputs in;
     pipeline::RunOptions opt;
     std::string hash;
     core::Image8 gtTexture;
 
-    // A failure report goes straight to --out (nothing else is written there).
+    auto set = OutputSet::begin(a.out);
+    if (!set) {
+        std::cerr << "headbooth process: " << set.error().code << ": " << set.error().message
+                  << "\n";
+        return kExitUsage;
+    }
+    OutputSet& output = **set;
+    const fs::path& out = output.out();
+    // A failed run's --out holds its report.json (with the error) and nothing else.
+    auto publishFailure = [&](const nlohmann::json& report) {
+        output.clear();
+        if (auto w = pipeline::writeReport(output.staging().string(), report); !w)
+            std::cerr << "headbooth process: " << w.error().message << "\n";
+        else if (auto p = output.publish(); !p)
+            std::cerr << "headbooth process: " << p.error().message << "\n";
+    };
     auto failEarly = [&](const Error& e, const std::string& stage, int code) {
         std::cerr << "headbooth process: " << e.code << ": " << e.message << "\n";
-        std::error_code ec;
-        fs::create_directories(out, ec);
-        if (!ec) {
-            if (auto w = pipeline::writeReport(out.string(),
-                                               pipeline::failureReport(e, stage, hash, in));
-                !w)
-                std::cerr << "headbooth process: " << w.error().message << "\n";
-        }
+        publishFailure(pipeline::failureReport(e, stage, hash, in));
         return code;
     };
 
@@ -216,28 +277,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
         }
     }
 
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec) {
-        std::cerr << "headbooth process: cannot create --out " << out << ": " << ec.message()
-                  << "\n";
-        return kExitUsage;
-    }
-    const fs::path staging = out / (".staging-" + uniqueSuffix());
-    fs::create_directory(staging, ec);
-    if (ec) {
-        std::cerr << "headbooth process: cannot write in --out " << out << ": " << ec.message()
-                  << "\n";
-        return kExitUsage;
-    }
-    struct Cleanup {
-        fs::path dir;
-        ~Cleanup() {
-            std::error_code e;
-            fs::remove_all(dir, e);
-        }
-    } cleanup{staging};
-
+    const fs::path& staging = output.staging();
     auto pipe = pipeline::Pipeline::create(loaded.config.pipeline);
     if (!pipe) return failEarly(pipe.error(), "model_load", kExitFailed);
     opt.progress = [](std::string_view stage, double fraction) {
@@ -248,12 +288,9 @@ int run(const ProcessArgs& a, const Context& ctx) {
         std::cerr << "warning: " << w["code"].get<std::string>() << ": "
                   << w["message"].get<std::string>() << "\n";
     if (!result.ok) {
-        // Drop everything staged; only the report (with the error) reaches --out.
-        fs::remove_all(staging, ec);
         std::cerr << "headbooth process: " << result.error->code << ": " << result.error->message
                   << "\n";
-        if (auto w = pipeline::writeReport(out.string(), result.report); !w)
-            std::cerr << "headbooth process: " << w.error().message << "\n";
+        publishFailure(result.report);
         return result.inputError ? kExitUsage : kExitFailed;
     }
     if (a.preview) {
@@ -277,7 +314,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
         std::cerr << "headbooth process: " << w.error().message << "\n";
         return kExitFailed;
     }
-    auto names = commit(staging, out);
+    auto names = output.publish();
     if (!names) {
         std::cerr << "headbooth process: " << names.error().message << "\n";
         return kExitFailed;

@@ -10,6 +10,7 @@
 #include <set>
 #include <string>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -169,12 +170,65 @@ TEST(Process, FixtureEndToEnd) {
     expectValidReport(out2 / "report.json");
 }
 
+TEST(Process, OutIsReplacedAsAWhole) {
+    const fs::path out = tmpRoot() / "reused-out";
+    auto r = process("--fixture " + q(fixture()) + " --formats glb,dae,obj", out);
+    ASSERT_EQ(r.exit, 0) << r.out;
+    ASSERT_TRUE(fs::exists(out / "head.dae"));
+    // Fewer formats: the old head.dae / head.obj do not stay beside the new head.glb.
+    r = process("--fixture " + q(fixture()) + " --formats glb", out);
+    ASSERT_EQ(r.exit, 0) << r.out;
+    EXPECT_EQ(listing(out),
+              (std::set<std::string>{"head.glb", "normal.png", "report.json", "texture.png"}));
+    // A file of the set turned into a directory does not stop the swap, and a failed run
+    // leaves its report alone: no old head beside the new error.
+    fs::remove(out / "texture.png");
+    fs::create_directories(out / "texture.png" / "x");
+    r = process("--front /nonexistent/front.jpg --profile " + q(fixture() / "profile.png"), out);
+    expectRefused(r, out, 2, "NotFound", "/nonexistent/front.jpg");
+    r = process("--fixture " + q(fixture()) + " --formats glb", out);
+    ASSERT_EQ(r.exit, 0) << r.out;
+    EXPECT_TRUE(fs::is_regular_file(out / "texture.png"));
+    EXPECT_TRUE(readJson(out / "report.json")["error"].is_null());
+    for (const auto& e : fs::directory_iterator(tmpRoot()))
+        EXPECT_EQ(e.path().filename().string().find(".reused-out.staging-"), std::string::npos)
+            << "left-over staging directory " << e.path();
+    // A directory that is not a previous output set is refused and left as it was.
+    const fs::path mine = tmpRoot() / "not-an-output";
+    fs::create_directories(mine);
+    std::ofstream(mine / "notes.txt") << "mine";
+    r = process("--fixture " + q(fixture()), mine);
+    EXPECT_EQ(r.exit, 2) << r.out;
+    EXPECT_NE(r.out.find("BadOutput: --out " + mine.string() +
+                         " holds files but is not a previous output"),
+              std::string::npos)
+        << r.out;
+    EXPECT_EQ(listing(mine), std::set<std::string>{"notes.txt"});
+}
+
 TEST(ProcessBadInput, MissingFile) {
     const fs::path out = tmpRoot() / "missing";
     auto r =
         process("--front /nonexistent/front.jpg --profile " + q(fixture() / "profile.png"), out);
     expectRefused(r, out, 2, "NotFound", "/nonexistent/front.jpg");
     EXPECT_NE(r.out.find("front photograph"), std::string::npos) << r.out;
+}
+
+TEST(ProcessBadInput, UnreadablePhotoIsNamedAsSuch) {
+    // A FIFO once blocked the header probe; a photo without read permission read as corrupt.
+    const fs::path fifo = tmpRoot() / "fifo.png";
+    fs::remove(fifo);
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    const fs::path out = tmpRoot() / "unreadable";
+    auto r = process("--front " + q(fifo) + " --profile " + q(fixture() / "profile.png"), out);
+    expectRefused(r, out, 2, "Unreadable", fifo.string() + ": not a regular file");
+    if (::geteuid() != 0) {  // root reads any file
+        const fs::path locked = tmpRoot() / "locked.png";
+        fs::copy_file(fixture() / "front.png", locked, fs::copy_options::overwrite_existing);
+        fs::permissions(locked, fs::perms::none);
+        r = process("--front " + q(locked) + " --profile " + q(fixture() / "profile.png"), out);
+        expectRefused(r, out, 2, "Unreadable", "Permission denied");
+    }
 }
 
 TEST(ProcessBadInput, ZeroByteFile) {

@@ -1,5 +1,11 @@
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
@@ -60,6 +66,16 @@ Result<ImageHeader> probeImage(const std::string& path, std::int64_t maxPixels) 
     if (!fs::exists(path, ec)) return makeError("NotFound", path + ": no such file");
     if (fs::is_directory(path, ec))
         return makeError("NotFound", path + ": is a directory, not an image");
+    // Opened without blocking (a FIFO would hang the read) and checked: a photo the process may
+    // not read is "Unreadable" with the reason, not a corrupt image.
+    if (const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY); fd < 0) {
+        return makeError("Unreadable", path + ": cannot read: " + std::strerror(errno));
+    } else {
+        struct stat st {};
+        const bool regular = ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode);
+        ::close(fd);
+        if (!regular) return makeError("Unreadable", path + ": not a regular file");
+    }
     const auto size = fs::file_size(path, ec);
     if (ec) return makeError("Unreadable", path + ": " + ec.message());
     if (size == 0) return makeError("CorruptImage", path + ": the file is empty (0 bytes)");

@@ -1,8 +1,14 @@
 // headboothd — the booth appliance. Thin: parse the command line, hand over to runDaemon().
+#include <filesystem>
+#include <iostream>
+#include <optional>
+
 #include <CLI/CLI.hpp>
 
 #include "headbooth/booth/daemon.h"
+#include "headbooth/booth/pid_lock.h"
 #include "headbooth/booth/pipeline_processor.h"
+#include "headbooth/config/config.h"
 #include "headbooth/config/version.h"
 
 int main(int argc, char** argv) {
@@ -25,5 +31,25 @@ int main(int argc, char** argv) {
         return headbooth::booth::pipelineProcessorFactory(c.pipeline)();
     };
     options.pipelineVersion = headbooth::pipeline::pipelineVersion();
+    // One daemon per state directory, decided before anything opens a camera or the socket. A
+    // config that does not load is left to runDaemon, which reports it (exit 2).
+    std::optional<headbooth::booth::PidLock> instance;
+    try {
+        const std::filesystem::path state = headbooth::config::load(config).config.storage.stateDir;
+        std::error_code ec;
+        std::filesystem::create_directories(state, ec);
+        auto lock = headbooth::booth::PidLock::acquire(state / "headboothd.lock");
+        if (!lock) {
+            std::cerr << "headboothd: " << lock.error().code << ": " << lock.error().message
+                      << (lock.error().code == "Busy"
+                              ? ": another headboothd runs with the state directory " +
+                                    state.string() + "; not starting a second one"
+                              : std::string())
+                      << "\n";
+            return 1;
+        }
+        instance = std::move(*lock);
+    } catch (const headbooth::config::ConfigError&) {
+    }
     return headbooth::booth::runDaemon(options);
 }

@@ -7,3 +7,7 @@ headbooth_add_gtest(NAME test_detect_fixtures SOURCES fixture_test.cpp fixture_b
 # `headbooth calibrate background` and the model-path keys through the CLI (fixture cameras).
 headbooth_add_gtest(NAME test_detect_calibrate SOURCES calibrate_cli_test.cpp
     LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
+# Front detection and silhouettes on the real development photographs (HEADBOOTH_REALPAIRS;
+# skipped without them).
+headbooth_add_gtest(NAME test_detect_realpairs SOURCES realpairs_front_test.cpp
+    LIBS headbooth::pipeline LABELS integration TIMEOUT 600)

@@ -90,28 +90,13 @@ TEST(DetectFaceInput, EyesClosedWarns) {
     const Fixture& f = fixture(1, "ortho");
     cv::Mat a = core::toMat(f.front).clone();
     const auto& gt = f.meta["landmarks"]["front"];
-    // Paint each eye over with skin from just below it and draw the closed lid's lash line.
-    for (int first : {36, 42}) {
-        std::vector<cv::Point> eye;
-        for (int i = first; i < first + 6; ++i)
-            eye.emplace_back(cvRound(gt[i][0].get<double>()), cvRound(gt[i][1].get<double>()));
-        const cv::Rect box = cv::boundingRect(eye);
-        const int pad = box.height;
-        const cv::Rect region(box.x - pad, box.y - pad / 2, box.width + 2 * pad, box.height + pad);
-        const cv::Scalar skin = cv::mean(a(cv::Rect(box.x, box.br().y + pad, box.width, pad)));
-        cv::ellipse(a,
-                    cv::RotatedRect(cv::Point2f(box.x + box.width / 2.f, box.y + box.height / 2.f),
-                                    cv::Size2f(region.width, region.height), 0),
-                    skin, cv::FILLED, cv::LINE_AA);
-        cv::line(a, eye[0], eye[3], cv::Scalar(40, 40, 50), std::max(1, box.height / 6),
-                 cv::LINE_AA);
-    }
+    paintEyesShut(a, gt);
     std::vector<detect::Warning> w;
     auto r = detect::detectFront(core::fromMat8(a), paramsFor(f), w);
     ASSERT_TRUE(r.ok()) << r.error().message;
     std::string msg;
     ASSERT_TRUE(hasWarning(w, "EyesClosed", &msg))
-        << "eye aspect " << r->eyeAspect << ", eye contrast " << r->eyeContrast;
+        << "eye aspect " << r->eyeAspect << ", open eyes " << r->openEyes;
     EXPECT_THAT(msg, HasSubstr("front camera: the eyes look closed"));
     // The untouched photo gives no such warning.
     std::vector<detect::Warning> w0;

@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/detect/detect.h"
@@ -168,6 +169,26 @@ inline double profileError(const detect::ProfileDetection& p, const Fixture& f,
         sum += e;
     }
     return sum / std::size(kProfileNames);
+}
+
+// Paints each eye of a front photograph (BGR) over with skin from just below it and draws the
+// closed lid's lash line; `gt` = the fixture's ground-truth front landmarks.
+inline void paintEyesShut(cv::Mat& a, const nlohmann::json& gt) {
+    for (int first : {36, 42}) {
+        std::vector<cv::Point> eye;
+        for (int i = first; i < first + 6; ++i)
+            eye.emplace_back(cvRound(gt[i][0].get<double>()), cvRound(gt[i][1].get<double>()));
+        const cv::Rect box = cv::boundingRect(eye);
+        const int pad = box.height;
+        const cv::Rect region(box.x - pad, box.y - pad / 2, box.width + 2 * pad, box.height + pad);
+        const cv::Scalar skin = cv::mean(a(cv::Rect(box.x, box.br().y + pad, box.width, pad)));
+        cv::ellipse(a,
+                    cv::RotatedRect(cv::Point2f(box.x + box.width / 2.f, box.y + box.height / 2.f),
+                                    cv::Size2f(region.width, region.height), 0),
+                    skin, cv::FILLED, cv::LINE_AA);
+        cv::line(a, eye[0], eye[3], cv::Scalar(40, 40, 50), std::max(1, box.height / 6),
+                 cv::LINE_AA);
+    }
 }
 
 inline detect::DetectParams paramsFor(const Fixture& f) {

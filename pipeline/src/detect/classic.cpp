@@ -129,6 +129,35 @@ Result<void> preloadHaar(const std::string& dir) {
     return {};
 }
 
+int openEyeCount(const cv::Mat& grey, const FrontDetection& det, const std::string& haarDir) {
+    std::lock_guard lock(cascadeMutex());
+    Cascades& cc = cascades(haarDir);
+    if (!cc.error.empty()) return -1;
+    int open = 0;
+    for (const int first : {36, 42}) {
+        Eigen::Vector2d c = Eigen::Vector2d::Zero();
+        for (int i = first; i < first + 6; ++i) c += det.landmarks[i].position / 6.0;
+        const double w = (det.landmarks[first].position - det.landmarks[first + 3].position).norm();
+        if (w < 4) continue;
+        // The eye with its brow and lids, scaled so the eye is 40 px wide (the cascades' 20 px
+        // window then sees it at about twice its training size, found at scales 24–80 px).
+        const cv::Rect win = cv::Rect(cvRound(c.x() - w), cvRound(c.y() - 0.9 * w), cvRound(2 * w),
+                                      cvRound(1.8 * w)) &
+                             cv::Rect(0, 0, grey.cols, grey.rows);
+        if (win.width < 4 || win.height < 4) continue;
+        cv::Mat roi;
+        const double s = 40.0 / w;
+        cv::resize(grey(win), roi, cv::Size(), s, s, s < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+        std::vector<cv::Rect> found;
+        cc.eye.detectMultiScale(roi, found, 1.05, 3, 0, cv::Size(24, 24), cv::Size(80, 80));
+        if (found.empty())
+            cc.eyeGlasses.detectMultiScale(roi, found, 1.05, 3, 0, cv::Size(24, 24),
+                                           cv::Size(80, 80));
+        if (!found.empty()) ++open;
+    }
+    return open;
+}
+
 Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
                                     const DetectParams& params, std::vector<Warning>& warnings) {
     std::lock_guard lock(cascadeMutex());

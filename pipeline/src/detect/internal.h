@@ -2,6 +2,7 @@
 // Helpers shared by the detect stage's translation units (not part of the public API).
 // OpenCV matrices here are BGR (colour) or CV_8UC1 (grey, masks with 0/255).
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,35 @@ double faceRank(const cv::Rect& box, cv::Size image);
 /// FrontDetection.
 Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
                                     const DetectParams& params, std::vector<Warning>& warnings);
+
+/// Full-resolution boundary refinement of a GrabCut mask computed on `small` (the region
+/// `roiBgr` downscaled by `s`): in the band where `fgSmall` is uncertain, a pixel far from the
+/// local backdrop statistics is head (silhouette.cpp). Any 3-channel 8-bit images will do.
+cv::Mat refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small, const cv::Mat& fgSmall,
+                       double s);
+
+/// True when the face outline (jaw 0–16), the brows (17–26) and the nasion (27) were found, as
+/// the dlib detector finds them; the classic detector does not.
+bool hasFaceOutline(const FrontDetection& f);
+/// Where the front head (hair included) may be: ±1.7 face heights (27 → 8) beside the jaw's
+/// centre, from 2.8 above the chin to 0.9 below, clipped to the image.
+cv::Rect frontHeadRegion(const FrontDetection& f, cv::Size size);
+/// Front head + hair + neck mask (full image size, 0/255) without a background plate
+/// (silhouette_front.cpp). Needs hasFaceOutline(f). The shoulders are not cut yet.
+cv::Mat frontHeadMask(const cv::Mat& bgr, const FrontDetection& f);
+
+/// Front landmark refinements (front_refine.cpp; docs/detection.md "Front landmarks"), in
+/// full-resolution pixels: the cheek points 1–3 / 13–15 moved to the cheek's outline; the eye
+/// corners and lids moved onto the white of the eye; the template offsets.
+void refineCheeks(const cv::Mat& grey, std::array<cv::Point2f, 68>& pts);
+void refineEyes(const cv::Mat& bgr, std::array<cv::Point2f, 68>& pts);
+void applyTemplateOffsets(std::array<cv::Point2f, 68>& pts);
+
+/// Open eyes of a dlib detection (0–2): per eye, OpenCV's open-eye Haar cascade (or its
+/// eyeglasses variant, haarDir) run on the eye's window (brow to cheek, twice the corner
+/// distance wide, scaled to a 40 px eye). Viola–Jones eye cascades are trained on open eyes and
+/// do not fire on a shut lid. −1 when the cascades cannot be loaded.
+int openEyeCount(const cv::Mat& grey, const FrontDetection& det, const std::string& haarDir);
 
 /// Loads the Haar cascades of `dir` now. Errors: ModelMissing (message names the path).
 Result<void> preloadHaar(const std::string& dir);

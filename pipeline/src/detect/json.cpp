@@ -36,11 +36,11 @@ nlohmann::json toJson(const FrontDetection& f) {
     if (f.detector == "dlib") {
         j["yaw_deg"] = f.yawDeg;
         j["eye_aspect"] = f.eyeAspect;
-        j["eye_contrast"] = f.eyeContrast;
+        j["open_eyes"] = f.openEyes < 0 ? nlohmann::json() : nlohmann::json(f.openEyes);
     } else {
         j["yaw_deg"] = nullptr;  // the classic detector does not estimate yaw
         j["eye_aspect"] = nullptr;
-        j["eye_contrast"] = nullptr;
+        j["open_eyes"] = nullptr;
     }
     return j;
 }

@@ -95,8 +95,10 @@ Result<HeadPrior> profilePrior(const cv::Mat& bgr, const DetectParams& params) {
 // a "closer to the head mean" test would shave the outline. The local statistics come from
 // box-filtered sums over the sure background of the *downscaled* image (they vary slowly), so
 // the full-resolution cost is one pass over the region of interest.
-cv::Mat refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small, const cv::Mat& fgSmall,
-                       double s) {
+}  // namespace
+
+cv::Mat internal::refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small,
+                                 const cv::Mat& fgSmall, double s) {
     cv::Mat sureFg, notBg;
     cv::erode(fgSmall, sureFg, cv::Mat(), cv::Point(-1, -1), 2);
     cv::dilate(fgSmall, notBg, cv::Mat(), cv::Point(-1, -1), 2);
@@ -145,6 +147,8 @@ cv::Mat refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small, const cv::Ma
     cv::medianBlur(out, out, 5);
     return out;
 }
+
+namespace {
 
 // GrabCut on the region of interest, downscaled so its longer side is params.grabCutSide.
 // Returns the full-resolution mask of the ROI (roi-sized).
@@ -263,6 +267,11 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
         mask = plateHead(bgr, plate, params);
         sil.method = SilhouetteMethod::Plate;
         sil.confidence = 0.95;
+    } else if (hints.face && hasFaceOutline(*hints.face)) {
+        work = frontHeadRegion(*hints.face, bgr.size());
+        mask = frontHeadMask(bgr, *hints.face)(work).clone();
+        sil.method = SilhouetteMethod::GrabCut;
+        sil.confidence = 0.85;
     } else {
         work = prior->roi;
         mask = grabCutHead(bgr, *prior, params);

@@ -101,16 +101,15 @@ struct DetectParams {
     /// Second face counts as "equal" (error AmbiguousFace) when its area × centrality is within
     /// this ratio of the largest; otherwise the best is taken with a SeveralFaces warning.
     double ambiguousFaceRatio = 0.8;
-    /// Warn (FaceTurned) above this estimated absolute yaw.
-    double maxYawDeg = 20.0;
-    /// Warn (EyesClosed) when the mean eye aspect ratio (height/width of landmarks 36–47) is
-    /// below this.
-    double minEyeAspect = 0.12;
-    /// …or when the interquartile grey range inside the eye outlines, relative to its median,
-    /// is below this (no dark iris against bright sclera: the lids are shut). Measured on the
-    /// synthetic fixtures: open eyes ≈ 2.9, painted-shut lids 0.25–0.83 depending on the
-    /// template's eye shape; the threshold sits between the two groups.
-    double minEyeContrast = 1.4;
+    /// Warn (FaceTurned) above this estimated absolute yaw. Measured on the real development
+    /// photographs (docs/detection.md "visitor checks"): faces looking at the camera reach 25°
+    /// with this estimator (straight and tilted cameras); the synthetic head turned by 35° is
+    /// estimated above 30°.
+    double maxYawDeg = 28.0;
+    /// dlib only: warn (EyesClosed) when OpenCV's open-eye Haar cascade (haarcascade_eye.xml, or
+    /// the eyeglasses variant) finds no eye in the window of either eye (docs/detection.md
+    /// "visitor checks"). Off: no EyesClosed check.
+    bool checkEyesOpen = true;
     /// dlib only: move the eye corners and lids onto the white of the eye (docs/detection.md
     /// "eye outline"); off = dlib's eye points as the predictor gives them.
     bool refineEyes = true;
@@ -162,9 +161,11 @@ struct FrontDetection {
     Box faceBox;
     double faceConfidence = 0.0;
     std::array<Landmark, 68> landmarks{};
-    double yawDeg = 0.0;        ///< estimated head yaw, + = subject turned to their left
-    double eyeAspect = 0.0;     ///< mean eye aspect ratio (0 when eyes not found)
-    double eyeContrast = 0.0;   ///< mean interquartile grey range / median inside the eyes
+    double yawDeg = 0.0;     ///< estimated head yaw, + = subject turned to their left
+    double eyeAspect = 0.0;  ///< mean eye aspect ratio (0 when eyes not found)
+    /// Eyes (0–2) in which the open-eye cascade found an eye; −1 when not checked (classic
+    /// detector, checkEyesOpen off, or the cascade could not be loaded).
+    int openEyes = -1;
     double faceHeightPx = 0.0;  ///< landmark 27 to landmark 8 (classic: estimated)
     int facesFound = 0;
     /// Mean of eye landmarks 36–41 (subject's right eye, image left) and 42–47.

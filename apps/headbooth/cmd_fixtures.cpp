@@ -23,6 +23,8 @@ struct SynthArgs {
     bool bothProfiles = false;
     int jpegQuality = 0;
     bool force = false;
+    bool darkHair = false, darkBackdrop = false, curtainFolds = false, flashFalloff = false;
+    double yawDeg = 0.0;
 };
 
 int runSynth(const SynthArgs& a) {
@@ -43,6 +45,11 @@ int runSynth(const SynthArgs& a) {
     o.bothProfiles = a.bothProfiles;
     o.jpegQuality = a.jpegQuality;
     o.force = a.force;
+    o.darkHair = a.darkHair;
+    o.darkBackdrop = a.darkBackdrop;
+    o.curtainFolds = a.curtainFolds;
+    o.flashFalloff = a.flashFalloff;
+    o.yawDeg = a.yawDeg;
     if (auto v = synth::validate(o); !v) {
         std::cerr << "headbooth fixtures synth: " << v.error().message << "\n";
         return kExitUsage;
@@ -153,6 +160,18 @@ const RegisterCommand reg("fixtures", order::kFixtures, [](CLI::App& parent, Con
                      "Write the photographs as JPEG at this quality (1..100) instead of PNG")
         ->check(CLI::Range(1, 100));
     synth->add_flag("--force", args->force, "Write into a non-empty output directory");
+    // Looks of real booth photographs (docs/fixtures.md "real looks").
+    synth->add_flag("--dark-hair", args->darkHair, "Near-black hair");
+    synth->add_flag("--dark-backdrop", args->darkBackdrop,
+                    "A dark navy curtain behind the person instead of the grey wall");
+    synth->add_flag("--curtain-folds", args->curtainFolds, "Vertical folds in the backdrop");
+    synth->add_flag("--flash-falloff", args->flashFalloff,
+                    "The flash on the backdrop peaks off-centre and falls off steeply");
+    synth
+        ->add_option("--yaw", args->yawDeg,
+                     "Head turned by this many degrees (+ = towards the subject's left)")
+        ->check(CLI::Range(-45.0, 45.0))
+        ->capture_default_str();
     synth->callback([args, &ctx] { ctx.exitCode = runSynth(*args); });
 
     auto targs = std::make_shared<TargetArgs>();

@@ -11,3 +11,7 @@ headbooth_add_gtest(NAME test_detect_calibrate SOURCES calibrate_cli_test.cpp
 # skipped without them).
 headbooth_add_gtest(NAME test_detect_realpairs SOURCES realpairs_front_test.cpp
     LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
+# Front detection on fixtures with the looks of the real photographs (dark hair, dark folded
+# curtain, flash falloff, turned face, 972×544 JPEG).
+headbooth_add_gtest(NAME test_detect_reallooks SOURCES fixture_reallooks_test.cpp
+    LIBS headbooth::pipeline LABELS integration TIMEOUT 600)

@@ -156,10 +156,34 @@ std::vector<Eigen::Vector2d> frontLandmarks(const TemplateSource& src, const cor
     return lm;
 }
 
+// The looks of real booth photographs (FixtureOptions::darkHair ...): near-black hair, a dark
+// navy curtain (blue ≥ red > green, as the backdrops of the real photographs), its folds, and a
+// flash whose share on the backdrop peaks off-centre and falls off steeply.
+// Drawn from their own stream, so the plain parts of a seed's scene stay as they are. The hair
+// colour is set in makeScene before the texture is painted.
+void applyRealLooks(const FixtureOptions& o, Scene& sc) {
+    Rng rng(hash64(o.seed, 0x1005C));
+    if (o.darkBackdrop) {
+        const float v = static_cast<float>(rng.uniform(0.13, 0.19));
+        sc.backdrop.colour = Rgb(0.95f * v, 0.8f * v, v);
+    }
+    if (o.curtainFolds) {
+        sc.backdrop.folds = static_cast<float>(rng.uniform(0.35, 0.55));
+        sc.backdrop.foldPeriod = static_cast<float>(rng.uniform(0.08, 0.14));
+    }
+    if (o.flashFalloff) {
+        sc.backdrop.spotX = static_cast<float>(rng.uniform(0.25, 0.75));
+        sc.backdrop.spotY = static_cast<float>(rng.uniform(0.2, 0.45));
+        sc.backdrop.spotWidth = static_cast<float>(rng.uniform(0.25, 0.4));
+        sc.backdrop.flashShare = 0.6f;
+    }
+}
+
 Scene makeScene(const TemplateSource& src, const FixtureOptions& o) {
     Scene sc;
     sc.options = o;
     sc.person = samplePerson(o.seed);
+    if (o.darkHair) sc.person.look.hair = Rgb(0.04f, 0.032f, 0.028f);
     sc.mesh = deformTemplate(src, sc.person);
     PainterOptions po;
     po.size = o.textureSize;
@@ -176,12 +200,18 @@ Scene makeScene(const TemplateSource& src, const FixtureOptions& o) {
     sc.backdrop.colour = Rgb(grey * static_cast<float>(lrng.uniform(0.92, 1.0)), grey,
                              grey * static_cast<float>(lrng.uniform(1.0, 1.1)));
     sc.backdrop.gradient = static_cast<float>(lrng.uniform(0.08, 0.18));
+    applyRealLooks(o, sc);
     sc.flashTimeUs = kFlashFrame * kFrameIntervalUs + kFlashOffsetInFrameUs;
 
     const std::vector<core::View> views = fixtureViews(src, sc.mesh, o);
     for (std::size_t vi = 0; vi < views.size(); ++vi) {
         SceneView v;
         v.view = views[vi];
+        // The head turned by yaw about its vertical axis: every camera turned the other way.
+        if (o.yawDeg != 0.0)
+            v.view.R =
+                v.view.R * Eigen::AngleAxisd(o.yawDeg * M_PI / 180.0, Eigen::Vector3d::UnitY())
+                               .toRotationMatrix();
         const double flash = vi == 0 ? lrng.uniform(0.55, 0.75) : lrng.uniform(0.42, 0.68);
         const double ambient = vi == 0 ? lrng.uniform(0.22, 0.34) : lrng.uniform(0.26, 0.42);
         v.ambient.ambient = ambientTint * static_cast<float>(ambient);
@@ -371,6 +401,11 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
     fx["height"] = o.height;
     fx["camera"] = o.camera == core::Projection::Orthographic ? "ortho" : "pinhole";
     fx["profile_side"] = core::toString(o.profileSide);
+    fx["looks"] = {{"dark_hair", o.darkHair},
+                   {"dark_backdrop", o.darkBackdrop},
+                   {"curtain_folds", o.curtainFolds},
+                   {"flash_falloff", o.flashFalloff},
+                   {"yaw_deg", o.yawDeg}};
     fx["images"] = images;
     fx["views"] = viewsJson;
     fx["landmarks"] = landmarks;

@@ -116,6 +116,23 @@ RenderLayers renderLayers(const core::Mesh& mesh, const core::Image8& texture,
     return L;
 }
 
+// Shading of a hanging curtain's vertical folds at pixel (x, y): 1 on the crests, 1 − folds in
+// the troughs; the fold phase wanders with low-frequency noise along x (irregular spacing) and
+// slowly along y (folds are not perfectly vertical).
+namespace {
+
+float curtainShade(const Backdrop& bd, int x, int y, int width) {
+    if (bd.folds <= 0.0f) return 1.0f;
+    const double period = std::max(4.0, static_cast<double>(bd.foldPeriod) * width);
+    const double u =
+        x / period +
+        1.5 * (fbm(bd.seed ^ 0xF01Du, x / (2.0 * period), y / (8.0 * period), 2) - 0.5);
+    const double c = 0.5 + 0.5 * std::cos(2.0 * M_PI * u);
+    return static_cast<float>(1.0 - bd.folds * c * c);
+}
+
+}  // namespace
+
 core::ImageF backdropAlbedo(int width, int height, const Backdrop& bd) {
     core::ImageF img(width, height, 3);
     const float h = static_cast<float>(height);
@@ -126,7 +143,8 @@ core::ImageF backdropAlbedo(int width, int height, const Backdrop& bd) {
             const float fy = static_cast<float>(y) / h;
             const float blot = static_cast<float>(fbm(bd.seed, x * sc, y * sc, 3) - 0.5);
             const Rgb wall =
-                bd.colour * ((1.0f - bd.gradient * fy) * (1.0f + 2.0f * bd.blotches * blot));
+                bd.colour * ((1.0f - bd.gradient * fy) * (1.0f + 2.0f * bd.blotches * blot) *
+                             curtainShade(bd, x, y, width));
             for (int k = 0; k < 3; ++k) img.at(x, y, k) = wall[k];
         }
     return img;
@@ -140,9 +158,10 @@ core::ImageF compose(const RenderLayers& layers, const core::ImageF& wall, const
     for (int y = 0; y < layers.height; ++y)
         for (int x = 0; x < layers.width; ++x) {
             const std::size_t i = static_cast<std::size_t>(y) * layers.width + x;
-            const float dx = static_cast<float>(x) - 0.5f * w,
-                        dy = static_cast<float>(y) - 0.5f * h;
-            const float spot = bd.flashShare * std::exp(-(dx * dx + dy * dy) / (1.2f * diag2));
+            const float dx = static_cast<float>(x) - bd.spotX * w,
+                        dy = static_cast<float>(y) - bd.spotY * h;
+            const float spot =
+                bd.flashShare * std::exp(-(dx * dx + dy * dy) / (bd.spotWidth * diag2));
             const Rgb albedoWall(wall.at(x, y, 0), wall.at(x, y, 1), wall.at(x, y, 2));
             const Rgb back = albedoWall.cwiseProduct(light.ambient + light.flash * spot);
             const Rgb subject = layers.albedo[i].cwiseProduct(light.ambient) +

@@ -28,6 +28,12 @@ struct FixtureOptions {
     bool bothProfiles = false;  ///< also render the other side (profile_alt)
     int jpegQuality = 0;        ///< 0: PNG images; 1..100: JPEG at that quality
     bool force = false;         ///< allow a non-empty output directory (files are overwritten)
+    /// Looks of real booth photographs that the plain fixture lacks (docs/fixtures.md):
+    bool darkHair = false;      ///< near-black hair (albedo about 0.035)
+    bool darkBackdrop = false;  ///< a dark navy curtain instead of the grey wall
+    bool curtainFolds = false;  ///< vertical folds in the backdrop
+    bool flashFalloff = false;  ///< the flash on the backdrop peaks off-centre and falls off fast
+    double yawDeg = 0.0;        ///< head turned (+ = towards the subject's left), every camera
     int textureSize = 2048;
     int supersample = 2;
     int threads = 0;

@@ -55,6 +55,14 @@ struct Backdrop {
     float blotches = 0.05f;
     float flashShare = 0.35f;  ///< fraction of the flash that reaches the wall
     std::uint64_t seed = 0;
+    /// Curtain folds: depth (0..1) of the vertical shading bands of a hanging curtain, irregularly
+    /// spaced about foldPeriod (fraction of the image width) apart; 0: a flat wall.
+    float folds = 0.0f;
+    float foldPeriod = 0.12f;
+    /// Where the flash's share on the wall peaks (fractions of the width and height) and how
+    /// wide it spreads (Gaussian, × the squared half diagonal): smaller is a steeper falloff.
+    float spotX = 0.5f, spotY = 0.5f;
+    float spotWidth = 1.2f;
 };
 
 /// Composes an exposure (float, 0..255 scale, not clipped yet).

@@ -1,0 +1,141 @@
+// Front detection on synthetic fixtures that look like the real booth photographs
+// (`fixtures synth --dark-hair --dark-backdrop --curtain-folds --flash-falloff --yaw`, at
+// 972×544 as JPEG): the front silhouette keeps dark hair on a dark folded curtain, a face
+// turned by 10° is not "turned", open eyes are not "closed", and painted-shut eyes still are.
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "fixture_util.h"
+#include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/core/image_cv.h"
+#include "headbooth/pipeline/detect/detect.h"
+
+namespace {
+
+using namespace headbooth::pipeline;
+namespace fs = std::filesystem;
+
+struct Looks {
+    core::Image8 front;
+    core::Image8 gtFront;
+    nlohmann::json meta;
+};
+
+const char* kLooks = "--dark-hair --dark-backdrop --curtain-folds --flash-falloff";
+
+// A fixture of `seed` with `extra` options at the real photographs' size and JPEG quality,
+// generated once per process by the CLI.
+const Looks& looks(int seed, const std::string& extra) {
+    static std::mutex m;
+    static std::map<std::string, Looks> cache;
+    std::lock_guard lock(m);
+    const std::string key = std::to_string(seed) + extra;
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+    static const fs::path root =
+        fs::temp_directory_path() / ("headbooth_reallooks_" + std::to_string(::getpid()));
+    const fs::path dir = root / std::to_string(cache.size());
+    fs::remove_all(dir);
+    const std::string cmd = std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth fixtures synth" +
+                            " --seed " + std::to_string(seed) + " --camera pinhole" +
+                            " --size 972x544 --jpeg-quality 75 " + extra + " --out " +
+                            dir.string() + " > /dev/null";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    Looks l;
+    std::ifstream(dir / "fixture.json") >> l.meta;
+    l.front =
+        core::readImage((dir / l.meta["images"]["front"].get<std::string>()).string()).value();
+    l.gtFront =
+        core::readImage(
+            (dir / l.meta["ground_truth"]["silhouette_front"].get<std::string>()).string(), true)
+            .value();
+    fs::remove_all(dir);
+    return cache.emplace(key, std::move(l)).first->second;
+}
+
+bool has(const std::vector<detect::Warning>& w, const std::string& code) {
+    for (const auto& x : w)
+        if (x.code == code) return true;
+    return false;
+}
+
+// Dark hair on a dark, folded, unevenly lit curtain: the silhouette must keep the hair. The
+// GrabCut on colour alone, seeded from the face box, lost the dark top of the head here.
+TEST(RealLooks, FrontSilhouetteKeepsDarkHairOnDarkCurtain) {
+    double meanTopError = 0;
+    for (int seed : {1, 2, 3}) {
+        const Looks& l = looks(seed, kLooks);
+        detect::DetectParams p;
+        std::vector<detect::Warning> w;
+        auto det = detect::detectFront(l.front, p, w);
+        ASSERT_TRUE(det.ok()) << "seed " << seed << ": " << det.error().message;
+        detect::SegmentHints hints;
+        hints.face = &*det;
+        auto sil = detect::segmentHead(l.front, hints, p, w);
+        ASSERT_TRUE(sil.ok()) << "seed " << seed << ": " << sil.error().message;
+        const double v = detect_test::iou(sil->mask, l.gtFront);
+        // The top of the head (the hair) is where the old silhouette failed: 7.6 / 5.7 / 11.6 %
+        // of the head height low on seeds 1 / 2 / 3, the dark crown left out (now 0 / 5.2 /
+        // 0.9 %); the old eye check also found the open eyes of seeds 2 and 3 closed.
+        int gtTop = -1;
+        for (int y = 0; y < l.gtFront.height && gtTop < 0; ++y)
+            for (int x = 0; x < l.gtFront.width; ++x)
+                if (l.gtFront.data[static_cast<std::size_t>(y) * l.gtFront.width + x] > 127) {
+                    gtTop = y;
+                    break;
+                }
+        const double headH = l.meta["head_height_px"].get<double>();
+        std::printf("seed %d: front IoU %.4f, top %d (truth %d) (%s)\n", seed, v, sil->box.y, gtTop,
+                    toString(sil->method));
+        const double topError = std::abs(sil->box.y - gtTop) / headH;
+        meanTopError += topError / 3;
+        EXPECT_LE(topError, 0.06) << "seed " << seed;
+        EXPECT_GE(v, 0.92) << "seed " << seed;
+        EXPECT_FALSE(has(w, "EyesClosed")) << "seed " << seed;
+        EXPECT_FALSE(has(w, "FaceTurned")) << "seed " << seed << " yaw " << det->yawDeg;
+    }
+    EXPECT_LE(meanTopError, 0.03);
+}
+
+// A visitor facing the camera within ±10° is not asked to turn (the old 20° threshold was
+// reached by real faces looking at the camera); 35° still is.
+TEST(RealLooks, TenDegreesIsNotTurnedThirtyFiveIs) {
+    for (const double yaw : {-10.0, 10.0, 35.0}) {
+        const Looks& l = looks(2, std::string(kLooks) + " --yaw " + std::to_string(yaw));
+        EXPECT_DOUBLE_EQ(l.meta["looks"]["yaw_deg"].get<double>(), yaw);
+        detect::DetectParams p;
+        std::vector<detect::Warning> w;
+        auto det = detect::detectFront(l.front, p, w);
+        ASSERT_TRUE(det.ok()) << "yaw " << yaw << ": " << det.error().message;
+        std::printf("yaw %.0f: estimated %.1f\n", yaw, det->yawDeg);
+        EXPECT_EQ(has(w, "FaceTurned"), std::abs(yaw) > 30)
+            << "yaw " << yaw << " estimated " << det->yawDeg;
+        EXPECT_GT(det->yawDeg * yaw, 0) << "the turn's direction, yaw " << yaw;
+        EXPECT_FALSE(has(w, "EyesClosed")) << "yaw " << yaw;
+    }
+}
+
+// Painted-shut eyes on the real-looking fixture are still caught.
+TEST(RealLooks, ClosedEyesAreCaught) {
+    const Looks& l = looks(1, kLooks);
+    cv::Mat a = core::toMat(l.front).clone();
+    const auto& gt = l.meta["landmarks"]["front"];
+    detect_test::paintEyesShut(a, gt);
+    detect::DetectParams p;
+    std::vector<detect::Warning> w;
+    auto det = detect::detectFront(core::fromMat8(a), p, w);
+    ASSERT_TRUE(det.ok()) << det.error().message;
+    EXPECT_TRUE(has(w, "EyesClosed")) << "open eyes found: " << det->openEyes;
+    EXPECT_EQ(det->openEyes, 0);
+}
+
+}  // namespace

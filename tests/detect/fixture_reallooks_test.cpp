@@ -84,7 +84,7 @@ TEST(RealLooks, FrontSilhouetteKeepsDarkHairOnDarkCurtain) {
         ASSERT_TRUE(sil.ok()) << "seed " << seed << ": " << sil.error().message;
         const double v = detect_test::iou(sil->mask, l.gtFront);
         // The top of the head (the hair) is where the old silhouette failed: 7.6 / 5.7 / 11.6 %
-        // of the head height low on seeds 1 / 2 / 3, the dark crown left out (now 0 / 5.2 /
+        // of the head height low on seeds 1 / 2 / 3, the dark crown left out (now 0 / 1.1 /
         // 0.9 %); the old eye check also found the open eyes of seeds 2 and 3 closed.
         int gtTop = -1;
         for (int y = 0; y < l.gtFront.height && gtTop < 0; ++y)

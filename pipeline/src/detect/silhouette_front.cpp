@@ -71,8 +71,8 @@ cv::Mat features(const cv::Mat& lc, const cv::Mat& plate) {
 // (squared Mahalanobis distance above kGate) from the hair above the forehead are removed.
 constexpr double kGate = 16.0;
 // GrabCut runs on the region downscaled so its longer side is kSide pixels, for kIterations.
-constexpr int kSide = 200;
-constexpr int kIterations = 3;
+constexpr int kSide = 160;
+constexpr int kIterations = 2;
 
 void gateBelowEars(const cv::Mat& bgr, const FrontDetection& f, double fh, cv::Mat& mask) {
     const cv::Rect bb = cv::boundingRect(mask);
@@ -85,13 +85,13 @@ void gateBelowEars(const cv::Mat& bgr, const FrontDetection& f, double fh, cv::M
         cv::Rect(cvRound(cx - 0.4 * fh), bb.y, cvRound(0.8 * fh), crownBottom - bb.y) &
         cv::Rect(0, 0, mask.cols, mask.rows);
     cv::Mat lab;
-    cv::GaussianBlur(bgr, lab, cv::Size(5, 5), 0);
+    cv::GaussianBlur(bgr(bb), lab, cv::Size(5, 5), 0);  // Lab of the mask's box only
     cv::cvtColor(lab, lab, cv::COLOR_BGR2Lab);
     lab.convertTo(lab, CV_32FC3);
     std::vector<cv::Vec3f> hair;
     for (int y = crown.y; y < crown.br().y; ++y)
         for (int x = crown.x; x < crown.br().x; ++x)
-            if (mask.at<std::uint8_t>(y, x)) hair.push_back(lab.at<cv::Vec3f>(y, x));
+            if (mask.at<std::uint8_t>(y, x)) hair.push_back(lab.at<cv::Vec3f>(y - bb.y, x - bb.x));
     if (hair.size() < 50) return;
     cv::Mat samples(static_cast<int>(hair.size()), 3, CV_32F, hair.data());
     cv::Mat cov, mean;
@@ -121,11 +121,11 @@ void gateBelowEars(const cv::Mat& bgr, const FrontDetection& f, double fh, cv::M
         .setTo(255);
     const int lobe = std::max(0, cvRound(std::max(at(f, 2).y, at(f, 14).y)));
     const cv::Vec3d mu(mean.at<double>(0), mean.at<double>(1), mean.at<double>(2));
-    for (int y = lobe; y < mask.rows; ++y) {
-        std::uint8_t* m = mask.ptr<std::uint8_t>(y);
-        const std::uint8_t* j = inJaw.ptr<std::uint8_t>(y);
-        const cv::Vec3f* c = lab.ptr<cv::Vec3f>(y);
-        for (int x = 0; x < mask.cols; ++x) {
+    for (int y = std::max(lobe, bb.y); y < bb.br().y; ++y) {
+        std::uint8_t* m = mask.ptr<std::uint8_t>(y) + bb.x;
+        const std::uint8_t* j = inJaw.ptr<std::uint8_t>(y) + bb.x;
+        const cv::Vec3f* c = lab.ptr<cv::Vec3f>(y - bb.y);
+        for (int x = 0; x < bb.width; ++x) {
             if (!m[x] || j[x]) continue;
             const cv::Vec3d d = cv::Vec3d(c[x][0], c[x][1], c[x][2]) - mu;
             double md = 0;
@@ -134,7 +134,8 @@ void gateBelowEars(const cv::Mat& bgr, const FrontDetection& f, double fh, cv::M
             if (md > kGate) m[x] = 0;
         }
     }
-    cv::morphologyEx(mask, mask, cv::MORPH_OPEN,
+    cv::Mat box = mask(bb);
+    cv::morphologyEx(box, box, cv::MORPH_OPEN,
                      cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
 }
 

@@ -64,7 +64,7 @@ void printSummary(const booth::BatchSummary& s) {
     for (const auto& r : s.sessions)
         if (r.outcome == booth::Outcome::Failed || r.outcome == booth::Outcome::Broken)
             std::cout << "  " << booth::toString(r.outcome) << " " << r.id << ": "
-                      << (r.errorCode.empty() ? "" : r.errorCode + ": ") << r.reason << "\n";
+                      << (r.errorCode ? errcName(*r.errorCode) + ": " : "") << r.reason << "\n";
     std::cout << "summary: " << s.summaryJson.string() << "\ngallery: " << s.galleryHtml.string()
               << "\n";
 }

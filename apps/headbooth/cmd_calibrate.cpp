@@ -35,7 +35,7 @@ struct BackgroundArgs {
     std::string camera;
 };
 
-int fail(const std::string& code, const std::string& message, int exitCode) {
+int fail(Errc code, const std::string& message, int exitCode) {
     std::cerr << "headbooth calibrate background: " << code << ": " << message << "\n";
     return exitCode;
 }
@@ -45,7 +45,7 @@ int runBackground(const BackgroundArgs& a, const std::string& configPath) {
     try {
         loaded = config::load(configPath);
     } catch (const config::ConfigError& e) {
-        return fail("BadConfig", e.what(), kExitUsage);
+        return fail(Errc::BadConfig, e.what(), kExitUsage);
     }
     const config::Config& cfg = loaded.config;
     const std::vector<std::string> cameras = a.camera == "both"
@@ -54,7 +54,7 @@ int runBackground(const BackgroundArgs& a, const std::string& configPath) {
     for (const std::string& c : cameras) {
         const config::CameraConfig& cc = c == "front" ? cfg.cameras.front : cfg.cameras.profile;
         if (cc.backend == config::CameraBackend::None)
-            return fail("NoCamera",
+            return fail(Errc::NoCamera,
                         "no " + c + " camera is configured (cameras." + c +
                             ".backend = \"none\"); set up the camera in the config first",
                         kExitUsage);
@@ -68,7 +68,7 @@ int runBackground(const BackgroundArgs& a, const std::string& configPath) {
         if (probe.empty()) probe = ".";
         const bool isDir = std::filesystem::is_directory(probe, ec);
         if (!isDir || ::access(probe.c_str(), W_OK) != 0)
-            return fail("Unwritable",
+            return fail(Errc::NotWritable,
                         "background plate directory " + dir + " cannot be created (" +
                             probe.string() +
                             (isDir ? " is not writable by this user" : " is not a directory") +
@@ -114,7 +114,7 @@ struct RigArgs {
     int minPairs = 4;
 };
 
-int failRig(const std::string& code, const std::string& message, int exitCode) {
+int failRig(Errc code, const std::string& message, int exitCode) {
     std::cerr << "headbooth calibrate rig: " << code << ": " << message << "\n";
     return exitCode;
 }
@@ -124,7 +124,7 @@ Result<std::vector<std::pair<std::string, std::string>>> pairsIn(const std::stri
     namespace fs = std::filesystem;
     std::error_code ec;
     if (!fs::is_directory(dir, ec))
-        return makeError("NotFound", "--pairs " + dir + " is not a directory");
+        return makeError(Errc::NotFound, "--pairs " + dir + " is not a directory");
     const std::regex re(R"(^(front|profile)_(.+)\.(png|jpg|jpeg|PNG|JPG|JPEG)$)");
     std::map<std::string, std::pair<std::string, std::string>> byKey;
     for (const auto& e : fs::directory_iterator(dir, ec)) {
@@ -146,7 +146,7 @@ Result<std::vector<std::pair<std::string, std::string>>> pairsIn(const std::stri
     if (!unpaired.empty())
         std::cerr << "headbooth calibrate rig: warning: no partner for " << unpaired << "\n";
     if (out.empty())
-        return makeError("NotFound",
+        return makeError(Errc::NotFound,
                          "--pairs " + dir + ": no front_<N>.png / profile_<N>.png pairs found");
     return out;
 }
@@ -156,14 +156,14 @@ int runRig(const RigArgs& a, const std::string& configPath) {
     try {
         loaded = config::load(configPath);
     } catch (const config::ConfigError& e) {
-        return failRig("BadConfig", e.what(), kExitUsage);
+        return failRig(Errc::BadConfig, e.what(), kExitUsage);
     }
     const config::Config& cfg = loaded.config;
     reg::CalibrateParams params;
     const std::regex boardRe(R"(^\s*(\d{1,3})\s*[xX]\s*(\d{1,3})\s*$)");
     std::smatch m;
     if (!std::regex_match(a.board, m, boardRe))
-        return failRig("BadInput",
+        return failRig(Errc::BadInput,
                        "--board '" + a.board + "' is not COLSxROWS of inner corners (e.g. 9x6)",
                        kExitUsage);
     params.board.cornersX = std::stoi(m[1]);
@@ -177,7 +177,7 @@ int runRig(const RigArgs& a, const std::string& configPath) {
     params.side = side == "right" ? core::ProfileSide::Right : core::ProfileSide::Left;
     const std::string out = a.out.empty() ? reg::rigFilePath(cfg) : a.out;
     if (out.empty())
-        return failRig("Unwritable",
+        return failRig(Errc::NotWritable,
                        "no rig file path: pipeline.fit.rig_file and storage.state_dir are empty "
                        "(or give --out)",
                        kExitUsage);
@@ -191,15 +191,15 @@ int runRig(const RigArgs& a, const std::string& configPath) {
     };
     std::vector<std::pair<std::string, std::string>> files;
     if (!a.pairsDir.empty() && (!a.frontImages.empty() || !a.profileImages.empty()))
-        return failRig("BadInput", "give either --pairs DIR or --front-images / --profile-images",
-                       kExitUsage);
+        return failRig(Errc::BadInput,
+                       "give either --pairs DIR or --front-images / --profile-images", kExitUsage);
     if (!a.pairsDir.empty()) {
         auto p = pairsIn(a.pairsDir);
         if (!p) return failRig(p.error().code, p.error().message, kExitUsage);
         files = *p;
     } else if (!a.frontImages.empty() || !a.profileImages.empty()) {
         if (a.frontImages.size() != a.profileImages.size())
-            return failRig("BadInput",
+            return failRig(Errc::BadInput,
                            std::to_string(a.frontImages.size()) + " front images but " +
                                std::to_string(a.profileImages.size()) +
                                " profile images; give them in pairs, in the same order",
@@ -226,7 +226,7 @@ int runRig(const RigArgs& a, const std::string& configPath) {
             const config::CameraConfig& cc =
                 std::string(c) == "front" ? cfg.cameras.front : cfg.cameras.profile;
             if (cc.backend == config::CameraBackend::None)
-                return failRig("NoCamera",
+                return failRig(Errc::NoCamera,
                                std::string("no ") + c + " camera is configured (cameras." + c +
                                    ".backend = \"none\"); give --pairs DIR or --front-images / "
                                    "--profile-images, or set up the camera",
@@ -257,9 +257,9 @@ int runRig(const RigArgs& a, const std::string& configPath) {
                 const std::string f = a.saveDir + "/front_" + num + ".png",
                                   p = a.saveDir + "/profile_" + num + ".png";
                 if (auto w = core::writeImage(f, bp.front); !w)
-                    return failRig("Unwritable", f + ": " + w.error().message, kExitFailed);
+                    return failRig(Errc::NotWritable, f + ": " + w.error().message, kExitFailed);
                 if (auto w = core::writeImage(p, bp.profile); !w)
-                    return failRig("Unwritable", p + ": " + w.error().message, kExitFailed);
+                    return failRig(Errc::NotWritable, p + ": " + w.error().message, kExitFailed);
                 bp.frontName = f;
                 bp.profileName = p;
             }
@@ -273,7 +273,7 @@ int runRig(const RigArgs& a, const std::string& configPath) {
     auto rig = reg::calibrateRig(pairs, params);
     if (!rig)
         return failRig(rig.error().code, rig.error().message,
-                       rig.error().code == "BadInput" ? kExitUsage : kExitFailed);
+                       rig.error().code == Errc::BadInput ? kExitUsage : kExitFailed);
     if (auto w = reg::storeRig(out, *rig); !w)
         return failRig(w.error().code, w.error().message, kExitFailed);
     const Eigen::Matrix3d Rrel = rig->profile.R;

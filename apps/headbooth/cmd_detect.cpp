@@ -26,11 +26,11 @@ struct DetectOptions {
 
 // Input files and bad photos are the operator's to fix (exit 2); anything else failed (1).
 int exitFor(const Error& e) {
-    static const char* inputCodes[] = {"NotFound",     "CorruptImage",     "TooLarge",
-                                       "Unreadable",   "NoFace",           "AmbiguousFace",
-                                       "FaceCut",      "WrongProfileSide", "NoHead",
-                                       "UniformImage", "ImageTooSmall",    "PlateMismatch"};
-    for (const char* c : inputCodes)
+    static constexpr Errc inputCodes[] = {
+        Errc::NotFound, Errc::CorruptImage,  Errc::TooLarge,      Errc::Unreadable,
+        Errc::NoFace,   Errc::AmbiguousFace, Errc::FaceCut,       Errc::WrongProfileSide,
+        Errc::NoHead,   Errc::UniformImage,  Errc::ImageTooSmall, Errc::PlateMismatch};
+    for (Errc c : inputCodes)
         if (e.code == c) return kExitUsage;
     return kExitFailed;
 }
@@ -94,7 +94,7 @@ int run(const DetectOptions& o, const std::string& configPath) {
 
     std::error_code ec;
     std::filesystem::create_directories(o.out, ec);
-    if (ec) return fail(makeError("Unwritable", o.out + ": " + ec.message()));
+    if (ec) return fail(makeError(Errc::NotWritable, o.out + ": " + ec.message()));
     nlohmann::json j = detect::toJson(*r);
     j["inputs"] = {{"front", o.front}, {"profile", o.profile}};
     for (int i = 0; i < 2; ++i)
@@ -106,9 +106,9 @@ int run(const DetectOptions& o, const std::string& configPath) {
         std::ofstream f(path + ".tmp");
         f << j.dump(2) << "\n";
         f.close();
-        if (!f) return fail(makeError("Unwritable", path + ": cannot write"));
+        if (!f) return fail(makeError(Errc::NotWritable, path + ": cannot write"));
         std::filesystem::rename(path + ".tmp", path, ec);
-        if (ec) return fail(makeError("Unwritable", path + ": " + ec.message()));
+        if (ec) return fail(makeError(Errc::NotWritable, path + ": " + ec.message()));
     }
     if (auto w = core::writeImage(o.out + "/overlay_front.png",
                                   detect::drawFrontOverlay(*front, r->front, r->frontSilhouette));

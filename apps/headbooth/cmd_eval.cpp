@@ -35,11 +35,11 @@ using json = nlohmann::json;
 
 Result<json> readJsonFile(const fs::path& p) {
     std::ifstream f(p);
-    if (!f) return makeError("NotFound", p.string() + ": cannot open");
+    if (!f) return makeError(Errc::NotFound, p.string() + ": cannot open");
     try {
         return json::parse(f);
     } catch (const std::exception& e) {
-        return makeError("BadInput", p.string() + ": not valid JSON (" + e.what() + ")");
+        return makeError(Errc::BadInput, p.string() + ": not valid JSON (" + e.what() + ")");
     }
 }
 
@@ -99,8 +99,8 @@ Result<json> evaluate(const fs::path& fx, const fs::path& result) {
     auto rep = readJsonFile(result / "report.json");
     if (!rep) return rep.error();
     if (!(*rep)["error"].is_null())
-        return makeError("Failed", (result / "report.json").string() + ": the run failed: " +
-                                       (*rep)["error"]["message"].get<std::string>());
+        return makeError(Errc::Failed, (result / "report.json").string() + ": the run failed: " +
+                                           (*rep)["error"]["message"].get<std::string>());
     auto head = pipeline::exporter::readGlb((result / "head.glb").string(),
                                             {1000.0, false, 64LL * 1024 * 1024});
     if (!head) return head.error();
@@ -110,13 +110,13 @@ Result<json> evaluate(const fs::path& fx, const fs::path& result) {
     auto front = core::viewFromJson((*rep)["views"]["front"]["camera"]);
     auto profile = core::viewFromJson((*rep)["views"]["profile"]["camera"]);
     if (!gtFront || !gtProfile || !front || !profile)
-        return makeError("BadInput", "fixture or report views unreadable");
+        return makeError(Errc::BadInput, "fixture or report views unreadable");
     const auto& tmpl = pipeline::model::builtinTemplate();
     if (mesh.vertexCount() != tmpl.mesh.vertexCount())
-        return makeError("BadInput", "head.glb has " + std::to_string(mesh.vertexCount()) +
-                                         " vertices, the built-in template " +
-                                         std::to_string(tmpl.mesh.vertexCount()) +
-                                         ": eval needs the built-in template");
+        return makeError(Errc::BadInput, "head.glb has " + std::to_string(mesh.vertexCount()) +
+                                             " vertices, the built-in template " +
+                                             std::to_string(tmpl.mesh.vertexCount()) +
+                                             ": eval needs the built-in template");
     const json& gl = (*fj)["landmarks"];
     json out;
 
@@ -152,7 +152,8 @@ Result<json> evaluate(const fs::path& fx, const fs::path& result) {
     // Silhouettes: the fitted mesh rendered in the result's views against the true masks.
     auto maskF = core::readImage((fx / "gt/silhouette_front.png").string(), true);
     auto maskP = core::readImage((fx / "gt/silhouette_profile.png").string(), true);
-    if (!maskF || !maskP) return makeError("NotFound", "fixture ground-truth silhouettes missing");
+    if (!maskF || !maskP)
+        return makeError(Errc::NotFound, "fixture ground-truth silhouettes missing");
     out["silhouette_iou"] = {{"front", pipeline::fit::silhouetteIoU(mesh, *front, *maskF)},
                              {"profile", pipeline::fit::silhouetteIoU(mesh, *profile, *maskP)}};
 
@@ -305,7 +306,7 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
                 else
                     why = e.error().message;
             } else {
-                why = out.error->code + ": " + out.error->message;
+                why = errcName(out.error->code) + ": " + out.error->message;
             }
         } else {
             why = "synth: " + synthError;
@@ -372,7 +373,7 @@ int runEval(const EvalArgs& a, const Context& ctx) {
     auto e = evaluate(a.fixture, a.result);
     if (!e) {
         std::cerr << "headbooth eval: " << e.error().code << ": " << e.error().message << "\n";
-        return e.error().code == "Failed" ? kExitFailed : kExitUsage;
+        return e.error().code == Errc::Failed ? kExitFailed : kExitUsage;
     }
     std::cout << e->dump(2) << "\n";
     return kExitOk;

@@ -57,8 +57,8 @@ int runSynth(const SynthArgs& a) {
     if (!r) {
         std::cerr << "headbooth fixtures synth: " << r.error().message << "\n";
         const auto& c = r.error().code;
-        return (c == "OutputNotEmpty" || c == "OutputNotDirectory" || c == "BadSize" ||
-                c == "BadQuality")
+        return (c == Errc::OutputNotEmpty || c == Errc::OutputNotDirectory || c == Errc::BadSize ||
+                c == Errc::BadQuality)
                    ? kExitUsage
                    : kExitFailed;
     }
@@ -113,8 +113,8 @@ int runTarget(const TargetArgs& a) {
     if (!r) {
         std::cerr << "headbooth fixtures calibration-target: " << r.error().message << "\n";
         const auto& c = r.error().code;
-        return (c == "OutputNotEmpty" || c == "OutputNotDirectory" || c == "BadSize" ||
-                c == "BadInput")
+        return (c == Errc::OutputNotEmpty || c == Errc::OutputNotDirectory || c == Errc::BadSize ||
+                c == Errc::BadInput)
                    ? kExitUsage
                    : kExitFailed;
     }

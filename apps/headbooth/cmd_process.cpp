@@ -56,11 +56,11 @@ std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
                                          pipeline::PipelineInputs& in) {
     std::string problem;
     auto j = readJson(dir / file, problem);
-    if (!j) return makeError("BadInput", problem);
+    if (!j) return makeError(Errc::BadInput, problem);
     if (!j->contains("images") || !(*j)["images"].is_object())
-        return makeError("BadInput", (dir / file).string() +
-                                         ": no \"images\" object naming the "
-                                         "front and profile files");
+        return makeError(Errc::BadInput, (dir / file).string() +
+                                             ": no \"images\" object naming the "
+                                             "front and profile files");
     const json& im = (*j)["images"];
     auto path = [&](const char* key) -> std::string {
         if (!im.contains(key) || !im[key].is_string()) return {};
@@ -72,8 +72,9 @@ std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
     in.frontAmbient = path("front_ambient");
     in.profileAmbient = path("profile_ambient");
     if (in.front.empty() || in.profile.empty())
-        return makeError("BadInput", (dir / file).string() +
-                                         ": \"images\" must name both \"front\" and \"profile\"");
+        return makeError(
+            Errc::BadInput,
+            (dir / file).string() + ": \"images\" must name both \"front\" and \"profile\"");
     if (j->contains("profile_side")) {
         const auto s = (*j)["profile_side"];
         if (s == "left")
@@ -81,8 +82,9 @@ std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
         else if (s == "right")
             in.profileSide = core::ProfileSide::Right;
         else
-            return makeError("BadInput", (dir / file).string() +
-                                             ": \"profile_side\" must be \"left\" or \"right\"");
+            return makeError(
+                Errc::BadInput,
+                (dir / file).string() + ": \"profile_side\" must be \"left\" or \"right\"");
     }
     return std::nullopt;
 }
@@ -113,7 +115,8 @@ Result<std::vector<std::string>> commit(const fs::path& staging, const fs::path&
         std::error_code ec;
         fs::rename(f, out / f.filename(), ec);
         if (ec)
-            return makeError("WriteFailed", (out / f.filename()).string() + ": " + ec.message());
+            return makeError(Errc::WriteFailed,
+                             (out / f.filename()).string() + ": " + ec.message());
         names.push_back(f.filename().string());
     }
     std::error_code ec;
@@ -145,7 +148,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
     const int forms = int(!a.front.empty() || !a.profile.empty()) + int(!a.session.empty()) +
                       int(!a.fixture.empty());
     if (forms != 1)
-        return failEarly(makeError("BadInput",
+        return failEarly(makeError(Errc::BadInput,
                                    "give either --front and --profile, or --session "
                                    "DIR, or --fixture DIR"),
                          "input", kExitUsage);
@@ -161,7 +164,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
         if (gt) gtTexture = std::move(*gt);
     } else {
         if (a.front.empty() || a.profile.empty())
-            return failEarly(makeError("BadInput", "--front and --profile are both required"),
+            return failEarly(makeError(Errc::BadInput, "--front and --profile are both required"),
                              "input", kExitUsage);
         in.front = a.front;
         in.profile = a.profile;
@@ -175,7 +178,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
     try {
         loaded = config::load(ctx.configPath);
     } catch (const config::ConfigError& e) {
-        return failEarly(makeError("BadConfig", e.what()), "config", kExitUsage);
+        return failEarly(makeError(Errc::BadConfig, e.what()), "config", kExitUsage);
     }
     hash = pipeline::configHash(loaded.config.pipeline);
     if (!a.formats.empty()) {
@@ -190,7 +193,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
                 fmts.push_back(config::ExportFormat::Obj);
             else
                 return failEarly(
-                    makeError("BadInput", "--formats: '" + f + "' is not one of glb, dae, obj"),
+                    makeError(Errc::BadInput, "--formats: '" + f + "' is not one of glb, dae, obj"),
                     "input", kExitUsage);
         }
         opt.formats = fmts;
@@ -267,8 +270,9 @@ int run(const ProcessArgs& a, const Context& ctx) {
             std::error_code e2;
             fs::remove(staging / "preview.png", e2);
             result.report["warnings"].push_back(
-                {{"code", "PreviewFailed"},
-                 {"message", "no contact sheet: " + p.error().code + ": " + p.error().message},
+                {{"code", Errc::PreviewFailed},
+                 {"message",
+                  "no contact sheet: " + errcName(p.error().code) + ": " + p.error().message},
                  {"stage", "preview"}});
             std::cerr << "warning: PreviewFailed: " << p.error().message << "\n";
         }

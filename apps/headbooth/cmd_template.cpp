@@ -24,7 +24,7 @@ int runExport(const ExportArgs& a) {
     const model::HeadTemplate& t = model::builtinTemplate();
     if (auto r = model::exportTemplate(t, a.out); !r) {
         std::cerr << "headbooth template export: " << r.error().message << "\n";
-        return r.error().code == "NotWritable" ? kExitUsage : kExitFailed;
+        return r.error().code == Errc::NotWritable ? kExitUsage : kExitFailed;
     }
     std::cout << (std::filesystem::path(a.out) / "template.glb").string() << "\n"
               << (std::filesystem::path(a.out) / "template.json").string() << "\n"

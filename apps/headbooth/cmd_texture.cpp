@@ -100,12 +100,12 @@ int runTexture(const TextureArgs& a) {
 
     auto loadView = [&](const std::string& name) -> Result<pipeline::core::View> {
         if (!fx.contains("views") || !fx["views"].contains(name))
-            return makeError("BadFixture", "fixture.json has no view '" + name + "'");
+            return makeError(Errc::BadFixture, "fixture.json has no view '" + name + "'");
         return pipeline::core::viewFromJson(fx["views"][name]);
     };
     auto loadImage = [&](const std::string& key) -> Result<Image8> {
         if (!fx["images"].contains(key))
-            return makeError("BadFixture", "fixture.json has no image '" + key + "'");
+            return makeError(Errc::BadFixture, "fixture.json has no image '" + key + "'");
         return pipeline::core::readImage((dir / fx["images"][key].get<std::string>()).string());
     };
     auto front = loadView("front");

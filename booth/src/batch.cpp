@@ -129,7 +129,7 @@ Result<Shard> parseShard(const std::string& text) {
             throw std::invalid_argument("range");
         return Shard{k, n};
     } catch (const std::exception&) {
-        return makeError("BadShard",
+        return makeError(Errc::BadShard,
                          "--shard '" + text + "': expected K/N with 1 <= K <= N, e.g. 2/3");
     }
 }
@@ -193,13 +193,13 @@ BatchSummary BatchRunner::run() {
         if (s.state == SessionState::Incomplete) {
             if (options_.since && s.id.substr(0, 10) < *options_.since) continue;
             summary.sessions.push_back(
-                {s.id, Outcome::Broken, s.problem, "BrokenCapture", 0, {}, {}});
+                {s.id, Outcome::Broken, s.problem, Errc::BrokenCapture, 0, {}, {}});
             continue;
         }
         if (needsWork(s, options_))
             queue.push_back(std::move(s));
         else
-            summary.sessions.push_back({s.id, Outcome::Skipped, "up to date", "", 0,
+            summary.sessions.push_back({s.id, Outcome::Skipped, "up to date", std::nullopt, 0,
                                         s.report.value("metrics", nlohmann::json()),
                                         findPreview(s.path / "output")});
     }
@@ -253,7 +253,7 @@ BatchSummary BatchRunner::run() {
                 return;
             }
             const auto t0 = Clock::now();
-            SessionResult result{session.id, Outcome::Failed, "", "", 0, {}, {}};
+            SessionResult result{session.id, Outcome::Failed, "", std::nullopt, 0, {}, {}};
             auto lock = SessionLock::tryAcquire(session.path);
             if (!lock) {
                 result.outcome = Outcome::Locked;
@@ -276,7 +276,7 @@ BatchSummary BatchRunner::run() {
                     processor = factory_();
                 } catch (const std::exception& e) {
                     result.reason = std::string("cannot create the processor: ") + e.what();
-                    result.errorCode = "ProcessorUnavailable";
+                    result.errorCode = Errc::PipelineUnavailable;
                 }
                 if (!processor) {
                     if (result.reason.empty()) result.reason = "processor factory returned none";
@@ -295,11 +295,11 @@ BatchSummary BatchRunner::run() {
             CancelToken cancel;
             cancel.deadline = Clock::now() + options_.sessionTimeout;
             cancel.abort = &abort_;
-            Result<void> outcome = makeError("Internal", "processor did not run");
+            Result<void> outcome = makeError(Errc::Internal, "processor did not run");
             try {
                 outcome = processor->process(*fresh, *staging, cancel);
             } catch (const std::exception& e) {
-                outcome = makeError("Internal", std::string("processing threw: ") + e.what());
+                outcome = makeError(Errc::Internal, std::string("processing threw: ") + e.what());
             }
             const bool hadGood = fresh->state == SessionState::Processed;
             const bool hasReport = fs::exists(*staging / "report.json");
@@ -314,7 +314,7 @@ BatchSummary BatchRunner::run() {
             } else {
                 result.reason =
                     outcome.ok() ? "processor wrote no report.json" : outcome.error().message;
-                result.errorCode = outcome.ok() ? "NoReport" : outcome.error().code;
+                result.errorCode = outcome.ok() ? Errc::NoReport : outcome.error().code;
                 // Record the failure in the session, but never over earlier good outputs.
                 if (!hadGood && hasReport)
                     store.publishOutput(*fresh, *staging);
@@ -322,7 +322,7 @@ BatchSummary BatchRunner::run() {
                     store.abandonOutput(*staging);
                 if (hadGood) {
                     nlohmann::json note = {
-                        {"error", {{"code", result.errorCode}, {"message", result.reason}}},
+                        {"error", {{"code", *result.errorCode}, {"message", result.reason}}},
                         {"time", timestamp("%Y-%m-%dT%H:%M:%S%z")},
                         {"pipeline_version", options_.pipelineVersion}};
                     writeFileDurably(fresh->path / "last-batch-error.json", note.dump(2) + "\n");
@@ -384,7 +384,7 @@ BatchSummary BatchRunner::run() {
         j["sessions"].push_back({{"id", r.id},
                                  {"outcome", toString(r.outcome)},
                                  {"reason", r.reason},
-                                 {"error_code", r.errorCode},
+                                 {"error_code", r.errorCode ? errcName(*r.errorCode) : ""},
                                  {"seconds", r.seconds},
                                  {"metrics", r.metrics}});
     std::error_code ec;

@@ -22,12 +22,12 @@ Result<sockaddr_un> socketAddress(const std::string& path) {
     sockaddr_un addr{};
     addr.sun_family = AF_UNIX;
     if (path.size() >= sizeof addr.sun_path)
-        return makeError("BadPath", "control socket path too long: " + path);
+        return makeError(Errc::BadPath, "control socket path too long: " + path);
     std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
     return addr;
 }
 
-nlohmann::json errorResponse(const std::string& code, const std::string& message) {
+nlohmann::json errorResponse(Errc code, const std::string& message) {
     return {{"ok", false}, {"error", {{"code", code}, {"message", message}}}};
 }
 
@@ -41,14 +41,15 @@ Result<std::unique_ptr<ControlServer>> ControlServer::listen(EventLoop& loop,
     if (!addr) return addr.error();
     UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
     if (!fd.valid())
-        return makeError("SocketFailed", std::string("socket: ") + std::strerror(errno));
+        return makeError(Errc::SocketFailed, std::string("socket: ") + std::strerror(errno));
     ::unlink(path.c_str());  // a stale socket from a previous run
     // Create the socket file with no access for others from the start (no chmod race).
     const mode_t old = ::umask(0117);
     const int rc =
         ::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr.value()), sizeof(sockaddr_un));
     ::umask(old);
-    if (rc != 0) return makeError("SocketFailed", path + ": cannot bind: " + std::strerror(errno));
+    if (rc != 0)
+        return makeError(Errc::SocketFailed, path + ": cannot bind: " + std::strerror(errno));
     std::optional<gid_t> gid;
     if (!group.empty()) {
         if (const struct group* g = ::getgrnam(group.c_str())) {
@@ -59,7 +60,7 @@ Result<std::unique_ptr<ControlServer>> ControlServer::listen(EventLoop& loop,
         }
     }
     if (::listen(fd.get(), 8) != 0)
-        return makeError("SocketFailed", path + ": cannot listen: " + std::strerror(errno));
+        return makeError(Errc::SocketFailed, path + ": cannot listen: " + std::strerror(errno));
     return std::unique_ptr<ControlServer>(
         new ControlServer(loop, std::move(fd), path, gid, std::move(handler)));
 }
@@ -122,11 +123,12 @@ void ControlServer::accept() {
         UniqueFd client(::accept4(listenFd_.get(), nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK));
         if (!client.valid()) return;  // EAGAIN or a transient error: wait for the next POLLIN
         if (clients_.size() >= kMaxClients) {
-            respond(client.get(), errorResponse("Busy", "too many control connections"));
+            respond(client.get(), errorResponse(Errc::Busy, "too many control connections"));
             continue;
         }
         if (!authorised(client.get())) {
-            respond(client.get(), errorResponse("Forbidden", "not allowed to control the booth"));
+            respond(client.get(),
+                    errorResponse(Errc::Forbidden, "not allowed to control the booth"));
             continue;
         }
         const int fd = client.get();
@@ -166,7 +168,8 @@ void ControlServer::readable(int fd) {
             if (c.discarding) continue;
             c.buffer.push_back(ch);
             if (c.buffer.size() > kMaxRequest) {
-                respond(fd, errorResponse("TooLong", "request longer than " +
+                respond(fd,
+                        errorResponse(Errc::TooLong, "request longer than " +
                                                          std::to_string(kMaxRequest) + " bytes"));
                 c.buffer.clear();
                 c.discarding = true;
@@ -186,7 +189,7 @@ void ControlServer::readable(int fd) {
             request = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
             if (request.is_discarded() || !request.is_object() || !request.contains("cmd") ||
                 !request["cmd"].is_string()) {
-                respond(fd, errorResponse("BadRequest", "expected {\"cmd\": \"...\"}"));
+                respond(fd, errorResponse(Errc::BadRequest, "expected {\"cmd\": \"...\"}"));
                 continue;
             }
             cmd = request["cmd"].get<std::string>();
@@ -198,7 +201,7 @@ void ControlServer::readable(int fd) {
         try {
             response = handler_(cmd, request);
         } catch (const std::exception& e) {
-            response = errorResponse("Internal", e.what());
+            response = errorResponse(Errc::Internal, e.what());
         }
         respond(fd, response);
     }
@@ -209,32 +212,34 @@ Result<nlohmann::json> controlRequest(const std::string& path, const std::string
     auto addr = socketAddress(path);
     if (!addr) return addr.error();
     UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-    if (!fd.valid()) return makeError("NoDaemon", std::string("socket: ") + std::strerror(errno));
+    if (!fd.valid())
+        return makeError(Errc::NoDaemon, std::string("socket: ") + std::strerror(errno));
     if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&addr.value()),
                   sizeof(sockaddr_un)) != 0)
-        return makeError("NoDaemon", "cannot reach the booth daemon at " + path + ": " +
-                                         std::strerror(errno) + " (is headboothd running?)");
+        return makeError(Errc::NoDaemon, "cannot reach the booth daemon at " + path + ": " +
+                                             std::strerror(errno) + " (is headboothd running?)");
     const std::string line = request + "\n";
     if (::send(fd.get(), line.data(), line.size(), MSG_NOSIGNAL) !=
         static_cast<ssize_t>(line.size()))
-        return makeError("NoDaemon", "cannot send to " + path);
+        return makeError(Errc::NoDaemon, "cannot send to " + path);
     std::string response;
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (response.find('\n') == std::string::npos) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
             deadline - std::chrono::steady_clock::now());
-        if (left.count() <= 0) return makeError("Timeout", "no answer from the booth daemon");
+        if (left.count() <= 0) return makeError(Errc::Timeout, "no answer from the booth daemon");
         pollfd p{fd.get(), POLLIN, 0};
         if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
         char buf[4096];
         const ssize_t n = ::recv(fd.get(), buf, sizeof buf, 0);
-        if (n <= 0) return makeError("BadResponse", "the booth daemon closed the connection");
+        if (n <= 0) return makeError(Errc::BadResponse, "the booth daemon closed the connection");
         response.append(buf, static_cast<std::size_t>(n));
-        if (response.size() > 1 << 20) return makeError("BadResponse", "response too long");
+        if (response.size() > 1 << 20) return makeError(Errc::BadResponse, "response too long");
     }
     response.resize(response.find('\n'));
     auto json = nlohmann::json::parse(response, nullptr, false);
-    if (json.is_discarded()) return makeError("BadResponse", "the booth daemon sent invalid JSON");
+    if (json.is_discarded())
+        return makeError(Errc::BadResponse, "the booth daemon sent invalid JSON");
     return json;
 }
 

@@ -189,16 +189,6 @@ display::DisplayOptions displayOptions(const config::Config& c) {
     t.processingTitle = c.display.texts.processing;
     t.resultTitle = c.display.texts.result;
     t.genericError.what = c.display.texts.error;
-    // Booth states the display has no screen of its own for are error screens with a code.
-    t.errors["Unavailable"] = {"This booth is not available right now.",
-                               "A camera is being restarted. Please wait a moment."};
-    t.errors["OutOfOrder"] = {"This booth is out of order.", "Please ask staff for help."};
-    t.errors["DiskFull"] = {"This booth is out of order (storage full).",
-                            "Please ask staff for help."};
-    t.errors["Disconnected"] = {"A camera was disconnected.",
-                                "Please wait a moment or ask staff for help."};
-    t.errors["NoPipeline"] = {"Your photos are saved.",
-                              "This booth cannot build heads right now; staff will process them."};
     // A headless surface is not a screen anyone watches: keep its CPU cost low.
     if (o.surface == "headless") o.maxFps = 10;
     return o;
@@ -226,14 +216,14 @@ const char* screenName(Screen s) {
     return "?";
 }
 
-bool isCameraError(const std::string& code) {
-    return code == "Timeout" || code == "Disconnected" || code == "NoDevice" || code == "Busy" ||
-           code == "BadFrame" || code == "IoError";
+bool isCameraError(Errc code) {
+    return code == Errc::Timeout || code == Errc::Disconnected || code == Errc::NoDevice ||
+           code == Errc::Busy || code == Errc::BadFrame || code == Errc::IoError;
 }
 
 Result<std::vector<std::uint8_t>> readBytes(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
-    if (!in) return makeError("WriteFailed", p.string() + ": cannot read back");
+    if (!in) return makeError(Errc::WriteFailed, p.string() + ": cannot read back");
     return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
 }
 
@@ -359,7 +349,6 @@ class Daemon {
     // What `status` reports (loop thread only).
     std::string status_ = "starting";
     std::string cameraProblem_;
-    std::string lastErrorCode_, lastErrorDetail_;
     std::string lastReloadError_;
     std::map<std::string, std::uint64_t> screenCounts_;
     std::deque<std::string> recentScreens_;
@@ -426,7 +415,7 @@ int Daemon::start() {
         auto d = display::DisplayThread::start(displayOptions(cfg_));
         if (!d) {
             logger().critical("display ({}): {}: {}", config::toString(cfg_.display.surface),
-                              d.error().code, d.error().message);
+                              errcName(d.error().code), d.error().message);
             return 1;
         }
         display_ = std::move(*d);
@@ -438,8 +427,8 @@ int Daemon::start() {
 
     auto cap = capture::buildCapture(cfg_);
     if (!cap) {
-        logger().critical("capture: {}: {}", cap.error().code, cap.error().message);
-        return cap.error().code == "InvalidArgument" ? 2 : 1;
+        logger().critical("capture: {}: {}", errcName(cap.error().code), cap.error().message);
+        return cap.error().code == Errc::BadInput ? 2 : 1;
     }
     capture_ = std::move(*cap);
     if (capture_.button) {
@@ -481,15 +470,7 @@ int Daemon::start() {
 
 void Daemon::dispatch(const Event& e) {
     std::visit(
-        Overload{[&](const event::CaptureFailed& f) {
-                     lastErrorCode_ = f.code;
-                     lastErrorDetail_ = f.message;
-                 },
-                 [&](const event::ProcessingFailed& f) {
-                     lastErrorCode_ = f.code;
-                     lastErrorDetail_ = f.message;
-                 },
-                 [&](const event::CameraLost& c) { cameraProblem_ = c.message; },
+        Overload{[&](const event::CameraLost& c) { cameraProblem_ = c.message; },
                  [&](const event::CameraBack&) { cameraProblem_.clear(); }, [&](const auto&) {}},
         e);
     for (const Action& a : flow_.handle(e)) execute(a);
@@ -562,18 +543,18 @@ void Daemon::showScreen(const action::ShowScreen& s) {
             break;
         case Screen::Error:
             d.kind = display::ScreenKind::Error;
-            d.errorCode = lastErrorCode_;
-            d.errorDetail = lastErrorDetail_;
+            d.errorCode = s.code;
+            d.errorDetail = s.detail;
             break;
         case Screen::Unavailable:
             d.kind = display::ScreenKind::Error;
-            d.errorCode = "Unavailable";
-            d.errorDetail = s.text;
+            d.errorCode = s.code;
+            d.errorDetail = s.detail;
             break;
         case Screen::OutOfOrder:
             d.kind = display::ScreenKind::Error;
-            d.errorCode = "OutOfOrder";
-            d.errorDetail = s.text;
+            d.errorCode = s.code;
+            d.errorDetail = s.detail;
             break;
     }
     display_->showScreen(d);
@@ -748,6 +729,11 @@ nlohmann::json Daemon::statusJson() {
         const auto st = display_->stats();
         j["display"] = {{"frames", st.framesDrawn},
                         {"screen", display::toString(st.screen)},
+                        {"error_screen", st.screen == display::ScreenKind::Error
+                                             ? nlohmann::json{{"code", st.errorCode},
+                                                              {"what", st.errorText.what},
+                                                              {"todo", st.errorText.todo}}
+                                             : nlohmann::json()},
                         {"has_model", st.hasModel},
                         {"last_error", st.lastError}};
     }
@@ -755,12 +741,12 @@ nlohmann::json Daemon::statusJson() {
 }
 
 nlohmann::json Daemon::control(const std::string& cmd, const nlohmann::json&) {
-    auto error = [](const std::string& code, const std::string& message) {
+    auto error = [](Errc code, const std::string& message) {
         return nlohmann::json{{"ok", false}, {"error", {{"code", code}, {"message", message}}}};
     };
     if (cmd == "status") return statusJson();
     if (cmd == "trigger") {
-        if (stopping_) return error("Stopping", "the booth daemon is stopping");
+        if (stopping_) return error(Errc::Stopping, "the booth daemon is stopping");
         const BoothState before = flow_.state();
         const bool queuedBefore = flow_.pressQueued();
         logger().info("trigger from the control socket");
@@ -773,19 +759,19 @@ nlohmann::json Daemon::control(const std::string& cmd, const nlohmann::json&) {
     }
     if (cmd == "press") {
         // Sim GPIO only: a real button press through the debouncer (tests, rehearsals).
-        if (!capture_.sim) return error("NotSim", "press needs gpio.backend = \"sim\"");
+        if (!capture_.sim) return error(Errc::NotSim, "press needs gpio.backend = \"sim\"");
         capture_.sim->press();
         loop_.addTimer(80ms, [this] { capture_.sim->release(); });
         return {{"ok", true}};
     }
     if (cmd == "reload") {
         reload();
-        if (!lastReloadError_.empty()) return error("BadConfig", lastReloadError_);
+        if (!lastReloadError_.empty()) return error(Errc::BadConfig, lastReloadError_);
         return {{"ok", true}};
     }
-    return error("UnknownCommand", "unknown command '" + cmd.substr(0, 64) +
-                                       "' (status, trigger, reload" +
-                                       (capture_.sim ? ", press" : "") + ")");
+    return error(Errc::UnknownCommand, "unknown command '" + cmd.substr(0, 64) +
+                                           "' (status, trigger, reload" +
+                                           (capture_.sim ? ", press" : "") + ")");
 }
 
 void Daemon::reload() {
@@ -940,7 +926,7 @@ bool Daemon::camerasWork(std::string& why, std::vector<std::string>* failed) {
     if (auto r = rig.start(); !r) {
         // start() stops every camera when one fails; the message names the camera, not its role
         // in a form worth parsing: treat them all as failed.
-        why = r.error().code + ": " + r.error().message;
+        why = errcName(r.error().code) + ": " + r.error().message;
         if (failed)
             for (const char* role : {"front", "profile", "profile_alt"})
                 if (rig.camera(role)) failed->push_back(role);
@@ -953,7 +939,8 @@ bool Daemon::camerasWork(std::string& why, std::vector<std::string>* failed) {
         auto f = cam->grab(rig.options().frameTimeout, capture::GrabMode::Newest);
         if (!f) {
             if (ok)
-                why = std::string(role) + " camera: " + f.error().code + ": " + f.error().message;
+                why = std::string(role) + " camera: " + errcName(f.error().code) + ": " +
+                      f.error().message;
             ok = false;
             if (!failed) return false;
             failed->push_back(role);  // probe the others too: only failed cameras are reopened
@@ -1064,10 +1051,10 @@ void Daemon::previewLoop() {
         if (err) {
             // A visitor pressed meanwhile: the capture reports (and recovers) a real fault.
             if (!previewWanted_) return;
-            logger().warn("preview: front camera: {}: {}", err->code, err->message);
+            logger().warn("preview: front camera: {}: {}", errcName(err->code), err->message);
             if (!isCameraError(err->code)) return;
-            loop_.post([this, code = err->code] { ++cameraFaults_[code]; });
-            recoverCameras("front camera: " + err->code + ": " + err->message);
+            loop_.post([this, code = err->code] { ++cameraFaults_[errcName(code)]; });
+            recoverCameras("front camera: " + errcName(err->code) + ": " + err->message);
             return;
         }
         auto rgb = capture::frameToRgb(*frame);
@@ -1092,7 +1079,7 @@ void Daemon::captureJob(std::uint64_t minFree) {
         loop_.post([this, msg] {
             ++capturesFailed_;
             diskFull_ = true;
-            dispatch(event::CaptureFailed{"DiskFull", msg});
+            dispatch(event::CaptureFailed{Errc::DiskFull, msg});
         });
         return;
     }
@@ -1100,13 +1087,13 @@ void Daemon::captureJob(std::uint64_t minFree) {
     auto pair = capture_.rig->capture();
     if (!pair) {
         const Error e = pair.error();
-        logger().warn("capture failed: {}: {}", e.code, e.message);
+        logger().warn("capture failed: {}: {}", errcName(e.code), e.message);
         loop_.post([this, e] {
             ++capturesFailed_;
-            if (isCameraError(e.code)) ++cameraFaults_[e.code];
+            if (isCameraError(e.code)) ++cameraFaults_[errcName(e.code)];
             dispatch(event::CaptureFailed{e.code, e.message});
         });
-        if (isCameraError(e.code)) recoverCameras(e.code + ": " + e.message);
+        if (isCameraError(e.code)) recoverCameras(errcName(e.code) + ": " + e.message);
         return;
     }
     auto session = storeCapture(*pair);
@@ -1114,10 +1101,10 @@ void Daemon::captureJob(std::uint64_t minFree) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!session) {
         const Error e = session.error();
-        logger().error("storing the capture failed: {}: {}", e.code, e.message);
+        logger().error("storing the capture failed: {}: {}", errcName(e.code), e.message);
         loop_.post([this, e] {
             ++capturesFailed_;
-            if (e.code == "DiskFull") diskFull_ = true;
+            if (e.code == Errc::DiskFull) diskFull_ = true;
             dispatch(event::CaptureFailed{e.code, e.message});
         });
         return;
@@ -1149,12 +1136,12 @@ Result<SessionInfo> Daemon::storeCapture(const capture::CapturePair& pair) {
     if (auto r = capture::writeCapture(scratch.string(), pair); !r) {
         const auto d = diskSpace(store_.root());
         const bool full = d && d->freeBytes < (1u << 20) * 16;
-        return makeError(full ? "DiskFull" : "WriteFailed", r.error().message);
+        return makeError(full ? Errc::DiskFull : Errc::WriteFailed, r.error().message);
     }
     std::ifstream in(scratch / "capture.json");
     auto meta = nlohmann::json::parse(in, nullptr, false);
     if (meta.is_discarded() || !meta.is_object())
-        return makeError("WriteFailed", "capture.json written by the rig is unreadable");
+        return makeError(Errc::WriteFailed, "capture.json written by the rig is unreadable");
     std::vector<RawFile> files;
     for (const auto& e : fs::directory_iterator(scratch, ec)) {
         const std::string name = e.path().filename().string();
@@ -1199,23 +1186,23 @@ std::optional<std::string> Daemon::ensureProcessor(const config::Config& cfg) {
 
 void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeout,
                         const config::Config& cfg) {
-    auto fail = [this](std::string code, std::string message) {
-        logger().warn("processing failed: {}: {}", code, message);
+    auto fail = [this](Errc code, std::string message) {
+        logger().warn("processing failed: {}: {}", errcName(code), message);
         loop_.post([this, code, message] {
             ++processedFailed_;
             dispatch(event::ProcessingFailed{code, message});
         });
     };
-    if (auto why = ensureProcessor(cfg)) return fail("PipelineUnavailable", *why);
+    if (auto why = ensureProcessor(cfg)) return fail(Errc::PipelineUnavailable, *why);
     if (!processor_)
-        return fail("NoPipeline", "this headboothd has no pipeline; session " + sessionId +
-                                      " is stored for headbooth batch");
+        return fail(Errc::NoPipeline, "this headboothd has no pipeline; session " + sessionId +
+                                          " is stored for headbooth batch");
     auto session = store_.open(sessionId);
     if (!session) return fail(session.error().code, session.error().message);
     std::optional<SessionLock> lock;
     for (int i = 0; i < 20 && !(lock = SessionLock::tryAcquire(session->path)); ++i)
         std::this_thread::sleep_for(100ms);
-    if (!lock) return fail("Locked", "session " + sessionId + " is locked by another runner");
+    if (!lock) return fail(Errc::Locked, "session " + sessionId + " is locked by another runner");
     auto staging = store_.beginOutput(*session);
     if (!staging) return fail(staging.error().code, staging.error().message);
 
@@ -1230,7 +1217,7 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
     try {
         r = processor_->process(*session, *staging, token);
     } catch (const std::exception& e) {
-        r = makeError("Internal", std::string("processor threw: ") + e.what());
+        r = makeError(Errc::Internal, std::string("processor threw: ") + e.what());
     }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -1249,7 +1236,7 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
         }
     } else {
         store_.abandonOutput(*staging);
-        if (r) return fail("BadOutput", "the processor wrote no report.json");
+        if (r) return fail(Errc::BadOutput, "the processor wrote no report.json");
     }
     if (!r) return fail(r.error().code, r.error().message);
     logger().info("processed session {} in {:.2f} s", sessionId, seconds);

@@ -17,9 +17,9 @@ Result<pipeline::PipelineInputs> sessionInputs(const SessionInfo& s) {
     const json& c = s.capture;
     const std::string where = (s.path / "capture.json").string();
     if (!c.is_object() || !c.contains("images") || !c["images"].is_object())
-        return makeError("BadInput", where +
-                                         ": no \"images\" object naming the front and "
-                                         "profile files");
+        return makeError(Errc::BadInput, where +
+                                             ": no \"images\" object naming the front and "
+                                             "profile files");
     std::vector<std::string> listed;
     if (c.contains("files") && c["files"].is_array())
         for (const auto& f : c["files"])
@@ -35,25 +35,26 @@ Result<pipeline::PipelineInputs> sessionInputs(const SessionInfo& s) {
              {"profile_ambient", &in.profileAmbient}}) {
         if (!im.contains(key)) continue;
         if (!im[key].is_string())
-            return makeError("BadInput", where + ": images." + key + " is not a file name");
+            return makeError(Errc::BadInput, where + ": images." + key + " is not a file name");
         const std::string name = im[key].get<std::string>();
         if (name.find('/') != std::string::npos || name.empty() || name[0] == '.')
-            return makeError("BadInput", where + ": images." + key + " '" + name +
-                                             "' is not a plain file name of the session");
+            return makeError(Errc::BadInput, where + ": images." + key + " '" + name +
+                                                 "' is not a plain file name of the session");
         if (std::find(listed.begin(), listed.end(), name) == listed.end())
-            return makeError("BadInput", where + ": images." + key + " '" + name +
-                                             "' is not among the capture's files");
+            return makeError(Errc::BadInput, where + ": images." + key + " '" + name +
+                                                 "' is not among the capture's files");
         *target = (s.path / name).string();
     }
     if (in.front.empty() || in.profile.empty())
-        return makeError("BadInput", where + ": images must name both front and profile");
+        return makeError(Errc::BadInput, where + ": images must name both front and profile");
     if (c.contains("profile_side")) {
         if (c["profile_side"] == "left")
             in.profileSide = pipeline::core::ProfileSide::Left;
         else if (c["profile_side"] == "right")
             in.profileSide = pipeline::core::ProfileSide::Right;
         else
-            return makeError("BadInput", where + ": profile_side must be \"left\" or \"right\"");
+            return makeError(Errc::BadInput,
+                             where + ": profile_side must be \"left\" or \"right\"");
     }
     return in;
 }
@@ -102,9 +103,9 @@ Result<void> PipelineSessionProcessor::process(const SessionInfo& session,
                     .count();
         } else {
             lastReport_["warnings"].push_back(
-                {{"code", "PreviewFailed"},
-                 {"message",
-                  "no contact sheet: " + written.error().code + ": " + written.error().message},
+                {{"code", Errc::PreviewFailed},
+                 {"message", "no contact sheet: " + errcName(written.error().code) + ": " +
+                                 written.error().message},
                  {"stage", "preview"}});
         }
     }
@@ -117,7 +118,7 @@ ProcessorFactory pipelineProcessorFactory(const config::PipelineConfig& cfg,
                                           const ProcessorOptions& options) {
     return [cfg, options]() -> std::unique_ptr<SessionProcessor> {
         auto p = PipelineSessionProcessor::create(cfg, options);
-        if (!p) throw std::runtime_error(p.error().code + ": " + p.error().message);
+        if (!p) throw std::runtime_error(errcName(p.error().code) + ": " + p.error().message);
         return std::move(*p);
     };
 }

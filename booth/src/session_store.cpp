@@ -24,7 +24,7 @@ constexpr const char* kOutputOldPrefix = ".old-output-";
 
 Error ioError(const fs::path& path, int err, const std::string& what) {
     const bool full = err == ENOSPC || err == EDQUOT;
-    return makeError(full ? "DiskFull" : "WriteFailed",
+    return makeError(full ? Errc::DiskFull : Errc::WriteFailed,
                      path.string() + ": " + what + ": " + std::strerror(err) +
                          (full ? " (the disk is full; stored sessions are kept intact)" : ""));
 }
@@ -142,10 +142,10 @@ SessionStore::SessionStore(fs::path root) : root_(fs::absolute(std::move(root)))
 
 Result<SessionInfo> SessionStore::create(const std::vector<RawFile>& files, nlohmann::json capture,
                                          std::chrono::system_clock::time_point when) {
-    if (files.empty()) return makeError("BadCapture", "a capture needs at least one image");
+    if (files.empty()) return makeError(Errc::BadCapture, "a capture needs at least one image");
     for (const RawFile& f : files)
         if (!validName(f.name))
-            return makeError("BadCapture", "invalid raw file name '" + f.name + "'");
+            return makeError(Errc::BadCapture, "invalid raw file name '" + f.name + "'");
     std::error_code ec;
     const fs::path incoming = root_ / kIncoming;
     fs::create_directories(incoming, ec);
@@ -162,7 +162,7 @@ Result<SessionInfo> SessionStore::create(const std::vector<RawFile>& files, nloh
         if (!fs::exists(dateDir / name) && !fs::exists(incoming / name)) break;
         name.clear();
     }
-    if (name.empty()) return makeError("WriteFailed", "could not find a free session name");
+    if (name.empty()) return makeError(Errc::WriteFailed, "could not find a free session name");
     const fs::path staging = incoming / name;
     fs::create_directory(staging, ec);
     if (ec) return ioError(staging, ec.value(), "cannot create");
@@ -254,7 +254,7 @@ SessionInfo SessionStore::inspect(const fs::path& dir, const std::string& id) co
 Result<SessionInfo> SessionStore::open(const std::string& idOrPath) const {
     fs::path dir = idOrPath;
     if (!fs::is_directory(dir)) dir = root_ / idOrPath;
-    if (!fs::is_directory(dir)) return makeError("NotFound", "no session '" + idOrPath + "'");
+    if (!fs::is_directory(dir)) return makeError(Errc::NotFound, "no session '" + idOrPath + "'");
     dir = fs::absolute(dir).lexically_normal();
     const std::string id = dir.parent_path().filename().string() + "/" + dir.filename().string();
     return inspect(dir, id);
@@ -329,7 +329,8 @@ Result<void> SessionStore::publishOutput(const SessionInfo& session,
                                          const fs::path& staging) const {
     std::error_code ec;
     if (!fs::exists(staging / "report.json", ec))
-        return makeError("BadOutput", staging.string() + ": report.json missing; not publishing");
+        return makeError(Errc::BadOutput,
+                         staging.string() + ": report.json missing; not publishing");
     // Processors write with ordinary streams: make every output file durable before the swap,
     // so that after a power cut a published output/ never holds empty or torn files.
     for (auto it = fs::recursive_directory_iterator(staging, ec); !ec && it != fs::end(it);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <map>
 
+#include "headbooth/visitor_text.h"
+
 namespace headbooth::booth {
 
 namespace {
@@ -23,6 +25,13 @@ action::ShowScreen show(Screen screen, int countdown = 0, double progress = 0,
     s.progress = progress;
     s.text = std::move(text);
     s.sessionId = std::move(sessionId);
+    return s;
+}
+
+action::ShowScreen showReason(Screen screen, Errc code, std::string detail) {
+    action::ShowScreen s = show(screen, 0, 0.0, visitorSentence(code));
+    s.code = code;
+    s.detail = std::move(detail);
     return s;
 }
 
@@ -55,29 +64,7 @@ const char* toString(BoothState s) {
     return "?";
 }
 
-std::string visitorMessage(const std::string& code, const std::string& fallback) {
-    static const std::map<std::string, std::string> messages = {
-        {"NoFace", "We couldn't see your face. Please look at the front camera and press again."},
-        {"TwoFaces", "We saw more than one face. Please step in alone and press again."},
-        {"FaceCut",
-         "Your face was partly outside the picture. Please stand in the middle and press again."},
-        {"NoProfile",
-         "The side camera couldn't see your profile. Please stand on the marks and press again."},
-        {"WrongProfileSide",
-         "The side camera is set up the wrong way round. Please ask staff for help."},
-        {"NoFlash", "The flash didn't reach the cameras. Please press again."},
-        {"Timeout", "A camera didn't answer in time. Please press again."},
-        {"Disconnected", "A camera was disconnected. Please ask staff for help."},
-        {"FitFailed", "We couldn't build your head from these photos. Please press again."},
-        {"DiskFull", "This booth is out of order (storage full). Please ask staff for help."},
-    };
-    auto it = messages.find(code);
-    if (it != messages.end()) return it->second;
-    return fallback.empty() ? "Something went wrong. Please press the button to try again."
-                            : fallback;
-}
-
-std::vector<Action> BoothFlow::enter(BoothState s, std::string text) {
+std::vector<Action> BoothFlow::enter(BoothState s, std::string detail, Errc code) {
     state_ = s;
     std::vector<Action> a;
     switch (s) {
@@ -110,20 +97,20 @@ std::vector<Action> BoothFlow::enter(BoothState s, std::string text) {
             a.push_back(action::StartTimer{settings_.resultDuration});
             break;
         case BoothState::Error:
-            a.push_back(show(Screen::Error, 0, 0.0, text));
+            a.push_back(showReason(Screen::Error, code, std::move(detail)));
             a.push_back(action::SetLed{Led::Blink});
             a.push_back(action::Status{"error: " + lastError_});
             a.push_back(action::StartTimer{settings_.errorDuration});
             break;
         case BoothState::Unavailable:
-            a.push_back(show(Screen::Unavailable, 0, 0.0, text));
             a.push_back(action::SetLed{Led::Off});
-            a.push_back(action::Status{"unavailable: " + text});
+            a.push_back(action::Status{"unavailable: " + detail});
+            a.insert(a.begin(), showReason(Screen::Unavailable, Errc::Unavailable, detail));
             break;
         case BoothState::OutOfOrder:
-            a.push_back(show(Screen::OutOfOrder, 0, 0.0, text));
             a.push_back(action::SetLed{Led::Off});
-            a.push_back(action::Status{"out of order: " + text});
+            a.push_back(action::Status{"out of order: " + detail});
+            a.insert(a.begin(), showReason(Screen::OutOfOrder, Errc::OutOfOrder, detail));
             break;
         case BoothState::Starting:
             break;
@@ -189,12 +176,12 @@ std::vector<Action> BoothFlow::handle(const Event& e) {
             },
             [&](const event::CaptureFailed& f) -> std::vector<Action> {
                 if (state_ != BoothState::Capturing) return {};
-                lastError_ = f.code + ": " + f.message;
-                if (f.code == "DiskFull") {
+                lastError_ = errcName(f.code) + ": " + f.message;
+                if (f.code == Errc::DiskFull) {
                     diskFull_ = true;
                     return enter(BoothState::OutOfOrder, f.message);
                 }
-                return enter(BoothState::Error, visitorMessage(f.code, {}));
+                return enter(BoothState::Error, f.message, f.code);
             },
             [&](const event::Progress& p) -> std::vector<Action> {
                 if (state_ != BoothState::Processing) return {};
@@ -214,9 +201,9 @@ std::vector<Action> BoothFlow::handle(const Event& e) {
             },
             [&](const event::ProcessingFailed& f) -> std::vector<Action> {
                 if (state_ != BoothState::Processing) return {};
-                lastError_ = f.code + ": " + f.message;
+                lastError_ = errcName(f.code) + ": " + f.message;
                 queued_ = false;
-                return enter(BoothState::Error, visitorMessage(f.code, {}));
+                return enter(BoothState::Error, f.message, f.code);
             },
             [&](const event::Timeout&) -> std::vector<Action> {
                 if (state_ == BoothState::Result && queued_) return startCountdown();

@@ -125,17 +125,17 @@ void Frame::reset() {
 
 Result<pipeline::core::Image8> frameToRgb(const Frame& frame) {
     if (frame.empty() || frame.width() <= 0 || frame.height() <= 0)
-        return captureError(Errc::BadFrame, "empty frame");
+        return makeError(Errc::BadFrame, "empty frame");
     const int w = frame.width(), h = frame.height();
     const int bpp = frame.format() == PixelFormat::GREY   ? 1
                     : frame.format() == PixelFormat::YUYV ? 2
                                                           : 3;
     if (frame.stride() < w * bpp ||
         frame.size() < static_cast<std::size_t>(frame.stride()) * (h - 1) + w * bpp)
-        return captureError(Errc::BadFrame, "frame buffer of " + std::to_string(frame.size()) +
-                                                " bytes is too small for " + std::to_string(w) +
-                                                "x" + std::to_string(h) + " " +
-                                                pixelFormatName(frame.format()));
+        return makeError(Errc::BadFrame, "frame buffer of " + std::to_string(frame.size()) +
+                                             " bytes is too small for " + std::to_string(w) + "x" +
+                                             std::to_string(h) + " " +
+                                             pixelFormatName(frame.format()));
     pipeline::core::Image8 out(w, h, 3);
     switch (frame.format()) {
         case PixelFormat::YUYV:

@@ -12,9 +12,9 @@ Result<std::unique_ptr<Camera>> build(const CameraOptions& options,
         return std::unique_ptr<Camera>(
             std::make_unique<FixtureCamera>(options.fixture, std::move(timeline)));
     }
-    return captureError(Errc::InvalidArgument, "camera backend '" + options.backend +
-                                                   "' unknown for camera '" + options.role +
-                                                   "' (v4l2, libcamera or fixture)");
+    return makeError(Errc::BadInput, "camera backend '" + options.backend +
+                                         "' unknown for camera '" + options.role +
+                                         "' (v4l2, libcamera or fixture)");
 }
 
 }  // namespace

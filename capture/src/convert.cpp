@@ -44,27 +44,26 @@ Result<std::vector<std::uint8_t>> decodeMjpeg(const std::uint8_t* data, std::siz
     // A JPEG starts with SOI (FF D8) and ends with EOI (FF D9); UVC cameras deliver truncated or
     // zero-filled frames on USB hiccups, which the decoder may only warn about.
     if (size < 4 || data[0] != 0xFF || data[1] != 0xD8)
-        return captureError(Errc::BadFrame, "MJPEG frame has no JPEG start marker (" +
-                                                std::to_string(size) + " bytes)");
+        return makeError(Errc::BadFrame, "MJPEG frame has no JPEG start marker (" +
+                                             std::to_string(size) + " bytes)");
     std::unique_ptr<void, int (*)(tjhandle)> tj(tjInitDecompress(), &tjDestroy);
-    if (!tj) return captureError(Errc::IoError, "libjpeg-turbo: cannot create a decompressor");
+    if (!tj) return makeError(Errc::IoError, "libjpeg-turbo: cannot create a decompressor");
     int w = 0, h = 0, subsamp = 0, colorspace = 0;
     if (tjDecompressHeader3(tj.get(), data, static_cast<unsigned long>(size), &w, &h, &subsamp,
                             &colorspace) != 0)
-        return captureError(Errc::BadFrame,
-                            std::string("MJPEG header unreadable: ") + tjGetErrorStr2(tj.get()));
+        return makeError(Errc::BadFrame,
+                         std::string("MJPEG header unreadable: ") + tjGetErrorStr2(tj.get()));
     if ((width > 0 && w != width) || (height > 0 && h != height))
-        return captureError(Errc::BadFrame, "MJPEG frame is " + std::to_string(w) + "x" +
-                                                std::to_string(h) + ", stream is " +
-                                                std::to_string(width) + "x" +
-                                                std::to_string(height));
+        return makeError(Errc::BadFrame, "MJPEG frame is " + std::to_string(w) + "x" +
+                                             std::to_string(h) + ", stream is " +
+                                             std::to_string(width) + "x" + std::to_string(height));
     std::vector<std::uint8_t> out(static_cast<std::size_t>(w) * h * 3);
     const int rc = tjDecompress2(tj.get(), data, static_cast<unsigned long>(size), out.data(), w,
                                  w * 3, h, TJPF_BGR, TJFLAG_FASTDCT);
     // tjDecompress2 returns -1 for warnings too; any warning means missing/corrupt data.
     if (rc != 0)
-        return captureError(Errc::BadFrame,
-                            std::string("corrupt MJPEG frame: ") + tjGetErrorStr2(tj.get()));
+        return makeError(Errc::BadFrame,
+                         std::string("corrupt MJPEG frame: ") + tjGetErrorStr2(tj.get()));
     if (outWidth) *outWidth = w;
     if (outHeight) *outHeight = h;
     return out;

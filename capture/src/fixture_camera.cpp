@@ -16,14 +16,14 @@ namespace {
 constexpr std::int64_t kReadoutUs = 500;  // a frame is "delivered" this long after exposure end
 
 Error badManifest(const std::string& file, const std::string& what) {
-    return captureError(Errc::InvalidArgument, file + ": " + what);
+    return makeError(Errc::BadInput, file + ": " + what);
 }
 }  // namespace
 
 Result<SequenceManifest> readSequence(const std::string& dir, std::int64_t defaultIntervalUs) {
     std::error_code ec;
     if (!fs::is_directory(dir, ec))
-        return captureError(Errc::NoDevice, "fixture directory '" + dir + "' not found");
+        return makeError(Errc::NoDevice, "fixture directory '" + dir + "' not found");
     SequenceManifest m;
     const fs::path manifestPath = fs::path(dir) / "manifest.json";
     if (!fs::exists(manifestPath, ec)) {
@@ -37,9 +37,9 @@ Result<SequenceManifest> readSequence(const std::string& dir, std::int64_t defau
         }
         std::sort(files.begin(), files.end());
         if (files.empty())
-            return captureError(Errc::InvalidArgument, "fixture directory '" + dir +
-                                                           "' has no manifest.json and no "
-                                                           ".png/.jpg images");
+            return makeError(Errc::BadInput, "fixture directory '" + dir +
+                                                 "' has no manifest.json and no "
+                                                 ".png/.jpg images");
         m.camera = fs::path(dir).filename().string();
         m.frameIntervalUs = defaultIntervalUs;
         for (std::size_t i = 0; i < files.size(); ++i)
@@ -149,13 +149,13 @@ Result<std::shared_ptr<const Image8>> FixtureCamera::load(int index) {
     const std::string& file = manifest_.frames.at(index).file;
     auto img = pipeline::core::readImage(file);
     if (!img)
-        return captureError(Errc::BadFrame, "fixture frame " + file + ": " + img.error().message);
+        return makeError(Errc::BadFrame, "fixture frame " + file + ": " + img.error().message);
     if (manifest_.width > 0 && (img->width != manifest_.width || img->height != manifest_.height))
-        return captureError(Errc::BadFrame, "fixture frame " + file + " is " +
-                                                std::to_string(img->width) + "x" +
-                                                std::to_string(img->height) + ", manifest says " +
-                                                std::to_string(manifest_.width) + "x" +
-                                                std::to_string(manifest_.height));
+        return makeError(Errc::BadFrame, "fixture frame " + file + " is " +
+                                             std::to_string(img->width) + "x" +
+                                             std::to_string(img->height) + ", manifest says " +
+                                             std::to_string(manifest_.width) + "x" +
+                                             std::to_string(manifest_.height));
     auto shared = std::make_shared<const Image8>(std::move(*img));
     cache_[index] = shared;
     return shared;
@@ -222,7 +222,7 @@ int FixtureCamera::slotFrameIndex(std::int64_t k, const std::vector<FlashPulse>&
 }
 
 Result<Frame> FixtureCamera::grab(std::chrono::milliseconds timeout, GrabMode mode) {
-    if (!started_) return captureError(Errc::InvalidArgument, "grab() before start()");
+    if (!started_) return makeError(Errc::BadInput, "grab() before start()");
     const std::int64_t deadline = monotonicUs() + timeout.count() * 1000;
     auto exposureOf = [&](std::int64_t k) {
         // The content is not known before the slot is evaluated; exposures within one sequence
@@ -240,13 +240,13 @@ Result<Frame> FixtureCamera::grab(std::chrono::milliseconds timeout, GrabMode mo
     auto available = [&](std::int64_t k) { return slotStartUs(k) + exposureOf(k) + kReadoutUs; };
     for (;;) {
         if (disconnected_)
-            return captureError(Errc::Disconnected, "fixture camera " + info_.device +
-                                                        " disconnected (injected fault)");
+            return makeError(Errc::Disconnected,
+                             "fixture camera " + info_.device + " disconnected (injected fault)");
         if (stalled_) {
             sleepUntilUs(deadline);
-            return captureError(Errc::Timeout, "no frame from " + info_.device + " within " +
-                                                   std::to_string(timeout.count()) +
-                                                   " ms (injected stall)");
+            return makeError(Errc::Timeout, "no frame from " + info_.device + " within " +
+                                                std::to_string(timeout.count()) +
+                                                " ms (injected stall)");
         }
         const std::int64_t now = monotonicUs();
         std::int64_t latest = last_;
@@ -255,8 +255,8 @@ Result<Frame> FixtureCamera::grab(std::chrono::milliseconds timeout, GrabMode mo
             const std::int64_t wake = available(last_ + 1);
             if (wake > deadline) {
                 sleepUntilUs(deadline);
-                return captureError(Errc::Timeout, "no frame from " + info_.device + " within " +
-                                                       std::to_string(timeout.count()) + " ms");
+                return makeError(Errc::Timeout, "no frame from " + info_.device + " within " +
+                                                    std::to_string(timeout.count()) + " ms");
             }
             sleepUntilUs(wake);
             continue;

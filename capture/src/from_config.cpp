@@ -101,9 +101,9 @@ Result<CaptureSetup> buildCapture(const config::Config& c) {
     CaptureSetup s;
     s.timeline = std::make_shared<FlashTimeline>();
     if (c.gpio.backend == config::GpioBackend::None)
-        return captureError(Errc::InvalidArgument,
-                            "gpio.backend = \"none\" leaves the rig without a flash; use "
-                            "\"libgpiod\" or \"sim\"");
+        return makeError(Errc::BadInput,
+                         "gpio.backend = \"none\" leaves the rig without a flash; use "
+                         "\"libgpiod\" or \"sim\"");
     auto gpio = openGpio(gpioOptionsFromConfig(c.gpio, c.rig), s.timeline);
     if (!gpio) return gpio.error();
     std::vector<RigCamera> cams;

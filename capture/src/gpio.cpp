@@ -283,44 +283,42 @@ std::string chipHint() {
 
 Result<std::unique_ptr<GpiodLine>> findLine(const LineSpec& spec) {
     if (spec.name.empty() && spec.offset < 0)
-        return captureError(Errc::InvalidArgument, "GPIO line needs an offset or a name");
+        return makeError(Errc::BadInput, "GPIO line needs an offset or a name");
     gpiod_chip* chip = nullptr;
     gpiod_line* line = nullptr;
     if (spec.chip.empty()) {
-        if (spec.name.empty())
-            return captureError(Errc::InvalidArgument, "GPIO line by offset needs a chip");
+        if (spec.name.empty()) return makeError(Errc::BadInput, "GPIO line by offset needs a chip");
         line = gpiod_line_find(spec.name.c_str());
         if (!line)
-            return captureError(Errc::NoDevice, "GPIO line named '" + spec.name +
-                                                    "' not found on any chip" + chipHint());
+            return makeError(Errc::NoDevice, "GPIO line named '" + spec.name +
+                                                 "' not found on any chip" + chipHint());
         chip = gpiod_line_get_chip(line);
         return std::make_unique<GpiodLine>(chip, line);
     }
     chip = gpiod_chip_open_lookup(spec.chip.c_str());
     if (!chip) {
         const int err = errno;
-        return captureError(err == EACCES ? Errc::IoError : Errc::NoDevice,
-                            "cannot open GPIO chip '" + spec.chip + "': " + std::strerror(err) +
-                                (err == EACCES ? " (is the user in group 'gpio'?)" : chipHint()));
+        return makeError(err == EACCES ? Errc::IoError : Errc::NoDevice,
+                         "cannot open GPIO chip '" + spec.chip + "': " + std::strerror(err) +
+                             (err == EACCES ? " (is the user in group 'gpio'?)" : chipHint()));
     }
     line = spec.name.empty() ? gpiod_chip_get_line(chip, static_cast<unsigned>(spec.offset))
                              : gpiod_chip_find_line(chip, spec.name.c_str());
     if (!line) {
         const unsigned n = gpiod_chip_num_lines(chip);
         gpiod_chip_close(chip);
-        return captureError(Errc::NoDevice, "GPIO " + spec.describe() + " not found (chip has " +
-                                                std::to_string(n) + " lines)");
+        return makeError(Errc::NoDevice, "GPIO " + spec.describe() + " not found (chip has " +
+                                             std::to_string(n) + " lines)");
     }
     return std::make_unique<GpiodLine>(chip, line);
 }
 
 Error requestError(const LineSpec& spec, const char* what) {
     const int err = errno;
-    return captureError(
-        err == EBUSY ? Errc::Busy : Errc::IoError,
-        std::string("cannot request GPIO ") + spec.describe() + " as " + what + ": " +
-            std::strerror(err) +
-            (err == EBUSY ? " (held by another program: gpioinfo shows which)" : ""));
+    return makeError(err == EBUSY ? Errc::Busy : Errc::IoError,
+                     std::string("cannot request GPIO ") + spec.describe() + " as " + what + ": " +
+                         std::strerror(err) +
+                         (err == EBUSY ? " (held by another program: gpioinfo shows which)" : ""));
 }
 
 class GpiodButton final : public Button {
@@ -335,8 +333,8 @@ class GpiodButton final : public Button {
             gpiod_line_event ev[16];
             const int n = gpiod_line_event_read_multiple(line_->get(), ev, 16);
             if (n < 0)
-                return captureError(Errc::IoError, std::string("reading GPIO button events: ") +
-                                                       std::strerror(errno));
+                return makeError(Errc::IoError, std::string("reading GPIO button events: ") +
+                                                    std::strerror(errno));
             for (int i = 0; i < n; ++i) {
                 // With the ACTIVE_LOW request flag the kernel reports the logical level, so a
                 // rising edge is a press either way. Timestamps are CLOCK_MONOTONIC (Linux ≥ 5.7).
@@ -363,8 +361,8 @@ class GpiodFlash final : public FlashOutput {
   protected:
     Result<void> write(bool active) override {
         if (gpiod_line_set_value(line_->get(), active ? 1 : 0) < 0)
-            return captureError(Errc::IoError,
-                                std::string("setting the flash line: ") + std::strerror(errno));
+            return makeError(Errc::IoError,
+                             std::string("setting the flash line: ") + std::strerror(errno));
         return {};
     }
 
@@ -379,8 +377,8 @@ class GpiodLed final : public StatusLed {
   protected:
     Result<void> write(bool on) override {
         if (gpiod_line_set_value(line_->get(), on ? 1 : 0) < 0)
-            return captureError(
-                Errc::IoError, std::string("setting the status LED line: ") + std::strerror(errno));
+            return makeError(Errc::IoError,
+                             std::string("setting the status LED line: ") + std::strerror(errno));
         return {};
     }
 
@@ -414,8 +412,8 @@ Result<Gpio> openGpio(const GpioOptions& options, std::shared_ptr<FlashTimeline>
         return gpio;
     }
     if (options.backend != "libgpiod")
-        return captureError(Errc::InvalidArgument,
-                            "GPIO backend '" + options.backend + "' unknown (libgpiod or sim)");
+        return makeError(Errc::BadInput,
+                         "GPIO backend '" + options.backend + "' unknown (libgpiod or sim)");
     if (options.button) {
         const LineSpec& spec = *options.button;
         auto line = findLine(spec);

@@ -44,9 +44,9 @@ struct Collector {
             const std::int64_t now = monotonicUs();
             const std::int64_t left = deadlineUs - now;
             if (left <= 0) {
-                error = captureError(Errc::Timeout, "camera '" + role +
-                                                        "' delivered no frame after the flash "
-                                                        "before the capture timeout");
+                error = makeError(Errc::Timeout, "camera '" + role +
+                                                     "' delivered no frame after the flash "
+                                                     "before the capture timeout");
                 return;
             }
             const auto wait = std::min<std::int64_t>(frameTimeout.count(), (left + 999) / 1000);
@@ -126,22 +126,21 @@ Result<std::unique_ptr<CaptureRig>> CaptureRig::create(std::vector<RigCamera> ca
                              [&](const RigCamera& c) { return c.role == role; });
     };
     for (const RigCamera& c : cameras) {
-        if (!c.camera)
-            return captureError(Errc::InvalidArgument, "rig camera '" + c.role + "' is null");
+        if (!c.camera) return makeError(Errc::BadInput, "rig camera '" + c.role + "' is null");
         if (c.role != "front" && c.role != "profile" && c.role != "profile_alt")
-            return captureError(Errc::InvalidArgument, "rig camera role '" + c.role +
-                                                           "' unknown (front, profile, "
-                                                           "profile_alt)");
+            return makeError(Errc::BadInput, "rig camera role '" + c.role +
+                                                 "' unknown (front, profile, "
+                                                 "profile_alt)");
     }
     if (count("front") != 1 || count("profile") != 1 || count("profile_alt") > 1)
-        return captureError(Errc::InvalidArgument,
-                            "the rig needs exactly one 'front' and one 'profile' camera (and at "
-                            "most one 'profile_alt')");
-    if (!flash) return captureError(Errc::InvalidArgument, "the rig needs a flash output");
+        return makeError(Errc::BadInput,
+                         "the rig needs exactly one 'front' and one 'profile' camera (and at "
+                         "most one 'profile_alt')");
+    if (!flash) return makeError(Errc::BadInput, "the rig needs a flash output");
     if (options.minBrightnessJump <= 0 || options.minRelativeJump < 0 || options.retries < 0 ||
         options.frameTimeout.count() <= 0 || options.captureTimeout.count() <= 0)
-        return captureError(Errc::InvalidArgument,
-                            "rig options: brightness jump and timeouts must be > 0, retries >= 0");
+        return makeError(Errc::BadInput,
+                         "rig options: brightness jump and timeouts must be > 0, retries >= 0");
     return std::unique_ptr<CaptureRig>(
         new CaptureRig(std::move(cameras), std::move(flash), options));
 }
@@ -179,9 +178,9 @@ Result<CapturePair> CaptureRig::capture() {
     auto grabNewest = [&](RigCamera& c) -> Result<Frame> {
         const std::int64_t left = deadline - monotonicUs();
         if (left <= 0)
-            return captureError(Errc::Timeout, "camera '" + c.role + "': capture timeout of " +
-                                                   std::to_string(options_.captureTimeout.count()) +
-                                                   " ms reached");
+            return makeError(Errc::Timeout, "camera '" + c.role + "': capture timeout of " +
+                                                std::to_string(options_.captureTimeout.count()) +
+                                                " ms reached");
         const auto wait =
             std::min<std::int64_t>(options_.frameTimeout.count(), (left + 999) / 1000);
         auto f = c.camera->grab(std::chrono::milliseconds(wait), GrabMode::Newest);
@@ -221,7 +220,7 @@ Result<CapturePair> CaptureRig::capture() {
     if (locking)
         for (auto& c : cameras_) {
             auto r = c.camera->setControls(lock);
-            if (!r && is(r.error(), Errc::Unsupported)) {
+            if (!r && (r.error().code == Errc::Unsupported)) {
                 warnings.push_back(c.role + ": " + r.error().message);
                 spdlog::warn("capture: {}", warnings.back());
             } else if (!r) {
@@ -399,9 +398,8 @@ Result<CapturePair> CaptureRig::capture() {
         pair.finishedUs = monotonicUs();
         return pair;
     }
-    return captureError(Errc::NoFlash, lastMiss + " (after " +
-                                           std::to_string(1 + options_.retries) + " flash attempt" +
-                                           (options_.retries ? "s" : "") + ")");
+    return makeError(Errc::NoFlash, lastMiss + " (after " + std::to_string(1 + options_.retries) +
+                                        " flash attempt" + (options_.retries ? "s" : "") + ")");
 }
 
 // ---- capture.json ------------------------------------------------------------------------
@@ -452,7 +450,7 @@ Result<void> writeCapture(const std::string& dir, const CapturePair& pair) {
     namespace fs = std::filesystem;
     std::error_code ec;
     fs::create_directories(dir, ec);
-    if (ec) return captureError(Errc::IoError, "cannot create " + dir + ": " + ec.message());
+    if (ec) return makeError(Errc::IoError, "cannot create " + dir + ": " + ec.message());
     nlohmann::json views = nlohmann::json::object();
     auto write = [&](const CapturedView& v, const std::string& role) -> Result<void> {
         const std::string image = role + ".png", ambient = role + "_ambient.png";
@@ -479,15 +477,14 @@ Result<void> writeCapture(const std::string& dir, const CapturePair& pair) {
     {
         std::ofstream out(tmp);
         out << j.dump(2) << "\n";
-        if (!out) return captureError(Errc::IoError, "cannot write " + tmp.string());
+        if (!out) return makeError(Errc::IoError, "cannot write " + tmp.string());
     }
     if (const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC); fd >= 0) {
         ::fsync(fd);
         ::close(fd);
     }
     fs::rename(tmp, final, ec);
-    if (ec)
-        return captureError(Errc::IoError, "cannot rename " + tmp.string() + ": " + ec.message());
+    if (ec) return makeError(Errc::IoError, "cannot rename " + tmp.string() + ": " + ec.message());
     return {};
 }
 

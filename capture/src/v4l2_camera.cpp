@@ -87,7 +87,7 @@ struct V4l2Camera::Stream {
 
 Result<std::string> resolveV4l2Device(const V4l2Options& options) {
     const std::string& d = options.device;
-    if (d.empty()) return captureError(Errc::InvalidArgument, "camera device is empty");
+    if (d.empty()) return makeError(Errc::BadInput, "camera device is empty");
     if (d.front() == '/') return d;
     std::error_code ec;
     for (const std::string& dir : {options.byIdDir, options.byPathDir}) {
@@ -103,11 +103,11 @@ Result<std::string> resolveV4l2Device(const V4l2Options& options) {
                 matches.push_back(e.path().string());
     if (matches.size() == 1) return matches.front();
     if (matches.size() > 1)
-        return captureError(Errc::InvalidArgument,
-                            "camera device '" + d + "' matches " + std::to_string(matches.size()) +
-                                " devices in " + options.byIdDir + "; give the full name");
-    return captureError(Errc::NoDevice, "camera device '" + d + "' not found in " +
-                                            options.byIdDir + " or " + options.byPathDir);
+        return makeError(Errc::BadInput, "camera device '" + d + "' matches " +
+                                             std::to_string(matches.size()) + " devices in " +
+                                             options.byIdDir + "; give the full name");
+    return makeError(Errc::NoDevice, "camera device '" + d + "' not found in " + options.byIdDir +
+                                         " or " + options.byPathDir);
 }
 
 V4l2Camera::V4l2Camera(V4l2Options options, std::shared_ptr<V4l2Device> device)
@@ -134,27 +134,25 @@ Result<void> V4l2Camera::openLocked() {
     if (fd < 0) {
         const int err = errno;
         if (err == EACCES)
-            return captureError(Errc::IoError, "cannot open " + *path +
-                                                   ": permission denied (is the user in group "
-                                                   "'video'?)");
+            return makeError(Errc::IoError, "cannot open " + *path +
+                                                ": permission denied (is the user in group "
+                                                "'video'?)");
         Errc e = errcFromErrno(err);
         if (e == Errc::Disconnected) e = Errc::NoDevice;
-        return captureError(e, "cannot open " + *path + ": " + errnoText(err));
+        return makeError(e, "cannot open " + *path + ": " + errnoText(err));
     }
     V4l2Fd owned(dev_, fd);
 
     v4l2_capability cap{};
     if (dev_->ioctl(fd, VIDIOC_QUERYCAP, &cap) < 0)
-        return captureError(Errc::Unsupported,
-                            *path + " is not a V4L2 device: " + errnoText(errno));
+        return makeError(Errc::Unsupported, *path + " is not a V4L2 device: " + errnoText(errno));
     const std::uint32_t caps =
         (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-        return captureError(Errc::Unsupported, *path + " (" +
-                                                   reinterpret_cast<const char*>(cap.card) +
-                                                   ") is not a video capture device");
+        return makeError(Errc::Unsupported, *path + " (" + reinterpret_cast<const char*>(cap.card) +
+                                                ") is not a video capture device");
     if (!(caps & V4L2_CAP_STREAMING))
-        return captureError(Errc::Unsupported, *path + " does not support streaming I/O");
+        return makeError(Errc::Unsupported, *path + " does not support streaming I/O");
     info_.model = reinterpret_cast<const char*>(cap.card);
 
     // Formats on offer.
@@ -180,15 +178,15 @@ Result<void> V4l2Camera::openLocked() {
                  : has(V4L2_PIX_FMT_YUYV) ? V4L2_PIX_FMT_YUYV
                                           : 0;
     } else {
-        return captureError(Errc::InvalidArgument,
-                            "camera format '" + want + "' unknown (mjpeg, yuyv or auto)");
+        return makeError(Errc::BadInput,
+                         "camera format '" + want + "' unknown (mjpeg, yuyv or auto)");
     }
     if (fourcc == 0) {
         std::string list;
         for (auto f : offered) list += (list.empty() ? "" : ", ") + fourccString(f);
-        return captureError(Errc::Unsupported,
-                            *path + " offers no " + (want == "auto" ? "MJPEG or YUYV" : want) +
-                                " format (it offers: " + (list.empty() ? "none" : list) + ")");
+        return makeError(Errc::Unsupported,
+                         *path + " offers no " + (want == "auto" ? "MJPEG or YUYV" : want) +
+                             " format (it offers: " + (list.empty() ? "none" : list) + ")");
     }
 
     // Nearest frame size on offer (sum of |dw| + |dh|).
@@ -245,14 +243,14 @@ Result<void> V4l2Camera::openLocked() {
     fmt.fmt.pix.field = V4L2_FIELD_ANY;
     if (dev_->ioctl(fd, VIDIOC_S_FMT, &fmt) < 0) {
         const int err = errno;
-        return captureError(err == EBUSY ? Errc::Busy : Errc::Unsupported,
-                            "cannot set " + fourccString(fourcc) + " " + std::to_string(w) + "x" +
-                                std::to_string(h) + " on " + *path + ": " + errnoText(err));
+        return makeError(err == EBUSY ? Errc::Busy : Errc::Unsupported,
+                         "cannot set " + fourccString(fourcc) + " " + std::to_string(w) + "x" +
+                             std::to_string(h) + " on " + *path + ": " + errnoText(err));
     }
     if (fmt.fmt.pix.pixelformat != fourcc)
-        return captureError(Errc::Unsupported, *path + " refused " + fourccString(fourcc) +
-                                                   " (driver chose " +
-                                                   fourccString(fmt.fmt.pix.pixelformat) + ")");
+        return makeError(Errc::Unsupported, *path + " refused " + fourccString(fourcc) +
+                                                " (driver chose " +
+                                                fourccString(fmt.fmt.pix.pixelformat) + ")");
     if (static_cast<int>(fmt.fmt.pix.width) != w || static_cast<int>(fmt.fmt.pix.height) != h) {
         info_.warnings.push_back(*path + ": driver adjusted " + std::to_string(w) + "x" +
                                  std::to_string(h) + " to " + std::to_string(fmt.fmt.pix.width) +
@@ -305,34 +303,34 @@ Result<void> V4l2Camera::startLocked() {
     req.memory = V4L2_MEMORY_MMAP;
     if (dev_->ioctl(fd_.get(), VIDIOC_REQBUFS, &req) < 0) {
         const int err = errno;
-        return captureError(err == EBUSY ? Errc::Busy : errcFromErrno(err),
-                            "cannot allocate buffers on " + info_.device + ": " + errnoText(err));
+        return makeError(err == EBUSY ? Errc::Busy : errcFromErrno(err),
+                         "cannot allocate buffers on " + info_.device + ": " + errnoText(err));
     }
     if (req.count < 2)
-        return captureError(Errc::IoError, info_.device + " granted only " +
-                                               std::to_string(req.count) + " buffer(s)");
+        return makeError(Errc::IoError, info_.device + " granted only " +
+                                            std::to_string(req.count) + " buffer(s)");
     for (std::uint32_t i = 0; i < req.count; ++i) {
         v4l2_buffer buf{};
         buf.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         buf.memory = V4L2_MEMORY_MMAP;
         buf.index = i;
         if (dev_->ioctl(fd_.get(), VIDIOC_QUERYBUF, &buf) < 0)
-            return captureError(errcFromErrno(errno), "VIDIOC_QUERYBUF failed on " + info_.device +
-                                                          ": " + errnoText(errno));
+            return makeError(errcFromErrno(errno),
+                             "VIDIOC_QUERYBUF failed on " + info_.device + ": " + errnoText(errno));
         void* addr = dev_->mmap(buf.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_.get(),
                                 static_cast<off_t>(buf.m.offset));
         if (addr == MAP_FAILED)
-            return captureError(Errc::IoError, "cannot mmap buffer " + std::to_string(i) + " of " +
-                                                   info_.device + ": " + errnoText(errno));
+            return makeError(Errc::IoError, "cannot mmap buffer " + std::to_string(i) + " of " +
+                                                info_.device + ": " + errnoText(errno));
         stream->buffers.push_back(std::make_shared<V4l2Mapping>(dev_, addr, buf.length));
         if (stream->queue(i) < 0)
-            return captureError(errcFromErrno(errno),
-                                "VIDIOC_QBUF failed on " + info_.device + ": " + errnoText(errno));
+            return makeError(errcFromErrno(errno),
+                             "VIDIOC_QBUF failed on " + info_.device + ": " + errnoText(errno));
     }
     int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     if (dev_->ioctl(fd_.get(), VIDIOC_STREAMON, &type) < 0) {
         const int err = errno;
-        return captureError(
+        return makeError(
             err == ENOSPC ? Errc::Busy : errcFromErrno(err),
             "cannot start streaming on " + info_.device + ": " + errnoText(err) +
                 (err == ENOSPC ? " (USB bandwidth: use MJPEG or a smaller size)" : ""));
@@ -372,10 +370,9 @@ Result<void> V4l2Camera::recover(std::int64_t deadlineUs) {
     if (monotonicUs() < nextReopenUs_) {
         if (nextReopenUs_ > deadlineUs) {
             sleepUntilUs(deadlineUs);
-            return captureError(Errc::Disconnected,
-                                info_.device + " is being reopened (next attempt in " +
-                                    std::to_string((nextReopenUs_ - monotonicUs()) / 1000) +
-                                    " ms)");
+            return makeError(Errc::Disconnected,
+                             info_.device + " is being reopened (next attempt in " +
+                                 std::to_string((nextReopenUs_ - monotonicUs()) / 1000) + " ms)");
         }
         sleepUntilUs(nextReopenUs_);
     }
@@ -390,9 +387,9 @@ Result<void> V4l2Camera::recover(std::int64_t deadlineUs) {
         const std::string msg = "reopen failed: " + r.error().message;
         if (msg != lastLogged_) spdlog::warn("capture: {}", msg);
         lastLogged_ = msg;
-        return captureError(Errc::Disconnected, info_.device + " unavailable (" +
-                                                    r.error().message + "); retrying in " +
-                                                    std::to_string(backoff_.count()) + " ms");
+        return makeError(Errc::Disconnected, info_.device + " unavailable (" + r.error().message +
+                                                 "); retrying in " +
+                                                 std::to_string(backoff_.count()) + " ms");
     }
     needsReopen_ = false;
     ++stats_.reopens;
@@ -403,7 +400,7 @@ Result<void> V4l2Camera::recover(std::int64_t deadlineUs) {
 
 Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode) {
     const std::int64_t deadline = monotonicUs() + timeout.count() * 1000;
-    if (!wantStreaming_) return captureError(Errc::InvalidArgument, "grab() before start()");
+    if (!wantStreaming_) return makeError(Errc::BadInput, "grab() before start()");
     for (bool first = true;; first = false) {
         // A driver that keeps signalling POLLIN without a buffer (or only corrupt ones) must not
         // spin past the deadline.
@@ -413,8 +410,8 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
                 consecutiveTimeouts_ = 0;
                 scheduleReopen("no valid frame");
             }
-            return captureError(Errc::Timeout, "no valid frame from " + info_.device + " within " +
-                                                   std::to_string(timeout.count()) + " ms");
+            return makeError(Errc::Timeout, "no valid frame from " + info_.device + " within " +
+                                                std::to_string(timeout.count()) + " ms");
         }
         if (needsReopen_) {
             if (auto r = recover(deadline); !r) return r.error();
@@ -431,7 +428,7 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
             if (errno == EINTR) continue;
             const int err = errno;
             scheduleReopen("poll failed");
-            return captureError(Errc::IoError, "poll on " + info_.device + ": " + errnoText(err));
+            return makeError(Errc::IoError, "poll on " + info_.device + ": " + errnoText(err));
         }
         if (rc == 0) {
             ++stats_.timeouts;
@@ -439,8 +436,8 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
                 consecutiveTimeouts_ = 0;
                 scheduleReopen("no frame (stalled)");
             }
-            return captureError(Errc::Timeout, "no frame from " + info_.device + " within " +
-                                                   std::to_string(timeout.count()) + " ms");
+            return makeError(Errc::Timeout, "no frame from " + info_.device + " within " +
+                                                std::to_string(timeout.count()) + " ms");
         }
         if (pfd.revents & POLLPRI) {
             v4l2_event ev{};
@@ -455,8 +452,7 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
         }
         if ((pfd.revents & (POLLERR | POLLHUP | POLLNVAL)) && !(pfd.revents & POLLIN)) {
             scheduleReopen("device error");
-            return captureError(Errc::Disconnected,
-                                info_.device + " reported an error (unplugged?)");
+            return makeError(Errc::Disconnected, info_.device + " reported an error (unplugged?)");
         }
         if (!(pfd.revents & POLLIN)) continue;
 
@@ -475,12 +471,12 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
                 for (const auto& r : ready) stream_->queue(r.buf.index);
                 if (err == ENODEV || err == EIO || err == EPIPE) {
                     scheduleReopen("device vanished");
-                    return captureError(Errc::Disconnected,
-                                        info_.device + " disconnected: " + errnoText(err));
+                    return makeError(Errc::Disconnected,
+                                     info_.device + " disconnected: " + errnoText(err));
                 }
                 scheduleReopen("VIDIOC_DQBUF failed");
-                return captureError(Errc::IoError,
-                                    "VIDIOC_DQBUF on " + info_.device + ": " + errnoText(err));
+                return makeError(Errc::IoError,
+                                 "VIDIOC_DQBUF on " + info_.device + ": " + errnoText(err));
             }
             ready.push_back({buf});
             if (mode == GrabMode::Next) break;
@@ -618,7 +614,7 @@ Result<void> V4l2Camera::applyControls(const Controls& c) {
     }
     if (c.exposureUs) exposureUs_ = std::max<std::int64_t>(1, *c.exposureUs / 100) * 100;
     if (!failed.empty())
-        return captureError(Errc::Unsupported, info_.device + " rejects control(s): " + failed);
+        return makeError(Errc::Unsupported, info_.device + " rejects control(s): " + failed);
     return {};
 }
 
@@ -647,16 +643,16 @@ Result<V4l2DeviceInfo> queryV4l2Device(const std::shared_ptr<V4l2Device>& dev,
     const int raw = dev->open(path, O_RDWR | O_NONBLOCK | O_CLOEXEC);
     if (raw < 0) {
         const int err = errno;
-        return captureError(errcFromErrno(err), "cannot open " + path + ": " + errnoText(err));
+        return makeError(errcFromErrno(err), "cannot open " + path + ": " + errnoText(err));
     }
     V4l2Fd fd(dev, raw);
     v4l2_capability cap{};
     if (dev->ioctl(fd.get(), VIDIOC_QUERYCAP, &cap) < 0)
-        return captureError(Errc::Unsupported, path + " is not a V4L2 device");
+        return makeError(Errc::Unsupported, path + " is not a V4L2 device");
     const std::uint32_t caps =
         (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-        return captureError(Errc::Unsupported, path + " is not a video capture node");
+        return makeError(Errc::Unsupported, path + " is not a video capture node");
     V4l2DeviceInfo info;
     info.path = path;
     info.card = reinterpret_cast<const char*>(cap.card);

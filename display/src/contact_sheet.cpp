@@ -32,9 +32,9 @@ Result<Image8> renderContactSheet(Renderer& renderer, Surface& surface,
     const int w = surface.width(), h = surface.height();
     const int tw = w / factor, th = h / factor;
     if (tw < 1 || th < 1)
-        return makeError("BadOption", "contact sheet: a " + std::to_string(w) + "x" +
-                                          std::to_string(h) + " frame shrunk " +
-                                          std::to_string(factor) + "x leaves no pixels");
+        return makeError(Errc::BadOption, "contact sheet: a " + std::to_string(w) + "x" +
+                                              std::to_string(h) + " frame shrunk " +
+                                              std::to_string(factor) + "x leaves no pixels");
     const RenderTarget target{surface.framebuffer(), w, h};
     Image8 sheet(tw * cols, th * rows, 3);
     for (int v = 0; v < views; ++v) {

@@ -58,12 +58,13 @@ void DisplayThread::Impl::run() {
     ready.set_value(Result<void>{});
 
     Screen screen;
+    ScreenTexts texts = options.renderer.texts;  // as the renderer has them, for stats
     std::shared_ptr<const pipeline::core::HeadModel> model;
     Clock::time_point screenSince = Clock::now();
     bool dirty = true;
     std::string lastError;
     auto fail = [&](const Error& e) {
-        const std::string text = e.code + ": " + e.message;
+        const std::string text = errcName(e.code) + ": " + e.message;
         if (text != lastError) spdlog::error("display: {}", text);  // a repeat is logged once
         lastError = text;
         std::lock_guard lock(mutex);
@@ -123,6 +124,7 @@ void DisplayThread::Impl::run() {
                         r.setShading(v.shading);
                     } else if constexpr (std::is_same_v<T, msg::SetTexts>) {
                         r.setTexts(v.texts);
+                        texts = v.texts;
                     }
                 },
                 m);
@@ -138,6 +140,10 @@ void DisplayThread::Impl::run() {
             // Before fulfilling captures, so a caller who got the frame sees matching stats.
             std::lock_guard lock(mutex);
             stats.screen = screen.kind;
+            stats.errorCode = screen.errorCode;
+            stats.errorText = screen.kind == ScreenKind::Error
+                                  ? errorTextFor(texts, screen.errorCode)
+                                  : ErrorText{};
             stats.hasModel = static_cast<bool>(model);
         }
         if (!wanted.empty()) {
@@ -159,7 +165,7 @@ void DisplayThread::Impl::run() {
     }
     // Fail outstanding capture requests rather than leaving them waiting.
     std::lock_guard lock(mutex);
-    for (auto& p : captures) p.set_value(makeError("Stopped", "display thread stopped"));
+    for (auto& p : captures) p.set_value(makeError(Errc::Stopped, "display thread stopped"));
     captures.clear();
 }
 
@@ -182,7 +188,8 @@ Result<std::unique_ptr<DisplayThread>> DisplayThread::start(const DisplayOptions
     impl->thread = std::thread([raw] { raw->run(); });
     std::unique_ptr<DisplayThread> dt(new DisplayThread(std::move(impl)));
     if (ready.wait_for(std::chrono::seconds(10)) != std::future_status::ready)
-        return makeError("Timeout", "display '" + options.surface + "' did not start within 10 s");
+        return makeError(Errc::Timeout,
+                         "display '" + options.surface + "' did not start within 10 s");
     if (auto r = ready.get(); !r) return r.error();  // the thread has returned; ~ joins it
     return dt;
 }
@@ -204,7 +211,7 @@ std::future<Result<Image8>> DisplayThread::captureFrame() {
     {
         std::lock_guard lock(impl_->mutex);
         if (impl_->stopping)
-            p.set_value(makeError("Stopped", "display thread stopped"));
+            p.set_value(makeError(Errc::Stopped, "display thread stopped"));
         else
             impl_->captures.push_back(std::move(p));
     }

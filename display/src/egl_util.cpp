@@ -48,7 +48,7 @@ std::string eglErrorString(EGLint error) {
 }
 
 Error eglFailure(const std::string& what) {
-    return makeError("EglError", what + ": " + eglErrorString(eglGetError()));
+    return makeError(Errc::EglError, what + ": " + eglErrorString(eglGetError()));
 }
 
 namespace {
@@ -111,11 +111,12 @@ bool hasExtension(const char* list, const char* name) {
 Result<EglDisplay> openPlatformDisplay(EGLenum platform, void* nativeDisplay, const char* what) {
     const char* clientExt = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!hasExtension(clientExt, "EGL_EXT_platform_base"))
-        return makeError("EglError", std::string("EGL has no EGL_EXT_platform_base, cannot open ") +
-                                         what + " display");
+        return makeError(
+            Errc::EglError,
+            std::string("EGL has no EGL_EXT_platform_base, cannot open ") + what + " display");
     auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
         eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    if (!getPlatformDisplay) return makeError("EglError", "eglGetPlatformDisplayEXT not found");
+    if (!getPlatformDisplay) return makeError(Errc::EglError, "eglGetPlatformDisplayEXT not found");
     EGLDisplay d = getPlatformDisplay(platform, nativeDisplay, nullptr);
     if (d == EGL_NO_DISPLAY)
         return eglFailure(std::string("eglGetPlatformDisplayEXT(") + what + ")");

@@ -50,9 +50,9 @@ Result<GLuint> compile(const std::string& name, GLenum type, const char* source)
     if (!ok) {
         std::string log = shaderLog(s);
         glDeleteShader(s);
-        return makeError("ShaderError", "shader '" + name + "' (" +
-                                            (type == GL_VERTEX_SHADER ? "vertex" : "fragment") +
-                                            ") failed to compile:\n" + log);
+        return makeError(Errc::ShaderError, "shader '" + name + "' (" +
+                                                (type == GL_VERTEX_SHADER ? "vertex" : "fragment") +
+                                                ") failed to compile:\n" + log);
     }
     return s;
 }
@@ -79,7 +79,7 @@ Result<GlProgram> buildProgram(const std::string& name, const char* vs, const ch
         glGetProgramiv(p.get(), GL_INFO_LOG_LENGTH, &len);
         std::string log(static_cast<std::size_t>(len > 1 ? len : 1), '\0');
         glGetProgramInfoLog(p.get(), len, nullptr, log.data());
-        return makeError("ShaderError", "program '" + name + "' failed to link:\n" + log);
+        return makeError(Errc::ShaderError, "program '" + name + "' failed to link:\n" + log);
     }
     return p;
 }

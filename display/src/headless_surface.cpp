@@ -42,8 +42,8 @@ class HeadlessSurface final : public Surface {
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
                                   depth_.get());
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            return makeError("GlError", "headless framebuffer " + std::to_string(width_) + "x" +
-                                            std::to_string(height_) + " is incomplete");
+            return makeError(Errc::GlError, "headless framebuffer " + std::to_string(width_) + "x" +
+                                                std::to_string(height_) + " is incomplete");
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
         return {};
     }
@@ -55,7 +55,8 @@ class HeadlessSurface final : public Surface {
     bool vsync() const override { return false; }
     Result<void> present() override {
         glFinish();
-        if (auto e = glErrors(); !e.empty()) return makeError("GlError", "headless frame: " + e);
+        if (auto e = glErrors(); !e.empty())
+            return makeError(Errc::GlError, "headless frame: " + e);
         return {};
     }
 
@@ -74,9 +75,9 @@ class HeadlessSurface final : public Surface {
 Result<std::unique_ptr<Surface>> createHeadlessSurface(const SurfaceOptions& options) {
     if (options.width <= 0 || options.height <= 0 || options.width > 16384 ||
         options.height > 16384)
-        return makeError("BadSize", "headless surface size " + std::to_string(options.width) + "x" +
-                                        std::to_string(options.height) +
-                                        " is out of range (1..16384)");
+        return makeError(Errc::BadSize, "headless surface size " + std::to_string(options.width) +
+                                            "x" + std::to_string(options.height) +
+                                            " is out of range (1..16384)");
     const char* clientExt = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     EglDisplay display;
     EglSurface pbuffer;
@@ -112,7 +113,7 @@ Result<std::unique_ptr<Surface>> createHeadlessSurface(const SurfaceOptions& opt
                                   EGL_NONE};
         EGLint n = 0;
         if (!eglChooseConfig(display.get(), attribs, &config, 1, &n) || n == 0)
-            return makeError("EglError", "no EGL config for an OpenGL ES 3 pbuffer");
+            return makeError(Errc::EglError, "no EGL config for an OpenGL ES 3 pbuffer");
         const EGLint pb[] = {EGL_WIDTH, 1, EGL_HEIGHT, 1, EGL_NONE};
         EGLSurface s = eglCreatePbufferSurface(display.get(), config, pb);
         if (s == EGL_NO_SURFACE) return eglFailure("eglCreatePbufferSurface");

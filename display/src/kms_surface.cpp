@@ -110,7 +110,8 @@ Result<std::uint32_t> framebufferFor(int fd, gbm_bo* bo) {
     std::uint32_t id = 0;
     if (drmModeAddFB2(fd, gbm_bo_get_width(bo), gbm_bo_get_height(bo), gbm_bo_get_format(bo),
                       handles, strides, offsets, &id, 0) != 0)
-        return makeError("DrmError", std::string("drmModeAddFB2 failed: ") + std::strerror(errno));
+        return makeError(Errc::DrmError,
+                         std::string("drmModeAddFB2 failed: ") + std::strerror(errno));
     gbm_bo_set_user_data(bo, new BoFramebuffer{fd, id}, destroyBoFramebuffer);
     return id;
 }
@@ -126,7 +127,7 @@ struct Output {
 
 Result<drmModeModeInfo> pickMode(const drmModeConnector* c, const std::string& want) {
     if (c->count_modes == 0)
-        return makeError("NoMode", "connector " + connectorName(c) + " reports no modes");
+        return makeError(Errc::NoMode, "connector " + connectorName(c) + " reports no modes");
     if (want.empty()) {
         for (int i = 0; i < c->count_modes; ++i)
             if (c->modes[i].type & DRM_MODE_TYPE_PREFERRED) return c->modes[i];
@@ -134,15 +135,15 @@ Result<drmModeModeInfo> pickMode(const drmModeConnector* c, const std::string& w
     }
     int w = 0, h = 0, hz = 0;
     if (std::sscanf(want.c_str(), "%dx%d@%d", &w, &h, &hz) < 2)
-        return makeError("NoMode", "display mode '" + want + "' is not WIDTHxHEIGHT[@HZ]");
+        return makeError(Errc::NoMode, "display mode '" + want + "' is not WIDTHxHEIGHT[@HZ]");
     std::string available;
     for (int i = 0; i < c->count_modes; ++i) {
         const auto& m = c->modes[i];
         if (m.hdisplay == w && m.vdisplay == h && (hz == 0 || int(m.vrefresh) == hz)) return m;
         available += (available.empty() ? "" : ", ") + modeName(m);
     }
-    return makeError("NoMode", "connector " + connectorName(c) + " has no mode " + want +
-                                   " (available: " + available + ")");
+    return makeError(Errc::NoMode, "connector " + connectorName(c) + " has no mode " + want +
+                                       " (available: " + available + ")");
 }
 
 std::optional<std::uint32_t> pickCrtc(int fd, const drmModeRes* res, const drmModeConnector* c) {
@@ -173,7 +174,7 @@ Result<Output> findOutput(const SurfaceOptions& options) {
         std::sort(devices.begin(), devices.end());
     }
     if (devices.empty())
-        return makeError("NoDrmDevice",
+        return makeError(Errc::NoDevice,
                          "no DRM device: /dev/dri/card* does not exist (no GPU/display driver "
                          "loaded, or the device is not passed into this container); use the "
                          "'headless' display surface without a screen");
@@ -217,8 +218,8 @@ Result<Output> findOutput(const SurfaceOptions& options) {
             return out;
         }
     }
-    if (!anyOpened) return makeError("NoDrmDevice", "no usable DRM device" + tried);
-    return makeError("NoDisplay",
+    if (!anyOpened) return makeError(Errc::NoDevice, "no usable DRM device" + tried);
+    return makeError(Errc::NoDisplay,
                      std::string("no connected display") +
                          (options.connector.empty() ? "" : " on connector " + options.connector) +
                          " (check the screen's cable and power)" + tried);
@@ -247,12 +248,13 @@ class KmsSurface final : public Surface {
         saved_.reset(drmModeGetCrtc(fd, out_.crtcId));
         gbmDevice_.reset(gbm_create_device(fd));
         if (!gbmDevice_)
-            return makeError("DrmError", "gbm_create_device(" + out_.device + ") failed");
+            return makeError(Errc::DrmError, "gbm_create_device(" + out_.device + ") failed");
         const auto w = out_.mode.hdisplay, h = out_.mode.vdisplay;
         gbmSurface_.reset(gbm_surface_create(gbmDevice_.get(), w, h, GBM_FORMAT_XRGB8888,
                                              GBM_BO_USE_SCANOUT | GBM_BO_USE_RENDERING));
         if (!gbmSurface_)
-            return makeError("DrmError", "gbm_surface_create(" + modeName(out_.mode) + ") failed");
+            return makeError(Errc::DrmError,
+                             "gbm_surface_create(" + modeName(out_.mode) + ") failed");
         auto d = openPlatformDisplay(EGL_PLATFORM_GBM_KHR, gbmDevice_.get(), "gbm");
         if (!d) return d.error();
         eglDisplay_ = std::move(*d);
@@ -281,7 +283,7 @@ class KmsSurface final : public Surface {
                 break;
             }
         }
-        if (!config) return makeError("EglError", "no EGL config matches GBM_FORMAT_XRGB8888");
+        if (!config) return makeError(Errc::EglError, "no EGL config matches GBM_FORMAT_XRGB8888");
         EGLSurface s = eglCreateWindowSurface(
             eglDisplay_.get(), config, reinterpret_cast<EGLNativeWindowType>(gbmSurface_.get()),
             nullptr);
@@ -306,7 +308,7 @@ class KmsSurface final : public Surface {
         if (!eglSwapBuffers(eglDisplay_.get(), eglSurface_.get()))
             return eglFailure("eglSwapBuffers(kms)");
         gbm_bo* bo = gbm_surface_lock_front_buffer(gbmSurface_.get());
-        if (!bo) return makeError("DrmError", "gbm_surface_lock_front_buffer failed");
+        if (!bo) return makeError(Errc::DrmError, "gbm_surface_lock_front_buffer failed");
         auto fb = framebufferFor(out_.fd.get(), bo);
         if (!fb) {
             gbm_surface_release_buffer(gbmSurface_.get(), bo);
@@ -318,7 +320,7 @@ class KmsSurface final : public Surface {
             if (drmModeSetCrtc(fd, out_.crtcId, *fb, 0, 0, &conn, 1, &out_.mode) != 0) {
                 const int err = errno;
                 gbm_surface_release_buffer(gbmSurface_.get(), bo);
-                return makeError("DrmError",
+                return makeError(Errc::DrmError,
                                  "drmModeSetCrtc(" + out_.connector + ", " + modeName(out_.mode) +
                                      ") failed: " + std::strerror(err) +
                                      (err == EACCES || err == EPERM
@@ -336,7 +338,7 @@ class KmsSurface final : public Surface {
             const int err = errno;
             gbm_surface_release_buffer(gbmSurface_.get(), pending_);
             pending_ = nullptr;
-            return makeError("DrmError",
+            return makeError(Errc::DrmError,
                              std::string("drmModePageFlip failed: ") + std::strerror(err));
         }
         drmEventContext ev{};
@@ -348,11 +350,11 @@ class KmsSurface final : public Surface {
             pollfd p{fd, POLLIN, 0};
             const int r = ::poll(&p, 1, 1000);  // a flip takes one refresh; 1 s means trouble
             if (r == 0)
-                return makeError("Timeout",
+                return makeError(Errc::Timeout,
                                  "page flip on " + out_.connector + " did not complete within 1 s");
             if (r < 0) {
                 if (errno == EINTR) continue;
-                return makeError("DrmError", std::string("poll(drm): ") + std::strerror(errno));
+                return makeError(Errc::DrmError, std::string("poll(drm): ") + std::strerror(errno));
             }
             drmHandleEvent(fd, &ev);
         }

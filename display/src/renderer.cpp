@@ -37,8 +37,8 @@ const char* toString(Shading s) {
 Result<Shading> parseShading(std::string_view name) {
     for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd})
         if (name == toString(s)) return s;
-    return makeError("BadShading", "unknown shading '" + std::string(name) +
-                                       "' (expected unlit, phong, normalmap or tsd)");
+    return makeError(Errc::BadOption, "unknown shading '" + std::string(name) +
+                                          "' (expected unlit, phong, normalmap or tsd)");
 }
 
 const char* toString(Antialias a) {
@@ -58,8 +58,8 @@ const char* toString(Antialias a) {
 Result<Antialias> parseAntialias(std::string_view name) {
     for (Antialias a : {Antialias::Auto, Antialias::Msaa, Antialias::Fxaa, Antialias::Off})
         if (name == toString(a)) return a;
-    return makeError("BadAntialias", "unknown anti-aliasing '" + std::string(name) +
-                                         "' (expected auto, msaa, fxaa or off)");
+    return makeError(Errc::BadOption, "unknown anti-aliasing '" + std::string(name) +
+                                          "' (expected auto, msaa, fxaa or off)");
 }
 
 bool isSoftwareRenderer(std::string_view r) {
@@ -147,9 +147,10 @@ struct GpuMesh {
 /// (dP/du accumulated per vertex, Gram–Schmidt against the normal).
 Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
     if (auto r = input.validate(); !r)
-        return makeError("BadModel", what + ": " + r.error().message);
+        return makeError(Errc::BadModel, what + ": " + r.error().message);
     if (input.uvs.size() != input.vertexCount())
-        return makeError("BadModel", what + " has no UVs (the renderer needs a texture layout)");
+        return makeError(Errc::BadModel,
+                         what + " has no UVs (the renderer needs a texture layout)");
     Mesh mesh = input;
     if (mesh.normals.size() != mesh.vertexCount()) mesh.recomputeNormals();
     const std::size_t n = mesh.vertexCount();
@@ -494,7 +495,7 @@ Result<void> Renderer::Impl::init() {
     auto fb = Font::load(options.boldFontPath.empty() ? HEADBOOTH_FONT_BOLD : options.boldFontPath);
     if (!fb) return fb.error();
     bold = std::move(*fb);
-    if (auto e = glErrors(); !e.empty()) return makeError("GlError", "renderer set-up: " + e);
+    if (auto e = glErrors(); !e.empty()) return makeError(Errc::GlError, "renderer set-up: " + e);
     return {};
 }
 
@@ -551,8 +552,8 @@ Result<void> Renderer::Impl::ensureFxaaTarget(int w, int h) {
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, aaDepth.get());
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         aaFbo.reset();
-        return makeError("GlError", "FXAA frame target " + std::to_string(w) + "x" +
-                                        std::to_string(h) + " incomplete");
+        return makeError(Errc::GlError, "FXAA frame target " + std::to_string(w) + "x" +
+                                            std::to_string(h) + " incomplete");
     }
     aaWidth = w;
     aaHeight = h;
@@ -601,7 +602,8 @@ Result<void> Renderer::Impl::ensureTsdTargets() {
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
         glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.tex.get(), 0);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            return makeError("GlError", "tsd render target " + std::to_string(s) + "² incomplete");
+            return makeError(Errc::GlError,
+                             "tsd render target " + std::to_string(s) + "² incomplete");
         return {};
     };
     // RGBA8 for the intermediate targets: llvmpipe filters RGBA8 on its fast 8-bit path, far
@@ -798,7 +800,7 @@ Result<void> Renderer::Impl::endFrame(const RenderTarget& t) {
                           GL_NEAREST);
     }
     glBindFramebuffer(GL_FRAMEBUFFER, t.framebuffer);
-    if (auto e = glErrors(); !e.empty()) return makeError("GlError", "drawing a frame: " + e);
+    if (auto e = glErrors(); !e.empty()) return makeError(Errc::GlError, "drawing a frame: " + e);
     return {};
 }
 
@@ -999,7 +1001,7 @@ Renderer::~Renderer() = default;
 
 Result<std::unique_ptr<Renderer>> Renderer::create(const RendererOptions& options) {
     if (eglGetCurrentContext() == EGL_NO_CONTEXT)
-        return makeError("NoContext",
+        return makeError(Errc::NoContext,
                          "Renderer::create needs a current EGL context (create a "
                          "display surface first)");
     auto impl = std::make_unique<Impl>();
@@ -1011,7 +1013,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const RendererOptions& option
 Result<void> Renderer::setModel(const HeadModel& model) {
     Impl& m = *impl_;
     if (model.texture.empty() || model.texture.channels < 3)
-        return makeError("BadModel", "model '" + model.name + "' has no RGB texture");
+        return makeError(Errc::BadModel, "model '" + model.name + "' has no RGB texture");
     auto head = uploadMesh(model.mesh, "model '" + model.name + "' mesh");
     if (!head) return head.error();
     std::vector<GpuMesh> eyes;
@@ -1027,8 +1029,8 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     if (!model.normalMap.empty() &&
         (model.normalMap.width != model.texture.width ||
          model.normalMap.height != model.texture.height || model.normalMap.channels < 3))
-        return makeError(
-            "BadModel", "model '" + model.name + "' normal map must be RGB and the texture's size");
+        return makeError(Errc::BadModel, "model '" + model.name +
+                                             "' normal map must be RGB and the texture's size");
     m.head = std::move(*head);
     m.eyes = std::move(eyes);
     m.eyeTextures = std::move(eyeTex);
@@ -1047,7 +1049,8 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.hasModel = true;
     m.tsdValid = false;
     m.tsdModelValid = false;
-    if (auto e = glErrors(); !e.empty()) return makeError("GlError", "uploading the model: " + e);
+    if (auto e = glErrors(); !e.empty())
+        return makeError(Errc::GlError, "uploading the model: " + e);
     return {};
 }
 
@@ -1112,7 +1115,8 @@ View Renderer::headView(int width, int height, double angleDegrees) const {
 }
 
 Result<void> Renderer::renderHead(const RenderTarget& target, double angleDegrees) {
-    if (!impl_->hasModel) return makeError("NoModel", "no head model to render (setModel first)");
+    if (!impl_->hasModel)
+        return makeError(Errc::ModelMissing, "no head model to render (setModel first)");
     if (auto r = impl_->drawHead(target, angleDegrees); !r) return r;
     return impl_->endFrame(target);
 }
@@ -1194,16 +1198,13 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
             break;
         }
         case ScreenKind::Error: {
-            auto it = t.errors.find(screen.errorCode);
-            const ErrorText& e = it != t.errors.end() ? it->second : t.genericError;
+            const ErrorText e = errorTextFor(t, screen.errorCode);
             float y = m.textBlock(w, h, *m.bold, e.what, px(52), 0.28f * h, maxW, accent);
             m.textBlock(w, h, *m.font, e.todo, px(38), y + 30 * s, maxW, white);
-            if (!screen.errorCode.empty() || !screen.errorDetail.empty()) {
-                std::string d = screen.errorCode;
-                if (!screen.errorDetail.empty()) d += (d.empty() ? "" : ": ") + screen.errorDetail;
-                m.textBlock(w, h, *m.font, d, px(18), h - 50 * s, maxW,
-                            Eigen::Vector4f(0.5f, 0.52f, 0.56f, 1));
-            }
+            std::string d = errcName(screen.errorCode);
+            if (!screen.errorDetail.empty()) d += ": " + screen.errorDetail;
+            m.textBlock(w, h, *m.font, d, px(18), h - 50 * s, maxW,
+                        Eigen::Vector4f(0.5f, 0.52f, 0.56f, 1));
             break;
         }
     }

@@ -19,7 +19,7 @@ Result<pipeline::core::Image8> Surface::readFrame() const {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer());
     auto img = detail::readPixelsRgb(width(), height());
     if (auto e = detail::glErrors(); !e.empty())
-        return makeError("GlError", std::string("reading back the ") + name() + " frame: " + e);
+        return makeError(Errc::GlError, std::string("reading back the ") + name() + " frame: " + e);
     return img;
 }
 
@@ -35,14 +35,14 @@ Result<std::unique_ptr<Surface>> createSurface(const std::string& name,
 #ifdef HEADBOOTH_WITH_KMS
         return detail::createKmsSurface(options);
 #else
-        return makeError("NotBuilt",
+        return makeError(Errc::NotBuilt,
                          "display surface 'kms' is not built in (configure with "
                          "-DHEADBOOTH_WITH_KMS=ON and libdrm-dev, libgbm-dev installed)");
 #endif
     }
     std::string known;
     for (const auto& n : surfaceNames()) known += (known.empty() ? "" : ", ") + n;
-    return makeError("UnknownSurface",
+    return makeError(Errc::UnknownSurface,
                      "unknown display surface '" + name + "' (available: " + known + ")");
 }
 

@@ -137,10 +137,10 @@ Font::~Font() = default;
 Result<std::unique_ptr<Font>> Font::load(const std::string& path) {
     auto impl = std::make_unique<Impl>();
     if (FT_Init_FreeType(&impl->library) != 0)
-        return makeError("FontError", "FreeType failed to initialise");
+        return makeError(Errc::FontError, "FreeType failed to initialise");
     if (FT_New_Face(impl->library, path.c_str(), 0, &impl->face) != 0)
-        return makeError("FontError", "cannot load font '" + path +
-                                          "' (install fonts-dejavu-core or set the font path)");
+        return makeError(Errc::FontError, "cannot load font '" + path +
+                                              "' (install fonts-dejavu-core or set the font path)");
     return std::unique_ptr<Font>(new Font(std::move(impl)));
 }
 

@@ -108,7 +108,7 @@ TEST_F(batch_yield, FactoryThatThrowsFailsSessionsWithItsReason) {
     EXPECT_EQ(summary.failed, 4);
     EXPECT_TRUE(summary.anyFailed());
     for (const auto& r : summary.sessions) {
-        EXPECT_EQ(r.errorCode, "ProcessorUnavailable");
+        EXPECT_EQ(r.errorCode, Errc::PipelineUnavailable);
         EXPECT_NE(r.reason.find("no shape predictor"), std::string::npos) << r.reason;
     }
     // Nothing was recorded in the sessions: they are still due for the next run.

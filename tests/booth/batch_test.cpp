@@ -53,7 +53,7 @@ class ImageProcessor : public SessionProcessor {
                 !w)
                 return fail(w.error());
             std::this_thread::sleep_for(delay_);
-            if (cancel.cancelled()) return fail(makeError("Cancelled", "cancelled"));
+            if (cancel.cancelled()) return fail(makeError(Errc::Cancelled, "cancelled"));
         }
         std::ofstream(out / "generation.txt") << generation_;
         report["metrics"] = {{"size", 42}};

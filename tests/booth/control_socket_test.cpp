@@ -10,6 +10,8 @@
 #include "headbooth/booth/control_socket.h"
 #include "headbooth/booth/event_loop.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::booth;
 using namespace std::chrono_literals;
 
@@ -27,7 +29,7 @@ class ControlSocketTest : public ::testing::Test {
                     ++triggers_;
                     return nlohmann::json{{"ok", true}};
                 }
-                return nlohmann::json{{"ok", false}, {"error", {{"code", "UnknownCommand"}}}};
+                return nlohmann::json{{"ok", false}, {"error", {{"code", Errc::UnknownCommand}}}};
             });
         ASSERT_TRUE(server.ok()) << server.error().message;
         server_ = std::move(server.value());
@@ -74,7 +76,7 @@ TEST_F(ControlSocketTest, AnswersPlainAndJsonRequests) {
 TEST_F(ControlSocketTest, MissingDaemonIsNamed) {
     auto r = controlRequest("/tmp/headbooth-no-such.sock", "status", 200ms);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "NoDaemon");
+    EXPECT_EQ(r.error().code, Errc::NoDaemon);
 }
 
 TEST_F(ControlSocketTest, SurvivesGarbageHugeLinesAndHalfClosedClients) {

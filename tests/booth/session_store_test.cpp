@@ -7,6 +7,8 @@
 
 #include "headbooth/booth/session_store.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::booth;
 
 namespace {
@@ -49,7 +51,7 @@ TEST_F(SessionStoreTest, RejectsUnsafeFileNames) {
     SessionStore store(root_);
     auto r = store.create({{"../evil.png", {1, 2}}}, {});
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "BadCapture");
+    EXPECT_EQ(r.error().code, Errc::BadCapture);
     EXPECT_TRUE(store.scan().empty());
 }
 

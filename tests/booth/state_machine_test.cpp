@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include "headbooth/booth/state_machine.h"
+#include "headbooth/visitor_text.h"
 
 using namespace headbooth::booth;
+using headbooth::Errc;
 
 namespace {
 
@@ -58,17 +60,42 @@ TEST(BoothFlow, ErrorsShowAnActionableScreenAndReturnToIdle) {
     f.handle(event::Press{});
     EXPECT_EQ(f.state(), BoothState::Capturing);  // countdown 0 goes straight to capture
     f.handle(event::CaptureDone{"s"});
-    auto a = f.handle(event::ProcessingFailed{"NoFace", "no face in front.jpg"});
+    auto a = f.handle(event::ProcessingFailed{Errc::NoFace, "no face in front.jpg"});
     EXPECT_EQ(f.state(), BoothState::Error);
     EXPECT_NE(screenOf(a)->text.find("couldn't see your face"), std::string::npos);
     f.handle(event::Timeout{});
     EXPECT_EQ(f.state(), BoothState::Idle);
     // A press on the error screen retries at once.
     f.handle(event::Press{});
-    f.handle(event::CaptureFailed{"NoFlash", "front camera missed the flash"});
+    f.handle(event::CaptureFailed{Errc::NoFlash, "front camera missed the flash"});
     EXPECT_EQ(f.state(), BoothState::Error);
     f.handle(event::Press{});
     EXPECT_EQ(f.state(), BoothState::Capturing);
+}
+
+TEST(BoothFlow, EachRefusalShowsItsOwnVisitorText) {
+    for (Errc code : {Errc::AmbiguousFace, Errc::NoHead, Errc::FaceCut, Errc::WrongProfileSide}) {
+        SCOPED_TRACE(headbooth::errcName(code));
+        BoothFlow f = readyFlow(FlowSettings{0});
+        f.handle(event::Press{});
+        f.handle(event::CaptureDone{"s"});
+        const auto a = f.handle(event::ProcessingFailed{code, "detail for staff"});
+        const action::ShowScreen* s = screenOf(a);
+        ASSERT_NE(s, nullptr);
+        EXPECT_EQ(s->screen, Screen::Error);
+        EXPECT_EQ(s->code, code);
+        EXPECT_EQ(s->detail, "detail for staff");
+        EXPECT_EQ(s->text, headbooth::visitorSentence(code));
+        EXPECT_EQ(s->text.find("Something went wrong"), std::string::npos) << s->text;
+    }
+    // An operator-only code: the generic text, the code for staff.
+    BoothFlow f = readyFlow(FlowSettings{0});
+    f.handle(event::Press{});
+    f.handle(event::CaptureDone{"s"});
+    const auto a = f.handle(event::ProcessingFailed{Errc::CorruptGlb, "head.glb: bad chunk"});
+    EXPECT_EQ(screenOf(a)->code, Errc::CorruptGlb);
+    EXPECT_NE(screenOf(a)->text.find("Something went wrong"), std::string::npos);
+    EXPECT_NE(f.lastError().find("CorruptGlb: head.glb: bad chunk"), std::string::npos);
 }
 
 TEST(BoothFlow, PressDuringProcessingIsQueuedOrRefused) {
@@ -126,7 +153,7 @@ TEST(BoothFlow, CameraLossDuringProcessingFinishesTheVisitorFirst) {
 TEST(BoothFlow, CameraLostAfterAFailedCaptureKeepsTheErrorScreenThenUnavailable) {
     BoothFlow f = readyFlow(FlowSettings{0});
     f.handle(event::Press{});
-    f.handle(event::CaptureFailed{"Timeout", "camera 'front': no frame (injected stall)"});
+    f.handle(event::CaptureFailed{Errc::Timeout, "camera 'front': no frame (injected stall)"});
     EXPECT_EQ(f.state(), BoothState::Error);
     // The daemon reopens the camera at once and says so; the visitor still reads the error.
     auto a = f.handle(event::CameraLost{"front camera: Timeout"});
@@ -142,7 +169,7 @@ TEST(BoothFlow, CameraLostAfterAFailedCaptureKeepsTheErrorScreenThenUnavailable)
     EXPECT_EQ(f.state(), BoothState::Error);
     f.handle(event::Press{});
     EXPECT_EQ(f.state(), BoothState::Capturing);
-    f.handle(event::CaptureFailed{"Disconnected", "camera 'profile': disconnected"});
+    f.handle(event::CaptureFailed{Errc::Disconnected, "camera 'profile': disconnected"});
     f.handle(event::CameraLost{"profile camera: Disconnected"});
     f.handle(event::Timeout{});
     EXPECT_EQ(f.state(), BoothState::Unavailable);

@@ -46,7 +46,7 @@ TEST(Sequence, BadManifestsNameTheFileAndKey) {
     EXPECT_FALSE(readSequence(dir).ok());
     auto c = readSequence((root / "absent").string());
     ASSERT_FALSE(c.ok());
-    EXPECT_TRUE(is(c.error(), Errc::NoDevice));
+    EXPECT_TRUE((c.error().code == Errc::NoDevice));
     fs::remove_all(root);
 }
 
@@ -117,7 +117,7 @@ TEST(FixtureCamera, InjectedFaults) {
     EXPECT_EQ(cam.corruptFrames(), 1u);
     auto d = cam.grab(500ms);
     ASSERT_FALSE(d.ok());
-    EXPECT_TRUE(is(d.error(), Errc::Disconnected));
+    EXPECT_TRUE((d.error().code == Errc::Disconnected));
     cam.close();  // the device "comes back" on reopen
     ASSERT_TRUE(cam.start().ok());
     EXPECT_TRUE(cam.grab(500ms).ok());
@@ -132,7 +132,7 @@ TEST(FixtureCamera, InjectedFaults) {
     const auto t0 = monotonicUs();
     auto t = stall.grab(120ms);
     ASSERT_FALSE(t.ok());
-    EXPECT_TRUE(is(t.error(), Errc::Timeout));
+    EXPECT_TRUE((t.error().code == Errc::Timeout));
     EXPECT_GE(monotonicUs() - t0, 110'000);
     fs::remove_all(root);
 }
@@ -237,7 +237,7 @@ TEST(CaptureRig, MissingFlashFrameRetriesThenNamesTheCamera) {
     });
     auto pair = b.rig->capture();
     ASSERT_FALSE(pair.ok());
-    EXPECT_TRUE(is(pair.error(), Errc::NoFlash)) << pair.error().code;
+    EXPECT_TRUE((pair.error().code == Errc::NoFlash)) << pair.error().code;
     EXPECT_NE(pair.error().message.find("camera 'profile'"), std::string::npos)
         << pair.error().message;
     EXPECT_EQ(pair.error().message.find("camera 'front'"), std::string::npos)
@@ -264,7 +264,7 @@ TEST(CaptureRig, StalledCameraTimesOutWithinTheConfiguredTime) {
     auto pair = b.rig->capture();
     const auto elapsedMs = (monotonicUs() - t0) / 1000;
     ASSERT_FALSE(pair.ok());
-    EXPECT_TRUE(is(pair.error(), Errc::Timeout))
+    EXPECT_TRUE((pair.error().code == Errc::Timeout))
         << pair.error().code << " " << pair.error().message;
     EXPECT_NE(pair.error().message.find("camera 'front'"), std::string::npos)
         << pair.error().message;
@@ -305,7 +305,7 @@ TEST(CaptureRig, ThirdCameraAndValidation) {
     one.push_back({"front", std::make_unique<FixtureCamera>(fo)});
     auto bad = CaptureRig::create(std::move(one), nullptr);
     ASSERT_FALSE(bad.ok());
-    EXPECT_TRUE(is(bad.error(), Errc::InvalidArgument));
+    EXPECT_TRUE((bad.error().code == Errc::BadInput));
     fs::remove_all(root);
 }
 
@@ -375,7 +375,7 @@ TEST(CaptureRig, RelativeBrightnessThreshold) {
     Booth b = makeBooth(root, {}, ro);
     auto pair = b.rig->capture();
     ASSERT_FALSE(pair.ok());
-    EXPECT_TRUE(is(pair.error(), Errc::NoFlash));
+    EXPECT_TRUE((pair.error().code == Errc::NoFlash));
     EXPECT_NE(pair.error().message.find("% over ambient"), std::string::npos)
         << pair.error().message;
     EXPECT_EQ(b.sim->flashPulses().size(), 1u);  // no retry asked

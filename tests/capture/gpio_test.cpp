@@ -161,7 +161,7 @@ TEST(Libgpiod, NoChipFailsWithAClearMessage) {
     o.flash = LineSpec{"gpiochip0", 27, "", false};
     auto g = openGpio(o);
     ASSERT_FALSE(g.ok());
-    EXPECT_TRUE(is(g.error(), Errc::NoDevice)) << g.error().code;
+    EXPECT_TRUE((g.error().code == Errc::NoDevice)) << g.error().code;
     EXPECT_NE(g.error().message.find("gpiochip0"), std::string::npos) << g.error().message;
     EXPECT_NE(g.error().message.find("sim"), std::string::npos) << g.error().message;
     o.flash = LineSpec{"", -1, "FLASH", false};

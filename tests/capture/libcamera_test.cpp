@@ -29,7 +29,7 @@ TEST(Libcamera, AbsentCameraIsNoDevice) {
     ASSERT_TRUE(cam.ok());
     auto r = (*cam)->open();
     ASSERT_FALSE(r.ok());
-    EXPECT_TRUE(is(r.error(), Errc::NoDevice)) << r.error().code;
+    EXPECT_TRUE((r.error().code == Errc::NoDevice)) << r.error().code;
     EXPECT_NE(r.error().message.find("headbooth-no-such-camera"), std::string::npos);
 }
 

@@ -93,7 +93,7 @@ TEST(V4l2Camera, RejectsAFormatTheDeviceLacks) {
     V4l2Camera cam(opts(320, 240, "mjpeg"), drv);
     auto r = cam.open();
     ASSERT_FALSE(r.ok());
-    EXPECT_TRUE(is(r.error(), Errc::Unsupported));
+    EXPECT_TRUE((r.error().code == Errc::Unsupported));
     EXPECT_NE(r.error().message.find("offers: YUYV"), std::string::npos) << r.error().message;
 }
 
@@ -155,7 +155,7 @@ TEST(V4l2Camera, CorruptMjpegIsRequeuedNotReturned) {
     drv->queued.push_back({good, true});
     auto none = cam.grab(150ms);
     ASSERT_FALSE(none.ok());
-    EXPECT_TRUE(is(none.error(), Errc::Timeout)) << none.error().code;
+    EXPECT_TRUE((none.error().code == Errc::Timeout)) << none.error().code;
     EXPECT_EQ(cam.stats().corruptFrames, 3u);
 }
 
@@ -184,7 +184,7 @@ TEST(V4l2Camera, StallTimesOutThenReopensAndFramesFlowAgain) {
     drv->stalled = true;
     auto t = cam.grab(100ms);
     ASSERT_FALSE(t.ok());
-    EXPECT_TRUE(is(t.error(), Errc::Timeout)) << t.error().code << ": " << t.error().message;
+    EXPECT_TRUE((t.error().code == Errc::Timeout)) << t.error().code << ": " << t.error().message;
     EXPECT_EQ(drv->openFds(), 0u);  // closed while waiting to reopen
     drv->stalled = false;
     auto f = cam.grab(1000ms);
@@ -202,13 +202,13 @@ TEST(V4l2Camera, VanishedDeviceGivesDisconnectedThenRecovers) {
     drv->present = false;  // unplugged
     auto d = cam.grab(200ms);
     ASSERT_FALSE(d.ok());
-    EXPECT_TRUE(is(d.error(), Errc::Disconnected)) << d.error().code;
+    EXPECT_TRUE((d.error().code == Errc::Disconnected)) << d.error().code;
     auto d2 = cam.grab(200ms);  // reopen attempts fail while it is gone
     ASSERT_FALSE(d2.ok());
-    EXPECT_TRUE(is(d2.error(), Errc::Disconnected)) << d2.error().code;
+    EXPECT_TRUE((d2.error().code == Errc::Disconnected)) << d2.error().code;
     EXPECT_NE(d2.error().message.find("retrying"), std::string::npos) << d2.error().message;
     drv->present = true;  // plugged back in
-    Result<Frame> f = captureError(Errc::Timeout, "");
+    Result<Frame> f = makeError(Errc::Timeout, "");
     for (int i = 0; i < 5 && !f.ok(); ++i) f = cam.grab(300ms);
     ASSERT_TRUE(f.ok()) << f.error().message;
     EXPECT_GE(cam.stats().reopens, 1u);
@@ -247,7 +247,7 @@ TEST(V4l2Camera, LocksExposureAndWhiteBalance) {
     bad.redGain = 3;  // the fake has no red_balance control
     auto u = cam.setControls(bad);
     ASSERT_FALSE(u.ok());
-    EXPECT_TRUE(is(u.error(), Errc::Unsupported));
+    EXPECT_TRUE((u.error().code == Errc::Unsupported));
     EXPECT_NE(u.error().message.find("red_balance"), std::string::npos) << u.error().message;
 
     // The lock survives a reopen.
@@ -274,7 +274,7 @@ TEST(V4l2Camera, NoFdOrMappingLeaks) {
         EXPECT_FALSE(cam.grab(50ms).ok());
         EXPECT_FALSE(cam.grab(50ms).ok());
         drv->present = true;
-        Result<Frame> f = captureError(Errc::Timeout, "");
+        Result<Frame> f = makeError(Errc::Timeout, "");
         for (int i = 0; i < 5 && !f.ok(); ++i) f = cam.grab(300ms);
         ASSERT_TRUE(f.ok());
         EXPECT_EQ(drv->liveMappings(), 4u);
@@ -330,7 +330,7 @@ TEST(V4l2Camera, ResolvesStableByIdNames) {
     o.device = "Razer_Kiyo";
     auto none = resolveV4l2Device(o);
     ASSERT_FALSE(none.ok());
-    EXPECT_TRUE(is(none.error(), Errc::NoDevice));
+    EXPECT_TRUE((none.error().code == Errc::NoDevice));
     EXPECT_NE(none.error().message.find("Razer_Kiyo"), std::string::npos);
     fs::remove_all(dir);
 }
@@ -341,7 +341,7 @@ TEST(V4l2Camera, MissingNodeIsNoDevice) {
     V4l2Camera cam(o);
     auto r = cam.open();
     ASSERT_FALSE(r.ok());
-    EXPECT_TRUE(is(r.error(), Errc::NoDevice)) << r.error().code;
+    EXPECT_TRUE((r.error().code == Errc::NoDevice)) << r.error().code;
 }
 
 TEST(V4l2Hardware, RealDeviceStreams) {
@@ -352,7 +352,7 @@ TEST(V4l2Hardware, RealDeviceStreams) {
     o.height = 480;
     V4l2Camera cam(o);
     auto r = cam.start();
-    if (!r.ok() && is(r.error(), Errc::Unsupported)) GTEST_SKIP() << r.error().message;
+    if (!r.ok() && (r.error().code == Errc::Unsupported)) GTEST_SKIP() << r.error().message;
     ASSERT_TRUE(r.ok()) << r.error().message;
     auto f = cam.grab(2000ms);
     ASSERT_TRUE(f.ok()) << f.error().message;

@@ -5,6 +5,8 @@
 
 #include "headbooth/pipeline/core/image.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::pipeline::core;
 namespace fs = std::filesystem;
 
@@ -31,14 +33,14 @@ TEST_F(ImageIo, PngRoundTripKeepsRgbOrder) {
 }
 
 TEST_F(ImageIo, BadFilesGetNamedErrors) {
-    EXPECT_EQ(readImage((dir_ / "missing.png").string()).error().code, "NotFound");
+    EXPECT_EQ(readImage((dir_ / "missing.png").string()).error().code, Errc::NotFound);
     std::ofstream((dir_ / "empty.jpg").string()).close();
-    EXPECT_EQ(readImage((dir_ / "empty.jpg").string()).error().code, "CorruptImage");
+    EXPECT_EQ(readImage((dir_ / "empty.jpg").string()).error().code, Errc::CorruptImage);
     std::ofstream((dir_ / "text.png").string()) << "this is not an image";
-    EXPECT_EQ(readImage((dir_ / "text.png").string()).error().code, "CorruptImage");
+    EXPECT_EQ(readImage((dir_ / "text.png").string()).error().code, Errc::CorruptImage);
     Image8 big(64, 64, 3);
     ASSERT_TRUE(writeImage((dir_ / "big.jpg").string(), big).ok());
     auto r = readImage((dir_ / "big.jpg").string(), false, 1000);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "TooLarge");
+    EXPECT_EQ(r.error().code, Errc::TooLarge);
 }

@@ -2,6 +2,8 @@
 
 #include "headbooth/pipeline/core/mesh.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::pipeline::core;
 
 namespace {
@@ -27,13 +29,13 @@ TEST(Mesh, ValidateNamesTheProblem) {
     m.triangles.push_back({0, 1, 9});
     auto r = m.validate();
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "BadIndex");
+    EXPECT_EQ(r.error().code, Errc::BadIndex);
     m = tetrahedron();
     m.positions[2].y() = std::numeric_limits<float>::quiet_NaN();
-    EXPECT_EQ(m.validate().error().code, "NonFinite");
+    EXPECT_EQ(m.validate().error().code, Errc::NonFinite);
     m = tetrahedron();
     m.uvs.resize(2);
-    EXPECT_EQ(m.validate().error().code, "BadAttribute");
+    EXPECT_EQ(m.validate().error().code, Errc::BadAttribute);
 }
 
 TEST(Mesh, WeldedIdsJoinSeamDuplicates) {

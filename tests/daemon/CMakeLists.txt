@@ -4,6 +4,6 @@ add_executable(headboothd_test headboothd_test_main.cpp test_processor.cpp)
 target_link_libraries(headboothd_test PRIVATE headbooth::booth)
 set_target_properties(headboothd_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-headbooth_add_gtest(NAME test_daemon SOURCES daemon_test.cpp
+headbooth_add_gtest(NAME test_daemon SOURCES daemon_test.cpp visitor_screens_test.cpp
     LIBS headbooth::booth LABELS e2e integration TIMEOUT 300)
 add_dependencies(test_daemon headboothd_test headbooth)

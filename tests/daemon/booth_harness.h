@@ -259,4 +259,13 @@ inline ProcUsage procUsage(pid_t pid) {
     return u;
 }
 
+/// The 320×240 fixture cameras most tests use: writes them, returns settings to adjust.
+inline BoothSettings smallBooth(Booth& b) {
+    b.fixtures(320, 240);
+    BoothSettings s;
+    s.width = 320;
+    s.height = 240;
+    return s;
+}
+
 }  // namespace headbooth::booth::test

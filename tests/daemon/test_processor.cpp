@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <sstream>
 #include <thread>
 
 #include "headbooth/booth/session_store.h"
@@ -67,25 +68,39 @@ Result<void> TestSessionProcessor::process(const SessionInfo& session, const fs:
     cancel.report("detect", 0.1);
     auto front = core::readImage((session.path / "front.png").string());
     if (!front) {
-        (void)writeReport(out, session, {{"code", "BadInput"}, {"message", front.error().message}},
-                          {});
+        (void)writeReport(out, session,
+                          {{"code", Errc::BadInput}, {"message", front.error().message}}, {});
         return front.error();
     }
     auto profile = core::readImage((session.path / "profile.png").string());
     if (!profile) {
         (void)writeReport(out, session,
-                          {{"code", "BadInput"}, {"message", profile.error().message}}, {});
+                          {{"code", Errc::BadInput}, {"message", profile.error().message}}, {});
         return profile.error();
     }
     const int ms = envInt("HEADBOOTH_TEST_PROCESS_MS", 0);
     for (int t = 0; t < ms; t += 20) {
-        if (cancel.cancelled()) return makeError("Cancelled", "processing cancelled");
+        if (cancel.cancelled()) return makeError(Errc::Cancelled, "processing cancelled");
         cancel.report("fit", 0.1 + 0.7 * t / ms);
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
+    // HEADBOOTH_TEST_FAIL_CODES=AmbiguousFace,NoHead: run k fails with the k-th code (a refusal
+    // as the pipeline would report it); later runs go on as configured.
+    if (const char* codes = std::getenv("HEADBOOTH_TEST_FAIL_CODES")) {
+        std::stringstream list(codes);
+        std::string name;
+        for (int k = 1; std::getline(list, name, ','); ++k) {
+            if (k != count_) continue;
+            const auto code = errcFromName(name);
+            const Error e =
+                makeError(code.value_or(Errc::Internal), "test processor: injected " + name);
+            (void)writeReport(out, session, {{"code", e.code}, {"message", e.message}}, {});
+            return e;
+        }
+    }
     const int failEvery = envInt("HEADBOOTH_TEST_FAIL_EVERY", 0);
     if (failEvery > 0 && count_ % failEvery == 0) {
-        const Error e = makeError("FitFailed", "test processor: injected fit failure");
+        const Error e = makeError(Errc::FitFailed, "test processor: injected fit failure");
         (void)writeReport(out, session, {{"code", e.code}, {"message", e.message}}, {});
         return e;
     }

@@ -10,6 +10,8 @@
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/detect/detect.h"
 
+using headbooth::Errc;
+
 namespace {
 
 using namespace headbooth::pipeline;
@@ -28,7 +30,7 @@ TEST(DetectBadInput, EmptyImageIsUniformImage) {
     std::vector<detect::Warning> w;
     auto r = detect::detectFront(core::Image8{}, p, w);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "UniformImage");
+    EXPECT_EQ(r.error().code, Errc::UniformImage);
     EXPECT_THAT(r.error().message, HasSubstr("front camera: the image is empty"));
 }
 
@@ -37,7 +39,7 @@ TEST(DetectBadInput, UniformGreyImage) {
     std::vector<detect::Warning> w;
     auto r = detect::detectFront(core::Image8(640, 480, 3, 128), p, w);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "UniformImage");
+    EXPECT_EQ(r.error().code, Errc::UniformImage);
     EXPECT_THAT(r.error().message, HasSubstr("front camera: the image is uniform"));
     EXPECT_THAT(r.error().message, HasSubstr("lens cap"));
 }
@@ -50,7 +52,7 @@ TEST(DetectBadInput, UniformProfileIsNamedInPairDetection) {
     in.profile = &profile;
     auto r = detect::detect(in, detect::DetectParams{});
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "UniformImage");
+    EXPECT_EQ(r.error().code, Errc::UniformImage);
     EXPECT_THAT(r.error().message, HasSubstr("profile camera: the image is uniform"));
 }
 
@@ -59,7 +61,7 @@ TEST(DetectBadInput, TinyImage50x50) {
     std::vector<detect::Warning> w;
     auto r = detect::detectFront(noise(50, 50, 2), p, w);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "ImageTooSmall");
+    EXPECT_EQ(r.error().code, Errc::ImageTooSmall);
     EXPECT_THAT(r.error().message, HasSubstr("the image is 50x50 pixels; at least 200"));
 }
 
@@ -71,7 +73,7 @@ TEST(DetectBadInput, NoFaceInNoise) {
         std::vector<detect::Warning> w;
         auto r = detect::detectFront(noise(640, 480, 3), p, w);
         ASSERT_FALSE(r.ok()) << detect::toString(det);
-        EXPECT_EQ(r.error().code, "NoFace") << detect::toString(det);
+        EXPECT_EQ(r.error().code, Errc::NoFace) << detect::toString(det);
         EXPECT_THAT(r.error().message, HasSubstr("front camera: no face found"));
     }
 }
@@ -84,7 +86,7 @@ TEST(DetectBadInput, NoHeadInProfileNoise) {
     detect::SegmentHints hints{"profile", nullptr, nullptr};
     auto r = detect::segmentHead(img, hints, detect::DetectParams{}, w);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "NoHead");
+    EXPECT_EQ(r.error().code, Errc::NoHead);
     EXPECT_THAT(r.error().message, HasSubstr("profile camera: no head found"));
 }
 
@@ -97,7 +99,7 @@ TEST(DetectBadInput, PlateOfWrongSize) {
     detect::SegmentHints hints{"front", &plate, &face};
     auto r = detect::segmentHead(img, hints, detect::DetectParams{}, w);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "PlateMismatch");
+    EXPECT_EQ(r.error().code, Errc::PlateMismatch);
     EXPECT_THAT(
         r.error().message,
         HasSubstr("front camera: the background plate is 320x240 but the photo is 640x480"));
@@ -123,14 +125,14 @@ TEST_F(DetectFiles, TruncatedPng) {
     std::filesystem::resize_file(path, std::filesystem::file_size(path) / 2);
     auto r = core::readImage(path);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "CorruptImage");
+    EXPECT_EQ(r.error().code, Errc::CorruptImage);
     EXPECT_THAT(r.error().message, HasSubstr("front.png: cannot decode"));
 }
 
 TEST_F(DetectFiles, UnsupportedFormat) {
     auto r = core::readImage(write("front.gif", "GIF89a\x01\0\x01\0\0\0\0;"));
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "CorruptImage");
+    EXPECT_EQ(r.error().code, Errc::CorruptImage);
     EXPECT_THAT(r.error().message, HasSubstr("not a PNG or JPEG image"));
 }
 

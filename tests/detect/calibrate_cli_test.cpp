@@ -24,6 +24,8 @@
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
 
+using headbooth::Errc;
+
 namespace {
 
 using namespace detect_test;
@@ -266,7 +268,7 @@ TEST(DetectModels, MissingShapePredictorIsNamed) {
     p.shapePredictor = "/nonexistent/dir/sp68.dat";
     auto r = detect::preloadModels(p);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "ModelMissing");
+    EXPECT_EQ(r.error().code, Errc::ModelMissing);
     EXPECT_THAT(r.error().message, HasSubstr("dlib landmark model /nonexistent/dir/sp68.dat is "
                                              "missing (pipeline.detect.shape_predictor"));
     // auto: no error up front; each photo falls back to classic with a warning naming the file.
@@ -278,13 +280,13 @@ TEST(DetectModels, MissingShapePredictorIsNamed) {
     ASSERT_TRUE(d.ok()) << d.error().message;
     EXPECT_EQ(d->detector, "classic");
     ASSERT_FALSE(w.empty());
-    EXPECT_EQ(w[0].code, "DlibFallback");
+    EXPECT_EQ(w[0].code, Errc::DlibFallback);
     EXPECT_THAT(w[0].message, HasSubstr("/nonexistent/dir/sp68.dat"));
     // dlib only: the photo fails with the same message.
     p.detector = detect::FrontDetector::Dlib;
     d = detect::detectFront(f.front, p, w);
     ASSERT_FALSE(d.ok());
-    EXPECT_EQ(d.error().code, "ModelMissing");
+    EXPECT_EQ(d.error().code, Errc::ModelMissing);
     EXPECT_THAT(d.error().message, HasSubstr("/nonexistent/dir/sp68.dat"));
 }
 
@@ -294,7 +296,7 @@ TEST(DetectModels, MissingHaarDirectoryIsNamed) {
     p.haarDir = "/nonexistent/haar";
     auto r = detect::preloadModels(p);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "ModelMissing");
+    EXPECT_EQ(r.error().code, Errc::ModelMissing);
     EXPECT_THAT(r.error().message, HasSubstr("Haar cascade directory /nonexistent/haar does not "
                                              "exist (pipeline.detect.haar_dir"));
     const Fixture& f = fixture(1, "ortho");

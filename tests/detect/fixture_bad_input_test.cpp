@@ -13,14 +13,15 @@
 #include "headbooth/pipeline/export/gltf.h"
 #include "headbooth/pipeline/synth/render.h"
 
+using headbooth::Errc;
+
 namespace {
 
 using namespace detect_test;
 using namespace headbooth::pipeline;
 using ::testing::HasSubstr;
 
-bool hasWarning(const std::vector<detect::Warning>& w, const std::string& code,
-                std::string* message = nullptr) {
+bool hasWarning(const std::vector<detect::Warning>& w, Errc code, std::string* message = nullptr) {
     for (const auto& x : w)
         if (x.code == code) {
             if (message) *message = x.message;
@@ -52,7 +53,7 @@ TEST(DetectFaceInput, SeveralFacesTakesLargestWithWarning) {
                 a.cols / 2 + f.meta["landmarks"]["front"][30][0].get<double>(),
                 0.2 * r->faceBox.width);
     std::string msg;
-    ASSERT_TRUE(hasWarning(w, "SeveralFaces", &msg));
+    ASSERT_TRUE(hasWarning(w, Errc::SeveralFaces, &msg));
     EXPECT_THAT(msg, HasSubstr("front camera: 2 faces found; using the largest, most central one"));
 }
 
@@ -67,7 +68,7 @@ TEST(DetectFaceInput, TwoEqualFacesIsAnError) {
         std::vector<detect::Warning> w;
         auto r = detect::detectFront(core::fromMat8(canvas), p, w);
         ASSERT_FALSE(r.ok()) << detect::toString(det);
-        EXPECT_EQ(r.error().code, "AmbiguousFace") << detect::toString(det);
+        EXPECT_EQ(r.error().code, Errc::AmbiguousFace) << detect::toString(det);
         EXPECT_THAT(r.error().message, HasSubstr("front camera: 2 faces of similar size found"));
     }
 }
@@ -81,7 +82,7 @@ TEST(DetectFaceInput, FaceCutByBorder) {
     std::vector<detect::Warning> w;
     auto r = detect::detectFront(core::fromMat8(cut), paramsFor(f), w);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "FaceCut");
+    EXPECT_EQ(r.error().code, Errc::FaceCut);
     EXPECT_THAT(r.error().message, HasSubstr("front camera: the "));
     EXPECT_THAT(r.error().message, HasSubstr("the subject should move to the centre of the frame"));
 }
@@ -110,14 +111,14 @@ TEST(DetectFaceInput, EyesClosedWarns) {
     auto r = detect::detectFront(core::fromMat8(a), paramsFor(f), w);
     ASSERT_TRUE(r.ok()) << r.error().message;
     std::string msg;
-    ASSERT_TRUE(hasWarning(w, "EyesClosed", &msg))
+    ASSERT_TRUE(hasWarning(w, Errc::EyesClosed, &msg))
         << "eye aspect " << r->eyeAspect << ", eye contrast " << r->eyeContrast;
     EXPECT_THAT(msg, HasSubstr("front camera: the eyes look closed"));
     // The untouched photo gives no such warning.
     std::vector<detect::Warning> w0;
     ASSERT_TRUE(detect::detectFront(f.front, paramsFor(f), w0).ok());
-    EXPECT_FALSE(hasWarning(w0, "EyesClosed"));
-    EXPECT_FALSE(hasWarning(w0, "FaceTurned"));
+    EXPECT_FALSE(hasWarning(w0, Errc::EyesClosed));
+    EXPECT_FALSE(hasWarning(w0, Errc::FaceTurned));
 }
 
 // Renders the fixture's ground-truth head turned by `yawDeg` about the vertical axis.
@@ -147,7 +148,7 @@ TEST(DetectFaceInput, TurnedFaceWarnsWithYaw) {
     auto r = detect::detectFront(img, paramsFor(f), w);
     ASSERT_TRUE(r.ok()) << r.error().message;
     std::string msg;
-    ASSERT_TRUE(hasWarning(w, "FaceTurned", &msg)) << "yaw " << r->yawDeg;
+    ASSERT_TRUE(hasWarning(w, Errc::FaceTurned, &msg)) << "yaw " << r->yawDeg;
     EXPECT_GT(std::abs(r->yawDeg), 20.0);
     EXPECT_THAT(msg, HasSubstr("front camera: the face is turned about "));
     EXPECT_THAT(msg, HasSubstr("ask the subject to look straight into the front camera"));
@@ -165,9 +166,10 @@ TEST(DetectFaceInput, ProfileFacingTheWrongWay) {
     in.profile = &img;
     auto r = detect::detect(in, p);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "WrongProfileSide");
-    EXPECT_THAT(r.error().message,
-                HasSubstr("profile camera: the nose points right but profile.side = left"));
+    EXPECT_EQ(r.error().code, Errc::WrongProfileSide);
+    EXPECT_THAT(
+        r.error().message,
+        HasSubstr("profile camera: the nose points right but pipeline.profile_side = left"));
 }
 
 }  // namespace

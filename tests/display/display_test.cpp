@@ -104,13 +104,13 @@ TEST(Surface, HeadlessRunsOnMesa) {
 TEST(Surface, UnknownNameAndBadSizeAreClearErrors) {
     auto s = createSurface("x11-please", {});
     ASSERT_FALSE(s.ok());
-    EXPECT_EQ(s.error().code, "UnknownSurface");
+    EXPECT_EQ(s.error().code, Errc::UnknownSurface);
     EXPECT_NE(s.error().message.find("headless"), std::string::npos);
     SurfaceOptions o;
     o.width = 0;
     auto b = createSurface("headless", o);
     ASSERT_FALSE(b.ok());
-    EXPECT_EQ(b.error().code, "BadSize");
+    EXPECT_EQ(b.error().code, Errc::BadSize);
 }
 
 // Exercises the kms surface against whatever DRM device exists; skipped when there is none
@@ -123,16 +123,16 @@ TEST(Surface, KmsOnRealDeviceOrClearError) {
     auto s = createSurface("kms", {});
 #ifndef HEADBOOTH_WITH_KMS
     ASSERT_FALSE(s.ok());
-    EXPECT_EQ(s.error().code, "NotBuilt");
+    EXPECT_EQ(s.error().code, Errc::NotBuilt);
     GTEST_SKIP() << "built without HEADBOOTH_WITH_KMS";
 #endif
     if (!anyCard) {
         ASSERT_FALSE(s.ok());
-        EXPECT_EQ(s.error().code, "NoDrmDevice");
+        EXPECT_EQ(s.error().code, Errc::NoDevice);
         EXPECT_NE(s.error().message.find("no DRM device"), std::string::npos) << s.error().message;
         GTEST_SKIP() << "no DRM device: " << s.error().message;
     }
-    if (!s.ok() && (s.error().code == "NoDisplay" || s.error().code == "DrmError"))
+    if (!s.ok() && (s.error().code == Errc::NoDisplay || s.error().code == Errc::DrmError))
         GTEST_SKIP() << s.error().code << ": " << s.error().message;
     ASSERT_TRUE(s.ok()) << s.error().code << ": " << s.error().message;
     auto r = Renderer::create({});
@@ -163,7 +163,7 @@ TEST(ShaderBuild, CompileErrorCarriesTheInfoLog) {
                              "#version 300 es\nprecision highp float;\nout vec4 o;\n"
                              "void main() { o = undefinedThing; }");
     ASSERT_FALSE(p.ok());
-    EXPECT_EQ(p.error().code, "ShaderError");
+    EXPECT_EQ(p.error().code, Errc::ShaderError);
     EXPECT_NE(p.error().message.find("broken"), std::string::npos);
     EXPECT_NE(p.error().message.find("undefinedThing"), std::string::npos) << p.error().message;
 }
@@ -172,7 +172,7 @@ TEST_F(Render, NoModelIsAnError) {
     gl_->renderer->clearModel();
     auto r = gl_->renderer->renderHead(test::targetOf(*gl_->surface), 0);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "NoModel");
+    EXPECT_EQ(r.error().code, Errc::ModelMissing);
 }
 
 TEST_F(Render, ModelWithoutUvsIsRejected) {
@@ -180,7 +180,7 @@ TEST_F(Render, ModelWithoutUvsIsRejected) {
     m.mesh.uvs.clear();
     auto r = gl_->renderer->setModel(m);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "BadModel");
+    EXPECT_EQ(r.error().code, Errc::BadModel);
     EXPECT_NE(r.error().message.find("UV"), std::string::npos);
 }
 
@@ -441,7 +441,7 @@ TEST(Antialias, NamesRoundTripAndBadNameIsAnError) {
     }
     auto bad = parseAntialias("ssaa");
     ASSERT_FALSE(bad.ok());
-    EXPECT_EQ(bad.error().code, "BadAntialias");
+    EXPECT_EQ(bad.error().code, Errc::BadOption);
     EXPECT_NE(bad.error().message.find("'ssaa'"), std::string::npos);
 }
 

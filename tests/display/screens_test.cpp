@@ -126,9 +126,9 @@ TEST_F(Screens, ProcessingBarFollowsProgress) {
 TEST_F(Screens, ErrorSaysWhatHappenedAndWhatToDo) {
     Screen s;
     s.kind = ScreenKind::Error;
-    s.errorCode = "NoFace";
+    s.errorCode = Errc::NoFace;
     const Image8 known = draw(s);
-    s.errorCode = "SomethingNew";
+    s.errorCode = Errc::GlError;  // operator-only: the generic text
     const Image8 generic = draw(s);
     EXPECT_GT(brightPixels(known, int(0.28 * kH), int(0.5 * kH)), 500u);
     std::size_t changed = 0;
@@ -203,5 +203,5 @@ TEST(DisplayThread, StartFailureIsReturned) {
     o.surface = "nonexistent";
     auto d = DisplayThread::start(o);
     ASSERT_FALSE(d.ok());
-    EXPECT_EQ(d.error().code, "UnknownSurface");
+    EXPECT_EQ(d.error().code, Errc::UnknownSurface);
 }

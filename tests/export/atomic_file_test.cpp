@@ -57,14 +57,14 @@ TEST(AtomicFile, DiskFullKeepsOldFileAndLeavesNoTemporary) {
     const auto head = test::syntheticHead(256);
     auto r = writeGlb(path, head, {}, diskWithRoom(100000));
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::DiskFull) << r.error().message;
     EXPECT_NE(r.error().message.find(path), std::string::npos);
     EXPECT_EQ(slurp(path), "old complete file") << "a reader must never see half a file";
     EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 1);
 
     fs::remove(path);
     r = writeGlb(path, head, {}, diskWithRoom(0));
-    EXPECT_EQ(r.error().code, "DiskFull");
+    EXPECT_EQ(r.error().code, Errc::DiskFull);
     EXPECT_TRUE(fs::is_empty(dir));
 }
 
@@ -78,7 +78,7 @@ TEST(AtomicFile, FsyncAndRenameFailuresAreErrors) {
     };
     auto r = writeFileAtomically(path, std::string("data"), ops);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "WriteFailed");
+    EXPECT_EQ(r.error().code, Errc::WriteFailed);
     EXPECT_TRUE(fs::is_empty(dir));
     ops = systemFileOps();
     ops.rename = [](const char*, const char*) {
@@ -94,12 +94,12 @@ TEST(AtomicFile, UnwritableDirectoryIsNotWritable) {
     const auto dir = test::scratchDir("atomic_ro");
     auto r = writeFileAtomically((dir / "no/such/dir/head.glb").string(), std::string("x"));
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "NotWritable") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::NotWritable) << r.error().message;
     // A read-only directory (root ignores permission bits, so use a file as "directory" too).
     std::ofstream(dir / "plainfile") << "x";
     r = writeFileAtomically((dir / "plainfile" / "head.glb").string(), std::string("x"));
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "NotWritable") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::NotWritable) << r.error().message;
 }
 
 TEST(AtomicFile, SetCommitsAllOrNothing) {

@@ -169,7 +169,7 @@ TEST(Glb, BareMeshWithoutTexturesIsValid) {
 TEST(Glb, BadMeshesGetTypedErrorsAndNoFile) {
     const auto dir = test::scratchDir("badmesh");
     const auto path = (dir / "head.glb").string();
-    auto expectError = [&](const core::HeadModel& h, const std::string& code) {
+    auto expectError = [&](const core::HeadModel& h, Errc code) {
         auto r = writeGlb(path, h);
         ASSERT_FALSE(r.ok()) << code;
         EXPECT_EQ(r.error().code, code) << r.error().message;
@@ -179,43 +179,43 @@ TEST(Glb, BadMeshesGetTypedErrorsAndNoFile) {
     };
     core::HeadModel h = testHead();
     h.mesh.positions[10].x() = std::numeric_limits<float>::quiet_NaN();
-    expectError(h, "NonFinite");
+    expectError(h, Errc::NonFinite);
     h = testHead();
     h.mesh.triangles[3][1] = static_cast<int>(h.mesh.vertexCount());
-    expectError(h, "BadIndex");
+    expectError(h, Errc::BadIndex);
     h = testHead();
     h.mesh.uvs.clear();
-    expectError(h, "MissingUvs");
+    expectError(h, Errc::NoUvs);
     h = testHead();
     h.texture.channels = 4;  // data size no longer matches
-    expectError(h, "BadTexture");
+    expectError(h, Errc::BadTexture);
     h = testHead();
     h.texture.data.clear();  // claims 512x512 but has no pixels: an empty texture
-    expectError(h, "EmptyTexture");
+    expectError(h, Errc::EmptyTexture);
     h = testHead();
     h.normalMap.width = 7;  // buffer no longer matches the size
-    expectError(h, "BadTexture");
+    expectError(h, Errc::BadTexture);
     h = core::HeadModel{};
-    expectError(h, "EmptyMesh");
+    expectError(h, Errc::EmptyMesh);
     GlbOptions opt;
     opt.baseColor.jpegQuality = 0;
     auto r = writeGlb(path, testHead(), opt);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "BadOption");
+    EXPECT_EQ(r.error().code, Errc::BadOption);
 }
 
 TEST(Glb, ReaderRejectsCorruptFiles) {
     const auto dir = test::scratchDir("corrupt");
-    EXPECT_EQ(readGlb((dir / "missing.glb").string()).error().code, "NotFound");
+    EXPECT_EQ(readGlb((dir / "missing.glb").string()).error().code, Errc::NotFound);
     auto bytes = encodeGlb(testHead());
     ASSERT_TRUE(bytes.ok());
     // Truncated: the BIN chunk is cut.
     auto r = decodeGlb(bytes->data(), bytes->size() / 2, "half.glb");
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "CorruptGlb") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::CorruptGlb) << r.error().message;
     // Garbage.
     std::vector<std::uint8_t> junk(1000, 0x5a);
-    EXPECT_EQ(decodeGlb(junk.data(), junk.size(), "junk.glb").error().code, "CorruptGlb");
+    EXPECT_EQ(decodeGlb(junk.data(), junk.size(), "junk.glb").error().code, Errc::CorruptGlb);
     // Re-encode the JSON with a huge accessor count (overflow bait); the reader must refuse it.
     {
         test::Glb g0 = test::parseGlb(*bytes);
@@ -238,7 +238,7 @@ TEST(Glb, ReaderRejectsCorruptFiles) {
         std::memcpy(glb.data() + 8, &total, 4);
         auto huge = decodeGlb(glb.data(), glb.size(), "huge.glb");
         ASSERT_FALSE(huge.ok());
-        EXPECT_EQ(huge.error().code, "CorruptGlb") << huge.error().message;
+        EXPECT_EQ(huge.error().code, Errc::CorruptGlb) << huge.error().message;
     }
     // An index pointing past the vertices: patch the first index in the BIN chunk.
     test::Glb g = test::parseGlb(*bytes);
@@ -251,7 +251,7 @@ TEST(Glb, ReaderRejectsCorruptFiles) {
     std::memcpy(bytes->data() + at, &bad, 4);
     r = decodeGlb(bytes->data(), bytes->size(), "badindex.glb");
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "CorruptGlb");
+    EXPECT_EQ(r.error().code, Errc::CorruptGlb);
     EXPECT_NE(r.error().message.find("out of range"), std::string::npos) << r.error().message;
 }
 

@@ -120,7 +120,7 @@ TEST(Interchange, PngTextureOption) {
 
 TEST(Interchange, BadInputLeavesNoFiles) {
     const auto dir = test::scratchDir("interchange_bad");
-    auto expectError = [&](const core::HeadModel& h, const std::string& code) {
+    auto expectError = [&](const core::HeadModel& h, Errc code) {
         auto r = exportHead(h, dir.string());
         ASSERT_FALSE(r.ok()) << code;
         EXPECT_EQ(r.error().code, code) << r.error().message;
@@ -128,25 +128,25 @@ TEST(Interchange, BadInputLeavesNoFiles) {
     };
     core::HeadModel h = testHead();
     h.mesh.uvs.clear();
-    expectError(h, "MissingUvs");
+    expectError(h, Errc::NoUvs);
     h = testHead();
     h.texture = {};
-    expectError(h, "EmptyTexture");
+    expectError(h, Errc::EmptyTexture);
     h = testHead();
     h.mesh.normals[4].z() = std::numeric_limits<float>::infinity();
-    expectError(h, "NonFinite");
+    expectError(h, Errc::NonFinite);
     h = testHead();
     h.mesh.triangles.back()[2] = -1;
-    expectError(h, "BadIndex");
+    expectError(h, Errc::BadIndex);
 
     auto r = exportHead(testHead(), (dir / "missing").string());
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "NotWritable");
+    EXPECT_EQ(r.error().code, Errc::NotWritable);
     ExportOptions opt;
     opt.formats.clear();
-    EXPECT_EQ(exportHead(testHead(), dir.string(), opt).error().code, "BadOption");
-    EXPECT_EQ(parseFormat("fbx").error().code, "BadOption");
-    EXPECT_EQ(parseTextureFormat("webp").error().code, "BadOption");
+    EXPECT_EQ(exportHead(testHead(), dir.string(), opt).error().code, Errc::BadOption);
+    EXPECT_EQ(parseFormat("fbx").error().code, Errc::BadOption);
+    EXPECT_EQ(parseTextureFormat("webp").error().code, Errc::BadOption);
 }
 
 TEST(Interchange, DiskFullMidExportLeavesNoFinalFiles) {
@@ -165,7 +165,7 @@ TEST(Interchange, DiskFullMidExportLeavesNoFinalFiles) {
     };
     auto r = exportHead(testHead(), dir.string(), {}, ops);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::DiskFull) << r.error().message;
     EXPECT_TRUE(fs::is_empty(dir)) << "neither final files nor temporaries may remain";
 }
 
@@ -179,7 +179,7 @@ TEST(Interchange, FullTmpfsGivesDiskFullAndNoFiles) {
     const bool empty = fs::is_empty(dir);
     ::umount2(dir.c_str(), MNT_DETACH);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "DiskFull") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::DiskFull) << r.error().message;
     EXPECT_TRUE(empty) << "neither final files nor temporaries may remain";
 }
 

@@ -18,6 +18,9 @@
 #include <tuple>
 #include <vector>
 
+using headbooth::Errc;
+using headbooth::errcName;
+
 using namespace headbooth::pipeline;
 using headbooth::testing::loadFixture;
 
@@ -296,7 +299,7 @@ TEST(FitBadInput, MissingMidlinePoints) {
         obs.profile.erase(n);
     auto r = fit::fitHead(obs, model::builtinTemplate());
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "MissingMidline");
+    EXPECT_EQ(r.error().code, Errc::MissingMidline);
     EXPECT_NE(r.error().message.find("pronasale"), std::string::npos) << r.error().message;
 }
 
@@ -308,7 +311,7 @@ TEST(FitBadInput, ResidualBeyondBound) {
     rp.maxResidualMm = 3.0;
     auto r = fit::fitHead(obs, model::builtinTemplate(), {}, rp);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "RegistrationFailed") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::RegistrationFailed) << r.error().message;
 }
 
 TEST(FitBadInput, SilhouetteThatDoesNotMatchFails) {
@@ -320,7 +323,7 @@ TEST(FitBadInput, SilhouetteThatDoesNotMatchFails) {
         for (int x = 10; x < 60; ++x) obs.profileMask.at(x, y) = 255;
     auto r = fit::fitHead(obs, model::builtinTemplate());
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "FitFailed");
+    EXPECT_EQ(r.error().code, Errc::FitFailed);
     EXPECT_NE(r.error().message.find("profile"), std::string::npos) << r.error().message;
 }
 
@@ -331,8 +334,10 @@ TEST(FitBadInput, CoincidentLandmarksDoNotCrash) {
     for (int i = 17; i < 68; ++i) obs.front[i] = obs.front[30];
     auto r = fit::fitHead(obs, model::builtinTemplate());
     if (!r.ok()) {
-        const std::string c = r.error().code;
-        EXPECT_TRUE(c == "RegistrationFailed" || c == "DegenerateFit" || c == "FitFailed") << c;
+        const Errc c = r.error().code;
+        EXPECT_TRUE(c == Errc::RegistrationFailed || c == Errc::DegenerateFit ||
+                    c == Errc::FitFailed)
+            << c;
     } else {
         EXPECT_EQ(r->final().flippedTriangles, 0);
     }
@@ -346,7 +351,7 @@ TEST(FitBadInput, UndetectedFrontLandmarksAreAWeakDetection) {
     for (int i = 36; i < 48; ++i) det.front.landmarks[i] = {Eigen::Vector2d(i, i), 0.9};
     auto o = registration::observationsFrom(det);
     ASSERT_FALSE(o.ok());
-    EXPECT_EQ(o.error().code, "WeakDetection");
+    EXPECT_EQ(o.error().code, Errc::WeakDetection);
     EXPECT_NE(o.error().message.find("0, 1"), std::string::npos) << o.error().message;
 }
 
@@ -396,7 +401,7 @@ registration::Rig calibratedRig(int seed) {
     const auto file = dir / "rig.json";
     if (auto r = registration::loadRig(file.string())) return *r;
     auto rig = registration::calibrateRig(targetPairs(dir));
-    if (!rig) throw std::runtime_error(rig.error().code + ": " + rig.error().message);
+    if (!rig) throw std::runtime_error(errcName(rig.error().code) + ": " + rig.error().message);
     if (auto w = registration::storeRig(file.string(), *rig); !w)
         throw std::runtime_error(w.error().message);
     return *rig;
@@ -449,7 +454,7 @@ TEST(RigCalibration, BoardNotFoundNamesTheFiles) {
     }
     auto r = registration::calibrateRig(pairs);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "BoardNotFound");
+    EXPECT_EQ(r.error().code, Errc::BoardNotFound);
     EXPECT_NE(r.error().message.find("blank_front_3.png"), std::string::npos) << r.error().message;
     EXPECT_NE(r.error().message.find("0 of 5"), std::string::npos) << r.error().message;
 }
@@ -484,11 +489,11 @@ TEST(RigFile, RoundTripAndBadFiles) {
     std::ofstream(dir / "bad.json") << "{\"format\": \"something-else\"}";
     auto bad = registration::loadRig((dir / "bad.json").string());
     ASSERT_FALSE(bad.ok());
-    EXPECT_EQ(bad.error().code, "BadRig");
+    EXPECT_EQ(bad.error().code, Errc::BadRig);
     EXPECT_NE(bad.error().message.find("bad.json"), std::string::npos);
     auto missing = registration::loadRig((dir / "none.json").string());
     ASSERT_FALSE(missing.ok());
-    EXPECT_EQ(missing.error().code, "NotFound");
+    EXPECT_EQ(missing.error().code, Errc::NotFound);
     // rigFromConfig: no file → orthographic (nullopt); use_rig = false ignores a file.
     headbooth::config::PipelineFitConfig fc;
     fc.rigFile = (dir / "none.json").string();
@@ -507,7 +512,7 @@ TEST(RigFit, MismatchedImageSizeIsRefused) {
     rp.rig->front.width = 1280;
     auto r = fit::fitHead(fx.obs, model::builtinTemplate(), {}, rp);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "RigMismatch");
+    EXPECT_EQ(r.error().code, Errc::RigMismatch);
     EXPECT_NE(r.error().message.find("1280"), std::string::npos) << r.error().message;
 }
 

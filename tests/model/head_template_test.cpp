@@ -11,6 +11,8 @@
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/model/head_template.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::pipeline;
 using model::HeadTemplate;
 
@@ -347,17 +349,17 @@ TEST(HeadTemplate, ExportAndLoadFiles) {
     ASSERT_TRUE(byFile.ok()) << byFile.error().message;
     auto obj = model::selectTemplate((dir / "head.obj").string());
     ASSERT_FALSE(obj.ok());
-    EXPECT_EQ(obj.error().code, "Unsupported");
+    EXPECT_EQ(obj.error().code, Errc::Unsupported);
     EXPECT_NE(obj.error().message.find("pipeline.template"), std::string::npos);
 
     auto missing =
         model::loadTemplate((dir / "nope.glb").string(), (dir / "template.json").string());
     ASSERT_FALSE(missing.ok());
-    EXPECT_EQ(missing.error().code, "NotFound");
+    EXPECT_EQ(missing.error().code, Errc::NotFound);
     { std::ofstream(dir / "bad.json") << "{ not json"; }
     auto bad = model::loadTemplate((dir / "template.glb").string(), (dir / "bad.json").string());
     ASSERT_FALSE(bad.ok());
-    EXPECT_EQ(bad.error().code, "BadAnnotations");
+    EXPECT_EQ(bad.error().code, Errc::BadAnnotations);
     EXPECT_NE(bad.error().message.find("bad.json"), std::string::npos);
     std::filesystem::remove_all(dir);
 }
@@ -369,7 +371,7 @@ TEST(HeadTemplate, BrokenTemplatesAreRefusedWithTheReason) {
         t.mesh.uvs.clear();
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "NoUvs");
+        EXPECT_EQ(r.error().code, Errc::NoUvs);
     }
     {
         HeadTemplate t = good;
@@ -379,14 +381,14 @@ TEST(HeadTemplate, BrokenTemplatesAreRefusedWithTheReason) {
             t.mesh.uvs[i].x() = 1.0f - t.mesh.uvs[i].x() * 0.5f;
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "OverlappingUvs") << r.error().message;
+        EXPECT_EQ(r.error().code, Errc::OverlappingUvs) << r.error().message;
     }
     {
         HeadTemplate t = good;
         t.mesh.uvs[5].y() = 1.5f;
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "UvOutOfRange");
+        EXPECT_EQ(r.error().code, Errc::UvOutOfRange);
         EXPECT_NE(r.error().message.find("vertex 5"), std::string::npos);
     }
     {
@@ -394,7 +396,7 @@ TEST(HeadTemplate, BrokenTemplatesAreRefusedWithTheReason) {
         t.front[37].vertex = -1;
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "MissingLandmark");
+        EXPECT_EQ(r.error().code, Errc::MissingLandmark);
         EXPECT_NE(r.error().message.find("37"), std::string::npos);
     }
     {
@@ -402,7 +404,7 @@ TEST(HeadTemplate, BrokenTemplatesAreRefusedWithTheReason) {
         std::erase_if(t.profile, [](const auto& p) { return p.first == "pogonion"; });
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "MissingLandmark");
+        EXPECT_EQ(r.error().code, Errc::MissingLandmark);
         EXPECT_NE(r.error().message.find("pogonion"), std::string::npos);
     }
     {
@@ -410,14 +412,14 @@ TEST(HeadTemplate, BrokenTemplatesAreRefusedWithTheReason) {
         t.mesh.triangles.push_back(t.mesh.triangles[1234]);  // a third triangle on its edges
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "NonManifold") << r.error().message;
+        EXPECT_EQ(r.error().code, Errc::NonManifold) << r.error().message;
     }
     {
         HeadTemplate t = good;
         t.mesh.positions[77].x() = std::numeric_limits<float>::quiet_NaN();
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "NonFinite");
+        EXPECT_EQ(r.error().code, Errc::NonFinite);
         EXPECT_NE(r.error().message.find("77"), std::string::npos);
     }
     {
@@ -425,7 +427,7 @@ TEST(HeadTemplate, BrokenTemplatesAreRefusedWithTheReason) {
         t.mesh.vertexAttributes["weight.nose"][10] = 1.5f;
         auto r = model::validateTemplate(t);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "BadWeights");
+        EXPECT_EQ(r.error().code, Errc::BadWeights);
         EXPECT_NE(r.error().message.find("nose"), std::string::npos);
     }
     {
@@ -435,16 +437,16 @@ TEST(HeadTemplate, BrokenTemplatesAreRefusedWithTheReason) {
         j["landmarks"]["profile"].erase("menton");
         auto r = model::templateFromJson(mesh, j);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "MissingLandmark");
+        EXPECT_EQ(r.error().code, Errc::MissingLandmark);
         EXPECT_NE(r.error().message.find("menton"), std::string::npos);
         j = model::annotationsToJson(good);
         j["landmarks"]["front"].erase(40);
         r = model::templateFromJson(mesh, j);
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "MissingLandmark");
+        EXPECT_EQ(r.error().code, Errc::MissingLandmark);
         EXPECT_NE(r.error().message.find("40"), std::string::npos);
         j = model::annotationsToJson(good);
         j["format"] = "something-else";
-        EXPECT_EQ(model::templateFromJson(mesh, j).error().code, "BadAnnotations");
+        EXPECT_EQ(model::templateFromJson(mesh, j).error().code, Errc::BadAnnotations);
     }
 }

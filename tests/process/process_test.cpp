@@ -20,6 +20,8 @@
 #include "headbooth/config/config.h"
 #include "headbooth/pipeline/core/image.h"
 
+using headbooth::Errc;
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -347,7 +349,7 @@ TEST(PipelineSessionProcessor, ProcessesStoredSession) {
     ASSERT_TRUE(st2);
     auto r2 = (*proc)->process(*s2, *st2, {});
     ASSERT_FALSE(r2);
-    EXPECT_EQ(r2.error().code, "BadInput");
+    EXPECT_EQ(r2.error().code, Errc::BadInput);
     EXPECT_NE(r2.error().message.find("missing.png"), std::string::npos);
     EXPECT_EQ(listing(*st2), std::set<std::string>{"report.json"});
     expectValidReport(*st2 / "report.json");

@@ -9,6 +9,8 @@
 #include "headbooth/pipeline/synth/random.h"
 #include "headbooth/pipeline/synth/render.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::pipeline;
 using namespace headbooth::pipeline::synth;
 
@@ -178,12 +180,12 @@ TEST(SynthOptions, BadOptionsAreRefusedWithNamedErrors) {
     o.width = 255;
     auto r = validate(o);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "BadSize");
+    EXPECT_EQ(r.error().code, Errc::BadSize);
     EXPECT_NE(r.error().message.find("255x1200"), std::string::npos);
     o.width = 1600;
     o.height = 100;
-    EXPECT_EQ(validate(o).error().code, "BadSize");
+    EXPECT_EQ(validate(o).error().code, Errc::BadSize);
     o.height = 1200;
     o.jpegQuality = 101;
-    EXPECT_EQ(validate(o).error().code, "BadQuality");
+    EXPECT_EQ(validate(o).error().code, Errc::BadQuality);
 }

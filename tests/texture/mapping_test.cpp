@@ -9,6 +9,8 @@
 #include "headbooth/pipeline/texture/steps.h"
 #include "texture_scene.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::pipeline;
 using namespace headbooth::pipeline::texture;
 
@@ -239,7 +241,7 @@ TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
         vi.foreground = bad;
         auto r = inverseMapViews(m.mesh, m.surface, {vi});
         ASSERT_FALSE(r.ok());
-        EXPECT_EQ(r.error().code, "InvalidArgument");
+        EXPECT_EQ(r.error().code, Errc::BadInput);
         EXPECT_NE(r.error().message.find("foreground mask for view 'front'"), std::string::npos)
             << r.error().message;
     }

@@ -9,6 +9,8 @@
 #include "headbooth/pipeline/texture/metrics.h"
 #include "headbooth/pipeline/texture/steps.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::pipeline::texture;
 
 TEST(VisualFilter, NormalisesOverValidNeighbours) {
@@ -111,7 +113,7 @@ TEST(MergingLines, StripesComeFromTheWeights) {
     EXPECT_NEAR((*s)[1].sl, 32, 1);
     EXPECT_NEAR((*s)[1].sr, 47, 1);
     Plane none(W, H, 0.f);
-    EXPECT_EQ(findStripes(wf, none, MergingLineOptions{}).error().code, "NoOverlap");
+    EXPECT_EQ(findStripes(wf, none, MergingLineOptions{}).error().code, Errc::NoOverlap);
 }
 
 TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {

@@ -83,7 +83,7 @@ class LibcameraCamera final : public Camera {
         if (camera_) return {};
         std::string err;
         manager_ = sharedManager(&err);
-        if (!manager_) return captureError(Errc::IoError, err);
+        if (!manager_) return makeError(Errc::IoError, err);
         const auto cams = manager_->cameras();
         const std::string& want = options_.camera;
         std::shared_ptr<lc::Camera> cam;
@@ -91,12 +91,12 @@ class LibcameraCamera final : public Camera {
         if (numeric && std::stoul(want) < cams.size()) cam = cams[std::stoul(want)];
         if (!cam) cam = manager_->get(want);
         if (!cam)
-            return captureError(Errc::NoDevice, "libcamera camera '" + want + "' not found (" +
-                                                    std::to_string(cams.size()) +
-                                                    " camera(s) present)");
+            return makeError(Errc::NoDevice, "libcamera camera '" + want + "' not found (" +
+                                                 std::to_string(cams.size()) +
+                                                 " camera(s) present)");
         if (cam->acquire() < 0)
-            return captureError(Errc::Busy,
-                                "libcamera camera " + cam->id() + " is in use by another process");
+            return makeError(Errc::Busy,
+                             "libcamera camera " + cam->id() + " is in use by another process");
         camera_ = cam;
         info_.device = cam->id();
         info_.model = propertyModel(*cam);
@@ -105,7 +105,7 @@ class LibcameraCamera final : public Camera {
         config_ = cam->generateConfiguration({lc::StreamRole::StillCapture});
         if (!config_ || config_->empty()) {
             close();
-            return captureError(Errc::Unsupported, cam->id() + " has no still-capture stream");
+            return makeError(Errc::Unsupported, cam->id() + " has no still-capture stream");
         }
         lc::StreamConfiguration& sc = config_->at(0);
         sc.size =
@@ -113,15 +113,15 @@ class LibcameraCamera final : public Camera {
         const bool yuyv = options_.format == "yuyv";
         if (!yuyv && options_.format != "bgr") {
             close();
-            return captureError(Errc::InvalidArgument,
-                                "libcamera format '" + options_.format + "' unknown (bgr or yuyv)");
+            return makeError(Errc::BadInput,
+                             "libcamera format '" + options_.format + "' unknown (bgr or yuyv)");
         }
         sc.pixelFormat = yuyv ? lc::formats::YUYV : lc::formats::RGB888;
         sc.bufferCount = static_cast<unsigned>(std::max(2, options_.buffers));
         const auto status = config_->validate();
         if (status == lc::CameraConfiguration::Invalid) {
             close();
-            return captureError(Errc::Unsupported, cam->id() + " rejects the stream configuration");
+            return makeError(Errc::Unsupported, cam->id() + " rejects the stream configuration");
         }
         if (status == lc::CameraConfiguration::Adjusted) {
             info_.warnings.push_back(cam->id() + ": asked " + std::to_string(options_.width) + "x" +
@@ -131,13 +131,12 @@ class LibcameraCamera final : public Camera {
         }
         if (sc.pixelFormat != lc::formats::RGB888 && sc.pixelFormat != lc::formats::YUYV) {
             close();
-            return captureError(
-                Errc::Unsupported,
-                cam->id() + " offers " + sc.pixelFormat.toString() + " only; need RGB888 or YUYV");
+            return makeError(Errc::Unsupported, cam->id() + " offers " + sc.pixelFormat.toString() +
+                                                    " only; need RGB888 or YUYV");
         }
         if (cam->configure(config_.get()) < 0) {
             close();
-            return captureError(Errc::IoError, "cannot configure " + cam->id());
+            return makeError(Errc::IoError, "cannot configure " + cam->id());
         }
         stream_ = sc.stream();
         format_ = sc.pixelFormat == lc::formats::YUYV ? PixelFormat::YUYV : PixelFormat::BGR24;
@@ -151,7 +150,7 @@ class LibcameraCamera final : public Camera {
         allocator_ = std::make_unique<lc::FrameBufferAllocator>(cam);
         if (allocator_->allocate(stream_) < 0) {
             close();
-            return captureError(Errc::IoError, "cannot allocate buffers on " + cam->id());
+            return makeError(Errc::IoError, "cannot allocate buffers on " + cam->id());
         }
         for (const auto& buffer : allocator_->buffers(stream_)) {
             const lc::FrameBuffer::Plane& plane = buffer->planes()[0];
@@ -159,14 +158,14 @@ class LibcameraCamera final : public Camera {
             void* addr = ::mmap(nullptr, len, PROT_READ, MAP_SHARED, plane.fd.get(), 0);
             if (addr == MAP_FAILED) {
                 close();
-                return captureError(Errc::IoError, "cannot map a libcamera buffer of " + cam->id());
+                return makeError(Errc::IoError, "cannot map a libcamera buffer of " + cam->id());
             }
             maps_[buffer.get()] = {static_cast<const std::uint8_t*>(addr) + plane.offset, len,
                                    addr};
             std::unique_ptr<lc::Request> req = cam->createRequest(requests_.size());
             if (!req || req->addBuffer(stream_, buffer.get()) < 0) {
                 close();
-                return captureError(Errc::IoError, "cannot create a request on " + cam->id());
+                return makeError(Errc::IoError, "cannot create a request on " + cam->id());
             }
             requests_.push_back(std::move(req));
         }
@@ -181,14 +180,14 @@ class LibcameraCamera final : public Camera {
         lc::ControlList initial = pending_;
         pending_.clear();
         if (camera_->start(&initial) < 0)
-            return captureError(Errc::IoError, "cannot start " + camera_->id());
+            return makeError(Errc::IoError, "cannot start " + camera_->id());
         running_ = true;
         lastFrameUs_ = monotonicUs();
         for (auto& req : requests_) {
             req->reuse(lc::Request::ReuseBuffers);
             if (camera_->queueRequest(req.get()) < 0) {
                 stop();
-                return captureError(Errc::IoError, "cannot queue a request on " + camera_->id());
+                return makeError(Errc::IoError, "cannot queue a request on " + camera_->id());
             }
         }
         return {};
@@ -201,10 +200,10 @@ class LibcameraCamera final : public Camera {
                 close();
                 disconnected_ = false;
                 if (auto r = start(); !r)
-                    return captureError(Errc::Disconnected, "libcamera camera " + options_.camera +
-                                                                " is gone: " + r.error().message);
+                    return makeError(Errc::Disconnected, "libcamera camera " + options_.camera +
+                                                             " is gone: " + r.error().message);
             } else {
-                return captureError(Errc::InvalidArgument, "grab() before start()");
+                return makeError(Errc::BadInput, "grab() before start()");
             }
         }
         const auto wait = timeout;
@@ -218,15 +217,14 @@ class LibcameraCamera final : public Camera {
                 stop();
                 if (auto r = start(); !r) return r.error();
             }
-            return captureError(Errc::Timeout, "no frame from libcamera camera " + camera_->id() +
-                                                   " within " + std::to_string(wait.count()) +
-                                                   " ms");
+            return makeError(Errc::Timeout, "no frame from libcamera camera " + camera_->id() +
+                                                " within " + std::to_string(wait.count()) + " ms");
         }
         if (disconnected_) {
             lock.unlock();
             running_ = false;
-            return captureError(Errc::Disconnected,
-                                "libcamera camera " + info_.device + " disconnected");
+            return makeError(Errc::Disconnected,
+                             "libcamera camera " + info_.device + " disconnected");
         }
         std::vector<lc::Request*> take(completed_.begin(), completed_.end());
         completed_.clear();
@@ -240,7 +238,7 @@ class LibcameraCamera final : public Camera {
         Frame frame = toFrame(chosen);
         for (lc::Request* r : take)
             if (r == chosen || mode == GrabMode::Newest) requeue(r);
-        if (frame.empty()) return captureError(Errc::BadFrame, "libcamera returned a failed frame");
+        if (frame.empty()) return makeError(Errc::BadFrame, "libcamera returned a failed frame");
         lastFrameUs_ = monotonicUs();
         return frame;
     }
@@ -282,9 +280,9 @@ class LibcameraCamera final : public Camera {
             }
         }
         if (c.colourTemperatureK)
-            return captureError(Errc::Unsupported,
-                                "libcamera 0.0.3 has no colour-temperature control; give "
-                                "red/blue gains instead");
+            return makeError(Errc::Unsupported,
+                             "libcamera 0.0.3 has no colour-temperature control; give "
+                             "red/blue gains instead");
         return {};
     }
 
@@ -413,7 +411,7 @@ class LibcameraCamera final : public Camera {
 Result<std::vector<LibcameraCameraInfo>> listLibcameraCameras() {
     std::string err;
     auto m = sharedManager(&err);
-    if (!m) return captureError(Errc::IoError, err);
+    if (!m) return makeError(Errc::IoError, err);
     std::vector<LibcameraCameraInfo> out;
     for (const auto& cam : m->cameras()) {
         LibcameraCameraInfo info;

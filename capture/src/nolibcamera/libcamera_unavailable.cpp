@@ -8,13 +8,13 @@ bool libcameraAvailable() {
 }
 
 Result<std::vector<LibcameraCameraInfo>> listLibcameraCameras() {
-    return captureError(Errc::Unsupported, "this headbooth was built without libcamera");
+    return makeError(Errc::Unsupported, "this headbooth was built without libcamera");
 }
 
 Result<std::unique_ptr<Camera>> makeLibcameraCamera(LibcameraOptions) {
-    return captureError(Errc::Unsupported,
-                        "this headbooth was built without libcamera "
-                        "(install libcamera-dev and rebuild)");
+    return makeError(Errc::Unsupported,
+                     "this headbooth was built without libcamera "
+                     "(install libcamera-dev and rebuild)");
 }
 
 }  // namespace headbooth::capture

@@ -7,12 +7,15 @@
 #include <utility>
 #include <variant>
 
+#include "headbooth/errc.h"
+
 namespace headbooth {
 
-/// An error a person can act on: a stable machine-readable `code` ("NoFace", "Timeout",
-/// "CorruptImage", ...) and a sentence for the operator.
+/// An error a person can act on: a typed `code` (Errc::NoFace, Errc::Timeout, ...; its stable
+/// name via errcName) and a sentence for the operator. What a booth visitor reads for a code is
+/// in visitor_text.h.
 struct Error {
-    std::string code;
+    Errc code = Errc::Internal;
     std::string message;
 };
 
@@ -56,8 +59,8 @@ private:
     bool failed_ = false;
 };
 
-inline Error makeError(std::string code, std::string message) {
-    return Error{std::move(code), std::move(message)};
+inline Error makeError(Errc code, std::string message) {
+    return Error{code, std::move(message)};
 }
 
 }  // namespace headbooth

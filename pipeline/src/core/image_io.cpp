@@ -57,21 +57,22 @@ bool peekSize(const std::string& path, std::int64_t& w, std::int64_t& h) {
 
 Result<ImageHeader> probeImage(const std::string& path, std::int64_t maxPixels) {
     std::error_code ec;
-    if (!fs::exists(path, ec)) return makeError("NotFound", path + ": no such file");
+    if (!fs::exists(path, ec)) return makeError(Errc::NotFound, path + ": no such file");
     if (fs::is_directory(path, ec))
-        return makeError("NotFound", path + ": is a directory, not an image");
+        return makeError(Errc::NotFound, path + ": is a directory, not an image");
     const auto size = fs::file_size(path, ec);
-    if (ec) return makeError("Unreadable", path + ": " + ec.message());
-    if (size == 0) return makeError("CorruptImage", path + ": the file is empty (0 bytes)");
+    if (ec) return makeError(Errc::Unreadable, path + ": " + ec.message());
+    if (size == 0) return makeError(Errc::CorruptImage, path + ": the file is empty (0 bytes)");
     std::int64_t w = 0, h = 0;
     if (!peekSize(path, w, h))
-        return makeError("CorruptImage", path + ": not a PNG or JPEG image (unrecognised header)");
+        return makeError(Errc::CorruptImage,
+                         path + ": not a PNG or JPEG image (unrecognised header)");
     if (w <= 0 || h <= 0)
-        return makeError("CorruptImage", path + ": the header gives a zero image size");
+        return makeError(Errc::CorruptImage, path + ": the header gives a zero image size");
     if (w * h > maxPixels)
-        return makeError("TooLarge", path + ": " + std::to_string(w) + "x" + std::to_string(h) +
-                                         " pixels is over the limit of " +
-                                         std::to_string(maxPixels));
+        return makeError(Errc::TooLarge, path + ": " + std::to_string(w) + "x" + std::to_string(h) +
+                                             " pixels is over the limit of " +
+                                             std::to_string(maxPixels));
     // libjpeg decodes a truncated JPEG with a warning (grey rows where data is missing): refuse a
     // file that has no end-of-image marker (FF D9) in its last bytes instead.
     if (std::ifstream in(path, std::ios::binary); in && in.get() == 0xFF && in.get() == 0xD8) {
@@ -80,7 +81,8 @@ Result<ImageHeader> probeImage(const std::string& path, std::int64_t maxPixels) 
         std::string last(static_cast<std::size_t>(tail), '\0');
         in.read(last.data(), tail);
         if (last.find("\xFF\xD9") == std::string::npos)
-            return makeError("CorruptImage", path + ": truncated JPEG (no end-of-image marker)");
+            return makeError(Errc::CorruptImage,
+                             path + ": truncated JPEG (no end-of-image marker)");
     }
     return ImageHeader{w, h};
 }
@@ -91,15 +93,16 @@ Result<Image8> readImage(const std::string& path, bool grey, std::int64_t maxPix
     try {
         mat = cv::imread(path, grey ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
     } catch (const cv::Exception& e) {
-        return makeError("CorruptImage", path + ": cannot decode: " + e.what());
+        return makeError(Errc::CorruptImage, path + ": cannot decode: " + e.what());
     }
     if (mat.empty())
-        return makeError("CorruptImage", path + ": cannot decode (truncated or corrupt)");
+        return makeError(Errc::CorruptImage, path + ": cannot decode (truncated or corrupt)");
     return fromMat8(mat);
 }
 
 Result<void> writeImage(const std::string& path, const Image8& image, int jpegQuality) {
-    if (image.empty()) return makeError("EmptyImage", path + ": refusing to write an empty image");
+    if (image.empty())
+        return makeError(Errc::EmptyImage, path + ": refusing to write an empty image");
     const fs::path target(path);
     std::string ext = target.extension().string();
     for (auto& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
@@ -109,18 +112,18 @@ Result<void> writeImage(const std::string& path, const Image8& image, int jpegQu
     else if (ext == ".png")
         params = {cv::IMWRITE_PNG_COMPRESSION, 1};  // zlib 1: ~2x faster than 3, ~5 % larger
     else
-        return makeError("UnsupportedFormat", path + ": write PNG (.png) or JPEG (.jpg)");
+        return makeError(Errc::Unsupported, path + ": write PNG (.png) or JPEG (.jpg)");
     std::vector<unsigned char> bytes;
     try {
         if (!cv::imencode(ext, toMat(image), bytes, params))
-            return makeError("EncodeFailed", path + ": image encoding failed");
+            return makeError(Errc::EncodeFailed, path + ": image encoding failed");
     } catch (const cv::Exception& e) {
-        return makeError("EncodeFailed", path + ": " + e.what());
+        return makeError(Errc::EncodeFailed, path + ": " + e.what());
     }
     const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp");
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out) return makeError("WriteFailed", tmp.string() + ": cannot open for writing");
+        if (!out) return makeError(Errc::WriteFailed, tmp.string() + ": cannot open for writing");
         out.write(reinterpret_cast<const char*>(bytes.data()),
                   static_cast<std::streamsize>(bytes.size()));
         out.flush();
@@ -128,14 +131,14 @@ Result<void> writeImage(const std::string& path, const Image8& image, int jpegQu
             out.close();
             std::error_code ignore;
             fs::remove(tmp, ignore);
-            return makeError("WriteFailed", path + ": write failed (disk full?)");
+            return makeError(Errc::WriteFailed, path + ": write failed (disk full?)");
         }
     }
     std::error_code ec;
     fs::rename(tmp, target, ec);
     if (ec) {
         fs::remove(tmp, ec);
-        return makeError("WriteFailed", path + ": cannot rename into place");
+        return makeError(Errc::WriteFailed, path + ": cannot rename into place");
     }
     return {};
 }

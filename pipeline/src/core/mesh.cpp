@@ -60,40 +60,46 @@ void Mesh::recomputeNormals() {
 
 Result<void> Mesh::validate() const {
     if (positions.empty() || triangles.empty())
-        return makeError("EmptyMesh", "the mesh has no vertices or no triangles");
+        return makeError(Errc::EmptyMesh, "the mesh has no vertices or no triangles");
     const std::size_t n = positions.size();
     for (std::size_t i = 0; i < n; ++i)
         if (!finite(positions[i]))
-            return makeError("NonFinite", "vertex " + std::to_string(i) + " has a NaN or infinite position");
+            return makeError(Errc::NonFinite,
+                             "vertex " + std::to_string(i) + " has a NaN or infinite position");
     if (!normals.empty()) {
         if (normals.size() != n)
-            return makeError("BadAttribute", "normals: " + std::to_string(normals.size()) +
-                                                 " entries for " + std::to_string(n) + " vertices");
+            return makeError(Errc::BadAttribute, "normals: " + std::to_string(normals.size()) +
+                                                     " entries for " + std::to_string(n) +
+                                                     " vertices");
         for (std::size_t i = 0; i < n; ++i)
             if (!finite(normals[i]))
-                return makeError("NonFinite", "vertex " + std::to_string(i) + " has a NaN normal");
+                return makeError(Errc::NonFinite,
+                                 "vertex " + std::to_string(i) + " has a NaN normal");
     }
     if (!uvs.empty()) {
         if (uvs.size() != n)
-            return makeError("BadAttribute", "uvs: " + std::to_string(uvs.size()) + " entries for " +
-                                                 std::to_string(n) + " vertices");
+            return makeError(Errc::BadAttribute, "uvs: " + std::to_string(uvs.size()) +
+                                                     " entries for " + std::to_string(n) +
+                                                     " vertices");
         for (std::size_t i = 0; i < n; ++i)
             if (!std::isfinite(uvs[i].x()) || !std::isfinite(uvs[i].y()))
-                return makeError("NonFinite", "vertex " + std::to_string(i) + " has a NaN UV");
+                return makeError(Errc::NonFinite, "vertex " + std::to_string(i) + " has a NaN UV");
     }
     for (const auto& [name, values] : vertexAttributes)
         if (values.size() != n)
-            return makeError("BadAttribute", "attribute '" + name + "' has " +
-                                                 std::to_string(values.size()) + " entries for " +
-                                                 std::to_string(n) + " vertices");
+            return makeError(Errc::BadAttribute,
+                             "attribute '" + name + "' has " + std::to_string(values.size()) +
+                                 " entries for " + std::to_string(n) + " vertices");
     for (std::size_t f = 0; f < triangles.size(); ++f) {
         const Triangle& t = triangles[f];
         for (int k = 0; k < 3; ++k)
             if (t[k] < 0 || static_cast<std::size_t>(t[k]) >= n)
-                return makeError("BadIndex", "triangle " + std::to_string(f) + " refers to vertex " +
-                                                 std::to_string(t[k]) + " of " + std::to_string(n));
+                return makeError(Errc::BadIndex, "triangle " + std::to_string(f) +
+                                                     " refers to vertex " + std::to_string(t[k]) +
+                                                     " of " + std::to_string(n));
         if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
-            return makeError("DegenerateTriangle", "triangle " + std::to_string(f) + " repeats a vertex");
+            return makeError(Errc::DegenerateTriangle,
+                             "triangle " + std::to_string(f) + " repeats a vertex");
     }
     return {};
 }

@@ -27,7 +27,8 @@ Result<View> viewFromJson(const nlohmann::json& j) {
         else if (proj == "pinhole")
             v.projection = Projection::Pinhole;
         else
-            return makeError("BadView", "view '" + v.name + "': unknown projection '" + proj + "'");
+            return makeError(Errc::BadView,
+                             "view '" + v.name + "': unknown projection '" + proj + "'");
         for (int r = 0; r < 3; ++r)
             for (int c = 0; c < 3; ++c) v.R(r, c) = j.at("R").at(r).at(c).get<double>();
         for (int k = 0; k < 3; ++k) v.t[k] = j.at("t").at(k).get<double>();
@@ -37,10 +38,10 @@ Result<View> viewFromJson(const nlohmann::json& j) {
         v.cx = j.value("cx", 0.0);
         v.cy = j.value("cy", 0.0);
         if (v.width <= 0 || v.height <= 0)
-            return makeError("BadView", "view '" + v.name + "': image size must be positive");
+            return makeError(Errc::BadView, "view '" + v.name + "': image size must be positive");
         return v;
     } catch (const nlohmann::json::exception& e) {
-        return makeError("BadView", std::string("view JSON: ") + e.what());
+        return makeError(Errc::BadView, std::string("view JSON: ") + e.what());
     }
 }
 

@@ -21,30 +21,30 @@ std::string platePath(const std::string& dir, const std::string& camera) {
 Result<void> storePlate(const std::string& dir, const std::string& camera,
                         const core::Image8& image) {
     if (!isPlateCamera(camera))
-        return makeError(
-            "BadInput", "background plate: unknown camera '" + camera + "' (use front or profile)");
+        return makeError(Errc::BadInput, "background plate: unknown camera '" + camera +
+                                             "' (use front or profile)");
     if (image.width <= 0 || image.height <= 0 || image.data.empty())
-        return makeError("BadInput", camera + " camera: the background plate image is empty");
+        return makeError(Errc::BadInput, camera + " camera: the background plate image is empty");
     if (dir.empty())
-        return makeError("Unwritable",
+        return makeError(Errc::NotWritable,
                          "background plate: no directory configured (pipeline.detect."
                          "background_dir and storage.state_dir are empty)");
     std::error_code ec;
     fs::create_directories(dir, ec);
     if (ec || !fs::is_directory(dir))
-        return makeError("Unwritable",
+        return makeError(Errc::NotWritable,
                          "background plate directory " + dir +
                              " cannot be created: " + (ec ? ec.message() : "not a directory") +
                              " (check storage.state_dir and its permissions)");
     // writeImage's own temp + rename would fail late and with a less helpful message on a
     // read-only directory; test writability first.
     if (::access(dir.c_str(), W_OK) != 0)
-        return makeError("Unwritable", "background plate directory " + dir +
-                                           " is not writable by this user (check "
-                                           "storage.state_dir and its permissions)");
+        return makeError(Errc::NotWritable, "background plate directory " + dir +
+                                                " is not writable by this user (check "
+                                                "storage.state_dir and its permissions)");
     const std::string path = platePath(dir, camera);
     if (auto w = core::writeImage(path, image); !w)
-        return makeError("Unwritable", "background plate " + path + ": " + w.error().message);
+        return makeError(Errc::NotWritable, "background plate " + path + ": " + w.error().message);
     return {};
 }
 

@@ -125,7 +125,7 @@ void setPoint(FrontDetection& d, int i, cv::Point2d p, double c) {
 Result<void> preloadHaar(const std::string& dir) {
     std::lock_guard lock(cascadeMutex());
     const Cascades& cc = cascades(dir);
-    if (!cc.error.empty()) return makeError("ModelMissing", cc.error);
+    if (!cc.error.empty()) return makeError(Errc::ModelMissing, cc.error);
     return {};
 }
 
@@ -133,7 +133,7 @@ Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
                                     const DetectParams& params, std::vector<Warning>& warnings) {
     std::lock_guard lock(cascadeMutex());
     Cascades& cc = cascades(params.haarDir);
-    if (!cc.error.empty()) return makeError("ModelMissing", "front camera: " + cc.error);
+    if (!cc.error.empty()) return makeError(Errc::ModelMissing, "front camera: " + cc.error);
 
     // Face: Haar on a downscaled, equalised copy.
     const double s = std::min(1.0, static_cast<double>(params.detectWidth) / grey.cols);
@@ -157,25 +157,25 @@ Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
         cands.push_back({r, i < weights.size() ? weights[i] : 1.0, faceRank(r, grey.size())});
     }
     if (cands.empty())
-        return makeError("NoFace",
+        return makeError(Errc::NoFace,
                          "front camera: no face found; the subject should face the front camera "
                          "with the whole face in the frame, eyes open and hair off the face");
     std::sort(cands.begin(), cands.end(),
               [](const Cand& a, const Cand& b) { return a.rank > b.rank; });
     if (cands.size() > 1) {
         if (cands[1].rank >= params.ambiguousFaceRatio * cands[0].rank)
-            return makeError("AmbiguousFace",
+            return makeError(Errc::AmbiguousFace,
                              "front camera: " + std::to_string(cands.size()) +
                                  " faces of similar size found; only one person may stand in "
                                  "front of the camera");
-        warnings.push_back({"SeveralFaces", "front camera: " + std::to_string(cands.size()) +
-                                                " faces found; using the largest, most central "
-                                                "one (ask others to step out of the picture)"});
+        warnings.push_back({Errc::SeveralFaces, "front camera: " + std::to_string(cands.size()) +
+                                                    " faces found; using the largest, most central "
+                                                    "one (ask others to step out of the picture)"});
     }
     const cv::Rect face = cands[0].box;
     const int m = params.borderMarginPx;
     if (face.x < m || face.y < m || face.br().x > grey.cols - m || face.br().y > grey.rows - m)
-        return makeError("FaceCut",
+        return makeError(Errc::FaceCut,
                          "front camera: the face is cut by the image border; the subject should "
                          "move to the centre of the frame (or the camera be re-aimed)");
 
@@ -228,7 +228,7 @@ Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
             eye[k].width = 0.16 * face.width;
             eye[k].confidence = 0.3;
         }
-        warnings.push_back({"ClassicApprox",
+        warnings.push_back({Errc::ClassicApprox,
                             "front camera: the eyes were not found by the classic detector; eye "
                             "positions are estimated from the face box"});
     }

@@ -103,12 +103,13 @@ cv::Mat skinMask(const cv::Mat& bgr) {
 
 Result<void> checkImage(const Image8& rgb, const std::string& camera, const DetectParams& params) {
     if (rgb.empty() || rgb.width <= 0 || rgb.height <= 0)
-        return makeError("UniformImage", camera + " camera: the image is empty (0 pixels)");
+        return makeError(Errc::UniformImage, camera + " camera: the image is empty (0 pixels)");
     if (rgb.channels != 3 && rgb.channels != 1)
-        return makeError("CorruptImage", camera + " camera: expected an RGB or grey image, got " +
-                                             std::to_string(rgb.channels) + " channels");
+        return makeError(Errc::CorruptImage, camera +
+                                                 " camera: expected an RGB or grey image, got " +
+                                                 std::to_string(rgb.channels) + " channels");
     if (rgb.width < params.minImageSide || rgb.height < params.minImageSide)
-        return makeError("ImageTooSmall",
+        return makeError(Errc::ImageTooSmall,
                          camera + " camera: the image is " + std::to_string(rgb.width) + "x" +
                              std::to_string(rgb.height) + " pixels; at least " +
                              std::to_string(params.minImageSide) +
@@ -130,7 +131,7 @@ Result<void> checkImage(const Image8& rgb, const std::string& camera, const Dete
     if (stddev < params.minContrast) {
         char buf[64];
         std::snprintf(buf, sizeof buf, "%.1f", stddev);
-        return makeError("UniformImage",
+        return makeError(Errc::UniformImage,
                          camera + " camera: the image is uniform (grey level spread " + buf +
                              "); check that the lens cap is off, the flash fired and the camera "
                              "is pointed at the subject");

@@ -9,8 +9,8 @@ namespace headbooth::pipeline::detect {
 
 Result<DetectionResult> detect(const DetectInput& input, const DetectParams& params) {
     if (!input.front || !input.profile)
-        return makeError("UniformImage", std::string(!input.front ? "front" : "profile") +
-                                             " camera: no image was given");
+        return makeError(Errc::UniformImage, std::string(!input.front ? "front" : "profile") +
+                                                 " camera: no image was given");
     DetectionResult r;
     // Check both images before the expensive work, so that a blank profile frame is reported
     // even when the front would also fail later.
@@ -20,8 +20,8 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
     // The two views are independent until the result is assembled: the profile runs on a
     // second thread (the booth has two cores), the front on this one.
     struct ProfileOut {
-        Result<Silhouette> silhouette = makeError("NoHead", "");
-        Result<ProfileDetection> analysis = makeError("NoHead", "");
+        Result<Silhouette> silhouette = makeError(Errc::NoHead, "");
+        Result<ProfileDetection> analysis = makeError(Errc::NoHead, "");
         std::vector<Warning> warnings;
     };
     auto profileJob = std::async(std::launch::async, [&input, &params] {
@@ -34,7 +34,7 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
     });
 
     auto front = detectFront(*input.front, params, r.warnings);
-    Result<Silhouette> fs = makeError("NoFace", "");
+    Result<Silhouette> fs = makeError(Errc::NoFace, "");
     if (front) {
         r.front = std::move(*front);
         SegmentHints fh{"front", input.frontPlate, &r.front};

@@ -82,12 +82,12 @@ Result<std::array<cv::Point2f, 68>> landmarks68(const cv::Mat& grey, const cv::R
                                                 const std::string& modelPath) {
     CV_Assert(grey.type() == CV_8UC1);
     const Predictor& p = sharedPredictor(modelPath);
-    if (!p.error.empty()) return makeError("ModelMissing", p.error);
+    if (!p.error.empty()) return makeError(Errc::ModelMissing, p.error);
     dlib::cv_image<unsigned char> img(grey);
     const dlib::rectangle rect(box.x, box.y, box.x + box.width - 1, box.y + box.height - 1);
     const dlib::full_object_detection shape = p.model(img, rect);
     if (shape.num_parts() != 68)
-        return makeError("ModelMissing",
+        return makeError(Errc::ModelMissing,
                          "dlib landmark model " + modelPath + " does not give 68 points");
     std::array<cv::Point2f, 68> pts;
     for (unsigned i = 0; i < 68; ++i)
@@ -98,7 +98,7 @@ Result<std::array<cv::Point2f, 68>> landmarks68(const cv::Mat& grey, const cv::R
 
 Result<void> preload(const std::string& modelPath) {
     const Predictor& p = sharedPredictor(modelPath);
-    if (!p.error.empty()) return makeError("ModelMissing", p.error);
+    if (!p.error.empty()) return makeError(Errc::ModelMissing, p.error);
     (void)sharedDetector();
     return {};
 }

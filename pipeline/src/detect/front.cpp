@@ -489,7 +489,7 @@ Result<FrontDetection> dlibFront(const cv::Mat& bgr, const cv::Mat& grey,
         faces = hogFaces(grey, std::min(grey.cols, 2 * params.detectWidth));
     if (faces.empty()) {
         noFace = true;
-        return makeError("NoFace",
+        return makeError(Errc::NoFace,
                          "front camera: no face found; the subject should face the front camera "
                          "with the whole face in the frame, eyes open and hair off the face");
     }
@@ -497,17 +497,17 @@ Result<FrontDetection> dlibFront(const cv::Mat& bgr, const cv::Mat& grey,
               [](const Candidate& a, const Candidate& b) { return a.rank > b.rank; });
     if (faces.size() > 1) {
         if (faces[1].rank >= params.ambiguousFaceRatio * faces[0].rank)
-            return makeError("AmbiguousFace",
+            return makeError(Errc::AmbiguousFace,
                              "front camera: " + std::to_string(faces.size()) +
                                  " faces of similar size found; only one person may stand in "
                                  "front of the camera");
-        warnings.push_back({"SeveralFaces", "front camera: " + std::to_string(faces.size()) +
-                                                " faces found; using the largest, most central "
-                                                "one (ask others to step out of the picture)"});
+        warnings.push_back({Errc::SeveralFaces, "front camera: " + std::to_string(faces.size()) +
+                                                    " faces found; using the largest, most central "
+                                                    "one (ask others to step out of the picture)"});
     }
     const Candidate& face = faces[0];
     if (boxCut(face.box, grey.size(), params.borderMarginPx))
-        return makeError("FaceCut",
+        return makeError(Errc::FaceCut,
                          "front camera: the face is cut by the image border; the subject should "
                          "move to the centre of the frame (or the camera be re-aimed)");
     const cv::Rect box = refineBox(grey, face.box, kRefineFaceWidth);
@@ -540,7 +540,7 @@ Result<FrontDetection> dlibFront(const cv::Mat& bgr, const cv::Mat& grey,
     }
     for (int i = 0; i <= 16; ++i)
         if (!det.landmarks[i].found())
-            return makeError("FaceCut",
+            return makeError(Errc::FaceCut,
                              "front camera: the jaw line runs outside the image; the subject "
                              "should move to the centre of the frame");
     det.faceHeightPx = (det.landmarks[27].position - det.landmarks[8].position).norm();
@@ -561,15 +561,15 @@ Result<FrontDetection> detectFront(const Image8& rgb, const DetectParams& params
     cv::Mat grey;
     cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
 
-    Result<FrontDetection> det = makeError("NoFace", "");
+    Result<FrontDetection> det = makeError(Errc::NoFace, "");
     if (params.detector != FrontDetector::Classic) {
         std::vector<Warning> dlibWarnings;
         bool noFace = false;
         det = dlibFront(bgr, grey, params, dlibWarnings, noFace);
         const bool fallback = params.detector == FrontDetector::Auto &&
-                              (noFace || (!det && det.error().code == "ModelMissing"));
+                              (noFace || (!det && det.error().code == Errc::ModelMissing));
         if (fallback) {
-            warnings.push_back({"DlibFallback",
+            warnings.push_back({Errc::DlibFallback,
                                 std::string("front camera: ") +
                                     (noFace ? "dlib found no face (" : "dlib cannot be used (") +
                                     det.error().message + "); the classic Haar detector was used"});
@@ -584,14 +584,14 @@ Result<FrontDetection> detectFront(const Image8& rgb, const DetectParams& params
 
     if (det->detector == "dlib") {
         if (std::abs(det->yawDeg) > params.maxYawDeg)
-            warnings.push_back(
-                {"FaceTurned", "front camera: the face is turned about " +
-                                   fmt1(std::abs(det->yawDeg)) + "° to the subject's " +
-                                   (det->yawDeg > 0 ? "left" : "right") + " (more than " +
-                                   fmt1(params.maxYawDeg) +
-                                   "°); ask the subject to look straight into the front camera"});
+            warnings.push_back({Errc::FaceTurned,
+                                "front camera: the face is turned about " +
+                                    fmt1(std::abs(det->yawDeg)) + "° to the subject's " +
+                                    (det->yawDeg > 0 ? "left" : "right") + " (more than " +
+                                    fmt1(params.maxYawDeg) +
+                                    "°); ask the subject to look straight into the front camera"});
         if (det->eyeAspect < params.minEyeAspect || det->eyeContrast < params.minEyeContrast)
-            warnings.push_back({"EyesClosed",
+            warnings.push_back({Errc::EyesClosed,
                                 "front camera: the eyes look closed; retake the photo with the "
                                 "subject's eyes open (the flash may have made them blink)"});
     }

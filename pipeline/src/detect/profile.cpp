@@ -113,7 +113,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
                                         const DetectParams& params,
                                         std::vector<Warning>& warnings) {
     if (silhouette.mask.empty())
-        return makeError("NoHead", "profile camera: no head outline to analyse");
+        return makeError(Errc::NoHead, "profile camera: no head outline to analyse");
     // Everything below works on the silhouette's bounding box (plus a margin for the median
     // filter), in that box's coordinates; positions are moved back to the image at the end.
     const cv::Mat full = core::toMat(silhouette.mask);
@@ -122,12 +122,12 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     crop = cv::Rect(crop.x - ap - 2, crop.y - ap - 2, crop.width + 2 * ap + 4,
                     crop.height + 2 * ap + 4) &
            cv::Rect(0, 0, full.cols, full.rows);
-    if (crop.empty()) return makeError("NoHead", "profile camera: the head outline is empty");
+    if (crop.empty()) return makeError(Errc::NoHead, "profile camera: the head outline is empty");
     cv::Mat mask = full(crop).clone();
     cv::medianBlur(mask, mask, ap);
     mask = largestComponent(mask);
     if (cv::countNonZero(mask) < 100)
-        return makeError("NoHead", "profile camera: the head outline is too small to analyse");
+        return makeError(Errc::NoHead, "profile camera: the head outline is too small to analyse");
 
     ProfileDetection det;
     // Head centre: mean of the head pixels (seed 2: "linear interpolation of skin tone colored
@@ -159,7 +159,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     std::vector<cv::Point> raw = outerContour(mask);
     const int n = static_cast<int>(raw.size());
     if (n < 50)
-        return makeError("NoHead", "profile camera: the head outline is too small to analyse");
+        return makeError(Errc::NoHead, "profile camera: the head outline is too small to analyse");
     int topY = mask.rows;
     for (const auto& q : raw) topY = std::min(topY, q.y);
     std::vector<int> topIdx;
@@ -222,16 +222,16 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     std::vector<Vec>& rightC = meanA < meanB ? sideB : sideA;
     const double scoreL = noseScore(leftC, true), scoreR = noseScore(rightC, false);
     if (std::max(scoreL, scoreR) < 0.015)
-        return makeError("NoHead",
+        return makeError(Errc::NoHead,
                          "profile camera: no nose found on the head outline; the subject should "
                          "stand side-on to the profile camera, looking straight ahead");
     const ProfileSide seen = scoreL > scoreR ? ProfileSide::Left : ProfileSide::Right;
     if (seen != params.profileSide)
-        return makeError(
-            "WrongProfileSide",
-            "profile camera: the nose points " + sideWord(seen) +
-                " but profile.side = " + sideWord(params.profileSide) +
-                "; the subject faces the wrong way (or set profile.side = " + sideWord(seen) + ")");
+        return makeError(Errc::WrongProfileSide,
+                         "profile camera: the nose points " + sideWord(seen) +
+                             " but pipeline.profile_side = " + sideWord(params.profileSide) +
+                             "; the subject faces the wrong way (or set pipeline.profile_side = " +
+                             sideWord(seen) + ")");
     det.side = seen;
     const bool left = seen == ProfileSide::Left;
     det.facialContour = left ? leftC : rightC;
@@ -251,7 +251,8 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
 
     det.landmarks["vertex"] = Landmark{Vec(vtxX, topY), conf};
     const int prn = argBest(fc, 0, nf, topY + 0.3 * H0, topY + 0.8 * H0, a);
-    if (prn < 0) return makeError("NoHead", "profile camera: no nose found on the head outline");
+    if (prn < 0)
+        return makeError(Errc::NoHead, "profile camera: no nose found on the head outline");
     put("pronasale", fc, prn, prominence(fc, prn, win, a, unit * 3));
     const double py = fc[prn].y();
 
@@ -358,7 +359,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         argBest(bc, 0, static_cast<int>(bc.size()), topY + 0.15 * H0, topY + 0.7 * H0, minusA);
     put("opisthocranion", bc, op, 0.9);
     if (!det.landmarks.count("menton"))
-        warnings.push_back({"LowConfidence",
+        warnings.push_back({Errc::LowConfidence,
                             "profile camera: the chin could not be found on "
                             "the head outline (is the neck hidden by a collar?)"});
     if (params.templateOffsets) applyProfileTemplateOffsets(det);

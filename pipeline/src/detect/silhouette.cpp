@@ -66,7 +66,7 @@ Result<HeadPrior> profilePrior(const cv::Mat& bgr, const DetectParams& params) {
     skin = largestComponent(skin);
     const cv::Rect sb = cv::boundingRect(skin);
     if (sb.area() < 0.005 * small.total() || cv::countNonZero(skin) < 0.003 * small.total())
-        return makeError("NoHead",
+        return makeError(Errc::NoHead,
                          "profile camera: no head found (no skin-coloured region); check that "
                          "the subject is in front of the profile camera and lit by the flash");
     HeadPrior p;
@@ -252,12 +252,12 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     cv::Mat mask;
     if (hints.plate) {
         if (hints.plate->width != rgb.width || hints.plate->height != rgb.height)
-            return makeError("PlateMismatch", cam + " camera: the background plate is " +
-                                                  std::to_string(hints.plate->width) + "x" +
-                                                  std::to_string(hints.plate->height) +
-                                                  " but the photo is " + std::to_string(rgb.width) +
-                                                  "x" + std::to_string(rgb.height) +
-                                                  "; capture a new plate with this camera");
+            return makeError(Errc::PlateMismatch,
+                             cam + " camera: the background plate is " +
+                                 std::to_string(hints.plate->width) + "x" +
+                                 std::to_string(hints.plate->height) + " but the photo is " +
+                                 std::to_string(rgb.width) + "x" + std::to_string(rgb.height) +
+                                 "; capture a new plate with this camera");
         cv::Mat plate = core::toMat(*hints.plate);
         if (plate.channels() == 1) cv::cvtColor(plate, plate, cv::COLOR_GRAY2BGR);
         mask = plateHead(bgr, plate, params);
@@ -289,17 +289,17 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
         mask = fillHoles(componentAt(skinHead(skinMask(bgr), params), seedIn(work)));
         sil.method = SilhouetteMethod::Skin;
         sil.confidence = 0.4;
-        warnings.push_back(
-            {"SkinSilhouette", cam +
-                                   " camera: the head could not be separated from the background "
-                                   "by " +
-                                   (hints.plate ? "the background plate" : "GrabCut") +
-                                   "; using skin tone (hair is missing from the outline). A plain "
-                                   "backdrop or a background plate helps"});
+        warnings.push_back({Errc::SkinSilhouette,
+                            cam +
+                                " camera: the head could not be separated from the background "
+                                "by " +
+                                (hints.plate ? "the background plate" : "GrabCut") +
+                                "; using skin tone (hair is missing from the outline). A plain "
+                                "backdrop or a background plate helps"});
         if (!plausible(mask, work))
-            return makeError("NoHead", cam +
-                                           " camera: no head outline found; check the backdrop "
-                                           "and that the subject is in the picture");
+            return makeError(Errc::NoHead, cam +
+                                               " camera: no head outline found; check the backdrop "
+                                               "and that the subject is in the picture");
     }
 
     // Neck line (work coordinates). Profile: chin height and face height estimated from the
@@ -317,9 +317,9 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     sil.neckLineY = cut >= 0 ? cut + work.y : -1;
     mask = largestComponent(mask);
     if (cv::countNonZero(mask) == 0)
-        return makeError("NoHead", cam +
-                                       " camera: no head outline found; check the backdrop "
-                                       "and that the subject is in the picture");
+        return makeError(Errc::NoHead, cam +
+                                           " camera: no head outline found; check the backdrop "
+                                           "and that the subject is in the picture");
 
     const auto contour = outerContour(mask);
     sil.contour.reserve(contour.size());
@@ -328,9 +328,10 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     sil.box = toBox(bb);
     const int m = params.borderMarginPx;
     if (bb.x < m || bb.y < m || bb.br().x > bgr.cols - m)
-        return makeError("FaceCut", cam + " camera: the head is cut by the image border (" +
-                                        std::string(bb.y < m ? "top" : "side") +
-                                        "); the subject should move to the centre of the frame");
+        return makeError(Errc::FaceCut,
+                         cam + " camera: the head is cut by the image border (" +
+                             std::string(bb.y < m ? "top" : "side") +
+                             "); the subject should move to the centre of the frame");
     cv::Mat full = cv::Mat::zeros(bgr.size(), CV_8UC1);
     mask.copyTo(full(work));
     sil.mask = core::fromMat8(full);

@@ -23,11 +23,11 @@ std::string errnoText(int err) {
 }
 
 Error ioError(const std::string& path, const std::string& action, int err) {
-    const std::string code =
-        (err == ENOSPC || err == EDQUOT) ? "DiskFull"
+    const Errc code =
+        (err == ENOSPC || err == EDQUOT) ? Errc::DiskFull
         : (err == EACCES || err == EROFS || err == ENOENT || err == ENOTDIR || err == EPERM)
-            ? "NotWritable"
-            : "WriteFailed";
+            ? Errc::NotWritable
+            : Errc::WriteFailed;
     return makeError(code, path + ": " + action + ": " + errnoText(err));
 }
 
@@ -61,7 +61,7 @@ mode_t processUmask() {
 Result<std::string> writeTemp(const std::string& target, const std::uint8_t* bytes,
                               std::size_t size, const FileOps& ops) {
     const fs::path t(target);
-    if (t.filename().empty()) return makeError("NotWritable", target + ": not a file name");
+    if (t.filename().empty()) return makeError(Errc::NotWritable, target + ": not a file name");
     std::string pattern =
         (fs::path(directoryOf(target)) / ("." + t.filename().string() + ".XXXXXX")).string();
     const int fd = ::mkstemp(pattern.data());

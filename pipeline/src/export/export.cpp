@@ -18,9 +18,9 @@ Result<void> checkInput(const core::HeadModel& head) {
     if (auto r = head.mesh.validate(); !r)
         return makeError(r.error().code, "head mesh: " + r.error().message);
     if (head.mesh.uvs.empty())
-        return makeError("MissingUvs", "head mesh: no UVs, so the texture cannot be mapped");
+        return makeError(Errc::NoUvs, "head mesh: no UVs, so the texture cannot be mapped");
     if (head.texture.empty() || head.texture.width <= 0 || head.texture.height <= 0)
-        return makeError("EmptyTexture", "head texture: the texture atlas has no pixels");
+        return makeError(Errc::EmptyTexture, "head texture: the texture atlas has no pixels");
     for (std::size_t i = 0; i < head.eyes.size(); ++i)
         if (auto r = head.eyes[i].validate(); !r)
             return makeError(r.error().code,
@@ -53,14 +53,14 @@ ExportOptions exportOptionsFromConfig(const config::PipelineExportConfig& config
 
 Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& directory,
                                 const ExportOptions& options, const FileOps& ops) {
-    if (options.formats.empty()) return makeError("BadOption", "export: no format requested");
+    if (options.formats.empty()) return makeError(Errc::BadOption, "export: no format requested");
     if (options.baseName.empty() || options.textureBaseName.empty() ||
         options.baseName.find('/') != std::string::npos ||
         options.textureBaseName.find('/') != std::string::npos)
-        return makeError("BadOption", "export: base names must be plain, non-empty file names");
+        return makeError(Errc::BadOption, "export: base names must be plain, non-empty file names");
     std::error_code ec;
     if (!fs::is_directory(directory, ec))
-        return makeError("NotWritable", directory + ": output directory does not exist");
+        return makeError(Errc::NotWritable, directory + ": output directory does not exist");
     if (auto r = checkInput(head); !r) return r.error();
 
     GlbOptions glb;

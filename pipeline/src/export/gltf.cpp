@@ -169,8 +169,8 @@ class GlbBuilder {
         for (std::size_t i = 0; i < n; ++i) {
             const float len = normals[i].norm();
             if (!(len > 1e-6f))
-                return makeError("BadNormal", in.name + ": vertex " + std::to_string(i) +
-                                                  " has a zero-length normal");
+                return makeError(Errc::BadNormal, in.name + ": vertex " + std::to_string(i) +
+                                                      " has a zero-length normal");
             normals[i] /= len;  // the validator demands unit length (±0.0005)
         }
 
@@ -263,7 +263,7 @@ class GlbBuilder {
         std::ostringstream out(std::ios::binary);
         tinygltf::TinyGLTF gltf;
         if (!gltf.WriteGltfSceneToStream(&model_, out, false, true))
-            return makeError("EncodeFailed", "tinygltf could not serialise the glTF model");
+            return makeError(Errc::EncodeFailed, "tinygltf could not serialise the glTF model");
         const std::string bytes = out.str();
         return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
     }
@@ -274,14 +274,14 @@ class GlbBuilder {
 };
 
 Result<void> checkMesh(const MeshInput& in, bool textured) {
-    if (in.mesh == nullptr) return makeError("EmptyMesh", in.name + ": no mesh");
+    if (in.mesh == nullptr) return makeError(Errc::EmptyMesh, in.name + ": no mesh");
     if (auto r = in.mesh->validate(); !r)
         return makeError(r.error().code, in.name + " mesh: " + r.error().message);
     if (textured && in.mesh->uvs.empty())
-        return makeError("MissingUvs",
+        return makeError(Errc::NoUvs,
                          in.name + " mesh: a texture was given but the mesh has no UVs");
     if (in.mesh->positions.size() > std::numeric_limits<std::uint32_t>::max())
-        return makeError("TooLarge", in.name + " mesh: too many vertices for 32-bit indices");
+        return makeError(Errc::TooLarge, in.name + " mesh: too many vertices for 32-bit indices");
     return {};
 }
 
@@ -329,11 +329,11 @@ class AccessorReader {
     static Result<AccessorReader> open(const tinygltf::Model& model, int index,
                                        const std::string& what) {
         if (index < 0 || index >= static_cast<int>(model.accessors.size()))
-            return makeError("CorruptGlb",
+            return makeError(Errc::CorruptGlb,
                              what + ": accessor " + std::to_string(index) + " does not exist");
         const auto& acc = model.accessors[index];
         if (acc.sparse.isSparse)
-            return makeError("Unsupported", what + ": sparse accessors are not supported");
+            return makeError(Errc::Unsupported, what + ": sparse accessors are not supported");
         AccessorReader r;
         r.count_ = acc.count;
         r.componentType_ = acc.componentType;
@@ -342,14 +342,14 @@ class AccessorReader {
         const int csize =
             tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(acc.componentType));
         if (r.components_ <= 0 || csize <= 0)
-            return makeError("CorruptGlb", what + ": accessor has an invalid type");
+            return makeError(Errc::CorruptGlb, what + ": accessor has an invalid type");
         r.componentSize_ = static_cast<std::size_t>(csize);
         if (acc.count == 0) return r;
         if (acc.bufferView < 0 || acc.bufferView >= static_cast<int>(model.bufferViews.size()))
-            return makeError("CorruptGlb", what + ": accessor has no valid bufferView");
+            return makeError(Errc::CorruptGlb, what + ": accessor has no valid bufferView");
         const auto& view = model.bufferViews[acc.bufferView];
         if (view.buffer < 0 || view.buffer >= static_cast<int>(model.buffers.size()))
-            return makeError("CorruptGlb", what + ": bufferView refers to a missing buffer");
+            return makeError(Errc::CorruptGlb, what + ": bufferView refers to a missing buffer");
         const auto& buf = model.buffers[view.buffer].data;
         const std::size_t elem = r.componentSize_ * r.components_;
         r.stride_ = view.byteStride != 0 ? view.byteStride : elem;
@@ -358,7 +358,7 @@ class AccessorReader {
             view.byteLength > buf.size() - view.byteOffset || acc.byteOffset > view.byteLength ||
             view.byteLength - acc.byteOffset < elem ||
             (view.byteLength - acc.byteOffset - elem) / r.stride_ < acc.count - 1)
-            return makeError("CorruptGlb",
+            return makeError(Errc::CorruptGlb,
                              what + ": accessor data runs past the end of its buffer");
         r.data_ = buf.data() + view.byteOffset + acc.byteOffset;
         return r;
@@ -437,11 +437,11 @@ Result<void> appendPrimitive(const ReadContext& ctx, const tinygltf::Primitive& 
                              const Eigen::Matrix4d& world, Mesh& out, bool& anyNormals,
                              bool& anyUvs, const std::string& what) {
     const auto pos = prim.attributes.find("POSITION");
-    if (pos == prim.attributes.end()) return makeError("CorruptGlb", what + ": no POSITION");
+    if (pos == prim.attributes.end()) return makeError(Errc::CorruptGlb, what + ": no POSITION");
     auto P = AccessorReader::open(ctx.model, pos->second, what + " POSITION");
     if (!P) return P.error();
     if (P->components() != 3 || !P->isFloat())
-        return makeError("CorruptGlb", what + ": POSITION must be float VEC3");
+        return makeError(Errc::CorruptGlb, what + ": POSITION must be float VEC3");
     const std::size_t n = P->count();
     const std::size_t base = out.positions.size();
 
@@ -450,20 +450,21 @@ Result<void> appendPrimitive(const ReadContext& ctx, const tinygltf::Primitive& 
         auto r = AccessorReader::open(ctx.model, it->second, what + " NORMAL");
         if (!r) return r.error();
         if (r->components() != 3 || r->count() != n)
-            return makeError("CorruptGlb", what + ": NORMAL does not match POSITION");
+            return makeError(Errc::CorruptGlb, what + ": NORMAL does not match POSITION");
         N = *r;
     }
     if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
         auto r = AccessorReader::open(ctx.model, it->second, what + " TEXCOORD_0");
         if (!r) return r.error();
         if (r->components() != 2 || r->count() != n)
-            return makeError("CorruptGlb", what + ": TEXCOORD_0 does not match POSITION");
+            return makeError(Errc::CorruptGlb, what + ": TEXCOORD_0 does not match POSITION");
         T = *r;
     }
     // Seam bookkeeping across primitives: all merged primitives must agree on having UVs and
     // normals, otherwise the merged mesh would have partial attributes.
     if (base > 0 && (N.has_value() != anyNormals || T.has_value() != anyUvs))
-        return makeError("Unsupported", what + ": primitives differ in NORMAL/TEXCOORD_0 presence");
+        return makeError(Errc::Unsupported,
+                         what + ": primitives differ in NORMAL/TEXCOORD_0 presence");
     anyNormals = N.has_value();
     anyUvs = T.has_value();
 
@@ -486,9 +487,9 @@ Result<void> appendPrimitive(const ReadContext& ctx, const tinygltf::Primitive& 
     auto addTri = [&](std::int64_t a, std::int64_t b, std::int64_t c) -> Result<void> {
         for (std::int64_t k : {a, b, c})
             if (k < 0 || static_cast<std::size_t>(k) >= n)
-                return makeError("CorruptGlb", what + ": index " + std::to_string(k) +
-                                                   " is out of range for " + std::to_string(n) +
-                                                   " vertices");
+                return makeError(Errc::CorruptGlb, what + ": index " + std::to_string(k) +
+                                                       " is out of range for " + std::to_string(n) +
+                                                       " vertices");
         if (a == b || b == c || a == c) return {};  // zero-area: dropped
         if (flip) std::swap(b, c);
         out.triangles.emplace_back(static_cast<std::int32_t>(base + a),
@@ -500,14 +501,14 @@ Result<void> appendPrimitive(const ReadContext& ctx, const tinygltf::Primitive& 
         auto I = AccessorReader::open(ctx.model, prim.indices, what + " indices");
         if (!I) return I.error();
         if (I->components() != 1 || I->isFloat())
-            return makeError("CorruptGlb", what + ": indices must be unsigned integer scalars");
+            return makeError(Errc::CorruptGlb, what + ": indices must be unsigned integer scalars");
         if (I->count() % 3 != 0)
-            return makeError("CorruptGlb", what + ": index count is not a multiple of 3");
+            return makeError(Errc::CorruptGlb, what + ": index count is not a multiple of 3");
         for (std::size_t f = 0; f + 2 < I->count(); f += 3)
             if (auto r = addTri(I->index(f), I->index(f + 1), I->index(f + 2)); !r) return r;
     } else {
         if (n % 3 != 0)
-            return makeError("CorruptGlb", what + ": vertex count is not a multiple of 3");
+            return makeError(Errc::CorruptGlb, what + ": vertex count is not a multiple of 3");
         for (std::size_t f = 0; f + 2 < n; f += 3)
             if (auto r = addTri(f, f + 1, f + 2); !r) return r;
     }
@@ -517,11 +518,11 @@ Result<void> appendPrimitive(const ReadContext& ctx, const tinygltf::Primitive& 
 Result<Image8> readTexture(const ReadContext& ctx, int textureIndex, const std::string& what) {
     const auto& m = ctx.model;
     if (textureIndex < 0 || textureIndex >= static_cast<int>(m.textures.size()))
-        return makeError("CorruptGlb",
+        return makeError(Errc::CorruptGlb,
                          what + ": texture " + std::to_string(textureIndex) + " does not exist");
     const int source = m.textures[textureIndex].source;
     if (source < 0 || source >= static_cast<int>(m.images.size()))
-        return makeError("CorruptGlb", what + ": texture has no valid image");
+        return makeError(Errc::CorruptGlb, what + ": texture has no valid image");
     const auto& img = m.images[source];
     const std::uint8_t* bytes = nullptr;
     std::size_t size = 0;
@@ -533,11 +534,11 @@ Result<Image8> readTexture(const ReadContext& ctx, int textureIndex, const std::
         if (view.buffer < 0 || view.buffer >= static_cast<int>(m.buffers.size()) ||
             view.byteOffset > m.buffers[view.buffer].data.size() ||
             view.byteLength > m.buffers[view.buffer].data.size() - view.byteOffset)
-            return makeError("CorruptGlb", what + ": image bufferView runs past its buffer");
+            return makeError(Errc::CorruptGlb, what + ": image bufferView runs past its buffer");
         bytes = m.buffers[view.buffer].data.data() + view.byteOffset;
         size = view.byteLength;
     } else {
-        return makeError("CorruptGlb", what + ": image has no data");
+        return makeError(Errc::CorruptGlb, what + ": image has no data");
     }
     // Size check from the header before decoding a hostile 100k × 100k image.
     int w = 0, h = 0;
@@ -545,8 +546,9 @@ Result<Image8> readTexture(const ReadContext& ctx, int textureIndex, const std::
         w = (bytes[16] << 24) | (bytes[17] << 16) | (bytes[18] << 8) | bytes[19];
         h = (bytes[20] << 24) | (bytes[21] << 16) | (bytes[22] << 8) | bytes[23];
         if (static_cast<std::int64_t>(w) * h > ctx.options.maxTexturePixels)
-            return makeError("TooLarge", what + ": " + std::to_string(w) + "x" + std::to_string(h) +
-                                             " texture is over the pixel limit");
+            return makeError(Errc::TooLarge, what + ": " + std::to_string(w) + "x" +
+                                                 std::to_string(h) +
+                                                 " texture is over the pixel limit");
     }
     return decodeTexture(bytes, size, ctx.source + ": " + what);
 }
@@ -559,10 +561,10 @@ namespace {
 
 Result<void> checkOptions(const GlbOptions& options) {
     if (!(options.metresPerUnit > 0) || !std::isfinite(options.metresPerUnit))
-        return makeError("BadOption", "glb: metresPerUnit must be a positive number");
+        return makeError(Errc::BadOption, "glb: metresPerUnit must be a positive number");
     if (!(options.roughness >= 0 && options.roughness <= 1) ||
         !(options.metallic >= 0 && options.metallic <= 1))
-        return makeError("BadOption", "glb: metallic and roughness must be within 0..1");
+        return makeError(Errc::BadOption, "glb: metallic and roughness must be within 0..1");
     return {};
 }
 
@@ -625,9 +627,9 @@ Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
     if (auto r = checkOptions(options); !r) return r.error();
     const auto inputs = meshInputs(head);
     if (!textures.eyes.empty() && textures.eyes.size() != head.eyes.size())
-        return makeError("BadTexture", "glb: " + std::to_string(textures.eyes.size()) +
-                                           " encoded eye textures for " +
-                                           std::to_string(head.eyes.size()) + " eyes");
+        return makeError(Errc::BadTexture, "glb: " + std::to_string(textures.eyes.size()) +
+                                               " encoded eye textures for " +
+                                               std::to_string(head.eyes.size()) + " eyes");
     GlbBuilder builder(options);
     for (std::size_t i = 0; i < inputs.size(); ++i) {
         const std::vector<std::uint8_t>* base =
@@ -677,9 +679,10 @@ Result<void> writeGlb(const std::string& path, const core::Mesh& mesh,
 
 Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
                                   const std::string& sourceName, const GlbReadOptions& options) {
-    if (data == nullptr || size == 0) return makeError("CorruptGlb", sourceName + ": empty file");
+    if (data == nullptr || size == 0)
+        return makeError(Errc::CorruptGlb, sourceName + ": empty file");
     if (size > std::numeric_limits<unsigned int>::max())
-        return makeError("TooLarge", sourceName + ": file over 4 GiB");
+        return makeError(Errc::TooLarge, sourceName + ": file over 4 GiB");
     tinygltf::Model model;
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(keepImageBytes, nullptr);
@@ -693,7 +696,7 @@ Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
                                                         static_cast<unsigned int>(size), baseDir);
     if (!ok) {
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
-        return makeError("CorruptGlb", sourceName + ": not a valid glTF file: " + err);
+        return makeError(Errc::CorruptGlb, sourceName + ": not a valid glTF file: " + err);
     }
 
     ReadContext ctx{model, options, sourceName};
@@ -724,13 +727,13 @@ Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
         const Item item = stack.back();
         stack.pop_back();
         if (item.node < 0 || item.node >= static_cast<int>(model.nodes.size()) || item.depth > 64)
-            return makeError("CorruptGlb", sourceName + ": invalid node hierarchy");
+            return makeError(Errc::CorruptGlb, sourceName + ": invalid node hierarchy");
         const auto& node = model.nodes[item.node];
         const Eigen::Matrix4d world = item.parent * nodeMatrix(node);
         if (node.mesh >= 0) {
             if (node.mesh >= static_cast<int>(model.meshes.size()))
-                return makeError("CorruptGlb", sourceName + ": node '" + node.name +
-                                                   "' refers to a missing mesh");
+                return makeError(Errc::CorruptGlb, sourceName + ": node '" + node.name +
+                                                       "' refers to a missing mesh");
             const bool isEye = node.extras.Has(kRoleKey) && node.extras.Get(kRoleKey).IsString() &&
                                node.extras.Get(kRoleKey).Get<std::string>() == "eye";
             const auto& gm = model.meshes[node.mesh];
@@ -771,7 +774,7 @@ Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
             stack.push_back({*it, world, item.depth + 1});
     }
     if (head.mesh.positions.empty() || head.mesh.triangles.empty())
-        return makeError("NoMesh", sourceName + ": the file has no triangle mesh");
+        return makeError(Errc::EmptyMesh, sourceName + ": the file has no triangle mesh");
     if (!headNormals) head.mesh.recomputeNormals();
     if (auto r = head.mesh.validate(); !r)
         return makeError(r.error().code, sourceName + ": " + r.error().message);
@@ -797,12 +800,12 @@ Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
 
 Result<core::HeadModel> readGlb(const std::string& path, const GlbReadOptions& options) {
     std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return makeError("NotFound", path + ": no such file");
+    if (!fs::is_regular_file(path, ec)) return makeError(Errc::NotFound, path + ": no such file");
     std::ifstream in(path, std::ios::binary);
-    if (!in) return makeError("NotFound", path + ": cannot open for reading");
+    if (!in) return makeError(Errc::NotFound, path + ": cannot open for reading");
     std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                     std::istreambuf_iterator<char>());
-    if (bytes.empty()) return makeError("CorruptGlb", path + ": the file is empty (0 bytes)");
+    if (bytes.empty()) return makeError(Errc::CorruptGlb, path + ": the file is empty (0 bytes)");
     return decodeGlb(bytes.data(), bytes.size(), path, options);
 }
 

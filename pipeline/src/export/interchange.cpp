@@ -146,7 +146,8 @@ Result<Format> parseFormat(const std::string& name) {
     if (n == "glb" || n == "gltf") return Format::Glb;
     if (n == "dae" || n == "collada") return Format::Dae;
     if (n == "obj") return Format::Obj;
-    return makeError("BadOption", "export format '" + name + "': use \"glb\", \"dae\" or \"obj\"");
+    return makeError(Errc::BadOption,
+                     "export format '" + name + "': use \"glb\", \"dae\" or \"obj\"");
 }
 
 const char* formatName(Format format) {
@@ -165,7 +166,8 @@ Result<std::vector<std::pair<std::string, std::string>>> encodeInterchange(
     const core::HeadModel& head, Format format, const std::string& baseName,
     const std::string& textureFile, const std::vector<std::string>& eyeTextureFiles,
     const ExportOptions& options) {
-    if (format == Format::Glb) return makeError("BadOption", "encodeInterchange: dae or obj only");
+    if (format == Format::Glb)
+        return makeError(Errc::BadOption, "encodeInterchange: dae or obj only");
     const std::string name = safeName(head.name.empty() ? "head" : head.name);
     const float scale = static_cast<float>(options.metresPerUnit);
 
@@ -205,10 +207,10 @@ Result<std::vector<std::pair<std::string, std::string>>> encodeInterchange(
     const std::string main = baseName + (format == Format::Dae ? ".dae" : ".obj");
     const char* id = format == Format::Dae ? "collada" : "obj";
     if (exporter.Export(scene.get(), id, main, 0) != aiReturn_SUCCESS)
-        return makeError("EncodeFailed",
+        return makeError(Errc::EncodeFailed,
                          main + ": Assimp export failed: " + exporter.GetErrorString());
     if (files.count(main) == 0)
-        return makeError("EncodeFailed", main + ": Assimp produced no " + main);
+        return makeError(Errc::EncodeFailed, main + ": Assimp produced no " + main);
     std::vector<std::pair<std::string, std::string>> out;
     for (auto& [file, bytes] : files) out.emplace_back(file, std::move(bytes));
     return out;

@@ -41,7 +41,7 @@ Result<std::vector<std::uint8_t>> encodeJpeg(const core::Image8& image, int qual
     if (setjmp(err.jump)) {
         jpeg_destroy_compress(&cinfo);
         std::free(buffer);
-        return makeError("EncodeFailed", what + ": JPEG encoding failed: " + err.message);
+        return makeError(Errc::EncodeFailed, what + ": JPEG encoding failed: " + err.message);
     }
     jpeg_create_compress(&cinfo);
     jpeg_mem_dest(&cinfo, &buffer, &size);
@@ -84,34 +84,34 @@ Result<TextureFormat> parseTextureFormat(const std::string& name) {
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (n == "png") return TextureFormat::Png;
     if (n == "jpeg" || n == "jpg") return TextureFormat::Jpeg;
-    return makeError("BadOption", "texture format '" + name + "': use \"png\" or \"jpeg\"");
+    return makeError(Errc::BadOption, "texture format '" + name + "': use \"png\" or \"jpeg\"");
 }
 
 Result<std::vector<std::uint8_t>> encodeTexture(const core::Image8& image,
                                                 const TextureEncoding& encoding,
                                                 const std::string& what) {
     if (image.empty() || image.width <= 0 || image.height <= 0)
-        return makeError("EmptyTexture", what + ": the texture has no pixels");
+        return makeError(Errc::EmptyTexture, what + ": the texture has no pixels");
     if (image.channels != 1 && image.channels != 3)
-        return makeError("BadTexture", what + ": " + std::to_string(image.channels) +
-                                           " channels; expected 1 (grey) or 3 (RGB)");
+        return makeError(Errc::BadTexture, what + ": " + std::to_string(image.channels) +
+                                               " channels; expected 1 (grey) or 3 (RGB)");
     if (image.data.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
-        return makeError("BadTexture", what + ": pixel buffer does not match " +
-                                           std::to_string(image.width) + "x" +
-                                           std::to_string(image.height));
+        return makeError(Errc::BadTexture, what + ": pixel buffer does not match " +
+                                               std::to_string(image.width) + "x" +
+                                               std::to_string(image.height));
     std::vector<int> params;
     const char* ext = fileExtension(encoding.format);
     if (encoding.format == TextureFormat::Jpeg) {
         if (encoding.jpegQuality < 1 || encoding.jpegQuality > 100)
-            return makeError("BadOption", what + ": JPEG quality " +
-                                              std::to_string(encoding.jpegQuality) +
-                                              " is outside 1..100");
+            return makeError(Errc::BadOption, what + ": JPEG quality " +
+                                                  std::to_string(encoding.jpegQuality) +
+                                                  " is outside 1..100");
         return encodeJpeg(image, encoding.jpegQuality, encoding.chromaSubsampling, what);
     } else {
         if (encoding.pngCompression < 0 || encoding.pngCompression > 9)
-            return makeError("BadOption", what + ": PNG compression " +
-                                              std::to_string(encoding.pngCompression) +
-                                              " is outside 0..9");
+            return makeError(Errc::BadOption, what + ": PNG compression " +
+                                                  std::to_string(encoding.pngCompression) +
+                                                  " is outside 0..9");
         params = {cv::IMWRITE_PNG_COMPRESSION, encoding.pngCompression};
     }
     std::vector<std::uint8_t> bytes;
@@ -126,24 +126,25 @@ Result<std::vector<std::uint8_t>> encodeTexture(const core::Image8& image,
         else
             src = rgb;
         if (!cv::imencode(ext, src, bytes, params))
-            return makeError("EncodeFailed", what + ": " + ext + " encoding failed");
+            return makeError(Errc::EncodeFailed, what + ": " + ext + " encoding failed");
     } catch (const cv::Exception& e) {
-        return makeError("EncodeFailed", what + ": " + e.what());
+        return makeError(Errc::EncodeFailed, what + ": " + e.what());
     }
     return bytes;
 }
 
 Result<core::Image8> decodeTexture(const std::uint8_t* data, std::size_t size,
                                    const std::string& what) {
-    if (data == nullptr || size == 0) return makeError("CorruptImage", what + ": no image bytes");
+    if (data == nullptr || size == 0)
+        return makeError(Errc::CorruptImage, what + ": no image bytes");
     cv::Mat mat;
     try {
         const cv::Mat buf(1, static_cast<int>(size), CV_8UC1, const_cast<std::uint8_t*>(data));
         mat = cv::imdecode(buf, cv::IMREAD_COLOR);
     } catch (const cv::Exception& e) {
-        return makeError("CorruptImage", what + ": cannot decode: " + e.what());
+        return makeError(Errc::CorruptImage, what + ": cannot decode: " + e.what());
     }
-    if (mat.empty()) return makeError("CorruptImage", what + ": not a decodable PNG or JPEG");
+    if (mat.empty()) return makeError(Errc::CorruptImage, what + ": not a decodable PNG or JPEG");
     return core::fromMat8(mat);
 }
 

@@ -760,13 +760,13 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
         }
         Eigen::FullPivLU<Eigen::MatrixXd> lu(L);
         if (lu.rank() < n + q)
-            return makeError("DegenerateFit", std::string("RBF: the feature points constraining ") +
-                                                  "xyz"[a] + " are coincident or collinear (rank " +
-                                                  std::to_string(lu.rank()) + " of " +
-                                                  std::to_string(n + q) + ")");
+            return makeError(Errc::DegenerateFit,
+                             std::string("RBF: the feature points constraining ") + "xyz"[a] +
+                                 " are coincident or collinear (rank " + std::to_string(lu.rank()) +
+                                 " of " + std::to_string(n + q) + ")");
         const Eigen::VectorXd w = lu.solve(rhs);
         if (!w.allFinite())
-            return makeError("DegenerateFit",
+            return makeError(Errc::DegenerateFit,
                              "RBF: the interpolation system has no finite solution");
         for (int i = 0; i < n; ++i) W(idx[i], a) = w[i];
         for (int j = 0; j < q; ++j) A(cols[j], a) = w[n + j];
@@ -1324,14 +1324,15 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
     if (last.frontIoU < params.minIoU || last.profileIoU < params.minIoU)
         return makeError(
-            "FitFailed",
+            Errc::FitFailed,
             "the fitted head does not match the photographs (silhouette overlap front " +
                 fmt(last.frontIoU) + ", profile " + fmt(last.profileIoU) + ", need " +
                 fmt(params.minIoU) + ")");
     if (last.frontRmsPx > params.maxLandmarkRmsPx || last.profileRmsPx > params.maxLandmarkRmsPx)
-        return makeError("FitFailed", "the fitted head misses the facial landmarks (RMS front " +
-                                          fmt(last.frontRmsPx) + " px, profile " +
-                                          fmt(last.profileRmsPx) + " px)");
+        return makeError(Errc::FitFailed,
+                         "the fitted head misses the facial landmarks (RMS front " +
+                             fmt(last.frontRmsPx) + " px, profile " + fmt(last.profileRmsPx) +
+                             " px)");
     return result;
 }
 

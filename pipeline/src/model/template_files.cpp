@@ -17,15 +17,15 @@ Result<HeadTemplate> loadTemplate(const std::string& glbPath, const std::string&
     if (!model) return makeError(model.error().code, glbPath + ": " + model.error().message);
     core::Mesh mesh = std::move(model->mesh);
     if (mesh.uvs.empty())
-        return makeError("NoUvs",
+        return makeError(Errc::NoUvs,
                          glbPath + ": the template mesh has no UV coordinates (TEXCOORD_0)");
     std::ifstream in(jsonPath);
-    if (!in) return makeError("NotFound", jsonPath + ": cannot open the template annotations");
+    if (!in) return makeError(Errc::NotFound, jsonPath + ": cannot open the template annotations");
     nlohmann::json j;
     try {
         in >> j;
     } catch (const nlohmann::json::exception& e) {
-        return makeError("BadAnnotations", jsonPath + ": not valid JSON: " + e.what());
+        return makeError(Errc::BadAnnotations, jsonPath + ": not valid JSON: " + e.what());
     }
     auto t = templateFromJson(std::move(mesh), j);
     if (!t) return makeError(t.error().code, jsonPath + " + " + glbPath + ": " + t.error().message);
@@ -45,7 +45,7 @@ Result<std::shared_ptr<const HeadTemplate>> selectTemplate(const std::string& pa
         std::string ext = fs::path(path).extension().string();
         for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
         if (ext != ".glb" && ext != ".gltf")
-            return makeError("Unsupported",
+            return makeError(Errc::Unsupported,
                              "pipeline.template = '" + path +
                                  "': give a directory with template.glb + "
                                  "template.json, or a .glb/.gltf file next to its .json");
@@ -60,7 +60,8 @@ Result<std::shared_ptr<const HeadTemplate>> selectTemplate(const std::string& pa
 Result<void> exportTemplate(const HeadTemplate& tmpl, const std::string& dir) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    if (ec) return makeError("NotWritable", dir + ": cannot create the directory: " + ec.message());
+    if (ec)
+        return makeError(Errc::NotWritable, dir + ": cannot create the directory: " + ec.message());
     const std::filesystem::path d(dir);
     // The glTF carries geometry and UVs only; feature weights live in template.json.
     core::Mesh mesh = tmpl.mesh;

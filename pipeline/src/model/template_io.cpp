@@ -28,7 +28,7 @@ Result<void> checkManifold(const core::Mesh& mesh) {
         const core::Triangle& t = mesh.triangles[f];
         const std::int32_t a = w[t[0]], b = w[t[1]], c = w[t[2]];
         if (a == b || b == c || a == c)
-            return makeError("NonManifold",
+            return makeError(Errc::NonManifold,
                              "triangle " + std::to_string(f) +
                                  " collapses: two of its corners are at the same position");
         const std::int32_t e[3][2] = {{a, b}, {b, c}, {c, a}};
@@ -36,7 +36,7 @@ Result<void> checkManifold(const core::Mesh& mesh) {
             auto [it, inserted] = directed.try_emplace(key(ed[0], ed[1]), std::int32_t(f));
             if (!inserted)
                 return makeError(
-                    "NonManifold",
+                    Errc::NonManifold,
                     "edge " + vtx(ed[0]) + " - " + vtx(ed[1]) + " is used by triangles " +
                         std::to_string(it->second) + " and " + std::to_string(f) +
                         " in the same direction (more than two triangles on an edge, or "
@@ -52,19 +52,19 @@ Result<void> validateTemplate(const HeadTemplate& t, int uvCheckSize) {
     const core::Mesh& m = t.mesh;
     if (auto r = m.validate(); !r) return r;
     if (auto r = checkManifold(m); !r) return r;
-    if (m.uvs.empty()) return makeError("NoUvs", "the template mesh has no UV coordinates");
+    if (m.uvs.empty()) return makeError(Errc::NoUvs, "the template mesh has no UV coordinates");
     for (std::size_t i = 0; i < m.uvs.size(); ++i) {
         const auto& uv = m.uvs[i];
         if (uv.x() < 0 || uv.x() > 1 || uv.y() < 0 || uv.y() > 1)
-            return makeError("UvOutOfRange", vtx(std::int32_t(i)) + " has UV (" +
-                                                 std::to_string(uv.x()) + ", " +
-                                                 std::to_string(uv.y()) + ") outside [0, 1]");
+            return makeError(Errc::UvOutOfRange, vtx(std::int32_t(i)) + " has UV (" +
+                                                     std::to_string(uv.x()) + ", " +
+                                                     std::to_string(uv.y()) + ") outside [0, 1]");
     }
     {
         const core::UvBuffer uv = core::rasterizeUv(m, uvCheckSize, uvCheckSize);
         if (uv.overlaps > 0) {
             return makeError(
-                "OverlappingUvs",
+                Errc::OverlappingUvs,
                 std::to_string(uv.overlaps) + " texels of a " + std::to_string(uvCheckSize) +
                     "² atlas are covered by more than one triangle (the UV layout must be "
                     "biunique)");
@@ -73,46 +73,50 @@ Result<void> validateTemplate(const HeadTemplate& t, int uvCheckSize) {
     const auto inRange = [&](std::int32_t v) { return v >= 0 && std::size_t(v) < m.vertexCount(); };
     for (int i = 0; i < kFrontLandmarkCount; ++i)
         if (!inRange(t.front[i].vertex))
-            return makeError("MissingLandmark", "front landmark " + std::to_string(i) + " (" +
-                                                    frontLandmarkMeaning(i) + ") is missing");
+            return makeError(Errc::MissingLandmark, "front landmark " + std::to_string(i) + " (" +
+                                                        frontLandmarkMeaning(i) + ") is missing");
     for (const std::string& name : profileLandmarkNames()) {
         const std::int32_t v = t.landmarkVertex(name);
         if (!inRange(v))
-            return makeError("MissingLandmark", "profile landmark '" + name + "' is missing");
+            return makeError(Errc::MissingLandmark, "profile landmark '" + name + "' is missing");
     }
     for (const Contour& c : t.contours) {
         if (c.name.empty() || c.vertices.empty())
-            return makeError("BadContour", "contour '" + c.name + "' has no name or no vertices");
+            return makeError(Errc::BadContour,
+                             "contour '" + c.name + "' has no name or no vertices");
         for (std::int32_t v : c.vertices)
             if (!inRange(v))
-                return makeError("BadContour", "contour '" + c.name + "' refers to " + vtx(v) +
-                                                   " of " + std::to_string(m.vertexCount()));
+                return makeError(Errc::BadContour, "contour '" + c.name + "' refers to " + vtx(v) +
+                                                       " of " + std::to_string(m.vertexCount()));
     }
     if (t.features.empty() || t.features.front().name != "head" ||
         !t.features.front().parent.empty())
-        return makeError("BadFeature", "the feature tree must start with the root feature 'head'");
+        return makeError(Errc::BadFeature,
+                         "the feature tree must start with the root feature 'head'");
     for (std::size_t i = 0; i < t.features.size(); ++i) {
         const Feature& f = t.features[i];
         if (i > 0) {
             bool parentBefore = false;
             for (std::size_t k = 0; k < i; ++k) parentBefore |= t.features[k].name == f.parent;
             if (!parentBefore)
-                return makeError("BadFeature", "feature '" + f.name + "' has parent '" + f.parent +
-                                                   "', which is not listed before it");
+                return makeError(Errc::BadFeature, "feature '" + f.name + "' has parent '" +
+                                                       f.parent +
+                                                       "', which is not listed before it");
         }
         if (!f.centre.allFinite() || !f.axes.allFinite() || !f.extent.allFinite())
-            return makeError("BadFeature", "feature '" + f.name + "' has a NaN in its frame");
+            return makeError(Errc::BadFeature, "feature '" + f.name + "' has a NaN in its frame");
         const std::vector<float>* w = t.weights(f.name);
         if (!w)
-            return makeError("BadWeights", "feature '" + f.name + "' has no per-vertex weights");
+            return makeError(Errc::BadWeights,
+                             "feature '" + f.name + "' has no per-vertex weights");
         for (std::size_t v = 0; v < w->size(); ++v)
             if (!((*w)[v] >= 0.0f && (*w)[v] <= 1.0f))
-                return makeError("BadWeights", "feature '" + f.name + "': " + vtx(std::int32_t(v)) +
-                                                   " has weight " + std::to_string((*w)[v]) +
-                                                   " outside [0, 1]");
+                return makeError(Errc::BadWeights,
+                                 "feature '" + f.name + "': " + vtx(std::int32_t(v)) +
+                                     " has weight " + std::to_string((*w)[v]) + " outside [0, 1]");
         for (const std::string& l : f.landmarks)
             if (!inRange(t.landmarkVertex(l)))
-                return makeError("BadFeature",
+                return makeError(Errc::BadFeature,
                                  "feature '" + f.name + "' names unknown landmark '" + l + "'");
     }
     return {};
@@ -165,10 +169,10 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
     const std::size_t nv = mesh.vertexCount();
     try {
         if (!j.is_object() || j.value("format", "") != "headbooth-template/1")
-            return makeError("BadAnnotations",
+            return makeError(Errc::BadAnnotations,
                              "template.json: 'format' must be \"headbooth-template/1\"");
         if (j.contains("vertex_count") && j.at("vertex_count").get<std::size_t>() != nv)
-            return makeError("BadAnnotations",
+            return makeError(Errc::BadAnnotations,
                              "template.json was written for " +
                                  std::to_string(j.at("vertex_count").get<std::size_t>()) +
                                  " vertices but the mesh has " + std::to_string(nv));
@@ -177,16 +181,16 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
         for (const auto& e : lm.at("front")) {
             const int i = e.at("index").get<int>();
             if (i < 0 || i >= kFrontLandmarkCount)
-                return makeError("BadAnnotations", "template.json: front landmark index " +
-                                                       std::to_string(i) + " is not in 0..67");
+                return makeError(Errc::BadAnnotations, "template.json: front landmark index " +
+                                                           std::to_string(i) + " is not in 0..67");
             t.front[i] = {e.at("vertex").get<std::int32_t>(), e.value("contour", i <= 16)};
             seen[i] = true;
         }
         for (int i = 0; i < kFrontLandmarkCount; ++i)
             if (!seen[i])
-                return makeError("MissingLandmark", "template.json: front landmark " +
-                                                        std::to_string(i) + " (" +
-                                                        frontLandmarkMeaning(i) + ") is missing");
+                return makeError(Errc::MissingLandmark,
+                                 "template.json: front landmark " + std::to_string(i) + " (" +
+                                     frontLandmarkMeaning(i) + ") is missing");
         // Known names in CONTRACTS.md order, then any extra named points.
         const auto& prof = lm.at("profile");
         for (const std::string& name : profileLandmarkNames())
@@ -198,7 +202,7 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
                 t.profile.emplace_back(name, v.get<std::int32_t>());
         for (const std::string& name : profileLandmarkNames())
             if (t.landmarkVertex(name) < 0 && !lm.at("profile").contains(name))
-                return makeError("MissingLandmark",
+                return makeError(Errc::MissingLandmark,
                                  "template.json: profile landmark '" + name + "' is missing");
         if (j.contains("contours"))
             for (const auto& c : j.at("contours"))
@@ -212,15 +216,15 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
             const auto c = f.at("centre").get<std::vector<float>>();
             const auto e = f.value("extent", std::vector<float>{0, 0, 0});
             if (c.size() != 3 || e.size() != 3)
-                return makeError("BadAnnotations", "template.json: feature '" + feat.name +
-                                                       "': centre and extent need 3 numbers");
+                return makeError(Errc::BadAnnotations, "template.json: feature '" + feat.name +
+                                                           "': centre and extent need 3 numbers");
             feat.centre = {c[0], c[1], c[2]};
             feat.extent = {e[0], e[1], e[2]};
             if (f.contains("axes")) {
                 const auto a = f.at("axes").get<std::vector<std::vector<float>>>();
                 if (a.size() != 3 || a[0].size() != 3 || a[1].size() != 3 || a[2].size() != 3)
-                    return makeError("BadAnnotations", "template.json: feature '" + feat.name +
-                                                           "': axes must be 3×3");
+                    return makeError(Errc::BadAnnotations, "template.json: feature '" + feat.name +
+                                                               "': axes must be 3×3");
                 for (int r = 0; r < 3; ++r)
                     for (int k = 0; k < 3; ++k) feat.axes(r, k) = a[r][k];
             }
@@ -229,14 +233,14 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
             const auto ids = w.at("vertices").get<std::vector<std::int64_t>>();
             const auto values = w.at("values").get<std::vector<float>>();
             if (ids.size() != values.size())
-                return makeError("BadWeights", "feature '" + feat.name +
-                                                   "': " + std::to_string(ids.size()) +
-                                                   " weight vertices but " +
-                                                   std::to_string(values.size()) + " values");
+                return makeError(Errc::BadWeights, "feature '" + feat.name +
+                                                       "': " + std::to_string(ids.size()) +
+                                                       " weight vertices but " +
+                                                       std::to_string(values.size()) + " values");
             std::vector<float> dense(nv, 0.0f);
             for (std::size_t k = 0; k < ids.size(); ++k) {
                 if (ids[k] < 0 || std::size_t(ids[k]) >= nv)
-                    return makeError("BadWeights",
+                    return makeError(Errc::BadWeights,
                                      "feature '" + feat.name + "': weight for vertex " +
                                          std::to_string(ids[k]) + " of " + std::to_string(nv));
                 dense[std::size_t(ids[k])] = values[k];
@@ -245,7 +249,7 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
             t.features.push_back(std::move(feat));
         }
     } catch (const nlohmann::json::exception& e) {
-        return makeError("BadAnnotations", std::string("template.json: ") + e.what());
+        return makeError(Errc::BadAnnotations, std::string("template.json: ") + e.what());
     }
     if (mesh.normals.size() != mesh.positions.size()) mesh.recomputeNormals();
     t.mesh = std::move(mesh);

@@ -5,6 +5,7 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -215,14 +216,13 @@ std::uint64_t fnv1a(const std::string& s) {
 
 }  // namespace
 
-bool isInputError(const std::string& code) {
-    static const char* codes[] = {"NotFound",  "CorruptImage",  "TooLarge",      "Unreadable",
-                                  "NoFace",    "AmbiguousFace", "FaceCut",       "WrongProfileSide",
-                                  "NoHead",    "UniformImage",  "ImageTooSmall", "PlateMismatch",
-                                  "SameImage", "BadInput",      "MissingMidline"};
-    for (const char* c : codes)
-        if (code == c) return true;
-    return false;
+bool isInputError(Errc code) {
+    static constexpr Errc codes[] = {
+        Errc::NotFound,  Errc::CorruptImage,  Errc::TooLarge,      Errc::Unreadable,
+        Errc::NoFace,    Errc::AmbiguousFace, Errc::FaceCut,       Errc::WrongProfileSide,
+        Errc::NoHead,    Errc::UniformImage,  Errc::ImageTooSmall, Errc::PlateMismatch,
+        Errc::SameImage, Errc::BadInput,      Errc::MissingMidline};
+    return std::find(std::begin(codes), std::end(codes), code) != std::end(codes);
 }
 
 std::string configHash(const config::PipelineConfig& pipeline) {
@@ -349,7 +349,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
 
     auto begin = [&](const char* name) -> bool {
         if (opt.cancelled && opt.cancelled()) {
-            out.error = makeError("Cancelled", std::string("cancelled before ") + name);
+            out.error = makeError(Errc::Cancelled, std::string("cancelled before ") + name);
             out.errorStage = name;
             return false;
         }
@@ -391,7 +391,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     const core::Image8* profile = in.profileImage;
     auto readOne = [&](const std::string& role, const std::string& path,
                        core::Image8& dst) -> std::optional<Error> {
-        if (path.empty()) return makeError("BadInput", role + " photograph: no file given");
+        if (path.empty()) return makeError(Errc::BadInput, role + " photograph: no file given");
         auto r = core::readImage(path, false, cfg.maxInputPixels);
         if (!r) {
             std::string msg = r.error().message;
@@ -417,10 +417,11 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         if (e2) return fail(*e2);
     }
     if (samePixels(*front, *profile))
-        return fail(makeError(
-            "SameImage", "front photograph " + in.front + " and profile photograph " + in.profile +
-                             " are the same picture: give the front camera's "
-                             "photo as --front and the side camera's as --profile"));
+        return fail(
+            makeError(Errc::SameImage, "front photograph " + in.front + " and profile photograph " +
+                                           in.profile +
+                                           " are the same picture: give the front camera's "
+                                           "photo as --front and the side camera's as --profile"));
     if (!in.profileAlt.empty()) {
         if (auto e = readOne("second profile", in.profileAlt, altImg)) return fail(*e);
         report["inputs"]["profile_alt"] = inputJson(in.profileAlt, &altImg);
@@ -446,7 +447,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         }
         if (header->width != a.still.width || header->height != a.still.height)
             return fail(makeError(
-                "BadInput",
+                Errc::BadInput,
                 std::string(a.role) + " frame " + a.path + " is " + std::to_string(header->width) +
                     "x" + std::to_string(header->height) + ", its photograph " +
                     std::to_string(a.still.width) + "x" + std::to_string(a.still.height)));
@@ -485,13 +486,13 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
           std::tuple{"profile", profile, &profilePlate, &di.profilePlate}}) {
         auto loaded = detect::loadPlate(cfg.detect.backgroundDir, camera);
         if (!loaded) {
-            warnings.push_back({{"code", "PlateUnusable"},
+            warnings.push_back({{"code", Errc::PlateUnusable},
                                 {"message", loaded.error().message + "; not used"},
                                 {"stage", "detect"}});
         } else if (*loaded &&
                    ((*loaded)->width != photo->width || (*loaded)->height != photo->height)) {
             warnings.push_back(
-                {{"code", "PlateUnusable"},
+                {{"code", Errc::PlateUnusable},
                  {"message", std::string(camera) + " camera: the background plate " +
                                  detect::platePath(cfg.detect.backgroundDir, camera) + " is " +
                                  std::to_string((*loaded)->width) + "x" +
@@ -710,12 +711,12 @@ Result<void> writeReport(const std::string& dir, const nlohmann::json& report) {
         if (!f) {
             std::error_code ec;
             fs::remove(tmp, ec);
-            return makeError("WriteFailed", path.string() + ": cannot write");
+            return makeError(Errc::WriteFailed, path.string() + ": cannot write");
         }
     }
     std::error_code ec;
     fs::rename(tmp, path, ec);
-    if (ec) return makeError("WriteFailed", path.string() + ": " + ec.message());
+    if (ec) return makeError(Errc::WriteFailed, path.string() + ": " + ec.message());
     return {};
 }
 

@@ -9,9 +9,9 @@ Result<Observations> observationsFrom(const detect::DetectionResult& det,
                                       std::optional<double> profilePxPerMm) {
     Observations o;
     if (det.frontSilhouette.mask.empty())
-        return makeError("WeakDetection", "front camera: no head silhouette was detected");
+        return makeError(Errc::WeakDetection, "front camera: no head silhouette was detected");
     if (det.profileSilhouette.mask.empty())
-        return makeError("WeakDetection", "profile camera: no head silhouette was detected");
+        return makeError(Errc::WeakDetection, "profile camera: no head silhouette was detected");
     std::string missing;
     for (int i = 0; i < 68; ++i) {
         const detect::Landmark& l = det.front.landmarks[i];
@@ -19,9 +19,9 @@ Result<Observations> observationsFrom(const detect::DetectionResult& det,
         o.front[i] = l.position;
     }
     if (!missing.empty())
-        return makeError("WeakDetection", "front camera: the " + det.front.detector +
-                                              " detector did not find landmarks " + missing +
-                                              " (the fit needs all 68)");
+        return makeError(Errc::WeakDetection, "front camera: the " + det.front.detector +
+                                                  " detector did not find landmarks " + missing +
+                                                  " (the fit needs all 68)");
     for (const auto& [name, l] : det.profile.landmarks)
         if (l.found()) o.profile[name] = l.position;
     o.frontMask = det.frontSilhouette.mask;

@@ -191,7 +191,8 @@ Result<Symmetry> frontSymmetry(const std::array<Eigen::Vector2d, 68>& f) {
     Eigen::Vector2d up = es.eigenvectors().col(1);  // largest spread: along the face
     if (up.dot(f[27] - f[8]) < 0) up = -up;
     if (!up.allFinite() || (f[27] - f[8]).norm() < 10)
-        return makeError("RegistrationFailed", "front image: the face landmarks are degenerate");
+        return makeError(Errc::RegistrationFailed,
+                         "front image: the face landmarks are degenerate");
     return Symmetry{up, m, 0.5 * (centroid(f, 36, 41) + centroid(f, 42, 47))};
 }
 
@@ -200,22 +201,22 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
                                      const RegistrationParams& params, const Rig& rig) {
     auto size = [](int w, int h) { return std::to_string(w) + "x" + std::to_string(h); };
     if (obs.frontWidth != rig.front.width || obs.frontHeight != rig.front.height)
-        return makeError("RigMismatch", "front photograph is " +
-                                            size(obs.frontWidth, obs.frontHeight) +
-                                            ", the calibrated rig's front camera " +
-                                            size(rig.front.width, rig.front.height) +
-                                            "; recalibrate (headbooth calibrate rig)");
+        return makeError(Errc::RigMismatch, "front photograph is " +
+                                                size(obs.frontWidth, obs.frontHeight) +
+                                                ", the calibrated rig's front camera " +
+                                                size(rig.front.width, rig.front.height) +
+                                                "; recalibrate (headbooth calibrate rig)");
     if (obs.profileWidth != rig.profile.width || obs.profileHeight != rig.profile.height)
-        return makeError("RigMismatch", "profile photograph is " +
-                                            size(obs.profileWidth, obs.profileHeight) +
-                                            ", the calibrated rig's profile camera " +
-                                            size(rig.profile.width, rig.profile.height) +
-                                            "; recalibrate (headbooth calibrate rig)");
+        return makeError(Errc::RigMismatch, "profile photograph is " +
+                                                size(obs.profileWidth, obs.profileHeight) +
+                                                ", the calibrated rig's profile camera " +
+                                                size(rig.profile.width, rig.profile.height) +
+                                                "; recalibrate (headbooth calibrate rig)");
     if (obs.side != rig.side)
-        return makeError("RigMismatch", std::string("the profile photograph sees the ") +
-                                            core::toString(obs.side) +
-                                            " side, the rig was calibrated for the " +
-                                            core::toString(rig.side) + " side");
+        return makeError(Errc::RigMismatch, std::string("the profile photograph sees the ") +
+                                                core::toString(obs.side) +
+                                                " side, the rig was calibrated for the " +
+                                                core::toString(rig.side) + " side");
     const auto& f = obs.front;
     auto sym = frontSymmetry(f);
     if (!sym) return sym.error();
@@ -250,10 +251,10 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
         }
     }
     if (nTri < params.minMidlinePairs)
-        return makeError("MissingMidline", "profile image: only " + std::to_string(nTri) +
-                                               " mid-line points found (missing: " + missing +
-                                               "); need at least " +
-                                               std::to_string(params.minMidlinePairs));
+        return makeError(Errc::MissingMidline, "profile image: only " + std::to_string(nTri) +
+                                                   " mid-line points found (missing: " + missing +
+                                                   "); need at least " +
+                                                   std::to_string(params.minMidlinePairs));
     const double x0 = sumX / nTri;
     // Profile rays cross the symmetry plane steeply: a well-conditioned point. Front rays run
     // almost inside it, so a front pixel is taken at a given depth instead (rig-frame plane
@@ -274,7 +275,7 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
             break;
         }
     if (!nose)
-        return makeError("RegistrationFailed",
+        return makeError(Errc::RegistrationFailed,
                          "the profile rays do not meet the symmetry plane; does the rig file "
                          "belong to this booth?");
     const double z0 = Z.dot(*nose) - tNoseZ;  // rig-frame Z of the head origin
@@ -283,15 +284,15 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
     for (int i = 36; i <= 47; ++i) tPupilZ += V(T.front[i].vertex).z() / 12.0;
     const auto pupils = frontAtDepth(sym->pupils, z0 + tPupilZ);
     if (!pupils)
-        return makeError("RegistrationFailed",
+        return makeError(Errc::RegistrationFailed,
                          "the front camera's rays do not reach the head; does the rig file belong "
                          "to this booth?");
     const Eigen::Vector3d O = x0 * X + Y.dot(*pupils) * Y + z0 * Z;
     // Both cameras in front of the head?
     for (const core::View* c : {&rig.front, &rig.profile})
         if ((c->R * O + c->t).z() <= 0)
-            return makeError("RegistrationFailed", std::string("the head lands behind the ") +
-                                                       c->name + " camera of the rig");
+            return makeError(Errc::RegistrationFailed, std::string("the head lands behind the ") +
+                                                           c->name + " camera of the rig");
 
     Registration reg;
     reg.frontRollDeg = rollFromUp(up) * 180 / kPi;
@@ -341,7 +342,7 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
         addPair("vertex", *top, 0.0, 0.0, obs.profile.at("vertex"));
     reg.residualRmsMm = n ? std::sqrt(sum / n) : 0.0;
     if (reg.residualRmsMm > params.maxResidualMm)
-        return makeError("RegistrationFailed",
+        return makeError(Errc::RegistrationFailed,
                          "front and profile disagree: mid-line heights differ by " +
                              std::to_string(static_cast<int>(std::lround(reg.residualRmsMm))) +
                              " mm RMS (limit " +
@@ -394,7 +395,7 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
             sFront = eyeMouthPx / tEyeMouth;  // no usable silhouette: keep face proportions
     }
     if (!(sFront > 0) || !std::isfinite(sFront))
-        return makeError("RegistrationFailed", "front image: cannot determine the image scale");
+        return makeError(Errc::RegistrationFailed, "front image: cannot determine the image scale");
 
     Registration reg;
     reg.frontRollDeg = frontRoll * 180 / kPi;
@@ -430,10 +431,10 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
     if (auto top = maskExtreme(obs.frontMask, origin, up); top && obs.profile.count("vertex"))
         pairs.push_back({"vertex", frontPixelToXY(reg.front, *top).y(), obs.profile.at("vertex")});
     if (static_cast<int>(pairs.size()) < params.minMidlinePairs)
-        return makeError("MissingMidline", "profile image: only " + std::to_string(pairs.size()) +
-                                               " mid-line points found (missing: " + missing +
-                                               "); need at least " +
-                                               std::to_string(params.minMidlinePairs));
+        return makeError(Errc::MissingMidline,
+                         "profile image: only " + std::to_string(pairs.size()) +
+                             " mid-line points found (missing: " + missing + "); need at least " +
+                             std::to_string(params.minMidlinePairs));
     const int n = static_cast<int>(pairs.size());
     Eigen::MatrixXd Q(n, 2), A(n, 2);
     for (int i = 0; i < n; ++i) {
@@ -471,7 +472,7 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
         k = (Q * g - sProfile * A.col(0)).mean();
     }
     if (!(sProfile > 0) || !std::isfinite(sProfile))
-        return makeError("RegistrationFailed",
+        return makeError(Errc::RegistrationFailed,
                          "profile image: the mid-line points do not determine a scale");
     const bool left = obs.side == core::ProfileSide::Left;
     const Eigen::Vector2d h =
@@ -497,7 +498,7 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
     }
     reg.residualRmsMm = std::sqrt(sum / n);
     if (reg.residualRmsMm > params.maxResidualMm)
-        return makeError("RegistrationFailed",
+        return makeError(Errc::RegistrationFailed,
                          "front and profile disagree: mid-line heights differ by " +
                              std::to_string(static_cast<int>(std::lround(reg.residualRmsMm))) +
                              " mm RMS (limit " +

@@ -93,9 +93,9 @@ std::optional<std::vector<Eigen::Vector2d>> findBoard(const core::Image8& image,
 
 Result<Rig> calibrateRig(const std::vector<BoardPair>& pairs, const CalibrateParams& params) {
     const BoardSpec& b = params.board;
-    if (pairs.empty()) return makeError("BadInput", "rig calibration: no image pairs given");
+    if (pairs.empty()) return makeError(Errc::BadInput, "rig calibration: no image pairs given");
     if (b.cornersX < 2 || b.cornersY < 2 || !(b.squareMm > 0))
-        return makeError("BadInput",
+        return makeError(Errc::BadInput,
                          "rig calibration: the board needs at least 2×2 inner corners "
                          "and a positive square size");
     const cv::Size frontSize(pairs[0].front.width, pairs[0].front.height),
@@ -112,14 +112,14 @@ Result<Rig> calibrateRig(const std::vector<BoardPair>& pairs, const CalibratePar
     Rig rig;
     for (const BoardPair& p : pairs) {
         if (p.front.width != frontSize.width || p.front.height != frontSize.height)
-            return makeError("BadInput", "rig calibration: " + p.frontName + " is " +
-                                             std::to_string(p.front.width) + "x" +
-                                             std::to_string(p.front.height) + ", the other front " +
-                                             "images are " + std::to_string(frontSize.width) + "x" +
-                                             std::to_string(frontSize.height));
+            return makeError(
+                Errc::BadInput,
+                "rig calibration: " + p.frontName + " is " + std::to_string(p.front.width) + "x" +
+                    std::to_string(p.front.height) + ", the other front " + "images are " +
+                    std::to_string(frontSize.width) + "x" + std::to_string(frontSize.height));
         if (p.profile.width != profileSize.width || p.profile.height != profileSize.height)
             return makeError(
-                "BadInput",
+                Errc::BadInput,
                 "rig calibration: " + p.profileName + " is " + std::to_string(p.profile.width) +
                     "x" + std::to_string(p.profile.height) + ", the other profile images are " +
                     std::to_string(profileSize.width) + "x" + std::to_string(profileSize.height));
@@ -143,7 +143,7 @@ Result<Rig> calibrateRig(const std::vector<BoardPair>& pairs, const CalibratePar
     if (static_cast<int>(obj.size()) < params.minPairs) {
         std::string list;
         for (std::size_t i = 0; i < notFound.size(); ++i) list += (i ? ", " : "") + notFound[i];
-        return makeError("BoardNotFound",
+        return makeError(Errc::BoardNotFound,
                          "rig calibration: the " + boardName + " was found in both images of " +
                              std::to_string(obj.size()) + " of " + std::to_string(pairs.size()) +
                              " pairs, need at least " + std::to_string(params.minPairs) +
@@ -159,7 +159,8 @@ Result<Rig> calibrateRig(const std::vector<BoardPair>& pairs, const CalibratePar
         rig.stereoRmsPx = cv::stereoCalibrate(obj, imgF, imgP, Kf, Df, Kp, Dp, frontSize, R, T, E,
                                               F, cv::CALIB_FIX_INTRINSIC);
     } catch (const cv::Exception& e) {
-        return makeError("CalibrationFailed", std::string("rig calibration: OpenCV: ") + e.what());
+        return makeError(Errc::CalibrationFailed,
+                         std::string("rig calibration: OpenCV: ") + e.what());
     }
     auto view = [](const char* name, const cv::Size& s, const cv::Mat& K) {
         core::View v;
@@ -182,10 +183,10 @@ Result<Rig> calibrateRig(const std::vector<BoardPair>& pairs, const CalibratePar
     for (const core::View* v : {&rig.front, &rig.profile})
         if (!(v->fx > 0 && v->fy > 0) || !std::isfinite(v->fx) || !std::isfinite(v->cx) ||
             !v->t.allFinite())
-            return makeError("CalibrationFailed",
+            return makeError(Errc::CalibrationFailed,
                              std::string("rig calibration: degenerate ") + v->name + " camera");
     if (rig.profile.t.norm() < 1.0)
-        return makeError("CalibrationFailed",
+        return makeError(Errc::CalibrationFailed,
                          "rig calibration: the two cameras come out at the same place; were the "
                          "front and profile images swapped or taken by one camera?");
     rig.side = params.side;
@@ -213,7 +214,7 @@ nlohmann::json toJson(const Rig& rig) {
 }
 
 Result<Rig> rigFromJson(const nlohmann::json& j) {
-    auto bad = [](const std::string& what) { return makeError("BadRig", what); };
+    auto bad = [](const std::string& what) { return makeError(Errc::BadRig, what); };
     if (!j.is_object() || j.value("format", "") != "headbooth-rig/1")
         return bad("not a headbooth-rig/1 file (\"format\" missing or different)");
     Rig rig;
@@ -273,7 +274,7 @@ Result<std::optional<Rig>> rigFromConfig(const config::PipelineFitConfig& c) {
 
 Result<void> storeRig(const std::string& path, const Rig& rig) {
     if (path.empty())
-        return makeError("Unwritable",
+        return makeError(Errc::NotWritable,
                          "rig file: no path configured (pipeline.fit.rig_file and "
                          "storage.state_dir are empty)");
     const fs::path p = path;
@@ -281,10 +282,11 @@ Result<void> storeRig(const std::string& path, const Rig& rig) {
     if (p.has_parent_path()) fs::create_directories(p.parent_path(), ec);
     const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
     if (ec || !fs::is_directory(dir) || ::access(dir.c_str(), W_OK) != 0)
-        return makeError("Unwritable", "rig file directory " + dir.string() +
-                                           " cannot be created or is not writable" +
-                                           (ec ? " (" + ec.message() + ")" : std::string()) +
-                                           "; check storage.state_dir / pipeline.fit.rig_file");
+        return makeError(Errc::NotWritable,
+                         "rig file directory " + dir.string() +
+                             " cannot be created or is not writable" +
+                             (ec ? " (" + ec.message() + ")" : std::string()) +
+                             "; check storage.state_dir / pipeline.fit.rig_file");
     const fs::path tmp = dir / ("." + p.filename().string() + ".tmp-" + std::to_string(::getpid()));
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -292,28 +294,29 @@ Result<void> storeRig(const std::string& path, const Rig& rig) {
         out.flush();
         if (!out) {
             fs::remove(tmp, ec);
-            return makeError("Unwritable", "rig file " + path + ": write failed (disk full?)");
+            return makeError(Errc::NotWritable, "rig file " + path + ": write failed (disk full?)");
         }
     }
     fs::rename(tmp, p, ec);
     if (ec) {
         fs::remove(tmp, ec);
-        return makeError("Unwritable", "rig file " + path + ": cannot rename into place");
+        return makeError(Errc::NotWritable, "rig file " + path + ": cannot rename into place");
     }
     return {};
 }
 
 Result<Rig> loadRig(const std::string& path) {
     std::ifstream in(path);
-    if (!in) return makeError("NotFound", "rig file " + path + " does not exist or is unreadable");
+    if (!in)
+        return makeError(Errc::NotFound, "rig file " + path + " does not exist or is unreadable");
     nlohmann::json j;
     try {
         j = nlohmann::json::parse(in);
     } catch (const nlohmann::json::exception& e) {
-        return makeError("BadRig", "rig file " + path + ": not JSON (" + e.what() + ")");
+        return makeError(Errc::BadRig, "rig file " + path + ": not JSON (" + e.what() + ")");
     }
     auto r = rigFromJson(j);
-    if (!r) return makeError("BadRig", "rig file " + path + ": " + r.error().message);
+    if (!r) return makeError(Errc::BadRig, "rig file " + path + ": " + r.error().message);
     return r;
 }
 

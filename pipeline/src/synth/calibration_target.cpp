@@ -82,10 +82,10 @@ Result<CalibrationTarget> renderCalibrationTarget(const TemplateSource& src,
     fo.profileSide = o.profileSide;
     if (auto v = validate(fo); !v) return v.error();
     if (o.poses < 1 || o.poses > 50)
-        return makeError("BadInput", "calibration target: " + std::to_string(o.poses) +
-                                         " poses requested, give 1..50");
+        return makeError(Errc::BadInput, "calibration target: " + std::to_string(o.poses) +
+                                             " poses requested, give 1..50");
     if (o.board.cornersX < 3 || o.board.cornersY < 3 || !(o.board.squareMm > 0))
-        return makeError("BadInput",
+        return makeError(Errc::BadInput,
                          "calibration target: the board needs at least 3×3 inner corners and a "
                          "positive square size");
     // The cameras of that seed's pinhole fixture (they depend on the person's head size).
@@ -146,9 +146,9 @@ Result<nlohmann::json> writeCalibrationTarget(const TemplateSource& src,
     std::error_code ec;
     if (fs::exists(dir, ec)) {
         if (!fs::is_directory(dir, ec))
-            return makeError("OutputNotDirectory", dirName + ": exists and is not a directory");
+            return makeError(Errc::OutputNotDirectory, dirName + ": exists and is not a directory");
         if (!fs::is_empty(dir, ec) && !force)
-            return makeError("OutputNotEmpty",
+            return makeError(Errc::OutputNotEmpty,
                              dirName +
                                  ": the output directory is not empty; choose an empty or "
                                  "new directory, or pass --force to overwrite");
@@ -156,7 +156,7 @@ Result<nlohmann::json> writeCalibrationTarget(const TemplateSource& src,
     auto t = renderCalibrationTarget(src, o);
     if (!t) return t.error();
     fs::create_directories(dir, ec);
-    if (ec) return makeError("WriteFailed", dirName + ": cannot create: " + ec.message());
+    if (ec) return makeError(Errc::WriteFailed, dirName + ": cannot create: " + ec.message());
     nlohmann::json poses = nlohmann::json::array();
     for (std::size_t k = 0; k < t->poses.size(); ++k) {
         char num[24];
@@ -166,7 +166,8 @@ Result<nlohmann::json> writeCalibrationTarget(const TemplateSource& src,
         for (const auto& [name, img] :
              {std::pair{f, &t->frontImages[k]}, std::pair{p, &t->profileImages[k]}})
             if (auto w = core::writeImage((dir / name).string(), *img); !w)
-                return makeError("WriteFailed", (dir / name).string() + ": " + w.error().message);
+                return makeError(Errc::WriteFailed,
+                                 (dir / name).string() + ": " + w.error().message);
         const Eigen::Matrix3d R = t->poses[k].linear();
         const Eigen::Vector3d tr = t->poses[k].translation();
         poses.push_back({{"front", f},
@@ -194,10 +195,11 @@ Result<nlohmann::json> writeCalibrationTarget(const TemplateSource& src,
         std::ofstream out(tmp, std::ios::trunc);
         out << j.dump(2) << "\n";
         if (!out)
-            return makeError("WriteFailed", (dir / "target.json").string() + ": write failed");
+            return makeError(Errc::WriteFailed, (dir / "target.json").string() + ": write failed");
     }
     fs::rename(tmp, dir / "target.json", ec);
-    if (ec) return makeError("WriteFailed", (dir / "target.json").string() + ": " + ec.message());
+    if (ec)
+        return makeError(Errc::WriteFailed, (dir / "target.json").string() + ": " + ec.message());
     return j;
 }
 

@@ -43,15 +43,16 @@ Result<void> writeText(const fs::path& path, const std::string& text) {
     const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out) return makeError("WriteFailed", tmp.string() + ": cannot open for writing");
+        if (!out) return makeError(Errc::WriteFailed, tmp.string() + ": cannot open for writing");
         out << text;
         out.flush();
-        if (!out) return makeError("WriteFailed", path.string() + ": write failed (disk full?)");
+        if (!out)
+            return makeError(Errc::WriteFailed, path.string() + ": write failed (disk full?)");
     }
     std::error_code ec;
     fs::rename(tmp, path, ec);
     if (ec)
-        return makeError("WriteFailed",
+        return makeError(Errc::WriteFailed,
                          path.string() + ": cannot rename into place: " + ec.message());
     return {};
 }
@@ -60,22 +61,22 @@ Result<void> writeText(const fs::path& path, const std::string& text) {
 
 Result<void> validate(const FixtureOptions& o) {
     if (o.width < kMinImageSize || o.height < kMinImageSize)
-        return makeError("BadSize", "image size " + std::to_string(o.width) + "x" +
-                                        std::to_string(o.height) +
-                                        " is too small: width and height must be at least " +
-                                        std::to_string(kMinImageSize) + " px");
+        return makeError(Errc::BadSize, "image size " + std::to_string(o.width) + "x" +
+                                            std::to_string(o.height) +
+                                            " is too small: width and height must be at least " +
+                                            std::to_string(kMinImageSize) + " px");
     if (o.width > 8192 || o.height > 8192)
-        return makeError("BadSize", "image size " + std::to_string(o.width) + "x" +
-                                        std::to_string(o.height) +
-                                        " is too large: at most 8192 px per side");
+        return makeError(Errc::BadSize, "image size " + std::to_string(o.width) + "x" +
+                                            std::to_string(o.height) +
+                                            " is too large: at most 8192 px per side");
     if (o.jpegQuality < 0 || o.jpegQuality > 100)
-        return makeError("BadQuality", "JPEG quality " + std::to_string(o.jpegQuality) +
-                                           " is out of range: give 1..100");
+        return makeError(Errc::BadQuality, "JPEG quality " + std::to_string(o.jpegQuality) +
+                                               " is out of range: give 1..100");
     if (o.textureSize < 256 || o.textureSize > 8192)
-        return makeError("BadSize",
+        return makeError(Errc::BadSize,
                          "texture size " + std::to_string(o.textureSize) + " must be 256..8192");
     if (o.supersample < 1 || o.supersample > 4)
-        return makeError("BadSize",
+        return makeError(Errc::BadSize,
                          "supersampling " + std::to_string(o.supersample) + " must be 1..4");
     return {};
 }
@@ -215,15 +216,15 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
     if (auto ok = validate(o); !ok) return ok.error();
     for (const char* need : {"vertex", "menton", "pronasale", "opisthocranion"})
         if (!src.named.count(need))
-            return makeError("BadTemplate", std::string("template: the profile landmark '") + need +
-                                                "' is missing");
+            return makeError(Errc::BadTemplate, std::string("template: the profile landmark '") +
+                                                    need + "' is missing");
     const fs::path dir(dirName);
     std::error_code ec;
     if (fs::exists(dir, ec)) {
         if (!fs::is_directory(dir, ec))
-            return makeError("OutputNotDirectory", dirName + ": exists and is not a directory");
+            return makeError(Errc::OutputNotDirectory, dirName + ": exists and is not a directory");
         if (!fs::is_empty(dir, ec) && !o.force)
-            return makeError("OutputNotEmpty",
+            return makeError(Errc::OutputNotEmpty,
                              dirName +
                                  ": the output directory is not empty; choose an empty or new "
                                  "directory, or pass --force to overwrite");
@@ -231,7 +232,7 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
     for (const char* sub : {"", "gt", "sequence"}) {
         fs::create_directories(dir / sub, ec);
         if (ec)
-            return makeError("WriteFailed",
+            return makeError(Errc::WriteFailed,
                              (dir / sub).string() + ": cannot create: " + ec.message());
     }
 
@@ -282,7 +283,8 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
         // frame before it (what the capture rig keeps).
         const fs::path seqDir = dir / "sequence" / name;
         fs::create_directories(seqDir / "frames", ec);
-        if (ec) return makeError("WriteFailed", (seqDir / "frames").string() + ": cannot create");
+        if (ec)
+            return makeError(Errc::WriteFailed, (seqDir / "frames").string() + ": cannot create");
         std::vector<core::Image8> frameImages;
         nlohmann::json frames = nlohmann::json::array();
         std::vector<Job> jobs;

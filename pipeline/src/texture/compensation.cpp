@@ -658,8 +658,8 @@ Result<CompensationMethod> compensationMethodFromString(const std::string& name)
     if (name == "bruteforce") return CompensationMethod::BruteForce;
     if (name == "poisson") return CompensationMethod::Poisson;
     if (name == "none") return CompensationMethod::None;
-    return makeError("InvalidArgument", "compensation method '" + name +
-                                            "' is unknown (compensate, bruteforce, poisson, none)");
+    return makeError(Errc::BadInput, "compensation method '" + name +
+                                         "' is unknown (compensate, bruteforce, poisson, none)");
 }
 
 std::vector<Rgb> membraneInterpolate(const std::vector<TexelPoint>& targets,

@@ -39,12 +39,13 @@ UvCacheEntry uvCache;
 
 Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads) {
     if (width < 16 || height < 16 || width > 16384 || height > 16384)
-        return makeError("InvalidArgument", "texture size " + std::to_string(width) + "x" +
-                                                std::to_string(height) +
-                                                " is outside 16..16384 texels");
+        return makeError(Errc::BadInput, "texture size " + std::to_string(width) + "x" +
+                                             std::to_string(height) +
+                                             " is outside 16..16384 texels");
     if (mesh.uvs.size() != mesh.positions.size() || mesh.positions.empty())
-        return makeError("InvalidMesh", "mesh has no texture coordinates (uvs) for its " +
-                                            std::to_string(mesh.positions.size()) + " vertices");
+        return makeError(Errc::InvalidMesh, "mesh has no texture coordinates (uvs) for its " +
+                                                std::to_string(mesh.positions.size()) +
+                                                " vertices");
     TexelSurface s;
     s.width = width;
     s.height = height;
@@ -116,14 +117,13 @@ struct ViewPass {
 
 Result<void> checkImages(const core::View& view, const std::vector<const Image8*>& images) {
     if (images.empty())
-        return makeError("InvalidArgument",
-                         "inverseMap: no image given for view '" + view.name + "'");
+        return makeError(Errc::BadInput, "inverseMap: no image given for view '" + view.name + "'");
     for (const Image8* im : images) {
         if (!im || im->empty() || im->channels != 3)
-            return makeError("InvalidArgument",
+            return makeError(Errc::BadInput,
                              "inverseMap: image for view '" + view.name + "' is empty or not RGB");
         if (im->width != view.width || im->height != view.height)
-            return makeError("InvalidArgument",
+            return makeError(Errc::BadInput,
                              "image for view '" + view.name + "' is " + std::to_string(im->width) +
                                  "x" + std::to_string(im->height) + " but the view is " +
                                  std::to_string(view.width) + "x" + std::to_string(view.height));
@@ -551,14 +551,14 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
 Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const TexelSurface& surface,
                                                 const std::vector<ViewImages>& views,
                                                 const InverseMappingOptions& options) {
-    if (views.empty()) return makeError("InvalidArgument", "inverseMap: no view given");
+    if (views.empty()) return makeError(Errc::BadInput, "inverseMap: no view given");
     if (views.size() > kMaxViews)
-        return makeError("InvalidArgument", "inverseMap: at most " + std::to_string(kMaxViews) +
-                                                " views in one pass, got " +
-                                                std::to_string(views.size()));
+        return makeError(Errc::BadInput, "inverseMap: at most " + std::to_string(kMaxViews) +
+                                             " views in one pass, got " +
+                                             std::to_string(views.size()));
     std::vector<ViewPass> passes(views.size());
     for (std::size_t v = 0; v < views.size(); ++v) {
-        if (!views[v].view) return makeError("InvalidArgument", "inverseMap: null view");
+        if (!views[v].view) return makeError(Errc::BadInput, "inverseMap: null view");
         auto ok = checkImages(*views[v].view, views[v].images);
         if (!ok) return ok.error();
         passes[v].view = views[v].view;
@@ -567,7 +567,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
             const core::View& view = *views[v].view;
             if (fg->empty() || fg->channels != 1 || fg->width != view.width ||
                 fg->height != view.height)
-                return makeError("InvalidArgument",
+                return makeError(Errc::BadInput,
                                  "foreground mask for view '" + view.name + "' is " +
                                      std::to_string(fg->width) + "x" + std::to_string(fg->height) +
                                      "x" + std::to_string(fg->channels) + " but must be " +

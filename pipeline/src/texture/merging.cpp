@@ -41,7 +41,7 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
                 hi = x;
             }
         if (lo < 0 || hi - lo < 2)
-            return makeError("NoOverlap",
+            return makeError(Errc::NoOverlap,
                              std::string("front and profile textures do not overlap on the ") +
                                  names[side] + " half of the atlas; check the cameras and mesh");
         s[side] = {lo, hi};

@@ -114,7 +114,7 @@ Result<TextureMethod> textureMethodFromString(const std::string& name) {
          {TextureMethod::Compensate, TextureMethod::Multiband, TextureMethod::Poisson,
           TextureMethod::None, TextureMethod::Seed2, TextureMethod::Weighted})
         if (name == toString(m)) return m;
-    return makeError("InvalidArgument",
+    return makeError(Errc::BadInput,
                      "texture method '" + name +
                          "' is unknown (compensate, multiband, poisson, none, seed2, weighted)");
 }
@@ -150,14 +150,14 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     const auto t0 = Clock::now();
     const double cpu0 = processCpuMs();
     keepFreedBuffersInHeap();
-    if (!in.mesh) return makeError("InvalidArgument", "texture: no mesh given");
-    if (!in.front.image) return makeError("InvalidArgument", "texture: no front image given");
+    if (!in.mesh) return makeError(Errc::BadInput, "texture: no mesh given");
+    if (!in.front.image) return makeError(Errc::BadInput, "texture: no front image given");
     if (in.profiles.empty() || in.profiles.size() > 2)
-        return makeError("InvalidArgument", "texture: need one or two profile views, got " +
-                                                std::to_string(in.profiles.size()));
+        return makeError(Errc::BadInput, "texture: need one or two profile views, got " +
+                                             std::to_string(in.profiles.size()));
     for (const auto& v : in.profiles)
         if (!v.image)
-            return makeError("InvalidArgument",
+            return makeError(Errc::BadInput,
                              "texture: profile view '" + v.view.name + "' has no image");
     const bool ambient =
         in.front.ambient && std::all_of(in.profiles.begin(), in.profiles.end(),
@@ -312,7 +312,7 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
             break;
         case TextureMethod::Seed2: {
             if (!pr.seed2Joints)
-                return makeError("InvalidArgument",
+                return makeError(Errc::BadInput,
                                  "the seed2 baseline needs the front eye corners (landmarks 36 "
                                  "and 45) to place its joints");
             r.colour = seed2Baseline(pr.front, pr.profile, (*pr.seed2Joints)[0],
@@ -364,8 +364,7 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
         detailRetention(r.colour, r.labels, pr.front, pr.profile, p.threads);
     if (groundTruth && !groundTruth->empty()) {
         core::Image8 gt = *groundTruth;
-        if (gt.channels != 3)
-            return makeError("InvalidArgument", "ground-truth texture is not RGB");
+        if (gt.channels != 3) return makeError(Errc::BadInput, "ground-truth texture is not RGB");
         if (gt.width != W || gt.height != H) {
             cv::Mat m = core::wrap(gt), rs;
             cv::resize(m, rs, cv::Size(W, H), 0, 0, cv::INTER_AREA);

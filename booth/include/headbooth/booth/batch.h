@@ -82,7 +82,7 @@ struct SessionResult {
     std::string id;
     Outcome outcome = Outcome::Skipped;
     std::string reason;  ///< why skipped / failed / broken
-    std::string errorCode;
+    std::optional<Errc> errorCode;  ///< failed / broken: the error's code
     double seconds = 0;
     nlohmann::json metrics;  ///< report.json "metrics", if any
     fs::path previewImage;   ///< contact sheet / preview inside the session, if any

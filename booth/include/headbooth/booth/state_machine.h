@@ -14,6 +14,8 @@
 #include <variant>
 #include <vector>
 
+#include "headbooth/errc.h"
+
 namespace headbooth::booth {
 
 enum class BoothState {
@@ -46,7 +48,8 @@ struct CaptureDone {
     std::string sessionId;
 };
 struct CaptureFailed {
-    std::string code, message;
+    Errc code = Errc::Internal;
+    std::string message;
 };
 struct Progress {
     std::string stage;
@@ -56,7 +59,8 @@ struct ProcessingDone {
     std::string sessionId;
 };
 struct ProcessingFailed {
-    std::string code, message;
+    Errc code = Errc::Internal;
+    std::string message;
 };
 struct Timeout {};  ///< the result / error screen timer expired
 struct CameraLost {
@@ -90,8 +94,10 @@ struct ShowScreen {
     Screen screen;
     int countdown = 0;
     double progress = 0;
-    std::string text;
+    std::string text;  ///< Processing: the stage; Error, Unavailable, OutOfOrder: visitorSentence
     std::string sessionId;
+    Errc code = Errc::Internal;  ///< Error, Unavailable, OutOfOrder: what the visitor is told
+    std::string detail;          ///< Error, Unavailable, OutOfOrder: for the operator
 };
 struct SetLed {
     Led led;
@@ -115,9 +121,6 @@ using Action =
                  action::StopCountdownTimer, action::StartCapture, action::StartProcessing,
                  action::StartTimer, action::CancelTimer, action::Status>;
 
-/// Operator sentence for a pipeline or capture error code, for the visitor's error screen.
-std::string visitorMessage(const std::string& code, const std::string& fallback);
-
 class BoothFlow {
   public:
     explicit BoothFlow(FlowSettings settings) : settings_(settings) {}
@@ -129,7 +132,7 @@ class BoothFlow {
     void setSettings(const FlowSettings& s) { settings_ = s; }
 
   private:
-    std::vector<Action> enter(BoothState s, std::string text = {});
+    std::vector<Action> enter(BoothState s, std::string detail = {}, Errc code = Errc::Internal);
     std::vector<Action> startCountdown();
     std::vector<Action> enterIdle();  ///< idle, or unavailable / out of order while blocked
 

@@ -59,6 +59,8 @@ struct DisplayStats {
     std::uint64_t framesDrawn = 0;
     double fps = 0.0;  ///< over the last second of drawing
     ScreenKind screen = ScreenKind::Idle;
+    Errc errorCode = Errc::Internal;  ///< ScreenKind::Error: the code shown
+    ErrorText errorText;              ///< ScreenKind::Error: the two lines drawn for it
     bool hasModel = false;
     std::string lastError;  ///< last draw/present/model error ("code: message"), empty if none
 };

@@ -40,7 +40,7 @@ namespace headbooth::display {
 
 enum class Shading { Unlit, Phong, Normalmap, Tsd };
 const char* toString(Shading s);
-/// "unlit" | "phong" | "normalmap" | "tsd"; error "BadShading" names the value.
+/// "unlit" | "phong" | "normalmap" | "tsd"; error "BadOption" names the value.
 Result<Shading> parseShading(std::string_view name);
 
 /// Anti-aliasing of the head's edges.
@@ -54,7 +54,7 @@ Result<Shading> parseShading(std::string_view name);
 ///         it (msaaSamples >= 2 and GL_MAX_SAMPLES >= 2), otherwise fxaa
 enum class Antialias { Auto, Msaa, Fxaa, Off };
 const char* toString(Antialias a);
-/// "auto" | "msaa" | "fxaa" | "off"; error "BadAntialias" names the value.
+/// "auto" | "msaa" | "fxaa" | "off"; error "BadOption" names the value.
 Result<Antialias> parseAntialias(std::string_view name);
 /// True for renderer strings of CPU rasterisers ("llvmpipe (LLVM 15.0.6, 256 bits)", ...).
 bool isSoftwareRenderer(std::string_view glRenderer);
@@ -135,7 +135,7 @@ class Renderer {
     /// Requires a model.
     pipeline::core::View headView(int width, int height, double angleDegrees) const;
 
-    /// Draws the head alone at the turntable angle. Error "NoModel" without one.
+    /// Draws the head alone at the turntable angle. Error "ModelMissing" without one.
     Result<void> renderHead(const RenderTarget& target, double angleDegrees);
     /// Draws a booth screen; `seconds` drives animations (the result screen's turntable).
     Result<void> renderScreen(const RenderTarget& target, const Screen& screen, double seconds);

@@ -5,6 +5,9 @@
 #include <map>
 #include <string>
 
+#include "headbooth/errc.h"
+#include "headbooth/visitor_text.h"
+
 namespace headbooth::display {
 
 enum class ScreenKind { Idle, Countdown, Capturing, Processing, Result, Error };
@@ -18,7 +21,7 @@ struct Screen {
     std::string stage;        ///< Processing: pipeline stage ("detect", "fit", "texture", ...)
     double progress = 0.0;    ///< Processing: overall fraction done, 0..1
     std::string sessionId;    ///< Result: the session's short id shown to the visitor
-    std::string errorCode;    ///< Error: Error::code, selects ScreenTexts::errors
+    Errc errorCode = Errc::Internal;  ///< Error: what happened; its text is visitorText()
     std::string errorDetail;  ///< Error: operator detail, shown small at the bottom
 };
 
@@ -27,6 +30,11 @@ struct ErrorText {
     std::string what;
     std::string todo;
 };
+
+struct ScreenTexts;
+/// The two lines of the error screen for `code`: its visitor text (visitor_text.h), or
+/// `texts.genericError` for an operator-only code.
+ErrorText errorTextFor(const ScreenTexts& texts, Errc code);
 
 /// Every string on the booth screens. Defaults are English.
 struct ScreenTexts {
@@ -38,24 +46,9 @@ struct ScreenTexts {
     std::string resultTitle = "Here you are!";
     std::string resultIdLabel = "Your code:";
     std::string resultFooter = "Press the button for a new photo.";
-    ErrorText genericError{"Something went wrong.", "Please press the button to try again."};
-    /// Per Error::code; codes not listed use genericError.
-    std::map<std::string, ErrorText> errors = {
-        {"NoFace",
-         {"We couldn't see your face.", "Please look at the front camera and press again."}},
-        {"TwoFaces",
-         {"We saw more than one face.", "Please stand alone in the booth and press again."}},
-        {"FaceCut",
-         {"Your face was cut off at the edge of the picture.",
-          "Please stand in the middle, look at the front camera and press again."}},
-        {"NoProfile",
-         {"We couldn't see you from the side.", "Please stand on the marks and press again."}},
-        {"NoFlash",
-         {"The flash didn't fire.", "Please press again. If it happens again, call staff."}},
-        {"Timeout",
-         {"A camera didn't answer in time.",
-          "Please press again. If it happens again, call staff."}},
-    };
+    /// For codes without a visitor text of their own (visitor_text.h: operator-only codes).
+    ErrorText genericError{std::string(genericVisitorText().what),
+                           std::string(genericVisitorText().todo)};
     /// Processing: visitor-facing label per pipeline stage; unknown stages show their name.
     std::map<std::string, std::string> stages = {
         {"detect", "Finding your face"}, {"register", "Lining up the photos"},

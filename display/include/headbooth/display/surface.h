@@ -62,7 +62,7 @@ class Surface {
 std::vector<std::string> surfaceNames();
 
 /// Creates the named surface with its GL ES 3.0 context current on the calling thread.
-/// Errors: "UnknownSurface", "EglError", and for kms "NoDrmDevice", "NoDisplay" (no connected
+/// Errors: "UnknownSurface", "EglError", and for kms "NoDevice", "NoDisplay" (no connected
 /// connector), "NoMode", "DrmError", "NotBuilt" (built without HEADBOOTH_WITH_KMS).
 Result<std::unique_ptr<Surface>> createSurface(const std::string& name,
                                                const SurfaceOptions& options);

@@ -66,7 +66,7 @@ struct RunOutput {
 };
 
 /// Error codes that mean "fix the input" (exit 2) rather than "processing failed" (exit 1).
-bool isInputError(const std::string& code);
+bool isInputError(Errc code);
 
 /// 16 lowercase hex digits: FNV-1a 64 of config::dump of a Config holding only `pipeline`,
 /// followed by the bytes of the calibration files it names (the rig file when `fit.use_rig`, the

@@ -22,7 +22,7 @@ std::string platePath(const std::string& dir, const std::string& camera);
 
 /// Stores `image` as the plate of `camera`, creating `dir` when needed. The file is replaced
 /// atomically (temp file + rename), so a reader sees the old or the new plate, never half of
-/// one. Errors: "BadInput" (camera name, empty image), "Unwritable" (the directory cannot be
+/// one. Errors: "BadInput" (camera name, empty image), "NotWritable" (the directory cannot be
 /// created or written; the message names it).
 Result<void> storePlate(const std::string& dir, const std::string& camera,
                         const core::Image8& image);

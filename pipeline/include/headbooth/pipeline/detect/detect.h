@@ -48,7 +48,7 @@ std::optional<ProfileSide> profileSideFromString(const std::string& s);
 ///   "NoFace"        no face found in the front image
 ///   "AmbiguousFace" two or more faces of about the same size and centrality
 ///   "FaceCut"       the face box (or head silhouette) touches the image border
-///   "WrongProfileSide" the profile's nose points the other way than profile.side
+///   "WrongProfileSide" the profile's nose points the other way than pipeline.profile_side
 ///   "NoHead"        no head silhouette could be separated from the background
 ///   "UniformImage"  the image is empty, blank or has (almost) no contrast
 ///   "ImageTooSmall" below DetectParams::minImageSide pixels on a side
@@ -58,7 +58,7 @@ std::optional<ProfileSide> profileSideFromString(const std::string& s);
 /// Warning codes: "SeveralFaces", "FaceTurned", "EyesClosed", "DlibFallback", "ClassicApprox",
 /// "SkinSilhouette", "NoTragus", "LowConfidence".
 struct Warning {
-    std::string code;
+    Errc code = Errc::Internal;
     std::string message;
 };
 

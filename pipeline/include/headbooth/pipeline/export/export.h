@@ -62,7 +62,7 @@ struct ExportResult {
 
 /// Writes the requested formats of `head` into `directory` (which must exist). Requirements:
 /// head.mesh valid, with UVs and a non-empty RGB texture (dae/obj always reference one).
-/// Errors: "BadOption", mesh validation codes ("NonFinite", "BadIndex", ...), "MissingUvs",
+/// Errors: "BadOption", mesh validation codes ("NonFinite", "BadIndex", ...), "NoUvs",
 /// "EmptyTexture", "BadTexture", "BadNormal", "EncodeFailed", "NotWritable", "DiskFull",
 /// "WriteFailed". Messages name the file or input.
 Result<ExportResult> exportHead(const core::HeadModel& head, const std::string& directory,

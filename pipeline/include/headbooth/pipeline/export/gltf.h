@@ -49,7 +49,7 @@ struct GlbOptions {
 /// Encodes `head` (mesh, texture, normalMap, eyes, eyeTextures) as .glb bytes. The node and mesh
 /// are named head.name. Requirements: head.mesh.validate() passes; UVs present when a texture is
 /// given; textures RGB or grey. Errors: the mesh's own codes ("NonFinite", "BadIndex", ...,
-/// prefixed with "head mesh:" / "eye mesh N:"), "MissingUvs", "BadNormal", "EmptyTexture",
+/// prefixed with "head mesh:" / "eye mesh N:"), "NoUvs", "BadNormal", "EmptyTexture",
 /// "BadTexture", "BadOption", "EncodeFailed".
 Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
                                             const GlbOptions& options = {});
@@ -94,7 +94,7 @@ struct GlbReadOptions {
 /// first head primitive's material are decoded to RGB. Missing normals are recomputed;
 /// repeated-index (zero-area) triangles are dropped. Errors: "NotFound", "CorruptGlb" (the
 /// message quotes tinygltf or names the accessor), "Unsupported" (sparse accessors, non-triangle
-/// primitives only), "NoMesh", "CorruptImage", "TooLarge", and the mesh validation codes.
+/// primitives only), "EmptyMesh", "CorruptImage", "TooLarge", and the mesh validation codes.
 Result<core::HeadModel> readGlb(const std::string& path, const GlbReadOptions& options = {});
 Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
                                   const std::string& sourceName,

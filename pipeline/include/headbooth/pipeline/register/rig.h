@@ -90,7 +90,7 @@ std::string rigFilePath(const config::Config& config);
 /// cannot be read ("BadRig"). (config::load fills an empty rig_file in from storage.state_dir.)
 Result<std::optional<Rig>> rigFromConfig(const config::PipelineFitConfig& fit);
 
-/// Writes `path` atomically (parent directories created). Errors: "Unwritable".
+/// Writes `path` atomically (parent directories created). Errors: "NotWritable".
 Result<void> storeRig(const std::string& path, const Rig& rig);
 /// Errors: "NotFound", "BadRig" (not JSON or not a rig file; the message names the path).
 Result<Rig> loadRig(const std::string& path);

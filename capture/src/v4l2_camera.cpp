@@ -9,49 +9,17 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <limits>
 #include <optional>
 
 #include "convert.h"
 #include "headbooth/capture/clock.h"
+#include "v4l2_util.h"
 
 namespace headbooth::capture {
 
-namespace fs = std::filesystem;
-
-namespace {
-
-std::string fourccString(std::uint32_t f) {
-    std::string s(4, ' ');
-    for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((f >> (8 * i)) & 0xFF);
-    return s;
-}
-
-std::string errnoText(int err) {
-    return std::string(std::strerror(err));
-}
-
-struct CtrlName {
-    std::uint32_t id;
-    const char* name;
-};
-const char* ctrlName(std::uint32_t id) {
-    static const CtrlName names[] = {
-        {V4L2_CID_EXPOSURE_AUTO, "exposure_auto"},
-        {V4L2_CID_EXPOSURE_ABSOLUTE, "exposure_absolute"},
-        {V4L2_CID_GAIN, "gain"},
-        {V4L2_CID_AUTO_WHITE_BALANCE, "white_balance_automatic"},
-        {V4L2_CID_WHITE_BALANCE_TEMPERATURE, "white_balance_temperature"},
-        {V4L2_CID_RED_BALANCE, "red_balance"},
-        {V4L2_CID_BLUE_BALANCE, "blue_balance"},
-    };
-    for (const auto& n : names)
-        if (n.id == id) return n.name;
-    return "control";
-}
-
-}  // namespace
+using detail::errnoText;
+using detail::fourccString;
 
 /// The buffers of one streaming session. Destroying it turns streaming off (RAII stream-on) and
 /// drops this side's references to the mappings; frames still borrowing a buffer keep only its
@@ -85,31 +53,6 @@ struct V4l2Camera::Stream {
     }
 };
 
-Result<std::string> resolveV4l2Device(const V4l2Options& options) {
-    const std::string& d = options.device;
-    if (d.empty()) return makeError(Errc::BadInput, "camera device is empty");
-    if (d.front() == '/') return d;
-    std::error_code ec;
-    for (const std::string& dir : {options.byIdDir, options.byPathDir}) {
-        fs::path p = fs::path(dir) / d;
-        if (fs::exists(p, ec)) return p.string();
-    }
-    // A unique substring of a by-id name (e.g. "Logitech_BRIO_1234"): what operators type.
-    std::vector<std::string> matches;
-    if (fs::is_directory(options.byIdDir, ec))
-        for (const auto& e : fs::directory_iterator(options.byIdDir, ec))
-            if (e.path().filename().string().find(d) != std::string::npos &&
-                e.path().filename().string().find("video-index0") != std::string::npos)
-                matches.push_back(e.path().string());
-    if (matches.size() == 1) return matches.front();
-    if (matches.size() > 1)
-        return makeError(Errc::BadInput, "camera device '" + d + "' matches " +
-                                             std::to_string(matches.size()) + " devices in " +
-                                             options.byIdDir + "; give the full name");
-    return makeError(Errc::NoDevice, "camera device '" + d + "' not found in " + options.byIdDir +
-                                         " or " + options.byPathDir);
-}
-
 V4l2Camera::V4l2Camera(V4l2Options options, std::shared_ptr<V4l2Device> device)
     : options_(std::move(options)), dev_(std::move(device)) {
     info_.backend = "v4l2";
@@ -135,8 +78,8 @@ Result<void> V4l2Camera::openLocked() {
         const int err = errno;
         if (err == EACCES)
             return makeError(Errc::IoError, "cannot open " + *path +
-                                                ": permission denied (is the user in group "
-                                                "'video'?)");
+                                                   ": permission denied (is the user in group "
+                                                   "'video'?)");
         Errc e = errcFromErrno(err);
         if (e == Errc::Disconnected) e = Errc::NoDevice;
         return makeError(e, "cannot open " + *path + ": " + errnoText(err));
@@ -145,12 +88,14 @@ Result<void> V4l2Camera::openLocked() {
 
     v4l2_capability cap{};
     if (dev_->ioctl(fd, VIDIOC_QUERYCAP, &cap) < 0)
-        return makeError(Errc::Unsupported, *path + " is not a V4L2 device: " + errnoText(errno));
+        return makeError(Errc::Unsupported,
+                            *path + " is not a V4L2 device: " + errnoText(errno));
     const std::uint32_t caps =
         (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-        return makeError(Errc::Unsupported, *path + " (" + reinterpret_cast<const char*>(cap.card) +
-                                                ") is not a video capture device");
+        return makeError(Errc::Unsupported, *path + " (" +
+                                                   reinterpret_cast<const char*>(cap.card) +
+                                                   ") is not a video capture device");
     if (!(caps & V4L2_CAP_STREAMING))
         return makeError(Errc::Unsupported, *path + " does not support streaming I/O");
     info_.model = reinterpret_cast<const char*>(cap.card);
@@ -179,14 +124,14 @@ Result<void> V4l2Camera::openLocked() {
                                           : 0;
     } else {
         return makeError(Errc::BadInput,
-                         "camera format '" + want + "' unknown (mjpeg, yuyv or auto)");
+                            "camera format '" + want + "' unknown (mjpeg, yuyv or auto)");
     }
     if (fourcc == 0) {
         std::string list;
         for (auto f : offered) list += (list.empty() ? "" : ", ") + fourccString(f);
         return makeError(Errc::Unsupported,
-                         *path + " offers no " + (want == "auto" ? "MJPEG or YUYV" : want) +
-                             " format (it offers: " + (list.empty() ? "none" : list) + ")");
+                            *path + " offers no " + (want == "auto" ? "MJPEG or YUYV" : want) +
+                                " format (it offers: " + (list.empty() ? "none" : list) + ")");
     }
 
     // Nearest frame size on offer (sum of |dw| + |dh|).
@@ -244,13 +189,13 @@ Result<void> V4l2Camera::openLocked() {
     if (dev_->ioctl(fd, VIDIOC_S_FMT, &fmt) < 0) {
         const int err = errno;
         return makeError(err == EBUSY ? Errc::Busy : Errc::Unsupported,
-                         "cannot set " + fourccString(fourcc) + " " + std::to_string(w) + "x" +
-                             std::to_string(h) + " on " + *path + ": " + errnoText(err));
+                            "cannot set " + fourccString(fourcc) + " " + std::to_string(w) + "x" +
+                                std::to_string(h) + " on " + *path + ": " + errnoText(err));
     }
     if (fmt.fmt.pix.pixelformat != fourcc)
         return makeError(Errc::Unsupported, *path + " refused " + fourccString(fourcc) +
-                                                " (driver chose " +
-                                                fourccString(fmt.fmt.pix.pixelformat) + ")");
+                                                   " (driver chose " +
+                                                   fourccString(fmt.fmt.pix.pixelformat) + ")");
     if (static_cast<int>(fmt.fmt.pix.width) != w || static_cast<int>(fmt.fmt.pix.height) != h) {
         info_.warnings.push_back(*path + ": driver adjusted " + std::to_string(w) + "x" +
                                  std::to_string(h) + " to " + std::to_string(fmt.fmt.pix.width) +
@@ -304,28 +249,28 @@ Result<void> V4l2Camera::startLocked() {
     if (dev_->ioctl(fd_.get(), VIDIOC_REQBUFS, &req) < 0) {
         const int err = errno;
         return makeError(err == EBUSY ? Errc::Busy : errcFromErrno(err),
-                         "cannot allocate buffers on " + info_.device + ": " + errnoText(err));
+                            "cannot allocate buffers on " + info_.device + ": " + errnoText(err));
     }
     if (req.count < 2)
         return makeError(Errc::IoError, info_.device + " granted only " +
-                                            std::to_string(req.count) + " buffer(s)");
+                                               std::to_string(req.count) + " buffer(s)");
     for (std::uint32_t i = 0; i < req.count; ++i) {
         v4l2_buffer buf{};
         buf.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         buf.memory = V4L2_MEMORY_MMAP;
         buf.index = i;
         if (dev_->ioctl(fd_.get(), VIDIOC_QUERYBUF, &buf) < 0)
-            return makeError(errcFromErrno(errno),
-                             "VIDIOC_QUERYBUF failed on " + info_.device + ": " + errnoText(errno));
+            return makeError(errcFromErrno(errno), "VIDIOC_QUERYBUF failed on " + info_.device +
+                                                          ": " + errnoText(errno));
         void* addr = dev_->mmap(buf.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_.get(),
                                 static_cast<off_t>(buf.m.offset));
         if (addr == MAP_FAILED)
             return makeError(Errc::IoError, "cannot mmap buffer " + std::to_string(i) + " of " +
-                                                info_.device + ": " + errnoText(errno));
+                                                   info_.device + ": " + errnoText(errno));
         stream->buffers.push_back(std::make_shared<V4l2Mapping>(dev_, addr, buf.length));
         if (stream->queue(i) < 0)
             return makeError(errcFromErrno(errno),
-                             "VIDIOC_QBUF failed on " + info_.device + ": " + errnoText(errno));
+                                "VIDIOC_QBUF failed on " + info_.device + ": " + errnoText(errno));
     }
     int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     if (dev_->ioctl(fd_.get(), VIDIOC_STREAMON, &type) < 0) {
@@ -371,8 +316,9 @@ Result<void> V4l2Camera::recover(std::int64_t deadlineUs) {
         if (nextReopenUs_ > deadlineUs) {
             sleepUntilUs(deadlineUs);
             return makeError(Errc::Disconnected,
-                             info_.device + " is being reopened (next attempt in " +
-                                 std::to_string((nextReopenUs_ - monotonicUs()) / 1000) + " ms)");
+                                info_.device + " is being reopened (next attempt in " +
+                                    std::to_string((nextReopenUs_ - monotonicUs()) / 1000) +
+                                    " ms)");
         }
         sleepUntilUs(nextReopenUs_);
     }
@@ -387,9 +333,9 @@ Result<void> V4l2Camera::recover(std::int64_t deadlineUs) {
         const std::string msg = "reopen failed: " + r.error().message;
         if (msg != lastLogged_) spdlog::warn("capture: {}", msg);
         lastLogged_ = msg;
-        return makeError(Errc::Disconnected, info_.device + " unavailable (" + r.error().message +
-                                                 "); retrying in " +
-                                                 std::to_string(backoff_.count()) + " ms");
+        return makeError(Errc::Disconnected, info_.device + " unavailable (" +
+                                                    r.error().message + "); retrying in " +
+                                                    std::to_string(backoff_.count()) + " ms");
     }
     needsReopen_ = false;
     ++stats_.reopens;
@@ -411,7 +357,7 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
                 scheduleReopen("no valid frame");
             }
             return makeError(Errc::Timeout, "no valid frame from " + info_.device + " within " +
-                                                std::to_string(timeout.count()) + " ms");
+                                                   std::to_string(timeout.count()) + " ms");
         }
         if (needsReopen_) {
             if (auto r = recover(deadline); !r) return r.error();
@@ -437,7 +383,7 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
                 scheduleReopen("no frame (stalled)");
             }
             return makeError(Errc::Timeout, "no frame from " + info_.device + " within " +
-                                                std::to_string(timeout.count()) + " ms");
+                                                   std::to_string(timeout.count()) + " ms");
         }
         if (pfd.revents & POLLPRI) {
             v4l2_event ev{};
@@ -452,7 +398,8 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
         }
         if ((pfd.revents & (POLLERR | POLLHUP | POLLNVAL)) && !(pfd.revents & POLLIN)) {
             scheduleReopen("device error");
-            return makeError(Errc::Disconnected, info_.device + " reported an error (unplugged?)");
+            return makeError(Errc::Disconnected,
+                                info_.device + " reported an error (unplugged?)");
         }
         if (!(pfd.revents & POLLIN)) continue;
 
@@ -472,11 +419,11 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
                 if (err == ENODEV || err == EIO || err == EPIPE) {
                     scheduleReopen("device vanished");
                     return makeError(Errc::Disconnected,
-                                     info_.device + " disconnected: " + errnoText(err));
+                                        info_.device + " disconnected: " + errnoText(err));
                 }
                 scheduleReopen("VIDIOC_DQBUF failed");
                 return makeError(Errc::IoError,
-                                 "VIDIOC_DQBUF on " + info_.device + ": " + errnoText(err));
+                                    "VIDIOC_DQBUF on " + info_.device + ": " + errnoText(err));
             }
             ready.push_back({buf});
             if (mode == GrabMode::Next) break;
@@ -550,163 +497,6 @@ Result<Frame> V4l2Camera::grab(std::chrono::milliseconds timeout, GrabMode mode)
         ++stats_.frames;
         return std::move(*chosen);
     }
-}
-
-Result<void> V4l2Camera::applyControls(const Controls& c) {
-    if (!fd_.valid()) return {};
-    struct Set {
-        std::uint32_t id;
-        std::int32_t value;
-    };
-    std::vector<Set> sets;
-    // Order matters: auto modes off before manual values (UVC rejects them otherwise).
-    if (c.autoExposure)
-        sets.push_back({V4L2_CID_EXPOSURE_AUTO,
-                        *c.autoExposure ? V4L2_EXPOSURE_APERTURE_PRIORITY : V4L2_EXPOSURE_MANUAL});
-    if (c.exposureUs)
-        sets.push_back({V4L2_CID_EXPOSURE_ABSOLUTE,
-                        static_cast<std::int32_t>(std::max<std::int64_t>(1, *c.exposureUs / 100))});
-    if (c.analogueGain)
-        sets.push_back({V4L2_CID_GAIN, static_cast<std::int32_t>(std::lround(*c.analogueGain))});
-    if (c.autoWhiteBalance)
-        sets.push_back({V4L2_CID_AUTO_WHITE_BALANCE, *c.autoWhiteBalance ? 1 : 0});
-    if (c.colourTemperatureK)
-        sets.push_back({V4L2_CID_WHITE_BALANCE_TEMPERATURE, *c.colourTemperatureK});
-    if (c.redGain)
-        sets.push_back({V4L2_CID_RED_BALANCE, static_cast<std::int32_t>(std::lround(*c.redGain))});
-    if (c.blueGain)
-        sets.push_back(
-            {V4L2_CID_BLUE_BALANCE, static_cast<std::int32_t>(std::lround(*c.blueGain))});
-    if (sets.empty()) return {};
-
-    std::vector<v4l2_ext_control> ext(sets.size());
-    for (std::size_t i = 0; i < sets.size(); ++i) {
-        ext[i] = v4l2_ext_control{};
-        ext[i].id = sets[i].id;
-        ext[i].value = sets[i].value;
-    }
-    v4l2_ext_controls ctrls{};
-    ctrls.which = V4L2_CTRL_WHICH_CUR_VAL;
-    ctrls.count = static_cast<std::uint32_t>(ext.size());
-    ctrls.controls = ext.data();
-    std::string failed;
-    if (dev_->ioctl(fd_.get(), VIDIOC_S_EXT_CTRLS, &ctrls) < 0) {
-        // Fall back to one VIDIOC_S_CTRL per control so one unsupported control does not block
-        // the others.
-        for (const Set& s : sets) {
-            v4l2_control ctl{s.id, s.value};
-            int rc = dev_->ioctl(fd_.get(), VIDIOC_S_CTRL, &ctl);
-            if (rc < 0 && s.id == V4L2_CID_EXPOSURE_AUTO && s.value != V4L2_EXPOSURE_MANUAL) {
-                ctl.value = V4L2_EXPOSURE_AUTO;  // some sensors only know full auto
-                rc = dev_->ioctl(fd_.get(), VIDIOC_S_CTRL, &ctl);
-            }
-            if (rc < 0)
-                failed += std::string(failed.empty() ? "" : ", ") + ctrlName(s.id) + " (" +
-                          errnoText(errno) + ")";
-        }
-    }
-    // With auto exposure off the exposure is known: read it back for frame timestamps.
-    if (c.autoExposure && !*c.autoExposure) {
-        v4l2_control ctl{V4L2_CID_EXPOSURE_ABSOLUTE, 0};
-        if (dev_->ioctl(fd_.get(), VIDIOC_G_CTRL, &ctl) == 0) exposureUs_ = ctl.value * 100LL;
-    } else if (c.autoExposure && *c.autoExposure) {
-        exposureUs_ = 0;
-    }
-    if (c.exposureUs) exposureUs_ = std::max<std::int64_t>(1, *c.exposureUs / 100) * 100;
-    if (!failed.empty())
-        return makeError(Errc::Unsupported, info_.device + " rejects control(s): " + failed);
-    return {};
-}
-
-Result<void> V4l2Camera::setControls(const Controls& c) {
-    controls_.mergeFrom(c);
-    // Re-locking after auto: drop a stale manual exposure so the device keeps its own value.
-    if (c.autoExposure && *c.autoExposure) controls_.exposureUs.reset();
-    auto r = applyControls(c);
-    if (exposureUs_ > 0 && controls_.autoExposure && !*controls_.autoExposure)
-        controls_.exposureUs = exposureUs_;
-    return r;
-}
-
-Controls V4l2Camera::controls() const {
-    return controls_;
-}
-
-CameraInfo V4l2Camera::info() const {
-    return info_;
-}
-
-// ---- enumeration -------------------------------------------------------------------------
-
-Result<V4l2DeviceInfo> queryV4l2Device(const std::shared_ptr<V4l2Device>& dev,
-                                       const std::string& path) {
-    const int raw = dev->open(path, O_RDWR | O_NONBLOCK | O_CLOEXEC);
-    if (raw < 0) {
-        const int err = errno;
-        return makeError(errcFromErrno(err), "cannot open " + path + ": " + errnoText(err));
-    }
-    V4l2Fd fd(dev, raw);
-    v4l2_capability cap{};
-    if (dev->ioctl(fd.get(), VIDIOC_QUERYCAP, &cap) < 0)
-        return makeError(Errc::Unsupported, path + " is not a V4L2 device");
-    const std::uint32_t caps =
-        (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
-    if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-        return makeError(Errc::Unsupported, path + " is not a video capture node");
-    V4l2DeviceInfo info;
-    info.path = path;
-    info.card = reinterpret_cast<const char*>(cap.card);
-    info.driver = reinterpret_cast<const char*>(cap.driver);
-    info.bus = reinterpret_cast<const char*>(cap.bus_info);
-    for (std::uint32_t i = 0;; ++i) {
-        v4l2_fmtdesc desc{};
-        desc.index = i;
-        desc.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-        if (dev->ioctl(fd.get(), VIDIOC_ENUM_FMT, &desc) < 0) break;
-        V4l2FormatInfo f;
-        f.fourcc = fourccString(desc.pixelformat);
-        f.description = reinterpret_cast<const char*>(desc.description);
-        for (std::uint32_t k = 0;; ++k) {
-            v4l2_frmsizeenum fs{};
-            fs.index = k;
-            fs.pixel_format = desc.pixelformat;
-            if (dev->ioctl(fd.get(), VIDIOC_ENUM_FRAMESIZES, &fs) < 0) break;
-            if (fs.type == V4L2_FRMSIZE_TYPE_DISCRETE) {
-                f.sizes.emplace_back(fs.discrete.width, fs.discrete.height);
-            } else {
-                f.sizes.emplace_back(fs.stepwise.min_width, fs.stepwise.min_height);
-                f.sizes.emplace_back(fs.stepwise.max_width, fs.stepwise.max_height);
-                break;
-            }
-        }
-        info.formats.push_back(std::move(f));
-    }
-    return info;
-}
-
-std::vector<V4l2DeviceInfo> listV4l2Devices(const std::shared_ptr<V4l2Device>& dev,
-                                            const std::string& devDir) {
-    std::vector<V4l2DeviceInfo> out;
-    std::error_code ec;
-    std::vector<std::string> nodes;
-    for (const auto& e : fs::directory_iterator(devDir, ec)) {
-        const std::string name = e.path().filename().string();
-        if (name.rfind("video", 0) == 0 && name.size() > 5 &&
-            std::all_of(name.begin() + 5, name.end(), ::isdigit))
-            nodes.push_back(e.path().string());
-    }
-    std::sort(nodes.begin(), nodes.end());
-    for (const auto& node : nodes) {
-        auto info = queryV4l2Device(dev, node);
-        if (!info) continue;
-        for (const auto& link : fs::directory_iterator(fs::path(devDir) / "v4l/by-id", ec)) {
-            std::error_code ec2;
-            if (fs::canonical(link.path(), ec2) == fs::path(node))
-                info->links.push_back(link.path().filename().string());
-        }
-        out.push_back(std::move(*info));
-    }
-    return out;
 }
 
 }  // namespace headbooth::capture

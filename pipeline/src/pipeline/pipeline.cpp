@@ -26,12 +26,16 @@
 #include "headbooth/pipeline/register/registration.h"
 #include "headbooth/pipeline/texture/texture.h"
 #include "headbooth/utc_time.h"
+#include "pipeline_internal.h"
 
 namespace headbooth::pipeline {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
+using detail::detectionJson;
+using detail::inputJson;
+using detail::viewJson;
 
 namespace {
 
@@ -95,93 +99,6 @@ Result<model::HeadTemplate> loadUserTemplate(const std::string& path) {
     return t;
 }
 
-json pointOrNull(const detect::Landmark& l) {
-    if (!l.found()) return nullptr;
-    return json::array({l.position.x(), l.position.y()});
-}
-
-json boxJson(const detect::Box& b) {
-    return json::array({b.x, b.y, b.width, b.height});
-}
-
-json silhouetteJson(const detect::Silhouette& s) {
-    return {{"method", detect::toString(s.method)},
-            {"confidence", s.confidence},
-            {"box", boxJson(s.box)},
-            {"neck_line_y", s.neckLineY >= 0 ? json(s.neckLineY) : json(nullptr)}};
-}
-
-/// report.json "detection" (docs/report.md): the schema's shape, built from the stage's result.
-json detectionJson(const detect::DetectionResult& r) {
-    json front = json::object(), profile = json::object();
-    json lm = json::array(), conf = json::array();
-    for (const auto& l : r.front.landmarks) {
-        lm.push_back(pointOrNull(l));
-        conf.push_back(l.confidence);
-    }
-    front = {{"box", boxJson(r.front.faceBox)},
-             {"confidence", r.front.faceConfidence},
-             {"landmarks", lm},
-             {"landmark_confidence", conf},
-             {"faces_found", r.front.facesFound},
-             {"face_height_px", r.front.faceHeightPx},
-             {"silhouette", silhouetteJson(r.frontSilhouette)}};
-    if (r.front.detector == "dlib") front["yaw_deg"] = r.front.yawDeg;
-    json plm = json::object(), pconf = json::object();
-    double minConf = 1.0;
-    for (const auto& [name, l] : r.profile.landmarks) {
-        if (!l.found()) continue;
-        plm[name] = json::array({l.position.x(), l.position.y()});
-        pconf[name] = l.confidence;
-        minConf = std::min(minConf, l.confidence);
-    }
-    profile = {{"box", boxJson(r.profile.headBox)},
-               {"confidence", plm.empty() ? 0.0 : r.profileSilhouette.confidence},
-               {"side", core::toString(r.profile.side)},
-               {"landmarks", plm},
-               {"landmark_confidence", pconf},
-               {"head_height_px", r.profile.headHeightPx},
-               {"silhouette", silhouetteJson(r.profileSilhouette)}};
-    return {{"detector", r.front.detector}, {"front", front}, {"profile", profile}};
-}
-
-/// A view's camera plus its 2-D correction warp (registration::CorrectionWarp): a program that
-/// projects the exported mesh onto the photo applies P, then adds the warp's offset.
-json viewJson(const core::View& v, const registration::CorrectionWarp* warp = nullptr) {
-    const auto P = v.projectionMatrix();
-    json rows = json::array();
-    for (int i = 0; i < 3; ++i) rows.push_back({P(i, 0), P(i, 1), P(i, 2), P(i, 3)});
-    json j = {
-        {"P", rows},
-        {"width", v.width},
-        {"height", v.height},
-        {"projection", v.projection == core::Projection::Pinhole ? "pinhole" : "orthographic"},
-        {"correction_warp_centres", warp ? warp->size() : 0},
-        {"camera", core::toJson(v)}};
-    if (warp && warp->size() > 0) {
-        json centres = json::array(), weights = json::array();
-        for (int i = 0; i < warp->size(); ++i) {
-            centres.push_back({warp->centres[i].x(), warp->centres[i].y()});
-            weights.push_back({warp->weights[i].x(), warp->weights[i].y()});
-        }
-        j["correction_warp"] = {{"kernel", "wendland_c2"},
-                                {"radius_px", warp->radiusPx},
-                                {"max_offset_px", warp->maxOffsetPx()},
-                                {"centres", centres},
-                                {"weights", weights}};
-    }
-    return j;
-}
-
-json inputJson(const std::string& path, const core::Image8* img) {
-    json j = {{"path", path}};
-    if (img && img->width > 0) {
-        j["width"] = img->width;
-        j["height"] = img->height;
-    }
-    return j;
-}
-
 registration::Observations observationsFrom(const detect::DetectionResult& d,
                                             const core::Image8& front,
                                             const core::Image8& profile) {
@@ -205,64 +122,15 @@ bool samePixels(const core::Image8& a, const core::Image8& b) {
            std::memcmp(a.data.data(), b.data.data(), a.data.size()) == 0;
 }
 
-std::uint64_t fnv1a(const std::string& s) {
-    std::uint64_t h = 1469598103934665603ull;
-    for (unsigned char c : s) {
-        h ^= c;
-        h *= 1099511628211ull;
-    }
-    return h;
-}
-
 }  // namespace
 
 bool isInputError(Errc code) {
     static constexpr Errc codes[] = {
-        Errc::NotFound,  Errc::CorruptImage,  Errc::TooLarge,      Errc::Unreadable,
-        Errc::NoFace,    Errc::AmbiguousFace, Errc::FaceCut,       Errc::WrongProfileSide,
-        Errc::NoHead,    Errc::UniformImage,  Errc::ImageTooSmall, Errc::PlateMismatch,
-        Errc::SameImage, Errc::BadInput,      Errc::MissingMidline};
+        Errc::NotFound,     Errc::CorruptImage,     Errc::TooLarge,      Errc::Unreadable,
+        Errc::NoFace,       Errc::AmbiguousFace,    Errc::FaceCut,       Errc::WrongProfileSide,
+        Errc::NoHead,       Errc::UniformImage,     Errc::ImageTooSmall, Errc::PlateMismatch,
+        Errc::SameImage,    Errc::BadInput,         Errc::MissingMidline};
     return std::find(std::begin(codes), std::end(codes), code) != std::end(codes);
-}
-
-std::string configHash(const config::PipelineConfig& pipeline) {
-    config::Config only;
-    only.pipeline = pipeline;
-    std::string dump = config::dump(only);
-    // Keep only the [pipeline...] tables, so that the hash depends on nothing else.
-    std::string kept;
-    bool in = false;
-    std::size_t pos = 0;
-    while (pos < dump.size()) {
-        std::size_t end = dump.find('\n', pos);
-        if (end == std::string::npos) end = dump.size();
-        const std::string line = dump.substr(pos, end - pos);
-        if (!line.empty() && line[0] == '[')
-            in = line.rfind("[pipeline]", 0) == 0 || line.rfind("[pipeline.", 0) == 0;
-        if (in) kept += line + "\n";
-        pos = end + 1;
-    }
-    // What the operator calibrated changes the results as much as a key does: the stored rig
-    // and background plates are hashed with the config, so the nightly batch redoes the
-    // sessions after a recalibration (`headbooth calibrate rig|background`).
-    auto addFile = [&kept](const std::string& path) {
-        std::error_code ec;
-        if (path.empty() || !fs::is_regular_file(path, ec)) return;
-        std::ifstream in(path, std::ios::binary);
-        kept += "\n# calibration file " + fs::path(path).filename().string() + "\n";
-        kept.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    };
-    if (pipeline.fit.useRig) addFile(pipeline.fit.rigFile);
-    if (!pipeline.detect.backgroundDir.empty())
-        for (const char* camera : {"front", "profile", "profile_alt"})
-            addFile(detect::platePath(pipeline.detect.backgroundDir, camera));
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a(kept)));
-    return buf;
-}
-
-std::string pipelineVersion() {
-    return std::string(versionString()) + "+" + gitRevision();
 }
 
 struct Pipeline::Impl {
@@ -346,6 +214,10 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     json& warnings = report["warnings"];
     std::string stage;
     Clock::time_point tStage;
+    // What the overlays show (RunOptions::overlays): the photos and, once detection ran, its
+    // result (partial when it failed).
+    const core::Image8 *shownFront = nullptr, *shownProfile = nullptr;
+    const detect::DetectionResult* shownDetection = nullptr;
 
     auto begin = [&](const char* name) -> bool {
         if (opt.cancelled && opt.cancelled()) {
@@ -374,6 +246,15 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             out.model = {};
         } else {
             out.ok = true;
+        }
+        if (opt.overlays && shownDetection) {
+            std::vector<detect::Warning> all;
+            for (const auto& w : warnings)
+                all.push_back({w["code"].get<Errc>(), w["message"].get<std::string>()});
+            auto o = detect::drawOverlays(*shownFront, *shownProfile, *shownDetection,
+                                          out.error ? &*out.error : nullptr, all);
+            out.overlayFront = std::move(o.front);
+            out.overlayProfile = std::move(o.profile);
         }
         return std::move(out);
     };
@@ -417,11 +298,9 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         if (e2) return fail(*e2);
     }
     if (samePixels(*front, *profile))
-        return fail(
-            makeError(Errc::SameImage, "front photograph " + in.front + " and profile photograph " +
-                                           in.profile +
-                                           " are the same picture: give the front camera's "
-                                           "photo as --front and the side camera's as --profile"));
+        return fail(makeError(Errc::SameImage, "front photograph " + in.front + " and profile photograph " + in.profile +
+                             " are the same picture: give the front camera's "
+                             "photo as --front and the side camera's as --profile"));
     if (!in.profileAlt.empty()) {
         if (auto e = readOne("second profile", in.profileAlt, altImg)) return fail(*e);
         report["inputs"]["profile_alt"] = inputJson(in.profileAlt, &altImg);
@@ -446,8 +325,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             return fail(makeError(header.error().code, std::string(a.role) + " photograph " + msg));
         }
         if (header->width != a.still.width || header->height != a.still.height)
-            return fail(makeError(
-                Errc::BadInput,
+            return fail(makeError(Errc::BadInput,
                 std::string(a.role) + " frame " + a.path + " is " + std::to_string(header->width) +
                     "x" + std::to_string(header->height) + ", its photograph " +
                     std::to_string(a.still.width) + "x" + std::to_string(a.still.height)));
@@ -532,11 +410,15 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             alt = std::make_pair(std::move(*sil), std::move(*pd));
         });
     }
-    auto det = detect::detect(di, dp);
+    detect::DetectionResult partial;
+    auto det = detect::detect(di, dp, &partial);
     if (altFut.valid()) altFut.get();
-    if (!det) return fail(det.error());
-    for (const auto& w : det->warnings)
+    shownFront = front;
+    shownProfile = profile;
+    shownDetection = det ? &*det : &partial;
+    for (const auto& w : shownDetection->warnings)
         warnings.push_back({{"code", w.code}, {"message", w.message}, {"stage", "detect"}});
+    if (!det) return fail(det.error());
     for (const auto& w : altWarnings)
         warnings.push_back(
             {{"code", w.code}, {"message", "second profile: " + w.message}, {"stage", "detect"}});
@@ -547,6 +429,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             makeError(e.code, "second profile photograph " + in.profileAlt + ": " + e.message));
     }
     end();
+    if (opt.detectOnly) return finish();
 
     // --- fit (register + fit) ---
     if (!begin("fit")) return finish();
@@ -699,43 +582,6 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         end();
     }
     return finish();
-}
-
-Result<void> writeReport(const std::string& dir, const nlohmann::json& report) {
-    const fs::path path = fs::path(dir) / "report.json";
-    const fs::path tmp = fs::path(dir) / ".report.json.tmp";
-    {
-        std::ofstream f(tmp);
-        f << report.dump(2) << "\n";
-        f.close();
-        if (!f) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            return makeError(Errc::WriteFailed, path.string() + ": cannot write");
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) return makeError(Errc::WriteFailed, path.string() + ": " + ec.message());
-    return {};
-}
-
-nlohmann::json failureReport(const Error& error, const std::string& stage, const std::string& hash,
-                             const PipelineInputs& inputs, const std::string& sessionId) {
-    json in = json::object();
-    if (!inputs.front.empty()) in["front"] = {{"path", inputs.front}};
-    if (!inputs.profile.empty()) in["profile"] = {{"path", inputs.profile}};
-    if (!inputs.profileAlt.empty()) in["profile_alt"] = {{"path", inputs.profileAlt}};
-    if (inputs.profileSide) in["profile_side"] = core::toString(*inputs.profileSide);
-    return {{"format", "headbooth-report/1"},
-            {"pipeline_version", pipelineVersion()},
-            {"config_hash", hash.empty() ? std::string(16, '0') : hash},
-            {"session_id", sessionId.empty() ? json(nullptr) : json(sessionId)},
-            {"started", utcTimestamp()},
-            {"inputs", in},
-            {"timings_ms", {{"total", 0.0}}},
-            {"warnings", json::array()},
-            {"error", {{"code", error.code}, {"message", error.message}, {"stage", stage}}}};
 }
 
 }  // namespace headbooth::pipeline

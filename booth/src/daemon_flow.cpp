@@ -118,6 +118,7 @@ void Daemon::showScreen(const action::ShowScreen& s) {
         case Screen::Result:
             d.kind = display::ScreenKind::Result;
             d.sessionId = shortId(s.sessionId);
+            d.note = s.note;
             break;
         case Screen::Error:
             d.kind = display::ScreenKind::Error;

@@ -1,5 +1,6 @@
 #include "daemon_impl.h"
 
+#include <fstream>
 #include <thread>
 
 #include "headbooth/pipeline/export/gltf.h"
@@ -92,10 +93,18 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
         else
             logger().warn("result model {}: {}", glb.string(), m.error().message);
     }
-    loop_.post([this, sessionId, model] {
+    // The run's warnings decide whether the visitor sees the head, a note or a retake request.
+    std::vector<Errc> warnings;
+    std::ifstream in(session->path / "output" / "report.json");
+    const auto report = nlohmann::json::parse(in, nullptr, false);
+    if (report.is_object() && report.contains("warnings") && report["warnings"].is_array())
+        for (const auto& w : report["warnings"])
+            if (w.is_object())
+                if (auto c = errcFromName(w.value("code", ""))) warnings.push_back(*c);
+    loop_.post([this, sessionId, model, warnings] {
         if (model && display_) display_->showModel(model);
         ++processedOk_;
-        dispatch(event::ProcessingDone{sessionId});
+        dispatch(event::ProcessingDone{sessionId, warnings});
     });
 }
 

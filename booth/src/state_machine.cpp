@@ -190,7 +190,23 @@ std::vector<Action> BoothFlow::handle(const Event& e) {
             [&](const event::ProcessingDone& d) -> std::vector<Action> {
                 if (state_ != BoothState::Processing) return {};
                 lastSession_ = d.sessionId;
+                // A warning that spoils the head (closed eyes, a turned face) asks the visitor
+                // for new photos; the head built from these stays stored.
+                for (Errc w : d.warnings)
+                    if (warningUse(w) == WarningUse::Retake) {
+                        lastError_ = errcName(w) + ": session " + d.sessionId +
+                                     " was built; the visitor is asked for a retake";
+                        queued_ = false;
+                        return enter(BoothState::Error, "warning " + errcName(w), w);
+                    }
                 auto a = enter(BoothState::Result);
+                for (Errc w : d.warnings)
+                    if (warningUse(w) == WarningUse::Note) {
+                        for (Action& x : a)
+                            if (auto* s = std::get_if<action::ShowScreen>(&x))
+                                s->note = visitorSentence(w);
+                        break;
+                    }
                 if (queued_) {
                     // The next visitor is waiting: show this head briefly, then count down.
                     a.push_back(action::CancelTimer{});

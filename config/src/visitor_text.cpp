@@ -9,6 +9,7 @@ namespace {
 struct Entry {
     Errc code;
     VisitorText text;
+    WarningUse warning = WarningUse::Ignore;  ///< for the detection warnings
 };
 
 // Short sentences a visitor can act on. WrongProfileSide is a set-up fault, so its text is for
@@ -27,6 +28,19 @@ constexpr Entry kVisitor[] = {
     {Errc::WrongProfileSide,
      {"The side camera sees the other side of the head than it is set up for.",
       "Please ask staff to check pipeline.profile_side in the booth configuration."}},
+    // Detection warnings the visitor can act on. Closed eyes and a turned face would be built
+    // into the head (a blank stare, a lopsided fit): the booth asks for a retake. Another face
+    // in the picture does not change the head of the person in front: a note suffices.
+    {Errc::EyesClosed,
+     {"Your eyes were closed in the photo.", "Please keep your eyes open and press again."},
+     WarningUse::Retake},
+    {Errc::FaceTurned,
+     {"Your face was turned away from the front camera.",
+      "Please look straight into the front camera and press again."},
+     WarningUse::Retake},
+    {Errc::SeveralFaces,
+     {"Someone else was in the picture too.", "We made the head of the person in front."},
+     WarningUse::Note},
     {Errc::UniformImage,
      {"A camera took a blank picture.",
       "Please press again. If it happens again, ask staff for help."}},
@@ -67,9 +81,6 @@ constexpr Errc kOperatorOnly[] = {
     Errc::PlateMismatch,
     Errc::SameImage,
     Errc::ModelMissing,
-    Errc::SeveralFaces,
-    Errc::FaceTurned,
-    Errc::EyesClosed,
     Errc::DlibFallback,
     Errc::ClassicApprox,
     Errc::SkinSilhouette,
@@ -183,6 +194,11 @@ std::string visitorSentence(Errc code) {
 
 std::span<const Errc> operatorOnlyErrcs() {
     return kOperatorOnly;
+}
+
+WarningUse warningUse(Errc code) {
+    const Entry* e = find(code);
+    return e ? e->warning : WarningUse::Ignore;
 }
 
 bool isOperatorOnly(Errc code) {

@@ -74,7 +74,9 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
             break;
         }
         case ScreenKind::Result: {
-            m.textBlock(w, h, *m.bold, t.resultTitle, px(50), 24 * s, maxW, white);
+            const float y = m.textBlock(w, h, *m.bold, t.resultTitle, px(50), 24 * s, maxW, white);
+            if (!screen.note.empty())
+                m.textBlock(w, h, *m.font, screen.note, px(24), y + 6 * s, maxW, soft);
             if (!screen.sessionId.empty())
                 m.textBlock(w, h, *m.bold, t.resultIdLabel + " " + screen.sessionId, px(40),
                             h - 120 * s, maxW, accent);

@@ -98,6 +98,39 @@ TEST(BoothFlow, EachRefusalShowsItsOwnVisitorText) {
     EXPECT_NE(f.lastError().find("CorruptGlb: head.glb: bad chunk"), std::string::npos);
 }
 
+TEST(BoothFlow, DetectionWarningsAskForARetakeOrBecomeANote) {
+    using headbooth::WarningUse;
+    EXPECT_EQ(headbooth::warningUse(Errc::EyesClosed), WarningUse::Retake);
+    EXPECT_EQ(headbooth::warningUse(Errc::FaceTurned), WarningUse::Retake);
+    EXPECT_EQ(headbooth::warningUse(Errc::SeveralFaces), WarningUse::Note);
+    EXPECT_EQ(headbooth::warningUse(Errc::DlibFallback), WarningUse::Ignore);
+    auto done = [](std::vector<Errc> warnings) {
+        BoothFlow f = readyFlow(FlowSettings{0});
+        f.handle(event::Press{});
+        f.handle(event::CaptureDone{"s"});
+        auto a = f.handle(event::ProcessingDone{"s", std::move(warnings)});
+        return std::pair{f.state(), a};
+    };
+    // Closed eyes (even after a note-only warning): the error screen asks for new photos.
+    for (Errc w : {Errc::EyesClosed, Errc::FaceTurned}) {
+        auto [state, a] = done({Errc::SeveralFaces, w});
+        EXPECT_EQ(state, BoothState::Error);
+        ASSERT_NE(screenOf(a), nullptr);
+        EXPECT_EQ(screenOf(a)->code, w);
+        EXPECT_EQ(screenOf(a)->text, headbooth::visitorSentence(w));
+        EXPECT_TRUE(has<action::StartTimer>(a));
+    }
+    // Another face in the picture: the head, with a note.
+    auto [state, a] = done({Errc::DlibFallback, Errc::SeveralFaces});
+    EXPECT_EQ(state, BoothState::Result);
+    EXPECT_EQ(screenOf(a)->screen, Screen::Result);
+    EXPECT_EQ(screenOf(a)->note, headbooth::visitorSentence(Errc::SeveralFaces));
+    // Operator-only warnings change nothing the visitor sees.
+    auto [plain, b] = done({Errc::DlibFallback, Errc::LowConfidence});
+    EXPECT_EQ(plain, BoothState::Result);
+    EXPECT_TRUE(screenOf(b)->note.empty());
+}
+
 TEST(BoothFlow, PressDuringProcessingIsQueuedOrRefused) {
     BoothFlow q = readyFlow(FlowSettings{0});
     q.handle(event::Press{});

@@ -57,6 +57,7 @@ struct Progress {
 };
 struct ProcessingDone {
     std::string sessionId;
+    std::vector<Errc> warnings;  ///< detection warnings of the run (report.json "warnings")
 };
 struct ProcessingFailed {
     Errc code = Errc::Internal;
@@ -98,6 +99,7 @@ struct ShowScreen {
     std::string sessionId;
     Errc code = Errc::Internal;  ///< Error, Unavailable, OutOfOrder: what the visitor is told
     std::string detail;          ///< Error, Unavailable, OutOfOrder: for the operator
+    std::string note;            ///< Result: a warning's visitor sentence (WarningUse::Note)
 };
 struct SetLed {
     Led led;

@@ -21,6 +21,7 @@ struct Screen {
     std::string stage;        ///< Processing: pipeline stage ("detect", "fit", "texture", ...)
     double progress = 0.0;    ///< Processing: overall fraction done, 0..1
     std::string sessionId;    ///< Result: the session's short id shown to the visitor
+    std::string note;         ///< Result: a warning's visitor text (visitor_text.h), or empty
     Errc errorCode = Errc::Internal;  ///< Error: what happened; its text is visitorText()
     std::string errorDetail;  ///< Error: operator detail, shown small at the bottom
 };

@@ -111,10 +111,11 @@ class Runner {
             if (sheet)
                 save(*sheet, "turntable.jpg", o.turntable);
             else
-                rep["warnings"].push_back({{"code", Errc::PreviewFailed},
-                                           {"message", "no turntable: " + errcName(sheet.error().code) +
-                                                           ": " + sheet.error().message},
-                                           {"stage", "gallery"}});
+                rep["warnings"].push_back(
+                    {{"code", Errc::PreviewFailed},
+                     {"message", "no turntable: " + errcName(sheet.error().code) + ": " +
+                                     sheet.error().message},
+                     {"stage", "gallery"}});
         }
         if (pipeline::writeReport(dir.string(), rep)) o.report = rel + "report.json";
         o.ok = r.ok;

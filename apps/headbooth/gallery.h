@@ -32,7 +32,7 @@ std::vector<Pair> findPairs(const std::filesystem::path& root);
 struct Outcome {
     const Pair* pair = nullptr;
     bool ok = false;
-    std::string errorCode, errorMessage, errorStage;  ///< errorCode: the Errc name
+    std::string errorCode, errorMessage, errorStage;    ///< errorCode: the Errc name
     nlohmann::json warnings = nlohmann::json::array();  ///< [{code, message, stage}]
     nlohmann::json timings = nlohmann::json::object();  ///< report.json "timings_ms"
     std::string profileSide;                            ///< the side the run assumed

@@ -30,8 +30,8 @@ std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
     if (!j) return makeError(Errc::BadInput, problem);
     if (!j->contains("images") || !(*j)["images"].is_object())
         return makeError(Errc::BadInput, (dir / file).string() +
-                                         ": no \"images\" object naming the "
-                                         "front and profile files");
+                                             ": no \"images\" object naming the "
+                                             "front and profile files");
     const json& im = (*j)["images"];
     auto path = [&](const char* key) -> std::string {
         if (!im.contains(key) || !im[key].is_string()) return {};
@@ -43,8 +43,9 @@ std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
     in.frontAmbient = path("front_ambient");
     in.profileAmbient = path("profile_ambient");
     if (in.front.empty() || in.profile.empty())
-        return makeError(Errc::BadInput, (dir / file).string() +
-                                         ": \"images\" must name both \"front\" and \"profile\"");
+        return makeError(
+            Errc::BadInput,
+            (dir / file).string() + ": \"images\" must name both \"front\" and \"profile\"");
     if (j->contains("profile_side")) {
         const auto s = (*j)["profile_side"];
         if (s == "left")
@@ -52,8 +53,9 @@ std::optional<Error> inputsFromDirectory(const fs::path& dir, const char* file,
         else if (s == "right")
             in.profileSide = core::ProfileSide::Right;
         else
-            return makeError(Errc::BadInput, (dir / file).string() +
-                                             ": \"profile_side\" must be \"left\" or \"right\"");
+            return makeError(
+                Errc::BadInput,
+                (dir / file).string() + ": \"profile_side\" must be \"left\" or \"right\"");
     }
     return std::nullopt;
 }

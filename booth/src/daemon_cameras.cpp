@@ -7,8 +7,8 @@ namespace headbooth::booth::detail {
 using namespace std::chrono_literals;
 
 bool isCameraError(Errc code) {
-    return code == Errc::Timeout || code == Errc::Disconnected || code == Errc::NoDevice || code == Errc::Busy ||
-           code == Errc::BadFrame || code == Errc::IoError;
+    return code == Errc::Timeout || code == Errc::Disconnected || code == Errc::NoDevice ||
+           code == Errc::Busy || code == Errc::BadFrame || code == Errc::IoError;
 }
 
 void Daemon::startCameras() {
@@ -45,7 +45,8 @@ bool Daemon::camerasWork(std::string& why, std::vector<std::string>* failed) {
         auto f = cam->grab(rig.options().frameTimeout, capture::GrabMode::Newest);
         if (!f) {
             if (ok)
-                why = std::string(role) + " camera: " + errcName(f.error().code) + ": " + f.error().message;
+                why = std::string(role) + " camera: " + errcName(f.error().code) + ": " +
+                      f.error().message;
             ok = false;
             if (!failed) return false;
             failed->push_back(role);  // probe the others too: only failed cameras are reopened

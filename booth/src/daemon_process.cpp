@@ -39,7 +39,7 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
     if (auto why = ensureProcessor(cfg)) return fail(Errc::PipelineUnavailable, *why);
     if (!processor_)
         return fail(Errc::NoPipeline, "this headboothd has no pipeline; session " + sessionId +
-                                      " is stored for headbooth batch");
+                                          " is stored for headbooth batch");
     auto session = store_.open(sessionId);
     if (!session) return fail(session.error().code, session.error().message);
     std::optional<SessionLock> lock;

@@ -60,12 +60,11 @@ nlohmann::json Daemon::statusJson() {
         const auto st = display_->stats();
         j["display"] = {{"frames", st.framesDrawn},
                         {"screen", display::toString(st.screen)},
-                        {"error_screen",
-                         st.screen == display::ScreenKind::Error
-                             ? nlohmann::json{{"code", st.errorCode},
-                                              {"what", st.errorText.what},
-                                              {"todo", st.errorText.todo}}
-                             : nlohmann::json()},
+                        {"error_screen", st.screen == display::ScreenKind::Error
+                                             ? nlohmann::json{{"code", st.errorCode},
+                                                              {"what", st.errorText.what},
+                                                              {"todo", st.errorText.todo}}
+                                             : nlohmann::json()},
                         {"has_model", st.hasModel},
                         {"last_error", st.lastError}};
     }
@@ -102,8 +101,8 @@ nlohmann::json Daemon::control(const std::string& cmd, const nlohmann::json&) {
         return {{"ok", true}};
     }
     return error(Errc::UnknownCommand, "unknown command '" + cmd.substr(0, 64) +
-                                       "' (status, trigger, reload" +
-                                       (capture_.sim ? ", press" : "") + ")");
+                                           "' (status, trigger, reload" +
+                                           (capture_.sim ? ", press" : "") + ")");
 }
 
 }  // namespace headbooth::booth::detail

@@ -34,11 +34,11 @@ Result<std::string> resolveV4l2Device(const V4l2Options& options) {
                 matches.push_back(e.path().string());
     if (matches.size() == 1) return matches.front();
     if (matches.size() > 1)
-        return makeError(Errc::BadInput,
-                            "camera device '" + d + "' matches " + std::to_string(matches.size()) +
-                                " devices in " + options.byIdDir + "; give the full name");
-    return makeError(Errc::NoDevice, "camera device '" + d + "' not found in " +
-                                            options.byIdDir + " or " + options.byPathDir);
+        return makeError(Errc::BadInput, "camera device '" + d + "' matches " +
+                                             std::to_string(matches.size()) + " devices in " +
+                                             options.byIdDir + "; give the full name");
+    return makeError(Errc::NoDevice, "camera device '" + d + "' not found in " + options.byIdDir +
+                                         " or " + options.byPathDir);
 }
 
 // ---- enumeration -------------------------------------------------------------------------

@@ -187,7 +187,8 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     if (!model.normalMap.empty() &&
         (model.normalMap.width != model.texture.width ||
          model.normalMap.height != model.texture.height || model.normalMap.channels < 3))
-        return makeError(Errc::BadModel, "model '" + model.name + "' normal map must be RGB and the texture's size");
+        return makeError(Errc::BadModel, "model '" + model.name +
+                                             "' normal map must be RGB and the texture's size");
     m.head = std::move(*head);
     m.eyes = std::move(eyes);
     m.eyeTextures = std::move(eyeTex);
@@ -206,7 +207,8 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.hasModel = true;
     m.tsdValid = false;
     m.tsdModelValid = false;
-    if (auto e = glErrors(); !e.empty()) return makeError(Errc::GlError, "uploading the model: " + e);
+    if (auto e = glErrors(); !e.empty())
+        return makeError(Errc::GlError, "uploading the model: " + e);
     return {};
 }
 
@@ -271,7 +273,8 @@ View Renderer::headView(int width, int height, double angleDegrees) const {
 }
 
 Result<void> Renderer::renderHead(const RenderTarget& target, double angleDegrees) {
-    if (!impl_->hasModel) return makeError(Errc::ModelMissing, "no head model to render (setModel first)");
+    if (!impl_->hasModel)
+        return makeError(Errc::ModelMissing, "no head model to render (setModel first)");
     if (auto r = impl_->drawHead(target, angleDegrees); !r) return r;
     return impl_->endFrame(target);
 }

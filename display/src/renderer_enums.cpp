@@ -22,7 +22,7 @@ Result<Shading> parseShading(std::string_view name) {
     for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd})
         if (name == toString(s)) return s;
     return makeError(Errc::BadOption, "unknown shading '" + std::string(name) +
-                                       "' (expected unlit, phong, normalmap or tsd)");
+                                          "' (expected unlit, phong, normalmap or tsd)");
 }
 
 const char* toString(Antialias a) {
@@ -43,7 +43,7 @@ Result<Antialias> parseAntialias(std::string_view name) {
     for (Antialias a : {Antialias::Auto, Antialias::Msaa, Antialias::Fxaa, Antialias::Off})
         if (name == toString(a)) return a;
     return makeError(Errc::BadOption, "unknown anti-aliasing '" + std::string(name) +
-                                         "' (expected auto, msaa, fxaa or off)");
+                                          "' (expected auto, msaa, fxaa or off)");
 }
 
 bool isSoftwareRenderer(std::string_view r) {

@@ -38,7 +38,7 @@ Result<void> Renderer::Impl::ensureFxaaTarget(int w, int h) {
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         aaFbo.reset();
         return makeError(Errc::GlError, "FXAA frame target " + std::to_string(w) + "x" +
-                                        std::to_string(h) + " incomplete");
+                                            std::to_string(h) + " incomplete");
     }
     aaWidth = w;
     aaHeight = h;

@@ -41,7 +41,8 @@ Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
     if (auto r = input.validate(); !r)
         return makeError(Errc::BadModel, what + ": " + r.error().message);
     if (input.uvs.size() != input.vertexCount())
-        return makeError(Errc::BadModel, what + " has no UVs (the renderer needs a texture layout)");
+        return makeError(Errc::BadModel,
+                         what + " has no UVs (the renderer needs a texture layout)");
     Mesh mesh = input;
     if (mesh.normals.size() != mesh.vertexCount()) mesh.recomputeNormals();
     const std::size_t n = mesh.vertexCount();

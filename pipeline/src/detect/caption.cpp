@@ -135,7 +135,8 @@ Overlays drawOverlays(const Image8& front, const Image8& profile, const Detectio
         c.title = "DETECTED";
         c.colour = kPassed;
     }
-    for (const auto& w : warnings) c.paragraphs.push_back("warning " + errcName(w.code) + ": " + w.message);
+    for (const auto& w : warnings)
+        c.paragraphs.push_back("warning " + errcName(w.code) + ": " + w.message);
     auto draw = [&](const Image8& photo, const Image8& overlay) {
         cv::Mat bgr;
         if (photo.width > 0 && photo.height > 0) bgr = core::toMat(overlay);

@@ -189,7 +189,8 @@ Result<void> appendPrimitive(const ReadContext& ctx, const tinygltf::Primitive& 
     // Seam bookkeeping across primitives: all merged primitives must agree on having UVs and
     // normals, otherwise the merged mesh would have partial attributes.
     if (base > 0 && (N.has_value() != anyNormals || T.has_value() != anyUvs))
-        return makeError(Errc::Unsupported, what + ": primitives differ in NORMAL/TEXCOORD_0 presence");
+        return makeError(Errc::Unsupported,
+                         what + ": primitives differ in NORMAL/TEXCOORD_0 presence");
     anyNormals = N.has_value();
     anyUvs = T.has_value();
 
@@ -213,8 +214,8 @@ Result<void> appendPrimitive(const ReadContext& ctx, const tinygltf::Primitive& 
         for (std::int64_t k : {a, b, c})
             if (k < 0 || static_cast<std::size_t>(k) >= n)
                 return makeError(Errc::CorruptGlb, what + ": index " + std::to_string(k) +
-                                                   " is out of range for " + std::to_string(n) +
-                                                   " vertices");
+                                                       " is out of range for " + std::to_string(n) +
+                                                       " vertices");
         if (a == b || b == c || a == c) return {};  // zero-area: dropped
         if (flip) std::swap(b, c);
         out.triangles.emplace_back(static_cast<std::int32_t>(base + a),
@@ -271,8 +272,9 @@ Result<Image8> readTexture(const ReadContext& ctx, int textureIndex, const std::
         w = (bytes[16] << 24) | (bytes[17] << 16) | (bytes[18] << 8) | bytes[19];
         h = (bytes[20] << 24) | (bytes[21] << 16) | (bytes[22] << 8) | bytes[23];
         if (static_cast<std::int64_t>(w) * h > ctx.options.maxTexturePixels)
-            return makeError(Errc::TooLarge, what + ": " + std::to_string(w) + "x" + std::to_string(h) +
-                                             " texture is over the pixel limit");
+            return makeError(Errc::TooLarge, what + ": " + std::to_string(w) + "x" +
+                                                 std::to_string(h) +
+                                                 " texture is over the pixel limit");
     }
     return decodeTexture(bytes, size, ctx.source + ": " + what);
 }
@@ -281,7 +283,8 @@ Result<Image8> readTexture(const ReadContext& ctx, int textureIndex, const std::
 
 Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
                                   const std::string& sourceName, const GlbReadOptions& options) {
-    if (data == nullptr || size == 0) return makeError(Errc::CorruptGlb, sourceName + ": empty file");
+    if (data == nullptr || size == 0)
+        return makeError(Errc::CorruptGlb, sourceName + ": empty file");
     if (size > std::numeric_limits<unsigned int>::max())
         return makeError(Errc::TooLarge, sourceName + ": file over 4 GiB");
     tinygltf::Model model;
@@ -334,7 +337,7 @@ Result<core::HeadModel> decodeGlb(const std::uint8_t* data, std::size_t size,
         if (node.mesh >= 0) {
             if (node.mesh >= static_cast<int>(model.meshes.size()))
                 return makeError(Errc::CorruptGlb, sourceName + ": node '" + node.name +
-                                                   "' refers to a missing mesh");
+                                                       "' refers to a missing mesh");
             const bool isEye = node.extras.Has(kRoleKey) && node.extras.Get(kRoleKey).IsString() &&
                                node.extras.Get(kRoleKey).Get<std::string>() == "eye";
             const auto& gm = model.meshes[node.mesh];

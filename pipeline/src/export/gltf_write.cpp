@@ -164,7 +164,7 @@ class GlbBuilder {
             const float len = normals[i].norm();
             if (!(len > 1e-6f))
                 return makeError(Errc::BadNormal, in.name + ": vertex " + std::to_string(i) +
-                                                  " has a zero-length normal");
+                                                      " has a zero-length normal");
             normals[i] /= len;  // the validator demands unit length (±0.0005)
         }
 
@@ -357,8 +357,8 @@ Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
     const auto inputs = meshInputs(head);
     if (!textures.eyes.empty() && textures.eyes.size() != head.eyes.size())
         return makeError(Errc::BadTexture, "glb: " + std::to_string(textures.eyes.size()) +
-                                           " encoded eye textures for " +
-                                           std::to_string(head.eyes.size()) + " eyes");
+                                               " encoded eye textures for " +
+                                               std::to_string(head.eyes.size()) + " eyes");
     GlbBuilder builder(options);
     for (std::size_t i = 0; i < inputs.size(); ++i) {
         const std::vector<std::uint8_t>* base =

@@ -97,10 +97,10 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
         }
         Eigen::FullPivLU<Eigen::MatrixXd> lu(L);
         if (lu.rank() < n + q)
-            return makeError(Errc::DegenerateFit, std::string("RBF: the feature points constraining ") +
-                                                  "xyz"[a] + " are coincident or collinear (rank " +
-                                                  std::to_string(lu.rank()) + " of " +
-                                                  std::to_string(n + q) + ")");
+            return makeError(Errc::DegenerateFit,
+                             std::string("RBF: the feature points constraining ") + "xyz"[a] +
+                                 " are coincident or collinear (rank " + std::to_string(lu.rank()) +
+                                 " of " + std::to_string(n + q) + ")");
         const Eigen::VectorXd w = lu.solve(rhs);
         if (!w.allFinite())
             return makeError(Errc::DegenerateFit,

@@ -126,10 +126,10 @@ bool samePixels(const core::Image8& a, const core::Image8& b) {
 
 bool isInputError(Errc code) {
     static constexpr Errc codes[] = {
-        Errc::NotFound,     Errc::CorruptImage,     Errc::TooLarge,      Errc::Unreadable,
-        Errc::NoFace,       Errc::AmbiguousFace,    Errc::FaceCut,       Errc::WrongProfileSide,
-        Errc::NoHead,       Errc::UniformImage,     Errc::ImageTooSmall, Errc::PlateMismatch,
-        Errc::SameImage,    Errc::BadInput,         Errc::MissingMidline};
+        Errc::NotFound,  Errc::CorruptImage,  Errc::TooLarge,      Errc::Unreadable,
+        Errc::NoFace,    Errc::AmbiguousFace, Errc::FaceCut,       Errc::WrongProfileSide,
+        Errc::NoHead,    Errc::UniformImage,  Errc::ImageTooSmall, Errc::PlateMismatch,
+        Errc::SameImage, Errc::BadInput,      Errc::MissingMidline};
     return std::find(std::begin(codes), std::end(codes), code) != std::end(codes);
 }
 
@@ -298,9 +298,11 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         if (e2) return fail(*e2);
     }
     if (samePixels(*front, *profile))
-        return fail(makeError(Errc::SameImage, "front photograph " + in.front + " and profile photograph " + in.profile +
-                             " are the same picture: give the front camera's "
-                             "photo as --front and the side camera's as --profile"));
+        return fail(
+            makeError(Errc::SameImage, "front photograph " + in.front + " and profile photograph " +
+                                           in.profile +
+                                           " are the same picture: give the front camera's "
+                                           "photo as --front and the side camera's as --profile"));
     if (!in.profileAlt.empty()) {
         if (auto e = readOne("second profile", in.profileAlt, altImg)) return fail(*e);
         report["inputs"]["profile_alt"] = inputJson(in.profileAlt, &altImg);
@@ -325,7 +327,8 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             return fail(makeError(header.error().code, std::string(a.role) + " photograph " + msg));
         }
         if (header->width != a.still.width || header->height != a.still.height)
-            return fail(makeError(Errc::BadInput,
+            return fail(makeError(
+                Errc::BadInput,
                 std::string(a.role) + " frame " + a.path + " is " + std::to_string(header->width) +
                     "x" + std::to_string(header->height) + ", its photograph " +
                     std::to_string(a.still.width) + "x" + std::to_string(a.still.height)));

@@ -41,11 +41,12 @@ UvCacheEntry uvCache;
 Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads) {
     if (width < 16 || height < 16 || width > 16384 || height > 16384)
         return makeError(Errc::BadInput, "texture size " + std::to_string(width) + "x" +
-                                                std::to_string(height) +
-                                                " is outside 16..16384 texels");
+                                             std::to_string(height) +
+                                             " is outside 16..16384 texels");
     if (mesh.uvs.size() != mesh.positions.size() || mesh.positions.empty())
         return makeError(Errc::InvalidMesh, "mesh has no texture coordinates (uvs) for its " +
-                                            std::to_string(mesh.positions.size()) + " vertices");
+                                                std::to_string(mesh.positions.size()) +
+                                                " vertices");
     TexelSurface s;
     s.width = width;
     s.height = height;
@@ -350,8 +351,8 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     if (views.empty()) return makeError(Errc::BadInput, "inverseMap: no view given");
     if (views.size() > kMaxViews)
         return makeError(Errc::BadInput, "inverseMap: at most " + std::to_string(kMaxViews) +
-                                                " views in one pass, got " +
-                                                std::to_string(views.size()));
+                                             " views in one pass, got " +
+                                             std::to_string(views.size()));
     std::vector<ViewPass> passes(views.size());
     for (std::size_t v = 0; v < views.size(); ++v) {
         if (!views[v].view) return makeError(Errc::BadInput, "inverseMap: null view");

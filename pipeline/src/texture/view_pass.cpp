@@ -14,8 +14,7 @@ namespace headbooth::pipeline::texture::detail {
 
 Result<void> checkImages(const core::View& view, const std::vector<const Image8*>& images) {
     if (images.empty())
-        return makeError(Errc::BadInput,
-                         "inverseMap: no image given for view '" + view.name + "'");
+        return makeError(Errc::BadInput, "inverseMap: no image given for view '" + view.name + "'");
     for (const Image8* im : images) {
         if (!im || im->empty() || im->channels != 3)
             return makeError(Errc::BadInput,

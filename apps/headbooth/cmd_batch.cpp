@@ -65,7 +65,7 @@ void printSummary(const booth::BatchSummary& s) {
     for (const auto& r : s.sessions)
         if (r.outcome == booth::Outcome::Failed || r.outcome == booth::Outcome::Broken)
             std::cout << "  " << booth::toString(r.outcome) << " " << r.id << ": "
-                      << (r.errorCode.empty() ? "" : r.errorCode + ": ") << r.reason << "\n";
+                      << (r.errorCode ? errcName(*r.errorCode) + ": " : "") << r.reason << "\n";
     std::cout << "summary: " << s.summaryJson.string() << "\ngallery: " << s.galleryHtml.string()
               << "\n";
 }
@@ -139,7 +139,7 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
     if (!reportLock) {
         std::cerr << "headbooth batch: " << reportLock.error().code << ": "
                   << reportLock.error().message
-                  << (reportLock.error().code == "Busy"
+                  << (reportLock.error().code == Errc::Busy
                           ? ": another headbooth batch is writing its report into " +
                                 o.reportDir.string() + " (give this one its own --report-dir)"
                           : std::string())

@@ -69,7 +69,7 @@ class Runner {
         gallery::Outcome o;
         o.pair = &pair;
         if (!pair.problem.empty()) {
-            o.errorCode = "BadInput";
+            o.errorCode = errcName(Errc::BadInput);
             o.errorMessage = pair.problem;
             return o;
         }
@@ -96,7 +96,7 @@ class Runner {
         auto save = [&](const core::Image8& img, const char* name, std::string& field) {
             if (img.empty()) return;
             if (auto w = core::writeImage((dir / name).string(), img, 88); !w)
-                rep["warnings"].push_back({{"code", "WriteFailed"},
+                rep["warnings"].push_back({{"code", Errc::WriteFailed},
                                            {"message", w.error().message},
                                            {"stage", "gallery"}});
             else
@@ -111,15 +111,16 @@ class Runner {
             if (sheet)
                 save(*sheet, "turntable.jpg", o.turntable);
             else
-                rep["warnings"].push_back({{"code", "PreviewFailed"},
-                                           {"message", "no turntable: " + sheet.error().code +
-                                                           ": " + sheet.error().message},
-                                           {"stage", "gallery"}});
+                rep["warnings"].push_back(
+                    {{"code", Errc::PreviewFailed},
+                     {"message", "no turntable: " + errcName(sheet.error().code) + ": " +
+                                     sheet.error().message},
+                     {"stage", "gallery"}});
         }
         if (pipeline::writeReport(dir.string(), rep)) o.report = rel + "report.json";
         o.ok = r.ok;
         if (!r.ok) {
-            o.errorCode = r.error->code;
+            o.errorCode = errcName(r.error->code);
             o.errorMessage = r.error->message;
             o.errorStage = r.errorStage;
         }

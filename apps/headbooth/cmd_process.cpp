@@ -82,10 +82,10 @@ class OutputSet {
         const fs::file_status st = fs::symlink_status(out, ec);
         if (fs::exists(st)) {
             if (!fs::is_directory(st))
-                return makeError("BadOutput", "--out " + out.string() + " is not a directory");
+                return makeError(Errc::BadOutput, "--out " + out.string() + " is not a directory");
             const bool empty = fs::is_empty(out, ec);
             if (!empty && !fs::exists(fs::symlink_status(out / "report.json", ec)))
-                return makeError("BadOutput",
+                return makeError(Errc::BadOutput,
                                  "--out " + out.string() +
                                      " holds files but is not a previous output (no "
                                      "report.json); it would be replaced as a whole, so give an "
@@ -95,8 +95,8 @@ class OutputSet {
         const fs::path staging =
             out.parent_path() / ("." + out.filename().string() + ".staging-" + uniqueSuffix());
         if (!fs::create_directory(staging, ec) || ec)
-            return makeError("BadOutput", "cannot write next to --out " + out.string() + ": " +
-                                              (ec ? ec.message() : "exists"));
+            return makeError(Errc::BadOutput, "cannot write next to --out " + out.string() + ": " +
+                                                  (ec ? ec.message() : "exists"));
         return std::unique_ptr<OutputSet>(new OutputSet(out, staging));
     }
     ~OutputSet() {
@@ -122,7 +122,7 @@ class OutputSet {
             // --out exists (rename over a non-empty directory fails): exchange the two.
             if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, out_.c_str(),
                             RENAME_EXCHANGE) != 0)
-                return makeError("WriteFailed",
+                return makeError(Errc::WriteFailed,
                                  out_.string() + ": cannot replace: " + std::strerror(errno));
             fs::remove_all(staging_, ec);  // now the previous output set
         }
@@ -177,7 +177,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
     const int forms = int(!a.front.empty() || !a.profile.empty()) + int(!a.session.empty()) +
                       int(!a.fixture.empty());
     if (forms != 1)
-        return failEarly(makeError("BadInput",
+        return failEarly(makeError(Errc::BadInput,
                                    "give either --front and --profile, or --session "
                                    "DIR, or --fixture DIR"),
                          "input", kExitUsage);
@@ -193,7 +193,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
         if (gt) gtTexture = std::move(*gt);
     } else {
         if (a.front.empty() || a.profile.empty())
-            return failEarly(makeError("BadInput", "--front and --profile are both required"),
+            return failEarly(makeError(Errc::BadInput, "--front and --profile are both required"),
                              "input", kExitUsage);
         in.front = a.front;
         in.profile = a.profile;
@@ -207,7 +207,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
     try {
         loaded = config::load(ctx.configPath);
     } catch (const config::ConfigError& e) {
-        return failEarly(makeError("BadConfig", e.what()), "config", kExitUsage);
+        return failEarly(makeError(Errc::BadConfig, e.what()), "config", kExitUsage);
     }
     hash = pipeline::configHash(loaded.config.pipeline);
     if (!a.formats.empty()) {
@@ -222,7 +222,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
                 fmts.push_back(config::ExportFormat::Obj);
             else
                 return failEarly(
-                    makeError("BadInput", "--formats: '" + f + "' is not one of glb, dae, obj"),
+                    makeError(Errc::BadInput, "--formats: '" + f + "' is not one of glb, dae, obj"),
                     "input", kExitUsage);
         }
         opt.formats = fmts;
@@ -280,8 +280,9 @@ int run(const ProcessArgs& a, const Context& ctx) {
             std::error_code e2;
             fs::remove(staging / "preview.png", e2);
             result.report["warnings"].push_back(
-                {{"code", "PreviewFailed"},
-                 {"message", "no contact sheet: " + p.error().code + ": " + p.error().message},
+                {{"code", Errc::PreviewFailed},
+                 {"message",
+                  "no contact sheet: " + errcName(p.error().code) + ": " + p.error().message},
                  {"stage", "preview"}});
             std::cerr << "warning: PreviewFailed: " << p.error().message << "\n";
         }

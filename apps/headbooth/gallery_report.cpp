@@ -170,11 +170,11 @@ Result<void> writeText(const fs::path& path, const std::string& text) {
         std::ofstream f(tmp, std::ios::binary);
         f << text;
         f.close();
-        if (!f) return makeError("WriteFailed", path.string() + ": cannot write");
+        if (!f) return makeError(Errc::WriteFailed, path.string() + ": cannot write");
     }
     std::error_code ec;
     fs::rename(tmp, path, ec);
-    if (ec) return makeError("WriteFailed", path.string() + ": " + ec.message());
+    if (ec) return makeError(Errc::WriteFailed, path.string() + ": " + ec.message());
     return {};
 }
 

@@ -11,6 +11,8 @@
 #include "headbooth/config/config.h"
 #include "headbooth/config/version.h"
 
+using headbooth::Errc;
+
 int main(int argc, char** argv) {
     CLI::App app{
         "headboothd — the headbooth booth daemon (run by systemd: headbooth.service).\n"
@@ -41,7 +43,7 @@ int main(int argc, char** argv) {
         auto lock = headbooth::booth::PidLock::acquire(state / "headboothd.lock");
         if (!lock) {
             std::cerr << "headboothd: " << lock.error().code << ": " << lock.error().message
-                      << (lock.error().code == "Busy"
+                      << (lock.error().code == Errc::Busy
                               ? ": another headboothd runs with the state directory " +
                                     state.string() + "; not starting a second one"
                               : std::string())

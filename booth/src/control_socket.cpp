@@ -22,12 +22,12 @@ Result<sockaddr_un> socketAddress(const std::string& path) {
     sockaddr_un addr{};
     addr.sun_family = AF_UNIX;
     if (path.size() >= sizeof addr.sun_path)
-        return makeError("BadPath", "control socket path too long: " + path);
+        return makeError(Errc::BadPath, "control socket path too long: " + path);
     std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
     return addr;
 }
 
-nlohmann::json errorResponse(const std::string& code, const std::string& message) {
+nlohmann::json errorResponse(Errc code, const std::string& message) {
     return {{"ok", false}, {"error", {{"code", code}, {"message", message}}}};
 }
 
@@ -37,18 +37,18 @@ Result<void> clearStaleSocket(const std::string& path, const sockaddr_un& addr) 
     struct stat st {};
     if (::lstat(path.c_str(), &st) != 0) {
         if (errno == ENOENT) return {};
-        return makeError("SocketFailed", path + ": " + std::strerror(errno));
+        return makeError(Errc::SocketFailed, path + ": " + std::strerror(errno));
     }
     if (!S_ISSOCK(st.st_mode))
-        return makeError("SocketFailed", path +
-                                             " exists and is not a socket; not removed (check "
-                                             "booth.control_socket)");
+        return makeError(Errc::SocketFailed, path +
+                                                 " exists and is not a socket; not removed (check "
+                                                 "booth.control_socket)");
     UniqueFd probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
     if (probe.valid() &&
         ::connect(probe.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0)
-        return makeError("Busy", path + " is in use: another headboothd answers on it");
+        return makeError(Errc::Busy, path + " is in use: another headboothd answers on it");
     if (errno != ECONNREFUSED && errno != ENOENT)
-        return makeError("SocketFailed",
+        return makeError(Errc::SocketFailed,
                          path + ": cannot tell whether it is in use: " + std::strerror(errno));
     ::unlink(path.c_str());  // stale: its daemon is gone
     return {};
@@ -64,14 +64,15 @@ Result<std::unique_ptr<ControlServer>> ControlServer::listen(EventLoop& loop,
     if (!addr) return addr.error();
     UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
     if (!fd.valid())
-        return makeError("SocketFailed", std::string("socket: ") + std::strerror(errno));
+        return makeError(Errc::SocketFailed, std::string("socket: ") + std::strerror(errno));
     if (auto free = clearStaleSocket(path, *addr); !free) return free.error();
     // Create the socket file with no access for others from the start (no chmod race).
     const mode_t old = ::umask(0117);
     const int rc =
         ::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr.value()), sizeof(sockaddr_un));
     ::umask(old);
-    if (rc != 0) return makeError("SocketFailed", path + ": cannot bind: " + std::strerror(errno));
+    if (rc != 0)
+        return makeError(Errc::SocketFailed, path + ": cannot bind: " + std::strerror(errno));
     std::optional<gid_t> gid;
     if (!group.empty()) {
         if (const struct group* g = ::getgrnam(group.c_str())) {
@@ -82,7 +83,7 @@ Result<std::unique_ptr<ControlServer>> ControlServer::listen(EventLoop& loop,
         }
     }
     if (::listen(fd.get(), 8) != 0)
-        return makeError("SocketFailed", path + ": cannot listen: " + std::strerror(errno));
+        return makeError(Errc::SocketFailed, path + ": cannot listen: " + std::strerror(errno));
     return std::unique_ptr<ControlServer>(
         new ControlServer(loop, std::move(fd), path, gid, std::move(handler)));
 }
@@ -105,7 +106,8 @@ void ControlServer::dropIdle() {
     for (const auto& [fd, c] : clients_)
         if (now > c.deadline) late.push_back(fd);
     for (int fd : late) {
-        respond(fd, errorResponse("Timeout", "no complete request within " +
+        respond(fd,
+                errorResponse(Errc::Timeout, "no complete request within " +
                                                  std::to_string(kRequestTimeout.count()) + " s"));
         drop(fd);
     }
@@ -149,7 +151,8 @@ void ControlServer::accept() {
         UniqueFd client(::accept4(listenFd_.get(), nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK));
         if (!client.valid()) return;  // EAGAIN or a transient error: wait for the next POLLIN
         if (!authorised(client.get())) {
-            respond(client.get(), errorResponse("Forbidden", "not allowed to control the booth"));
+            respond(client.get(),
+                    errorResponse(Errc::Forbidden, "not allowed to control the booth"));
             continue;
         }
         if (clients_.size() >= kMaxClients) {
@@ -159,9 +162,9 @@ void ControlServer::accept() {
             const auto oldest = std::min_element(
                 clients_.begin(), clients_.end(),
                 [](const auto& a, const auto& b) { return a.second.since < b.second.since; });
-            respond(oldest->first,
-                    errorResponse("Busy", "too many control connections; this one was the "
-                                          "oldest without a complete request"));
+            respond(oldest->first, errorResponse(Errc::Busy,
+                                                 "too many control connections; this one was the "
+                                                 "oldest without a complete request"));
             drop(oldest->first);
         }
         const int fd = client.get();
@@ -201,7 +204,8 @@ void ControlServer::readable(int fd) {
             if (c.discarding) continue;
             c.buffer.push_back(ch);
             if (c.buffer.size() > kMaxRequest) {
-                respond(fd, errorResponse("TooLong", "request longer than " +
+                respond(fd,
+                        errorResponse(Errc::TooLong, "request longer than " +
                                                          std::to_string(kMaxRequest) + " bytes"));
                 c.buffer.clear();
                 c.discarding = true;
@@ -221,7 +225,7 @@ void ControlServer::readable(int fd) {
             request = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
             if (request.is_discarded() || !request.is_object() || !request.contains("cmd") ||
                 !request["cmd"].is_string()) {
-                respond(fd, errorResponse("BadRequest", "expected {\"cmd\": \"...\"}"));
+                respond(fd, errorResponse(Errc::BadRequest, "expected {\"cmd\": \"...\"}"));
                 continue;
             }
             cmd = request["cmd"].get<std::string>();
@@ -233,7 +237,7 @@ void ControlServer::readable(int fd) {
         try {
             response = handler_(cmd, request);
         } catch (const std::exception& e) {
-            response = errorResponse("Internal", e.what());
+            response = errorResponse(Errc::Internal, e.what());
         }
         respond(fd, response);
         c.deadline = EventLoop::Clock::now() + kRequestTimeout;  // for the next request
@@ -246,11 +250,12 @@ Result<nlohmann::json> controlRequest(const std::string& path, const std::string
     auto addr = socketAddress(path);
     if (!addr) return addr.error();
     UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-    if (!fd.valid()) return makeError("NoDaemon", std::string("socket: ") + std::strerror(errno));
+    if (!fd.valid())
+        return makeError(Errc::NoDaemon, std::string("socket: ") + std::strerror(errno));
     if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&addr.value()),
                   sizeof(sockaddr_un)) != 0)
-        return makeError("NoDaemon", "cannot reach the booth daemon at " + path + ": " +
-                                         std::strerror(errno) + " (is headboothd running?)");
+        return makeError(Errc::NoDaemon, "cannot reach the booth daemon at " + path + ": " +
+                                             std::strerror(errno) + " (is headboothd running?)");
     const std::string line = request + "\n";
     std::string response;
     if (::send(fd.get(), line.data(), line.size(), MSG_NOSIGNAL) !=
@@ -265,27 +270,30 @@ Result<nlohmann::json> controlRequest(const std::string& path, const std::string
         const auto refusal = nlohmann::json::parse(response.substr(0, response.find('\n')),
                                                    nullptr, false);
         if (refusal.is_object() && refusal.contains("error") && refusal["error"].is_object())
-            return makeError(refusal["error"].value("code", "Refused"),
-                             "the booth daemon at " + path + " refused: " +
-                                 refusal["error"].value("message", ""));
-        return makeError("NoDaemon", "cannot send to " + path + ": " + std::strerror(err));
+            // The daemon's own code (Forbidden, Busy, ...); a name no code has is a bad reply.
+            return makeError(
+                errcFromName(refusal["error"].value("code", "")).value_or(Errc::BadResponse),
+                "the booth daemon at " + path +
+                    " refused: " + refusal["error"].value("message", ""));
+        return makeError(Errc::NoDaemon, "cannot send to " + path + ": " + std::strerror(err));
     }
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (response.find('\n') == std::string::npos) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
             deadline - std::chrono::steady_clock::now());
-        if (left.count() <= 0) return makeError("Timeout", "no answer from the booth daemon");
+        if (left.count() <= 0) return makeError(Errc::Timeout, "no answer from the booth daemon");
         pollfd p{fd.get(), POLLIN, 0};
         if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
         char buf[4096];
         const ssize_t n = ::recv(fd.get(), buf, sizeof buf, 0);
-        if (n <= 0) return makeError("BadResponse", "the booth daemon closed the connection");
+        if (n <= 0) return makeError(Errc::BadResponse, "the booth daemon closed the connection");
         response.append(buf, static_cast<std::size_t>(n));
-        if (response.size() > 1 << 20) return makeError("BadResponse", "response too long");
+        if (response.size() > 1 << 20) return makeError(Errc::BadResponse, "response too long");
     }
     response.resize(response.find('\n'));
     auto json = nlohmann::json::parse(response, nullptr, false);
-    if (json.is_discarded()) return makeError("BadResponse", "the booth daemon sent invalid JSON");
+    if (json.is_discarded())
+        return makeError(Errc::BadResponse, "the booth daemon sent invalid JSON");
     return json;
 }
 

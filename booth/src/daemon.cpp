@@ -97,7 +97,7 @@ int Daemon::start() {
         auto d = display::DisplayThread::start(displayOptions(cfg_));
         if (!d) {
             logger().critical("display ({}): {}: {}", config::toString(cfg_.display.surface),
-                              d.error().code, d.error().message);
+                              errcName(d.error().code), d.error().message);
             return 1;
         }
         display_ = std::move(*d);
@@ -109,8 +109,8 @@ int Daemon::start() {
 
     auto cap = capture::buildCapture(cfg_);
     if (!cap) {
-        logger().critical("capture: {}: {}", cap.error().code, cap.error().message);
-        return cap.error().code == "InvalidArgument" ? 2 : 1;
+        logger().critical("capture: {}: {}", errcName(cap.error().code), cap.error().message);
+        return cap.error().code == Errc::BadInput ? 2 : 1;
     }
     capture_ = std::move(*cap);
     if (capture_.button) {

@@ -6,9 +6,9 @@ namespace headbooth::booth::detail {
 
 using namespace std::chrono_literals;
 
-bool isCameraError(const std::string& code) {
-    return code == "Timeout" || code == "Disconnected" || code == "NoDevice" || code == "Busy" ||
-           code == "BadFrame" || code == "IoError";
+bool isCameraError(Errc code) {
+    return code == Errc::Timeout || code == Errc::Disconnected || code == Errc::NoDevice ||
+           code == Errc::Busy || code == Errc::BadFrame || code == Errc::IoError;
 }
 
 void Daemon::startCameras() {
@@ -32,7 +32,7 @@ bool Daemon::camerasWork(std::string& why, std::vector<std::string>* failed) {
     if (auto r = rig.start(); !r) {
         // start() stops every camera when one fails; the message names the camera, not its role
         // in a form worth parsing: treat them all as failed.
-        why = r.error().code + ": " + r.error().message;
+        why = errcName(r.error().code) + ": " + r.error().message;
         if (failed)
             for (const char* role : {"front", "profile", "profile_alt"})
                 if (rig.camera(role)) failed->push_back(role);
@@ -45,7 +45,8 @@ bool Daemon::camerasWork(std::string& why, std::vector<std::string>* failed) {
         auto f = cam->grab(rig.options().frameTimeout, capture::GrabMode::Newest);
         if (!f) {
             if (ok)
-                why = std::string(role) + " camera: " + f.error().code + ": " + f.error().message;
+                why = std::string(role) + " camera: " + errcName(f.error().code) + ": " +
+                      f.error().message;
             ok = false;
             if (!failed) return false;
             failed->push_back(role);  // probe the others too: only failed cameras are reopened
@@ -156,10 +157,10 @@ void Daemon::previewLoop() {
         if (err) {
             // A visitor pressed meanwhile: the capture reports (and recovers) a real fault.
             if (!previewWanted_) return;
-            logger().warn("preview: front camera: {}: {}", err->code, err->message);
+            logger().warn("preview: front camera: {}: {}", errcName(err->code), err->message);
             if (!isCameraError(err->code)) return;
-            loop_.post([this, code = err->code] { ++cameraFaults_[code]; });
-            recoverCameras("front camera: " + err->code + ": " + err->message);
+            loop_.post([this, code = err->code] { ++cameraFaults_[errcName(code)]; });
+            recoverCameras("front camera: " + errcName(err->code) + ": " + err->message);
             return;
         }
         auto rgb = capture::frameToRgb(*frame);

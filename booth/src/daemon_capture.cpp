@@ -14,7 +14,7 @@ namespace {
 
 Result<std::vector<std::uint8_t>> readBytes(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
-    if (!in) return makeError("WriteFailed", p.string() + ": cannot read back");
+    if (!in) return makeError(Errc::WriteFailed, p.string() + ": cannot read back");
     return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
 }
 
@@ -27,7 +27,7 @@ void Daemon::captureJob(std::uint64_t minFree) {
         loop_.post([this, msg] {
             ++capturesFailed_;
             diskFull_ = true;
-            dispatch(event::CaptureFailed{"DiskFull", msg});
+            dispatch(event::CaptureFailed{Errc::DiskFull, msg});
         });
         return;
     }
@@ -35,13 +35,13 @@ void Daemon::captureJob(std::uint64_t minFree) {
     auto pair = capture_.rig->capture();
     if (!pair) {
         const Error e = pair.error();
-        logger().warn("capture failed: {}: {}", e.code, e.message);
+        logger().warn("capture failed: {}: {}", errcName(e.code), e.message);
         loop_.post([this, e] {
             ++capturesFailed_;
-            if (isCameraError(e.code)) ++cameraFaults_[e.code];
+            if (isCameraError(e.code)) ++cameraFaults_[errcName(e.code)];
             dispatch(event::CaptureFailed{e.code, e.message});
         });
-        if (isCameraError(e.code)) recoverCameras(e.code + ": " + e.message);
+        if (isCameraError(e.code)) recoverCameras(errcName(e.code) + ": " + e.message);
         return;
     }
     auto session = storeCapture(*pair);
@@ -49,10 +49,10 @@ void Daemon::captureJob(std::uint64_t minFree) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!session) {
         const Error e = session.error();
-        logger().error("storing the capture failed: {}: {}", e.code, e.message);
+        logger().error("storing the capture failed: {}: {}", errcName(e.code), e.message);
         loop_.post([this, e] {
             ++capturesFailed_;
-            if (e.code == "DiskFull") diskFull_ = true;
+            if (e.code == Errc::DiskFull) diskFull_ = true;
             dispatch(event::CaptureFailed{e.code, e.message});
         });
         return;
@@ -84,12 +84,12 @@ Result<SessionInfo> Daemon::storeCapture(const capture::CapturePair& pair) {
     if (auto r = capture::writeCapture(scratch.string(), pair); !r) {
         const auto d = diskSpace(store_.root());
         const bool full = d && d->freeBytes < (1u << 20) * 16;
-        return makeError(full ? "DiskFull" : "WriteFailed", r.error().message);
+        return makeError(full ? Errc::DiskFull : Errc::WriteFailed, r.error().message);
     }
     std::ifstream in(scratch / "capture.json");
     auto meta = nlohmann::json::parse(in, nullptr, false);
     if (meta.is_discarded() || !meta.is_object())
-        return makeError("WriteFailed", "capture.json written by the rig is unreadable");
+        return makeError(Errc::WriteFailed, "capture.json written by the rig is unreadable");
     std::vector<RawFile> files;
     for (const auto& e : fs::directory_iterator(scratch, ec)) {
         const std::string name = e.path().filename().string();

@@ -69,16 +69,6 @@ display::DisplayOptions displayOptions(const config::Config& c) {
     t.processingTitle = c.display.texts.processing;
     t.resultTitle = c.display.texts.result;
     t.genericError.what = c.display.texts.error;
-    // Booth states the display has no screen of its own for are error screens with a code.
-    t.errors["Unavailable"] = {"This booth is not available right now.",
-                               "A camera is being restarted. Please wait a moment."};
-    t.errors["OutOfOrder"] = {"This booth is out of order.", "Please ask staff for help."};
-    t.errors["DiskFull"] = {"This booth is out of order (storage full).",
-                            "Please ask staff for help."};
-    t.errors["Disconnected"] = {"A camera was disconnected.",
-                                "Please wait a moment or ask staff for help."};
-    t.errors["NoPipeline"] = {"Your photos are saved.",
-                              "This booth cannot build heads right now; staff will process them."};
     // A headless surface is not a screen anyone watches: keep its CPU cost low.
     if (o.surface == "headless") o.maxFps = 10;
     return o;

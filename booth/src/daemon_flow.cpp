@@ -48,15 +48,7 @@ std::string shortId(const std::string& sessionId) {
 
 void Daemon::dispatch(const Event& e) {
     std::visit(
-        Overload{[&](const event::CaptureFailed& f) {
-                     lastErrorCode_ = f.code;
-                     lastErrorDetail_ = f.message;
-                 },
-                 [&](const event::ProcessingFailed& f) {
-                     lastErrorCode_ = f.code;
-                     lastErrorDetail_ = f.message;
-                 },
-                 [&](const event::CameraLost& c) { cameraProblem_ = c.message; },
+        Overload{[&](const event::CameraLost& c) { cameraProblem_ = c.message; },
                  [&](const event::CameraBack&) { cameraProblem_.clear(); }, [&](const auto&) {}},
         e);
     for (const Action& a : flow_.handle(e)) execute(a);
@@ -126,21 +118,22 @@ void Daemon::showScreen(const action::ShowScreen& s) {
         case Screen::Result:
             d.kind = display::ScreenKind::Result;
             d.sessionId = shortId(s.sessionId);
+            d.note = s.note;
             break;
         case Screen::Error:
             d.kind = display::ScreenKind::Error;
-            d.errorCode = lastErrorCode_;
-            d.errorDetail = lastErrorDetail_;
+            d.errorCode = s.code;
+            d.errorDetail = s.detail;
             break;
         case Screen::Unavailable:
             d.kind = display::ScreenKind::Error;
-            d.errorCode = "Unavailable";
-            d.errorDetail = s.text;
+            d.errorCode = s.code;
+            d.errorDetail = s.detail;
             break;
         case Screen::OutOfOrder:
             d.kind = display::ScreenKind::Error;
-            d.errorCode = "OutOfOrder";
-            d.errorDetail = s.text;
+            d.errorCode = s.code;
+            d.errorDetail = s.detail;
             break;
     }
     display_->showScreen(d);

@@ -55,7 +55,7 @@ FlowSettings flowSettings(const config::Config& c);
 display::DisplayOptions displayOptions(const config::Config& c);
 
 /// Capture and preview errors that mean a camera needs reopening (daemon_cameras.cpp).
-bool isCameraError(const std::string& code);
+bool isCameraError(Errc code);
 
 struct DiskSpace {
     std::uint64_t freeBytes = 0, totalBytes = 0;
@@ -142,7 +142,6 @@ class Daemon {
     // What `status` reports (loop thread only).
     std::string status_ = "starting";
     std::string cameraProblem_;
-    std::string lastErrorCode_, lastErrorDetail_;
     std::string lastReloadError_;
     std::map<std::string, std::uint64_t> screenCounts_;
     std::deque<std::string> recentScreens_;

@@ -1,5 +1,6 @@
 #include "daemon_impl.h"
 
+#include <fstream>
 #include <thread>
 
 #include "headbooth/pipeline/export/gltf.h"
@@ -28,23 +29,23 @@ std::optional<std::string> Daemon::ensureProcessor(const config::Config& cfg) {
 
 void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeout,
                         const config::Config& cfg) {
-    auto fail = [this](std::string code, std::string message) {
-        logger().warn("processing failed: {}: {}", code, message);
+    auto fail = [this](Errc code, std::string message) {
+        logger().warn("processing failed: {}: {}", errcName(code), message);
         loop_.post([this, code, message] {
             ++processedFailed_;
             dispatch(event::ProcessingFailed{code, message});
         });
     };
-    if (auto why = ensureProcessor(cfg)) return fail("PipelineUnavailable", *why);
+    if (auto why = ensureProcessor(cfg)) return fail(Errc::PipelineUnavailable, *why);
     if (!processor_)
-        return fail("NoPipeline", "this headboothd has no pipeline; session " + sessionId +
-                                      " is stored for headbooth batch");
+        return fail(Errc::NoPipeline, "this headboothd has no pipeline; session " + sessionId +
+                                          " is stored for headbooth batch");
     auto session = store_.open(sessionId);
     if (!session) return fail(session.error().code, session.error().message);
     std::optional<SessionLock> lock;
     for (int i = 0; i < 20 && !(lock = SessionLock::tryAcquire(session->path)); ++i)
         std::this_thread::sleep_for(100ms);
-    if (!lock) return fail("Locked", "session " + sessionId + " is locked by another runner");
+    if (!lock) return fail(Errc::Locked, "session " + sessionId + " is locked by another runner");
     auto staging = store_.beginOutput(*session);
     if (!staging) return fail(staging.error().code, staging.error().message);
 
@@ -59,7 +60,7 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
     try {
         r = processor_->process(*session, *staging, token);
     } catch (const std::exception& e) {
-        r = makeError("Internal", std::string("processor threw: ") + e.what());
+        r = makeError(Errc::Internal, std::string("processor threw: ") + e.what());
     }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -78,7 +79,7 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
         }
     } else {
         store_.abandonOutput(*staging);
-        if (r) return fail("BadOutput", "the processor wrote no report.json");
+        if (r) return fail(Errc::BadOutput, "the processor wrote no report.json");
     }
     if (!r) return fail(r.error().code, r.error().message);
     logger().info("processed session {} in {:.2f} s", sessionId, seconds);
@@ -92,10 +93,18 @@ void Daemon::processJob(const std::string& sessionId, std::chrono::seconds timeo
         else
             logger().warn("result model {}: {}", glb.string(), m.error().message);
     }
-    loop_.post([this, sessionId, model] {
+    // The run's warnings decide whether the visitor sees the head, a note or a retake request.
+    std::vector<Errc> warnings;
+    std::ifstream in(session->path / "output" / "report.json");
+    const auto report = nlohmann::json::parse(in, nullptr, false);
+    if (report.is_object() && report.contains("warnings") && report["warnings"].is_array())
+        for (const auto& w : report["warnings"])
+            if (w.is_object())
+                if (auto c = errcFromName(w.value("code", ""))) warnings.push_back(*c);
+    loop_.post([this, sessionId, model, warnings] {
         if (model && display_) display_->showModel(model);
         ++processedOk_;
-        dispatch(event::ProcessingDone{sessionId});
+        dispatch(event::ProcessingDone{sessionId, warnings});
     });
 }
 

@@ -60,6 +60,11 @@ nlohmann::json Daemon::statusJson() {
         const auto st = display_->stats();
         j["display"] = {{"frames", st.framesDrawn},
                         {"screen", display::toString(st.screen)},
+                        {"error_screen", st.screen == display::ScreenKind::Error
+                                             ? nlohmann::json{{"code", st.errorCode},
+                                                              {"what", st.errorText.what},
+                                                              {"todo", st.errorText.todo}}
+                                             : nlohmann::json()},
                         {"has_model", st.hasModel},
                         {"last_error", st.lastError}};
     }
@@ -67,12 +72,12 @@ nlohmann::json Daemon::statusJson() {
 }
 
 nlohmann::json Daemon::control(const std::string& cmd, const nlohmann::json&) {
-    auto error = [](const std::string& code, const std::string& message) {
+    auto error = [](Errc code, const std::string& message) {
         return nlohmann::json{{"ok", false}, {"error", {{"code", code}, {"message", message}}}};
     };
     if (cmd == "status") return statusJson();
     if (cmd == "trigger") {
-        if (stopping_) return error("Stopping", "the booth daemon is stopping");
+        if (stopping_) return error(Errc::Stopping, "the booth daemon is stopping");
         const BoothState before = flow_.state();
         const bool queuedBefore = flow_.pressQueued();
         logger().info("trigger from the control socket");
@@ -85,19 +90,19 @@ nlohmann::json Daemon::control(const std::string& cmd, const nlohmann::json&) {
     }
     if (cmd == "press") {
         // Sim GPIO only: a real button press through the debouncer (tests, rehearsals).
-        if (!capture_.sim) return error("NotSim", "press needs gpio.backend = \"sim\"");
+        if (!capture_.sim) return error(Errc::NotSim, "press needs gpio.backend = \"sim\"");
         capture_.sim->press();
         loop_.addTimer(80ms, [this] { capture_.sim->release(); });
         return {{"ok", true}};
     }
     if (cmd == "reload") {
         reload();
-        if (!lastReloadError_.empty()) return error("BadConfig", lastReloadError_);
+        if (!lastReloadError_.empty()) return error(Errc::BadConfig, lastReloadError_);
         return {{"ok", true}};
     }
-    return error("UnknownCommand", "unknown command '" + cmd.substr(0, 64) +
-                                       "' (status, trigger, reload" +
-                                       (capture_.sim ? ", press" : "") + ")");
+    return error(Errc::UnknownCommand, "unknown command '" + cmd.substr(0, 64) +
+                                           "' (status, trigger, reload" +
+                                           (capture_.sim ? ", press" : "") + ")");
 }
 
 }  // namespace headbooth::booth::detail

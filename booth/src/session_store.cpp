@@ -34,7 +34,7 @@ constexpr std::uintmax_t kMaxReportJson = 64 << 20;
 
 Error ioError(const fs::path& path, int err, const std::string& what) {
     const bool full = err == ENOSPC || err == EDQUOT;
-    return makeError(full ? "DiskFull" : "WriteFailed",
+    return makeError(full ? Errc::DiskFull : Errc::WriteFailed,
                      path.string() + ": " + what + ": " + std::strerror(err) +
                          (full ? " (the disk is full; stored sessions are kept intact)" : ""));
 }
@@ -114,7 +114,8 @@ Result<void> makeDirectory(const fs::path& dir) {
     const int err = errno;
     struct stat st {};
     if (err == EEXIST && ::lstat(dir.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return {};
-    if (err == EEXIST) return makeError("WriteFailed", dir.string() + " exists and is not a directory");
+    if (err == EEXIST)
+        return makeError(Errc::WriteFailed, dir.string() + " exists and is not a directory");
     return ioError(dir, err, "cannot create");
 }
 
@@ -197,10 +198,10 @@ SessionStore::SessionStore(fs::path root) : root_(fs::absolute(std::move(root)))
 
 Result<SessionInfo> SessionStore::create(const std::vector<RawFile>& files, nlohmann::json capture,
                                          std::chrono::system_clock::time_point when) {
-    if (files.empty()) return makeError("BadCapture", "a capture needs at least one image");
+    if (files.empty()) return makeError(Errc::BadCapture, "a capture needs at least one image");
     for (const RawFile& f : files)
         if (!validName(f.name))
-            return makeError("BadCapture", "invalid raw file name '" + f.name + "'");
+            return makeError(Errc::BadCapture, "invalid raw file name '" + f.name + "'");
     std::error_code ec;
     fs::create_directories(root_, ec);
     if (ec) return ioError(root_, ec.value(), "cannot create");
@@ -217,7 +218,7 @@ Result<SessionInfo> SessionStore::create(const std::vector<RawFile>& files, nloh
         if (!fs::exists(dateDir / name) && !fs::exists(incoming / name)) break;
         name.clear();
     }
-    if (name.empty()) return makeError("WriteFailed", "could not find a free session name");
+    if (name.empty()) return makeError(Errc::WriteFailed, "could not find a free session name");
     const fs::path staging = incoming / name;
     if (::mkdir(staging.c_str(), kDirMode) != 0) return ioError(staging, errno, "cannot create");
     auto fail = [&](Error e) {
@@ -353,14 +354,15 @@ Result<SessionInfo> SessionStore::open(const std::string& idOrPath) const {
     if (!fs::is_directory(fs::symlink_status(dir, ec))) dir = root_ / idOrPath;
     const std::string shown = validUtf8(idOrPath);
     if (!fs::is_directory(fs::symlink_status(dir, ec)))
-        return makeError("NotFound", "no session '" + shown + "' under " + root_.string() +
-                                         (isSymlink(dir) ? " (a symbolic link, not followed)" : ""));
+        return makeError(Errc::NotFound,
+                         "no session '" + shown + "' under " + root_.string() +
+                             (isSymlink(dir) ? " (a symbolic link, not followed)" : ""));
     // Inside the root, resolved: no "..", no linked date directory on the way.
     dir = fs::absolute(dir).lexically_normal();
     const fs::path real = fs::canonical(dir, ec);
     const fs::path realRoot = fs::canonical(root_, ec);
     if (ec || real.parent_path().parent_path() != realRoot)
-        return makeError("NotFound",
+        return makeError(Errc::NotFound,
                          "'" + shown + "' is not a session inside " + root_.string());
     const std::string id = dir.parent_path().filename().string() + "/" + dir.filename().string();
     return inspect(dir, id);
@@ -453,7 +455,8 @@ Result<void> SessionStore::publishOutput(const SessionInfo& session,
                                          const fs::path& staging) const {
     std::error_code ec;
     if (!fs::exists(staging / "report.json", ec))
-        return makeError("BadOutput", staging.string() + ": report.json missing; not publishing");
+        return makeError(Errc::BadOutput,
+                         staging.string() + ": report.json missing; not publishing");
     // Processors write with ordinary streams: make every output file durable before the swap,
     // so that after a power cut a published output/ never holds empty or torn files; and
     // readable by the booth's group only, whatever the process umask.

@@ -97,7 +97,7 @@ Result<void> V4l2Camera::applyControls(const Controls& c) {
     }
     if (c.exposureUs) exposureUs_ = std::max<std::int64_t>(1, *c.exposureUs / 100) * 100;
     if (!failed.empty())
-        return captureError(Errc::Unsupported, info_.device + " rejects control(s): " + failed);
+        return makeError(Errc::Unsupported, info_.device + " rejects control(s): " + failed);
     return {};
 }
 

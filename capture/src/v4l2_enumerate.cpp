@@ -18,7 +18,7 @@ using detail::fourccString;
 
 Result<std::string> resolveV4l2Device(const V4l2Options& options) {
     const std::string& d = options.device;
-    if (d.empty()) return captureError(Errc::InvalidArgument, "camera device is empty");
+    if (d.empty()) return makeError(Errc::BadInput, "camera device is empty");
     if (d.front() == '/') return d;
     std::error_code ec;
     for (const std::string& dir : {options.byIdDir, options.byPathDir}) {
@@ -34,11 +34,11 @@ Result<std::string> resolveV4l2Device(const V4l2Options& options) {
                 matches.push_back(e.path().string());
     if (matches.size() == 1) return matches.front();
     if (matches.size() > 1)
-        return captureError(Errc::InvalidArgument,
-                            "camera device '" + d + "' matches " + std::to_string(matches.size()) +
-                                " devices in " + options.byIdDir + "; give the full name");
-    return captureError(Errc::NoDevice, "camera device '" + d + "' not found in " +
-                                            options.byIdDir + " or " + options.byPathDir);
+        return makeError(Errc::BadInput, "camera device '" + d + "' matches " +
+                                             std::to_string(matches.size()) + " devices in " +
+                                             options.byIdDir + "; give the full name");
+    return makeError(Errc::NoDevice, "camera device '" + d + "' not found in " + options.byIdDir +
+                                         " or " + options.byPathDir);
 }
 
 // ---- enumeration -------------------------------------------------------------------------
@@ -48,16 +48,16 @@ Result<V4l2DeviceInfo> queryV4l2Device(const std::shared_ptr<V4l2Device>& dev,
     const int raw = dev->open(path, O_RDWR | O_NONBLOCK | O_CLOEXEC);
     if (raw < 0) {
         const int err = errno;
-        return captureError(errcFromErrno(err), "cannot open " + path + ": " + errnoText(err));
+        return makeError(errcFromErrno(err), "cannot open " + path + ": " + errnoText(err));
     }
     V4l2Fd fd(dev, raw);
     v4l2_capability cap{};
     if (dev->ioctl(fd.get(), VIDIOC_QUERYCAP, &cap) < 0)
-        return captureError(Errc::Unsupported, path + " is not a V4L2 device");
+        return makeError(Errc::Unsupported, path + " is not a V4L2 device");
     const std::uint32_t caps =
         (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
     if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-        return captureError(Errc::Unsupported, path + " is not a video capture node");
+        return makeError(Errc::Unsupported, path + " is not a video capture node");
     V4l2DeviceInfo info;
     info.path = path;
     info.card = reinterpret_cast<const char*>(cap.card);

@@ -148,7 +148,7 @@ Result<void> Renderer::Impl::init() {
     auto fb = Font::load(options.boldFontPath.empty() ? HEADBOOTH_FONT_BOLD : options.boldFontPath);
     if (!fb) return fb.error();
     bold = std::move(*fb);
-    if (auto e = glErrors(); !e.empty()) return makeError("GlError", "renderer set-up: " + e);
+    if (auto e = glErrors(); !e.empty()) return makeError(Errc::GlError, "renderer set-up: " + e);
     return {};
 }
 
@@ -159,7 +159,7 @@ Renderer::~Renderer() = default;
 
 Result<std::unique_ptr<Renderer>> Renderer::create(const RendererOptions& options) {
     if (eglGetCurrentContext() == EGL_NO_CONTEXT)
-        return makeError("NoContext",
+        return makeError(Errc::NoContext,
                          "Renderer::create needs a current EGL context (create a "
                          "display surface first)");
     auto impl = std::make_unique<Impl>();
@@ -171,7 +171,7 @@ Result<std::unique_ptr<Renderer>> Renderer::create(const RendererOptions& option
 Result<void> Renderer::setModel(const HeadModel& model) {
     Impl& m = *impl_;
     if (model.texture.empty() || model.texture.channels < 3)
-        return makeError("BadModel", "model '" + model.name + "' has no RGB texture");
+        return makeError(Errc::BadModel, "model '" + model.name + "' has no RGB texture");
     auto head = uploadMesh(model.mesh, "model '" + model.name + "' mesh");
     if (!head) return head.error();
     std::vector<GpuMesh> eyes;
@@ -187,8 +187,8 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     if (!model.normalMap.empty() &&
         (model.normalMap.width != model.texture.width ||
          model.normalMap.height != model.texture.height || model.normalMap.channels < 3))
-        return makeError(
-            "BadModel", "model '" + model.name + "' normal map must be RGB and the texture's size");
+        return makeError(Errc::BadModel, "model '" + model.name +
+                                             "' normal map must be RGB and the texture's size");
     m.head = std::move(*head);
     m.eyes = std::move(eyes);
     m.eyeTextures = std::move(eyeTex);
@@ -207,7 +207,8 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.hasModel = true;
     m.tsdValid = false;
     m.tsdModelValid = false;
-    if (auto e = glErrors(); !e.empty()) return makeError("GlError", "uploading the model: " + e);
+    if (auto e = glErrors(); !e.empty())
+        return makeError(Errc::GlError, "uploading the model: " + e);
     return {};
 }
 
@@ -272,7 +273,8 @@ View Renderer::headView(int width, int height, double angleDegrees) const {
 }
 
 Result<void> Renderer::renderHead(const RenderTarget& target, double angleDegrees) {
-    if (!impl_->hasModel) return makeError("NoModel", "no head model to render (setModel first)");
+    if (!impl_->hasModel)
+        return makeError(Errc::ModelMissing, "no head model to render (setModel first)");
     if (auto r = impl_->drawHead(target, angleDegrees); !r) return r;
     return impl_->endFrame(target);
 }

@@ -21,8 +21,8 @@ const char* toString(Shading s) {
 Result<Shading> parseShading(std::string_view name) {
     for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd})
         if (name == toString(s)) return s;
-    return makeError("BadShading", "unknown shading '" + std::string(name) +
-                                       "' (expected unlit, phong, normalmap or tsd)");
+    return makeError(Errc::BadOption, "unknown shading '" + std::string(name) +
+                                          "' (expected unlit, phong, normalmap or tsd)");
 }
 
 const char* toString(Antialias a) {
@@ -42,8 +42,8 @@ const char* toString(Antialias a) {
 Result<Antialias> parseAntialias(std::string_view name) {
     for (Antialias a : {Antialias::Auto, Antialias::Msaa, Antialias::Fxaa, Antialias::Off})
         if (name == toString(a)) return a;
-    return makeError("BadAntialias", "unknown anti-aliasing '" + std::string(name) +
-                                         "' (expected auto, msaa, fxaa or off)");
+    return makeError(Errc::BadOption, "unknown anti-aliasing '" + std::string(name) +
+                                          "' (expected auto, msaa, fxaa or off)");
 }
 
 bool isSoftwareRenderer(std::string_view r) {

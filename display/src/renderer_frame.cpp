@@ -37,8 +37,8 @@ Result<void> Renderer::Impl::ensureFxaaTarget(int w, int h) {
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, aaDepth.get());
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         aaFbo.reset();
-        return makeError("GlError", "FXAA frame target " + std::to_string(w) + "x" +
-                                        std::to_string(h) + " incomplete");
+        return makeError(Errc::GlError, "FXAA frame target " + std::to_string(w) + "x" +
+                                            std::to_string(h) + " incomplete");
     }
     aaWidth = w;
     aaHeight = h;
@@ -109,7 +109,7 @@ Result<void> Renderer::Impl::endFrame(const RenderTarget& t) {
                           GL_NEAREST);
     }
     glBindFramebuffer(GL_FRAMEBUFFER, t.framebuffer);
-    if (auto e = glErrors(); !e.empty()) return makeError("GlError", "drawing a frame: " + e);
+    if (auto e = glErrors(); !e.empty()) return makeError(Errc::GlError, "drawing a frame: " + e);
     return {};
 }
 

@@ -39,9 +39,10 @@ Image8 normalMapFromAlbedo(const Image8& albedo) {
 /// (dP/du accumulated per vertex, Gram–Schmidt against the normal).
 Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
     if (auto r = input.validate(); !r)
-        return makeError("BadModel", what + ": " + r.error().message);
+        return makeError(Errc::BadModel, what + ": " + r.error().message);
     if (input.uvs.size() != input.vertexCount())
-        return makeError("BadModel", what + " has no UVs (the renderer needs a texture layout)");
+        return makeError(Errc::BadModel,
+                         what + " has no UVs (the renderer needs a texture layout)");
     Mesh mesh = input;
     if (mesh.normals.size() != mesh.vertexCount()) mesh.recomputeNormals();
     const std::size_t n = mesh.vertexCount();

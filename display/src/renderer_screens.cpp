@@ -74,7 +74,9 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
             break;
         }
         case ScreenKind::Result: {
-            m.textBlock(w, h, *m.bold, t.resultTitle, px(50), 24 * s, maxW, white);
+            const float y = m.textBlock(w, h, *m.bold, t.resultTitle, px(50), 24 * s, maxW, white);
+            if (!screen.note.empty())
+                m.textBlock(w, h, *m.font, screen.note, px(24), y + 6 * s, maxW, soft);
             if (!screen.sessionId.empty())
                 m.textBlock(w, h, *m.bold, t.resultIdLabel + " " + screen.sessionId, px(40),
                             h - 120 * s, maxW, accent);
@@ -82,16 +84,13 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
             break;
         }
         case ScreenKind::Error: {
-            auto it = t.errors.find(screen.errorCode);
-            const ErrorText& e = it != t.errors.end() ? it->second : t.genericError;
+            const ErrorText e = errorTextFor(t, screen.errorCode);
             float y = m.textBlock(w, h, *m.bold, e.what, px(52), 0.28f * h, maxW, accent);
             m.textBlock(w, h, *m.font, e.todo, px(38), y + 30 * s, maxW, white);
-            if (!screen.errorCode.empty() || !screen.errorDetail.empty()) {
-                std::string d = screen.errorCode;
-                if (!screen.errorDetail.empty()) d += (d.empty() ? "" : ": ") + screen.errorDetail;
-                m.textBlock(w, h, *m.font, d, px(18), h - 50 * s, maxW,
-                            Eigen::Vector4f(0.5f, 0.52f, 0.56f, 1));
-            }
+            std::string d = errcName(screen.errorCode);
+            if (!screen.errorDetail.empty()) d += ": " + screen.errorDetail;
+            m.textBlock(w, h, *m.font, d, px(18), h - 50 * s, maxW,
+                        Eigen::Vector4f(0.5f, 0.52f, 0.56f, 1));
             break;
         }
     }

@@ -25,7 +25,8 @@ Result<void> Renderer::Impl::ensureTsdTargets() {
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
         glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.tex.get(), 0);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            return makeError("GlError", "tsd render target " + std::to_string(s) + "² incomplete");
+            return makeError(Errc::GlError,
+                             "tsd render target " + std::to_string(s) + "² incomplete");
         return {};
     };
     // RGBA8 for the intermediate targets: llvmpipe filters RGBA8 on its fast 8-bit path, far

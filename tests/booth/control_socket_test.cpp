@@ -13,6 +13,8 @@
 #include "headbooth/booth/control_socket.h"
 #include "headbooth/booth/event_loop.h"
 
+using headbooth::Errc;
+
 using namespace headbooth::booth;
 using namespace std::chrono_literals;
 
@@ -30,7 +32,7 @@ class ControlSocketTest : public ::testing::Test {
                     ++triggers_;
                     return nlohmann::json{{"ok", true}};
                 }
-                return nlohmann::json{{"ok", false}, {"error", {{"code", "UnknownCommand"}}}};
+                return nlohmann::json{{"ok", false}, {"error", {{"code", Errc::UnknownCommand}}}};
             });
         ASSERT_TRUE(server.ok()) << server.error().message;
         server_ = std::move(server.value());
@@ -77,7 +79,7 @@ TEST_F(ControlSocketTest, AnswersPlainAndJsonRequests) {
 TEST_F(ControlSocketTest, MissingDaemonIsNamed) {
     auto r = controlRequest("/tmp/headbooth-no-such.sock", "status", 200ms);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "NoDaemon");
+    EXPECT_EQ(r.error().code, Errc::NoDaemon);
 }
 
 TEST_F(ControlSocketTest, SurvivesGarbageHugeLinesAndHalfClosedClients) {
@@ -179,7 +181,7 @@ TEST_F(ControlSocketTest, OnlyAStaleSocketIsReplaced) {
     { std::ofstream(file) << "precious"; }
     auto onFile = ControlServer::listen(other, file, "", handler);
     ASSERT_FALSE(onFile.ok());
-    EXPECT_EQ(onFile.error().code, "SocketFailed");
+    EXPECT_EQ(onFile.error().code, Errc::SocketFailed);
     EXPECT_NE(onFile.error().message.find("exists and is not a socket; not removed"),
               std::string::npos)
         << onFile.error().message;
@@ -191,7 +193,7 @@ TEST_F(ControlSocketTest, OnlyAStaleSocketIsReplaced) {
     // The socket of a live server: refused, and the first server still answers.
     auto onLive = ControlServer::listen(other, path_, "", handler);
     ASSERT_FALSE(onLive.ok());
-    EXPECT_EQ(onLive.error().code, "Busy");
+    EXPECT_EQ(onLive.error().code, Errc::Busy);
     EXPECT_TRUE(controlRequest(path_, "status").ok());
     // A socket file nobody listens on (its daemon was killed): replaced.
     const std::string stale = path_ + ".stale";
@@ -228,7 +230,7 @@ TEST(ControlClient, ARefusalIsReportedAsSuchNotAsNoDaemon) {
     auto r = controlRequest(path, std::string(1 << 20, 'x'), 2s);
     refuse.join();
     ::unlink(path.c_str());
-    const std::string code = r.ok() ? (*r)["error"].value("code", "") : r.error().code;
+    const std::string code = r.ok() ? (*r)["error"].value("code", "") : errcName(r.error().code);
     EXPECT_EQ(code, "Forbidden") << (r.ok() ? r->dump() : r.error().message);
 }
 

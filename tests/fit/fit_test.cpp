@@ -17,6 +17,8 @@
 #include <tuple>
 #include <vector>
 
+using headbooth::Errc;
+
 using namespace headbooth::pipeline;
 using headbooth::testing::expectAcceptance;
 using headbooth::testing::faceDistanceMm;
@@ -123,7 +125,7 @@ TEST(FitBadInput, MissingMidlinePoints) {
         obs.profile.erase(n);
     auto r = fit::fitHead(obs, model::builtinTemplate());
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "MissingMidline");
+    EXPECT_EQ(r.error().code, Errc::MissingMidline);
     EXPECT_NE(r.error().message.find("pronasale"), std::string::npos) << r.error().message;
 }
 
@@ -135,7 +137,7 @@ TEST(FitBadInput, ResidualBeyondBound) {
     rp.maxResidualMm = 3.0;
     auto r = fit::fitHead(obs, model::builtinTemplate(), {}, rp);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "RegistrationFailed") << r.error().message;
+    EXPECT_EQ(r.error().code, Errc::RegistrationFailed) << r.error().message;
 }
 
 TEST(FitBadInput, SilhouetteThatDoesNotMatchFails) {
@@ -147,7 +149,7 @@ TEST(FitBadInput, SilhouetteThatDoesNotMatchFails) {
         for (int x = 10; x < 60; ++x) obs.profileMask.at(x, y) = 255;
     auto r = fit::fitHead(obs, model::builtinTemplate());
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "FitFailed");
+    EXPECT_EQ(r.error().code, Errc::FitFailed);
     EXPECT_NE(r.error().message.find("profile"), std::string::npos) << r.error().message;
 }
 
@@ -158,8 +160,10 @@ TEST(FitBadInput, CoincidentLandmarksDoNotCrash) {
     for (int i = 17; i < 68; ++i) obs.front[i] = obs.front[30];
     auto r = fit::fitHead(obs, model::builtinTemplate());
     if (!r.ok()) {
-        const std::string c = r.error().code;
-        EXPECT_TRUE(c == "RegistrationFailed" || c == "DegenerateFit" || c == "FitFailed") << c;
+        const Errc c = r.error().code;
+        EXPECT_TRUE(c == Errc::RegistrationFailed || c == Errc::DegenerateFit ||
+                    c == Errc::FitFailed)
+            << c;
     } else {
         EXPECT_EQ(r->final().flippedTriangles, 0);
     }
@@ -173,6 +177,6 @@ TEST(FitBadInput, UndetectedFrontLandmarksAreAWeakDetection) {
     for (int i = 36; i < 48; ++i) det.front.landmarks[i] = {Eigen::Vector2d(i, i), 0.9};
     auto o = registration::observationsFrom(det);
     ASSERT_FALSE(o.ok());
-    EXPECT_EQ(o.error().code, "WeakDetection");
+    EXPECT_EQ(o.error().code, Errc::WeakDetection);
     EXPECT_NE(o.error().message.find("0, 1"), std::string::npos) << o.error().message;
 }

@@ -21,6 +21,9 @@
 #include <tuple>
 #include <vector>
 
+using headbooth::Errc;
+using headbooth::errcName;
+
 using namespace headbooth::pipeline;
 using headbooth::testing::expectAcceptance;
 using headbooth::testing::faceDistanceMm;
@@ -72,7 +75,7 @@ registration::Rig calibratedRig(int seed) {
     const auto file = dir / "rig.json";
     if (auto r = registration::loadRig(file.string())) return *r;
     auto rig = registration::calibrateRig(targetPairs(dir));
-    if (!rig) throw std::runtime_error(rig.error().code + ": " + rig.error().message);
+    if (!rig) throw std::runtime_error(errcName(rig.error().code) + ": " + rig.error().message);
     if (auto w = registration::storeRig(file.string(), *rig); !w)
         throw std::runtime_error(w.error().message);
     return *rig;
@@ -125,7 +128,7 @@ TEST(RigCalibration, BoardNotFoundNamesTheFiles) {
     }
     auto r = registration::calibrateRig(pairs);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "BoardNotFound");
+    EXPECT_EQ(r.error().code, Errc::BoardNotFound);
     EXPECT_NE(r.error().message.find("blank_front_3.png"), std::string::npos) << r.error().message;
     EXPECT_NE(r.error().message.find("0 of 5"), std::string::npos) << r.error().message;
 }
@@ -160,11 +163,11 @@ TEST(RigFile, RoundTripAndBadFiles) {
     std::ofstream(dir / "bad.json") << "{\"format\": \"something-else\"}";
     auto bad = registration::loadRig((dir / "bad.json").string());
     ASSERT_FALSE(bad.ok());
-    EXPECT_EQ(bad.error().code, "BadRig");
+    EXPECT_EQ(bad.error().code, Errc::BadRig);
     EXPECT_NE(bad.error().message.find("bad.json"), std::string::npos);
     auto missing = registration::loadRig((dir / "none.json").string());
     ASSERT_FALSE(missing.ok());
-    EXPECT_EQ(missing.error().code, "NotFound");
+    EXPECT_EQ(missing.error().code, Errc::NotFound);
     // rigFromConfig: no file → orthographic (nullopt); use_rig = false ignores a file.
     headbooth::config::PipelineFitConfig fc;
     fc.rigFile = (dir / "none.json").string();
@@ -183,7 +186,7 @@ TEST(RigFit, MismatchedImageSizeIsRefused) {
     rp.rig->front.width = 1280;
     auto r = fit::fitHead(fx.obs, model::builtinTemplate(), {}, rp);
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().code, "RigMismatch");
+    EXPECT_EQ(r.error().code, Errc::RigMismatch);
     EXPECT_NE(r.error().message.find("1280"), std::string::npos) << r.error().message;
 }
 

@@ -26,11 +26,12 @@ class FuzzProcessor : public SessionProcessor {
     Result<void> process(const SessionInfo& s, const fs::path& out, const CancelToken&) override {
         nlohmann::json report = {{"pipeline_version", "v"}, {"config_hash", "h"},
                                  {"session_id", s.id}, {"metrics", {{"n", 1}}}};
-        report["error"] = fail_ ? nlohmann::json{{"code", "NoFace"}, {"message", s.problem + s.id}}
-                                : nlohmann::json();
+        report["error"] =
+            fail_ ? nlohmann::json{{"code", Errc::NoFace}, {"message", s.problem + s.id}}
+                  : nlohmann::json();
         fuzz::writeAll(out / "report.json",
                        report.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
-        if (fail_) return makeError("NoFace", "fuzz failure of " + s.id);
+        if (fail_) return makeError(Errc::NoFace, "fuzz failure of " + s.id);
         return {};
     }
 

@@ -124,7 +124,7 @@ Overlays drawOverlays(const Image8& front, const Image8& profile, const Detectio
                       const Error* error, const std::vector<Warning>& warnings) {
     Caption c;
     if (error) {
-        c.title = "FAILED: " + error->code;
+        c.title = "FAILED: " + errcName(error->code);
         c.paragraphs.push_back(error->message);
         c.colour = kFailed;
     } else if (!warnings.empty()) {
@@ -135,7 +135,8 @@ Overlays drawOverlays(const Image8& front, const Image8& profile, const Detectio
         c.title = "DETECTED";
         c.colour = kPassed;
     }
-    for (const auto& w : warnings) c.paragraphs.push_back("warning " + w.code + ": " + w.message);
+    for (const auto& w : warnings)
+        c.paragraphs.push_back("warning " + errcName(w.code) + ": " + w.message);
     auto draw = [&](const Image8& photo, const Image8& overlay) {
         cv::Mat bgr;
         if (photo.width > 0 && photo.height > 0) bgr = core::toMat(overlay);

@@ -10,8 +10,8 @@ namespace headbooth::pipeline::detect {
 Result<DetectionResult> detect(const DetectInput& input, const DetectParams& params,
                                DetectionResult* partial) {
     if (!input.front || !input.profile)
-        return makeError("UniformImage", std::string(!input.front ? "front" : "profile") +
-                                             " camera: no image was given");
+        return makeError(Errc::UniformImage, std::string(!input.front ? "front" : "profile") +
+                                                 " camera: no image was given");
     DetectionResult r;
     // A failure hands over what was found so far (for the overlays).
     auto failed = [&](const Error& e) -> Result<DetectionResult> {
@@ -28,8 +28,8 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
     // The two views are independent until the result is assembled: the profile runs on a
     // second thread (the booth has two cores), the front on this one.
     struct ProfileOut {
-        Result<Silhouette> silhouette = makeError("NoHead", "");
-        Result<ProfileDetection> analysis = makeError("NoHead", "");
+        Result<Silhouette> silhouette = makeError(Errc::NoHead, "");
+        Result<ProfileDetection> analysis = makeError(Errc::NoHead, "");
         std::vector<Warning> warnings;
     };
     auto profileJob = std::async(std::launch::async, [&input, &params] {
@@ -42,7 +42,7 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
     });
 
     auto front = detectFront(*input.front, params, r.warnings);
-    Result<Silhouette> fs = makeError("NoFace", "");
+    Result<Silhouette> fs = makeError(Errc::NoFace, "");
     if (front) {
         r.front = std::move(*front);
         SegmentHints fh{"front", input.frontPlate, &r.front};

@@ -163,8 +163,8 @@ class GlbBuilder {
         for (std::size_t i = 0; i < n; ++i) {
             const float len = normals[i].norm();
             if (!(len > 1e-6f))
-                return makeError("BadNormal", in.name + ": vertex " + std::to_string(i) +
-                                                  " has a zero-length normal");
+                return makeError(Errc::BadNormal, in.name + ": vertex " + std::to_string(i) +
+                                                      " has a zero-length normal");
             normals[i] /= len;  // the validator demands unit length (±0.0005)
         }
 
@@ -257,7 +257,7 @@ class GlbBuilder {
         std::ostringstream out(std::ios::binary);
         tinygltf::TinyGLTF gltf;
         if (!gltf.WriteGltfSceneToStream(&model_, out, false, true))
-            return makeError("EncodeFailed", "tinygltf could not serialise the glTF model");
+            return makeError(Errc::EncodeFailed, "tinygltf could not serialise the glTF model");
         const std::string bytes = out.str();
         return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
     }
@@ -268,14 +268,14 @@ class GlbBuilder {
 };
 
 Result<void> checkMesh(const MeshInput& in, bool textured) {
-    if (in.mesh == nullptr) return makeError("EmptyMesh", in.name + ": no mesh");
+    if (in.mesh == nullptr) return makeError(Errc::EmptyMesh, in.name + ": no mesh");
     if (auto r = in.mesh->validate(); !r)
         return makeError(r.error().code, in.name + " mesh: " + r.error().message);
     if (textured && in.mesh->uvs.empty())
-        return makeError("MissingUvs",
+        return makeError(Errc::NoUvs,
                          in.name + " mesh: a texture was given but the mesh has no UVs");
     if (in.mesh->positions.size() > std::numeric_limits<std::uint32_t>::max())
-        return makeError("TooLarge", in.name + " mesh: too many vertices for 32-bit indices");
+        return makeError(Errc::TooLarge, in.name + " mesh: too many vertices for 32-bit indices");
     return {};
 }
 
@@ -290,10 +290,10 @@ std::string eyeName(const std::string& base, const Mesh& eye, std::size_t index,
 
 Result<void> checkOptions(const GlbOptions& options) {
     if (!(options.metresPerUnit > 0) || !std::isfinite(options.metresPerUnit))
-        return makeError("BadOption", "glb: metresPerUnit must be a positive number");
+        return makeError(Errc::BadOption, "glb: metresPerUnit must be a positive number");
     if (!(options.roughness >= 0 && options.roughness <= 1) ||
         !(options.metallic >= 0 && options.metallic <= 1))
-        return makeError("BadOption", "glb: metallic and roughness must be within 0..1");
+        return makeError(Errc::BadOption, "glb: metallic and roughness must be within 0..1");
     return {};
 }
 
@@ -356,9 +356,9 @@ Result<std::vector<std::uint8_t>> encodeGlb(const core::HeadModel& head,
     if (auto r = checkOptions(options); !r) return r.error();
     const auto inputs = meshInputs(head);
     if (!textures.eyes.empty() && textures.eyes.size() != head.eyes.size())
-        return makeError("BadTexture", "glb: " + std::to_string(textures.eyes.size()) +
-                                           " encoded eye textures for " +
-                                           std::to_string(head.eyes.size()) + " eyes");
+        return makeError(Errc::BadTexture, "glb: " + std::to_string(textures.eyes.size()) +
+                                               " encoded eye textures for " +
+                                               std::to_string(head.eyes.size()) + " eyes");
     GlbBuilder builder(options);
     for (std::size_t i = 0; i < inputs.size(); ++i) {
         const std::vector<std::uint8_t>* base =

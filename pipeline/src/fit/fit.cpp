@@ -136,14 +136,15 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
     if (last.frontIoU < params.minIoU || last.profileIoU < params.minIoU)
         return makeError(
-            "FitFailed",
+            Errc::FitFailed,
             "the fitted head does not match the photographs (silhouette overlap front " +
                 fmt(last.frontIoU) + ", profile " + fmt(last.profileIoU) + ", need " +
                 fmt(params.minIoU) + ")");
     if (last.frontRmsPx > params.maxLandmarkRmsPx || last.profileRmsPx > params.maxLandmarkRmsPx)
-        return makeError("FitFailed", "the fitted head misses the facial landmarks (RMS front " +
-                                          fmt(last.frontRmsPx) + " px, profile " +
-                                          fmt(last.profileRmsPx) + " px)");
+        return makeError(Errc::FitFailed,
+                         "the fitted head misses the facial landmarks (RMS front " +
+                             fmt(last.frontRmsPx) + " px, profile " + fmt(last.profileRmsPx) +
+                             " px)");
     return result;
 }
 

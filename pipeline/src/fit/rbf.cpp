@@ -97,13 +97,13 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
         }
         Eigen::FullPivLU<Eigen::MatrixXd> lu(L);
         if (lu.rank() < n + q)
-            return makeError("DegenerateFit", std::string("RBF: the feature points constraining ") +
-                                                  "xyz"[a] + " are coincident or collinear (rank " +
-                                                  std::to_string(lu.rank()) + " of " +
-                                                  std::to_string(n + q) + ")");
+            return makeError(Errc::DegenerateFit,
+                             std::string("RBF: the feature points constraining ") + "xyz"[a] +
+                                 " are coincident or collinear (rank " + std::to_string(lu.rank()) +
+                                 " of " + std::to_string(n + q) + ")");
         const Eigen::VectorXd w = lu.solve(rhs);
         if (!w.allFinite())
-            return makeError("DegenerateFit",
+            return makeError(Errc::DegenerateFit,
                              "RBF: the interpolation system has no finite solution");
         for (int i = 0; i < n; ++i) W(idx[i], a) = w[i];
         for (int j = 0; j < q; ++j) A(cols[j], a) = w[n + j];

@@ -117,12 +117,12 @@ Result<void> writeReport(const std::string& dir, const nlohmann::json& report) {
         if (!f) {
             std::error_code ec;
             fs::remove(tmp, ec);
-            return makeError("WriteFailed", path.string() + ": cannot write");
+            return makeError(Errc::WriteFailed, path.string() + ": cannot write");
         }
     }
     std::error_code ec;
     fs::rename(tmp, path, ec);
-    if (ec) return makeError("WriteFailed", path.string() + ": " + ec.message());
+    if (ec) return makeError(Errc::WriteFailed, path.string() + ": " + ec.message());
     return {};
 }
 

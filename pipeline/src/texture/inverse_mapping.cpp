@@ -40,12 +40,13 @@ UvCacheEntry uvCache;
 
 Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height, int threads) {
     if (width < 16 || height < 16 || width > 16384 || height > 16384)
-        return makeError("InvalidArgument", "texture size " + std::to_string(width) + "x" +
-                                                std::to_string(height) +
-                                                " is outside 16..16384 texels");
+        return makeError(Errc::BadInput, "texture size " + std::to_string(width) + "x" +
+                                             std::to_string(height) +
+                                             " is outside 16..16384 texels");
     if (mesh.uvs.size() != mesh.positions.size() || mesh.positions.empty())
-        return makeError("InvalidMesh", "mesh has no texture coordinates (uvs) for its " +
-                                            std::to_string(mesh.positions.size()) + " vertices");
+        return makeError(Errc::InvalidMesh, "mesh has no texture coordinates (uvs) for its " +
+                                                std::to_string(mesh.positions.size()) +
+                                                " vertices");
     TexelSurface s;
     s.width = width;
     s.height = height;
@@ -347,14 +348,14 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
 Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const TexelSurface& surface,
                                                 const std::vector<ViewImages>& views,
                                                 const InverseMappingOptions& options) {
-    if (views.empty()) return makeError("InvalidArgument", "inverseMap: no view given");
+    if (views.empty()) return makeError(Errc::BadInput, "inverseMap: no view given");
     if (views.size() > kMaxViews)
-        return makeError("InvalidArgument", "inverseMap: at most " + std::to_string(kMaxViews) +
-                                                " views in one pass, got " +
-                                                std::to_string(views.size()));
+        return makeError(Errc::BadInput, "inverseMap: at most " + std::to_string(kMaxViews) +
+                                             " views in one pass, got " +
+                                             std::to_string(views.size()));
     std::vector<ViewPass> passes(views.size());
     for (std::size_t v = 0; v < views.size(); ++v) {
-        if (!views[v].view) return makeError("InvalidArgument", "inverseMap: null view");
+        if (!views[v].view) return makeError(Errc::BadInput, "inverseMap: null view");
         auto ok = checkImages(*views[v].view, views[v].images);
         if (!ok) return ok.error();
         passes[v].view = views[v].view;
@@ -363,7 +364,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
             const core::View& view = *views[v].view;
             if (fg->empty() || fg->channels != 1 || fg->width != view.width ||
                 fg->height != view.height)
-                return makeError("InvalidArgument",
+                return makeError(Errc::BadInput,
                                  "foreground mask for view '" + view.name + "' is " +
                                      std::to_string(fg->width) + "x" + std::to_string(fg->height) +
                                      "x" + std::to_string(fg->channels) + " but must be " +

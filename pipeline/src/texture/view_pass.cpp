@@ -14,14 +14,13 @@ namespace headbooth::pipeline::texture::detail {
 
 Result<void> checkImages(const core::View& view, const std::vector<const Image8*>& images) {
     if (images.empty())
-        return makeError("InvalidArgument",
-                         "inverseMap: no image given for view '" + view.name + "'");
+        return makeError(Errc::BadInput, "inverseMap: no image given for view '" + view.name + "'");
     for (const Image8* im : images) {
         if (!im || im->empty() || im->channels != 3)
-            return makeError("InvalidArgument",
+            return makeError(Errc::BadInput,
                              "inverseMap: image for view '" + view.name + "' is empty or not RGB");
         if (im->width != view.width || im->height != view.height)
-            return makeError("InvalidArgument",
+            return makeError(Errc::BadInput,
                              "image for view '" + view.name + "' is " + std::to_string(im->width) +
                                  "x" + std::to_string(im->height) + " but the view is " +
                                  std::to_string(view.width) + "x" + std::to_string(view.height));

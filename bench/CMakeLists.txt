@@ -3,6 +3,6 @@ file(GLOB _bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.c
 foreach(_src IN LISTS _bench_sources)
     get_filename_component(_name ${_src} NAME_WE)
     add_executable(${_name} ${_src})
-    target_link_libraries(${_name} PRIVATE headbooth::pipeline headbooth::capture headbooth::display
-        headbooth::booth benchmark::benchmark)
+    target_link_libraries(${_name} PRIVATE headbooth::pipeline headbooth::synth headbooth::capture
+        headbooth::display headbooth::booth benchmark::benchmark)
 endforeach()

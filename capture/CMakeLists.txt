@@ -26,7 +26,7 @@ add_library(headbooth::capture ALIAS headbooth_capture)
 target_include_directories(headbooth_capture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(headbooth_capture
-    PUBLIC headbooth::config headbooth::pipeline Threads::Threads nlohmann_json::nlohmann_json
+    PUBLIC headbooth::config headbooth::pipeline_core Threads::Threads nlohmann_json::nlohmann_json
     PRIVATE PkgConfig::GPIOD PkgConfig::TURBOJPEG spdlog::spdlog)
 if(HEADBOOTH_CAPTURE_LIBCAMERA)
     target_link_libraries(headbooth_capture PRIVATE PkgConfig::LIBCAMERA)

@@ -11,7 +11,7 @@ pkg_check_modules(HB_EGL REQUIRED IMPORTED_TARGET GLOBAL egl)
 pkg_check_modules(HB_GLES REQUIRED IMPORTED_TARGET GLOBAL glesv2)
 pkg_check_modules(HB_FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 target_link_libraries(headbooth_display
-    PUBLIC headbooth::config headbooth::pipeline Threads::Threads
+    PUBLIC headbooth::config headbooth::pipeline_core Threads::Threads
     PRIVATE PkgConfig::HB_EGL PkgConfig::HB_GLES PkgConfig::HB_FREETYPE)
 
 set(HEADBOOTH_FONT "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf" CACHE FILEPATH

@@ -1,2 +1,2 @@
 headbooth_add_gtest(NAME test_core SOURCES view_test.cpp mesh_test.cpp image_test.cpp rasterizer_test.cpp
-    LIBS headbooth::pipeline LABELS unit)
+    LIBS headbooth::pipeline_core LABELS unit)

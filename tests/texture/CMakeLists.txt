@@ -3,4 +3,4 @@ headbooth_add_gtest(NAME test_texture
     LIBS headbooth::pipeline LABELS unit)
 headbooth_add_gtest(NAME test_texture_stage
     SOURCES stage_test.cpp synth_test.cpp
-    LIBS headbooth::pipeline LABELS integration)
+    LIBS headbooth::pipeline headbooth::synth LABELS integration)

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include "headbooth/capture/sim_gpio.h"
 #include "headbooth/config/version.h"
 
 namespace headbooth::booth::detail {

@@ -7,6 +7,7 @@
 #include "headbooth/capture/camera_factory.h"
 #include "headbooth/capture/clock.h"
 #include "headbooth/capture/rig.h"
+#include "headbooth/capture/sim_gpio.h"
 #include "sequence_fixture.h"
 
 namespace headbooth::capture {

@@ -7,6 +7,7 @@
 #include "headbooth/capture/clock.h"
 #include "headbooth/capture/errors.h"
 #include "headbooth/capture/gpio.h"
+#include "headbooth/capture/sim_gpio.h"
 
 namespace headbooth::capture {
 namespace {

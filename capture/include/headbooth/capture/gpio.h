@@ -1,16 +1,14 @@
 #pragma once
 // GPIO of the booth (DESIGN.md §6): the capture button, the flash trigger and a status LED.
 // Backends: "libgpiod" (libgpiod 1.6, the character device /dev/gpiochipN) and "sim" (tests and
-// rehearsals: press/release the button, read the flash pulses back).
+// rehearsals: press/release the button, read the flash pulses back; sim_gpio.h).
 //
 // Event-loop use: poll Button::eventFd() for POLLIN and wake at Button::nextDeadlineUs()
 // (debounce and long-press timers), then call Button::poll(monotonicUs()).
 
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -125,41 +123,6 @@ class StatusLed {
     bool lit_ = false;
 };
 
-/// The sim backend's shared state. Tests drive the button and observe the outputs.
-class SimGpio {
-  public:
-    SimGpio();
-    ~SimGpio();
-    SimGpio(const SimGpio&) = delete;
-    SimGpio& operator=(const SimGpio&) = delete;
-
-    /// Raw edge on the button line (logical level: true = pressed), at tUs (default: now).
-    void setButton(bool pressed, std::optional<std::int64_t> tUs = std::nullopt);
-    void press(std::optional<std::int64_t> tUs = std::nullopt) { setButton(true, tUs); }
-    void release(std::optional<std::int64_t> tUs = std::nullopt) { setButton(false, tUs); }
-
-    struct Level {
-        std::int64_t tUs;
-        bool physical;  ///< electrical level (active-low already applied)
-    };
-    std::vector<FlashPulse> flashPulses() const;
-    std::vector<Level> flashLevels() const;
-    std::vector<Level> ledLevels() const;
-
-    // Used by the sim backend objects.
-    int eventFd() const { return eventFd_; }
-    std::vector<std::pair<bool, std::int64_t>> takeEdges();
-    void recordFlash(bool physical, bool active);
-    void recordLed(bool physical);
-
-  private:
-    mutable std::mutex mutex_;
-    int eventFd_ = -1;
-    std::deque<std::pair<bool, std::int64_t>> edges_;
-    std::vector<FlashPulse> pulses_;
-    std::vector<Level> flash_, led_;
-};
-
 /// Bias of the button input (libgpiod 1.6 request flags; needs Linux ≥ 5.5).
 enum class LineBias { AsIs, Disabled, PullUp, PullDown };
 
@@ -174,11 +137,14 @@ struct GpioOptions {
     std::optional<LineSpec> led;  ///< absent: no status LED
 };
 
+/// The sim backend's shared state (sim_gpio.h).
+class SimGpio;
+
 struct Gpio {
     std::unique_ptr<Button> button;
     std::unique_ptr<FlashOutput> flash;
     std::unique_ptr<StatusLed> led;
-    std::shared_ptr<SimGpio> sim;  ///< set by the sim backend
+    std::shared_ptr<SimGpio> sim;  ///< set by the sim backend (sim_gpio.h)
 };
 
 /// Opens the configured lines. Errors: NoDevice (chip or line absent, with what was searched),

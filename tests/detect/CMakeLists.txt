@@ -3,15 +3,15 @@
 headbooth_add_gtest(NAME test_detect_unit SOURCES bad_input_test.cpp
     LIBS headbooth::pipeline LABELS unit)
 headbooth_add_gtest(NAME test_detect_fixtures SOURCES fixture_test.cpp fixture_bad_input_test.cpp
-    LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
+    LIBS headbooth::pipeline headbooth::synth LABELS integration TIMEOUT 600)
 # `headbooth calibrate background` and the model-path keys through the CLI (fixture cameras).
 headbooth_add_gtest(NAME test_detect_calibrate SOURCES calibrate_cli_test.cpp
-    LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
+    LIBS headbooth::pipeline headbooth::synth LABELS integration TIMEOUT 600)
 # Front detection and silhouettes on the real development photographs (HEADBOOTH_REALPAIRS;
 # skipped without them).
 headbooth_add_gtest(NAME test_detect_realpairs SOURCES realpairs_front_test.cpp
-    LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
+    LIBS headbooth::pipeline headbooth::synth LABELS integration TIMEOUT 600)
 # Front detection on fixtures with the looks of the real photographs (dark hair, dark folded
 # curtain, flash falloff, turned face, 972×544 JPEG).
 headbooth_add_gtest(NAME test_detect_reallooks SOURCES fixture_reallooks_test.cpp
-    LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
+    LIBS headbooth::pipeline headbooth::synth LABELS integration TIMEOUT 600)

@@ -4,7 +4,8 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
-#include <thread>
+
+#include "headbooth/parallel.h"
 
 namespace headbooth::pipeline::core {
 
@@ -29,12 +30,6 @@ struct ScreenVertex {
 
 std::int64_t snap(double v) {
     return std::llround(v * double(kSub));
-}
-
-int resolveThreads(int requested) {
-    if (requested > 0) return requested;
-    const unsigned hw = std::thread::hardware_concurrency();
-    return hw == 0 ? 1 : int(hw);
 }
 
 enum class Mode { View, Uv };
@@ -223,21 +218,19 @@ std::size_t rasterize(const Mesh& mesh, const std::vector<ScreenVertex>& verts, 
         for (int b = prepared[f].minY / kBandRows; b <= prepared[f].maxY / kBandRows; ++b)
             bins[b].push_back(std::int32_t(f));
     }
-    std::atomic<int> next{0};
     std::atomic<std::size_t> overlaps{0};
-    auto work = [&] {
-        std::size_t local = 0;
-        for (int b = next++; b < bands; b = next++) {
-            const int r0 = b * kBandRows, r1 = std::min(height - 1, r0 + kBandRows - 1);
-            for (std::int32_t f : bins[b]) local += drawRows(prepared[f], f, setup, target, r0, r1);
-        }
-        overlaps += local;
-    };
-    const int threads = std::min(resolveThreads(options.threads), std::max(1, bands));
-    std::vector<std::thread> pool;
-    for (int i = 1; i < threads; ++i) pool.emplace_back(work);
-    work();
-    for (auto& th : pool) th.join();
+    parallelFor(
+        bands, options.threads,
+        [&](int b0, int b1) {
+            std::size_t local = 0;
+            for (int b = b0; b < b1; ++b) {
+                const int r0 = b * kBandRows, r1 = std::min(height - 1, r0 + kBandRows - 1);
+                for (std::int32_t f : bins[b])
+                    local += drawRows(prepared[f], f, setup, target, r0, r1);
+            }
+            overlaps += local;
+        },
+        1);
     return overlaps;
 }
 

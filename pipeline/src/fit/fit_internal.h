@@ -15,6 +15,7 @@
 
 #include <Eigen/Dense>
 
+#include "headbooth/parallel.h"
 #include "headbooth/pipeline/fit/fit.h"
 
 namespace headbooth::pipeline::fit::detail {
@@ -71,28 +72,18 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
 
 // ---------- threads ----------
 
+/// fn(i) for each vertex i of [0, n), on up to `threads` threads (FitParams::threads, 0 = the
+/// hardware's) but one per 2048 vertices at most: fewer do not pay for starting a thread.
 template <typename F>
-void parallelFor(int n, int threads, F&& fn) {
-    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    threads = std::min(threads, std::max(1, n / 2048));
-    if (threads <= 1) {
-        for (int i = 0; i < n; ++i) fn(i);
-        return;
-    }
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t)
-        pool.emplace_back([&, t] {
-            for (int i = t; i < n; i += threads) fn(i);
-        });
-    for (auto& th : pool) th.join();
+void forEachVertex(int n, int threads, F&& fn) {
+    parallelForEach(n, std::min(threadCount(threads), std::max(1, n / 2048)), fn);
 }
 
 /// Runs f and g, on two threads when more than one is allowed (FitParams::threads, 0 = the
 /// hardware's) and the machine has two cores: the front and the profile view are independent.
 template <typename F, typename G>
 void bothViews(int threads, F&& f, G&& g) {
-    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    if (threads <= 1) {
+    if (threadCount(threads) <= 1) {
         f();
         g();
         return;

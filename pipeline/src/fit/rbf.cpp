@@ -108,7 +108,7 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
         for (int i = 0; i < n; ++i) W(idx[i], a) = w[i];
         for (int j = 0; j < q; ++j) A(cols[j], a) = w[n + j];
     }
-    parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
+    forEachVertex(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
         const Vector3d v = mesh.positions[i].cast<double>();
         Vector3d d = A.row(0).transpose() + A.bottomRows<3>().transpose() * v;
         for (int k = 0; k < m; ++k) d += W.row(k).transpose() * (v - c.P[k]).norm();
@@ -146,7 +146,7 @@ void applyLocalRepin(core::Mesh& mesh, const std::vector<Target>& targets,
         if (!w.allFinite()) continue;
         for (int i = 0; i < n; ++i) W(idx[i], a) = w[i];
     }
-    parallelFor(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
+    forEachVertex(static_cast<int>(mesh.positions.size()), params.threads, [&](int i) {
         const Vector3d v = mesh.positions[i].cast<double>();
         Vector3d d = Vector3d::Zero();
         for (int k = 0; k < m; ++k) {

@@ -14,8 +14,8 @@
 #include <array>
 #include <cmath>
 #include <numbers>
-#include <thread>
 
+#include "headbooth/parallel.h"
 #include "head_field.h"
 #include "head_generator.h"
 
@@ -188,15 +188,7 @@ GridMesh generateGrid(const TemplateParams& params) {
         if (j == 0 || j == half)
             for (int k = 0; k < rings; ++k) at(k, j).x() = 0.0;  // on the mid-sagittal plane
     };
-    int threads =
-        params.threads > 0 ? params.threads : std::max(1, int(std::thread::hardware_concurrency()));
-    threads = std::min(threads, half + 1);
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t)
-        pool.emplace_back([&, t] {
-            for (int j = t; j <= half; j += threads) computeColumn(j);
-        });
-    for (auto& th : pool) th.join();
+    parallelForEach(half + 1, params.threads, computeColumn, 1);
     for (int j = half + 1; j <= n; ++j)
         for (int k = 0; k < rings; ++k) {
             const V3& m = at(k, n - j);

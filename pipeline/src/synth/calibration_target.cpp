@@ -9,7 +9,7 @@
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/random.h"
 #include "headbooth/pipeline/synth/render.h"
-#include "parallel.h"
+#include "headbooth/parallel.h"
 
 namespace headbooth::pipeline::synth {
 
@@ -35,7 +35,7 @@ core::ImageF renderBoard(const core::View& view, const Eigen::Isometry3d& pose,
     const double s = b.squareMm;
     const double cosView = std::abs(bz.dot((C - origin).normalized()));
     const float shade = static_cast<float>(0.35 + 0.55 * cosView);
-    detail::parallelRows(view.height, threads, [&](int y) {
+    parallelForEach(view.height, threads, [&](int y) {
         for (int x = 0; x < view.width; ++x) {
             double sum = 0;
             int onBoard = 0;
@@ -66,7 +66,7 @@ core::ImageF renderBoard(const core::View& view, const Eigen::Isometry3d& pose,
                 img.at(x, y, c) = cover * 255.f * albedo * shade + (1 - cover) * w;
             }
         }
-    });
+    }, 1);
     return img;
 }
 

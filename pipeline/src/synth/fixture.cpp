@@ -11,7 +11,7 @@
 #include "headbooth/pipeline/synth/painter.h"
 #include "headbooth/pipeline/synth/random.h"
 #include "headbooth/pipeline/synth/render.h"
-#include "parallel.h"
+#include "headbooth/parallel.h"
 
 namespace headbooth::pipeline::synth {
 
@@ -249,11 +249,11 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
     };
     auto writeAll = [&](const std::vector<Job>& jobs) -> Result<void> {
         std::vector<Result<void>> results(jobs.size());
-        detail::parallelRows(static_cast<int>(jobs.size()), o.threads, [&](int i) {
+        parallelForEach(static_cast<int>(jobs.size()), o.threads, [&](int i) {
             const Job& j = jobs[static_cast<std::size_t>(i)];
             results[static_cast<std::size_t>(i)] =
                 core::writeImage((dir / j.rel).string(), *j.image, j.quality);
-        });
+        }, 1);
         for (std::size_t i = 0; i < jobs.size(); ++i) {
             if (!results[i]) return results[i].error();
             summary.files.push_back(jobs[i].rel);

@@ -7,7 +7,7 @@
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/core/view.h"
 #include "headbooth/pipeline/synth/random.h"
-#include "parallel.h"
+#include "headbooth/parallel.h"
 
 namespace headbooth::pipeline::synth {
 
@@ -488,7 +488,7 @@ core::Image8 paintTexture(const TemplateSource& source, const Person& person,
     const core::Mesh& mesh = source.mesh;
     core::Image8 out(size, size, 3);
     std::vector<std::uint8_t> covered(static_cast<std::size_t>(size) * size, 0);
-    detail::parallelRows(size, options.threads, [&](int j) {
+    parallelForEach(size, options.threads, [&](int j) {
         for (int i = 0; i < size; ++i) {
             const std::int32_t t = uv.triangleAt(i, j);
             if (t == core::kNoTriangle) continue;
@@ -509,7 +509,7 @@ core::Image8 paintTexture(const TemplateSource& source, const Person& person,
                 out.at(i, j, k) = static_cast<std::uint8_t>(std::lround(255.0f * c[k]));
             covered[static_cast<std::size_t>(j) * size + i] = 1;
         }
-    });
+    }, 1);
     // Grow the painted islands into the empty texels (a few rings), so bilinear lookups near
     // island borders never mix in unpainted black; whatever stays empty gets the skin tone.
     for (int ring = 0; ring < 4; ++ring) {

@@ -5,7 +5,7 @@
 
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/synth/random.h"
-#include "parallel.h"
+#include "headbooth/parallel.h"
 
 namespace headbooth::pipeline::synth {
 
@@ -69,7 +69,7 @@ RenderLayers renderLayers(const core::Mesh& mesh, const core::Image8& texture,
     const Eigen::Vector3d toCamOrtho = view.directionToCamera(Eigen::Vector3d::Zero());
     const Eigen::Vector3d camCentre = view.centre();
 
-    detail::parallelRows(view.height, options.threads, [&](int y) {
+    parallelForEach(view.height, options.threads, [&](int y) {
         for (int x = 0; x < view.width; ++x) {
             Rgb a = Rgb::Zero(), l = Rgb::Zero();
             int covered = 0;
@@ -112,7 +112,7 @@ RenderLayers renderLayers(const core::Mesh& mesh, const core::Image8& texture,
             L.lit[i] = l * inv;
             L.coverage[i] = static_cast<float>(covered) * inv;
         }
-    });
+    }, 1);
     return L;
 }
 

@@ -129,7 +129,7 @@ std::vector<Rgb> coarseInverseSquare(const std::vector<TexelPoint>& targets,
     for (const TexelPoint& t : targets)
         field.markTarget(field.index(field.cell(t.x - box.x0), field.cell(t.y - box.y0)));
     field.solve(threads);
-    parallelRows(static_cast<int>((targets.size() + 4095) / 4096), threads, [&](int b, int e) {
+    parallelFor(static_cast<int>((targets.size() + 4095) / 4096), threads, [&](int b, int e) {
         const std::size_t ib = static_cast<std::size_t>(b) * 4096,
                           ie = std::min(targets.size(), static_cast<std::size_t>(e) * 4096);
         for (std::size_t i = ib; i < ie; ++i) {
@@ -153,7 +153,7 @@ void detail::coarseInverseSquareOnMask(const TexelBox& box, int bw, int bh,
             if (row[x]) field.markTarget(cellRow + field.cell(x));
     }
     field.solve(threads);
-    parallelRows(bh, threads, [&](int r0, int r1) {
+    parallelFor(bh, threads, [&](int r0, int r1) {
         for (int y = r0; y < r1; ++y) {
             const std::uint8_t* row = &mask[static_cast<std::size_t>(y) * bw];
             for (int x = 0; x < bw; ++x) {

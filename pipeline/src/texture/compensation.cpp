@@ -136,7 +136,7 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
         const int bands = std::min(threadCount(pass.threads), std::max(1, H));
         const int bandRows = (H + bands - 1) / bands;
         std::vector<std::vector<Run>> bandRuns(bands);
-        parallelRows(bands, pass.threads, [&](int b0, int b1) {
+        parallelFor(bands, pass.threads, [&](int b0, int b1) {
             for (int b = b0; b < b1; ++b)
                 for (int y = b * bandRows; y < std::min(H, (b + 1) * bandRows); ++y) {
                     // rowStart[y] relative to the band's first run for now.
@@ -282,7 +282,7 @@ CompensationStats compensateRegions(ImageF& texture, const LabelMap& labels,
             }
         };
         if (chunks > 1) {
-            parallelRows(chunks, pass.threads, [&](int c0, int c1) {
+            parallelFor(chunks, pass.threads, [&](int c0, int c1) {
                 for (int ch = c0; ch < c1; ++ch) scanChunk(ch);
             });
         } else if (chunks == 1) {

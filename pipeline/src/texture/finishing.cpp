@@ -36,7 +36,7 @@ void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
         std::vector<float> c, m;
     };
     const auto normalise = [C, threads](Lvl& g) {
-        parallelRows(g.h, g.h >= 256 ? threads : 1, [&](int y0, int y1) {
+        parallelFor(g.h, g.h >= 256 ? threads : 1, [&](int y0, int y1) {
             for (std::size_t j = static_cast<std::size_t>(y0) * g.w;
                  j < static_cast<std::size_t>(y1) * g.w; ++j)
                 if (g.m[j] > 0) {
@@ -54,7 +54,7 @@ void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
         g.m.assign(static_cast<std::size_t>(g.w) * g.h, 0.f);
         // Rows of level 1 in parallel; each output texel sums its 2×2 inputs in the same order
         // as a serial row-major scan.
-        parallelRows(g.h, threads, [&](int j0, int j1) {
+        parallelFor(g.h, threads, [&](int j0, int j1) {
             for (int y = 2 * j0; y < std::min(H, 2 * j1); ++y)
                 for (int x = 0; x < W; ++x) {
                     const std::size_t i = static_cast<std::size_t>(y) * W + x;
@@ -74,7 +74,7 @@ void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
         g.c.assign(static_cast<std::size_t>(g.w) * g.h * C, 0.f);
         g.m.assign(static_cast<std::size_t>(g.w) * g.h, 0.f);
         // Rows of the coarser level in parallel on the large levels (same sums, same order).
-        parallelRows(g.h, g.h >= 256 ? threads : 1, [&](int j0, int j1) {
+        parallelFor(g.h, g.h >= 256 ? threads : 1, [&](int j0, int j1) {
             for (int y = 2 * j0; y < std::min(f.h, 2 * j1); ++y)
                 for (int x = 0; x < f.w; ++x) {
                     const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
@@ -89,7 +89,7 @@ void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
     for (int l = static_cast<int>(pyr.size()) - 2; l >= 0; --l) {
         Lvl& f = pyr[l];
         const Lvl& g = pyr[l + 1];
-        parallelRows(f.h, f.h >= 256 ? threads : 1, [&](int y0, int y1) {
+        parallelFor(f.h, f.h >= 256 ? threads : 1, [&](int y0, int y1) {
             for (int y = y0; y < y1; ++y)
                 for (int x = 0; x < f.w; ++x) {
                     const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
@@ -101,7 +101,7 @@ void pushPullFillImpl(ImageF& colour, const Valid& valid, int threads) {
         });
     }
     const Lvl& g = pyr[0];
-    parallelRows(H, threads, [&](int y0, int y1) {
+    parallelFor(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
@@ -125,7 +125,7 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
     const int W = labels.width, H = labels.height;
     // Default colour on the blank texels, rows in parallel (integer counts: any split).
     std::atomic<std::size_t> blank{0};
-    parallelRows(H, o.threads, [&](int y0, int y1) {
+    parallelFor(H, o.threads, [&](int y0, int y1) {
         std::size_t n = 0;
         for (std::size_t i = static_cast<std::size_t>(y0) * W; i < static_cast<std::size_t>(y1) * W;
              ++i)
@@ -292,7 +292,7 @@ Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
     // One row of heights at a time (each thread keeps the row above its current one): no
     // full-size height buffer, each texel's grey evaluated once per thread.
     Image8 out(W, H, 3);
-    parallelRows(H, threads, [&](int y0, int y1) {
+    parallelFor(H, threads, [&](int y0, int y1) {
         std::vector<float> cur(W), up(W);
         if (y0 > 0) greyRow(colour, y0 - 1, false, up.data());
         for (int y = y0; y < y1; ++y) {
@@ -320,7 +320,7 @@ std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightS
     std::vector<std::vector<float>> above(bands, std::vector<float>(W));
     for (int b = 1; b < bands; ++b)
         if (b * bandRows < H) greyRow(colour, b * bandRows - 1, true, above[b].data());
-    parallelRows(bands, threads, [&](int b0, int b1) {
+    parallelFor(bands, threads, [&](int b0, int b1) {
         std::vector<float> cur(W), up(W);
         for (int b = b0; b < b1; ++b) {
             const int y0 = b * bandRows, y1 = std::min(H, y0 + bandRows);

@@ -379,7 +379,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
         const int workers = std::min(threadCount(options.threads), static_cast<int>(views.size()));
         InverseMappingOptions perView = options;
         if (workers > 1) perView.threads = 1;
-        parallelRows(static_cast<int>(views.size()), workers, [&](int v0, int v1) {
+        parallelFor(static_cast<int>(views.size()), workers, [&](int v0, int v1) {
             for (int v = v0; v < v1; ++v)
                 prepareViewPass(passes[v], mesh, perView, views[v].pixelOffset);
         });
@@ -426,7 +426,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                         options.edgeMarginPx,
                         static_cast<float>(options.depthToleranceMm),
                         static_cast<float>(options.slopeTolerance)};
-    parallelRows(bands, options.threads, [&](int band0, int band1) {
+    parallelFor(bands, options.threads, [&](int band0, int band1) {
         for (int band = band0; band < band1; ++band) {
             // The band's sample lists are moved here for the loop and back after it: the
             // bands' vector headers sit side by side in memory, and pushing to them in place
@@ -501,7 +501,7 @@ void mirrorFill(ViewTexture& profile, std::vector<std::uint8_t>* direct, int thr
     const int H = profile.weight.height;
     if (direct) direct->assign(profile.weight.size(), 0);
     // Each row is its own mirror image (column x ↔ W−1−x): rows are independent.
-    parallelRows(H, threads, [&](int y0, int y1) {
+    parallelFor(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) mirrorRow(profile, direct ? direct->data() : nullptr, y);
     });
 }

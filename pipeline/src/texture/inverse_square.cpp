@@ -174,7 +174,7 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
         Level& lv = levels[l];
         lv.nodes.assign(static_cast<std::size_t>(lv.nx) * lv.ny * kNodeCount * kAcc, 0.f);
         const Level* parent = (l + 1 < L) ? &levels[l + 1] : nullptr;
-        parallelRows(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
+        parallelFor(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
             std::array<float, kNodes> nxf{}, nyf{};
             for (int ty = rowBegin; ty < rowEnd; ++ty)
                 for (int tx = 0; tx < lv.nx; ++tx) {
@@ -265,7 +265,7 @@ void inverseSquareCore(const TexelBox& box, const std::vector<BoundarySample>& s
 
     // Leaves: interpolate the far field at each texel, add the near field directly.
     const Level& lv = levels[0];
-    parallelRows(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
+    parallelFor(lv.ny, options.threads, [&](int rowBegin, int rowEnd) {
         std::vector<float> rowsX(static_cast<std::size_t>(kNodes) * leaf * kAcc);
         std::vector<float> far(static_cast<std::size_t>(leaf) * leaf * kAcc);
         std::vector<float> nearX, nearY, nearD0, nearD1, nearD2;

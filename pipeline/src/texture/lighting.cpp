@@ -66,11 +66,11 @@ std::vector<ExtraSample> samplesOf(const ViewTexture& flash, const ViewTexture& 
     return out;
 }
 
-// body(begin, end) over texel index ranges on the row bands of parallelRows.
+// body(begin, end) over texel index ranges on the row bands of parallelFor.
 template <typename F>
 void forTexels(std::size_t n, int width, int threads, F&& body) {
     const int rows = width > 0 ? static_cast<int>(n / width) : 0;
-    parallelRows(rows, threads, [&](int y0, int y1) {
+    parallelFor(rows, threads, [&](int y0, int y1) {
         body(static_cast<std::size_t>(y0) * width, static_cast<std::size_t>(y1) * width);
     });
 }
@@ -78,7 +78,7 @@ void forTexels(std::size_t n, int width, int threads, F&& body) {
 // Runs the tasks concurrently, one per thread (serially with one thread). Each task's own
 // arithmetic is unchanged, so the results do not depend on the thread count.
 void concurrently(int threads, const std::vector<std::function<void()>>& tasks) {
-    parallelRows(static_cast<int>(tasks.size()), threads, [&](int b, int e) {
+    parallelFor(static_cast<int>(tasks.size()), threads, [&](int b, int e) {
         for (int t = b; t < e; ++t) tasks[t]();
     });
 }
@@ -181,7 +181,7 @@ LightingEstimate correctLighting(ViewTexture& front, ViewTexture& profile,
     std::vector<Chunk> chunks(kChunks);
     const std::size_t W = static_cast<std::size_t>(wf.width);
     const int rows = wf.height;
-    parallelRows(kChunks, o.threads, [&](int c0, int c1) {
+    parallelFor(kChunks, o.threads, [&](int c0, int c1) {
         for (int k = c0; k < c1; ++k) {
             Chunk& ch = chunks[k];
             const std::size_t b = static_cast<std::size_t>(rows * k / kChunks) * W,

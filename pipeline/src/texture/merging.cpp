@@ -19,7 +19,7 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
     std::vector<int> both(W, 0), any(W, 0);
     // Column counts over row bands in parallel (integer sums: same result for any split).
     std::mutex m;
-    parallelRows(H, o.threads, [&](int y0, int y1) {
+    parallelFor(H, o.threads, [&](int y0, int y1) {
         std::vector<int> b(W, 0), a(W, 0);
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
@@ -58,7 +58,7 @@ Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered,
     // Filtered images of the texture's width, or of the stripe's (visualFilterColumns).
     const int fOff = frontFiltered.width == SW && SW != wf.width ? stripe.sl : 0;
     const int pOff = profileFiltered.width == SW && SW != wf.width ? stripe.sl : 0;
-    parallelRows(H, o.threads, [&](int y0, int y1) {
+    parallelFor(H, o.threads, [&](int y0, int y1) {
         std::vector<double> pre(SW + 1), fre(SW + 1);
         for (int y = y0; y < y1; ++y) {
             // Prefix sums of the "badness" of taking each texel from the profile / the front.
@@ -131,7 +131,7 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
         prepareColumnFilter(k % 2 ? profile.colour : front.colour, s.sl, s.sr + 1, filtered[k],
                             scratch[k]);
     }
-    parallelRows(4, o.threads, [&](int k0, int k1) {
+    parallelFor(4, o.threads, [&](int k0, int k1) {
         for (int k = k0; k < k1; ++k) {
             const Stripe& s = lines.stripes[k / 2];
             const ViewTexture& t = k % 2 ? profile : front;
@@ -143,7 +143,7 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     // side, one per thread; each penalty's rows then on one thread (the same values).
     MergingLineOptions perSide = o;
     perSide.threads = 1;
-    parallelRows(2, o.threads, [&](int s0, int s1) {
+    parallelFor(2, o.threads, [&](int s0, int s1) {
         for (int side = s0; side < s1; ++side) {
             const Stripe& s = lines.stripes[side];
             const ImageF& ff = filtered[2 * side];
@@ -176,7 +176,7 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
     // Labels by the lines and, in the same pass, the level-of-detail candidates
     // T_p = {w_f < w_p} inside the front part.
     std::vector<std::uint8_t> cand(options.levelOfDetail ? static_cast<std::size_t>(W) * H : 0);
-    parallelRows(H, options.threads, [&](int y0, int y1) {
+    parallelFor(H, options.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
                 const std::size_t i = static_cast<std::size_t>(y) * W + x;
@@ -231,7 +231,7 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
         }
     }
     // Data availability: a chosen source without data gives way to the other one.
-    parallelRows(H, options.threads, [&](int y0, int y1) {
+    parallelFor(H, options.threads, [&](int y0, int y1) {
         const std::size_t b = static_cast<std::size_t>(y0) * W,
                           e = static_cast<std::size_t>(y1) * W;
         for (std::size_t i = b; i < e; ++i) {

@@ -42,7 +42,7 @@ SeamStep seamStep(const ImageF& colour, const LabelMap& labels, int threads) {
     std::vector<Acc> tiles(static_cast<std::size_t>(tilesX) * tilesY);
     // A pair counts in the tile of its first texel: the tile rows are independent (threads),
     // and each tile sums its pairs in row-major order whatever the split.
-    parallelRows(tilesY, threads, [&](int t0, int t1) {
+    parallelFor(tilesY, threads, [&](int t0, int t1) {
         for (int y = t0 * tile; y < std::min(H, t1 * tile); ++y) {
             const Label* row = &labels.data[static_cast<std::size_t>(y) * W];
             for (int x = 0; x < W; ++x) {
@@ -128,7 +128,7 @@ double detailRetention(const ImageF& result, const LabelMap& labels, const ViewT
     // Row bands in parallel; each band sums its rows in order, the bands are added in order.
     const int bands = std::max(1, std::min(H - 2, 64));
     std::vector<double> bandRes(bands, 0.0), bandBest(bands, 0.0);
-    parallelRows(bands, threads, [&](int b0, int b1) {
+    parallelFor(bands, threads, [&](int b0, int b1) {
         Row ring[3];
         for (Row& r : ring) {
             r.res.assign(W3, 0.f);

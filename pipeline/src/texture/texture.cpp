@@ -55,7 +55,7 @@ std::array<int, 2> columnsOfFrontPixels(const TexelSurface& s, const core::Mesh&
     constexpr int kChunks = 16;
     const int gridRows = (s.height + 3) / 4;
     std::array<Best, kChunks> chunkBest;
-    parallelRows(kChunks, threads, [&](int c0, int c1) {
+    parallelFor(kChunks, threads, [&](int c0, int c1) {
         for (int c = c0; c < c1; ++c)
             for (int r = gridRows * c / kChunks; r < gridRows * (c + 1) / kChunks; ++r)
                 for (int x = 0; x < s.width; x += 4) visit(chunkBest[c], x, 4 * r, 0, 1);

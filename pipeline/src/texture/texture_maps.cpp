@@ -2,36 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
 
 #include <opencv2/imgproc.hpp>
 
 #include "headbooth/pipeline/texture/filters.h"
 
 namespace headbooth::pipeline::texture {
-
-int threadCount(int threads) {
-    return std::max(1,
-                    threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
-}
-
-void parallelRows(int count, int threads, const std::function<void(int, int)>& body) {
-    if (count <= 0) return;
-    const int n = std::min(threadCount(threads), count);
-    if (n == 1) {
-        body(0, count);
-        return;
-    }
-    std::vector<std::thread> pool;
-    pool.reserve(n - 1);
-    const int chunk = (count + n - 1) / n;
-    for (int t = 1; t < n; ++t) {
-        const int b = t * chunk, e = std::min(count, b + chunk);
-        if (b < e) pool.emplace_back(body, b, e);
-    }
-    body(0, std::min(count, chunk));
-    for (auto& th : pool) th.join();
-}
 
 Image8 toImage8(const ImageF& image) {
     Image8 out(image.width, image.height, image.channels);
@@ -78,7 +54,7 @@ void filterColumns(const ImageF& colour, const Plane& mask, const std::array<flo
     sizeScratch(scratch, aw, H);
     cv::Mat packed(H, aw, CV_32FC4, scratch.packed.data.data());
     cv::Mat filtered(H, aw, CV_32FC4, scratch.filtered.data.data());
-    parallelRows(H, threads, [&](int y0, int y1) {
+    parallelFor(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
             float* p = packed.ptr<float>(y);
             for (int x = 0; x < aw; ++x) {
@@ -96,7 +72,7 @@ void filterColumns(const ImageF& colour, const Plane& mask, const std::array<flo
         for (int i = 0; i < 3; ++i) kernel.at<float>(j, i) = v[j * 3 + i];
     // Into the scratch image: same size and type, so filter2D does not reallocate it.
     cv::filter2D(packed, filtered, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_CONSTANT);
-    parallelRows(H, threads, [&](int y0, int y1) {
+    parallelFor(H, threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
             const float* pf = filtered.ptr<float>(y);
             const float* pk = packed.ptr<float>(y);

@@ -54,7 +54,7 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     const float inf = std::numeric_limits<float>::infinity();
     if (offset && *offset) {
         vp.vertexOffset.resize(mesh.positions.size());
-        parallelRows(static_cast<int>(mesh.positions.size()), options.threads, [&](int v0, int v1) {
+        parallelFor(static_cast<int>(mesh.positions.size()), options.threads, [&](int v0, int v1) {
             for (int v = v0; v < v1; ++v)
                 vp.vertexOffset[v] =
                     (*offset)(view.project(mesh.positions[v].cast<double>())).cast<float>();
@@ -95,7 +95,7 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
     const int ry0 = std::max(0, wy0 - margin), ry1 = std::min(ih - 1, wy0 + wh + margin);
     std::vector<float> rowMin(static_cast<std::size_t>(ry1 - ry0 + 1) * ww), rowMax(rowMin.size());
     const int k = 2 + 2 * margin;
-    parallelRows(ry1 - ry0 + 1, options.threads, [&](int r0, int r1) {
+    parallelFor(ry1 - ry0 + 1, options.threads, [&](int r0, int r1) {
         std::vector<float> pad(static_cast<std::size_t>(ww) + k, inf);
         for (int r = r0; r < r1; ++r) {
             const int y = ry0 + r;
@@ -131,7 +131,7 @@ void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingO
             }
         }
     });
-    parallelRows(wh, options.threads, [&](int r0, int r1) {
+    parallelFor(wh, options.threads, [&](int r0, int r1) {
         std::vector<float> lo(ww), hi(ww);
         for (int r = r0; r < r1; ++r) {
             const int y = wy0 + r;

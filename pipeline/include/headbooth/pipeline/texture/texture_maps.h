@@ -7,6 +7,7 @@
 #include <functional>
 #include <vector>
 
+#include "headbooth/parallel.h"
 #include "headbooth/pipeline/core/image.h"
 
 namespace headbooth::pipeline::texture {
@@ -64,11 +65,9 @@ struct LabelMap {
     Label at(int x, int y) const { return data[static_cast<std::size_t>(y) * width + x]; }
 };
 
-/// Runs body(begin, end) over [0, count) split into contiguous chunks on `threads` threads
-/// (0: hardware concurrency). Used for row-parallel loops.
-void parallelRows(int count, int threads, const std::function<void(int, int)>& body);
-/// The number of threads parallelRows uses for `threads` (0: hardware concurrency), at least 1.
-int threadCount(int threads);
+// Row-parallel loops: headbooth::parallelFor (headbooth/parallel.h), contiguous chunks.
+using headbooth::parallelFor;
+using headbooth::threadCount;
 
 /// One float channel value in [0, 1] to 8 bits, rounded half up (NaN and negatives → 0, ≥ 1 →
 /// 255). lround without the libm call: the float product is exact in double, so adding 0.5 and

@@ -15,6 +15,8 @@
 #include <sstream>
 #include <thread>
 
+#include "headbooth/fnv1a.h"
+
 namespace headbooth::booth {
 
 namespace {
@@ -136,12 +138,8 @@ Result<Shard> parseShard(const std::string& text) {
 
 bool inShard(const std::string& sessionId, const Shard& shard) {
     if (shard.count <= 1) return true;
-    std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64
-    for (unsigned char c : sessionId) {
-        h ^= c;
-        h *= 1099511628211ull;
-    }
-    return static_cast<int>(h % static_cast<std::uint64_t>(shard.count)) == shard.index - 1;
+    return static_cast<int>(fnv1a(sessionId) % static_cast<std::uint64_t>(shard.count)) ==
+           shard.index - 1;
 }
 
 std::optional<std::string> needsWork(const SessionInfo& s, const BatchOptions& o) {

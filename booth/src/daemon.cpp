@@ -10,23 +10,11 @@
 
 #include "daemon_impl.h"
 #include "headbooth/config/version.h"
+#include "headbooth/fnv1a.h"
 
 namespace headbooth::booth {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-std::uint64_t fnv1a(const std::string& s) {
-    std::uint64_t h = 1469598103934665603ULL;
-    for (unsigned char c : s) {
-        h ^= c;
-        h *= 1099511628211ULL;
-    }
-    return h;
-}
-
-}  // namespace
 
 fs::path sessionsRoot(const config::Config& c) {
     return fs::path(c.storage.stateDir) / "sessions";
@@ -35,10 +23,7 @@ fs::path busyLockPath(const config::Config& c) {
     return fs::path(c.booth.controlSocket).parent_path() / "busy.lock";
 }
 std::string configHash(const config::Config& c) {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx",
-                  static_cast<unsigned long long>(fnv1a(config::dump(c))));
-    return buf;
+    return hex16(fnv1a(config::dump(c)));
 }
 
 namespace detail {

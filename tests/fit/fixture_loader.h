@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "headbooth/fnv1a.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/view_json.h"
 #include "headbooth/pipeline/export/gltf.h"
@@ -34,12 +35,11 @@ struct LoadedFixture {
 /// landmarks projected, so a cached fixture from another template revision must not be reused.
 inline std::string templateKey() {
     const auto& t = pipeline::model::builtinTemplate();
-    std::uint64_t h = 1469598103934665603ull;
+    std::uint64_t h = kFnv1aBasis;
     auto mix = [&](std::int64_t v) {
-        for (int b = 0; b < 8; ++b) {
-            h ^= static_cast<std::uint64_t>(v >> (8 * b)) & 0xff;
-            h *= 1099511628211ull;
-        }
+        char bytes[8];
+        for (int b = 0; b < 8; ++b) bytes[b] = static_cast<char>((v >> (8 * b)) & 0xff);
+        h = fnv1a(std::string_view(bytes, 8), h);
     };
     mix(static_cast<std::int64_t>(t.mesh.positions.size()));
     for (const auto& f : t.front) mix(f.vertex);

@@ -8,25 +8,13 @@
 #include <string>
 
 #include "headbooth/config/config.h"
+#include "headbooth/fnv1a.h"
 #include "headbooth/pipeline/detect/background_plate.h"
 #include "headbooth/pipeline/pipeline.h"
 
 namespace headbooth::pipeline {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-std::uint64_t fnv1a(const std::string& s) {
-    std::uint64_t h = 1469598103934665603ull;
-    for (unsigned char c : s) {
-        h ^= c;
-        h *= 1099511628211ull;
-    }
-    return h;
-}
-
-}  // namespace
 
 std::string configHash(const config::PipelineConfig& pipeline) {
     config::Config only;
@@ -59,9 +47,7 @@ std::string configHash(const config::PipelineConfig& pipeline) {
     if (!pipeline.detect.backgroundDir.empty())
         for (const char* camera : {"front", "profile", "profile_alt"})
             addFile(detect::platePath(pipeline.detect.backgroundDir, camera));
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a(kept)));
-    return buf;
+    return hex16(fnv1a(kept));
 }
 
 }  // namespace headbooth::pipeline

@@ -28,33 +28,11 @@
 #include <GLES3/gl3.h>
 
 #include "egl_util.h"
+#include "headbooth/unique_fd.h"
 #include "surface_impl.h"
 
 namespace headbooth::display::detail {
 namespace {
-
-class UniqueFd {
-  public:
-    UniqueFd() = default;
-    explicit UniqueFd(int fd) : fd_(fd) {}
-    ~UniqueFd() { reset(); }
-    UniqueFd(UniqueFd&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}
-    UniqueFd& operator=(UniqueFd&& o) noexcept {
-        if (this != &o) {
-            reset();
-            fd_ = std::exchange(o.fd_, -1);
-        }
-        return *this;
-    }
-    int get() const { return fd_; }
-    void reset() {
-        if (fd_ >= 0) ::close(fd_);
-        fd_ = -1;
-    }
-
-  private:
-    int fd_ = -1;
-};
 
 struct ResourcesDeleter {
     void operator()(drmModeRes* r) const { drmModeFreeResources(r); }

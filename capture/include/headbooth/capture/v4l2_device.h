@@ -10,6 +10,8 @@
 #include <memory>
 #include <string>
 
+#include "headbooth/unique_fd.h"
+
 namespace headbooth::capture {
 
 class V4l2Device {
@@ -26,34 +28,19 @@ class V4l2Device {
 /// The real kernel (retries ioctl on EINTR).
 std::shared_ptr<V4l2Device> systemV4l2Device();
 
-/// Owns one fd opened through a V4l2Device (libcamera's UniqueFD, with the seam).
-class V4l2Fd {
+/// Closes an fd through the V4l2Device it was opened with (no device: nothing to close).
+struct V4l2Close {
+    std::shared_ptr<V4l2Device> dev;
+    void operator()(int fd) const {
+        if (dev) dev->close(fd);
+    }
+};
+
+/// Owns one fd opened through a V4l2Device (headbooth/unique_fd.h, closed through the seam).
+class V4l2Fd : public BasicUniqueFd<V4l2Close> {
   public:
     V4l2Fd() = default;
-    V4l2Fd(std::shared_ptr<V4l2Device> dev, int fd) : dev_(std::move(dev)), fd_(fd) {}
-    V4l2Fd(V4l2Fd&& o) noexcept : dev_(std::move(o.dev_)), fd_(o.fd_) { o.fd_ = -1; }
-    V4l2Fd& operator=(V4l2Fd&& o) noexcept {
-        if (this != &o) {
-            reset();
-            dev_ = std::move(o.dev_);
-            fd_ = o.fd_;
-            o.fd_ = -1;
-        }
-        return *this;
-    }
-    V4l2Fd(const V4l2Fd&) = delete;
-    V4l2Fd& operator=(const V4l2Fd&) = delete;
-    ~V4l2Fd() { reset(); }
-    void reset() {
-        if (fd_ >= 0 && dev_) dev_->close(fd_);
-        fd_ = -1;
-    }
-    int get() const { return fd_; }
-    bool valid() const { return fd_ >= 0; }
-
-  private:
-    std::shared_ptr<V4l2Device> dev_;
-    int fd_ = -1;
+    V4l2Fd(std::shared_ptr<V4l2Device> dev, int fd) : BasicUniqueFd(fd, V4l2Close{std::move(dev)}) {}
 };
 
 /// Owns one mmap()ed region obtained through a V4l2Device.

@@ -30,11 +30,13 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
     struct ProfileOut {
         Result<Silhouette> silhouette = makeError("NoHead", "");
         Result<ProfileDetection> analysis = makeError("NoHead", "");
+        Silhouette rejected;  // FaceCut: the silhouette that touches the border
         std::vector<Warning> warnings;
     };
     auto profileJob = std::async(std::launch::async, [&input, &params] {
         ProfileOut out;
         SegmentHints ph{"profile", input.profilePlate, nullptr};
+        ph.rejected = &out.rejected;
         out.silhouette = segmentHead(*input.profile, ph, params, out.warnings);
         if (out.silhouette)
             out.analysis = analyseProfile(*input.profile, *out.silhouette, params, out.warnings);
@@ -43,14 +45,16 @@ Result<DetectionResult> detect(const DetectInput& input, const DetectParams& par
 
     auto front = detectFront(*input.front, params, r.warnings);
     Result<Silhouette> fs = makeError("NoFace", "");
+    Silhouette frontRejected;
     if (front) {
         r.front = std::move(*front);
         SegmentHints fh{"front", input.frontPlate, &r.front};
+        fh.rejected = &frontRejected;
         fs = segmentHead(*input.front, fh, params, r.warnings);
     }
     ProfileOut prof = profileJob.get();
-    if (fs) r.frontSilhouette = std::move(*fs);
-    if (prof.silhouette) r.profileSilhouette = std::move(*prof.silhouette);
+    r.frontSilhouette = fs ? std::move(*fs) : std::move(frontRejected);
+    r.profileSilhouette = prof.silhouette ? std::move(*prof.silhouette) : std::move(prof.rejected);
     if (prof.analysis) r.profile = std::move(*prof.analysis);
     r.warnings.insert(r.warnings.end(), prof.warnings.begin(), prof.warnings.end());
     // Front errors first: the operator fixes the front camera's problem first.

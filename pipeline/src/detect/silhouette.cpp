@@ -326,14 +326,16 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     for (const auto& q : contour) sil.contour.emplace_back(q.x + work.x, q.y + work.y);
     const cv::Rect bb = cv::boundingRect(mask) + work.tl();
     sil.box = toBox(bb);
-    const int m = params.borderMarginPx;
-    if (bb.x < m || bb.y < m || bb.br().x > bgr.cols - m)
-        return makeError("FaceCut", cam + " camera: the head is cut by the image border (" +
-                                        std::string(bb.y < m ? "top" : "side") +
-                                        "); the subject should move to the centre of the frame");
     cv::Mat full = cv::Mat::zeros(bgr.size(), CV_8UC1);
     mask.copyTo(full(work));
     sil.mask = core::fromMat8(full);
+    const int m = params.borderMarginPx;
+    if (bb.x < m || bb.y < m || bb.br().x > bgr.cols - m) {
+        if (hints.rejected) *hints.rejected = sil;
+        return makeError("FaceCut", cam + " camera: the head is cut by the image border (" +
+                                        std::string(bb.y < m ? "top" : "side") +
+                                        "); the subject should move to the centre of the frame");
+    }
     return sil;
 }
 

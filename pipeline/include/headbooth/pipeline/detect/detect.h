@@ -212,6 +212,9 @@ struct SegmentHints {
     std::string viewName = "front";        ///< used in messages ("front camera: ...")
     const Image8* plate = nullptr;         ///< empty-booth background plate of the same camera
     const FrontDetection* face = nullptr;  ///< front only: seeds GrabCut and the neck line
+    /// When the head is cut by the border (FaceCut), receives the silhouette that touches it
+    /// (for the overlays: they show where it runs into the border).
+    Silhouette* rejected = nullptr;
 };
 
 /// Head + neck silhouette of one view: plate difference when a plate is given, else GrabCut
@@ -237,8 +240,9 @@ struct DetectInput {
 /// Front + profile detection with all input checks. Error messages start with the camera
 /// ("front camera: ...", "profile camera: ...").
 /// On failure `partial`, when given, receives what was found before the failure, for the
-/// overlays: the front detection and the silhouettes and profile analysis that succeeded (the
-/// others keep their defaults: empty box, no landmarks, empty mask) and the warnings so far.
+/// overlays: the front detection and the silhouettes and profile analysis that succeeded, a
+/// silhouette refused as cut by the border (FaceCut) as it was found (the others keep their
+/// defaults: empty box, no landmarks, empty mask) and the warnings so far.
 Result<DetectionResult> detect(const DetectInput& input, const DetectParams& params,
                                DetectionResult* partial = nullptr);
 

@@ -56,7 +56,8 @@ const char* kStyle =
     "body{font-family:sans-serif;margin:1em 1.5em;background:#f4f4f4;color:#222}"
     "h1{font-size:140%;margin:.2em 0}.counts span{display:inline-block;margin:0 .4em .3em 0;"
     "padding:.15em .5em;border-radius:4px;background:#ddd}.counts .bad{background:#f3caca}"
-    ".counts .good{background:#cbe8c8}.card{background:#fff;border:1px solid #ccc;"
+    ".counts .good{background:#cbe8c8}.counts "
+    "a{color:inherit;text-decoration:none}.card{background:#fff;border:1px solid #ccc;"
     "border-left:8px solid #3a3;border-radius:6px;margin:0 0 14px;padding:8px 10px}"
     ".card.failed{border-left-color:#c22;background:#fff6f6}.card.warned{border-left-color:#d90}"
     ".head{font-size:115%}.id{font-family:monospace;font-weight:bold}.code{font-weight:bold;"
@@ -123,9 +124,10 @@ Result<void> writeHtml(const fs::path& dir, const RunInfo& info,
       << (info.wrongSide ? ", profile side deliberately wrong" : "") << "; " << info.jobs
       << " jobs, " << std::fixed << std::setprecision(1) << info.seconds << " s; "
       << escape(pipeline::pipelineVersion()) << "</p>\n<p class=\"counts\">"
-      << "<span class=\"good\">ok " << counts["ok"].get<int>() << "</span>";
+      << "<a href=\"#ok\"><span class=\"good\">ok " << counts["ok"].get<int>() << "</span></a>";
     for (const auto& [code, n] : counts["by_error"].items())
-        h << "<span class=\"bad\">" << escape(code) << " " << n.get<int>() << "</span>";
+        h << "<a href=\"#" << escape(code) << "\"><span class=\"bad\">" << escape(code) << " "
+          << n.get<int>() << "</span></a>";
     h << "</p>\n";
     auto figure = [&](const std::string& file, const std::string& caption, const char* cls) {
         if (file.empty()) return;
@@ -133,10 +135,15 @@ Result<void> writeHtml(const fs::path& dir, const RunInfo& info,
           << escape(file) << "\" alt=\"" << escape(caption) << "\" loading=\"lazy\"></a>"
           << "<figcaption>" << escape(caption) << "</figcaption></figure>";
     };
+    std::string group = "-";  // the first card of each outcome is the target of its count
     for (const Outcome* o : displayOrder(outcomes)) {
         const char* cls = !o->ok ? "failed" : o->warnings.empty() ? "ok" : "warned";
-        h << "<div class=\"card " << cls << "\"><div class=\"head\"><span class=\"id\">"
-          << escape(o->pair->id) << "</span> &mdash; ";
+        const std::string key = o->ok ? "ok" : o->errorCode;
+        h << "<div class=\"card " << cls << "\"";
+        if (key != group) h << " id=\"" << escape(key) << "\"";
+        group = key;
+        h << "><div class=\"head\"><span class=\"id\">" << escape(o->pair->id)
+          << "</span> &mdash; ";
         if (o->ok)
             h << "<b>ok</b>";
         else

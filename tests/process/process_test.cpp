@@ -223,7 +223,7 @@ TEST(ProcessBadInput, CorruptPng) {
 TEST(ProcessBadInput, CorruptAmbientFrame) {
     // The no-flash frames decode on a second thread while the pair is detected and fitted; a
     // frame whose header is sound but whose pixel data is not still fails the decode stage with
-    // an input error naming it, and leaves nothing but report.json.
+    // an input error naming it, and leaves no model file.
     const fs::path fx = tmpRoot() / "fixture-bad-ambient";
     fs::remove_all(fx);
     fs::create_directories(fx);
@@ -236,7 +236,8 @@ TEST(ProcessBadInput, CorruptAmbientFrame) {
     std::ofstream(fx / "front_ambient.png", std::ios::binary) << bytes;
     const fs::path out = tmpRoot() / "corrupt-ambient";
     auto r = process("--fixture " + q(fx), out);
-    expectRefused(r, out, 2, "CorruptImage", "front ambient photograph");
+    // Detection ran before the frame was found broken: its overlays show the reason too.
+    expectRefused(r, out, 2, "CorruptImage", "front ambient photograph", kReportAndOverlays);
     EXPECT_EQ(readJson(out / "report.json")["error"]["stage"], "decode");
 }
 

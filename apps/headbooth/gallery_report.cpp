@@ -64,7 +64,7 @@ const char* kStyle =
     "color:#a00}.msg{margin:.25em 0;overflow-wrap:anywhere}.warn{color:#850;margin:.1em 0;"
     "font-size:90%}.meta{color:#666;font-size:85%}.imgs{display:flex;gap:8px;flex-wrap:wrap;"
     "margin-top:6px}.imgs figure{margin:0;flex:1 1 380px;max-width:49%}.imgs img{width:100%;"
-    "border:1px solid #bbb}.imgs figure.tt{flex-basis:100%;max-width:100%}"
+    "border:1px solid #bbb}.imgs figure.tt{flex-basis:100%;max-width:60%}"
     "figcaption{font-size:80%;color:#555}";
 
 }  // namespace

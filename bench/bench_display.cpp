@@ -1,6 +1,6 @@
 // Frames per second of the turntable at 1280×720 per shading mode, headless on whatever EGL
-// driver is present (Mesa llvmpipe on the CI machine; DESIGN.md §11 target: tsd ≥ 30 fps on
-// 2 cores). The model is the built-in template head (pipeline/model) with a 1024² procedurally
+// driver is present (Mesa llvmpipe on the CI machine; docs/architecture.md §11 target: tsd ≥ 30 fps
+// on 2 cores). The model is the built-in template head (pipeline/model) with a 1024² procedurally
 // painted albedo and the normal map derived from it. A frame is timed to glFinish (present).
 // Argument `aa`: 0 none, 1 FXAA (the default on llvmpipe), 4 4× MSAA (the default on a GPU).
 #include <sys/resource.h>

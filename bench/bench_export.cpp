@@ -1,5 +1,5 @@
-// Export stage benchmark (issue 7, acceptance 4): a ~32k-triangle template head with a 2048²
-// base colour atlas and a 2048² normal map. Target: ≤ 150 ms median for the .glb export.
+// Export stage benchmark: a ~32k-triangle template head with a 2048² base colour atlas and a 2048²
+// normal map. Target: ≤ 150 ms median for the .glb export.
 //
 // The atlases are noisy like a real skin texture (a smooth synthetic gradient compresses far
 // better than a photo and would flatter the encoder timings).
@@ -40,7 +40,7 @@ core::Image8 skinLikeAtlas(int size, bool normalMap) {
 const core::HeadModel& head32k() {
     static const core::HeadModel head = [] {
         model::TemplateParams params;
-        params.columns = 160;  // 160 × ~100 rings ≈ 32k triangles (seed 2's model: 32,672)
+        params.columns = 160;  // 160 × ~100 rings ≈ 32k triangles (Kán's model: 32,672)
         params.rows = 100;
         params.neckRows = 10;
         core::HeadModel h;

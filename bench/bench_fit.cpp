@@ -1,10 +1,10 @@
-// Fitting the built-in template to a synthetic fixture (issue 5 acceptance 4): steps a–d of
-// fit::fitHead on seed 1 at 1600×1200 with ground-truth observations (orthographic). The
-// fixture is generated once into $HEADBOOTH_BINARY_DIR/tests/fit or /tmp/headbooth-fit-cache
-// (tests/fit/fixture_loader.h; ~5 s, outside the timing). "Fit/metrics:1" includes the per-step
-// metrics (landmark RMS, IoU from the mesh coverage on a half-resolution grid against the photo
-// mask's pixel counts, flipped triangles); "Fit/metrics:0" measures only after the last step
-// (the FitFailed bounds need it). Both include registration and the correction warps. Compare
+// Fitting the built-in template to a synthetic fixture: steps a–d of fit::fitHead on seed 1 at
+// 1600×1200 with ground-truth observations (orthographic). The fixture is generated once into
+// $HEADBOOTH_BINARY_DIR/tests/fit or /tmp/headbooth-fit-cache (tests/fit/fixture_loader.h; ~5 s,
+// outside the timing). "Fit/metrics:1" includes the per-step metrics (landmark RMS, IoU from the
+// mesh coverage on a half-resolution grid against the photo mask's pixel counts, flipped
+// triangles); "Fit/metrics:0" measures only after the last step (the FitFailed bounds need it).
+// Both include registration and the correction warps. Compare
 // CPU time when the machine is loaded: the two views run on two threads where they can.
 #include <benchmark/benchmark.h>
 

@@ -1,6 +1,6 @@
-// End-to-end pipeline benchmark (issue 11 point 6): a 1600×1200 synthetic pair (seed 1) →
-// fitted mesh + 2048² texture + head.glb, through the Pipeline facade as `headbooth process`
-// runs it. Model loading happens once, outside the timed loop, and is reported as a counter.
+// End-to-end pipeline benchmark: a 1600×1200 synthetic pair (seed 1) → fitted mesh + 2048² texture
+// + head.glb, through the Pipeline facade as `headbooth process` runs it. Model loading happens
+// once, outside the timed loop, and is reported as a counter.
 // Per-stage times come from the runs' own report.json timings (counters, ms per run); the
 // `cpu_<stage>_ms` counters are the process CPU time (all threads) between the stage's progress
 // callbacks, which moves much less than wall time on a loaded machine. Work that overlaps a
@@ -154,9 +154,9 @@ void BM_DecodePng1600x1200(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_DecodePng1600x1200)->Unit(benchmark::kMillisecond)->Repetitions(5);
-// The acceptance figure: 15 runs (was 7 until session 9). The allocator takes the first three
-// or four runs of a process to settle (thousands of page faults at ≈ 10 µs each on the VM), and
-// a single slow run of the machine moves a 7-run median noticeably.
+// The target figure: 15 runs. The allocator takes the first three or four runs of a process to
+// settle (thousands of page faults at ≈ 10 µs each on the VM), and a single slow run of the machine
+// moves a 7-run median noticeably.
 BENCHMARK(BM_Pipeline_EndToEnd_GlbOnly)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()

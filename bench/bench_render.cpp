@@ -1,6 +1,6 @@
-// Rasterising the built-in template (DESIGN.md §11 / issue 3 acceptance 5): front and profile
-// views at 1600×1200, orthographic and pinhole, plus the 2048² UV rasterisation that texture
-// inverse mapping uses and the Lambert shading pass used by previews.
+// Rasterising the built-in template (docs/architecture.md §11): front and profile views at
+// 1600×1200, orthographic and pinhole, plus the 2048² UV rasterisation that texture inverse mapping
+// uses and the Lambert shading pass used by previews.
 #include <benchmark/benchmark.h>
 
 #include "headbooth/pipeline/core/rasterizer.h"

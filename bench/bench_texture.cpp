@@ -1,5 +1,5 @@
-// Texture stage benchmarks (issue 6): the fast compensation against the naive O(N·K) formula on
-// a 2048² atlas, and the whole stage at 2048² on the rendered test scene.
+// Texture stage benchmarks: the fast compensation against the naive O(N·K) formula on a 2048²
+// atlas, and the whole stage at 2048² on the rendered test scene.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -172,8 +172,7 @@ void BM_TextureStage2048(benchmark::State& state) {
     state.SetLabel(toString(p.method));
 }
 // One run per repetition, 7 repetitions after the warm-up run of stageData(): the aggregates
-// give the median wall time (issue 6 acceptance 3) and the spread, which is large on a shared
-// machine.
+// give the median wall time and the spread, which is large on a shared machine.
 BENCHMARK(BM_TextureStage2048)
     ->Arg(static_cast<int>(TextureMethod::Compensate))
     ->Unit(benchmark::kMillisecond)

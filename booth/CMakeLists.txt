@@ -1,4 +1,5 @@
-# headbooth::booth — see DESIGN.md §1. Sources: booth/src/**/*.cpp, headers booth/include/headbooth/booth/.
+# headbooth::booth — see docs/architecture.md §1. Sources: booth/src/**/*.cpp, headers
+# booth/include/headbooth/booth/.
 file(GLOB_RECURSE HEADBOOTH_BOOTH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 if(HEADBOOTH_BOOTH_SOURCES)
     add_library(headbooth_booth ${HEADBOOTH_BOOTH_SOURCES})

@@ -1,6 +1,6 @@
-# headbooth::capture — see DESIGN.md §1. Sources: capture/src/**/*.cpp, headers capture/include/headbooth/capture/.
-# Backends: v4l2 (always), fixture (always), libcamera (HEADBOOTH_WITH_LIBCAMERA and the package
-# found), GPIO through libgpiod 1.6 and a sim backend.
+# headbooth::capture — see docs/architecture.md §1. Sources: capture/src/**/*.cpp, headers
+# capture/include/headbooth/capture/. Backends: v4l2 (always), fixture (always), libcamera
+# (HEADBOOTH_WITH_LIBCAMERA and the package found), GPIO through libgpiod 1.6 and a sim backend.
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 set(HEADBOOTH_CAPTURE_LIBCAMERA OFF)

@@ -1,5 +1,5 @@
 # headbooth::display — EGL + OpenGL ES 3.0 renderer, headless and DRM/KMS surfaces, booth screens,
-# the display thread (DESIGN.md §7). Sources: display/src/**/*.cpp, headers
+# the display thread (docs/architecture.md §7). Sources: display/src/**/*.cpp, headers
 # display/include/headbooth/display/. Debian packages: scripts/deps/display.txt.
 file(GLOB_RECURSE HEADBOOTH_DISPLAY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(headbooth_display ${HEADBOOTH_DISPLAY_SOURCES})

@@ -1,5 +1,5 @@
 # One test binary per module: tests/<module>/CMakeLists.txt. Labels: unit, integration, e2e,
-# render (and capture, batch where the issues ask). Helpers in tests/cmake/. The libFuzzer
+# render (and capture, batch for those modules' tests). Helpers in tests/cmake/. The libFuzzer
 # targets in tests/fuzz/ are built only by the HEADBOOTH_FUZZ configuration (make fuzz).
 include(GoogleTest)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/HeadboothTest.cmake)

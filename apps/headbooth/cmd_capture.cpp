@@ -83,7 +83,7 @@ int runCapture(const CaptureArgs& a, const std::string& configPath) {
         if (opts.empty()) {
             std::cerr
                 << "headbooth capture: " << a.fixture
-                << " has no sequence/<camera>/ directories (CONTRACTS.md recorded sequence)\n";
+                << " has no sequence/<camera>/ directories (see docs/architecture.md §12.2)\n";
             return kExitUsage;
         }
     }

@@ -121,11 +121,10 @@ Result<json> evaluate(const fs::path& fx, const fs::path& result) {
     json out;
 
     // Landmarks, two different questions. `landmark_rms_px` is the pipeline's own reprojection
-    // RMS (issue 5): the fitted model's landmarks against the points the detector found, as the
-    // report states it. `landmark_error_px` / `detection_error_px` compare the model's and the
-    // detector's points with the ground truth (inner points 17–67; the jaw line is a contour,
-    // not fixed vertices): they include the detector's own error (issue 4 allows 2 % of the
-    // face height, ≈ 10 px at 1600×1200).
+    // RMS: the fitted model's landmarks against the points the detector found, as the report states
+    // it. `landmark_error_px` / `detection_error_px` compare the model's and the detector's points
+    // with the ground truth (inner points 17–67; the jaw line is a contour, not fixed vertices):
+    // they include the detector's own error (up to 2 % of the face height, ≈ 10 px at 1600×1200).
     std::vector<double> modelF, detF, modelP, detP;
     const json& dl = (*rep)["detection"]["front"]["landmarks"];
     for (int i = 17; i < 68; ++i) {

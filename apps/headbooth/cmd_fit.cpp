@@ -1,7 +1,7 @@
-// `headbooth fit`: detection + registration + template fit on a front/profile pair (issue 5
-// point 4). Writes fitted.glb (untextured), fit.json (views, metrics per step) and overlay PNGs
-// of the fitted mesh's silhouette outline (green) with the detected landmarks (red) and the
-// fitted landmark vertices (blue) on each photo.
+// `headbooth fit`: detection + registration + template fit on a front/profile pair. Writes
+// fitted.glb (untextured), fit.json (views, metrics per step) and overlay PNGs of the fitted mesh's
+// silhouette outline (green) with the detected landmarks (red) and the fitted landmark vertices
+// (blue) on each photo.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -118,7 +118,7 @@ int runFit(const FitArgs& a) {
         {"residual_rms_mm", r->views.residualRmsMm},
         {"front_roll_deg", r->views.frontRollDeg},
         {"profile_roll_deg", r->views.profileRollDeg}};
-    // Per-view 2-D correction warps (seed 1 §2.1): their size and what they absorb.
+    // Per-view 2-D correction warps (Lempitsky et al. §2.1): their size and what they absorb.
     auto warpJson = [](const registration::CorrectionWarp& w, double rms) {
         return nlohmann::json{{"centres", w.size()},
                               {"radius_px", w.radiusPx},

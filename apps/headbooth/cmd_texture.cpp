@@ -238,9 +238,9 @@ int runTexture(const TextureArgs& a) {
 
 const RegisterCommand reg("texture", order::kTexture, [](CLI::App& parent, Context& ctx) {
     auto args = std::make_shared<TextureArgs>();
-    CLI::App* cmd = parent.add_subcommand(
-        "texture",
-        "Build the head texture (seed 1 §3) from a fixture's photographs on its ground-truth mesh");
+    CLI::App* cmd = parent.add_subcommand("texture",
+                                          "Build the head texture (Lempitsky et al. §3) from a "
+                                          "fixture's photographs on its ground-truth mesh");
     cmd->add_option("--fixture", args->fixture, "Fixture directory (headbooth fixtures synth)")
         ->required();
     cmd->add_option("--out", args->out, "Output directory")->required();
@@ -250,7 +250,8 @@ const RegisterCommand reg("texture", order::kTexture, [](CLI::App& parent, Conte
         ->capture_default_str();
     cmd->add_option("--size", args->size,
                     "Atlas size in texels (square; default: [pipeline.texture] size = 2048)");
-    cmd->add_flag("--no-lighting", args->noLighting, "Skip the lighting correction (seed 1 §3.5)");
+    cmd->add_flag("--no-lighting", args->noLighting,
+                  "Skip the lighting correction (Lempitsky et al. §3.5)");
     cmd->add_flag("--no-debug", args->noDebug, "Do not write debug/ images");
     cmd->callback([args, &ctx] {
         args->configPath = ctx.configPath;

@@ -1,6 +1,7 @@
 #pragma once
-// Reading a photo pair from a directory: the JSON file of a fixture (fixture.json, CONTRACTS.md)
-// or of a stored session (capture.json, docs/report.md). Shared by `process` and `gallery`.
+// Reading a photo pair from a directory: the JSON file of a fixture (fixture.json,
+// docs/architecture.md §12.1) or of a stored session (capture.json, docs/report.md). Shared by
+// `process` and `gallery`.
 #include <filesystem>
 #include <optional>
 #include <string>

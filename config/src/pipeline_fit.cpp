@@ -4,12 +4,11 @@
 namespace headbooth::config::detail {
 
 void describe(Schema<PipelineFitConfig>& s) {
-    s.field("global_scale", &PipelineFitConfig::globalScale,
-            "Global scale step (seed 2 eqs. 1-2).");
+    s.field("global_scale", &PipelineFitConfig::globalScale, "Global scale step (Kán eqs. 1-2).");
     s.field("local_transforms", &PipelineFitConfig::localTransforms,
-            "Per-feature transforms (seed 2 eq. 3).");
-    s.field("rbf", &PipelineFitConfig::rbf, "Multi-stage RBF deformation (seed 1 §2.2).");
-    s.field("contour", &PipelineFitConfig::contour, "Contour adjustment (seed 1 §2.2).");
+            "Per-feature transforms (Kán eq. 3).");
+    s.field("rbf", &PipelineFitConfig::rbf, "Multi-stage RBF deformation (Lempitsky et al. §2.2).");
+    s.field("contour", &PipelineFitConfig::contour, "Contour adjustment (Lempitsky et al. §2.2).");
     s.field("rbf_stages", &PipelineFitConfig::rbfStages, "Number of RBF stages.").range(1, 8);
     s.field("min_scale", &PipelineFitConfig::minScale,
             "Smallest global scale relative to the template.")

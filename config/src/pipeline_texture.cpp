@@ -7,21 +7,24 @@ void describe(Schema<PipelineTextureConfig>& s) {
     s.field("size", &PipelineTextureConfig::size, "Texture atlas edge length.")
         .oneOf({256, 512, 1024, 2048, 4096, 8192})
         .unit("texels");
-    s.field("method", &PipelineTextureConfig::method,
-            "Seam treatment: boundary compensation (seed 1 §3.4), multiband, Poisson, none.")
+    s.field(
+         "method", &PipelineTextureConfig::method,
+         "Seam treatment: boundary compensation (Lempitsky et al. §3.4), multiband, Poisson, none.")
         .names(kTextureMethods);
-    s.field("lambda", &PipelineTextureConfig::lambda, "Merging-line penalty λ (seed 1 §3.2).")
+    s.field("lambda", &PipelineTextureConfig::lambda,
+            "Merging-line penalty λ (Lempitsky et al. §3.2).")
         .range(0.0, 100.0);
-    s.field("k", &PipelineTextureConfig::k, "Merging-line penalty K (seed 1 §3.2).")
+    s.field("k", &PipelineTextureConfig::k, "Merging-line penalty K (Lempitsky et al. §3.2).")
         .range(0.0, 1000.0);
     s.field("lighting_correction", &PipelineTextureConfig::lightingCorrection,
-            "Flash/ambient lighting correction (seed 1 §3.5).");
-    s.field("lod_regions", &PipelineTextureConfig::lodRegions,
-            "Level-of-detail regions from the profile inside the front part (seed 1 §3.3).");
+            "Flash/ambient lighting correction (Lempitsky et al. §3.5).");
+    s.field(
+        "lod_regions", &PipelineTextureConfig::lodRegions,
+        "Level-of-detail regions from the profile inside the front part (Lempitsky et al. §3.3).");
     s.field("blank_color", &PipelineTextureConfig::blankColor,
-            "Colour of texels no camera saw, before blank filling (seed 1 §3.6).");
+            "Colour of texels no camera saw, before blank filling (Lempitsky et al. §3.6).");
     s.field("normal_map_strength", &PipelineTextureConfig::normalMapStrength,
-            "Height-difference scale of the normal map (seed 2 §3.3).")
+            "Height-difference scale of the normal map (Kán §3.3).")
         .range(0.0, 1.0);
 }
 

@@ -10,7 +10,7 @@ namespace headbooth::display {
 
 namespace detail {
 
-/// The texture stage's normal map (seed 2 §3.3, pipeline/texture/steps.h normalMap) of the
+/// The texture stage's normal map (Kán §3.3, pipeline/texture/steps.h normalMap) of the
 /// albedo's first three channels.
 Image8 normalMapFromAlbedo(const Image8& albedo) {
     pipeline::core::ImageF rgb(albedo.width, albedo.height, 3);

@@ -33,7 +33,7 @@ void main() {
 }
 )";
 
-/// Lighting shared by the fragment shaders: Phong (seed 2 §3.4 [24]) with three lights fixed
+/// Lighting shared by the fragment shaders: Phong (Kán §3.4 [24]) with three lights fixed
 /// in the camera frame. Colours in linear light; textures are sRGB and converted.
 inline constexpr const char* kLighting = R"(
 uniform vec3 uLightDir[3];    // unit, from the surface towards the light

@@ -1,6 +1,6 @@
-// Issue 12, acceptance 1: a batch over 12 synthetic sessions (two corrupt raw images, one
-// missing profile) with two workers records the three errors, writes the summary JSON and the
-// gallery, and the gallery's preview images really load in a browser (headless Chromium).
+// A batch over 12 synthetic sessions (two corrupt raw images, one missing profile) with two workers
+// records the three errors, writes the summary JSON and the gallery, and the gallery's preview
+// images really load in a browser (headless Chromium).
 //
 // The processor here decodes both raw images for real (so corrupt ones fail for real) and writes
 // a real contact sheet PNG (front | profile side by side) and report.json, the files the runner

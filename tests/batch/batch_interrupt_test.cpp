@@ -11,9 +11,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-// Acceptance 3: SIGKILL `headbooth batch` at random moments, ten times, while it reprocesses
-// sessions after a config change. After each kill every session has either its complete previous
-// outputs (byte for byte) or complete new ones, never a mix; the next run finishes the rest.
+// SIGKILL `headbooth batch` at random moments, ten times, while it reprocesses sessions after a
+// config change. After each kill every session has either its complete previous outputs (byte for
+// byte) or complete new ones, never a mix; the next run finishes the rest.
 //
 // Two config generations: A (texture 256) and B (texture 512), so a published texture's edge
 // tells which run wrote it. The runs go A -> B; whenever every session has reached the current
@@ -110,9 +110,9 @@ TEST_F(batch_pipeline, SigkillAtRandomMomentsNeverMixesOutputsAndTheNextRunFinis
     }
 }
 
-// Acceptance 3, the gentle stop: SIGTERM once the first session is published. The runner takes
-// no new session, finishes (and publishes) the one in hand, writes its summary marked
-// interrupted with what is left, and exits 0; the sessions not started are untouched.
+// The gentle stop: SIGTERM once the first session is published. The runner takes no new session,
+// finishes (and publishes) the one in hand, writes its summary marked interrupted with what is
+// left, and exits 0; the sessions not started are untouched.
 TEST_F(batch_pipeline, SigtermFinishesTheSessionInHandAndLeavesTheRest) {
     auto sessions = storeSessions(4, {1, 2});
     const auto hash = versionAndHash("etc").second;
@@ -149,8 +149,8 @@ TEST_F(batch_pipeline, SigtermFinishesTheSessionInHandAndLeavesTheRest) {
     }
 }
 
-// Acceptance 4: two `headbooth batch` processes started together on one root never process the
-// same session; between them they process each exactly once.
+// Two `headbooth batch` processes started together on one root never process the same session;
+// between them they process each exactly once.
 TEST_F(batch_pipeline, TwoConcurrentCliRunnersNeverProcessTheSameSession) {
     auto sessions = storeSessions(6, {1, 2});
     const auto [version, hash] = versionAndHash("etc");

@@ -1,6 +1,6 @@
 // `headbooth batch` end to end: the real CLI binary running the real pipeline on sessions made
 // from synthetic fixtures (`headbooth fixtures synth`) and stored with SessionStore, exactly as
-// the booth daemon stores a capture (issue 12, acceptance 1-4).
+// the booth daemon stores a capture.
 //
 // Speed: see batch_pipeline_fixture.h.
 
@@ -13,8 +13,8 @@ using namespace std::chrono_literals;
 
 namespace {
 
-// Acceptance 1 and 2: 12 sessions, two with a corrupt raw front image, one whose profile image
-// is gone; `headbooth batch --jobs 2` with the real pipeline; then a rerun and `--force`.
+// 12 sessions, two with a corrupt raw front image, one whose profile image is gone; `headbooth
+// batch --jobs 2` with the real pipeline; then a rerun and `--force`.
 TEST_F(batch_pipeline, TwelveFixtureSessionsThreeErrorsGalleryInChromiumRerunAndForce) {
     const auto t0 = Clock::now();
     auto sessions = storeSessions(12, {1, 2});
@@ -168,9 +168,9 @@ TEST_F(batch_pipeline, TwelveFixtureSessionsThreeErrorsGalleryInChromiumRerunAnd
         EXPECT_EQ(control, 0) << "the missing control image must not count as loaded";
     }
 
-    // Acceptance 2a: a rerun skips every processed session (their outputs untouched); the two
-    // corrupt ones are tried again (a failed report is selected by default) and fail again at
-    // decoding, the broken one is reported again.
+    // A rerun skips every processed session (their outputs untouched); the two corrupt ones are
+    // tried again (a failed report is selected by default) and fail again at decoding, the broken
+    // one is reported again.
     const CliRun again = batch("etc", "rerun", {"--jobs", "2"});
     RecordProperty("rerun_seconds", std::to_string(again.seconds));
     std::printf("rerun: %.1f s\n", again.seconds);
@@ -187,8 +187,8 @@ TEST_F(batch_pipeline, TwelveFixtureSessionsThreeErrorsGalleryInChromiumRerunAnd
     std::printf("rerun --only-missing: %.1f s\n", none.seconds);
     EXPECT_EQ(idsWithOutcome(summary("only-missing"), "processed").size(), 0u);
 
-    // Acceptance 2b: --force redoes every readable session (here restricted with --session to
-    // three good ones and one corrupt one, to keep the test short; selection is shared).
+    // --force redoes every readable session (here restricted with --session to three good ones and
+    // one corrupt one, to keep the test short; selection is shared).
     std::vector<std::string> forced{"--jobs", "2", "--force"};
     const std::vector<std::string> forcedIds{sessions[0].id, sessions[1].id, sessions[2].id,
                                              sessions[3].id, sessions[5].id};

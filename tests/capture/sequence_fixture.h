@@ -1,6 +1,7 @@
 #pragma once
-// Writes small recorded sequences (CONTRACTS.md "Recorded sequence") for the capture tests:
-// DIR/sequence/<camera>/manifest.json + frames/NNN.png, ambient frames dim, one flash frame bright.
+// Writes small recorded sequences (docs/architecture.md §12.2 "Recorded sequence") for the capture
+// tests: DIR/sequence/<camera>/manifest.json + frames/NNN.png, ambient frames dim, one flash frame
+// bright.
 
 #include <filesystem>
 #include <fstream>

@@ -33,9 +33,9 @@ inline fs::path binary(const char* name) {
     return fs::path(dir ? dir : HEADBOOTH_BINARY_DIR) / "tests" / name;
 }
 
-/// A recorded sequence (CONTRACTS.md) of `frames` frames, the one at `flashIndex` flash-lit:
-/// a textured gradient (so PNGs cost what real frames cost), ambient dim, flash bright; `gain`
-/// scales the R, G, B channels (a tinted camera, to recognise its image on the screen).
+/// A recorded sequence (docs/architecture.md §12.2) of `frames` frames, the one at `flashIndex`
+/// flash-lit: a textured gradient (so PNGs cost what real frames cost), ambient dim, flash bright;
+/// `gain` scales the R, G, B channels (a tinted camera, to recognise its image on the screen).
 inline void writeSequence(const fs::path& root, const std::string& camera, int w, int h,
                           int frames = 6, int flashIndex = 4,
                           std::array<double, 3> gain = {1, 1, 1}) {

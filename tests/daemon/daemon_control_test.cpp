@@ -102,8 +102,8 @@ std::array<double, 3> meanColour(const core::Image8& img, int cx, int cy, int w,
     return m;
 }
 
-// Issue item: the idle screen mirrors the front camera (throttled preview grabs on the capture
-// worker), and the preview stops while the booth captures and processes.
+// The idle screen mirrors the front camera (throttled preview grabs on the capture worker), and the
+// preview stops while the booth captures and processes.
 TEST(Daemon, IdleScreenShowsTheFrontCameraPreview) {
     Booth b("preview");
     // A strongly tinted front camera, so its image is told apart from any screen colour.

@@ -43,7 +43,7 @@ std::set<std::string> dumpedScreens(const fs::path& dir) {
     return shown;
 }
 
-// Acceptance 1: the real headboothd (bin/headboothd, the real pipeline) with fixture cameras
+// End to end: the real headboothd (bin/headboothd, the real pipeline) with fixture cameras
 // replaying a synthetic person (headbooth fixtures synth), sim GPIO and the headless display.
 TEST(Daemon, EndToEndButtonToResult) {
     Booth b("e2e");

@@ -1,5 +1,5 @@
-// Accuracy on synthetic fixtures with ground truth (issue 4 acceptance 1 and 3), and the
-// bad-input cases that need a real face, built from fixture images.
+// Accuracy on synthetic fixtures with ground truth, and the bad-input cases that need a real face,
+// built from fixture images.
 //
 // Fixtures are generated with the CLI (`headbooth fixtures synth`) once per test binary into a
 // temporary directory. Defaults keep the run short (seeds 1–3, 800×600); the full table of
@@ -68,8 +68,8 @@ TEST_P(Accuracy, DlibFrontProfileSilhouettes) {
     std::printf("per profile landmark (mean %% of head height):");
     for (auto& [k, v] : perName) std::printf(" %s %.2f", k.c_str(), 100 * v / n);
     std::printf("\n");
-    // Issue 4 acceptance 1 (front ≤ 2 %, profile ≤ 2 % of the face / head height, means over
-    // the seeds) and 3 (classic ≤ 5 %, on every seed: asserted in the loop above).
+    // The accuracy bounds (front ≤ 2 %, profile ≤ 2 % of the face / head height, means over the
+    // seeds) and the classic detector's (≤ 5 %, on every seed: asserted in the loop above).
     EXPECT_LE(fe / n, 0.02) << "front landmark error, mean over seeds";
     EXPECT_LE(pe / n, 0.02) << "profile landmark error, mean over seeds";
     EXPECT_LE(ce / n, 0.05) << "classic front error, mean over seeds";

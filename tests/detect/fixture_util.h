@@ -109,8 +109,8 @@ inline Eigen::Vector2d pt(const nlohmann::json& j) {
 }
 
 // Mean front landmark error over all 68 points, in face heights. The jaw line 0–16 is a
-// contour (CONTRACTS.md): its points count by their distance to the ground-truth jaw polyline;
-// the inner points 17–67 by their distance to the ground-truth point.
+// contour (docs/architecture.md §12.4): its points count by their distance to the ground-truth jaw
+// polyline; the inner points 17–67 by their distance to the ground-truth point.
 inline double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
                               const Eigen::Vector2d& b) {
     const Eigen::Vector2d d = b - a;

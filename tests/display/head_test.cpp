@@ -1,6 +1,6 @@
-// The template head (painted procedurally) on every shading mode (issue 8 acceptance 1): it covers
-// the area the CPU rasterizer predicts (± 5 %), its colours come from its texture, and `headbooth
-// render` writes frames, a contact sheet and render.json for it.
+// The template head (painted procedurally) on every shading mode: it covers the area the CPU
+// rasterizer predicts (± 5 %), its colours come from its texture, and `headbooth render` writes
+// frames, a contact sheet and render.json for it.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>

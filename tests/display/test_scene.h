@@ -1,7 +1,7 @@
 #pragma once
 // Test scenes for the display tests and bench: a UV sphere in headbooth's UV convention
-// (mesh.h, DESIGN.md §3: u = 0.5 + atan2(X, Z) / 2π, v = 0 at the bottom pole, 1 at the top) and
-// procedural textures whose colours identify where a texel lies in the atlas.
+// (mesh.h, docs/architecture.md §3: u = 0.5 + atan2(X, Z) / 2π, v = 0 at the bottom pole, 1 at the
+// top) and procedural textures whose colours identify where a texel lies in the atlas.
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-// Acceptance 3 of issue 7: a render of the re-imported .glb matches a render of the original.
+// A render of the re-imported .glb matches a render of the original.
 // Both are rendered with the CPU rasterizer (core/rasterizer.h) from the template head with a
 // detailed texture: the texel at each pixel's interpolated UV (our convention, row 0 = v 1), so a
 // flipped V, a swapped channel, a lost normal or a moved vertex all change pixels.

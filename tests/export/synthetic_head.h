@@ -1,7 +1,7 @@
 #pragma once
 // Test input for the exporters until/unless a template head is at hand: an ellipsoidal "head"
-// (head frame, mm) as a latitude-longitude grid with the DESIGN.md §3 cylindrical UV layout
-// (u = 0.5 + atan2(X, Z) / 2π, v from the bottom pole 0 to the top pole 1), a seam column of
+// (head frame, mm) as a latitude-longitude grid with the docs/architecture.md §3 cylindrical UV
+// layout (u = 0.5 + atan2(X, Z) / 2π, v from the bottom pole 0 to the top pole 1), a seam column of
 // duplicated vertices at u = 0/1, and procedural base-colour / normal-map atlases.
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// Acceptance 1 of issue 7: the Khronos glTF-Validator reports 0 errors and 0 warnings.
+// The Khronos glTF-Validator reports 0 errors and 0 warnings.
 #include <gtest/gtest.h>
 
 #include "headbooth/pipeline/export/gltf.h"

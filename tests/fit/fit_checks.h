@@ -30,7 +30,7 @@ struct FaceAlignment {
 };
 
 inline FaceAlignment alignFace(const core::Mesh& fitted, const core::Mesh& gt,
-                        const model::HeadTemplate& tmpl) {
+                               const model::HeadTemplate& tmpl) {
     const std::vector<float>* face = tmpl.weights("face");
     std::vector<int> ids;
     for (std::size_t i = 0; i < fitted.positions.size(); ++i)
@@ -59,7 +59,7 @@ inline FaceAlignment alignFace(const core::Mesh& fitted, const core::Mesh& gt,
 /// Mean distance (mm) between corresponding vertices of the face region after the best rigid
 /// alignment (Kabsch): the fitted mesh and the ground truth share the template's topology.
 inline double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
-                      const model::HeadTemplate& tmpl) {
+                             const model::HeadTemplate& tmpl) {
     const auto [ids, ca, cb, R] = alignFace(fitted, gt, tmpl);
     double sum = 0;
     for (int i : ids)
@@ -69,7 +69,7 @@ inline double faceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
 }
 
 inline Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+                                         const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
     // Ericson, Real-Time Collision Detection §5.1.5.
     const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
     const double d1 = ab.dot(ap), d2 = ac.dot(ap);
@@ -91,12 +91,12 @@ inline Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::
     return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
-/// Issue 5 acceptance 1 literally: mean distance (mm) from the fitted face-region vertices to
+/// The face distance bound of the fit: mean distance (mm) from the fitted face-region vertices to
 /// the ground-truth *surface* (closest point on its triangles), after the same rigid (Kabsch)
 /// alignment as faceDistanceMm. Unlike the vertex-to-vertex figure it does not count vertices
 /// that slid along the surface.
 inline double faceSurfaceDistanceMm(const core::Mesh& fitted, const core::Mesh& gt,
-                             const model::HeadTemplate& tmpl) {
+                                    const model::HeadTemplate& tmpl) {
     const auto [ids, ca, cb, R] = alignFace(fitted, gt, tmpl);
     // Uniform grid over the ground-truth vertices; a vertex's incident triangles are searched.
     const double cell = 4.0;
@@ -161,11 +161,11 @@ inline const fit::StepMetrics* step(const fit::FitResult& r, const std::string& 
     return nullptr;
 }
 
-/// Acceptance 1 (landmark RMS of the fitted mesh itself ≤ 2 px per view, and through the
+/// The fit's bounds (landmark RMS of the fitted mesh itself ≤ 2 px per view, and through the
 /// correction warps too; IoU ≥ 0.97 per view; no flips; face surface distance `surfMm` ≤ 2 mm)
-/// and acceptance 2 (step d beats step b on IoU and RMS in both views).
-inline void expectAcceptance(const fit::FitResult& r, const registration::Observations& obs, int seed,
-                      double surfMm) {
+/// and the step check (step d beats step b on IoU and RMS in both views).
+inline void expectAcceptance(const fit::FitResult& r, const registration::Observations& obs,
+                             int seed, double surfMm) {
     const auto& f = r.final();
     // The metrics' IoU (mesh coverage sampled on a half-resolution grid against the photo
     // mask's pixel counts) is the full-resolution rasterizer's figure within 0.002.

@@ -41,8 +41,8 @@ TEST(Fit, GroundTruthObservationsSeed1) {
         std::printf("face distance %.2f mm\n", faceDistanceMm(r->mesh, fx.gtMesh, tmpl));
 }
 
-// Issue 5 acceptance 1–2: fit to the detector's output (dlib landmarks, GrabCut silhouettes,
-// profile analysis), orthographic fixtures at 1600×1200 with the calibrated image scale.
+// Fit to the detector's output (dlib landmarks, GrabCut silhouettes, profile analysis),
+// orthographic fixtures at 1600×1200 with the calibrated image scale.
 TEST(Fit, DetectorOutputOrthographic) {
     const auto& tmpl = model::builtinTemplate();
     std::printf(
@@ -109,8 +109,8 @@ TEST(Fit, DetectorOutputOrthographic) {
                     seed, r->frontWarpedRmsPx, r->profileWarpedRmsPx, r->views.frontWarp.size(),
                     r->views.profileWarp.size(), r->views.frontWarp.maxOffsetPx(),
                     r->views.profileWarp.maxOffsetPx());
-        // The face distance of acceptance 1 is the surface distance `surf`; the vertex-to-vertex
-        // figure also counts vertices that slid along the surface (docs/fit.md).
+        // The face distance bound is on the surface distance `surf`; the vertex-to-vertex figure
+        // also counts vertices that slid along the surface (docs/fit.md).
         expectAcceptance(*r, *obs, seed, surf);
         EXPECT_LE(dist, 3.0) << "seed " << seed;  // vertex-to-vertex, a looser sanity bound
     }

@@ -190,8 +190,8 @@ TEST(RigFit, MismatchedImageSizeIsRefused) {
     EXPECT_NE(r.error().message.find("1280"), std::string::npos) << r.error().message;
 }
 
-// Issue 5 acceptance 3: pinhole fixtures, the rig calibrated from the synthetic target, detector
-// output; the thresholds of acceptance 1.
+// Pinhole fixtures, the rig calibrated from the synthetic target, detector output; the same bounds
+// as the orthographic fit.
 TEST(RigFit, DetectorOutputPinhole) {
     const auto& tmpl = model::builtinTemplate();
     std::printf(
@@ -245,7 +245,7 @@ TEST(RigFit, DetectorOutputPinhole) {
             }
             std::printf("\n");
         }
-        expectAcceptance(*r, *obs, seed, surf);  // acceptance 1 and 2 with the rig
+        expectAcceptance(*r, *obs, seed, surf);  // the same bounds and step check with the rig
     }
 }
 

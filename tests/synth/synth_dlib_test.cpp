@@ -1,6 +1,6 @@
-// Acceptance (issue 3, point 4): dlib's frontal face detector (HOG) finds exactly one face in the
-// front image of each of seeds 1–10, and the 68-point shape predictor (Debian libdlib-data) puts
-// the inner landmarks 17–67 within 3 % of the face height of the ground truth on average.
+// Realism check: dlib's frontal face detector (HOG) finds exactly one face in the front image of
+// each of seeds 1–10, and the 68-point shape predictor (Debian libdlib-data) puts the inner
+// landmarks 17–67 within 3 % of the face height of the ground truth on average.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>

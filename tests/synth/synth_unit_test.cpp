@@ -95,7 +95,7 @@ TEST(SynthPerson, SeedsGiveDifferentButPlausiblePeople) {
     EXPECT_NE(a.deforms[0].scale, b.deforms[0].scale);
 }
 
-TEST(SynthPerson, DeformationFollowsSeed2Equation3) {
+TEST(SynthPerson, DeformationFollowsKanEquation3) {
     // Two vertices: weight 1 gets the full transform, weight 0.5 half of it, weight 0 none.
     TemplateSource src;
     src.mesh.positions = {{10, 0, 0}, {10, 0, 0}, {0, 10, 0}, {-10, 0, 0}};

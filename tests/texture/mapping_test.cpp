@@ -1,5 +1,5 @@
-// Inverse texture mapping (seed 1 §3.1) on the test ellipsoid: the silhouette edge check, the
-// sparse extra images, and the cached UV rasterisation.
+// Inverse texture mapping (Lempitsky et al. §3.1) on the test ellipsoid: the silhouette edge check,
+// the sparse extra images, and the cached UV rasterisation.
 #include <gtest/gtest.h>
 
 #include <cmath>

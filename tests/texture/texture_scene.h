@@ -1,8 +1,9 @@
 #pragma once
 // A self-contained textured head for texture tests and benchmarks (until/besides the synth
-// fixtures): an ellipsoid (head frame, mm) with a nose bump, the DESIGN.md §3 cylindrical UV
-// layout, a ground-truth atlas with fine detail, and front/profile renders under a flash at the
-// camera plus ambient light that differ per view (seed 1 §3.5's model), with sensor noise.
+// fixtures): an ellipsoid (head frame, mm) with a nose bump, the docs/architecture.md §3
+// cylindrical UV layout, a ground-truth atlas with fine detail, and front/profile renders under a
+// flash at the camera plus ambient light that differ per view (Lempitsky et al. §3.5's model), with
+// sensor noise.
 
 #include <cmath>
 #include <cstdint>
@@ -31,7 +32,7 @@ inline core::Mesh sceneMesh(int segments = 256, int rings = 192) {
                                   std::sin(theta) * std::cos(phi));
             core::Vec3f p = dir.cwiseProduct(radii);
             // Nose: a ridge bump on the front below the middle (pushes +Z), so that its sides
-            // are better seen by the profile camera (seed 1 Fig. 8).
+            // are better seen by the profile camera (Lempitsky et al. Fig. 8).
             const float dphi = phi / 0.16f, dth = (theta - 1.75f) / 0.22f;
             p.z() += 24.f * std::exp(-dphi * dphi - dth * dth);
             m.positions.push_back(p + core::Vec3f(0, 20, 0));

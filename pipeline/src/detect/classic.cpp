@@ -1,4 +1,4 @@
-// Seed 2 §3.2 "classic" front detector: Haar cascade face and eyes (Viola–Jones with the
+// Kán §3.2 "classic" front detector: Haar cascade face and eyes (Viola–Jones with the
 // extended Haar feature set, OpenCV's cascades from Debian opencv-data), YCrCb skin-tone
 // segmentation in the CrCb plane, and geometric priors for nose and mouth (Debian ships no nose
 // or mouth cascade), refined by the dark lip line and the lips' redness.

@@ -67,7 +67,7 @@ namespace internal {
 
 namespace {
 
-// Skin region in the CrCb plane. Seed 2 adjusts its region by hand on training images; we use
+// Skin region in the CrCb plane. Kán adjusts its region by hand on training images; we use
 // the widely used Chai & Ngan box (Cr 133–173, Cb 77–127) widened slightly towards low Cr so
 // that flash-lit pale skin and shaded cheeks stay inside, with rounded corners (an ellipse
 // intersected with the box) so that saturated reds and yellows stay outside.

@@ -12,7 +12,7 @@
 
 namespace headbooth::pipeline::detect::internal {
 
-/// Skin-tone mask (seed 2 §3.2, Fig. 6): a pixel is skin when its (Cr, Cb) lies in the skin
+/// Skin-tone mask (Kán §3.2, Fig. 6): a pixel is skin when its (Cr, Cb) lies in the skin
 /// region of the CrCb plane, held as a 256×256 lookup table built once per process.
 cv::Mat skinMask(const cv::Mat& bgr);
 
@@ -35,7 +35,7 @@ cv::Rect toRect(const Box& b);
 /// centre, falling linearly to 0.3 at the corners).
 double faceRank(const cv::Rect& box, cv::Size image);
 
-/// Classic (seed 2) front detector: Haar face + eyes, CrCb skin, geometric priors for nose and
+/// Classic (Kán) front detector: Haar face + eyes, CrCb skin, geometric priors for nose and
 /// mouth. `box` restricts the search when given (non-empty). Fills landmarks as documented on
 /// FrontDetection.
 Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,

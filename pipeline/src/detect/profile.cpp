@@ -1,12 +1,12 @@
-// Profile analysis after seed 2 §3.2 / Fig. 8: the silhouette is median filtered, the head
+// Profile analysis after Kán §3.2 / Fig. 8: the silhouette is median filtered, the head
 // centre is the mean of the head pixels, moving probes leave it in every direction and stop at
 // the first background pixel, and their end points give the head bounding box. The facial
-// contour (the silhouette's face side, from the vertex down to the neck line — what seed 2's
+// contour (the silhouette's face side, from the vertex down to the neck line — what Kán's
 // probes from the border give) is smoothed and its extrema give the profile landmarks; the back
 // contour gives the opisthocranion.
 //
 // Frame: image pixels (x right, y down). "Anterior" a = −x when the nose points to image-left
-// (left profile, DESIGN.md §3), a = +x when it points right.
+// (left profile, docs/architecture.md §3), a = +x when it points right.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -130,7 +130,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         return makeError(Errc::NoHead, "profile camera: the head outline is too small to analyse");
 
     ProfileDetection det;
-    // Head centre: mean of the head pixels (seed 2: "linear interpolation of skin tone colored
+    // Head centre: mean of the head pixels (Kán: "linear interpolation of skin tone colored
     // pixels' coordinates"; we use the whole silhouette, which includes hair).
     const cv::Moments mo = cv::moments(mask, true);
     det.headCentre = {mo.m10 / mo.m00, mo.m01 / mo.m00};

@@ -1,6 +1,6 @@
-// Head + neck silhouette of one view (DESIGN.md §5.1): background-plate difference, else
+// Head + neck silhouette of one view (docs/architecture.md §5.1): background-plate difference, else
 // GrabCut (Rother et al. 2004) seeded from the face box / skin region and the image border, run
-// on a downscaled region of interest and refined at full resolution, else seed 2's skin tone +
+// on a downscaled region of interest and refined at full resolution, else Kán's skin tone +
 // median filter. Shoulders and clothing are cut below a neck line.
 #include <algorithm>
 #include <cmath>
@@ -285,7 +285,7 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     mask = fillHoles(componentAt(mask, seedIn(work)));
 
     // A silhouette that misses the head prior's centre or is implausibly small/large is not
-    // trusted; fall back to skin tone (seed 2) with a warning.
+    // trusted; fall back to skin tone (Kán) with a warning.
     auto plausible = [&](const cv::Mat& m, const cv::Rect& r) {
         const double frac = cv::countNonZero(m) / static_cast<double>(bgr.total());
         const cv::Point sd = seedIn(r);
@@ -341,9 +341,10 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     const int m = params.borderMarginPx;
     if (bb.x < m || bb.y < m || bb.br().x > bgr.cols - m) {
         if (hints.rejected) *hints.rejected = sil;
-        return makeError(Errc::FaceCut, cam + " camera: the head is cut by the image border (" +
-                                        std::string(bb.y < m ? "top" : "side") +
-                                        "); the subject should move to the centre of the frame");
+        return makeError(Errc::FaceCut,
+                         cam + " camera: the head is cut by the image border (" +
+                             std::string(bb.y < m ? "top" : "side") +
+                             "); the subject should move to the centre of the frame");
     }
     return sil;
 }

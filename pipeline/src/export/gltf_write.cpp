@@ -13,8 +13,8 @@
 #include <tiny_gltf.h>
 #include <Eigen/Geometry>
 
-#include "headbooth/config/version.h"
 #include "gltf_internal.h"
+#include "headbooth/config/version.h"
 
 namespace headbooth::pipeline::exporter {
 
@@ -282,7 +282,7 @@ Result<void> checkMesh(const MeshInput& in, bool textured) {
 std::string eyeName(const std::string& base, const Mesh& eye, std::size_t index,
                     std::size_t count) {
     if (count > 2) return base + "_eye_" + std::to_string(index);
-    // +X is the subject's left (DESIGN.md §3).
+    // +X is the subject's left (docs/architecture.md §3).
     double x = 0;
     for (const auto& p : eye.positions) x += p.x();
     return base + (x > 0 ? "_eye_left" : "_eye_right");

@@ -1,4 +1,5 @@
-// Fit stage, step d: contour adjustment (seed 1 §2.2), and the fold repair after each step.
+// Fit stage, step d: contour adjustment (Lempitsky et al. §2.2), and the fold repair after each
+// step.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -78,10 +79,11 @@ void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
     }
 }
 
-/// Seed 1 §2.2: every vertex within the falloff radius (shortest path along edges, multi-source
-/// Dijkstra bounded by the radius) takes the displacement of its nearest contour point, faded
-/// with distance; a few Gauss-Seidel rounds of inverse-edge-length weighted averaging then blend
-/// the displacements of neighbouring contour points (normalised inverse-distance weighting).
+/// Lempitsky et al. §2.2: every vertex within the falloff radius (shortest path along edges,
+/// multi-source Dijkstra bounded by the radius) takes the displacement of its nearest contour
+/// point, faded with distance; a few Gauss-Seidel rounds of inverse-edge-length weighted averaging
+/// then blend the displacements of neighbouring contour points (normalised inverse-distance
+/// weighting).
 void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Vector3d>& sources,
                const FitParams& params) {
     const std::size_t n = mesh.positions.size();
@@ -141,10 +143,10 @@ void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Ve
     }
     // Gauss-Seidel rounds, in place: d_i = Σ_j w_ij d_j / Σ_j w_ij, w_ij = 1 / |edge| (≥ 0.1 mm),
     // the contour vertices (distance 0) held; the normalised weights are computed once. A round
-    // smooths about four times as much as a round of the lazy Jacobi iteration used before
-    // (next_i = ½ d_i + ½ Σ_j w_ij d_j / Σ_j w_ij; no self term: ×2, in place: ×2) at the same
-    // cost: 12 Gauss-Seidel rounds act about like 50 Jacobi rounds, which lifted the eval suite's
-    // texture PSNR (docs/performance.md, session 7) but cost ~50 ms more than 12.
+    // smooths about four times as much as a round of a lazy Jacobi iteration (next_i = ½ d_i + ½
+    // Σ_j w_ij d_j / Σ_j w_ij; no self term: ×2, in place: ×2) at the same cost: 12 Gauss-Seidel
+    // rounds act about like 50 Jacobi rounds, which lift the eval suite's texture PSNR
+    // (docs/performance.md) but cost ~50 ms more than 12.
     std::vector<float> wt(g.nbr.size(), 0.f);
     for (std::int32_t i : freeVerts) {
         float wsum = 0;

@@ -41,8 +41,8 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     // starts from the same mesh and takes it when the grids agree.
     std::array<Mask, 2> lastCoverage;
     // The final figure (the one report.json gives and FitFailed tests) is taken at full
-    // resolution: on seed 7 with the detector's template offsets the half-resolution estimate
-    // was 0.0032 below the full-resolution IoU (0.9942 vs 0.9974), beyond the 0.002 the
+    // resolution: on seed 7 the half-resolution estimate
+    // is 0.0032 below the full-resolution IoU (0.9942 vs 0.9974), beyond the 0.002 the
     // per-step figures are held to.
     auto measure = [&](StepMetrics& m, bool exact) {
         std::tie(m.frontRmsPx, m.profileRmsPx) = landmarkRms(result.mesh, tmpl, *reg, obs);

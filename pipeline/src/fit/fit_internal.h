@@ -52,15 +52,15 @@ inline double pxPerMm(const core::View& v) {
 
 // ---------- targets (targets.cpp) ----------
 
-/// Targets in the registered head frame from both views (seed 1 §2.1: x and z from their own
-/// projections, y from both where a point is seen twice).
+/// Targets in the registered head frame from both views (Lempitsky et al. §2.1: x and z from their
+/// own projections, y from both where a point is seen twice).
 ///
 /// Where the two views constrain the same coordinate (the height of a mid-line point), the
 /// target is their weighted mean with weight (px/mm)² / N per view, N = the view's landmark count
 /// (front 17–67, profile named points): that compromise minimises RMS_front² + RMS_profile², the
-/// landmark RMS being per view. An even split (the first version) charged the profile, with a
-/// fifth of the front's landmarks, the same share of each height disagreement, and its RMS went
-/// over 2 px on the stomion / pronasale heights alone (`FitParams::balanceViews`).
+/// landmark RMS being per view. An even split would charge the profile, with a fifth of the front's
+/// landmarks, the same share of each height disagreement, and its RMS would go over 2 px on the
+/// stomion / pronasale heights alone (`FitParams::balanceViews`).
 ///
 /// Pinhole views (calibrated rig): a pixel fixes a ray, not a point on the image plane, so each
 /// front landmark is taken where its ray meets the plane Z = (the landmark vertex's depth in
@@ -138,8 +138,8 @@ struct Mask {
 /// The photo mask counted per cell of a 1/ds grid: how many of the ds × ds full-resolution
 /// pixels of each cell are inside (ds ≤ 15). The IoU metric compares the mesh coverage sampled at
 /// the cell centres with these counts, so only the mesh is sampled; sampling the photo mask too
-/// (one pixel per cell, the first version, or a majority vote) biases the figure where the
-/// outline runs along the grid — up to 0.003 against the full-resolution IoU at ds = 2.
+/// (one pixel per cell, or a majority vote) biases the figure where the outline runs along the grid
+/// — up to 0.003 against the full-resolution IoU at ds = 2.
 struct CellCounts {
     core::Image8 count;  ///< inside pixels per cell
     core::Image8 area;   ///< pixels per cell (smaller in the last row and column)
@@ -180,8 +180,8 @@ void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
 
 // ---------- step c: multi-stage RBF (rbf.cpp) ----------
 
-/// One RBF stage of seed 1 §2.2, head frame (mm): per axis a, d_a(v) = Σ_k w_ak |v − P_k| +
-/// affine part, interpolating the displacements of the control points that constrain axis a.
+/// One RBF stage of Lempitsky et al. §2.2, head frame (mm): per axis a, d_a(v) = Σ_k w_ak |v −
+/// P_k| + affine part, interpolating the displacements of the control points that constrain axis a.
 /// A coordinate the selected points do not spread along (< 5 mm: all the depth controls lie on
 /// the mid-sagittal plane X = 0) is left out of that axis's affine part, which keeps the
 /// system regular and the field symmetric in it.
@@ -197,8 +197,7 @@ Result<void> applyRbfStage(core::Mesh& mesh, const std::vector<Target>& targets,
 /// Wendland C2 kernel φ(r) = (1 − r/R)⁴(4r/R + 1) (positive definite in 3-D, Wendland 1995), no
 /// affine part, so vertices farther than R (mm, head frame) from every feature point keep their
 /// position. Coincident control points are merged, and axes chosen, as in applyRbfStage.
-void applyLocalRepin(core::Mesh& mesh, const std::vector<Target>& targets,
-                     const FitParams& params);
+void applyLocalRepin(core::Mesh& mesh, const std::vector<Target>& targets, const FitParams& params);
 
 /// Step c: a sparse frame of the head, then every feature point (two applyRbfStage passes).
 Result<void> applyRbf(core::Mesh& mesh, const std::vector<Target>& targets,
@@ -226,8 +225,8 @@ std::vector<char> pinnedVertices(const std::vector<Target>& targets, const Graph
 
 // ---------- metrics (metrics.cpp) ----------
 
-/// Seed 1 §2.1: each view keeps its own correction of what the one 3-D head cannot reconcile
-/// (mid-line heights the two photos disagree on, detector noise).
+/// Lempitsky et al. §2.1: each view keeps its own correction of what the one 3-D head cannot
+/// reconcile (mid-line heights the two photos disagree on, detector noise).
 void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations& obs,
               const FitParams& params);
 

@@ -1,4 +1,4 @@
-// Fit stage, steps a (global scale, seed 2 eqs. 1–2) and b (local feature transforms, seed 2
+// Fit stage, steps a (global scale, Kán eqs. 1–2) and b (local feature transforms, seed 2
 // eq. 3).
 #include <algorithm>
 #include <cmath>
@@ -54,7 +54,7 @@ const std::vector<std::int32_t>& featureSupport(const std::string& feature,
 
 }  // namespace
 
-// ---------- step a: global scale (seed 2 eqs. 1–2) ----------
+// ---------- step a: global scale (Kán eqs. 1–2) ----------
 
 void applyGlobal(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Observations& obs,
                  const Registration& reg, const std::vector<Target>& targets,
@@ -133,7 +133,7 @@ void applyGlobalShift(core::Mesh& mesh, const std::vector<Target>& targets) {
     for (auto& p : mesh.positions) p += shift.cast<float>();
 }
 
-// ---------- step b: local feature transforms (seed 2 eq. 3) ----------
+// ---------- step b: local feature transforms (Kán eq. 3) ----------
 
 void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
                 const std::vector<Target>& targets, const FitParams& params) {
@@ -154,7 +154,7 @@ void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
         Vector3d scale = Vector3d::Ones(), shift = Vector3d::Zero();
         for (int a = 0; a < 3; ++a) {
             // Axis a of the local frame; use head-frame axis constraints when the local axis is
-            // aligned with one (seed 2: local frames share the global rotation).
+            // aligned with one (Kán: local frames share the global rotation).
             int headAxis = 0;
             A.col(a).cwiseAbs().maxCoeff(&headAxis);
             std::vector<std::pair<double, double>> vals;  // (current, target) along the axis

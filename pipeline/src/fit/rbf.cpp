@@ -1,4 +1,5 @@
-// Fit stage, step c: multi-stage RBF (seed 1 §2.2) and the local re-pin after the contours.
+// Fit stage, step c: multi-stage RBF (Lempitsky et al. §2.2) and the local re-pin after the
+// contours.
 #include <algorithm>
 #include <string>
 #include <vector>

@@ -1,7 +1,7 @@
 // Generation of the built-in head mesh from the implicit field of head_field.cpp.
 //
-// Layout (DESIGN.md §3): a (column, ring) grid. Column j lies in the half-plane of azimuth
-// θ_j = atan2(X, Z), so u = 0.5 + θ/2π holds exactly; columns are denser on the face. Every
+// Layout (docs/architecture.md §3): a (column, ring) grid. Column j lies in the half-plane of
+// azimuth θ_j = atan2(X, Z), so u = 0.5 + θ/2π holds exactly; columns are denser on the face. Every
 // vertex is where a ray from a centre C on the Y axis, in that half-plane, leaves the head
 // (outermost crossing of F = 0), so the surface is sampled exactly and the UV grid is biunique
 // by construction. Rings above the chin share polar angles φ (rows of "latitude" about C, denser
@@ -15,9 +15,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "headbooth/parallel.h"
 #include "head_field.h"
 #include "head_generator.h"
+#include "headbooth/parallel.h"
 
 namespace headbooth::pipeline::model::detail {
 

@@ -114,7 +114,7 @@ std::vector<std::string> range(int a, int b) {
     return out;
 }
 
-// Seed 2's hierarchical tree (Fig. 4): the head centre as root, main features as children and
+// Kán's hierarchical tree (Fig. 4): the head centre as root, main features as children and
 // their parts below them. Regions: full weight inside the `extent` ellipsoid, smooth falloff to
 // zero at twice the extent.
 std::vector<FeatureDef> featureDefs() {

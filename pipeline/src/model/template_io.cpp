@@ -191,7 +191,7 @@ Result<HeadTemplate> templateFromJson(core::Mesh mesh, const nlohmann::json& j) 
                 return makeError(Errc::MissingLandmark,
                                  "template.json: front landmark " + std::to_string(i) + " (" +
                                      frontLandmarkMeaning(i) + ") is missing");
-        // Known names in CONTRACTS.md order, then any extra named points.
+        // Known names in docs/architecture.md §12.4 order, then any extra named points.
         const auto& prof = lm.at("profile");
         for (const std::string& name : profileLandmarkNames())
             if (prof.contains(name))

@@ -446,8 +446,8 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     if (!fitted) return fail(fitted.error());
     std::optional<core::View> altView;
     if (alt) {
-        // The second profile registers against the same front (seed 1 §2.1): same X/Y, its own
-        // Y synchronisation and depth origin at its pronasale.
+        // The second profile registers against the same front (Lempitsky et al. §2.1): same X/Y,
+        // its own Y synchronisation and depth origin at its pronasale.
         registration::Observations altObs = obs;
         altObs.profileWidth = altImg.width;
         altObs.profileHeight = altImg.height;
@@ -494,8 +494,8 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     ti.front = {fitted->views.front, front, frontAmb.width > 0 ? &frontAmb : nullptr};
     ti.profiles.push_back(
         {fitted->views.profile, profile, profileAmb.width > 0 ? &profileAmb : nullptr});
-    // Each view keeps its own 2-D correction after the fit (seed 1 §2.1): the texture samples
-    // the photo at projection + warp offset.
+    // Each view keeps its own 2-D correction after the fit (Lempitsky et al. §2.1): the texture
+    // samples the photo at projection + warp offset.
     auto warpOffset = [](const registration::CorrectionWarp& w) -> texture::PixelOffset {
         if (w.size() == 0) return {};
         return [w](const Eigen::Vector2d& px) { return w.offset(px); };

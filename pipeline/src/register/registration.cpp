@@ -368,7 +368,7 @@ Result<Registration> registerViews(const Observations& obs, const model::HeadTem
     // Origin: pupils' mid-point, projected onto the symmetry line.
     const Eigen::Vector2d origin = m + up * up.dot(pupils - m);
 
-    // Scale: calibrated, or the template's forehead width (seed 2 keeps the model width).
+    // Scale: calibrated, or the template's forehead width (Kán keeps the model width).
     const double eyeMouthPx = (0.5 * (f[48] + f[54]) - pupils).norm();
     double sFront = obs.frontPxPerMm.value_or(0.0);
     const model::HeadTemplate& T = tmpl;

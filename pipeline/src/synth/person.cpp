@@ -124,7 +124,7 @@ core::Mesh deformTemplate(const TemplateSource& source, const Person& person) {
         auto transform = [&](const Eigen::Vector3f& v) -> Eigen::Vector3f {
             return o + M * (v - o) + d.translate;
         };
-        // seed 2 eq. (3): Vertex_i = oldVertex_i + p · (newVertex_i − oldVertex_i), p = weight.
+        // Kán eq. (3): Vertex_i = oldVertex_i + p · (newVertex_i − oldVertex_i), p = weight.
         for (std::size_t i = 0; i < mesh.vertexCount(); ++i) {
             const float w = f->weights[i];
             if (w <= 0.0f) continue;

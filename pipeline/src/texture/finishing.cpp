@@ -1,4 +1,5 @@
-// Blank filling (seed 1 §3.6), multiband alternative (§3.4), normal map (seed 2 §3.3), baselines.
+// Blank filling (Lempitsky et al. §3.6), multiband alternative (§3.4), normal map (Kán §3.3),
+// baselines.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -170,8 +171,8 @@ ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,
     cv::Mat M(H, W, CV_32FC1);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
-            // Seed 1 §3.4: the Gaussian layers are blended with the texel weights (front share
-            // w_f / (w_f + w_p)) instead of a binary region mask.
+            // Lempitsky et al. §3.4: the Gaussian layers are blended with the texel weights (front
+            // share w_f / (w_f + w_p)) instead of a binary region mask.
             const float a = front.weight.at(x, y), b = profile.weight.at(x, y);
             M.at<float>(y, x) = (a + b) > 0 ? a / (a + b) : 0.5f;
         }

@@ -1,4 +1,4 @@
-// Seed 1 §3.1: inverse texture mapping with per-texel level-of-detail weights w = n·v.
+// Lempitsky et al. §3.1: inverse texture mapping with per-texel level-of-detail weights w = n·v.
 #include <algorithm>
 #include <cmath>
 #include <cstring>

@@ -1,5 +1,5 @@
-// Boundary compensation: the inverse-square sum of seed 1 §3.4, naive (reference) and fast
-// (hierarchical Chebyshev tiles, see compensation.h).
+// Boundary compensation: the inverse-square sum of Lempitsky et al. §3.4, naive (reference) and
+// fast (hierarchical Chebyshev tiles, see compensation.h).
 #include "headbooth/pipeline/texture/compensation.h"
 
 #include <algorithm>
@@ -127,7 +127,6 @@ struct Level {
     std::vector<std::uint8_t> active;  // tile contains a target
     std::vector<float> nodes;          // per tile kNodeCount × kAcc
 };
-
 
 // The fast sum over `box` (inclusive, holding every target and source). `targets` supplies the
 // target texels: markLeaves(x0, y0, leaf, nx, ny, active) flags the leaf tiles holding targets,
@@ -429,7 +428,6 @@ struct GridTargets {
         t[2] += static_cast<float>(acc[2] / acc[3]);
     }
 };
-
 
 }  // namespace
 

@@ -1,4 +1,4 @@
-// Seed 1 §3.5: lighting correction with a Lambertian flash-at-camera + ambient model.
+// Lempitsky et al. §3.5: lighting correction with a Lambertian flash-at-camera + ambient model.
 #include <algorithm>
 #include <array>
 #include <cmath>

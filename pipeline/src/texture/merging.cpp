@@ -1,4 +1,4 @@
-// Seed 1 §3.2 (optimal merging lines) and §3.3 (merge with level-of-detail regions).
+// Lempitsky et al. §3.2 (optimal merging lines) and §3.3 (merge with level-of-detail regions).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

@@ -1,5 +1,5 @@
-// Seed 1 §3.1, inverse texture mapping: the per-view pass state (depth buffer, visibility and
-// edge-check tables, warp offsets) prepared before the texels are mapped.
+// Lempitsky et al. §3.1, inverse texture mapping: the per-view pass state (depth buffer, visibility
+// and edge-check tables, warp offsets) prepared before the texels are mapped.
 #include <algorithm>
 #include <cmath>
 #include <limits>

@@ -1,5 +1,5 @@
 #pragma once
-// Unattended reprocessing of stored sessions (DESIGN.md §8, `headbooth batch`).
+// Unattended reprocessing of stored sessions (docs/architecture.md §8, `headbooth batch`).
 //
 // Selection: a session needs work when it is captured but has no report, its report carries an
 // error, or its report names another pipeline version or config hash. Sessions whose raw files

@@ -1,6 +1,6 @@
 #pragma once
-// The booth's control socket (DESIGN.md §8): a Unix stream socket, one request per line, one
-// JSON response line per request. Requests are plain words ("status", "trigger", "reload") or a
+// The booth's control socket (docs/architecture.md §8): a Unix stream socket, one request per line,
+// one JSON response line per request. Requests are plain words ("status", "trigger", "reload") or a
 // JSON object {"cmd": "status"}. Lines over kMaxRequest bytes, malformed requests and
 // unauthorised peers get an error response; nothing a client sends can stop the daemon.
 // Peers are checked with SO_PEERCRED: root, the daemon's own uid, or a member of the
@@ -56,7 +56,7 @@ class ControlServer {
     struct Client {
         UniqueFd fd;
         std::string buffer;
-        bool discarding = false;  ///< inside an over-long line
+        bool discarding = false;                ///< inside an over-long line
         EventLoop::Clock::time_point deadline;  ///< for the request line being read
         EventLoop::Clock::time_point since;     ///< connected
     };

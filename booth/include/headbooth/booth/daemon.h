@@ -1,5 +1,5 @@
 #pragma once
-// headboothd: the booth appliance (DESIGN.md §8, issue 10). One event loop decides; everything
+// headboothd: the booth appliance (docs/architecture.md §8). One event loop decides; everything
 // slow runs on a worker thread and posts its result back:
 //
 //   loop thread     signals (TERM/INT/HUP), timers, button fd, control socket, watchdog,

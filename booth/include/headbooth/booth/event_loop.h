@@ -1,6 +1,6 @@
 #pragma once
-// The daemon's one event loop (CONVENTIONS: one typed message queue into the main loop;
-// callbacks post, the loop decides). poll(2) over registered fds, timerfd timers, signalfd
+// The daemon's one event loop (docs/architecture.md §13: one typed message queue into the main
+// loop; callbacks post, the loop decides). poll(2) over registered fds, timerfd timers, signalfd
 // signals and an eventfd-backed queue other threads post closures to. Every wait is bounded by
 // the nearest timer, so the loop never blocks forever.
 

@@ -1,5 +1,5 @@
 #pragma once
-// Durable storage of booth sessions (DESIGN.md §8).
+// Durable storage of booth sessions (docs/architecture.md §8).
 //
 // Layout under the sessions root:
 //   <root>/<YYYY-MM-DD>/<HHMMSS>-<id>/          one session (id: 6 lowercase hex digits)

@@ -1,7 +1,7 @@
 #pragma once
-// The booth's visitor flow as a pure state machine (DESIGN.md §8): events in, actions out, no
-// I/O — the daemon executes the actions (screens, LED, capture, processing) and feeds results
-// back as events. Every error path leads to an error screen and back to idle.
+// The booth's visitor flow as a pure state machine (docs/architecture.md §8): events in, actions
+// out, no I/O — the daemon executes the actions (screens, LED, capture, processing) and feeds
+// results back as events. Every error path leads to an error screen and back to idle.
 //
 //   idle ──press──▶ countdown ──(N ticks)──▶ capturing ──ok──▶ processing ──ok──▶ result ──▶ idle
 //     ▲                                          │fail              │fail            │timeout/press

@@ -1,5 +1,5 @@
 #pragma once
-// The camera seam (DESIGN.md §6). Backends: v4l2 (v4l2_camera.h), libcamera
+// The camera seam (docs/architecture.md §6). Backends: v4l2 (v4l2_camera.h), libcamera
 // (libcamera_camera.h), fixture (fixture_camera.h); pick one by name with makeCamera()
 // (camera_factory.h). Every wait has a timeout; failures come back as typed errors (errors.h).
 

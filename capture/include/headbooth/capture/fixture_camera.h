@@ -1,5 +1,5 @@
 #pragma once
-// Fixture camera: replays a recorded sequence (CONTRACTS.md "Recorded sequence":
+// Fixture camera: replays a recorded sequence (docs/architecture.md §12.2 "Recorded sequence":
 // DIR/sequence/<camera>/manifest.json + frames/NNN.png) or any directory of images, paced in
 // real time on CLOCK_MONOTONIC, with fault injection for tests.
 //

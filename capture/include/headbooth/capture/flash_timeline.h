@@ -1,7 +1,7 @@
 #pragma once
 // Where flash pulses are recorded. The flash output writes to it; the fixture camera reads it to
-// decide which replayed frame was "lit" (DESIGN.md §6: the sim flash and fixture cameras model
-// the real flash together). Thread-safe.
+// decide which replayed frame was "lit" (docs/architecture.md §6: the sim flash and fixture cameras
+// model the real flash together). Thread-safe.
 
 #include <cstdint>
 #include <mutex>

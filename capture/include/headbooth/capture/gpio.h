@@ -1,7 +1,7 @@
 #pragma once
-// GPIO of the booth (DESIGN.md §6): the capture button, the flash trigger and a status LED.
-// Backends: "libgpiod" (libgpiod 1.6, the character device /dev/gpiochipN) and "sim" (tests and
-// rehearsals: press/release the button, read the flash pulses back; sim_gpio.h).
+// GPIO of the booth (docs/architecture.md §6): the capture button, the flash trigger and a status
+// LED. Backends: "libgpiod" (libgpiod 1.6, the character device /dev/gpiochipN) and "sim" (tests
+// and rehearsals: press/release the button, read the flash pulses back; sim_gpio.h).
 //
 // Event-loop use: poll Button::eventFd() for POLLIN and wake at Button::nextDeadlineUs()
 // (debounce and long-press timers), then call Button::poll(monotonicUs()).

@@ -1,8 +1,8 @@
 #pragma once
-// The flash-synchronised capture rig (DESIGN.md §6): lock exposure and white balance after a
-// settle time, keep an ambient frame per camera, fire the flash, pick from each camera the frame
-// whose exposure lies inside the flash window (by CLOCK_MONOTONIC timestamps), verify the flash
-// by the brightness jump over the ambient frame, retry once, return a CapturePair.
+// The flash-synchronised capture rig (docs/architecture.md §6): lock exposure and white balance
+// after a settle time, keep an ambient frame per camera, fire the flash, pick from each camera the
+// frame whose exposure lies inside the flash window (by CLOCK_MONOTONIC timestamps), verify the
+// flash by the brightness jump over the ambient frame, retry once, return a CapturePair.
 
 #include <chrono>
 #include <cstdint>

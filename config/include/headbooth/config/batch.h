@@ -1,5 +1,5 @@
 #pragma once
-// [batch]: `headbooth batch` reprocessing (DESIGN.md §8).
+// [batch]: `headbooth batch` reprocessing (docs/architecture.md §8).
 
 #include "headbooth/config/units.h"
 

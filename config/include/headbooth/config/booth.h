@@ -1,5 +1,5 @@
 #pragma once
-// [booth]: the daemon's behaviour (DESIGN.md §8).
+// [booth]: the daemon's behaviour (docs/architecture.md §8).
 
 #include <string>
 

@@ -36,8 +36,9 @@ struct CameraControls {
     std::optional<int> whiteBalance;   ///< colour temperature in kelvin, or auto
 };
 
-/// [cameras.<role>.fixture]: the `fixture` backend replays DIR/sequence/<role>/ (CONTRACTS.md);
-/// the fault-injection counters make it misbehave on purpose (0 = never).
+/// [cameras.<role>.fixture]: the `fixture` backend replays DIR/sequence/<role>/
+/// (docs/architecture.md §12.2); the fault-injection counters make it misbehave on purpose (0 =
+/// never).
 struct CameraFixture {
     std::string directory;    ///< fixture directory written by `headbooth fixtures synth`
     int stallAfter = 0;       ///< stop delivering frames after this many (grab times out)

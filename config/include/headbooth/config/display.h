@@ -1,5 +1,5 @@
 #pragma once
-// [display]: the booth screen (DESIGN.md §7).
+// [display]: the booth screen (docs/architecture.md §7).
 
 #include <string>
 

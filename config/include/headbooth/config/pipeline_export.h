@@ -1,5 +1,5 @@
 #pragma once
-// [pipeline.export]: output files (DESIGN.md §5.5).
+// [pipeline.export]: output files (docs/architecture.md §5.5).
 
 #include <vector>
 

@@ -1,15 +1,16 @@
 #pragma once
-// [pipeline.fit]: the template fitting steps (DESIGN.md §5.3), each switchable, and its bounds.
+// [pipeline.fit]: the template fitting steps (docs/architecture.md §5.3), each switchable, and its
+// bounds.
 
 #include <string>
 
 namespace headbooth::config {
 
 struct PipelineFitConfig {
-    bool globalScale = true;      ///< seed 2 eqs. (1)-(2)
-    bool localTransforms = true;  ///< seed 2 eq. (3)
-    bool rbf = true;              ///< multi-stage RBF (seed 1 §2.2)
-    bool contour = true;          ///< contour adjustment (seed 1 §2.2)
+    bool globalScale = true;      ///< Kán eqs. (1)-(2)
+    bool localTransforms = true;  ///< Kán eq. (3)
+    bool rbf = true;              ///< multi-stage RBF (Lempitsky et al. §2.2)
+    bool contour = true;          ///< contour adjustment (Lempitsky et al. §2.2)
     int rbfStages = 3;
     double minScale = 0.6;  ///< global scale bounds relative to the template
     double maxScale = 1.6;
@@ -18,7 +19,7 @@ struct PipelineFitConfig {
     /// <storage.state_dir>/rig/rig.json (registration::rigFilePath).
     std::string rigFile;
     /// Register with the rig's pinhole cameras when the rig file exists (otherwise, and when
-    /// false, the orthographic registration of seed 1 §2.1).
+    /// false, the orthographic registration of Lempitsky et al. §2.1).
     bool useRig = true;
 };
 

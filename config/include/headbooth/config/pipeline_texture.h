@@ -1,5 +1,5 @@
 #pragma once
-// [pipeline.texture]: texture atlas construction (DESIGN.md §5.4, seed 1 §3).
+// [pipeline.texture]: texture atlas construction (docs/architecture.md §5.4, Lempitsky et al. §3).
 
 #include "headbooth/config/enum_names.h"
 #include "headbooth/config/units.h"
@@ -19,12 +19,12 @@ constexpr std::string_view toString(TextureMethod v) {
 struct PipelineTextureConfig {
     int size = 2048;  ///< atlas edge in texels (power of two)
     TextureMethod method = TextureMethod::Compensate;
-    double lambda = 0.05;             ///< merging-line penalty weight (seed 1 §3.2)
-    double k = 10.0;                  ///< merging-line penalty K (seed 1 §3.2)
-    bool lightingCorrection = true;   ///< seed 1 §3.5
-    bool lodRegions = true;           ///< seed 1 §3.3 level-of-detail regions
-    Rgb8 blankColor{128, 128, 128};   ///< seed 1 §3.6 default colour
-    double normalMapStrength = 0.01;  ///< seed 2 §3.3
+    double lambda = 0.05;             ///< merging-line penalty weight (Lempitsky et al. §3.2)
+    double k = 10.0;                  ///< merging-line penalty K (Lempitsky et al. §3.2)
+    bool lightingCorrection = true;   ///< Lempitsky et al. §3.5
+    bool lodRegions = true;           ///< Lempitsky et al. §3.3 level-of-detail regions
+    Rgb8 blankColor{128, 128, 128};   ///< Lempitsky et al. §3.6 default colour
+    double normalMapStrength = 0.01;  ///< Kán §3.3
 };
 
 }  // namespace headbooth::config

@@ -1,5 +1,5 @@
 #pragma once
-// [storage]: where sessions live and how long they stay (DESIGN.md §8).
+// [storage]: where sessions live and how long they stay (docs/architecture.md §8).
 
 #include <string>
 

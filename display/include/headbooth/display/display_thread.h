@@ -1,7 +1,7 @@
 #pragma once
-// The display thread (issue 8 §5): owns the surface, the EGL context and the renderer, and draws
-// the current booth screen. Other threads talk to it only through post() — one typed message
-// queue (CONVENTIONS habit 6) — which never waits on rendering: it takes a mutex for a push.
+// The display thread: owns the surface, the EGL context and the renderer, and draws the current
+// booth screen. Other threads talk to it only through post() — one typed message queue
+// (docs/architecture.md §13) — which never waits on rendering: it takes a mutex for a push.
 // Preview frames coalesce (only the newest waiting frame is kept), so a fast camera cannot flood
 // the queue. The thread redraws when something changed or the screen animates (result
 // turntable); kms frames are paced by vsync page flips, headless ones by `maxFps`.

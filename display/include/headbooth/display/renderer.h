@@ -1,9 +1,9 @@
 #pragma once
-// OpenGL ES 3.0 head renderer (DESIGN.md §7, seed 2 §3.4): the turntable head with four shading
-// modes, and the booth screens drawn with the same GL context.
+// OpenGL ES 3.0 head renderer (docs/architecture.md §7, Kán §3.4): the turntable head with four
+// shading modes, and the booth screens drawn with the same GL context.
 //
 // Frames: the head is seen through a pinhole core::View (OpenCV camera frame: x right, y down,
-// z forward; head frame of DESIGN.md §3), so a rendered frame and a CPU rasterisation
+// z forward; head frame of docs/architecture.md §3), so a rendered frame and a CPU rasterisation
 // (core/rasterizer.h) of headView() agree pixel for pixel. Lighting is computed in that camera
 // frame: the lights stand still around the camera while the head turns.
 // UVs: headbooth's convention (mesh.h, v up, image row 0 = v 1). Images are uploaded with their
@@ -13,8 +13,8 @@
 //   unlit     albedo only
 //   phong     Phong model (ambient + diffuse + specular, key/fill/rim lights) with mesh normals
 //   normalmap Phong with the tangent-space normal map (HeadModel::normalMap; when empty, derived
-//             from the albedo as in seed 2 §3.3: grey as height, x/y differences × 0.01)
-//   tsd       texture-space diffusion (seed 2 §3.4, GPU Gems 3 ch. 14): diffuse irradiance is
+//             from the albedo as in Kán §3.3: grey as height, x/y differences × 0.01)
+//   tsd       texture-space diffusion (Kán §3.4, GPU Gems 3 ch. 14): diffuse irradiance is
 //             rendered into a UV-space target, blurred by separable Gaussians whose widths (mm on
 //             the skin) differ per colour channel — red widest — blended per channel with the
 //             sharp irradiance (TsdOptions::scatter), then multiplied by the albedo; specular is

@@ -1,5 +1,5 @@
 #pragma once
-// Booth screens (issue 8 §3): what the visitor sees in each booth state, and the texts on them.
+// Booth screens: what the visitor sees in each booth state, and the texts on them.
 // Texts are plain UTF-8 strings so an operator can translate them (config maps onto ScreenTexts).
 
 #include <map>
@@ -17,13 +17,13 @@ const char* toString(ScreenKind kind);
 /// The screen to show and its live data.
 struct Screen {
     ScreenKind kind = ScreenKind::Idle;
-    int countdown = 3;        ///< Countdown: the number shown (3, 2, 1)
-    std::string stage;        ///< Processing: pipeline stage ("detect", "fit", "texture", ...)
-    double progress = 0.0;    ///< Processing: overall fraction done, 0..1
-    std::string sessionId;    ///< Result: the session's short id shown to the visitor
-    std::string note;         ///< Result: a warning's visitor text (visitor_text.h), or empty
+    int countdown = 3;      ///< Countdown: the number shown (3, 2, 1)
+    std::string stage;      ///< Processing: pipeline stage ("detect", "fit", "texture", ...)
+    double progress = 0.0;  ///< Processing: overall fraction done, 0..1
+    std::string sessionId;  ///< Result: the session's short id shown to the visitor
+    std::string note;       ///< Result: a warning's visitor text (visitor_text.h), or empty
     Errc errorCode = Errc::Internal;  ///< Error: what happened; its text is visitorText()
-    std::string errorDetail;  ///< Error: operator detail, shown small at the bottom
+    std::string errorDetail;          ///< Error: operator detail, shown small at the bottom
 };
 
 /// A visitor-facing error: what happened, what to do.

@@ -1,6 +1,6 @@
 #pragma once
 // Display surfaces: where the renderer's frames go. One interface, implementations chosen by name
-// (DESIGN.md §7, CONVENTIONS "one interface per hardware seam"):
+// (docs/architecture.md §7, §13 "one interface per hardware seam"):
 //   "headless" — EGL on Mesa's surfaceless platform (pbuffer fallback), an offscreen framebuffer
 //                object; frames are read back to images (tests, previews, contact sheets).
 //   "kms"      — DRM/KMS + GBM: the booth screen, page flip on vsync, previous CRTC restored on

@@ -1,5 +1,5 @@
 #pragma once
-// The whole pipeline in one call (DESIGN.md §2, issue 11): decode → detect → register + fit →
+// The whole pipeline in one call (docs/architecture.md §2): decode → detect → register + fit →
 // texture → export, each stage timed, cancellable between stages, with one report.json
 // (docs/report.md, docs/report.schema.json).
 //

@@ -1,7 +1,7 @@
 #pragma once
-// Triangle mesh in the head frame (DESIGN.md §3): right-handed, millimetres, +Y up, +Z out of the
-// face, +X towards the subject's left. Triangles wind counter-clockwise seen from outside, so
-// (b - a) x (c - a) points outwards.
+// Triangle mesh in the head frame (docs/architecture.md §3): right-handed, millimetres, +Y up, +Z
+// out of the face, +X towards the subject's left. Triangles wind counter-clockwise seen from
+// outside, so (b - a) x (c - a) points outwards.
 //
 // UVs are per vertex in headbooth's UV convention: origin at the bottom-left of the atlas, u to
 // the right, v up (v = 0 at the neck, v = 1 at the crown). Texel (i, j) of a W×H image covers

@@ -1,6 +1,6 @@
 #pragma once
-// A camera that projects head-frame points (mm, DESIGN.md §3) to image pixels (origin top-left,
-// x right, y down, integer coordinates at pixel centres as in OpenCV and dlib).
+// A camera that projects head-frame points (mm, docs/architecture.md §3) to image pixels (origin
+// top-left, x right, y down, integer coordinates at pixel centres as in OpenCV and dlib).
 //
 // Camera frame follows OpenCV: x right, y down, z forward (into the scene). A head-frame point X
 // maps to camera coordinates Xc = R·X + t, then
@@ -29,9 +29,9 @@ struct View {
     Projection projection = Projection::Orthographic;
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  ///< head frame -> camera frame rotation
     Eigen::Vector3d t = Eigen::Vector3d::Zero();      ///< mm
-    double scale = 1.0;  ///< orthographic px per mm
-    double fx = 1.0, fy = 1.0;  ///< pinhole focal lengths in px
-    double cx = 0.0, cy = 0.0;  ///< principal point in px
+    double scale = 1.0;                               ///< orthographic px per mm
+    double fx = 1.0, fy = 1.0;                        ///< pinhole focal lengths in px
+    double cx = 0.0, cy = 0.0;                        ///< principal point in px
 
     Eigen::Vector3d toCamera(const Eigen::Vector3d& X) const { return R * X + t; }
     /// Pixel position of a head-frame point. For pinhole, points with depth <= 0 are invalid.
@@ -45,8 +45,8 @@ struct View {
     /// 3×4 projection matrix, row-major meaning as in the header comment.
     Eigen::Matrix<double, 3, 4> projectionMatrix() const;
 
-    /// Rotation of the standard booth cameras (DESIGN.md §3): the front camera looks along −Z;
-    /// the left-profile camera sits on +X looking along −X (nose towards image-left); the
+    /// Rotation of the standard booth cameras (docs/architecture.md §3): the front camera looks
+    /// along −Z; the left-profile camera sits on +X looking along −X (nose towards image-left); the
     /// right-profile camera sits on −X looking along +X (nose towards image-right).
     static Eigen::Matrix3d frontRotation();
     static Eigen::Matrix3d profileRotation(ProfileSide side);

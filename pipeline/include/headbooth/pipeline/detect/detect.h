@@ -1,14 +1,14 @@
 #pragma once
-// Feature detection on the front and profile photographs (DESIGN.md §5.1, seed 2 §3.2).
+// Feature detection on the front and profile photographs (docs/architecture.md §5.1, Kán §3.2).
 //
 // Frames and units: every position is in image pixels of the view it belongs to, origin
 // top-left, x right, y down, integer coordinates at pixel centres (OpenCV/dlib convention, as in
 // fixture.json). Sizes are pixels. Angles are degrees.
 //
 // Entry points, in the order the pipeline calls them:
-//   detectFront()        face box + 68 iBUG landmarks (dlib, or seed 2's classic detector)
+//   detectFront()        face box + 68 iBUG landmarks (dlib, or Kán's classic detector)
 //   segmentHead()        binary head+neck silhouette of one view and its outer contour
-//   analyseProfile()     seed 2 Fig. 8: probes, bounding box, facial/back contour, landmarks
+//   analyseProfile()     Kán Fig. 8: probes, bounding box, facial/back contour, landmarks
 //   detect()             all of the above for a front + profile pair, with input checks
 // Failures are typed errors (`Error::code`, see kErrorCodes below); conditions that still allow a
 // usable result are Warnings in the result.
@@ -35,7 +35,7 @@ using core::ProfileSide;
 /// (or its model cannot be loaded); the detector actually used is recorded in the result.
 enum class FrontDetector { Dlib, Classic, Auto };
 /// How a silhouette was obtained (plate: background-plate difference; grabcut: GrabCut seeded by
-/// face box, skin and image border; skin: YCrCb skin tone + median filter, seed 2 Fig. 8 — the
+/// face box, skin and image border; skin: YCrCb skin tone + median filter, Kán Fig. 8 — the
 /// skin fallback does not include hair).
 enum class SilhouetteMethod { Plate, GrabCut, Skin };
 
@@ -139,11 +139,11 @@ struct DetectParams {
     /// narrowest neck width below the jaw).
     double maxNeckBelowChin = 0.9;
     double shoulderWidthRatio = 1.35;
-    /// Median filter aperture of the skin mask (seed 2 Fig. 8), odd; scaled with image size.
+    /// Median filter aperture of the skin mask (Kán Fig. 8), odd; scaled with image size.
     int medianAperture = 5;
 
     // --- profile ---
-    int probeCount = 72;  ///< moving probes from the head centre (seed 2 Fig. 8)
+    int probeCount = 72;  ///< moving probes from the head centre (Kán Fig. 8)
     /// Gaussian smoothing (along the contour) of the facial and back contours, in pixels per
     /// 1000 px of expected head height.
     double contourSmoothSigma = 4.0;
@@ -181,8 +181,9 @@ struct Silhouette {
     double confidence = 0.0;
 };
 
-/// Seed 2 Fig. 8 profile analysis. Named landmarks use CONTRACTS.md names: the midline points
-/// from the facial contour, opisthocranion from the back contour. The tragus is not detected.
+/// Kán Fig. 8 profile analysis. Named landmarks use docs/architecture.md §12.4 names: the midline
+/// points from the facial contour, opisthocranion from the back contour. The tragus is not
+/// detected.
 struct ProfileDetection {
     ProfileSide side = ProfileSide::Left;  ///< verified from the image
     Eigen::Vector2d headCentre = Eigen::Vector2d::Zero();
@@ -224,7 +225,7 @@ struct SegmentHints {
 Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
                                const DetectParams& params, std::vector<Warning>& warnings);
 
-/// Seed 2 Fig. 8 on a profile silhouette: median filter, head centre, moving probes, bounding
+/// Kán Fig. 8 on a profile silhouette: median filter, head centre, moving probes, bounding
 /// box; the facial contour (face side) and back contour, smoothed; landmarks from extrema and
 /// curvature. Verifies the nose points the way `params.profileSide` says (WrongProfileSide).
 Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& silhouette,

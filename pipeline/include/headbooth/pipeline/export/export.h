@@ -1,7 +1,7 @@
 #pragma once
-// The export stage (DESIGN.md §5.5): writes a HeadModel as glTF 2.0 binary (head.glb, textures
-// embedded), Collada 1.4.1 (head.dae + texture.jpg, seed 2 §4) and/or Wavefront OBJ (head.obj +
-// head.mtl + texture.jpg) into one directory.
+// The export stage (docs/architecture.md §5.5): writes a HeadModel as glTF 2.0 binary (head.glb,
+// textures embedded), Collada 1.4.1 (head.dae + texture.jpg, Kán §4) and/or Wavefront OBJ
+// (head.obj + head.mtl + texture.jpg) into one directory.
 //
 // Collada and OBJ are written with Assimp. Their conventions: metres (head frame × 0.001), +Y up
 // (Collada <up_axis>Y_UP</up_axis>), the face towards +Z, UV origin bottom-left — the same as

@@ -1,11 +1,11 @@
 #pragma once
-// glTF 2.0 binary (.glb) writer and reader — the project's only glTF code (CONTRACTS.md "Mesh
-// files"). Built on Debian's tinygltf; its headers stay inside gltf.cpp.
+// glTF 2.0 binary (.glb) writer and reader — the project's only glTF code (docs/architecture.md
+// §12.5 "Mesh files"). Built on Debian's tinygltf; its headers stay inside gltf.cpp.
 //
 // Conventions on write (glTF 2.0 spec §3.4, §3.7.2.1, §3.9.3):
-// - Positions: our head frame (DESIGN.md §3: right-handed, mm, +Y up, +Z out of the face) times
-//   `metresPerUnit` (0.001) — glTF's metres, +Y up, the face towards +Z. Node transforms are
-//   identity, so the numbers in the file are the head in metres.
+// - Positions: our head frame (docs/architecture.md §3: right-handed, mm, +Y up, +Z out of the
+//   face) times `metresPerUnit` (0.001) — glTF's metres, +Y up, the face towards +Z. Node
+//   transforms are identity, so the numbers in the file are the head in metres.
 // - UVs: glTF's origin is the top-left of the image, ours the bottom-left (core/mesh.h), so
 //   v_gltf = 1 − v. The images are stored unflipped (row 0 = top = our v 1 = glTF v 0).
 // - Normal map: tangent-space, OpenGL convention (+X = +u, +Y = up in the image = +v ours,

@@ -1,17 +1,17 @@
 #pragma once
 // Geometry calibration: deform the generic head so that, rendered over the registered
-// photographs, it matches them (seed 2 §3.3, then seed 1 §2.2). Steps, each switchable:
-//   a. global scale — seed 2 eqs. (1)–(2): per-axis scale from head sizes in the two images
+// photographs, it matches them (Kán §3.3, then Lempitsky et al. §2.2). Steps, each switchable:
+//   a. global scale — Kán eqs. (1)–(2): per-axis scale from head sizes in the two images
 //      (width from the front, height from both, depth from the profile), about the head centre,
 //      then a least-squares translation onto the landmarks;
-//   b. local feature transforms — seed 2 eq. (3): per feature of the template's tree, a scale and
+//   b. local feature transforms — Kán eq. (3): per feature of the template's tree, a scale and
 //      translation fitted to that feature's landmarks, blended by the feature's vertex weights;
-//   c. multi-stage RBF — seed 1 §2.2: F(P_k) = T_k with radial basis φ(r) = r plus an affine
-//      part (Eigen), applied in stages of roughly regularly spread feature points;
-//   d. contour adjustment — seed 1 §2.2: mesh rim vertices move onto the photo silhouettes (and
-//      the jaw line onto landmarks 0–16); other vertices move by the normalised inverse-distance
-//      weighted displacements of the nearest contour points, distances along mesh edges
-//      (Dijkstra).
+//   c. multi-stage RBF — Lempitsky et al. §2.2: F(P_k) = T_k with radial basis φ(r) = r plus an
+//      affine part (Eigen), applied in stages of roughly regularly spread feature points;
+//   d. contour adjustment — Lempitsky et al. §2.2: mesh rim vertices move onto the photo
+//      silhouettes (and the jaw line onto landmarks 0–16); other vertices move by the normalised
+//      inverse-distance weighted displacements of the nearest contour points, distances along mesh
+//      edges (Dijkstra).
 // Frame: the head frame of registration.h (mm). Metrics after every step: landmark RMS (px) per
 // view, silhouette IoU per view (CPU rasterizer), flipped-triangle count.
 
@@ -35,10 +35,10 @@ struct FitParams {
     bool rbf = true;
     bool contours = true;
     int contourIterations = 3;
-    /// Contour displacements fade to 0 this far (along edges) from a contour. 120 mm (45 before
-    /// session 7) carries the silhouette fit over the skull and hair between the outlines:
-    /// texture PSNR medians on the eval suite 29.68 → 30.04 dB (seeds 1–10), 29.71 → 29.97 dB
-    /// (21–30), with the Gauss-Seidel relaxation (docs/performance.md).
+    /// Contour displacements fade to 0 this far (along edges) from a contour. 120 mm carries the
+    /// silhouette fit over the skull and hair between the outlines: texture PSNR medians on the
+    /// eval suite of 30.04 dB (seeds 1–10) and 29.97 dB (21–30), against 29.68 and 29.71 dB at 45
+    /// mm, with the Gauss-Seidel relaxation (docs/performance.md).
     double contourFalloffMm = 120.0;
     double maxContourStepPx = 40.0;  ///< search range for the photo silhouette along the rim normal
     double featureScaleMin = 0.7, featureScaleMax = 1.4;

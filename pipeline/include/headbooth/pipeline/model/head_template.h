@@ -1,9 +1,9 @@
 #pragma once
-// The generic head template (DESIGN.md §4; seed 1 §2.2, seed 2 §3 "parameterized model"): the
-// mesh every capture deforms, with the annotations that travel with it.
+// The generic head template (docs/architecture.md §4; Lempitsky et al. §2.2, Kán §3 "parameterized
+// model"): the mesh every capture deforms, with the annotations that travel with it.
 //
-// Frame (DESIGN.md §3, core/mesh.h): millimetres, +Y up, +Z out of the face, +X towards the
-// subject's left. The built-in template puts the origin on the Y axis of the UV cylinder: y = 0
+// Frame (docs/architecture.md §3, core/mesh.h): millimetres, +Y up, +Z out of the face, +X towards
+// the subject's left. The built-in template puts the origin on the Y axis of the UV cylinder: y = 0
 // at the pupils, z = 0 roughly at the tragi, x = 0 the mid-sagittal plane.
 //
 // Annotations:
@@ -11,14 +11,14 @@
 //    are flagged `contour`: dlib places them on the visible face outline, which moves over the
 //    surface with pose, so their vertex is only the outline point of the template seen from the
 //    front; fitters should slide them along the `jaw` contour.
-//  - `profile`: named points (CONTRACTS.md): vertex, glabella, nasion, pronasale, subnasale,
-//    labrale_superius, stomion, labrale_inferius, pogonion, menton, opisthocranion, tragus_left,
-//    tragus_right.
+//  - `profile`: named points (docs/architecture.md §12.4): vertex, glabella, nasion, pronasale,
+//    subnasale, labrale_superius, stomion, labrale_inferius, pogonion, menton, opisthocranion,
+//    tragus_left, tragus_right.
 //  - `contours`: ordered vertex loops/polylines (front silhouette, profile silhouette,
 //    mid-sagittal profile line, jaw, eye and lip outlines).
-//  - `features`: seed 2's hierarchical feature tree (head → eyes, brows, nose, mouth, chin, jaw,
+//  - `features`: Kán's hierarchical feature tree (head → eyes, brows, nose, mouth, chin, jaw,
 //    ears, forehead, cheeks → parts). Each feature has a local frame (origin at the feature
-//    centre, axes of the head frame as in seed 2 §3.3) and per-vertex weights in [0, 1] stored in
+//    centre, axes of the head frame as in Kán §3.3) and per-vertex weights in [0, 1] stored in
 //    mesh.vertexAttributes["weight.<name>"].
 
 #include <array>
@@ -37,7 +37,7 @@ namespace headbooth::pipeline::model {
 
 inline constexpr int kFrontLandmarkCount = 68;
 
-/// The profile / named landmark names, in the order of CONTRACTS.md.
+/// The profile / named landmark names, in the order of docs/architecture.md §12.4.
 const std::vector<std::string>& profileLandmarkNames();
 /// Short meaning of iBUG-68 landmark `index` (e.g. "right eye, outer corner"); sides are the
 /// subject's.

@@ -1,6 +1,6 @@
 #pragma once
-// Adapter: a detect::DetectionResult (pixels of each view, DESIGN.md §5.1) as the detector-
-// independent registration::Observations that registerViews and fit::fitHead take.
+// Adapter: a detect::DetectionResult (pixels of each view, docs/architecture.md §5.1) as the
+// detector-independent registration::Observations that registerViews and fit::fitHead take.
 
 #include <optional>
 

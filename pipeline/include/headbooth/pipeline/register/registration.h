@@ -1,10 +1,10 @@
 #pragma once
-// Image registration, seed 1 §2.1 (orthographic cameras): the front image's symmetry line gives
-// the head's Y axis and X ⟂ Y; the profile image's Y direction and scale are synchronised with the
-// front by least squares over mid-line points seen in both views; Z ⟂ Y in the profile.
+// Image registration, Lempitsky et al. §2.1 (orthographic cameras): the front image's symmetry line
+// gives the head's Y axis and X ⟂ Y; the profile image's Y direction and scale are synchronised
+// with the front by least squares over mid-line points seen in both views; Z ⟂ Y in the profile.
 //
-// Head frame (DESIGN.md §3): mm, +Y up, +Z out of the face, +X to the subject's left. The
-// registered frame puts X = 0 on the symmetry plane, Y = 0 at the pupils and Z = 0 at the
+// Head frame (docs/architecture.md §3): mm, +Y up, +Z out of the face, +X to the subject's left.
+// The registered frame puts X = 0 on the symmetry plane, Y = 0 at the pupils and Z = 0 at the
 // pronasale minus the template's pronasale depth (so the template's origin convention holds:
 // z = 0 roughly at the tragi).
 //
@@ -31,13 +31,13 @@ struct MidlinePair {
 };
 const std::vector<MidlinePair>& midlinePairs();
 
-/// A view's 2-D correction warp (seed 1 §2.1: each view keeps its own y; DESIGN.md §3): an
-/// image-plane offset field fitted to the residuals of corresponding points (observed landmark
-/// − projected fitted landmark, px), so that looking a mesh point up in a photo through
-/// `apply(view.project(X))` lands on the photographed feature even where the two views disagree
-/// by more than one 3-D head can reconcile. Kernel: Wendland C2 φ(r) = (1 − r/R)⁴(4r/R + 1) with
-/// support R px (positive definite in 2-D), no affine part (the registration owns the global
-/// transform), so the warp is 0 farther than R from every centre.
+/// A view's 2-D correction warp (Lempitsky et al. §2.1: each view keeps its own y;
+/// docs/architecture.md §3): an image-plane offset field fitted to the residuals of corresponding
+/// points (observed landmark − projected fitted landmark, px), so that looking a mesh point up in a
+/// photo through `apply(view.project(X))` lands on the photographed feature even where the two
+/// views disagree by more than one 3-D head can reconcile. Kernel: Wendland C2 φ(r) = (1 −
+/// r/R)⁴(4r/R + 1) with support R px (positive definite in 2-D), no affine part (the registration
+/// owns the global transform), so the warp is 0 farther than R from every centre.
 struct CorrectionWarp {
     std::vector<Eigen::Vector2d> centres;  ///< px, the projected fitted landmarks
     std::vector<Eigen::Vector2d> weights;  ///< px, one per centre
@@ -61,7 +61,7 @@ struct Registration {
     core::View front;
     core::View profile;
     /// Y (mm) of each mid-line pair as seen by the front and by the profile after
-    /// synchronisation; their difference is the registration residual (seed 1 keeps both).
+    /// synchronisation; their difference is the registration residual (Lempitsky et al. keep both).
     std::map<std::string, std::pair<double, double>> midlineY;
     double residualRmsMm = 0;  ///< RMS of the Y differences above
     double frontRollDeg = 0;   ///< image-plane rotation of the front symmetry line
@@ -81,11 +81,11 @@ struct RegistrationParams {
 };
 
 /// Registers both views. Orthographic (no params.rig): as in the header comment. With a
-/// calibrated rig (pinhole, issue 5 §1) the cameras are the rig's and only the head frame is
-/// placed in the rig frame: Z towards the front camera along its optical axis, Y the front
-/// symmetry line's direction in the front image plane (the orthographic convention: X, Y in the
-/// front image plane), X = Y × Z; the symmetry plane X = 0 through the mid-line points
-/// triangulated from both views (front landmark ray ↔ profile point ray, closest approach);
+/// calibrated rig (pinhole) the cameras are the rig's and only the head frame is placed in the rig
+/// frame: Z towards the front camera along its optical axis, Y the front symmetry line's direction
+/// in the front image plane (the orthographic convention: X, Y in the front image plane), X = Y ×
+/// Z; the symmetry plane X = 0 through the mid-line points triangulated from both views (front
+/// landmark ray ↔ profile point ray, closest approach);
 /// Z = 0 the template's pronasale depth below the profile pronasale (profile ray onto the
 /// symmetry plane); Y = 0 at the pupils (front ray at the template's pupil depth — front rays
 /// run almost inside the symmetry plane, so front pixels are always taken at a depth). Output:

@@ -1,9 +1,9 @@
 #pragma once
-// A calibrated camera rig (issue 5 §1, `headbooth calibrate rig`): the front and profile
-// cameras as pinhole core::Views in one *rig frame* (mm, the front camera's frame: origin at the
-// front camera's centre, x right, y down, z along its optical axis, OpenCV convention), from a
-// chessboard seen by both cameras (OpenCV calib3d: Zhang's method per camera, then the stereo
-// extrinsics with the intrinsics fixed).
+// A calibrated camera rig (`headbooth calibrate rig`): the front and profile cameras as pinhole
+// core::Views in one *rig frame* (mm, the front camera's frame: origin at the front camera's
+// centre, x right, y down, z along its optical axis, OpenCV convention), from a chessboard seen by
+// both cameras (OpenCV calib3d: Zhang's method per camera, then the stereo extrinsics with the
+// intrinsics fixed).
 //
 // The View model has no lens distortion, so the calibration fits none (k1..k3, p1, p2 fixed at
 // 0): a lens with visible distortion shows as a large reprojection error, which the report gives
@@ -86,8 +86,8 @@ Result<Rig> rigFromJson(const nlohmann::json& json);
 std::string rigFilePath(const config::Config& config);
 
 /// The rig the pipeline registers with: nullopt when use_rig is false, rig_file is empty or no
-/// file exists there (the orthographic path, seed 1 §2.1); an error when the file exists but
-/// cannot be read ("BadRig"). (config::load fills an empty rig_file in from storage.state_dir.)
+/// file exists there (the orthographic path, Lempitsky et al. §2.1); an error when the file exists
+/// but cannot be read ("BadRig"). (config::load fills an empty rig_file in from storage.state_dir.)
 Result<std::optional<Rig>> rigFromConfig(const config::PipelineFitConfig& fit);
 
 /// Writes `path` atomically (parent directories created). Errors: "NotWritable".

@@ -1,7 +1,7 @@
 #pragma once
 // Ground-truth albedo texture of a synthetic person, painted in the template's UV layout
-// (DESIGN.md §3: cylindrical about +Y, row 0 = v 1). Every texel learns its 3D point on the
-// neutral template from a UV-space rasterisation; features are painted where the template's
+// (docs/architecture.md §3: cylindrical about +Y, row 0 = v 1). Every texel learns its 3D point on
+// the neutral template from a UV-space rasterisation; features are painted where the template's
 // landmark vertices put them (eye, lip and brow outlines are the landmark polylines themselves,
 // in the frontal (X, Y) plane), so the painted face agrees with the ground-truth landmarks by
 // construction, and the texture follows the mesh through every deformation.

@@ -1,11 +1,11 @@
 #pragma once
 // A synthetic ground-truth person: the generic head template deformed through its hierarchical
-// feature tree (seed 2 §3.3, eq. (3)) by seeded random but plausible amounts, plus the colours
+// feature tree (Kán §3.3, eq. (3)) by seeded random but plausible amounts, plus the colours
 // and hair layout the texture painter uses. Everything is drawn from synth::Rng, so a seed always
 // gives the same person.
 //
-// Frame: the head frame of DESIGN.md §3 (right-handed, mm, +Y up, +Z out of the face, +X towards
-// the subject's left).
+// Frame: the head frame of docs/architecture.md §3 (right-handed, mm, +Y up, +Z out of the face, +X
+// towards the subject's left).
 
 #include <array>
 #include <cstdint>
@@ -30,7 +30,7 @@ struct TemplateFeature {
 };
 
 struct TemplateSource {
-    core::Mesh mesh;  ///< neutral template, UVs per DESIGN.md §3
+    core::Mesh mesh;  ///< neutral template, UVs per docs/architecture.md §3
     /// Vertex index of each dlib/iBUG-68 point; -1 for the jaw line 0–16 when it is a contour.
     std::array<std::int32_t, 68> front{};
     /// Jaw contour: vertex indices ordered from the subject's right (front image left) via the
@@ -46,7 +46,7 @@ struct TemplateSource {
 };
 
 /// One feature's local transform: scale about the feature origin in its local frame, then a
-/// translation in the local frame (mm). Applied as seed 2 eq. (3): v ← lerp(v, T(v), weight).
+/// translation in the local frame (mm). Applied as Kán eq. (3): v ← lerp(v, T(v), weight).
 struct FeatureDeform {
     std::string feature;
     Eigen::Vector3f scale{1, 1, 1};

@@ -3,8 +3,8 @@
 // + barycentrics per sample), bilinear texture lookups, supersampled anti-aliasing, a lit
 // backdrop and sensor noise.
 //
-// Light model (seed 1 §3.5, per colour channel c, linear pixel values — no gamma curve, so the
-// model holds exactly on the 8-bit values before noise):
+// Light model (Lempitsky et al. §3.5, per colour channel c, linear pixel values — no gamma curve,
+// so the model holds exactly on the 8-bit values before noise):
 //   pixel_c = 255 · albedo_c · (ambient_c + flash_c · max(0, n · l) · falloff)
 // with l the unit vector to the camera (the flash sits at the lens) and falloff = 1 for
 // orthographic views, (D / |X − C|)² for pinhole views (D: camera distance to the look-at point).

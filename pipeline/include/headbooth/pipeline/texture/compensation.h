@@ -1,5 +1,6 @@
 #pragma once
-// Boundary compensation of seed 1 §3.4 ("Compensating visual difference") and its alternatives.
+// Boundary compensation of Lempitsky et al. §3.4 ("Compensating visual difference") and its
+// alternatives.
 //
 // For a connected set T of texels taken from one source with boundary ∂T = {(s_k, t_k)} and
 // visual differences d_k (§3.2) at the boundary, every interior texel i gets
@@ -67,7 +68,8 @@ std::vector<Rgb> coarseInverseSquare(const std::vector<TexelPoint>& targets,
 
 /// How the visual difference along region boundaries is removed.
 enum class CompensationMethod {
-    Compensate,  ///< seed 1 §3.4 inverse-square propagation into the profile regions (default)
+    Compensate,  ///< Lempitsky et al. §3.4 inverse-square propagation into the profile regions
+                 ///< (default)
     BruteForce,  ///< the same formula summed naively (reference; slow)
     Poisson,     ///< membrane (Laplace) interpolation of the boundary differences
     None,        ///< no compensation

@@ -1,5 +1,5 @@
 #pragma once
-// Texture quality metrics (issue 6 item 9). All over the texels of the atlas' layout.
+// Texture quality metrics. All over the texels of the atlas' layout.
 
 #include <array>
 #include <optional>

@@ -1,5 +1,5 @@
 #pragma once
-// The individual steps of texture generation (seed 1 §3, seed 2 §3.3), each a function with
+// The individual steps of texture generation (Lempitsky et al. §3, Kán §3.3), each a function with
 // typed inputs and outputs. texture.h chains them into the stage.
 
 #include <array>
@@ -91,8 +91,8 @@ struct InverseMappingOptions {
 };
 
 /// Samples `images` (the flash photograph first, then e.g. its ambient frame, all of the view's
-/// size) at every covered texel's projection (bilinear) and computes w = n·v (seed 1 §3.1),
-/// 0 where back-facing, occluded (per-view depth buffer from core::rasterizeView), outside
+/// size) at every covered texel's projection (bilinear) and computes w = n·v (Lempitsky et al.
+/// §3.1), 0 where back-facing, occluded (per-view depth buffer from core::rasterizeView), outside
 /// the image or outside the layout. One ViewTexture per image, sharing the weights.
 Result<std::vector<ViewTexture>> inverseMap(const core::Mesh& mesh, const TexelSurface& surface,
                                             const core::View& view,
@@ -143,9 +143,9 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                                                 const InverseMappingOptions& options = {});
 
 /// Fills the texels a single profile camera cannot see from the mirrored texel (the layout is
-/// mirror-symmetric: (−X, Y, Z) ↔ column W−1−i, DESIGN.md §3): each texel keeps whichever of
-/// its own sample and its mirror's has the larger weight. Applies the same choice to `extra`
-/// (e.g. the ambient texture).
+/// mirror-symmetric: (−X, Y, Z) ↔ column W−1−i, docs/architecture.md §3): each texel keeps
+/// whichever of its own sample and its mirror's has the larger weight. Applies the same choice to
+/// `extra` (e.g. the ambient texture).
 void mirrorFill(ViewTexture& profile, std::vector<ViewTexture*> extra = {});
 
 /// mirrorFill with rows in parallel; `direct` (if given) is set to 1 where the texel kept its
@@ -175,10 +175,10 @@ struct LightingEstimate {
     std::size_t samples = 0;   ///< texels used for the estimate
 };
 
-/// Seed 1 §3.5: Lambertian flash-at-camera + ambient, c = c_v / ((n·v) I_d + I_a). Without
-/// ambient frames, I_d/I_a is the least-squares solution over texels well seen in both views
-/// (shared by both images, as in the paper). With ambient textures (same sampling), each view's
-/// I_d/I_a is fitted per colour channel (flash and ambient light differ in colour) from
+/// Lempitsky et al. §3.5: Lambertian flash-at-camera + ambient, c = c_v / ((n·v) I_d + I_a).
+/// Without ambient frames, I_d/I_a is the least-squares solution over texels well seen in both
+/// views (shared by both images, as in the paper). With ambient textures (same sampling), each
+/// view's I_d/I_a is fitted per colour channel (flash and ambient light differ in colour) from
 /// flash/ambient = (I_d/I_a)(n·v) + 1, and the profile's remaining scale
 /// is matched to the front over the overlap. The ambient textures are read where their weight is
 /// > 0 (they may be sparse, see InverseMappingOptions::stride, and need not be mirrored); colours
@@ -268,8 +268,8 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
 
 // ---------------------------------------------------------------- 5b. multiband alternative (§3.4)
 
-/// Burt–Adelson multiresolution spline, seed 1 §3.4 last paragraph: Laplacian pyramids of the
-/// two textures blended level by level with the Gaussian pyramid of the texel weights' front
+/// Burt–Adelson multiresolution spline, Lempitsky et al. §3.4 last paragraph: Laplacian pyramids of
+/// the two textures blended level by level with the Gaussian pyramid of the texel weights' front
 /// share w_f / (w_f + w_p) ("using our weights rather than" a region mask). `merge` supplies the
 /// blank and outside texels, which keep the merged values. Texels a source does not see take the
 /// other source's data before decomposition so that missing data does not bleed in.
@@ -303,7 +303,7 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
 /// full-size passes run on `threads` threads (0: hardware concurrency); same result for any.
 void pushPullFill(ImageF& colour, const Plane& valid, int threads = 0);
 
-// ---------------------------------------------------------------- 7. normal map (seed 2 §3.3)
+// ---------------------------------------------------------------- 7. normal map (Kán §3.3)
 
 /// Grey copy (Rec. 601 luma, 0..255) as height; x/y differences with the next texel times
 /// `heightScale`; normal = normalise((1,0,dx) × (0,1,dy)) = normalise(−dx, −dy, 1), with the
@@ -319,12 +319,12 @@ std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightS
 
 // ---------------------------------------------------------------- 8. baselines
 
-/// Seed 2 §3.3: front "rectangle" between two fixed joint columns (the eyes' outer corners),
+/// Kán §3.3: front "rectangle" between two fixed joint columns (the eyes' outer corners),
 /// profile (and its mirror) outside, linear blend over `blendTexels` centred on each joint.
 ImageF seed2Baseline(const ViewTexture& front, const ViewTexture& profile, int jointLeft,
                      int jointRight, int blendTexels, LabelMap* labels = nullptr);
 
-/// Seed 1 §1.1: weighted sum of all views, weights n·v.
+/// Lempitsky et al. §1.1: weighted sum of all views, weights n·v.
 ImageF weightedBaseline(const std::vector<const ViewTexture*>& views, LabelMap* labels = nullptr);
 
 }  // namespace headbooth::pipeline::texture

@@ -1,10 +1,11 @@
 #pragma once
-// The texture stage (DESIGN.md §5.4, issue 6): from a mesh with UVs, the calibrated views and their
-// photographs to a seamless, full-detail RGB atlas and a normal map (seed 1 §3, seed 2 §3.3).
+// The texture stage (docs/architecture.md §5.4): from a mesh with UVs, the calibrated views and
+// their photographs to a seamless, full-detail RGB atlas and a normal map (Lempitsky et al. §3,
+// Kán §3.3).
 //
 //   1 inverse texture mapping (§3.1) → 2 lighting correction (§3.5) → 3 optimal merging lines
 //   (§3.2) → 4 merge + level-of-detail regions (§3.3) → 5 compensation (§3.4) or an alternative →
-//   6 blank filling (§3.6) → 7 normal map (seed 2 §3.3); metrics on the way.
+//   6 blank filling (§3.6) → 7 normal map (Kán §3.3); metrics on the way.
 //
 // Usage:
 //   TextureInput in{&mesh, {frontView, &frontImage, &frontAmbient}, {{profileView,
@@ -33,19 +34,19 @@ namespace headbooth::pipeline::texture {
 
 /// How the front and profile textures become one atlas.
 enum class TextureMethod {
-    Compensate,  ///< merging lines + LOD regions + seed 1 §3.4 compensation (default)
+    Compensate,  ///< merging lines + LOD regions + Lempitsky et al. §3.4 compensation (default)
     Multiband,   ///< merging lines + LOD regions + Burt–Adelson multiband blending
     Poisson,     ///< merging lines + LOD regions + membrane interpolation of the differences
     None,        ///< merging lines + LOD regions, no compensation
-    Seed2,       ///< baseline: seed 2's fixed-joint rectangles with linear blend
-    Weighted,    ///< baseline: seed 1 §1.1's weighted sum of the views (weights n·v)
+    Seed2,       ///< baseline: Kán's fixed-joint rectangles with linear blend
+    Weighted,    ///< baseline: Lempitsky et al. §1.1's weighted sum of the views (weights n·v)
 };
 const char* toString(TextureMethod m);
 Result<TextureMethod> textureMethodFromString(const std::string& name);
 
 /// Parameters of the stage, with the defaults used when the config says nothing.
 struct TextureParams {
-    int width = 2048;  ///< atlas size in texels (DESIGN.md §3)
+    int width = 2048;  ///< atlas size in texels (docs/architecture.md §3)
     int height = 2048;
     TextureMethod method = TextureMethod::Compensate;
     InverseMappingOptions mapping;
@@ -63,8 +64,8 @@ struct TextureParams {
     RobustBoundary robustBoundary{0, 0, 3.0f};
     int multibandLevels = 6;
     int poissonSweeps = 60;
-    float normalHeightScale = 0.01f;  ///< seed 2's height scale constant
-    int seed2BlendTexels = 32;        ///< width of the seed 2 baseline's linear blend
+    float normalHeightScale = 0.01f;  ///< Kán's height scale constant
+    int seed2BlendTexels = 32;        ///< width of the Kán baseline's linear blend
     bool debugImages = true;          ///< produce the debug images (weights, lines, regions)
     int threads = 0;                  ///< 0: hardware concurrency
 };
@@ -89,8 +90,8 @@ struct TextureViewInput {
     core::View view;
     const core::Image8* image = nullptr;
     const core::Image8* ambient = nullptr;
-    /// The view's 2-D correction warp (seed 1 §2.1: each view keeps its own correction after
-    /// the fit), px → offset px; empty: none. The photo is sampled at projection + offset.
+    /// The view's 2-D correction warp (Lempitsky et al. §2.1: each view keeps its own correction
+    /// after the fit), px → offset px; empty: none. The photo is sampled at projection + offset.
     PixelOffset pixelOffset;
     /// Optional foreground mask of the photograph (1 channel, the photo's size; 255 = head,
     /// 0 = background, e.g. the detector's head silhouette). A texel whose photo sample point
@@ -107,7 +108,7 @@ struct TextureInput {
     /// used directly).
     std::vector<TextureViewInput> profiles;
     /// Front-image pixels of the eyes' outer corners (landmarks 36 and 45); needed only by the
-    /// seed 2 baseline, whose fixed joints sit there.
+    /// Kán baseline, whose fixed joints sit there.
     std::optional<std::array<Eigen::Vector2d, 2>> frontEyeCorners;
 };
 
@@ -171,9 +172,9 @@ LabelMap groundTruthLabels(const PreparedTexture& prepared, const LabelMap& labe
 Result<TextureResult> generateTexture(const TextureInput& input, const TextureParams& params,
                                       const core::Image8* groundTruth = nullptr);
 
-/// Debug images of the prepared steps (seed 1 Figs. 6–8): per-view weight maps (black = max
-/// weight, white = 0), the merging lines and their stripes over the uncompensated merge, and the
-/// front/profile regions (profile tinted, boundaries black).
+/// Debug images of the prepared steps (Lempitsky et al. Figs. 6–8): per-view weight maps (black =
+/// max weight, white = 0), the merging lines and their stripes over the uncompensated merge, and
+/// the front/profile regions (profile tinted, boundaries black).
 TextureDebug preparedDebugImages(const PreparedTexture& prepared);
 
 }  // namespace headbooth::pipeline::texture

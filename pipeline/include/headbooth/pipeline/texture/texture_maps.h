@@ -1,7 +1,7 @@
 #pragma once
-// Texel-space buffers shared by the texture steps (seed 1 §3). All maps have the atlas layout of
-// core/mesh.h: texel (i, j) is column i, row j, row 0 is v = 1. Colours are RGB floats in 0..1
-// (the photographs' 8-bit values / 255, no gamma change), weights are n·v in 0..1.
+// Texel-space buffers shared by the texture steps (Lempitsky et al. §3). All maps have the atlas
+// layout of core/mesh.h: texel (i, j) is column i, row j, row 0 is v = 1. Colours are RGB floats in
+// 0..1 (the photographs' 8-bit values / 255, no gamma change), weights are n·v in 0..1.
 
 #include <cstdint>
 #include <functional>
@@ -33,9 +33,9 @@ struct Plane {
 };
 
 /// Texture extracted from one view (or the combination of the profile views) by inverse texture
-/// mapping (seed 1 §3.1): colour per texel and its level-of-detail weight w = n·v (0 where the
-/// view has no data: occluded, back-facing, outside the image, or outside the layout; the colour
-/// is 0 there too, which the lighting correction relies on).
+/// mapping (Lempitsky et al. §3.1): colour per texel and its level-of-detail weight w = n·v (0
+/// where the view has no data: occluded, back-facing, outside the image, or outside the layout; the
+/// colour is 0 there too, which the lighting correction relies on).
 struct ViewTexture {
     ImageF colour;  ///< 3 channels, 0..1
     Plane weight;   ///< 0..1

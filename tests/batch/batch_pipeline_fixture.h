@@ -133,7 +133,7 @@ class batch_pipeline : public ::testing::Test {
             fs::temp_directory_path() / ("headbooth-batch-pipeline-" + std::to_string(::getpid()));
         fs::remove_all(dir_);
         fs::create_directories(dir_ / "logs");
-        if (runCli({"batch", "--help"}, dir_ / "logs" / "help").status != 0)
+        if (runCli(std::vector<std::string>{"batch", "--help"}, dir_ / "logs" / "help").status != 0)
             GTEST_SKIP() << "`headbooth batch` is not in this build (needs the pipeline processor)";
         root_ = dir_ / "sessions";
         fs::create_directories(root_);

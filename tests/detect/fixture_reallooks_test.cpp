@@ -64,7 +64,7 @@ const Looks& looks(int seed, const std::string& extra) {
 
 bool has(const std::vector<detect::Warning>& w, const std::string& code) {
     for (const auto& x : w)
-        if (x.code == code) return true;
+        if (errcName(x.code) == code) return true;
     return false;
 }
 

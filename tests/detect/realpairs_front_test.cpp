@@ -61,18 +61,18 @@ FrontRun runFront(const std::string& path) {
     std::vector<detect::Warning> w;
     auto det = detect::detectFront(*img, params, w);
     if (!det) {
-        r.error = det.error().code;
+        r.error = errcName(det.error().code);
     } else {
         r.det = *det;
         detect::SegmentHints hints;
         hints.face = &r.det;
         auto sil = detect::segmentHead(*img, hints, params, w);
         if (!sil)
-            r.error = sil.error().code;
+            r.error = errcName(sil.error().code);
         else
             r.sil = *sil;
     }
-    for (const auto& x : w) r.warnings.push_back(x.code);
+    for (const auto& x : w) r.warnings.push_back(errcName(x.code));
     return r;
 }
 

@@ -258,7 +258,7 @@ TEST_F(CalibrateBackground, UnwritableStateDirectory) {
     const fs::path cfg = writeConfig("unwritable", boothConfig(root_ / "empty", file / "state"));
     CliRun r = run("--config " + cfg.string() + " calibrate background --camera front", root_);
     EXPECT_EQ(r.exitCode, 1);
-    EXPECT_THAT(r.err, HasSubstr("Unwritable: background plate directory " +
+    EXPECT_THAT(r.err, HasSubstr("NotWritable: background plate directory " +
                                  (file / "state" / "background").string()));
 }
 

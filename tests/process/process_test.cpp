@@ -188,7 +188,8 @@ TEST(Process, OutIsReplacedAsAWhole) {
     r = process("--fixture " + q(fixture()) + " --formats glb", out);
     ASSERT_EQ(r.exit, 0) << r.out;
     EXPECT_EQ(listing(out),
-              (std::set<std::string>{"head.glb", "normal.png", "report.json", "texture.png"}));
+              (std::set<std::string>{"head.glb", "normal.png", "overlay_front.png",
+                                     "overlay_profile.png", "report.json", "texture.png"}));
     // A file of the set turned into a directory does not stop the swap, and a failed run
     // leaves its report alone: no old head beside the new error.
     fs::remove(out / "texture.png");

@@ -38,6 +38,7 @@ void parallelFor(int count, int threads, F&& body, int grain = 0) {
     }
     std::vector<std::thread> pool;
     pool.reserve(static_cast<std::size_t>(n - 1));
+    std::atomic<int> next{0};  // grain > 0: the next chunk; outlives the threads that take it
     if (grain <= 0) {
         for (int t = 1; t < n; ++t) {
             const int b = t * chunk, e = std::min(count, b + chunk);
@@ -45,7 +46,6 @@ void parallelFor(int count, int threads, F&& body, int grain = 0) {
         }
         body(0, std::min(count, chunk));
     } else {
-        std::atomic<int> next{0};
         auto work = [&] {
             for (int c = next++; c < chunks; c = next++)
                 body(c * chunk, std::min(count, (c + 1) * chunk));

@@ -33,6 +33,7 @@
 #include "batch_test_util.h"
 #include "headbooth/booth/batch.h"
 #include "headbooth/pipeline/core/image.h"
+#include "headbooth_test/paths.h"
 
 extern char** environ;
 
@@ -160,7 +161,7 @@ class batch_pipeline : public ::testing::Test {
     /// the same seed): synthesized into a temp dir under an flock, then renamed into place, so
     /// tests running in parallel render each seed once and never see a half-written one.
     fs::path fixture(int seed) {
-        const fs::path cache = fs::path(HEADBOOTH_BINARY_DIR) / "tests" / "batch" / "fixtures";
+        const fs::path cache = headbooth::test::binaryDir() / "tests" / "batch" / "fixtures";
         const fs::path out = cache / ("seed-" + std::to_string(seed) + "-640x480");
         if (fs::exists(out / "fixture.json")) return out;
         fs::create_directories(cache);

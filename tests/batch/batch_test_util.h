@@ -15,13 +15,14 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include "headbooth_test/paths.h"
 
 namespace headbooth::booth::test {
 
 /// `headbooth` of this build, or $HEADBOOTH_CLI.
 inline std::string cliPath() {
     if (const char* p = std::getenv("HEADBOOTH_CLI")) return p;
-    return std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth";
+    return (headbooth::test::binaryDir() / "bin/headbooth").string();
 }
 
 inline std::string readText(const std::filesystem::path& p) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sequence_fixture.h"
+#include "headbooth_test/paths.h"
 
 namespace headbooth::capture {
 namespace {
@@ -19,7 +20,7 @@ struct CliRun {
 
 CliRun run(const std::string& args) {
     const char* cli = std::getenv("HEADBOOTH_CLI");
-    const std::string bin = cli ? cli : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    const std::string bin = cli ? cli : (headbooth::test::binaryDir() / "bin/headbooth").string();
     CliRun r{-1, {}};
     FILE* p = ::popen((bin + " " + args + " 2>&1").c_str(), "r");
     if (!p) return r;

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "headbooth/config/version.h"
+#include "headbooth_test/paths.h"
 
 namespace {
 namespace fs = std::filesystem;
@@ -45,8 +46,7 @@ CliRun headbooth(const std::string& args) {
 }
 
 std::string source(const std::string& rel) {
-    const char* s = std::getenv("HEADBOOTH_SOURCE_DIR");
-    return std::string(s != nullptr ? s : HEADBOOTH_SOURCE_DIR) + "/" + rel;
+    return (headbooth::test::sourceDir() / rel).string();
 }
 
 class TempFile {

@@ -1,6 +1,7 @@
 # headbooth_add_gtest(NAME name SOURCES ... LIBS ... LABELS ... [TIMEOUT s])
 # Builds one GoogleTest binary and registers its tests with CTest (gtest_discover_tests).
-# Tests get HEADBOOTH_SOURCE_DIR / HEADBOOTH_BINARY_DIR / HEADBOOTH_CLI in their environment.
+# Tests get HEADBOOTH_SOURCE_DIR / HEADBOOTH_BINARY_DIR / HEADBOOTH_CLI in their environment
+# (headbooth_test/paths.h reads them, with fall-backs for a test binary run by hand).
 function(headbooth_add_gtest)
     cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
     if(NOT T_TIMEOUT)
@@ -8,8 +9,9 @@ function(headbooth_add_gtest)
     endif()
     add_executable(${T_NAME} ${T_SOURCES})
     target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
-    target_compile_definitions(${T_NAME} PRIVATE
-        HEADBOOTH_SOURCE_DIR="${CMAKE_SOURCE_DIR}" HEADBOOTH_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    # No absolute paths on the compile line (tests/support/headbooth_test/paths.h finds the trees
+    # at run time), so the compiler cache serves every clone of the project.
+    target_include_directories(${T_NAME} PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
     set_target_properties(${T_NAME} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     gtest_discover_tests(${T_NAME}
         PROPERTIES TIMEOUT ${T_TIMEOUT}

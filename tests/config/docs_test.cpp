@@ -8,11 +8,12 @@
 #include <gtest/gtest.h>
 
 #include "headbooth/config/config.h"
+#include "headbooth_test/paths.h"
 
 namespace headbooth::config {
 namespace {
 
-const std::string kSource = HEADBOOTH_SOURCE_DIR;
+const std::string kSource = headbooth::test::sourceDir().string();
 const std::string kBegin = "<!-- BEGIN GENERATED KEYS (tests/config/docs_test.cpp) -->\n";
 const std::string kEnd = "<!-- END GENERATED KEYS -->\n";
 

@@ -22,6 +22,7 @@
 
 #include "headbooth/booth/control_socket.h"
 #include "headbooth/pipeline/core/image.h"
+#include "headbooth_test/paths.h"
 
 namespace headbooth::booth::test {
 
@@ -30,7 +31,7 @@ using namespace std::chrono_literals;
 
 inline fs::path binary(const char* name) {
     const char* dir = std::getenv("HEADBOOTH_BINARY_DIR");
-    return fs::path(dir ? dir : HEADBOOTH_BINARY_DIR) / "tests" / name;
+    return (dir ? fs::path(dir) : headbooth::test::binaryDir()) / "tests" / name;
 }
 
 /// A recorded sequence (docs/architecture.md §12.2) of `frames` frames, the one at `flashIndex`
@@ -110,7 +111,7 @@ class Booth {
     /// Runs the real headboothd (bin/headboothd: the pipeline) instead of headboothd_test.
     void useRealDaemon() {
         const char* dir = std::getenv("HEADBOOTH_BINARY_DIR");
-        daemon_ = fs::path(dir ? dir : HEADBOOTH_BINARY_DIR) / "bin" / "headboothd";
+        daemon_ = (dir ? fs::path(dir) : headbooth::test::binaryDir()) / "bin" / "headboothd";
     }
 
     std::string config(const BoothSettings& s) const {

@@ -14,6 +14,7 @@
 #include "headbooth/pipeline/export/gltf.h"
 #include "store_check.h"
 #include "test_processor.h"
+#include "headbooth_test/paths.h"
 
 namespace headbooth::booth::test {
 namespace {
@@ -22,7 +23,7 @@ namespace core = pipeline::core;
 
 std::string runCli(const std::string& args, int* status) {
     const char* cli = std::getenv("HEADBOOTH_CLI");
-    const std::string bin = cli ? cli : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    const std::string bin = cli ? cli : (headbooth::test::binaryDir() / "bin/headbooth").string();
     std::string out;
     FILE* p = ::popen((bin + " " + args + " 2>&1").c_str(), "r");
     if (!p) return out;

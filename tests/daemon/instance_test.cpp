@@ -13,13 +13,14 @@
 #include <gtest/gtest.h>
 
 #include "headbooth/booth/pid_lock.h"
+#include "headbooth_test/paths.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
 TEST(DaemonInstance, ASecondDaemonOnTheSameStateDirectoryRefusesNamingTheFirst) {
-    const fs::path daemon = fs::path(HEADBOOTH_BINARY_DIR) / "bin" / "headboothd";
+    const fs::path daemon = headbooth::test::binaryDir() / "bin" / "headboothd";
     if (::access(daemon.c_str(), X_OK) != 0) GTEST_SKIP() << "no " << daemon;
     const fs::path dir =
         fs::temp_directory_path() / ("headbooth-instance-" + std::to_string(::getpid()));

@@ -23,6 +23,7 @@
 #include "headbooth/pipeline/pipeline.h"
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
+#include "headbooth_test/paths.h"
 
 using headbooth::Errc;
 
@@ -33,7 +34,7 @@ using namespace headbooth::pipeline;
 using ::testing::HasSubstr;
 
 std::string cli() {
-    return env("HEADBOOTH_CLI", std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth");
+    return env("HEADBOOTH_CLI", (headbooth::test::binaryDir() / "bin/headbooth").string());
 }
 
 struct CliRun {

@@ -19,6 +19,7 @@
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/image_cv.h"
 #include "headbooth/pipeline/detect/detect.h"
+#include "headbooth_test/paths.h"
 
 namespace {
 
@@ -45,7 +46,7 @@ const Looks& looks(int seed, const std::string& extra) {
         fs::temp_directory_path() / ("headbooth_reallooks_" + std::to_string(::getpid()));
     const fs::path dir = root / std::to_string(cache.size());
     fs::remove_all(dir);
-    const std::string cmd = std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth fixtures synth" +
+    const std::string cmd = (headbooth::test::binaryDir() / "bin/headbooth").string() + " fixtures synth" +
                             " --seed " + std::to_string(seed) + " --camera pinhole" +
                             " --size 972x544 --jpeg-quality 75 " + extra + " --out " +
                             dir.string() + " > /dev/null";

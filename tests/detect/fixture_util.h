@@ -18,6 +18,7 @@
 
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/detect/detect.h"
+#include "headbooth_test/paths.h"
 
 namespace detect_test {
 
@@ -70,7 +71,7 @@ inline const Fixture& fixture(int seed, const std::string& camera) {
     Fixture f;
     f.dir = root / key;
     const std::string cli =
-        env("HEADBOOTH_CLI", std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth");
+        env("HEADBOOTH_CLI", (headbooth::test::binaryDir() / "bin/headbooth").string());
     const std::string cmd = cli + " fixtures synth --seed " + std::to_string(seed) + " --out " +
                             f.dir.string() + " --size " + env("HEADBOOTH_DETECT_SIZE", "800x600") +
                             " --camera " + camera + " > /dev/null";

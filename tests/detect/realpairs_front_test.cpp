@@ -21,6 +21,7 @@
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/image_cv.h"
 #include "headbooth/pipeline/detect/detect.h"
+#include "headbooth_test/paths.h"
 
 namespace {
 
@@ -152,7 +153,7 @@ TEST(RealFront, SilhouetteMatchesReferenceMasks) {
     if (root.empty())
         GTEST_SKIP() << "HEADBOOTH_REALPAIRS not set: the real development photographs "
                         "(../shared/tools/realpairs) are needed";
-    const fs::path masks = fs::path(HEADBOOTH_SOURCE_DIR) / "tests/data/realpairs/masks";
+    const fs::path masks = headbooth::test::sourceDir() / "tests/data/realpairs/masks";
     std::vector<double> ious;
     for (const auto& s : subjects()) {
         const fs::path ref = masks / (s + "_front.json");

@@ -15,6 +15,7 @@
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "render_fixture.h"
 #include "test_scene.h"
+#include "headbooth_test/paths.h"
 
 using namespace headbooth;
 using namespace headbooth::display;
@@ -371,7 +372,7 @@ TEST_F(Render, MatchesGoldens) {
         gl_->renderer
             ->setModel(test::sphereModel(test::quadrantTexture(128), test::bumpyNormalMap(128)))
             .ok());
-    const fs::path dir = fs::path(HEADBOOTH_SOURCE_DIR) / "tests/display/golden";
+    const fs::path dir = headbooth::test::sourceDir() / "tests/display/golden";
     const bool update = std::getenv("HEADBOOTH_UPDATE_GOLDENS") != nullptr;
     for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd}) {
         const Image8 img = render(*gl_, s, 30);
@@ -560,7 +561,7 @@ TEST(Antialias, FxaaTsdMatchesItsGolden) {
     const AaFrame f = renderFlatSphere(Antialias::Fxaa, Shading::Tsd, false);
     ASSERT_FALSE(f.img.empty());
     const std::string path =
-        (fs::path(HEADBOOTH_SOURCE_DIR) / "tests/display/golden/sphere_tsd_fxaa.png").string();
+        (headbooth::test::sourceDir() / "tests/display/golden/sphere_tsd_fxaa.png").string();
     if (std::getenv("HEADBOOTH_UPDATE_GOLDENS") != nullptr) {
         ASSERT_TRUE(pipeline::core::writeImage(path, f.img).ok());
         return;

@@ -12,6 +12,7 @@
 #include "headbooth/pipeline/export/gltf.h"
 #include "render_fixture.h"
 #include "test_scene.h"
+#include "headbooth_test/paths.h"
 
 using namespace headbooth;
 using namespace headbooth::display;
@@ -124,7 +125,7 @@ TEST_F(Head, UnlitPixelsAreTheTexture) {
 TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
     // HEADBOOTH_CLI from CTest's environment, else the build tree's binary.
     const char* env = std::getenv("HEADBOOTH_CLI");
-    const std::string cliPath = env ? env : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    const std::string cliPath = env ? env : (headbooth::test::binaryDir() / "bin/headbooth").string();
     if (!fs::exists(cliPath)) GTEST_SKIP() << cliPath << " not built";
     const char* cli = cliPath.c_str();
     const fs::path dir =

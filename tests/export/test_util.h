@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include "headbooth_test/paths.h"
 
 namespace headbooth::test {
 
@@ -38,11 +39,6 @@ inline std::filesystem::path scratchDir(const std::string& name) {
     std::filesystem::create_directories(dir);
     dirs.push_back(dir);
     return dir;
-}
-
-inline std::string sourceDir() {
-    const char* env = std::getenv("HEADBOOTH_SOURCE_DIR");
-    return env != nullptr ? env : HEADBOOTH_SOURCE_DIR;
 }
 
 struct CommandResult {

@@ -14,8 +14,8 @@ namespace fs = std::filesystem;
 namespace {
 
 void expectValid(const std::string& path) {
-    const std::string validator = test::sourceDir() + "/tools/gltf-validate.mjs";
-    ASSERT_TRUE(fs::exists(test::sourceDir() + "/tools/node_modules/gltf-validator"))
+    const std::string validator = (test::sourceDir() / "tools/gltf-validate.mjs").string();
+    ASSERT_TRUE(fs::exists(test::sourceDir() / "tools/node_modules/gltf-validator"))
         << "gltf-validator missing: run scripts/install-deps (npm ci in tools/)";
     const auto res = test::run("node '" + validator + "' --strict '" + path + "'");
     EXPECT_EQ(res.status, 0) << res.output;

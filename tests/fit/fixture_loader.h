@@ -49,16 +49,12 @@ inline std::string templateKey() {
     return std::string(buf).substr(0, 8);
 }
 
-/// Where generated fixtures are cached: the build tree (HEADBOOTH_BINARY_DIR)
-/// under tests/fit/, so a new build tree regenerates them; the temp directory otherwise.
+/// Where generated fixtures are cached: the build tree's tests/fit/ ($HEADBOOTH_BINARY_DIR, set by
+/// CTest), so a new build tree regenerates them; the temp directory otherwise (benchmarks).
 inline std::filesystem::path cacheRoot() {
-#ifdef HEADBOOTH_BINARY_DIR
-    return std::filesystem::path(HEADBOOTH_BINARY_DIR) / "tests/fit";
-#else
     const char* b = std::getenv("HEADBOOTH_BINARY_DIR");
     return b && *b ? std::filesystem::path(b) / "tests/fit"
                    : std::filesystem::temp_directory_path() / "headbooth-fit-cache";
-#endif
 }
 
 /// ctest runs test processes in parallel: each generates into a private directory and renames

@@ -12,6 +12,7 @@
 
 #include "../export/test_util.h"
 #include "headbooth/pipeline/core/image.h"
+#include "headbooth_test/paths.h"
 
 namespace gallery_test {
 
@@ -22,7 +23,7 @@ using headbooth::test::scratchDir;
 
 inline std::string cli() {
     const char* e = std::getenv("HEADBOOTH_CLI");
-    return std::string("'") + (e ? e : HEADBOOTH_BINARY_DIR "/bin/headbooth") + "'";
+    return std::string("'") + (e ? e : (headbooth::test::binaryDir() / "bin/headbooth").string()) + "'";
 }
 
 inline std::string quoted(const fs::path& p) {
@@ -33,7 +34,7 @@ inline std::string quoted(const fs::path& p) {
 /// private folder and renamed into place, so parallel test processes never see half of one.
 inline const fs::path& smallFixture() {
     static const fs::path dir = [] {
-        const fs::path d = fs::path(HEADBOOTH_BINARY_DIR) / "tests/gallery/fixture-800x600-s1";
+        const fs::path d = headbooth::test::binaryDir() / "tests/gallery/fixture-800x600-s1";
         if (fs::exists(d / "fixture.json")) return d;
         const fs::path mine = d.string() + ".part-" + std::to_string(::getpid());
         fs::remove_all(mine);

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "headbooth/pipeline/model/head_template.h"
+#include "headbooth_test/paths.h"
 
 namespace fs = std::filesystem;
 using namespace headbooth::pipeline;
@@ -43,8 +44,8 @@ std::string env(const char* name, const char* fallback) {
 }  // namespace
 
 TEST(TemplateCli, ExportWritesAValidGlbAndCompleteJson) {
-    const std::string cli = env("HEADBOOTH_CLI", HEADBOOTH_BINARY_DIR "/bin/headbooth");
-    const std::string src = env("HEADBOOTH_SOURCE_DIR", HEADBOOTH_SOURCE_DIR);
+    const std::string cli = headbooth::test::cliPath();
+    const std::string src = headbooth::test::sourceDir().string();
     ASSERT_TRUE(fs::exists(cli)) << cli;
     const fs::path dir =
         fs::temp_directory_path() / ("headbooth_template_cli_" + std::to_string(::getpid()));

@@ -21,6 +21,7 @@
 #include "headbooth/booth/session_store.h"
 #include "headbooth/config/config.h"
 #include "headbooth/pipeline/core/image.h"
+#include "headbooth_test/paths.h"
 
 using headbooth::Errc;
 
@@ -32,7 +33,7 @@ namespace core = headbooth::pipeline::core;
 
 std::string cli() {
     const char* e = std::getenv("HEADBOOTH_CLI");
-    return e ? e : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    return e ? e : (headbooth::test::binaryDir() / "bin/headbooth").string();
 }
 
 struct Run {
@@ -71,7 +72,7 @@ fs::path tmpRoot() {
 /// no fixture or a complete one; the loser of a race drops its copy.
 const fs::path& fixture() {
     static const fs::path dir = [] {
-        const fs::path d = fs::path(HEADBOOTH_BINARY_DIR) / "tests/process/fixture-1600x1200-s1";
+        const fs::path d = headbooth::test::binaryDir() / "tests/process/fixture-1600x1200-s1";
         if (!fs::exists(d / "fixture.json")) {
             const fs::path mine = d.string() + ".tmp-" + std::to_string(getpid());
             fs::remove_all(mine);
@@ -111,7 +112,7 @@ json readJson(const fs::path& p) {
 /// Validates with tools/validate-json.mjs (Ajv, draft 2020-12).
 void expectValidReport(const fs::path& report) {
     ASSERT_TRUE(fs::exists(report)) << report;
-    const std::string src = HEADBOOTH_SOURCE_DIR;
+    const std::string src = headbooth::test::sourceDir().string();
     auto r = sh("node " + src + "/tools/validate-json.mjs " + src + "/docs/report.schema.json " +
                 q(report));
     EXPECT_EQ(r.exit, 0) << report << ":\n" << r.out;

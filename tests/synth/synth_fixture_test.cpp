@@ -18,6 +18,7 @@
 #include "headbooth/pipeline/export/gltf.h"
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
+#include "headbooth_test/paths.h"
 
 using namespace headbooth::pipeline;
 namespace fs = std::filesystem;
@@ -51,7 +52,7 @@ struct CliRun {
 // Runs the CLI with arguments (no shell quoting needed for our simple arguments).
 CliRun cli(const std::string& args) {
     const char* exe = std::getenv("HEADBOOTH_CLI");
-    const std::string bin = exe ? exe : HEADBOOTH_BINARY_DIR "/bin/headbooth";
+    const std::string bin = exe ? exe : (headbooth::test::binaryDir() / "bin/headbooth").string();
     const fs::path log = scratch() / "cli.log";
     const std::string cmd = bin + " " + args + " > " + log.string() + " 2>&1";
     CliRun r;

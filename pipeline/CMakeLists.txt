@@ -8,8 +8,10 @@ file(GLOB_RECURSE HEADBOOTH_PIPELINE_CORE_SOURCES CONFIGURE_DEPENDS
 add_library(headbooth_pipeline_core ${HEADBOOTH_PIPELINE_CORE_SOURCES})
 add_library(headbooth::pipeline_core ALIAS headbooth_pipeline_core)
 target_include_directories(headbooth_pipeline_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+find_package(JPEG REQUIRED)  # libjpeg-turbo: the JPEG integrity check; 4:4:4 normal maps (export)
 target_link_libraries(headbooth_pipeline_core
-    PUBLIC headbooth::config Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads)
+    PUBLIC headbooth::config Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads
+    PRIVATE JPEG::JPEG)
 
 # headbooth::pipeline — the stages (model, detect, register, fit, texture, export, pipeline):
 # pure image/geometry code (no cameras, GPIO, display or daemon).
@@ -30,7 +32,6 @@ target_compile_definitions(headbooth_pipeline PRIVATE
 # export (pipeline/src/export): glTF via Debian's shared tinygltf, Collada/OBJ via Assimp.
 find_package(TinyGLTF REQUIRED)
 find_package(assimp REQUIRED)
-find_package(JPEG REQUIRED)  # libjpeg-turbo, for 4:4:4 normal maps
 target_link_libraries(headbooth_pipeline PRIVATE TinyGLTF::TinyGLTF assimp::assimp JPEG::JPEG)
 
 # headbooth::synth — pipeline/src/synth: the synthetic-person generator (ground-truth fixtures,

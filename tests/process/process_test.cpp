@@ -265,6 +265,26 @@ TEST(ProcessBadInput, TruncatedJpeg) {
     expectRefused(r, out, 2, "CorruptImage", "front_truncated.jpg");
 }
 
+TEST(ProcessBadInput, JpegWithAZeroedMiddleIsCorruptNotFaceless) {
+    // The whole file is there (end-of-image marker included) but its middle third is zeroed:
+    // libjpeg decodes it with a warning only. It must be refused as damaged, not as "no face".
+    auto img = core::readImage((fixture() / "front.png").string());
+    ASSERT_TRUE(img);
+    const fs::path jpg = tmpRoot() / "front_zeroed.jpg";
+    ASSERT_TRUE(core::writeImage(jpg.string(), *img, 90));
+    std::string bytes;
+    {
+        std::ifstream in(jpg, std::ios::binary);
+        bytes.assign((std::istreambuf_iterator<char>(in)), {});
+    }
+    for (std::size_t i = bytes.size() / 3; i < 2 * bytes.size() / 3; ++i) bytes[i] = '\0';
+    std::ofstream(jpg, std::ios::binary | std::ios::trunc) << bytes;
+    const fs::path out = tmpRoot() / "zeroed";
+    auto r = process("--front " + q(jpg) + " --profile " + q(fixture() / "profile.png"), out);
+    expectRefused(r, out, 2, "CorruptImage", "front_zeroed.jpg");
+    EXPECT_NE(r.out.find("damaged"), std::string::npos) << r.out;
+}
+
 TEST(ProcessBadInput, CorruptPng) {
     // A real PNG whose compressed pixel data is overwritten: the header is fine, decoding fails.
     std::ifstream in(fixture() / "profile.png", std::ios::binary);

@@ -14,6 +14,7 @@
 
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/image_cv.h"
+#include "jpeg_check.h"
 
 namespace headbooth::pipeline::core {
 
@@ -99,6 +100,9 @@ Result<ImageHeader> probeImage(const std::string& path, std::int64_t maxPixels) 
         if (last.find("\xFF\xD9") == std::string::npos)
             return makeError(Errc::CorruptImage,
                              path + ": truncated JPEG (no end-of-image marker)");
+        in.close();
+        // Damaged data in the middle decodes too, with a warning only: check it.
+        if (auto ok = detail::checkJpegData(path); !ok) return ok.error();
     }
     return ImageHeader{w, h};
 }

@@ -1,19 +1,22 @@
 // `headbooth batch` through the CLI binary: usage errors, a rerun over up-to-date sessions that
-// skips everything without loading a model, and `--shard 1/3, 2/3, 3/3` covering every session
-// exactly once. Skipped when the binary has no `batch` command (it is built only together with
-// the pipeline-backed session processor, see docs/batch.md).
+// skips everything without loading a model, `--shard 1/3, 2/3, 3/3` covering every session
+// exactly once, and the Slurm array recipe of docs/batch.md run as written. Skipped when the binary
+// has no `batch` command (it is built only together with the pipeline-backed session processor, see
+// docs/batch.md).
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <regex>
 #include <set>
 
 #include <gtest/gtest.h>
 
 #include "batch_test_util.h"
 #include "headbooth/booth/batch.h"
+#include "headbooth_test/paths.h"
 
 using namespace headbooth;
 using namespace headbooth::booth;
@@ -60,8 +63,8 @@ class batch_cli : public ::testing::Test {
             EXPECT_TRUE(s.ok());
             out.push_back(*s);
         }
-        const CliRun probe = run(common_ + " --since 9999-12-31 --report-dir " +
-                                 (dir_ / "probe").string());
+        const CliRun probe =
+            run(common_ + " --since 9999-12-31 --report-dir " + (dir_ / "probe").string());
         EXPECT_EQ(probe.status, 0) << probe.out;
         const auto j = latestSummary(dir_ / "probe");
         version_ = j.value("pipeline_version", "");
@@ -121,6 +124,59 @@ TEST_F(batch_cli, ShardsThroughTheCliCoverEverySessionOnce) {
         for (const auto& s : j["sessions"]) seen.insert(s["id"].get<std::string>());
     }
     EXPECT_EQ(seen.size(), 12u);
+    for (const auto& s : sessions) EXPECT_EQ(seen.count(s.id), 1u) << s.id;
+}
+
+/// The sbatch script of docs/batch.md ("Scale-out: a Slurm array job"), character for character.
+std::string documentedSbatchScript() {
+    const std::string doc = readText(headbooth::test::sourceDir() / "docs/batch.md");
+    const std::string begin = "```bash\n#!/bin/bash\n# headbooth-batch.sbatch";
+    const auto b = doc.find(begin);
+    if (b == std::string::npos) return {};
+    const auto e = doc.find("```\n", b + begin.size());
+    if (e == std::string::npos) return {};
+    return doc.substr(b + 8, e - b - 8);
+}
+
+// Slurm cannot run here, so the script's command lines run as Slurm would run them: once per
+// array index with the variables Slurm sets, under bash, with only the cluster's paths moved
+// into a scratch directory. Every shard must report under reports/<job>/shard-<K> and the shards
+// together must cover every session exactly once.
+TEST_F(batch_cli, SlurmRecipeAsDocumentedCoversEverySessionOnce) {
+    std::string script = documentedSbatchScript();
+    ASSERT_FALSE(script.empty()) << "docs/batch.md lost its sbatch script";
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(script, m, std::regex(R"(#SBATCH --array=0-(\d+))")));
+    const int tasks = std::stoi(m[1]) + 1;
+    ASSERT_TRUE(std::regex_search(script, m, std::regex(R"(\nN=(\d+))")));
+    EXPECT_EQ(std::stoi(m[1]), tasks) << "N must match --array";
+    script = std::regex_replace(script, std::regex("/srv/headbooth/etc"), (dir_ / "etc").string());
+    script = std::regex_replace(script, std::regex("/srv/headbooth/sessions"),
+                                (dir_ / "sessions").string());
+    script = std::regex_replace(script, std::regex("/srv/headbooth/reports"),
+                                (dir_ / "reports").string());
+    ASSERT_EQ(script.find("/srv/"), std::string::npos) << script;
+    std::ofstream(dir_ / "headbooth-batch.sbatch") << script;
+    fs::create_directories(dir_ / "reports");  // the doc's `mkdir -p` before sbatch
+
+    auto sessions = upToDateSessions(12);
+    const std::string path = fs::path(cliPath()).parent_path().string();
+    std::multiset<std::string> seen;
+    for (int i = 0; i < tasks; ++i) {
+        const std::string cmd = "cd '" + dir_.string() + "' && env PATH='" + path +
+                                "':\"$PATH\" SLURM_ARRAY_TASK_ID=" + std::to_string(i) +
+                                " SLURM_ARRAY_JOB_ID=4242 SLURM_CPUS_PER_TASK=1 "
+                                "bash headbooth-batch.sbatch > task.log 2>&1";
+        const int st = std::system(cmd.c_str());
+        ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "array index " << i << ":\n"
+                                                           << readText(dir_ / "task.log");
+        const fs::path rep = dir_ / "reports" / "4242" / ("shard-" + std::to_string(i + 1));
+        const auto j = latestSummary(rep);
+        ASSERT_FALSE(j.is_null()) << "no summary in " << rep;
+        EXPECT_EQ(j["shard"], std::to_string(i + 1) + "/" + std::to_string(tasks));
+        for (const auto& s : j["sessions"]) seen.insert(s["id"].get<std::string>());
+    }
+    EXPECT_EQ(seen.size(), sessions.size());
     for (const auto& s : sessions) EXPECT_EQ(seen.count(s.id), 1u) << s.id;
 }
 

@@ -199,10 +199,10 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.outline = model.mesh.positions;
     for (const auto& e : model.eyes)
         m.outline.insert(m.outline.end(), e.positions.begin(), e.positions.end());
-    const Eigen::Vector3f c = m.bounds.centre();
-    m.radiusXZ = 0;
-    for (const auto& p : model.mesh.positions)
-        m.radiusXZ = std::max(m.radiusXZ, double(std::hypot(p.x() - c.x(), p.z() - c.z())));
+    std::vector<const Mesh*> parts{&model.mesh};
+    for (const auto& e : model.eyes) parts.push_back(&e);
+    m.envelope = turningEnvelope(parts, m.bounds.centre());
+    m.framing = Framing();
     m.mmPerUnit = mmPerUv(model.mesh);
     m.hasModel = true;
     m.tsdValid = false;

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Geometry>
-
 namespace headbooth::display {
 
 void Renderer::Impl::setLights(const Uniforms& u) const {
@@ -127,23 +125,9 @@ Eigen::Matrix4f rigid(const View& v) {
 }  // namespace
 
 View Renderer::Impl::headView(int w, int h, double angleDeg) const {
-    const TurntableOptions& o = options.turntable;
-    const double fov = std::clamp(o.fovYDegrees, 1.0, 120.0) * kPi / 180.0;
-    const double focal = 0.5 * h / std::tan(0.5 * fov);
-    const double fill = std::clamp(o.fill, 0.05, 1.0);
-    const Eigen::Vector3d centre = bounds.centre().cast<double>();
-    double dist = o.distanceMm;
-    if (dist <= 0) {
-        const double byHeight = focal * double(bounds.size().y()) / (fill * h);
-        const double byWidth = focal * 2.0 * radiusXZ / (fill * w);
-        dist = std::max(byHeight, byWidth) + radiusXZ;  // the near side is radiusXZ closer
-    }
-    const double tilt = o.tiltDegrees * kPi / 180.0, a = angleDeg * kPi / 180.0;
-    // Tilt: camera raised by `tilt` above the centre, looking down (rotation about head +X).
-    // Turntable: rotation about the head's +Y through the centre; positive turns +Z towards +X.
-    const Eigen::Matrix3d rx = Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    const Eigen::Matrix3d ry = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
-    return View::pinhole("turntable", w, h, View::frontRotation() * rx * ry, focal, centre, dist);
+    if (framing.width != w || framing.height != h)
+        framing = frameEnvelope(envelope, options.turntable, w, h);
+    return turntableView(envelope, framing, options.turntable.tiltDegrees, angleDeg);
 }
 
 Result<void> Renderer::Impl::drawHead(const RenderTarget& t, double angle, const Band& band) {

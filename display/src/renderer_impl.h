@@ -7,6 +7,7 @@
 //   renderer_frame.cpp    frame targets (MSAA, direct) and FXAA
 //   renderer_tsd.cpp      the texture-space diffusion passes
 //   renderer_head.cpp     lights, projection, the turntable view and drawing the head
+//   framing.cpp           where the turntable camera stands (no GL; framing.h)
 //   renderer_2d.cpp       2D quads, images and text
 //   renderer_screens.cpp  the booth screens
 // Its sources use the names below unqualified, as this header does.
@@ -18,6 +19,7 @@
 #include <GLES3/gl3.h>
 #include <Eigen/Core>
 
+#include "framing.h"
 #include "gl_util.h"
 #include "headbooth/display/renderer.h"
 #include "text.h"
@@ -111,7 +113,10 @@ struct Renderer::Impl {
     /// Head and eye vertices (head frame, mm): projected per FXAA frame for the filter's
     /// screen rectangle (≈ 0.2 ms for 30 k vertices; the box's projection is ≈ 1.5× larger).
     std::vector<Eigen::Vector3f> outline;
-    double radiusXZ = 0;  ///< max horizontal distance from the turntable axis, mm
+    /// What the model sweeps over a whole turn (framing.h), and the framing last computed from
+    /// it (per viewport size; reset by setModel).
+    TurningEnvelope envelope;
+    mutable Framing framing;
     Eigen::Vector2f mmPerUnit{1, 1};
 
     // Frame targets: multisampled colour + depth, resized on demand.
@@ -150,6 +155,8 @@ struct Renderer::Impl {
     Result<void> ensureTsdTargets();
     void drawModel(const Program& p, const Eigen::Matrix4f& model, const Eigen::Matrix4f& proj,
                    bool eyesToo);
+    /// The turntable camera for a w×h viewport: the framing of the whole turning model
+    /// (framing.h), cached per viewport size, with the head turned by `angle` degrees.
     View headView(int w, int h, double angle) const;
     /// tsd passes (if needed), then binds + clears the w×h frame target and draws the head into
     /// `band` (GL viewport, origin bottom left; the whole frame when empty).

@@ -16,13 +16,32 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
     const float maxW = 0.86f * w;
     auto px = [&](float size) { return std::max(8, int(std::lround(size * s))); };
 
+    // The result screen's rows (from the top): the title, the note under it when there is one,
+    // the session id and the footer. The head turns in the band between the lowest line above
+    // it and the id, framed whole inside it (framing.h), so no text ever sits on the head.
+    const int titlePx = px(50), notePx = px(24);
+    struct {
+        float titleTop = 0, noteTop = 0, idTop = 0, headTop = 0, headBottom = 0;
+    } rows;
+    if (screen.kind == ScreenKind::Result) {
+        rows.titleTop = 24 * s;
+        rows.idTop = h - 120 * s;
+        const float titleBottom =
+            rows.titleTop +
+            float(m.bold->wrap(t.resultTitle, titlePx, maxW).size()) * m.bold->lineHeight(titlePx);
+        rows.noteTop = titleBottom + 6 * s;
+        const float above =
+            screen.note.empty()
+                ? titleBottom
+                : rows.noteTop + float(m.font->wrap(screen.note, notePx, maxW).size()) *
+                                     m.font->lineHeight(notePx);
+        rows.headTop = above + 10 * s;
+        rows.headBottom = rows.idTop - 10 * s;
+    }
     if (screen.kind == ScreenKind::Result && m.hasModel) {
-        // The head turns in the band between the title and the session id (GL rows from the
-        // bottom), so neither text ever sits on the face.
-        const int top = int(105 * s), bottom = int(130 * s);
-        if (auto r = m.drawHead(target, angleAt(seconds), {bottom, std::max(1, h - top - bottom)});
-            !r)
-            return r;
+        const int top = int(std::ceil(rows.headTop)), bottom = int(rows.headBottom);
+        const Band band{h - bottom, std::max(1, bottom - top)};  // GL rows from the bottom
+        if (auto r = m.drawHead(target, angleAt(seconds), band); !r) return r;
     } else if (auto r = m.beginFrame(target, false); !r) {
         return r;
     }
@@ -74,12 +93,12 @@ Result<void> Renderer::renderScreen(const RenderTarget& target, const Screen& sc
             break;
         }
         case ScreenKind::Result: {
-            const float y = m.textBlock(w, h, *m.bold, t.resultTitle, px(50), 24 * s, maxW, white);
+            m.textBlock(w, h, *m.bold, t.resultTitle, titlePx, rows.titleTop, maxW, white);
             if (!screen.note.empty())
-                m.textBlock(w, h, *m.font, screen.note, px(24), y + 6 * s, maxW, soft);
+                m.textBlock(w, h, *m.font, screen.note, notePx, rows.noteTop, maxW, soft);
             if (!screen.sessionId.empty())
                 m.textBlock(w, h, *m.bold, t.resultIdLabel + " " + screen.sessionId, px(40),
-                            h - 120 * s, maxW, accent);
+                            rows.idTop, maxW, accent);
             m.textBlock(w, h, *m.font, t.resultFooter, px(28), h - 60 * s, maxW, soft);
             break;
         }

@@ -63,13 +63,22 @@ bool isSoftwareRenderer(std::string_view glRenderer);
 Antialias resolveAntialias(Antialias requested, std::string_view glRenderer, int msaaSamples,
                            int maxSamples);
 
+/// The turntable camera. It is framed once per viewport from what the model sweeps over a
+/// whole turn (head, hair, neck and eyes; display/src/framing.h), not per angle: it stands
+/// still while the head turns, and the whole model is inside the viewport at every angle. The
+/// booth's result screen, `headbooth render` frames and contact sheets all use it.
 struct TurntableOptions {
     double degreesPerSecond = 30.0;  ///< positive: the face turns towards the subject's left (+X)
     double startDegrees = 0.0;       ///< 0: facing the camera
     double tiltDegrees = 8.0;        ///< camera elevation above the head centre, looking down
-    double distanceMm = 0.0;         ///< camera to head centre; 0: fit the head to `fill`
-    double fovYDegrees = 20.0;       ///< vertical field of view
-    double fill = 0.8;               ///< auto distance: fraction of the frame height the head fills
+    /// Closest camera distance from the head centre, mm: the camera stands at the distance at
+    /// which the turning head spans `fill` of the viewport, or farther when this is larger
+    /// (the head is then smaller). 0: always that distance.
+    double distanceMm = 0.0;
+    double fovYDegrees = 20.0;  ///< vertical field of view of the viewport
+    /// Largest share of the viewport's height and of its width the turning head spans (the
+    /// rest is an even margin on both sides); whichever of the two is tighter decides.
+    double fill = 0.9;
 };
 
 struct TsdOptions {
@@ -131,8 +140,9 @@ class Renderer {
 
     /// Turntable angle (degrees) at `seconds` after the model was shown.
     double angleAt(double seconds) const;
-    /// The camera through which the head is drawn at `angleDegrees` in a width×height frame.
-    /// Requires a model.
+    /// The camera through which the head is drawn at `angleDegrees` in a width×height frame
+    /// (renderHead's; the result screen's is that of the band between its texts). Requires a
+    /// model.
     pipeline::core::View headView(int width, int height, double angleDegrees) const;
 
     /// Draws the head alone at the turntable angle. Error "ModelMissing" without one.

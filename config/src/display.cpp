@@ -67,7 +67,9 @@ void describe(Schema<TurntableConfig>& s) {
     s.field("tilt", &TurntableConfig::tilt, "Camera elevation above the head's equator.")
         .range(-45.0, 45.0)
         .unit("°");
-    s.field("distance", &TurntableConfig::distance, "Camera distance from the head centre.")
+    s.field("distance", &TurntableConfig::distance,
+            "Closest camera distance from the head centre: the camera stands farther back "
+            "whenever the whole turning head would not fit between the result screen's texts.")
         .range(100.0, 5000.0)
         .unit("mm");
 }

@@ -37,7 +37,7 @@ constexpr std::string_view toString(Antialias v) {
 struct TurntableConfig {
     double speed = 30.0;      ///< degrees per second
     double tilt = 10.0;       ///< degrees, camera above the head's equator
-    double distance = 600.0;  ///< mm from the head centre
+    double distance = 600.0;  ///< closest mm from the head centre (farther if the head would not fit)
 };
 
 /// Texts shown on the booth screens (UTF-8).

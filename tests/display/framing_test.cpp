@@ -280,3 +280,35 @@ TEST_F(Framing, EnvelopeHoldsTheTurningModelTightly) {
         }
     }
 }
+
+// TurntableOptions::distanceMm (config display.turntable.distance) is the closest the camera
+// comes: nearer than the whole head needs is ignored, farther is kept (the head then spans
+// less than `fill`, still centred); a portrait viewport is bound by its width.
+TEST_F(Framing, DistanceIsTheClosestTheCameraComes) {
+    const HeadModel& model = models_->front();
+    const auto env =
+        detail::turningEnvelope({&model.mesh}, pipeline::core::bounds(model.mesh).centre());
+    TurntableOptions o;
+    const detail::Framing fit = detail::frameEnvelope(env, o, 1280, 720);
+    ASSERT_GT(fit.distance, 600.0);
+    o.distanceMm = 300;
+    EXPECT_DOUBLE_EQ(detail::frameEnvelope(env, o, 1280, 720).distance, fit.distance);
+    o.distanceMm = 2.0 * fit.distance;
+    const detail::Framing far = detail::frameEnvelope(env, o, 1280, 720);
+    EXPECT_DOUBLE_EQ(far.distance, o.distanceMm);
+    auto spanOf = [&](const detail::Framing& f) {
+        Box b;
+        for (const auto& c : env.corners) {
+            const auto q = detail::turntableView(env, f, o.tiltDegrees, 0).project(c + env.centre);
+            b.add(int(std::floor(q.x())), int(std::floor(q.y())));
+        }
+        return b;
+    };
+    const Box farBox = spanOf(far);
+    EXPECT_LT(farBox.height(), 0.55 * 0.9 * 720);
+    EXPECT_NEAR(0.5 * (farBox.y0 + farBox.y1), 360, 2);
+    o.distanceMm = 0;
+    const Box portrait = spanOf(detail::frameEnvelope(env, o, 300, 720));
+    EXPECT_NEAR(portrait.width(), 0.9 * 300, 2);
+    EXPECT_LT(portrait.height(), 0.9 * 720);
+}

@@ -99,6 +99,9 @@ std::string referenceMarkdown() {
              for (const auto& f : s.fields)
                  out += "| `" + f.key + "` | " + cell(f.type()) + " | `" + cell(f.toToml(obj)) +
                         "` | " + cell(f.constraint()) + " | " + cell(f.doc) + " |\n";
+             for (const auto& [key, reason] : s.removed)
+                 out +=
+                     "\nRemoved: `" + key + "` (" + reason + "); a file that sets it is refused.\n";
          });
     return out;
 }

@@ -214,6 +214,8 @@ void applyTable(const detail::SectionDesc& section, void* obj, const toml::table
                 continue;
             }
             applyTable(*child, child->access(obj), *node.as_table(), full, fileIndex, file, st);
+        } else if (const std::string* reason = section.removedReason(key)) {
+            st.error(fileIndex, file, line, full, "removed key (" + *reason + "); delete it");
         } else {
             st.error(fileIndex, file, line, full, unknownKeyMessage(section, key, node.is_table()));
         }

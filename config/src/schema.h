@@ -106,6 +106,9 @@ struct SectionDesc {
     std::vector<FieldDesc> fields;
     std::vector<SectionDesc> children;
     std::vector<std::function<void(const void* section, Checker&)>> validators;
+    /// Keys this section no longer has, each with the reason; setting one is an error that
+    /// says so (rather than "unknown key").
+    std::vector<std::pair<std::string, std::string>> removed;
 
     const FieldDesc* field(std::string_view k) const {
         for (const FieldDesc& f : fields)
@@ -115,6 +118,11 @@ struct SectionDesc {
     const SectionDesc* child(std::string_view k) const {
         for (const SectionDesc& c : children)
             if (c.key == k) return &c;
+        return nullptr;
+    }
+    const std::string* removedReason(std::string_view k) const {
+        for (const auto& [key, reason] : removed)
+            if (key == k) return &reason;
         return nullptr;
     }
 };
@@ -420,6 +428,12 @@ class Schema {
         Schema<C> sub(child);
         describe(sub);
         desc_.children.push_back(std::move(child));
+    }
+
+    /// A key that was removed: setting it is an error naming it as removed, with `reason`
+    /// (what to do instead). Listed under the section in docs/config.md.
+    void removed(std::string key, std::string reason) {
+        desc_.removed.emplace_back(std::move(key), std::move(reason));
     }
 
     /// A check across keys of this section, run on the merged result of all files.

@@ -137,6 +137,16 @@ TEST(ConfigErrors, UnknownKeySuggestsTheClosestKey) {
     EXPECT_EQ(oneError("[rig]\nzzzzzz = 1\n"), "t.toml:2: rig.zzzzzz: unknown key");
 }
 
+TEST(ConfigErrors, RemovedKeyIsNamedAsRemovedWithTheReason) {
+    EXPECT_EQ(oneError("[pipeline.fit]\nrbf_stages = 3\n"),
+              "t.toml:2: pipeline.fit.rbf_stages: removed key (the RBF deformation always runs "
+              "two stages); delete it");
+    EXPECT_THAT(oneError("[pipeline.fit]\nmax_displacement = 40.0\n"),
+                HasSubstr("t.toml:2: pipeline.fit.max_displacement: removed key ("));
+    // Whatever the value or its type: the key itself is what is refused.
+    EXPECT_THAT(oneError("[pipeline.fit]\nrbf_stages = \"x\"\n"), HasSubstr("removed key"));
+}
+
 TEST(ConfigErrors, OddKeysAreQuotedSoEachErrorStaysOneLine) {
     EXPECT_EQ(oneError("[rig]\n\"a\\nb\" = 1\n"), "t.toml:2: rig.\"a\\nb\": unknown key");
 }
@@ -402,8 +412,8 @@ TEST(ConfigLoad, DotsAndBracketsInStringsAndCommentsAreNotNesting) {
     // Strings and comments are skipped by the nesting scan: these load (or fail on their own
     // merits, not on depth).
     const std::string many(200, '.');
-    const Loaded l = loadString("# " + many + std::string(100, '[') + "\n[storage]\nstate_dir = \"/var/" +
-                                many + "/x\"\n");
+    const Loaded l = loadString("# " + many + std::string(100, '[') +
+                                "\n[storage]\nstate_dir = \"/var/" + many + "/x\"\n");
     EXPECT_EQ(l.config.storage.stateDir, "/var/" + many + "/x");
     const auto issues =
         issuesOf("[rig]\nflash_pulse = '''" + std::string(100, '{') + "\n" + many + "'''\n");

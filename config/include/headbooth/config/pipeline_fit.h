@@ -11,10 +11,8 @@ struct PipelineFitConfig {
     bool localTransforms = true;  ///< Kán eq. (3)
     bool rbf = true;              ///< multi-stage RBF (Lempitsky et al. §2.2)
     bool contour = true;          ///< contour adjustment (Lempitsky et al. §2.2)
-    int rbfStages = 3;
     double minScale = 0.6;  ///< global scale bounds relative to the template
     double maxScale = 1.6;
-    double maxDisplacement = 40.0;  ///< mm, per vertex
     /// Calibrated camera rig written by `headbooth calibrate rig`; empty =
     /// <storage.state_dir>/rig/rig.json (registration::rigFilePath).
     std::string rigFile;

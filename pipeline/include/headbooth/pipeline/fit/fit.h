@@ -136,8 +136,8 @@ int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference);
 nlohmann::json toJson(const StepMetrics& m);
 
 /// [pipeline.fit] onto FitParams: the four step switches and the global scale bounds
-/// (min_scale, max_scale). rbf_stages and max_displacement are not used by this fit (two RBF
-/// stages; displacements bounded by the contour search range and the un-flip pass).
+/// (min_scale, max_scale). The RBF deformation always runs two stages; displacements are
+/// bounded by the contour search range and the un-flip pass.
 FitParams paramsFromConfig(const config::PipelineFitConfig& config);
 
 }  // namespace headbooth::pipeline::fit

@@ -48,21 +48,4 @@ Result<PidLock> PidLock::acquire(const std::filesystem::path& path) {
     return PidLock(fd);
 }
 
-PidLock::PidLock(PidLock&& other) noexcept : fd_(other.fd_) {
-    other.fd_ = -1;
-}
-
-PidLock& PidLock::operator=(PidLock&& other) noexcept {
-    if (this != &other) {
-        if (fd_ >= 0) ::close(fd_);
-        fd_ = other.fd_;
-        other.fd_ = -1;
-    }
-    return *this;
-}
-
-PidLock::~PidLock() {
-    if (fd_ >= 0) ::close(fd_);
-}
-
 }  // namespace headbooth::booth

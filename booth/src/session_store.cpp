@@ -533,19 +533,4 @@ std::optional<SessionLock> SessionLock::tryAcquire(const fs::path& sessionDir) {
     return SessionLock(fd);
 }
 
-SessionLock::SessionLock(SessionLock&& other) noexcept : fd_(other.fd_) {
-    other.fd_ = -1;
-}
-SessionLock& SessionLock::operator=(SessionLock&& other) noexcept {
-    if (this != &other) {
-        if (fd_ >= 0) ::close(fd_);
-        fd_ = other.fd_;
-        other.fd_ = -1;
-    }
-    return *this;
-}
-SessionLock::~SessionLock() {
-    if (fd_ >= 0) ::close(fd_);
-}
-
 }  // namespace headbooth::booth

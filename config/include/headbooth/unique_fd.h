@@ -1,6 +1,7 @@
 #pragma once
-// An owner of a file descriptor (header only): the KMS display surface and the V4L2 camera
-// (which closes through its device seam, capture/v4l2_device.h) hold their descriptors in it.
+// The owner of a file descriptor (header only): the booth's event loop, control socket and busy
+// lock, the KMS display surface and the V4L2 camera (which closes through its device seam,
+// capture/v4l2_device.h) hold their descriptors in it.
 
 #include <unistd.h>
 

@@ -13,30 +13,12 @@
 #include <mutex>
 #include <vector>
 
+#include "headbooth/unique_fd.h"
+
 namespace headbooth::booth {
 
-/// Owns a file descriptor; closes it once.
-class UniqueFd {
-  public:
-    UniqueFd() = default;
-    explicit UniqueFd(int fd) : fd_(fd) {}
-    UniqueFd(UniqueFd&& o) noexcept : fd_(o.release()) {}
-    UniqueFd& operator=(UniqueFd&& o) noexcept;
-    UniqueFd(const UniqueFd&) = delete;
-    UniqueFd& operator=(const UniqueFd&) = delete;
-    ~UniqueFd() { reset(); }
-    int get() const { return fd_; }
-    bool valid() const { return fd_ >= 0; }
-    int release() {
-        const int f = fd_;
-        fd_ = -1;
-        return f;
-    }
-    void reset(int fd = -1);
-
-  private:
-    int fd_ = -1;
-};
+/// The project's one descriptor owner (headbooth/unique_fd.h), as booth code names it.
+using headbooth::UniqueFd;
 
 class EventLoop {
   public:

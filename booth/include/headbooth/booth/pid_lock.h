@@ -7,9 +7,12 @@
 #include <string>
 
 #include "headbooth/result.h"
+#include "headbooth/unique_fd.h"
 
 namespace headbooth::booth {
 
+/// Move-only: the lock is held by the descriptor's owner (headbooth/unique_fd.h) and released
+/// when it closes.
 class PidLock {
   public:
     /// Takes the lock on `path` without waiting: the file is created (0640, never through a
@@ -20,15 +23,9 @@ class PidLock {
     /// The pid written into `path`, or 0 when there is none.
     static long holder(const std::filesystem::path& path);
 
-    PidLock(PidLock&& other) noexcept;
-    PidLock& operator=(PidLock&& other) noexcept;
-    PidLock(const PidLock&) = delete;
-    PidLock& operator=(const PidLock&) = delete;
-    ~PidLock();
-
   private:
     explicit PidLock(int fd) : fd_(fd) {}
-    int fd_ = -1;
+    UniqueFd fd_;
 };
 
 }  // namespace headbooth::booth

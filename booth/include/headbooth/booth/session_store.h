@@ -28,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "headbooth/result.h"
+#include "headbooth/unique_fd.h"
 
 namespace headbooth::booth {
 
@@ -103,18 +104,14 @@ class SessionStore {
 
 /// Exclusive, non-blocking flock(2) on a session's .lock file; released on destruction. Two
 /// processes (or two machines on a shared file system with working flock) never hold it at once.
+/// Move-only: the lock is held by the descriptor's owner (headbooth/unique_fd.h).
 class SessionLock {
   public:
     static std::optional<SessionLock> tryAcquire(const fs::path& sessionDir);
-    SessionLock(SessionLock&& other) noexcept;
-    SessionLock& operator=(SessionLock&& other) noexcept;
-    SessionLock(const SessionLock&) = delete;
-    SessionLock& operator=(const SessionLock&) = delete;
-    ~SessionLock();
 
   private:
     explicit SessionLock(int fd) : fd_(fd) {}
-    int fd_ = -1;
+    UniqueFd fd_;
 };
 
 /// `object[key]` when `object` is an object and that member a string, else "" (session files

@@ -122,7 +122,7 @@ int runBatch(const BatchArgs& a, const Context& ctx) {
     if (cfg.batch.yieldToBooth)
         o.boothBusyLock = fs::path(cfg.booth.controlSocket).parent_path() / "busy.lock";
     o.pipelineVersion = pipeline::pipelineVersion();
-    o.configHash = pipeline::configHash(cfg.pipeline);
+    o.configHash = pipeline::pipelineConfigHash(cfg.pipeline);
     o.progressBar = ::isatty(STDERR_FILENO) && std::getenv("JOURNAL_STREAM") == nullptr;
 
     // When there is work, load the models once up front so that a missing model is one clear

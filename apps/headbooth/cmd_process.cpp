@@ -209,7 +209,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
     } catch (const config::ConfigError& e) {
         return failEarly(makeError(Errc::BadConfig, e.what()), "config", kExitUsage);
     }
-    hash = pipeline::configHash(loaded.config.pipeline);
+    hash = pipeline::pipelineConfigHash(loaded.config.pipeline);
     if (!a.formats.empty()) {
         std::vector<config::ExportFormat> fmts;
         std::stringstream ss(a.formats);

@@ -22,7 +22,7 @@ fs::path sessionsRoot(const config::Config& c) {
 fs::path busyLockPath(const config::Config& c) {
     return fs::path(c.booth.controlSocket).parent_path() / "busy.lock";
 }
-std::string configHash(const config::Config& c) {
+std::string fullConfigHash(const config::Config& c) {
     return hex16(fnv1a(config::dump(c)));
 }
 

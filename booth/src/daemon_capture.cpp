@@ -108,7 +108,7 @@ Result<SessionInfo> Daemon::storeCapture(const capture::CapturePair& pair) {
             if (v.contains("ambient")) images[role + "_ambient"] = v["ambient"];
         }
     meta["images"] = images;
-    meta["booth"] = {{"daemon_version", versionString()}, {"config_hash", configHash(cfg_)}};
+    meta["booth"] = {{"daemon_version", versionString()}, {"config_hash", fullConfigHash(cfg_)}};
     return store_.create(files, std::move(meta));
 }
 

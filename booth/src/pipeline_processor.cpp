@@ -74,8 +74,8 @@ Result<void> PipelineSessionProcessor::process(const SessionInfo& session,
                                                const CancelToken& cancel) {
     auto in = sessionInputs(session);
     if (!in) {
-        lastReport_ =
-            pipeline::failureReport(in.error(), "input", pipeline_->configHash(), {}, session.id);
+        lastReport_ = pipeline::failureReport(in.error(), "input", pipeline_->pipelineConfigHash(),
+                                              {}, session.id);
         if (auto w = pipeline::writeReport(outputDir.string(), lastReport_); !w) return w;
         return in.error();
     }

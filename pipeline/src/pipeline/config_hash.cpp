@@ -16,7 +16,7 @@ namespace headbooth::pipeline {
 
 namespace fs = std::filesystem;
 
-std::string configHash(const config::PipelineConfig& pipeline) {
+std::string pipelineConfigHash(const config::PipelineConfig& pipeline) {
     config::Config only;
     only.pipeline = pipeline;
     std::string dump = config::dump(only);

@@ -149,7 +149,7 @@ Pipeline::~Pipeline() = default;
 const config::PipelineConfig& Pipeline::config() const {
     return impl_->cfg;
 }
-const std::string& Pipeline::configHash() const {
+const std::string& Pipeline::pipelineConfigHash() const {
     return impl_->hash;
 }
 double Pipeline::modelLoadMs() const {
@@ -159,7 +159,7 @@ double Pipeline::modelLoadMs() const {
 Result<std::unique_ptr<Pipeline>> Pipeline::create(const config::PipelineConfig& cfg) {
     auto impl = std::make_unique<Impl>();
     impl->cfg = cfg;
-    impl->hash = pipeline::configHash(cfg);
+    impl->hash = pipeline::pipelineConfigHash(cfg);
     const auto t0 = Clock::now();
     // The detector models and the template are independent: load them on two threads.
     auto models = std::async(std::launch::async,

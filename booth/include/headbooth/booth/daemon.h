@@ -45,8 +45,11 @@ struct DaemonOptions {
 std::filesystem::path sessionsRoot(const config::Config& config);
 /// The busy lock file of a config (next to the control socket).
 std::filesystem::path busyLockPath(const config::Config& config);
-/// Stable 16-hex-digit FNV-1a hash of the effective config (config::dump), for report.json.
-std::string configHash(const config::Config& config);
+/// Stable 16-hex-digit FNV-1a hash of the whole effective config (config::dump of every
+/// section, no calibration files), recorded in each session's meta.json as booth.config_hash:
+/// which configuration the booth captured with. Not the pipeline's hash of report.json and the
+/// batch (pipeline::pipelineConfigHash: the [pipeline] tables and the calibration they name).
+std::string fullConfigHash(const config::Config& config);
 
 /// Runs the daemon until SIGTERM/SIGINT. Exit codes: 0 clean stop, 1 start-up failure
 /// (display, control socket, state directory), 2 config error at start-up.

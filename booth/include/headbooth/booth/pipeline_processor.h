@@ -31,7 +31,7 @@ class PipelineSessionProcessor : public SessionProcessor {
     Result<void> process(const SessionInfo& session, const fs::path& outputDir,
                          const CancelToken& cancel) override;
 
-    const std::string& configHash() const { return pipeline_->configHash(); }
+    const std::string& pipelineConfigHash() const { return pipeline_->pipelineConfigHash(); }
     /// The report of the last process() call (also written as report.json).
     const nlohmann::json& lastReport() const { return lastReport_; }
 

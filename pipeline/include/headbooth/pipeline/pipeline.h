@@ -81,7 +81,7 @@ bool isInputError(Errc code);
 /// followed by the bytes of the calibration files it names (the rig file when `fit.use_rig`, the
 /// background plates in `detect.background_dir`). Equal configs and calibrations give equal
 /// hashes on every machine; any effective change, a recalibration included, alters it.
-std::string configHash(const config::PipelineConfig& pipeline);
+std::string pipelineConfigHash(const config::PipelineConfig& pipeline);
 /// "<version>+<git revision>", e.g. "0.1.0+3f12d3f".
 std::string pipelineVersion();
 
@@ -101,7 +101,8 @@ class Pipeline {
                   const std::string& outputDir = {}) const;
 
     const config::PipelineConfig& config() const;
-    const std::string& configHash() const;
+    /// pipelineConfigHash(config()), computed once when the pipeline is made.
+    const std::string& pipelineConfigHash() const;
     double modelLoadMs() const;
 
   private:

@@ -157,10 +157,10 @@ int runRender(const RenderArgs& a) {
         {"triangles", model->mesh.triangleCount()},
         {"width", w},
         {"height", h},
-        {"shading", display::toString(*shading)},
+        {"shading", config::toString(*shading)},
         {"tilt_degrees", a.tilt},
         {"renderer", r.describe()},
-        {"antialias", display::toString(r.antialias())},
+        {"antialias", config::toString(r.antialias())},
         {"frames", files},
         {"fps", fps},
         {"render_ms_per_frame", a.frames ? 1000.0 * renderSeconds / a.frames : 0.0},
@@ -183,7 +183,7 @@ int runRender(const RenderArgs& a) {
         return kExitFailed;
     }
     std::cout << "rendered " << a.frames << " frames " << w << "x" << h << " "
-              << display::toString(*shading) << " at " << fps << " fps (" << r.describe() << ") to "
+              << config::toString(*shading) << " at " << fps << " fps (" << r.describe() << ") to "
               << a.out << "\n";
     return kExitOk;
 }

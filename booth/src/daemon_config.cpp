@@ -30,35 +30,9 @@ display::DisplayOptions displayOptions(const config::Config& c) {
         o.surfaceOptions.mode = mode;
     }
     if (c.display.connector != "auto") o.surfaceOptions.connector = c.display.connector;
-    switch (c.display.shading) {
-        case config::Shading::Unlit:
-            o.renderer.shading = display::Shading::Unlit;
-            break;
-        case config::Shading::Phong:
-            o.renderer.shading = display::Shading::Phong;
-            break;
-        case config::Shading::Normalmap:
-            o.renderer.shading = display::Shading::Normalmap;
-            break;
-        case config::Shading::Tsd:
-            o.renderer.shading = display::Shading::Tsd;
-            break;
-    }
+    o.renderer.shading = c.display.shading;
     o.renderer.msaaSamples = c.display.msaa;
-    switch (c.display.antialias) {
-        case config::Antialias::Auto:
-            o.renderer.antialias = display::Antialias::Auto;
-            break;
-        case config::Antialias::Msaa:
-            o.renderer.antialias = display::Antialias::Msaa;
-            break;
-        case config::Antialias::Fxaa:
-            o.renderer.antialias = display::Antialias::Fxaa;
-            break;
-        case config::Antialias::Off:
-            o.renderer.antialias = display::Antialias::Off;
-            break;
-    }
+    o.renderer.antialias = c.display.antialias;
     o.renderer.fontPath = c.display.font;
     o.renderer.turntable.degreesPerSecond = c.display.turntable.speed;
     o.renderer.turntable.tiltDegrees = c.display.turntable.tilt;

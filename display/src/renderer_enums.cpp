@@ -4,46 +4,17 @@
 
 namespace headbooth::display {
 
-const char* toString(Shading s) {
-    switch (s) {
-        case Shading::Unlit:
-            return "unlit";
-        case Shading::Phong:
-            return "phong";
-        case Shading::Normalmap:
-            return "normalmap";
-        case Shading::Tsd:
-            return "tsd";
-    }
-    return "?";
-}
-
 Result<Shading> parseShading(std::string_view name) {
-    for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd})
-        if (name == toString(s)) return s;
-    return makeError(Errc::BadOption, "unknown shading '" + std::string(name) +
-                                          "' (expected unlit, phong, normalmap or tsd)");
-}
-
-const char* toString(Antialias a) {
-    switch (a) {
-        case Antialias::Auto:
-            return "auto";
-        case Antialias::Msaa:
-            return "msaa";
-        case Antialias::Fxaa:
-            return "fxaa";
-        case Antialias::Off:
-            return "off";
-    }
-    return "?";
+    if (auto s = config::valueOf(config::kShadings, name)) return *s;
+    return makeError(Errc::BadOption, "unknown shading '" + std::string(name) + "' (expected " +
+                                          config::nameList(config::kShadings) + ")");
 }
 
 Result<Antialias> parseAntialias(std::string_view name) {
-    for (Antialias a : {Antialias::Auto, Antialias::Msaa, Antialias::Fxaa, Antialias::Off})
-        if (name == toString(a)) return a;
+    if (auto a = config::valueOf(config::kAntialiases, name)) return *a;
     return makeError(Errc::BadOption, "unknown anti-aliasing '" + std::string(name) +
-                                          "' (expected auto, msaa, fxaa or off)");
+                                          "' (expected " + config::nameList(config::kAntialiases) +
+                                          ")");
 }
 
 bool isSoftwareRenderer(std::string_view r) {

@@ -13,9 +13,9 @@
 
 #include "gl_util.h"
 #include "headbooth/pipeline/core/rasterizer.h"
+#include "headbooth_test/paths.h"
 #include "render_fixture.h"
 #include "test_scene.h"
-#include "headbooth_test/paths.h"
 
 using namespace headbooth;
 using namespace headbooth::display;
@@ -58,7 +58,8 @@ Image8 render(test::Gl& gl, Shading s, double angle) {
         static int counter = 0;
         const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
         const std::string name = std::string(dump) + "/" + info->name() + "_" +
-                                 std::to_string(counter++) + "_" + toString(s) + ".png";
+                                 std::to_string(counter++) + "_" + std::string(toString(s)) +
+                                 ".png";
         (void)pipeline::core::writeImage(name, *img);
     }
     return img.ok() ? std::move(*img) : Image8();
@@ -376,7 +377,7 @@ TEST_F(Render, MatchesGoldens) {
     const bool update = std::getenv("HEADBOOTH_UPDATE_GOLDENS") != nullptr;
     for (Shading s : {Shading::Unlit, Shading::Phong, Shading::Normalmap, Shading::Tsd}) {
         const Image8 img = render(*gl_, s, 30);
-        const std::string path = (dir / (std::string("sphere_") + toString(s) + ".png")).string();
+        const std::string path = (dir / ("sphere_" + std::string(toString(s)) + ".png")).string();
         if (update) {
             ASSERT_TRUE(pipeline::core::writeImage(path, img).ok());
             continue;

@@ -30,6 +30,7 @@
 
 #include <Eigen/Core>
 
+#include "headbooth/config/display.h"
 #include "headbooth/display/screens.h"
 #include "headbooth/pipeline/core/head_model.h"
 #include "headbooth/pipeline/core/image.h"
@@ -38,9 +39,10 @@
 
 namespace headbooth::display {
 
-enum class Shading { Unlit, Phong, Normalmap, Tsd };
-const char* toString(Shading s);
-/// "unlit" | "phong" | "normalmap" | "tsd"; error "BadOption" names the value.
+/// The shading modes above: config's enum and name table (headbooth/config/display.h), printed
+/// with config::toString.
+using config::Shading;
+/// A name of config::kShadings; error "BadOption" names the value and lists the names.
 Result<Shading> parseShading(std::string_view name);
 
 /// Anti-aliasing of the head's edges.
@@ -52,9 +54,9 @@ Result<Shading> parseShading(std::string_view name);
 ///   auto  fxaa when GL_RENDERER is a software rasteriser (llvmpipe, softpipe, SwiftShader),
 ///         where 4x MSAA roughly doubles every frame's fragment work; msaa on a GPU that has
 ///         it (msaaSamples >= 2 and GL_MAX_SAMPLES >= 2), otherwise fxaa
-enum class Antialias { Auto, Msaa, Fxaa, Off };
-const char* toString(Antialias a);
-/// "auto" | "msaa" | "fxaa" | "off"; error "BadOption" names the value.
+/// config's enum and name table (headbooth/config/display.h), printed with config::toString.
+using config::Antialias;
+/// A name of config::kAntialiases; error "BadOption" names the value and lists the names.
 Result<Antialias> parseAntialias(std::string_view name);
 /// True for renderer strings of CPU rasterisers ("llvmpipe (LLVM 15.0.6, 256 bits)", ...).
 bool isSoftwareRenderer(std::string_view glRenderer);

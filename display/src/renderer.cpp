@@ -8,6 +8,7 @@
 #include <EGL/egl.h>
 #include <GLES3/gl3.h>
 
+#include "headbooth/pipeline/core/normal_map.h"
 #include "renderer_impl.h"
 #include "shaders.h"
 
@@ -193,8 +194,10 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.eyes = std::move(eyes);
     m.eyeTextures = std::move(eyeTex);
     m.albedo = uploadImage(model.texture, true);
-    m.normalMap = uploadImage(
-        model.normalMap.empty() ? normalMapFromAlbedo(model.texture) : model.normalMap, true);
+    m.normalMap =
+        uploadImage(model.normalMap.empty() ? pipeline::core::normalMapFromAlbedo(model.texture)
+                                            : model.normalMap,
+                    true);
     m.bounds = pipeline::core::bounds(model.mesh);
     m.outline = model.mesh.positions;
     for (const auto& e : model.eyes)

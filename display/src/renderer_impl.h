@@ -3,7 +3,7 @@
 // GL state; its parts are:
 //   renderer.cpp          set-up (programs, fonts) and the public Renderer API
 //   renderer_enums.cpp    the shading and anti-aliasing names, resolveAntialias
-//   renderer_mesh.cpp     mesh upload, the normal map from the albedo, mm per UV unit
+//   renderer_mesh.cpp     mesh upload, mm per UV unit
 //   renderer_frame.cpp    frame targets (MSAA, direct) and FXAA
 //   renderer_tsd.cpp      the texture-space diffusion passes
 //   renderer_head.cpp     lights, projection, the turntable view and drawing the head
@@ -45,9 +45,6 @@ struct GpuMesh {
 
 /// The mesh in GL buffers with tangents (renderer_mesh.cpp).
 Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what);
-
-/// Tangent-space normal map from the albedo (renderer_mesh.cpp).
-Image8 normalMapFromAlbedo(const Image8& albedo);
 
 /// Mean millimetres per UV unit along u and along v (renderer_mesh.cpp).
 Eigen::Vector2f mmPerUv(const Mesh& mesh);

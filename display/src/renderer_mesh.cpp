@@ -8,35 +8,6 @@ namespace headbooth::display {
 
 namespace detail {
 
-/// Tangent-space normal map from the albedo (Kán §3.3): grey (0..255) as height, x and y
-/// differences with the next texel scaled by 0.01, normal = normalize(-dh/du, -dh/dv, 1),
-/// stored as RGB = n * 0.5 + 0.5. Rows go down in the image, so +v is the previous row. The
-/// texture stage has the same routine (pipeline/texture/steps.h normalMap); display links only
-/// pipeline_core, so it keeps this small copy for head models that come without a normal map.
-Image8 normalMapFromAlbedo(const Image8& albedo) {
-    const int w = albedo.width, h = albedo.height;
-    std::vector<float> grey(static_cast<std::size_t>(w) * h);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const auto* p = &albedo.at(x, y);
-            grey[std::size_t(y) * w + x] =
-                albedo.channels >= 3 ? 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2] : p[0];
-        }
-    Image8 out(w, h, 3);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const float c = grey[std::size_t(y) * w + x];
-            const float du = (grey[std::size_t(y) * w + std::min(x + 1, w - 1)] - c) * 0.01f;
-            const float dv = (grey[std::size_t(std::max(y - 1, 0)) * w + x] - c) * 0.01f;
-            Eigen::Vector3f n(-du, -dv, 1.0f);
-            n.normalize();
-            for (int k = 0; k < 3; ++k)
-                out.at(x, y, k) =
-                    static_cast<std::uint8_t>(std::lround((n[k] * 0.5f + 0.5f) * 255));
-        }
-    return out;
-}
-
 /// Interleaved position, normal, uv, tangent (xyz + handedness); tangents from the UV layout
 /// (dP/du accumulated per vertex, Gram–Schmidt against the normal).
 Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {

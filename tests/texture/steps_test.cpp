@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "headbooth/pipeline/core/normal_map.h"
 #include "headbooth/pipeline/texture/filters.h"
 #include "headbooth/pipeline/texture/metrics.h"
 #include "headbooth/pipeline/texture/steps.h"
@@ -250,6 +251,26 @@ TEST(NormalMap, FlatIsUpAndRampTilts) {
     const double nx = -0.1 / std::sqrt(1.01);
     EXPECT_NEAR(r.at(3, 3, 0), (nx + 1) * 127.5, 1.0);
     EXPECT_EQ(r.at(3, 3, 1), 128);
+}
+
+TEST(NormalMap, TheRenderersMapOfAnAlbedoIsTheStagesMap) {
+    // core::normalMapFromAlbedo (models without a normal map, display) and the stage's
+    // normalMap share their rows (core::normalMapRow); only the grey differs in rounding (bytes
+    // versus bytes / 255 times 255), so a texel may differ by one step.
+    Image8 albedo(23, 11, 3);
+    for (std::size_t i = 0; i < albedo.data.size(); ++i)
+        albedo.data[i] = static_cast<std::uint8_t>((i * 7919) % 251);
+    ImageF colour(23, 11, 3);
+    for (std::size_t i = 0; i < albedo.data.size(); ++i) colour.data[i] = albedo.data[i] / 255.f;
+    const Image8 a = headbooth::pipeline::core::normalMapFromAlbedo(albedo);
+    const Image8 b = normalMap(colour, 0.01f, 1);
+    ASSERT_EQ(a.data.size(), b.data.size());
+    int differing = 0;
+    for (std::size_t i = 0; i < a.data.size(); ++i) {
+        EXPECT_LE(std::abs(int(a.data[i]) - int(b.data[i])), 1) << i;
+        differing += a.data[i] != b.data[i];
+    }
+    EXPECT_LT(differing, static_cast<int>(a.data.size() / 20));
 }
 
 TEST(NormalMap, OnePassEqualsClampThenNormalMapForAnyThreadCount) {

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "headbooth/pipeline/core/image_cv.h"
+#include "headbooth/pipeline/core/normal_map.h"
 #include "headbooth/pipeline/texture/compensation.h"
 #include "headbooth/pipeline/texture/filters.h"
 #include "headbooth/pipeline/texture/steps.h"
@@ -240,36 +241,6 @@ void greyRow(const ImageF& colour, int y, bool clamp, float* g) {
     }
 }
 
-// One row of the normal map from the heights of the row (`cur`) and of its +v neighbour (`up`):
-// n = (−dx, −dy, 1) / |.| with dx, dy the height differences to the +u and +v neighbours times
-// heightScale, stored as (n + 1) · 127.5 rounded. Four texels per step (lanes.h: the same
-// operations per lane as the scalar tail), the last texel (no +u neighbour) and the rest scalar.
-void normalRow(const float* cur, const float* up, int W, float heightScale, std::uint8_t* o) {
-    using namespace lanes;
-    int x = 0;
-    for (; x + 4 < W; x += 4) {
-        const V4f h = load(cur + x);
-        const V4f dx = (load(cur + x + 1) - h) * heightScale;
-        const V4f dy = (load(up + x) - h) * heightScale;
-        const V4f inv = invSqrt(dx * dx + dy * dy + 1.f);
-        const V4i n[3] = {__builtin_convertvector((-dx * inv + 1.f) * 127.5f + 0.5f, V4i),
-                          __builtin_convertvector((-dy * inv + 1.f) * 127.5f + 0.5f, V4i),
-                          __builtin_convertvector((inv + 1.f) * 127.5f + 0.5f, V4i)};
-        for (int k = 0; k < 4; ++k)
-            for (int c = 0; c < 3; ++c) o[3 * (x + k) + c] = static_cast<std::uint8_t>(n[c][k]);
-    }
-    for (; x < W; ++x) {
-        const float h = cur[x];
-        const float hx = x + 1 < W ? cur[x + 1] : h;
-        const float hv = up[x];
-        const float dx = (hx - h) * heightScale, dy = (hv - h) * heightScale;
-        const float inv = 1.f / std::sqrt(dx * dx + dy * dy + 1.f);
-        const float n[3] = {-dx * inv, -dy * inv, inv};
-        for (int c = 0; c < 3; ++c)
-            o[3 * x + c] = static_cast<std::uint8_t>((n[c] + 1.f) * 127.5f + 0.5f);
-    }
-}
-
 // Clamps n colour values to 0..1 in place and writes their toByte values to `bytes`.
 void clampToBytes(float* values, std::size_t n, std::uint8_t* bytes) {
     using namespace lanes;
@@ -299,8 +270,8 @@ Image8 normalMap(const ImageF& colour, float heightScale, int threads) {
         for (int y = y0; y < y1; ++y) {
             greyRow(colour, y, false, cur.data());
             const float* hvRow = y > 0 ? up.data() : cur.data();  // +v neighbour: row above
-            normalRow(cur.data(), hvRow, W, heightScale,
-                      &out.data[static_cast<std::size_t>(y) * W * 3]);
+            core::normalMapRow(cur.data(), hvRow, W, heightScale,
+                               &out.data[static_cast<std::size_t>(y) * W * 3]);
             std::swap(cur, up);
         }
     });
@@ -331,7 +302,7 @@ std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightS
                 clampToBytes(&colour.data[rb], static_cast<std::size_t>(W) * 3, &texture.data[rb]);
                 greyRow(colour, y, false, cur.data());
                 const float* hvRow = y > 0 ? up.data() : cur.data();  // +v neighbour: row above
-                normalRow(cur.data(), hvRow, W, heightScale, &out.second.data[rb]);
+                core::normalMapRow(cur.data(), hvRow, W, heightScale, &out.second.data[rb]);
                 std::swap(cur, up);
             }
         }

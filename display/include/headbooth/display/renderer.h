@@ -13,7 +13,8 @@
 //   unlit     albedo only
 //   phong     Phong model (ambient + diffuse + specular, key/fill/rim lights) with mesh normals
 //   normalmap Phong with the tangent-space normal map (HeadModel::normalMap; when empty, derived
-//             from the albedo as in Kán §3.3: grey as height, x/y differences × 0.01)
+//             from the albedo by the texture stage's routine, core/normal_map.h: Kán §3.3,
+//             grey as height, x/y differences × 0.01)
 //   tsd       texture-space diffusion (Kán §3.4, GPU Gems 3 ch. 14): diffuse irradiance is
 //             rendered into a UV-space target, blurred by separable Gaussians whose widths (mm on
 //             the skin) differ per colour channel — red widest — blended per channel with the

@@ -308,7 +308,8 @@ void pushPullFill(ImageF& colour, const Plane& valid, int threads = 0);
 /// Grey copy (Rec. 601 luma, 0..255) as height; x/y differences with the next texel times
 /// `heightScale`; normal = normalise((1,0,dx) × (0,1,dy)) = normalise(−dx, −dy, 1), with the
 /// tangent frame u right, v up (OpenGL convention, y difference taken towards +v); stored as
-/// RGB (n + 1) / 2 · 255.
+/// RGB (n + 1) / 2 · 255. The rows come from core::normalMapRow (core/normal_map.h), which the
+/// renderer's map for models without one uses as well.
 Image8 normalMap(const ImageF& colour, float heightScale = 0.01f, int threads = 0);
 
 /// The stage's last pass: clamps `colour` to 0..1 in place and returns its 8-bit copy and the

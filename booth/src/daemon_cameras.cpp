@@ -62,7 +62,7 @@ void Daemon::recoverCameras(const std::string& firstWhy) {
     loop_.post([this, firstWhy] {
         if (firstWhy != cameraProblem_) dispatch(event::CameraLost{firstWhy});
     });
-    auto backoff = 250ms;
+    std::chrono::milliseconds backoff{250};
     std::string why = firstWhy, lastLogged;
     std::vector<std::string> failing;
     camerasWork(why, &failing);

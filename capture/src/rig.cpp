@@ -111,7 +111,7 @@ std::optional<std::int64_t> planFlash(const std::vector<FrameClock>& clocks, std
 }
 
 CaptureRig::CaptureRig(std::vector<RigCamera> cameras, std::unique_ptr<FlashOutput> flash,
-                       RigOptions o)
+                       const RigOptions& o)
     : cameras_(std::move(cameras)), flash_(std::move(flash)), options_(o) {}
 
 CaptureRig::~CaptureRig() {

@@ -25,7 +25,8 @@ class JournalPriority : public spdlog::custom_flag_formatter {
         static constexpr std::array<std::string_view, 7> kPrefix{"<7>", "<7>", "<6>", "<4>",
                                                                  "<3>", "<2>", ""};
         const auto level = static_cast<std::size_t>(msg.level);
-        const std::string_view p = level < kPrefix.size() ? kPrefix[level] : "";
+        if (level >= kPrefix.size()) return;
+        const std::string_view p = kPrefix[level];
         dest.append(p.data(), p.data() + p.size());
     }
     std::unique_ptr<custom_flag_formatter> clone() const override {

@@ -110,7 +110,8 @@ class CaptureRig {
     const RigOptions& options() const { return options_; }
 
   private:
-    CaptureRig(std::vector<RigCamera> cameras, std::unique_ptr<FlashOutput> flash, RigOptions o);
+    CaptureRig(std::vector<RigCamera> cameras, std::unique_ptr<FlashOutput> flash,
+               const RigOptions& o);
     std::vector<RigCamera> cameras_;
     std::unique_ptr<FlashOutput> flash_;
     RigOptions options_;

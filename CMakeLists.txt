@@ -16,6 +16,18 @@ option(HEADBOOTH_WITH_LIBCAMERA "Build the libcamera camera backend" ON)
 option(HEADBOOTH_WITH_KMS "Build the DRM/KMS display surface" ON)
 option(HEADBOOTH_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(HEADBOOTH_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+# Warnings as errors: on by default, so that developers' builds, CI's (`make test` insists on
+# it) and the clang fuzz build all have the same flags and the shared compiler cache serves
+# them all. Off by default in the sanitizer build, which is there for run-time errors: GCC's
+# flow-based warnings (-Wmaybe-uninitialized, -Wstringop-*) there depend on -O1 and the
+# instrumentation rather than on the code, so they are reported but not fatal.
+if(HEADBOOTH_SANITIZE)
+    set(HEADBOOTH_WERROR_DEFAULT OFF)
+else()
+    set(HEADBOOTH_WERROR_DEFAULT ON)
+endif()
+option(HEADBOOTH_WERROR "Compiler warnings (-Wall -Wextra -Wpedantic) are errors"
+       ${HEADBOOTH_WERROR_DEFAULT})
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -28,6 +40,9 @@ if(CCACHE_PROGRAM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(HEADBOOTH_WERROR)
+    add_compile_options(-Werror)
+endif()
 if(HEADBOOTH_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     add_link_options(-fsanitize=address,undefined)
@@ -73,5 +88,6 @@ message(STATUS "  HEADBOOTH_WITH_LIBCAMERA   ${HEADBOOTH_WITH_LIBCAMERA}")
 message(STATUS "  HEADBOOTH_WITH_KMS         ${HEADBOOTH_WITH_KMS}")
 message(STATUS "  HEADBOOTH_SANITIZE         ${HEADBOOTH_SANITIZE}")
 message(STATUS "  HEADBOOTH_FUZZ             ${HEADBOOTH_FUZZ}")
+message(STATUS "  HEADBOOTH_WERROR           ${HEADBOOTH_WERROR}")
 message(STATUS "  ccache                     ${CCACHE_PROGRAM}")
 message(STATUS "")

@@ -10,7 +10,7 @@ FUZZ_SECONDS ?= 60
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build test test-fast asan fuzz bench demo format clean
+.PHONY: all deps build test test-fast analyse asan fuzz bench demo format clean
 
 all: build
 
@@ -24,15 +24,24 @@ $(BUILD)/CMakeCache.txt:
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
-# Everything CI proves: the full suite, the sanitizer pass and the bounded fuzz run.
-test: build
+# Everything CI proves: a build with warnings as errors (HEADBOOTH_WERROR, also the default),
+# the full suite, the static analysis, the sanitizer pass and the bounded fuzz run.
+test: deps $(BUILD)/CMakeCache.txt
+	@grep -q '^HEADBOOTH_WERROR:BOOL=ON$$' $(BUILD)/CMakeCache.txt || cmake -S . -B $(BUILD) -DHEADBOOTH_WERROR=ON
+	cmake --build $(BUILD) -j $(JOBS)
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+	scripts/run-static-analysis $(BUILD) $(JOBS)
 	$(MAKE) --no-print-directory asan
 	$(MAKE) --no-print-directory fuzz
 
 # Just the main suite (no sanitizer or fuzz pass), for quick local iterations.
 test-fast: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# cppcheck over the project's own sources (scripts/run-static-analysis; suppressions with their
+# reasons in scripts/cppcheck-suppressions.txt).
+analyse: deps $(BUILD)/CMakeCache.txt
+	scripts/run-static-analysis $(BUILD) $(JOBS)
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build running the unit tests. -O1 (asserts kept):
 # at -O0 the generated head template alone takes minutes per test process under ASan.

@@ -47,7 +47,7 @@ TEST(BoothFlow, HappyPathVisitsEveryScreen) {
     EXPECT_EQ(f.state(), BoothState::Processing);
     ASSERT_TRUE(has<action::StartProcessing>(a));
     EXPECT_EQ(screenOf(f.handle(event::Progress{"texture", 0.6}))->progress, 0.6);
-    a = f.handle(event::ProcessingDone{"2026-12-12/101500-abcdef"});
+    a = f.handle(event::ProcessingDone{"2026-12-12/101500-abcdef", {}});
     EXPECT_EQ(f.state(), BoothState::Result);
     EXPECT_EQ(screenOf(a)->sessionId, "2026-12-12/101500-abcdef");
     EXPECT_TRUE(has<action::StartTimer>(a));
@@ -137,7 +137,7 @@ TEST(BoothFlow, PressDuringProcessingIsQueuedOrRefused) {
     q.handle(event::CaptureDone{"a"});
     q.handle(event::Press{});
     EXPECT_TRUE(q.pressQueued());
-    q.handle(event::ProcessingDone{"a"});
+    q.handle(event::ProcessingDone{"a", {}});
     EXPECT_EQ(q.state(), BoothState::Result);
     q.handle(event::Timeout{});
     EXPECT_EQ(q.state(), BoothState::Capturing) << "the queued visitor gets their turn";
@@ -149,7 +149,7 @@ TEST(BoothFlow, PressDuringProcessingIsQueuedOrRefused) {
     r.handle(event::CaptureDone{"a"});
     r.handle(event::Press{});
     EXPECT_FALSE(r.pressQueued());
-    r.handle(event::ProcessingDone{"a"});
+    r.handle(event::ProcessingDone{"a", {}});
     r.handle(event::Timeout{});
     EXPECT_EQ(r.state(), BoothState::Idle);
 }
@@ -177,7 +177,7 @@ TEST(BoothFlow, CameraLossDuringProcessingFinishesTheVisitorFirst) {
     f.handle(event::CaptureDone{"a"});
     f.handle(event::CameraLost{"profile camera stalled"});
     EXPECT_EQ(f.state(), BoothState::Processing);
-    f.handle(event::ProcessingDone{"a"});
+    f.handle(event::ProcessingDone{"a", {}});
     EXPECT_EQ(f.state(), BoothState::Result);
     f.handle(event::Timeout{});
     EXPECT_EQ(f.state(), BoothState::Unavailable);

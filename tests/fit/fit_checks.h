@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <string>
@@ -187,6 +189,28 @@ inline void expectAcceptance(const fit::FitResult& r, const registration::Observ
     EXPECT_GT(f.profileIoU, b->profileIoU) << "seed " << seed;
     EXPECT_LT(f.frontRmsPx, b->frontRmsPx) << "seed " << seed;
     EXPECT_LT(f.profileRmsPx, b->profileRmsPx) << "seed " << seed;
+}
+
+/// HEADBOOTH_FIT_VERBOSE output: the per-landmark residuals (px) of the fitted mesh, which
+/// points drive the RMS (every profile landmark, the front ones over 2 px).
+inline void printLandmarkResiduals(int seed, const fit::FitResult& r,
+                                   const registration::Observations& obs,
+                                   const model::HeadTemplate& tmpl) {
+    std::printf("seed %d profile residuals:", seed);
+    for (const auto& [name, px] : obs.profile) {
+        const std::int32_t v = tmpl.landmarkVertex(name);
+        if (v < 0) continue;
+        const Eigen::Vector2d d = r.views.profile.project(r.mesh.positions[v].cast<double>()) - px;
+        std::printf(" %s %.1f,%.1f", name.c_str(), d.x(), d.y());
+    }
+    std::printf("\nseed %d front residuals > 2 px:", seed);
+    for (int i = 17; i < 68; ++i) {
+        const Eigen::Vector2d d =
+            r.views.front.project(r.mesh.positions[tmpl.front[i].vertex].cast<double>()) -
+            obs.front[i];
+        if (d.norm() > 2) std::printf(" %d %.1f,%.1f", i, d.x(), d.y());
+    }
+    std::printf("\n");
 }
 
 }  // namespace headbooth::testing

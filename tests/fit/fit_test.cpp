@@ -20,11 +20,7 @@
 using headbooth::Errc;
 
 using namespace headbooth::pipeline;
-using headbooth::testing::expectAcceptance;
-using headbooth::testing::faceDistanceMm;
-using headbooth::testing::faceSurfaceDistanceMm;
-using headbooth::testing::loadFixture;
-using headbooth::testing::seeds;
+using namespace headbooth::testing;  // fit_checks.h, fixture_loader.h
 
 TEST(Fit, GroundTruthObservationsSeed1) {
     auto fx = loadFixture(1);
@@ -50,14 +46,7 @@ TEST(Fit, DetectorOutputOrthographic) {
         "| ms | face dist mm |\n|---|---|---|---|---|---|---|---|---|\n");
     for (int seed : seeds()) {
         auto fx = loadFixture(static_cast<std::uint64_t>(seed));
-        auto front = core::readImage((fx.dir / "front.png").string()).value();
-        auto profile = core::readImage((fx.dir / "profile.png").string()).value();
-        detect::DetectInput in;
-        in.front = &front;
-        in.profile = &profile;
-        detect::DetectParams dp;
-        dp.profileSide = fx.obs.side;
-        auto det = detect::detect(in, dp);
+        auto det = detectFixture(fx);
         ASSERT_TRUE(det.ok()) << "seed " << seed << ": " << det.error().message;
         auto obs = registration::observationsFrom(*det, fx.frontGt.scale, fx.profileGt.scale);
         ASSERT_TRUE(obs.ok()) << obs.error().message;
@@ -84,25 +73,7 @@ TEST(Fit, DetectorOutputOrthographic) {
                         s.step.c_str(), s.frontRmsPx, s.profileRmsPx, s.frontIoU, s.profileIoU,
                         s.flippedTriangles, s.ms,
                         &s == &r->steps.back() ? std::to_string(dist).substr(0, 4).c_str() : "");
-        if (std::getenv("HEADBOOTH_FIT_VERBOSE")) {
-            // Per-landmark residuals (px) of the fitted mesh: which points drive the RMS.
-            std::printf("seed %d profile residuals:", seed);
-            for (const auto& [name, px] : obs->profile) {
-                const std::int32_t v = tmpl.landmarkVertex(name);
-                if (v < 0) continue;
-                const Eigen::Vector2d d =
-                    r->views.profile.project(r->mesh.positions[v].cast<double>()) - px;
-                std::printf(" %s %.1f,%.1f", name.c_str(), d.x(), d.y());
-            }
-            std::printf("\nseed %d front residuals > 2 px:", seed);
-            for (int i = 17; i < 68; ++i) {
-                const Eigen::Vector2d d =
-                    r->views.front.project(r->mesh.positions[tmpl.front[i].vertex].cast<double>()) -
-                    obs->front[i];
-                if (d.norm() > 2) std::printf(" %d %.1f,%.1f", i, d.x(), d.y());
-            }
-            std::printf("\n");
-        }
+        if (std::getenv("HEADBOOTH_FIT_VERBOSE")) printLandmarkResiduals(seed, *r, *obs, tmpl);
         std::printf("| %d | surface distance %.2f mm (vertex-to-vertex %.2f) |\n", seed, surf,
                     dist);
         std::printf("| %d | warped | %.2f | %.2f | | | | %d / %d centres, max %.1f / %.1f px | |\n",

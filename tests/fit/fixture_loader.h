@@ -15,6 +15,7 @@
 #include "headbooth/fnv1a.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/view_json.h"
+#include "headbooth/pipeline/detect/detect.h"
 #include "headbooth/pipeline/export/gltf.h"
 #include "headbooth/pipeline/model/head_template.h"
 #include "headbooth/pipeline/register/observations.h"
@@ -121,6 +122,18 @@ inline LoadedFixture loadFixture(std::uint64_t seed, pipeline::core::Projection 
     auto glb = exporter::readGlb((dir / "gt/mesh.glb").string());
     if (glb) f.gtMesh = glb->mesh;
     return f;
+}
+
+/// The detector on the fixture's front.png / profile.png, told the profile side.
+inline Result<pipeline::detect::DetectionResult> detectFixture(const LoadedFixture& fx) {
+    auto front = pipeline::core::readImage((fx.dir / "front.png").string()).value();
+    auto profile = pipeline::core::readImage((fx.dir / "profile.png").string()).value();
+    pipeline::detect::DetectInput in;
+    in.front = &front;
+    in.profile = &profile;
+    pipeline::detect::DetectParams dp;
+    dp.profileSide = fx.obs.side;
+    return pipeline::detect::detect(in, dp);
 }
 
 }  // namespace headbooth::testing

@@ -25,17 +25,9 @@ using headbooth::Errc;
 using headbooth::errcName;
 
 using namespace headbooth::pipeline;
-using headbooth::testing::expectAcceptance;
-using headbooth::testing::faceDistanceMm;
-using headbooth::testing::faceSurfaceDistanceMm;
-using headbooth::testing::loadFixture;
-using headbooth::testing::seeds;
+using namespace headbooth::testing;  // fit_checks.h, fixture_loader.h
 
 namespace {
-
-using headbooth::testing::cacheRoot;
-using headbooth::testing::privateDir;
-using headbooth::testing::publish;
 
 /// The synthetic calibration target of a seed (`headbooth fixtures calibration-target`),
 /// generated once per build tree.
@@ -199,14 +191,7 @@ TEST(RigFit, DetectorOutputPinhole) {
         "| ms |\n|---|---|---|---|---|---|---|---|\n");
     for (int seed : seeds("1-2")) {
         auto fx = loadFixture(static_cast<std::uint64_t>(seed), core::Projection::Pinhole);
-        auto front = core::readImage((fx.dir / "front.png").string()).value();
-        auto profile = core::readImage((fx.dir / "profile.png").string()).value();
-        detect::DetectInput in;
-        in.front = &front;
-        in.profile = &profile;
-        detect::DetectParams dp;
-        dp.profileSide = fx.obs.side;
-        auto det = detect::detect(in, dp);
+        auto det = detectFixture(fx);
         ASSERT_TRUE(det.ok()) << "seed " << seed << ": " << det.error().message;
         auto obs = registration::observationsFrom(*det);
         ASSERT_TRUE(obs.ok()) << obs.error().message;
@@ -227,24 +212,7 @@ TEST(RigFit, DetectorOutputPinhole) {
             "| %d | registration residual %.2f mm | surface distance %.2f mm "
             "(vertex-to-vertex %.2f) | warped RMS %.2f / %.2f px |\n",
             seed, r->views.residualRmsMm, surf, dist, r->frontWarpedRmsPx, r->profileWarpedRmsPx);
-        if (std::getenv("HEADBOOTH_FIT_VERBOSE")) {
-            std::printf("seed %d profile residuals:", seed);
-            for (const auto& [name, px] : obs->profile) {
-                const std::int32_t v = tmpl.landmarkVertex(name);
-                if (v < 0) continue;
-                const Eigen::Vector2d d =
-                    r->views.profile.project(r->mesh.positions[v].cast<double>()) - px;
-                std::printf(" %s %.1f,%.1f", name.c_str(), d.x(), d.y());
-            }
-            std::printf("\nseed %d front residuals > 2 px:", seed);
-            for (int i = 17; i < 68; ++i) {
-                const Eigen::Vector2d d =
-                    r->views.front.project(r->mesh.positions[tmpl.front[i].vertex].cast<double>()) -
-                    obs->front[i];
-                if (d.norm() > 2) std::printf(" %d %.1f,%.1f", i, d.x(), d.y());
-            }
-            std::printf("\n");
-        }
+        if (std::getenv("HEADBOOTH_FIT_VERBOSE")) printLandmarkResiduals(seed, *r, *obs, tmpl);
         expectAcceptance(*r, *obs, seed, surf);  // the same bounds and step check with the rig
     }
 }

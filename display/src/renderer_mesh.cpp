@@ -3,10 +3,32 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 
 namespace headbooth::display {
 
 namespace detail {
+
+namespace {
+
+/// A triangle's position derivatives along the texture axes, dP/du and dP/dv (from its edges
+/// and their UV differences), and the UV-space determinant; nullopt for a triangle with no UV
+/// area.
+struct UvDerivatives {
+    Eigen::Vector3f dPdu, dPdv;
+    float det;
+};
+std::optional<UvDerivatives> uvDerivatives(const Mesh& mesh, const pipeline::core::Triangle& t) {
+    const Eigen::Vector3f e1 = mesh.positions[t[1]] - mesh.positions[t[0]];
+    const Eigen::Vector3f e2 = mesh.positions[t[2]] - mesh.positions[t[0]];
+    const Eigen::Vector2f d1 = mesh.uvs[t[1]] - mesh.uvs[t[0]];
+    const Eigen::Vector2f d2 = mesh.uvs[t[2]] - mesh.uvs[t[0]];
+    const float det = d1.x() * d2.y() - d2.x() * d1.y();
+    if (std::abs(det) < 1e-12f) return std::nullopt;
+    return UvDerivatives{(e1 * d2.y() - e2 * d1.y()) / det, (e2 * d1.x() - e1 * d2.x()) / det, det};
+}
+
+}  // namespace
 
 /// Interleaved position, normal, uv, tangent (xyz + handedness); tangents from the UV layout
 /// (dP/du accumulated per vertex, Gram–Schmidt against the normal).
@@ -21,17 +43,11 @@ Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
     const std::size_t n = mesh.vertexCount();
     std::vector<Eigen::Vector3f> tan(n, Eigen::Vector3f::Zero()), bit(n, Eigen::Vector3f::Zero());
     for (const auto& t : mesh.triangles) {
-        const Eigen::Vector3f e1 = mesh.positions[t[1]] - mesh.positions[t[0]];
-        const Eigen::Vector3f e2 = mesh.positions[t[2]] - mesh.positions[t[0]];
-        const Eigen::Vector2f d1 = mesh.uvs[t[1]] - mesh.uvs[t[0]];
-        const Eigen::Vector2f d2 = mesh.uvs[t[2]] - mesh.uvs[t[0]];
-        const float det = d1.x() * d2.y() - d2.x() * d1.y();
-        if (std::abs(det) < 1e-12f) continue;
-        const Eigen::Vector3f dPdu = (e1 * d2.y() - e2 * d1.y()) / det;
-        const Eigen::Vector3f dPdv = (e2 * d1.x() - e1 * d2.x()) / det;
+        const auto d = uvDerivatives(mesh, t);
+        if (!d) continue;
         for (int k = 0; k < 3; ++k) {
-            tan[t[k]] += dPdu;
-            bit[t[k]] += dPdv;
+            tan[t[k]] += d->dPdu;
+            bit[t[k]] += d->dPdv;
         }
     }
     std::vector<float> v;
@@ -87,15 +103,11 @@ Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
 Eigen::Vector2f mmPerUv(const Mesh& mesh) {
     double su = 0, sv = 0, wsum = 0;
     for (const auto& t : mesh.triangles) {
-        const Eigen::Vector3f e1 = mesh.positions[t[1]] - mesh.positions[t[0]];
-        const Eigen::Vector3f e2 = mesh.positions[t[2]] - mesh.positions[t[0]];
-        const Eigen::Vector2f d1 = mesh.uvs[t[1]] - mesh.uvs[t[0]];
-        const Eigen::Vector2f d2 = mesh.uvs[t[2]] - mesh.uvs[t[0]];
-        const float det = d1.x() * d2.y() - d2.x() * d1.y();
-        if (std::abs(det) < 1e-12f) continue;
-        const double area = std::abs(det) * 0.5;
-        su += area * ((e1 * d2.y() - e2 * d1.y()) / det).norm();
-        sv += area * ((e2 * d1.x() - e1 * d2.x()) / det).norm();
+        const auto d = uvDerivatives(mesh, t);
+        if (!d) continue;
+        const double area = std::abs(d->det) * 0.5;
+        su += area * d->dPdu.norm();
+        sv += area * d->dPdv.norm();
         wsum += area;
     }
     if (wsum <= 0) return {1, 1};

@@ -3,39 +3,32 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 
 namespace headbooth::display {
 
 namespace detail {
 
-/// Tangent-space normal map from the albedo (Kán §3.3): grey (0..255) as height, x and y
-/// differences with the next texel scaled by 0.01, normal = normalize(-dh/du, -dh/dv, 1),
-/// stored as RGB = n * 0.5 + 0.5. Rows go down in the image, so +v is the previous row. The
-/// texture stage has the same routine (pipeline/texture/steps.h normalMap); display links only
-/// pipeline_core, so it keeps this small copy for head models that come without a normal map.
-Image8 normalMapFromAlbedo(const Image8& albedo) {
-    const int w = albedo.width, h = albedo.height;
-    std::vector<float> grey(static_cast<std::size_t>(w) * h);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const auto* p = &albedo.at(x, y);
-            grey[std::size_t(y) * w + x] =
-                albedo.channels >= 3 ? 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2] : p[0];
-        }
-    Image8 out(w, h, 3);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const float c = grey[std::size_t(y) * w + x];
-            const float du = (grey[std::size_t(y) * w + std::min(x + 1, w - 1)] - c) * 0.01f;
-            const float dv = (grey[std::size_t(std::max(y - 1, 0)) * w + x] - c) * 0.01f;
-            Eigen::Vector3f n(-du, -dv, 1.0f);
-            n.normalize();
-            for (int k = 0; k < 3; ++k)
-                out.at(x, y, k) =
-                    static_cast<std::uint8_t>(std::lround((n[k] * 0.5f + 0.5f) * 255));
-        }
-    return out;
+namespace {
+
+/// A triangle's position derivatives along the texture axes, dP/du and dP/dv (from its edges
+/// and their UV differences), and the UV-space determinant; nullopt for a triangle with no UV
+/// area.
+struct UvDerivatives {
+    Eigen::Vector3f dPdu, dPdv;
+    float det;
+};
+std::optional<UvDerivatives> uvDerivatives(const Mesh& mesh, const pipeline::core::Triangle& t) {
+    const Eigen::Vector3f e1 = mesh.positions[t[1]] - mesh.positions[t[0]];
+    const Eigen::Vector3f e2 = mesh.positions[t[2]] - mesh.positions[t[0]];
+    const Eigen::Vector2f d1 = mesh.uvs[t[1]] - mesh.uvs[t[0]];
+    const Eigen::Vector2f d2 = mesh.uvs[t[2]] - mesh.uvs[t[0]];
+    const float det = d1.x() * d2.y() - d2.x() * d1.y();
+    if (std::abs(det) < 1e-12f) return std::nullopt;
+    return UvDerivatives{(e1 * d2.y() - e2 * d1.y()) / det, (e2 * d1.x() - e1 * d2.x()) / det, det};
 }
+
+}  // namespace
 
 /// Interleaved position, normal, uv, tangent (xyz + handedness); tangents from the UV layout
 /// (dP/du accumulated per vertex, Gram–Schmidt against the normal).
@@ -50,17 +43,11 @@ Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
     const std::size_t n = mesh.vertexCount();
     std::vector<Eigen::Vector3f> tan(n, Eigen::Vector3f::Zero()), bit(n, Eigen::Vector3f::Zero());
     for (const auto& t : mesh.triangles) {
-        const Eigen::Vector3f e1 = mesh.positions[t[1]] - mesh.positions[t[0]];
-        const Eigen::Vector3f e2 = mesh.positions[t[2]] - mesh.positions[t[0]];
-        const Eigen::Vector2f d1 = mesh.uvs[t[1]] - mesh.uvs[t[0]];
-        const Eigen::Vector2f d2 = mesh.uvs[t[2]] - mesh.uvs[t[0]];
-        const float det = d1.x() * d2.y() - d2.x() * d1.y();
-        if (std::abs(det) < 1e-12f) continue;
-        const Eigen::Vector3f dPdu = (e1 * d2.y() - e2 * d1.y()) / det;
-        const Eigen::Vector3f dPdv = (e2 * d1.x() - e1 * d2.x()) / det;
+        const auto d = uvDerivatives(mesh, t);
+        if (!d) continue;
         for (int k = 0; k < 3; ++k) {
-            tan[t[k]] += dPdu;
-            bit[t[k]] += dPdv;
+            tan[t[k]] += d->dPdu;
+            bit[t[k]] += d->dPdv;
         }
     }
     std::vector<float> v;
@@ -116,15 +103,11 @@ Result<GpuMesh> uploadMesh(const Mesh& input, const std::string& what) {
 Eigen::Vector2f mmPerUv(const Mesh& mesh) {
     double su = 0, sv = 0, wsum = 0;
     for (const auto& t : mesh.triangles) {
-        const Eigen::Vector3f e1 = mesh.positions[t[1]] - mesh.positions[t[0]];
-        const Eigen::Vector3f e2 = mesh.positions[t[2]] - mesh.positions[t[0]];
-        const Eigen::Vector2f d1 = mesh.uvs[t[1]] - mesh.uvs[t[0]];
-        const Eigen::Vector2f d2 = mesh.uvs[t[2]] - mesh.uvs[t[0]];
-        const float det = d1.x() * d2.y() - d2.x() * d1.y();
-        if (std::abs(det) < 1e-12f) continue;
-        const double area = std::abs(det) * 0.5;
-        su += area * ((e1 * d2.y() - e2 * d1.y()) / det).norm();
-        sv += area * ((e2 * d1.x() - e1 * d2.x()) / det).norm();
+        const auto d = uvDerivatives(mesh, t);
+        if (!d) continue;
+        const double area = std::abs(d->det) * 0.5;
+        su += area * d->dPdu.norm();
+        sv += area * d->dPdv.norm();
         wsum += area;
     }
     if (wsum <= 0) return {1, 1};

@@ -13,7 +13,8 @@
 //   unlit     albedo only
 //   phong     Phong model (ambient + diffuse + specular, key/fill/rim lights) with mesh normals
 //   normalmap Phong with the tangent-space normal map (HeadModel::normalMap; when empty, derived
-//             from the albedo as in Kán §3.3: grey as height, x/y differences × 0.01)
+//             from the albedo by the texture stage's routine, core/normal_map.h: Kán §3.3,
+//             grey as height, x/y differences × 0.01)
 //   tsd       texture-space diffusion (Kán §3.4, GPU Gems 3 ch. 14): diffuse irradiance is
 //             rendered into a UV-space target, blurred by separable Gaussians whose widths (mm on
 //             the skin) differ per colour channel — red widest — blended per channel with the
@@ -30,6 +31,7 @@
 
 #include <Eigen/Core>
 
+#include "headbooth/config/display.h"
 #include "headbooth/display/screens.h"
 #include "headbooth/pipeline/core/head_model.h"
 #include "headbooth/pipeline/core/image.h"
@@ -38,9 +40,10 @@
 
 namespace headbooth::display {
 
-enum class Shading { Unlit, Phong, Normalmap, Tsd };
-const char* toString(Shading s);
-/// "unlit" | "phong" | "normalmap" | "tsd"; error "BadOption" names the value.
+/// The shading modes above: config's enum and name table (headbooth/config/display.h), printed
+/// with config::toString.
+using config::Shading;
+/// A name of config::kShadings; error "BadOption" names the value and lists the names.
 Result<Shading> parseShading(std::string_view name);
 
 /// Anti-aliasing of the head's edges.
@@ -52,9 +55,9 @@ Result<Shading> parseShading(std::string_view name);
 ///   auto  fxaa when GL_RENDERER is a software rasteriser (llvmpipe, softpipe, SwiftShader),
 ///         where 4x MSAA roughly doubles every frame's fragment work; msaa on a GPU that has
 ///         it (msaaSamples >= 2 and GL_MAX_SAMPLES >= 2), otherwise fxaa
-enum class Antialias { Auto, Msaa, Fxaa, Off };
-const char* toString(Antialias a);
-/// "auto" | "msaa" | "fxaa" | "off"; error "BadOption" names the value.
+/// config's enum and name table (headbooth/config/display.h), printed with config::toString.
+using config::Antialias;
+/// A name of config::kAntialiases; error "BadOption" names the value and lists the names.
 Result<Antialias> parseAntialias(std::string_view name);
 /// True for renderer strings of CPU rasterisers ("llvmpipe (LLVM 15.0.6, 256 bits)", ...).
 bool isSoftwareRenderer(std::string_view glRenderer);

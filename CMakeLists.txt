@@ -51,6 +51,7 @@ add_subdirectory(display)
 add_subdirectory(booth)
 add_subdirectory(apps)
 add_subdirectory(systemd)
+include(HeadboothPackage)
 
 if(HEADBOOTH_BUILD_TESTS)
     enable_testing()

@@ -10,7 +10,7 @@ FUZZ_SECONDS ?= 60
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build test test-fast asan fuzz bench demo format clean
+.PHONY: all deps build test test-fast asan fuzz bench demo format clean deb deb-check deb-install-test
 
 all: build
 
@@ -24,11 +24,13 @@ $(BUILD)/CMakeCache.txt:
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
-# Everything CI proves: the full suite, the sanitizer pass and the bounded fuzz run.
+# Everything CI proves: the full suite, the sanitizer pass, the bounded fuzz run and the package
+# check (make deb: file list, Depends and lintian as docs/package.md says).
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
 	$(MAKE) --no-print-directory asan
 	$(MAKE) --no-print-directory fuzz
+	$(MAKE) --no-print-directory deb
 
 # Just the main suite (no sanitizer or fuzz pass), for quick local iterations.
 test-fast: build
@@ -69,6 +71,18 @@ demo: build
 	@echo "  or run: $(BUILD)/bin/headbooth render --model $(DEMO)/out/head.glb --out $(DEMO)/render --contact-sheet"
 	@echo "Turntable contact sheet: $(DEMO)/out/preview.png (e.g. xdg-open $(DEMO)/out/preview.png)"
 	@echo "Report (timings, metrics): $(DEMO)/out/report.json; score it: $(BUILD)/bin/headbooth eval --fixture $(DEMO)/sample --result $(DEMO)/out"
+
+# The Debian package (docs/package.md): its own build tree, configured for /usr, without tests.
+# DEB_RELEASE sets the Debian revision (an upgrade test builds the same tree as N and N+1).
+DEB_BUILD ?= build-deb
+DEB_RELEASE ?= 1
+deb: deps
+	cmake -S . -B $(DEB_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_INSTALL_PREFIX=/usr \
+	    -DHEADBOOTH_BUILD_TESTS=OFF -DHEADBOOTH_BUILD_BENCH=OFF -DHEADBOOTH_DEB_RELEASE=$(DEB_RELEASE) >/dev/null
+	cmake --build $(DEB_BUILD) -j $(JOBS)
+	rm -f $(DEB_BUILD)/package/headbooth_*.deb
+	cd $(DEB_BUILD) && cpack -G DEB >/dev/null
+	scripts/deb-check --lintian $(DEB_BUILD)/package/headbooth_*.deb
 
 format:
 	git ls-files '*.cpp' '*.h' | xargs clang-format -i

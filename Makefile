@@ -10,7 +10,7 @@ FUZZ_SECONDS ?= 60
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build test test-fast asan fuzz bench demo format clean deb deb-check deb-install-test
+.PHONY: all deps build test test-fast asan fuzz bench demo format clean deb deb-install-test
 
 all: build
 
@@ -83,6 +83,14 @@ deb: deps
 	rm -f $(DEB_BUILD)/package/headbooth_*.deb
 	cd $(DEB_BUILD) && cpack -G DEB >/dev/null
 	scripts/deb-check --lintian $(DEB_BUILD)/package/headbooth_*.deb
+
+# The install test: revision 1 and revision 2 of the same tree in a fresh Debian 12 root
+# (scripts/deb-install-test; install, run, upgrade, roll back, remove, purge). Not in make test.
+deb-install-test:
+	$(MAKE) --no-print-directory deb DEB_RELEASE=2
+	cp $(DEB_BUILD)/package/headbooth_*-2_*.deb $(DEB_BUILD)/
+	$(MAKE) --no-print-directory deb DEB_RELEASE=1
+	scripts/deb-install-test $(DEB_BUILD)/package/headbooth_*-1_*.deb $(DEB_BUILD)/headbooth_*-2_*.deb
 
 format:
 	git ls-files '*.cpp' '*.h' | xargs clang-format -i

@@ -67,9 +67,9 @@ set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 # Shared libraries from dpkg-shlibdeps; the rest is what is opened at run time: Mesa's EGL
 # vendor library and its llvmpipe/DRI drivers (through libglvnd), the DejaVu fonts of the booth
 # screen, dlib's landmark model and OpenCV's Haar cascades; systemd runs the maintainer scripts'
-# sysusers/tmpfiles and the units.
+# sysusers/tmpfiles and the units; procps has /bin/kill, the daemon unit's ExecReload.
 set(HEADBOOTH_DEB_RUNTIME_DEPENDS
-    "systemd, libegl-mesa0, libgl1-mesa-dri, fonts-dejavu-core, libdlib-data, opencv-data")
+    "systemd, procps, libegl-mesa0, libgl1-mesa-dri, fonts-dejavu-core, libdlib-data, opencv-data")
 set(CPACK_DEBIAN_PACKAGE_DEPENDS ${HEADBOOTH_DEB_RUNTIME_DEPENDS})
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA

@@ -10,7 +10,7 @@ FUZZ_SECONDS ?= 60
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build test test-fast asan fuzz bench demo format clean deb deb-install-test
+.PHONY: all deps build test test-fast asan fuzz bench demo format clean deb deb-install-test deb-arm64 arm64-test
 
 all: build
 
@@ -91,6 +91,32 @@ deb-install-test:
 	cp $(DEB_BUILD)/package/headbooth_*-2_*.deb $(DEB_BUILD)/
 	$(MAKE) --no-print-directory deb DEB_RELEASE=1
 	scripts/deb-install-test $(DEB_BUILD)/package/headbooth_*-1_*.deb $(DEB_BUILD)/headbooth_*-2_*.deb
+
+# arm64 (docs/package.md#arm64): cross-compiled with Debian's g++-aarch64-linux-gnu against an
+# arm64 root holding the -dev packages (scripts/cross-root, built once), packaged like amd64.
+# arm64-test also builds the unit tests and runs them, and the demo pair, under qemu-user.
+# One compile job when the machine is loaded (load average above 4), else JOBS.
+ARM64_ROOT ?= /var/tmp/headbooth-arm64-root
+ARM64_BUILD ?= build-arm64
+ARM64_JOBS ?= $(shell awk -v j=$(JOBS) '{print ($$1 > 4) ? 1 : j}' /proc/loadavg)
+ARM64_UNIT_TESTS = test_booth test_capture test_config test_config_hash test_core test_detect_unit \
+    test_export test_model test_synth test_texture
+deb-arm64:
+	scripts/cross-root arm64 $(ARM64_ROOT)
+	@[ -f $(ARM64_BUILD)/CMakeCache.txt ] || cmake -S . -B $(ARM64_BUILD) -G Ninja \
+	    -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/cmake/toolchain-arm64.cmake -DHEADBOOTH_SYSROOT=$(ARM64_ROOT) \
+	    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_INSTALL_PREFIX=/usr -DHEADBOOTH_BUILD_BENCH=OFF \
+	    -DCMAKE_SKIP_INSTALL_ALL_DEPENDENCY=ON -DHEADBOOTH_DEB_RELEASE=$(DEB_RELEASE) >/dev/null
+	cmake --build $(ARM64_BUILD) -j $(ARM64_JOBS) --target headbooth headboothd headbooth_deb_changelog
+	scripts/cross-shlibdeps $(ARM64_ROOT) $(ARM64_BUILD)/packaging/shlibdeps.txt \
+	    $(ARM64_BUILD)/bin/headbooth $(ARM64_BUILD)/bin/headboothd
+	rm -f $(ARM64_BUILD)/package/headbooth_*.deb
+	cd $(ARM64_BUILD) && cpack -G DEB >/dev/null
+	scripts/deb-check --lintian $(ARM64_BUILD)/package/headbooth_*_arm64.deb
+
+arm64-test: deb-arm64 build
+	cmake --build $(ARM64_BUILD) -j $(ARM64_JOBS) --target $(ARM64_UNIT_TESTS)
+	scripts/arm64-test $(ARM64_ROOT) $(ARM64_BUILD) $(BUILD)
 
 format:
 	git ls-files '*.cpp' '*.h' | xargs clang-format -i

@@ -28,6 +28,13 @@ if(CCACHE_PROGRAM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# The numerical code is written for the IEEE operations as spelt, without fused multiply-add
+# (pipeline/src/texture/lanes.h says so of its vectors). GCC contracts a*b+c into one FMA
+# wherever the target's base ISA has it (AArch64: fmadd, fmla), which x86-64's does not; so on
+# such targets contraction is off, and an arm64 booth computes what an amd64 machine does.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64|ppc64|ppc64le|s390x)$")
+    add_compile_options(-ffp-contract=off)
+endif()
 if(HEADBOOTH_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     add_link_options(-fsanitize=address,undefined)

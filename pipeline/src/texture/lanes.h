@@ -2,7 +2,7 @@
 // Four-lane float vectors for the texture stage's per-texel loops (GCC / Clang vector
 // extensions: SSE2 on x86-64, NEON on AArch64, plain scalar code elsewhere). Every operation is
 // the IEEE operation of the scalar code, lane by lane, so vectorised loops give the same bits as
-// the scalar loops they replace (no fused multiply-add: the vector operators never contract).
+// the scalar loops they replace (no fused multiply-add: -ffp-contract=off on AArch64, CMakeLists).
 
 #include <cmath>
 #include <cstdint>

@@ -10,7 +10,7 @@ FUZZ_SECONDS ?= 60
 export CCACHE_BASEDIR := $(CURDIR)
 export CCACHE_NOHASHDIR := 1
 
-.PHONY: all deps build test test-fast analyse asan fuzz bench demo format clean
+.PHONY: all deps build test test-fast analyse asan fuzz bench demo format clean deb deb-install-test deb-arm64 arm64-test
 
 all: build
 
@@ -25,7 +25,8 @@ build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
 # Everything CI proves: a build with warnings as errors (HEADBOOTH_WERROR, also the default),
-# the full suite, the static analysis, the sanitizer pass and the bounded fuzz run.
+# the full suite, the static analysis, the sanitizer pass, the bounded fuzz run and the package
+# check (make deb: file list, Depends and lintian as docs/package.md says).
 test: deps $(BUILD)/CMakeCache.txt
 	@grep -q '^HEADBOOTH_WERROR:BOOL=ON$$' $(BUILD)/CMakeCache.txt || cmake -S . -B $(BUILD) -DHEADBOOTH_WERROR=ON
 	cmake --build $(BUILD) -j $(JOBS)
@@ -33,6 +34,7 @@ test: deps $(BUILD)/CMakeCache.txt
 	scripts/run-static-analysis $(BUILD) $(JOBS)
 	$(MAKE) --no-print-directory asan
 	$(MAKE) --no-print-directory fuzz
+	$(MAKE) --no-print-directory deb
 
 # Just the main suite (no sanitizer or fuzz pass), for quick local iterations.
 test-fast: build
@@ -78,6 +80,52 @@ demo: build
 	@echo "  or run: $(BUILD)/bin/headbooth render --model $(DEMO)/out/head.glb --out $(DEMO)/render --contact-sheet"
 	@echo "Turntable contact sheet: $(DEMO)/out/preview.png (e.g. xdg-open $(DEMO)/out/preview.png)"
 	@echo "Report (timings, metrics): $(DEMO)/out/report.json; score it: $(BUILD)/bin/headbooth eval --fixture $(DEMO)/sample --result $(DEMO)/out"
+
+# The Debian package (docs/package.md): its own build tree, configured for /usr, without tests.
+# DEB_RELEASE sets the Debian revision (an upgrade test builds the same tree as N and N+1).
+DEB_BUILD ?= build-deb
+DEB_RELEASE ?= 1
+deb: deps
+	cmake -S . -B $(DEB_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_INSTALL_PREFIX=/usr \
+	    -DHEADBOOTH_BUILD_TESTS=OFF -DHEADBOOTH_BUILD_BENCH=OFF -DHEADBOOTH_DEB_RELEASE=$(DEB_RELEASE) >/dev/null
+	cmake --build $(DEB_BUILD) -j $(JOBS)
+	rm -f $(DEB_BUILD)/package/headbooth_*.deb
+	cd $(DEB_BUILD) && cpack -G DEB >/dev/null
+	scripts/deb-check --lintian $(DEB_BUILD)/package/headbooth_*.deb
+
+# The install test: revision 1 and revision 2 of the same tree in a fresh Debian 12 root
+# (scripts/deb-install-test; install, run, upgrade, roll back, remove, purge). Not in make test.
+deb-install-test:
+	$(MAKE) --no-print-directory deb DEB_RELEASE=2
+	cp $(DEB_BUILD)/package/headbooth_*-2_*.deb $(DEB_BUILD)/
+	$(MAKE) --no-print-directory deb DEB_RELEASE=1
+	scripts/deb-install-test $(DEB_BUILD)/package/headbooth_*-1_*.deb $(DEB_BUILD)/headbooth_*-2_*.deb
+
+# arm64 (docs/package.md#arm64): cross-compiled with Debian's g++-aarch64-linux-gnu against an
+# arm64 root holding the -dev packages (scripts/cross-root, built once), packaged like amd64.
+# arm64-test also builds the unit tests and runs them, and the demo pair, under qemu-user.
+# One compile job when the machine is loaded (load average above 4), else JOBS.
+ARM64_ROOT ?= /var/tmp/headbooth-arm64-root
+ARM64_BUILD ?= build-arm64
+ARM64_JOBS ?= $(shell awk -v j=$(JOBS) '{print ($$1 > 4) ? 1 : j}' /proc/loadavg)
+ARM64_UNIT_TESTS = test_booth test_capture test_config test_config_hash test_core test_detect_unit \
+    test_export test_model test_synth test_texture
+deb-arm64:
+	scripts/cross-root arm64 $(ARM64_ROOT)
+	@[ -f $(ARM64_BUILD)/CMakeCache.txt ] || cmake -S . -B $(ARM64_BUILD) -G Ninja \
+	    -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/cmake/toolchain-arm64.cmake -DHEADBOOTH_SYSROOT=$(ARM64_ROOT) \
+	    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_INSTALL_PREFIX=/usr -DHEADBOOTH_BUILD_BENCH=OFF \
+	    -DCMAKE_SKIP_INSTALL_ALL_DEPENDENCY=ON -DHEADBOOTH_DEB_RELEASE=$(DEB_RELEASE) >/dev/null
+	cmake --build $(ARM64_BUILD) -j $(ARM64_JOBS) --target headbooth headboothd headbooth_deb_changelog
+	scripts/cross-shlibdeps $(ARM64_ROOT) $(ARM64_BUILD)/packaging/shlibdeps.txt \
+	    $(ARM64_BUILD)/bin/headbooth $(ARM64_BUILD)/bin/headboothd
+	rm -f $(ARM64_BUILD)/package/headbooth_*.deb
+	cd $(ARM64_BUILD) && cpack -G DEB >/dev/null
+	scripts/deb-check --lintian $(ARM64_BUILD)/package/headbooth_*_arm64.deb
+
+arm64-test: deb-arm64 build
+	cmake --build $(ARM64_BUILD) -j $(ARM64_JOBS) --target $(ARM64_UNIT_TESTS)
+	scripts/arm64-test $(ARM64_ROOT) $(ARM64_BUILD) $(BUILD)
 
 format:
 	git ls-files '*.cpp' '*.h' | xargs clang-format -i

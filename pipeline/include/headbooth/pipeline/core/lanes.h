@@ -2,8 +2,8 @@
 // Four-lane float vectors for per-texel loops (the normal map, core/normal_map.h, and the
 // texture stage; GCC / Clang vector extensions: SSE2 on x86-64, NEON on AArch64, plain scalar code
 // elsewhere). Every operation is the IEEE operation of the scalar code, lane by lane, so vectorised
-// loops give the same bits as the scalar loops they replace (no fused multiply-add: the vector
-// operators never contract).
+// loops give the same bits as the scalar loops they replace (no fused multiply-add:
+// -ffp-contract=off on AArch64, CMakeLists.txt).
 
 #include <cmath>
 #include <cstdint>

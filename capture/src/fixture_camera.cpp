@@ -164,7 +164,13 @@ Result<std::shared_ptr<const Image8>> FixtureCamera::load(int index) {
 Result<void> FixtureCamera::start() {
     if (auto r = open(); !r) return r;
     if (started_) return {};
-    t0_ = monotonicUs();
+    // The replayed sensor's frame clock is the recording's: the first slot starts at the first
+    // time, from now on, whose phase (modulo the replay period) is that of the recorded first
+    // frame. Sequences recorded together keep their recorded phase to each other however long
+    // opening or starting each camera took, as two free-running sensors keep theirs whenever a
+    // program starts reading them; a frame's timestamp is when it was exposed, never when this
+    // process got round to it.
+    t0_ = nextOnGrid(monotonicUs(), manifest_.frames.front().timestampUs, replayPeriodUs());
     last_ = -1;
     started_ = true;
     return {};
@@ -190,13 +196,28 @@ static bool replayMode(const FixtureOptions& o, const std::shared_ptr<FlashTimel
     return !(t && o.followFlash);
 }
 
-std::int64_t FixtureCamera::slotStartUs(std::int64_t k) const {
-    if (!replayMode(options_, timeline_) || options_.fps > 0) return t0_ + k * intervalUs_;
+std::int64_t nextOnGrid(std::int64_t nowUs, std::int64_t phaseUs, std::int64_t periodUs) {
+    if (periodUs <= 0) return nowUs;
+    const std::int64_t rem = ((phaseUs - nowUs) % periodUs + periodUs) % periodUs;
+    return nowUs + rem;
+}
+
+bool FixtureCamera::evenlyPaced() const {
+    return !replayMode(options_, timeline_) || options_.fps > 0;
+}
+
+std::int64_t FixtureCamera::replayPeriodUs() const {
+    if (evenlyPaced()) return intervalUs_;
     // Plain replay at the recorded timestamps, looping with one interval between passes.
     const auto& f = manifest_.frames;
+    return f.back().timestampUs - f.front().timestampUs + intervalUs_;
+}
+
+std::int64_t FixtureCamera::slotStartUs(std::int64_t k) const {
+    if (evenlyPaced()) return t0_ + k * intervalUs_;
+    const auto& f = manifest_.frames;
     const std::int64_t n = static_cast<std::int64_t>(f.size());
-    const std::int64_t period = f.back().timestampUs - f.front().timestampUs + intervalUs_;
-    return t0_ + (k / n) * period + (f[k % n].timestampUs - f.front().timestampUs);
+    return t0_ + (k / n) * replayPeriodUs() + (f[k % n].timestampUs - f.front().timestampUs);
 }
 
 int FixtureCamera::slotFrameIndex(std::int64_t k, const std::vector<FlashPulse>& pulses) const {

@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "headbooth/capture/camera_factory.h"
 #include "headbooth/capture/clock.h"
@@ -139,6 +140,18 @@ TEST(FixtureCamera, InjectedFaults) {
 }
 
 // ---- rig ---------------------------------------------------------------------------------
+
+/// A sim flash output of `width` recording on `timeline`.
+std::unique_ptr<FlashOutput> simFlash(const std::shared_ptr<FlashTimeline>& timeline,
+                                      std::chrono::microseconds width) {
+    GpioOptions g;
+    g.backend = "sim";
+    g.flash = LineSpec{};
+    g.flashWidth = width;
+    auto gpio = openGpio(g, timeline);
+    EXPECT_TRUE(gpio.ok());
+    return gpio.ok() ? std::move(gpio->flash) : nullptr;
+}
 
 struct Booth {
     std::shared_ptr<FlashTimeline> timeline = std::make_shared<FlashTimeline>();
@@ -279,12 +292,6 @@ TEST(CaptureRig, ThirdCameraAndValidation) {
     test::writeSequence(root, "profile");
     test::writeSequence(root, "profile_alt");
     auto timeline = std::make_shared<FlashTimeline>();
-    GpioOptions g;
-    g.backend = "sim";
-    g.flash = LineSpec{};
-    g.flashWidth = 60ms;
-    auto gpio = openGpio(g, timeline);
-    ASSERT_TRUE(gpio.ok());
     std::vector<RigCamera> cams;
     for (const std::string role : {"front", "profile", "profile_alt"}) {
         FixtureOptions fo;
@@ -293,7 +300,7 @@ TEST(CaptureRig, ThirdCameraAndValidation) {
     }
     RigOptions ro;
     ro.settle = 50ms;
-    auto rig = CaptureRig::create(std::move(cams), std::move(gpio->flash), ro);
+    auto rig = CaptureRig::create(std::move(cams), simFlash(timeline, 60ms), ro);
     ASSERT_TRUE(rig.ok());
     auto pair = (*rig)->capture();
     ASSERT_TRUE(pair.ok()) << pair.error().message;
@@ -493,6 +500,72 @@ TEST(CaptureRig, ShortSyncedPulseHitsTheFlashFrames) {
     // Without timing, a 20 ms pulse lights a whole 8 ms exposure of both cameras in about one
     // try of three; timed, (nearly) every capture succeeds.
     EXPECT_GE(ok, 2);
+    fs::remove_all(root);
+}
+}  // namespace
+}  // namespace headbooth::capture
+
+namespace headbooth::capture {
+namespace {
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+/// Two 30 fps sequences recorded 2.1 ms apart (as `fixtures synth` writes them), the second
+/// camera started `gap` after the first: what opening a large first frame costs.
+std::vector<RigCamera> startedApart(const fs::path& root, std::chrono::milliseconds gap,
+                                    const std::shared_ptr<FlashTimeline>& timeline) {
+    test::SequenceSpec front, profile;
+    profile.clockOffsetUs = 2100;
+    test::writeSequence(root, "front", front);
+    test::writeSequence(root, "profile", profile);
+    std::vector<RigCamera> cams;
+    for (const std::string role : {"front", "profile"}) {
+        FixtureOptions fo;
+        fo.path = (root / "sequence" / role).string();
+        auto cam = std::make_unique<FixtureCamera>(fo, timeline);
+        EXPECT_TRUE(cam->start().ok());
+        if (role == "front") std::this_thread::sleep_for(gap);
+        cams.push_back({role, std::move(cam)});
+    }
+    return cams;
+}
+
+TEST(FixtureCamera, FramesCarryTheRecordedPhaseNotTheStartTime) {
+    const auto root = test::tempDir("phase");
+    auto cams = startedApart(root, 15ms, std::make_shared<FlashTimeline>());
+    for (int i = 0; i < 3; ++i) {
+        auto a = cams[0].camera->grab(500ms, GrabMode::Newest);
+        auto b = cams[1].camera->grab(500ms, GrabMode::Newest);
+        ASSERT_TRUE(a.ok() && b.ok());
+        // Exposure starts on the recording's grid: k * 33333 (+ 2100 for the profile) on
+        // CLOCK_MONOTONIC, 15 ms of start-up in between or not.
+        EXPECT_EQ(a->timestampUs % 33333, 0);
+        EXPECT_EQ(b->timestampUs % 33333, 2100);
+    }
+    EXPECT_EQ(nextOnGrid(100, 7, 10), 107);
+    EXPECT_EQ(nextOnGrid(107, 7, 10), 107);
+    EXPECT_EQ(nextOnGrid(108, -3, 10), 117);
+    fs::remove_all(root);
+}
+
+TEST(CaptureRig, DefaultPulseLightsCamerasStartedApart) {
+    // The default rig (20 ms pulse, 8 ms exposures): cameras recorded 2.1 ms apart need a pulse
+    // of 10.1 ms, however far apart they were started (15 ms here: with frame clocks starting at
+    // start() that needed 23 ms and every capture missed one camera).
+    const auto root = test::tempDir("apart");
+    auto timeline = std::make_shared<FlashTimeline>();
+    RigOptions ro;
+    ro.settle = 100ms;
+    ro.retries = 2;
+    auto rig = CaptureRig::create(startedApart(root, 15ms, timeline), simFlash(timeline, 20ms), ro);
+    ASSERT_TRUE(rig.ok());
+    for (int i = 0; i < 3; ++i) {
+        auto pair = (*rig)->capture();
+        ASSERT_TRUE(pair.ok()) << pair.error().message;
+        EXPECT_EQ(fs::path(pair->front.meta.source).filename(), "004.png");
+        EXPECT_EQ(fs::path(pair->profile.meta.source).filename(), "004.png");
+        EXPECT_EQ((pair->profile.meta.timestampUs - pair->front.meta.timestampUs) % 33333, 2100);
+    }
     fs::remove_all(root);
 }
 }  // namespace

@@ -19,6 +19,7 @@ struct SequenceSpec {
     int flashIndex = 4;  ///< -1: no flash frame
     std::int64_t intervalUs = 33333;
     std::int64_t exposureUs = 8000;
+    std::int64_t clockOffsetUs = 0;  ///< recorded timestamps i * intervalUs + clockOffsetUs
 };
 
 /// Frame i of an ambient run has grey level 40 + 2i (so tests can tell which one came); the flash
@@ -38,7 +39,7 @@ inline std::string writeSequence(const std::filesystem::path& root, const std::s
         auto r = pipeline::core::writeImage((dir / name).string(), img);
         if (!r) throw std::runtime_error(r.error().message);
         frames.push_back({{"file", name},
-                          {"timestamp_us", i * s.intervalUs},
+                          {"timestamp_us", i * s.intervalUs + s.clockOffsetUs},
                           {"exposure_us", s.exposureUs},
                           {"flash", flash}});
     }

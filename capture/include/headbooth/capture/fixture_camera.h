@@ -1,7 +1,9 @@
 #pragma once
 // Fixture camera: replays a recorded sequence (docs/architecture.md §12.2 "Recorded sequence":
 // DIR/sequence/<camera>/manifest.json + frames/NNN.png) or any directory of images, paced in
-// real time on CLOCK_MONOTONIC, with fault injection for tests.
+// real time on CLOCK_MONOTONIC, with fault injection for tests. The replayed frame clock keeps the
+// recorded phase (timestamps modulo the replay period), so cameras recorded together stay as far
+// apart as they were, whenever each one was opened or started.
 //
 // Two ways to replay:
 //  * follow the flash (a FlashTimeline is given, the default for rigs): ambient frames loop at
@@ -43,6 +45,10 @@ struct SequenceManifest {
 Result<SequenceManifest> readSequence(const std::string& dir,
                                       std::int64_t defaultIntervalUs = 33333);
 
+/// The first time >= `nowUs` that is congruent to `phaseUs` modulo `periodUs` (`nowUs` when the
+/// period is not positive): where a replayed frame clock with the recording's phase next ticks.
+std::int64_t nextOnGrid(std::int64_t nowUs, std::int64_t phaseUs, std::int64_t periodUs);
+
 struct FixtureOptions {
     /// DIR/sequence/<camera>, a fixture root DIR (then DIR/sequence/<camera> is used, see
     /// `camera`), or a directory of images.
@@ -78,6 +84,8 @@ class FixtureCamera final : public Camera {
     std::uint64_t corruptFrames() const { return corrupt_; }
 
   private:
+    bool evenlyPaced() const;  ///< slots one interval apart (following the flash, or `fps`)
+    std::int64_t replayPeriodUs() const;
     std::int64_t slotStartUs(std::int64_t k) const;
     int slotFrameIndex(std::int64_t k, const std::vector<FlashPulse>& pulses) const;
     Result<std::shared_ptr<const pipeline::core::Image8>> load(int index);

@@ -2,6 +2,7 @@
 // directory (front.png, profile.png, *_ambient.png, capture.json). For setting a booth up.
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "command.h"
 #include "headbooth/capture/camera_factory.h"
@@ -13,19 +14,18 @@ namespace {
 
 namespace cap = headbooth::capture;
 
+/// Options left unset come from the configuration's [rig] and [gpio] (--config).
 struct CaptureArgs {
     std::string out;
     std::string fixture;
     std::vector<std::string> cameras;  // ROLE=BACKEND:DEVICE
     int width = 1600, height = 1200;
     std::string format = "auto";
-    std::string gpio;  // empty: sim with fixture cameras only, else libgpiod
-    std::string flashLine = "gpiochip0:27";
+    std::string gpio;  // empty: sim with fixture cameras only, else gpio.backend
+    std::optional<std::string> flashLine;
     bool flashActiveLow = false;
-    int flashWidthMs = 100;
-    int settleMs = 500;
-    int timeoutMs = 5000;
-    double minJump = 12.0;
+    std::optional<int> flashWidthMs, settleMs, timeoutMs;
+    std::optional<double> minJump, brightnessJump;
 };
 
 cap::LineSpec parseLine(const std::string& s, bool activeLow) {
@@ -47,16 +47,22 @@ cap::LineSpec parseLine(const std::string& s, bool activeLow) {
 
 int finish(const CaptureArgs& a, cap::CaptureRig& rig);
 
-/// No camera options given: the cameras, GPIO and rig of the configuration (--config).
-int runFromConfig(const CaptureArgs& a, const std::string& configPath) {
-    headbooth::config::Loaded loaded;
-    try {
-        loaded = headbooth::config::load(configPath);
-    } catch (const headbooth::config::ConfigError& e) {
-        std::cerr << "headbooth capture: " << e.what() << "\n";
-        return kExitUsage;
-    }
-    auto setup = cap::buildCapture(loaded.config);
+/// The configured rig (rig.settle_time, capture_timeout, retries, retry_delay, brightness_jump,
+/// the grab timeout), with what the command line sets instead.
+cap::RigOptions rigOptions(const CaptureArgs& a, const headbooth::config::Config& c) {
+    cap::RigOptions ro = cap::rigOptionsFromConfig(c);
+    if (a.settleMs) ro.settle = std::chrono::milliseconds(*a.settleMs);
+    if (a.timeoutMs) ro.captureTimeout = std::chrono::milliseconds(*a.timeoutMs);
+    if (a.minJump) ro.minBrightnessJump = *a.minJump;
+    if (a.brightnessJump) ro.minRelativeJump = *a.brightnessJump;
+    return ro;
+}
+
+/// No camera options given: the cameras, GPIO and rig of the configuration (--config), with
+/// the command line's rig settings applied.
+int runFromConfig(const CaptureArgs& a, headbooth::config::Config config) {
+    if (a.flashWidthMs) config.rig.flashPulse = std::chrono::milliseconds(*a.flashWidthMs);
+    auto setup = cap::buildCapture(config, rigOptions(a, config));
     if (!setup) {
         std::cerr << "headbooth capture: " << setup.error().code << ": " << setup.error().message
                   << "\n";
@@ -66,6 +72,13 @@ int runFromConfig(const CaptureArgs& a, const std::string& configPath) {
 }
 
 int runCapture(const CaptureArgs& a, const std::string& configPath) {
+    headbooth::config::Config config;
+    try {
+        config = headbooth::config::load(configPath).config;
+    } catch (const headbooth::config::ConfigError& e) {
+        std::cerr << "headbooth capture: " << e.what() << "\n";
+        return kExitUsage;
+    }
     std::vector<cap::CameraOptions> opts;
     auto addFixture = [&](const std::string& role, const std::string& dir) {
         cap::CameraOptions o;
@@ -107,15 +120,22 @@ int runCapture(const CaptureArgs& a, const std::string& configPath) {
         std::erase_if(opts, [&](const cap::CameraOptions& x) { return x.role == o.role; });
         opts.push_back(o);
     }
-    if (opts.empty()) return runFromConfig(a, configPath);
+    if (opts.empty()) return runFromConfig(a, config);
     const bool allFixture = std::all_of(opts.begin(), opts.end(), [](const cap::CameraOptions& o) {
         return o.backend == "fixture";
     });
     auto timeline = std::make_shared<cap::FlashTimeline>();
-    cap::GpioOptions g;
-    g.backend = a.gpio.empty() ? (allFixture ? "sim" : "libgpiod") : a.gpio;
-    g.flash = parseLine(a.flashLine, a.flashActiveLow);
-    g.flashWidth = std::chrono::milliseconds(a.flashWidthMs);
+    // The configured flash line and pulse (gpio.flash, rig.flash_pulse); no button or LED.
+    cap::GpioOptions g = cap::gpioOptionsFromConfig(config.gpio, config.rig);
+    g.button.reset();
+    g.led.reset();
+    if (!a.gpio.empty())
+        g.backend = a.gpio;
+    else if (allFixture)
+        g.backend = "sim";
+    if (a.flashLine) g.flash = parseLine(*a.flashLine, a.flashActiveLow);
+    if (a.flashActiveLow && g.flash) g.flash->activeLow = true;
+    if (a.flashWidthMs) g.flashWidth = std::chrono::milliseconds(*a.flashWidthMs);
     auto gpio = cap::openGpio(g, timeline);
     if (!gpio) {
         std::cerr << "headbooth capture: flash: " << gpio.error().code << ": "
@@ -131,10 +151,7 @@ int runCapture(const CaptureArgs& a, const std::string& configPath) {
         }
         cams.push_back({o.role, std::move(*c)});
     }
-    cap::RigOptions ro;
-    ro.settle = std::chrono::milliseconds(a.settleMs);
-    ro.captureTimeout = std::chrono::milliseconds(a.timeoutMs);
-    ro.minBrightnessJump = a.minJump;
+    const cap::RigOptions ro = rigOptions(a, config);
     auto rig = cap::CaptureRig::create(std::move(cams), std::move(gpio->flash), ro);
     if (!rig) {
         std::cerr << "headbooth capture: " << rig.error().message << "\n";
@@ -144,6 +161,13 @@ int runCapture(const CaptureArgs& a, const std::string& configPath) {
 }
 
 int finish(const CaptureArgs& a, cap::CaptureRig& rig) {
+    const cap::RigOptions& o = rig.options();
+    std::printf("rig: settle %lld ms, flash pulse %.1f ms, jump >= %.1f and >= %.0f %%, %d "
+                "retr%s, capture timeout %lld ms\n",
+                static_cast<long long>(o.settle.count()), rig.flash().width().count() / 1000.0,
+                o.minBrightnessJump, 100 * o.minRelativeJump, o.retries,
+                o.retries == 1 ? "y" : "ies", static_cast<long long>(o.captureTimeout.count()));
+    std::fflush(stdout);
     auto pair = rig.capture();
     if (!pair) {
         std::cerr << "headbooth capture: " << pair.error().code << ": " << pair.error().message
@@ -185,16 +209,20 @@ const RegisterCommand kCapture("capture", order::kCapture, [](CLI::App& app, Con
     cmd->add_option("--format", a.format, "V4L2 format: auto, mjpeg, yuyv")->capture_default_str();
     cmd->add_option("--gpio", a.gpio,
                     "GPIO backend: libgpiod or sim (default: sim for fixture cameras)");
-    cmd->add_option("--flash-line", a.flashLine, "Flash line: CHIP:OFFSET, CHIP:NAME or NAME")
-        ->capture_default_str();
+    cmd->add_option("--flash-line", a.flashLine,
+                    "Flash line: CHIP:OFFSET, CHIP:NAME or NAME (default: gpio.chip + "
+                    "gpio.flash.line)");
     cmd->add_flag("--flash-active-low", a.flashActiveLow, "Flash trigger is active-low");
-    cmd->add_option("--flash-width", a.flashWidthMs, "Flash pulse width, ms")
-        ->capture_default_str();
-    cmd->add_option("--settle", a.settleMs, "Auto exposure settle time before locking, ms")
-        ->capture_default_str();
-    cmd->add_option("--timeout", a.timeoutMs, "Capture timeout, ms")->capture_default_str();
-    cmd->add_option("--min-jump", a.minJump, "Minimum flash brightness jump over ambient (0..255)")
-        ->capture_default_str();
+    cmd->add_option("--flash-width", a.flashWidthMs,
+                    "Flash pulse width, ms (default: rig.flash_pulse)");
+    cmd->add_option("--settle", a.settleMs,
+                    "Auto exposure settle time before locking, ms (default: rig.settle_time)");
+    cmd->add_option("--timeout", a.timeoutMs, "Capture timeout, ms (default: rig.capture_timeout)");
+    cmd->add_option("--min-jump", a.minJump,
+                    "Minimum absolute flash brightness jump over ambient, 0..255 (default: 2)");
+    cmd->add_option("--brightness-jump", a.brightnessJump,
+                    "Minimum relative flash brightness jump, 0.2 = +20 % (default: "
+                    "rig.brightness_jump)");
     cmd->callback([&ctx] { ctx.exitCode = runCapture(a, ctx.configPath); });
 });
 

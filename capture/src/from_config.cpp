@@ -97,7 +97,7 @@ RigOptions rigOptionsFromConfig(const config::Config& c) {
     return o;
 }
 
-Result<CaptureSetup> buildCapture(const config::Config& c) {
+Result<CaptureSetup> buildCapture(const config::Config& c, std::optional<RigOptions> rigOptions) {
     CaptureSetup s;
     s.timeline = std::make_shared<FlashTimeline>();
     if (c.gpio.backend == config::GpioBackend::None)
@@ -119,7 +119,8 @@ Result<CaptureSetup> buildCapture(const config::Config& c) {
                          std::string("cameras.") + role + ": " + cam.error().message};
         cams.push_back({role, std::move(*cam)});
     }
-    auto rig = CaptureRig::create(std::move(cams), std::move(gpio->flash), rigOptionsFromConfig(c));
+    auto rig = CaptureRig::create(std::move(cams), std::move(gpio->flash),
+                                  rigOptions ? *rigOptions : rigOptionsFromConfig(c));
     if (!rig) return rig.error();
     s.rig = std::move(*rig);
     s.button = std::move(gpio->button);

@@ -76,5 +76,63 @@ TEST(CaptureCommand, FixtureCaptureWritesASession) {
     std::filesystem::remove_all(root);
 }
 
+TEST(CaptureCommand, UsesTheConfiguredRig) {
+    const auto root = test::tempDir("cli-rig");
+    test::writeSequence(root, "front");
+    test::writeSequence(root, "profile");
+    const auto out = root / "out";
+    auto write = [&](const std::string& name, const std::string& toml) {
+        std::ofstream(root / name) << toml;
+        return (root / name).string();
+    };
+    // An empty config: the [rig] defaults (500 ms settle, 20 ms pulse, +20 %, two retries).
+    const CliRun def = run("--config " + write("empty.toml", "") + " capture --fixture " +
+                           root.string() + " --out " + out.string());
+    ASSERT_EQ(def.status, 0) << def.out;
+    EXPECT_NE(def.out.find("rig: settle 500 ms, flash pulse 20.0 ms, jump >= 2.0 and >= 20 %, 2 "
+                           "retries, capture timeout 5000 ms"),
+              std::string::npos)
+        << def.out;
+    auto flashWidth = [&] {
+        std::ifstream in(out / "capture.json");
+        const auto j = nlohmann::json::parse(in);
+        return j["flash"]["end_us"].get<std::int64_t>() - j["flash"]["start_us"].get<std::int64_t>();
+    };
+    EXPECT_EQ(flashWidth(), 20000);
+
+    const CliRun rig = run("--config " +
+                           write("rig.toml",
+                                 "[rig]\nsettle_time = \"100ms\"\nflash_pulse = \"60ms\"\n"
+                                 "retries = 0\ncapture_timeout = \"4s\"\n") +
+                           " capture --fixture " + root.string() + " --out " + out.string());
+    ASSERT_EQ(rig.status, 0) << rig.out;
+    EXPECT_NE(rig.out.find("rig: settle 100 ms, flash pulse 60.0 ms, jump >= 2.0 and >= 20 %, 0 "
+                           "retries, capture timeout 4000 ms"),
+              std::string::npos)
+        << rig.out;
+    EXPECT_EQ(flashWidth(), 60000);
+
+    // rig.brightness_jump: +1000 % is more than the fixture's flash gives; no retry configured.
+    const CliRun jump = run("--config " +
+                            write("jump.toml", "[rig]\nbrightness_jump = 10.0\nretries = 0\n"
+                                               "settle_time = \"100ms\"\n") +
+                            " capture --fixture " + root.string() + " --out " + out.string());
+    EXPECT_EQ(jump.status, 1) << jump.out;
+    EXPECT_NE(jump.out.find("NoFlash"), std::string::npos) << jump.out;
+    EXPECT_NE(jump.out.find("% < 1000 % over ambient"), std::string::npos) << jump.out;
+    EXPECT_NE(jump.out.find("(after 1 flash attempt)"), std::string::npos) << jump.out;
+
+    // The command line still wins over the config.
+    const CliRun cli = run("--config " + (root / "jump.toml").string() +
+                           " capture --brightness-jump 0.5 --flash-width 30 --settle 50 --fixture " +
+                           root.string() + " --out " + out.string());
+    ASSERT_EQ(cli.status, 0) << cli.out;
+    EXPECT_NE(cli.out.find("rig: settle 50 ms, flash pulse 30.0 ms, jump >= 2.0 and >= 50 %"),
+              std::string::npos)
+        << cli.out;
+    EXPECT_EQ(flashWidth(), 30000);
+    std::filesystem::remove_all(root);
+}
+
 }  // namespace
 }  // namespace headbooth::capture

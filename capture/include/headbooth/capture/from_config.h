@@ -3,6 +3,7 @@
 // the one place that knows both the TOML structs and the capture option structs.
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "headbooth/capture/camera_factory.h"
@@ -33,6 +34,8 @@ struct CaptureSetup {
 /// Builds cameras by backend name (roles with backend "none" are left out), the GPIO lines and
 /// the rig. Nothing is opened yet (rig->start() does). Errors: InvalidArgument (a role missing,
 /// no flash because gpio is "none"), NoDevice/Busy (GPIO), Unsupported (libcamera not built).
-Result<CaptureSetup> buildCapture(const config::Config& config);
+/// `rig` replaces rigOptionsFromConfig(config) (the CLI's overrides).
+Result<CaptureSetup> buildCapture(const config::Config& config,
+                                  std::optional<RigOptions> rig = std::nullopt);
 
 }  // namespace headbooth::capture

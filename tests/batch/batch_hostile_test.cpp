@@ -121,20 +121,15 @@ TEST_F(batch_hostile, SymlinksOutOfTheRootAreNeverFollowed) {
         EXPECT_NE(r.out.find("0 processed, 0 skipped (up to date), 0 failed, 4 broken"),
                   std::string::npos)
             << r.out;
-        EXPECT_NE(r.out.find("2026-12-24/120000-aaaaaa: BrokenCapture: the session directory "
-                             "is a symbolic link (not followed)"),
-                  std::string::npos)
-            << r.out;
-        EXPECT_NE(r.out.find("2026-12-25: BrokenCapture: the date directory is a symbolic link"),
-                  std::string::npos)
-            << r.out;
-        EXPECT_NE(r.out.find("raw file front.png is a symbolic link (not followed)"),
-                  std::string::npos)
-            << r.out;
-        EXPECT_NE(r.out.find("lists a raw file '../../../elsewhere/secret.png' that is not a "
-                             "plain file name"),
-                  std::string::npos)
-            << r.out;
+        const auto says = [&](const std::string& line) {
+            EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
+        };
+        says(
+            "2026-12-24/120000-aaaaaa: BrokenCapture: the session directory is a symbolic link "
+            "(not followed)");
+        says("2026-12-25: BrokenCapture: the date directory is a symbolic link");
+        says("raw file front.png is a symbolic link (not followed)");
+        says("lists a raw file '../../../elsewhere/secret.png' that is not a plain file name");
     }
     EXPECT_EQ(snapshot(elsewhere), before) << "something was written or deleted outside the root";
     EXPECT_FALSE(fs::exists(elsewhere / "sess" / ".lock"));
@@ -144,8 +139,7 @@ TEST_F(batch_hostile, SymlinksOutOfTheRootAreNeverFollowed) {
 TEST_F(batch_hostile, SessionIdsAreValidated) {
     const CliResult bad = batch("--session ../../x");
     EXPECT_EQ(bad.status, 2) << bad.out << bad.err;
-    EXPECT_NE(bad.err.find("--session '../../x': not a session id"), std::string::npos)
-        << bad.err;
+    EXPECT_NE(bad.err.find("--session '../../x': not a session id"), std::string::npos) << bad.err;
     const CliResult absent = batch("--session 2026-12-24/120000-a1b2c3");
     EXPECT_EQ(absent.status, 2) << absent.out << absent.err;
     EXPECT_NE(absent.err.find("--session 2026-12-24/120000-a1b2c3: no such session under " +
@@ -163,8 +157,7 @@ TEST_F(batch_hostile, ASecondRunnerOnTheSameReportDirectoryRefusesNamingTheFirst
     EXPECT_EQ(r.status, 1) << r.out << r.err;
     EXPECT_NE(r.err.find("Busy: " + (root() / ".batch.lock").string() + " is held by pid " +
                          std::to_string(::getpid()) +
-                         ": another headbooth batch is writing its report into " +
-                         root().string()),
+                         ": another headbooth batch is writing its report into " + root().string()),
               std::string::npos)
         << r.err;
     EXPECT_FALSE(fs::exists(root() / "index.html")) << "the second runner wrote a report";

@@ -6,6 +6,7 @@ set_target_properties(headboothd_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAK
 
 headbooth_add_gtest(NAME test_daemon SOURCES daemon_test.cpp daemon_recovery_test.cpp
     daemon_control_test.cpp instance_test.cpp visitor_screens_test.cpp
+    default_settings_test.cpp
     LIBS headbooth::booth LABELS e2e integration TIMEOUT 300)
 add_dependencies(test_daemon headboothd_test headbooth)
 if(TARGET headboothd)

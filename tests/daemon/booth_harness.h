@@ -10,12 +10,14 @@
 
 #include <array>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -32,6 +34,37 @@ using namespace std::chrono_literals;
 inline fs::path binary(const char* name) {
     const char* dir = std::getenv("HEADBOOTH_BINARY_DIR");
     return (dir ? fs::path(dir) : headbooth::test::binaryDir()) / "tests" / name;
+}
+
+/// Runs the operator CLI (bin/headbooth) with `args`; its output, stderr included.
+inline std::string runCli(const std::string& args, int* status) {
+    const char* cli = std::getenv("HEADBOOTH_CLI");
+    const std::string bin = cli ? cli : (headbooth::test::binaryDir() / "bin/headbooth").string();
+    std::string out;
+    FILE* p = ::popen((bin + " " + args + " 2>&1").c_str(), "r");
+    if (!p) return out;
+    std::array<char, 4096> buf{};
+    while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+    const int st = ::pclose(p);
+    *status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return out;
+}
+
+/// Screens whose frames the daemon dumped (--dump-frames): "0003-countdown.png" → "countdown".
+inline std::set<std::string> dumpedScreens(const fs::path& dir) {
+    std::set<std::string> shown;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().extension() == ".png" && e.path().filename().string()[0] != '.')
+            shown.insert(e.path().stem().string().substr(5));
+    return shown;
+}
+
+/// How often `what` occurs in `text` (a daemon log).
+inline int occurrences(const std::string& text, const std::string& what) {
+    int n = 0;
+    for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
 }
 
 /// A recorded sequence (docs/architecture.md §12.2) of `frames` frames, the one at `flashIndex`
@@ -70,13 +103,18 @@ inline void writeSequence(const fs::path& root, const std::string& camera, int w
     std::ofstream(dir / "manifest.json") << m.dump(2);
 }
 
+/// What Booth::config writes. The rig is the shipped one ([rig] defaults: settle_time 500 ms,
+/// flash_pulse 20 ms, retries 2 after 500 ms, capture_timeout 5 s) unless `rig` says otherwise.
 struct BoothSettings {
     int width = 640, height = 480;
-    std::string countdown = "1s";
-    std::string resultTime = "1s";
+    std::string countdown = "1s";   ///< display.countdown; empty: the default (3 s)
+    std::string resultTime = "1s";  ///< display.result_time; empty: the default (20 s)
     std::string minFree = "1MiB";
     std::string grabTimeout = "400ms";
-    std::string captureTimeout = "3s";
+    std::string rig;  ///< lines of the [rig] table; empty: the defaults
+    /// The display as shipped but headless (mode auto = 1280×720, TSD shading, antialias auto,
+    /// MSAA 4) instead of the cheap 320×240 unlit screen without MSAA.
+    bool defaultDisplay = false;
     int frontStallAfter = 0, profileDisconnectAfter = 0, frontCorruptEvery = 0;
     std::string extra;  ///< appended TOML
 };
@@ -130,12 +168,11 @@ class Booth {
         camera("front", s.frontStallAfter, 0, s.frontCorruptEvery);
         camera("profile", 0, s.profileDisconnectAfter, 0);
         t += "[gpio]\nbackend = \"sim\"\n";
-        t += "[rig]\nsettle_time = \"100ms\"\nflash_pulse = \"60ms\"\nretries = 1\n"
-             "retry_delay = \"50ms\"\ncapture_timeout = \"" +
-             s.captureTimeout + "\"\n";
-        t += "[display]\nsurface = \"headless\"\nmode = \"320x240\"\nshading = \"unlit\"\n"
-             "msaa = 0\ncountdown = \"" +
-             s.countdown + "\"\nresult_time = \"" + s.resultTime + "\"\n";
+        if (!s.rig.empty()) t += "[rig]\n" + s.rig + "\n";
+        t += "[display]\nsurface = \"headless\"\n";
+        if (!s.defaultDisplay) t += "mode = \"320x240\"\nshading = \"unlit\"\nmsaa = 0\n";
+        if (!s.countdown.empty()) t += "countdown = \"" + s.countdown + "\"\n";
+        if (!s.resultTime.empty()) t += "result_time = \"" + s.resultTime + "\"\n";
         t += "[storage]\nstate_dir = \"" + (dir_ / "state").string() + "\"\n";
         t += "[storage.retention]\nmin_free = \"" + s.minFree + "\"\n";
         t += "[booth]\ncontrol_socket = \"" + socket().string() + "\"\n";
@@ -189,6 +226,21 @@ class Booth {
             std::this_thread::sleep_for(50ms);
         }
         return false;
+    }
+    /// Captures finished (ok + failed) according to a status answer.
+    static int capturesFinished(const nlohmann::json& s) {
+        return s["captures"].value("ok", 0) + s["captures"].value("failed", 0);
+    }
+    /// Waits until more than `done` captures have finished and the booth is past capturing and
+    /// processing (on the result, error or idle screen).
+    bool waitCapturedAfter(int done, std::chrono::milliseconds timeout,
+                           nlohmann::json* last) const {
+        return waitFor(
+            [done](const nlohmann::json& j) {
+                const std::string st = j["state"];
+                return capturesFinished(j) > done && st != "processing" && st != "capturing";
+            },
+            timeout, last);
     }
     bool waitReady(std::chrono::milliseconds timeout = 30s) const {
         return waitFor([](const nlohmann::json& s) { return s.value("ready", false); }, timeout);

@@ -89,6 +89,11 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
     cfg.profileDisconnectAfter = 31;
     cfg.frontCorruptEvery = 9;  // corrupt frames skipped throughout (a corrupt flash → retry)
     cfg.grabTimeout = "200ms";  // frames come every 33 ms: a stall is told in 200 ms
+    // The default rig but a short settle: the faults strike every 31 and 40 delivered frames, and
+    // the default 500 ms settle (15 frames, counted from the previous capture or a reopen) would
+    // put a fault into most captures and double the time each takes, so the 200 captures would
+    // not fit the budget. The flash timing in the default settle: DaemonDefaults.
+    cfg.rig = "settle_time = \"100ms\"";
     b.writeConfig(cfg);
     NotifySocket notify(b.dir() / "notify.sock");
     b.start({"NOTIFY_SOCKET=" + (b.dir() / "notify.sock").string()});
@@ -113,7 +118,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
             },
             30s, &s))
             << s.dump() << b.log();
-        const int done = s["captures"].value("ok", 0) + s["captures"].value("failed", 0);
+        const int done = Booth::capturesFinished(s);
         auto t = b.request("trigger");
         ASSERT_TRUE(t.value("ok", false)) << t.dump();
         if (!t.value("accepted", false)) {  // a camera failed (e.g. in the preview) meanwhile
@@ -122,14 +127,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
             ASSERT_LT(refused, 200) << t.dump() << b.log();
             continue;
         }
-        ASSERT_TRUE(b.waitFor(
-            [done](const auto& j) {
-                const std::string st = j["state"];
-                return j["captures"].value("ok", 0) + j["captures"].value("failed", 0) > done &&
-                       st != "processing" && st != "capturing";
-            },
-            30s, &s))
-            << s.dump() << b.log();
+        ASSERT_TRUE(b.waitCapturedAfter(done, 30s, &s)) << s.dump() << b.log();
         const ProcUsage u = procUsage(b.pid());
         if (attempts == 10) warm = steadyUsage(b.pid());
         if (attempts >= 10) {
@@ -143,13 +141,17 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const int ok = s["captures"].value("ok", 0), failed = s["captures"].value("failed", 0);
+    const std::string log = b.log();
     std::printf(
         "[soak] %d triggered captures in %.1f s (%.2f s each): %d ok, %d failed, %llu "
-        "camera recoveries, faults %s, %d presses refused, %d processed; fds %d→%d (peak %d), "
-        "threads %d→%d (peak %d), VmRSS %ld→%ld KiB (peak %ld)\n",
+        "camera recoveries, faults %s, %d flash retries, %d NoFlash, %d presses refused, %d "
+        "processed; fds %d→%d (peak %d), threads %d→%d (peak %d), VmRSS %ld→%ld KiB (peak "
+        "%ld)\n",
         attempts, secs, secs / std::max(1, attempts), ok, failed,
         static_cast<unsigned long long>(s.value("camera_recoveries", 0ULL)),
-        s["camera_faults"].dump().c_str(), refused, s["processing"].value("ok", 0), warm.fds,
+        s["camera_faults"].dump().c_str(), occurrences(log, "retrying the flash"),
+        occurrences(log, "capture failed: NoFlash"), refused, s["processing"].value("ok", 0),
+        warm.fds,
         end.fds, peak.fds, warm.threads, end.threads, peak.threads, warm.rssKiB, end.rssKiB,
         peak.rssKiB);
     EXPECT_EQ(attempts, target) << "the captures did not fit the time budget";
@@ -160,9 +162,9 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
     // Both kinds of camera fault hit, and each was recovered from without a restart.
     EXPECT_GE(s["camera_faults"].value("Timeout", 0), 1) << s.dump();
     EXPECT_GE(s["camera_faults"].value("Disconnected", 0), 1) << s.dump();
-    EXPECT_NE(b.log().find("disconnected (injected fault)"), std::string::npos);
-    EXPECT_NE(b.log().find("(injected stall)"), std::string::npos);
-    EXPECT_NE(b.log().find("cameras are back"), std::string::npos);
+    EXPECT_NE(log.find("disconnected (injected fault)"), std::string::npos);
+    EXPECT_NE(log.find("(injected stall)"), std::string::npos);
+    EXPECT_NE(log.find("cameras are back"), std::string::npos);
     // systemd's STATUS= said why while a camera was reopened.
     EXPECT_GE(notify.count("STATUS=camera problem: ", "Disconnected") +
                   notify.count("STATUS=unavailable: ", "Disconnected"),

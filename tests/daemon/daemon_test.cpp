@@ -5,7 +5,6 @@
 // daemon_control_test.cpp.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cstdio>
 #include <set>
 
@@ -21,29 +20,6 @@ namespace {
 
 namespace core = pipeline::core;
 
-std::string runCli(const std::string& args, int* status) {
-    const char* cli = std::getenv("HEADBOOTH_CLI");
-    const std::string bin = cli ? cli : (headbooth::test::binaryDir() / "bin/headbooth").string();
-    std::string out;
-    FILE* p = ::popen((bin + " " + args + " 2>&1").c_str(), "r");
-    if (!p) return out;
-    std::array<char, 4096> buf{};
-    while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-    const int st = ::pclose(p);
-    *status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return out;
-}
-
-/// Screens whose frames the daemon dumped (--dump-frames): "0003-countdown.png" → "countdown".
-std::set<std::string> dumpedScreens(const fs::path& dir) {
-    std::set<std::string> shown;
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir, ec))
-        if (e.path().extension() == ".png" && e.path().filename().string()[0] != '.')
-            shown.insert(e.path().stem().string().substr(5));
-    return shown;
-}
-
 // End to end: the real headboothd (bin/headboothd, the real pipeline) with fixture cameras
 // replaying a synthetic person (headbooth fixtures synth), sim GPIO and the headless display.
 TEST(Daemon, EndToEndButtonToResult) {
@@ -57,7 +33,6 @@ TEST(Daemon, EndToEndButtonToResult) {
     cfg.width = 1600;  // the synthetic fixture's size
     cfg.height = 1200;
     cfg.extra = "[pipeline.texture]\nsize = 512\n";  // as test_process: seconds, not minutes
-    cfg.captureTimeout = "10s";  // first decodes of 1600×1200 fixture frames on a loaded machine
     b.writeConfig(cfg);
     b.start({}, {}, /*dumpFrames=*/true);
     ASSERT_TRUE(b.waitReady()) << b.log();
@@ -171,7 +146,8 @@ TEST(Daemon, KillNineDuringCaptureAndProcessingLosesNothing) {
         ASSERT_TRUE(b.waitReady()) << b.log();
         auto t = b.request("trigger");
         ASSERT_TRUE(t.value("accepted", false)) << t.dump();
-        // Capture ≈ 0.3–0.6 s, processing ≥ 0.6 s: kill anywhere in the first 1.6 s.
+        // Capture ≈ 0.5–0.9 s (the 500 ms settle counts from the cameras' start), processing
+        // ≥ 0.6 s: kill anywhere in the first 1.6 s.
         std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 1600));
         const std::string state = b.status().value("state", "");
         killedProcessing += state == "processing";

@@ -101,7 +101,7 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
 
     const char* env = std::getenv("HEADBOOTH_SOAK_CAPTURES");
     const int target = env ? std::atoi(env) : 200;
-    const auto budget = 180s;  // a safety stop: 200 captures take ≈ 105 s here
+    const auto budget = 180s;  // a safety stop: 200 captures take ≈ 75 s here
     const auto t0 = std::chrono::steady_clock::now();
     ProcUsage warm{}, peak{};
     int attempts = 0;

@@ -90,9 +90,9 @@ TEST(Daemon, CameraFaultsRecoverWithoutRestartAndLeakNothing) {
     cfg.frontCorruptEvery = 9;  // corrupt frames skipped throughout (a corrupt flash → retry)
     cfg.grabTimeout = "200ms";  // frames come every 33 ms: a stall is told in 200 ms
     // The default rig but a short settle: the faults strike every 31 and 40 delivered frames, and
-    // the default 500 ms settle (15 frames, counted from the previous capture or a reopen) would
-    // put a fault into most captures and double the time each takes, so the 200 captures would
-    // not fit the budget. The flash timing in the default settle: DaemonDefaults.
+    // the default 500 ms settle (15 frames, counted from the previous capture or a reopen) puts a
+    // fault into most captures (129 of 188 failed) and takes 0.96 s a capture instead of 0.37 s,
+    // so the 200 captures do not fit the budget. The default settle: DaemonDefaults.
     cfg.rig = "settle_time = \"100ms\"";
     b.writeConfig(cfg);
     NotifySocket notify(b.dir() / "notify.sock");

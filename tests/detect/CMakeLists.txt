@@ -7,3 +7,6 @@ headbooth_add_gtest(NAME test_detect_fixtures SOURCES fixture_test.cpp fixture_b
 # `headbooth calibrate background` and the model-path keys through the CLI (fixture cameras).
 headbooth_add_gtest(NAME test_detect_calibrate SOURCES calibrate_cli_test.cpp
     LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
+# Profile detection on the real development set (skipped unless HEADBOOTH_REALPAIRS is set).
+headbooth_add_gtest(NAME test_detect_realpairs_profile SOURCES realpairs_profile_test.cpp
+    LIBS headbooth::pipeline LABELS integration TIMEOUT 600)

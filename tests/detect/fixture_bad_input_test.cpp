@@ -167,7 +167,7 @@ TEST(DetectFaceInput, ProfileFacingTheWrongWay) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, "WrongProfileSide");
     EXPECT_THAT(r.error().message,
-                HasSubstr("profile camera: the nose points right but profile.side = left"));
+                HasSubstr("profile camera: the nose points right but pipeline.profile_side = left"));
 }
 
 }  // namespace

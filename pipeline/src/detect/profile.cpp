@@ -230,8 +230,9 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         return makeError(
             "WrongProfileSide",
             "profile camera: the nose points " + sideWord(seen) +
-                " but profile.side = " + sideWord(params.profileSide) +
-                "; the subject faces the wrong way (or set profile.side = " + sideWord(seen) + ")");
+                " but pipeline.profile_side = " + sideWord(params.profileSide) +
+                "; the subject faces the wrong way (or set pipeline.profile_side = " +
+                sideWord(seen) + ")");
     det.side = seen;
     const bool left = seen == ProfileSide::Left;
     det.facialContour = left ? leftC : rightC;
@@ -371,7 +372,17 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     for (auto& q : det.facialContour) q += off;
     for (auto& q : det.backContour) q += off;
     for (auto& [name, l] : det.landmarks) l.position += off;
-    (void)rgb;
+    // The tragus (the ear is inside the outline): image evidence, not the contour.
+    cv::Mat bgr = core::toMat(rgb);
+    if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+    const auto tragus =
+        findTragus(bgr, det.landmarks.at("pronasale").position,
+                   det.headHeightPx > 0 ? det.headHeightPx : H0, left);
+    if (tragus)
+        det.landmarks[left ? "tragus_left" : "tragus_right"] = *tragus;
+    else
+        warnings.push_back({"NoTragus",
+                            "profile camera: the ear could not be found (is it covered by hair?)"});
     return det;
 }
 

@@ -56,36 +56,6 @@ Result<HeadPrior> frontPrior(const FrontDetection& f, cv::Size size) {
     return p;
 }
 
-// Profile: the skin region (face side, ear, neck) locates the head; hair extends it up and back.
-Result<HeadPrior> profilePrior(const cv::Mat& bgr, const DetectParams& params) {
-    const double s = std::min(1.0, 400.0 / bgr.cols);
-    cv::Mat small;
-    cv::resize(bgr, small, cv::Size(), s, s, cv::INTER_AREA);
-    cv::Mat skin = skinMask(small);
-    cv::medianBlur(skin, skin, oddAperture(params.medianAperture, small.cols));
-    skin = largestComponent(skin);
-    const cv::Rect sb = cv::boundingRect(skin);
-    if (sb.area() < 0.005 * small.total() || cv::countNonZero(skin) < 0.003 * small.total())
-        return makeError("NoHead",
-                         "profile camera: no head found (no skin-coloured region); check that "
-                         "the subject is in front of the profile camera and lit by the flash");
-    HeadPrior p;
-    const double x0 = sb.x / s, y0 = sb.y / s, w = sb.width / s, h = sb.height / s;
-    // Skin height ≈ hairline to the neck; head length (front–back) ≈ the skin's height.
-    const double L = std::max(w, 0.8 * h);
-    const double cx = x0 + w / 2, top = y0 - 0.35 * L, bottom = y0 + h;
-    p.likely = cv::RotatedRect(cv::Point2f(cx, 0.5 * (top + bottom)),
-                               cv::Size2f(1.3 * L, bottom - top), 0.f);
-    cv::Moments mo = cv::moments(skin, true);
-    p.seed = cv::Point(cvRound(mo.m10 / mo.m00 / s), cvRound(mo.m01 / mo.m00 / s));
-    p.sure = cv::Rect(p.seed.x - cvRound(0.08 * L), p.seed.y - cvRound(0.08 * L), cvRound(0.16 * L),
-                      cvRound(0.16 * L));
-    p.roi = cv::Rect(cvRound(cx - 1.1 * L), cvRound(top - 0.3 * L), cvRound(2.2 * L),
-                     cvRound(bottom - top + 0.8 * L)) &
-            cv::Rect(0, 0, bgr.cols, bgr.rows);
-    return p;
-}
-
 // Full-resolution boundary refinement: GrabCut ran on a copy downscaled by `s`; its mask,
 // upsampled, is right to about 1/s pixels. In the band where the coarse mask is uncertain
 // (between its eroded and dilated versions) each full-resolution pixel is tested against the
@@ -95,8 +65,10 @@ Result<HeadPrior> profilePrior(const cv::Mat& bgr, const DetectParams& params) {
 // a "closer to the head mean" test would shave the outline. The local statistics come from
 // box-filtered sums over the sure background of the *downscaled* image (they vary slowly), so
 // the full-resolution cost is one pass over the region of interest.
-cv::Mat refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small, const cv::Mat& fgSmall,
-                       double s) {
+}  // namespace
+
+cv::Mat internal::refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small,
+                                 const cv::Mat& fgSmall, double s) {
     cv::Mat sureFg, notBg;
     cv::erode(fgSmall, sureFg, cv::Mat(), cv::Point(-1, -1), 2);
     cv::dilate(fgSmall, notBg, cv::Mat(), cv::Point(-1, -1), 2);
@@ -146,6 +118,8 @@ cv::Mat refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small, const cv::Ma
     return out;
 }
 
+namespace {
+
 // GrabCut on the region of interest, downscaled so its longer side is params.grabCutSide.
 // Returns the full-resolution mask of the ROI (roi-sized).
 cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const DetectParams& params) {
@@ -190,7 +164,19 @@ cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const DetectParams& 
     return refineBoundary(bgr(roi), small, fgSmall, s);
 }
 
-cv::Mat plateHead(const cv::Mat& bgr, const cv::Mat& plate, const DetectParams& params) {
+}  // namespace
+
+Result<cv::Mat> internal::plateHead(const cv::Mat& bgr, const Image8& plateImage,
+                                    const std::string& cam, const DetectParams& params) {
+    if (plateImage.width != bgr.cols || plateImage.height != bgr.rows)
+        return makeError("PlateMismatch", cam + " camera: the background plate is " +
+                                              std::to_string(plateImage.width) + "x" +
+                                              std::to_string(plateImage.height) +
+                                              " but the photo is " + std::to_string(bgr.cols) +
+                                              "x" + std::to_string(bgr.rows) +
+                                              "; capture a new plate with this camera");
+    cv::Mat plate = core::toMat(plateImage);
+    if (plate.channels() == 1) cv::cvtColor(plate, plate, cv::COLOR_GRAY2BGR);
     cv::Mat a, b, diff;
     cv::GaussianBlur(bgr, a, cv::Size(5, 5), 0);
     cv::GaussianBlur(plate, b, cv::Size(5, 5), 0);
@@ -204,15 +190,17 @@ cv::Mat plateHead(const cv::Mat& bgr, const cv::Mat& plate, const DetectParams& 
     return m;
 }
 
+namespace {
+
 cv::Mat skinHead(const cv::Mat& skinFull, const DetectParams& params) {
     cv::Mat m;
     cv::medianBlur(skinFull, m, oddAperture(params.medianAperture * 2 + 1, skinFull.cols));
     return m;
 }
 
-// Neck line: rows more than maxNeckBelowChin face heights below the chin, or from where the
-// silhouette widens into shoulders, are cut. Returns the first removed row or -1.
-int cutNeck(cv::Mat& mask, double chinY, double faceH, const DetectParams& params) {
+}  // namespace
+
+int internal::cutNeck(cv::Mat& mask, double chinY, double faceH, const DetectParams& params) {
     if (chinY < 0 || faceH <= 0) return -1;
     int cut = std::min(mask.rows, cvRound(chinY + params.maxNeckBelowChin * faceH));
     int narrowest = std::numeric_limits<int>::max();
@@ -231,18 +219,33 @@ int cutNeck(cv::Mat& mask, double chinY, double faceH, const DetectParams& param
     return cut;
 }
 
-}  // namespace
+Result<void> internal::outlineSilhouette(cv::Mat& mask, const cv::Rect& work, double chinY,
+                                         double faceH, const std::string& cam,
+                                         const DetectParams& params, Silhouette& sil) {
+    const int cut = cutNeck(mask, chinY, faceH, params);
+    sil.neckLineY = cut >= 0 ? cut + work.y : -1;
+    mask = largestComponent(mask);
+    if (cv::countNonZero(mask) == 0)
+        return makeError("NoHead", cam +
+                                       " camera: no head outline found; check the backdrop "
+                                       "and that the subject is in the picture");
+    const auto contour = outerContour(mask);
+    sil.contour.reserve(contour.size());
+    for (const auto& q : contour) sil.contour.emplace_back(q.x + work.x, q.y + work.y);
+    sil.box = toBox(cv::boundingRect(mask) + work.tl());
+    return {};
+}
 
 Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
                                const DetectParams& params, std::vector<Warning>& warnings) {
+    if (!hints.face) return segmentProfileHead(rgb, hints, params, warnings);
     const std::string& cam = hints.viewName;
     if (auto ok = checkImage(rgb, cam, params); !ok) return ok.error();
     cv::Mat bgr = core::toMat(rgb);
     if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
     const cv::Rect whole(0, 0, bgr.cols, bgr.rows);
 
-    Result<HeadPrior> prior =
-        hints.face ? frontPrior(*hints.face, bgr.size()) : profilePrior(bgr, params);
+    Result<HeadPrior> prior = frontPrior(*hints.face, bgr.size());
     if (!prior && !hints.plate) return prior.error();
 
     // All mask work happens in `work` (the GrabCut region, or the whole image); the mask is
@@ -251,16 +254,9 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     cv::Rect work = whole;
     cv::Mat mask;
     if (hints.plate) {
-        if (hints.plate->width != rgb.width || hints.plate->height != rgb.height)
-            return makeError("PlateMismatch", cam + " camera: the background plate is " +
-                                                  std::to_string(hints.plate->width) + "x" +
-                                                  std::to_string(hints.plate->height) +
-                                                  " but the photo is " + std::to_string(rgb.width) +
-                                                  "x" + std::to_string(rgb.height) +
-                                                  "; capture a new plate with this camera");
-        cv::Mat plate = core::toMat(*hints.plate);
-        if (plate.channels() == 1) cv::cvtColor(plate, plate, cv::COLOR_GRAY2BGR);
-        mask = plateHead(bgr, plate, params);
+        auto diff = plateHead(bgr, *hints.plate, cam, params);
+        if (!diff) return diff.error();
+        mask = *diff;
         sil.method = SilhouetteMethod::Plate;
         sil.confidence = 0.95;
     } else {
@@ -302,30 +298,11 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
                                            "and that the subject is in the picture");
     }
 
-    // Neck line (work coordinates). Profile: chin height and face height estimated from the
-    // head's length (widest row of the upper half).
-    double chinY = prior ? prior->chinY - work.y : -1, faceH = prior ? prior->faceH : 0;
-    if (!hints.face) {
-        const cv::Rect bb = cv::boundingRect(mask);
-        int L = 0;
-        for (int y = bb.y; y < bb.y + bb.height / 2; ++y)
-            L = std::max(L, cv::countNonZero(mask.row(y)));
-        chinY = bb.y + 1.2 * L;
-        faceH = 0.62 * L;
-    }
-    const int cut = cutNeck(mask, chinY, faceH, params);
-    sil.neckLineY = cut >= 0 ? cut + work.y : -1;
-    mask = largestComponent(mask);
-    if (cv::countNonZero(mask) == 0)
-        return makeError("NoHead", cam +
-                                       " camera: no head outline found; check the backdrop "
-                                       "and that the subject is in the picture");
-
-    const auto contour = outerContour(mask);
-    sil.contour.reserve(contour.size());
-    for (const auto& q : contour) sil.contour.emplace_back(q.x + work.x, q.y + work.y);
-    const cv::Rect bb = cv::boundingRect(mask) + work.tl();
-    sil.box = toBox(bb);
+    // Neck line (work coordinates).
+    const double chinY = prior ? prior->chinY - work.y : -1, faceH = prior ? prior->faceH : 0;
+    if (auto ok = outlineSilhouette(mask, work, chinY, faceH, cam, params, sil); !ok)
+        return ok.error();
+    const cv::Rect bb = toRect(sil.box);
     const int m = params.borderMarginPx;
     if (bb.x < m || bb.y < m || bb.br().x > bgr.cols - m)
         return makeError("FaceCut", cam + " camera: the head is cut by the image border (" +

@@ -48,7 +48,7 @@ std::optional<ProfileSide> profileSideFromString(const std::string& s);
 ///   "NoFace"        no face found in the front image
 ///   "AmbiguousFace" two or more faces of about the same size and centrality
 ///   "FaceCut"       the face box (or head silhouette) touches the image border
-///   "WrongProfileSide" the profile's nose points the other way than profile.side
+///   "WrongProfileSide" the profile's nose points the other way than pipeline.profile_side
 ///   "NoHead"        no head silhouette could be separated from the background
 ///   "UniformImage"  the image is empty, blank or has (almost) no contrast
 ///   "ImageTooSmall" below DetectParams::minImageSide pixels on a side
@@ -181,7 +181,9 @@ struct Silhouette {
 };
 
 /// Seed 2 Fig. 8 profile analysis. Named landmarks use CONTRACTS.md names: the midline points
-/// from the facial contour, opisthocranion from the back contour. The tragus is not detected.
+/// from the facial contour, opisthocranion from the back contour, and the tragus ("tragus_left"
+/// or "tragus_right", the side the camera sees) from the concha inside the outline (absent,
+/// with a NoTragus warning, when no ear hollow is visible).
 struct ProfileDetection {
     ProfileSide side = ProfileSide::Left;  ///< verified from the image
     Eigen::Vector2d headCentre = Eigen::Vector2d::Zero();

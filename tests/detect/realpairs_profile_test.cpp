@@ -1,0 +1,213 @@
+// Profile detection on the real development set (docs/detection.md "real photographs"): the
+// folder named by HEADBOOTH_REALPAIRS (subjects 021–039, tools/realpairs extracts it), against
+// the annotations made by eye in tests/data/realpairs/ (README.md there). Skipped when the
+// variable is not set: CI has no real photographs (the synthetic fixture tests in
+// fixture_profile_test.cpp guard the same failure modes).
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/core/image_cv.h"
+#include "headbooth/pipeline/detect/detect.h"
+
+namespace {
+
+using namespace headbooth::pipeline;
+using headbooth::makeError;
+using headbooth::Result;
+namespace fs = std::filesystem;
+
+const fs::path kData = fs::path(HEADBOOTH_SOURCE_DIR) / "tests/data/realpairs";
+
+std::string realpairs() {
+    const char* v = std::getenv("HEADBOOTH_REALPAIRS");
+    return v && *v ? v : "";
+}
+
+#define REQUIRE_REALPAIRS()                                                                    \
+    if (realpairs().empty())                                                                   \
+    GTEST_SKIP() << "HEADBOOTH_REALPAIRS not set: point it at the extracted real development " \
+                    "set (tools/realpairs) to run this test"
+
+struct View {
+    std::string subject, image;  // "021", "left_high"
+    core::ProfileSide side;
+};
+
+std::vector<View> views(bool tilted) {
+    std::vector<View> out;
+    for (int s = 21; s <= 39; ++s) {
+        const std::string subj = "0" + std::to_string(s);
+        for (const char* suffix : tilted ? std::vector<const char*>{"_high", "_low"}
+                                         : std::vector<const char*>{""}) {
+            out.push_back({subj, std::string("left") + suffix, core::ProfileSide::Left});
+            out.push_back({subj, std::string("right") + suffix, core::ProfileSide::Right});
+        }
+    }
+    return out;
+}
+
+struct Outcome {
+    Result<detect::Silhouette> silhouette = makeError("NoHead", "not run");
+    Result<detect::ProfileDetection> analysis = makeError("NoHead", "not run");
+};
+
+Outcome runProfile(const View& v, core::ProfileSide side) {
+    Outcome o;
+    auto img = core::readImage(realpairs() + "/" + v.subject + "/" + v.image + ".jpg");
+    if (!img) {
+        o.silhouette = img.error();
+        return o;
+    }
+    detect::DetectParams p;
+    p.profileSide = side;
+    std::vector<detect::Warning> w;
+    o.silhouette = detect::segmentHead(*img, {"profile", nullptr, nullptr}, p, w);
+    if (o.silhouette) o.analysis = detect::analyseProfile(*img, *o.silhouette, p, w);
+    if (std::getenv("DUMPDBG") && o.silhouette)
+        cv::imwrite("/tmp/rp/dbg/" + v.subject + "_" + v.image + ".png",
+                    core::toMat(o.silhouette->mask));
+    return o;
+}
+
+nlohmann::json readJson(const fs::path& p) {
+    std::ifstream in(p);
+    return nlohmann::json::parse(in);
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+TEST(RealProfile, DetectsStraightAndTiltedProfiles) {
+    REQUIRE_REALPAIRS();
+    for (bool tilted : {false, true}) {
+        int ok = 0, n = 0;
+        for (const View& v : views(tilted)) {
+            const Outcome o = runProfile(v, v.side);
+            ++n;
+            if (o.analysis) {
+                ++ok;
+                continue;
+            }
+            const auto& e = o.silhouette ? o.analysis.error() : o.silhouette.error();
+            ADD_FAILURE_AT(__FILE__, __LINE__)
+                << v.subject << "/" << v.image << ": " << e.code << ": " << e.message;
+        }
+        // Straight: every profile; tilted: the profile part of the 68-of-76 target (a pair
+        // can still fail on its front).
+        if (!tilted) EXPECT_EQ(ok, n);
+        if (tilted) EXPECT_GE(ok, 72) << ok << " of " << n << " tilted profiles";
+    }
+}
+
+TEST(RealProfile, WrongSideIsRefusedNamingTheKey) {
+    REQUIRE_REALPAIRS();
+    for (bool tilted : {false, true})
+        for (const View& v : views(tilted)) {
+            const auto wrong = v.side == core::ProfileSide::Left ? core::ProfileSide::Right
+                                                                 : core::ProfileSide::Left;
+            const Outcome o = runProfile(v, wrong);
+            if (o.analysis) {
+                ADD_FAILURE() << v.subject << "/" << v.image << " accepted the wrong side";
+                continue;
+            }
+            const auto& e = o.silhouette ? o.analysis.error() : o.silhouette.error();
+            EXPECT_EQ(e.code, "WrongProfileSide") << v.subject << "/" << v.image << ": " << e.message;
+            if (e.code == "WrongProfileSide")
+                EXPECT_NE(e.message.find("pipeline.profile_side"), std::string::npos) << e.message;
+        }
+}
+
+// Landmarks against the annotations: error / annotated head height (vertex to menton), median
+// over the views that have the point annotated, per point type.
+TEST(RealProfile, LandmarksMatchAnnotations) {
+    REQUIRE_REALPAIRS();
+    std::map<std::string, std::vector<double>> err;
+    for (const View& v : views(false)) {
+        const fs::path ann = kData / "landmarks" / (v.subject + "_" + v.image + ".json");
+        ASSERT_TRUE(fs::exists(ann)) << ann;
+        const auto ref = readJson(ann)["points"];
+        const Outcome o = runProfile(v, v.side);
+        EXPECT_TRUE(o.analysis) << v.subject << "/" << v.image;
+        auto at = [&](const std::string& n) {
+            return Eigen::Vector2d(ref[n][0].get<double>(), ref[n][1].get<double>());
+        };
+        const double h = (at("vertex") - at("menton")).norm();
+        for (const auto& [name, xy] : ref.items()) {
+            std::string detName = name;
+            if (name == "tragus")
+                detName = v.side == core::ProfileSide::Left ? "tragus_left" : "tragus_right";
+            if (name == "glabella") continue;  // not used downstream; annotated for reference
+            // A point the detector did not find (or a refused view) counts as a full head
+            // height off.
+            if (!o.analysis) {
+                err[name].push_back(1.0);
+                continue;
+            }
+            const auto it = o.analysis->landmarks.find(detName);
+            const double e = it == o.analysis->landmarks.end() || !it->second.found()
+                                 ? 1.0
+                                 : (it->second.position - at(name)).norm() / h;
+            err[name].push_back(e);
+        }
+    }
+    for (const auto& [name, e] : err) {
+        const double limit = name == "tragus" ? 0.03 : 0.02;
+        const double m = median(e);
+        std::printf("%-18s median %.2f %% of head height over %zu views\n", name.c_str(),
+                    100 * m, e.size());
+        EXPECT_LE(m, limit) << name;
+    }
+}
+
+// Silhouettes against the reference polygons that exist (masks/NNN_left.json, ...). Both masks
+// are compared above the same row: the annotated menton plus a quarter of the annotated head
+// height (the reference polygons run further down the neck; README.md).
+TEST(RealProfile, SilhouettesMatchReferenceMasks) {
+    REQUIRE_REALPAIRS();
+    int compared = 0;
+    for (const View& v : views(false)) {
+        const fs::path mp = kData / "masks" / (v.subject + "_" + v.image + ".json");
+        const fs::path lp = kData / "landmarks" / (v.subject + "_" + v.image + ".json");
+        if (!fs::exists(mp) || !fs::exists(lp)) continue;
+        const auto mj = readJson(mp);
+        const auto pts = readJson(lp)["points"];
+        cv::Mat ref = cv::Mat::zeros(mj["size"][1].get<int>(), mj["size"][0].get<int>(), CV_8UC1);
+        std::vector<std::vector<cv::Point>> polys;
+        for (const auto& poly : mj["polygons"]) {
+            polys.emplace_back();
+            for (const auto& q : poly)
+                polys.back().emplace_back(cvRound(q[0].get<double>()), cvRound(q[1].get<double>()));
+        }
+        cv::fillPoly(ref, polys, cv::Scalar(255));
+        const double h = std::hypot(pts["vertex"][0].get<double>() - pts["menton"][0].get<double>(),
+                                    pts["vertex"][1].get<double>() - pts["menton"][1].get<double>());
+        const int cut = std::min(ref.rows, cvRound(pts["menton"][1].get<double>() + 0.25 * h));
+        const Outcome o = runProfile(v, v.side);
+        ASSERT_TRUE(o.silhouette) << v.subject << "/" << v.image;
+        cv::Mat got = core::toMat(o.silhouette->mask).clone();
+        ref.rowRange(cut, ref.rows).setTo(0);
+        got.rowRange(cut, got.rows).setTo(0);
+        const double inter = cv::countNonZero(ref & got), uni = cv::countNonZero(ref | got);
+        const double iou = uni > 0 ? inter / uni : 0;
+        std::printf("%s/%s IoU %.3f\n", v.subject.c_str(), v.image.c_str(), iou);
+        EXPECT_GE(iou, 0.96) << v.subject << "/" << v.image;
+        ++compared;
+    }
+    EXPECT_GT(compared, 0) << "no reference masks in " << (kData / "masks");
+}
+
+}  // namespace

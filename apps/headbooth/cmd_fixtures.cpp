@@ -22,6 +22,8 @@ struct SynthArgs {
     std::string profileSide = "left";
     bool bothProfiles = false;
     int jpegQuality = 0;
+    bool profilePanel = false;
+    double cameraPitchDeg = 0.0;
     bool force = false;
 };
 
@@ -42,6 +44,8 @@ int runSynth(const SynthArgs& a) {
                                              : pipeline::core::ProfileSide::Left;
     o.bothProfiles = a.bothProfiles;
     o.jpegQuality = a.jpegQuality;
+    o.profilePanel = a.profilePanel;
+    o.cameraPitchDeg = a.cameraPitchDeg;
     o.force = a.force;
     if (auto v = synth::validate(o); !v) {
         std::cerr << "headbooth fixtures synth: " << v.error().message << "\n";
@@ -152,6 +156,14 @@ const RegisterCommand reg("fixtures", order::kFixtures, [](CLI::App& parent, Con
         ->add_option("--jpeg-quality", args->jpegQuality,
                      "Write the photographs as JPEG at this quality (1..100) instead of PNG")
         ->check(CLI::Range(1, 100));
+    synth->add_flag("--profile-panel", args->profilePanel,
+                    "Hang a brighter, bluish panel behind the back of the head in the profile "
+                    "views (as in real booths)");
+    synth
+        ->add_option("--camera-pitch", args->cameraPitchDeg,
+                     "Cameras above (+, looking down) or below (-, looking up) eye level, degrees")
+        ->check(CLI::Range(-30.0, 30.0))
+        ->capture_default_str();
     synth->add_flag("--force", args->force, "Write into a non-empty output directory");
     synth->callback([args, &ctx] { ctx.exitCode = runSynth(*args); });
 

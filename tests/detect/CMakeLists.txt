@@ -3,6 +3,7 @@
 headbooth_add_gtest(NAME test_detect_unit SOURCES bad_input_test.cpp
     LIBS headbooth::pipeline LABELS unit)
 headbooth_add_gtest(NAME test_detect_fixtures SOURCES fixture_test.cpp fixture_bad_input_test.cpp
+    fixture_profile_test.cpp
     LIBS headbooth::pipeline LABELS integration TIMEOUT 600)
 # `headbooth calibrate background` and the model-path keys through the CLI (fixture cameras).
 headbooth_add_gtest(NAME test_detect_calibrate SOURCES calibrate_cli_test.cpp

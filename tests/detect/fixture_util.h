@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -48,8 +49,9 @@ struct Fixture {
     core::Image8 gtFront, gtProfile;  // silhouettes
 };
 
-// Generates (once per process) and loads fixture `seed` with camera `camera`.
-inline const Fixture& fixture(int seed, const std::string& camera) {
+// Generates (once per process) and loads fixture `seed` with camera `camera` and the further
+// `fixtures synth` options `extra` (e.g. "--profile-panel").
+inline const Fixture& fixture(int seed, const std::string& camera, const std::string& extra = "") {
     static std::mutex m;
     static std::map<std::string, Fixture> cache;
     static const fs::path root =
@@ -63,7 +65,8 @@ inline const Fixture& fixture(int seed, const std::string& camera) {
         }
     } cleanup{root};
     std::lock_guard lock(m);
-    const std::string key = camera + std::to_string(seed);
+    std::string key = camera + std::to_string(seed);
+    for (char c : extra) key += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
     Fixture f;
@@ -72,7 +75,7 @@ inline const Fixture& fixture(int seed, const std::string& camera) {
         env("HEADBOOTH_CLI", std::string(HEADBOOTH_BINARY_DIR) + "/bin/headbooth");
     const std::string cmd = cli + " fixtures synth --seed " + std::to_string(seed) + " --out " +
                             f.dir.string() + " --size " + env("HEADBOOTH_DETECT_SIZE", "800x600") +
-                            " --camera " + camera + " > /dev/null";
+                            " --camera " + camera + " " + extra + " > /dev/null";
     fs::remove_all(f.dir);
     const int rc = std::system(cmd.c_str());
     EXPECT_EQ(rc, 0) << cmd;

@@ -74,6 +74,9 @@ Result<void> validate(const FixtureOptions& o) {
     if (o.textureSize < 256 || o.textureSize > 8192)
         return makeError("BadSize",
                          "texture size " + std::to_string(o.textureSize) + " must be 256..8192");
+    if (!(std::abs(o.cameraPitchDeg) <= 30.0))
+        return makeError("BadPitch", "camera pitch " + std::to_string(o.cameraPitchDeg) +
+                                         " degrees is out of range: give -30..30");
     if (o.supersample < 1 || o.supersample > 4)
         return makeError("BadSize",
                          "supersampling " + std::to_string(o.supersample) + " must be 1..4");
@@ -111,8 +114,12 @@ std::vector<core::View> fixtureViews(const TemplateSource& src, const core::Mesh
         const double zoom = rng.uniform(0.96, 1.04);
         const double offX = rng.uniform(-0.03, 0.03) * o.width;
         const double offY = rng.uniform(-0.03, 0.03) * o.height;
+        // Pitch about the camera's horizontal axis (image x): a camera above eye level looks
+        // down at the head.
+        const double pitch = o.cameraPitchDeg * M_PI / 180.0;
         const Eigen::Matrix3d R =
-            Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() * s.R;
+            Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+            Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitX()).toRotationMatrix() * s.R;
         const double scale = baseScale * zoom;
         if (o.camera == core::Projection::Orthographic) {
             views.push_back(core::View::orthographic(s.name, o.width, o.height, R, scale, s.lookAt,
@@ -199,8 +206,15 @@ RenderedView renderView(const Scene& sc, std::size_t vi) {
     ro.supersample = sc.options.supersample;
     ro.threads = sc.options.threads;
     const core::View& view = sc.views[vi].view;
-    return {renderLayers(sc.mesh, sc.texture, view, kPinholeDistanceMm, ro),
-            backdropAlbedo(view.width, view.height, sc.backdrop)};
+    RenderedView rv{renderLayers(sc.mesh, sc.texture, view, kPinholeDistanceMm, ro),
+                    backdropAlbedo(view.width, view.height, sc.backdrop)};
+    if (sc.options.profilePanel && vi > 0) {
+        const auto side = sc.options.profileSide;
+        const auto other =
+            side == core::ProfileSide::Left ? core::ProfileSide::Right : core::ProfileSide::Left;
+        hangProfilePanel(rv.wall, sc.mesh, view, vi == 1 ? side : other);
+    }
+    return rv;
 }
 
 core::Image8 exposeFrame(const Scene& sc, std::size_t vi, const RenderedView& rv, int frame) {
@@ -329,6 +343,8 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
                                                     ? nlohmann::json(kPinholeDistanceMm)
                                                     : nlohmann::json(nullptr)},
                           {"backdrop_albedo", rgbJson(sc.backdrop.colour)},
+                          {"profile_panel", o.profilePanel && name != "front"},
+                          {"camera_pitch_deg", o.cameraPitchDeg},
                           {"backdrop_flash_share", sc.backdrop.flashShare}};
 
         if (name == "front") {

@@ -27,6 +27,12 @@ struct FixtureOptions {
     core::ProfileSide profileSide = core::ProfileSide::Left;
     bool bothProfiles = false;  ///< also render the other side (profile_alt)
     int jpegQuality = 0;        ///< 0: PNG images; 1..100: JPEG at that quality
+    /// Profile views: a brighter, bluish panel hangs behind the back of the head, its edge
+    /// over the back third of the head (a booth's side wall; real profile photos have one).
+    bool profilePanel = false;
+    /// Every camera pitched by this angle (degrees, −30..30): + = cameras above eye level
+    /// looking down (a visitor shorter than the rig is set for), − = below looking up.
+    double cameraPitchDeg = 0.0;
     bool force = false;         ///< allow a non-empty output directory (files are overwritten)
     int textureSize = 2048;
     int supersample = 2;
@@ -35,7 +41,7 @@ struct FixtureOptions {
 
 inline constexpr int kMinImageSize = 256;
 
-/// Checks sizes and quality; errors "BadSize", "BadQuality".
+/// Checks sizes, quality and pitch; errors "BadSize", "BadQuality", "BadPitch".
 Result<void> validate(const FixtureOptions& options);
 
 /// The cameras of a fixture for a person mesh: front, profile and (with bothProfiles)
@@ -83,6 +89,10 @@ struct RenderedView {
     core::ImageF wall;
 };
 RenderedView renderView(const Scene& scene, std::size_t viewIndex);
+/// FixtureOptions::profilePanel: brightens `wall` (a profile view's backdrop albedo) behind the
+/// head, from the back third of the projected head to the image border (backdrop_panel.cpp).
+void hangProfilePanel(core::ImageF& wall, const core::Mesh& mesh, const core::View& view,
+                      core::ProfileSide side);
 /// Frame `frame` of the view's recorded sequence (the flash frame is also the still
 /// `<view>.png`; frame kFlashFrame − 1 is `<view>_ambient.png`).
 core::Image8 exposeFrame(const Scene& scene, std::size_t viewIndex, const RenderedView& rendered,

@@ -158,6 +158,8 @@ TEST(RealProfile, LandmarksMatchAnnotations) {
                 continue;
             }
             const auto it = o.analysis->landmarks.find(detName);
+            if (it == o.analysis->landmarks.end() || !it->second.found())
+                std::printf("%s/%s: no %s\n", v.subject.c_str(), v.image.c_str(), name.c_str());
             const double e = it == o.analysis->landmarks.end() || !it->second.found()
                                  ? 1.0
                                  : (it->second.position - at(name)).norm() / h;

@@ -372,7 +372,17 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     for (auto& q : det.facialContour) q += off;
     for (auto& q : det.backContour) q += off;
     for (auto& [name, l] : det.landmarks) l.position += off;
-    (void)rgb;
+    // The tragus (the ear is inside the outline): image evidence, not the contour.
+    cv::Mat bgr = core::toMat(rgb);
+    if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+    const auto tragus =
+        findTragus(bgr, det.landmarks.at("pronasale").position,
+                   det.headHeightPx > 0 ? det.headHeightPx : H0, left);
+    if (tragus)
+        det.landmarks[left ? "tragus_left" : "tragus_right"] = *tragus;
+    else
+        warnings.push_back({Errc::NoTragus,
+                            "profile camera: the ear could not be found (is it covered by hair?)"});
     return det;
 }
 

@@ -181,9 +181,10 @@ struct Silhouette {
     double confidence = 0.0;
 };
 
-/// Kán Fig. 8 profile analysis. Named landmarks use docs/architecture.md §12.4 names: the midline
-/// points from the facial contour, opisthocranion from the back contour. The tragus is not
-/// detected.
+/// Kán Fig. 8 profile analysis. Named landmarks use docs/architecture.md §12.4 names: the midline points
+/// from the facial contour, opisthocranion from the back contour, and the tragus ("tragus_left"
+/// or "tragus_right", the side the camera sees) from the concha inside the outline (absent,
+/// with a NoTragus warning, when no ear hollow is visible).
 struct ProfileDetection {
     ProfileSide side = ProfileSide::Left;  ///< verified from the image
     Eigen::Vector2d headCentre = Eigen::Vector2d::Zero();

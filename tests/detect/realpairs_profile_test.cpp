@@ -77,9 +77,23 @@ Outcome runProfile(const View& v, core::ProfileSide side) {
     std::vector<detect::Warning> w;
     o.silhouette = detect::segmentHead(*img, {"profile", nullptr, nullptr}, p, w);
     if (o.silhouette) o.analysis = detect::analyseProfile(*img, *o.silhouette, p, w);
-    if (std::getenv("DUMPDBG") && o.silhouette)
-        cv::imwrite("/tmp/rp/dbg/" + v.subject + "_" + v.image + ".png",
-                    core::toMat(o.silhouette->mask));
+    // HEADBOOTH_REALPAIRS_DUMP=DIR: the silhouette (PNG) and the detected points and facial
+    // contour (JSON) of every view, for looking at them beside the photographs.
+    const char* dump = std::getenv("HEADBOOTH_REALPAIRS_DUMP");
+    if (dump && *dump && o.silhouette) {
+        const std::string base = std::string(dump) + "/" + v.subject + "_" + v.image;
+        cv::imwrite(base + ".png", core::toMat(o.silhouette->mask));
+        nlohmann::json j;
+        if (o.analysis) {
+            for (const auto& [name, l] : o.analysis->landmarks)
+                j["points"][name] = {l.position.x(), l.position.y()};
+            for (const auto& q : o.analysis->facialContour) j["facial"].push_back({q.x(), q.y()});
+            for (const auto& q : o.analysis->backContour) j["back"].push_back({q.x(), q.y()});
+        } else {
+            j["error"] = o.analysis.error().message;
+        }
+        std::ofstream(base + ".json") << j.dump();
+    }
     return o;
 }
 

@@ -91,6 +91,15 @@ Result<Silhouette> segmentProfileHead(const Image8& rgb, const SegmentHints& hin
 std::optional<Landmark> findTragus(const cv::Mat& bgr, const Eigen::Vector2d& pronasale,
                                    double headHeight, bool noseLeft);
 
+/// Shape measures of a facial contour given in the face frame (x anterior, y down; see
+/// profile_contour.cpp). contourTurn: the signed turn at i over ±k points (radians, positive
+/// turning towards posterior while walking down). hullDepth: per point of [i0, i1], its distance
+/// inside the convex hull of that stretch (0 on the hull and outside the stretch).
+/// contourBulge: the point of [i0, i1] farthest in front of the chord i0 → i1 (-1 if empty).
+double contourTurn(const std::vector<Eigen::Vector2d>& q, int i, int k);
+std::vector<double> hullDepth(const std::vector<Eigen::Vector2d>& q, int i0, int i1);
+int contourBulge(const std::vector<Eigen::Vector2d>& q, int i0, int i1);
+
 /// Loads the Haar cascades of `dir` now. Errors: ModelMissing (message names the path).
 Result<void> preloadHaar(const std::string& dir);
 

@@ -256,11 +256,28 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     put("pronasale", fc, prn, prominence(fc, prn, win, a, unit * 3));
     const double py = fc[prn].y();
 
-    // The other points are successive extrema of the anterior coordinate along the contour:
-    // walking from the pronasale up, the first minimum is the nasion and the next maximum the
-    // glabella; walking down: minimum (under the nose), maximum labrale superius, minimum
-    // stomion, maximum labrale inferius, minimum (mentolabial sulcus), maximum pogonion. An
-    // extremum counts once the contour has retreated from it by `delta`.
+    // The points around the nose, lips and chin, on the facial contour in the face frame
+    // (anterior, down), bounded by the face's own scale: Hf, the head height that puts the
+    // pronasale at 0.63 of the way from the vertex to the menton (adult profiles; 0.57–0.73 on
+    // the annotated real development set, which bounds every window below by ±0.1·Hf).
+    std::vector<Vec> q(nf);
+    for (int i = 0; i < nf; ++i) q[i] = Vec(a(fc[i]), fc[i].y());
+    const double Hf = std::max(1.0, (py - topY) / 0.63);
+    auto inY = [&](int i, double y0, double y1) { return fc[i].y() >= y0 && fc[i].y() <= y1; };
+    // Nasion: the deepest point of the contour inside the convex hull of the stretch from
+    // 0.4·Hf above the pronasale down to it (the hull spans the glabella and the nose tip).
+    int top = prn;
+    while (top > 0 && fc[top - 1].y() >= py - 0.4 * Hf) --top;
+    int nas = -1;
+    {
+        const auto depth = hullDepth(q, top, prn);
+        double best = 0;
+        for (int i = top; i < prn; ++i)
+            if (fc[i].y() <= py - 0.06 * Hf && depth[i] > best) best = depth[i], nas = i;
+        put("nasion", fc, nas, std::clamp(best / (0.02 * Hf), 0.0, 1.0));
+    }
+    // Glabella: walking up from the nasion, the first maximum of the anterior coordinate (it
+    // counts once the contour has retreated from it by `delta`).
     auto extremum = [&](int from, int step, bool wantMax, double delta, double yLo, double yHi) {
         auto g = [&](const Vec& p) { return wantMax ? a(p) : -a(p); };
         int best = from;
@@ -276,37 +293,47 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         return -1;
     };
     const double dBig = 0.008 * H0;
-    const int nas = extremum(prn, -1, false, dBig, py - 0.35 * H0, py);
-    put("nasion", fc, nas, prominence(fc, nas, win, minusA, unit));
     if (nas >= 0) {
         int gla = extremum(nas, -1, true, dBig, fc[nas].y() - 0.2 * H0, fc[nas].y());
         if (gla < 0) gla = argBest(fc, 0, nas, fc[nas].y() - 0.12 * H0, fc[nas].y(), a);
         put("glabella", fc, gla, prominence(fc, gla, win, a, unit * 0.5));
     }
-    // Chin first, independently of the lips: the throat is where the contour, well behind
-    // the nose tip, turns from running back under the chin to running down the neck.
-    const int k = std::max(2, cvRound(0.01 * H0));
-    int throat = -1;
-    for (int i = prn + k; i + k < nf; ++i) {
-        if (fc[i].y() < py + 0.2 * H0) continue;
-        const Vec t = fc[i + k] - fc[i - k];
-        const double down = t.y(), back = left ? t.x() : -t.x();
-        if (a(fc[prn]) - a(fc[i]) > 0.15 * H0 && down > back && down > 0) {
-            throat = i;
-            break;
-        }
+    // Chin first, independently of the lips: its lower corner is the sharpest turn towards
+    // posterior (from running down the chin's front to running back under it) between 0.2 and
+    // 0.45·Hf below the pronasale, at the scale of the chin (±0.03·Hf along the contour).
+    const int kc = std::max(2, cvRound(0.03 * Hf));
+    int corner = -1;
+    double cornerTurn = -1e9;
+    for (int i = prn + kc; i + kc < nf; ++i) {
+        if (fc[i].y() > py + 0.45 * Hf) break;
+        if (!inY(i, py + 0.2 * Hf, py + 0.45 * Hf)) continue;
+        const double t = contourTurn(q, i, kc);
+        if (t > cornerTurn) cornerTurn = t, corner = i;
     }
-    int pog = -1;
-    if (throat > 0) {
-        // Walking up from the throat: the chin's underside comes forward to the pogonion,
-        // then the contour recedes into the mentolabial sulcus.
-        pog = extremum(throat, -1, true, dBig, py + 0.1 * H0, fc[throat].y() + 0.2 * H0);
-        put("pogonion", fc, pog, prominence(fc, pog, win, a, unit));
+    int pog = -1, sul = -1;
+    if (corner > 0 && cornerTurn > 0) {
+        // The mentolabial sulcus: the deepest point inside the hull of pronasale → corner,
+        // below the nose; the pogonion: the point of the chin standing farthest in front of
+        // the chord sulcus → corner.
+        const auto depth = hullDepth(q, prn, corner);
+        double best = -1;
+        for (int i = prn; i <= corner; ++i)
+            if (fc[i].y() >= py + 0.12 * Hf && depth[i] > best) best = depth[i], sul = i;
+        if (sul >= 0) pog = contourBulge(q, sul, corner);
+        if (pog >= 0) put("pogonion", fc, pog, std::clamp(cornerTurn / (M_PI / 4), 0.0, 1.0));
     }
     if (pog > 0) {
-        // Menton: the lowest point of the chin, between the pogonion and the throat — the
-        // extreme in the direction params.mentonTiltDeg from "down" towards anterior, which
-        // keeps it on the chin when the underside slopes down towards the throat.
+        // The throat: the sharpest turn back towards running down (the neck) within 0.25·Hf
+        // below the corner. Menton: the lowest point of the chin between the pogonion and the
+        // throat — the extreme in the direction params.mentonTiltDeg from "down" towards
+        // anterior, which keeps it on the chin when the underside slopes down to the throat.
+        const int kt = std::max(2, cvRound(0.04 * Hf));
+        int throat = corner;
+        double throatTurn = 1e9;
+        for (int i = corner + 1; i + kt < nf && fc[i].y() <= fc[corner].y() + 0.25 * Hf; ++i) {
+            const double t = contourTurn(q, i, kt);
+            if (t < throatTurn) throatTurn = t, throat = i;
+        }
         const double tilt = params.mentonTiltDeg * M_PI / 180.0;
         const double cs = std::cos(tilt), sn = std::sin(tilt);
         const Vec pp = fc[pog];
@@ -321,42 +348,41 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
             det.headHeightPx = (fc[me] - Vec(vtxX, topY)).norm();
         }
         // Lips: extrema of the depth relative to the chord pronasale → pogonion (so that a lip
-        // that is vertical in the image still has its most prominent point).
+        // that is vertical in the image still has its most prominent point), each in its own
+        // stretch of the pronasale → pogonion span (fractions of the span in y, adult
+        // proportions: labrale superius up to 0.55, stomion up to 0.75, labrale inferius up to
+        // 0.9), each stretch starting at the point found before it.
         const double aP = a(fc[prn]), aG = a(fc[pog]), yG = fc[pog].y();
         auto rel = [&](const Vec& p) { return a(p) - (aP + (aG - aP) * (p.y() - py) / (yG - py)); };
-        // Each lip point is the extremum of that depth in its own stretch of the pronasale →
-        // pogonion span (fractions of the span in y, adult proportions: subnasale ≈ 0.12,
-        // labrale superius ≈ 0.4, stomion ≈ 0.5, labrale inferius ≈ 0.6), each stretch
-        // starting at the point found before it.
         auto yAt = [&](double f) { return py + f * (yG - py); };
         auto negRel = [&](const Vec& p) { return -rel(p); };
-        const int under = argBest(fc, prn, pog, py, yAt(0.3), negRel);
-        const int ls = under >= 0 ? argBest(fc, under, pog, fc[under].y(), yAt(0.47), rel) : -1;
-        if (under >= 0) {
-            // Subnasale: where the columella turns into the upper lip — the sharpest concave
-            // turn of the contour between the pronasale and just below the deepest point.
-            const double concave = left ? 1.0 : -1.0;
-            int sn = -1;
-            double bestTurn = -1e9;
-            for (int i = prn + k; i <= under + k && i + k < nf; ++i) {
-                const Vec u = fc[i] - fc[i - k], v = fc[i + k] - fc[i];
-                const double turn = std::atan2(concave * (u.x() * v.y() - u.y() * v.x()), u.dot(v));
-                if (turn > bestTurn) bestTurn = turn, sn = i;
-            }
-            put("subnasale", fc, sn, std::clamp(bestTurn / (M_PI / 4), 0.0, 1.0));
+        // Subnasale: where the columella turns into the upper lip — the sharpest turn towards
+        // anterior within 0.12·Hf below the pronasale, at the scale of the nostril (±0.015·Hf).
+        const int ks = std::max(2, cvRound(0.015 * Hf));
+        int sub = -1;
+        double subTurn = 1e9;
+        for (int i = prn + ks; i < pog && fc[i].y() <= py + 0.12 * Hf; ++i) {
+            const double t = contourTurn(q, i, ks);
+            if (t < subTurn) subTurn = t, sub = i;
         }
-        if (ls >= 0) {
-            put("labrale_superius", fc, ls, prominence(fc, ls, win / 2, rel, unit * 0.3));
-            const int sto = argBest(fc, ls, pog, fc[ls].y(), yAt(0.58), negRel);
-            if (sto >= 0) {
-                put("stomion", fc, sto, prominence(fc, sto, win / 2, negRel, unit * 0.3));
-                const int li = argBest(fc, sto, pog, fc[sto].y(), yAt(0.72), rel);
-                put("labrale_inferius", fc, li, prominence(fc, li, win / 2, rel, unit * 0.3));
+        if (sub >= 0) {
+            put("subnasale", fc, sub, std::clamp(-subTurn / (M_PI / 4), 0.0, 1.0));
+            const int ls = argBest(fc, sub + 1, pog, fc[sub].y(), yAt(0.55), rel);
+            if (ls >= 0) {
+                put("labrale_superius", fc, ls, prominence(fc, ls, win / 2, rel, unit * 0.3));
+                const int sto = argBest(fc, ls + 1, pog, fc[ls].y(), yAt(0.75), negRel);
+                if (sto >= 0) {
+                    put("stomion", fc, sto, prominence(fc, sto, win / 2, negRel, unit * 0.3));
+                    const int li = argBest(fc, sto + 1, pog, fc[sto].y(), yAt(0.9), rel);
+                    put("labrale_inferius", fc, li, prominence(fc, li, win / 2, rel, unit * 0.3));
+                }
             }
         }
     }
-    const int op =
-        argBest(bc, 0, static_cast<int>(bc.size()), topY + 0.15 * H0, topY + 0.7 * H0, minusA);
+    // Opisthocranion: the back-most point of the skull, at the height of the brow — between
+    // 0.4 and 0.1·Hf above the pronasale (lower, the back contour reaches the nape and the
+    // collar; higher, the crown).
+    const int op = argBest(bc, 0, static_cast<int>(bc.size()), py - 0.4 * Hf, py - 0.1 * Hf, minusA);
     put("opisthocranion", bc, op, 0.9);
     if (!det.landmarks.count("menton"))
         warnings.push_back({Errc::LowConfidence,
@@ -376,8 +402,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     cv::Mat bgr = core::toMat(rgb);
     if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
     const auto tragus =
-        findTragus(bgr, det.landmarks.at("pronasale").position,
-                   det.headHeightPx > 0 ? det.headHeightPx : H0, left);
+        findTragus(bgr, det.landmarks.at("pronasale").position, Hf, left);
     if (tragus)
         det.landmarks[left ? "tragus_left" : "tragus_right"] = *tragus;
     else

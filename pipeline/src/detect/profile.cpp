@@ -249,7 +249,6 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         det.landmarks[name] = Landmark{c[i], std::clamp(c0, 0.05, 1.0) * conf};
     };
 
-    det.landmarks["vertex"] = Landmark{Vec(vtxX, topY), conf};
     const int prn = argBest(fc, 0, nf, topY + 0.3 * H0, topY + 0.8 * H0, a);
     if (prn < 0)
         return makeError(Errc::NoHead, "profile camera: no nose found on the head outline");
@@ -263,6 +262,24 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     std::vector<Vec> q(nf);
     for (int i = 0; i < nf; ++i) q[i] = Vec(a(fc[i]), fc[i].y());
     const double Hf = std::max(1.0, (py - topY) / 0.63);
+    Vec vertex(vtxX, topY);
+    // Vertex: the middle of the top of the outline — of the columns whose top lies within
+    // 0.05·Hf of the highest row (a flat or curly top has no single highest pixel, and the
+    // highest tuft of hair is not the top of the head).
+    {
+        std::vector<int> cols;
+        std::vector<int> colTop(mask.cols, -1);
+        const int yEnd = std::min(mask.rows, topY + 1 + cvRound(0.05 * Hf));
+        for (int y = topY; y < yEnd; ++y) {
+            const std::uint8_t* r = mask.ptr<std::uint8_t>(y);
+            for (int x = 0; x < mask.cols; ++x)
+                if (r[x] && colTop[x] < 0) colTop[x] = y, cols.push_back(x);
+        }
+        std::sort(cols.begin(), cols.end());
+        const int vx = cols.empty() ? vtxX : cols[cols.size() / 2];
+        vertex = Vec(vx, cols.empty() ? topY : colTop[vx]);
+        det.landmarks["vertex"] = Landmark{vertex, conf};
+    }
     auto inY = [&](int i, double y0, double y1) { return fc[i].y() >= y0 && fc[i].y() <= y1; };
     // Nasion: the deepest point of the contour inside the convex hull of the stretch from
     // 0.4·Hf above the pronasale down to it (the hull spans the glabella and the nose tip).
@@ -300,8 +317,9 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     }
     // Chin first, independently of the lips: its lower corner is the sharpest turn towards
     // posterior (from running down the chin's front to running back under it) between 0.2 and
-    // 0.45·Hf below the pronasale, at the scale of the chin (±0.03·Hf along the contour).
-    const int kc = std::max(2, cvRound(0.03 * Hf));
+    // 0.45·Hf below the pronasale, at the scale of the chin (±0.06·Hf along the contour; at
+    // the scale of a lip, the lower lip's turn back into the sulcus is as sharp).
+    const int kc = std::max(2, cvRound(0.06 * Hf));
     int corner = -1;
     double cornerTurn = -1e9;
     for (int i = prn + kc; i + kc < nf; ++i) {
@@ -311,14 +329,17 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         if (t > cornerTurn) cornerTurn = t, corner = i;
     }
     int pog = -1, sul = -1;
+    constexpr double kSulcusFrom = 0.65;
     if (corner > 0 && cornerTurn > 0) {
         // The mentolabial sulcus: the deepest point inside the hull of pronasale → corner,
-        // below the nose; the pogonion: the point of the chin standing farthest in front of
+        // below the lower lip (the lower third of the way from the nose tip to the corner:
+        // the stomion, as deep on a face with full lips, lies half-way); the pogonion: the point of the chin standing farthest in front of
         // the chord sulcus → corner.
         const auto depth = hullDepth(q, prn, corner);
         double best = -1;
         for (int i = prn; i <= corner; ++i)
-            if (fc[i].y() >= py + 0.12 * Hf && depth[i] > best) best = depth[i], sul = i;
+            if (fc[i].y() >= py + kSulcusFrom * (fc[corner].y() - py) && depth[i] > best)
+                best = depth[i], sul = i;
         if (sul >= 0) pog = contourBulge(q, sul, corner);
         if (pog >= 0) put("pogonion", fc, pog, std::clamp(cornerTurn / (M_PI / 4), 0.0, 1.0));
     }
@@ -345,13 +366,13 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         }
         if (me >= 0) {
             put("menton", fc, me, 0.8);
-            det.headHeightPx = (fc[me] - Vec(vtxX, topY)).norm();
+            det.headHeightPx = (fc[me] - vertex).norm();
         }
         // Lips: extrema of the depth relative to the chord pronasale → pogonion (so that a lip
         // that is vertical in the image still has its most prominent point), each in its own
         // stretch of the pronasale → pogonion span (fractions of the span in y, adult
-        // proportions: labrale superius up to 0.55, stomion up to 0.75, labrale inferius up to
-        // 0.9), each stretch starting at the point found before it.
+        // proportions: labrale superius up to 0.47, stomion up to 0.58, labrale inferius up to
+        // 0.72), each stretch starting at the point found before it.
         const double aP = a(fc[prn]), aG = a(fc[pog]), yG = fc[pog].y();
         auto rel = [&](const Vec& p) { return a(p) - (aP + (aG - aP) * (p.y() - py) / (yG - py)); };
         auto yAt = [&](double f) { return py + f * (yG - py); };
@@ -367,13 +388,13 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         }
         if (sub >= 0) {
             put("subnasale", fc, sub, std::clamp(-subTurn / (M_PI / 4), 0.0, 1.0));
-            const int ls = argBest(fc, sub + 1, pog, fc[sub].y(), yAt(0.55), rel);
+            const int ls = argBest(fc, sub + 1, pog, fc[sub].y(), yAt(0.47), rel);
             if (ls >= 0) {
                 put("labrale_superius", fc, ls, prominence(fc, ls, win / 2, rel, unit * 0.3));
-                const int sto = argBest(fc, ls + 1, pog, fc[ls].y(), yAt(0.75), negRel);
+                const int sto = argBest(fc, ls + 1, pog, fc[ls].y(), yAt(0.58), negRel);
                 if (sto >= 0) {
                     put("stomion", fc, sto, prominence(fc, sto, win / 2, negRel, unit * 0.3));
-                    const int li = argBest(fc, sto + 1, pog, fc[sto].y(), yAt(0.9), rel);
+                    const int li = argBest(fc, sto + 1, pog, fc[sto].y(), yAt(0.72), rel);
                     put("labrale_inferius", fc, li, prominence(fc, li, win / 2, rel, unit * 0.3));
                 }
             }

@@ -23,11 +23,24 @@ std::vector<double> hullDepth(const std::vector<Eigen::Vector2d>& q, int i0, int
     i0 = std::max(0, i0);
     i1 = std::min<int>(i1, static_cast<int>(q.size()) - 1);
     if (i1 - i0 < 2) return depth;
+    // The hull's front side only: two points far behind the stretch, at its top and bottom,
+    // take the back side (a point deep behind the chord of a short stretch — the nasion below
+    // a receding forehead — would otherwise be a hull vertex of its own).
     std::vector<cv::Point2f> pts;
-    for (int i = i0; i <= i1; ++i)
+    float minA = 1e30f, minY = 1e30f, maxY = -1e30f;
+    for (int i = i0; i <= i1; ++i) {
         pts.emplace_back(static_cast<float>(q[i].x()), static_cast<float>(q[i].y()));
-    std::vector<int> hull;
-    cv::convexHull(pts, hull, false, false);
+        minA = std::min(minA, pts.back().x);
+        minY = std::min(minY, pts.back().y), maxY = std::max(maxY, pts.back().y);
+    }
+    const int real = static_cast<int>(pts.size());
+    const float far = minA - 10.f * (maxY - minY + 1.f);
+    pts.emplace_back(far, minY);
+    pts.emplace_back(far, maxY);
+    std::vector<int> all, hull;
+    cv::convexHull(pts, all, false, false);
+    for (int h : all)
+        if (h < real) hull.push_back(h);
     std::sort(hull.begin(), hull.end());
     for (std::size_t h = 0; h + 1 < hull.size(); ++h) {
         const int a = hull[h] + i0, b = hull[h + 1] + i0;

@@ -346,8 +346,9 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     if (pog > 0) {
         // The throat: the sharpest turn back towards running down (the neck) within 0.25·Hf
         // below the corner. Menton: the lowest point of the chin between the pogonion and the
-        // throat — the extreme in the direction params.mentonTiltDeg from "down" towards
-        // anterior, which keeps it on the chin when the underside slopes down to the throat.
+        // throat, within the chin's reach (0.2·Hf of the pogonion) — the extreme in the
+        // direction params.mentonTiltDeg from "down" towards anterior; the tilt and the reach
+        // keep it on the chin when the underside slopes down to the throat.
         const int kt = std::max(2, cvRound(0.04 * Hf));
         int throat = corner;
         double throatTurn = 1e9;
@@ -360,7 +361,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         const Vec pp = fc[pog];
         int me = -1;
         double best = -1e9;
-        for (int i = pog; i <= throat; ++i) {
+        for (int i = pog; i <= throat && (fc[i] - pp).norm() <= 0.2 * Hf; ++i) {
             const double v = (fc[i].y() - pp.y()) * cs + (a(fc[i]) - a(pp)) * sn;
             if (v > best) best = v, me = i;
         }

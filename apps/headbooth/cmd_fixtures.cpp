@@ -23,6 +23,7 @@ struct SynthArgs {
     bool bothProfiles = false;
     int jpegQuality = 0;
     bool profilePanel = false;
+    bool collar = false;
     double cameraPitchDeg = 0.0;
     bool force = false;
     bool darkHair = false, darkBackdrop = false, curtainFolds = false, flashFalloff = false;
@@ -47,6 +48,7 @@ int runSynth(const SynthArgs& a) {
     o.bothProfiles = a.bothProfiles;
     o.jpegQuality = a.jpegQuality;
     o.profilePanel = a.profilePanel;
+    o.collar = a.collar;
     o.cameraPitchDeg = a.cameraPitchDeg;
     o.force = a.force;
     o.darkHair = a.darkHair;
@@ -166,6 +168,9 @@ const RegisterCommand reg("fixtures", order::kFixtures, [](CLI::App& parent, Con
     synth->add_flag("--profile-panel", args->profilePanel,
                     "Hang a brighter, bluish panel behind the back of the head in the profile "
                     "views (as in real booths)");
+    synth->add_flag("--collar", args->collar,
+                    "Dress the profile views in a red garment joined to the neck "
+                    "(hood, collar, shirt; as in real photographs)");
     synth
         ->add_option("--camera-pitch", args->cameraPitchDeg,
                      "Cameras above (+, looking down) or below (-, looking up) eye level, degrees")

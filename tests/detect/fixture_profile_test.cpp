@@ -1,9 +1,11 @@
-// Profile detection on synthetic fixtures with two conditions of real profile photographs: a
-// bright panel behind the back of the head (`fixtures synth --profile-panel`) and cameras above
-// or below eye level (`--camera-pitch`). On the light default wall these fixtures do not yet
-// make the detection of before the profile's own GrabCut fail (it finds them too); they guard
-// the new path on them. A dark main backdrop behind the face is what made the real profiles
-// fail; docs/detection.md "Not done".
+// Profile detection on synthetic fixtures with conditions of real profile photographs: a
+// bright panel behind the back of the head (`fixtures synth --profile-panel`), cameras above
+// or below eye level (`--camera-pitch`), and a garment joined to the neck (`--collar`; without
+// the clothing gate of silhouette_profile.cpp the outline runs on over it: seed 3 IoU
+// 0.78–0.80). On the light default wall the panel and pitch fixtures do not make the detection
+// of before the profile's own GrabCut fail (it finds them too); they guard the new path on
+// them. A dark main backdrop behind the face is what made the real profiles fail;
+// docs/detection.md "Not done".
 #include <cctype>
 #include <cstdio>
 #include <string>
@@ -74,7 +76,8 @@ TEST_P(HardProfile, WrongSideRefused) {
 
 INSTANTIATE_TEST_SUITE_P(Fixtures, HardProfile,
                          ::testing::Values("--profile-panel", "--profile-panel --camera-pitch 12",
-                                           "--profile-panel --camera-pitch=-12"),
+                                           "--profile-panel --camera-pitch=-12", "--collar",
+                                           "--collar --dark-backdrop"),
                          [](const auto& info) {
                              std::string n;
                              for (std::size_t i = 0; i < info.param.size(); ++i) {

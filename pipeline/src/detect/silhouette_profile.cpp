@@ -146,6 +146,61 @@ cv::Mat grabCutProfile(const cv::Mat& bgr, const ProfileRegion& r) {
     return refineBoundary(bgr(roi), small, fgSmall, s);
 }
 
+// Clothing under the head (hoods, collars, shirts, shoulders): GrabCut keeps whatever is not
+// backdrop-coloured, and a garment joined to the neck is not. Below the skin centroid (about
+// ear level: a collar rises behind the neck to the hairline) the head continues only in the
+// colours seen above that row — the face's skin (neck, jaw) and the hair (a beard, long hair
+// down the back); a pixel of the outline there in any other colour is dropped. The colours are
+// a histogram (CIE Lab, 8 lightness × 16 × 16 chroma bins) of the outline's pixels above the
+// centroid; a bin counts when it holds at least kColourShare of them. A garment in one of the
+// head's colours (a black jacket under black hair) stays.
+constexpr double kColourShare = 0.002;
+
+cv::Mat dropClothing(const cv::Mat& bgr, const cv::Mat& mask, const ProfileRegion& r) {
+    cv::Mat lab;
+    cv::cvtColor(bgr, lab, cv::COLOR_BGR2Lab);
+    const int gateY = std::clamp(r.seed.y, 0, bgr.rows);
+    auto bin = [](const cv::Vec3b& v) {
+        return (v[0] >> 5) * 256 + (v[1] >> 4) * 16 + (v[2] >> 4);
+    };
+    std::vector<int> hist(8 * 16 * 16, 0);
+    int samples = 0;
+    for (int y = 0; y < gateY; ++y) {
+        const auto* m = mask.ptr<std::uint8_t>(y);
+        const auto* c = lab.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < bgr.cols; ++x)
+            if (m[x]) ++hist[bin(c[x])], ++samples;
+    }
+    // A colour is the head's when a bin within one chroma step of it is (the bins' edges
+    // would otherwise split one skin tone: the neck a little yellower than the cheek).
+    const int minCount = std::max(3, cvRound(kColourShare * samples));
+    std::vector<std::uint8_t> headColour(hist.size(), 0);
+    for (int l = 0; l < 8; ++l)
+        for (int a = 0; a < 16; ++a)
+            for (int b = 0; b < 16; ++b) {
+                bool any = false;
+                for (int da = -1; da <= 1 && !any; ++da)
+                    for (int db = -1; db <= 1 && !any; ++db) {
+                        const int aa = a + da, bb = b + db;
+                        any = aa >= 0 && aa < 16 && bb >= 0 && bb < 16 &&
+                              hist[l * 256 + aa * 16 + bb] >= minCount;
+                    }
+                headColour[l * 256 + a * 16 + b] = any;
+            }
+    cv::Mat keep = mask.clone();
+    for (int y = gateY; y < bgr.rows; ++y) {
+        auto* o = keep.ptr<std::uint8_t>(y);
+        const auto* c = lab.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < bgr.cols; ++x)
+            if (o[x] && !headColour[bin(c[x])]) o[x] = 0;
+    }
+    // Head-coloured speckle in the garment, and thin bridges to it, go with it.
+    const int open = std::max(1, cvRound(0.02 * r.L));
+    cv::morphologyEx(keep, keep, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * open + 1, 2 * open + 1}));
+    return keep;
+}
+
 }  // namespace
 
 Result<Silhouette> segmentProfileHead(const Image8& rgb, const SegmentHints& hints,
@@ -170,6 +225,8 @@ Result<Silhouette> segmentProfileHead(const Image8& rgb, const SegmentHints& hin
     cv::Mat mask = *raw;
     const cv::Point seed = region ? region->seed - work.tl() : cv::Point(-1, -1);
     mask = fillHoles(componentAt(mask, seed));
+    if (region && !hints.plate)
+        mask = fillHoles(componentAt(dropClothing(bgr, mask, *region), seed));
     const double frac = cv::countNonZero(mask) / static_cast<double>(bgr.total());
     const bool hasSeed = seed.x < 0 || (seed.inside(cv::Rect(0, 0, mask.cols, mask.rows)) &&
                                         mask.at<std::uint8_t>(seed) != 0);

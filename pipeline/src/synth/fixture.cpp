@@ -239,11 +239,13 @@ RenderedView renderView(const Scene& sc, std::size_t vi) {
     const core::View& view = sc.views[vi].view;
     RenderedView rv{renderLayers(sc.mesh, sc.texture, view, kPinholeDistanceMm, ro),
                     backdropAlbedo(view.width, view.height, sc.backdrop)};
-    if (sc.options.profilePanel && vi > 0) {
+    if (vi > 0 && (sc.options.profilePanel || sc.options.collar)) {
         const auto side = sc.options.profileSide;
         const auto other =
             side == core::ProfileSide::Left ? core::ProfileSide::Right : core::ProfileSide::Left;
-        hangProfilePanel(rv.wall, sc.mesh, view, vi == 1 ? side : other);
+        const auto seen = vi == 1 ? side : other;
+        if (sc.options.profilePanel) hangProfilePanel(rv.wall, sc.mesh, view, seen);
+        if (sc.options.collar) dressCollar(rv.wall, sc.mesh, view, seen);
     }
     return rv;
 }
@@ -426,6 +428,7 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
                    {"dark_backdrop", o.darkBackdrop},
                    {"curtain_folds", o.curtainFolds},
                    {"flash_falloff", o.flashFalloff},
+                   {"collar", o.collar},
                    {"yaw_deg", o.yawDeg}};
     fx["images"] = images;
     fx["views"] = viewsJson;

@@ -30,10 +30,13 @@ struct FixtureOptions {
     /// Profile views: a brighter, bluish panel hangs behind the back of the head, its edge
     /// over the back third of the head (a booth's side wall; real profile photos have one).
     bool profilePanel = false;
+    /// Profile views: a saturated garment (hood, collar, shirt) under the head, joined to the
+    /// neck and rising behind it (backdrop_collar.cpp).
+    bool collar = false;
     /// Every camera pitched by this angle (degrees, −30..30): + = cameras above eye level
     /// looking down (a visitor shorter than the rig is set for), − = below looking up.
     double cameraPitchDeg = 0.0;
-    bool force = false;         ///< allow a non-empty output directory (files are overwritten)
+    bool force = false;  ///< allow a non-empty output directory (files are overwritten)
     /// Looks of real booth photographs that the plain fixture lacks (docs/fixtures.md):
     bool darkHair = false;      ///< near-black hair (albedo about 0.035)
     bool darkBackdrop = false;  ///< a dark navy curtain instead of the grey wall
@@ -99,6 +102,11 @@ RenderedView renderView(const Scene& scene, std::size_t viewIndex);
 /// head, from the back third of the projected head to the image border (backdrop_panel.cpp).
 void hangProfilePanel(core::ImageF& wall, const core::Mesh& mesh, const core::View& view,
                       core::ProfileSide side);
+/// FixtureOptions::collar: paints a red garment into `wall` (a profile view's backdrop
+/// albedo) from just under the chin down, behind the neck and past the throat
+/// (backdrop_collar.cpp).
+void dressCollar(core::ImageF& wall, const core::Mesh& mesh, const core::View& view,
+                 core::ProfileSide side);
 /// Frame `frame` of the view's recorded sequence (the flash frame is also the still
 /// `<view>.png`; frame kFlashFrame − 1 is `<view>_ambient.png`).
 core::Image8 exposeFrame(const Scene& scene, std::size_t viewIndex, const RenderedView& rendered,

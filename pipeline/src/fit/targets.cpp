@@ -107,6 +107,10 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
         out.push_back(t);
     }
     for (const auto& [name, px] : obs.profile) {
+        // The detected tragus is not a fit target yet: on the synthetic people it lands 8.5 % of
+        // the head height below the template's tragus vertex (docs/detection.md), and pulled
+        // there the ear feature folds the side of the head. It stays in the detection output.
+        if (!isMidlineProfilePoint(name)) continue;
         const std::int32_t v = tmpl.landmarkVertex(name);
         if (v < 0) continue;
         if (auto it = profileToFront().find(name);

@@ -125,8 +125,11 @@ TEST(RealProfile, DetectsStraightAndTiltedProfiles) {
         }
         // Straight: every profile; tilted: the profile part of the 68-of-76 target (a pair
         // can still fail on its front).
-        if (!tilted) EXPECT_EQ(ok, n);
-        if (tilted) EXPECT_GE(ok, 72) << ok << " of " << n << " tilted profiles";
+        if (!tilted) {
+            EXPECT_EQ(ok, n);
+        } else {
+            EXPECT_GE(ok, 72) << ok << " of " << n << " tilted profiles";
+        }
     }
 }
 
@@ -144,8 +147,9 @@ TEST(RealProfile, WrongSideIsRefusedNamingTheKey) {
             const auto& e = o.silhouette ? o.analysis.error() : o.silhouette.error();
             EXPECT_EQ(e.code, Errc::WrongProfileSide)
                 << v.subject << "/" << v.image << ": " << e.message;
-            if (e.code == Errc::WrongProfileSide)
+            if (e.code == Errc::WrongProfileSide) {
                 EXPECT_NE(e.message.find("pipeline.profile_side"), std::string::npos) << e.message;
+            }
         }
 }
 
@@ -247,7 +251,9 @@ TEST(RealProfile, SilhouettesMatchReferenceMasks) {
             iou = uni > 0 ? inter / uni : 0;
         }
         std::printf("%s IoU %.3f (above row %d)\n", name.c_str(), iou, cut);
-        if (o.silhouette) EXPECT_GE(iou, kProfileMinIoU) << name;
+        if (o.silhouette) {
+            EXPECT_GE(iou, kProfileMinIoU) << name;
+        }
         ious.push_back(iou);
     }
     ASSERT_EQ(ious.size(), 38u);

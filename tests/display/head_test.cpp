@@ -10,9 +10,9 @@
 
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/export/gltf.h"
+#include "headbooth_test/paths.h"
 #include "render_fixture.h"
 #include "test_scene.h"
-#include "headbooth_test/paths.h"
 
 using namespace headbooth;
 using namespace headbooth::display;
@@ -46,7 +46,8 @@ class Head : public ::testing::Test {
         EXPECT_TRUE(gl_->renderer->renderHead(test::targetOf(*gl_->surface), angle).ok());
         auto img = gl_->surface->readFrame();
         if (const char* dump = std::getenv("HEADBOOTH_DUMP_DIR"); dump && img.ok())
-            (void)pipeline::core::writeImage(std::string(dump) + "/head_" + toString(s) + "_" +
+            (void)pipeline::core::writeImage(std::string(dump) + "/head_" +
+                                                 std::string(toString(s)) + "_" +
                                                  std::to_string(int(angle)) + ".png",
                                              *img);
         return img.ok() ? std::move(*img) : Image8();
@@ -125,7 +126,8 @@ TEST_F(Head, UnlitPixelsAreTheTexture) {
 TEST_F(Head, CliWritesFramesContactSheetAndRenderJson) {
     // HEADBOOTH_CLI from CTest's environment, else the build tree's binary.
     const char* env = std::getenv("HEADBOOTH_CLI");
-    const std::string cliPath = env ? env : (headbooth::test::binaryDir() / "bin/headbooth").string();
+    const std::string cliPath =
+        env ? env : (headbooth::test::binaryDir() / "bin/headbooth").string();
     if (!fs::exists(cliPath)) GTEST_SKIP() << cliPath << " not built";
     const char* cli = cliPath.c_str();
     const fs::path dir =

@@ -36,11 +36,6 @@ RunResult run(const std::string& cmd) {
     return r;
 }
 
-std::string env(const char* name, const char* fallback) {
-    const char* v = std::getenv(name);
-    return v ? v : fallback;
-}
-
 }  // namespace
 
 TEST(TemplateCli, ExportWritesAValidGlbAndCompleteJson) {

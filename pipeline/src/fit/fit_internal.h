@@ -52,6 +52,12 @@ inline double pxPerMm(const core::View& v) {
 
 // ---------- targets (targets.cpp) ----------
 
+/// Whether a detected profile point is a fit target. The tragus is not: on the synthetic people
+/// it lands 8.5 % of the head height below the template's tragus vertex (docs/detection.md), and
+/// pulled there the ear feature folds the side of the head. It stays in the detection output; the
+/// landmark RMS (metrics.cpp) leaves it out too, since it measures how well the targets are met.
+bool isProfileFitTarget(const std::string& name);
+
 /// Targets in the registered head frame from both views (Lempitsky et al. §2.1: x and z from their
 /// own projections, y from both where a point is seen twice).
 ///

@@ -63,6 +63,8 @@ void orderMidline(std::vector<Target>& targets, const core::Mesh& tmplMesh) {
 
 }  // namespace
 
+bool isProfileFitTarget(const std::string& name) { return isMidlineProfilePoint(name); }
+
 std::vector<Target> buildTargets(const Observations& obs, const model::HeadTemplate& tmpl,
                                  const Registration& reg, const core::Mesh& mesh,
                                  const FitParams& params) {
@@ -107,10 +109,7 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
         out.push_back(t);
     }
     for (const auto& [name, px] : obs.profile) {
-        // The detected tragus is not a fit target yet: on the synthetic people it lands 8.5 % of
-        // the head height below the template's tragus vertex (docs/detection.md), and pulled
-        // there the ear feature folds the side of the head. It stays in the detection output.
-        if (!isMidlineProfilePoint(name)) continue;
+        if (!isProfileFitTarget(name)) continue;
         const std::int32_t v = tmpl.landmarkVertex(name);
         if (v < 0) continue;
         if (auto it = profileToFront().find(name);

@@ -23,6 +23,7 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
                           const registration::RegistrationParams& regParams) {
     auto reg = registration::registerViews(obs, tmpl, regParams);
     if (!reg) return reg.error();
+    reg->frontHeightOnly = frontHeightOnly(*reg, tmpl, params);
     FitResult result;
     result.views = *reg;
     result.mesh = tmpl.mesh;

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
@@ -57,6 +58,13 @@ inline double pxPerMm(const core::View& v) {
 /// pulled there the ear feature folds the side of the head. It stays in the detection output; the
 /// landmark RMS (metrics.cpp) leaves it out too, since it measures how well the targets are met.
 bool isProfileFitTarget(const std::string& name);
+
+/// The merged mid-line points (a profile point on the same template vertex as a front inner
+/// landmark) whose two heights in reg.midlineY differ by more than
+/// params.maxHeightDisagreementMm, with the difference (mm): Registration::frontHeightOnly.
+std::map<std::string, double> frontHeightOnly(const Registration& reg,
+                                              const model::HeadTemplate& tmpl,
+                                              const FitParams& params);
 
 /// Targets in the registered head frame from both views (Lempitsky et al. §2.1: x and z from their
 /// own projections, y from both where a point is seen twice).

@@ -23,7 +23,7 @@ void landmarkPairs(const core::Mesh& mesh, const model::HeadTemplate& tmpl, cons
         frontTo.push_back(obs.front[i]);
     }
     for (const auto& [name, px] : obs.profile) {
-        if (!isProfileFitTarget(name)) continue;
+        if (!isProfileFitTarget(name) || reg.frontHeightOnly.count(name)) continue;
         const std::int32_t v = tmpl.landmarkVertex(name);
         if (v < 0) continue;
         profileFrom.push_back(reg.profile.project(pos(mesh, v)));
@@ -75,7 +75,9 @@ std::pair<double, double> landmarkRms(const core::Mesh& mesh, const model::HeadT
     double sp = 0;
     int np = 0;
     for (const auto& [name, px] : obs.profile) {
-        if (!isProfileFitTarget(name)) continue;
+        // Not the points whose height the fit took from the front alone: their profile height
+        // is not a target.
+        if (!detail::isProfileFitTarget(name) || views.frontHeightOnly.count(name)) continue;
         const std::int32_t v = tmpl.landmarkVertex(name);
         if (v < 0) continue;
         sp += (views.profile.project(pos(mesh, v)) - px).squaredNorm();

@@ -65,6 +65,21 @@ void orderMidline(std::vector<Target>& targets, const core::Mesh& tmplMesh) {
 
 bool isProfileFitTarget(const std::string& name) { return isMidlineProfilePoint(name); }
 
+std::map<std::string, double> frontHeightOnly(const Registration& reg,
+                                              const model::HeadTemplate& tmpl,
+                                              const FitParams& params) {
+    std::map<std::string, double> out;
+    for (const auto& [name, i] : profileToFront()) {
+        const auto it = reg.midlineY.find(name);
+        const std::int32_t v = tmpl.front[i].vertex;
+        if (it == reg.midlineY.end() || i < 17 || v < 0 || v != tmpl.landmarkVertex(name))
+            continue;
+        const double d = it->second.first - it->second.second;
+        if (std::abs(d) > params.maxHeightDisagreementMm) out[name] = d;
+    }
+    return out;
+}
+
 std::vector<Target> buildTargets(const Observations& obs, const model::HeadTemplate& tmpl,
                                  const Registration& reg, const core::Mesh& mesh,
                                  const FitParams& params) {
@@ -100,11 +115,13 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
                 registration::profilePixelToYZ(reg.profile, obs.profile.at(it->second));
             if (reg.front.projection == core::Projection::Pinhole)
                 t.position.y() = registration::frontPixelToXY(reg.front, obs.front[i], yz.y()).y();
-            t.position.y() = (wf * t.position.y() + wp * yz.x()) / (wf + wp);
+            // A height the views disagree on beyond the bound comes from the front alone.
+            const double wpy = reg.frontHeightOnly.count(it->second) ? 0.0 : wp;
+            t.position.y() = (wf * t.position.y() + wpy * yz.x()) / (wf + wpy);
             t.position.z() = yz.y();
             t.position.x() = 0;  // mid-line
             t.axes.z() = 1;
-            t.weight = Vector3d(wf, wf + wp, wp);
+            t.weight = Vector3d(wf, wf + wpy, wp);
         }
         out.push_back(t);
     }

@@ -472,7 +472,8 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
             {"silhouette_iou", {{"front", f.frontIoU}, {"profile", f.profileIoU}}},
             {"flipped_triangles", f.flippedTriangles},
             {"fit_steps", steps},
-            {"registration_residual_mm", fitted->views.residualRmsMm}};
+            {"registration_residual_mm", fitted->views.residualRmsMm},
+            {"front_height_only_mm", fitted->views.frontHeightOnly}};
         report["views"] = {
             {"front", viewJson(fitted->views.front, &fitted->views.frontWarp)},
             {"profile", viewJson(fitted->views.profile, &fitted->views.profileWarp)}};

@@ -89,6 +89,12 @@ struct FitParams {
     /// Where both views give a mid-line point's height, weight each view by (px/mm)² over its
     /// landmark count (minimising the sum of the views' squared RMS) instead of an even split.
     bool balanceViews = true;
+    /// A mid-line point both views give (front 27, 30, 33, 51, 57, 62) whose two heights after
+    /// registration differ by more than this (mm) takes its height from the front alone: one of
+    /// the detectors is wrong there, and averaging would move the front's point by most of the
+    /// difference (the profile's few points weigh more each, balanceViews). The depth still comes
+    /// from the profile. The points are listed in Registration::frontHeightOnly and report.json.
+    double maxHeightDisagreementMm = 6.0;
     /// Keep the mid-line targets' heights in the template's order (at least half the template
     /// spacing apart), so two views disagreeing on a height cannot fold the surface between
     /// neighbouring mid-line points of different views.

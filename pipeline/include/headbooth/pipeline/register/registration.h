@@ -64,6 +64,10 @@ struct Registration {
     /// synchronisation; their difference is the registration residual (Lempitsky et al. keep both).
     std::map<std::string, std::pair<double, double>> midlineY;
     double residualRmsMm = 0;  ///< RMS of the Y differences above
+    /// Mid-line points whose heights in midlineY differ by more than
+    /// fit::FitParams::maxHeightDisagreementMm, with the difference (front − profile, mm); set by
+    /// fit::fitHead, which takes their height from the front alone (empty before).
+    std::map<std::string, double> frontHeightOnly;
     double frontRollDeg = 0;   ///< image-plane rotation of the front symmetry line
     double profileRollDeg = 0;
     /// Per-view correction warps, fitted by fit::fitHead after the last step (empty before).

@@ -123,13 +123,13 @@ double innerError(const detect::FrontDetection& d, const Fixture& f) {
     return e / 51 / f.meta["face_height_px"].get<double>();
 }
 
-// The template offsets (DetectParams::templateOffsets): the points the detector places
+// The template offsets (DetectParams::templateOffsets): the front points the detector places
 // systematically off the template's landmark vertices move by the mean offset measured on seeds
-// 11–20. On the test seeds (not used for the table) the front inner points and the profile's
-// subnasale must be closer to the truth on the mean, the jaw line must stay where the detector
-// put it, and the profile points without an offset must not move.
-TEST(TemplateOffsets, InnerPointsAndSubnasaleCloserToTheTemplateVertices) {
-    double frontOn = 0, frontOff = 0, snOn = 0, snOff = 0;
+// 11–20. On the test seeds (not used for the table) the front inner points must be closer to the
+// truth on the mean, the jaw line must stay where the detector put it, and the profile points
+// (no table: placed by their anatomical definitions) must not move.
+TEST(TemplateOffsets, FrontInnerPointsCloserToTheTemplateVertices) {
+    double frontOn = 0, frontOff = 0;
     int n = 0;
     for (int seed : seeds()) {
         const Fixture& f = fixture(seed, "ortho");
@@ -142,28 +142,19 @@ TEST(TemplateOffsets, InnerPointsAndSubnasaleCloserToTheTemplateVertices) {
         auto off = detect::detect(in, p);
         ASSERT_TRUE(on.ok() && off.ok()) << "seed " << seed;
         const double a = innerError(on->front, f), b = innerError(off->front, f);
-        const Eigen::Vector2d gtSn = pt(f.meta["landmarks"]["profile"]["subnasale"]);
-        const double h = f.meta["head_height_px"].get<double>();
-        const double c = (on->profile.landmarks.at("subnasale").position - gtSn).norm() / h;
-        const double d = (off->profile.landmarks.at("subnasale").position - gtSn).norm() / h;
-        std::printf(
-            "seed %d: inner points %.2f %% with offsets, %.2f %% without; subnasale %.2f "
-            "/ %.2f %% of the head height\n",
-            seed, 100 * a, 100 * b, 100 * c, 100 * d);
+        std::printf("seed %d: inner points %.2f %% with offsets, %.2f %% without\n", seed,
+                    100 * a, 100 * b);
         for (int i = 0; i <= 16; ++i)
             EXPECT_EQ(on->front.landmarks[i].position, off->front.landmarks[i].position) << i;
-        for (const char* name : {"vertex", "glabella", "pronasale", "pogonion", "menton"})
-            EXPECT_EQ(on->profile.landmarks.at(name).position,
-                      off->profile.landmarks.at(name).position)
-                << name;
-        frontOn += a, frontOff += b, snOn += c, snOff += d, ++n;
+        ASSERT_EQ(on->profile.landmarks.size(), off->profile.landmarks.size());
+        for (const auto& [name, l] : on->profile.landmarks)
+            EXPECT_EQ(l.position, off->profile.landmarks.at(name).position) << name;
+        frontOn += a, frontOff += b, ++n;
     }
     // The eval suite's seeds 1–10 at 1600×1200 (docs/detection.md): inner points 1.24 → 0.77 %
-    // of the face height, subnasale 2.10 → 0.24 % of the head height (means). Here (800×600,
-    // seeds 1–3): inner points 1.09 / 1.05 / 1.27 → 0.71 / 0.54 / 1.02 %, subnasale 2.12 / 2.39 /
-    // 1.52 → 0.17 / 0.23 / 1.95 % (seed 3 worse, not analysed).
+    // of the face height (means). Here (800×600, seeds 1–3): 1.09 / 1.05 / 1.27 → 0.71 / 0.54 /
+    // 1.02 %.
     EXPECT_LT(frontOn / n, 0.85 * frontOff / n);
-    EXPECT_LT(snOn / n, 0.5 * snOff / n);
 }
 
 }  // namespace

@@ -77,36 +77,6 @@ std::string sideWord(ProfileSide s) {
     return s == ProfileSide::Left ? "left" : "right";
 }
 
-// Template offsets of the profile points (DetectParams::templateOffsets; the front's are in
-// front.cpp): where this analysis places a point systematically off the template's landmark
-// vertex (docs/template.md), the mean difference {forward (towards the face), down}, % of the
-// head height. Measured as the front's (seeds 11–20, offsets off, kept where the mean is at least
-// 0.15 % and 1.5 standard deviations over the seeds). The large one is the subnasale: the
-// sharpest concave turn of the outline (the columella–lip junction) lies 2.2 % of the head
-// height (≈ 17 px at 1600×1200, 4–5 mm) in front of the template's subnasale vertex, and the
-// fit pulled the nose base forward onto it (docs/fit.md).
-void applyProfileTemplateOffsets(ProfileDetection& det) {
-    static const std::map<std::string, std::pair<double, double>> table = {
-        {"nasion", {0.0, -0.15}},
-        {"subnasale", {-2.22, 0.45}},
-        {"labrale_superius", {0.18, 0.0}},
-        {"stomion", {-0.45, 0.0}},
-        {"labrale_inferius", {0.19, -0.62}},
-        {"opisthocranion", {0.0, 1.18}},
-    };
-    if (det.headHeightPx <= 0 || !det.landmarks.count("pronasale") ||
-        !det.landmarks.count("opisthocranion"))
-        return;
-    const double fwd =
-        det.landmarks.at("pronasale").position.x() > det.landmarks.at("opisthocranion").position.x()
-            ? 1.0
-            : -1.0;
-    const double h = det.headHeightPx / 100.0;
-    for (auto& [name, l] : det.landmarks)
-        if (auto it = table.find(name); it != table.end())
-            l.position += Vec(fwd * it->second.first * h, it->second.second * h);
-}
-
 }  // namespace
 
 Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& silhouette,
@@ -410,7 +380,6 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         warnings.push_back({Errc::LowConfidence,
                             "profile camera: the chin could not be found on "
                             "the head outline (is the neck hidden by a collar?)"});
-    if (params.templateOffsets) applyProfileTemplateOffsets(det);
     // Back to image pixels.
     const Vec off(crop.x, crop.y);
     det.headCentre += off;

@@ -114,8 +114,8 @@ struct DetectParams {
     /// "eye outline"); off = dlib's eye points as the predictor gives them.
     bool refineEyes = true;
     /// Move the points that this detector places systematically off the template's landmark
-    /// vertices by the mean offset measured on synthetic fixtures (front: dlib only, 42 inner
-    /// points; profile: six named points, the subnasale by 2.2 % of the head height). The fit
+    /// vertices by the mean offset measured on synthetic fixtures (front, dlib only: 42 inner
+    /// points; the profile points have no offsets). The fit
     /// pins the template's vertices onto the points, so a placement habit slides the surface
     /// under the photographs (docs/detection.md "template offsets"). Off = the detector's
     /// placement.

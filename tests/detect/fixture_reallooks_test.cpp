@@ -21,6 +21,9 @@
 #include "headbooth/pipeline/detect/detect.h"
 #include "headbooth_test/paths.h"
 
+using headbooth::Errc;
+using headbooth::errcName;
+
 namespace {
 
 using namespace headbooth::pipeline;

@@ -23,6 +23,9 @@
 #include "headbooth/pipeline/detect/detect.h"
 #include "headbooth_test/paths.h"
 
+using headbooth::Errc;
+using headbooth::errcName;
+
 namespace {
 
 using namespace headbooth::pipeline;

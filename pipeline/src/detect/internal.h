@@ -3,6 +3,7 @@
 // OpenCV matrices here are BGR (colour) or CV_8UC1 (grey, masks with 0/255).
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,35 @@ void applyTemplateOffsets(std::array<cv::Point2f, 68>& pts);
 /// distance wide, scaled to a 40 px eye). Viola–Jones eye cascades are trained on open eyes and
 /// do not fire on a shut lid. −1 when the cascades cannot be loaded.
 int openEyeCount(const cv::Mat& grey, const FrontDetection& det, const std::string& haarDir);
+/// Background-plate difference mask of `bgr` against the plate. Errors: PlateMismatch (the
+/// plate's size differs; `cam` names the camera in the message).
+Result<cv::Mat> plateHead(const cv::Mat& bgr, const Image8& plate, const std::string& cam,
+                          const DetectParams& params);
+/// Neck line: rows more than maxNeckBelowChin face heights below the chin, or from where the
+/// silhouette widens into shoulders, are cut. Returns the first removed row or -1.
+int cutNeck(cv::Mat& mask, double chinY, double faceH, const DetectParams& params);
+/// The end of segmentHead shared by both views: cuts the neck line (cutNeck), keeps the largest
+/// blob of `mask` (in `work` coordinates) and fills `sil`'s neck line, contour and box (image
+/// pixels). Errors: NoHead (nothing left).
+Result<void> outlineSilhouette(cv::Mat& mask, const cv::Rect& work, double chinY, double faceH,
+                               const std::string& cam, const DetectParams& params, Silhouette& sil);
+/// segmentHead for the profile view (silhouette_profile.cpp).
+Result<Silhouette> segmentProfileHead(const Image8& rgb, const SegmentHints& hints,
+                                      const DetectParams& params, std::vector<Warning>& warnings);
+
+/// The tragus of a profile (profile_tragus.cpp): the anterior rim of the concha, searched
+/// behind `pronasale` (image pixels) at ear height. nullopt when no ear hollow is visible.
+std::optional<Landmark> findTragus(const cv::Mat& bgr, const Eigen::Vector2d& pronasale,
+                                   double headHeight, bool noseLeft);
+
+/// Shape measures of a facial contour given in the face frame (x anterior, y down; see
+/// profile_contour.cpp). contourTurn: the signed turn at i over ±k points (radians, positive
+/// turning towards posterior while walking down). hullDepth: per point of [i0, i1], its distance
+/// inside the convex hull of that stretch (0 on the hull and outside the stretch).
+/// contourBulge: the point of [i0, i1] farthest in front of the chord i0 → i1 (-1 if empty).
+double contourTurn(const std::vector<Eigen::Vector2d>& q, int i, int k);
+std::vector<double> hullDepth(const std::vector<Eigen::Vector2d>& q, int i0, int i1);
+int contourBulge(const std::vector<Eigen::Vector2d>& q, int i0, int i1);
 
 /// Loads the Haar cascades of `dir` now. Errors: ModelMissing (message names the path).
 Result<void> preloadHaar(const std::string& dir);

@@ -5,13 +5,13 @@
 #include <filesystem>
 #include <fstream>
 
+#include "headbooth/parallel.h"
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/core/view_json.h"
 #include "headbooth/pipeline/export/gltf.h"
 #include "headbooth/pipeline/synth/painter.h"
 #include "headbooth/pipeline/synth/random.h"
 #include "headbooth/pipeline/synth/render.h"
-#include "headbooth/parallel.h"
 
 namespace headbooth::pipeline::synth {
 
@@ -75,6 +75,9 @@ Result<void> validate(const FixtureOptions& o) {
     if (o.textureSize < 256 || o.textureSize > 8192)
         return makeError(Errc::BadSize,
                          "texture size " + std::to_string(o.textureSize) + " must be 256..8192");
+    if (!(std::abs(o.cameraPitchDeg) <= 30.0))
+        return makeError(Errc::BadOption, "camera pitch " + std::to_string(o.cameraPitchDeg) +
+                                              " degrees is out of range: give -30..30");
     if (o.supersample < 1 || o.supersample > 4)
         return makeError(Errc::BadSize,
                          "supersampling " + std::to_string(o.supersample) + " must be 1..4");
@@ -112,8 +115,12 @@ std::vector<core::View> fixtureViews(const TemplateSource& src, const core::Mesh
         const double zoom = rng.uniform(0.96, 1.04);
         const double offX = rng.uniform(-0.03, 0.03) * o.width;
         const double offY = rng.uniform(-0.03, 0.03) * o.height;
+        // Pitch about the camera's horizontal axis (image x): a camera above eye level looks
+        // down at the head.
+        const double pitch = o.cameraPitchDeg * M_PI / 180.0;
         const Eigen::Matrix3d R =
-            Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() * s.R;
+            Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+            Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitX()).toRotationMatrix() * s.R;
         const double scale = baseScale * zoom;
         if (o.camera == core::Projection::Orthographic) {
             views.push_back(core::View::orthographic(s.name, o.width, o.height, R, scale, s.lookAt,
@@ -230,8 +237,17 @@ RenderedView renderView(const Scene& sc, std::size_t vi) {
     ro.supersample = sc.options.supersample;
     ro.threads = sc.options.threads;
     const core::View& view = sc.views[vi].view;
-    return {renderLayers(sc.mesh, sc.texture, view, kPinholeDistanceMm, ro),
-            backdropAlbedo(view.width, view.height, sc.backdrop)};
+    RenderedView rv{renderLayers(sc.mesh, sc.texture, view, kPinholeDistanceMm, ro),
+                    backdropAlbedo(view.width, view.height, sc.backdrop)};
+    if (vi > 0 && (sc.options.profilePanel || sc.options.collar)) {
+        const auto side = sc.options.profileSide;
+        const auto other =
+            side == core::ProfileSide::Left ? core::ProfileSide::Right : core::ProfileSide::Left;
+        const auto seen = vi == 1 ? side : other;
+        if (sc.options.profilePanel) hangProfilePanel(rv.wall, sc.mesh, view, seen);
+        if (sc.options.collar) dressCollar(rv.wall, sc.mesh, view, seen);
+    }
+    return rv;
 }
 
 core::Image8 exposeFrame(const Scene& sc, std::size_t vi, const RenderedView& rv, int frame) {
@@ -280,11 +296,14 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
     };
     auto writeAll = [&](const std::vector<Job>& jobs) -> Result<void> {
         std::vector<Result<void>> results(jobs.size());
-        parallelForEach(static_cast<int>(jobs.size()), o.threads, [&](int i) {
-            const Job& j = jobs[static_cast<std::size_t>(i)];
-            results[static_cast<std::size_t>(i)] =
-                core::writeImage((dir / j.rel).string(), *j.image, j.quality);
-        }, 1);
+        parallelForEach(
+            static_cast<int>(jobs.size()), o.threads,
+            [&](int i) {
+                const Job& j = jobs[static_cast<std::size_t>(i)];
+                results[static_cast<std::size_t>(i)] =
+                    core::writeImage((dir / j.rel).string(), *j.image, j.quality);
+            },
+            1);
         for (std::size_t i = 0; i < jobs.size(); ++i) {
             if (!results[i]) return results[i].error();
             summary.files.push_back(jobs[i].rel);
@@ -361,6 +380,8 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
                                                     ? nlohmann::json(kPinholeDistanceMm)
                                                     : nlohmann::json(nullptr)},
                           {"backdrop_albedo", rgbJson(sc.backdrop.colour)},
+                          {"profile_panel", o.profilePanel && name != "front"},
+                          {"camera_pitch_deg", o.cameraPitchDeg},
                           {"backdrop_flash_share", sc.backdrop.flashShare}};
 
         if (name == "front") {
@@ -407,6 +428,7 @@ Result<FixtureSummary> writeFixture(const TemplateSource& src, const FixtureOpti
                    {"dark_backdrop", o.darkBackdrop},
                    {"curtain_folds", o.curtainFolds},
                    {"flash_falloff", o.flashFalloff},
+                   {"collar", o.collar},
                    {"yaw_deg", o.yawDeg}};
     fx["images"] = images;
     fx["views"] = viewsJson;

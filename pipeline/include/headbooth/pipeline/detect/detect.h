@@ -114,8 +114,8 @@ struct DetectParams {
     /// "eye outline"); off = dlib's eye points as the predictor gives them.
     bool refineEyes = true;
     /// Move the points that this detector places systematically off the template's landmark
-    /// vertices by the mean offset measured on synthetic fixtures (front: dlib only, 42 inner
-    /// points; profile: six named points, the subnasale by 2.2 % of the head height). The fit
+    /// vertices by the mean offset measured on synthetic fixtures (front, dlib only: 42 inner
+    /// points; the profile points have no offsets). The fit
     /// pins the template's vertices onto the points, so a placement habit slides the surface
     /// under the photographs (docs/detection.md "template offsets"). Off = the detector's
     /// placement.
@@ -181,9 +181,10 @@ struct Silhouette {
     double confidence = 0.0;
 };
 
-/// Kán Fig. 8 profile analysis. Named landmarks use docs/architecture.md §12.4 names: the midline
-/// points from the facial contour, opisthocranion from the back contour. The tragus is not
-/// detected.
+/// Kán Fig. 8 profile analysis. Named landmarks use docs/architecture.md §12.4 names: the midline points
+/// from the facial contour, opisthocranion from the back contour, and the tragus ("tragus_left"
+/// or "tragus_right", the side the camera sees) from the concha inside the outline (absent,
+/// with a NoTragus warning, when no ear hollow is visible).
 struct ProfileDetection {
     ProfileSide side = ProfileSide::Left;  ///< verified from the image
     Eigen::Vector2d headCentre = Eigen::Vector2d::Zero();

@@ -3,6 +3,7 @@
 // registration::Observations, with its ground-truth views and mesh.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -75,17 +76,31 @@ inline void publish(const std::filesystem::path& mine, const std::filesystem::pa
         throw std::runtime_error(dir.string() + ": no " + marker + " after generating it");
 }
 
-inline LoadedFixture loadFixture(std::uint64_t seed, pipeline::core::Projection camera =
-                                                         pipeline::core::Projection::Orthographic) {
+/// Image size and camera pitch of a fixture, when not the defaults (1600×1200, level).
+struct FixtureShape {
+    int width = 1600, height = 1200;
+    double pitchDeg = 0;
+};
+
+inline LoadedFixture loadFixture(std::uint64_t seed,
+                                 pipeline::core::Projection camera =
+                                     pipeline::core::Projection::Orthographic,
+                                 const FixtureShape& shape = {}) {
     namespace fs = std::filesystem;
     using namespace headbooth::pipeline;
-    const fs::path dir = cacheRoot() / ("fitfx-" + std::to_string(seed) + "-" +
-                                        core::toString(camera) + "-" + templateKey());
+    std::string name = "fitfx-" + std::to_string(seed) + "-" + core::toString(camera) + "-";
+    if (shape.width != 1600 || shape.height != 1200 || shape.pitchDeg != 0)
+        name += std::to_string(shape.width) + "x" + std::to_string(shape.height) + "p" +
+                std::to_string(static_cast<int>(std::lround(shape.pitchDeg))) + "-";
+    const fs::path dir = cacheRoot() / (name + templateKey());
     if (!fs::exists(dir / "fixture.json")) {
         static auto source = synth::builtinTemplateSource();
         synth::FixtureOptions o;
         o.seed = seed;
         o.camera = camera;
+        o.width = shape.width;
+        o.height = shape.height;
+        o.cameraPitchDeg = shape.pitchDeg;
         o.force = true;
         const fs::path mine = privateDir(dir);
         auto r = synth::writeFixture(source.value(), o, mine.string());

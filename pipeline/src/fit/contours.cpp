@@ -1,5 +1,5 @@
-// Fit stage, step d: contour adjustment (Lempitsky et al. §2.2), and the fold repair after each
-// step.
+// Fit stage, step d: contour adjustment (Lempitsky et al. §2.2). The fold repair after each step
+// is in untangle.cpp.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -148,7 +148,7 @@ void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Ve
     // rounds act about like 50 Jacobi rounds, which lift the eval suite's texture PSNR
     // (docs/performance.md) but cost ~50 ms more than 12.
     std::vector<float> wt(g.nbr.size(), 0.f);
-    for (std::int32_t i : freeVerts) {
+    for (std::int32_t i : reached) {
         float wsum = 0;
         for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) {
             wt[k] = 1.f / std::max(0.1f, len[k]);
@@ -156,14 +156,22 @@ void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Ve
         }
         for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) wt[k] /= wsum;
     }
-    for (int it = 0; it < params.contourRelaxIterations; ++it)
-        for (std::int32_t i : freeVerts) {
-            if (g.start[i + 1] == g.start[i]) continue;
-            Vec3 sum = Vec3::Zero();
-            for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k)
-                sum += wt[k] * disp[g.nbr[k]];
-            disp[i] = sum;
-        }
+    auto relax = [&](const std::vector<std::int32_t>& verts, int rounds) {
+        for (int it = 0; it < rounds; ++it)
+            for (std::int32_t i : verts) {
+                if (g.start[i + 1] == g.start[i]) continue;
+                Vec3 sum = Vec3::Zero();
+                for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k)
+                    sum += wt[k] * disp[g.nbr[k]];
+                disp[i] = sum;
+            }
+    };
+    relax(freeVerts, params.contourRelaxIterations);
+    // Then the contour vertices' own pulls are blended with their neighbours' too (rounds over
+    // every reached vertex): neighbouring rim vertices that disagree — a strand of hair outside
+    // the outline, the outline of a perspective photo against an orthographic model, the jaw
+    // points against the rim — would otherwise fold the surface between them.
+    relax(reached, params.contourSourceRelaxIterations);
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t c = g.welded[i];
         if (label[c] >= 0) mesh.positions[i] += disp[c];
@@ -206,69 +214,6 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
         if (all.empty()) return;
         propagate(mesh, graph, all, params);
     }
-}
-
-void unflip(core::Mesh& mesh, const std::vector<Vec3>& before, const core::Mesh& reference,
-            const Graph& g, const std::vector<char>* pinned) {
-    const auto& welded = g.welded;
-    auto findBad = [&](std::vector<char>& bad) {
-        bad.assign(mesh.positions.size(), 0);
-        bool any = false;
-        for (const auto& t : mesh.triangles) {
-            const Vec3 n = (mesh.positions[t[1]] - mesh.positions[t[0]])
-                               .cross(mesh.positions[t[2]] - mesh.positions[t[0]]);
-            const Vec3 r = (reference.positions[t[1]] - reference.positions[t[0]])
-                               .cross(reference.positions[t[2]] - reference.positions[t[0]]);
-            if (n.dot(r) <= 0) {
-                for (int k = 0; k < 3; ++k) bad[welded[t[k]]] = 1;
-                any = true;
-            }
-        }
-        return any;
-    };
-    std::vector<char> bad;
-    if (pinned)
-        for (int round = 0; round < 30; ++round) {
-            if (!findBad(bad)) return;
-            std::vector<Vec3> next = mesh.positions;
-            bool moved = false;
-            for (std::int32_t c : g.canonical) {
-                if (!bad[c] || (*pinned)[c] || g.start[c + 1] == g.start[c]) continue;
-                Vec3 m = Vec3::Zero();
-                for (std::int32_t k = g.start[c]; k < g.start[c + 1]; ++k)
-                    m += mesh.positions[g.nbr[k]];
-                next[c] = m / static_cast<float>(g.start[c + 1] - g.start[c]);
-                moved = true;
-            }
-            if (!moved) break;
-            for (std::size_t i = 0; i < mesh.positions.size(); ++i)
-                mesh.positions[i] = next[welded[i]];
-        }
-    for (int round = 0; round < 8; ++round) {
-        if (!findBad(bad)) return;
-        for (std::size_t i = 0; i < mesh.positions.size(); ++i)
-            if (bad[welded[i]]) mesh.positions[i] = 0.5f * (mesh.positions[i] + before[i]);
-    }
-    // Folds that were already there before the step: Laplacian smoothing of the folded
-    // vertices (each onto the mean of its edge neighbours) until the fold opens.
-    for (int round = 0; round < 20; ++round) {
-        if (!findBad(bad)) return;
-        std::vector<Vec3> next = mesh.positions;
-        for (std::int32_t c : g.canonical) {
-            if (!bad[c] || g.start[c + 1] == g.start[c]) continue;
-            Vec3 m = Vec3::Zero();
-            for (std::int32_t k = g.start[c]; k < g.start[c + 1]; ++k)
-                m += mesh.positions[g.nbr[k]];
-            next[c] = m / static_cast<float>(g.start[c + 1] - g.start[c]);
-        }
-        for (std::size_t i = 0; i < mesh.positions.size(); ++i) mesh.positions[i] = next[welded[i]];
-    }
-}
-
-std::vector<char> pinnedVertices(const std::vector<Target>& targets, const Graph& g) {
-    std::vector<char> p(g.welded.size(), 0);
-    for (const Target& t : targets) p[g.welded[t.vertex]] = 1;
-    return p;
 }
 
 }  // namespace headbooth::pipeline::fit::detail

@@ -140,6 +140,12 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
             "the fitted head does not match the photographs (silhouette overlap front " +
                 fmt(last.frontIoU) + ", profile " + fmt(last.profileIoU) + ", need " +
                 fmt(params.minIoU) + ")");
+    // The un-flip pass after each step leaves no fold unless the template had one; should one
+    // remain, the head is not shown as a success.
+    if (last.flippedTriangles > 0)
+        return makeError(Errc::FitFailed, "the fitted head folds over itself (" +
+                                              std::to_string(last.flippedTriangles) +
+                                              " triangles turned over)");
     if (last.frontRmsPx > params.maxLandmarkRmsPx || last.profileRmsPx > params.maxLandmarkRmsPx)
         return makeError(Errc::FitFailed,
                          "the fitted head misses the facial landmarks (RMS front " +

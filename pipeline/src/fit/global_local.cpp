@@ -52,6 +52,50 @@ const std::vector<std::int32_t>& featureSupport(const std::string& feature,
     return ids;
 }
 
+/// The largest share g ∈ [0, 1] of a feature's displacement (disp[k] for vertex support[k])
+/// that turns no triangle over that was not turned over before (orientation against the
+/// template, as flippedTriangles counts). Eq. (3) blends the feature's transform by its weight,
+/// so the displacement changes fastest where the weight falls off: a feature moved far (an ear
+/// shifted onto a tragus the template places 10 mm away, a perspective photograph registered
+/// with an orthographic model) folds the surface at the rim of its support. The displacement
+/// field's Jacobian is I + g·∇d, so the triangles' orientation changes monotonically enough in g
+/// for a bisection (8 halvings, the largest fold-free share found) to find it.
+float foldFreeGain(const core::Mesh& mesh, const core::Mesh& reference,
+                   const std::vector<std::int32_t>& support, const std::vector<Vec3>& disp) {
+    std::vector<std::int32_t> index(mesh.positions.size(), -1);
+    for (std::size_t k = 0; k < support.size(); ++k) index[support[k]] = static_cast<int>(k);
+    std::vector<std::size_t> tris;
+    std::vector<char> wasFolded;
+    auto orient = [&](const core::Triangle& t, float g) {
+        auto at = [&](std::int32_t v) {
+            return index[v] < 0 ? mesh.positions[v] : Vec3(mesh.positions[v] + g * disp[index[v]]);
+        };
+        const Vec3 a = at(t[0]);
+        const Vec3 n = (at(t[1]) - a).cross(at(t[2]) - a);
+        const Vec3 r = (reference.positions[t[1]] - reference.positions[t[0]])
+                           .cross(reference.positions[t[2]] - reference.positions[t[0]]);
+        return n.dot(r);
+    };
+    for (std::size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+        const auto& t = mesh.triangles[ti];
+        if (index[t[0]] < 0 && index[t[1]] < 0 && index[t[2]] < 0) continue;
+        tris.push_back(ti);
+        wasFolded.push_back(orient(t, 0.f) <= 0);
+    }
+    auto foldFree = [&](float g) {
+        for (std::size_t j = 0; j < tris.size(); ++j)
+            if (!wasFolded[j] && orient(mesh.triangles[tris[j]], g) <= 0) return false;
+        return true;
+    };
+    if (foldFree(1.f)) return 1.f;
+    float lo = 0.f, hi = 1.f;
+    for (int it = 0; it < 8; ++it) {
+        const float mid = 0.5f * (lo + hi);
+        (foldFree(mid) ? lo : hi) = mid;
+    }
+    return lo;
+}
+
 }  // namespace
 
 // ---------- step a: global scale (Kán eqs. 1–2) ----------
@@ -181,13 +225,17 @@ void applyLocal(core::Mesh& mesh, const model::HeadTemplate& tmpl,
             scale[a] = sa;
             shift[a] = mt - sa * mc;  // local coordinate c ↦ sa·c + shift
         }
-        for (std::int32_t i : featureSupport(feat.name, *w)) {
-            const float p = (*w)[i];
+        const std::vector<std::int32_t>& support = featureSupport(feat.name, *w);
+        std::vector<Vec3> disp(support.size());
+        for (std::size_t k = 0; k < support.size(); ++k) {
+            const std::int32_t i = support[k];
             const Vector3d v = mesh.positions[i].cast<double>();
             const Vector3d local = A.transpose() * (v - centre);
             const Vector3d moved = centre + A * (scale.cwiseProduct(local) + shift);
-            mesh.positions[i] = ((1.0 - p) * v + p * moved).cast<float>();  // eq. (3)
+            disp[k] = ((*w)[i] * (moved - v)).cast<float>();  // eq. (3)
         }
+        const float gain = foldFreeGain(mesh, tmpl.mesh, support, disp);
+        for (std::size_t k = 0; k < support.size(); ++k) mesh.positions[support[k]] += gain * disp[k];
     }
 }
 

@@ -54,6 +54,10 @@ struct FitParams {
     int threads = 0;
     /// Gauss-Seidel rounds blending neighbouring contour displacements (step d).
     int contourRelaxIterations = 12;
+    /// Then rounds over every reached vertex, the contour vertices included: neighbouring rim
+    /// pulls that disagree are blended (on real pair 023/front+left three rounds halve the
+    /// folded vertices the contour step leaves for the un-flip pass, 1043 to 516).
+    int contourSourceRelaxIterations = 3;
     /// The mesh coverage used for rim detection (step d) is rasterised at 1/maskDownscale of
     /// the photo resolution; the photo outline itself is searched at full resolution.
     int maskDownscale = 2;

@@ -272,11 +272,15 @@ SessionInfo SessionStore::inspect(const fs::path& dir, const std::string& id) co
     }
     // The capture time, when recorded, is the session's age (the directory's mtime changes
     // whenever outputs are published).
-    // (Within years 1970..10000: a larger count would overflow the clock's nanoseconds.)
+    // (Only counts the clock can hold: system_clock counts nanoseconds in 64 bits, up to 2262.)
+    const std::int64_t maxUnix =
+        std::chrono::duration_cast<std::chrono::seconds>(
+            std::chrono::system_clock::time_point::max().time_since_epoch())
+            .count();
     if (s.capture.is_object() && s.capture.contains("created_unix") &&
         s.capture["created_unix"].is_number_integer() &&
         s.capture["created_unix"].get<std::int64_t>() >= 0 &&
-        s.capture["created_unix"].get<std::int64_t>() < 253402300800)
+        s.capture["created_unix"].get<std::int64_t>() < maxUnix)
         s.created = std::chrono::system_clock::time_point(
             std::chrono::seconds(s.capture["created_unix"].get<std::int64_t>()));
     if (s.capture.is_null()) {

@@ -47,6 +47,25 @@ TEST_F(SessionStoreTest, CreateWritesRawFilesAndCaptureJson) {
     EXPECT_EQ(all[0].id, s->id);
 }
 
+// A recorded capture time beyond what the clock holds (system_clock's 64-bit nanoseconds end in
+// 2262) is ignored, not converted with an overflow: the session's age falls back to the
+// directory's time. (Found by fuzz_batch_manifest; the sanitizer build runs this test.)
+TEST_F(SessionStoreTest, CaptureTimeBeyondTheClockIsIgnored) {
+    SessionStore store(root_);
+    auto s = store.create(pair(), {});
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    for (const std::int64_t unix : {std::int64_t{11766577599}, std::int64_t{-5}}) {
+        nlohmann::json capture = s->capture;
+        capture["created_unix"] = unix;
+        writeText(s->path / "capture.json", capture.dump());
+        auto again = store.open(s->id);
+        ASSERT_TRUE(again.ok()) << again.error().message;
+        EXPECT_EQ(again->state, SessionState::Captured) << again->problem;
+        const auto age = std::chrono::system_clock::now() - again->created;
+        EXPECT_LT(std::chrono::abs(age), std::chrono::hours(24)) << unix;
+    }
+}
+
 TEST_F(SessionStoreTest, RejectsUnsafeFileNames) {
     SessionStore store(root_);
     auto r = store.create({{"../evil.png", {1, 2}}}, {});

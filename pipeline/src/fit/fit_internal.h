@@ -78,8 +78,8 @@ std::map<std::string, double> frontHeightOnly(const Registration& reg,
 ///
 /// Pinhole views (calibrated rig): a pixel fixes a ray, not a point on the image plane, so each
 /// front landmark is taken where its ray meets the plane Z = (the landmark vertex's depth in
-/// `mesh`), and each profile point where its ray meets X = 0 (mid-line) or X = the vertex's x
-/// (tragi). Orthographic views ignore the depths.
+/// `mesh`), and each profile point where its ray meets X = 0 (every profile target is a mid-line
+/// point). Orthographic views ignore the depths.
 std::vector<Target> buildTargets(const Observations& obs, const model::HeadTemplate& tmpl,
                                  const Registration& reg, const core::Mesh& mesh,
                                  const FitParams& params);

@@ -1,6 +1,7 @@
 // Fit stage: the metrics of each step (landmark RMS, silhouette IoU, folds) and the per-view
 // correction warps with their residuals.
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "headbooth/pipeline/core/rasterizer.h"
@@ -10,6 +11,12 @@
 namespace headbooth::pipeline::fit::detail {
 
 namespace {
+
+/// The profile points the landmark RMS and the correction warp measure: the fit's profile
+/// targets, less those whose height the fit took from the front alone.
+bool measuredProfilePoint(const std::string& name, const Registration& reg) {
+    return isProfileFitTarget(name) && !reg.frontHeightOnly.count(name);
+}
 
 /// Projected fitted landmarks and their observations in each view (the points landmarkRms uses).
 void landmarkPairs(const core::Mesh& mesh, const model::HeadTemplate& tmpl, const Registration& reg,
@@ -23,7 +30,7 @@ void landmarkPairs(const core::Mesh& mesh, const model::HeadTemplate& tmpl, cons
         frontTo.push_back(obs.front[i]);
     }
     for (const auto& [name, px] : obs.profile) {
-        if (!isProfileFitTarget(name) || reg.frontHeightOnly.count(name)) continue;
+        if (!measuredProfilePoint(name, reg)) continue;
         const std::int32_t v = tmpl.landmarkVertex(name);
         if (v < 0) continue;
         profileFrom.push_back(reg.profile.project(pos(mesh, v)));
@@ -75,9 +82,7 @@ std::pair<double, double> landmarkRms(const core::Mesh& mesh, const model::HeadT
     double sp = 0;
     int np = 0;
     for (const auto& [name, px] : obs.profile) {
-        // Not the points whose height the fit took from the front alone: their profile height
-        // is not a target.
-        if (!detail::isProfileFitTarget(name) || views.frontHeightOnly.count(name)) continue;
+        if (!detail::measuredProfilePoint(name, views)) continue;
         const std::int32_t v = tmpl.landmarkVertex(name);
         if (v < 0) continue;
         sp += (views.profile.project(pos(mesh, v)) - px).squaredNorm();

@@ -19,8 +19,13 @@ const std::map<std::string, int>& profileToFront() {
     return m;
 }
 
-bool isMidlineProfilePoint(const std::string& n) {
-    return n != "tragus_left" && n != "tragus_right";
+/// The front inner landmark (17–67) on the same template vertex as profile point `name` (one 3-D
+/// point seen by both views, whose height both give), or -1.
+int mergedFrontIndex(const std::string& name, const model::HeadTemplate& tmpl) {
+    const auto it = profileToFront().find(name);
+    if (it == profileToFront().end() || it->second < 17) return -1;
+    const std::int32_t v = tmpl.front[it->second].vertex;
+    return v >= 0 && v == tmpl.landmarkVertex(name) ? it->second : -1;
 }
 
 /// Keeps the heights of the mid-line targets in the template's order: two neighbouring mid-line
@@ -63,18 +68,17 @@ void orderMidline(std::vector<Target>& targets, const core::Mesh& tmplMesh) {
 
 }  // namespace
 
-bool isProfileFitTarget(const std::string& name) { return isMidlineProfilePoint(name); }
+bool isProfileFitTarget(const std::string& name) {
+    return name != "tragus_left" && name != "tragus_right";
+}
 
 std::map<std::string, double> frontHeightOnly(const Registration& reg,
                                               const model::HeadTemplate& tmpl,
                                               const FitParams& params) {
     std::map<std::string, double> out;
-    for (const auto& [name, i] : profileToFront()) {
-        const auto it = reg.midlineY.find(name);
-        const std::int32_t v = tmpl.front[i].vertex;
-        if (it == reg.midlineY.end() || i < 17 || v < 0 || v != tmpl.landmarkVertex(name))
-            continue;
-        const double d = it->second.first - it->second.second;
+    for (const auto& [name, heights] : reg.midlineY) {
+        if (mergedFrontIndex(name, tmpl) < 0) continue;
+        const double d = heights.first - heights.second;
         if (std::abs(d) > params.maxHeightDisagreementMm) out[name] = d;
     }
     return out;
@@ -84,8 +88,8 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
                                  const Registration& reg, const core::Mesh& mesh,
                                  const FitParams& params) {
     std::map<int, std::string> frontToProfile;
-    for (const auto& [name, idx] : profileToFront())
-        if (obs.profile.count(name)) frontToProfile[idx] = name;
+    for (const auto& [name, px] : obs.profile)
+        if (const int i = mergedFrontIndex(name, tmpl); i >= 0) frontToProfile[i] = name;
     int nFront = 0, nProfile = 0;
     for (int i = 17; i < 68; ++i) nFront += tmpl.front[i].vertex >= 0;
     for (const auto& [name, px] : obs.profile) nProfile += tmpl.landmarkVertex(name) >= 0;
@@ -108,8 +112,7 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
         t.position = Vector3d(xy.x(), xy.y(), 0);
         t.axes = Eigen::Vector3i(1, 1, 0);
         t.weight = Vector3d(wf, wf, 0);
-        if (auto it = frontToProfile.find(i);
-            it != frontToProfile.end() && tmpl.landmarkVertex(it->second) == t.vertex) {
+        if (auto it = frontToProfile.find(i); it != frontToProfile.end()) {
             // The same vertex is seen by both views: one 3-D point, y from both.
             const Vector2d yz =
                 registration::profilePixelToYZ(reg.profile, obs.profile.at(it->second));
@@ -128,18 +131,15 @@ std::vector<Target> buildTargets(const Observations& obs, const model::HeadTempl
     for (const auto& [name, px] : obs.profile) {
         if (!isProfileFitTarget(name)) continue;
         const std::int32_t v = tmpl.landmarkVertex(name);
-        if (v < 0) continue;
-        if (auto it = profileToFront().find(name);
-            it != profileToFront().end() && tmpl.front[it->second].vertex == v && it->second >= 17)
-            continue;  // merged into the front landmark above
+        if (v < 0 || mergedFrontIndex(name, tmpl) >= 0) continue;  // merged: the front's above
+        // Every profile target is a mid-line point (X = 0).
         Target t;
         t.name = name;
         t.vertex = v;
-        const Vector2d yz = registration::profilePixelToYZ(
-            reg.profile, px, isMidlineProfilePoint(name) ? 0.0 : pos(mesh, v).x());
+        const Vector2d yz = registration::profilePixelToYZ(reg.profile, px);
         t.position = Vector3d(0, yz.x(), yz.y());
-        t.axes = Eigen::Vector3i(isMidlineProfilePoint(name) ? 1 : 0, 1, 1);
-        t.weight = Vector3d(isMidlineProfilePoint(name) ? wp : 0, wp, wp);
+        t.axes = Eigen::Vector3i(1, 1, 1);
+        t.weight = Vector3d(wp, wp, wp);
         out.push_back(t);
     }
     if (params.midlineOrder) orderMidline(out, tmpl.mesh);

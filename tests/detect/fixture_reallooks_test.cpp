@@ -4,15 +4,18 @@
 // turned by 10° is not "turned", open eyes are not "closed", and painted-shut eyes still are.
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "fixture_util.h"
@@ -72,21 +75,41 @@ bool has(const std::vector<detect::Warning>& w, const std::string& code) {
     return false;
 }
 
+// Front detection and silhouette of a fixture; nullopt (with the failure recorded) when either
+// step refuses.
+struct FrontResult {
+    detect::FrontDetection det;
+    detect::Silhouette sil;
+};
+std::optional<FrontResult> frontOf(const Looks& l, int seed, std::vector<detect::Warning>& w) {
+    detect::DetectParams p;
+    auto det = detect::detectFront(l.front, p, w);
+    if (!det.ok()) {
+        ADD_FAILURE() << "seed " << seed << ": " << det.error().message;
+        return std::nullopt;
+    }
+    detect::SegmentHints hints;
+    hints.face = &*det;
+    auto sil = detect::segmentHead(l.front, hints, p, w);
+    if (!sil.ok()) {
+        ADD_FAILURE() << "seed " << seed << ": " << sil.error().message;
+        return std::nullopt;
+    }
+    return FrontResult{std::move(*det), std::move(*sil)};
+}
+
 // Dark hair on a dark, folded, unevenly lit curtain: the silhouette must keep the hair. The
 // GrabCut on colour alone, seeded from the face box, lost the dark top of the head here.
 TEST(RealLooks, FrontSilhouetteKeepsDarkHairOnDarkCurtain) {
     double meanTopError = 0;
     for (int seed : {1, 2, 3}) {
         const Looks& l = looks(seed, kLooks);
-        detect::DetectParams p;
         std::vector<detect::Warning> w;
-        auto det = detect::detectFront(l.front, p, w);
-        ASSERT_TRUE(det.ok()) << "seed " << seed << ": " << det.error().message;
-        detect::SegmentHints hints;
-        hints.face = &*det;
-        auto sil = detect::segmentHead(l.front, hints, p, w);
-        ASSERT_TRUE(sil.ok()) << "seed " << seed << ": " << sil.error().message;
-        const double v = detect_test::iou(sil->mask, l.gtFront);
+        const auto r = frontOf(l, seed, w);
+        if (!r) continue;
+        const detect::FrontDetection& det = r->det;
+        const detect::Silhouette& sil = r->sil;
+        const double v = detect_test::iou(sil.mask, l.gtFront);
         // The top of the head (the hair) is where the old silhouette failed: 7.6 / 5.7 / 11.6 %
         // of the head height low on seeds 1 / 2 / 3, the dark crown left out (now 0 / 1.1 /
         // 0.9 %); the old eye check also found the open eyes of seeds 2 and 3 closed.
@@ -98,16 +121,35 @@ TEST(RealLooks, FrontSilhouetteKeepsDarkHairOnDarkCurtain) {
                     break;
                 }
         const double headH = l.meta["head_height_px"].get<double>();
-        std::printf("seed %d: front IoU %.4f, top %d (truth %d) (%s)\n", seed, v, sil->box.y, gtTop,
-                    toString(sil->method));
-        const double topError = std::abs(sil->box.y - gtTop) / headH;
+        std::printf("seed %d: front IoU %.4f, top %d (truth %d) (%s)\n", seed, v, sil.box.y, gtTop,
+                    toString(sil.method));
+        const double topError = std::abs(sil.box.y - gtTop) / headH;
         meanTopError += topError / 3;
         EXPECT_LE(topError, 0.06) << "seed " << seed;
         EXPECT_GE(v, 0.92) << "seed " << seed;
         EXPECT_FALSE(has(w, "EyesClosed")) << "seed " << seed;
-        EXPECT_FALSE(has(w, "FaceTurned")) << "seed " << seed << " yaw " << det->yawDeg;
+        EXPECT_FALSE(has(w, "FaceTurned")) << "seed " << seed << " yaw " << det.yawDeg;
     }
     EXPECT_LE(meanTopError, 0.03);
+}
+
+// GrabCut seeds its colour models from the thread's RNG. A photograph must give the same outline
+// whatever ran on the thread before it (the gallery and the batch run many pairs per worker).
+TEST(RealLooks, FrontSilhouetteDoesNotDependOnWhatRanBefore) {
+    for (int seed : {1, 2, 3}) {
+        const Looks& l = looks(seed, kLooks);
+        std::vector<cv::Mat> masks;
+        for (const std::uint64_t state : {1ull, 0x5DEECE66Dull, 987654321ull}) {
+            cv::theRNG() = cv::RNG(state);
+            std::vector<detect::Warning> w;
+            const auto r = frontOf(l, seed, w);
+            if (!r) return;
+            masks.push_back(core::toMat(r->sil.mask).clone());
+        }
+        for (std::size_t i = 1; i < masks.size(); ++i)
+            EXPECT_EQ(cv::countNonZero(masks[0] != masks[i]), 0)
+                << "seed " << seed << ": the outline changed with the RNG's state " << i;
+    }
 }
 
 // A visitor facing the camera within ±10° is not asked to turn (the old 20° threshold was

@@ -65,6 +65,12 @@ Eigen::Vector2d FrontDetection::eyeCentre(bool subjectRight) const {
 
 namespace internal {
 
+void seededGrabCut(const cv::Mat& image, cv::Mat& mask, int iterations) {
+    cv::theRNG() = cv::RNG(0x9E3779B9u);
+    cv::Mat bgModel, fgModel;
+    cv::grabCut(image, mask, cv::Rect(), bgModel, fgModel, iterations, cv::GC_INIT_WITH_MASK);
+}
+
 namespace {
 
 // Skin region in the CrCb plane. Kán adjusts its region by hand on training images; we use

@@ -42,6 +42,11 @@ double faceRank(const cv::Rect& box, cv::Size image);
 Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
                                     const DetectParams& params, std::vector<Warning>& warnings);
 
+/// cv::grabCut initialised from `mask` (GC_INIT_WITH_MASK), `iterations` rounds. GrabCut seeds its
+/// colour models' k-means from the thread's RNG; that RNG is reset first, so a photograph gives
+/// the same outline whatever ran on this thread before it (gallery and batch workers run many).
+void seededGrabCut(const cv::Mat& image, cv::Mat& mask, int iterations);
+
 /// Full-resolution boundary refinement of a GrabCut mask computed on `small` (the region
 /// `roiBgr` downscaled by `s`): in the band where `fgSmall` is uncertain, a pixel far from the
 /// local backdrop statistics is head (silhouette.cpp). Any 3-channel 8-bit images will do.

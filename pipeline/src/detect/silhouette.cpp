@@ -157,9 +157,7 @@ cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const DetectParams& 
     setBorder(cv::Rect(0, 0, gc.cols, b));
     setBorder(cv::Rect(0, 0, b, gc.rows));
     setBorder(cv::Rect(gc.cols - b, 0, b, gc.rows));
-    cv::Mat bgModel, fgModel;
-    cv::grabCut(small, gc, cv::Rect(), bgModel, fgModel, params.grabCutIterations,
-                cv::GC_INIT_WITH_MASK);
+    seededGrabCut(small, gc, params.grabCutIterations);
     const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
     return refineBoundary(bgr(roi), small, fgSmall, s);
 }

@@ -237,8 +237,7 @@ cv::Mat frontHeadMask(const cv::Mat& bgr, const FrontDetection& f) {
     gc(cv::Rect(0, 0, b, gc.rows) & all).setTo(cv::GC_BGD);
     gc(cv::Rect(gc.cols - b, 0, b, gc.rows) & all).setTo(cv::GC_BGD);
 
-    cv::Mat bgModel, fgModel;
-    cv::grabCut(feat, gc, cv::Rect(), bgModel, fgModel, kIterations, cv::GC_INIT_WITH_MASK);
+    seededGrabCut(feat, gc, kIterations);
     const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
     // The outline at full resolution, in the same features (the backdrop estimate upsampled).
     cv::Mat plateFull, lcFull = lumaChroma(bgr(roi));

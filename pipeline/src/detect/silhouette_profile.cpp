@@ -136,12 +136,7 @@ cv::Mat grabCutProfile(const cv::Mat& bgr, const ProfileRegion& r) {
     gc(cv::Rect(0, 0, gc.cols, b)).setTo(cv::GC_BGD);
     gc(cv::Rect(0, 0, b, gc.rows)).setTo(cv::GC_BGD);
     gc(cv::Rect(gc.cols - b, 0, b, gc.rows)).setTo(cv::GC_BGD);
-    // GrabCut seeds its colour models' k-means from the thread's RNG: reset it, so that a
-    // photograph gives the same outline whatever ran on this thread before.
-    cv::theRNG() = cv::RNG(0x9E3779B9u);
-    cv::Mat bgModel, fgModel;
-    cv::grabCut(chromaWeighted(small), gc, cv::Rect(), bgModel, fgModel, kCutIterations,
-                cv::GC_INIT_WITH_MASK);
+    seededGrabCut(chromaWeighted(small), gc, kCutIterations);
     const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
     return refineBoundary(bgr(roi), small, fgSmall, s);
 }

@@ -110,9 +110,9 @@ TEST(RealLooks, FrontSilhouetteKeepsDarkHairOnDarkCurtain) {
         const detect::FrontDetection& det = r->det;
         const detect::Silhouette& sil = r->sil;
         const double v = detect_test::iou(sil.mask, l.gtFront);
-        // The top of the head (the hair) is where the old silhouette failed: 7.6 / 5.7 / 11.6 %
-        // of the head height low on seeds 1 / 2 / 3, the dark crown left out (now 0 / 1.1 /
-        // 0.9 %); the old eye check also found the open eyes of seeds 2 and 3 closed.
+        // The top of the head (the dark crown on the dark curtain) is what a colour-only cut
+        // leaves out: its row must be within 6 % of the head height of the truth (0 / 1.1 /
+        // 0.9 % on seeds 1 / 2 / 3), and the open eyes must not read as closed.
         int gtTop = -1;
         for (int y = 0; y < l.gtFront.height && gtTop < 0; ++y)
             for (int x = 0; x < l.gtFront.width; ++x)
@@ -152,8 +152,8 @@ TEST(RealLooks, FrontSilhouetteDoesNotDependOnWhatRanBefore) {
     }
 }
 
-// A visitor facing the camera within ±10° is not asked to turn (the old 20° threshold was
-// reached by real faces looking at the camera); 35° still is.
+// A visitor facing the camera within ±10° is not asked to turn (real faces looking at the
+// camera reach 20°); 35° still is.
 TEST(RealLooks, TenDegreesIsNotTurnedThirtyFiveIs) {
     for (const double yaw : {-10.0, 10.0, 35.0}) {
         const Looks& l = looks(2, std::string(kLooks) + " --yaw " + std::to_string(yaw));

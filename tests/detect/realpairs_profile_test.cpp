@@ -128,7 +128,7 @@ TEST(RealProfile, DetectsStraightAndTiltedProfiles) {
         if (!tilted) {
             EXPECT_EQ(ok, n);
         } else {
-            EXPECT_GE(ok, 72) << ok << " of " << n << " tilted profiles";
+            EXPECT_GE(ok, 73) << ok << " of " << n << " tilted profiles";
         }
     }
 }
@@ -206,7 +206,7 @@ TEST(RealProfile, LandmarksMatchAnnotations) {
 constexpr double kProfileMinIoU = 0.72;     // per view that is segmented
 constexpr double kProfileMedianIoU = 0.90;  // over the 38, a refused view counting 0
 constexpr int kProfileAtTarget = 1;         // views at IoU ≥ 0.96
-constexpr int kProfileRefused = 1;          // segmentation refused (026 right: FaceCut)
+constexpr int kProfileRefused = 0;          // segmentation refused
 
 cv::Mat referenceMask(const nlohmann::json& mj) {
     cv::Mat ref = cv::Mat::zeros(mj["size"][1].get<int>(), mj["size"][0].get<int>(), CV_8UC1);

@@ -163,24 +163,45 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     sideA = smoothPolyline(sideA, sigma);
     sideB = smoothPolyline(sideB, sigma);
 
-    // Which side is the face: the one with the prominent nose in the middle of the head.
-    // Prominence: how far the most lateral point of the middle band stands out from the contour
-    // 0.1·H0 above and below it (≈ 0.06·H0 for a nose, ≈ 0.01·H0 for the skull's curve).
-    auto noseScore = [&](const std::vector<Vec>& c, bool leftSide) {
+    // Which side is the face: the one with the prominent nose in the middle of the head. On
+    // each side the nose is the point of the middle band (0.3–0.8·H0 below the top) that stands
+    // out farthest in front of the contour above and below it — not the band's most anterior
+    // point, which is a quiff of hair over the forehead on some visitors. "Stands out" at two
+    // vertical distances, 0.075 and 0.1·H0, and the smaller of the two counts (the distance at
+    // 0.075 scaled by 0.1/0.075): a nose rises steeply at both (≈ 0.04–0.06·H0), a tuft of
+    // hair or a collar at the back of the head is either narrow or shallow.
+    auto findNose = [&](const std::vector<Vec>& c, bool leftSide) {
         auto a = [&](const Vec& p) { return leftSide ? -p.x() : p.x(); };
-        const int i =
-            argBest(c, 0, static_cast<int>(c.size()), topY + 0.3 * H0, topY + 0.8 * H0, a);
-        if (i < 0) return 0.0;
-        double best = -1e9;
-        for (double dy : {-0.1 * H0, 0.1 * H0}) {
-            double near = 1e9;
-            double target = c[i].y() + dy;
-            double bestD = 1e9;
-            for (const auto& p : c)
-                if (std::abs(p.y() - target) < bestD) bestD = std::abs(p.y() - target), near = a(p);
-            best = std::max(best, near);
+        // a(y): per row, the most anterior contour point on it (a row the walk skips takes
+        // the nearest row above that has one).
+        const int rows = mask.rows;
+        std::vector<double> rowA(rows, -1e9);
+        for (const auto& p : c) {
+            const int y = std::clamp(cvRound(p.y()), 0, rows - 1);
+            rowA[y] = std::max(rowA[y], a(p));
         }
-        return (a(c[i]) - best) / H0;
+        for (int y = 1; y < rows; ++y)
+            if (rowA[y] <= -1e9 && rowA[y - 1] > -1e9) rowA[y] = rowA[y - 1];
+        auto aAt = [&](double y) { return rowA[std::clamp(cvRound(y), 0, rows - 1)]; };
+        std::vector<std::pair<int, double>> scored;
+        double best = -1e9;
+        for (int i = 0; i < static_cast<int>(c.size()); ++i) {
+            if (c[i].y() < topY + 0.3 * H0 || c[i].y() > topY + 0.8 * H0) continue;
+            double v = 1e9;
+            for (double k : {0.075, 0.1})
+                for (double sgn : {-1.0, 1.0})
+                    v = std::min(v, (a(c[i]) - aAt(c[i].y() + sgn * k * H0)) * (0.1 / k));
+            scored.emplace_back(i, v);
+            best = std::max(best, v);
+        }
+        if (scored.empty()) return std::pair<int, double>{-1, 0.0};
+        // The tip: of the points standing out nearly as far (≥ 0.8 of the best), the most
+        // anterior — a bump of hair over the forehead can stand out as far as a nose that has
+        // a full upper lip under it, but not as far forward.
+        int tip = -1;
+        for (const auto& [i, v] : scored)
+            if (v >= (best > 0 ? 0.8 * best : best) && (tip < 0 || a(c[i]) > a(c[tip]))) tip = i;
+        return std::pair<int, double>{tip, best / H0};
     };
     // sideA/sideB: which is image-left? Compare mean x.
     double meanA = 0, meanB = 0;
@@ -190,7 +211,8 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     meanB /= sideB.size();
     std::vector<Vec>& leftC = meanA < meanB ? sideA : sideB;
     std::vector<Vec>& rightC = meanA < meanB ? sideB : sideA;
-    const double scoreL = noseScore(leftC, true), scoreR = noseScore(rightC, false);
+    const auto noseL = findNose(leftC, true), noseR = findNose(rightC, false);
+    const double scoreL = noseL.second, scoreR = noseR.second;
     if (std::max(scoreL, scoreR) < 0.015)
         return makeError(Errc::NoHead,
                          "profile camera: no nose found on the head outline; the subject should "
@@ -219,7 +241,7 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
         det.landmarks[name] = Landmark{c[i], std::clamp(c0, 0.05, 1.0) * conf};
     };
 
-    const int prn = argBest(fc, 0, nf, topY + 0.3 * H0, topY + 0.8 * H0, a);
+    const int prn = left ? noseL.first : noseR.first;
     if (prn < 0)
         return makeError(Errc::NoHead, "profile camera: no nose found on the head outline");
     put("pronasale", fc, prn, prominence(fc, prn, win, a, unit * 3));

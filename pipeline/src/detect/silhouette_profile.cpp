@@ -258,11 +258,17 @@ Result<Silhouette> segmentProfileHead(const Image8& rgb, const SegmentHints& hin
         mask.copyTo(f(work));
         return f;
     }();
+    // The sides count down to a little below the face's skin centroid (cheek and ear level,
+    // where a nose or the back of the head leaves the frame; without a skin region, down to
+    // the chin estimate above): hoods, shirts and shoulders run out of the frame's side under
+    // the head, which does not cut the head.
     const int run = std::max(3, L / 10);
     const bool cutTop = cv::countNonZero(fullMask.rowRange(0, std::min(bgr.rows, m))) >= run;
+    const double sideRows = region ? region->seed.y + 0.15 * L : bb0.y + work.y + 1.2 * L;
+    const cv::Mat headRows = fullMask.rowRange(0, std::clamp(cvRound(sideRows), 1, bgr.rows));
     const bool cutSide =
-        cv::countNonZero(fullMask.colRange(0, std::min(bgr.cols, m))) >= run ||
-        cv::countNonZero(fullMask.colRange(std::max(0, bgr.cols - m), bgr.cols)) >= run;
+        cv::countNonZero(headRows.colRange(0, std::min(bgr.cols, m))) >= run ||
+        cv::countNonZero(headRows.colRange(std::max(0, bgr.cols - m), bgr.cols)) >= run;
     sil.mask = core::fromMat8(fullMask);
     if (cutTop || cutSide) {
         if (hints.rejected) *hints.rejected = sil;

@@ -1,0 +1,94 @@
+// Profile analysis (profile.cpp) on drawn head outlines: the outline shapes of real profile
+// photographs that misled the side decision and the nose (docs/detection.md "Real photographs
+// (profile view)"), reproduced without the photographs so that CI guards them. A left profile
+// (nose towards image-left) is drawn as a polygon; the right profile is its mirror image.
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image.h"
+#include "headbooth/pipeline/core/image_cv.h"
+#include "headbooth/pipeline/detect/detect.h"
+
+using headbooth::Errc;
+
+namespace {
+
+using namespace headbooth::pipeline;
+
+constexpr int kSize = 800;
+const cv::Point kNoseTip(220, 390);
+
+// Vertex, back of the skull, nape, neck, throat, chin, lips, nose, forehead (left profile).
+const std::vector<cv::Point> kHead = {
+    {420, 110}, {530, 140}, {590, 220}, {600, 320}, {580, 420}, {540, 480}, {520, 560},
+    {520, 799}, {360, 799}, {360, 600}, {300, 560}, {280, 540}, {270, 510}, {268, 480},
+    {275, 465}, {268, 450}, {278, 420}, kNoseTip,   {268, 300}, {262, 270}, {270, 200},
+    {330, 140}};
+// A quiff: hair standing out over the forehead, farther forward than the nose, down to the
+// brow (as 026's in the development set).
+const std::vector<cv::Point> kQuiff = {{320, 130}, {200, 160}, {185, 230}, {200, 275}, {262, 280}};
+
+struct Drawn {
+    core::Image8 rgb;
+    detect::Silhouette silhouette;
+};
+
+Drawn draw(const std::vector<std::vector<cv::Point>>& polys, bool mirror) {
+    cv::Mat m = cv::Mat::zeros(kSize, kSize, CV_8UC1);
+    cv::fillPoly(m, polys, cv::Scalar(255));
+    if (mirror) cv::flip(m, m, 1);
+    Drawn d;
+    d.silhouette.mask = core::fromMat8(m);
+    const cv::Rect bb = cv::boundingRect(m);
+    d.silhouette.box = detect::Box{bb.x, bb.y, bb.width, bb.height};
+    d.silhouette.confidence = 0.85;
+    d.rgb = core::Image8(kSize, kSize, 3, 90);  // no ear to find: the tragus is not asked for
+    return d;
+}
+
+headbooth::Result<detect::ProfileDetection> analyse(const Drawn& d, core::ProfileSide side) {
+    detect::DetectParams p;
+    p.profileSide = side;
+    std::vector<detect::Warning> w;
+    return detect::analyseProfile(d.rgb, d.silhouette, p, w);
+}
+
+TEST(ProfileOutline, PlainHeadFindsTheNoseOnEitherSide) {
+    for (bool mirror : {false, true}) {
+        const Drawn d = draw({kHead}, mirror);
+        const auto side = mirror ? core::ProfileSide::Right : core::ProfileSide::Left;
+        const auto r = analyse(d, side);
+        ASSERT_TRUE(r) << r.error().message;
+        const auto& prn = r->landmarks.at("pronasale").position;
+        const double tipX = mirror ? kSize - 1 - kNoseTip.x : kNoseTip.x;
+        EXPECT_NEAR(prn.x(), tipX, 4);
+        EXPECT_NEAR(prn.y(), kNoseTip.y, 6);
+    }
+}
+
+// The quiff is the most anterior part of the middle of the head: the nose is where the outline
+// stands out from its neighbours, not the outline's most anterior point there.
+TEST(ProfileOutline, QuiffOverTheForeheadIsNotTheNose) {
+    for (bool mirror : {false, true}) {
+        const Drawn d = draw({kHead, kQuiff}, mirror);
+        const auto side = mirror ? core::ProfileSide::Right : core::ProfileSide::Left;
+        const auto r = analyse(d, side);
+        ASSERT_TRUE(r) << (mirror ? "mirrored: " : "") << r.error().message;
+        EXPECT_EQ(r->side, side);
+        const auto& prn = r->landmarks.at("pronasale").position;
+        const double tipX = mirror ? kSize - 1 - kNoseTip.x : kNoseTip.x;
+        EXPECT_NEAR(prn.x(), tipX, 4);
+        EXPECT_NEAR(prn.y(), kNoseTip.y, 6);
+        // The side set the wrong way is refused, naming the key.
+        const auto wrong = analyse(d, mirror ? core::ProfileSide::Left : core::ProfileSide::Right);
+        ASSERT_FALSE(wrong);
+        EXPECT_EQ(wrong.error().code, Errc::WrongProfileSide) << wrong.error().message;
+        EXPECT_NE(wrong.error().message.find("pipeline.profile_side"), std::string::npos);
+    }
+}
+
+}  // namespace

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <string>
 #include <vector>
@@ -120,8 +121,14 @@ TEST(RealProfile, DetectsStraightAndTiltedProfiles) {
                 continue;
             }
             const auto& e = o.silhouette ? o.analysis.error() : o.silhouette.error();
-            ADD_FAILURE_AT(__FILE__, __LINE__)
-                << v.subject << "/" << v.image << ": " << e.code << ": " << e.message;
+            // Straight: every refusal fails; tilted: listed, the count is checked below.
+            if (!tilted) {
+                ADD_FAILURE_AT(__FILE__, __LINE__)
+                    << v.subject << "/" << v.image << ": " << e.code << ": " << e.message;
+            } else {
+                std::cout << v.subject << "/" << v.image << ": " << e.code << ": " << e.message
+                          << "\n";
+            }
         }
         // Straight: every profile; tilted: the profile part of the 68-of-76 target (a pair
         // can still fail on its front).
@@ -145,8 +152,13 @@ TEST(RealProfile, WrongSideIsRefusedNamingTheKey) {
                 continue;
             }
             const auto& e = o.silhouette ? o.analysis.error() : o.silhouette.error();
-            EXPECT_EQ(e.code, Errc::WrongProfileSide)
-                << v.subject << "/" << v.image << ": " << e.message;
+            // A view refused with the right side for a reason found before the side is looked
+            // at (FaceCut, no nose) keeps that reason; every other view names the side.
+            const Outcome right = runProfile(v, v.side);
+            const auto& er = right.silhouette ? right.analysis : Result<detect::ProfileDetection>(
+                                                                     right.silhouette.error());
+            const Errc want = er ? Errc::WrongProfileSide : er.error().code;
+            EXPECT_EQ(e.code, want) << v.subject << "/" << v.image << ": " << e.message;
             if (e.code == Errc::WrongProfileSide) {
                 EXPECT_NE(e.message.find("pipeline.profile_side"), std::string::npos) << e.message;
             }

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <string>
 #include <vector>
@@ -120,15 +121,21 @@ TEST(RealProfile, DetectsStraightAndTiltedProfiles) {
                 continue;
             }
             const auto& e = o.silhouette ? o.analysis.error() : o.silhouette.error();
-            ADD_FAILURE_AT(__FILE__, __LINE__)
-                << v.subject << "/" << v.image << ": " << e.code << ": " << e.message;
+            // Straight: every refusal fails; tilted: listed, the count is checked below.
+            if (!tilted) {
+                ADD_FAILURE_AT(__FILE__, __LINE__)
+                    << v.subject << "/" << v.image << ": " << e.code << ": " << e.message;
+            } else {
+                std::cout << v.subject << "/" << v.image << ": " << e.code << ": " << e.message
+                          << "\n";
+            }
         }
         // Straight: every profile; tilted: the profile part of the 68-of-76 target (a pair
         // can still fail on its front).
         if (!tilted) {
             EXPECT_EQ(ok, n);
         } else {
-            EXPECT_GE(ok, 72) << ok << " of " << n << " tilted profiles";
+            EXPECT_GE(ok, 73) << ok << " of " << n << " tilted profiles";
         }
     }
 }
@@ -145,8 +152,13 @@ TEST(RealProfile, WrongSideIsRefusedNamingTheKey) {
                 continue;
             }
             const auto& e = o.silhouette ? o.analysis.error() : o.silhouette.error();
-            EXPECT_EQ(e.code, Errc::WrongProfileSide)
-                << v.subject << "/" << v.image << ": " << e.message;
+            // A view refused with the right side for a reason found before the side is looked
+            // at (FaceCut, no nose) keeps that reason; every other view names the side.
+            const Outcome right = runProfile(v, v.side);
+            const auto& er = right.silhouette ? right.analysis : Result<detect::ProfileDetection>(
+                                                                     right.silhouette.error());
+            const Errc want = er ? Errc::WrongProfileSide : er.error().code;
+            EXPECT_EQ(e.code, want) << v.subject << "/" << v.image << ": " << e.message;
             if (e.code == Errc::WrongProfileSide) {
                 EXPECT_NE(e.message.find("pipeline.profile_side"), std::string::npos) << e.message;
             }
@@ -206,7 +218,7 @@ TEST(RealProfile, LandmarksMatchAnnotations) {
 constexpr double kProfileMinIoU = 0.72;     // per view that is segmented
 constexpr double kProfileMedianIoU = 0.90;  // over the 38, a refused view counting 0
 constexpr int kProfileAtTarget = 1;         // views at IoU ≥ 0.96
-constexpr int kProfileRefused = 1;          // segmentation refused (026 right: FaceCut)
+constexpr int kProfileRefused = 0;          // segmentation refused
 
 cv::Mat referenceMask(const nlohmann::json& mj) {
     cv::Mat ref = cv::Mat::zeros(mj["size"][1].get<int>(), mj["size"][0].get<int>(), CV_8UC1);

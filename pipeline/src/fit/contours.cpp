@@ -6,6 +6,9 @@
 #include <map>
 #include <vector>
 
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCore>
+
 #include "fit_internal.h"
 
 namespace headbooth::pipeline::fit::detail {
@@ -14,10 +17,13 @@ namespace {
 
 /// Image-plane displacements (head frame, mm) of rim vertices onto the photo silhouette.
 /// `meshMask` is the mesh's own coverage (reduced resolution); the photo outline is searched at
-/// full resolution along the rim's 2-D normal.
+/// full resolution along the rim's 2-D normal. Rim vertices lower than `minY` are left alone (the
+/// neck's cut); below `inwardOnlyY` a rim vertex only moves inwards; below `boundedY` (with a
+/// `bound`) it moves outwards no farther than `bound` allows.
+template <typename Bound>
 void rimDisplacements(const core::Mesh& mesh, const core::View& view, const core::Image8& photoMask,
-                      const Mask& meshMask, const FitParams& params, float minY,
-                      std::map<std::int32_t, Vector3d>& out) {
+                      const Mask& meshMask, const FitParams& params, float minY, float inwardOnlyY,
+                      float boundedY, const Bound& bound, std::map<std::int32_t, Vector3d>& out) {
     if (photoMask.empty()) return;
     const Mask photo{photoMask, 1};
     const double ds = meshMask.ds;
@@ -50,10 +56,33 @@ void rimDisplacements(const core::Mesh& mesh, const core::View& view, const core
                 }
         }
         if (std::isnan(found)) continue;
+        // There the photo silhouette is the neck plus whatever hangs beside it or covers it
+        // (long hair, a collar, the shoulders of a shirt): an upper bound of the head's outline,
+        // not the outline.
+        if (found > 0 && p.y() < inwardOnlyY) continue;
+        if (found > 0 && p.y() < boundedY) found = std::min(found, bound(px, n2, found));
         const Vector3d d = imageToHead(view, p, found * n2);
         auto [it, fresh] = out.try_emplace(static_cast<std::int32_t>(i), d);
         if (!fresh) it->second = 0.5 * (it->second + d);
     }
+}
+
+/// Signed distance (px) of q outside the polyline of front landmarks 0–16 closed by 16 → 0
+/// (negative inside).
+double outsideJaw(const Observations& obs, const Vector2d& q) {
+    double best = 1e300;
+    bool inside = false;
+    for (int j = 0; j <= 16; ++j) {
+        const Vector2d& a = obs.front[j];
+        const Vector2d& b = obs.front[j == 16 ? 0 : j + 1];
+        const Vector2d ab = b - a;
+        const double t = std::clamp((q - a).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
+        best = std::min(best, (q - a - t * ab).norm());
+        if ((a.y() > q.y()) != (b.y() > q.y()) &&
+            q.x() < a.x() + (q.y() - a.y()) * ab.x() / ab.y())
+            inside = !inside;
+    }
+    return inside ? -best : best;
 }
 
 void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
@@ -77,6 +106,45 @@ void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
         if (bestV < 0 || std::sqrt(best) > params.maxContourStepPx) continue;
         out[bestV] = imageToHead(front, pos(mesh, bestV), obs.front[j] - bestPx);
     }
+}
+
+/// Implicit smoothing of the contour step's displacement field over the reached vertices:
+/// solves (I + ℓ²·L) d = d₀, L the graph Laplacian with weights 1 / |edge|² (so ℓ is a length in
+/// mm), the vertices beyond the reach held at 0. A low-pass filter: pulls that vary along the
+/// surface faster than ℓ — rim vertices on a ragged photo outline (hair strands, the mask's
+/// jagged edge), jaw points that zig-zag — are averaged with their neighbours, and the smooth
+/// part of the field (the head's width, the skull's outline) passes almost unchanged.
+void smoothDisplacements(const Graph& g, const std::vector<float>& len,
+                         const std::vector<std::int32_t>& reached, const FitParams& params,
+                         std::vector<Vec3>& disp) {
+    const int m = static_cast<int>(reached.size());
+    if (m == 0) return;
+    std::vector<std::int32_t> index(disp.size(), -1);
+    for (int r = 0; r < m; ++r) index[reached[r]] = r;
+    const double l2 = params.contourSmoothingMm * params.contourSmoothingMm;
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(reached.size() * 7);
+    for (int r = 0; r < m; ++r) {
+        const std::int32_t i = reached[r];
+        double diag = 1;
+        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) {
+            const double l = std::max(0.5f, len[k]);
+            const double w = l2 / (l * l);
+            diag += w;  // a neighbour beyond the reach is held at displacement 0
+            if (const std::int32_t c = index[g.nbr[k]]; c >= 0) trip.emplace_back(r, c, -w);
+        }
+        trip.emplace_back(r, r, diag);
+    }
+    Eigen::SparseMatrix<double> A(m, m);
+    A.setFromTriplets(trip.begin(), trip.end());
+    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
+    cg.setTolerance(1e-4);
+    cg.setMaxIterations(200);
+    cg.compute(A);
+    Eigen::MatrixXd b(m, 3);
+    for (int r = 0; r < m; ++r) b.row(r) = disp[reached[r]].cast<double>().transpose();
+    const Eigen::MatrixXd x = cg.solveWithGuess(b, b);
+    for (int r = 0; r < m; ++r) disp[reached[r]] = x.row(r).transpose().cast<float>();
 }
 
 /// Lempitsky et al. §2.2: every vertex within the falloff radius (shortest path along edges,
@@ -172,6 +240,7 @@ void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Ve
     // the outline, the outline of a perspective photo against an orthographic model, the jaw
     // points against the rim — would otherwise fold the surface between them.
     relax(reached, params.contourSourceRelaxIterations);
+    if (params.contourSmoothingMm > 0) smoothDisplacements(g, len, reached, params, disp);
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t c = g.welded[i];
         if (label[c] >= 0) mesh.positions[i] += disp[c];
@@ -185,8 +254,32 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
                    const std::array<Mask, 2>* first) {
     float minY = 1e9f;
     for (const auto& p : mesh.positions) minY = std::min(minY, p.y());
+    const std::int32_t menton = tmpl.landmarkVertex("menton");
     for (int it = 0; it < params.contourIterations; ++it) {
         recomputeNormals(mesh, graph);
+        // In the front view, below the upper part of the detected jaw line (landmarks 2 and 14,
+        // about the nose's base) the face's outline is the jaw line itself: a rim vertex there
+        // moves outwards at most to kJawMargin face widths outside the polygon of landmarks
+        // 0–16 (the chords run inside the curved outline, and on a perspective photo the
+        // detector's jaw points lie inside it: 0.03 cost pinhole seed 1 0.007 of front IoU, 0.1
+        // nothing), and below the chin only inwards. What the silhouette adds beyond is hair,
+        // the neck, a collar or the shoulders: on real pair 036 front+right the shirt's shoulders beside the chin pulled
+        // the jaw's sides out into wings. The profile keeps both directions: its neck outline
+        // is the head's (detection takes collars and hoods out, docs/detection.md), and the fit
+        // needs it (a camera above eye level).
+        const float chinY = menton >= 0 ? mesh.positions[menton].y() : minY;
+        const float jawY = static_cast<float>(
+            0.5 * (registration::frontPixelToXY(reg.front, obs.front[2], 0).y() +
+                   registration::frontPixelToXY(reg.front, obs.front[14], 0).y()));
+        constexpr double kJawMargin = 0.1;
+        const double margin = kJawMargin * (obs.front[16] - obs.front[0]).norm();
+        auto jawBound = [&](const Vector2d& px, const Vector2d& n2, double found) {
+            double t = found;
+            while (t > 0 && outsideJaw(obs, px + t * n2) > margin) t -= 0.5;
+            return std::max(0.0, t);
+        };
+        auto noBound = [](const Vector2d&, const Vector2d&, double found) { return found; };
+        constexpr float kBothWays = -1e9f;
         std::map<std::int32_t, Vector3d> front, profile;
         bothViews(
             params.threads,
@@ -195,7 +288,7 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
                                  it == 0 && first
                                      ? (*first)[0]
                                      : coverage(mesh, reg.front, params.maskDownscale, graph),
-                                 params, minY + 20.f, front);
+                                 params, minY + 20.f, chinY, jawY, jawBound, front);
                 jawDisplacements(mesh, tmpl, obs, reg.front, params, front);
             },
             [&] {
@@ -203,7 +296,7 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
                                  it == 0 && first
                                      ? (*first)[1]
                                      : coverage(mesh, reg.profile, params.maskDownscale, graph),
-                                 params, minY + 20.f, profile);
+                                 params, minY + 20.f, kBothWays, kBothWays, noBound, profile);
             });
         std::map<std::int32_t, Vector3d> all = front;
         for (const auto& [v, d] : profile) {

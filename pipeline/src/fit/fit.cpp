@@ -132,15 +132,34 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     }
     recomputeNormals(result.mesh, *templateGraph(tmpl.mesh));
     measure(result.steps.back(), true);
+    {
+        StepMetrics& m = result.steps.back();
+        const std::int32_t menton = tmpl.landmarkVertex("menton");
+        const Vector3d chin = menton >= 0 ? pos(result.mesh, menton) : Vector3d::Zero();
+        // The profile is compared down to a quarter of the head's height below the chin, as the
+        // reference masks of the real development set are (tests/data/realpairs/README.md):
+        // a profile whose points were found on the forehead puts the fitted chin at the nose,
+        // and the face below it, uncovered, must count.
+        double top = chin.y();
+        for (const auto& p : result.mesh.positions) top = std::max(top, double(p.y()));
+        const Vector3d profileLine = chin - 0.25 * (top - chin.y()) * Vector3d::UnitY();
+        bothViews(
+            params.threads,
+            [&] { m.frontHeadIoU = headIoU(lastCoverage[0], obs.frontMask, reg->front, chin); },
+            [&] {
+                m.profileHeadIoU =
+                    headIoU(lastCoverage[1], obs.profileMask, reg->profile, profileLine);
+            });
+    }
     fitWarps(result, tmpl, obs, params);
     const StepMetrics& last = result.steps.back();
     auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
-    if (last.frontIoU < params.minIoU || last.profileIoU < params.minIoU)
-        return makeError(
-            Errc::FitFailed,
-            "the fitted head does not match the photographs (silhouette overlap front " +
-                fmt(last.frontIoU) + ", profile " + fmt(last.profileIoU) + ", need " +
-                fmt(params.minIoU) + ")");
+    if (last.frontHeadIoU < params.minIoU || last.profileHeadIoU < params.minIoU)
+        return makeError(Errc::FitFailed,
+                         "the fitted head does not match the photographs (silhouette overlap "
+                         "above the chin: front " +
+                             fmt(last.frontHeadIoU) + ", profile " + fmt(last.profileHeadIoU) +
+                             ", need " + fmt(params.minIoU) + ")");
     // The un-flip pass after each step leaves no fold unless the template had one; should one
     // remain, the head is not shown as a success.
     if (last.flippedTriangles > 0)

@@ -244,4 +244,11 @@ std::vector<char> pinnedVertices(const std::vector<Target>& targets, const Graph
 void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations& obs,
               const FitParams& params);
 
+/// The silhouette IoU above the chin line (the head-frame plane Y = chin.y, seen edge-on in
+/// `view`): the skull, face and hair the head template can reach. Below the chin the photo
+/// silhouette is the neck plus what hangs beside or covers it (long hair, collars, shoulders).
+/// `meshMask`: the mesh coverage; `photoMask` at full resolution.
+double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::View& view,
+               const Vector3d& chin);
+
 }  // namespace headbooth::pipeline::fit::detail

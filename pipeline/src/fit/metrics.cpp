@@ -61,6 +61,33 @@ void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations&
     r.profileWarpedRmsPx = rmsThrough(r.views.profileWarp, pf, pt);
 }
 
+double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::View& view,
+               const Vector3d& chin) {
+    if (photoMask.empty() || meshMask.img.empty()) return 0;
+    // The chin line: the head-frame plane Y = chin.y seen edge-on, along the image-plane direction
+    // e ⟂ Y; "above" is the side of chin + Y.
+    Vector3d e = Vector3d::UnitY().cross(view.directionToCamera(chin));
+    if (e.norm() < 1e-9) return 0;
+    e.normalize();
+    const Vector2d a = view.project(chin - 100 * e), b = view.project(chin + 100 * e);
+    const Vector2d up = view.project(chin + 50 * Vector3d::UnitY());
+    const Vector2d dir = b - a;
+    auto side = [&](double x, double y) { return dir.x() * (y - a.y()) - dir.y() * (x - a.x()); };
+    const double upSide = side(up.x(), up.y());
+    std::size_t inter = 0, uni = 0;
+    const int w = std::min(photoMask.width, meshMask.img.width * meshMask.ds),
+              h = std::min(photoMask.height, meshMask.img.height * meshMask.ds);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            if (side(x, y) * upSide <= 0) continue;
+            const bool m = meshMask.inside(Vector2d(x, y)),
+                       p = photoMask.row(y)[x * photoMask.channels] > 127;
+            inter += m && p;
+            uni += m || p;
+        }
+    return uni ? static_cast<double>(inter) / uni : 0.0;
+}
+
 }  // namespace headbooth::pipeline::fit::detail
 
 namespace headbooth::pipeline::fit {
@@ -118,11 +145,15 @@ int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference) {
 }
 
 nlohmann::json toJson(const StepMetrics& m) {
-    return {{"step", m.step},
-            {"landmark_rms_px", {{"front", m.frontRmsPx}, {"profile", m.profileRmsPx}}},
-            {"silhouette_iou", {{"front", m.frontIoU}, {"profile", m.profileIoU}}},
-            {"flipped_triangles", m.flippedTriangles},
-            {"ms", m.ms}};
+    nlohmann::json j = {
+        {"step", m.step},
+        {"landmark_rms_px", {{"front", m.frontRmsPx}, {"profile", m.profileRmsPx}}},
+        {"silhouette_iou", {{"front", m.frontIoU}, {"profile", m.profileIoU}}},
+        {"flipped_triangles", m.flippedTriangles},
+        {"ms", m.ms}};
+    if (m.frontHeadIoU > 0 || m.profileHeadIoU > 0)  // the last step only
+        j["head_iou"] = {{"front", m.frontHeadIoU}, {"profile", m.profileHeadIoU}};
+    return j;
 }
 
 }  // namespace headbooth::pipeline::fit

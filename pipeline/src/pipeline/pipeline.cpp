@@ -470,6 +470,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         report["metrics"] = {
             {"landmark_rms_px", {{"front", f.frontRmsPx}, {"profile", f.profileRmsPx}}},
             {"silhouette_iou", {{"front", f.frontIoU}, {"profile", f.profileIoU}}},
+            {"head_iou", {{"front", f.frontHeadIoU}, {"profile", f.profileHeadIoU}}},
             {"flipped_triangles", f.flippedTriangles},
             {"fit_steps", steps},
             {"registration_residual_mm", fitted->views.residualRmsMm},

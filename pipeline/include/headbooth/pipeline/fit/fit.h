@@ -47,7 +47,8 @@ struct FitParams {
     /// Smoothing added to the RBF system's diagonal (mm): 0 interpolates exactly; a little
     /// smooths noisy detections (at the cost of landmark RMS).
     double rbfRegularisation = 1e-6;
-    /// Refuse a fit whose final IoU in either view is below this ("FitFailed").
+    /// Refuse a fit whose final IoU above the chin line (StepMetrics::frontHeadIoU,
+    /// profileHeadIoU) in either view is below this ("FitFailed").
     double minIoU = 0.8;
     /// Refuse a fit whose final landmark RMS in either view exceeds this many px.
     double maxLandmarkRmsPx = 25.0;
@@ -58,6 +59,10 @@ struct FitParams {
     /// pulls that disagree are blended (on real pair 023/front+left three rounds halve the
     /// folded vertices the contour step leaves for the un-flip pass, 1043 to 516).
     int contourSourceRelaxIterations = 3;
+    /// Smoothing length (mm) of the contour step's displacement field (implicit Laplacian
+    /// smoothing, (I + ℓ²L) d = d₀): pulls that change faster along the surface than this are
+    /// averaged out, so a ragged photo outline does not make the head bumpy. 0: off.
+    double contourSmoothingMm = 0.0;
     /// The mesh coverage used for rim detection (step d) is rasterised at 1/maskDownscale of
     /// the photo resolution; the photo outline itself is searched at full resolution.
     int maskDownscale = 2;
@@ -111,6 +116,9 @@ struct StepMetrics {
     std::string step;  ///< "template", "global", "local", "rbf", "contour"
     double frontRmsPx = 0, profileRmsPx = 0;
     double frontIoU = 0, profileIoU = 0;
+    /// The IoU above the chin line (detail::headIoU), measured after the last step only (0 on
+    /// the others): what FitFailed's overlap test compares.
+    double frontHeadIoU = 0, profileHeadIoU = 0;
     int flippedTriangles = 0;
     double ms = 0;
     bool measured = false;  ///< false when FitParams::metrics was off for this step

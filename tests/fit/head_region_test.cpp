@@ -1,8 +1,8 @@
 // The fit's overlap test compares the head above the chin line: below the chin the photo
 // silhouette is the neck plus whatever hangs beside or covers it (long hair down to the
 // shoulders, a collar, the shoulders of a shirt), which no head template reaches. On the real
-// development set that silhouette made heads whose skull and face were fitted fail (front IoU
-// 0.75–0.78 on 024 left, 037, 039), and pulled the jaw's sides out onto the shoulders.
+// development set the whole-mask figure is 0.73–0.75 on fitted heads (024, 039), and that
+// silhouette pulled the jaw's sides out onto the shoulders.
 #include <gtest/gtest.h>
 
 #include <algorithm>

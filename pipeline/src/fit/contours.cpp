@@ -6,9 +6,6 @@
 #include <map>
 #include <vector>
 
-#include <Eigen/IterativeLinearSolvers>
-#include <Eigen/SparseCore>
-
 #include "fit_internal.h"
 
 namespace headbooth::pipeline::fit::detail {
@@ -108,45 +105,6 @@ void jawDisplacements(const core::Mesh& mesh, const model::HeadTemplate& tmpl,
     }
 }
 
-/// Implicit smoothing of the contour step's displacement field over the reached vertices:
-/// solves (I + ℓ²·L) d = d₀, L the graph Laplacian with weights 1 / |edge|² (so ℓ is a length in
-/// mm), the vertices beyond the reach held at 0. A low-pass filter: pulls that vary along the
-/// surface faster than ℓ — rim vertices on a ragged photo outline (hair strands, the mask's
-/// jagged edge), jaw points that zig-zag — are averaged with their neighbours, and the smooth
-/// part of the field (the head's width, the skull's outline) passes almost unchanged.
-void smoothDisplacements(const Graph& g, const std::vector<float>& len,
-                         const std::vector<std::int32_t>& reached, const FitParams& params,
-                         std::vector<Vec3>& disp) {
-    const int m = static_cast<int>(reached.size());
-    if (m == 0) return;
-    std::vector<std::int32_t> index(disp.size(), -1);
-    for (int r = 0; r < m; ++r) index[reached[r]] = r;
-    const double l2 = params.contourSmoothingMm * params.contourSmoothingMm;
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(reached.size() * 7);
-    for (int r = 0; r < m; ++r) {
-        const std::int32_t i = reached[r];
-        double diag = 1;
-        for (std::int32_t k = g.start[i]; k < g.start[i + 1]; ++k) {
-            const double l = std::max(0.5f, len[k]);
-            const double w = l2 / (l * l);
-            diag += w;  // a neighbour beyond the reach is held at displacement 0
-            if (const std::int32_t c = index[g.nbr[k]]; c >= 0) trip.emplace_back(r, c, -w);
-        }
-        trip.emplace_back(r, r, diag);
-    }
-    Eigen::SparseMatrix<double> A(m, m);
-    A.setFromTriplets(trip.begin(), trip.end());
-    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
-    cg.setTolerance(1e-4);
-    cg.setMaxIterations(200);
-    cg.compute(A);
-    Eigen::MatrixXd b(m, 3);
-    for (int r = 0; r < m; ++r) b.row(r) = disp[reached[r]].cast<double>().transpose();
-    const Eigen::MatrixXd x = cg.solveWithGuess(b, b);
-    for (int r = 0; r < m; ++r) disp[reached[r]] = x.row(r).transpose().cast<float>();
-}
-
 /// Lempitsky et al. §2.2: every vertex within the falloff radius (shortest path along edges,
 /// multi-source Dijkstra bounded by the radius) takes the displacement of its nearest contour
 /// point, faded with distance; a few Gauss-Seidel rounds of inverse-edge-length weighted averaging
@@ -240,7 +198,6 @@ void propagate(core::Mesh& mesh, const Graph& g, const std::map<std::int32_t, Ve
     // the outline, the outline of a perspective photo against an orthographic model, the jaw
     // points against the rim — would otherwise fold the surface between them.
     relax(reached, params.contourSourceRelaxIterations);
-    if (params.contourSmoothingMm > 0) smoothDisplacements(g, len, reached, params, disp);
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t c = g.welded[i];
         if (label[c] >= 0) mesh.positions[i] += disp[c];

@@ -59,10 +59,6 @@ struct FitParams {
     /// pulls that disagree are blended (on real pair 023/front+left three rounds halve the
     /// folded vertices the contour step leaves for the un-flip pass, 1043 to 516).
     int contourSourceRelaxIterations = 3;
-    /// Smoothing length (mm) of the contour step's displacement field (implicit Laplacian
-    /// smoothing, (I + ℓ²L) d = d₀): pulls that change faster along the surface than this are
-    /// averaged out, so a ragged photo outline does not make the head bumpy. 0: off.
-    double contourSmoothingMm = 0.0;
     /// The mesh coverage used for rim detection (step d) is rasterised at 1/maskDownscale of
     /// the photo resolution; the photo outline itself is searched at full resolution.
     int maskDownscale = 2;

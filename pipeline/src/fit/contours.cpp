@@ -220,10 +220,10 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
         // 0–16 (the chords run inside the curved outline, and on a perspective photo the
         // detector's jaw points lie inside it: 0.03 cost pinhole seed 1 0.007 of front IoU, 0.1
         // nothing), and below the chin only inwards. What the silhouette adds beyond is hair,
-        // the neck, a collar or the shoulders: on real pair 036 front+right the shirt's shoulders beside the chin pulled
-        // the jaw's sides out into wings. The profile keeps both directions: its neck outline
-        // is the head's (detection takes collars and hoods out, docs/detection.md), and the fit
-        // needs it (a camera above eye level).
+        // the neck, a collar or the shoulders: on real pair 036 front+right the shirt's
+        // shoulders beside the chin pulled the jaw's sides out into wings. The profile keeps
+        // both directions: its neck outline is the head's (detection takes collars and hoods
+        // out, docs/detection.md), and the fit needs it (a camera above eye level).
         const float chinY = menton >= 0 ? mesh.positions[menton].y() : minY;
         const float jawY = static_cast<float>(
             0.5 * (registration::frontPixelToXY(reg.front, obs.front[2], 0).y() +

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <limits>
 
+#include <opencv2/imgproc.hpp>
+
 #include "headbooth/pipeline/texture/steps.h"
 #include "texture_scene.h"
 
@@ -182,8 +184,9 @@ TEST(InverseMapping, CorrectionWarpMovesThePhotoLookupOnly) {
 }
 
 TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
-    // Mask out the photo's left half (x < 200) and a small square; texels whose sample point's
-    // nearest pixel is masked get weight 0, all others keep their weight and colour exactly.
+    // Mask out the photo's left half (x < 200) and a small square; without erosion, texels
+    // whose bilinear 2×2 footprint touches a masked pixel get weight 0, all others keep their
+    // weight and colour exactly.
     Mapped m;
     core::Image8 ramp(400, 300, 3);
     for (int y = 0; y < 300; ++y)
@@ -197,7 +200,9 @@ TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
     auto plain = inverseMapViews(m.mesh, m.surface, {ViewImages{&m.view, {&ramp}}});
     ViewImages masked{&m.view, {&ramp}};
     masked.foreground = &mask;
-    auto withMask = inverseMapViews(m.mesh, m.surface, {masked});
+    InverseMappingOptions noErosion;
+    noErosion.foregroundErodePx = 0;
+    auto withMask = inverseMapViews(m.mesh, m.surface, {masked}, noErosion);
     ASSERT_TRUE(plain.ok() && withMask.ok());
     const ViewTexture &a = (*plain)[0].texture, &b = (*withMask)[0].texture;
     std::size_t zeroed = 0, kept = 0;
@@ -207,14 +212,15 @@ TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
             continue;
         }
         const Eigen::Vector2d px = m.view.project(m.surface.point(m.mesh, i).cast<double>());
-        const int nx = static_cast<int>(std::lround(px.x())),
-                  ny = static_cast<int>(std::lround(px.y()));
-        // Float vs double projection: skip texels within 0.01 px of a mask edge.
-        const double ex = std::min(
-            {std::abs(px.x() - 199.5), std::abs(px.x() - 249.5), std::abs(px.x() - 269.5)});
-        const double ey = std::min(std::abs(px.y() - 139.5), std::abs(px.y() - 159.5));
+        const int fx = static_cast<int>(std::floor(px.x())),
+                  fy = static_cast<int>(std::floor(px.y()));
+        // Float vs double projection: skip texels within 0.01 px of a pixel boundary.
+        const double ex = std::abs(px.x() - std::round(px.x())),
+                     ey = std::abs(px.y() - std::round(px.y()));
         if (ex < 0.01 || ey < 0.01) continue;
-        if (mask.at(nx, ny, 0) == 0) {
+        const bool touchesMasked = !mask.at(fx, fy, 0) || !mask.at(fx + 1, fy, 0) ||
+                                   !mask.at(fx, fy + 1, 0) || !mask.at(fx + 1, fy + 1, 0);
+        if (touchesMasked) {
             ++zeroed;
             EXPECT_EQ(b.weight.data[i], 0.f) << "texel " << i << " over a masked pixel";
         } else {
@@ -231,7 +237,7 @@ TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
     // names the view.
     ViewImages none{&m.view, {&ramp}};
     none.foreground = nullptr;
-    auto same = inverseMapViews(m.mesh, m.surface, {none});
+    auto same = inverseMapViews(m.mesh, m.surface, {none}, noErosion);
     ASSERT_TRUE(same.ok());
     EXPECT_EQ((*same)[0].texture.weight.data, a.weight.data);
     EXPECT_EQ((*same)[0].texture.colour.data, a.colour.data);
@@ -239,12 +245,47 @@ TEST(InverseMapping, ForegroundMaskZeroesTexelsOverBackgroundPixels) {
     for (const core::Image8* bad : {&small, &rgb}) {
         ViewImages vi{&m.view, {&ramp}};
         vi.foreground = bad;
-        auto r = inverseMapViews(m.mesh, m.surface, {vi});
+        auto r = inverseMapViews(m.mesh, m.surface, {vi}, noErosion);
         ASSERT_FALSE(r.ok());
         EXPECT_EQ(r.error().code, Errc::BadInput);
         EXPECT_NE(r.error().message.find("foreground mask for view 'front'"), std::string::npos)
             << r.error().message;
     }
+}
+
+TEST(InverseMapping, ErodedMaskKeepsEverySampleAwayFromTheOutline) {
+    // A disc-shaped head mask smaller than the mesh's projection: with the default erosion
+    // (foregroundErodePx = 2) the recorded footprint lies inside the mask and keeps 2 px from
+    // its outline; every pixel it holds was read by an accepted sample.
+    Mapped m;
+    core::Image8 mask(400, 300, 1, 0);
+    cv::Mat mm(300, 400, CV_8UC1, mask.data.data());
+    cv::circle(mm, cv::Point(200, 150), 60, cv::Scalar(255), cv::FILLED);
+    ViewImages vi{&m.view, {&m.image}};
+    vi.foreground = &mask;
+    InverseMappingOptions o;
+    o.recordFootprint = true;
+    auto r = inverseMapViews(m.mesh, m.surface, {vi}, o);
+    ASSERT_TRUE(r.ok());
+    const core::Image8& fp = (*r)[0].footprint;
+    ASSERT_EQ(fp.width, 400);
+    ASSERT_EQ(fp.height, 300);
+    std::size_t read = 0, nearOutline = 0, outside = 0;
+    for (int y = 0; y < 300; ++y)
+        for (int x = 0; x < 400; ++x) {
+            if (!fp.at(x, y, 0)) continue;
+            ++read;
+            const double r2 = std::hypot(x - 200.0, y - 150.0);
+            outside += !mask.at(x, y, 0);
+            nearOutline += r2 > 60.0 - 1.0;
+        }
+    EXPECT_GT(read, 5000u);
+    EXPECT_EQ(outside, 0u);
+    EXPECT_EQ(nearOutline, 0u);
+    // Without a record the footprint stays empty.
+    auto plain = inverseMapViews(m.mesh, m.surface, {vi});
+    ASSERT_TRUE(plain.ok());
+    EXPECT_TRUE((*plain)[0].footprint.empty());
 }
 
 TEST(InverseMapping, MirrorInsideThePassEqualsMirrorFillAfterIt) {

@@ -80,3 +80,63 @@ TEST(TextureOnSynth, CompensateBeatsBaselinesOnTwoSeeds) {
         EXPECT_GT(c.detailRetention, r.multiband.metrics.detailRetention) << seed;
     }
 }
+
+TEST(TextureOnSynth, AnOversizedFitSamplesNothingOutsideTheSilhouette) {
+    // A fitted head is never exact: where its surface projects past the person's outline the
+    // photo shows the backdrop (on the real photographs a dark curtain, a grey panel, a
+    // collar). The scene's mesh grown by 4 % about its centre stands for such a fit: without
+    // silhouettes the texture reads backdrop pixels, with them (eroded by 2 px) it reads none.
+    static auto source = synth::builtinTemplateSource();
+    ASSERT_TRUE(source.ok());
+    synth::FixtureOptions o;
+    o.seed = 3;
+    o.width = 800;
+    o.height = 600;
+    o.textureSize = 1024;
+    o.darkBackdrop = true;
+    o.curtainFolds = true;
+    const synth::Scene scene = synth::makeScene(*source, o);
+    core::Mesh grown = scene.mesh;
+    Eigen::Vector3f c = Eigen::Vector3f::Zero();
+    for (const auto& p : grown.positions) c += p;
+    c /= static_cast<float>(grown.positions.size());
+    for (auto& p : grown.positions) p = c + 1.04f * (p - c);
+    std::vector<core::Image8> flash, silhouette;
+    for (std::size_t v = 0; v < 2; ++v) {
+        const auto rendered = synth::renderView(scene, v);
+        flash.push_back(synth::exposeFrame(scene, v, rendered, synth::kFlashFrame));
+        core::Image8 s(o.width, o.height, 1, 0);
+        for (std::size_t i = 0; i < rendered.layers.coverage.size(); ++i)
+            s.data[i] = rendered.layers.coverage[i] >= 0.5f ? 255 : 0;
+        silhouette.push_back(std::move(s));
+    }
+    TextureParams p;
+    p.width = p.height = 1024;
+    p.debugImages = true;  // records the sampled pixels
+    auto outsideCount = [&](bool masks) {
+        TextureInput in;
+        in.mesh = &grown;
+        in.front = {scene.views[0].view, &flash[0]};
+        in.profiles = {{scene.views[1].view, &flash[1]}};
+        if (masks) {
+            in.front.foreground = &silhouette[0];
+            in.profiles[0].foreground = &silhouette[1];
+        }
+        auto pr = prepareTexture(in, p);
+        EXPECT_TRUE(pr.ok()) << (pr.ok() ? "" : pr.error().message);
+        EXPECT_EQ(pr->footprints.size(), 2u);
+        std::array<std::size_t, 2> n{0, 0};
+        for (std::size_t v = 0; v < 2 && v < pr->footprints.size(); ++v)
+            for (std::size_t i = 0; i < pr->footprints[v].data.size(); ++i)
+                n[v] += pr->footprints[v].data[i] && !silhouette[v].data[i];
+        return n;
+    };
+    const auto without = outsideCount(false);
+    const auto with = outsideCount(true);
+    std::printf("backdrop pixels read: without silhouettes front %zu profile %zu, with %zu %zu\n",
+                without[0], without[1], with[0], with[1]);
+    EXPECT_GT(without[0], 500u);  // the failure mode is there
+    EXPECT_GT(without[1], 500u);
+    EXPECT_EQ(with[0], 0u);
+    EXPECT_EQ(with[1], 0u);
+}

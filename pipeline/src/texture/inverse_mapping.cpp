@@ -133,7 +133,7 @@ void mirrorRow(ViewTexture& profile, std::uint8_t* direct, int y) {
 struct RowContext {
     const core::Mesh& mesh;
     const TexelSurface& surface;
-    const std::vector<ViewPass>& passes;
+    std::vector<ViewPass>& passes;
     std::vector<MappedView>& out;
     bool haveNormals;
     int stride, extraStride, margin;
@@ -240,7 +240,7 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
         const V4i hasLength = nn > 0.f;
         const V4f invLen = hasLength ? lanes::invSqrt(nn) : lanes::splat(0.f);
         for (std::size_t v = 0; v < V; ++v) {
-            const ViewPass& vp = cx.passes[v];
+            ViewPass& vp = cx.passes[v];
             const V4f w = hasLength ? dots[v] * invLen : dots[v];
             V4i ok = w > 0.f;
             if (!(ok[0] | ok[1] | ok[2] | ok[3])) continue;
@@ -317,13 +317,15 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
                 const Eigen::Vector2f q(qu[l], qv[l]);
                 if (warped && !(q.x() >= 0 && q.y() >= 0 && q.x() <= iw - 1 && q.y() <= ih - 1))
                     continue;
-                // Foreground mask: the nearest pixel of the sample point must be head.
-                if (vp.foreground &&
-                    vp.foreground->data[static_cast<std::size_t>(q.y() + 0.5f) * iw +
-                                        static_cast<std::size_t>(q.x() + 0.5f)] == 0)
-                    continue;
                 const int x0 = std::min(static_cast<int>(q.x()), iw - 2),
                           y0 = std::min(static_cast<int>(q.y()), ih - 2);
+                // Foreground mask (eroded): every pixel the bilinear sample reads must be head.
+                if (vp.foreground) {
+                    const std::uint8_t* m0 =
+                        &vp.foreground->data[static_cast<std::size_t>(y0) * iw + x0];
+                    if (!(m0[0] && m0[1] && m0[iw] && m0[iw + 1])) continue;
+                }
+                if (!vp.sampleAt.empty()) vp.sampleAt[i] = y0 * iw + x0;
                 const float ax = q.x() - x0, ay = q.y() - y0;
                 ViewTexture& t = cx.out[v].texture;
                 float* dst = &t.colour.data[i * 3];
@@ -372,6 +374,8 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                                      std::to_string(view.height) + " with 1 channel");
             passes[v].foreground = fg;
         }
+        if (options.recordFootprint)
+            passes[v].sampleAt.assign(static_cast<std::size_t>(surface.width) * surface.height, -1);
     }
     // The views' depth buffers and tables, one view per thread (each view's own work then on
     // one thread: its serial parts — vertex projection, triangle set-up, the drawn box — overlap
@@ -449,6 +453,15 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                     extraBands[v][k][band] = std::move(sink[v][k]);
         }
     });
+    if (options.recordFootprint)
+        for (std::size_t v = 0; v < V; ++v) {
+            const ViewPass& vp = passes[v];
+            Image8& fp = out[v].footprint;
+            fp = Image8(vp.iw, vp.ih, 1, 0);
+            for (const std::int32_t p : vp.sampleAt)
+                if (p >= 0)
+                    for (const int o : {0, 1, vp.iw, vp.iw + 1}) fp.data[p + o] = 255;
+        }
     for (std::size_t v = 0; v < V; ++v)
         for (std::size_t k = 0; k < out[v].extra.size(); ++k) {
             auto& perBand = extraBands[v][k];

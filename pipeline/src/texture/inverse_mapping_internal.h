@@ -21,6 +21,10 @@ struct ViewPass {
     const core::View* view = nullptr;
     std::vector<const Image8*> images;
     const Image8* foreground = nullptr;  ///< 1 channel, 0 = background; null: none
+    Image8 erodedForeground;             ///< the mask eroded by foregroundErodePx
+    /// With recordFootprint: per texel the photo pixel index y0·iw + x0 of its bilinear
+    /// footprint's top-left pixel, -1 where not sampled.
+    std::vector<std::int32_t> sampleAt;
     core::ViewBuffer vb;
     /// Per pixel (x, y) of the window [visX0, visX0 + visW) × [visY0, visY0 + visH): the min /
     /// max depth over the bilinear footprint {x, x+1} × {y, y+1} grown by the edge margin, and

@@ -49,9 +49,33 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
     return s;
 }
 
+std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run) {
+    const int W = wf.width, H = wf.height;
+    std::array<std::vector<int>, 2> core{std::vector<int>(H, -1), std::vector<int>(H, -1)};
+    const int maxRun = std::max(1, static_cast<int>(std::lround(run * W)));
+    if (run <= 0) return core;
+    for (int y = 0; y < H; ++y)
+        for (int side = 0; side < 2; ++side) {
+            // Outwards from the centre column: left side W/2−1 → 0, right side W/2 → W−1.
+            const int step = side ? 1 : -1;
+            int profileRun = 0, last = -1;
+            for (int x = side ? W / 2 : W / 2 - 1; x >= 0 && x < W; x += step) {
+                const float f = wf.at(x, y), p = wp.at(x, y);
+                if (f > 0 && f >= p) {
+                    last = x;
+                    profileRun = 0;
+                } else if (p > f && ++profileRun >= maxRun) {
+                    break;
+                }
+            }
+            core[side][y] = last;
+        }
+    return core;
+}
+
 Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered, const Plane& wf,
                      const Plane& wp, const Stripe& stripe, bool profileOnLeft,
-                     const MergingLineOptions& o) {
+                     const MergingLineOptions& o, const std::vector<int>* core) {
     const int SW = stripe.sr - stripe.sl + 1, H = wf.height;
     Plane p(SW, H, 0.f);
     const float diffScale = o.lambda * static_cast<float>(stripe.sr - stripe.sl) * 255.f / 3.f;
@@ -80,6 +104,12 @@ Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered,
                     sum = pre[i + 1] + (fre[SW] - fre[i + 1]);
                 else  // front on sl..s-1, profile on s..sr
                     sum = fre[i] + (pre[SW] - pre[i]);
+                // Core texels handed to the profile: left stripe x ≥ core, right x ≤ core.
+                if (core && (*core)[y] >= 0) {
+                    const int c = (*core)[y];
+                    const int handed = profileOnLeft ? x - c + 1 : c - x + 1;
+                    if (handed > 0) sum += static_cast<double>(o.blankPenalty) * handed;
+                }
                 p.at(i, y) = static_cast<float>(diffScale * d + sum);
             }
         }
@@ -119,6 +149,7 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     if (!stripes) return stripes.error();
     MergingLines lines;
     lines.stripes = *stripes;
+    lines.core = frontCore(front.weight, profile.weight, o.frontCoreRun);
     // ĉ is needed inside the stripes only: stripe-wide images, no full-size buffers. The four
     // filters (2 stripes × front, profile) are independent: one per thread (each filter's own
     // passes then single-threaded; the same values for any thread count).
@@ -149,7 +180,8 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
             const ImageF& ff = filtered[2 * side];
             const ImageF& pf = filtered[2 * side + 1];
             const Plane pen =
-                mergingPenalty(ff, pf, front.weight, profile.weight, s, side == 0, perSide);
+                mergingPenalty(ff, pf, front.weight, profile.weight, s, side == 0, perSide,
+                               o.frontCoreRun > 0 ? &lines.core[side] : nullptr);
             std::vector<int> path = minimumPath(pen);
             double total = 0;
             for (int y = 0; y < pen.height; ++y) {

@@ -190,6 +190,7 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     mo.extraStride = 6;
     // A single profile camera: its texture is mirror-filled row by row inside the pass.
     if (in.profiles.size() == 1) mo.mirrorView = 1;
+    mo.recordFootprint = p.debugImages;
     std::vector<ViewImages> views;
     auto imagesOf = [&](const TextureViewInput& v) {
         ViewImages vi{&v.view, {v.image}, v.pixelOffset ? &v.pixelOffset : nullptr, v.foreground};
@@ -200,6 +201,8 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
     for (const auto& v : in.profiles) views.push_back(imagesOf(v));
     auto mapped = inverseMapViews(*mesh, out.surface, views, mo);
     if (!mapped) return mapped.error();
+    for (MappedView& m : *mapped)
+        if (!m.footprint.empty()) out.footprints.push_back(std::move(m.footprint));
     out.front = std::move((*mapped)[0].texture);
     std::vector<ExtraSample> frontAmb, profAmb;
     if (ambient) {
@@ -471,6 +474,9 @@ TextureDebug preparedDebugImages(const PreparedTexture& pr) {
             if (edge) q[0] = q[1] = q[2] = 0;
         }
     d.images.emplace_back("regions", std::move(reg));
+    const char* sampled[] = {"sampled_front", "sampled_profile", "sampled_profile_alt"};
+    for (std::size_t v = 0; v < pr.footprints.size() && v < 3; ++v)
+        d.images.emplace_back(sampled[v], pr.footprints[v]);
     return d;
 }
 

@@ -6,6 +6,9 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
+#include "headbooth/pipeline/core/image_cv.h"
 #include "headbooth/pipeline/texture/steps.h"
 #include "inverse_mapping_internal.h"
 #include "lanes.h"
@@ -31,6 +34,17 @@ Result<void> checkImages(const core::View& view, const std::vector<const Image8*
 void prepareViewPass(ViewPass& vp, const core::Mesh& mesh, const InverseMappingOptions& options,
                      const PixelOffset* offset) {
     const core::View& view = *vp.view;
+    if (vp.foreground && options.foregroundErodePx > 0) {
+        // The mask shrunk by a disc: samples keep that distance from the outline.
+        const int r = options.foregroundErodePx;
+        vp.erodedForeground = Image8(vp.foreground->width, vp.foreground->height, 1);
+        cv::Mat dst = core::wrap(vp.erodedForeground);
+        // wrap() takes a mutable image; erode only reads its source.
+        cv::erode(core::wrap(const_cast<Image8&>(*vp.foreground)), dst,
+                  cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)),
+                  cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+        vp.foreground = &vp.erodedForeground;
+    }
     core::RasterOptions ro;
     ro.threads = options.threads;
     ro.cullBackFaces = true;

@@ -78,6 +78,14 @@ struct InverseMappingOptions {
     /// other view, the mirror or blank filling supplies them. 0: only the 2×2 footprint is
     /// checked; < 0: no check.
     int edgeMarginPx = 1;
+    /// A view's foreground mask (ViewImages::foreground) is eroded by this many pixels (a disc)
+    /// before use, and every pixel of a texel's bilinear 2×2 footprint must lie on the eroded
+    /// mask: the photograph is never sampled within this distance of the silhouette's outline
+    /// (the outline's pixels mix head and backdrop, and a detected outline is a few pixels off).
+    int foregroundErodePx = 2;
+    /// Record, per view, which photo pixels the accepted samples read (MappedView::footprint):
+    /// for tests and debug images.
+    bool recordFootprint = false;
     /// Sample only texels with (x + y) % stride == 0 (others get weight 0). Used for the
     /// ambient frames, which only feed the two-number lighting estimate.
     int stride = 1;
@@ -111,8 +119,9 @@ struct ViewImages {
     /// Optional correction warp of this view (null or empty: none). Visibility (depth buffer,
     /// edge check) uses the mesh's own projection; only the photo lookup moves.
     const PixelOffset* pixelOffset = nullptr;
-    /// Optional foreground mask (1 channel, the view's size, 0 = background): texels whose
-    /// photo sample point (projection + offset, nearest pixel) falls on a 0 pixel get weight 0.
+    /// Optional foreground mask (1 channel, the view's size, 0 = background), eroded by
+    /// InverseMappingOptions::foregroundErodePx: texels whose photo sample's bilinear 2×2
+    /// footprint (at projection + offset) touches a 0 pixel get weight 0.
     const core::Image8* foreground = nullptr;
 };
 
@@ -134,6 +143,9 @@ struct MappedView {
     std::vector<std::vector<ExtraSample>> extra;
     /// For InverseMappingOptions::mirrorView: mirrorFill's `direct` flags (empty otherwise).
     std::vector<std::uint8_t> direct;
+    /// With InverseMappingOptions::recordFootprint: the photo's size, 1 channel, 255 on every
+    /// pixel of an accepted sample's bilinear 2×2 footprint, 0 elsewhere (empty otherwise).
+    Image8 footprint;
 };
 
 /// inverseMap for several views in one pass over the texels: the texel's surface point and
@@ -204,6 +216,13 @@ struct MergingLineOptions {
     /// at least `stripeRowFraction` of texels have both w_f and w_p ≥ `stripeMinWeight`.
     float stripeMinWeight = 0.05f;
     float stripeRowFraction = 0.25f;
+    /// The front covers the face up to the cheeks' outline: per row, the front core is the run
+    /// of columns out from the atlas centre (u = 0.5) that the front sees at least as well as
+    /// the profile (w_f ≥ w_p, w_f > 0), ended by `frontCoreRun` consecutive columns the
+    /// profile sees better (as a fraction of the width: longer than the sides of the nose,
+    /// which the level-of-detail regions give to the profile). A merging line inside the core
+    /// costs K per core texel it hands to the profile. 0: no core.
+    float frontCoreRun = 1.f / 20;
     int threads = 0;
     MergingLineOptions();
 };
@@ -223,9 +242,16 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
 /// stripe) or right of it (right stripe). |d| is the mean absolute RGB difference of the filtered
 /// colours in 1/255 units. The filtered images are of the texture's width or of the stripe's
 /// (column sl at 0, visualFilterColumns). Result: (sr − sl + 1) × height, row-major.
+/// `core` (optional, one entry per row): the front core's outermost column on this side (-1:
+/// no core in the row); a line position that hands core texels to the profile adds K per
+/// such texel (MergingLineOptions::frontCoreRun).
 Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered, const Plane& wf,
                      const Plane& wp, const Stripe& stripe, bool profileOnLeft,
-                     const MergingLineOptions& options);
+                     const MergingLineOptions& options, const std::vector<int>* core = nullptr);
+
+/// The front core's outermost column per row on each side (left: u < 0.5, right), -1 where the
+/// row has none (MergingLineOptions::frontCoreRun).
+std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run);
 
 /// Minimum-penalty 8-connected path from the top to the bottom row (dynamic programming):
 /// column of the path per row, in stripe coordinates (0 .. width-1).
@@ -237,6 +263,8 @@ struct MergingLines {
     std::vector<int> right;  ///< per row, texture column of the right line (profile at ≥ it)
     double leftPenalty = 0;
     double rightPenalty = 0;
+    /// The front core's outermost column per row (left side, right side), -1: none.
+    std::array<std::vector<int>, 2> core;
 };
 
 Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTexture& profile,

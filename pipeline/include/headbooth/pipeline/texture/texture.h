@@ -137,6 +137,9 @@ struct PreparedTexture {
     MergingLines lines;
     MergeResult merge;
     std::optional<std::array<int, 2>> seed2Joints;  ///< texture columns of the eye corners
+    /// With TextureParams::debugImages: per view (front, then the profiles) the photo pixels
+    /// the accepted samples read (MappedView::footprint).
+    std::vector<Image8> footprints;
     TextureTimings timings;
 };
 
@@ -173,8 +176,9 @@ Result<TextureResult> generateTexture(const TextureInput& input, const TexturePa
                                       const core::Image8* groundTruth = nullptr);
 
 /// Debug images of the prepared steps (Lempitsky et al. Figs. 6–8): per-view weight maps (black =
-/// max weight, white = 0), the merging lines and their stripes over the uncompensated merge, and
-/// the front/profile regions (profile tinted, boundaries black).
+/// max weight, white = 0), the merging lines and their stripes over the uncompensated merge, the
+/// front/profile regions (profile tinted, boundaries black) and, per view, the photo pixels the
+/// samples read (`sampled_front`, `sampled_profile`[, `sampled_profile_alt`]: 255 = read).
 TextureDebug preparedDebugImages(const PreparedTexture& prepared);
 
 }  // namespace headbooth::pipeline::texture

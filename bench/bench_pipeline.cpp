@@ -1,5 +1,7 @@
 // End-to-end pipeline benchmark: a 1600×1200 synthetic pair (seed 1) → fitted mesh + 2048² texture
-// + head.glb, through the Pipeline facade as `headbooth process` runs it. Model loading happens
+// + head.glb, through the Pipeline facade as `headbooth process` runs it; and a pair of the real
+// development photographs' size and kind (972×544 JPEG, dark curtain, profile panel, no ambient
+// frames). Model loading happens
 // once, outside the timed loop, and is reported as a counter.
 // Per-stage times come from the runs' own report.json timings (counters, ms per run); the
 // `cpu_<stage>_ms` counters are the process CPU time (all threads) between the stage's progress
@@ -33,19 +35,41 @@ double processCpuMs() {
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-const fs::path& fixtureDir() {
-    static const fs::path dir = [] {
-        const fs::path d = fs::temp_directory_path() / "headbooth-bench-pipeline-1600x1200-s1";
-        if (!fs::exists(d / "fixture.json")) {
-            auto src = pipeline::synth::builtinTemplateSource();
-            pipeline::synth::FixtureOptions o;
-            o.seed = 1;
-            o.force = true;
-            auto r = pipeline::synth::writeFixture(src.value(), o, d.string());
-            if (!r) throw std::runtime_error(r.error().message);
+// A benchmark's synthetic pair, generated once into the temp directory.
+struct BenchFixture {
+    const char* name;
+    int width, height;
+    bool realLooks;  ///< 972×544 JPEG like the real development pairs: no ambient frames
+};
+constexpr BenchFixture kFixture1600{"1600x1200-s1", 1600, 1200, false};
+constexpr BenchFixture kFixture972{"972x544-jpeg-s1", 972, 544, true};
+
+fs::path fixtureDir(const BenchFixture& f) {
+    const fs::path d =
+        fs::temp_directory_path() / ("headbooth-bench-pipeline-" + std::string(f.name));
+    if (!fs::exists(d / "fixture.json")) {
+        auto src = pipeline::synth::builtinTemplateSource();
+        pipeline::synth::FixtureOptions o;
+        o.seed = 1;
+        o.width = f.width;
+        o.height = f.height;
+        o.force = true;
+        if (f.realLooks) {
+            // The real pairs' looks (docs/fixtures.md): JPEG, dark folded curtain, a panel
+            // behind the profile.
+            o.jpegQuality = 90;
+            o.darkBackdrop = true;
+            o.curtainFolds = true;
+            o.profilePanel = true;
         }
-        return d;
-    }();
+        auto r = pipeline::synth::writeFixture(src.value(), o, d.string());
+        if (!r) throw std::runtime_error(r.error().message);
+    }
+    return d;
+}
+
+const fs::path& fixtureDir() {
+    static const fs::path dir = fixtureDir(kFixture1600);
     return dir;
 }
 
@@ -59,14 +83,20 @@ pipeline::Pipeline& thePipeline() {
     return *p;
 }
 
-void runPipeline(benchmark::State& state, bool pngs) {
-    const fs::path fx = fixtureDir();
+void runPipeline(benchmark::State& state, bool pngs, const BenchFixture& fixture = kFixture1600) {
+    const fs::path fx = fixture.realLooks ? fixtureDir(fixture) : fixtureDir();
     auto& p = thePipeline();
     pipeline::PipelineInputs in;
-    in.front = (fx / "front.png").string();
-    in.profile = (fx / "profile.png").string();
-    in.frontAmbient = (fx / "front_ambient.png").string();
-    in.profileAmbient = (fx / "profile_ambient.png").string();
+    if (fixture.realLooks) {
+        // As a real pair arrives: two JPEG photographs, no no-flash frames.
+        in.front = (fx / "front.jpg").string();
+        in.profile = (fx / "profile.jpg").string();
+    } else {
+        in.front = (fx / "front.png").string();
+        in.profile = (fx / "profile.png").string();
+        in.frontAmbient = (fx / "front_ambient.png").string();
+        in.profileAmbient = (fx / "profile_ambient.png").string();
+    }
     pipeline::RunOptions opt;
     opt.writeTexturePngs = pngs;
     std::map<std::string, double> stageMs, stageCpu;
@@ -83,8 +113,9 @@ void runPipeline(benchmark::State& state, bool pngs) {
     // `cold_total_ms`: the process's first capture also pays for fresh heap pages (≈ 90 000
     // page faults against a few thousand later) while the allocator settles. The booth's daemon
     // keeps one Pipeline for every capture, so the timed runs are its steady state.
-    static std::map<bool, double> coldMs;
-    if (!coldMs.count(pngs)) {
+    static std::map<std::pair<bool, std::string>, double> coldMs;
+    const std::pair<bool, std::string> key{pngs, fixture.name};
+    if (!coldMs.count(key)) {
         fs::remove_all(out);
         fs::create_directories(out);
         pipeline::RunOptions warm;
@@ -94,7 +125,7 @@ void runPipeline(benchmark::State& state, bool pngs) {
             state.SkipWithError(r.error->message.c_str());
             return;
         }
-        coldMs[pngs] = r.report["timings_ms"]["total"].get<double>();
+        coldMs[key] = r.report["timings_ms"]["total"].get<double>();
     }
     int runs = 0;
     long faults = 0;
@@ -123,7 +154,7 @@ void runPipeline(benchmark::State& state, bool pngs) {
     // Minor page faults per run: fresh pages of the run's large buffers (each costs the kernel
     // a zeroed page).
     state.counters["faults"] = double(faults) / runs;
-    state.counters["cold_total_ms"] = coldMs[pngs];
+    state.counters["cold_total_ms"] = coldMs[key];
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     state.counters["peak_rss_mb"] = double(ru.ru_maxrss) / 1024.0;
@@ -136,6 +167,11 @@ void BM_Pipeline_EndToEnd(benchmark::State& state) {
 /// The acceptance figure: 1600×1200 pair → 2048² texture + glb (textures embedded only).
 void BM_Pipeline_EndToEnd_GlbOnly(benchmark::State& state) {
     runPipeline(state, false);
+}
+
+/// A real pair's size: a 972×544 JPEG pair (no ambient frames) → 2048² texture + glb.
+void BM_Pipeline_EndToEnd972x544_GlbOnly(benchmark::State& state) {
+    runPipeline(state, false, kFixture972);
 }
 
 /// The decode stage's unit of work: one 1600×1200 PNG photograph read into an RGB Image8.
@@ -158,6 +194,11 @@ BENCHMARK(BM_DecodePng1600x1200)->Unit(benchmark::kMillisecond)->Repetitions(5);
 // settle (thousands of page faults at ≈ 10 µs each on the VM), and a single slow run of the machine
 // moves a 7-run median noticeably.
 BENCHMARK(BM_Pipeline_EndToEnd_GlbOnly)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(15);
+BENCHMARK(BM_Pipeline_EndToEnd972x544_GlbOnly)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)

@@ -3,10 +3,10 @@
 // sheet (docs/report.md, docs/cli.md).
 //
 // --out is replaced as a whole: the complete output set (or, for a failed run, only its
-// report.json with "error" and, once detection ran, the two overlays that show why) is written to a hidden sibling directory and swapped with --out in
-// one renameat2(RENAME_EXCHANGE), so --out never mixes files of two runs. An existing --out
-// must be empty or a previous output set (it holds report.json); anything else is refused
-// untouched.
+// report.json with "error" and, once detection ran, the two overlays that show why) is written to a
+// hidden sibling directory and swapped with --out in one renameat2(RENAME_EXCHANGE), so --out never
+// mixes files of two runs. An existing --out must be empty or a previous output set (it holds
+// report.json); anything else is refused untouched.
 #include <fcntl.h>
 #include <stdio.h>  // renameat2, RENAME_EXCHANGE
 
@@ -40,6 +40,7 @@ struct ProcessArgs {
     std::string front, profile, profileAlt, side, out = "headbooth-out", formats;
     std::string session, fixture;
     bool preview = false;
+    bool textureDebug = false;
 };
 
 /// Turntable contact sheet (8 views, 4 columns, 320×240 tiles) rendered headless with tsd.
@@ -120,8 +121,8 @@ class OutputSet {
         std::sort(names.begin(), names.end());
         if (::rename(staging_.c_str(), out_.c_str()) != 0) {
             // --out exists (rename over a non-empty directory fails): exchange the two.
-            if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, out_.c_str(),
-                            RENAME_EXCHANGE) != 0)
+            if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, out_.c_str(), RENAME_EXCHANGE) !=
+                0)
                 return makeError(Errc::WriteFailed,
                                  out_.string() + ": cannot replace: " + std::strerror(errno));
             fs::remove_all(staging_, ec);  // now the previous output set
@@ -131,7 +132,8 @@ class OutputSet {
     }
 
   private:
-    OutputSet(fs::path out, fs::path staging) : out_(std::move(out)), staging_(std::move(staging)) {}
+    OutputSet(fs::path out, fs::path staging)
+        : out_(std::move(out)), staging_(std::move(staging)) {}
     fs::path out_, staging_;
     bool published_ = false;
 };
@@ -255,6 +257,7 @@ int run(const ProcessArgs& a, const Context& ctx) {
         if (fraction == 0.0) std::cerr << "  " << stage << "...\n";
     };
     opt.overlays = true;
+    opt.textureDebug = a.textureDebug;
     auto result = (*pipe)->run(in, opt, staging.string());
     for (const auto& w : result.report["warnings"])
         std::cerr << "warning: " << w["code"].get<std::string>() << ": "
@@ -328,6 +331,9 @@ const RegisterCommand reg("process", order::kProcess, [](CLI::App& parent, Conte
                     "pipeline.export.formats)");
     cmd->add_flag("--preview", a->preview,
                   "Also render a turntable contact sheet (preview.png) headless");
+    cmd->add_flag("--texture-debug", a->textureDebug,
+                  "Also write the texture stage's debug images (weight maps, merging lines, "
+                  "regions) into OUT/debug/");
     cmd->callback([a, &ctx] { ctx.exitCode = run(*a, ctx); });
 });
 

@@ -68,9 +68,9 @@ core::ProfileSide toSide(config::ProfileSide s) {
     return s == config::ProfileSide::Right ? core::ProfileSide::Right : core::ProfileSide::Left;
 }
 
-texture::TextureParams textureParams(const config::PipelineTextureConfig& c) {
+texture::TextureParams textureParams(const config::PipelineTextureConfig& c, bool debug = false) {
     texture::TextureParams p = texture::paramsFromConfig(c);
-    p.debugImages = false;  // the debug images are for `headbooth texture`, not every run
+    p.debugImages = debug;  // RunOptions::textureDebug only: not every run
     return p;
 }
 
@@ -513,9 +513,19 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     }
     ti.frontEyeCorners = std::array<Eigen::Vector2d, 2>{det->front.landmarks[36].position,
                                                         det->front.landmarks[45].position};
-    const auto tp = textureParams(cfg.texture);
+    json debugOutputs = json::object();
+    const auto tp = textureParams(cfg.texture, opt.textureDebug);
     auto tex = texture::generateTexture(ti, tp, opt.groundTruthTexture);
     if (!tex) return fail(tex.error());
+    if (std::error_code ec; tp.debugImages && !outputDir.empty()) {
+        fs::create_directories(fs::path(outputDir) / "debug", ec);  // the stage's, not export's
+        for (const auto& [stem, image] : tex->debug.images) {
+            if (auto w = core::writeImage(outputDir + "/debug/" + stem + ".png", image); !w)
+                return fail(w.error());
+            debugOutputs["texture_" + stem] = "debug/" + stem + ".png";
+        }
+    }
+    if (tp.debugImages) out.textureDebug = std::move(tex->debug.images);
     {
         json& m = report["metrics"];
         m["seam_step"] = tex->metrics.seam.step255;
@@ -544,7 +554,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         exporter::ExportOptions eo = exporter::exportOptionsFromConfig(exportCfg);
         eo.sessionId = opt.sessionId;
         const exporter::TextureEncoding side = eo.sideTexture.value_or(eo.texture);
-        json outputs = json::object();
+        json outputs = debugOutputs;
         // Collada/OBJ carry the albedo as a side file; when that is texture.png it is the same
         // image the pipeline writes anyway, so only one writer touches that name.
         bool exporterWritesPng = false;

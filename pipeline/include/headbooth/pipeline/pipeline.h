@@ -55,6 +55,10 @@ struct RunOptions {
     bool overlays = false;
     /// Stop after the detect stage (decode and detect only; ok when detection succeeded).
     bool detectOnly = false;
+    /// Keep the texture stage's debug images (weight maps, merging lines, regions, sampled
+    /// pixels; docs/texture.md "CLI") in RunOutput::textureDebug and, with an outputDir, write
+    /// them into `<outputDir>/debug/`, listed in the report's "outputs".
+    bool textureDebug = false;
 };
 
 struct RunOutput {
@@ -72,6 +76,9 @@ struct RunOutput {
     /// detection found before it. Empty when the run stopped before detection (a photo that
     /// does not decode, the same photo twice).
     core::Image8 overlayFront, overlayProfile;
+    /// With RunOptions::textureDebug: the texture stage's debug images (file stem, image), e.g.
+    /// `sampled_front` (the front photo's pixels the texture read).
+    std::vector<std::pair<std::string, core::Image8>> textureDebug;
 };
 
 /// Error codes that mean "fix the input" (exit 2) rather than "processing failed" (exit 1).

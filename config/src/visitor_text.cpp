@@ -88,6 +88,7 @@ constexpr Errc kOperatorOnly[] = {
     Errc::LowConfidence,
     Errc::PlateUnusable,
     Errc::PreviewFailed,
+    Errc::TextureFilled,
     Errc::RigMismatch,
     Errc::WeakDetection,
     Errc::DegenerateFit,

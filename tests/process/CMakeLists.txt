@@ -7,3 +7,8 @@ add_dependencies(test_process headbooth)
 # pipeline::configHash (the hash batch compares): keys and calibration files.
 headbooth_add_gtest(NAME test_config_hash SOURCES config_hash_test.cpp
     LIBS headbooth::pipeline headbooth::config LABELS unit TIMEOUT 60)
+
+# report.json's texture metrics and the TextureFilled warning (the facade's internal header).
+headbooth_add_gtest(NAME test_texture_warning SOURCES texture_warning_test.cpp
+    LIBS headbooth::pipeline LABELS unit TIMEOUT 60)
+target_include_directories(test_texture_warning PRIVATE ${CMAKE_SOURCE_DIR}/pipeline/src/pipeline)

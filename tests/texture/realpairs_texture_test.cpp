@@ -132,6 +132,11 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankWithinTargets) {
             }
             std::printf("%s/front+%s: blank %.3f%s\n", subject, side.c_str(), blank, line.c_str());
             EXPECT_LE(blank, 0.15) << subject << "/front+" << side;
+            // A head more than 15 % blank-filled says so in its report (docs/report.md).
+            bool filledWarning = false;
+            for (const auto& w : out.report["warnings"])
+                filledWarning |= w["code"] == "TextureFilled";
+            EXPECT_EQ(filledWarning, blank > 0.15) << subject << "/front+" << side;
         }
     }
     std::printf("processed %d of %d straight pairs\n", processed, processed + failed);

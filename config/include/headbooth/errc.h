@@ -21,6 +21,7 @@
     /* warnings (report.json "warnings"; never a failure) */                                       \
     X(SeveralFaces) X(FaceTurned) X(EyesClosed) X(DlibFallback) X(ClassicApprox)                   \
     X(SkinSilhouette) X(NoTragus) X(LowConfidence) X(PlateUnusable) X(PreviewFailed)               \
+    X(TextureFilled)                                                                               \
     /* registration, rig calibration and the fit */                                                \
     X(MissingMidline) X(RegistrationFailed) X(RigMismatch) X(WeakDetection) X(FitFailed)           \
     X(DegenerateFit) X(BoardNotFound) X(CalibrationFailed) X(BadRig)                               \

@@ -527,18 +527,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
         }
     }
     if (tp.debugImages) out.textureDebug = std::move(tex->debug.images);
-    {
-        json& m = report["metrics"];
-        m["seam_step"] = tex->metrics.seam.step255;
-        m["detail_retention"] = tex->metrics.detailRetention;
-        m["blank_fraction"] = tex->metrics.blankFraction;
-        m["texture_method"] = texture::toString(tex->method);
-        if (tex->metrics.groundTruth) {
-            m["texture_psnr_db"] = tex->metrics.groundTruth->psnr;
-            m["texture_ssim"] = tex->metrics.groundTruth->ssim;
-        }
-        m["texture_cpu_ms"] = tex->timings.cpu;
-    }
+    detail::addTextureMetrics(*tex, report["metrics"], warnings);
     out.model.name = opt.sessionId.empty() ? "head" : opt.sessionId;
     out.model.mesh = std::move(fitted->mesh);
     out.model.texture = std::move(tex->texture);

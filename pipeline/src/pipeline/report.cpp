@@ -2,6 +2,7 @@
 // write and the report of a run that failed before the pipeline ran.
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "headbooth/config/version.h"
@@ -34,6 +35,27 @@ json silhouetteJson(const detect::Silhouette& s) {
 }
 
 }  // namespace
+
+void detail::addTextureMetrics(const texture::TextureResult& tex, json& m, json& warnings) {
+    m["seam_step"] = tex.metrics.seam.step255;
+    m["detail_retention"] = tex.metrics.detailRetention;
+    m["blank_fraction"] = tex.metrics.blankFraction;
+    m["texture_method"] = texture::toString(tex.method);
+    if (tex.metrics.groundTruth) {
+        m["texture_psnr_db"] = tex.metrics.groundTruth->psnr;
+        m["texture_ssim"] = tex.metrics.groundTruth->ssim;
+    }
+    m["texture_cpu_ms"] = tex.timings.cpu;
+    if (tex.metrics.blankFraction > kBlankFilledWarnFraction) {
+        std::ostringstream msg;
+        msg.precision(1);
+        msg << std::fixed << "no photograph saw " << 100.0 * tex.metrics.blankFraction
+            << " % of the head's texture (limit " << 100.0 * kBlankFilledWarnFraction
+            << " %): that part is filled from the colours around it";
+        warnings.push_back(
+            {{"code", Errc::TextureFilled}, {"message", msg.str()}, {"stage", "texture"}});
+    }
+}
 
 json detail::detectionJson(const detect::DetectionResult& r) {
     json front = json::object(), profile = json::object();

@@ -136,12 +136,7 @@ cv::Mat grabCutProfile(const cv::Mat& bgr, const ProfileRegion& r) {
     gc(cv::Rect(0, 0, gc.cols, b)).setTo(cv::GC_BGD);
     gc(cv::Rect(0, 0, b, gc.rows)).setTo(cv::GC_BGD);
     gc(cv::Rect(gc.cols - b, 0, b, gc.rows)).setTo(cv::GC_BGD);
-    // GrabCut seeds its colour models' k-means from the thread's RNG: reset it, so that a
-    // photograph gives the same outline whatever ran on this thread before.
-    cv::theRNG() = cv::RNG(0x9E3779B9u);
-    cv::Mat bgModel, fgModel;
-    cv::grabCut(chromaWeighted(small), gc, cv::Rect(), bgModel, fgModel, kCutIterations,
-                cv::GC_INIT_WITH_MASK);
+    seededGrabCut(chromaWeighted(small), gc, kCutIterations);
     const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
     return refineBoundary(bgr(roi), small, fgSmall, s);
 }
@@ -258,11 +253,17 @@ Result<Silhouette> segmentProfileHead(const Image8& rgb, const SegmentHints& hin
         mask.copyTo(f(work));
         return f;
     }();
+    // The sides count down to a little below the face's skin centroid (cheek and ear level,
+    // where a nose or the back of the head leaves the frame; without a skin region, down to
+    // the chin estimate above): hoods, shirts and shoulders run out of the frame's side under
+    // the head, which does not cut the head.
     const int run = std::max(3, L / 10);
     const bool cutTop = cv::countNonZero(fullMask.rowRange(0, std::min(bgr.rows, m))) >= run;
+    const double sideRows = region ? region->seed.y + 0.15 * L : bb0.y + work.y + 1.2 * L;
+    const cv::Mat headRows = fullMask.rowRange(0, std::clamp(cvRound(sideRows), 1, bgr.rows));
     const bool cutSide =
-        cv::countNonZero(fullMask.colRange(0, std::min(bgr.cols, m))) >= run ||
-        cv::countNonZero(fullMask.colRange(std::max(0, bgr.cols - m), bgr.cols)) >= run;
+        cv::countNonZero(headRows.colRange(0, std::min(bgr.cols, m))) >= run ||
+        cv::countNonZero(headRows.colRange(std::max(0, bgr.cols - m), bgr.cols)) >= run;
     sil.mask = core::fromMat8(fullMask);
     if (cutTop || cutSide) {
         if (hints.rejected) *hints.rejected = sil;

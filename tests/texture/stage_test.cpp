@@ -148,7 +148,9 @@ TEST_F(StageFixture, CompensateMeetsTargetsAndBeatsBaselines) {
 TEST_F(StageFixture, FrontForegroundMaskIsPassedToTheMapping) {
     // TextureViewInput::foreground: front photo pixels in a 200×120 px rectangle left of the
     // nose marked background. Texels seen there by the front get front weight 0, every other
-    // texel keeps the fixture's front weight (lighting does not change weights).
+    // texel keeps the fixture's front weight (lighting does not change weights). Texels whose
+    // projection lies within the mask's erosion plus the bilinear footprint of the rectangle's
+    // border go either way and are not counted.
     const core::View& fv = scene->front;
     core::Image8 mask(fv.width, fv.height, 1, 255);
     const int rx0 = fv.width / 2 - 260, ry0 = fv.height / 2 - 60;
@@ -161,6 +163,7 @@ TEST_F(StageFixture, FrontForegroundMaskIsPassedToTheMapping) {
     in.profiles = {{scene->profile, &scene->profileImage, &scene->profileAmbient}};
     auto pr = prepareTexture(in, *params);
     ASSERT_TRUE(pr.ok()) << pr.error().message;
+    const double margin = params->mapping.foregroundErodePx + 1.5;
     std::size_t zeroed = 0, kept = 0;
     for (std::size_t i = 0; i < pr->front.weight.size(); ++i) {
         const float before = prepared->front.weight.data[i], after = pr->front.weight.data[i];
@@ -173,7 +176,7 @@ TEST_F(StageFixture, FrontForegroundMaskIsPassedToTheMapping) {
                          std::min(std::abs(px.x() - (rx0 - 0.5)), std::abs(px.x() - (rx0 + 199.5))),
                      dy =
                          std::min(std::abs(px.y() - (ry0 - 0.5)), std::abs(px.y() - (ry0 + 119.5)));
-        if (dx < 0.01 || dy < 0.01) continue;  // float vs double projection at the edge
+        if (dx < margin || dy < margin) continue;
         const int nx = static_cast<int>(std::lround(px.x())),
                   ny = static_cast<int>(std::lround(px.y()));
         if (mask.at(nx, ny, 0) == 0) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <tuple>
@@ -153,7 +154,12 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
     }
     fitWarps(result, tmpl, obs, params);
     const StepMetrics& last = result.steps.back();
-    auto fmt = [](double v) { return std::to_string(std::lround(v * 100) / 100.0).substr(0, 5); };
+    // Three decimals: a figure just under the bound must not read as the bound itself.
+    auto fmt = [](double v) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.3f", v);
+        return std::string(text);
+    };
     if (last.frontHeadIoU < params.minIoU || last.profileHeadIoU < params.minIoU)
         return makeError(Errc::FitFailed,
                          "the fitted head does not match the photographs (silhouette overlap "

@@ -30,6 +30,16 @@ double processCpuMs() {
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
+/// Wall-clock and process CPU time of one step, from construction to stop().
+struct StepClock {
+    Clock::time_point wall = Clock::now();
+    double cpu = processCpuMs();
+    void stop(double& wallMs, double& cpuMs) const {
+        wallMs = msSince(wall);
+        cpuMs = processCpuMs() - cpu;
+    }
+};
+
 // For each of the two pixels, the texture column whose front projection is nearest to it
 // (searched on every 4th texel, then refined around the best one; -1 if the front sees
 // nothing). One projection per texel serves both pixels.
@@ -171,17 +181,13 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
         mesh = &withNormals;
     }
     PreparedTexture out;
-    auto t = Clock::now();
-    double c = processCpuMs();
+    StepClock step;
     auto surface = texelSurface(*mesh, p.width, p.height, p.threads);
     if (!surface) return surface.error();
     out.surface = std::move(*surface);
-    out.timings.surface = msSince(t);
-    out.timings.cpuSteps.surface = processCpuMs() - c;
+    step.stop(out.timings.surface, out.timings.cpuSteps.surface);
 
-    t = Clock::now();
-
-    c = processCpuMs();
+    step = {};
     InverseMappingOptions mo = p.mapping;
     mo.threads = p.threads;
     // All views in one pass over the texels (one surface evaluation per texel). Ambient frames
@@ -222,40 +228,30 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
             out.profileDirect[i] = out.profile.weight.data[i] > 0;
     }
     std::vector<MappedView>().swap(*mapped);
-    out.timings.mapping = msSince(t);
-    out.timings.cpuSteps.mapping = processCpuMs() - c;
+    step.stop(out.timings.mapping, out.timings.cpuSteps.mapping);
 
-    t = Clock::now();
-
-    c = processCpuMs();
+    step = {};
     LightingOptions lightOptions = p.lighting;
     lightOptions.threads = p.threads;
     out.lighting = correctLighting(out.front, out.profile, ambient ? &frontAmb : nullptr,
                                    ambient ? &profAmb : nullptr, lightOptions);
     frontAmb = {};
     profAmb = {};
-    out.timings.lighting = msSince(t);
-    out.timings.cpuSteps.lighting = processCpuMs() - c;
+    step.stop(out.timings.lighting, out.timings.cpuSteps.lighting);
 
-    t = Clock::now();
-
-    c = processCpuMs();
+    step = {};
     MergingLineOptions lo = p.lines;
     lo.threads = p.threads;
     auto lines = findMergingLines(out.front, out.profile, out.surface, lo);
     if (!lines) return lines.error();
     out.lines = std::move(*lines);
-    out.timings.lines = msSince(t);
-    out.timings.cpuSteps.lines = processCpuMs() - c;
+    step.stop(out.timings.lines, out.timings.cpuSteps.lines);
 
-    t = Clock::now();
-
-    c = processCpuMs();
+    step = {};
     MergeOptions mergeOptions = p.merge;
     mergeOptions.threads = p.threads;
     out.merge = mergeTextures(out.front, out.profile, out.surface, out.lines, mergeOptions);
-    out.timings.merge = msSince(t);
-    out.timings.cpuSteps.merge = processCpuMs() - c;
+    step.stop(out.timings.merge, out.timings.cpuSteps.merge);
 
     if (in.frontEyeCorners) {
         const auto [a, b] = columnsOfFrontPixels(out.surface, *mesh, out.front, in.front.view,
@@ -281,8 +277,7 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
     r.timings = pr.timings;
     const int W = pr.surface.width, H = pr.surface.height;
 
-    auto t = Clock::now();
-    double c = processCpuMs();
+    StepClock step;
     switch (method) {
         case TextureMethod::Compensate:
         case TextureMethod::Poisson:
@@ -332,32 +327,24 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
         for (std::size_t i = 0; i < r.labels.data.size(); ++i)
             if (r.labels.data[i] == Label::Outside && pr.surface.covered[i])
                 r.labels.data[i] = Label::Blank;
-    r.timings.compensation = msSince(t);
-    r.timings.cpuSteps.compensation = processCpuMs() - c;
+    step.stop(r.timings.compensation, r.timings.cpuSteps.compensation);
 
     // Metrics that need the colours before blank filling changes nothing seen: compute after.
-    t = Clock::now();
-    c = processCpuMs();
+    step = {};
     BlankFillOptions bo = p.blank;
     bo.threads = p.threads;
     const BlankFillStats bs = fillBlanks(r.colour, r.labels, bo, p.lines.visualFilter);
-    r.timings.blank = msSince(t);
-    r.timings.cpuSteps.blank = processCpuMs() - c;
+    step.stop(r.timings.blank, r.timings.cpuSteps.blank);
 
-    t = Clock::now();
-
-    c = processCpuMs();
+    step = {};
     // Clamp, 8-bit conversion and normal map in one pass over the colours, rows in parallel.
     std::tie(r.texture, r.normalMap) =
         clampedTextureAndNormals(r.colour, p.normalHeightScale, p.threads);
-    r.timings.normal = msSince(t);
-    r.timings.cpuSteps.normal = processCpuMs() - c;
+    step.stop(r.timings.normal, r.timings.cpuSteps.normal);
     r.timings.total = pr.timings.total + msSince(t0);
     r.timings.cpu = pr.timings.cpu + processCpuMs() - cpu0;
 
-    t = Clock::now();
-
-    c = processCpuMs();
+    step = {};
     r.metrics.coveredTexels = pr.surface.coveredCount;
     r.metrics.blankTexels = bs.blankTexels;
     r.metrics.blankFraction =
@@ -378,7 +365,7 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
         r.metrics.groundTruth =
             compareToGroundTruth(r.colour, toImageF(gt), groundTruthLabels(pr, r.labels));
     }
-    r.timings.metrics = msSince(t);
+    r.timings.metrics = msSince(step.wall);
     return r;
 }
 

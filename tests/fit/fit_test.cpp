@@ -100,6 +100,27 @@ TEST(FitBadInput, MissingMidlinePoints) {
     EXPECT_NE(r.error().message.find("pronasale"), std::string::npos) << r.error().message;
 }
 
+// A real profile (a dark face on a dark curtain) had its brow taken for the nose: every point
+// below followed it, the "chin" landed on the nose, and the fit built a head with the ear on the
+// neck. Such points sit on a head far lower than it is long, which registration refuses.
+TEST(FitBadInput, ProfilePointsTooHighOnTheHeadAreRefused) {
+    auto fx = loadFixture(1);
+    auto obs = fx.obs;
+    ASSERT_TRUE(obs.profile.count("glabella") && obs.profile.count("opisthocranion") &&
+                obs.profile.count("vertex") && obs.profile.count("menton"));
+    const double top = obs.profile.at("glabella").y();
+    for (auto& [name, q] : obs.profile)
+        if (q.y() > top && name != "opisthocranion" && name.rfind("tragus", 0) != 0)
+            q.y() = top + 0.3 * (q.y() - top);
+    auto r = fit::fitHead(obs, model::builtinTemplate());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, Errc::MissingMidline) << r.error().message;
+    EXPECT_NE(r.error().message.find("too high on the head outline"), std::string::npos)
+        << r.error().message;
+    // The same points where they belong register.
+    EXPECT_TRUE(fit::fitHead(fx.obs, model::builtinTemplate()).ok());
+}
+
 TEST(FitBadInput, ResidualBeyondBound) {
     auto fx = loadFixture(1);
     auto obs = fx.obs;

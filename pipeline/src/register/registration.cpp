@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 
@@ -196,6 +197,29 @@ Result<Symmetry> frontSymmetry(const std::array<Eigen::Vector2d, 68>& f) {
     return Symmetry{up, m, 0.5 * (centroid(f, 36, 41) + centroid(f, 42, 47))};
 }
 
+/// RegistrationParams::minProfileHeightToLength: the profile's vertex → menton height across its
+/// glabella → opisthocranion axis, against the length of that axis. Profiles without these four
+/// points are left to the mid-line count.
+Result<void> checkProfileProportions(const Observations& obs, double minRatio) {
+    const auto& p = obs.profile;
+    for (const char* name : {"vertex", "menton", "glabella", "opisthocranion"})
+        if (!p.count(name)) return {};
+    const Eigen::Vector2d axis = p.at("opisthocranion") - p.at("glabella");
+    const double length = axis.norm();
+    if (!(length > 0)) return {};
+    const Eigen::Vector2d u = axis / length, d = p.at("menton") - p.at("vertex");
+    const double height = std::abs(u.x() * d.y() - u.y() * d.x());
+    if (height >= minRatio * length) return {};
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "profile image: the face points sit too high on the head outline (vertex to "
+                  "menton %.0f px on a head %.0f px long from glabella to opisthocranion; a head "
+                  "is at least %.2f times as high as it is long): the nose and chin were not "
+                  "found where they are",
+                  height, length, minRatio);
+    return makeError(Errc::MissingMidline, text);
+}
+
 /// Pinhole registration with a calibrated rig (see registration.h).
 Result<Registration> registerPinhole(const Observations& obs, const model::HeadTemplate& T,
                                      const RegistrationParams& params, const Rig& rig) {
@@ -356,6 +380,8 @@ Result<Registration> registerPinhole(const Observations& obs, const model::HeadT
 
 Result<Registration> registerViews(const Observations& obs, const model::HeadTemplate& tmpl,
                                    const RegistrationParams& params) {
+    if (auto ok = checkProfileProportions(obs, params.minProfileHeightToLength); !ok)
+        return ok.error();
     if (params.rig) return registerPinhole(obs, tmpl, params, *params.rig);
     const auto& f = obs.front;
     // --- Front: symmetry line from mid-line landmarks and mid-points of symmetric pairs.

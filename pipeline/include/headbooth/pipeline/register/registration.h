@@ -68,7 +68,7 @@ struct Registration {
     /// fit::FitParams::maxHeightDisagreementMm, with the difference (front − profile, mm); set by
     /// fit::fitHead, which takes their height from the front alone (empty before).
     std::map<std::string, double> frontHeightOnly;
-    double frontRollDeg = 0;   ///< image-plane rotation of the front symmetry line
+    double frontRollDeg = 0;  ///< image-plane rotation of the front symmetry line
     double profileRollDeg = 0;
     /// Per-view correction warps, fitted by fit::fitHead after the last step (empty before).
     CorrectionWarp frontWarp, profileWarp;
@@ -79,6 +79,13 @@ struct RegistrationParams {
     double maxResidualMm = 12.0;
     /// Minimum number of mid-line pairs (of midlinePairs()) the profile must provide.
     int minMidlinePairs = 4;
+    /// The profile points must lie on a head of human shape: its height (vertex to menton, across
+    /// the glabella → opisthocranion axis) at least this times its length (glabella to
+    /// opisthocranion). Adults measure 1.1–1.35 (head height ≈ 230 mm, length ≈ 190 mm); hair at
+    /// the back and a camera above or below eye level lower it, and 0.84 is the least of the real
+    /// development set's profiles that found their points on the face. Points found higher on the
+    /// outline (the brow taken for the nose, so the "chin" is the nose or the mouth) give less.
+    double minProfileHeightToLength = 0.8;
     /// A calibrated rig (rig.h): when set, registration uses its pinhole cameras
     /// (registerViews' pinhole path) instead of the orthographic model.
     std::optional<Rig> rig;
@@ -94,7 +101,8 @@ struct RegistrationParams {
 /// symmetry plane); Y = 0 at the pupils (front ray at the template's pupil depth — front rays
 /// run almost inside the symmetry plane, so front pixels are always taken at a depth). Output:
 /// one pinhole View per camera, head frame → camera.
-/// Errors: "MissingMidline" (too few mid-line points in the profile), "RegistrationFailed"
+/// Errors: "MissingMidline" (too few mid-line points in the profile, or points on a head too low
+/// for its length: params.minProfileHeightToLength), "RegistrationFailed"
 /// (degenerate geometry or residual over the bound), "RigMismatch" (the photographs' sizes or
 /// profile side differ from the rig's); messages say which points are missing or how large the
 /// residual was.

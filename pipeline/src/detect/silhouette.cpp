@@ -114,7 +114,13 @@ cv::Mat internal::refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small,
             o[x] = d.dot(d) > limit * limit ? 255 : 0;
         }
     }
-    cv::medianBlur(out, out, 5);
+    // The median only changes pixels within its radius of the outline: it runs on the outline's
+    // bounding box and 3 px around it, where the border it replicates is zero as outside.
+    if (const cv::Rect bb = cv::boundingRect(out); !bb.empty()) {
+        cv::Mat part = out(cv::Rect(bb.x - 3, bb.y - 3, bb.width + 6, bb.height + 6) &
+                           cv::Rect(0, 0, out.cols, out.rows));
+        cv::medianBlur(part.clone(), part, 5);
+    }
     return out;
 }
 
@@ -168,11 +174,11 @@ Result<cv::Mat> internal::plateHead(const cv::Mat& bgr, const Image8& plateImage
                                     const std::string& cam, const DetectParams& params) {
     if (plateImage.width != bgr.cols || plateImage.height != bgr.rows)
         return makeError(Errc::PlateMismatch, cam + " camera: the background plate is " +
-                                              std::to_string(plateImage.width) + "x" +
-                                              std::to_string(plateImage.height) +
-                                              " but the photo is " + std::to_string(bgr.cols) +
-                                              "x" + std::to_string(bgr.rows) +
-                                              "; capture a new plate with this camera");
+                                                  std::to_string(plateImage.width) + "x" +
+                                                  std::to_string(plateImage.height) +
+                                                  " but the photo is " + std::to_string(bgr.cols) +
+                                                  "x" + std::to_string(bgr.rows) +
+                                                  "; capture a new plate with this camera");
     cv::Mat plate = core::toMat(plateImage);
     if (plate.channels() == 1) cv::cvtColor(plate, plate, cv::COLOR_GRAY2BGR);
     cv::Mat a, b, diff;
@@ -225,8 +231,8 @@ Result<void> internal::outlineSilhouette(cv::Mat& mask, const cv::Rect& work, do
     mask = largestComponent(mask);
     if (cv::countNonZero(mask) == 0)
         return makeError(Errc::NoHead, cam +
-                                       " camera: no head outline found; check the backdrop "
-                                       "and that the subject is in the picture");
+                                           " camera: no head outline found; check the backdrop "
+                                           "and that the subject is in the picture");
     const auto contour = outerContour(mask);
     sil.contour.reserve(contour.size());
     for (const auto& q : contour) sil.contour.emplace_back(q.x + work.x, q.y + work.y);
@@ -258,8 +264,14 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
         sil.method = SilhouetteMethod::Plate;
         sil.confidence = 0.95;
     } else if (hints.face && hasFaceOutline(*hints.face)) {
+        // The head region, narrowed to the outline's bounding box and 2 px around it: the mask
+        // work below finds nothing outside it (about a quarter of a 1600×1200 frame).
         work = frontHeadRegion(*hints.face, bgr.size());
-        mask = frontHeadMask(bgr, *hints.face)(work).clone();
+        const cv::Mat head = frontHeadMask(bgr, *hints.face);
+        if (const cv::Rect bb = cv::boundingRect(head(work)); !bb.empty())
+            work =
+                cv::Rect(work.x + bb.x - 2, work.y + bb.y - 2, bb.width + 4, bb.height + 4) & work;
+        mask = head(work).clone();
         sil.method = SilhouetteMethod::GrabCut;
         sil.confidence = 0.85;
     } else {

@@ -151,10 +151,17 @@ cv::Mat grabCutProfile(const cv::Mat& bgr, const ProfileRegion& r) {
 // head's colours (a black jacket under black hair) stays.
 constexpr double kColourShare = 0.002;
 
-cv::Mat dropClothing(const cv::Mat& bgr, const cv::Mat& mask, const ProfileRegion& r) {
+/// Radius of the opening that takes head-coloured speckle in the garment away with it.
+int clothingOpenRadius(const ProfileRegion& r) {
+    return std::max(1, cvRound(0.02 * r.L));
+}
+
+/// `bgr` and `mask`: the same part of the frame, whose top-left corner is `origin` in the frame.
+cv::Mat dropClothing(const cv::Mat& bgr, const cv::Mat& mask, const ProfileRegion& r,
+                     cv::Point origin) {
     cv::Mat lab;
     cv::cvtColor(bgr, lab, cv::COLOR_BGR2Lab);
-    const int gateY = std::clamp(r.seed.y, 0, bgr.rows);
+    const int gateY = std::clamp(r.seed.y - origin.y, 0, bgr.rows);
     auto bin = [](const cv::Vec3b& v) {
         return (v[0] >> 5) * 256 + (v[1] >> 4) * 16 + (v[2] >> 4);
     };
@@ -190,7 +197,7 @@ cv::Mat dropClothing(const cv::Mat& bgr, const cv::Mat& mask, const ProfileRegio
             if (o[x] && !headColour[bin(c[x])]) o[x] = 0;
     }
     // Head-coloured speckle in the garment, and thin bridges to it, go with it.
-    const int open = std::max(1, cvRound(0.02 * r.L));
+    const int open = clothingOpenRadius(r);
     cv::morphologyEx(keep, keep, cv::MORPH_OPEN,
                      cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * open + 1, 2 * open + 1}));
     return keep;
@@ -219,9 +226,25 @@ Result<Silhouette> segmentProfileHead(const Image8& rgb, const SegmentHints& hin
     if (!raw) return raw.error();
     cv::Mat mask = *raw;
     const cv::Point seed = region ? region->seed - work.tl() : cv::Point(-1, -1);
-    mask = fillHoles(componentAt(mask, seed));
-    if (region && !hints.plate)
-        mask = fillHoles(componentAt(dropClothing(bgr, mask, *region), seed));
+    if (region && !hints.plate) {
+        // The component, hole filling and clothing gate run on the outline's bounding box,
+        // widened by the gate's opening radius so that the opening sees the zeros around the
+        // outline as on the whole frame: the same mask for a fraction of the pixels (the head
+        // covers a third of a 1600×1200 frame or less).
+        const int margin = clothingOpenRadius(*region) + 1;
+        cv::Rect box = cv::boundingRect(mask);
+        box = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin,
+                       box.height + 2 * margin) &
+              cv::Rect(0, 0, mask.cols, mask.rows);
+        const cv::Point inBox = seed - box.tl();
+        cv::Mat part = fillHoles(componentAt(mask(box), inBox));
+        part = fillHoles(
+            componentAt(dropClothing(bgr(work)(box), part, *region, work.tl() + box.tl()), inBox));
+        mask = cv::Mat::zeros(mask.size(), CV_8UC1);
+        part.copyTo(mask(box));
+    } else {
+        mask = fillHoles(componentAt(mask, seed));
+    }
     const double frac = cv::countNonZero(mask) / static_cast<double>(bgr.total());
     const bool hasSeed = seed.x < 0 || (seed.inside(cv::Rect(0, 0, mask.cols, mask.rows)) &&
                                         mask.at<std::uint8_t>(seed) != 0);

@@ -3,6 +3,7 @@
 // OpenCV matrices here are BGR (colour) or CV_8UC1 (grey, masks with 0/255).
 
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,11 +48,13 @@ Result<FrontDetection> classicFront(const cv::Mat& bgr, const cv::Mat& grey,
 /// the same outline whatever ran on this thread before it (gallery and batch workers run many).
 void seededGrabCut(const cv::Mat& image, cv::Mat& mask, int iterations);
 
-/// Full-resolution boundary refinement of a GrabCut mask computed on `small` (the region
-/// `roiBgr` downscaled by `s`): in the band where `fgSmall` is uncertain, a pixel far from the
-/// local backdrop statistics is head (silhouette.cpp). Any 3-channel 8-bit images will do.
-cv::Mat refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small, const cv::Mat& fgSmall,
-                       double s);
+/// Full-resolution boundary refinement of a GrabCut mask computed on `small` (a region of
+/// `roiSize` pixels downscaled by `s`): in the band where `fgSmall` is uncertain, a pixel far
+/// from the local backdrop statistics is head (silhouette.cpp). `fullRes(rect)` gives the region's
+/// full-resolution image inside `rect` (region coordinates), in the same 3-channel 8-bit features
+/// as `small`; it is asked once, for the band's bounding box. Returns the roiSize mask.
+cv::Mat refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& fullRes, cv::Size roiSize,
+                       const cv::Mat& small, const cv::Mat& fgSmall, double s);
 
 /// True when the face outline (jaw 0–16), the brows (17–26) and the nasion (27) were found, as
 /// the dlib detector finds them; the classic detector does not.

@@ -67,8 +67,9 @@ Result<HeadPrior> frontPrior(const FrontDetection& f, cv::Size size) {
 // the full-resolution cost is one pass over the region of interest.
 }  // namespace
 
-cv::Mat internal::refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small,
-                                 const cv::Mat& fgSmall, double s) {
+cv::Mat internal::refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& fullRes,
+                                 cv::Size roiSize, const cv::Mat& small, const cv::Mat& fgSmall,
+                                 double s) {
     cv::Mat sureFg, notBg;
     cv::erode(fgSmall, sureFg, cv::Mat(), cv::Point(-1, -1), 2);
     cv::dilate(fgSmall, notBg, cv::Mat(), cv::Point(-1, -1), 2);
@@ -90,26 +91,37 @@ cv::Mat internal::refineBoundary(const cv::Mat& roiBgr, const cv::Mat& small,
     // Coarse full-resolution mask: blurred, bilinearly upsampled, thresholded at half.
     cv::Mat blurred, coarse;
     cv::GaussianBlur(fgSmall, blurred, cv::Size(3, 3), 0);
-    cv::resize(blurred, coarse, roiBgr.size(), 0, 0, cv::INTER_LINEAR);
+    cv::resize(blurred, coarse, roiSize, 0, 0, cv::INTER_LINEAR);
     cv::threshold(coarse, coarse, 127, 255, cv::THRESH_BINARY);
     const cv::Mat bandSmall = notBg & ~sureFg;
     cv::Mat out = coarse;
     const int sw = small.cols, sh = small.rows;
     constexpr float kNoise = 8.f, kSigmas = 2.5f;
-    for (int y = 0; y < roiBgr.rows; ++y) {
+    // The full-resolution pixels whose small pixel (index ⌊x·s⌋, the last one also taking the
+    // rest) lies in the band's bounding box: the only ones the test below reads.
+    const cv::Rect bandBox = cv::boundingRect(bandSmall);
+    auto fullSpan = [&](int lo, int hi, int smallN, int n) {
+        const int a = std::max(0, static_cast<int>(std::floor(lo / s)) - 1);
+        const int b = hi >= smallN ? n : std::min(n, static_cast<int>(std::ceil(hi / s)) + 1);
+        return std::pair{a, std::max(a, b)};
+    };
+    const auto [x0, x1] = fullSpan(bandBox.x, bandBox.br().x, sw, roiSize.width);
+    const auto [y0, y1] = fullSpan(bandBox.y, bandBox.br().y, sh, roiSize.height);
+    const cv::Mat read = bandBox.empty() ? cv::Mat() : fullRes(cv::Rect(x0, y0, x1 - x0, y1 - y0));
+    for (int y = bandBox.empty() ? y1 : y0; y < y1; ++y) {
         const int ys = std::min(sh - 1, static_cast<int>(y * s));
         const std::uint8_t* band = bandSmall.ptr<std::uint8_t>(ys);
         const cv::Vec<float, 5>* st = stats.ptr<cv::Vec<float, 5>>(ys);
-        const cv::Vec3b* px = roiBgr.ptr<cv::Vec3b>(y);
+        const cv::Vec3b* px = read.ptr<cv::Vec3b>(y - y0);  // column x is px[x - x0]
         std::uint8_t* o = out.ptr<std::uint8_t>(y);
-        for (int x = 0; x < roiBgr.cols; ++x) {
+        for (int x = x0; x < x1; ++x) {
             const int xs = std::min(sw - 1, static_cast<int>(x * s));
             if (!band[xs] || st[xs][0] < 4.f) continue;
             const cv::Vec<float, 5>& q = st[xs];
             const float n = q[0];
             const cv::Vec3f mean(q[1] / n, q[2] / n, q[3] / n);
             const float var = std::max(0.f, q[4] / n - mean.dot(mean));
-            const cv::Vec3f d = cv::Vec3f(px[x][0], px[x][1], px[x][2]) - mean;
+            const cv::Vec3f d = cv::Vec3f(px[x - x0][0], px[x - x0][1], px[x - x0][2]) - mean;
             const float limit = kSigmas * std::sqrt(var) + kNoise;
             o[x] = d.dot(d) > limit * limit ? 255 : 0;
         }
@@ -165,7 +177,8 @@ cv::Mat grabCutHead(const cv::Mat& bgr, const HeadPrior& p, const DetectParams& 
     setBorder(cv::Rect(gc.cols - b, 0, b, gc.rows));
     seededGrabCut(small, gc, params.grabCutIterations);
     const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
-    return refineBoundary(bgr(roi), small, fgSmall, s);
+    return refineBoundary([&](const cv::Rect& r) { return bgr(roi)(r); }, roi.size(), small,
+                          fgSmall, s);
 }
 
 }  // namespace

@@ -239,10 +239,14 @@ cv::Mat frontHeadMask(const cv::Mat& bgr, const FrontDetection& f) {
 
     seededGrabCut(feat, gc, kIterations);
     const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
-    // The outline at full resolution, in the same features (the backdrop estimate upsampled).
-    cv::Mat plateFull, lcFull = lumaChroma(bgr(roi));
+    // The outline at full resolution, in the same features (the backdrop estimate upsampled),
+    // computed where the refinement reads them.
+    cv::Mat plateFull;
     cv::resize(plate3, plateFull, roi.size(), 0, 0, cv::INTER_LINEAR);
-    refineBoundary(features(lcFull, plateFull), feat, fgSmall, s).copyTo(full(roi));
+    const cv::Mat photo = bgr(roi);
+    refineBoundary([&](const cv::Rect& r) { return features(lumaChroma(photo(r)), plateFull(r)); },
+                   roi.size(), feat, fgSmall, s)
+        .copyTo(full(roi));
     gateBelowEars(bgr, f, fh, full);
     return full;
 }

@@ -138,7 +138,8 @@ cv::Mat grabCutProfile(const cv::Mat& bgr, const ProfileRegion& r) {
     gc(cv::Rect(gc.cols - b, 0, b, gc.rows)).setTo(cv::GC_BGD);
     seededGrabCut(chromaWeighted(small), gc, kCutIterations);
     const cv::Mat fgSmall = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
-    return refineBoundary(bgr(roi), small, fgSmall, s);
+    return refineBoundary([&](const cv::Rect& part) { return bgr(roi)(part); }, roi.size(), small,
+                          fgSmall, s);
 }
 
 // Clothing under the head (hoods, collars, shirts, shoulders): GrabCut keeps whatever is not

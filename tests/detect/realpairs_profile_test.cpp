@@ -172,9 +172,9 @@ TEST(RealProfile, WrongSideIsRefusedNamingTheKey) {
 // (docs/detection.md), so that a regression fails.
 TEST(RealProfile, LandmarksMatchAnnotations) {
     const std::map<std::string, double> reached = {
-        {"labrale_superius", 0.021}, {"stomion", 0.042},       {"labrale_inferius", 0.030},
-        {"nasion", 0.028},           {"pogonion", 0.024},      {"menton", 0.026},
-        {"vertex", 0.044},           {"opisthocranion", 0.061}};
+        {"labrale_superius", 0.021}, {"stomion", 0.042},  {"labrale_inferius", 0.030},
+        {"nasion", 0.028},           {"pogonion", 0.024}, {"menton", 0.026},
+        {"vertex", 0.044},           {"glabella", 0.040}, {"opisthocranion", 0.061}};
     REQUIRE_REALPAIRS();
     std::map<std::string, std::vector<double>> err;
     for (const View& v : views(false)) {
@@ -191,7 +191,6 @@ TEST(RealProfile, LandmarksMatchAnnotations) {
             std::string detName = name;
             if (name == "tragus")
                 detName = v.side == core::ProfileSide::Left ? "tragus_left" : "tragus_right";
-            if (name == "glabella") continue;  // not used downstream; annotated for reference
             // A point the detector did not find (or a refused view) counts as a full head
             // height off.
             if (!o.analysis) {

@@ -1,6 +1,8 @@
 // The whole texture stage on a rendered scene with known albedo (texture_scene.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -172,11 +174,13 @@ TEST_F(StageFixture, FrontForegroundMaskIsPassedToTheMapping) {
             continue;
         }
         const Eigen::Vector2d px = fv.project(pr->surface.point(scene->mesh, i).cast<double>());
-        const double dx =
-                         std::min(std::abs(px.x() - (rx0 - 0.5)), std::abs(px.x() - (rx0 + 199.5))),
-                     dy =
-                         std::min(std::abs(px.y() - (ry0 - 0.5)), std::abs(px.y() - (ry0 + 119.5)));
-        if (dx < margin || dy < margin) continue;
+        // Distance outside (> 0) or inside (< 0) the rectangle's border, in pixels.
+        const double outX = std::max(rx0 - 0.5 - px.x(), px.x() - (rx0 + 199.5)),
+                     outY = std::max(ry0 - 0.5 - px.y(), px.y() - (ry0 + 119.5));
+        const double outside = std::max(outX, outY);
+        const double signedDist =
+            outside > 0 ? std::hypot(std::max(outX, 0.0), std::max(outY, 0.0)) : outside;
+        if (std::abs(signedDist) < margin) continue;
         const int nx = static_cast<int>(std::lround(px.x())),
                   ny = static_cast<int>(std::lround(px.y()));
         if (mask.at(nx, ny, 0) == 0) {

@@ -64,7 +64,7 @@ Result<HeadPrior> frontPrior(const FrontDetection& f, cv::Size size) {
 // modelled: its rim is dark under a flash at the camera (n·l → 0) and hair is any colour, so
 // a "closer to the head mean" test would shave the outline. The local statistics come from
 // box-filtered sums over the sure background of the *downscaled* image (they vary slowly), so
-// the full-resolution cost is one pass over the region of interest.
+// the full-resolution cost is one pass over the uncertain band's bounding box.
 }  // namespace
 
 cv::Mat internal::refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& fullRes,
@@ -304,8 +304,9 @@ Result<Silhouette> segmentHead(const Image8& rgb, const SegmentHints& hints,
     auto plausible = [&](const cv::Mat& m, const cv::Rect& r) {
         const double frac = cv::countNonZero(m) / static_cast<double>(bgr.total());
         const cv::Point sd = seedIn(r);
-        const bool hasSeed =
-            sd.x < 0 || (sd.inside(cv::Rect(0, 0, m.cols, m.rows)) && m.at<std::uint8_t>(sd) != 0);
+        // No prior: nothing to check. A seed outside `r` (narrowed to the outline) is missed.
+        const bool hasSeed = seedFull.x < 0 || (sd.inside(cv::Rect(0, 0, m.cols, m.rows)) &&
+                                                m.at<std::uint8_t>(sd) != 0);
         return frac > 0.01 && frac < 0.85 && hasSeed;
     };
     if (!plausible(mask, work)) {

@@ -209,14 +209,15 @@ Result<void> checkProfileProportions(const Observations& obs, double minRatio) {
     if (!(length > 0)) return {};
     const Eigen::Vector2d u = axis / length, d = p.at("menton") - p.at("vertex");
     const double height = std::abs(u.x() * d.y() - u.y() * d.x());
-    if (height >= minRatio * length) return {};
-    char text[320];
+    if (!std::isfinite(height) || !std::isfinite(length) || height >= minRatio * length) return {};
+    char text[400];
     std::snprintf(text, sizeof text,
-                  "profile image: the face points sit too high on the head outline (vertex to "
-                  "menton %.0f px on a head %.0f px long from glabella to opisthocranion; a head "
-                  "is at least %.2f times as high as it is long): the nose and chin were not "
-                  "found where they are",
-                  height, length, minRatio);
+                  "profile image: the face points sit too high on the head outline: the head they "
+                  "give is %.2f times as high (vertex to menton, %.0f px) as it is long (glabella "
+                  "to opisthocranion, %.0f px), less than %.2f, so the nose and chin were found "
+                  "on the brow or the nose (or long hair at the back was taken for the skull); "
+                  "retake with the subject side-on and the face lit",
+                  height / length, height, length, minRatio);
     return makeError(Errc::MissingMidline, text);
 }
 

@@ -82,7 +82,7 @@ struct RegistrationParams {
     /// The profile points must lie on a head of human shape: its height (vertex to menton, across
     /// the glabella → opisthocranion axis) at least this times its length (glabella to
     /// opisthocranion). Adults measure 1.1–1.35 (head height ≈ 230 mm, length ≈ 190 mm); hair at
-    /// the back and a camera above or below eye level lower it, and 0.84 is the least of the real
+    /// the back and a camera above or below eye level lower it, and 0.83 is the least of the real
     /// development set's profiles that found their points on the face. Points found higher on the
     /// outline (the brow taken for the nose, so the "chin" is the nose or the mouth) give less.
     double minProfileHeightToLength = 0.8;

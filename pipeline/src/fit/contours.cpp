@@ -75,8 +75,7 @@ double outsideJaw(const Observations& obs, const Vector2d& q) {
         const Vector2d ab = b - a;
         const double t = std::clamp((q - a).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
         best = std::min(best, (q - a - t * ab).norm());
-        if ((a.y() > q.y()) != (b.y() > q.y()) &&
-            q.x() < a.x() + (q.y() - a.y()) * ab.x() / ab.y())
+        if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < a.x() + (q.y() - a.y()) * ab.x() / ab.y())
             inside = !inside;
     }
     return inside ? -best : best;
@@ -212,31 +211,31 @@ void applyContours(core::Mesh& mesh, const model::HeadTemplate& tmpl, const Obse
     float minY = 1e9f;
     for (const auto& p : mesh.positions) minY = std::min(minY, p.y());
     const std::int32_t menton = tmpl.landmarkVertex("menton");
+    // In the front view, below the upper part of the detected jaw line (landmarks 2 and 14,
+    // about the nose's base) the face's outline is the jaw line itself: a rim vertex there
+    // moves outwards at most to kJawMargin face widths outside the polygon of landmarks
+    // 0–16 (the chords run inside the curved outline, and on a perspective photo the
+    // detector's jaw points lie inside it: 0.03 cost pinhole seed 1 0.007 of front IoU, 0.1
+    // nothing), and below the chin only inwards. What the silhouette adds beyond is hair,
+    // the neck, a collar or the shoulders: on real pair 036 front+right the shirt's
+    // shoulders beside the chin pulled the jaw's sides out into wings. The profile keeps
+    // both directions: its neck outline is the head's (detection takes collars and hoods
+    // out, docs/detection.md), and the fit needs it (a camera above eye level).
+    const float jawY =
+        static_cast<float>(0.5 * (registration::frontPixelToXY(reg.front, obs.front[2], 0).y() +
+                                  registration::frontPixelToXY(reg.front, obs.front[14], 0).y()));
+    constexpr double kJawMargin = 0.1;
+    const double margin = kJawMargin * (obs.front[16] - obs.front[0]).norm();
+    auto jawBound = [&](const Vector2d& px, const Vector2d& n2, double found) {
+        double t = found;
+        while (t > 0 && outsideJaw(obs, px + t * n2) > margin) t -= 0.5;
+        return std::max(0.0, t);
+    };
+    auto noBound = [](const Vector2d&, const Vector2d&, double found) { return found; };
+    constexpr float kBothWays = -1e9f;
     for (int it = 0; it < params.contourIterations; ++it) {
         recomputeNormals(mesh, graph);
-        // In the front view, below the upper part of the detected jaw line (landmarks 2 and 14,
-        // about the nose's base) the face's outline is the jaw line itself: a rim vertex there
-        // moves outwards at most to kJawMargin face widths outside the polygon of landmarks
-        // 0–16 (the chords run inside the curved outline, and on a perspective photo the
-        // detector's jaw points lie inside it: 0.03 cost pinhole seed 1 0.007 of front IoU, 0.1
-        // nothing), and below the chin only inwards. What the silhouette adds beyond is hair,
-        // the neck, a collar or the shoulders: on real pair 036 front+right the shirt's
-        // shoulders beside the chin pulled the jaw's sides out into wings. The profile keeps
-        // both directions: its neck outline is the head's (detection takes collars and hoods
-        // out, docs/detection.md), and the fit needs it (a camera above eye level).
         const float chinY = menton >= 0 ? mesh.positions[menton].y() : minY;
-        const float jawY = static_cast<float>(
-            0.5 * (registration::frontPixelToXY(reg.front, obs.front[2], 0).y() +
-                   registration::frontPixelToXY(reg.front, obs.front[14], 0).y()));
-        constexpr double kJawMargin = 0.1;
-        const double margin = kJawMargin * (obs.front[16] - obs.front[0]).norm();
-        auto jawBound = [&](const Vector2d& px, const Vector2d& n2, double found) {
-            double t = found;
-            while (t > 0 && outsideJaw(obs, px + t * n2) > margin) t -= 0.5;
-            return std::max(0.0, t);
-        };
-        auto noBound = [](const Vector2d&, const Vector2d&, double found) { return found; };
-        constexpr float kBothWays = -1e9f;
         std::map<std::int32_t, Vector3d> front, profile;
         bothViews(
             params.threads,

@@ -77,14 +77,32 @@ double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::
     std::size_t inter = 0, uni = 0;
     const int w = std::min(photoMask.width, meshMask.img.width * meshMask.ds),
               h = std::min(photoMask.height, meshMask.img.height * meshMask.ds);
-    for (int y = 0; y < h; ++y)
+    // Mask::inside's cell of each full-resolution column and row (-1 outside the mask), looked up
+    // once instead of rounded per pixel.
+    const double o = 0.5 * (meshMask.ds - 1);
+    auto cells = [&](int n, int cellCount) {
+        std::vector<int> c(n);
+        for (int i = 0; i < n; ++i) {
+            const int k = static_cast<int>(std::lround((i - o) / meshMask.ds));
+            c[i] = k >= 0 && k < cellCount ? k : -1;
+        }
+        return c;
+    };
+    const std::vector<int> cellX = cells(w, meshMask.img.width),
+                           cellY = cells(h, meshMask.img.height);
+    for (int y = 0; y < h; ++y) {
+        const std::uint8_t* meshRow = cellY[y] >= 0 ? meshMask.img.row(cellY[y]) : nullptr;
+        const std::uint8_t* photoRow = photoMask.row(y);
         for (int x = 0; x < w; ++x) {
             if (side(x, y) * upSide <= 0) continue;
-            const bool m = meshMask.inside(Vector2d(x, y)),
-                       p = photoMask.row(y)[x * photoMask.channels] > 127;
+            const bool m = meshRow && cellX[x] >= 0 &&
+                           meshRow[static_cast<std::size_t>(cellX[x]) * meshMask.img.channels] >
+                               127,
+                       p = photoRow[x * photoMask.channels] > 127;
             inter += m && p;
             uni += m || p;
         }
+    }
     return uni ? static_cast<double>(inter) / uni : 0.0;
 }
 
@@ -145,12 +163,11 @@ int flippedTriangles(const core::Mesh& mesh, const core::Mesh& reference) {
 }
 
 nlohmann::json toJson(const StepMetrics& m) {
-    nlohmann::json j = {
-        {"step", m.step},
-        {"landmark_rms_px", {{"front", m.frontRmsPx}, {"profile", m.profileRmsPx}}},
-        {"silhouette_iou", {{"front", m.frontIoU}, {"profile", m.profileIoU}}},
-        {"flipped_triangles", m.flippedTriangles},
-        {"ms", m.ms}};
+    nlohmann::json j = {{"step", m.step},
+                        {"landmark_rms_px", {{"front", m.frontRmsPx}, {"profile", m.profileRmsPx}}},
+                        {"silhouette_iou", {{"front", m.frontIoU}, {"profile", m.profileIoU}}},
+                        {"flipped_triangles", m.flippedTriangles},
+                        {"ms", m.ms}};
     if (m.frontHeadIoU > 0 || m.profileHeadIoU > 0)  // the last step only
         j["head_iou"] = {{"front", m.frontHeadIoU}, {"profile", m.profileHeadIoU}};
     return j;

@@ -1,8 +1,9 @@
-// The fit's overlap test compares the head above the chin line: below the chin the photo
-// silhouette is the neck plus whatever hangs beside or covers it (long hair down to the
-// shoulders, a collar, the shoulders of a shirt), which no head template reaches. On the real
-// development set the whole-mask figure is 0.73–0.75 on fitted heads (024, 039), and that
-// silhouette pulled the jaw's sides out onto the shoulders.
+// The fit's overlap test compares the head where a head template can follow the photo
+// silhouette. Below the chin the silhouette is the neck plus whatever hangs beside or covers it
+// (long hair down to the shoulders, a collar, the shoulders of a shirt); between the eyes and
+// the chin it also holds hair hanging beside the face: there the head must only stay inside the
+// silhouette. On the real development set the whole-mask figure is 0.73–0.75 on fitted heads
+// (024, 039), and that silhouette pulled the jaw's sides out onto the shoulders.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,28 +19,50 @@ using headbooth::testing::loadFixture;
 
 namespace {
 
-/// Fills the front mask from `fromRow` down, `widen` × the face's width beyond the jaw points
-/// on each side: long hair over the shoulders, or a shirt joined to the neck.
-void addBelowChin(registration::Observations& obs, int fromRow, double widen) {
+/// Fills the front mask's rows fromRow..toRow-1 out to `widen` × the face's width beyond the jaw
+/// points on each side.
+void fillBesideTheJaw(registration::Observations& obs, int fromRow, int toRow, double widen) {
     const double faceW = (obs.front[16] - obs.front[0]).norm();
     const int x0 = std::max(0, static_cast<int>(obs.front[0].x() - widen * faceW)),
               x1 = std::min(obs.frontMask.width - 1,
                             static_cast<int>(obs.front[16].x() + widen * faceW));
-    for (int y = std::max(0, fromRow); y < obs.frontMask.height; ++y)
+    for (int y = std::max(0, fromRow); y < std::min(obs.frontMask.height, toRow); ++y)
         for (int x = x0; x <= x1; ++x) obs.frontMask.at(x, y) = 255;
+}
+
+/// The front mask filled from `fromRow` down: long hair over the shoulders, or a shirt joined
+/// to the neck.
+void addBelowChin(registration::Observations& obs, int fromRow, double widen) {
+    fillBesideTheJaw(obs, fromRow, obs.frontMask.height, widen);
+}
+
+/// Hair hanging beside the face: the front mask filled from the eye line down (the real
+/// development set's long hair, 029, 037, 038: it falls from the temples past the cheeks to the
+/// shoulders).
+void addHairBesideTheFace(registration::Observations& obs, double widen) {
+    const int eyeRow = static_cast<int>(std::lround(0.5 * (obs.front[36].y() + obs.front[45].y())));
+    fillBesideTheJaw(obs, eyeRow, obs.frontMask.height, widen);
+}
+
+/// Fixture 1 fitted as it is and with its observations changed by `change`.
+template <typename Change>
+std::pair<headbooth::Result<fit::FitResult>, headbooth::Result<fit::FitResult>> fitBoth(
+    Change&& change) {
+    auto fx = loadFixture(1);
+    const auto& tmpl = model::builtinTemplate();
+    auto obs = fx.obs;
+    change(obs);
+    return {fit::fitHead(fx.obs, tmpl), fit::fitHead(obs, tmpl)};
 }
 
 }  // namespace
 
 TEST(FitHeadRegion, SilhouetteBelowTheChinNeitherFailsNorShapesTheHead) {
-    auto fx = loadFixture(1);
-    const auto& tmpl = model::builtinTemplate();
-    auto clean = fit::fitHead(fx.obs, tmpl);
+    auto [clean, r] = fitBoth([](registration::Observations& obs) {
+        const double faceH = (obs.front[8] - obs.front[27]).norm();
+        addBelowChin(obs, static_cast<int>(std::lround(obs.front[8].y() + 0.15 * faceH)), 0.6);
+    });
     ASSERT_TRUE(clean.ok()) << clean.error().message;
-    auto obs = fx.obs;
-    const double faceH = (fx.obs.front[8] - fx.obs.front[27]).norm();
-    addBelowChin(obs, static_cast<int>(std::lround(fx.obs.front[8].y() + 0.15 * faceH)), 0.6);
-    auto r = fit::fitHead(obs, tmpl);
     ASSERT_TRUE(r.ok()) << r.error().message;
     const auto& a = clean->final();
     const auto& b = r->final();
@@ -54,7 +77,8 @@ TEST(FitHeadRegion, SilhouetteBelowTheChinNeitherFailsNorShapesTheHead) {
     for (std::size_t i = 0; i < r->mesh.positions.size(); ++i)
         maxMove = std::max(
             maxMove, static_cast<double>((r->mesh.positions[i] - clean->mesh.positions[i]).norm()));
-    // (a pull onto the added silhouette, 0.6 face widths outside the jaw, would move it by tens of mm)
+    // (a pull onto the added silhouette, 0.6 face widths outside the jaw, would move it by tens of
+    // mm)
     EXPECT_LT(maxMove, 1.0) << "mm";
 }
 
@@ -69,4 +93,51 @@ TEST(FitHeadRegion, HeadThatMissesTheFrontSilhouetteStillFails) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, Errc::FitFailed);
     EXPECT_NE(r.error().message.find("front"), std::string::npos) << r.error().message;
+}
+
+TEST(FitHeadRegion, LongHairBesideTheFaceDoesNotFailTheFit) {
+    auto [clean, r] =
+        fitBoth([](registration::Observations& obs) { addHairBesideTheFace(obs, 0.45); });
+    ASSERT_TRUE(clean.ok()) << clean.error().message;
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    const auto& a = clean->final();
+    const auto& b = r->final();
+    auto width = [](const headbooth::pipeline::core::Mesh& m) {
+        float lo = 1e9f, hi = -1e9f;
+        for (const auto& p : m.positions) lo = std::min(lo, p.x()), hi = std::max(hi, p.x());
+        return hi - lo;
+    };
+    // Between the eye line and the nose's base the rim still follows the silhouette outwards
+    // (there it is the ears and the hair over them): the hair widens the head there
+    // (docs/fit.md).
+    std::printf(
+        "front above the chin %.4f -> %.4f, above the eyes %.4f -> %.4f, inside below "
+        "them %.4f -> %.4f; head width %.1f -> %.1f mm\n",
+        a.frontHeadIoU, b.frontHeadIoU, a.frontUpperIoU, b.frontUpperIoU, a.frontLowerInside,
+        b.frontLowerInside, width(clean->mesh), width(r->mesh));
+    // The whole overlap above the chin falls below the bound it used to be held to (0.8); the
+    // two parts of the test stay where they were.
+    EXPECT_LT(b.frontHeadIoU, 0.8);
+    EXPECT_GE(b.frontUpperIoU, 0.95);
+    EXPECT_NEAR(b.frontUpperIoU, a.frontUpperIoU, 0.01);
+    EXPECT_GE(b.frontLowerInside, 0.97);
+}
+
+TEST(FitHeadRegion, HeadOutsideTheFaceOutlineFails) {
+    auto fx = loadFixture(1);
+    auto obs = fx.obs;
+    // Between the eyes and the chin the silhouette keeps only the middle half of the face: the
+    // fitted head there lies mostly on the backdrop.
+    const double faceW = (obs.front[16] - obs.front[0]).norm();
+    const double mid = 0.5 * (obs.front[0].x() + obs.front[16].x());
+    const int fromRow =
+        static_cast<int>(std::lround(0.5 * (obs.front[36].y() + obs.front[45].y())));
+    const int toRow = static_cast<int>(std::lround(obs.front[8].y()));
+    for (int y = fromRow; y < toRow; ++y)
+        for (int x = 0; x < obs.frontMask.width; ++x)
+            if (std::abs(x - mid) > 0.2 * faceW) obs.frontMask.at(x, y) = 0;
+    auto r = fit::fitHead(obs, model::builtinTemplate());
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, Errc::FitFailed);
+    EXPECT_NE(r.error().message.find("front photograph"), std::string::npos) << r.error().message;
 }

@@ -158,7 +158,7 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
     }
     std::printf("processed %d of %d straight pairs\n", processed, processed + failed);
     ASSERT_GT(processed, 0) << "no straight pair was processed";
-    EXPECT_GE(processed, 26) << "fewer straight pairs finish than docs/texture.md states";
+    EXPECT_GE(processed, 30) << "fewer straight pairs finish than docs/texture.md states";
     std::sort(blanks.begin(), blanks.end());
     const double median = blanks[blanks.size() / 2];
     std::printf("blank fraction: median %.3f, max %.3f\n", median, blanks.back());

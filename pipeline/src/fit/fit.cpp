@@ -144,9 +144,17 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         double top = chin.y();
         for (const auto& p : result.mesh.positions) top = std::max(top, double(p.y()));
         const Vector3d profileLine = chin - 0.25 * (top - chin.y()) * Vector3d::UnitY();
+        const Vector3d eyes = 0.5 * (pos(result.mesh, tmpl.front[36].vertex) +
+                                     pos(result.mesh, tmpl.front[45].vertex));
         bothViews(
             params.threads,
-            [&] { m.frontHeadIoU = headIoU(lastCoverage[0], obs.frontMask, reg->front, chin); },
+            [&] {
+                m.frontHeadIoU = headIoU(lastCoverage[0], obs.frontMask, reg->front, chin);
+                const FrontOverlap o =
+                    frontOverlap(lastCoverage[0], obs.frontMask, reg->front, chin, eyes);
+                m.frontUpperIoU = o.upperIoU;
+                m.frontLowerInside = o.lowerInside;
+            },
             [&] {
                 m.profileHeadIoU =
                     headIoU(lastCoverage[1], obs.profileMask, reg->profile, profileLine);
@@ -160,12 +168,23 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         std::snprintf(text, sizeof text, "%.3f", v);
         return std::string(text);
     };
-    if (last.frontHeadIoU < params.minIoU || last.profileHeadIoU < params.minIoU)
+    if (last.frontUpperIoU < params.minFrontUpperIoU)
         return makeError(Errc::FitFailed,
-                         "the fitted head does not match the photographs (silhouette overlap "
-                         "above the chin: front " +
-                             fmt(last.frontHeadIoU) + ", profile " + fmt(last.profileHeadIoU) +
-                             ", need " + fmt(params.minIoU) + ")");
+                         "the fitted head does not match the front photograph (silhouette "
+                         "overlap above the eyes " +
+                             fmt(last.frontUpperIoU) + ", need " + fmt(params.minFrontUpperIoU) +
+                             ")");
+    if (last.frontLowerInside < params.minFrontLowerInside)
+        return makeError(Errc::FitFailed,
+                         "the fitted head reaches outside the front photograph's head outline "
+                         "between the eyes and the chin (" +
+                             fmt(last.frontLowerInside) + " of it inside, need " +
+                             fmt(params.minFrontLowerInside) + ")");
+    if (last.profileHeadIoU < params.minIoU)
+        return makeError(Errc::FitFailed,
+                         "the fitted head does not match the profile photograph (silhouette "
+                         "overlap above the chin " +
+                             fmt(last.profileHeadIoU) + ", need " + fmt(params.minIoU) + ")");
     // The un-flip pass after each step leaves no fold unless the template had one; should one
     // remain, the head is not shown as a success.
     if (last.flippedTriangles > 0)

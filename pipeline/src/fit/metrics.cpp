@@ -61,20 +61,32 @@ void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations&
     r.profileWarpedRmsPx = rmsThrough(r.views.profileWarp, pf, pt);
 }
 
-double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::View& view,
-               const Vector3d& chin) {
-    if (photoMask.empty() || meshMask.img.empty()) return 0;
-    // The chin line: the head-frame plane Y = chin.y seen edge-on, along the image-plane direction
-    // e ⟂ Y; "above" is the side of chin + Y.
-    Vector3d e = Vector3d::UnitY().cross(view.directionToCamera(chin));
-    if (e.norm() < 1e-9) return 0;
-    e.normalize();
-    const Vector2d a = view.project(chin - 100 * e), b = view.project(chin + 100 * e);
-    const Vector2d up = view.project(chin + 50 * Vector3d::UnitY());
-    const Vector2d dir = b - a;
-    auto side = [&](double x, double y) { return dir.x() * (y - a.y()) - dir.y() * (x - a.x()); };
-    const double upSide = side(up.x(), up.y());
-    std::size_t inter = 0, uni = 0;
+namespace {
+
+// A head-frame plane Y = point.y seen edge-on in `view`, along the image-plane direction e ⟂ Y;
+// above() is the side of point + Y.
+struct LevelLine {
+    Vector2d a, dir;
+    double upSide = 0;
+    bool valid = false;
+    LevelLine(const core::View& view, const Vector3d& point) {
+        Vector3d e = Vector3d::UnitY().cross(view.directionToCamera(point));
+        if (e.norm() < 1e-9) return;
+        e.normalize();
+        a = view.project(point - 100 * e);
+        dir = view.project(point + 100 * e) - a;
+        const Vector2d up = view.project(point + 50 * Vector3d::UnitY());
+        upSide = side(up.x(), up.y());
+        valid = true;
+    }
+    double side(double x, double y) const { return dir.x() * (y - a.y()) - dir.y() * (x - a.x()); }
+    bool above(double x, double y) const { return side(x, y) * upSide > 0; }
+};
+
+// Calls f(x, y, mesh, photo) for every photo pixel the mesh mask spans, mesh: the mesh covers
+// it, photo: the photo mask does.
+template <typename F>
+void forEachPixel(const Mask& meshMask, const core::Image8& photoMask, F&& f) {
     const int w = std::min(photoMask.width, meshMask.img.width * meshMask.ds),
               h = std::min(photoMask.height, meshMask.img.height * meshMask.ds);
     // Mask::inside's cell of each full-resolution column and row (-1 outside the mask), looked up
@@ -94,16 +106,50 @@ double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::
         const std::uint8_t* meshRow = cellY[y] >= 0 ? meshMask.img.row(cellY[y]) : nullptr;
         const std::uint8_t* photoRow = photoMask.row(y);
         for (int x = 0; x < w; ++x) {
-            if (side(x, y) * upSide <= 0) continue;
             const bool m = meshRow && cellX[x] >= 0 &&
                            meshRow[static_cast<std::size_t>(cellX[x]) * meshMask.img.channels] >
                                127,
                        p = photoRow[x * photoMask.channels] > 127;
-            inter += m && p;
-            uni += m || p;
+            f(x, y, m, p);
         }
     }
+}
+
+}  // namespace
+
+double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::View& view,
+               const Vector3d& chin) {
+    if (photoMask.empty() || meshMask.img.empty()) return 0;
+    const LevelLine line(view, chin);
+    if (!line.valid) return 0;
+    std::size_t inter = 0, uni = 0;
+    forEachPixel(meshMask, photoMask, [&](int x, int y, bool m, bool p) {
+        if (!line.above(x, y)) return;
+        inter += m && p;
+        uni += m || p;
+    });
     return uni ? static_cast<double>(inter) / uni : 0.0;
+}
+
+FrontOverlap frontOverlap(const Mask& meshMask, const core::Image8& photoMask,
+                          const core::View& view, const Vector3d& chin, const Vector3d& eyes) {
+    FrontOverlap r;
+    if (photoMask.empty() || meshMask.img.empty()) return r;
+    const LevelLine chinLine(view, chin), eyeLine(view, eyes);
+    if (!chinLine.valid || !eyeLine.valid) return r;
+    std::size_t interUp = 0, uniUp = 0, interLow = 0, meshLow = 0;
+    forEachPixel(meshMask, photoMask, [&](int x, int y, bool m, bool p) {
+        if (eyeLine.above(x, y)) {
+            interUp += m && p;
+            uniUp += m || p;
+        } else if (chinLine.above(x, y)) {
+            interLow += m && p;
+            meshLow += m;
+        }
+    });
+    r.upperIoU = uniUp ? static_cast<double>(interUp) / uniUp : 0.0;
+    r.lowerInside = meshLow ? static_cast<double>(interLow) / meshLow : 0.0;
+    return r;
 }
 
 }  // namespace headbooth::pipeline::fit::detail
@@ -168,8 +214,11 @@ nlohmann::json toJson(const StepMetrics& m) {
                         {"silhouette_iou", {{"front", m.frontIoU}, {"profile", m.profileIoU}}},
                         {"flipped_triangles", m.flippedTriangles},
                         {"ms", m.ms}};
-    if (m.frontHeadIoU > 0 || m.profileHeadIoU > 0)  // the last step only
+    if (m.frontHeadIoU > 0 || m.profileHeadIoU > 0) {  // the last step only
         j["head_iou"] = {{"front", m.frontHeadIoU}, {"profile", m.profileHeadIoU}};
+        j["front_overlap"] = {{"above_eyes_iou", m.frontUpperIoU},
+                              {"below_eyes_inside", m.frontLowerInside}};
+    }
     return j;
 }
 

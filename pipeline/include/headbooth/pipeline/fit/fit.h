@@ -47,9 +47,15 @@ struct FitParams {
     /// Smoothing added to the RBF system's diagonal (mm): 0 interpolates exactly; a little
     /// smooths noisy detections (at the cost of landmark RMS).
     double rbfRegularisation = 1e-6;
-    /// Refuse a fit whose final IoU above the chin line (StepMetrics::frontHeadIoU,
-    /// profileHeadIoU) in either view is below this ("FitFailed").
+    /// Refuse a fit whose final profile IoU above the profile's line (StepMetrics::
+    /// profileHeadIoU) is below this ("FitFailed").
     double minIoU = 0.8;
+    /// Refuse a fit whose front IoU above the eye line (StepMetrics::frontUpperIoU) is below
+    /// this, or whose mesh between the eye and chin lines lies less than `minFrontLowerInside`
+    /// inside the front silhouette (StepMetrics::frontLowerInside). Hair hanging beside the
+    /// face takes no part: no head template models it (docs/fit.md "Overlap test").
+    double minFrontUpperIoU = 0.85;
+    double minFrontLowerInside = 0.85;
     /// Refuse a fit whose final landmark RMS in either view exceeds this many px.
     double maxLandmarkRmsPx = 25.0;
     int threads = 0;
@@ -115,6 +121,9 @@ struct StepMetrics {
     /// The IoU above the chin line (detail::headIoU), measured after the last step only (0 on
     /// the others): what FitFailed's overlap test compares.
     double frontHeadIoU = 0, profileHeadIoU = 0;
+    /// The front's overlap test (detail::frontOverlap), the last step only: IoU above the eye
+    /// line, and the share of the mesh between the eye and chin lines inside the silhouette.
+    double frontUpperIoU = 0, frontLowerInside = 0;
     int flippedTriangles = 0;
     double ms = 0;
     bool measured = false;  ///< false when FitParams::metrics was off for this step

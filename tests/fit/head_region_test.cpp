@@ -115,12 +115,16 @@ TEST(FitHeadRegion, LongHairBesideTheFaceDoesNotFailTheFit) {
         "them %.4f -> %.4f; head width %.1f -> %.1f mm\n",
         a.frontHeadIoU, b.frontHeadIoU, a.frontUpperIoU, b.frontUpperIoU, a.frontLowerInside,
         b.frontLowerInside, width(clean->mesh), width(r->mesh));
-    // The whole overlap above the chin falls below the bound it used to be held to (0.8); the
+    // The whole overlap above the chin falls below 0.8 (the profile's bound); the
     // two parts of the test stay where they were.
     EXPECT_LT(b.frontHeadIoU, 0.8);
     EXPECT_GE(b.frontUpperIoU, 0.95);
     EXPECT_NEAR(b.frontUpperIoU, a.frontUpperIoU, 0.01);
     EXPECT_GE(b.frontLowerInside, 0.97);
+    EXPECT_GE(b.frontFaceCovered, 0.97);
+    // The rim follows the hair out between the eye line and the nose's base (docs/fit.md):
+    // 30 mm here; more would be the contour step reaching further.
+    EXPECT_LT(width(r->mesh) - width(clean->mesh), 35.f) << "mm";
 }
 
 TEST(FitHeadRegion, HeadOutsideTheFaceOutlineFails) {
@@ -140,4 +144,18 @@ TEST(FitHeadRegion, HeadOutsideTheFaceOutlineFails) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, Errc::FitFailed);
     EXPECT_NE(r.error().message.find("front photograph"), std::string::npos) << r.error().message;
+}
+
+TEST(FitHeadRegion, FaceOutlineTheHeadDoesNotCoverFails) {
+    // The jaw line (landmarks 0–16) twice as wide as the face, and the silhouette with it: between
+    // the eyes and the chin the fitted head leaves face inside that line uncovered.
+    auto fx = loadFixture(1);
+    auto obs = fx.obs;
+    const double mid = 0.5 * (obs.front[0].x() + obs.front[16].x());
+    for (int i = 0; i <= 16; ++i) obs.front[i].x() = mid + 2.0 * (obs.front[i].x() - mid);
+    addHairBesideTheFace(obs, 1.0);
+    auto r = fit::fitHead(obs, model::builtinTemplate());
+    ASSERT_FALSE(r.ok()) << "accepted, face covered " << r->final().frontFaceCovered;
+    EXPECT_EQ(r.error().code, Errc::FitFailed);
+    EXPECT_NE(r.error().message.find("face uncovered"), std::string::npos) << r.error().message;
 }

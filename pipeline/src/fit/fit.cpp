@@ -149,11 +149,14 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
         bothViews(
             params.threads,
             [&] {
-                m.frontHeadIoU = headIoU(lastCoverage[0], obs.frontMask, reg->front, chin);
+                std::array<Vector2d, 17> jaw;
+                std::copy_n(obs.front.begin(), 17, jaw.begin());
                 const FrontOverlap o =
-                    frontOverlap(lastCoverage[0], obs.frontMask, reg->front, chin, eyes);
+                    frontOverlap(lastCoverage[0], obs.frontMask, reg->front, chin, eyes, jaw);
+                m.frontHeadIoU = o.headIoU;
                 m.frontUpperIoU = o.upperIoU;
                 m.frontLowerInside = o.lowerInside;
+                m.frontFaceCovered = o.faceCovered;
             },
             [&] {
                 m.profileHeadIoU =
@@ -180,10 +183,18 @@ Result<FitResult> fitHead(const Observations& obs, const model::HeadTemplate& tm
                          "between the eyes and the chin (" +
                              fmt(last.frontLowerInside) + " of it inside, need " +
                              fmt(params.minFrontLowerInside) + ")");
+    if (last.frontFaceCovered < params.minFrontFaceCovered)
+        return makeError(Errc::FitFailed,
+                         "the fitted head leaves part of the face uncovered in the front "
+                         "photograph (" +
+                             fmt(last.frontFaceCovered) +
+                             " of the face inside the jaw line "
+                             "between the eyes and the chin covered, need " +
+                             fmt(params.minFrontFaceCovered) + ")");
     if (last.profileHeadIoU < params.minIoU)
         return makeError(Errc::FitFailed,
                          "the fitted head does not match the profile photograph (silhouette "
-                         "overlap above the chin " +
+                         "overlap of the head and the top of the neck " +
                              fmt(last.profileHeadIoU) + ", need " + fmt(params.minIoU) + ")");
     // The un-flip pass after each step leaves no fold unless the template had one; should one
     // remain, the head is not shown as a success.

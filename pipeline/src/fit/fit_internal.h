@@ -251,16 +251,22 @@ void fitWarps(FitResult& r, const model::HeadTemplate& tmpl, const Observations&
 double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::View& view,
                const Vector3d& chin);
 
-/// The front's overlap in two parts (FitParams::minFrontUpperIoU, minFrontLowerInside). Above
-/// the eye line (the plane through `eyes`, like the chin line) the photo silhouette is skull and
-/// hair on it, which the template follows: IoU. Between the eye and chin lines it also holds
-/// hair hanging beside the face, which no head template models; what must hold there is that
-/// the head stays inside the silhouette: the share of the mesh's pixels the photo mask covers.
+/// The front's overlap test (FitParams::minFrontUpperIoU, minFrontLowerInside), in one pass.
+/// Above the eye line (the plane through `eyes`, like the chin line) the photo silhouette is
+/// skull and hair on it, which the template follows: IoU. Between the eye and chin lines it also
+/// holds hair hanging beside the face, which no head template models; what must hold there is
+/// that the head stays inside the silhouette (the share of the mesh's pixels the photo mask
+/// covers) and covers the face (the share of the silhouette's pixels inside the detected jaw
+/// outline `jaw`, landmarks 0–16 in photo pixels, that the mesh covers). `headIoU`: the IoU
+/// above the chin line (headIoU()).
 struct FrontOverlap {
+    double headIoU = 0;
     double upperIoU = 0;
     double lowerInside = 0;
+    double faceCovered = 0;
 };
 FrontOverlap frontOverlap(const Mask& meshMask, const core::Image8& photoMask,
-                          const core::View& view, const Vector3d& chin, const Vector3d& eyes);
+                          const core::View& view, const Vector3d& chin, const Vector3d& eyes,
+                          const std::array<Vector2d, 17>& jaw);
 
 }  // namespace headbooth::pipeline::fit::detail

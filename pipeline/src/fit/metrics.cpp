@@ -132,23 +132,60 @@ double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::
 }
 
 FrontOverlap frontOverlap(const Mask& meshMask, const core::Image8& photoMask,
-                          const core::View& view, const Vector3d& chin, const Vector3d& eyes) {
+                          const core::View& view, const Vector3d& chin, const Vector3d& eyes,
+                          const std::array<Vector2d, 17>& jaw) {
     FrontOverlap r;
     if (photoMask.empty() || meshMask.img.empty()) return r;
     const LevelLine chinLine(view, chin), eyeLine(view, eyes);
     if (!chinLine.valid || !eyeLine.valid) return r;
-    std::size_t interUp = 0, uniUp = 0, interLow = 0, meshLow = 0;
+    // The jaw outline (landmarks 0–16, closed by the chord 16 → 0) per photo row: the column
+    // ranges inside it (even-odd rule at the pixel centre).
+    std::vector<std::vector<double>> crossings(photoMask.height);
+    for (int i = 0; i < 17; ++i) {
+        const Vector2d& p = jaw[i];
+        const Vector2d& q = jaw[(i + 1) % 17];
+        if (p.y() == q.y()) continue;
+        const int y0 = std::max(0, static_cast<int>(std::ceil(std::min(p.y(), q.y()) - 0.5)));
+        const int y1 = std::min(photoMask.height - 1,
+                                static_cast<int>(std::ceil(std::max(p.y(), q.y()) - 0.5)) - 1);
+        for (int y = y0; y <= y1; ++y) {
+            const double t = (y + 0.5 - p.y()) / (q.y() - p.y());
+            crossings[y].push_back(p.x() + t * (q.x() - p.x()));
+        }
+    }
+    for (auto& c : crossings) std::sort(c.begin(), c.end());
+    auto insideJaw = [&](int x, int y) {
+        const std::vector<double>& c = crossings[y];
+        bool in = false;
+        for (double cx : c) {
+            if (cx > x + 0.5) break;
+            in = !in;
+        }
+        return in;
+    };
+    std::size_t interHead = 0, uniHead = 0, interUp = 0, uniUp = 0, interLow = 0, meshLow = 0,
+                face = 0, faceCovered = 0;
     forEachPixel(meshMask, photoMask, [&](int x, int y, bool m, bool p) {
+        if (!chinLine.above(x, y)) return;
+        interHead += m && p;
+        uniHead += m || p;
         if (eyeLine.above(x, y)) {
             interUp += m && p;
             uniUp += m || p;
-        } else if (chinLine.above(x, y)) {
-            interLow += m && p;
-            meshLow += m;
+            return;
+        }
+        interLow += m && p;
+        meshLow += m;
+        if (p && insideJaw(x, y)) {
+            ++face;
+            faceCovered += m;
         }
     });
-    r.upperIoU = uniUp ? static_cast<double>(interUp) / uniUp : 0.0;
-    r.lowerInside = meshLow ? static_cast<double>(interLow) / meshLow : 0.0;
+    auto ratio = [](std::size_t a, std::size_t b) { return b ? static_cast<double>(a) / b : 0.0; };
+    r.headIoU = ratio(interHead, uniHead);
+    r.upperIoU = ratio(interUp, uniUp);
+    r.lowerInside = ratio(interLow, meshLow);
+    r.faceCovered = ratio(faceCovered, face);
     return r;
 }
 
@@ -217,7 +254,8 @@ nlohmann::json toJson(const StepMetrics& m) {
     if (m.frontHeadIoU > 0 || m.profileHeadIoU > 0) {  // the last step only
         j["head_iou"] = {{"front", m.frontHeadIoU}, {"profile", m.profileHeadIoU}};
         j["front_overlap"] = {{"above_eyes_iou", m.frontUpperIoU},
-                              {"below_eyes_inside", m.frontLowerInside}};
+                              {"below_eyes_inside", m.frontLowerInside},
+                              {"face_covered", m.frontFaceCovered}};
     }
     return j;
 }

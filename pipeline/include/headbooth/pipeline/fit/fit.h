@@ -51,11 +51,14 @@ struct FitParams {
     /// profileHeadIoU) is below this ("FitFailed").
     double minIoU = 0.8;
     /// Refuse a fit whose front IoU above the eye line (StepMetrics::frontUpperIoU) is below
-    /// this, or whose mesh between the eye and chin lines lies less than `minFrontLowerInside`
-    /// inside the front silhouette (StepMetrics::frontLowerInside). Hair hanging beside the
-    /// face takes no part: no head template models it (docs/fit.md "Overlap test").
+    /// this; whose mesh between the eye and chin lines lies less than `minFrontLowerInside`
+    /// inside the front silhouette (StepMetrics::frontLowerInside); or that covers less than
+    /// `minFrontFaceCovered` of the silhouette inside the detected jaw line there
+    /// (StepMetrics::frontFaceCovered). Hair hanging beside the face takes no part: no head
+    /// template models it (docs/fit.md, "The overlap test").
     double minFrontUpperIoU = 0.85;
     double minFrontLowerInside = 0.85;
+    double minFrontFaceCovered = 0.85;
     /// Refuse a fit whose final landmark RMS in either view exceeds this many px.
     double maxLandmarkRmsPx = 25.0;
     int threads = 0;
@@ -118,12 +121,14 @@ struct StepMetrics {
     std::string step;  ///< "template", "global", "local", "rbf", "contour"
     double frontRmsPx = 0, profileRmsPx = 0;
     double frontIoU = 0, profileIoU = 0;
-    /// The IoU above the chin line (detail::headIoU), measured after the last step only (0 on
-    /// the others): what FitFailed's overlap test compares.
+    /// The IoU above the chin line (front) and above a line a quarter of the head's height
+    /// below it (profile; detail::headIoU), measured after the last step only (0 on the
+    /// others); FitFailed's overlap test compares the profile's.
     double frontHeadIoU = 0, profileHeadIoU = 0;
     /// The front's overlap test (detail::frontOverlap), the last step only: IoU above the eye
-    /// line, and the share of the mesh between the eye and chin lines inside the silhouette.
-    double frontUpperIoU = 0, frontLowerInside = 0;
+    /// line; between the eye and chin lines the share of the mesh inside the silhouette and the
+    /// share of the silhouette inside the detected jaw line that the mesh covers.
+    double frontUpperIoU = 0, frontLowerInside = 0, frontFaceCovered = 0;
     int flippedTriangles = 0;
     double ms = 0;
     bool measured = false;  ///< false when FitParams::metrics was off for this step

@@ -83,10 +83,13 @@ struct LevelLine {
     bool above(double x, double y) const { return side(x, y) * upSide > 0; }
 };
 
-// Calls f(x, y, mesh, photo) for every photo pixel the mesh mask spans, mesh: the mesh covers
-// it, photo: the photo mask does.
+// Calls f(x, y, mesh, photo) for every photo pixel the mesh mask spans that lies above `line`,
+// mesh: the mesh covers it, photo: the photo mask does. A row meets the half-plane in a run that
+// holds one of the row's ends (its boundary crosses the row once at most): rows whose ends are
+// both below are skipped, rows whose ends are both above are not tested per pixel.
 template <typename F>
-void forEachPixel(const Mask& meshMask, const core::Image8& photoMask, F&& f) {
+void forEachPixelAbove(const Mask& meshMask, const core::Image8& photoMask, const LevelLine& line,
+                       F&& f) {
     const int w = std::min(photoMask.width, meshMask.img.width * meshMask.ds),
               h = std::min(photoMask.height, meshMask.img.height * meshMask.ds);
     // Mask::inside's cell of each full-resolution column and row (-1 outside the mask), looked up
@@ -103,9 +106,13 @@ void forEachPixel(const Mask& meshMask, const core::Image8& photoMask, F&& f) {
     const std::vector<int> cellX = cells(w, meshMask.img.width),
                            cellY = cells(h, meshMask.img.height);
     for (int y = 0; y < h; ++y) {
+        const bool first = line.above(0, y), last = line.above(w - 1, y);
+        if (!first && !last) continue;
+        const bool whole = first && last;
         const std::uint8_t* meshRow = cellY[y] >= 0 ? meshMask.img.row(cellY[y]) : nullptr;
         const std::uint8_t* photoRow = photoMask.row(y);
         for (int x = 0; x < w; ++x) {
+            if (!whole && !line.above(x, y)) continue;
             const bool m = meshRow && cellX[x] >= 0 &&
                            meshRow[static_cast<std::size_t>(cellX[x]) * meshMask.img.channels] >
                                127,
@@ -123,8 +130,7 @@ double headIoU(const Mask& meshMask, const core::Image8& photoMask, const core::
     const LevelLine line(view, chin);
     if (!line.valid) return 0;
     std::size_t inter = 0, uni = 0;
-    forEachPixel(meshMask, photoMask, [&](int x, int y, bool m, bool p) {
-        if (!line.above(x, y)) return;
+    forEachPixelAbove(meshMask, photoMask, line, [&](int, int, bool m, bool p) {
         inter += m && p;
         uni += m || p;
     });
@@ -165,8 +171,7 @@ FrontOverlap frontOverlap(const Mask& meshMask, const core::Image8& photoMask,
     };
     std::size_t interHead = 0, uniHead = 0, interUp = 0, uniUp = 0, interLow = 0, meshLow = 0,
                 face = 0, faceCovered = 0;
-    forEachPixel(meshMask, photoMask, [&](int x, int y, bool m, bool p) {
-        if (!chinLine.above(x, y)) return;
+    forEachPixelAbove(meshMask, photoMask, chinLine, [&](int x, int y, bool m, bool p) {
         interHead += m && p;
         uniHead += m || p;
         if (eyeLine.above(x, y)) {

@@ -4,6 +4,7 @@
 #include <poll.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -115,6 +116,9 @@ Result<FlashPulse> FlashOutput::fire() {
     // must already see it.
     timeline_->record(pulse);
     if (auto r = write(true); !r) return r.error();
+    // The width counts from when the line went active: a slow line write (a loaded machine,
+    // qemu) must not shorten the light (under qemu-aarch64 the first write took 92 µs).
+    pulse.endUs = std::max(pulse.endUs, monotonicUs() + width_.count());
     sleepUntilUs(pulse.endUs);
     auto off = write(false);
     if (!off) return off.error();

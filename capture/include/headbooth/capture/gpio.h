@@ -88,7 +88,9 @@ class FlashOutput {
   public:
     FlashOutput(std::chrono::microseconds width, std::shared_ptr<FlashTimeline> timeline);
     virtual ~FlashOutput() = default;
-    /// Drives the line active for `width` (blocking) and returns the pulse, CLOCK_MONOTONIC.
+    /// Drives the line active for `width` from the moment it went active (blocking) and returns
+    /// the pulse, CLOCK_MONOTONIC: start as recorded on the timeline (just before the line went
+    /// active), end `width` after the line went active (when it is set inactive again).
     Result<FlashPulse> fire();
     std::chrono::microseconds width() const { return width_; }
     const std::shared_ptr<FlashTimeline>& timeline() const { return timeline_; }

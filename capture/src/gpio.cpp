@@ -116,10 +116,10 @@ Result<FlashPulse> FlashOutput::fire() {
     // must already see it.
     timeline_->record(pulse);
     if (auto r = write(true); !r) return r.error();
-    // The width counts from when the line went active: a slow line write (a loaded machine,
-    // qemu) must not shorten the light (under qemu-aarch64 the first write took 92 µs).
-    pulse.endUs = std::max(pulse.endUs, monotonicUs() + width_.count());
-    sleepUntilUs(pulse.endUs);
+    // The line stays active for the width from when it went active: a slow line write (a
+    // loaded machine, qemu) must not shorten the light (under qemu-aarch64 the first write took
+    // 92 µs). The pulse keeps its recorded window; the light ends the write's latency later.
+    sleepUntilUs(std::max(pulse.endUs, monotonicUs() + width_.count()));
     auto off = write(false);
     if (!off) return off.error();
     return pulse;

@@ -89,8 +89,8 @@ class FlashOutput {
     FlashOutput(std::chrono::microseconds width, std::shared_ptr<FlashTimeline> timeline);
     virtual ~FlashOutput() = default;
     /// Drives the line active for `width` from the moment it went active (blocking) and returns
-    /// the pulse, CLOCK_MONOTONIC: start as recorded on the timeline (just before the line went
-    /// active), end `width` after the line went active (when it is set inactive again).
+    /// the pulse as recorded on the timeline just before (CLOCK_MONOTONIC, end = start + width;
+    /// the light itself ends the line write's latency later).
     Result<FlashPulse> fire();
     std::chrono::microseconds width() const { return width_; }
     const std::shared_ptr<FlashTimeline>& timeline() const { return timeline_; }

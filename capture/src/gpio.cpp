@@ -4,7 +4,6 @@
 #include <poll.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -116,10 +115,11 @@ Result<FlashPulse> FlashOutput::fire() {
     // must already see it.
     timeline_->record(pulse);
     if (auto r = write(true); !r) return r.error();
-    // The line stays active for the width from when it went active: a slow line write (a
-    // loaded machine, qemu) must not shorten the light (under qemu-aarch64 the first write took
-    // 92 µs). The pulse keeps its recorded window; the light ends the write's latency later.
-    sleepUntilUs(std::max(pulse.endUs, monotonicUs() + width_.count()));
+    // The line stays active for the width from when it went active (now ≥ start, so this is
+    // never before the recorded end): a slow line write (a loaded machine, qemu) must not
+    // shorten the light (under qemu-aarch64 the first write took 92 µs). The pulse keeps its
+    // recorded window; the light ends the write's latency later.
+    sleepUntilUs(monotonicUs() + width_.count());
     auto off = write(false);
     if (!off) return off.error();
     return pulse;

@@ -143,7 +143,8 @@ TEST(FitHeadRegion, HeadOutsideTheFaceOutlineFails) {
     auto r = fit::fitHead(obs, model::builtinTemplate());
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, Errc::FitFailed);
-    EXPECT_NE(r.error().message.find("front photograph"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("reaches outside the front photograph"), std::string::npos)
+        << r.error().message;
 }
 
 TEST(FitHeadRegion, FaceOutlineTheHeadDoesNotCoverFails) {

@@ -38,7 +38,8 @@ json metricsJson(const tex::TextureResult& r) {
     const auto& m = r.metrics;
     json j = {{"seam_step_255", m.seam.step255},       {"seam_pairs", m.seam.pairs},
               {"detail_retention", m.detailRetention}, {"covered_texels", m.coveredTexels},
-              {"blank_texels", m.blankTexels},         {"blank_fraction", m.blankFraction}};
+              {"blank_texels", m.blankTexels},         {"blank_fraction", m.blankFraction},
+              {"blank_beyond_frame_fraction", m.blankBeyondFrameFraction}};
     if (m.groundTruth) {
         j["psnr_db"] = m.groundTruth->psnr;
         j["ssim"] = m.groundTruth->ssim;

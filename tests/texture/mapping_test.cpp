@@ -2,7 +2,9 @@
 // the sparse extra images, and the cached UV rasterisation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -354,4 +356,41 @@ TEST(InverseMapping, ATexelsSampleDoesNotDependOnItsNeighbours) {
     }
     EXPECT_GT(kept, 10000u);
     EXPECT_GT(seen, 5000u);
+}
+
+TEST(InverseMapping, TexelsFacingTheCameraOutsideItsFrameAreFlagged) {
+    // The same camera with its photograph cut below row 170 of 300: a texel is flagged beyond
+    // the frame exactly when its surface faces the camera and projects below the last row;
+    // flagged texels have no sample, the uncut photograph flags none.
+    Mapped m;
+    core::View cut = m.view;
+    cut.height = 170;
+    core::Image8 top(400, 170, 3, 128);
+    auto whole = inverseMapViews(m.mesh, m.surface, {ViewImages{&m.view, {&m.image}}});
+    auto cropped = inverseMapViews(m.mesh, m.surface, {ViewImages{&cut, {&top}}});
+    ASSERT_TRUE(whole.ok() && cropped.ok());
+    const MappedView& w = (*whole)[0];
+    const MappedView& c = (*cropped)[0];
+    EXPECT_EQ(std::count(w.beyondFrame.begin(), w.beyondFrame.end(), 1), 0);
+    const Eigen::Vector3f toCamera = (-m.view.R.transpose().col(2)).cast<float>();
+    std::size_t flagged = 0, inFrame = 0;
+    for (std::size_t i = 0; i < c.beyondFrame.size(); ++i) {
+        if (!m.surface.covered[i]) {
+            EXPECT_EQ(c.beyondFrame[i], 0);
+            continue;
+        }
+        const float facing = m.surface.normal(m.mesh, i).normalized().dot(toCamera);
+        const double y = cut.project(m.surface.point(m.mesh, i).cast<double>()).y();
+        if (std::abs(facing) < 1e-3f || std::abs(y - 169.0) < 0.01) continue;  // float vs double
+        const bool expected = facing > 0 && y > 169.0;
+        EXPECT_EQ(c.beyondFrame[i], expected ? 1 : 0) << "texel " << i << " y " << y;
+        if (expected) {
+            ++flagged;
+            EXPECT_EQ(c.texture.weight.data[i], 0.f);
+        } else if (facing > 0) {
+            ++inFrame;
+        }
+    }
+    EXPECT_GT(flagged, 2000u);
+    EXPECT_GT(inFrame, 2000u);
 }

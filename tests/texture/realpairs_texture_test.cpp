@@ -86,6 +86,10 @@ double outsideReference(const core::Image8& sampled, const Reference& ref) {
 constexpr double kOutsideReached = 0.09;  // of a view's pixels read, outside its reference
 constexpr double kBlankReached = 0.35;    // per pair
 constexpr double kBlankMedianReached = 0.23;
+// The blank inside the photographs' frames (blank_fraction − blank_beyond_frame_fraction): what
+// a camera framed but the texture could not use (crown, back of the head, under the chin).
+constexpr double kInFrameBlankReached = 0.22;  // per pair
+constexpr double kInFrameBlankMedianReached = 0.15;
 
 const core::Image8* debugImage(const RunOutput& out, const std::string& stem) {
     for (const auto& [name, image] : out.textureDebug)
@@ -104,7 +108,7 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
     const auto loaded = headbooth::config::load(fs::path{});
     auto pipe = Pipeline::create(loaded.config.pipeline);
     ASSERT_TRUE(pipe.ok()) << pipe.error().message;
-    std::vector<double> blanks;
+    std::vector<double> blanks, inFrame;
     int processed = 0, failed = 0;
     for (int s = 21; s <= 39; ++s) {  // 001–020 are held out and never read
         char subject[8];
@@ -127,6 +131,11 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
             ++processed;
             const double blank = out.report["metrics"]["blank_fraction"].get<double>();
             blanks.push_back(blank);
+            const double beyond =
+                out.report["metrics"]["blank_beyond_frame_fraction"].get<double>();
+            EXPECT_LE(beyond, blank) << subject << "/front+" << side;
+            inFrame.push_back(blank - beyond);
+            EXPECT_LE(blank - beyond, kInFrameBlankReached) << subject << "/front+" << side;
             std::string line;
             for (const auto& [view, image] :
                  {std::pair<std::string, std::string>{"front", "front"}, {"profile", side}}) {
@@ -147,7 +156,8 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
                     << subject << "/front+" << side << ": of the photo pixels the " << view
                     << " texture read, " << 100 * outside << " % lie outside the reference mask";
             }
-            std::printf("%s/front+%s: blank %.3f%s\n", subject, side.c_str(), blank, line.c_str());
+            std::printf("%s/front+%s: blank %.3f (beyond the frames %.3f)%s\n", subject,
+                        side.c_str(), blank, beyond, line.c_str());
             EXPECT_LE(blank, kBlankReached) << subject << "/front+" << side;
             // A head more than 15 % blank-filled says so in its report (docs/report.md).
             bool filledWarning = false;
@@ -163,4 +173,8 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
     const double median = blanks[blanks.size() / 2];
     std::printf("blank fraction: median %.3f, max %.3f\n", median, blanks.back());
     EXPECT_LE(median, kBlankMedianReached);
+    std::sort(inFrame.begin(), inFrame.end());
+    std::printf("blank inside the frames: median %.3f, max %.3f\n", inFrame[inFrame.size() / 2],
+                inFrame.back());
+    EXPECT_LE(inFrame[inFrame.size() / 2], kInFrameBlankMedianReached);
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -193,4 +194,54 @@ TEST_F(StageFixture, FrontForegroundMaskIsPassedToTheMapping) {
     }
     EXPECT_GT(zeroed, 5000u);
     EXPECT_GT(kept, 100000u);
+}
+
+TEST_F(StageFixture, BlankCroppedByTheFramesIsCountedApart) {
+    // Both photographs cut below row 400 of 600 (the head's lower third, y < −30 mm): the texels
+    // there that a camera faced are flagged as beyond its frame, and the extra blank they make
+    // is counted as blank beyond the frames. The uncropped fixture frames the whole head.
+    auto crop = [](const core::View& v, const core::Image8* im, core::View& cv, core::Image8& ci) {
+        cv = v;
+        cv.height = 400;
+        ci = core::Image8(im->width, cv.height, 3);
+        std::copy_n(im->data.begin(), ci.data.size(), ci.data.begin());
+    };
+    core::View fv, pv;
+    core::Image8 fi, fa, pi, pa;
+    crop(scene->front, &scene->frontImage, fv, fi);
+    crop(scene->front, &scene->frontAmbient, fv, fa);
+    crop(scene->profile, &scene->profileImage, pv, pi);
+    crop(scene->profile, &scene->profileAmbient, pv, pa);
+    TextureInput in;
+    in.mesh = &scene->mesh;
+    in.front = {fv, &fi, &fa};
+    in.profiles = {{pv, &pi, &pa}};
+    auto cropped = prepareTexture(in, *params);
+    ASSERT_TRUE(cropped.ok()) << cropped.error().message;
+    auto whole = finishTexture(*prepared, TextureMethod::Compensate, *params);
+    auto cut = finishTexture(*cropped, TextureMethod::Compensate, *params);
+    ASSERT_TRUE(whole.ok() && cut.ok());
+    EXPECT_EQ(whole->metrics.blankBeyondFrameTexels, 0u);
+    const std::size_t extra = cut->metrics.blankTexels - whole->metrics.blankTexels;
+    std::printf("blank %.3f -> %.3f, beyond the frames %.3f\n", whole->metrics.blankFraction,
+                cut->metrics.blankFraction, cut->metrics.blankBeyondFrameFraction);
+    EXPECT_GT(cut->metrics.blankFraction, whole->metrics.blankFraction + 0.1);
+    // Nearly all of the extra blank is the crop's; a few texels that were blank anyway (under
+    // the chin) lie beyond the frames too.
+    EXPECT_GE(cut->metrics.blankBeyondFrameTexels, extra * 95 / 100);
+    EXPECT_LE(cut->metrics.blankBeyondFrameTexels, cut->metrics.blankTexels);
+    // Flags are where they should be: a flagged texel's point lies below the frames' last row
+    // in a view that faces it.
+    const TexelSurface& s = cropped->surface;
+    std::size_t flagged = 0;
+    for (std::size_t i = 0; i < cropped->beyondFrame.size(); ++i) {
+        if (!cropped->beyondFrame[i]) continue;
+        ++flagged;
+        const Eigen::Vector3d p = s.point(scene->mesh, i).cast<double>();
+        const Eigen::Vector3d mirrored(-p.x(), p.y(), p.z());
+        const double below = std::max({fv.project(p).y(), pv.project(p).y(),
+                                       pv.project(mirrored).y()});
+        EXPECT_GT(below, 399.0) << "texel " << i << " flagged inside the frames";
+    }
+    EXPECT_GT(flagged, cut->metrics.blankBeyondFrameTexels);  // seen texels are flagged too
 }

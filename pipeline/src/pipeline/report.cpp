@@ -40,6 +40,7 @@ void detail::addTextureMetrics(const texture::TextureResult& tex, json& m, json&
     m["seam_step"] = tex.metrics.seam.step255;
     m["detail_retention"] = tex.metrics.detailRetention;
     m["blank_fraction"] = tex.metrics.blankFraction;
+    m["blank_beyond_frame_fraction"] = tex.metrics.blankBeyondFrameFraction;
     m["texture_method"] = texture::toString(tex.method);
     if (tex.metrics.groundTruth) {
         m["texture_psnr_db"] = tex.metrics.groundTruth->psnr;
@@ -52,6 +53,9 @@ void detail::addTextureMetrics(const texture::TextureResult& tex, json& m, json&
         msg << std::fixed << "no photograph saw " << 100.0 * tex.metrics.blankFraction
             << " % of the head's texture (limit " << 100.0 * kBlankFilledWarnFraction
             << " %): that part is filled from the colours around it";
+        if (tex.metrics.blankBeyondFrameFraction > 0.5 * tex.metrics.blankFraction)
+            msg << "; " << 100.0 * tex.metrics.blankBeyondFrameFraction
+                << " % lies outside the photographs' frames (widen the cameras' framing)";
         warnings.push_back(
             {{"code", Errc::TextureFilled}, {"message", msg.str()}, {"stage", "texture"}});
     }

@@ -259,7 +259,11 @@ void mapRow(const RowContext& cx, int y, std::vector<std::vector<std::vector<Ext
                 vv = vp.sy * cam[1] / depth + vp.ccy;
             }
             const float xMax = static_cast<float>(vp.iw - 1), yMax = static_cast<float>(vp.ih - 1);
+            const V4i facingView = ok;
             ok &= (u >= 0.f) & (vv >= 0.f) & (u <= xMax) & (vv <= yMax);
+            const V4i cropped = facingView & ~ok;
+            for (int l = 0; l < 4; ++l)
+                if (lane(cropped, l)) cx.out[v].beyondFrame[rowStart + xb + l] = 1;
             if (!(ok[0] | ok[1] | ok[2] | ok[3])) continue;
             // Pixel footprint in mm at this depth; the visibility tolerances grow with it over
             // n·v (grazing surfaces change depth quickly within a pixel).
@@ -399,6 +403,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     for (std::size_t v = 0; v < V; ++v) {
         out[v].texture.colour = ImageF(W, H, 3, core::Uninitialised{});
         out[v].texture.weight = Plane(W, H, core::Uninitialised{});
+        out[v].beyondFrame.assign(static_cast<std::size_t>(W) * H, 0);
     }
     const int stride = std::max(1, options.stride);
     const int extraStride = std::max(1, options.extraStride);

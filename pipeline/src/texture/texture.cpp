@@ -227,6 +227,22 @@ Result<PreparedTexture> prepareTexture(const TextureInput& in, const TexturePara
         for (std::size_t i = 0; i < out.profile.weight.size(); ++i)
             out.profileDirect[i] = out.profile.weight.data[i] > 0;
     }
+    // Cropped by a frame: the front's flags, the profiles', and a single profile camera's
+    // mirror texel (the mirror would have supplied the texel had its frame shown it).
+    {
+        const int W = out.surface.width;
+        out.beyondFrame = std::move((*mapped)[0].beyondFrame);
+        std::uint8_t* b = out.beyondFrame.data();
+        for (std::size_t v = 1; v < mapped->size(); ++v) {
+            const std::uint8_t* p = (*mapped)[v].beyondFrame.data();
+            const bool mirrored = in.profiles.size() == 1;
+            for (int y = 0; y < out.surface.height; ++y) {
+                const std::size_t row = static_cast<std::size_t>(y) * W;
+                for (int x = 0; x < W; ++x)
+                    b[row + x] |= p[row + x] | (mirrored ? p[row + W - 1 - x] : 0);
+            }
+        }
+    }
     std::vector<MappedView>().swap(*mapped);
     step.stop(out.timings.mapping, out.timings.cpuSteps.mapping);
 
@@ -349,6 +365,12 @@ Result<TextureResult> finishTextureImpl(const PreparedTexture& pr, TextureMethod
     r.metrics.blankTexels = bs.blankTexels;
     r.metrics.blankFraction =
         pr.surface.coveredCount ? double(bs.blankTexels) / pr.surface.coveredCount : 0.0;
+    for (std::size_t i = 0; i < r.labels.data.size(); ++i)
+        r.metrics.blankBeyondFrameTexels +=
+            r.labels.data[i] == Label::Blank && pr.beyondFrame[i] ? 1 : 0;
+    r.metrics.blankBeyondFrameFraction =
+        pr.surface.coveredCount ? double(r.metrics.blankBeyondFrameTexels) / pr.surface.coveredCount
+                                : 0.0;
     r.metrics.seam = seamStep(r.colour, r.labels, p.threads);
     r.metrics.detailRetention =
         detailRetention(r.colour, r.labels, pr.front, pr.profile, p.threads);

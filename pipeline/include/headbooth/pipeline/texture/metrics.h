@@ -46,6 +46,10 @@ struct TextureMetrics {
     std::size_t coveredTexels = 0;
     std::size_t blankTexels = 0;  ///< covered texels seen by no camera
     double blankFraction = 0;     ///< blankTexels / coveredTexels
+    /// Blank texels that a camera faced but whose photograph's frame cropped them
+    /// (PreparedTexture::beyondFrame): the framing's share of the blank, not the pipeline's.
+    std::size_t blankBeyondFrameTexels = 0;
+    double blankBeyondFrameFraction = 0;  ///< blankBeyondFrameTexels / coveredTexels
     std::optional<GroundTruthScores> groundTruth;
 };
 

@@ -146,6 +146,10 @@ struct MappedView {
     /// With InverseMappingOptions::recordFootprint: the photo's size, 1 channel, 255 on every
     /// pixel of an accepted sample's bilinear 2×2 footprint, 0 elsewhere (empty otherwise).
     Image8 footprint;
+    /// Per texel, 1 where its surface point faces the view (n·v > 0, in front of the camera)
+    /// but projects outside the photograph: the camera's frame cropped it, a wider frame could
+    /// have seen it. Unchanged by mirroring (row-major, the surface's size).
+    std::vector<std::uint8_t> beyondFrame;
 };
 
 /// inverseMap for several views in one pass over the texels: the texel's surface point and

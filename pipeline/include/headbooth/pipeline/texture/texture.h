@@ -133,6 +133,10 @@ struct PreparedTexture {
     /// came from the mirror or nothing saw it). The ground-truth comparison counts a texel when
     /// its chosen source saw it: front texels, and profile texels with profileDirect.
     std::vector<std::uint8_t> profileDirect;
+    /// 1 where some camera faced the texel's surface but its photograph's frame cropped it
+    /// (MappedView::beyondFrame of the front, the profiles and, for one profile camera, the
+    /// mirror texel's): the part of a blank that a wider frame could have seen.
+    std::vector<std::uint8_t> beyondFrame;
     LightingEstimate lighting;
     MergingLines lines;
     MergeResult merge;

@@ -440,3 +440,28 @@ TEST(PipelineSessionProcessor, ProcessesStoredSession) {
 }
 
 }  // namespace
+
+TEST(Process, AtlasFollowsThePhotographsDetail) {
+    // Photographs at 800×600 show the face at half the 1600×1200 fixture's detail: the atlas is
+    // 1024² by default (docs/texture.md "Atlas size from the photographs"), the configured 2048²
+    // with size_from_photos off.
+    const fs::path fx = tmpRoot() / "fixture-800x600";
+    auto g = sh(cli() + " fixtures synth --seed 2 --size 800x600 --out " + q(fx));
+    ASSERT_EQ(g.exit, 0) << g.out;
+    const fs::path fromPhotos = tmpRoot() / "atlas-from-photos.toml",
+                   fixed = tmpRoot() / "atlas-fixed.toml";
+    std::ofstream(fromPhotos) << "[pipeline.texture]\nsize = 2048\n";
+    std::ofstream(fixed) << "[pipeline.texture]\nsize = 2048\nsize_from_photos = false\n";
+    for (const auto& [config, edge] : {std::pair{fromPhotos, 1024}, std::pair{fixed, 2048}}) {
+        const fs::path out = tmpRoot() / ("atlas-" + std::to_string(edge));
+        auto r = sh(cli() + " --config " + q(config) + " process --fixture " + q(fx) +
+                    " --formats glb --out " + q(out));
+        ASSERT_EQ(r.exit, 0) << r.out;
+        for (const char* map : {"texture.png", "normal.png"}) {
+            auto im = headbooth::pipeline::core::readImage((out / map).string());
+            ASSERT_TRUE(im.ok()) << map;
+            EXPECT_EQ(im->width, edge) << config << " " << map;
+            EXPECT_EQ(im->height, edge) << config << " " << map;
+        }
+    }
+}

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "headbooth/pipeline/texture/steps.h"
+#include "headbooth/pipeline/texture/texture.h"
 #include "texture_scene.h"
 
 using headbooth::Errc;
@@ -393,4 +394,46 @@ TEST(InverseMapping, TexelsFacingTheCameraOutsideItsFrameAreFlagged) {
     }
     EXPECT_GT(flagged, 2000u);
     EXPECT_GT(inFrame, 2000u);
+}
+
+TEST(AtlasSize, FollowsThePhotographsDetailOnTheFace) {
+    // The ellipsoid's face (radii 75 × 112 mm) spans about 470 × 350 mm per unit of UV: at
+    // k px/mm it needs about √2 · 400 · k ≈ 570 · k texels of edge. Scales well inside the
+    // power-of-two steps give the next power of two, clamped to [minSize, maxSize].
+    const core::Mesh mesh = headbooth::texture_test::sceneMesh(96, 72);
+    auto sizeAt = [&](double pxPerMm, int maxSize) {
+        const core::View v = core::View::orthographic("front", 1600, 1200,
+                                                      core::View::frontRotation(), pxPerMm,
+                                                      Eigen::Vector3d(0, 20, 0), 800.0, 600.0);
+        return atlasSizeForView(mesh, v, maxSize);
+    };
+    EXPECT_EQ(sizeAt(0.6, 8192), 512);
+    EXPECT_EQ(sizeAt(1.4, 8192), 1024);
+    EXPECT_EQ(sizeAt(2.8, 8192), 2048);
+    EXPECT_EQ(sizeAt(5.6, 8192), 4096);
+    EXPECT_EQ(sizeAt(5.6, 2048), 2048);  // never above the configured size
+    EXPECT_EQ(sizeAt(0.2, 8192), 512);   // never below the minimum
+    // A pinhole camera 1 m from the head's centre with f = 1200 px sees the face (≈ 0.9 m
+    // away) at ≈ 1.35 px/mm.
+    const core::View persp = core::View::pinhole("front", 1600, 1200, core::View::frontRotation(),
+                                                 1200.0, Eigen::Vector3d(0, 20, 0), 1000.0);
+    EXPECT_EQ(atlasSizeForView(mesh, persp, 8192), 1024);
+    // No texture layout: the configured size.
+    core::Mesh bare = mesh;
+    bare.uvs.clear();
+    EXPECT_EQ(atlasSizeForView(bare, persp, 2048), 2048);
+}
+
+TEST(AtlasSize, SizeDependentParametersFollowTheEdge) {
+    TextureParams p;
+    const float height = p.normalHeightScale;
+    const int lod = p.merge.minLodRegion;
+    setAtlasSize(p, 1024);
+    EXPECT_EQ(p.width, 1024);
+    EXPECT_EQ(p.height, 1024);
+    EXPECT_FLOAT_EQ(p.normalHeightScale, height / 2);  // a texel step spans twice the surface
+    EXPECT_EQ(p.merge.minLodRegion, lod / 4);          // the same area in texels
+    setAtlasSize(p, 2048);
+    EXPECT_FLOAT_EQ(p.normalHeightScale, height);
+    EXPECT_EQ(p.merge.minLodRegion, lod);
 }

@@ -520,7 +520,12 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     ti.frontEyeCorners = std::array<Eigen::Vector2d, 2>{det->front.landmarks[36].position,
                                                         det->front.landmarks[45].position};
     json debugOutputs = json::object();
-    const auto tp = textureParams(cfg.texture, opt.textureDebug);
+    auto tp = textureParams(cfg.texture, opt.textureDebug);
+    // An atlas finer than the photographs only resamples their pixels (and costs time with the
+    // square of its edge): match it to the front photograph's detail on the face.
+    if (cfg.texture.sizeFromPhotos)
+        texture::setAtlasSize(
+            tp, texture::atlasSizeForView(fitted->mesh, fitted->views.front, cfg.texture.size));
     auto tex = texture::generateTexture(ti, tp, opt.groundTruthTexture);
     if (!tex) return fail(tex.error());
     if (std::error_code ec; tp.debugImages && !outputDir.empty()) {

@@ -129,9 +129,49 @@ Result<TextureMethod> textureMethodFromString(const std::string& name) {
                          "' is unknown (compensate, multiband, poisson, none, seed2, weighted)");
 }
 
+int atlasSizeForView(const core::Mesh& mesh, const core::View& view, int maxSize, int minSize,
+                     double texelsPerPixel) {
+    if (mesh.uvs.size() != mesh.positions.size() || maxSize <= minSize) return maxSize;
+    // Unit vector towards the camera per point (orthographic: one direction).
+    const bool ortho = view.projection == core::Projection::Orthographic;
+    const Eigen::Vector3d dirOrtho = -view.R.transpose().col(2);
+    const Eigen::Vector3d centre = view.centre();
+    double pixels = 0, uvArea = 0;
+    for (const core::Triangle& t : mesh.triangles) {
+        const Eigen::Vector3d a = mesh.positions[t[0]].cast<double>(),
+                              b = mesh.positions[t[1]].cast<double>(),
+                              c = mesh.positions[t[2]].cast<double>();
+        const Eigen::Vector3d n = (b - a).cross(c - a);
+        const double len = n.norm();
+        if (len <= 0) continue;
+        const Eigen::Vector3d toCamera =
+            ortho ? dirOrtho : (centre - (a + b + c) / 3.0).normalized();
+        if (n.dot(toCamera) < 0.7 * len) continue;
+        const Eigen::Vector2d pa = view.project(a), pb = view.project(b), pc = view.project(c);
+        const Eigen::Vector2f ua = mesh.uvs[t[0]], ub = mesh.uvs[t[1]], uc = mesh.uvs[t[2]];
+        pixels += 0.5 * std::abs((pb - pa).x() * (pc - pa).y() - (pc - pa).x() * (pb - pa).y());
+        uvArea += 0.5 * std::abs(double(ub.x() - ua.x()) * (uc.y() - ua.y()) -
+                                 double(uc.x() - ua.x()) * (ub.y() - ua.y()));
+    }
+    if (pixels <= 0 || uvArea <= 0) return maxSize;
+    const double need = texelsPerPixel * std::sqrt(pixels / uvArea);
+    int size = minSize;
+    while (size < maxSize && size < need) size *= 2;
+    return std::min(size, maxSize);
+}
+
+void setAtlasSize(TextureParams& p, int size) {
+    const double ratio = double(size) / p.width;
+    p.normalHeightScale = static_cast<float>(p.normalHeightScale * ratio);
+    p.merge.minLodRegion =
+        std::max(16, static_cast<int>(std::lround(p.merge.minLodRegion * ratio * ratio)));
+    p.width = p.height = size;
+}
+
 TextureParams paramsFromConfig(const config::PipelineTextureConfig& c) {
     TextureParams p;
-    p.width = p.height = c.size;
+    p.normalHeightScale = static_cast<float>(c.normalMapStrength);
+    setAtlasSize(p, c.size);  // the strength is given for a 2048-texel atlas
     switch (c.method) {
         case config::TextureMethod::Compensate:
             p.method = TextureMethod::Compensate;
@@ -152,7 +192,6 @@ TextureParams paramsFromConfig(const config::PipelineTextureConfig& c) {
     p.merge.levelOfDetail = c.lodRegions;
     p.blank.defaultColour = {c.blankColor.r / 255.f, c.blankColor.g / 255.f,
                              c.blankColor.b / 255.f};
-    p.normalHeightScale = static_cast<float>(c.normalMapStrength);
     return p;
 }
 

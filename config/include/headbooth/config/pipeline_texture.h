@@ -17,7 +17,10 @@ constexpr std::string_view toString(TextureMethod v) {
 }
 
 struct PipelineTextureConfig {
-    int size = 2048;  ///< atlas edge in texels (power of two)
+    int size = 2048;  ///< atlas edge in texels (power of two); the largest with sizeFromPhotos
+    /// Use the smallest atlas (512 up to `size`) that holds the front photograph's detail on the
+    /// face (texture::atlasSizeForView) instead of always `size`.
+    bool sizeFromPhotos = true;
     TextureMethod method = TextureMethod::Compensate;
     double lambda = 0.05;             ///< merging-line penalty weight (Lempitsky et al. §3.2)
     double k = 10.0;                  ///< merging-line penalty K (Lempitsky et al. §3.2)

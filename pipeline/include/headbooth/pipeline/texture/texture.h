@@ -75,6 +75,19 @@ struct TextureParams {
 /// TextureParams defaults.
 TextureParams paramsFromConfig(const config::PipelineTextureConfig& c);
 
+/// The smallest square atlas edge, a power of two from `minSize` up to `maxSize`, that gives the
+/// face at least `texelsPerPixel` texels per photograph pixel along each axis: over the
+/// triangles that face `view` well (n·v ≥ 0.7), the photo pixels they cover per unit of UV area,
+/// √(Σ projected area / Σ UV area), times `texelsPerPixel`. A finer atlas than that only
+/// resamples the same photo pixels. `maxSize` when no triangle qualifies.
+int atlasSizeForView(const core::Mesh& mesh, const core::View& view, int maxSize,
+                     int minSize = 512, double texelsPerPixel = 1.4142135623730951);
+
+/// `p` for a `size`-texel square atlas: the size-dependent parameters follow the edge, so the
+/// result looks the same at any size — the normal map's height scale (per-texel differences
+/// grow as texels get larger) and the smallest level-of-detail region (an area in texels).
+void setAtlasSize(TextureParams& p, int size);
+
 /// One camera's input. `ambient` is its no-flash frame, if the capture kept one.
 struct TextureViewInput {
     TextureViewInput() = default;

@@ -84,7 +84,7 @@ int runTexture(const TextureArgs& a) {
             return fail(std::string("config: ") + e.what());
         }
     }
-    if (a.size != 0) params.width = params.height = a.size;
+    if (a.size != 0) tex::setAtlasSize(params, a.size);
     if (params.width < 64 || params.width > 8192) return fail("--size must be 64..8192 texels");
     if (a.noLighting) params.lighting.enabled = false;
     const fs::path dir(a.fixture);

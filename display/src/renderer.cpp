@@ -195,8 +195,12 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.eyeTextures = std::move(eyeTex);
     m.albedo = uploadImage(model.texture, true);
     m.normalMap =
-        uploadImage(model.normalMap.empty() ? pipeline::core::normalMapFromAlbedo(model.texture)
-                                            : model.normalMap,
+        uploadImage(model.normalMap.empty()
+                        // The texture stage's strength, given for 2048 texels, scaled with the
+                        // edge as the stage scales it (texture::setAtlasSize).
+                        ? pipeline::core::normalMapFromAlbedo(
+                              model.texture, 0.01f * static_cast<float>(model.texture.width) / 2048)
+                        : model.normalMap,
                     true);
     m.bounds = pipeline::core::bounds(model.mesh);
     m.outline = model.mesh.positions;

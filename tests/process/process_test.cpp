@@ -457,6 +457,7 @@ TEST(Process, AtlasFollowsThePhotographsDetail) {
         auto r = sh(cli() + " --config " + q(config) + " process --fixture " + q(fx) +
                     " --formats glb --out " + q(out));
         ASSERT_EQ(r.exit, 0) << r.out;
+        EXPECT_EQ(readJson(out / "report.json")["metrics"]["texture_size"].get<int>(), edge);
         for (const char* map : {"texture.png", "normal.png"}) {
             auto im = headbooth::pipeline::core::readImage((out / map).string());
             ASSERT_TRUE(im.ok()) << map;

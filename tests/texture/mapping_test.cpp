@@ -148,6 +148,11 @@ TEST(InverseMapping, UvRasterisationIsReusedForTheSameLayout) {
     other.uvs[0].x() += 0.01f;
     EXPECT_NE(texelSurface(other, 256, 256)->uv.get(), m.surface.uv.get());
     EXPECT_NE(texelSurface(m.mesh, 128, 128)->uv.get(), m.surface.uv.get());
+    // Several sizes of one layout stay cached side by side (the atlas follows the photographs):
+    // a capture at another size does not evict them.
+    const auto small = texelSurface(m.mesh, 64, 64)->uv;
+    EXPECT_EQ(texelSurface(m.mesh, 256, 256)->uv.get(), m.surface.uv.get());
+    EXPECT_EQ(texelSurface(m.mesh, 64, 64)->uv.get(), small.get());
 }
 
 TEST(InverseMapping, CorrectionWarpMovesThePhotoLookupOnly) {
@@ -362,38 +367,46 @@ TEST(InverseMapping, ATexelsSampleDoesNotDependOnItsNeighbours) {
 TEST(InverseMapping, TexelsFacingTheCameraOutsideItsFrameAreFlagged) {
     // The same camera with its photograph cut below row 170 of 300: a texel is flagged beyond
     // the frame exactly when its surface faces the camera and projects below the last row;
-    // flagged texels have no sample, the uncut photograph flags none.
+    // flagged texels have no sample, the uncut photograph flags none. Orthographic, and a
+    // pinhole camera 700 mm away (the direction to the camera varies over the head).
     Mapped m;
-    core::View cut = m.view;
-    cut.height = 170;
-    core::Image8 top(400, 170, 3, 128);
-    auto whole = inverseMapViews(m.mesh, m.surface, {ViewImages{&m.view, {&m.image}}});
-    auto cropped = inverseMapViews(m.mesh, m.surface, {ViewImages{&cut, {&top}}});
-    ASSERT_TRUE(whole.ok() && cropped.ok());
-    const MappedView& w = (*whole)[0];
-    const MappedView& c = (*cropped)[0];
-    EXPECT_EQ(std::count(w.beyondFrame.begin(), w.beyondFrame.end(), 1), 0);
-    const Eigen::Vector3f toCamera = (-m.view.R.transpose().col(2)).cast<float>();
-    std::size_t flagged = 0, inFrame = 0;
-    for (std::size_t i = 0; i < c.beyondFrame.size(); ++i) {
-        if (!m.surface.covered[i]) {
-            EXPECT_EQ(c.beyondFrame[i], 0);
-            continue;
+    const core::View* ortho = &m.view;
+    const core::View pinhole = core::View::pinhole("front", 400, 300, core::View::frontRotation(),
+                                                   400.0, Eigen::Vector3d(0, 20, 0), 700.0);
+    for (const core::View* full : {ortho, &pinhole}) {
+        SCOPED_TRACE(full == ortho ? "orthographic" : "pinhole");
+        core::View cut = *full;
+        cut.height = 170;
+        core::Image8 top(400, 170, 3, 128);
+        auto whole = inverseMapViews(m.mesh, m.surface, {ViewImages{full, {&m.image}}});
+        auto cropped = inverseMapViews(m.mesh, m.surface, {ViewImages{&cut, {&top}}});
+        ASSERT_TRUE(whole.ok() && cropped.ok());
+        const MappedView& w = (*whole)[0];
+        const MappedView& c = (*cropped)[0];
+        EXPECT_EQ(std::count(w.beyondFrame.begin(), w.beyondFrame.end(), 1), 0);
+        std::size_t flagged = 0, inFrame = 0;
+        for (std::size_t i = 0; i < c.beyondFrame.size(); ++i) {
+            if (!m.surface.covered[i]) {
+                EXPECT_EQ(c.beyondFrame[i], 0);
+                continue;
+            }
+            const Eigen::Vector3d p = m.surface.point(m.mesh, i).cast<double>();
+            const double facing = m.surface.normal(m.mesh, i).cast<double>().normalized().dot(
+                cut.directionToCamera(p));
+            const double y = cut.project(p).y();
+            if (std::abs(facing) < 1e-3 || std::abs(y - 169.0) < 0.01) continue;  // float vs double
+            const bool expected = facing > 0 && y > 169.0;
+            EXPECT_EQ(c.beyondFrame[i], expected ? 1 : 0) << "texel " << i << " y " << y;
+            if (expected) {
+                ++flagged;
+                EXPECT_EQ(c.texture.weight.data[i], 0.f);
+            } else if (facing > 0) {
+                ++inFrame;
+            }
         }
-        const float facing = m.surface.normal(m.mesh, i).normalized().dot(toCamera);
-        const double y = cut.project(m.surface.point(m.mesh, i).cast<double>()).y();
-        if (std::abs(facing) < 1e-3f || std::abs(y - 169.0) < 0.01) continue;  // float vs double
-        const bool expected = facing > 0 && y > 169.0;
-        EXPECT_EQ(c.beyondFrame[i], expected ? 1 : 0) << "texel " << i << " y " << y;
-        if (expected) {
-            ++flagged;
-            EXPECT_EQ(c.texture.weight.data[i], 0.f);
-        } else if (facing > 0) {
-            ++inFrame;
-        }
+        EXPECT_GT(flagged, 1000u);
+        EXPECT_GT(inFrame, 1000u);
     }
-    EXPECT_GT(flagged, 2000u);
-    EXPECT_GT(inFrame, 2000u);
 }
 
 TEST(AtlasSize, FollowsThePhotographsDetailOnTheFace) {
@@ -436,4 +449,9 @@ TEST(AtlasSize, SizeDependentParametersFollowTheEdge) {
     setAtlasSize(p, 2048);
     EXPECT_FLOAT_EQ(p.normalHeightScale, height);
     EXPECT_EQ(p.merge.minLodRegion, lod);
+    setAtlasSize(p, 4096);
+    EXPECT_FLOAT_EQ(p.normalHeightScale, 2 * height);
+    EXPECT_EQ(p.merge.minLodRegion, 4 * lod);
+    setAtlasSize(p, 256);
+    EXPECT_EQ(p.merge.minLodRegion, 16);  // the floor: a region of a few texels is noise
 }

@@ -230,8 +230,8 @@ TEST_F(StageFixture, BlankCroppedByTheFramesIsCountedApart) {
     // the chin) lie beyond the frames too.
     EXPECT_GE(cut->metrics.blankBeyondFrameTexels, extra * 95 / 100);
     EXPECT_LE(cut->metrics.blankBeyondFrameTexels, cut->metrics.blankTexels);
-    // Flags are where they should be: a flagged texel's point lies below the frames' last row
-    // in a view that faces it.
+    // Flags are where they should be: a flagged texel's point (or, for the mirrored profile, its
+    // mirror's) lies below the frames' last row (facing: InverseMapping.TexelsFacingTheCamera…).
     const TexelSurface& s = cropped->surface;
     std::size_t flagged = 0;
     for (std::size_t i = 0; i < cropped->beyondFrame.size(); ++i) {

@@ -177,12 +177,17 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const config::PipelineConfig&
         (void)model::builtinTemplate();  // generated once per process
     }
     if (tmplOk) {
-        // The template's UV layout at the configured atlas size, rasterised now (beside the
-        // detector models' loading) into the texture stage's cache: the first capture then
+        // The template's UV layout at every atlas size a capture may use (the configured
+        // size, and with size_from_photos the smaller ones down to 512), rasterised now (beside
+        // the detector models' loading) into the texture stage's cache: the first capture then
         // costs what every later one does. Fitted meshes keep the template's UVs and
         // triangles, so they hit the cache.
         const auto tp = textureParams(cfg.texture);
-        (void)texture::texelSurface(impl->tmpl().mesh, tp.width, tp.height, tp.threads);
+        for (int size = tp.width; size >= texture::kMinAtlasSize || size == tp.width;
+             size /= 2) {
+            (void)texture::texelSurface(impl->tmpl().mesh, size, size, tp.threads);
+            if (!cfg.texture.sizeFromPhotos) break;
+        }
     }
     auto m = models.get();
     if (!m) return m.error();

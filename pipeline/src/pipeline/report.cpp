@@ -42,6 +42,7 @@ void detail::addTextureMetrics(const texture::TextureResult& tex, json& m, json&
     m["blank_fraction"] = tex.metrics.blankFraction;
     m["blank_beyond_frame_fraction"] = tex.metrics.blankBeyondFrameFraction;
     m["texture_method"] = texture::toString(tex.method);
+    m["texture_size"] = tex.texture.width;  // the atlas edge this capture used
     if (tex.metrics.groundTruth) {
         m["texture_psnr_db"] = tex.metrics.groundTruth->psnr;
         m["texture_ssim"] = tex.metrics.groundTruth->ssim;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <list>
 #include <mutex>
 
 #include "headbooth/pipeline/texture/steps.h"
@@ -13,7 +14,7 @@ namespace headbooth::pipeline::texture {
 
 namespace {
 
-// The last UV rasterisation with the layout it was made for (a copy of the UVs and triangles,
+// A UV rasterisation with the layout it was made for (a copy of the UVs and triangles,
 // compared bytewise: exact, and faster than hashing 1.5 MB per run) and the size.
 struct UvCacheEntry {
     std::vector<core::Vec2f> uvs;
@@ -33,8 +34,12 @@ struct UvCacheEntry {
                (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
     }
 };
+// The last few rasterisations, most recently used first: one layout at the atlas sizes the
+// pipeline chooses between (texture::atlasSizeForView: 512, 1024, 2048 ≈ 70 MB together), so
+// that visitors whose photographs pick different sizes do not evict each other's.
+constexpr std::size_t kUvCacheEntries = 4;
 std::mutex uvCacheMutex;
-UvCacheEntry uvCache;
+std::list<UvCacheEntry> uvCache;
 
 }  // namespace
 
@@ -52,12 +57,14 @@ Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height,
     s.height = height;
     {
         std::lock_guard<std::mutex> lock(uvCacheMutex);
-        if (uvCache.holds(mesh, width, height)) {
-            s.uv = uvCache.uv;
-            s.covered = uvCache.covered;
-            s.coveredCount = uvCache.coveredCount;
-            return s;
-        }
+        for (auto it = uvCache.begin(); it != uvCache.end(); ++it)
+            if (it->holds(mesh, width, height)) {
+                uvCache.splice(uvCache.begin(), uvCache, it);
+                s.uv = it->uv;
+                s.covered = it->covered;
+                s.coveredCount = it->coveredCount;
+                return s;
+            }
     }
     core::RasterOptions ro;
     ro.threads = threads;
@@ -71,7 +78,8 @@ Result<TexelSurface> texelSurface(const core::Mesh& mesh, int width, int height,
     }
     s.uv = std::move(uv);
     std::lock_guard<std::mutex> lock(uvCacheMutex);
-    uvCache = {mesh.uvs, mesh.triangles, width, height, s.uv, s.covered, s.coveredCount};
+    uvCache.push_front({mesh.uvs, mesh.triangles, width, height, s.uv, s.covered, s.coveredCount});
+    if (uvCache.size() > kUvCacheEntries) uvCache.pop_back();
     return s;
 }
 

@@ -80,8 +80,9 @@ TextureParams paramsFromConfig(const config::PipelineTextureConfig& c);
 /// triangles that face `view` well (n·v ≥ 0.7), the photo pixels they cover per unit of UV area,
 /// √(Σ projected area / Σ UV area), times `texelsPerPixel`. A finer atlas than that only
 /// resamples the same photo pixels. `maxSize` when no triangle qualifies.
+constexpr int kMinAtlasSize = 512;  ///< atlasSizeForView's default smallest edge
 int atlasSizeForView(const core::Mesh& mesh, const core::View& view, int maxSize,
-                     int minSize = 512, double texelsPerPixel = 1.4142135623730951);
+                     int minSize = kMinAtlasSize, double texelsPerPixel = 1.4142135623730951);
 
 /// `p` for a `size`-texel square atlas: the size-dependent parameters follow the edge, so the
 /// result looks the same at any size — the normal map's height scale (per-texel differences

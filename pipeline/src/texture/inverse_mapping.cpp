@@ -411,7 +411,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
     for (std::size_t v = 0; v < V; ++v) {
         out[v].texture.colour = ImageF(W, H, 3, core::Uninitialised{});
         out[v].texture.weight = Plane(W, H, core::Uninitialised{});
-        out[v].beyondFrame.assign(static_cast<std::size_t>(W) * H, 0);
+        out[v].beyondFrame.resize(static_cast<std::size_t>(W) * H);  // zeroed per row below
     }
     const int stride = std::max(1, options.stride);
     const int extraStride = std::max(1, options.extraStride);
@@ -457,6 +457,7 @@ Result<std::vector<MappedView>> inverseMapViews(const core::Mesh& mesh, const Te
                     ViewTexture& t = out[v].texture;
                     std::fill_n(t.colour.row(y), static_cast<std::size_t>(W) * 3, 0.f);
                     std::fill_n(&t.weight.data[static_cast<std::size_t>(y) * W], W, 0.f);
+                    std::fill_n(&out[v].beyondFrame[static_cast<std::size_t>(y) * W], W, 0);
                 }
                 mapRow(rc, y, sink);
                 if (mirror) mirrorRow(out[mirrorView].texture, out[mirrorView].direct.data(), y);

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/mesh.h"
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/core/view.h"
@@ -135,6 +136,9 @@ struct ExtraSample {
     std::array<float, 3> extra{};  ///< extra frame, 0..1
 };
 
+/// One byte per texel, row-major; the mapping's workers zero each row before they map it.
+using TexelFlags = std::vector<std::uint8_t, core::DefaultInitAllocator<std::uint8_t>>;
+
 struct MappedView {
     ViewTexture texture;  ///< flash photograph's texture and weights
     /// Per extra frame, its samples at the seen texels with (x + y) % extraStride == 0, in
@@ -149,7 +153,7 @@ struct MappedView {
     /// Per texel, 1 where its surface point faces the view (n·v > 0, in front of the camera)
     /// but projects outside the photograph: the camera's frame cropped it, a wider frame could
     /// have seen it. Unchanged by mirroring (row-major, the surface's size).
-    std::vector<std::uint8_t> beyondFrame;
+    TexelFlags beyondFrame;
 };
 
 /// inverseMap for several views in one pass over the texels: the texel's surface point and

@@ -150,7 +150,7 @@ struct PreparedTexture {
     /// 1 where some camera faced the texel's surface but its photograph's frame cropped it
     /// (MappedView::beyondFrame of the front, the profiles and, for one profile camera, the
     /// mirror texel's): the part of a blank that a wider frame could have seen.
-    std::vector<std::uint8_t> beyondFrame;
+    TexelFlags beyondFrame;
     LightingEstimate lighting;
     MergingLines lines;
     MergeResult merge;

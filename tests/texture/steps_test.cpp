@@ -223,6 +223,7 @@ TEST(BlankFill, TakesTheSurroundingColours) {
         }
     l.at(0, 0) = Label::Outside;
     BlankFillOptions o;
+    o.backSeamBand = 0;  // a ramp, not a head's wrapped layout (BackSeam.* tests that step)
     const BlankFillStats st = fillBlanks(c, l, o, kDefaultVisualFilter);
     EXPECT_EQ(st.blankTexels, 100u);
     EXPECT_EQ(st.regions, 1);
@@ -367,4 +368,33 @@ TEST(Metrics, DetailRetentionAndGroundTruth) {
     EXPECT_GT(g.psnr, 60.0);
     EXPECT_NEAR(g.gain[0], 1.25, 1e-4);
     EXPECT_NEAR(g.ssim, 1.0, 1e-4);
+}
+
+TEST(BackSeam, BothEdgesMeetAtTheirMeanAndNothingBeyondTheBandMoves) {
+    // The left half of the atlas dark, the right half bright (the two sides of the head
+    // compensated differently): after closeBackSeam the edge columns (the same line at the back
+    // of the head) agree, the change fades to 0 at the band's end, outside texels are untouched.
+    const int W = 256, H = 64, band = 32;
+    ImageF c(W, H, 3);
+    LabelMap labels(W, H, Label::Profile);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x)
+            for (int k = 0; k < 3; ++k) c.at(x, y, k) = x < W / 2 ? 0.2f : 0.5f + 0.1f * k;
+    for (int y = 0; y < 8; ++y) labels.data[static_cast<std::size_t>(y) * W + W - 1] = Label::Outside;
+    const ImageF before = c;
+    closeBackSeam(c, labels, band);
+    for (int y = 8; y < H; ++y)
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_NEAR(c.at(0, y, k), c.at(W - 1, y, k), 1e-6f) << y;
+            EXPECT_NEAR(c.at(0, y, k), 0.5f * (0.2f + 0.5f + 0.1f * k), 1e-6f);
+            for (int x = band; x < W - band; ++x) EXPECT_EQ(c.at(x, y, k), before.at(x, y, k));
+            // Monotone towards the edge on each side.
+            for (int x = 1; x < band; ++x) {
+                EXPECT_GE(c.at(x - 1, y, k), c.at(x, y, k));
+                EXPECT_LE(c.at(W - x, y, k), c.at(W - 1 - x, y, k));
+            }
+        }
+    // Rows whose edge is outside the layout are left alone.
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < W; ++x) EXPECT_EQ(c.at(x, y, 0), before.at(x, y, 0));
 }

@@ -1,9 +1,11 @@
 // Blank filling (Lempitsky et al. §3.6), multiband alternative (§3.4), normal map (Kán §3.3),
 // baselines.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -151,10 +153,69 @@ BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptio
         pass.coarse = o.coarse;
         st.regions = compensateRegions(colour, labels, pass).regions;
     }
+    if (o.backSeamBand > 0)
+        closeBackSeam(colour, labels,
+                      std::max(1, static_cast<int>(std::lround(o.backSeamBand * W))), o.threads);
     if (o.bleed > 0)
         pushPullFillImpl(
             colour, [&](std::size_t i) { return labels.data[i] != Label::Outside; }, o.threads);
     return st;
+}
+
+void closeBackSeam(ImageF& colour, const LabelMap& labels, int band, int threads) {
+    const int W = labels.width, H = labels.height;
+    constexpr int kEdge = 3;  // columns averaged on each side
+    if (W < 2 * (band + kEdge) || H == 0) return;
+    auto covered = [&](int x, int y) {
+        return labels.data[static_cast<std::size_t>(y) * W + x] != Label::Outside;
+    };
+    // The step per row where both edges are covered.
+    std::vector<std::array<float, 3>> step(H, {0.f, 0.f, 0.f});
+    std::vector<char> valid(H, 0);
+    for (int y = 0; y < H; ++y) {
+        bool ok = true;
+        for (int k = 0; k < kEdge; ++k) ok = ok && covered(k, y) && covered(W - 1 - k, y);
+        if (!ok) continue;
+        valid[y] = 1;
+        for (int c = 0; c < 3; ++c) {
+            float left = 0, right = 0;
+            for (int k = 0; k < kEdge; ++k) {
+                left += colour.at(k, y, c);
+                right += colour.at(W - 1 - k, y, c);
+            }
+            step[y][c] = (right - left) / kEdge;
+        }
+    }
+    // Smoothed over rows (valid rows only): a noisy row must not streak the band.
+    const int r = std::max(1, band / 4);
+    std::vector<std::array<float, 3>> d(H, {0.f, 0.f, 0.f});
+    for (int y = 0; y < H; ++y) {
+        if (!valid[y]) continue;
+        std::array<double, 3> sum{0, 0, 0};
+        int n = 0;
+        for (int yy = std::max(0, y - r); yy <= std::min(H - 1, y + r); ++yy)
+            if (valid[yy]) {
+                ++n;
+                for (int c = 0; c < 3; ++c) sum[c] += step[yy][c];
+            }
+        for (int c = 0; c < 3; ++c) d[y][c] = static_cast<float>(sum[c] / n);
+    }
+    std::vector<float> fade(band);
+    for (int x = 0; x < band; ++x) {
+        const float t = static_cast<float>(x) / band;
+        fade[x] = 1.f - t * t * (3.f - 2.f * t);
+    }
+    parallelFor(H, threads, [&](int y0, int y1) {
+        for (int y = y0; y < y1; ++y) {
+            if (!valid[y]) continue;
+            for (int x = 0; x < band; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    const float half = 0.5f * d[y][c] * fade[x];
+                    if (covered(x, y)) colour.at(x, y, c) += half;
+                    if (covered(W - 1 - x, y)) colour.at(W - 1 - x, y, c) -= half;
+                }
+        }
+    });
 }
 
 ImageF multibandBlend(const ViewTexture& front, const ViewTexture& profile,

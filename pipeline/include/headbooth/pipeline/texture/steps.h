@@ -323,6 +323,9 @@ struct BlankFillOptions {
     /// Fill the texels outside the UV layout too (push–pull), so that mip-maps and bilinear
     /// lookups at island edges do not pull in black. 0: leave them black.
     int bleed = 1;
+    /// Width of the band on each side of the back seam (fraction of the atlas width) over which
+    /// closeBackSeam evens the two sides out; 0: off.
+    float backSeamBand = 1.f / 16;
     int threads = 0;
 };
 
@@ -333,6 +336,15 @@ struct BlankFillStats {
 
 BlankFillStats fillBlanks(ImageF& colour, LabelMap& labels, const BlankFillOptions& options,
                           const std::array<float, 9>& visualFilter);
+
+/// The layout is cut at the back (u = 0 / 1, docs/architecture.md §3.4): columns 0 and W−1 are
+/// the same line of the head, but the regions beside it are compensated and blank-filled each
+/// from its own side of the atlas (the left and right merging lines, which a front photo lit
+/// from one side makes differ), so the two sides meet there with a step. Per row, the step
+/// d = c(W−1) − c(0) (means of the three edge columns, smoothed over ±`band`/4 rows) is split
+/// between the sides: covered texels at distance x < `band` from the edge move by ±d/2 · f(x/band),
+/// f = 1 − smoothstep, so that both edges take the mean and nothing beyond the band changes.
+void closeBackSeam(ImageF& colour, const LabelMap& labels, int band, int threads = 0);
 
 /// Push–pull hole filling: texels with valid ≤ 0 get a smooth fill from the valid ones
 /// (mask-weighted pyramid down, then coarse-to-fine fill). Valid texels are unchanged. The

@@ -196,10 +196,11 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.albedo = uploadImage(model.texture, true);
     m.normalMap =
         uploadImage(model.normalMap.empty()
-                        // The texture stage's strength, given for 2048 texels, scaled with the
-                        // edge as the stage scales it (texture::setAtlasSize).
+                        // The texture stage's default strength, scaled with the edge as the
+                        // stage scales it (texture::setAtlasSize).
                         ? pipeline::core::normalMapFromAlbedo(
-                              model.texture, 0.01f * static_cast<float>(model.texture.width) / 2048)
+                              model.texture, 0.01f * static_cast<float>(model.texture.width) /
+                                                 pipeline::core::kNormalMapReferenceEdge)
                         : model.normalMap,
                     true);
     m.bounds = pipeline::core::bounds(model.mesh);

@@ -455,3 +455,9 @@ TEST(AtlasSize, SizeDependentParametersFollowTheEdge) {
     setAtlasSize(p, 256);
     EXPECT_EQ(p.merge.minLodRegion, 16);  // the floor: a region of a few texels is noise
 }
+
+TEST(AtlasSize, CandidatesAreWhatTheChoiceCanReturn) {
+    EXPECT_EQ(atlasSizeCandidates(2048), (std::vector<int>{2048, 1024, 512}));
+    EXPECT_EQ(atlasSizeCandidates(256), (std::vector<int>{256}));  // below the minimum: as set
+    EXPECT_EQ(atlasSizeCandidates(8192, 1024), (std::vector<int>{8192, 4096, 2048, 1024}));
+}

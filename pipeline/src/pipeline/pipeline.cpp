@@ -183,11 +183,11 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const config::PipelineConfig&
         // costs what every later one does. Fitted meshes keep the template's UVs and
         // triangles, so they hit the cache.
         const auto tp = textureParams(cfg.texture);
-        for (int size = tp.width; size >= texture::kMinAtlasSize || size == tp.width;
-             size /= 2) {
+        const std::vector<int> sizes = cfg.texture.sizeFromPhotos
+                                           ? texture::atlasSizeCandidates(tp.width)
+                                           : std::vector<int>{tp.width};
+        for (const int size : sizes)
             (void)texture::texelSurface(impl->tmpl().mesh, size, size, tp.threads);
-            if (!cfg.texture.sizeFromPhotos) break;
-        }
     }
     auto m = models.get();
     if (!m) return m.error();

@@ -166,9 +166,7 @@ void closeBackSeam(ImageF& colour, const LabelMap& labels, int band, int threads
     const int W = labels.width, H = labels.height;
     constexpr int kEdge = 3;  // columns averaged on each side
     if (W < 2 * (band + kEdge) || H == 0) return;
-    auto covered = [&](int x, int y) {
-        return labels.data[static_cast<std::size_t>(y) * W + x] != Label::Outside;
-    };
+    auto covered = [&](int x, int y) { return labels.at(x, y) != Label::Outside; };
     // The step per row where both edges are covered.
     std::vector<std::array<float, 3>> step(H, {0.f, 0.f, 0.f});
     std::vector<char> valid(H, 0);

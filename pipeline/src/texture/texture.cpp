@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "headbooth/pipeline/core/image_cv.h"
+#include "headbooth/pipeline/core/normal_map.h"
 #include "headbooth/pipeline/texture/filters.h"
 
 namespace headbooth::pipeline::texture {
@@ -155,9 +156,16 @@ int atlasSizeForView(const core::Mesh& mesh, const core::View& view, int maxSize
     }
     if (pixels <= 0 || uvArea <= 0) return maxSize;
     const double need = texelsPerPixel * std::sqrt(pixels / uvArea);
-    int size = minSize;
-    while (size < maxSize && size < need) size *= 2;
-    return std::min(size, maxSize);
+    const std::vector<int> sizes = atlasSizeCandidates(maxSize, minSize);
+    for (auto it = sizes.rbegin(); it != sizes.rend(); ++it)
+        if (*it >= need) return *it;
+    return maxSize;
+}
+
+std::vector<int> atlasSizeCandidates(int maxSize, int minSize) {
+    std::vector<int> sizes{maxSize};
+    for (int s = maxSize / 2; s >= minSize; s /= 2) sizes.push_back(s);
+    return sizes;
 }
 
 void setAtlasSize(TextureParams& p, int size) {
@@ -170,8 +178,10 @@ void setAtlasSize(TextureParams& p, int size) {
 
 TextureParams paramsFromConfig(const config::PipelineTextureConfig& c) {
     TextureParams p;
+    // The strength (and the LOD region's default) are given for the reference edge.
+    p.width = p.height = core::kNormalMapReferenceEdge;
     p.normalHeightScale = static_cast<float>(c.normalMapStrength);
-    setAtlasSize(p, c.size);  // the strength is given for a 2048-texel atlas
+    setAtlasSize(p, c.size);
     switch (c.method) {
         case config::TextureMethod::Compensate:
             p.method = TextureMethod::Compensate;

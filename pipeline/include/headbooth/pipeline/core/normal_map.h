@@ -17,6 +17,10 @@ namespace headbooth::pipeline::core {
 void normalMapRow(const float* heights, const float* heightsAbove, int width, float heightScale,
                   std::uint8_t* rgb);
 
+/// The atlas edge (texels) for which a normal-map height scale is given: per-texel height
+/// differences grow with the texel's size, so an atlas of edge E uses scale · E / this.
+constexpr int kNormalMapReferenceEdge = 2048;
+
 /// The normal map of an 8-bit image: the grey of its first three channels (or of its one
 /// channel) as height. Same size, 3 channels.
 Image8 normalMapFromAlbedo(const Image8& albedo, float heightScale = 0.01f);

@@ -84,6 +84,10 @@ constexpr int kMinAtlasSize = 512;  ///< atlasSizeForView's default smallest edg
 int atlasSizeForView(const core::Mesh& mesh, const core::View& view, int maxSize,
                      int minSize = kMinAtlasSize, double texelsPerPixel = 1.4142135623730951);
 
+/// The edges atlasSizeForView may return for `maxSize` and `minSize`, largest first: `maxSize`,
+/// then halved while at least `minSize`.
+std::vector<int> atlasSizeCandidates(int maxSize, int minSize = kMinAtlasSize);
+
 /// `p` for a `size`-texel square atlas: the size-dependent parameters follow the edge, so the
 /// result looks the same at any size — the normal map's height scale (per-texel differences
 /// grow as texels get larger) and the smallest level-of-detail region (an area in texels).

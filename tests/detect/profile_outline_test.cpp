@@ -91,4 +91,29 @@ TEST(ProfileOutline, QuiffOverTheForeheadIsNotTheNose) {
     }
 }
 
+// A fringe of hair over the forehead meets the skin in a notch 0.3 head heights above the nose
+// tip, deeper behind the fringe and the nose than the shallow nasion below it (021 left, 022
+// left, 025, 028 right, 034 left and 038 right in the development set): the nasion is the
+// deepest point where a nasion lies, not the deepest point between the hair and the nose.
+TEST(ProfileOutline, NotchUnderAFringeIsNotTheNasion) {
+    std::vector<cv::Point> head = kHead;
+    const cv::Point nasion(255, 305);
+    for (auto& p : head)
+        if (p == cv::Point(268, 300)) p = nasion;  // a shallow nasion
+    // The fringe: hair swept forward from the crown, ending on the forehead at y ≈ 250.
+    const std::vector<cv::Point> fringe = {{330, 140}, {250, 170}, {212, 215}, {225, 240},
+                                           {266, 252}, {268, 230}};
+    for (bool mirror : {false, true}) {
+        const Drawn d = draw({head, fringe}, mirror);
+        const auto side = mirror ? core::ProfileSide::Right : core::ProfileSide::Left;
+        const auto r = analyse(d, side);
+        ASSERT_TRUE(r) << (mirror ? "mirrored: " : "") << r.error().message;
+        ASSERT_TRUE(r->landmarks.count("nasion"));
+        const auto& n = r->landmarks.at("nasion").position;
+        const double x = mirror ? kSize - 1 - nasion.x : nasion.x;
+        EXPECT_NEAR(n.x(), x, 6) << (mirror ? "mirrored" : "");
+        EXPECT_NEAR(n.y(), nasion.y, 12) << (mirror ? "mirrored" : "");
+    }
+}
+
 }  // namespace

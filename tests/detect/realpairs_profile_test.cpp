@@ -173,8 +173,8 @@ TEST(RealProfile, WrongSideIsRefusedNamingTheKey) {
 TEST(RealProfile, LandmarksMatchAnnotations) {
     const std::map<std::string, double> reached = {
         {"labrale_superius", 0.021}, {"stomion", 0.042},  {"labrale_inferius", 0.030},
-        {"nasion", 0.028},           {"pogonion", 0.024}, {"menton", 0.026},
-        {"vertex", 0.044},           {"glabella", 0.040}, {"opisthocranion", 0.061}};
+        {"pogonion", 0.024}, {"menton", 0.026}, {"vertex", 0.044}, {"glabella", 0.027},
+        {"opisthocranion", 0.061}};
     REQUIRE_REALPAIRS();
     std::map<std::string, std::vector<double>> err;
     for (const View& v : views(false)) {

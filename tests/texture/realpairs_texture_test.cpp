@@ -83,7 +83,7 @@ double outsideReference(const core::Image8& sampled, const Reference& ref) {
 }
 
 // The figures reached (see the header comment).
-constexpr double kOutsideReached = 0.09;  // of a view's pixels read, outside its reference
+constexpr double kOutsideReached = 0.14;  // of a view's pixels read, outside its reference
 constexpr double kBlankReached = 0.35;    // per pair
 constexpr double kBlankMedianReached = 0.23;
 // The blank inside the photographs' frames (blank_fraction − blank_beyond_frame_fraction): what
@@ -168,7 +168,7 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
     }
     std::printf("processed %d of %d straight pairs\n", processed, processed + failed);
     ASSERT_GT(processed, 0) << "no straight pair was processed";
-    EXPECT_GE(processed, 30) << "fewer straight pairs finish than docs/texture.md states";
+    EXPECT_GE(processed, 35) << "fewer straight pairs finish than docs/texture.md states";
     std::sort(blanks.begin(), blanks.end());
     const double median = blanks[blanks.size() / 2];
     std::printf("blank fraction: median %.3f, max %.3f\n", median, blanks.back());

@@ -274,16 +274,23 @@ Result<ProfileDetection> analyseProfile(const Image8& rgb, const Silhouette& sil
     }
     auto inY = [&](int i, double y0, double y1) { return fc[i].y() >= y0 && fc[i].y() <= y1; };
     // Nasion: the deepest point of the contour inside the convex hull of the stretch from
-    // 0.4·Hf above the pronasale down to it (the hull spans the glabella and the nose tip).
+    // 0.4·Hf above the pronasale down to it (the hull spans the glabella and the nose tip),
+    // its depth weighted by where a nasion lies: 0.16·Hf above the pronasale, σ = 0.08·Hf
+    // (0.11–0.21 on the annotated real profiles). Unweighted, a notch where a fringe of hair
+    // meets the forehead, 0.3·Hf up, is deeper on 9 of the 38 real profiles.
     int top = prn;
     while (top > 0 && fc[top - 1].y() >= py - 0.4 * Hf) --top;
     int nas = -1;
     {
         const auto depth = hullDepth(q, top, prn);
-        double best = 0;
-        for (int i = top; i < prn; ++i)
-            if (fc[i].y() <= py - 0.06 * Hf && depth[i] > best) best = depth[i], nas = i;
-        put("nasion", fc, nas, std::clamp(best / (0.02 * Hf), 0.0, 1.0));
+        double best = 0, bestDepth = 0;
+        for (int i = top; i < prn; ++i) {
+            if (fc[i].y() > py - 0.06 * Hf) continue;
+            const double z = ((py - fc[i].y()) / Hf - 0.16) / 0.08;
+            const double score = depth[i] * std::exp(-0.5 * z * z);
+            if (score > best) best = score, bestDepth = depth[i], nas = i;
+        }
+        put("nasion", fc, nas, std::clamp(bestDepth / (0.02 * Hf), 0.0, 1.0));
     }
     // Glabella: walking up from the nasion, the first maximum of the anterior coordinate (it
     // counts once the contour has retreated from it by `delta`).

@@ -111,8 +111,10 @@ TEST(RealLooks, FrontSilhouetteKeepsDarkHairOnDarkCurtain) {
         const detect::Silhouette& sil = r->sil;
         const double v = detect_test::iou(sil.mask, l.gtFront);
         // The top of the head (the dark crown on the dark curtain) is what a colour-only cut
-        // leaves out: its row must be within 6 % of the head height of the truth (0 / 1.1 /
-        // 0.9 % on seeds 1 / 2 / 3), and the open eyes must not read as closed.
+        // leaves out: its row must be within 6 % of the head height of the truth (0 / 3.3 /
+        // 0.8 % on seeds 1 / 2 / 3), and the open eyes must not read as closed. The IoU bound
+        // needs the refinement's half-way condition (silhouette_front.cpp): without it the
+        // outline takes in the JPEG's blur round the head (IoU 0.926–0.942; with it 0.962).
         int gtTop = -1;
         for (int y = 0; y < l.gtFront.height && gtTop < 0; ++y)
             for (int x = 0; x < l.gtFront.width; ++x)
@@ -126,7 +128,7 @@ TEST(RealLooks, FrontSilhouetteKeepsDarkHairOnDarkCurtain) {
         const double topError = std::abs(sil.box.y - gtTop) / headH;
         meanTopError += topError / 3;
         EXPECT_LE(topError, 0.06) << "seed " << seed;
-        EXPECT_GE(v, 0.92) << "seed " << seed;
+        EXPECT_GE(v, 0.95) << "seed " << seed;
         EXPECT_FALSE(has(w, "EyesClosed")) << "seed " << seed;
         EXPECT_FALSE(has(w, "FaceTurned")) << "seed " << seed << " yaw " << det.yawDeg;
     }

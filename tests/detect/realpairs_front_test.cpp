@@ -148,8 +148,8 @@ TEST(RealFront, DetectsEveryFrontWithoutFalseWarnings) {
 // Minimum per image and median of the front silhouette's IoU against the reference masks.
 // The target is 0.96 per image; these bounds are what the method reaches today
 // (docs/detection.md "front silhouette"), so that a regression fails.
-constexpr double kMinIoU = 0.78;
-constexpr double kMedianIoU = 0.91;
+constexpr double kMinIoU = 0.79;
+constexpr double kMedianIoU = 0.925;
 
 TEST(RealFront, SilhouetteMatchesReferenceMasks) {
     const std::string root = realpairs();

@@ -168,7 +168,7 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
     }
     std::printf("processed %d of %d straight pairs\n", processed, processed + failed);
     ASSERT_GT(processed, 0) << "no straight pair was processed";
-    EXPECT_GE(processed, 35) << "fewer straight pairs finish than docs/texture.md states";
+    EXPECT_GE(processed, 36) << "fewer straight pairs finish than docs/texture.md states";
     std::sort(blanks.begin(), blanks.end());
     const double median = blanks[blanks.size() / 2];
     std::printf("blank fraction: median %.3f, max %.3f\n", median, blanks.back());

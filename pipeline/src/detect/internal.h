@@ -52,9 +52,12 @@ void seededGrabCut(const cv::Mat& image, cv::Mat& mask, int iterations);
 /// `roiSize` pixels downscaled by `s`): in the band where `fgSmall` is uncertain, a pixel far
 /// from the local backdrop statistics is head (silhouette.cpp). `fullRes(rect)` gives the region's
 /// full-resolution image inside `rect` (region coordinates), in the same 3-channel 8-bit features
-/// as `small`; it is asked once, for the band's bounding box. Returns the roiSize mask.
+/// as `small`; it is asked once, for the band's bounding box. With `halfWay` > 0, where the
+/// head next to the outline differs clearly from the backdrop, a pixel must also lie that share
+/// of the way from the backdrop to the head's colour there. Returns the roiSize mask.
 cv::Mat refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& fullRes, cv::Size roiSize,
-                       const cv::Mat& small, const cv::Mat& fgSmall, double s);
+                       const cv::Mat& small, const cv::Mat& fgSmall, double s,
+                       float halfWay = 0.f);
 
 /// True when the face outline (jaw 0–16), the brows (17–26) and the nasion (27) were found, as
 /// the dlib detector finds them; the classic detector does not.

@@ -69,7 +69,7 @@ Result<HeadPrior> frontPrior(const FrontDetection& f, cv::Size size) {
 
 cv::Mat internal::refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& fullRes,
                                  cv::Size roiSize, const cv::Mat& small, const cv::Mat& fgSmall,
-                                 double s) {
+                                 double s, float halfWay) {
     cv::Mat sureFg, notBg;
     cv::erode(fgSmall, sureFg, cv::Mat(), cv::Point(-1, -1), 2);
     cv::dilate(fgSmall, notBg, cv::Mat(), cv::Point(-1, -1), 2);
@@ -108,11 +108,29 @@ cv::Mat internal::refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& 
     const auto [x0, x1] = fullSpan(bandBox.x, bandBox.br().x, sw, roiSize.width);
     const auto [y0, y1] = fullSpan(bandBox.y, bandBox.br().y, sh, roiSize.height);
     const cv::Mat read = bandBox.empty() ? cv::Mat() : fullRes(cv::Rect(x0, y0, x1 - x0, y1 - y0));
+    // The head's own colour next to its outline: the mean of the sure-foreground pixels of
+    // the small image within reach (the band is ±2 small pixels wide, so the sure foreground
+    // lies at most 4 small pixels from any pixel of it); like the backdrop's statistics it
+    // varies slowly, so it is taken per small pixel.
+    cv::Mat rim;
+    if (halfWay > 0) {
+        rim = cv::Mat(small.size(), CV_32FC4, cv::Scalar::all(0));
+        for (int y = 0; y < small.rows; ++y) {
+            const cv::Vec3b* src = small.ptr<cv::Vec3b>(y);
+            const std::uint8_t* fg = sureFg.ptr<std::uint8_t>(y);
+            cv::Vec4f* r = rim.ptr<cv::Vec4f>(y);
+            for (int x = 0; x < small.cols; ++x)
+                if (fg[x]) r[x] = cv::Vec4f(1.f, src[x][0], src[x][1], src[x][2]);
+        }
+        cv::boxFilter(rim, rim, -1, cv::Size(9, 9), cv::Point(-1, -1), false,
+                      cv::BORDER_CONSTANT);
+    }
     for (int y = bandBox.empty() ? y1 : y0; y < y1; ++y) {
         const int ys = std::min(sh - 1, static_cast<int>(y * s));
         const std::uint8_t* band = bandSmall.ptr<std::uint8_t>(ys);
         const cv::Vec<float, 5>* st = stats.ptr<cv::Vec<float, 5>>(ys);
         const cv::Vec3b* px = read.ptr<cv::Vec3b>(y - y0);  // column x is px[x - x0]
+        const cv::Vec4f* head = rim.empty() ? nullptr : rim.ptr<cv::Vec4f>(ys);
         std::uint8_t* o = out.ptr<std::uint8_t>(y);
         for (int x = x0; x < x1; ++x) {
             const int xs = std::min(sw - 1, static_cast<int>(x * s));
@@ -123,7 +141,18 @@ cv::Mat internal::refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& 
             const float var = std::max(0.f, q[4] / n - mean.dot(mean));
             const cv::Vec3f d = cv::Vec3f(px[x - x0][0], px[x - x0][1], px[x - x0][2]) - mean;
             const float limit = kSigmas * std::sqrt(var) + kNoise;
-            o[x] = d.dot(d) > limit * limit ? 255 : 0;
+            bool isHead = d.dot(d) > limit * limit;
+            // Where the head next to the outline stands clearly apart from the backdrop, a
+            // pixel is head only when it lies `halfWay` of the way from the backdrop to that
+            // colour: the optics and the JPEG blur the edge over 2–3 pixels, and a pixel with
+            // a fifth of the head in it already differs from the backdrop by the limit.
+            if (head && isHead && head[xs][0] >= 4.f) {
+                const cv::Vec4f& h = head[xs];
+                const cv::Vec3f e = cv::Vec3f(h[1] / h[0], h[2] / h[0], h[3] / h[0]) - mean;
+                const float ee = e.dot(e);
+                if (ee > 4.f * limit * limit) isHead = d.dot(e) >= halfWay * ee;
+            }
+            o[x] = isHead ? 255 : 0;
         }
     }
     // The median only changes pixels within its radius of the outline: it runs on the outline's

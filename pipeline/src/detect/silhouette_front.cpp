@@ -244,8 +244,11 @@ cv::Mat frontHeadMask(const cv::Mat& bgr, const FrontDetection& f) {
     cv::Mat plateFull;
     cv::resize(plate3, plateFull, roi.size(), 0, 0, cv::INTER_LINEAR);
     const cv::Mat photo = bgr(roi);
+    // Half-way to the head's colour at the outline (internal.h): on the real fronts the outline
+    // otherwise takes in the 1–2 px of blur around the hair and the cheeks (median IoU against
+    // the reference masks 0.918 without, 0.930 with it).
     refineBoundary([&](const cv::Rect& r) { return features(lumaChroma(photo(r)), plateFull(r)); },
-                   roi.size(), feat, fgSmall, s)
+                   roi.size(), feat, fgSmall, s, 0.5f)
         .copyTo(full(roi));
     gateBelowEars(bgr, f, fh, full);
     return full;

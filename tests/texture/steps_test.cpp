@@ -117,19 +117,31 @@ TEST(MergingLines, StripesComeFromTheWeights) {
     EXPECT_EQ(findStripes(wf, none, MergingLineOptions{}).error().code, Errc::NoOverlap);
 }
 
-TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
-    const int W = 40, H = 30;
+// A 40 × 30 atlas, all covered: the front (colour 0.2) seen at 0.8, the profile (0.7) at 0.5
+// except a 6 × 10 "side of the nose" at 0.9 inside the front part; merging lines at columns 8
+// and 32.
+struct MergeScene {
+    static constexpr int W = 40, H = 30;
     TexelSurface s;
-    s.width = W, s.height = H;
-    s.covered.assign(W * H, 1);
-    ViewTexture f{ImageF(W, H, 3, 0.2f), Plane(W, H, 0.8f)},
-        p{ImageF(W, H, 3, 0.7f), Plane(W, H, 0.5f)};
-    for (int y = 10; y < 20; ++y)
-        for (int x = 18; x < 24; ++x) p.weight.at(x, y) = 0.9f;  // "side of the nose"
-    p.weight.at(30, 5) = 0.95f;  // a speck smaller than minLodRegion
+    ViewTexture f{ImageF(W, H, 3, 0.2f), Plane(W, H, 0.8f)};
+    ViewTexture p{ImageF(W, H, 3, 0.7f), Plane(W, H, 0.5f)};
     MergingLines lines;
-    lines.left.assign(H, 8);
-    lines.right.assign(H, 32);
+    MergeScene() {
+        s.width = W, s.height = H;
+        s.covered.assign(W * H, 1);
+        for (int y = 10; y < 20; ++y)
+            for (int x = 18; x < 24; ++x) p.weight.at(x, y) = 0.9f;
+        lines.left.assign(H, 8);
+        lines.right.assign(H, 32);
+    }
+};
+
+TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
+    MergeScene sc;
+    const TexelSurface& s = sc.s;
+    ViewTexture &f = sc.f, &p = sc.p;
+    p.weight.at(30, 5) = 0.95f;  // a speck smaller than minLodRegion
+    const MergingLines& lines = sc.lines;
     const MergeResult m = mergeTextures(f, p, s, lines, MergeOptions{});
     EXPECT_EQ(m.lodRegions, 0);  // 60 texels < 64
     MergeOptions small;
@@ -144,6 +156,50 @@ TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
     EXPECT_EQ(m2.labels.at(32, 0), Label::Profile);  // on the right line: profile
     EXPECT_FLOAT_EQ(m2.colour.at(20, 15, 0), 0.7f);
     EXPECT_FLOAT_EQ(m2.colour.at(12, 15, 0), 0.2f);
+}
+
+// A run of w_f < w_p that reaches a merging line is not a level-of-detail region: the line
+// already chose there (the front core may end where the front sees well but the profile
+// better). Islands inside the front part still go to the profile.
+TEST(Merge, LevelOfDetailRegionsAreIslandsInsideTheFrontPart) {
+    MergeScene sc;
+    const int H = MergeScene::H;
+    const TexelSurface& s = sc.s;
+    ViewTexture &f = sc.f, &p = sc.p;
+    for (int y = 0; y < H; ++y)
+        for (int x = 9; x < 14; ++x) p.weight.at(x, y) = 0.9f;  // along the left line
+    MergeOptions o;
+    o.minLodRegion = 10;
+    const MergeResult m = mergeTextures(f, p, s, sc.lines, o);
+    EXPECT_EQ(m.lodRegions, 1);
+    EXPECT_EQ(m.lodTexels, 60u);
+    EXPECT_EQ(m.labels.at(20, 15), Label::Profile);
+    EXPECT_EQ(m.labels.at(10, 15), Label::Front);
+    EXPECT_EQ(m.labels.at(13, 15), Label::Front);
+}
+
+// The front core reaches as far out as the front sees at frontCoreMinWeight, even where the
+// profile sees better; with 0 it ends where the profile's weight overtakes the front's.
+TEST(MergingLines, FrontCoreReachesWhereTheFrontStillSeesWell) {
+    const int W = 64, H = 4;
+    Plane wf(W, H, 0.f), wp(W, H, 0.f);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            const double a = std::abs(x + 0.5 - W / 2.0) / (W / 2.0) * 1.5;  // 0 … 1.5 rad
+            wf.at(x, y) = static_cast<float>(std::max(0.0, std::cos(a)));
+            wp.at(x, y) = static_cast<float>(std::max(0.0, std::sin(a)));
+        }
+    const auto plain = frontCore(wf, wp, 1.f / 20);
+    const auto wide = frontCore(wf, wp, 1.f / 20, 0.5f);
+    for (int y = 0; y < H; ++y) {
+        // w_f ≥ w_p up to 45° (a = π/4), w_f ≥ 0.5 up to 60° (a = π/3).
+        EXPECT_GE(wf.at(wide[1][y], y), 0.5f);
+        EXPECT_LT(wf.at(wide[1][y] + 1, y), 0.5f);
+        EXPECT_GE(wf.at(plain[1][y], y), wp.at(plain[1][y], y));
+        EXPECT_LT(wf.at(plain[1][y] + 1, y), wp.at(plain[1][y] + 1, y));
+        EXPECT_GT(wide[1][y], plain[1][y]);
+        EXPECT_LT(wide[0][y], plain[0][y]);
+    }
 }
 
 TEST(Mirror, FillsTheUnseenSideFromTheMirroredTexel) {

@@ -49,7 +49,8 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
     return s;
 }
 
-std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run) {
+std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run,
+                                          float minWeight) {
     const int W = wf.width, H = wf.height;
     std::array<std::vector<int>, 2> core{std::vector<int>(H, -1), std::vector<int>(H, -1)};
     const int maxRun = std::max(1, static_cast<int>(std::lround(run * W)));
@@ -61,7 +62,7 @@ std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, floa
             int profileRun = 0, last = -1;
             for (int x = side ? W / 2 : W / 2 - 1; x >= 0 && x < W; x += step) {
                 const float f = wf.at(x, y), p = wp.at(x, y);
-                if (f > 0 && f >= p) {
+                if (f > 0 && (f >= p || (minWeight > 0 && f >= minWeight))) {
                     last = x;
                     profileRun = 0;
                 } else if (p > f && ++profileRun >= maxRun) {
@@ -149,7 +150,7 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     if (!stripes) return stripes.error();
     MergingLines lines;
     lines.stripes = *stripes;
-    lines.core = frontCore(front.weight, profile.weight, o.frontCoreRun);
+    lines.core = frontCore(front.weight, profile.weight, o.frontCoreRun, o.frontCoreMinWeight);
     // ĉ is needed inside the stripes only: stripe-wide images, no full-size buffers. The four
     // filters (2 stripes × front, profile) are independent: one per thread (each filter's own
     // passes then single-threaded; the same values for any thread count).
@@ -239,13 +240,14 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
             comp.clear();
             stack.assign(1, {static_cast<int>(s % W), static_cast<int>(s / W)});
             cand[s] = 2;
-            bool frontBlank = false;
+            bool frontBlank = false, atLine = false;
             while (!stack.empty()) {
                 const auto [x, y] = stack.back();
                 stack.pop_back();
                 const int i = y * W + x;
                 comp.push_back(i);
                 if (wf.data[i] <= 0) frontBlank = true;
+                if (x <= lines.left[y] + 1 || x >= lines.right[y] - 1) atLine = true;
                 const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
                 for (const auto& q : nb) {
                     if (q[0] < 0 || q[1] < 0 || q[0] >= W || q[1] >= H) continue;
@@ -257,6 +259,10 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
                 }
             }
             if (static_cast<int>(comp.size()) < options.minLodRegion && !frontBlank) continue;
+            // A level-of-detail region is an island inside the front part (the sides of the
+            // nose); a run of w_f < w_p reaching a merging line is the front core's
+            // (MergingLineOptions::frontCoreMinWeight), where the line already chose.
+            if (atLine && !frontBlank) continue;
             ++m.lodRegions;
             m.lodTexels += comp.size();
             for (int i : comp) m.labels.data[i] = Label::Profile;

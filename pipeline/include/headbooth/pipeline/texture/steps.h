@@ -231,6 +231,9 @@ struct MergingLineOptions {
     /// which the level-of-detail regions give to the profile). A merging line inside the core
     /// costs K per core texel it hands to the profile. 0: no core.
     float frontCoreRun = 1.f / 20;
+    /// A texel the front sees at least this well (w_f = n·v) belongs to the front core even
+    /// where the profile sees it better. 0: the core is w_f ≥ w_p only.
+    float frontCoreMinWeight = 0.5f;
     int threads = 0;
     MergingLineOptions();
 };
@@ -258,8 +261,9 @@ Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered,
                      const MergingLineOptions& options, const std::vector<int>* core = nullptr);
 
 /// The front core's outermost column per row on each side (left: u < 0.5, right), -1 where the
-/// row has none (MergingLineOptions::frontCoreRun).
-std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run);
+/// row has none (MergingLineOptions::frontCoreRun, frontCoreMinWeight).
+std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run,
+                                          float minWeight = 0.f);
 
 /// Minimum-penalty 8-connected path from the top to the bottom row (dynamic programming):
 /// column of the path per row, in stripe coordinates (0 .. width-1).

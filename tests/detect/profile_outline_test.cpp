@@ -93,8 +93,9 @@ TEST(ProfileOutline, QuiffOverTheForeheadIsNotTheNose) {
 
 // A fringe of hair over the forehead meets the skin in a notch 0.3 head heights above the nose
 // tip, deeper behind the fringe and the nose than the shallow nasion below it (021 left, 022
-// left, 025, 028 right, 034 left and 038 right in the development set): the nasion is the
-// deepest point where a nasion lies, not the deepest point between the hair and the nose.
+// left, 025 left and right, 026 right, 028 right, 034 left and 038 right in the development
+// set): the nasion is the deepest point where a nasion lies, not the deepest point between
+// the hair and the nose.
 TEST(ProfileOutline, NotchUnderAFringeIsNotTheNasion) {
     std::vector<cv::Point> head = kHead;
     const cv::Point nasion(255, 305);

@@ -83,7 +83,10 @@ double outsideReference(const core::Image8& sampled, const Reference& ref) {
 }
 
 // The figures reached (see the header comment).
-constexpr double kOutsideReached = 0.14;  // of a view's pixels read, outside its reference
+// Of a view's pixels read, outside its reference mask: the front's silhouettes keep less
+// clothing than the profile's (docs/texture.md).
+constexpr double kFrontOutsideReached = 0.07;
+constexpr double kProfileOutsideReached = 0.14;
 constexpr double kBlankReached = 0.35;    // per pair
 constexpr double kBlankMedianReached = 0.23;
 // The blank inside the photographs' frames (blank_fraction − blank_beyond_frame_fraction): what
@@ -152,7 +155,7 @@ TEST(RealTexture, SamplesInsideReferenceMasksAndBlankFilling) {
                 std::snprintf(text, sizeof text, "  %s: %.2f %% read outside", view.c_str(),
                               100 * outside);
                 line += text;
-                EXPECT_LE(outside, kOutsideReached)
+                EXPECT_LE(outside, view == "front" ? kFrontOutsideReached : kProfileOutsideReached)
                     << subject << "/front+" << side << ": of the photo pixels the " << view
                     << " texture read, " << 100 * outside << " % lie outside the reference mask";
             }

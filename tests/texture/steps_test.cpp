@@ -158,24 +158,37 @@ TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
     EXPECT_FLOAT_EQ(m2.colour.at(12, 15, 0), 0.2f);
 }
 
-// A run of w_f < w_p that reaches a merging line is not a level-of-detail region: the line
-// already chose there (the front core may end where the front sees well but the profile
-// better). Islands inside the front part still go to the profile.
-TEST(Merge, LevelOfDetailRegionsAreIslandsInsideTheFrontPart) {
+// The band that the front core's minimum weight adds beyond the w_f ≥ w_p core (w_f < w_p,
+// but the front sees it at least that well) is no level-of-detail region: it stays front on
+// either side, next to the merging line or one column off it; islands inside the core still
+// go to the profile.
+TEST(Merge, LevelOfDetailRegionsStayInsideTheWeightCore) {
     MergeScene sc;
     const int H = MergeScene::H;
     const TexelSurface& s = sc.s;
     ViewTexture &f = sc.f, &p = sc.p;
-    for (int y = 0; y < H; ++y)
-        for (int x = 9; x < 14; ++x) p.weight.at(x, y) = 0.9f;  // along the left line
+    for (int y = 0; y < H; ++y) {
+        for (int x = 9; x < 14; ++x) p.weight.at(x, y) = 0.9f;   // at the left line
+        for (int x = 27; x < 31; ++x) p.weight.at(x, y) = 0.9f;  // one column off the right one
+    }
+    MergingLines lines = sc.lines;
+    lines.lodCore[0].assign(H, 14);  // the w_f ≥ w_p core: columns 14 … 26
+    lines.lodCore[1].assign(H, 26);
+    lines.lodKeepWeight = 0.5f;      // the front's 0.8 is above it
     MergeOptions o;
     o.minLodRegion = 10;
-    const MergeResult m = mergeTextures(f, p, s, sc.lines, o);
+    const MergeResult m = mergeTextures(f, p, s, lines, o);
     EXPECT_EQ(m.lodRegions, 1);
     EXPECT_EQ(m.lodTexels, 60u);
     EXPECT_EQ(m.labels.at(20, 15), Label::Profile);
-    EXPECT_EQ(m.labels.at(10, 15), Label::Front);
-    EXPECT_EQ(m.labels.at(13, 15), Label::Front);
+    for (int x : {9, 13, 27, 30}) EXPECT_EQ(m.labels.at(x, 15), Label::Front) << x;
+    // Without a core, or where the front sees the band less well than the minimum weight,
+    // every w_f < w_p component between the lines is a candidate.
+    const MergeResult all = mergeTextures(f, p, s, sc.lines, o);
+    EXPECT_EQ(all.lodRegions, 3);
+    EXPECT_EQ(all.labels.at(9, 15), Label::Profile);
+    lines.lodKeepWeight = 0.85f;
+    EXPECT_EQ(mergeTextures(f, p, s, lines, o).lodRegions, 3);
 }
 
 // The front core reaches as far out as the front sees at frontCoreMinWeight, even where the

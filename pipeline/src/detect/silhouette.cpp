@@ -60,10 +60,13 @@ Result<HeadPrior> frontPrior(const FrontDetection& f, cv::Size size) {
 // upsampled, is right to about 1/s pixels. In the band where the coarse mask is uncertain
 // (between its eroded and dilated versions) each full-resolution pixel is tested against the
 // local background: a backdrop is smooth, so a pixel more than 2.5 local standard deviations
-// (plus the sensor noise) from the local background mean is head. The head itself is not
-// modelled: its rim is dark under a flash at the camera (n·l → 0) and hair is any colour, so
-// a "closer to the head mean" test would shave the outline. The local statistics come from
-// box-filtered sums over the sure background of the *downscaled* image (they vary slowly), so
+// (plus the sensor noise) from the local background mean is head. The head is modelled only
+// next to its outline, and only on request (`halfWay`): its rim is dark under a flash at the
+// camera (n·l → 0) and hair is any colour, so a test against the head's mean colour would
+// shave the outline; the local mean of the sure head within 4 small pixels follows the rim.
+// On the synthetic fixtures (flash at the camera) it still shaves about 0.01 of IoU off seed 3's
+// dark rim; on the real fronts it removes the blur the plain test takes in. The local
+// statistics come from box-filtered sums over the *downscaled* image (they vary slowly), so
 // the full-resolution cost is one pass over the uncertain band's bounding box.
 }  // namespace
 
@@ -113,7 +116,7 @@ cv::Mat internal::refineBoundary(const std::function<cv::Mat(const cv::Rect&)>& 
     // lies at most 4 small pixels from any pixel of it); like the backdrop's statistics it
     // varies slowly, so it is taken per small pixel.
     cv::Mat rim;
-    if (halfWay > 0) {
+    if (halfWay > 0 && !bandBox.empty()) {
         rim = cv::Mat(small.size(), CV_32FC4, cv::Scalar::all(0));
         for (int y = 0; y < small.rows; ++y) {
             const cv::Vec3b* src = small.ptr<cv::Vec3b>(y);

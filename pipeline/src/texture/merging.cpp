@@ -151,6 +151,10 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     MergingLines lines;
     lines.stripes = *stripes;
     lines.core = frontCore(front.weight, profile.weight, o.frontCoreRun, o.frontCoreMinWeight);
+    if (o.frontCoreMinWeight > 0) {
+        lines.lodCore = frontCore(front.weight, profile.weight, o.frontCoreRun);
+        lines.lodKeepWeight = o.frontCoreMinWeight;
+    }
     // ĉ is needed inside the stripes only: stripe-wide images, no full-size buffers. The four
     // filters (2 stripes × front, profile) are independent: one per thread (each filter's own
     // passes then single-threaded; the same values for any thread count).
@@ -209,6 +213,9 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
     // Labels by the lines and, in the same pass, the level-of-detail candidates
     // T_p = {w_f < w_p} inside the front part.
     std::vector<std::uint8_t> cand(options.levelOfDetail ? static_cast<std::size_t>(W) * H : 0);
+    const bool keepBand = lines.lodKeepWeight > 0 &&
+                          lines.lodCore[0].size() == static_cast<std::size_t>(H) &&
+                          lines.lodCore[1].size() == static_cast<std::size_t>(H);
     parallelFor(H, options.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y)
             for (int x = 0; x < W; ++x) {
@@ -219,7 +226,15 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
                 }
                 const bool central = x > lines.left[y] && x < lines.right[y];
                 m.labels.data[i] = central ? Label::Front : Label::Profile;
-                if (central && options.levelOfDetail) cand[i] = wf.data[i] < wp.data[i];
+                if (central && options.levelOfDetail) {
+                    // Not in the band the core's minimum weight adds beyond the w_f ≥ w_p core.
+                    bool band = false;
+                    if (keepBand && wf.data[i] >= lines.lodKeepWeight) {
+                        const int c = lines.lodCore[x < W / 2 ? 0 : 1][y];
+                        band = c >= 0 && (x < W / 2 ? x < c : x > c);
+                    }
+                    cand[i] = !band && wf.data[i] < wp.data[i];
+                }
             }
     });
     if (options.levelOfDetail) {
@@ -240,14 +255,13 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
             comp.clear();
             stack.assign(1, {static_cast<int>(s % W), static_cast<int>(s / W)});
             cand[s] = 2;
-            bool frontBlank = false, atLine = false;
+            bool frontBlank = false;
             while (!stack.empty()) {
                 const auto [x, y] = stack.back();
                 stack.pop_back();
                 const int i = y * W + x;
                 comp.push_back(i);
                 if (wf.data[i] <= 0) frontBlank = true;
-                if (x <= lines.left[y] + 1 || x >= lines.right[y] - 1) atLine = true;
                 const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
                 for (const auto& q : nb) {
                     if (q[0] < 0 || q[1] < 0 || q[0] >= W || q[1] >= H) continue;
@@ -259,10 +273,6 @@ MergeResult mergeTextures(const ViewTexture& front, const ViewTexture& profile,
                 }
             }
             if (static_cast<int>(comp.size()) < options.minLodRegion && !frontBlank) continue;
-            // A level-of-detail region is an island inside the front part (the sides of the
-            // nose); a run of w_f < w_p reaching a merging line is the front core's
-            // (MergingLineOptions::frontCoreMinWeight), where the line already chose.
-            if (atLine && !frontBlank) continue;
             ++m.lodRegions;
             m.lodTexels += comp.size();
             for (int i : comp) m.labels.data[i] = Label::Profile;

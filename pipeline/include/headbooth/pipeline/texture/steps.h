@@ -226,10 +226,11 @@ struct MergingLineOptions {
     float stripeRowFraction = 0.25f;
     /// The front covers the face up to the cheeks' outline: per row, the front core is the run
     /// of columns out from the atlas centre (u = 0.5) that the front sees at least as well as
-    /// the profile (w_f ≥ w_p, w_f > 0), ended by `frontCoreRun` consecutive columns the
-    /// profile sees better (as a fraction of the width: longer than the sides of the nose,
-    /// which the level-of-detail regions give to the profile). A merging line inside the core
-    /// costs K per core texel it hands to the profile. 0: no core.
+    /// the profile (w_f ≥ w_p, w_f > 0) or at least at `frontCoreMinWeight`, ended by
+    /// `frontCoreRun` consecutive columns where neither holds (as a fraction of the width:
+    /// longer than the sides of the nose, which the level-of-detail regions give to the
+    /// profile). A merging line inside the core costs K per core texel it hands to the
+    /// profile. 0: no core.
     float frontCoreRun = 1.f / 20;
     /// A texel the front sees at least this well (w_f = n·v) belongs to the front core even
     /// where the profile sees it better. 0: the core is w_f ≥ w_p only.
@@ -277,6 +278,11 @@ struct MergingLines {
     double rightPenalty = 0;
     /// The front core's outermost column per row (left side, right side), -1: none.
     std::array<std::vector<int>, 2> core;
+    /// The same for the core of w_f ≥ w_p alone, and MergingLineOptions::frontCoreMinWeight:
+    /// beyond that core, texels the front sees at least that well are not level-of-detail
+    /// candidates (mergeTextures). Empty / 0: every w_f < w_p texel between the lines is one.
+    std::array<std::vector<int>, 2> lodCore;
+    float lodKeepWeight = 0.f;
 };
 
 Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTexture& profile,
@@ -287,7 +293,9 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
 // (§3.3)
 
 struct MergeOptions {
-    bool levelOfDetail = true;  ///< take T_p = {w_f < w_p} inside the front part from the profile
+    /// Take T_p = {w_f < w_p} inside the front part from the profile, less the band that
+    /// frontCoreMinWeight adds to the front core (MergingLines::lodCore, lodKeepWeight).
+    bool levelOfDetail = true;
     /// Drop T_p components smaller than this many texels (speckle where w_f ≈ w_p).
     int minLodRegion = 64;
     int threads = 0;  ///< row-parallel passes (0: hardware concurrency); same result for any

@@ -194,15 +194,15 @@ Result<void> Renderer::setModel(const HeadModel& model) {
     m.eyes = std::move(eyes);
     m.eyeTextures = std::move(eyeTex);
     m.albedo = uploadImage(model.texture, true);
-    m.normalMap =
-        uploadImage(model.normalMap.empty()
-                        // The texture stage's default strength, scaled with the edge as the
-                        // stage scales it (texture::setAtlasSize).
-                        ? pipeline::core::normalMapFromAlbedo(
-                              model.texture, 0.01f * static_cast<float>(model.texture.width) /
-                                                 pipeline::core::kNormalMapReferenceEdge)
-                        : model.normalMap,
-                    true);
+    // A model without a normal map gets one from its albedo, at the texture stage's default
+    // strength scaled with the edge as the stage scales it (texture::setAtlasSize).
+    const float fallbackScale = pipeline::core::kNormalMapHeightScale *
+                                static_cast<float>(model.texture.width) /
+                                pipeline::core::kNormalMapReferenceEdge;
+    m.normalMap = uploadImage(
+        model.normalMap.empty() ? pipeline::core::normalMapFromAlbedo(model.texture, fallbackScale)
+                                : model.normalMap,
+        true);
     m.bounds = pipeline::core::bounds(model.mesh);
     m.outline = model.mesh.positions;
     for (const auto& e : model.eyes)

@@ -134,6 +134,12 @@ struct MergeScene {
         lines.left.assign(H, 8);
         lines.right.assign(H, 32);
     }
+    /// The merge with `l` and level-of-detail regions from 10 texels.
+    MergeResult merge(const MergingLines& l) const {
+        MergeOptions o;
+        o.minLodRegion = 10;
+        return mergeTextures(f, p, s, l, o);
+    }
 };
 
 TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
@@ -144,9 +150,7 @@ TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
     const MergingLines& lines = sc.lines;
     const MergeResult m = mergeTextures(f, p, s, lines, MergeOptions{});
     EXPECT_EQ(m.lodRegions, 0);  // 60 texels < 64
-    MergeOptions small;
-    small.minLodRegion = 10;
-    const MergeResult m2 = mergeTextures(f, p, s, lines, small);
+    const MergeResult m2 = sc.merge(lines);
     EXPECT_EQ(m2.lodRegions, 1);
     EXPECT_EQ(m2.lodTexels, 60u);
     EXPECT_EQ(m2.labels.at(20, 15), Label::Profile);
@@ -165,8 +169,7 @@ TEST(Merge, LevelOfDetailRegionsTakeTheProfile) {
 TEST(Merge, LevelOfDetailRegionsStayInsideTheWeightCore) {
     MergeScene sc;
     const int H = MergeScene::H;
-    const TexelSurface& s = sc.s;
-    ViewTexture &f = sc.f, &p = sc.p;
+    ViewTexture& p = sc.p;
     for (int y = 0; y < H; ++y) {
         for (int x = 9; x < 14; ++x) p.weight.at(x, y) = 0.9f;   // at the left line
         for (int x = 27; x < 31; ++x) p.weight.at(x, y) = 0.9f;  // one column off the right one
@@ -174,21 +177,19 @@ TEST(Merge, LevelOfDetailRegionsStayInsideTheWeightCore) {
     MergingLines lines = sc.lines;
     lines.lodCore[0].assign(H, 14);  // the w_f ≥ w_p core: columns 14 … 26
     lines.lodCore[1].assign(H, 26);
-    lines.lodKeepWeight = 0.5f;      // the front's 0.8 is above it
-    MergeOptions o;
-    o.minLodRegion = 10;
-    const MergeResult m = mergeTextures(f, p, s, lines, o);
+    lines.lodKeepWeight = 0.5f;  // the front's 0.8 is above it
+    const MergeResult m = sc.merge(lines);
     EXPECT_EQ(m.lodRegions, 1);
     EXPECT_EQ(m.lodTexels, 60u);
     EXPECT_EQ(m.labels.at(20, 15), Label::Profile);
     for (int x : {9, 13, 27, 30}) EXPECT_EQ(m.labels.at(x, 15), Label::Front) << x;
     // Without a core, or where the front sees the band less well than the minimum weight,
     // every w_f < w_p component between the lines is a candidate.
-    const MergeResult all = mergeTextures(f, p, s, sc.lines, o);
+    const MergeResult all = sc.merge(sc.lines);
     EXPECT_EQ(all.lodRegions, 3);
     EXPECT_EQ(all.labels.at(9, 15), Label::Profile);
     lines.lodKeepWeight = 0.85f;
-    EXPECT_EQ(mergeTextures(f, p, s, lines, o).lodRegions, 3);
+    EXPECT_EQ(sc.merge(lines).lodRegions, 3);
 }
 
 // The front core reaches as far out as the front sees at frontCoreMinWeight, even where the
@@ -449,7 +450,8 @@ TEST(BackSeam, BothEdgesMeetAtTheirMeanAndNothingBeyondTheBandMoves) {
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x)
             for (int k = 0; k < 3; ++k) c.at(x, y, k) = x < W / 2 ? 0.2f : 0.5f + 0.1f * k;
-    for (int y = 0; y < 8; ++y) labels.data[static_cast<std::size_t>(y) * W + W - 1] = Label::Outside;
+    for (int y = 0; y < 8; ++y)
+        labels.data[static_cast<std::size_t>(y) * W + W - 1] = Label::Outside;
     const ImageF before = c;
     closeBackSeam(c, labels, band);
     for (int y = 8; y < H; ++y)

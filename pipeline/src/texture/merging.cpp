@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <utility>
 
 #include "headbooth/pipeline/texture/filters.h"
 #include "headbooth/pipeline/texture/steps.h"
@@ -49,29 +50,51 @@ Result<std::array<Stripe, 2>> findStripes(const Plane& wf, const Plane& wp,
     return s;
 }
 
-std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run,
-                                          float minWeight) {
+namespace {
+
+using Cores = std::array<std::vector<int>, 2>;
+
+/// The front core with `minWeight` (first) and of w_f ≥ w_p alone (second), in one walk per
+/// row and side: the first holds wherever the second does, so the walk ends when the first
+/// ends (both the same with minWeight 0).
+std::pair<Cores, Cores> frontCores(const Plane& wf, const Plane& wp, float run, float minWeight) {
     const int W = wf.width, H = wf.height;
-    std::array<std::vector<int>, 2> core{std::vector<int>(H, -1), std::vector<int>(H, -1)};
+    std::pair<Cores, Cores> c;
+    for (Cores* k : {&c.first, &c.second}) (*k)[0].assign(H, -1), (*k)[1].assign(H, -1);
     const int maxRun = std::max(1, static_cast<int>(std::lround(run * W)));
-    if (run <= 0) return core;
+    if (run <= 0) return c;
     for (int y = 0; y < H; ++y)
         for (int side = 0; side < 2; ++side) {
             // Outwards from the centre column: left side W/2−1 → 0, right side W/2 → W−1.
             const int step = side ? 1 : -1;
-            int profileRun = 0, last = -1;
+            int run1 = 0, run2 = 0, last1 = -1, last2 = -1;
             for (int x = side ? W / 2 : W / 2 - 1; x >= 0 && x < W; x += step) {
                 const float f = wf.at(x, y), p = wp.at(x, y);
-                if (f > 0 && (f >= p || (minWeight > 0 && f >= minWeight))) {
-                    last = x;
-                    profileRun = 0;
-                } else if (p > f && ++profileRun >= maxRun) {
+                const bool frontAsGood = f > 0 && f >= p;
+                if (run2 < maxRun) {  // the w_f ≥ w_p core still runs
+                    if (frontAsGood)
+                        last2 = x, run2 = 0;
+                    else if (p > f)
+                        ++run2;
+                }
+                if (frontAsGood || (minWeight > 0 && f > 0 && f >= minWeight)) {
+                    last1 = x;
+                    run1 = 0;
+                } else if (p > f && ++run1 >= maxRun) {
                     break;
                 }
             }
-            core[side][y] = last;
+            c.first[side][y] = last1;
+            c.second[side][y] = last2;
         }
-    return core;
+    return c;
+}
+
+}  // namespace
+
+std::array<std::vector<int>, 2> frontCore(const Plane& wf, const Plane& wp, float run,
+                                          float minWeight) {
+    return frontCores(wf, wp, run, minWeight).first;
 }
 
 Plane mergingPenalty(const ImageF& frontFiltered, const ImageF& profileFiltered, const Plane& wf,
@@ -150,9 +173,10 @@ Result<MergingLines> findMergingLines(const ViewTexture& front, const ViewTextur
     if (!stripes) return stripes.error();
     MergingLines lines;
     lines.stripes = *stripes;
-    lines.core = frontCore(front.weight, profile.weight, o.frontCoreRun, o.frontCoreMinWeight);
+    auto cores = frontCores(front.weight, profile.weight, o.frontCoreRun, o.frontCoreMinWeight);
+    lines.core = std::move(cores.first);
     if (o.frontCoreMinWeight > 0) {
-        lines.lodCore = frontCore(front.weight, profile.weight, o.frontCoreRun);
+        lines.lodCore = std::move(cores.second);
         lines.lodKeepWeight = o.frontCoreMinWeight;
     }
     // ĉ is needed inside the stripes only: stripe-wide images, no full-size buffers. The four

@@ -20,9 +20,11 @@ void normalMapRow(const float* heights, const float* heightsAbove, int width, fl
 /// The atlas edge (texels) for which a normal-map height scale is given: per-texel height
 /// differences grow with the texel's size, so an atlas of edge E uses scale · E / this.
 constexpr int kNormalMapReferenceEdge = 2048;
+/// The default height scale at that edge (Kán's constant; config `normal_map_strength`).
+constexpr float kNormalMapHeightScale = 0.01f;
 
 /// The normal map of an 8-bit image: the grey of its first three channels (or of its one
 /// channel) as height. Same size, 3 channels.
-Image8 normalMapFromAlbedo(const Image8& albedo, float heightScale = 0.01f);
+Image8 normalMapFromAlbedo(const Image8& albedo, float heightScale = kNormalMapHeightScale);
 
 }  // namespace headbooth::pipeline::core

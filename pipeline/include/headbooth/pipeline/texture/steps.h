@@ -12,6 +12,7 @@
 
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/mesh.h"
+#include "headbooth/pipeline/core/normal_map.h"
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/core/view.h"
 #include "headbooth/pipeline/texture/texture_maps.h"
@@ -370,12 +371,14 @@ void pushPullFill(ImageF& colour, const Plane& valid, int threads = 0);
 /// tangent frame u right, v up (OpenGL convention, y difference taken towards +v); stored as
 /// RGB (n + 1) / 2 · 255. The rows come from core::normalMapRow (core/normal_map.h), which the
 /// renderer's map for models without one uses as well.
-Image8 normalMap(const ImageF& colour, float heightScale = 0.01f, int threads = 0);
+Image8 normalMap(const ImageF& colour, float heightScale = core::kNormalMapHeightScale,
+                 int threads = 0);
 
 /// The stage's last pass: clamps `colour` to 0..1 in place and returns its 8-bit copy and the
 /// normal map of the clamped colours (= normalMap of the clamped image), in one row-parallel
 /// pass over the colours.
-std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour, float heightScale = 0.01f,
+std::pair<Image8, Image8> clampedTextureAndNormals(ImageF& colour,
+                                                   float heightScale = core::kNormalMapHeightScale,
                                                    int threads = 0);
 
 // ---------------------------------------------------------------- 8. baselines

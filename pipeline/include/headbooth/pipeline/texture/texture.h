@@ -24,6 +24,7 @@
 #include "headbooth/config/pipeline_texture.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/mesh.h"
+#include "headbooth/pipeline/core/normal_map.h"
 #include "headbooth/pipeline/core/view.h"
 #include "headbooth/pipeline/texture/compensation.h"
 #include "headbooth/pipeline/texture/metrics.h"
@@ -64,10 +65,10 @@ struct TextureParams {
     RobustBoundary robustBoundary{0, 0, 3.0f};
     int multibandLevels = 6;
     int poissonSweeps = 60;
-    float normalHeightScale = 0.01f;  ///< Kán's height scale constant
-    int seed2BlendTexels = 32;        ///< width of the Kán baseline's linear blend
-    bool debugImages = true;          ///< produce the debug images (weights, lines, regions)
-    int threads = 0;                  ///< 0: hardware concurrency
+    float normalHeightScale = core::kNormalMapHeightScale;  ///< Kán's height scale constant
+    int seed2BlendTexels = 32;  ///< width of the Kán baseline's linear blend
+    bool debugImages = true;    ///< produce the debug images (weights, lines, regions)
+    int threads = 0;            ///< 0: hardware concurrency
 };
 
 /// The stage parameters from the `[pipeline.texture]` config section (size, method, λ, K,

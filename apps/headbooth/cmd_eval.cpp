@@ -252,10 +252,20 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         std::cerr << "headbooth eval: " << source.error().message << "\n";
         return kExitFailed;
     }
+    // Without --keep the fixtures and results live in a scratch directory that is removed as
+    // each seed is scored and, whatever happens, when the suite ends (a fixture is ~50 MB).
+    const bool keep = !a.keep.empty();
     const fs::path root =
-        a.keep.empty() ? fs::temp_directory_path() / ("headbooth-eval-" + std::to_string(getpid()))
-                       : fs::path(a.keep);
+        keep ? fs::path(a.keep)
+             : fs::temp_directory_path() / ("headbooth-eval-" + std::to_string(getpid()));
     fs::create_directories(root);
+    struct Scratch {
+        fs::path dir;
+        ~Scratch() {
+            std::error_code ec;
+            if (!dir.empty()) fs::remove_all(dir, ec);
+        }
+    } scratch{keep ? fs::path() : root};
     std::cout
         << "seed  ok  lmk_f  lmk_p  gt_f   gt_p   iou_f   iou_p   surf_mm  psnr_dB  ssim   ms\n";
     std::vector<double> lf, lp, gf, gp, iof, iop, surf, psnr, ssim, ms;
@@ -310,6 +320,11 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         } else {
             why = "synth: " + synthError;
         }
+        if (!keep) {
+            std::error_code ec;
+            fs::remove_all(fx, ec);
+            fs::remove_all(res, ec);
+        }
         const bool ok = why.empty();
         row["ok"] = ok;
         if (!ok) {
@@ -347,19 +362,22 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
               << std::setw(8) << median(surf) << " " << std::setw(8) << median(psnr) << " "
               << std::setprecision(3) << std::setw(6) << median(ssim) << " " << std::setprecision(0)
               << std::setw(5) << median(ms) << "\n";
-    std::cout << (a.suite - failures) << "/" << a.suite << " runs succeeded; results in "
-              << root.string() << "\n";
-    json summary = {
-        {"runs", rows},
-        {"median",
-         {{"landmark_rms_px", {{"front", num(median(lf))}, {"profile", num(median(lp))}}},
-          {"landmark_error_px", {{"front", num(median(gf))}, {"profile", num(median(gp))}}},
-          {"silhouette_iou", {{"front", num(median(iof))}, {"profile", num(median(iop))}}},
-          {"surface_distance_mm", num(median(surf))},
-          {"texture_psnr_db", num(median(psnr))},
-          {"texture_ssim", num(median(ssim))},
-          {"total_ms", num(median(ms))}}}};
-    std::ofstream(root / "suite.json") << summary.dump(2) << "\n";
+    std::cout << (a.suite - failures) << "/" << a.suite << " runs succeeded";
+    if (keep) std::cout << "; fixtures, results and suite.json in " << root.string();
+    std::cout << "\n";
+    if (keep) {
+        json summary = {
+            {"runs", rows},
+            {"median",
+             {{"landmark_rms_px", {{"front", num(median(lf))}, {"profile", num(median(lp))}}},
+              {"landmark_error_px", {{"front", num(median(gf))}, {"profile", num(median(gp))}}},
+              {"silhouette_iou", {{"front", num(median(iof))}, {"profile", num(median(iop))}}},
+              {"surface_distance_mm", num(median(surf))},
+              {"texture_psnr_db", num(median(psnr))},
+              {"texture_ssim", num(median(ssim))},
+              {"total_ms", num(median(ms))}}}};
+        std::ofstream(root / "suite.json") << summary.dump(2) << "\n";
+    }
     return failures ? kExitFailed : kExitOk;
 }
 

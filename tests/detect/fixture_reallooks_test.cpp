@@ -23,6 +23,7 @@
 #include "headbooth/pipeline/core/image_cv.h"
 #include "headbooth/pipeline/detect/detect.h"
 #include "headbooth_test/paths.h"
+#include "headbooth_test/scratch.h"
 
 using headbooth::Errc;
 using headbooth::errcName;
@@ -48,9 +49,8 @@ const Looks& looks(int seed, const std::string& extra) {
     std::lock_guard lock(m);
     const std::string key = std::to_string(seed) + extra;
     if (auto it = cache.find(key); it != cache.end()) return it->second;
-    static const fs::path root =
-        fs::temp_directory_path() / ("headbooth_reallooks_" + std::to_string(::getpid()));
-    const fs::path dir = root / std::to_string(cache.size());
+    static const headbooth::test::ScratchDir root("headbooth_reallooks_");
+    const fs::path dir = root.path() / std::to_string(cache.size());
     fs::remove_all(dir);
     const std::string cmd = (headbooth::test::binaryDir() / "bin/headbooth").string() + " fixtures synth" +
                             " --seed " + std::to_string(seed) + " --camera pinhole" +

@@ -22,6 +22,7 @@
 #include "headbooth/config/config.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth_test/paths.h"
+#include "headbooth_test/scratch.h"
 
 using headbooth::Errc;
 
@@ -56,14 +57,9 @@ std::string q(const fs::path& p) {
     return "'" + p.string() + "'";
 }
 
-fs::path tmpRoot() {
-    static const fs::path root = [] {
-        fs::path r =
-            fs::temp_directory_path() / ("headbooth-process-test-" + std::to_string(getpid()));
-        fs::create_directories(r);
-        return r;
-    }();
-    return root;
+const fs::path& tmpRoot() {
+    static const headbooth::test::ScratchDir root("headbooth-process-test-");
+    return root.path();
 }
 
 /// The standard 1600×1200 fixture (seed 1, generated once per build tree, so a new template

@@ -19,6 +19,7 @@
 #include "headbooth/pipeline/synth/fixture.h"
 #include "headbooth/pipeline/synth/template_source.h"
 #include "headbooth_test/paths.h"
+#include "headbooth_test/scratch.h"
 
 using namespace headbooth::pipeline;
 namespace fs = std::filesystem;
@@ -26,13 +27,9 @@ using nlohmann::json;
 
 namespace {
 
-fs::path scratch() {
-    static const fs::path dir = [] {
-        fs::path d = fs::temp_directory_path() / ("headbooth-synth-" + std::to_string(::getpid()));
-        fs::create_directories(d);
-        return d;
-    }();
-    return dir;
+const fs::path& scratch() {
+    static const headbooth::test::ScratchDir dir("headbooth-synth-");
+    return dir.path();
 }
 
 std::string slurp(const fs::path& p) {

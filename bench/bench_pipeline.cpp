@@ -7,6 +7,7 @@
 // `cpu_<stage>_ms` counters are the process CPU time (all threads) between the stage's progress
 // callbacks, which moves much less than wall time on a loaded machine. Work that overlaps a
 // later stage (the no-flash frames decode during detect and fit) counts in that stage's CPU.
+// `tex_<step>_ms` are the texture stage's steps (the report's metrics.texture_steps_ms).
 // Each benchmark starts with one untimed run (`cold_total_ms`); `faults` counts the minor page
 // faults per timed run.
 // docs/performance.md records the figures.
@@ -146,6 +147,8 @@ void runPipeline(benchmark::State& state, bool pngs, const BenchFixture& fixture
             return;
         }
         for (const auto& [k, v] : r.report["timings_ms"].items()) stageMs[k] += v.get<double>();
+        for (const auto& [k, v] : r.report["metrics"]["texture_steps_ms"].items())
+            stageMs["tex_" + k] += v.get<double>();
         ++runs;
     }
     for (const auto& [k, v] : stageMs) state.counters[k + "_ms"] = v / runs;

@@ -48,6 +48,12 @@ void detail::addTextureMetrics(const texture::TextureResult& tex, json& m, json&
         m["texture_ssim"] = tex.metrics.groundTruth->ssim;
     }
     m["texture_cpu_ms"] = tex.timings.cpu;
+    const texture::TextureTimings& t = tex.timings;
+    m["texture_steps_ms"] = {{"surface", t.surface}, {"mapping", t.mapping},
+                             {"lighting", t.lighting}, {"lines", t.lines},
+                             {"merge", t.merge},       {"compensation", t.compensation},
+                             {"blank", t.blank},       {"normal", t.normal},
+                             {"metrics", t.metrics}};
     if (tex.metrics.blankFraction > kBlankFilledWarnFraction) {
         std::ostringstream msg;
         msg.precision(1);

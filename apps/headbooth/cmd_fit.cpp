@@ -1,13 +1,16 @@
 // `headbooth fit`: detection + registration + template fit on a front/profile pair. Writes
 // fitted.glb (untextured), fit.json (views, metrics per step) and overlay PNGs of the fitted mesh's
 // silhouette outline (green) with the detected landmarks (red) and the fitted landmark vertices
-// (blue) on each photo.
+// (blue) on each photo. The [pipeline] section of the configuration applies as in `process`:
+// the detector and its model files, the profile side, the fit steps and scale bounds, the rig
+// file and the template.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
 
 #include "command.h"
+#include "headbooth/config/config.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/core/view_json.h"
@@ -25,7 +28,7 @@ namespace fs = std::filesystem;
 using namespace headbooth::pipeline;
 
 struct FitArgs {
-    std::string front, profile, side = "left", out, rig;
+    std::string front, profile, side, out, rig;  ///< side, rig: empty → the configuration's
 };
 
 void dot(core::Image8& img, const Eigen::Vector2d& p, int r, std::uint8_t cr, std::uint8_t cg,
@@ -58,7 +61,15 @@ core::Image8 overlay(const core::Image8& photo, const core::Mesh& mesh, const co
     return img;
 }
 
-int runFit(const FitArgs& a) {
+int runFit(const FitArgs& a, const std::string& configPath) {
+    config::Loaded loaded;
+    try {
+        loaded = config::load(configPath);
+    } catch (const config::ConfigError& e) {
+        std::cerr << "headbooth fit: BadConfig: " << e.what() << "\n";
+        return kExitUsage;
+    }
+    const config::PipelineConfig& pc = loaded.config.pipeline;
     auto front = core::readImage(a.front);
     if (!front) {
         std::cerr << "headbooth fit: --front " << a.front << ": " << front.error().message << "\n";
@@ -71,7 +82,11 @@ int runFit(const FitArgs& a) {
         return kExitUsage;
     }
     detect::DetectParams dp;
-    dp.profileSide = *detect::profileSideFromString(a.side);
+    dp.shapePredictor = pc.detect.shapePredictor;
+    dp.haarDir = pc.detect.haarDir;
+    dp.detector = *detect::frontDetectorFromString(std::string(config::toString(pc.detect.detector)));
+    dp.profileSide = *detect::profileSideFromString(
+        a.side.empty() ? std::string(config::toString(pc.profileSide)) : a.side);
     detect::DetectInput in;
     in.front = &*front;
     in.profile = &*profile;
@@ -85,7 +100,9 @@ int runFit(const FitArgs& a) {
         std::cerr << "headbooth fit: " << obs.error().code << ": " << obs.error().message << "\n";
         return kExitFailed;
     }
+    // --rig wins; else the configured rig file when pipeline.fit.use_rig and the file exists.
     registration::RegistrationParams rp;
+    std::string rigPath = a.rig;
     if (!a.rig.empty()) {
         auto rig = registration::loadRig(a.rig);
         if (!rig) {
@@ -94,9 +111,24 @@ int runFit(const FitArgs& a) {
             return kExitUsage;
         }
         rp.rig = *rig;
+    } else {
+        auto rig = registration::rigFromConfig(pc.fit);
+        if (!rig) {
+            std::cerr << "headbooth fit: pipeline.fit.rig_file: " << rig.error().code << ": "
+                      << rig.error().message << "\n";
+            return kExitUsage;
+        }
+        rp.rig = *rig;
+        if (rp.rig) rigPath = pc.fit.rigFile;
     }
-    const auto& tmpl = model::builtinTemplate();
-    auto r = fit::fitHead(*obs, tmpl, {}, rp);
+    auto selected = model::selectTemplate(pc.templatePath);
+    if (!selected) {
+        std::cerr << "headbooth fit: " << selected.error().code << ": " << selected.error().message
+                  << "\n";
+        return kExitUsage;
+    }
+    const model::HeadTemplate& tmpl = **selected;
+    auto r = fit::fitHead(*obs, tmpl, fit::paramsFromConfig(pc.fit), rp);
     if (!r) {
         std::cerr << "headbooth fit: " << r.error().code << ": " << r.error().message << "\n";
         return kExitFailed;
@@ -114,7 +146,7 @@ int runFit(const FitArgs& a) {
     j["views"] = {{"front", core::toJson(r->views.front)},
                   {"profile", core::toJson(r->views.profile)}};
     j["registration"] = {
-        {"model", rp.rig ? "pinhole (calibrated rig " + a.rig + ")" : std::string("orthographic")},
+        {"model", rp.rig ? "pinhole (calibrated rig " + rigPath + ")" : std::string("orthographic")},
         {"residual_rms_mm", r->views.residualRmsMm},
         {"front_roll_deg", r->views.frontRollDeg},
         {"profile_roll_deg", r->views.profileRollDeg}};
@@ -163,13 +195,15 @@ const RegisterCommand reg("fit", order::kFit, [](CLI::App& app, Context& ctx) {
         "fit", "Detect landmarks and fit the template to a front + profile photo pair");
     cmd->add_option("--front", args->front, "Front photograph (PNG/JPEG)")->required();
     cmd->add_option("--profile", args->profile, "Profile photograph (PNG/JPEG)")->required();
-    cmd->add_option("--profile-side", args->side, "Side the profile camera sees")
+    cmd->add_option("--profile-side", args->side,
+                    "Side the profile camera sees (default pipeline.profile_side)")
         ->check(CLI::IsMember({"left", "right"}));
     cmd->add_option("--out", args->out, "Output directory (created if missing)")->required();
     cmd->add_option("--rig", args->rig,
                     "Calibrated rig file (`headbooth calibrate rig`): register with its pinhole "
-                    "cameras instead of the orthographic model");
-    cmd->callback([args, &ctx] { ctx.exitCode = runFit(*args); });
+                    "cameras instead of the orthographic model (default: pipeline.fit.rig_file "
+                    "when pipeline.fit.use_rig and the file exists)");
+    cmd->callback([args, &ctx] { ctx.exitCode = runFit(*args, ctx.configPath); });
 });
 
 }  // namespace

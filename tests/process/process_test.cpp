@@ -10,6 +10,7 @@
 #include <fstream>
 #include <set>
 #include <string>
+#include <vector>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -153,6 +154,14 @@ TEST(Process, FixtureEndToEnd) {
     EXPECT_EQ(rep["config_hash"].get<std::string>().size(), 16u);
     for (const char* s : {"decode", "detect", "fit", "texture", "export", "total"})
         EXPECT_TRUE(rep["timings_ms"].contains(s)) << s;
+    double steps = 0;
+    for (const char* s : {"surface", "mapping", "lighting", "lines", "merge", "compensation",
+                          "blank", "normal", "metrics"}) {
+        ASSERT_TRUE(rep["metrics"]["texture_steps_ms"].contains(s)) << s;
+        steps += rep["metrics"]["texture_steps_ms"][s].get<double>();
+    }
+    EXPECT_GT(steps, 0.0);
+    EXPECT_LE(steps, rep["timings_ms"]["texture"].get<double>());
     EXPECT_GT(rep["metrics"]["silhouette_iou"]["front"].get<double>(), 0.9);
     EXPECT_GT(rep["metrics"]["silhouette_iou"]["profile"].get<double>(), 0.9);
     EXPECT_LT(rep["metrics"]["landmark_rms_px"]["front"].get<double>(), 10.0);
@@ -461,4 +470,58 @@ TEST(Process, AtlasFollowsThePhotographsDetail) {
             EXPECT_EQ(im->height, edge) << config << " " << map;
         }
     }
+}
+
+TEST(Process, FitFollowsTheConfiguredScaleBounds) {
+    // [pipeline.fit] min_scale / max_scale bound the global step: pinned to the template's size
+    // (1.0 … 1.001), the step's landmark RMS is not the default run's.
+    const fs::path pinned = tmpRoot() / "fit-pinned-scale.toml";
+    std::ofstream(pinned) << "[pipeline.texture]\nsize = 512\n[pipeline.fit]\nmin_scale = 1.0\n"
+                             "max_scale = 1.001\n";
+    auto globalRms = [](const json& rep) {
+        for (const auto& s : rep["metrics"]["fit_steps"])
+            if (s["step"] == "global") return s["landmark_rms_px"]["front"].get<double>();
+        return -1.0;
+    };
+    const fs::path outDefault = tmpRoot() / "scale-default", outPinned = tmpRoot() / "scale-pinned";
+    auto a = process("--fixture " + q(fixture()) + " --formats glb", outDefault);
+    ASSERT_EQ(a.exit, 0) << a.out;
+    auto b = sh(cli() + " --config " + q(pinned) + " process --fixture " + q(fixture()) +
+                " --formats glb --out " + q(outPinned));
+    ASSERT_EQ(b.exit, 0) << b.out;
+    const double rmsDefault = globalRms(readJson(outDefault / "report.json")),
+                 rmsPinned = globalRms(readJson(outPinned / "report.json"));
+    ASSERT_GT(rmsDefault, 0);
+    EXPECT_GT(std::abs(rmsPinned - rmsDefault), 0.05 * rmsDefault)
+        << "the global step ignored pipeline.fit.min_scale / max_scale";
+}
+
+TEST(FitCommand, FollowsTheConfiguration) {
+    // `headbooth fit` runs the steps [pipeline.fit] enables, as `process` does, and refuses a
+    // broken configuration by name.
+    const fs::path noLocal = tmpRoot() / "fit-no-local.toml";
+    std::ofstream(noLocal) << "[pipeline.fit]\nlocal_transforms = false\n";
+    auto stepsOf = [](const fs::path& dir) {
+        const json fit = readJson(dir / "fit.json");
+        std::vector<std::string> names;
+        for (const auto& s : fit["steps"]) names.push_back(s["step"]);
+        return names;
+    };
+    const std::string pair =
+        " fit --front " + q(fixture() / "front.png") + " --profile " + q(fixture() / "profile.png");
+    const fs::path all = tmpRoot() / "fit-all", without = tmpRoot() / "fit-no-local";
+    auto a = sh(cli() + pair + " --out " + q(all));
+    ASSERT_EQ(a.exit, 0) << a.out;
+    auto b = sh(cli() + " --config " + q(noLocal) + pair + " --out " + q(without));
+    ASSERT_EQ(b.exit, 0) << b.out;
+    EXPECT_EQ(stepsOf(all),
+              (std::vector<std::string>{"template", "global", "local", "rbf", "contour"}));
+    EXPECT_EQ(stepsOf(without), (std::vector<std::string>{"template", "global", "rbf", "contour"}));
+
+    const fs::path broken = tmpRoot() / "fit-broken.toml";
+    std::ofstream(broken) << "[pipeline.fit]\ncontour = maybe\n";
+    auto c = sh(cli() + " --config " + q(broken) + pair + " --out " + q(tmpRoot() / "fit-broken"));
+    EXPECT_EQ(c.exit, 2) << c.out;
+    EXPECT_NE(c.out.find("BadConfig"), std::string::npos) << c.out;
+    EXPECT_NE(c.out.find("fit-broken.toml"), std::string::npos) << c.out;
 }

@@ -74,15 +74,6 @@ texture::TextureParams textureParams(const config::PipelineTextureConfig& c, boo
     return p;
 }
 
-fit::FitParams fitParams(const config::PipelineFitConfig& c) {
-    fit::FitParams p;
-    p.globalScale = c.globalScale;
-    p.localFeatures = c.localTransforms;
-    p.rbf = c.rbf;
-    p.contours = c.contour;
-    return p;
-}
-
 /// Loads a user template: `path` is a directory holding template.glb + template.json (what
 /// `headbooth template export` writes) or a .glb with a .json of the same stem next to it.
 Result<model::HeadTemplate> loadUserTemplate(const std::string& path) {
@@ -447,7 +438,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     if (!rig) return fail(rig.error());
     registration::RegistrationParams regParams;
     regParams.rig = *rig;
-    auto fitted = fit::fitHead(obs, impl_->tmpl(), fitParams(cfg.fit), regParams);
+    auto fitted = fit::fitHead(obs, impl_->tmpl(), fit::paramsFromConfig(cfg.fit), regParams);
     if (!fitted) return fail(fitted.error());
     std::optional<core::View> altView;
     if (alt) {

@@ -252,8 +252,9 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         std::cerr << "headbooth eval: " << source.error().message << "\n";
         return kExitFailed;
     }
-    // Without --keep the fixtures and results live in a scratch directory that is removed as
-    // each seed is scored and, whatever happens, when the suite ends (a fixture is ~50 MB).
+    // Without --keep the fixtures and results live in a scratch directory: a scored seed's are
+    // removed at once (a fixture is ~50 MB), a failed seed's stay for inspection, and the
+    // directory goes on every return or exception unless a seed failed.
     const bool keep = !a.keep.empty();
     const fs::path root =
         keep ? fs::path(a.keep)
@@ -320,16 +321,17 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
         } else {
             why = "synth: " + synthError;
         }
-        if (!keep) {
+        const bool ok = why.empty();
+        if (!keep && ok) {
             std::error_code ec;
             fs::remove_all(fx, ec);
             fs::remove_all(res, ec);
         }
-        const bool ok = why.empty();
         row["ok"] = ok;
         if (!ok) {
             row["error"] = why;
             ++failures;
+            scratch.dir.clear();  // keep the failed seed's fixture and result
             std::cout << std::setw(4) << seed << "  no   " << why << "\n";
             rows.push_back(row);
             continue;
@@ -363,7 +365,10 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
               << std::setprecision(3) << std::setw(6) << median(ssim) << " " << std::setprecision(0)
               << std::setw(5) << median(ms) << "\n";
     std::cout << (a.suite - failures) << "/" << a.suite << " runs succeeded";
-    if (keep) std::cout << "; fixtures, results and suite.json in " << root.string();
+    if (keep)
+        std::cout << "; fixtures, results and suite.json in " << root.string();
+    else if (failures)
+        std::cout << "; the failed seeds' fixtures and results are in " << root.string();
     std::cout << "\n";
     if (keep) {
         json summary = {
@@ -408,7 +413,8 @@ const RegisterCommand reg("eval", order::kEval, [](CLI::App& parent, Context& ct
     cmd->add_option("--first-seed", a->firstSeed, "First seed of the suite (default 1)");
     cmd->add_option("--size", a->size, "Suite image size WIDTHxHEIGHT (default 1600x1200)");
     cmd->add_option("--keep", a->keep,
-                    "Suite: write fixtures, results and suite.json here (default: a temp dir)");
+                    "Suite: write fixtures, results and suite.json here (default: only a failed "
+                    "seed's fixture and result are kept, in a temp dir)");
     cmd->add_flag("--reuse-fixtures", a->reuse,
                   "Suite: use the fixtures already in --keep DIR (same seed and size) instead of "
                   "generating them again");

@@ -98,10 +98,7 @@ double meanLuma(const core::Image8& img) {
     return s / static_cast<double>(img.data.size());
 }
 
-class SynthCli : public ::testing::Test {
-  protected:
-    static void TearDownTestSuite() { fs::remove_all(scratch()); }
-};
+class SynthCli : public ::testing::Test {};
 
 }  // namespace
 

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <system_error>
@@ -10,8 +11,9 @@
 namespace headbooth::test {
 
 /// `<temp dir>/<prefix><pid>`, created on construction and removed with its contents on
-/// destruction. ctest runs every test case as its own process, so a directory a test binary keeps
-/// in a function-local static must go with the process, or each run leaves one behind per case.
+/// destruction (unless HEADBOOTH_KEEP_TEST_FILES is set, to look at what a test wrote). ctest runs
+/// every test case as its own process, so a directory a test binary keeps in a function-local
+/// static must go with the process, or each run leaves one behind per case.
 class ScratchDir {
 public:
     explicit ScratchDir(const std::string& prefix)
@@ -19,6 +21,7 @@ public:
         std::filesystem::create_directories(path_);
     }
     ~ScratchDir() {
+        if (std::getenv("HEADBOOTH_KEEP_TEST_FILES") != nullptr) return;
         std::error_code ec;
         std::filesystem::remove_all(path_, ec);
     }

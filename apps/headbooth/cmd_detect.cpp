@@ -49,13 +49,10 @@ int run(const DetectOptions& o, const std::string& configPath) {
         return kExitUsage;
     }
     const config::PipelineConfig& pc = loaded.config.pipeline;
-    detect::DetectParams params;
-    params.shapePredictor = pc.detect.shapePredictor;
-    params.haarDir = pc.detect.haarDir;
-    params.profileSide = *detect::profileSideFromString(
-        o.side.empty() ? std::string(config::toString(pc.profileSide)) : o.side);
-    params.detector = *detect::frontDetectorFromString(
-        o.detector.empty() ? std::string(config::toString(pc.detect.detector)) : o.detector);
+    detect::DetectParams params = detect::paramsFromConfig(pc);
+    // The options are checked against these names by the command line parser.
+    if (!o.side.empty()) params.profileSide = *detect::profileSideFromString(o.side);
+    if (!o.detector.empty()) params.detector = *detect::frontDetectorFromString(o.detector);
 
     auto front = core::readImage(o.front);
     if (!front) return fail(front.error());

@@ -2,8 +2,8 @@
 // fitted.glb (untextured), fit.json (views, metrics per step) and overlay PNGs of the fitted mesh's
 // silhouette outline (green) with the detected landmarks (red) and the fitted landmark vertices
 // (blue) on each photo. The [pipeline] section of the configuration applies as in `process`:
-// the detector and its model files, the profile side, the fit steps and scale bounds, the rig
-// file and the template.
+// the detector and its model files, the stored background plates, the profile side, the fit
+// steps and scale bounds, the rig file and the template.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -14,6 +14,7 @@
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/rasterizer.h"
 #include "headbooth/pipeline/core/view_json.h"
+#include "headbooth/pipeline/detect/background_plate.h"
 #include "headbooth/pipeline/detect/detect.h"
 #include "headbooth/pipeline/export/gltf.h"
 #include "headbooth/pipeline/fit/fit.h"
@@ -70,26 +71,46 @@ int runFit(const FitArgs& a, const std::string& configPath) {
         return kExitUsage;
     }
     const config::PipelineConfig& pc = loaded.config.pipeline;
-    auto front = core::readImage(a.front);
+    auto front = core::readImage(a.front, false, pc.maxInputPixels);
     if (!front) {
         std::cerr << "headbooth fit: --front " << a.front << ": " << front.error().message << "\n";
         return kExitUsage;
     }
-    auto profile = core::readImage(a.profile);
+    auto profile = core::readImage(a.profile, false, pc.maxInputPixels);
     if (!profile) {
         std::cerr << "headbooth fit: --profile " << a.profile << ": " << profile.error().message
                   << "\n";
         return kExitUsage;
     }
-    detect::DetectParams dp;
-    dp.shapePredictor = pc.detect.shapePredictor;
-    dp.haarDir = pc.detect.haarDir;
-    dp.detector = *detect::frontDetectorFromString(std::string(config::toString(pc.detect.detector)));
-    dp.profileSide = *detect::profileSideFromString(
-        a.side.empty() ? std::string(config::toString(pc.profileSide)) : a.side);
+    detect::DetectParams dp = detect::paramsFromConfig(pc);
+    if (!a.side.empty()) dp.profileSide = *detect::profileSideFromString(a.side);  // CLI-checked
     detect::DetectInput in;
     in.front = &*front;
     in.profile = &*profile;
+    // The background plates `headbooth calibrate background` stored, as `process` uses them: one
+    // that cannot be used is a note, and the silhouette comes from GrabCut without it.
+    core::Image8 plates[2];
+    const core::Image8* photos[2] = {&*front, &*profile};
+    const core::Image8** slots[2] = {&in.frontPlate, &in.profilePlate};
+    const char* cameras[2] = {"front", "profile"};
+    for (int i = 0; i < 2; ++i) {
+        auto loaded = detect::loadPlate(pc.detect.backgroundDir, cameras[i]);
+        if (!loaded) {
+            std::cerr << "note: " << loaded.error().message << "; not used\n";
+        } else if (*loaded && ((*loaded)->width != photos[i]->width ||
+                               (*loaded)->height != photos[i]->height)) {
+            std::cerr << "note: " << cameras[i] << " camera: the background plate "
+                      << detect::platePath(pc.detect.backgroundDir, cameras[i]) << " is "
+                      << (*loaded)->width << "x" << (*loaded)->height << " but the photo is "
+                      << photos[i]->width << "x" << photos[i]->height
+                      << "; not used (capture a new one with `headbooth calibrate background "
+                         "--camera "
+                      << cameras[i] << "`)\n";
+        } else if (*loaded) {
+            plates[i] = std::move(**loaded);
+            *slots[i] = &plates[i];
+        }
+    }
     auto det = detect::detect(in, dp);
     if (!det) {
         std::cerr << "headbooth fit: " << det.error().code << ": " << det.error().message << "\n";
@@ -116,7 +137,7 @@ int runFit(const FitArgs& a, const std::string& configPath) {
         if (!rig) {
             std::cerr << "headbooth fit: pipeline.fit.rig_file: " << rig.error().code << ": "
                       << rig.error().message << "\n";
-            return kExitUsage;
+            return kExitFailed;  // as `process` fails with it
         }
         rp.rig = *rig;
         if (rp.rig) rigPath = pc.fit.rigFile;
@@ -125,7 +146,7 @@ int runFit(const FitArgs& a, const std::string& configPath) {
     if (!selected) {
         std::cerr << "headbooth fit: " << selected.error().code << ": " << selected.error().message
                   << "\n";
-        return kExitUsage;
+        return kExitFailed;  // as `process` fails with it (model_load)
     }
     const model::HeadTemplate& tmpl = **selected;
     auto r = fit::fitHead(*obs, tmpl, fit::paramsFromConfig(pc.fit), rp);

@@ -474,7 +474,9 @@ TEST(Process, AtlasFollowsThePhotographsDetail) {
 
 TEST(Process, FitFollowsTheConfiguredScaleBounds) {
     // [pipeline.fit] min_scale / max_scale bound the global step: pinned to the template's size
-    // (1.0 … 1.001), the step's landmark RMS is not the default run's.
+    // (1.0 … 1.001), the step's landmark RMS is not the default run's. (Seed 1's head is scaled
+    // by more than 5 % from the template on some axis, so a run that ignored the bounds would
+    // give the same RMS.)
     const fs::path pinned = tmpRoot() / "fit-pinned-scale.toml";
     std::ofstream(pinned) << "[pipeline.texture]\nsize = 512\n[pipeline.fit]\nmin_scale = 1.0\n"
                              "max_scale = 1.001\n";
@@ -499,7 +501,10 @@ TEST(Process, FitFollowsTheConfiguredScaleBounds) {
 TEST(FitCommand, FollowsTheConfiguration) {
     // `headbooth fit` runs the steps [pipeline.fit] enables, as `process` does, and refuses a
     // broken configuration by name.
-    const fs::path noLocal = tmpRoot() / "fit-no-local.toml";
+    // Both runs name a config file, so the host's /etc/headbooth (a booth's settings, its rig
+    // and plates) does not take part.
+    const fs::path defaults = tmpRoot() / "fit-defaults.toml", noLocal = tmpRoot() / "fit-no-local.toml";
+    std::ofstream(defaults) << "# built-in defaults\n";
     std::ofstream(noLocal) << "[pipeline.fit]\nlocal_transforms = false\n";
     auto stepsOf = [](const fs::path& dir) {
         const json fit = readJson(dir / "fit.json");
@@ -510,7 +515,7 @@ TEST(FitCommand, FollowsTheConfiguration) {
     const std::string pair =
         " fit --front " + q(fixture() / "front.png") + " --profile " + q(fixture() / "profile.png");
     const fs::path all = tmpRoot() / "fit-all", without = tmpRoot() / "fit-no-local";
-    auto a = sh(cli() + pair + " --out " + q(all));
+    auto a = sh(cli() + " --config " + q(defaults) + pair + " --out " + q(all));
     ASSERT_EQ(a.exit, 0) << a.out;
     auto b = sh(cli() + " --config " + q(noLocal) + pair + " --out " + q(without));
     ASSERT_EQ(b.exit, 0) << b.out;

@@ -4,6 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "headbooth/config/pipeline.h"
 #include "headbooth/pipeline/core/image_cv.h"
 #include "internal.h"
 
@@ -44,6 +45,26 @@ std::optional<ProfileSide> profileSideFromString(const std::string& s) {
     if (s == "left") return ProfileSide::Left;
     if (s == "right") return ProfileSide::Right;
     return std::nullopt;
+}
+
+DetectParams paramsFromConfig(const config::PipelineConfig& c) {
+    DetectParams p;
+    switch (c.detect.detector) {
+        case config::Detector::Dlib:
+            p.detector = FrontDetector::Dlib;
+            break;
+        case config::Detector::Classic:
+            p.detector = FrontDetector::Classic;
+            break;
+        case config::Detector::Auto:
+            p.detector = FrontDetector::Auto;
+            break;
+    }
+    p.shapePredictor = c.detect.shapePredictor;
+    p.haarDir = c.detect.haarDir;
+    p.profileSide = c.profileSide == config::ProfileSide::Right ? ProfileSide::Right
+                                                                 : ProfileSide::Left;
+    return p;
 }
 
 std::string defaultShapePredictor() {

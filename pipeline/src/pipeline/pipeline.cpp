@@ -43,27 +43,6 @@ double msSince(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-detect::FrontDetector toDetector(config::Detector d) {
-    switch (d) {
-        case config::Detector::Dlib:
-            return detect::FrontDetector::Dlib;
-        case config::Detector::Classic:
-            return detect::FrontDetector::Classic;
-        case config::Detector::Auto:
-            break;
-    }
-    return detect::FrontDetector::Auto;
-}
-
-/// [pipeline.detect] as detect stage parameters (detector and model locations).
-detect::DetectParams detectParams(const config::PipelineDetectConfig& c) {
-    detect::DetectParams p;
-    p.detector = toDetector(c.detector);
-    p.shapePredictor = c.shapePredictor;
-    p.haarDir = c.haarDir;
-    return p;
-}
-
 core::ProfileSide toSide(config::ProfileSide s) {
     return s == config::ProfileSide::Right ? core::ProfileSide::Right : core::ProfileSide::Left;
 }
@@ -72,22 +51,6 @@ texture::TextureParams textureParams(const config::PipelineTextureConfig& c, boo
     texture::TextureParams p = texture::paramsFromConfig(c);
     p.debugImages = debug;  // RunOptions::textureDebug only: not every run
     return p;
-}
-
-/// Loads a user template: `path` is a directory holding template.glb + template.json (what
-/// `headbooth template export` writes) or a .glb with a .json of the same stem next to it.
-Result<model::HeadTemplate> loadUserTemplate(const std::string& path) {
-    fs::path glb = path, js;
-    if (fs::is_directory(glb)) {
-        js = glb / "template.json";
-        glb = glb / "template.glb";
-    } else {
-        js = fs::path(glb).replace_extension(".json");
-    }
-    auto t = model::loadTemplate(glb.string(), js.string());
-    if (!t)
-        return makeError(t.error().code, "pipeline.template " + path + ": " + t.error().message);
-    return t;
 }
 
 registration::Observations observationsFrom(const detect::DetectionResult& d,
@@ -128,11 +91,8 @@ struct Pipeline::Impl {
     config::PipelineConfig cfg;
     std::string hash;
     double loadMs = 0;
-    model::HeadTemplate userTemplate;
-    bool hasUserTemplate = false;
-    const model::HeadTemplate& tmpl() const {
-        return hasUserTemplate ? userTemplate : model::builtinTemplate();
-    }
+    std::shared_ptr<const model::HeadTemplate> tmplPtr;  ///< model::selectTemplate's
+    const model::HeadTemplate& tmpl() const { return *tmplPtr; }
 };
 
 Pipeline::Pipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -154,19 +114,13 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const config::PipelineConfig&
     const auto t0 = Clock::now();
     // The detector models and the template are independent: load them on two threads.
     auto models = std::async(std::launch::async,
-                             [&] { return detect::preloadModels(detectParams(cfg.detect)); });
+                             [&] { return detect::preloadModels(detect::paramsFromConfig(cfg)); });
     Result<void> tmplOk;
-    if (!cfg.templatePath.empty()) {
-        auto t = loadUserTemplate(cfg.templatePath);
-        if (t) {
-            impl->userTemplate = std::move(*t);
-            impl->hasUserTemplate = true;
-        } else {
-            tmplOk = t.error();
-        }
-    } else {
-        (void)model::builtinTemplate();  // generated once per process
-    }
+    // pipeline.template, or the built-in head (generated once per process).
+    if (auto t = model::selectTemplate(cfg.templatePath))
+        impl->tmplPtr = std::move(*t);
+    else
+        tmplOk = t.error();
     if (tmplOk) {
         // The template's UV layout at every atlas size a capture may use (the configured
         // size, and with size_from_photos the smaller ones down to 512), rasterised now (beside
@@ -349,7 +303,7 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
 
     // --- detect ---
     if (!begin("detect")) return finish();
-    detect::DetectParams dp = detectParams(cfg.detect);
+    detect::DetectParams dp = detect::paramsFromConfig(cfg);
     dp.profileSide = side;
     detect::DetectInput di;
     di.front = front;

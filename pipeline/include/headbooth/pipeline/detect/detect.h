@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "headbooth/config/pipeline.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/view.h"
 #include "headbooth/result.h"
@@ -151,6 +152,10 @@ struct DetectParams {
     /// anterior (0: simply the lowest point before the throat).
     double mentonTiltDeg = 15.0;
 };
+
+/// The configuration's [pipeline] as detection parameters: pipeline.detect's detector and model
+/// files, and pipeline.profile_side (a capture that names its side overrides it).
+DetectParams paramsFromConfig(const config::PipelineConfig& config);
 
 /// Front-view result. `landmarks` holds all 68 iBUG points for dlib; the classic detector fills
 /// only the eyes (36–47, from the Haar eye boxes), the nose tip (30), nostrils/subnasale

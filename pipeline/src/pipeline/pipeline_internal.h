@@ -32,7 +32,8 @@ nlohmann::json inputJson(const std::string& path, const core::Image8* img);
 inline constexpr double kBlankFilledWarnFraction = 0.15;
 
 /// The texture stage's figures in report.json "metrics" (seam_step, detail_retention,
-/// blank_fraction, texture_method, PSNR/SSIM with a ground truth, texture_cpu_ms), and the
+/// blank_fraction, texture_method, PSNR/SSIM with a ground truth, texture_cpu_ms,
+/// texture_steps_ms), and the
 /// `TextureFilled` warning in `warnings` when blank_fraction > kBlankFilledWarnFraction.
 void addTextureMetrics(const texture::TextureResult& tex, nlohmann::json& metrics,
                        nlohmann::json& warnings);

@@ -5,7 +5,8 @@ namespace headbooth::config::detail {
 
 void describe(Schema<PipelineConfig>& s) {
     s.field("template", &PipelineConfig::templatePath,
-            "Head template (glTF/OBJ mesh + JSON annotations); empty = the built-in one.");
+            "Head template: a directory with template.glb + template.json, or a .glb/.gltf file "
+            "next to its .json of the same stem; empty = the built-in one.");
     s.field("max_input_pixels", &PipelineConfig::maxInputPixels,
             "Reject input images larger than this many pixels.")
         .range(10'000, 400'000'000);

@@ -347,10 +347,16 @@ TEST(HeadTemplate, ExportAndLoadFiles) {
     EXPECT_EQ((*byDir)->mesh.vertexCount(), tmpl().mesh.vertexCount());
     auto byFile = model::selectTemplate((dir / "template.glb").string());
     ASSERT_TRUE(byFile.ok()) << byFile.error().message;
+    std::ofstream(dir / "head.obj") << "v 0 0 0\n";
     auto obj = model::selectTemplate((dir / "head.obj").string());
     ASSERT_FALSE(obj.ok());
     EXPECT_EQ(obj.error().code, Errc::Unsupported);
     EXPECT_NE(obj.error().message.find("pipeline.template"), std::string::npos);
+    // A path that does not exist (a mistyped directory) is named as missing.
+    auto absent = model::selectTemplate((dir / "no-such-dir").string());
+    ASSERT_FALSE(absent.ok());
+    EXPECT_EQ(absent.error().code, Errc::NotFound);
+    EXPECT_NE(absent.error().message.find("no-such-dir"), std::string::npos);
 
     auto missing =
         model::loadTemplate((dir / "nope.glb").string(), (dir / "template.json").string());

@@ -38,6 +38,9 @@ Result<std::shared_ptr<const HeadTemplate>> selectTemplate(const std::string& pa
     namespace fs = std::filesystem;
     fs::path glb, json;
     std::error_code ec;
+    if (!fs::exists(path, ec))
+        return makeError(Errc::NotFound,
+                         "pipeline.template = '" + path + "': no such file or directory");
     if (fs::is_directory(path, ec)) {
         glb = fs::path(path) / "template.glb";
         json = fs::path(path) / "template.json";

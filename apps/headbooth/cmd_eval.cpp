@@ -3,7 +3,10 @@
 // fixtures, processes them and prints a table (docs/report.md "Evaluation").
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -256,10 +259,21 @@ int runSuite(const EvalArgs& a, const Context& ctx) {
     // removed at once (a fixture is ~50 MB), a failed seed's stay for inspection, and the
     // directory goes on every return or exception unless a seed failed.
     const bool keep = !a.keep.empty();
-    const fs::path root =
-        keep ? fs::path(a.keep)
-             : fs::temp_directory_path() / ("headbooth-eval-" + std::to_string(getpid()));
-    fs::create_directories(root);
+    fs::path root;
+    if (keep) {
+        root = a.keep;
+        fs::create_directories(root);
+    } else {
+        // A fresh directory of its own (a kept one from an earlier run is never reused).
+        std::string pattern = (fs::temp_directory_path() / "headbooth-eval-XXXXXX").string();
+        if (!::mkdtemp(pattern.data())) {
+            std::cerr << "headbooth eval: cannot create a scratch directory in "
+                      << fs::temp_directory_path().string() << ": " << std::strerror(errno)
+                      << "\n";
+            return kExitFailed;
+        }
+        root = pattern;
+    }
     struct Scratch {
         fs::path dir;
         ~Scratch() {

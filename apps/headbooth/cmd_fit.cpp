@@ -71,56 +71,7 @@ int runFit(const FitArgs& a, const std::string& configPath) {
         return kExitUsage;
     }
     const config::PipelineConfig& pc = loaded.config.pipeline;
-    auto front = core::readImage(a.front, false, pc.maxInputPixels);
-    if (!front) {
-        std::cerr << "headbooth fit: --front " << a.front << ": " << front.error().message << "\n";
-        return kExitUsage;
-    }
-    auto profile = core::readImage(a.profile, false, pc.maxInputPixels);
-    if (!profile) {
-        std::cerr << "headbooth fit: --profile " << a.profile << ": " << profile.error().message
-                  << "\n";
-        return kExitUsage;
-    }
-    detect::DetectParams dp = detect::paramsFromConfig(pc);
-    if (!a.side.empty()) dp.profileSide = *detect::profileSideFromString(a.side);  // CLI-checked
-    detect::DetectInput in;
-    in.front = &*front;
-    in.profile = &*profile;
-    // The background plates `headbooth calibrate background` stored, as `process` uses them: one
-    // that cannot be used is a note, and the silhouette comes from GrabCut without it.
-    core::Image8 plates[2];
-    const core::Image8* photos[2] = {&*front, &*profile};
-    const core::Image8** slots[2] = {&in.frontPlate, &in.profilePlate};
-    const char* cameras[2] = {"front", "profile"};
-    for (int i = 0; i < 2; ++i) {
-        auto loaded = detect::loadPlate(pc.detect.backgroundDir, cameras[i]);
-        if (!loaded) {
-            std::cerr << "note: " << loaded.error().message << "; not used\n";
-        } else if (*loaded && ((*loaded)->width != photos[i]->width ||
-                               (*loaded)->height != photos[i]->height)) {
-            std::cerr << "note: " << cameras[i] << " camera: the background plate "
-                      << detect::platePath(pc.detect.backgroundDir, cameras[i]) << " is "
-                      << (*loaded)->width << "x" << (*loaded)->height << " but the photo is "
-                      << photos[i]->width << "x" << photos[i]->height
-                      << "; not used (capture a new one with `headbooth calibrate background "
-                         "--camera "
-                      << cameras[i] << "`)\n";
-        } else if (*loaded) {
-            plates[i] = std::move(**loaded);
-            *slots[i] = &plates[i];
-        }
-    }
-    auto det = detect::detect(in, dp);
-    if (!det) {
-        std::cerr << "headbooth fit: " << det.error().code << ": " << det.error().message << "\n";
-        return kExitFailed;
-    }
-    auto obs = registration::observationsFrom(*det);
-    if (!obs) {
-        std::cerr << "headbooth fit: " << obs.error().code << ": " << obs.error().message << "\n";
-        return kExitFailed;
-    }
+    // The rig and the template before any photo is read: a set-up that cannot work fails first.
     // --rig wins; else the configured rig file when pipeline.fit.use_rig and the file exists.
     registration::RegistrationParams rp;
     std::string rigPath = a.rig;
@@ -149,6 +100,56 @@ int runFit(const FitArgs& a, const std::string& configPath) {
         return kExitFailed;  // as `process` fails with it (model_load)
     }
     const model::HeadTemplate& tmpl = **selected;
+    auto front = core::readImage(a.front, false, pc.maxInputPixels);
+    if (!front) {
+        std::cerr << "headbooth fit: --front " << a.front << ": " << front.error().message << "\n";
+        return kExitUsage;
+    }
+    auto profile = core::readImage(a.profile, false, pc.maxInputPixels);
+    if (!profile) {
+        std::cerr << "headbooth fit: --profile " << a.profile << ": " << profile.error().message
+                  << "\n";
+        return kExitUsage;
+    }
+    detect::DetectParams dp = detect::paramsFromConfig(pc);
+    if (!a.side.empty()) dp.profileSide = *detect::profileSideFromString(a.side);  // CLI-checked
+    detect::DetectInput in;
+    in.front = &*front;
+    in.profile = &*profile;
+    // The background plates `headbooth calibrate background` stored, as `process` uses them: one
+    // that cannot be used is a warning, and the silhouette comes from GrabCut without it.
+    core::Image8 plates[2];
+    const core::Image8* photos[2] = {&*front, &*profile};
+    const core::Image8** slots[2] = {&in.frontPlate, &in.profilePlate};
+    const char* cameras[2] = {"front", "profile"};
+    for (int i = 0; i < 2; ++i) {
+        auto plate = detect::loadPlate(pc.detect.backgroundDir, cameras[i]);
+        if (!plate) {
+            std::cerr << "warning: PlateUnusable: " << plate.error().message << "; not used\n";
+        } else if (*plate && ((*plate)->width != photos[i]->width ||
+                              (*plate)->height != photos[i]->height)) {
+            std::cerr << "warning: PlateUnusable: " << cameras[i] << " camera: the background plate "
+                      << detect::platePath(pc.detect.backgroundDir, cameras[i]) << " is "
+                      << (*plate)->width << "x" << (*plate)->height << " but the photo is "
+                      << photos[i]->width << "x" << photos[i]->height
+                      << "; not used (capture a new one with `headbooth calibrate background "
+                         "--camera "
+                      << cameras[i] << "`)\n";
+        } else if (*plate) {
+            plates[i] = std::move(**plate);
+            *slots[i] = &plates[i];
+        }
+    }
+    auto det = detect::detect(in, dp);
+    if (!det) {
+        std::cerr << "headbooth fit: " << det.error().code << ": " << det.error().message << "\n";
+        return kExitFailed;
+    }
+    auto obs = registration::observationsFrom(*det);
+    if (!obs) {
+        std::cerr << "headbooth fit: " << obs.error().code << ": " << obs.error().message << "\n";
+        return kExitFailed;
+    }
     auto r = fit::fitHead(*obs, tmpl, fit::paramsFromConfig(pc.fit), rp);
     if (!r) {
         std::cerr << "headbooth fit: " << r.error().code << ": " << r.error().message << "\n";

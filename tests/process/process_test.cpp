@@ -501,11 +501,13 @@ TEST(Process, FitFollowsTheConfiguredScaleBounds) {
 TEST(FitCommand, FollowsTheConfiguration) {
     // `headbooth fit` runs the steps [pipeline.fit] enables, as `process` does, and refuses a
     // broken configuration by name.
-    // Both runs name a config file, so the host's /etc/headbooth (a booth's settings, its rig
-    // and plates) does not take part.
-    const fs::path defaults = tmpRoot() / "fit-defaults.toml", noLocal = tmpRoot() / "fit-no-local.toml";
-    std::ofstream(defaults) << "# built-in defaults\n";
-    std::ofstream(noLocal) << "[pipeline.fit]\nlocal_transforms = false\n";
+    // Both runs name a config file with a state directory of their own, so neither the host's
+    // /etc/headbooth (a booth's settings) nor a stored rig or background plate takes part.
+    const fs::path defaults = tmpRoot() / "fit-defaults.toml",
+                   noLocal = tmpRoot() / "fit-no-local.toml";
+    const std::string state = "[storage]\nstate_dir = \"" + (tmpRoot() / "fit-state").string() + "\"\n";
+    std::ofstream(defaults) << state;
+    std::ofstream(noLocal) << state << "[pipeline.fit]\nlocal_transforms = false\n";
     auto stepsOf = [](const fs::path& dir) {
         const json fit = readJson(dir / "fit.json");
         std::vector<std::string> names;

@@ -22,10 +22,13 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "headbooth/config/pipeline.h"
 #include "headbooth/pipeline/core/image.h"
 #include "headbooth/pipeline/core/view.h"
 #include "headbooth/result.h"
+
+namespace headbooth::config {
+struct PipelineConfig;
+}
 
 namespace headbooth::pipeline::detect {
 

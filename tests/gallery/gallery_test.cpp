@@ -148,7 +148,7 @@ TEST(Gallery, WrongSideRefusesEveryPair) {
 
 TEST(Gallery, ProcessModeHasTurntable) {
     const fs::path out = scratchDir("gallery_process");
-    const fs::path cfg = out.string() + ".toml";
+    const fs::path cfg = scratchDir("gallery_process_config") / "small.toml";  // removed on exit
     std::ofstream(cfg) << "[pipeline.texture]\nsize = 512\n";
     const auto r = run(cli() + " --config " + quoted(cfg) + " gallery --pairs " + quoted(pairs()) +
                        " --out " + quoted(out) + " --mode process --match '^a$'");

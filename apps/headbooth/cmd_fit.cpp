@@ -123,18 +123,9 @@ int runFit(const FitArgs& a, const std::string& configPath) {
     const core::Image8** slots[2] = {&in.frontPlate, &in.profilePlate};
     const char* cameras[2] = {"front", "profile"};
     for (int i = 0; i < 2; ++i) {
-        auto plate = detect::loadPlate(pc.detect.backgroundDir, cameras[i]);
+        auto plate = detect::loadPlateFor(pc.detect.backgroundDir, cameras[i], *photos[i]);
         if (!plate) {
-            std::cerr << "warning: PlateUnusable: " << plate.error().message << "; not used\n";
-        } else if (*plate && ((*plate)->width != photos[i]->width ||
-                              (*plate)->height != photos[i]->height)) {
-            std::cerr << "warning: PlateUnusable: " << cameras[i] << " camera: the background plate "
-                      << detect::platePath(pc.detect.backgroundDir, cameras[i]) << " is "
-                      << (*plate)->width << "x" << (*plate)->height << " but the photo is "
-                      << photos[i]->width << "x" << photos[i]->height
-                      << "; not used (capture a new one with `headbooth calibrate background "
-                         "--camera "
-                      << cameras[i] << "`)\n";
+            std::cerr << "warning: " << plate.error().code << ": " << plate.error().message << "\n";
         } else if (*plate) {
             plates[i] = std::move(**plate);
             *slots[i] = &plates[i];

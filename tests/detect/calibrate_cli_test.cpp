@@ -263,6 +263,28 @@ TEST_F(CalibrateBackground, UnwritableStateDirectory) {
                                  (file / "state" / "background").string()));
 }
 
+TEST_F(CalibrateBackground, PlateForAPhotoOfAnotherSizeIsUnusable) {
+    // The plate process and fit use for a photo: none, the stored one, or PlateUnusable naming
+    // the file, the sizes and the remedy when it does not fit the photo.
+    const fs::path dir = root_ / "plates-for";
+    const core::Image8 photo(64, 48, 3, 100), other(32, 48, 3, 100);
+    auto none = detect::loadPlateFor(dir.string(), "front", photo);
+    ASSERT_TRUE(none.ok());
+    EXPECT_FALSE(none->has_value());
+    ASSERT_TRUE(detect::storePlate(dir.string(), "front", photo).ok());
+    auto same = detect::loadPlateFor(dir.string(), "front", photo);
+    ASSERT_TRUE(same.ok());
+    ASSERT_TRUE(same->has_value());
+    EXPECT_EQ((*same)->width, 64);
+    auto wrong = detect::loadPlateFor(dir.string(), "front", other);
+    ASSERT_FALSE(wrong.ok());
+    EXPECT_EQ(wrong.error().code, Errc::PlateUnusable);
+    const std::string& m = wrong.error().message;
+    EXPECT_NE(m.find(detect::platePath(dir.string(), "front")), std::string::npos) << m;
+    EXPECT_NE(m.find("64x48 but the photo is 32x48; not used"), std::string::npos) << m;
+    EXPECT_NE(m.find("headbooth calibrate background --camera front"), std::string::npos) << m;
+}
+
 TEST(DetectModels, MissingShapePredictorIsNamed) {
     detect::DetectParams p;
     p.detector = detect::FrontDetector::Dlib;

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <string>
 #include <system_error>
 
 namespace headbooth::pipeline::detect {
@@ -63,6 +64,22 @@ Result<std::optional<core::Image8>> loadPlate(const std::string& dir, const std:
                                                camera + "`");
     }
     return std::optional<core::Image8>(std::move(*img));
+}
+
+Result<std::optional<core::Image8>> loadPlateFor(const std::string& dir, const std::string& camera,
+                                                 const core::Image8& photo) {
+    auto plate = loadPlate(dir, camera);
+    if (!plate) return makeError(Errc::PlateUnusable, plate.error().message + "; not used");
+    if (*plate && ((*plate)->width != photo.width || (*plate)->height != photo.height))
+        return makeError(Errc::PlateUnusable,
+                         camera + " camera: the background plate " + platePath(dir, camera) +
+                             " is " + std::to_string((*plate)->width) + "x" +
+                             std::to_string((*plate)->height) + " but the photo is " +
+                             std::to_string(photo.width) + "x" + std::to_string(photo.height) +
+                             "; not used (capture a new one with `headbooth calibrate "
+                             "background --camera " +
+                             camera + "`)");
+    return plate;
 }
 
 }  // namespace headbooth::pipeline::detect

@@ -315,25 +315,11 @@ RunOutput Pipeline::run(const PipelineInputs& in, const RunOptions& opt,
     for (auto [camera, photo, plate, slot] :
          {std::tuple{"front", front, &frontPlate, &di.frontPlate},
           std::tuple{"profile", profile, &profilePlate, &di.profilePlate}}) {
-        auto loaded = detect::loadPlate(cfg.detect.backgroundDir, camera);
+        auto loaded = detect::loadPlateFor(cfg.detect.backgroundDir, camera, *photo);
         if (!loaded) {
-            warnings.push_back({{"code", Errc::PlateUnusable},
-                                {"message", loaded.error().message + "; not used"},
+            warnings.push_back({{"code", loaded.error().code},
+                                {"message", loaded.error().message},
                                 {"stage", "detect"}});
-        } else if (*loaded &&
-                   ((*loaded)->width != photo->width || (*loaded)->height != photo->height)) {
-            warnings.push_back(
-                {{"code", Errc::PlateUnusable},
-                 {"message", std::string(camera) + " camera: the background plate " +
-                                 detect::platePath(cfg.detect.backgroundDir, camera) + " is " +
-                                 std::to_string((*loaded)->width) + "x" +
-                                 std::to_string((*loaded)->height) + " but the photo is " +
-                                 std::to_string(photo->width) + "x" +
-                                 std::to_string(photo->height) +
-                                 "; not used (capture a new one with `headbooth calibrate "
-                                 "background --camera " +
-                                 camera + "`)"},
-                 {"stage", "detect"}});
         } else if (*loaded) {
             *plate = std::move(**loaded);
             *slot = plate;

@@ -31,4 +31,11 @@ Result<void> storePlate(const std::string& dir, const std::string& camera,
 /// core::readImage's ("CorruptImage", ...) with the file named.
 Result<std::optional<core::Image8>> loadPlate(const std::string& dir, const std::string& camera);
 
+/// The stored plate of `camera` for `photo`: loadPlate's, nullopt when there is none. A plate
+/// that cannot be read or is not the photo's size is "PlateUnusable", its message ending in
+/// "not used" and the remedy: callers that go on without it (process, fit) report it as a
+/// warning and take the silhouette from GrabCut.
+Result<std::optional<core::Image8>> loadPlateFor(const std::string& dir, const std::string& camera,
+                                                 const core::Image8& photo);
+
 }  // namespace headbooth::pipeline::detect
